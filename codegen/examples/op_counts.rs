@@ -1,0 +1,75 @@
+//! Operation counts of the reference models: the RK4 step, its Jacobian `[df/dx df/du]` and
+//! its lambda-Hessian, next to the counts of CasADi 3.8.2's SX with `cse=True` for the same
+//! functions (`shared/peers/casadi/codegen_bench.py`; `scripts/casadi_op_counts.py` recounts
+//! them). Every arithmetic operation and math call counts one, as CasADi's `n_instructions`
+//! less its input, output and constant instructions.
+//!
+//! `cargo run --release -p costate-codegen --example op_counts`
+
+use costate_codegen::{FunctionBuilder, Graph, models};
+
+/// CasADi SX (cse=True) arithmetic operation counts: F, jac, lamhess (full dense Hessian).
+const CASADI: [(&str, [usize; 3]); 3] = [
+    ("cartpole", [136, 500, 1289]),
+    ("arm2", [182, 1107, 3174]),
+    ("rocket", [88, 423, 1203]),
+];
+
+fn main() -> Result<(), costate_codegen::Error> {
+    println!(
+        "{:<9} {:>6} {:>6} {:>6}   {:>7} {:>7}   {:>6} {:>6} {:>6}   {:>5} {:>5} {:>5}",
+        "model", "f", "jac", "hess", "jac/f", "hess/f", "CasADi", "jac", "hess", "f", "jac", "hess"
+    );
+    let mut result = Vec::new();
+    for (name, casadi) in CASADI {
+        let g = Graph::new();
+        let m = match name {
+            "cartpole" => models::cartpole(&g),
+            "arm2" => models::arm2(&g),
+            _ => models::rocket(&g),
+        };
+        let xu = m.xu();
+        let f = FunctionBuilder::new(&g, "f")
+            .input("x", &m.x)
+            .input("u", &m.u)
+            .output_vector("next", &m.step)
+            .emit()?;
+        let jac = g.jacobian(&m.step, &xu)?;
+        let jac = FunctionBuilder::new(&g, "jac")
+            .input("x", &m.x)
+            .input("u", &m.u)
+            .output_matrix("jac", &jac)
+            .emit()?;
+        let hess = g.lambda_hessian(&m.step, &m.lambda, &xu)?;
+        let hess = FunctionBuilder::new(&g, "hess")
+            .input("x", &m.x)
+            .input("u", &m.u)
+            .input("lam", &m.lambda)
+            .output_lower("hess", &hess)
+            .emit()?;
+        let ours = [f.ops.total(), jac.ops.total(), hess.ops.total()];
+        let ratio = |a: usize, b: usize| a as f64 / b as f64;
+        println!(
+            "{:<9} {:>6} {:>6} {:>6}   {:>7.2} {:>7.2}   {:>6} {:>6} {:>6}   {:>5.2} {:>5.2} {:>5.2}",
+            name,
+            ours[0],
+            ours[1],
+            ours[2],
+            ratio(ours[1], ours[0]),
+            ratio(ours[2], ours[0]),
+            casadi[0],
+            casadi[1],
+            casadi[2],
+            ratio(ours[0], casadi[0]),
+            ratio(ours[1], casadi[1]),
+            ratio(ours[2], casadi[2]),
+        );
+        result.push(format!(
+            "\"{name}\":{{\"f\":{},\"jac\":{},\"hess\":{}}}",
+            ours[0], ours[1], ours[2]
+        ));
+    }
+    println!("(last three columns: ours / CasADi)");
+    println!("RESULT {{{}}}", result.join(","));
+    Ok(())
+}

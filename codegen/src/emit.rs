@@ -1,0 +1,409 @@
+//! Emission: a set of outputs becomes one Rust function of straight-line `let` statements over
+//! `f64`. Only nodes the outputs need are emitted, each exactly once, in the arena's
+//! topological order; inputs are read from `&[f64; N]` arrays and outputs written into
+//! caller-provided `&mut` arrays. Structural zeros are stored as literals, never computed.
+//! The emitted code allocates nothing, contains no `unsafe` and cannot panic (every index is
+//! a constant within its array's length).
+
+use std::fmt;
+
+use proc_macro2::{Ident, Literal, Span, TokenStream};
+use quote::{format_ident, quote};
+use rustc_hash::FxHashMap;
+
+use crate::error::{Error, Result};
+use crate::expr::{Expr, Graph};
+use crate::graph::{Id, Node};
+use crate::matrix::{ExprMatrix, SymmetricMatrix};
+use crate::op::{Op, OpClass};
+
+/// How many operations of each kind a function performs: every arithmetic operation and math
+/// call counts one, constants and input reads count nothing (as CasADi's `n_instructions`
+/// less its input, output and constant instructions).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct OpCount {
+    /// Additions and subtractions.
+    pub adds: usize,
+    /// Multiplications.
+    pub muls: usize,
+    /// Divisions.
+    pub divs: usize,
+    /// Negations.
+    pub negs: usize,
+    /// Math function calls (`powi`, `sin`, `sqrt`, `min`, ...).
+    pub calls: usize,
+    /// Comparisons with a branch (`select`).
+    pub selects: usize,
+}
+
+impl OpCount {
+    /// All operations.
+    pub fn total(&self) -> usize {
+        self.adds + self.muls + self.divs + self.negs + self.calls + self.selects
+    }
+
+    fn record(&mut self, op: Op) {
+        match op.class() {
+            OpClass::Add => self.adds += 1,
+            OpClass::Mul => self.muls += 1,
+            OpClass::Div => self.divs += 1,
+            OpClass::Neg => self.negs += 1,
+            OpClass::Call => self.calls += 1,
+            OpClass::Select => self.selects += 1,
+        }
+    }
+}
+
+impl fmt::Display for OpCount {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(
+            f,
+            "{} ops ({} add, {} mul, {} div, {} neg, {} call, {} select)",
+            self.total(),
+            self.adds,
+            self.muls,
+            self.divs,
+            self.negs,
+            self.calls,
+            self.selects
+        )
+    }
+}
+
+impl Graph {
+    /// The operations needed to compute `outputs` together (shared work counted once).
+    pub fn op_count(&self, outputs: &[Expr<'_>]) -> Result<OpCount> {
+        let ids = self.ids("Graph::op_count", outputs)?;
+        let g = self.data();
+        let mut count = OpCount::default();
+        for id in g.cone(&ids) {
+            if let Node::Apply(op, _) = g.node(id) {
+                count.record(op);
+            }
+        }
+        Ok(count)
+    }
+}
+
+/// The shape of one output parameter of an emitted function.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Shape {
+    /// `&mut [f64; n]`
+    Vector(usize),
+    /// `&mut [[f64; cols]; rows]`, row-major
+    Matrix {
+        /// Number of rows.
+        rows: usize,
+        /// Number of columns.
+        cols: usize,
+    },
+    /// `&mut [f64; n (n + 1) / 2]`: the lower triangle of a symmetric `n x n` matrix, packed
+    /// row by row as [`SymmetricMatrix::lower`].
+    LowerTriangle(usize),
+}
+
+struct Param<'g> {
+    name: String,
+    shape: Shape,
+    entries: Vec<Expr<'g>>,
+}
+
+/// Describes one function to emit: its name, its inputs (lists of symbols, each becoming a
+/// `&[f64; N]` parameter) and its outputs (each a `&mut` array parameter).
+///
+/// ```
+/// use costate_codegen::{FunctionBuilder, Graph};
+/// let g = Graph::new();
+/// let x = g.symbols("x", 2);
+/// let f = x[0] * x[1].sin();
+/// let grad = g.gradient(f, &x).unwrap();
+/// let emitted = FunctionBuilder::new(&g, "grad_f")
+///     .input("x", &x)
+///     .output_vector("grad", &grad)
+///     .emit()
+///     .unwrap();
+/// assert_eq!(emitted.ops.total(), 3); // sin, cos, and one product
+/// assert!(emitted.tokens.to_string().contains("fn grad_f"));
+/// ```
+pub struct FunctionBuilder<'g> {
+    graph: &'g Graph,
+    name: String,
+    inputs: Vec<(String, Vec<Expr<'g>>)>,
+    outputs: Vec<Param<'g>>,
+    attributes: Vec<TokenStream>,
+    doc: Option<String>,
+}
+
+/// An emitted function: its tokens and what it costs.
+#[derive(Debug, Clone)]
+pub struct Emitted {
+    /// The function's name.
+    pub name: String,
+    /// The function item, ready to be spliced into a module or written to a file.
+    pub tokens: TokenStream,
+    /// The operations it performs per call.
+    pub ops: OpCount,
+}
+
+impl<'g> FunctionBuilder<'g> {
+    /// A function called `name` over expressions of `graph`.
+    pub fn new(graph: &'g Graph, name: &str) -> Self {
+        FunctionBuilder {
+            graph,
+            name: name.to_owned(),
+            inputs: Vec::new(),
+            outputs: Vec::new(),
+            attributes: Vec::new(),
+            doc: None,
+        }
+    }
+
+    /// An input parameter `name: &[f64; symbols.len()]`; element `i` is symbol `symbols[i]`.
+    pub fn input(mut self, name: &str, symbols: &[Expr<'g>]) -> Self {
+        self.inputs.push((name.to_owned(), symbols.to_vec()));
+        self
+    }
+
+    /// An output parameter `name: &mut [f64; values.len()]`.
+    pub fn output_vector(self, name: &str, values: &[Expr<'g>]) -> Self {
+        self.output(name, Shape::Vector(values.len()), values.to_vec())
+    }
+
+    /// An output parameter `name: &mut [[f64; cols]; rows]`.
+    pub fn output_matrix(self, name: &str, m: &ExprMatrix<'g>) -> Self {
+        let shape = Shape::Matrix {
+            rows: m.rows(),
+            cols: m.cols(),
+        };
+        self.output(name, shape, m.entries().to_vec())
+    }
+
+    /// An output parameter holding the packed lower triangle of `m`.
+    pub fn output_lower(self, name: &str, m: &SymmetricMatrix<'g>) -> Self {
+        self.output(name, Shape::LowerTriangle(m.dim()), m.lower().to_vec())
+    }
+
+    fn output(mut self, name: &str, shape: Shape, entries: Vec<Expr<'g>>) -> Self {
+        self.outputs.push(Param {
+            name: name.to_owned(),
+            shape,
+            entries,
+        });
+        self
+    }
+
+    /// An outer attribute for the function, e.g. `quote!(#[inline(never)])`.
+    pub fn attribute(mut self, attr: TokenStream) -> Self {
+        self.attributes.push(attr);
+        self
+    }
+
+    /// A doc comment for the function.
+    pub fn doc(mut self, doc: &str) -> Self {
+        self.doc = Some(doc.to_owned());
+        self
+    }
+
+    /// Emits the function.
+    pub fn emit(self) -> Result<Emitted> {
+        let fn_name = ident(&self.name)?;
+        let mut names: Vec<&str> = Vec::new();
+        for name in self
+            .inputs
+            .iter()
+            .map(|i| i.0.as_str())
+            .chain(self.outputs.iter().map(|o| o.name.as_str()))
+        {
+            if names.contains(&name) {
+                return Err(Error::DuplicateName {
+                    function: self.name.clone(),
+                    name: name.to_owned(),
+                });
+            }
+            names.push(name);
+        }
+
+        // Where each symbol is read from: (parameter, element).
+        let mut reads: FxHashMap<Id, (usize, usize)> = FxHashMap::default();
+        let mut input_idents = Vec::new();
+        let mut all_symbols = Vec::new();
+        for (k, (name, symbols)) in self.inputs.iter().enumerate() {
+            input_idents.push(ident(name)?);
+            all_symbols.extend_from_slice(symbols);
+            let ids = self.graph.ids("FunctionBuilder inputs", symbols)?;
+            for (i, id) in ids.into_iter().enumerate() {
+                reads.insert(id, (k, i));
+            }
+        }
+        // Every input entry a distinct symbol.
+        self.graph
+            .symbol_ids("FunctionBuilder inputs", &all_symbols)?;
+
+        let mut roots = Vec::new();
+        for out in &self.outputs {
+            roots.extend(self.graph.ids("FunctionBuilder outputs", &out.entries)?);
+        }
+
+        let g = self.graph.data();
+        let mut value: FxHashMap<Id, TokenStream> = FxHashMap::default();
+        let mut body = Vec::new();
+        let mut used_inputs = vec![false; self.inputs.len()];
+        let mut ops = OpCount::default();
+        for id in g.cone(&roots) {
+            let tokens = match g.node(id) {
+                Node::Const(bits) => constant(f64::from_bits(bits)),
+                Node::Symbol(_) => {
+                    let Some(&(k, i)) = reads.get(&id) else {
+                        return Err(Error::FreeSymbol {
+                            function: self.name.clone(),
+                            symbol: g.symbol_name(id).unwrap_or_default().to_owned(),
+                        });
+                    };
+                    used_inputs[k] = true;
+                    let param = &input_idents[k];
+                    let i = Literal::usize_unsuffixed(i);
+                    quote!(#param[#i])
+                }
+                Node::Apply(op, args) => {
+                    ops.record(op);
+                    let mut operands: Vec<TokenStream> = args[..op.arity()]
+                        .iter()
+                        .map(|a| value[a].clone())
+                        .collect();
+                    // A literal receiver of a method call needs its type spelled out.
+                    if is_method(op)
+                        && let Some(c) = g.as_const(args[0])
+                    {
+                        operands[0] = typed_constant(c);
+                    }
+                    let t = format_ident!("t{}", body.len());
+                    let expr = op.emit(&operands);
+                    body.push(quote!(let #t = #expr;));
+                    quote!(#t)
+                }
+            };
+            value.insert(id, tokens);
+        }
+
+        let mut params = Vec::new();
+        for (k, name) in input_idents.iter().enumerate() {
+            let n = Literal::usize_unsuffixed(self.inputs[k].1.len());
+            params.push(quote!(#name: &[f64; #n]));
+            if !used_inputs[k] {
+                body.push(quote!(let _ = #name;));
+            }
+        }
+        let mut writes = Vec::new();
+        for out in &self.outputs {
+            let name = ident(&out.name)?;
+            let ids = self.graph.ids("FunctionBuilder outputs", &out.entries)?;
+            match out.shape {
+                Shape::Vector(n) | Shape::LowerTriangle(n) => {
+                    let len = match out.shape {
+                        Shape::LowerTriangle(_) => n * (n + 1) / 2,
+                        _ => n,
+                    };
+                    let len = Literal::usize_unsuffixed(len);
+                    params.push(quote!(#name: &mut [f64; #len]));
+                    for (i, id) in ids.iter().enumerate() {
+                        let i = Literal::usize_unsuffixed(i);
+                        let v = &value[id];
+                        writes.push(quote!(#name[#i] = #v;));
+                    }
+                }
+                Shape::Matrix { rows, cols } => {
+                    let (r, c) = (
+                        Literal::usize_unsuffixed(rows),
+                        Literal::usize_unsuffixed(cols),
+                    );
+                    params.push(quote!(#name: &mut [[f64; #c]; #r]));
+                    for (k, id) in ids.iter().enumerate() {
+                        let i = Literal::usize_unsuffixed(k / cols);
+                        let j = Literal::usize_unsuffixed(k % cols);
+                        let v = &value[id];
+                        writes.push(quote!(#name[#i][#j] = #v;));
+                    }
+                }
+            }
+        }
+        let attributes = &self.attributes;
+        let doc = self.doc.iter();
+        let tokens = quote! {
+            #(#[doc = #doc])*
+            #(#attributes)*
+            #[allow(clippy::all, unused_parens)]
+            pub fn #fn_name(#(#params),*) {
+                #(#body)*
+                #(#writes)*
+            }
+        };
+        Ok(Emitted {
+            name: self.name,
+            tokens,
+            ops,
+        })
+    }
+}
+
+/// Operations spelled as a method call on their first operand.
+fn is_method(op: Op) -> bool {
+    !matches!(
+        op,
+        Op::Add | Op::Sub | Op::Mul | Op::Div | Op::Neg | Op::Select(_)
+    )
+}
+
+/// A constant as an operand: a plain literal, parenthesised when negative.
+fn constant(c: f64) -> TokenStream {
+    if c.is_nan() {
+        quote!(f64::NAN)
+    } else if c.is_infinite() {
+        if c > 0.0 {
+            quote!(f64::INFINITY)
+        } else {
+            quote!(f64::NEG_INFINITY)
+        }
+    } else if c.is_sign_negative() {
+        let lit = Literal::f64_unsuffixed(-c);
+        quote!((-#lit))
+    } else {
+        let lit = Literal::f64_unsuffixed(c);
+        quote!(#lit)
+    }
+}
+
+/// A constant as a method receiver: `(2.0f64).sin()` needs the type.
+fn typed_constant(c: f64) -> TokenStream {
+    if !c.is_finite() {
+        return constant(c);
+    }
+    let lit = Literal::f64_suffixed(c.abs());
+    if c.is_sign_negative() {
+        quote!((-#lit))
+    } else {
+        quote!(#lit)
+    }
+}
+
+const KEYWORDS: &[&str] = &[
+    "as", "async", "await", "break", "const", "continue", "crate", "dyn", "else", "enum", "extern",
+    "false", "fn", "for", "gen", "if", "impl", "in", "let", "loop", "match", "mod", "move", "mut",
+    "pub", "ref", "return", "self", "Self", "static", "struct", "super", "trait", "true", "type",
+    "unsafe", "use", "where", "while", "abstract", "become", "box", "do", "final", "macro",
+    "override", "priv", "try", "typeof", "unsized", "virtual", "yield", "_",
+];
+
+/// `name` as an identifier, or an error if it is not one (`Ident::new` would panic).
+fn ident(name: &str) -> Result<Ident> {
+    let mut chars = name.chars();
+    let valid = chars
+        .next()
+        .is_some_and(|c| c == '_' || c.is_ascii_alphabetic())
+        && chars.all(|c| c == '_' || c.is_ascii_alphanumeric())
+        && !KEYWORDS.contains(&name);
+    if valid {
+        Ok(Ident::new(name, Span::call_site()))
+    } else {
+        Err(Error::InvalidIdentifier(name.to_owned()))
+    }
+}

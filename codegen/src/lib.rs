@@ -1,0 +1,71 @@
+//! costate-codegen: the symbolic engine of costate.
+//!
+//! Build an expression graph with ordinary arithmetic, differentiate it exactly, and emit the
+//! result as straight-line Rust:
+//!
+//! ```
+//! use costate_codegen::{FunctionBuilder, Graph};
+//!
+//! let g = Graph::new();
+//! let x = g.symbols("x", 2); // x[0], x[1]
+//! // a pendulum: theta' = omega, omega' = -sin(theta)
+//! let f = vec![x[1], -x[0].sin()];
+//! let jac = g.jacobian(&f, &x).unwrap();
+//! assert_eq!(jac.sparsity().nnz(), 2); // d f0/d x1 = 1, d f1/d x0 = -cos(x0)
+//!
+//! // check against the interpreter
+//! let at = [(x[0], 0.3), (x[1], -1.0)];
+//! let d = g.eval(&[jac.get(1, 0).unwrap()], &at).unwrap();
+//! assert!((d[0] + 0.3f64.cos()).abs() < 1e-15);
+//!
+//! let code = FunctionBuilder::new(&g, "pendulum_jac")
+//!     .input("x", &x)
+//!     .output_matrix("jac", &jac)
+//!     .emit()
+//!     .unwrap();
+//! assert_eq!(code.ops.total(), 2); // cos, then its negation
+//! let text = code.tokens.to_string();
+//! assert!(text.contains("pub fn pendulum_jac (x : & [f64 ; 2] , jac : & mut [[f64 ; 2] ; 2])"));
+//! ```
+//!
+//! # How it works
+//! - [`Graph`] is an arena of hash-consed nodes addressed by [`Id`]: structurally equal
+//!   subexpressions are one node, so common subexpressions are shared by construction. Every
+//!   child has a smaller id than its parent, so id order is a topological order.
+//! - Each operation ([`Op`]) has its value rule, its derivative rule and its Rust spelling in
+//!   one table (`op.rs`).
+//! - Nodes are simplified as they are built (`simplify.rs`): constant folding (refused when it
+//!   would produce NaN or an infinity), identities such as `x*0`, `x*1`, `x+0`, `x-x`, `--x`,
+//!   power chains, and a canonical order of commutative operands. A rule only changes a value
+//!   where the original is undefined.
+//! - Differentiation (`diff.rs`) runs forward and reverse sweeps on the graph itself and adds
+//!   the derivative nodes to it: [`Graph::forward`], [`Graph::reverse`], [`Graph::jacobian`],
+//!   [`Graph::gradient`], [`Graph::hessian`] (forward-over-reverse or reverse-over-reverse,
+//!   whichever needs fewer operations) and [`Graph::lambda_hessian`], the symmetric
+//!   second-order term `d^2 (lambda' f) / dz^2` that DDP needs.
+//! - [`FunctionBuilder`] emits a function of `let` statements over `f64` for the live nodes
+//!   only, reading `&[f64; N]` inputs and writing `&mut` array outputs, with an [`OpCount`].
+//!   [`Tape`] interprets the same program, for tests.
+//!
+//! The crate depends on no proc-macro machinery beyond `proc-macro2`, so it works both inside
+//! the `#[costate::model]` macro and from a `build.rs` (see the `costate-benches` crate).
+
+mod diff;
+mod emit;
+mod error;
+mod eval;
+mod expr;
+mod graph;
+pub mod integrate;
+mod matrix;
+pub mod models;
+mod op;
+mod simplify;
+
+pub use emit::{Emitted, FunctionBuilder, OpCount, Shape};
+pub use error::{Error, Result};
+pub use eval::Tape;
+pub use expr::{Cond, Expr, Graph, IntoExpr};
+pub use graph::{Id, Node};
+pub use matrix::{ExprMatrix, Sparsity, SymmetricMatrix};
+pub use op::{Cmp, Op, OpClass, Partials};

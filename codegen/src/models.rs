@@ -1,0 +1,138 @@
+//! Reference systems built with the engine: the cart-pole, a 2-link planar arm and the rocket
+//! orbit-injection problem of seed 002, as continuous dynamics and as one RK4 step. They are
+//! the shared test, benchmark and op-count problems (the same systems, constants and step
+//! sizes as the CasADi peer in `shared/peers/casadi/models.py`), and examples of writing
+//! dynamics with [`Expr`].
+
+use crate::expr::{Expr, Graph};
+use crate::integrate::rk4;
+
+/// A discrete-time model `x+ = step(x, u)` built in a graph, with costate symbols `lambda`
+/// for its lambda-contracted Hessian.
+#[derive(Debug, Clone)]
+pub struct DiscreteModel<'g> {
+    /// A short name (`cartpole`, `arm2`, `rocket`).
+    pub name: &'static str,
+    /// State symbols `x[0]`, ...
+    pub x: Vec<Expr<'g>>,
+    /// Control symbols `u[0]`, ...
+    pub u: Vec<Expr<'g>>,
+    /// Costate symbols `lam[0]`, ... (one per state).
+    pub lambda: Vec<Expr<'g>>,
+    /// The next state.
+    pub step: Vec<Expr<'g>>,
+}
+
+impl<'g> DiscreteModel<'g> {
+    fn new(
+        g: &'g Graph,
+        name: &'static str,
+        nx: usize,
+        nu: usize,
+        step: impl Fn(&[Expr<'g>], &[Expr<'g>]) -> Vec<Expr<'g>>,
+    ) -> Self {
+        let x = g.symbols("x", nx);
+        let u = g.symbols("u", nu);
+        let lambda = g.symbols("lam", nx);
+        let step = step(&x, &u);
+        DiscreteModel {
+            name,
+            x,
+            u,
+            lambda,
+            step,
+        }
+    }
+
+    /// The symbols `(x, u)` the derivatives are taken with respect to.
+    pub fn xu(&self) -> Vec<Expr<'g>> {
+        self.x.iter().chain(&self.u).copied().collect()
+    }
+}
+
+/// Cart-pole constants: cart mass, pole mass, pole length, gravity, step.
+pub const CARTPOLE: (f64, f64, f64, f64, f64) = (1.0, 0.3, 0.5, 9.81, 0.05);
+
+/// Cart-pole with a point-mass pole on a massless rod; `x = (p, theta, v, omega)`, `u = (f)`,
+/// `theta = 0` hanging down:
+/// `pdd = (f + mp s (l omega^2 + g c)) / (mc + mp s^2)`,
+/// `thdd = (-f c - mp l omega^2 c s - (mc + mp) g s) / (l (mc + mp s^2))`.
+pub fn cartpole_ode<'g>(x: &[Expr<'g>], u: &[Expr<'g>]) -> Vec<Expr<'g>> {
+    let (mc, mp, l, g, _) = CARTPOLE;
+    let (th, v, om, f) = (x[1], x[2], x[3], u[0]);
+    let (s, c) = (th.sin(), th.cos());
+    let den = mc + mp * s.powi(2);
+    let pdd = (f + mp * s * (l * om.powi(2) + g * c)) / den;
+    let thdd = (-f * c - mp * l * om.powi(2) * c * s - (mc + mp) * g * s) / (l * den);
+    vec![v, om, pdd, thdd]
+}
+
+/// Arm constants: masses m1, m2, link lengths l1, l2, gravity, step.
+pub const ARM2: (f64, f64, f64, f64, f64, f64) = (1.0, 1.0, 1.0, 1.0, 9.81, 0.01);
+
+/// 2-link planar arm with point masses at the link ends, `x = (q1, q2, qd1, qd2)`,
+/// `u = (tau1, tau2)`, gravity along `-y`, `q = 0` horizontal:
+/// `qdd = M(q)^-1 (tau - C(q, qd) qd - g(q))` with the 2x2 inverse written out.
+pub fn arm2_ode<'g>(x: &[Expr<'g>], u: &[Expr<'g>]) -> Vec<Expr<'g>> {
+    let (m1, m2, l1, l2, g0, _) = ARM2;
+    let (q1, q2, qd1, qd2) = (x[0], x[1], x[2], x[3]);
+    let (c2, s2) = (q2.cos(), q2.sin());
+    let m11 = m1 * l1 * l1 + m2 * (l1 * l1 + 2.0 * l1 * l2 * c2 + l2 * l2);
+    let m12 = m2 * (l1 * l2 * c2 + l2 * l2);
+    let m22 = x[0].graph().constant(m2 * l2 * l2);
+    let h = m2 * l1 * l2 * s2;
+    let cqd1 = -h * (2.0 * qd1 * qd2 + qd2.powi(2));
+    let cqd2 = h * qd1.powi(2);
+    let c12 = (q1 + q2).cos();
+    let g1 = (m1 + m2) * g0 * l1 * q1.cos() + m2 * g0 * l2 * c12;
+    let g2 = m2 * g0 * l2 * c12;
+    let b1 = u[0] - cqd1 - g1;
+    let b2 = u[1] - cqd2 - g2;
+    let det = m11 * m22 - m12 * m12;
+    vec![
+        qd1,
+        qd2,
+        (m22 * b1 - m12 * b2) / det,
+        (m11 * b2 - m12 * b1) / det,
+    ]
+}
+
+/// Rocket constants: gravitational parameter, thrust, mass flow, step (3.32 / 100).
+pub const ROCKET: (f64, f64, f64, f64) = (1.0, 0.1405, 0.0749, 0.0332);
+
+/// Rocket orbit injection (Bryson and Ho; seed 002), `x = (r, w, v, m)`, `u = (phi)`:
+/// `r' = w`, `w' = v^2/r - mu/r^2 + (F/m) sin phi`, `v' = -w v / r + (F/m) cos phi`,
+/// `m' = -mdot`.
+pub fn rocket_ode<'g>(x: &[Expr<'g>], u: &[Expr<'g>]) -> Vec<Expr<'g>> {
+    let (mu, thrust, mdot, _) = ROCKET;
+    let (r, w, v, m, phi) = (x[0], x[1], x[2], x[3], u[0]);
+    let accel = thrust / m;
+    vec![
+        w,
+        v.powi(2) / r - mu / r.powi(2) + accel * phi.sin(),
+        -w * v / r + accel * phi.cos(),
+        x[0].graph().constant(-mdot),
+    ]
+}
+
+/// One RK4 step of the cart-pole (dt = 0.05).
+pub fn cartpole(g: &Graph) -> DiscreteModel<'_> {
+    DiscreteModel::new(g, "cartpole", 4, 1, |x, u| {
+        rk4(cartpole_ode, x, u, CARTPOLE.4)
+    })
+}
+
+/// One RK4 step of the 2-link arm (dt = 0.01).
+pub fn arm2(g: &Graph) -> DiscreteModel<'_> {
+    DiscreteModel::new(g, "arm2", 4, 2, |x, u| rk4(arm2_ode, x, u, ARM2.5))
+}
+
+/// One RK4 step of the rocket (dt = 0.0332).
+pub fn rocket(g: &Graph) -> DiscreteModel<'_> {
+    DiscreteModel::new(g, "rocket", 4, 1, |x, u| rk4(rocket_ode, x, u, ROCKET.3))
+}
+
+/// All three reference models, in the order cart-pole, arm, rocket.
+pub fn all(g: &Graph) -> [DiscreteModel<'_>; 3] {
+    [cartpole(g), arm2(g), rocket(g)]
+}

@@ -1,0 +1,307 @@
+//! The operation table: for every operation, its value rule, its derivative rule and its Rust
+//! spelling live side by side, so constant folding, the interpreter, differentiation and
+//! emission cannot drift apart.
+
+use proc_macro2::TokenStream;
+use quote::quote;
+
+use crate::graph::{GraphData, Id};
+
+/// A comparison used by [`Op::Select`]. Comparisons follow IEEE 754: any comparison with NaN
+/// is false, so `select` takes its `else` branch.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum Cmp {
+    /// `lhs < rhs`
+    Lt,
+    /// `lhs <= rhs`
+    Le,
+    /// `lhs > rhs`
+    Gt,
+    /// `lhs >= rhs`
+    Ge,
+    /// `lhs == rhs`
+    Eq,
+    /// `lhs != rhs`
+    Ne,
+}
+
+impl Cmp {
+    /// Evaluates the comparison.
+    pub fn holds(self, lhs: f64, rhs: f64) -> bool {
+        match self {
+            Cmp::Lt => lhs < rhs,
+            Cmp::Le => lhs <= rhs,
+            Cmp::Gt => lhs > rhs,
+            Cmp::Ge => lhs >= rhs,
+            Cmp::Eq => lhs == rhs,
+            Cmp::Ne => lhs != rhs,
+        }
+    }
+
+    fn tokens(self) -> TokenStream {
+        match self {
+            Cmp::Lt => quote!(<),
+            Cmp::Le => quote!(<=),
+            Cmp::Gt => quote!(>),
+            Cmp::Ge => quote!(>=),
+            Cmp::Eq => quote!(==),
+            Cmp::Ne => quote!(!=),
+        }
+    }
+}
+
+/// An operation of the expression graph. Its operands are the node's children, in order.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum Op {
+    /// `a + b`
+    Add,
+    /// `a - b`
+    Sub,
+    /// `a * b`
+    Mul,
+    /// `a / b`
+    Div,
+    /// `-a`
+    Neg,
+    /// `a.powi(n)`
+    Powi(i32),
+    /// `a.powf(b)`
+    Powf,
+    /// `a.sqrt()`
+    Sqrt,
+    /// `a.exp()`
+    Exp,
+    /// `a.ln()`
+    Ln,
+    /// `a.sin()`
+    Sin,
+    /// `a.cos()`
+    Cos,
+    /// `a.tan()`
+    Tan,
+    /// `a.atan2(b)`: the angle of the point `(b, a)`, as `f64::atan2`.
+    Atan2,
+    /// `a.tanh()`
+    Tanh,
+    /// `a.abs()`
+    Abs,
+    /// `a.min(b)` (as `f64::min`: a NaN operand yields the other one)
+    Min,
+    /// `a.max(b)`
+    Max,
+    /// `if lhs CMP rhs { then } else { else }`, operands `[lhs, rhs, then, else]`. Its
+    /// derivative is the derivative of the branch taken.
+    Select(Cmp),
+}
+
+/// What kind of arithmetic an operation costs, for [`crate::OpCount`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum OpClass {
+    /// `+` and `-`
+    Add,
+    /// `*`
+    Mul,
+    /// `/`
+    Div,
+    /// unary `-`
+    Neg,
+    /// a math function call (`powi`, `sin`, `sqrt`, `min`, ...)
+    Call,
+    /// a comparison and branch
+    Select,
+}
+
+/// The local linearisation of one node `v = op(a_0, ..)`:
+/// `dv = (sum_i coef_i * da_i) / scale`. A missing coefficient is a structural zero; a
+/// missing scale is 1. Forward mode applies it as written; reverse mode as its transpose,
+/// `t = bar_v / scale; bar_a_i += coef_i * t`. The scale lets rules such as the quotient rule
+/// share one division between all operands.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Partials {
+    /// `d v / d a_i` times `scale`, per operand.
+    pub coefs: [Option<Id>; 4],
+    /// The common divisor of all coefficients.
+    pub scale: Option<Id>,
+}
+
+impl Op {
+    /// Number of operands.
+    pub fn arity(self) -> usize {
+        match self {
+            Op::Add | Op::Sub | Op::Mul | Op::Div | Op::Powf | Op::Atan2 | Op::Min | Op::Max => 2,
+            Op::Select(_) => 4,
+            _ => 1,
+        }
+    }
+
+    /// Whether swapping the two operands leaves the value unchanged (used to order them
+    /// canonically, so `a + b` and `b + a` are one node).
+    pub fn is_commutative(self) -> bool {
+        matches!(self, Op::Add | Op::Mul | Op::Min | Op::Max)
+    }
+
+    /// The cost class of the operation.
+    pub fn class(self) -> OpClass {
+        match self {
+            Op::Add | Op::Sub => OpClass::Add,
+            Op::Mul => OpClass::Mul,
+            Op::Div => OpClass::Div,
+            Op::Neg => OpClass::Neg,
+            Op::Select(_) => OpClass::Select,
+            _ => OpClass::Call,
+        }
+    }
+
+    /// The value rule.
+    pub fn eval(self, a: &[f64]) -> f64 {
+        match self {
+            Op::Add => a[0] + a[1],
+            Op::Sub => a[0] - a[1],
+            Op::Mul => a[0] * a[1],
+            Op::Div => a[0] / a[1],
+            Op::Neg => -a[0],
+            Op::Powi(n) => a[0].powi(n),
+            Op::Powf => a[0].powf(a[1]),
+            Op::Sqrt => a[0].sqrt(),
+            Op::Exp => a[0].exp(),
+            Op::Ln => a[0].ln(),
+            Op::Sin => a[0].sin(),
+            Op::Cos => a[0].cos(),
+            Op::Tan => a[0].tan(),
+            Op::Atan2 => a[0].atan2(a[1]),
+            Op::Tanh => a[0].tanh(),
+            Op::Abs => a[0].abs(),
+            Op::Min => a[0].min(a[1]),
+            Op::Max => a[0].max(a[1]),
+            Op::Select(cmp) => {
+                if cmp.holds(a[0], a[1]) {
+                    a[2]
+                } else {
+                    a[3]
+                }
+            }
+        }
+    }
+
+    /// The derivative rule: the partials of node `v = op(args)`, built as new nodes of `g`.
+    pub(crate) fn partials(self, g: &mut GraphData, v: Id, args: &[Id]) -> Partials {
+        let one = g.constant(1.0);
+        let mut p = Partials::default();
+        match self {
+            Op::Add => p.coefs[..2].copy_from_slice(&[Some(one), Some(one)]),
+            Op::Sub => p.coefs[..2].copy_from_slice(&[Some(one), Some(g.constant(-1.0))]),
+            Op::Mul => p.coefs[..2].copy_from_slice(&[Some(args[1]), Some(args[0])]),
+            // d(a/b) = (da - v db) / b
+            Op::Div => {
+                let minus_v = g.make(Op::Neg, &[v]);
+                p.coefs[..2].copy_from_slice(&[Some(one), Some(minus_v)]);
+                p.scale = Some(args[1]);
+            }
+            Op::Neg => p.coefs[0] = Some(g.constant(-1.0)),
+            Op::Powi(n) => {
+                let k = g.constant(f64::from(n));
+                let pow = g.make(Op::Powi(n - 1), &[args[0]]);
+                p.coefs[0] = Some(g.make(Op::Mul, &[k, pow]));
+            }
+            // d(a^b) = b a^(b-1) da + ln(a) v db
+            Op::Powf => {
+                let b_minus_1 = {
+                    let m1 = g.constant(-1.0);
+                    g.make(Op::Add, &[args[1], m1])
+                };
+                let pow = g.make(Op::Powf, &[args[0], b_minus_1]);
+                p.coefs[0] = Some(g.make(Op::Mul, &[args[1], pow]));
+                let ln = g.make(Op::Ln, &[args[0]]);
+                p.coefs[1] = Some(g.make(Op::Mul, &[ln, v]));
+            }
+            // d sqrt(a) = 0.5 da / sqrt(a)
+            Op::Sqrt => {
+                p.coefs[0] = Some(g.constant(0.5));
+                p.scale = Some(v);
+            }
+            Op::Exp => p.coefs[0] = Some(v),
+            Op::Ln => {
+                p.coefs[0] = Some(one);
+                p.scale = Some(args[0]);
+            }
+            Op::Sin => p.coefs[0] = Some(g.make(Op::Cos, &[args[0]])),
+            Op::Cos => {
+                let s = g.make(Op::Sin, &[args[0]]);
+                p.coefs[0] = Some(g.make(Op::Neg, &[s]));
+            }
+            // d tan(a) = (1 + v^2) da
+            Op::Tan => {
+                let sq = g.make(Op::Powi(2), &[v]);
+                p.coefs[0] = Some(g.make(Op::Add, &[one, sq]));
+            }
+            // d tanh(a) = (1 - v^2) da
+            Op::Tanh => {
+                let sq = g.make(Op::Powi(2), &[v]);
+                p.coefs[0] = Some(g.make(Op::Sub, &[one, sq]));
+            }
+            // d atan2(y, x) = (x dy - y dx) / (x^2 + y^2)
+            Op::Atan2 => {
+                let (y, x) = (args[0], args[1]);
+                let y2 = g.make(Op::Powi(2), &[y]);
+                let x2 = g.make(Op::Powi(2), &[x]);
+                p.coefs[0] = Some(x);
+                p.coefs[1] = Some(g.make(Op::Neg, &[y]));
+                p.scale = Some(g.make(Op::Add, &[x2, y2]));
+            }
+            // The derivative of the branch taken; at a kink, the left-closed side.
+            Op::Abs => {
+                let zero = g.constant(0.0);
+                let m1 = g.constant(-1.0);
+                p.coefs[0] = Some(g.make(Op::Select(Cmp::Lt), &[args[0], zero, m1, one]));
+            }
+            Op::Min | Op::Max => {
+                let cmp = if self == Op::Min { Cmp::Le } else { Cmp::Ge };
+                let zero = g.constant(0.0);
+                let (a, b) = (args[0], args[1]);
+                p.coefs[0] = Some(g.make(Op::Select(cmp), &[a, b, one, zero]));
+                p.coefs[1] = Some(g.make(Op::Select(cmp), &[a, b, zero, one]));
+            }
+            Op::Select(cmp) => {
+                let zero = g.constant(0.0);
+                let (l, r) = (args[0], args[1]);
+                p.coefs[2] = Some(g.make(Op::Select(cmp), &[l, r, one, zero]));
+                p.coefs[3] = Some(g.make(Op::Select(cmp), &[l, r, zero, one]));
+            }
+        }
+        p
+    }
+
+    /// The Rust spelling of the operation applied to already-emitted operands. Operands are
+    /// identifiers, array elements or parenthesised literals, so no precedence is needed here.
+    pub(crate) fn emit(self, a: &[TokenStream]) -> TokenStream {
+        let (x, y) = (&a[0], a.get(1));
+        match self {
+            Op::Add => quote!(#x + #y),
+            Op::Sub => quote!(#x - #y),
+            Op::Mul => quote!(#x * #y),
+            Op::Div => quote!(#x / #y),
+            Op::Neg => quote!(-#x),
+            Op::Powi(n) => {
+                let n = proc_macro2::Literal::i32_unsuffixed(n);
+                quote!(#x.powi(#n))
+            }
+            Op::Powf => quote!(#x.powf(#y)),
+            Op::Sqrt => quote!(#x.sqrt()),
+            Op::Exp => quote!(#x.exp()),
+            Op::Ln => quote!(#x.ln()),
+            Op::Sin => quote!(#x.sin()),
+            Op::Cos => quote!(#x.cos()),
+            Op::Tan => quote!(#x.tan()),
+            Op::Atan2 => quote!(#x.atan2(#y)),
+            Op::Tanh => quote!(#x.tanh()),
+            Op::Abs => quote!(#x.abs()),
+            Op::Min => quote!(#x.min(#y)),
+            Op::Max => quote!(#x.max(#y)),
+            Op::Select(cmp) => {
+                let c = cmp.tokens();
+                let (t, e) = (&a[2], &a[3]);
+                quote!(if #x #c #y { #t } else { #e })
+            }
+        }
+    }
+}
