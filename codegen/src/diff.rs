@@ -253,7 +253,9 @@ impl Graph {
         let cone = g.cone(&roots);
         let a = reverse_sweep(&mut g, &mut PartialsCache::default(), &cone, seeds);
         let zero = g.constant(0.0);
-        wrt.iter().map(|w| a.get(w).copied().unwrap_or(zero)).collect()
+        wrt.iter()
+            .map(|w| a.get(w).copied().unwrap_or(zero))
+            .collect()
     }
 
     fn wrap_all(&self, ids: Vec<Id>) -> Vec<Expr<'_>> {
@@ -262,7 +264,11 @@ impl Graph {
 
     /// The Jacobian `d outputs / d wrt`: one row per output, one column per symbol of `wrt`.
     /// Built by forward and by reverse mode; the variant needing fewer operations is kept.
-    pub fn jacobian<'g>(&'g self, outputs: &[Expr<'g>], wrt: &[Expr<'g>]) -> Result<ExprMatrix<'g>> {
+    pub fn jacobian<'g>(
+        &'g self,
+        outputs: &[Expr<'g>],
+        wrt: &[Expr<'g>],
+    ) -> Result<ExprMatrix<'g>> {
         let out = self.ids("Graph::jacobian outputs", outputs)?;
         let w = self.symbol_ids("Graph::jacobian wrt", wrt)?;
         let rows = jacobian_ids(&mut self.data_mut(), &out, &w);

@@ -16,6 +16,7 @@ use crate::expr::{Expr, Graph};
 use crate::graph::{Id, Node};
 use crate::matrix::{ExprMatrix, SymmetricMatrix};
 use crate::op::{Op, OpClass};
+use crate::reciprocal::share_reciprocals;
 
 /// How many operations of each kind a function performs: every arithmetic operation and math
 /// call counts one, constants and input reads count nothing (as CasADi's `n_instructions`
@@ -132,6 +133,8 @@ pub struct FunctionBuilder<'g> {
     outputs: Vec<Param<'g>>,
     attributes: Vec<TokenStream>,
     doc: Option<String>,
+    max_statements: usize,
+    share_reciprocals: bool,
 }
 
 /// An emitted function: its tokens and what it costs.
@@ -155,6 +158,8 @@ impl<'g> FunctionBuilder<'g> {
             outputs: Vec::new(),
             attributes: Vec::new(),
             doc: None,
+            max_statements: DEFAULT_MAX_STATEMENTS,
+            share_reciprocals: true,
         }
     }
 
@@ -204,24 +209,27 @@ impl<'g> FunctionBuilder<'g> {
         self
     }
 
+    /// The most `let` statements one emitted function body may hold; a larger function is
+    /// split into nested parts of at most this many statements each, which pass
+    /// intermediates through one `work` array. See [`DEFAULT_MAX_STATEMENTS`].
+    pub fn max_statements(mut self, n: usize) -> Self {
+        self.max_statements = n.max(1);
+        self
+    }
+
+    /// Whether divisions that share a denominator are emitted as multiplications by its
+    /// reciprocal, computed once (default: yes). Derivative code divides many terms by the
+    /// same denominator, and a division costs several multiplications; the results may differ
+    /// from plain division in the last bit.
+    pub fn share_reciprocals(mut self, yes: bool) -> Self {
+        self.share_reciprocals = yes;
+        self
+    }
+
     /// Emits the function.
     pub fn emit(self) -> Result<Emitted> {
         let fn_name = ident(&self.name)?;
-        let mut names: Vec<&str> = Vec::new();
-        for name in self
-            .inputs
-            .iter()
-            .map(|i| i.0.as_str())
-            .chain(self.outputs.iter().map(|o| o.name.as_str()))
-        {
-            if names.contains(&name) {
-                return Err(Error::DuplicateName {
-                    function: self.name.clone(),
-                    name: name.to_owned(),
-                });
-            }
-            names.push(name);
-        }
+        self.check_names()?;
 
         // Where each symbol is read from: (parameter, element).
         let mut reads: FxHashMap<Id, (usize, usize)> = FxHashMap::default();
@@ -238,20 +246,36 @@ impl<'g> FunctionBuilder<'g> {
         // Every input entry a distinct symbol.
         self.graph
             .symbol_ids("FunctionBuilder inputs", &all_symbols)?;
-
-        let mut roots = Vec::new();
+        let mut outputs = Vec::new();
         for out in &self.outputs {
-            roots.extend(self.graph.ids("FunctionBuilder outputs", &out.entries)?);
+            outputs.push((
+                ident(&out.name)?,
+                out.shape,
+                self.graph.ids("FunctionBuilder outputs", &out.entries)?,
+            ));
+        }
+        let mut roots: Vec<Id> = outputs.iter().flat_map(|o| o.2.iter().copied()).collect();
+        if self.share_reciprocals {
+            roots = share_reciprocals(&mut self.graph.data_mut(), &roots);
+            let mut k = 0;
+            for out in &mut outputs {
+                for id in &mut out.2 {
+                    *id = roots[k];
+                    k += 1;
+                }
+            }
         }
 
+        // Leaves become tokens in place; every operation becomes one statement.
         let g = self.graph.data();
-        let mut value: FxHashMap<Id, TokenStream> = FxHashMap::default();
-        let mut body = Vec::new();
-        let mut used_inputs = vec![false; self.inputs.len()];
+        let mut leaf: FxHashMap<Id, TokenStream> = FxHashMap::default();
+        let mut statements: Vec<(Id, Op, [Id; 4])> = Vec::new();
         let mut ops = OpCount::default();
         for id in g.cone(&roots) {
-            let tokens = match g.node(id) {
-                Node::Const(bits) => constant(f64::from_bits(bits)),
+            match g.node(id) {
+                Node::Const(bits) => {
+                    leaf.insert(id, constant(f64::from_bits(bits)));
+                }
                 Node::Symbol(_) => {
                     let Some(&(k, i)) = reads.get(&id) else {
                         return Err(Error::FreeSymbol {
@@ -259,72 +283,180 @@ impl<'g> FunctionBuilder<'g> {
                             symbol: g.symbol_name(id).unwrap_or_default().to_owned(),
                         });
                     };
-                    used_inputs[k] = true;
                     let param = &input_idents[k];
                     let i = Literal::usize_unsuffixed(i);
-                    quote!(#param[#i])
+                    leaf.insert(id, quote!(#param[#i]));
                 }
                 Node::Apply(op, args) => {
                     ops.record(op);
-                    let mut operands: Vec<TokenStream> = args[..op.arity()]
-                        .iter()
-                        .map(|a| value[a].clone())
-                        .collect();
-                    // A literal receiver of a method call needs its type spelled out.
-                    if is_method(op)
-                        && let Some(c) = g.as_const(args[0])
-                    {
-                        operands[0] = typed_constant(c);
-                    }
-                    let t = format_ident!("t{}", body.len());
-                    let expr = op.emit(&operands);
-                    body.push(quote!(let #t = #expr;));
-                    quote!(#t)
+                    statements.push((id, op, args));
                 }
-            };
-            value.insert(id, tokens);
-        }
-
-        let mut params = Vec::new();
-        for (k, name) in input_idents.iter().enumerate() {
-            let n = Literal::usize_unsuffixed(self.inputs[k].1.len());
-            params.push(quote!(#name: &[f64; #n]));
-            if !used_inputs[k] {
-                body.push(quote!(let _ = #name;));
             }
         }
+        let as_const = |id: Id| g.as_const(id);
+
+        let chunks: Vec<&[(Id, Op, [Id; 4])]> = statements.chunks(self.max_statements).collect();
+        let split = chunks.len() > 1;
+        // Which chunk defines each statement, and (when split) the `work` slot of every value
+        // used outside its chunk.
+        let mut home: FxHashMap<Id, usize> = FxHashMap::default();
+        for (c, chunk) in chunks.iter().enumerate() {
+            for s in chunk.iter() {
+                home.insert(s.0, c);
+            }
+        }
+        let mut slot: FxHashMap<Id, usize> = FxHashMap::default();
+        if split {
+            let mut needs_slot = |id: Id, user_chunk: Option<usize>| {
+                if let Some(&c) = home.get(&id)
+                    && user_chunk != Some(c)
+                {
+                    let n = slot.len();
+                    slot.entry(id).or_insert(n);
+                }
+            };
+            for (c, chunk) in chunks.iter().enumerate() {
+                for (_, op, args) in chunk.iter() {
+                    for &a in &args[..op.arity()] {
+                        needs_slot(a, Some(c));
+                    }
+                }
+            }
+            for &r in &roots {
+                needs_slot(r, None);
+            }
+        }
+        let work = format_ident!("work");
+        let n_work = Literal::usize_unsuffixed(slot.len());
+        let order: FxHashMap<Id, usize> = statements
+            .iter()
+            .enumerate()
+            .map(|(k, s)| (s.0, k))
+            .collect();
+        let local = |id: Id| format_ident!("t{}", order[&id]);
+        // How chunk `c` (or the outer function, `None`) refers to a value.
+        let operand = |id: Id, user: Option<usize>| -> TokenStream {
+            if let Some(t) = leaf.get(&id) {
+                return t.clone();
+            }
+            match (home.get(&id), slot.get(&id)) {
+                (Some(&c), _) if Some(c) == user => {
+                    let t = local(id);
+                    quote!(#t)
+                }
+                (_, Some(&k)) => {
+                    let k = Literal::usize_unsuffixed(k);
+                    quote!(#work[#k])
+                }
+                _ => {
+                    let t = local(id);
+                    quote!(#t)
+                }
+            }
+        };
+        let chunk_body = |c: usize, chunk: &[(Id, Op, [Id; 4])]| -> Vec<TokenStream> {
+            let user = split.then_some(c);
+            let mut body = Vec::with_capacity(chunk.len());
+            for &(id, op, args) in chunk {
+                let mut operands: Vec<TokenStream> = args[..op.arity()]
+                    .iter()
+                    .map(|&a| operand(a, user))
+                    .collect();
+                // A literal receiver of a method call needs its type spelled out.
+                if is_method(op)
+                    && let Some(v) = as_const(args[0])
+                {
+                    operands[0] = typed_constant(v);
+                }
+                let t = local(id);
+                let expr = op.emit(&operands);
+                body.push(quote!(let #t = #expr;));
+            }
+            if split {
+                for &(id, ..) in chunk {
+                    if let Some(&k) = slot.get(&id) {
+                        let (t, k) = (local(id), Literal::usize_unsuffixed(k));
+                        body.push(quote!(#work[#k] = #t;));
+                    }
+                }
+            }
+            body
+        };
+
+        let params_in: Vec<TokenStream> = input_idents
+            .iter()
+            .zip(&self.inputs)
+            .map(|(name, (_, symbols))| {
+                let n = Literal::usize_unsuffixed(symbols.len());
+                quote!(#name: &[f64; #n])
+            })
+            .collect();
+        // Inputs a body never reads are discarded explicitly, so no warning fires.
+        let discard_unused = |body: &mut Vec<TokenStream>| {
+            for name in &input_idents {
+                let text = name.to_string();
+                let used = body.iter().any(|s| mentions(s, &text));
+                if !used {
+                    body.push(quote!(let _ = #name;));
+                }
+            }
+        };
+
+        let mut body = Vec::new();
+        if split {
+            body.push(quote!(let mut #work = [0.0f64; #n_work];));
+            for (c, chunk) in chunks.iter().enumerate() {
+                let part = format_ident!("part_{}", c);
+                let mut inner = chunk_body(c, chunk);
+                discard_unused(&mut inner);
+                let names = &input_idents;
+                body.push(quote! {
+                    #[inline(never)]
+                    fn #part(#(#params_in,)* #work: &mut [f64; #n_work]) {
+                        #(#inner)*
+                    }
+                    #part(#(#names,)* &mut #work);
+                });
+            }
+        } else if let Some(chunk) = chunks.first() {
+            body = chunk_body(0, chunk);
+        }
+
+        let mut params = params_in.clone();
         let mut writes = Vec::new();
-        for out in &self.outputs {
-            let name = ident(&out.name)?;
-            let ids = self.graph.ids("FunctionBuilder outputs", &out.entries)?;
-            match out.shape {
+        for (name, shape, ids) in &outputs {
+            match *shape {
                 Shape::Vector(n) | Shape::LowerTriangle(n) => {
-                    let len = match out.shape {
+                    let len = match shape {
                         Shape::LowerTriangle(_) => n * (n + 1) / 2,
                         _ => n,
                     };
                     let len = Literal::usize_unsuffixed(len);
                     params.push(quote!(#name: &mut [f64; #len]));
-                    for (i, id) in ids.iter().enumerate() {
+                    for (i, &id) in ids.iter().enumerate() {
                         let i = Literal::usize_unsuffixed(i);
-                        let v = &value[id];
+                        let v = operand(id, None);
                         writes.push(quote!(#name[#i] = #v;));
                     }
                 }
-                Shape::Matrix { rows, cols } => {
+                Shape::Matrix { cols, rows } => {
                     let (r, c) = (
                         Literal::usize_unsuffixed(rows),
                         Literal::usize_unsuffixed(cols),
                     );
                     params.push(quote!(#name: &mut [[f64; #c]; #r]));
-                    for (k, id) in ids.iter().enumerate() {
+                    for (k, &id) in ids.iter().enumerate() {
                         let i = Literal::usize_unsuffixed(k / cols);
                         let j = Literal::usize_unsuffixed(k % cols);
-                        let v = &value[id];
+                        let v = operand(id, None);
                         writes.push(quote!(#name[#i][#j] = #v;));
                     }
                 }
             }
+        }
+        body.extend(writes);
+        if !split {
+            discard_unused(&mut body);
         }
         let attributes = &self.attributes;
         let doc = self.doc.iter();
@@ -334,7 +466,6 @@ impl<'g> FunctionBuilder<'g> {
             #[allow(clippy::all, unused_parens)]
             pub fn #fn_name(#(#params),*) {
                 #(#body)*
-                #(#writes)*
             }
         };
         Ok(Emitted {
@@ -343,7 +474,54 @@ impl<'g> FunctionBuilder<'g> {
             ops,
         })
     }
+
+    /// Parameter names: distinct, and none that the emitted body uses for itself.
+    fn check_names(&self) -> Result<()> {
+        let mut names: Vec<&str> = Vec::new();
+        for name in self
+            .inputs
+            .iter()
+            .map(|i| i.0.as_str())
+            .chain(self.outputs.iter().map(|o| o.name.as_str()))
+        {
+            ident(name)?;
+            if names.contains(&name) {
+                return Err(Error::DuplicateName {
+                    function: self.name.clone(),
+                    name: name.to_owned(),
+                });
+            }
+            let local = name
+                .strip_prefix('t')
+                .is_some_and(|d| !d.is_empty() && d.bytes().all(|b| b.is_ascii_digit()));
+            let part = name.strip_prefix("part_").is_some();
+            if local || part || name == "work" {
+                return Err(Error::ReservedName {
+                    function: self.name.clone(),
+                    name: name.to_owned(),
+                });
+            }
+            names.push(name);
+        }
+        Ok(())
+    }
 }
+
+/// Whether the tokens of a statement mention identifier `name`.
+fn mentions(tokens: &TokenStream, name: &str) -> bool {
+    tokens.clone().into_iter().any(|t| match t {
+        proc_macro2::TokenTree::Ident(i) => i == name,
+        proc_macro2::TokenTree::Group(g) => mentions(&g.stream(), name),
+        _ => false,
+    })
+}
+
+/// The default bound on statements per emitted function body. rustc's debug-info generation
+/// recurses once per nested `let` scope and overflows its 8 MiB stack at about 2,500 chained
+/// `let`s (measured with rustc 1.95, `-C debuginfo=2`, any opt-level); and LLVM's time grows
+/// faster than linearly with one function's size. Parts of this size compile in linear total
+/// time (`scripts/compile_time.sh` measures it).
+pub const DEFAULT_MAX_STATEMENTS: usize = 1000;
 
 /// Operations spelled as a method call on their first operand.
 fn is_method(op: Op) -> bool {

@@ -38,7 +38,9 @@ pub enum Error {
     #[error("symbol `{0}` has no value")]
     UnboundSymbol(String),
     /// An emitted function's output depends on a symbol that none of its inputs provides.
-    #[error("function `{function}`: the outputs depend on symbol `{symbol}`, which is not in any input")]
+    #[error(
+        "function `{function}`: the outputs depend on symbol `{symbol}`, which is not in any input"
+    )]
     FreeSymbol {
         /// The function being emitted.
         function: String,
@@ -54,6 +56,15 @@ pub enum Error {
         /// The function being emitted.
         function: String,
         /// The repeated name.
+        name: String,
+    },
+    /// A parameter name collides with a name the emitted body uses itself (`t<digits>`,
+    /// `part_<...>`, `work`).
+    #[error("function `{function}`: parameter name `{name}` is reserved for the emitted body")]
+    ReservedName {
+        /// The function being emitted.
+        function: String,
+        /// The reserved name.
         name: String,
     },
     /// An expression of another graph was passed.

@@ -75,7 +75,9 @@ impl Graph {
 
     /// `n` symbols named `name[0]`, `name[1]`, ...
     pub fn symbols(&self, name: &str, n: usize) -> Vec<Expr<'_>> {
-        (0..n).map(|i| self.symbol(&format!("{name}[{i}]"))).collect()
+        (0..n)
+            .map(|i| self.symbol(&format!("{name}[{i}]")))
+            .collect()
     }
 
     /// The symbol called `name`, if one was made.

@@ -60,9 +60,10 @@ pub mod integrate;
 mod matrix;
 pub mod models;
 mod op;
+mod reciprocal;
 mod simplify;
 
-pub use emit::{Emitted, FunctionBuilder, OpCount, Shape};
+pub use emit::{DEFAULT_MAX_STATEMENTS, Emitted, FunctionBuilder, OpCount, Shape};
 pub use error::{Error, Result};
 pub use eval::Tape;
 pub use expr::{Cond, Expr, Graph, IntoExpr};

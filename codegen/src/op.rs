@@ -198,6 +198,8 @@ impl Op {
                 p.scale = Some(args[1]);
             }
             Op::Neg => p.coefs[0] = Some(g.constant(-1.0)),
+            // a^0 = 1 for every a: a structural zero (0 * a^-1 would be NaN at a = 0)
+            Op::Powi(0) => {}
             Op::Powi(n) => {
                 let k = g.constant(f64::from(n));
                 let pow = g.make(Op::Powi(n - 1), &[args[0]]);

@@ -17,6 +17,12 @@ pub(crate) fn rewrite(g: &mut GraphData, op: Op, a: &[Id]) -> Option<Id> {
     if let Some(id) = fold(g, op, a) {
         return Some(id);
     }
+    // Every operand constant but folding refused: the value is NaN or infinite, and the
+    // identities below assume finite operands (`0 / 0` would become 0, `inf - inf` 0,
+    // `inf * 0` 0), so the node is kept as written.
+    if a.iter().all(|&id| g.as_const(id).is_some()) {
+        return None;
+    }
     match op {
         Op::Add => add(g, a[0], a[1]),
         Op::Sub => sub(g, a[0], a[1]),
@@ -133,6 +139,11 @@ fn sub(g: &mut GraphData, a: Id, b: Id) -> Option<Id> {
     if let Some(y) = negated(g, b) {
         return Some(g.make(Op::Add, &[a, y]));
     }
+    // (-x) - b = -(x + b), exactly: the negation moves outwards, where a sum can absorb it
+    if let Some(x) = negated(g, a) {
+        let s = g.make(Op::Add, &[x, b]);
+        return Some(g.make(Op::Neg, &[s]));
+    }
     None
 }
 
@@ -219,6 +230,20 @@ fn div(g: &mut GraphData, a: Id, b: Id) -> Option<Id> {
         let q = g.make(Op::Div, &[a, y]);
         return Some(g.make(Op::Neg, &[q]));
     }
+    // a / (k b) = (1/k) (a / b): the constant moves outwards, where it can fold with other
+    // constant factors (one rounding moves)
+    if let Some((Op::Mul, [p, q, ..])) = g.as_apply(b) {
+        for (k, y) in [(p, q), (q, p)] {
+            if let Some(k) = g.as_const(k) {
+                let r = 1.0 / k;
+                if r.is_finite() && r != 0.0 && g.as_const(y).is_none() {
+                    let q = g.make(Op::Div, &[a, y]);
+                    let c = g.constant(r);
+                    return Some(g.make(Op::Mul, &[c, q]));
+                }
+            }
+        }
+    }
     // x / 2^k = x 2^-k exactly; as a product it can fold with other constant factors
     if let Some(k) = g.as_const(b) {
         let r = 1.0 / k;
@@ -261,11 +286,7 @@ fn powi(g: &mut GraphData, a: Id, n: i32) -> Option<Id> {
     // (-x)^n = x^n for even n, -(x^n) for odd n
     if let Some(x) = negated(g, a) {
         let p = g.make(Op::Powi(n), &[x]);
-        return Some(if n % 2 == 0 {
-            p
-        } else {
-            g.make(Op::Neg, &[p])
-        });
+        return Some(if n % 2 == 0 { p } else { g.make(Op::Neg, &[p]) });
     }
     None
 }

@@ -1,0 +1,62 @@
+//! Generates the benchmarked functions into `OUT_DIR/emitted.rs` with costate-codegen, the way a
+//! crate with a large model would use the engine instead of the macro: for each reference model
+//! (cart-pole, 2-link arm, rocket) the RK4 step `<model>_step`, its Jacobian `<model>_jac` and
+//! its lambda-Hessian `<model>_lamhess` (packed lower triangle).
+
+use std::{env, fs, path::PathBuf};
+
+use costate_codegen::{FunctionBuilder, Graph, models};
+use quote::quote;
+
+fn main() -> Result<(), Box<dyn std::error::Error>> {
+    println!("cargo::rerun-if-changed=build.rs");
+    let mut items = Vec::new();
+    let mut counts = Vec::new();
+    for name in ["cartpole", "arm2", "rocket"] {
+        let g = Graph::new();
+        let m = match name {
+            "cartpole" => models::cartpole(&g),
+            "arm2" => models::arm2(&g),
+            _ => models::rocket(&g),
+        };
+        let xu = m.xu();
+        let jac = g.jacobian(&m.step, &xu)?;
+        let hess = g.lambda_hessian(&m.step, &m.lambda, &xu)?;
+        // Never inlined, as the C side calls through a pointer in another translation unit.
+        let attr = quote!(#[inline(never)]);
+        let functions = [
+            FunctionBuilder::new(&g, &format!("{name}_step"))
+                .doc("One RK4 step.")
+                .input("x", &m.x)
+                .input("u", &m.u)
+                .output_vector("next", &m.step),
+            FunctionBuilder::new(&g, &format!("{name}_jac"))
+                .doc("`[d step / dx, d step / du]`.")
+                .input("x", &m.x)
+                .input("u", &m.u)
+                .output_matrix("jac", &jac),
+            FunctionBuilder::new(&g, &format!("{name}_lamhess"))
+                .doc("Lower triangle of `d^2 (lam' step) / d(x, u)^2`, packed row by row.")
+                .input("x", &m.x)
+                .input("u", &m.u)
+                .input("lam", &m.lambda)
+                .output_lower("hess", &hess),
+        ];
+        for f in functions {
+            let emitted = f.attribute(attr.clone()).emit()?;
+            counts.push((emitted.name.clone(), emitted.ops.total()));
+            items.push(emitted.tokens);
+        }
+    }
+    let names = counts.iter().map(|c| c.0.as_str());
+    let ops = counts.iter().map(|c| c.1);
+    let file = quote! {
+        #(#items)*
+        /// Operations per call of each generated function.
+        pub const OP_COUNTS: &[(&str, usize)] = &[#((#names, #ops)),*];
+    };
+    let file = syn::parse2::<syn::File>(file)?;
+    let out = PathBuf::from(env::var("OUT_DIR")?).join("emitted.rs");
+    fs::write(out, prettyplease::unparse(&file))?;
+    Ok(())
+}

@@ -1,0 +1,142 @@
+//! The reference models against CasADi 3.8.2 (values of `shared/peers/casadi/codegen_bench.py`
+//! at one input point per function, committed in `fixtures/casadi_reference_values.json`):
+//! the RK4 step, its Jacobian `[df/dx df/du]` and the full lambda-Hessian, for the cart-pole,
+//! the 2-link arm and the rocket. Also the Jacobian against central differences of the step,
+//! and the op-count goal: no more operations than CasADi's SX needs.
+
+use costate_codegen::{Expr, Graph, models};
+use serde_json::Value;
+
+fn fixture() -> Value {
+    let text = include_str!("fixtures/casadi_reference_values.json");
+    serde_json::from_str(text).expect("fixture is JSON")
+}
+
+fn floats(v: &Value) -> Vec<f64> {
+    match v {
+        Value::Array(items) => items.iter().flat_map(floats).collect(),
+        Value::Number(n) => vec![n.as_f64().unwrap()],
+        other => panic!("not a number or array: {other}"),
+    }
+}
+
+fn close(ours: &[f64], theirs: &[f64], what: &str) {
+    assert_eq!(ours.len(), theirs.len(), "{what}: lengths");
+    let scale = theirs.iter().fold(1.0f64, |m, v| m.max(v.abs()));
+    for (k, (a, b)) in ours.iter().zip(theirs).enumerate() {
+        assert!(
+            (a - b).abs() <= 1e-12 * scale,
+            "{what}[{k}]: ours {a}, CasADi {b}"
+        );
+    }
+}
+
+fn model<'g>(g: &'g Graph, name: &str) -> models::DiscreteModel<'g> {
+    match name {
+        "cartpole" => models::cartpole(g),
+        "arm" => models::arm2(g),
+        _ => models::rocket(g),
+    }
+}
+
+#[test]
+fn step_jacobian_and_lambda_hessian_match_casadi() {
+    let data = fixture();
+    for name in ["cartpole", "arm", "rocket"] {
+        let g = Graph::new();
+        let m = model(&g, name);
+        let xu = m.xu();
+        let nz = xu.len();
+
+        let point = |f: &str| {
+            let inputs = &data["values"][format!("{name}_{f}")]["inputs"];
+            let mut bindings: Vec<(Expr<'_>, f64)> = Vec::new();
+            bindings.extend(m.x.iter().copied().zip(floats(&inputs["x"])));
+            bindings.extend(m.u.iter().copied().zip(floats(&inputs["u"])));
+            if let Some(lam) = inputs.get("lam") {
+                bindings.extend(m.lambda.iter().copied().zip(floats(lam)));
+            }
+            bindings
+        };
+        let expected = |f: &str| floats(&data["values"][format!("{name}_{f}")]["output"]);
+
+        let step = g.eval(&m.step, &point("F")).unwrap();
+        close(&step, &expected("F"), &format!("{name} step"));
+
+        let jac = g.jacobian(&m.step, &xu).unwrap();
+        let jac = g.eval(jac.entries(), &point("jac")).unwrap();
+        close(&jac, &expected("jac"), &format!("{name} jacobian"));
+
+        let hess = g.lambda_hessian(&m.step, &m.lambda, &xu).unwrap();
+        let mut full = Vec::new();
+        for i in 0..nz {
+            for j in 0..nz {
+                full.push(hess.get(i, j).unwrap());
+            }
+        }
+        let full = g.eval(&full, &point("lamhess")).unwrap();
+        close(
+            &full,
+            &expected("lamhess"),
+            &format!("{name} lambda-hessian"),
+        );
+    }
+}
+
+#[test]
+fn jacobians_match_central_differences() {
+    for name in ["cartpole", "arm", "rocket"] {
+        let g = Graph::new();
+        let m = model(&g, name);
+        let xu = m.xu();
+        let at: Vec<f64> = (0..xu.len()).map(|i| 0.9 + 0.1 * i as f64).collect();
+        let tape = g.tape(&m.step, &xu).unwrap();
+        let jac = g.jacobian(&m.step, &xu).unwrap();
+        let jac = g.tape(jac.entries(), &xu).unwrap().eval(&at).unwrap();
+        let h = 1e-6;
+        for j in 0..xu.len() {
+            let (mut up, mut down) = (at.clone(), at.clone());
+            up[j] += h;
+            down[j] -= h;
+            let (fu, fd) = (tape.eval(&up).unwrap(), tape.eval(&down).unwrap());
+            for i in 0..m.step.len() {
+                let fd_ij = (fu[i] - fd[i]) / (2.0 * h);
+                let ours = jac[i * xu.len() + j];
+                assert!(
+                    (ours - fd_ij).abs() <= 1e-7 * (1.0 + fd_ij.abs()),
+                    "{name} d f{i}/d z{j}: ours {ours}, differences {fd_ij}"
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn op_counts_are_below_casadi() {
+    // CasADi SX, cse=True: F, jac, lamhess (shared/peers/README.md)
+    let casadi = [
+        ("cartpole", [136, 500, 1289]),
+        ("arm", [182, 1107, 3174]),
+        ("rocket", [88, 423, 1203]),
+    ];
+    for (name, theirs) in casadi {
+        let g = Graph::new();
+        let m = model(&g, name);
+        let xu = m.xu();
+        let jac = g.jacobian(&m.step, &xu).unwrap();
+        let hess = g.lambda_hessian(&m.step, &m.lambda, &xu).unwrap();
+        let ours = [
+            g.op_count(&m.step).unwrap().total(),
+            g.op_count(jac.entries()).unwrap().total(),
+            g.op_count(hess.lower()).unwrap().total(),
+        ];
+        for (k, what) in ["step", "jacobian", "lambda-hessian"].iter().enumerate() {
+            assert!(
+                ours[k] <= theirs[k],
+                "{name} {what}: {} ops, CasADi {}",
+                ours[k],
+                theirs[k]
+            );
+        }
+    }
+}

@@ -1,0 +1,78 @@
+#!/usr/bin/env python3
+"""Emitted Rust vs CasADi's generated C on the same functions, side by side in one run.
+
+Runs, in this order: our criterion benchmark (`costate-benches`, bench `emitted`), the CasADi peer
+(`shared/peers/casadi/codegen_bench.py`: CasADi 3.8.2 SX -> C, gcc -O3 -march=native, called
+through a pointer from another translation unit), and our benchmark again; ours is the median of
+its two runs. Prints ns per call, the ratio ours / CasADi, and both op counts.
+
+    python3 scripts/compare_codegen.py [--quick]
+
+Needs the peer venv: bash ../shared/peers/casadi/setup.sh (PEERS_HOME as there).
+"""
+
+import json
+import os
+import statistics
+import subprocess
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+SHARED = ROOT.parent / "shared"
+PEERS_HOME = Path(os.environ.get("PEERS_HOME", Path.home() / ".cache" / "costate-peers"))
+FUNCTIONS = [f"{m}_{f}" for m in ("cartpole", "arm2", "rocket") for f in ("jac", "lamhess")]
+PEER_NAME = {"arm2": "arm"}  # the peer calls the 2-link arm `arm`
+
+
+def ours(quick):
+    times = ["--warm-up-time", "0.5", "--measurement-time", "1"] if quick else \
+        ["--warm-up-time", "1", "--measurement-time", "4"]
+    subprocess.run(["cargo", "bench", "-q", "-p", "costate-benches", "--bench", "emitted", "--", *times],
+                   cwd=ROOT, check=True, stdout=subprocess.DEVNULL)
+    out = {}
+    for name in FUNCTIONS:
+        est = json.loads((ROOT / "target" / "criterion" / name / "new" / "estimates.json").read_text())
+        out[name] = est["median"]["point_estimate"]
+    return out
+
+
+def peer(quick):
+    py = PEERS_HOME / "venv-casadi" / "bin" / "python"
+    if not py.exists():
+        sys.exit(f"{py} is missing: run bash {SHARED}/peers/casadi/setup.sh first")
+    env = dict(os.environ, OMP_NUM_THREADS="1", OPENBLAS_NUM_THREADS="1", PYTHONDONTWRITEBYTECODE="1")
+    args = [str(py), str(SHARED / "peers" / "casadi" / "codegen_bench.py"), "--out", str(PEERS_HOME / "out" / "casadi")]
+    res = subprocess.run(args + (["--quick"] if quick else []), env=env, check=True, capture_output=True, text=True)
+    line = [ln for ln in res.stdout.splitlines() if ln.startswith("PEER ")][-1]
+    return json.loads(line[5:])["figures"]
+
+
+def main():
+    quick = "--quick" in sys.argv
+    first = ours(quick)
+    casadi = peer(quick)
+    second = ours(quick)
+    ops = {}
+    text = subprocess.run(["cargo", "run", "-q", "--release", "-p", "costate-codegen", "--example", "op_counts"],
+                          cwd=ROOT, check=True, capture_output=True, text=True).stdout
+    counts = json.loads([ln for ln in text.splitlines() if ln.startswith("RESULT ")][-1][7:])
+    for m, c in counts.items():
+        ops[f"{m}_jac"], ops[f"{m}_lamhess"] = c["jac"], c["hess"]
+    print(f"{'function':<18} {'ours ns':>9} {'CasADi ns':>10} {'(no FMA)':>9} {'ratio':>6} {'(no FMA)':>9}"
+          f" {'ours ops':>9} {'CasADi ops':>11}")
+    ratios = {}
+    for name in FUNCTIONS:
+        model, f = name.split("_")
+        theirs = casadi[f"{PEER_NAME.get(model, model)}_{f}"]
+        mine = statistics.median([first[name], second[name]])
+        ratios[name] = mine / theirs["ns"]
+        print(f"{name:<18} {mine:>9.1f} {theirs['ns']:>10.1f} {theirs['ns_nocontract']:>9.1f} "
+              f"{ratios[name]:>6.2f} {mine / theirs['ns_nocontract']:>9.2f} {ops[name]:>9} {theirs['arith_ops']:>11}")
+    print(f"CasADi call overhead (empty function): {casadi['call_overhead_ns']:.1f} ns"
+          + ("   [--quick: timings mean little]" if quick else ""))
+    print("RESULT " + json.dumps({"ratio_to_casadi": {k: round(v, 3) for k, v in ratios.items()}}))
+
+
+if __name__ == "__main__":
+    main()
