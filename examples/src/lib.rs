@@ -1,0 +1,203 @@
+//! Shared plumbing of the costate examples: an output folder per example, CSV output, a small
+//! line-plot helper (PNG or SVG, text rendered with the bundled DejaVu Sans, no system fonts)
+//! and the final `RESULT {json}` line.
+//!
+//! Every example follows the same shape:
+//!
+//! ```no_run
+//! use costate_examples::{Series, line_plot, out_dir, result_line, write_csv};
+//! let dir = out_dir("my_example")?;                       // out/my_example/
+//! write_csv(&dir.join("traj.csv"), &["t", "x"], &[vec![0.0, 1.0], vec![1.0, 0.5]])?;
+//! line_plot(&dir.join("traj.png"), "trajectory", "t", "x",
+//!           &[Series::new("x", vec![(0.0, 1.0), (1.0, 0.5)])])?;
+//! result_line(&serde_json::json!({"x_final": 0.5}));      // prints RESULT {"x_final":0.5}
+//! # Ok::<(), costate_examples::ExampleError>(())
+//! ```
+
+use std::path::{Path, PathBuf};
+use std::sync::Once;
+
+use plotters::prelude::*;
+use plotters::style::FontStyle;
+
+/// What can go wrong while writing an example's output.
+#[derive(Debug, thiserror::Error)]
+pub enum ExampleError {
+    /// Creating a folder or file failed.
+    #[error("i/o: {0}")]
+    Io(#[from] std::io::Error),
+    /// Writing CSV failed.
+    #[error("csv: {0}")]
+    Csv(#[from] csv::Error),
+    /// Drawing the plot failed.
+    #[error("plot: {0}")]
+    Plot(String),
+    /// A solver failed.
+    #[error("solver: {0}")]
+    Solver(#[from] costate::lqr::LqrError),
+}
+
+/// The output folder `out/<example>/` at the workspace root (gitignored), created if missing.
+pub fn out_dir(example: &str) -> Result<PathBuf, ExampleError> {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .parent()
+        .unwrap_or(Path::new("."));
+    let dir = root.join("out").join(example);
+    std::fs::create_dir_all(&dir)?;
+    Ok(dir)
+}
+
+/// Writes a CSV file with a header row and one row of numbers per entry of `rows`.
+pub fn write_csv(path: &Path, header: &[&str], rows: &[Vec<f64>]) -> Result<(), ExampleError> {
+    let mut w = csv::Writer::from_path(path)?;
+    w.write_record(header)?;
+    for r in rows {
+        w.write_record(r.iter().map(|v| format!("{v:.17e}")))?;
+    }
+    w.flush()?;
+    Ok(())
+}
+
+/// One named curve of a [`line_plot`].
+#[derive(Debug, Clone)]
+pub struct Series {
+    /// Legend label.
+    pub name: String,
+    /// The points `(x, y)` in drawing order.
+    pub points: Vec<(f64, f64)>,
+}
+
+impl Series {
+    /// A named curve.
+    pub fn new(name: impl Into<String>, points: Vec<(f64, f64)>) -> Self {
+        Self {
+            name: name.into(),
+            points,
+        }
+    }
+}
+
+fn register_fonts() {
+    static ONCE: Once = Once::new();
+    ONCE.call_once(|| {
+        // The bundled font is valid; a failure would only mean text-less plots.
+        let _ = plotters::style::register_font(
+            "sans-serif",
+            FontStyle::Normal,
+            dejavu::sans::regular(),
+        );
+    });
+}
+
+/// Draws the series as lines with a legend into `path`: SVG if it ends in `.svg`, else PNG
+/// (800 x 500).
+pub fn line_plot(
+    path: &Path,
+    title: &str,
+    x_label: &str,
+    y_label: &str,
+    series: &[Series],
+) -> Result<(), ExampleError> {
+    register_fonts();
+    if path.extension().is_some_and(|e| e == "svg") {
+        draw(
+            SVGBackend::new(path, (800, 500)).into_drawing_area(),
+            title,
+            x_label,
+            y_label,
+            series,
+        )
+    } else {
+        draw(
+            BitMapBackend::new(path, (800, 500)).into_drawing_area(),
+            title,
+            x_label,
+            y_label,
+            series,
+        )
+    }
+}
+
+fn draw<DB: DrawingBackend>(
+    root: DrawingArea<DB, plotters::coord::Shift>,
+    title: &str,
+    x_label: &str,
+    y_label: &str,
+    series: &[Series],
+) -> Result<(), ExampleError>
+where
+    DB::ErrorType: 'static,
+{
+    let e = |err: DrawingAreaErrorKind<DB::ErrorType>| ExampleError::Plot(err.to_string());
+    root.fill(&WHITE).map_err(e)?;
+    let pts = series.iter().flat_map(|s| s.points.iter());
+    let (mut x0, mut x1, mut y0, mut y1) = (
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+    );
+    for &(x, y) in pts.filter(|(x, y)| x.is_finite() && y.is_finite()) {
+        x0 = x0.min(x);
+        x1 = x1.max(x);
+        y0 = y0.min(y);
+        y1 = y1.max(y);
+    }
+    if x0 > x1 {
+        (x0, x1, y0, y1) = (0.0, 1.0, 0.0, 1.0);
+    }
+    if x1 - x0 <= 0.0 {
+        x1 = x0 + 1.0;
+    }
+    let pad = ((y1 - y0) * 0.05).max(1e-12);
+    let mut chart = ChartBuilder::on(&root)
+        .caption(title, ("sans-serif", 22))
+        .margin(12)
+        .x_label_area_size(40)
+        .y_label_area_size(60)
+        .build_cartesian_2d(x0..x1, (y0 - pad)..(y1 + pad))
+        .map_err(e)?;
+    chart
+        .configure_mesh()
+        .x_desc(x_label)
+        .y_desc(y_label)
+        .label_style(("sans-serif", 14))
+        .draw()
+        .map_err(e)?;
+    for (i, s) in series.iter().enumerate() {
+        let color = Palette99::pick(i).to_rgba();
+        chart
+            .draw_series(LineSeries::new(
+                s.points.iter().copied(),
+                color.stroke_width(2),
+            ))
+            .map_err(e)?
+            .label(s.name.clone())
+            .legend(move |(x, y)| {
+                PathElement::new(vec![(x, y), (x + 18, y)], color.stroke_width(2))
+            });
+    }
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .label_font(("sans-serif", 14))
+        .draw()
+        .map_err(e)?;
+    root.present().map_err(e)?;
+    Ok(())
+}
+
+/// Prints the example's last line, `RESULT {json}` (compact JSON).
+pub fn result_line(value: &serde_json::Value) {
+    println!("RESULT {value}");
+}
+
+/// Converts a faer matrix to a JSON list of rows.
+pub fn mat_json(m: faer::MatRef<'_, f64>) -> serde_json::Value {
+    serde_json::Value::Array(
+        (0..m.nrows())
+            .map(|i| serde_json::json!((0..m.ncols()).map(|j| m[(i, j)]).collect::<Vec<_>>()))
+            .collect(),
+    )
+}

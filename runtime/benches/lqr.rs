@@ -1,0 +1,146 @@
+//! Criterion benchmarks of the LQR family (single-threaded):
+//!
+//! - `dare/{n}`, `care/{n}`: the SciPy peer's random systems (n = 4, 16, 64, 256, m = n/4, read
+//!   from `tests/fixtures/riccati_n{n}.json`), one reused [`RiccatiSolver`] per size.
+//! - `backward_n12_m4_N1000/{fixed,faer}`: the finite-horizon backward pass with affine terms and
+//!   cross terms, n = 12, m = 4, N = 1000. Throughput is reported in elements = floating-point
+//!   operations, so criterion's `Gelem/s` reads as GFLOP/s (the count is in [`backward_flops`]).
+//!
+//! `cargo bench -p costate --bench lqr`; `scripts/compare_riccati.py` runs it beside SciPy and
+//! python-control and prints the ratios.
+
+use std::hint::black_box;
+use std::time::Duration;
+
+use costate::lqr::finite::{FiniteHorizonLqr, Stage, Terminal};
+use costate::lqr::finite_dense::{DenseFiniteHorizonLqr, DenseStage, DenseTerminal};
+use costate::lqr::riccati::{RiccatiOptions, RiccatiSolver};
+use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
+use faer::{Col, Mat};
+use nalgebra::{SMatrix, SVector};
+
+fn fixture(n: usize) -> [Mat<f64>; 4] {
+    let path = format!(
+        "{}/tests/fixtures/riccati_n{n}.json",
+        env!("CARGO_MANIFEST_DIR")
+    );
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(path).expect("fixture")).expect("json");
+    let mat = |v: &serde_json::Value| {
+        let rows = v.as_array().expect("rows");
+        let nc = rows[0].as_array().expect("row").len();
+        Mat::from_fn(rows.len(), nc, |i, j| rows[i][j].as_f64().expect("number"))
+    };
+    [mat(&v["A"]), mat(&v["B"]), mat(&v["Q"]), mat(&v["R"])]
+}
+
+fn riccati(c: &mut Criterion) {
+    for kind in ["dare", "care"] {
+        let mut g = c.benchmark_group(kind);
+        for n in [4usize, 16, 64, 256] {
+            let [a, b, q, r] = fixture(n);
+            let mut solver = RiccatiSolver::new(n, b.ncols());
+            let opts = RiccatiOptions::default();
+            if n >= 64 {
+                g.sample_size(10)
+                    .measurement_time(Duration::from_secs(if n == 256 { 8 } else { 3 }));
+            } else {
+                g.sample_size(50).measurement_time(Duration::from_secs(2));
+            }
+            g.bench_with_input(BenchmarkId::from_parameter(n), &n, |bench, _| {
+                bench.iter(|| {
+                    let s = if kind == "dare" {
+                        solver.dare(a.as_ref(), b.as_ref(), q.as_ref(), r.as_ref(), &opts)
+                    } else {
+                        solver.care(a.as_ref(), b.as_ref(), q.as_ref(), r.as_ref(), &opts)
+                    };
+                    black_box(s.expect("solves"))
+                })
+            });
+        }
+        g.finish();
+    }
+}
+
+/// Floating-point operations of one backward step (n states, m inputs), counting a multiply-add
+/// as 2: V A, V B, A'(VA), B'(VA), B'(VB), Vf, A'vf, B'vf, Cholesky (m³/3), the two solves
+/// (2m²(n+1)), Q_xu K, Q_xu k.
+pub fn backward_flops(n: usize, m: usize) -> u64 {
+    let (n, m) = (n as u64, m as u64);
+    2 * n * n * n
+        + 2 * n * n * m
+        + 2 * n * n * n
+        + 2 * m * n * n
+        + 2 * m * m * n
+        + 2 * n * n
+        + 2 * n * n
+        + 2 * n * m
+        + m * m * m / 3
+        + 2 * m * m * (n + 1)
+        + 2 * n * n * m
+        + 2 * n * m
+}
+
+const NX: usize = 12;
+const NU: usize = 4;
+const HORIZON: usize = 1000;
+
+fn backward(c: &mut Criterion) {
+    // a deterministic, well-conditioned time-varying problem (no RNG needed)
+    let w = |t: usize, i: usize, j: usize| (((t * 31 + i * 7 + j * 13) % 17) as f64 - 8.0) / 80.0;
+    let mut fixed = Vec::with_capacity(HORIZON);
+    let mut dense = Vec::with_capacity(HORIZON);
+    for t in 0..HORIZON {
+        let a = SMatrix::<f64, NX, NX>::from_fn(|i, j| if i == j { 1.0 } else { 0.0 } + w(t, i, j));
+        let b = SMatrix::<f64, NX, NU>::from_fn(|i, j| w(t, i + 3, j) * 4.0);
+        let cxx = SMatrix::<f64, NX, NX>::from_fn(|i, j| if i == j { 1.0 } else { 0.0 });
+        let cxu = SMatrix::<f64, NX, NU>::from_fn(|i, j| w(t, i, j + 5) * 0.1);
+        let cuu = SMatrix::<f64, NU, NU>::from_fn(|i, j| if i == j { 0.5 } else { 0.0 });
+        let f = SVector::<f64, NX>::from_fn(|i, _| w(t, i, 2));
+        let cx = SVector::<f64, NX>::from_fn(|i, _| w(t, i, 9));
+        let cu = SVector::<f64, NU>::from_fn(|i, _| w(t, i, 4));
+        fixed.push(Stage {
+            a,
+            b,
+            f,
+            cxx,
+            cxu,
+            cuu,
+            cx,
+            cu,
+        });
+        let m = |s: &[f64], r: usize, c: usize| Mat::from_fn(r, c, |i, j| s[i + r * j]);
+        dense.push(DenseStage {
+            a: m(a.as_slice(), NX, NX),
+            b: m(b.as_slice(), NX, NU),
+            f: Col::from_fn(NX, |i| f[i]),
+            cxx: m(cxx.as_slice(), NX, NX),
+            cxu: m(cxu.as_slice(), NX, NU),
+            cuu: m(cuu.as_slice(), NU, NU),
+            cx: Col::from_fn(NX, |i| cx[i]),
+            cu: Col::from_fn(NU, |i| cu[i]),
+        });
+    }
+    let tf = Terminal::<NX>::quadratic(SMatrix::identity());
+    let td = DenseTerminal {
+        vxx: Mat::identity(NX, NX),
+        vx: Col::zeros(NX),
+    };
+    let mut g = c.benchmark_group("backward_n12_m4_N1000");
+    g.throughput(Throughput::Elements(
+        backward_flops(NX, NU) * HORIZON as u64,
+    ));
+    g.sample_size(30).measurement_time(Duration::from_secs(3));
+    let mut lf = FiniteHorizonLqr::<NX, NU>::new(HORIZON);
+    g.bench_function("fixed", |bench| {
+        bench.iter(|| lf.backward(black_box(&fixed), &tf).expect("pd"))
+    });
+    let mut ld = DenseFiniteHorizonLqr::new(NX, NU, HORIZON);
+    g.bench_function("faer", |bench| {
+        bench.iter(|| ld.backward(black_box(&dense), &td).expect("pd"))
+    });
+    g.finish();
+}
+
+criterion_group!(benches, riccati, backward);
+criterion_main!(benches);

@@ -1,0 +1,103 @@
+//! The typed errors of the LQR and Riccati family.
+
+/// Why an LQR, Riccati, Kalman or matrix-exponential computation could not return a result.
+///
+/// Every solver in [`crate::lqr`] checks its input before it computes, and checks what it
+/// computed before it returns: a failure is one of these values, never a panic and never a
+/// silently non-finite matrix.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum LqrError {
+    /// A matrix has the wrong shape for the problem.
+    #[error(
+        "dimension mismatch: {what} is {got_rows}x{got_cols}, expected {expected_rows}x{expected_cols}"
+    )]
+    DimensionMismatch {
+        /// Which argument (for example `"B"` or `"stage 3: C_xu"`).
+        what: &'static str,
+        /// Rows the problem needs.
+        expected_rows: usize,
+        /// Columns the problem needs.
+        expected_cols: usize,
+        /// Rows given.
+        got_rows: usize,
+        /// Columns given.
+        got_cols: usize,
+    },
+    /// The horizon of the data does not match the solver's workspace.
+    #[error("horizon mismatch: the workspace was sized for {expected} stages, {got} were given")]
+    HorizonMismatch {
+        /// Stages the workspace holds.
+        expected: usize,
+        /// Stages given.
+        got: usize,
+    },
+    /// An input entry is NaN or infinite.
+    #[error("non-finite input: {what} has a NaN or infinite entry at ({row}, {col})")]
+    NonFinite {
+        /// Which argument.
+        what: &'static str,
+        /// Row of the first non-finite entry.
+        row: usize,
+        /// Column of the first non-finite entry.
+        col: usize,
+    },
+    /// The control weight `R` is not symmetric positive definite.
+    #[error("R is not symmetric positive definite")]
+    RNotPositiveDefinite,
+    /// The state weight `Q` is not symmetric.
+    #[error("{what} is not symmetric (relative asymmetry {asymmetry:e})")]
+    NotSymmetric {
+        /// Which argument.
+        what: &'static str,
+        /// `|M - M'|_F / |M|_F`.
+        asymmetry: f64,
+    },
+    /// `(A, B)` is not stabilizable: an eigenvalue of `A` outside the stability region
+    /// (|λ| >= 1 for discrete time, Re λ >= 0 for continuous time) is uncontrollable.
+    #[error("(A, B) is not stabilizable: the eigenvalue {re} + {im}i of A is uncontrollable")]
+    NotStabilizable {
+        /// Real part of the uncontrollable eigenvalue.
+        re: f64,
+        /// Imaginary part of the uncontrollable eigenvalue.
+        im: f64,
+    },
+    /// `(A, Q)` is not detectable: an eigenvalue of `A` with |λ| >= 1 (discrete) or
+    /// Re λ >= 0 (continuous) is unobservable through `Q`. On the boundary no stabilizing
+    /// solution exists; outside it the doubling solvers cannot reach the (only semidefinite)
+    /// stabilizing solution (see [`crate::lqr::riccati`]).
+    #[error("(A, Q) is not detectable: the eigenvalue {re} + {im}i of A is unobservable")]
+    NotDetectable {
+        /// Real part of the unobservable eigenvalue.
+        re: f64,
+        /// Imaginary part of the unobservable eigenvalue.
+        im: f64,
+    },
+    /// In the finite-horizon backward pass, the control Hessian `Q_uu` of a stage is not
+    /// positive definite, so the stage has no unique minimiser.
+    #[error("Q_uu is not positive definite at stage {stage}")]
+    QuuNotPositiveDefinite {
+        /// The stage index `t` (0-based).
+        stage: usize,
+    },
+    /// A matrix that must be inverted is numerically singular.
+    #[error("{what} is numerically singular")]
+    Singular {
+        /// Which matrix.
+        what: &'static str,
+    },
+    /// An iteration did not reach its tolerance although no structural defect was found.
+    #[error("no convergence after {iterations} iterations (relative residual {residual:e})")]
+    NoConvergence {
+        /// Iterations executed.
+        iterations: usize,
+        /// Relative residual of the last iterate.
+        residual: f64,
+    },
+    /// A computation produced a non-finite value from finite input (overflow).
+    #[error("overflow: {what} became non-finite")]
+    Overflow {
+        /// Which quantity.
+        what: &'static str,
+    },
+}

@@ -1,0 +1,228 @@
+//! DARE / CARE against SciPy's solutions (fixtures from scripts/gen_riccati_fixtures.py) and the
+//! typed errors.
+
+mod common;
+
+use common::{fixture, mat, rel_err};
+use costate::lqr::LqrError;
+use costate::lqr::riccati::{RiccatiOptions, RiccatiSolver, care, dare, dlqr, lqr};
+use faer::{Mat, mat};
+
+fn check_against_scipy(n: usize) {
+    let d = fixture(&format!("riccati_n{n}.json"));
+    let (a, b, q, r) = (mat(&d["A"]), mat(&d["B"]), mat(&d["Q"]), mat(&d["R"]));
+    let (pd, pc) = (mat(&d["P_dare"]), mat(&d["P_care"]));
+    let mut solver = RiccatiSolver::new(n, b.ncols());
+    let opts = RiccatiOptions::default();
+    let sd = solver
+        .dare(a.as_ref(), b.as_ref(), q.as_ref(), r.as_ref(), &opts)
+        .expect("dare");
+    let sc = solver
+        .care(a.as_ref(), b.as_ref(), q.as_ref(), r.as_ref(), &opts)
+        .expect("care");
+    let (ed, ec) = (rel_err(&sd.p, &pd), rel_err(&sc.p, &pc));
+    println!(
+        "n = {n}: DARE rel err {ed:.2e} residual {:.2e} ({} steps, {} newton); CARE rel err {ec:.2e} residual {:.2e} ({} steps, {} newton)",
+        sd.residual, sd.iterations, sd.newton_steps, sc.residual, sc.iterations, sc.newton_steps
+    );
+    assert!(ed < 1e-9, "DARE n = {n}: relative error {ed:e} vs SciPy");
+    assert!(ec < 1e-9, "CARE n = {n}: relative error {ec:e} vs SciPy");
+    assert!(sd.residual < 1e-12 && sc.residual < 1e-12);
+}
+
+#[test]
+fn scipy_n4() {
+    check_against_scipy(4);
+}
+
+#[test]
+fn scipy_n16() {
+    check_against_scipy(16);
+}
+
+#[test]
+fn scipy_n64() {
+    check_against_scipy(64);
+}
+
+#[test]
+fn scipy_n256() {
+    check_against_scipy(256);
+}
+
+#[test]
+fn power_plant_matches_scipy() {
+    let d = fixture("power_plant.json");
+    let (a, b, q, r) = (mat(&d["A"]), mat(&d["B"]), mat(&d["Q"]), mat(&d["R"]));
+    let c = lqr(a.as_ref(), b.as_ref(), q.as_ref(), r.as_ref()).unwrap();
+    assert!(
+        rel_err(&c.p, &mat(&d["P_care"])) < 1e-12,
+        "{:e}",
+        rel_err(&c.p, &mat(&d["P_care"]))
+    );
+    assert!(rel_err(&c.k, &mat(&d["K_care"])) < 1e-12);
+    let (ad, bd, qd, rd) = (mat(&d["Ad"]), mat(&d["Bd"]), mat(&d["Qd"]), mat(&d["Rd"]));
+    let s = dlqr(ad.as_ref(), bd.as_ref(), qd.as_ref(), rd.as_ref()).unwrap();
+    assert!(
+        rel_err(&s.p, &mat(&d["P_dare"])) < 1e-10,
+        "{:e}",
+        rel_err(&s.p, &mat(&d["P_dare"]))
+    );
+    assert!(rel_err(&s.k, &mat(&d["K_dare"])) < 1e-10);
+}
+
+#[test]
+fn scalar_closed_forms() {
+    // DARE x+ = a x + b u: P = q + a²P - a²b²P²/(r + b²P); CARE 2aP - b²P²/r + q = 0.
+    for &(a, b, q, r) in &[
+        (1.0, 1.0, 1.0, 1.0),
+        (2.0, 0.5, 3.0, 0.1),
+        (-0.3, 2.0, 0.01, 5.0),
+        (0.9, 1e-3, 1.0, 1.0),
+    ] {
+        let s = dare(
+            mat![[a]].as_ref(),
+            mat![[b]].as_ref(),
+            mat![[q]].as_ref(),
+            mat![[r]].as_ref(),
+        )
+        .unwrap();
+        // b²P² + (r - a²r - b²q)P - qr = 0, positive root
+        let (qa, qb, qc) = (b * b, r - a * a * r - b * b * q, -q * r);
+        let p = (-qb + (qb * qb - 4.0 * qa * qc).sqrt()) / (2.0 * qa);
+        assert!(
+            (s.p[(0, 0)] - p).abs() <= 1e-10 * p,
+            "dare {a} {b} {q} {r}: {} vs {p}",
+            s.p[(0, 0)]
+        );
+        let s = care(
+            mat![[a]].as_ref(),
+            mat![[b]].as_ref(),
+            mat![[q]].as_ref(),
+            mat![[r]].as_ref(),
+        )
+        .unwrap();
+        let p = r * (a + (a * a + b * b * q / r).sqrt()) / (b * b);
+        assert!(
+            (s.p[(0, 0)] - p).abs() <= 1e-10 * p,
+            "care {a} {b} {q} {r}: {} vs {p}",
+            s.p[(0, 0)]
+        );
+    }
+}
+
+#[test]
+fn unobservable_unstable_mode_is_reported_not_detectable() {
+    // x+ = 2x + u, Q = 0, R = 1: SciPy returns the semidefinite P = 3; doubling from H_0 = Q = 0
+    // cannot reach it, and the solver says why (documented in the module docs).
+    let e = dare(
+        mat![[2.0]].as_ref(),
+        mat![[1.0]].as_ref(),
+        mat![[0.0]].as_ref(),
+        mat![[1.0]].as_ref(),
+    )
+    .unwrap_err();
+    assert!(
+        matches!(e, LqrError::NotDetectable { re, .. } if (re - 2.0).abs() < 1e-9),
+        "{e}"
+    );
+    // a weak but non-zero Q makes it detectable, and P tends to that solution
+    let s = dare(
+        mat![[2.0]].as_ref(),
+        mat![[1.0]].as_ref(),
+        mat![[1e-6]].as_ref(),
+        mat![[1.0]].as_ref(),
+    )
+    .unwrap();
+    assert!((s.p[(0, 0)] - 3.0).abs() < 1e-5, "{}", s.p[(0, 0)]);
+}
+
+fn id(n: usize) -> Mat<f64> {
+    Mat::identity(n, n)
+}
+
+#[test]
+fn typed_errors() {
+    let (a, b, q, r) = (
+        id(2),
+        Mat::<f64>::from_fn(2, 1, |i, _| i as f64 + 1.0),
+        id(2),
+        id(1),
+    );
+    // dimension mismatch
+    let e = dare(a.as_ref(), b.as_ref(), id(3).as_ref(), r.as_ref()).unwrap_err();
+    assert!(
+        matches!(e, LqrError::DimensionMismatch { what: "Q", .. }),
+        "{e}"
+    );
+    // non-finite
+    let mut an = a.clone();
+    an[(1, 0)] = f64::NAN;
+    let e = care(an.as_ref(), b.as_ref(), q.as_ref(), r.as_ref()).unwrap_err();
+    assert_eq!(
+        e,
+        LqrError::NonFinite {
+            what: "A",
+            row: 1,
+            col: 0
+        }
+    );
+    // R not positive definite
+    let e = dare(a.as_ref(), b.as_ref(), q.as_ref(), mat![[-1.0]].as_ref()).unwrap_err();
+    assert_eq!(e, LqrError::RNotPositiveDefinite);
+    let e = care(a.as_ref(), b.as_ref(), q.as_ref(), mat![[0.0]].as_ref()).unwrap_err();
+    assert_eq!(e, LqrError::RNotPositiveDefinite);
+    // not symmetric
+    let e = dare(
+        a.as_ref(),
+        b.as_ref(),
+        mat![[1.0, 0.5], [0.0, 1.0]].as_ref(),
+        r.as_ref(),
+    )
+    .unwrap_err();
+    assert!(matches!(e, LqrError::NotSymmetric { what: "Q", .. }), "{e}");
+}
+
+#[test]
+fn not_stabilizable() {
+    // discrete: the mode 1.5 of x2 is not reached by u
+    let a = mat![[0.5, 0.0], [0.0, 1.5]];
+    let b = mat![[1.0], [0.0]];
+    let e = dare(a.as_ref(), b.as_ref(), id(2).as_ref(), id(1).as_ref()).unwrap_err();
+    assert!(
+        matches!(e, LqrError::NotStabilizable { re, .. } if (re - 1.5).abs() < 1e-9),
+        "{e}"
+    );
+    // continuous: the mode +0.2 is not reached by u
+    let a = mat![[-1.0, 0.0], [0.0, 0.2]];
+    let e = care(a.as_ref(), b.as_ref(), id(2).as_ref(), id(1).as_ref()).unwrap_err();
+    assert!(
+        matches!(e, LqrError::NotStabilizable { re, .. } if (re - 0.2).abs() < 1e-9),
+        "{e}"
+    );
+}
+
+#[test]
+fn not_detectable() {
+    // discrete: an integrator (eigenvalue 1) that Q does not see
+    let e = dare(
+        mat![[1.0]].as_ref(),
+        mat![[1.0]].as_ref(),
+        mat![[0.0]].as_ref(),
+        mat![[1.0]].as_ref(),
+    )
+    .unwrap_err();
+    assert!(
+        matches!(e, LqrError::NotDetectable { re, .. } if (re - 1.0).abs() < 1e-9),
+        "{e}"
+    );
+    // continuous: an oscillator (eigenvalues ±i) that Q does not see
+    let a = mat![[0.0, 1.0, 0.0], [-1.0, 0.0, 0.0], [0.0, 0.0, -1.0]];
+    let b = mat![[0.0], [1.0], [1.0]];
+    let q = mat![[0.0, 0.0, 0.0], [0.0, 0.0, 0.0], [0.0, 0.0, 1.0]];
+    let e = care(a.as_ref(), b.as_ref(), q.as_ref(), id(1).as_ref()).unwrap_err();
+    assert!(
+        matches!(e, LqrError::NotDetectable { re, im } if re.abs() < 1e-9 && (im.abs() - 1.0).abs() < 1e-9),
+        "{e}"
+    );
+}
