@@ -226,3 +226,72 @@ fn not_detectable() {
         "{e}"
     );
 }
+
+#[test]
+fn zoh_matches_scipy_expm_on_the_power_plant() {
+    use costate::lqr::expm::{expm, zoh};
+    let d = fixture("power_plant.json");
+    let (a, b) = (mat(&d["A"]), mat(&d["B"]));
+    let (ad, bd) = zoh(a.as_ref(), b.as_ref(), d["T"].as_f64().unwrap()).unwrap();
+    assert!(
+        rel_err(&ad, &mat(&d["Ad"])) < 1e-14,
+        "{:e}",
+        rel_err(&ad, &mat(&d["Ad"]))
+    );
+    assert!(
+        rel_err(&bd, &mat(&d["Bd"])) < 1e-13,
+        "{:e}",
+        rel_err(&bd, &mat(&d["Bd"]))
+    );
+    // a large norm (many squarings) against nalgebra's independent expm
+    let big = Mat::from_fn(5, 5, |i, j| ((i * 5 + j) as f64 * 0.7).sin() * 3.0);
+    let e = expm(big.as_ref()).unwrap();
+    let en = nalgebra::DMatrix::from_fn(5, 5, |i, j| big[(i, j)]).exp();
+    let en = Mat::from_fn(5, 5, |i, j| en[(i, j)]);
+    assert!(rel_err(&e, &en) < 1e-12, "{:e}", rel_err(&e, &en));
+    // and e^{A} e^{-A} = I
+    let neg = Mat::from_fn(5, 5, |i, j| -big[(i, j)]);
+    let prod = &e * &expm(neg.as_ref()).unwrap();
+    assert!(rel_err(&prod, &Mat::identity(5, 5)) < 1e-10);
+    assert!(matches!(
+        zoh(a.as_ref(), b.as_ref(), f64::NAN),
+        Err(LqrError::NonFinite { .. })
+    ));
+}
+
+#[test]
+fn power_plant_care_agrees_with_seed_ct_hdp_not_seed_care() {
+    // seed 002's tables
+    let ct_hdp = [
+        [0.4753, 0.4771, 0.0602, 0.4770],
+        [0.4771, 0.7838, 0.1238, 0.3852],
+        [0.0602, 0.1238, 0.0513, 0.0302],
+        [0.4770, 0.3852, 0.0302, 2.3462],
+    ];
+    let p_care = [
+        [0.4750, 0.4766, 0.0601, 0.4751],
+        [0.4766, 0.7831, 0.1237, 0.3829],
+        [0.0601, 0.1237, 0.0513, 0.0298],
+        [0.4751, 0.3829, 0.0298, 2.3370],
+    ];
+    let d = fixture("power_plant.json");
+    let s = care(
+        mat(&d["A"]).as_ref(),
+        mat(&d["B"]).as_ref(),
+        mat(&d["Q"]).as_ref(),
+        mat(&d["R"]).as_ref(),
+    )
+    .unwrap();
+    let mut max_care: f64 = 0.0;
+    for i in 0..4 {
+        for j in 0..4 {
+            assert_eq!(
+                (s.p[(i, j)] * 1e4).round() / 1e4,
+                ct_hdp[i][j],
+                "P({i},{j}) vs P_CT-HDP"
+            );
+            max_care = max_care.max((s.p[(i, j)] - p_care[i][j]).abs());
+        }
+    }
+    assert!(max_care > 0.009 && max_care < 0.0095, "{max_care}");
+}

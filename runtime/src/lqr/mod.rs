@@ -19,6 +19,7 @@
 
 mod error;
 
+pub mod expm;
 pub mod finite;
 pub mod finite_dense;
 
