@@ -33,6 +33,10 @@ impl Uniform {
     }
 }
 
+/// An emitted lambda-Hessian: `(x, u, lambda, packed lower triangle)`.
+type LamHess<const NU: usize, const NH: usize> =
+    fn(&[f64; 4], &[f64; NU], &[f64; 4], &mut [f64; NH]);
+
 /// The peer's input ranges: (x mid, x half-width, u half-width).
 struct Ranges<const NU: usize> {
     x_mid: [f64; 4],
@@ -45,7 +49,7 @@ fn bench_model<const NU: usize, const NZ: usize, const NH: usize>(
     name: &str,
     ranges: Ranges<NU>,
     jac: fn(&[f64; 4], &[f64; NU], &mut [[f64; NZ]; 4]),
-    lamhess: fn(&[f64; 4], &[f64; NU], &[f64; 4], &mut [f64; NH]),
+    lamhess: LamHess<NU, NH>,
 ) {
     let mut rng = Uniform(49);
     let xs = rng.sets(ranges.x_mid, ranges.x_half);

@@ -5,6 +5,10 @@
 use costate_benches as emitted;
 use costate_codegen::{Expr, Graph, models};
 
+/// An emitted lambda-Hessian: `(x, u, lambda, packed lower triangle)`.
+type LamHess<const NU: usize, const NH: usize> =
+    fn(&[f64; 4], &[f64; NU], &[f64; 4], &mut [f64; NH]);
+
 /// Points spread over the benchmark ranges.
 fn points() -> Vec<([f64; 4], [f64; 2], [f64; 4])> {
     (0..16)
@@ -28,7 +32,7 @@ fn check<const NU: usize, const NZ: usize, const NH: usize>(
     model: for<'g> fn(&'g Graph) -> models::DiscreteModel<'g>,
     step: fn(&[f64; 4], &[f64; NU], &mut [f64; 4]),
     jac: fn(&[f64; 4], &[f64; NU], &mut [[f64; NZ]; 4]),
-    lamhess: fn(&[f64; 4], &[f64; NU], &[f64; 4], &mut [f64; NH]),
+    lamhess: LamHess<NU, NH>,
 ) {
     let g = Graph::new();
     run(&g, model(&g), step, jac, lamhess);
@@ -39,7 +43,7 @@ fn run<'g, const NU: usize, const NZ: usize, const NH: usize>(
     m: models::DiscreteModel<'g>,
     step: fn(&[f64; 4], &[f64; NU], &mut [f64; 4]),
     jac: fn(&[f64; 4], &[f64; NU], &mut [[f64; NZ]; 4]),
-    lamhess: fn(&[f64; 4], &[f64; NU], &[f64; 4], &mut [f64; NH]),
+    lamhess: LamHess<NU, NH>,
 ) {
     let xu = m.xu();
     let inputs: Vec<_> = m.x.iter().chain(&m.u).chain(&m.lambda).copied().collect();
