@@ -202,7 +202,14 @@ impl Op {
             Op::Powi(0) => {}
             Op::Powi(n) => {
                 let k = g.constant(f64::from(n));
-                let pow = g.make(Op::Powi(n - 1), &[args[0]]);
+                let pow = match n.checked_sub(1) {
+                    Some(m) => g.make(Op::Powi(m), &[args[0]]),
+                    // n = i32::MIN: the exponent n - 1 only exists as a float
+                    None => {
+                        let e = g.constant(f64::from(n) - 1.0);
+                        g.make(Op::Powf, &[args[0], e])
+                    }
+                };
                 p.coefs[0] = Some(g.make(Op::Mul, &[k, pow]));
             }
             // d(a^b) = b a^(b-1) da + ln(a) v db

@@ -5,6 +5,11 @@
 //! Constant folding that would produce NaN or an infinity is refused, so such expressions stay
 //! in the graph and fail at run time exactly as written.
 //!
+//! Signed zeros: rules treat `-0.0` and `+0.0` as the same value, as IEEE comparison does
+//! (`x * 0` becomes `+0.0` even for negative `x`). The one operation that tells them apart on
+//! finite values is `atan2(±0, x < 0) = ±π`, a point on its branch cut where it is
+//! discontinuous; there the simplified value may have the other sign of π.
+//!
 //! Rules only ever build nodes that are no larger than what they replace, so rewriting
 //! terminates.
 
