@@ -22,6 +22,7 @@ mod error;
 pub mod expm;
 pub mod finite;
 pub mod finite_dense;
+pub mod kalman;
 
 pub mod riccati;
 
