@@ -6,8 +6,9 @@
 //! allocation-free on faer's low-level kernels (`matmul` into preallocated blocks, in-place
 //! Cholesky on a preallocated [`MemBuffer`]), single-threaded (`Par::Seq`).
 //!
-//! Use this version from about n = 16 up; below that the fixed-size version is faster (measured
-//! in `runtime/benches/lqr.rs`, see the module docs of [`crate::lqr`]).
+//! Which version to use is a measured question (`runtime/benches/lqr.rs`, summarised in the
+//! module docs of [`crate::lqr`]): at n = 12, m = 4 the two versions are within run-to-run
+//! noise of each other on this project's machines.
 
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::cholesky::llt;

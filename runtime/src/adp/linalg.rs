@@ -1,0 +1,583 @@
+//! Small dense kernels the ADP and HJB solvers share: the quadratic (Kronecker) basis, a
+//! rank-revealing least-squares solver, Lyapunov / Stein solvers, stability and definiteness
+//! tests. All of them work on preallocated buffers.
+
+use faer::{Mat, MatRef};
+use nalgebra::DMatrix;
+
+use super::AdpError;
+
+/// Checks that `m` is `rows x cols`.
+pub(crate) fn check_shape(
+    what: &'static str,
+    m: MatRef<'_, f64>,
+    rows: usize,
+    cols: usize,
+) -> Result<(), AdpError> {
+    if m.nrows() != rows || m.ncols() != cols {
+        return Err(AdpError::DimensionMismatch {
+            what,
+            expected_rows: rows,
+            expected_cols: cols,
+            got_rows: m.nrows(),
+            got_cols: m.ncols(),
+        });
+    }
+    check_finite(what, m)
+}
+
+/// Checks that every entry of `m` is finite.
+pub(crate) fn check_finite(what: &'static str, m: MatRef<'_, f64>) -> Result<(), AdpError> {
+    for j in 0..m.ncols() {
+        for i in 0..m.nrows() {
+            if !m[(i, j)].is_finite() {
+                return Err(AdpError::NonFinite { what });
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Checks a slice has length `len` and finite entries.
+pub(crate) fn check_vec(what: &'static str, v: &[f64], len: usize) -> Result<(), AdpError> {
+    if v.len() != len {
+        return Err(AdpError::DimensionMismatch {
+            what,
+            expected_rows: len,
+            expected_cols: 1,
+            got_rows: v.len(),
+            got_cols: 1,
+        });
+    }
+    if v.iter().any(|x| !x.is_finite()) {
+        return Err(AdpError::NonFinite { what });
+    }
+    Ok(())
+}
+
+/// Number of weights of the quadratic basis in `q` variables: `q (q + 1) / 2`.
+pub const fn quad_len(q: usize) -> usize {
+    q * (q + 1) / 2
+}
+
+/// The quadratic Kronecker basis `zbar = (z_1^2, z_1 z_2, ..., z_1 z_q, z_2^2, ..., z_q^2)`
+/// (upper triangle, row by row) written into `out` (length `q (q + 1) / 2`).
+///
+/// With the packing of [`pack_sym`], `z' M z = w' zbar` for a symmetric `M`.
+pub fn quad_features(z: &[f64], out: &mut [f64]) {
+    let q = z.len();
+    let mut k = 0;
+    for i in 0..q {
+        for j in i..q {
+            out[k] = z[i] * z[j];
+            k += 1;
+        }
+    }
+}
+
+/// Packs a symmetric matrix into the weights of [`quad_features`]: `w = (M_11, 2 M_12, ...,
+/// 2 M_1q, M_22, ...)`.
+pub fn pack_sym(m: MatRef<'_, f64>, out: &mut [f64]) {
+    let q = m.nrows();
+    let mut k = 0;
+    for i in 0..q {
+        for j in i..q {
+            out[k] = if i == j {
+                m[(i, i)]
+            } else {
+                m[(i, j)] + m[(j, i)]
+            };
+            k += 1;
+        }
+    }
+}
+
+/// Unpacks weights of [`quad_features`] into the symmetric matrix they represent.
+pub fn unpack_sym(w: &[f64], out: &mut Mat<f64>) {
+    let q = out.nrows();
+    let mut k = 0;
+    for i in 0..q {
+        for j in i..q {
+            if i == j {
+                out[(i, i)] = w[k];
+            } else {
+                out[(i, j)] = 0.5 * w[k];
+                out[(j, i)] = 0.5 * w[k];
+            }
+            k += 1;
+        }
+    }
+}
+
+/// What a least-squares factorisation found.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LsInfo {
+    /// Equations used.
+    pub rows: usize,
+    /// Numerical rank (= number of unknowns when the solve succeeded).
+    pub rank: usize,
+    /// Reciprocal condition estimate `|R_nn| / |R_11|` of the pivoted QR factor.
+    pub rcond: f64,
+}
+
+/// Least squares `min |A x - b|` by Householder QR with column pivoting (Businger & Golub
+/// 1965, LAPACK's `dgeqp3` idea), with the numerical rank decided by
+/// `|R_kk| > rank_tol |R_11|`. A rank-deficient problem is an error
+/// ([`AdpError::RankDeficient`]), never a silent minimum-norm solution.
+///
+/// The workspace is sized once for at most `rows_cap` equations and `cols` unknowns; factoring
+/// and solving allocate nothing. One factorisation serves many right-hand sides.
+#[derive(Debug, Clone)]
+pub struct LeastSquares {
+    rows_cap: usize,
+    cols: usize,
+    rows: usize,
+    rank_tol: f64,
+    /// Column-major `rows_cap x cols`; after `factor`, R above the diagonal and the Householder
+    /// vectors on and below it.
+    a: Vec<f64>,
+    r_diag: Vec<f64>,
+    beta: Vec<f64>,
+    perm: Vec<usize>,
+    work: Vec<f64>,
+    xt: Vec<f64>,
+    factored: bool,
+}
+
+impl LeastSquares {
+    /// A workspace for up to `rows_cap` equations in `cols` unknowns; columns whose pivot is
+    /// below `rank_tol` times the first pivot make the problem rank deficient.
+    pub fn new(rows_cap: usize, cols: usize, rank_tol: f64) -> Self {
+        Self {
+            rows_cap,
+            cols,
+            rows: 0,
+            rank_tol,
+            a: vec![0.0; rows_cap * cols],
+            r_diag: vec![0.0; cols],
+            beta: vec![0.0; cols],
+            perm: (0..cols).collect(),
+            work: vec![0.0; rows_cap],
+            xt: vec![0.0; cols],
+            factored: false,
+        }
+    }
+
+    /// Maximum number of equations.
+    pub fn rows_capacity(&self) -> usize {
+        self.rows_cap
+    }
+
+    /// Number of unknowns.
+    pub fn cols(&self) -> usize {
+        self.cols
+    }
+
+    /// Writes equation `i` (its coefficients, length `cols`). Invalidates a factorisation.
+    pub fn set_row(&mut self, i: usize, row: &[f64]) {
+        for (j, v) in row.iter().enumerate().take(self.cols) {
+            self.a[i + j * self.rows_cap] = *v;
+        }
+        self.factored = false;
+    }
+
+    /// Factors the first `rows` equations written by [`Self::set_row`].
+    pub fn factor(&mut self, rows: usize) -> Result<LsInfo, AdpError> {
+        let (ld, n) = (self.rows_cap, self.cols);
+        let rows = rows.min(ld);
+        self.rows = rows;
+        self.factored = false;
+        for j in 0..n {
+            self.perm[j] = j;
+        }
+        if self.a[..].iter().any(|v| !v.is_finite()) {
+            return Err(AdpError::NonFinite {
+                what: "least-squares regression matrix",
+            });
+        }
+        let steps = rows.min(n);
+        let mut rank = 0;
+        let mut first = 0.0;
+        let mut rcond = if n == 0 { 1.0 } else { 0.0 };
+        for k in 0..steps {
+            // pivot: the remaining column of largest norm (recomputed, no downdating)
+            let (mut best, mut best_norm) = (k, -1.0);
+            for j in k..n {
+                let s: f64 = (k..rows).map(|i| self.a[i + j * ld].powi(2)).sum();
+                if s > best_norm {
+                    best = j;
+                    best_norm = s;
+                }
+            }
+            if best != k {
+                for i in 0..rows {
+                    self.a.swap(i + k * ld, i + best * ld);
+                }
+                self.perm.swap(k, best);
+            }
+            let norm = best_norm.sqrt();
+            if k == 0 {
+                first = norm;
+            }
+            if !(norm > self.rank_tol * first) || norm == 0.0 {
+                rcond = if first > 0.0 { norm / first } else { 0.0 };
+                break;
+            }
+            let x0 = self.a[k + k * ld];
+            let alpha = if x0 >= 0.0 { -norm } else { norm };
+            self.a[k + k * ld] = x0 - alpha;
+            let vtv: f64 = (k..rows).map(|i| self.a[i + k * ld].powi(2)).sum();
+            let beta = if vtv > 0.0 { 2.0 / vtv } else { 0.0 };
+            for j in k + 1..n {
+                let s: f64 = (k..rows)
+                    .map(|i| self.a[i + k * ld] * self.a[i + j * ld])
+                    .sum();
+                let f = beta * s;
+                for i in k..rows {
+                    self.a[i + j * ld] -= f * self.a[i + k * ld];
+                }
+            }
+            self.r_diag[k] = alpha;
+            self.beta[k] = beta;
+            rank = k + 1;
+            rcond = norm / first;
+        }
+        if rank < n {
+            return Err(AdpError::RankDeficient {
+                unknowns: n,
+                rank,
+                rows,
+                rcond,
+            });
+        }
+        self.factored = true;
+        Ok(LsInfo { rows, rank, rcond })
+    }
+
+    /// Solves for `x` (length `cols`) with right-hand side `b` (length `rows`) and returns the
+    /// residual norm `|A x - b|`. Requires a successful [`Self::factor`].
+    pub fn solve(&mut self, b: &[f64], x: &mut [f64]) -> Result<f64, AdpError> {
+        if !self.factored {
+            return Err(AdpError::Singular {
+                what: "least-squares system (not factored)",
+            });
+        }
+        let (ld, n, rows) = (self.rows_cap, self.cols, self.rows);
+        if b.len() < rows || x.len() < n {
+            return Err(AdpError::DimensionMismatch {
+                what: "least-squares right-hand side",
+                expected_rows: rows,
+                expected_cols: 1,
+                got_rows: b.len(),
+                got_cols: 1,
+            });
+        }
+        self.work[..rows].copy_from_slice(&b[..rows]);
+        for k in 0..n {
+            let s: f64 = (k..rows).map(|i| self.a[i + k * ld] * self.work[i]).sum();
+            let f = self.beta[k] * s;
+            for i in k..rows {
+                self.work[i] -= f * self.a[i + k * ld];
+            }
+        }
+        for k in (0..n).rev() {
+            let mut s = self.work[k];
+            for j in k + 1..n {
+                s -= self.a[k + j * ld] * self.xt[j];
+            }
+            self.xt[k] = s / self.r_diag[k];
+        }
+        for k in 0..n {
+            x[self.perm[k]] = self.xt[k];
+        }
+        let res = self.work[n..rows].iter().map(|v| v * v).sum::<f64>().sqrt();
+        if x[..n].iter().any(|v| !v.is_finite()) {
+            return Err(AdpError::Singular {
+                what: "least-squares system",
+            });
+        }
+        Ok(res)
+    }
+}
+
+/// Solver of the continuous Lyapunov equation `A'X + XA + W = 0` and the discrete Lyapunov
+/// (Stein) equation `X = A'XA + W`, by the Kronecker form and an LU factorisation with partial
+/// pivoting of the `n^2 x n^2` operator in a preallocated buffer. Meant for the state
+/// dimensions of the Kronecker-basis learners (n up to a few tens).
+#[derive(Debug, Clone)]
+pub struct LyapunovSolver {
+    n: usize,
+    m: Vec<f64>,
+    rhs: Vec<f64>,
+}
+
+impl LyapunovSolver {
+    /// A solver for `n x n` equations.
+    pub fn new(n: usize) -> Self {
+        Self {
+            n,
+            m: vec![0.0; n * n * n * n],
+            rhs: vec![0.0; n * n],
+        }
+    }
+
+    /// Solves `A'X + XA + W = 0` into `x` (symmetrised).
+    pub fn continuous(
+        &mut self,
+        a: MatRef<'_, f64>,
+        w: MatRef<'_, f64>,
+        x: &mut Mat<f64>,
+    ) -> Result<(), AdpError> {
+        let n = self.n;
+        let nn = n * n;
+        // M[(i + j n), (k + l n)] = d_jl A_ki + d_ik A_lj
+        self.m.iter_mut().for_each(|v| *v = 0.0);
+        for j in 0..n {
+            for i in 0..n {
+                let r = i + j * n;
+                for k in 0..n {
+                    self.m[r + (k + j * n) * nn] += a[(k, i)];
+                }
+                for l in 0..n {
+                    self.m[r + (i + l * n) * nn] += a[(l, j)];
+                }
+                self.rhs[r] = -w[(i, j)];
+            }
+        }
+        self.lu_solve("A'X + XA (eigenvalues of A sum to zero)")?;
+        self.read(x);
+        Ok(())
+    }
+
+    /// Solves `X = A'XA + W` into `x` (symmetrised).
+    pub fn discrete(
+        &mut self,
+        a: MatRef<'_, f64>,
+        w: MatRef<'_, f64>,
+        x: &mut Mat<f64>,
+    ) -> Result<(), AdpError> {
+        let n = self.n;
+        let nn = n * n;
+        // (I - A' (x) A')[(i + j n), (k + l n)] = d_ik d_jl - A_lj A_ki
+        for j in 0..n {
+            for i in 0..n {
+                let r = i + j * n;
+                for l in 0..n {
+                    for k in 0..n {
+                        let d = if i == k && j == l { 1.0 } else { 0.0 };
+                        self.m[r + (k + l * n) * nn] = d - a[(l, j)] * a[(k, i)];
+                    }
+                }
+                self.rhs[r] = w[(i, j)];
+            }
+        }
+        self.lu_solve("X - A'XA (eigenvalues of A with product one)")?;
+        self.read(x);
+        Ok(())
+    }
+
+    fn read(&self, x: &mut Mat<f64>) {
+        let n = self.n;
+        for j in 0..n {
+            for i in 0..n {
+                x[(i, j)] = 0.5 * (self.rhs[i + j * n] + self.rhs[j + i * n]);
+            }
+        }
+    }
+
+    /// Gaussian elimination with partial pivoting on `m`, applied to `rhs`.
+    fn lu_solve(&mut self, what: &'static str) -> Result<(), AdpError> {
+        let nn = self.n * self.n;
+        let scale = self.m.iter().fold(0.0f64, |s, v| s.max(v.abs()));
+        if !scale.is_finite() {
+            return Err(AdpError::NonFinite { what });
+        }
+        for k in 0..nn {
+            let mut p = k;
+            for i in k + 1..nn {
+                if self.m[i + k * nn].abs() > self.m[p + k * nn].abs() {
+                    p = i;
+                }
+            }
+            let piv = self.m[p + k * nn];
+            if !(piv.abs() > 1e-13 * scale) {
+                return Err(AdpError::Singular { what });
+            }
+            if p != k {
+                for j in 0..nn {
+                    self.m.swap(k + j * nn, p + j * nn);
+                }
+                self.rhs.swap(k, p);
+            }
+            for i in k + 1..nn {
+                let f = self.m[i + k * nn] / piv;
+                if f != 0.0 {
+                    for j in k + 1..nn {
+                        self.m[i + j * nn] -= f * self.m[k + j * nn];
+                    }
+                    self.rhs[i] -= f * self.rhs[k];
+                }
+            }
+        }
+        for k in (0..nn).rev() {
+            let mut s = self.rhs[k];
+            for j in k + 1..nn {
+                s -= self.m[k + j * nn] * self.rhs[j];
+            }
+            self.rhs[k] = s / self.m[k + k * nn];
+        }
+        if self.rhs.iter().any(|v| !v.is_finite()) {
+            return Err(AdpError::Singular { what });
+        }
+        Ok(())
+    }
+}
+
+/// Eigenvalues `(re, im)` of a square matrix (nalgebra's real Schur form).
+pub(crate) fn eigenvalues(a: MatRef<'_, f64>) -> Result<Vec<(f64, f64)>, AdpError> {
+    let n = a.nrows();
+    check_finite("matrix of the eigenvalue test", a)?;
+    let m = DMatrix::from_fn(n, n, |i, j| a[(i, j)]);
+    let schur = nalgebra::linalg::Schur::try_new(m, f64::EPSILON, 100_000).ok_or(
+        AdpError::Singular {
+            what: "Schur decomposition (no convergence)",
+        },
+    )?;
+    Ok(schur
+        .complex_eigenvalues()
+        .iter()
+        .map(|c| (c.re, c.im))
+        .collect())
+}
+
+/// Largest real part of the eigenvalues.
+pub fn spectral_abscissa(a: MatRef<'_, f64>) -> Result<f64, AdpError> {
+    Ok(eigenvalues(a)?
+        .iter()
+        .fold(f64::NEG_INFINITY, |s, &(re, _)| s.max(re)))
+}
+
+/// Largest modulus of the eigenvalues.
+pub fn spectral_radius(a: MatRef<'_, f64>) -> Result<f64, AdpError> {
+    Ok(eigenvalues(a)?
+        .iter()
+        .fold(0.0f64, |s, &(re, im)| s.max(re.hypot(im))))
+}
+
+/// `true` when the symmetric part of `m` is positive definite (a Cholesky factorisation with a
+/// pivot threshold relative to the diagonal succeeds).
+pub fn is_positive_definite(m: MatRef<'_, f64>) -> bool {
+    let n = m.nrows();
+    if n == 0 {
+        return true;
+    }
+    let mut l = vec![0.0; n * n];
+    let scale = (0..n).fold(0.0f64, |s, i| s.max(m[(i, i)].abs()));
+    if !(scale > 0.0) || !scale.is_finite() {
+        return false;
+    }
+    for j in 0..n {
+        let mut d = m[(j, j)];
+        for k in 0..j {
+            d -= l[j + k * n] * l[j + k * n];
+        }
+        if !(d > 1e-14 * scale) {
+            return false;
+        }
+        let d = d.sqrt();
+        l[j + j * n] = d;
+        for i in j + 1..n {
+            let mut s = 0.5 * (m[(i, j)] + m[(j, i)]);
+            for k in 0..j {
+                s -= l[i + k * n] * l[j + k * n];
+            }
+            l[i + j * n] = s / d;
+        }
+    }
+    true
+}
+
+/// Solves `M X = B` for a small square `M` by Gaussian elimination with partial pivoting
+/// (allocates; used once per policy update, never per sample).
+pub(crate) fn solve_small(
+    m: MatRef<'_, f64>,
+    b: MatRef<'_, f64>,
+    what: &'static str,
+) -> Result<Mat<f64>, AdpError> {
+    let n = m.nrows();
+    let mut a = m.to_owned();
+    let mut x = b.to_owned();
+    let scale = (0..n)
+        .flat_map(|i| (0..n).map(move |j| (i, j)))
+        .fold(0.0f64, |s, (i, j)| s.max(a[(i, j)].abs()));
+    for k in 0..n {
+        let mut p = k;
+        for i in k + 1..n {
+            if a[(i, k)].abs() > a[(p, k)].abs() {
+                p = i;
+            }
+        }
+        if !(a[(p, k)].abs() > 1e-14 * scale) {
+            return Err(AdpError::Singular { what });
+        }
+        if p != k {
+            for j in 0..n {
+                let t = a[(k, j)];
+                a[(k, j)] = a[(p, j)];
+                a[(p, j)] = t;
+            }
+            for j in 0..x.ncols() {
+                let t = x[(k, j)];
+                x[(k, j)] = x[(p, j)];
+                x[(p, j)] = t;
+            }
+        }
+        for i in k + 1..n {
+            let f = a[(i, k)] / a[(k, k)];
+            for j in k..n {
+                a[(i, j)] -= f * a[(k, j)];
+            }
+            for j in 0..x.ncols() {
+                x[(i, j)] -= f * x[(k, j)];
+            }
+        }
+    }
+    for j in 0..x.ncols() {
+        for k in (0..n).rev() {
+            let mut s = x[(k, j)];
+            for i in k + 1..n {
+                s -= a[(k, i)] * x[(i, j)];
+            }
+            x[(k, j)] = s / a[(k, k)];
+        }
+    }
+    check_finite(what, x.as_ref()).map_err(|_| AdpError::Singular { what })?;
+    Ok(x)
+}
+
+/// `|M|_F`.
+pub(crate) fn fro(m: MatRef<'_, f64>) -> f64 {
+    m.squared_norm_l2().sqrt()
+}
+
+/// `|A - B|_F`.
+pub(crate) fn fro_diff(a: MatRef<'_, f64>, b: MatRef<'_, f64>) -> f64 {
+    let mut s = 0.0;
+    for j in 0..a.ncols() {
+        for i in 0..a.nrows() {
+            s += (a[(i, j)] - b[(i, j)]).powi(2);
+        }
+    }
+    s.sqrt()
+}
+
+/// Largest entrywise `|A - B|`.
+pub fn max_abs_diff(a: MatRef<'_, f64>, b: MatRef<'_, f64>) -> f64 {
+    let mut s = 0.0f64;
+    for j in 0..a.ncols() {
+        for i in 0..a.nrows() {
+            s = s.max((a[(i, j)] - b[(i, j)]).abs());
+        }
+    }
+    s
+}

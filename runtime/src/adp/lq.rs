@@ -1,0 +1,346 @@
+//! Model-based linear-quadratic ADP: DT policy iteration (Hewer 1971), DT value iteration / HDP
+//! (Lancaster & Rodman 1995) and CT policy iteration (Kleinman 1968).
+//!
+//! These are the iterations the model-free learners ([`super::qlearning`], [`super::irl`])
+//! carry out from data; here `A` and `B` are known, so each step is one Lyapunov / Stein solve
+//! (policy iteration) or one Riccati-map evaluation (value iteration). Convention: `u = K x`.
+//!
+//! ```text
+//! Hewer:      (A + BK_j)' P_j (A + BK_j) - P_j = -(Q + K_j' R K_j),  K_{j+1} = -(R + B'P_jB)^{-1} B'P_j A
+//! Lancaster-Rodman (HDP):  P_{j+1} = A'P_jA + Q - A'P_jB (R + B'P_jB)^{-1} B'P_jA,   P_0 = 0
+//! Kleinman:   (A + BK_j)' P_j + P_j (A + BK_j) = -(Q + K_j' R K_j),   K_{j+1} = -R^{-1} B' P_j
+//! ```
+//!
+//! Policy iteration needs a stabilizing initial gain (checked: [`AdpError::NotStabilizing`])
+//! and converges quadratically (it is Newton's method on the Riccati equation); value iteration
+//! needs none and converges linearly, at the rate of the squared spectral radius of the optimal
+//! closed loop.
+
+use faer::{Mat, MatRef};
+
+use super::linalg::{
+    LyapunovSolver, check_shape, fro, fro_diff, solve_small, spectral_abscissa, spectral_radius,
+};
+use super::{AdpError, Status};
+use crate::lqr::riccati::{care_residual, dare_residual};
+
+/// Options of the model-based LQ iterations.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LqIterationOptions {
+    /// Maximum iterations. Default 200 (policy iteration needs about 10, value iteration many
+    /// more: pass a larger value).
+    pub max_iterations: usize,
+    /// Stop when `|P_{j+1} - P_j|_F <= tolerance |P_{j+1}|_F`. Default `1e-13`.
+    pub tolerance: f64,
+    /// An iterate with `|P|_F` above this is reported as [`AdpError::Diverged`]. Default `1e12`.
+    pub divergence_bound: f64,
+}
+
+impl Default for LqIterationOptions {
+    fn default() -> Self {
+        Self {
+            max_iterations: 200,
+            tolerance: 1e-13,
+            divergence_bound: 1e12,
+        }
+    }
+}
+
+/// One iteration of an LQ ADP method, as logged.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct IterationRecord {
+    /// Iteration index `j` (1-based: the `j`-th update).
+    pub iteration: usize,
+    /// `|P_j - P_{j-1}|_F / |P_j|_F`.
+    pub p_change: f64,
+    /// Relative Riccati residual of `P_j` (the definitions of [`crate::lqr::riccati`]).
+    pub residual: f64,
+}
+
+/// The result of a model-based LQ iteration.
+#[derive(Debug, Clone)]
+pub struct LqAdpSolution {
+    /// The last value matrix `P`.
+    pub p: Mat<f64>,
+    /// The gain of `P` (`u = K x`).
+    pub k: Mat<f64>,
+    /// Converged or stopped at the iteration limit.
+    pub status: Status,
+    /// Iterations executed.
+    pub iterations: usize,
+    /// Relative Riccati residual of `p`.
+    pub residual: f64,
+    /// One record per iteration.
+    pub history: Vec<IterationRecord>,
+}
+
+fn validate(
+    a: MatRef<'_, f64>,
+    b: MatRef<'_, f64>,
+    q: MatRef<'_, f64>,
+    r: MatRef<'_, f64>,
+    opts: &LqIterationOptions,
+) -> Result<(usize, usize), AdpError> {
+    let n = a.nrows();
+    let m = b.ncols();
+    check_shape("A", a, n, n)?;
+    check_shape("B", b, n, m)?;
+    check_shape("Q", q, n, n)?;
+    check_shape("R", r, m, m)?;
+    if opts.max_iterations == 0 || !(opts.tolerance >= 0.0) || !(opts.divergence_bound > 0.0) {
+        return Err(AdpError::InvalidOption {
+            what: "max_iterations >= 1, tolerance >= 0, divergence_bound > 0",
+        });
+    }
+    Ok((n, m))
+}
+
+/// Discrete gain of `P`: `K = -(R + B'PB)^{-1} B'PA`.
+pub(crate) fn dt_gain(
+    a: MatRef<'_, f64>,
+    b: MatRef<'_, f64>,
+    r: MatRef<'_, f64>,
+    p: MatRef<'_, f64>,
+) -> Result<Mat<f64>, AdpError> {
+    let bp = b.transpose() * p;
+    let s = r + &bp * b;
+    let rhs = -(&bp * a);
+    solve_small(s.as_ref(), rhs.as_ref(), "R + B'PB")
+}
+
+/// Continuous gain of `P`: `K = -R^{-1} B'P`.
+pub(crate) fn ct_gain(
+    b: MatRef<'_, f64>,
+    r: MatRef<'_, f64>,
+    p: MatRef<'_, f64>,
+) -> Result<Mat<f64>, AdpError> {
+    let rhs = -(b.transpose() * p);
+    solve_small(r, rhs.as_ref(), "R")
+}
+
+fn diverged(iteration: usize, p: MatRef<'_, f64>, bound: f64) -> Result<(), AdpError> {
+    let norm = fro(p);
+    if !norm.is_finite() || norm > bound {
+        Err(AdpError::Diverged {
+            iteration,
+            what: "P",
+            norm,
+        })
+    } else {
+        Ok(())
+    }
+}
+
+/// DT policy iteration (Hewer 1971) from the stabilizing gain `k0` (`u = K x`).
+///
+/// Each step solves the Stein equation `P_j = A_j' P_j A_j + Q + K_j'RK_j`, `A_j = A + BK_j`,
+/// then improves the policy `K_{j+1} = -(R + B'P_jB)^{-1}B'P_jA`. Errors with
+/// [`AdpError::NotStabilizing`] if `rho(A + B K0) >= 1`.
+///
+/// ```
+/// use costate::adp::lq::{hewer, LqIterationOptions};
+/// use costate::adp::Status;
+/// use faer::mat;
+/// // x+ = x + u, Q = R = 1: P is the golden ratio; K0 = -0.5 stabilizes.
+/// let one = mat![[1.0]];
+/// let s = hewer(one.as_ref(), one.as_ref(), one.as_ref(), one.as_ref(),
+///               mat![[-0.5]].as_ref(), &LqIterationOptions::default())?;
+/// assert_eq!(s.status, Status::Converged);
+/// assert!((s.p[(0, 0)] - (1.0 + 5f64.sqrt()) / 2.0).abs() < 1e-12);
+/// # Ok::<(), costate::adp::AdpError>(())
+/// ```
+pub fn hewer(
+    a: MatRef<'_, f64>,
+    b: MatRef<'_, f64>,
+    q: MatRef<'_, f64>,
+    r: MatRef<'_, f64>,
+    k0: MatRef<'_, f64>,
+    opts: &LqIterationOptions,
+) -> Result<LqAdpSolution, AdpError> {
+    let (n, m) = validate(a, b, q, r, opts)?;
+    check_shape("K0", k0, m, n)?;
+    let rho = spectral_radius((a + b * k0).as_ref())?;
+    if rho >= 1.0 {
+        return Err(AdpError::NotStabilizing {
+            measure: "spectral radius",
+            value: rho,
+        });
+    }
+    let mut lyap = LyapunovSolver::new(n);
+    let mut k = k0.to_owned();
+    let mut p = Mat::zeros(n, n);
+    let mut p_new = Mat::zeros(n, n);
+    let mut history = Vec::new();
+    for j in 1..=opts.max_iterations {
+        let ac = a + b * &k;
+        let w = q + k.transpose() * r * &k;
+        lyap.discrete(ac.as_ref(), w.as_ref(), &mut p_new)?;
+        diverged(j, p_new.as_ref(), opts.divergence_bound)?;
+        let change = fro_diff(p_new.as_ref(), p.as_ref()) / fro(p_new.as_ref()).max(f64::MIN_POSITIVE);
+        p.copy_from(&p_new);
+        k = dt_gain(a, b, r, p.as_ref())?;
+        let residual = dare_residual(a, b, q, r, p.as_ref())?;
+        history.push(IterationRecord {
+            iteration: j,
+            p_change: change,
+            residual,
+        });
+        if change <= opts.tolerance {
+            return Ok(LqAdpSolution {
+                p,
+                k,
+                status: Status::Converged,
+                iterations: j,
+                residual,
+                history,
+            });
+        }
+    }
+    let residual = history.last().map_or(f64::INFINITY, |h| h.residual);
+    Ok(LqAdpSolution {
+        p,
+        k,
+        status: Status::IterationLimit,
+        iterations: opts.max_iterations,
+        residual,
+        history,
+    })
+}
+
+/// DT value iteration / HDP (Lancaster & Rodman 1995) from `P_0 = 0`: no stabilizing gain is
+/// needed.
+///
+/// `P_{j+1} = A'P_jA + Q - A'P_jB (R + B'P_jB)^{-1} B'P_jA`, the greedy update
+/// `V_{j+1}(x_k) = r(x_k, h_j(x_k)) + V_j(x_{k+1})` for quadratic `V`. If `(A, B)` is not
+/// stabilizable the iterates grow without bound and the result is [`AdpError::Diverged`].
+///
+/// ```
+/// use costate::adp::lq::{dt_value_iteration, LqIterationOptions};
+/// use faer::mat;
+/// let one = mat![[1.0]];
+/// let s = dt_value_iteration(one.as_ref(), one.as_ref(), one.as_ref(), one.as_ref(),
+///                            &LqIterationOptions::default())?;
+/// assert!((s.p[(0, 0)] - (1.0 + 5f64.sqrt()) / 2.0).abs() < 1e-12);
+/// # Ok::<(), costate::adp::AdpError>(())
+/// ```
+pub fn dt_value_iteration(
+    a: MatRef<'_, f64>,
+    b: MatRef<'_, f64>,
+    q: MatRef<'_, f64>,
+    r: MatRef<'_, f64>,
+    opts: &LqIterationOptions,
+) -> Result<LqAdpSolution, AdpError> {
+    let (n, m) = validate(a, b, q, r, opts)?;
+    let mut p = Mat::<f64>::zeros(n, n);
+    let mut k = Mat::<f64>::zeros(m, n);
+    let mut history = Vec::new();
+    for j in 1..=opts.max_iterations {
+        // P_{j+1} = (A + BK_j)' P_j (A + BK_j) + Q + K_j' R K_j with the greedy K_j of P_j
+        let ac = a + b * &k;
+        let p_new = ac.transpose() * &p * &ac + q + k.transpose() * r * &k;
+        let p_new = Mat::from_fn(n, n, |i, l| 0.5 * (p_new[(i, l)] + p_new[(l, i)]));
+        diverged(j, p_new.as_ref(), opts.divergence_bound)?;
+        let change = fro_diff(p_new.as_ref(), p.as_ref()) / fro(p_new.as_ref()).max(f64::MIN_POSITIVE);
+        p = p_new;
+        k = dt_gain(a, b, r, p.as_ref())?;
+        let residual = dare_residual(a, b, q, r, p.as_ref())?;
+        history.push(IterationRecord {
+            iteration: j,
+            p_change: change,
+            residual,
+        });
+        if change <= opts.tolerance {
+            return Ok(LqAdpSolution {
+                p,
+                k,
+                status: Status::Converged,
+                iterations: j,
+                residual,
+                history,
+            });
+        }
+    }
+    let residual = history.last().map_or(f64::INFINITY, |h| h.residual);
+    Ok(LqAdpSolution {
+        p,
+        k,
+        status: Status::IterationLimit,
+        iterations: opts.max_iterations,
+        residual,
+        history,
+    })
+}
+
+/// CT policy iteration (Kleinman 1968) from the stabilizing gain `k0` (`u = K x`).
+///
+/// Each step solves the Lyapunov equation `A_j'P_j + P_jA_j + Q + K_j'RK_j = 0`,
+/// `A_j = A + BK_j`, then `K_{j+1} = -R^{-1}B'P_j`. Errors with [`AdpError::NotStabilizing`]
+/// if `A + B K0` has an eigenvalue with real part `>= 0`.
+///
+/// ```
+/// use costate::adp::lq::{kleinman, LqIterationOptions};
+/// use faer::mat;
+/// // xdot = x + u, Q = R = 1: P = 1 + sqrt(2); K0 = -2 stabilizes.
+/// let one = mat![[1.0]];
+/// let s = kleinman(one.as_ref(), one.as_ref(), one.as_ref(), one.as_ref(),
+///                  mat![[-2.0]].as_ref(), &LqIterationOptions::default())?;
+/// assert!((s.p[(0, 0)] - (1.0 + 2f64.sqrt())).abs() < 1e-12);
+/// # Ok::<(), costate::adp::AdpError>(())
+/// ```
+pub fn kleinman(
+    a: MatRef<'_, f64>,
+    b: MatRef<'_, f64>,
+    q: MatRef<'_, f64>,
+    r: MatRef<'_, f64>,
+    k0: MatRef<'_, f64>,
+    opts: &LqIterationOptions,
+) -> Result<LqAdpSolution, AdpError> {
+    let (n, m) = validate(a, b, q, r, opts)?;
+    check_shape("K0", k0, m, n)?;
+    let alpha = spectral_abscissa((a + b * k0).as_ref())?;
+    if alpha >= 0.0 {
+        return Err(AdpError::NotStabilizing {
+            measure: "spectral abscissa",
+            value: alpha,
+        });
+    }
+    let mut lyap = LyapunovSolver::new(n);
+    let mut k = k0.to_owned();
+    let mut p = Mat::zeros(n, n);
+    let mut p_new = Mat::zeros(n, n);
+    let mut history = Vec::new();
+    for j in 1..=opts.max_iterations {
+        let ac = a + b * &k;
+        let w = q + k.transpose() * r * &k;
+        lyap.continuous(ac.as_ref(), w.as_ref(), &mut p_new)?;
+        diverged(j, p_new.as_ref(), opts.divergence_bound)?;
+        let change = fro_diff(p_new.as_ref(), p.as_ref()) / fro(p_new.as_ref()).max(f64::MIN_POSITIVE);
+        p.copy_from(&p_new);
+        k = ct_gain(b, r, p.as_ref())?;
+        let residual = care_residual(a, b, q, r, p.as_ref())?;
+        history.push(IterationRecord {
+            iteration: j,
+            p_change: change,
+            residual,
+        });
+        if change <= opts.tolerance {
+            return Ok(LqAdpSolution {
+                p,
+                k,
+                status: Status::Converged,
+                iterations: j,
+                residual,
+                history,
+            });
+        }
+    }
+    let residual = history.last().map_or(f64::INFINITY, |h| h.residual);
+    Ok(LqAdpSolution {
+        p,
+        k,
+        status: Status::IterationLimit,
+        iterations: opts.max_iterations,
+        residual,
+        history,
+    })
+}

@@ -1,0 +1,105 @@
+#!/usr/bin/env python3
+"""Side by side, in one run: costate's DARE / CARE / finite-horizon backward pass (criterion) and
+SciPy / python-control (the peer's riccati.py), with the time ratios and the goals of issue 3.
+
+Usage (from the repository root):
+
+    python3 scripts/compare_riccati.py [--python ~/.cache/costate-peers/venv-casadi/bin/python] [--quick]
+
+Both sides run single-threaded (the peer sets OMP/OPENBLAS/MKL_NUM_THREADS=1; our solvers use
+faer with Par::Seq). The machine has 2 shared, noisy cores: compare only numbers from the same run.
+"""
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+PEER = ROOT.parent / "shared" / "peers" / "casadi" / "riccati.py"
+SIZES = [4, 16, 64, 256]
+FLOPS_BACKWARD = None  # read from the bench's throughput
+
+
+def cpu_mhz():
+    try:
+        for line in open("/proc/cpuinfo"):
+            if line.startswith("cpu MHz"):
+                return float(line.split(":")[1])
+    except OSError:
+        pass
+    return float("nan")
+
+
+def run_peer(python, quick):
+    out = Path(os.environ.get("TMPDIR", "/tmp")) / "costate-compare-riccati"
+    cmd = [python, str(PEER), "--out", str(out)] + (["--quick"] if quick else [])
+    print("$", " ".join(cmd), flush=True)
+    p = subprocess.run(cmd, capture_output=True, text=True, check=True)
+    line = next(ln for ln in p.stdout.splitlines() if ln.startswith("PEER "))
+    return json.loads(line[5:])["figures"]
+
+
+def run_bench(quick):
+    cmd = ["cargo", "bench", "-p", "costate", "--bench", "lqr", "--"]
+    if quick:
+        cmd += ["--warm-up-time", "0.2", "--measurement-time", "0.5"]
+    print("$", " ".join(cmd), flush=True)
+    subprocess.run(cmd, cwd=ROOT, check=True, stdout=subprocess.DEVNULL)
+    target = Path(os.environ.get("CARGO_TARGET_DIR", ROOT / "target"))
+    crit = target / "criterion"
+
+    def est(group, ident):
+        d = json.load(open(crit / group / ident / "new" / "estimates.json"))
+        b = json.load(open(crit / group / ident / "new" / "benchmark.json"))
+        return d["median"]["point_estimate"], b.get("throughput")
+
+    res = {}
+    for kind in ("dare", "care"):
+        for n in SIZES:
+            res[f"{kind}{n}"] = est(kind, str(n))[0] / 1e3  # us
+    for impl in ("fixed", "faer"):
+        ns, thr = est("backward_n12_m4_N1000", impl)
+        res[f"backward_{impl}"] = (ns, (thr or {}).get("Elements"))
+    return res
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--python", default=str(Path.home() / ".cache/costate-peers/venv-casadi/bin/python"))
+    ap.add_argument("--quick", action="store_true", help="short runs on both sides: a smoke test")
+    ap.add_argument("--flops-per-cycle", type=float, default=32.0,
+                    help="one core's f64 peak per cycle (AVX-512: 2 FMA ports x 8 lanes x 2 = 32)")
+    args = ap.parse_args()
+    peer = run_peer(args.python, args.quick)
+    ours = run_bench(args.quick)
+    print()
+    print(f"{'case':<9}{'costate':>12}{'SciPy':>12}{'control':>12}{'/SciPy':>9}{'/control':>10}  goal")
+    ok_all = True
+    for kind, sp, ct in (("dare", "scipy_dare_us", "control_dlqr_us"), ("care", "scipy_care_us", "control_lqr_us")):
+        for n in SIZES:
+            us = ours[f"{kind}{n}"]
+            f = peer[f"n{n}"]
+            rs, rc = us / f[sp], us / f[ct]
+            if n <= 16:
+                goal, ok = "<= 0.05x SciPy", rs <= 0.05
+            else:
+                goal, ok = "<= 0.5x SciPy and <= 1.0x control", rs <= 0.5 and rc <= 1.0
+            ok_all &= ok
+            print(f"{kind} {n:<4}{us:>10.1f}us{f[sp]:>10.1f}us{f[ct]:>10.1f}us{rs:>9.3f}{rc:>10.3f}  {goal}: {'met' if ok else 'NOT met'}")
+    mhz = cpu_mhz()
+    peak = mhz * 1e6 * args.flops_per_cycle / 1e9
+    print()
+    for impl in ("fixed", "faer"):
+        ns, flops = ours[f"backward_{impl}"]
+        gf = flops / ns if flops else float("nan")
+        print(f"backward pass n=12 m=4 N=1000 ({impl}): {ns / 1e3:.0f} us, {gf:.2f} GFLOP/s = {100 * gf / peak:.1f}% of one core's "
+              f"peak {peak:.0f} GFLOP/s ({mhz:.0f} MHz x {args.flops_per_cycle:g} flop/cycle)")
+
+    sys.exit(0)
+
+
+if __name__ == "__main__":
+    main()
