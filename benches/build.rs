@@ -42,7 +42,16 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 .input("lam", &m.lambda)
                 .output_lower("hess", &hess),
         ];
-        for f in functions {
+        // The same lambda-Hessian split into parts of at most 500 statements, so the split
+        // form is compiled, tested against the interpreter and timed against the whole one.
+        let parts = FunctionBuilder::new(&g, &format!("{name}_lamhess_parts"))
+            .doc("`<model>_lamhess`, emitted in parts of at most 500 statements.")
+            .input("x", &m.x)
+            .input("u", &m.u)
+            .input("lam", &m.lambda)
+            .output_lower("hess", &hess)
+            .max_statements(500);
+        for f in functions.into_iter().chain([parts]) {
             let emitted = f.attribute(attr.clone()).emit()?;
             counts.push((emitted.name.clone(), emitted.ops.total()));
             items.push(emitted.tokens);

@@ -2,7 +2,9 @@
 //! measured as the CasADi peer measures its generated C (`shared/peers/casadi/codegen_bench.py`):
 //! each call cycles through 256 pre-drawn input sets in the same ranges, goes through a function
 //! pointer the optimiser cannot see through, and two outputs feed a sink.
-//! `scripts/compare_codegen.sh` runs this next to the peer and prints the ratios.
+//! `<model>_lamhess_parts` is the same Hessian emitted in parts of at most 500 statements, to
+//! show what splitting costs at run time. `scripts/compare_codegen.py` runs this next to the
+//! peer and prints the ratios.
 
 use std::hint::black_box;
 
@@ -50,6 +52,7 @@ fn bench_model<const NU: usize, const NZ: usize, const NH: usize>(
     ranges: Ranges<NU>,
     jac: fn(&[f64; 4], &[f64; NU], &mut [[f64; NZ]; 4]),
     lamhess: LamHess<NU, NH>,
+    lamhess_parts: LamHess<NU, NH>,
 ) {
     let mut rng = Uniform(49);
     let xs = rng.sets(ranges.x_mid, ranges.x_half);
@@ -65,15 +68,17 @@ fn bench_model<const NU: usize, const NZ: usize, const NH: usize>(
             black_box(out[0][0] + out[3][NZ - 1])
         })
     });
-    let lamhess = black_box(lamhess);
-    c.bench_function(&format!("{name}_lamhess"), |b| {
-        let (mut k, mut out) = (0, [0.0; NH]);
-        b.iter(|| {
-            k = (k + 1) % SETS;
-            lamhess(&xs[k], &us[k], &lams[k], &mut out);
-            black_box(out[0] + out[NH - 1])
-        })
-    });
+    for (suffix, f) in [("", lamhess), ("_parts", lamhess_parts)] {
+        let f = black_box(f);
+        c.bench_function(&format!("{name}_lamhess{suffix}"), |b| {
+            let (mut k, mut out) = (0, [0.0; NH]);
+            b.iter(|| {
+                k = (k + 1) % SETS;
+                f(&xs[k], &us[k], &lams[k], &mut out);
+                black_box(out[0] + out[NH - 1])
+            })
+        });
+    }
 }
 
 fn benches(c: &mut Criterion) {
@@ -88,6 +93,7 @@ fn benches(c: &mut Criterion) {
         },
         emitted::cartpole_jac,
         emitted::cartpole_lamhess,
+        emitted::cartpole_lamhess_parts,
     );
     bench_model(
         c,
@@ -99,6 +105,7 @@ fn benches(c: &mut Criterion) {
         },
         emitted::arm2_jac,
         emitted::arm2_lamhess,
+        emitted::arm2_lamhess_parts,
     );
     bench_model(
         c,
@@ -110,6 +117,7 @@ fn benches(c: &mut Criterion) {
         },
         emitted::rocket_jac,
         emitted::rocket_lamhess,
+        emitted::rocket_lamhess_parts,
     );
 }
 

@@ -4,7 +4,7 @@
 //! `build.rs` builds the reference models of [`costate_codegen::models`] and writes, per model,
 //! `<model>_step`, `<model>_jac` and `<model>_lamhess` into `OUT_DIR`; they are included here.
 //! Criterion benchmarks live in `benches/`, the comparison with CasADi's generated C in
-//! `scripts/compare_codegen.sh`.
+//! `scripts/compare_codegen.py`.
 
 #![allow(missing_docs)] // the generated items carry their own doc comments
 

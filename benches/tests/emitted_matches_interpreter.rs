@@ -33,9 +33,10 @@ fn check<const NU: usize, const NZ: usize, const NH: usize>(
     step: fn(&[f64; 4], &[f64; NU], &mut [f64; 4]),
     jac: fn(&[f64; 4], &[f64; NU], &mut [[f64; NZ]; 4]),
     lamhess: LamHess<NU, NH>,
+    lamhess_parts: LamHess<NU, NH>,
 ) {
     let g = Graph::new();
-    run(&g, model(&g), step, jac, lamhess);
+    run(&g, model(&g), step, jac, lamhess, lamhess_parts);
 }
 
 fn run<'g, const NU: usize, const NZ: usize, const NH: usize>(
@@ -44,6 +45,7 @@ fn run<'g, const NU: usize, const NZ: usize, const NH: usize>(
     step: fn(&[f64; 4], &[f64; NU], &mut [f64; 4]),
     jac: fn(&[f64; 4], &[f64; NU], &mut [[f64; NZ]; 4]),
     lamhess: LamHess<NU, NH>,
+    lamhess_parts: LamHess<NU, NH>,
 ) {
     let xu = m.xu();
     let inputs: Vec<_> = m.x.iter().chain(&m.u).chain(&m.lambda).copied().collect();
@@ -77,6 +79,9 @@ fn run<'g, const NU: usize, const NZ: usize, const NH: usize>(
             "{} hessian",
             m.name
         );
+        let mut parts = [0.0; NH];
+        lamhess_parts(&x, &u, &lam, &mut parts);
+        assert_eq!(parts, ho, "{} hessian emitted in parts", m.name);
     }
     let count = |name: String| {
         emitted::OP_COUNTS
@@ -98,6 +103,7 @@ fn cartpole() {
         emitted::cartpole_step,
         emitted::cartpole_jac,
         emitted::cartpole_lamhess,
+        emitted::cartpole_lamhess_parts,
     );
 }
 
@@ -108,6 +114,7 @@ fn arm2() {
         emitted::arm2_step,
         emitted::arm2_jac,
         emitted::arm2_lamhess,
+        emitted::arm2_lamhess_parts,
     );
 }
 
@@ -118,5 +125,6 @@ fn rocket() {
         emitted::rocket_step,
         emitted::rocket_jac,
         emitted::rocket_lamhess,
+        emitted::rocket_lamhess_parts,
     );
 }

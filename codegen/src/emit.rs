@@ -9,7 +9,7 @@ use std::fmt;
 
 use proc_macro2::{Ident, Literal, Span, TokenStream};
 use quote::{format_ident, quote};
-use rustc_hash::FxHashMap;
+use rustc_hash::{FxHashMap, FxHashSet};
 
 use crate::error::{Error, Result};
 use crate::expr::{Expr, Graph};
@@ -354,10 +354,12 @@ impl<'g> FunctionBuilder<'g> {
                 }
             }
         };
+        let root_set: FxHashSet<Id> = roots.iter().copied().collect();
         let chunk_body = |c: usize, chunk: &[(Id, Op, [Id; 4])]| -> Vec<TokenStream> {
             let user = split.then_some(c);
-            let mut body = Vec::with_capacity(chunk.len());
-            for &(id, op, args) in chunk {
+            let mut lets = Vec::with_capacity(chunk.len());
+            for (id, op, args) in chunk {
+                let (id, op) = (*id, *op);
                 let mut operands: Vec<TokenStream> = args[..op.arity()]
                     .iter()
                     .map(|&a| operand(a, user))
@@ -370,14 +372,21 @@ impl<'g> FunctionBuilder<'g> {
                 }
                 let t = local(id);
                 let expr = op.emit(&operands);
-                body.push(quote!(let #t = #expr;));
+                lets.push((id, &args[..op.arity()], quote!(let #t = #expr;)));
             }
-            if split {
-                for &(id, ..) in chunk {
-                    if let Some(&k) = slot.get(&id) {
-                        let (t, k) = (local(id), Literal::usize_unsuffixed(k));
-                        body.push(quote!(#work[#k] = #t;));
-                    }
+            if !split {
+                return scoped(lets, &root_set, &local);
+            }
+            let stored: FxHashSet<Id> = chunk
+                .iter()
+                .map(|s| s.0)
+                .filter(|id| slot.contains_key(id))
+                .collect();
+            let mut body = scoped(lets, &stored, &local);
+            for &(id, ..) in chunk {
+                if let Some(&k) = slot.get(&id) {
+                    let (t, k) = (local(id), Literal::usize_unsuffixed(k));
+                    body.push(quote!(#work[#k] = #t;));
                 }
             }
             body
@@ -507,6 +516,57 @@ impl<'g> FunctionBuilder<'g> {
     }
 }
 
+/// Statements per lexical scope: see [`scoped`].
+const SCOPE_GROUP: usize = 256;
+
+/// The `let` statements of one body, wrapped so no scope nests more than about
+/// [`SCOPE_GROUP`] deep: rustc's debug-info generation recurses once per nested `let` and
+/// overflows its stack at about 2,500 chained `let`s. Each group of statements becomes
+/// `let (a, b, ..) = { ..; (a, b, ..) };`, handing on the values later statements or `live_after`
+/// use; the optimiser sees through the tuples, so this costs nothing at run time.
+fn scoped(
+    lets: Vec<(Id, &[Id], TokenStream)>,
+    live_after: &FxHashSet<Id>,
+    local: &impl Fn(Id) -> Ident,
+) -> Vec<TokenStream> {
+    if lets.len() <= SCOPE_GROUP {
+        return lets.into_iter().map(|l| l.2).collect();
+    }
+    let group_of: FxHashMap<Id, usize> = lets
+        .iter()
+        .enumerate()
+        .map(|(k, l)| (l.0, k / SCOPE_GROUP))
+        .collect();
+    let mut handed_on: FxHashSet<Id> = live_after
+        .iter()
+        .copied()
+        .filter(|id| group_of.contains_key(id))
+        .collect();
+    for (k, (_, args, _)) in lets.iter().enumerate() {
+        for a in args.iter() {
+            if group_of.get(a).is_some_and(|&g| g != k / SCOPE_GROUP) {
+                handed_on.insert(*a);
+            }
+        }
+    }
+    let mut body = Vec::new();
+    for group in lets.chunks(SCOPE_GROUP) {
+        let outs: Vec<Ident> = group
+            .iter()
+            .filter(|l| handed_on.contains(&l.0))
+            .map(|l| local(l.0))
+            .collect();
+        let stmts = group.iter().map(|l| &l.2);
+        body.push(quote! {
+            let (#(#outs,)*) = {
+                #(#stmts)*
+                (#(#outs,)*)
+            };
+        });
+    }
+    body
+}
+
 /// Whether the tokens of a statement mention identifier `name`.
 fn mentions(tokens: &TokenStream, name: &str) -> bool {
     tokens.clone().into_iter().any(|t| match t {
@@ -516,12 +576,15 @@ fn mentions(tokens: &TokenStream, name: &str) -> bool {
     })
 }
 
-/// The default bound on statements per emitted function body. rustc's debug-info generation
-/// recurses once per nested `let` scope and overflows its 8 MiB stack at about 2,500 chained
-/// `let`s (measured with rustc 1.95, `-C debuginfo=2`, any opt-level); and LLVM's time grows
-/// faster than linearly with one function's size. Parts of this size compile in linear total
-/// time (`scripts/compile_time.sh` measures it).
-pub const DEFAULT_MAX_STATEMENTS: usize = 1000;
+/// The default bound on statements per emitted function body. LLVM's time grows faster than
+/// linearly with one function's size; parts keep it linear, at a run-time price of roughly 10%
+/// for the work array between parts. Measured with `scripts/compile_time.sh` (rustc 1.95,
+/// `-C opt-level=3`, one 2-core machine): the Jacobian of composed RK4 steps of the 2-link arm
+/// with 11,084 operations compiles in 3.4 s unsplit, 2.5 s with parts of 4,000, 1.6 s with
+/// parts of 1,000; with 45,164 operations in 31.6 s unsplit, 10.9 s, 10.4 s and 7.0 s with
+/// parts of 4,000, 1,000 and 250. Functions up to this size (most models' derivatives) stay
+/// whole and fastest; [`FunctionBuilder::max_statements`] trades run time for compile time.
+pub const DEFAULT_MAX_STATEMENTS: usize = 4000;
 
 /// Operations spelled as a method call on their first operand.
 fn is_method(op: Op) -> bool {

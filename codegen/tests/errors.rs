@@ -9,8 +9,14 @@ fn differentiating_with_respect_to_a_non_symbol() {
     let y = x.sin();
     let err = g.jacobian(&[y], &[x, y]).unwrap_err();
     assert!(matches!(err, Error::NotASymbol { index: 1, .. }), "{err}");
-    assert!(matches!(g.gradient(y, &[g.constant(2.0)]), Err(Error::NotASymbol { index: 0, .. })));
-    assert!(matches!(g.hessian(y, &[x, x]), Err(Error::DuplicateSymbol { .. })));
+    assert!(matches!(
+        g.gradient(y, &[g.constant(2.0)]),
+        Err(Error::NotASymbol { index: 0, .. })
+    ));
+    assert!(matches!(
+        g.hessian(y, &[x, x]),
+        Err(Error::DuplicateSymbol { .. })
+    ));
     assert!(err.to_string().contains("must be a symbol"));
 }
 
@@ -29,9 +35,15 @@ fn mismatched_lengths() {
             found: 3
         }
     );
-    assert!(matches!(g.reverse(&f, &lam[..1], &x), Err(Error::LengthMismatch { .. })));
+    assert!(matches!(
+        g.reverse(&f, &lam[..1], &x),
+        Err(Error::LengthMismatch { .. })
+    ));
     let tape = g.tape(&f, &x).unwrap();
-    assert!(matches!(tape.eval(&[1.0]), Err(Error::LengthMismatch { .. })));
+    assert!(matches!(
+        tape.eval(&[1.0]),
+        Err(Error::LengthMismatch { .. })
+    ));
 }
 
 #[test]
@@ -40,8 +52,14 @@ fn unknown_and_unbound_names() {
     let x = g.symbol("x");
     let y = g.symbol("y");
     let f = x * y;
-    assert_eq!(g.eval_named(&[f], &[("z", 1.0)]), Err(Error::UnknownSymbol("z".into())));
-    assert_eq!(g.eval_named(&[f], &[("x", 1.0)]), Err(Error::UnboundSymbol("y".into())));
+    assert_eq!(
+        g.eval_named(&[f], &[("z", 1.0)]),
+        Err(Error::UnknownSymbol("z".into()))
+    );
+    assert_eq!(
+        g.eval_named(&[f], &[("x", 1.0)]),
+        Err(Error::UnboundSymbol("y".into()))
+    );
     assert_eq!(g.eval_named(&[f], &[("x", 2.0), ("y", 3.0)]), Ok(vec![6.0]));
 }
 
@@ -50,7 +68,10 @@ fn expressions_of_another_graph() {
     let (g, h) = (Graph::new(), Graph::new());
     let x = g.symbol("x");
     let y = h.symbol("y");
-    assert!(matches!(g.jacobian(&[x], &[y]), Err(Error::ForeignExpr { .. })));
+    assert!(matches!(
+        g.jacobian(&[x], &[y]),
+        Err(Error::ForeignExpr { .. })
+    ));
     assert!(matches!(g.eval(&[y], &[]), Err(Error::ForeignExpr { .. })));
 }
 
@@ -61,7 +82,11 @@ fn emission_errors() {
     let f = [x[0] * x[1]];
     let emit = |b: FunctionBuilder<'_>| b.emit().map(|_| ()).unwrap_err();
 
-    let free = emit(FunctionBuilder::new(&g, "f").input("x", &x[..1]).output_vector("y", &f));
+    let free = emit(
+        FunctionBuilder::new(&g, "f")
+            .input("x", &x[..1])
+            .output_vector("y", &f),
+    );
     assert_eq!(
         free,
         Error::FreeSymbol {
@@ -69,17 +94,41 @@ fn emission_errors() {
             symbol: "x[1]".into()
         }
     );
-    let bad = emit(FunctionBuilder::new(&g, "1f").input("x", &x).output_vector("y", &f));
+    let bad = emit(
+        FunctionBuilder::new(&g, "1f")
+            .input("x", &x)
+            .output_vector("y", &f),
+    );
     assert_eq!(bad, Error::InvalidIdentifier("1f".into()));
-    let kw = emit(FunctionBuilder::new(&g, "f").input("fn", &x).output_vector("y", &f));
+    let kw = emit(
+        FunctionBuilder::new(&g, "f")
+            .input("fn", &x)
+            .output_vector("y", &f),
+    );
     assert_eq!(kw, Error::InvalidIdentifier("fn".into()));
-    let dup = emit(FunctionBuilder::new(&g, "f").input("x", &x).output_vector("x", &f));
+    let dup = emit(
+        FunctionBuilder::new(&g, "f")
+            .input("x", &x)
+            .output_vector("x", &f),
+    );
     assert!(matches!(dup, Error::DuplicateName { .. }));
-    let reserved = emit(FunctionBuilder::new(&g, "f").input("t3", &x).output_vector("y", &f));
+    let reserved = emit(
+        FunctionBuilder::new(&g, "f")
+            .input("t3", &x)
+            .output_vector("y", &f),
+    );
     assert!(matches!(reserved, Error::ReservedName { .. }));
-    let work = emit(FunctionBuilder::new(&g, "f").input("work", &x).output_vector("y", &f));
+    let work = emit(
+        FunctionBuilder::new(&g, "f")
+            .input("work", &x)
+            .output_vector("y", &f),
+    );
     assert!(matches!(work, Error::ReservedName { .. }));
-    let not_symbol = emit(FunctionBuilder::new(&g, "f").input("x", &f).output_vector("y", &f));
+    let not_symbol = emit(
+        FunctionBuilder::new(&g, "f")
+            .input("x", &f)
+            .output_vector("y", &f),
+    );
     assert!(matches!(not_symbol, Error::NotASymbol { .. }));
     let twice = emit(
         FunctionBuilder::new(&g, "f")

@@ -110,3 +110,19 @@ fn pendulum_lambda_hessian() {
         .unwrap();
     insta::assert_snapshot!(pretty(&e));
 }
+
+#[test]
+fn large_bodies_split_into_parts() {
+    // a bound of 3 statements forces parts that hand intermediates on through `work`
+    let g = Graph::new();
+    let x = g.symbols("x", 2);
+    let r = (x[0].powi(2) + x[1].powi(2)).sqrt();
+    let f = [r.sin() * x[0], r.cos() * x[1]];
+    let e = FunctionBuilder::new(&g, "split")
+        .input("x", &x)
+        .output_vector("f", &f)
+        .max_statements(3)
+        .emit()
+        .unwrap();
+    insta::assert_snapshot!(pretty(&e));
+}
