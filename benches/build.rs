@@ -51,7 +51,22 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             .input("lam", &m.lambda)
             .output_lower("hess", &hess)
             .max_statements(500);
-        for f in functions.into_iter().chain([parts]) {
+        // The Jacobian and lambda-Hessian with math from the libm crate (no_std; sin and cos of
+        // one argument in one sincos call).
+        let libm_jac = FunctionBuilder::new(&g, &format!("{name}_jac_libm"))
+            .doc("`<model>_jac` with math from the libm crate.")
+            .input("x", &m.x)
+            .input("u", &m.u)
+            .output_matrix("jac", &jac)
+            .libm(quote!(::libm));
+        let libm_hess = FunctionBuilder::new(&g, &format!("{name}_lamhess_libm"))
+            .doc("`<model>_lamhess` with math from the libm crate.")
+            .input("x", &m.x)
+            .input("u", &m.u)
+            .input("lam", &m.lambda)
+            .output_lower("hess", &hess)
+            .libm(quote!(::libm));
+        for f in functions.into_iter().chain([parts, libm_jac, libm_hess]) {
             let emitted = f.attribute(attr.clone()).emit()?;
             counts.push((emitted.name.clone(), emitted.ops.total()));
             items.push(emitted.tokens);

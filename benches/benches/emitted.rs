@@ -3,7 +3,8 @@
 //! each call cycles through 256 pre-drawn input sets in the same ranges, goes through a function
 //! pointer the optimiser cannot see through, and two outputs feed a sink.
 //! `<model>_lamhess_parts` is the same Hessian emitted in parts of at most 500 statements, to
-//! show what splitting costs at run time. `scripts/compare_codegen.py` runs this next to the
+//! show what splitting costs at run time; `_libm` variants take their math from the libm crate
+//! (one `sincos` call for sine and cosine of one argument). `scripts/compare_codegen.py` runs this next to the
 //! peer and prints the ratios.
 
 use std::hint::black_box;
@@ -35,10 +36,6 @@ impl Uniform {
     }
 }
 
-/// An emitted lambda-Hessian: `(x, u, lambda, packed lower triangle)`.
-type LamHess<const NU: usize, const NH: usize> =
-    fn(&[f64; 4], &[f64; NU], &[f64; 4], &mut [f64; NH]);
-
 /// The peer's input ranges: (x mid, x half-width, u half-width).
 struct Ranges<const NU: usize> {
     x_mid: [f64; 4],
@@ -46,29 +43,34 @@ struct Ranges<const NU: usize> {
     u_half: [f64; NU],
 }
 
+type Jac<const NU: usize, const NZ: usize> = fn(&[f64; 4], &[f64; NU], &mut [[f64; NZ]; 4]);
+type LamHess<const NU: usize, const NH: usize> =
+    fn(&[f64; 4], &[f64; NU], &[f64; 4], &mut [f64; NH]);
+
 fn bench_model<const NU: usize, const NZ: usize, const NH: usize>(
     c: &mut Criterion,
     name: &str,
     ranges: Ranges<NU>,
-    jac: fn(&[f64; 4], &[f64; NU], &mut [[f64; NZ]; 4]),
-    lamhess: LamHess<NU, NH>,
-    lamhess_parts: LamHess<NU, NH>,
+    jacs: [(&str, Jac<NU, NZ>); 2],
+    hessians: [(&str, LamHess<NU, NH>); 3],
 ) {
     let mut rng = Uniform(49);
     let xs = rng.sets(ranges.x_mid, ranges.x_half);
     let us = rng.sets([0.0; NU], ranges.u_half);
     let lams = rng.sets([0.0; 4], [1.0; 4]);
 
-    let jac = black_box(jac);
-    c.bench_function(&format!("{name}_jac"), |b| {
-        let (mut k, mut out) = (0, [[0.0; NZ]; 4]);
-        b.iter(|| {
-            k = (k + 1) % SETS;
-            jac(&xs[k], &us[k], &mut out);
-            black_box(out[0][0] + out[3][NZ - 1])
-        })
-    });
-    for (suffix, f) in [("", lamhess), ("_parts", lamhess_parts)] {
+    for (suffix, f) in jacs {
+        let f = black_box(f);
+        c.bench_function(&format!("{name}_jac{suffix}"), |b| {
+            let (mut k, mut out) = (0, [[0.0; NZ]; 4]);
+            b.iter(|| {
+                k = (k + 1) % SETS;
+                f(&xs[k], &us[k], &mut out);
+                black_box(out[0][0] + out[3][NZ - 1])
+            })
+        });
+    }
+    for (suffix, f) in hessians {
         let f = black_box(f);
         c.bench_function(&format!("{name}_lamhess{suffix}"), |b| {
             let (mut k, mut out) = (0, [0.0; NH]);
@@ -91,9 +93,15 @@ fn benches(c: &mut Criterion) {
             x_half: [1.0, PI, 2.0, 5.0],
             u_half: [10.0],
         },
-        emitted::cartpole_jac,
-        emitted::cartpole_lamhess,
-        emitted::cartpole_lamhess_parts,
+        [
+            ("", emitted::cartpole_jac),
+            ("_libm", emitted::cartpole_jac_libm),
+        ],
+        [
+            ("", emitted::cartpole_lamhess),
+            ("_parts", emitted::cartpole_lamhess_parts),
+            ("_libm", emitted::cartpole_lamhess_libm),
+        ],
     );
     bench_model(
         c,
@@ -103,9 +111,12 @@ fn benches(c: &mut Criterion) {
             x_half: [PI, PI, 2.0, 2.0],
             u_half: [10.0, 10.0],
         },
-        emitted::arm2_jac,
-        emitted::arm2_lamhess,
-        emitted::arm2_lamhess_parts,
+        [("", emitted::arm2_jac), ("_libm", emitted::arm2_jac_libm)],
+        [
+            ("", emitted::arm2_lamhess),
+            ("_parts", emitted::arm2_lamhess_parts),
+            ("_libm", emitted::arm2_lamhess_libm),
+        ],
     );
     bench_model(
         c,
@@ -115,9 +126,15 @@ fn benches(c: &mut Criterion) {
             x_half: [0.2, 0.1, 0.1, 0.1],
             u_half: [PI],
         },
-        emitted::rocket_jac,
-        emitted::rocket_lamhess,
-        emitted::rocket_lamhess_parts,
+        [
+            ("", emitted::rocket_jac),
+            ("_libm", emitted::rocket_jac_libm),
+        ],
+        [
+            ("", emitted::rocket_lamhess),
+            ("_parts", emitted::rocket_lamhess_parts),
+            ("_libm", emitted::rocket_lamhess_libm),
+        ],
     );
 }
 

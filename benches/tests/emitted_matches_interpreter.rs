@@ -1,13 +1,25 @@
 //! The Rust that build.rs emitted computes exactly what the interpreter computes on the same
-//! graph (after the emitter's shared-reciprocal pass, which it applies by default), and the op
-//! counts it reports are the graph's: emission loses and adds nothing.
+//! graph (after the emitter's shared-reciprocal pass, which it applies by default), the split
+//! form equals the whole one bit for bit, the libm form agrees to rounding, and the op counts
+//! the emitter reports are the graph's: emission loses and adds nothing.
 
 use costate_benches as emitted;
 use costate_codegen::{Expr, Graph, models};
 
-/// An emitted lambda-Hessian: `(x, u, lambda, packed lower triangle)`.
+type Step<const NU: usize> = fn(&[f64; 4], &[f64; NU], &mut [f64; 4]);
+type Jac<const NU: usize, const NZ: usize> = fn(&[f64; 4], &[f64; NU], &mut [[f64; NZ]; 4]);
 type LamHess<const NU: usize, const NH: usize> =
     fn(&[f64; 4], &[f64; NU], &[f64; 4], &mut [f64; NH]);
+
+/// The functions build.rs emitted for one model.
+struct Functions<const NU: usize, const NZ: usize, const NH: usize> {
+    step: Step<NU>,
+    jac: Jac<NU, NZ>,
+    jac_libm: Jac<NU, NZ>,
+    lamhess: LamHess<NU, NH>,
+    lamhess_parts: LamHess<NU, NH>,
+    lamhess_libm: LamHess<NU, NH>,
+}
 
 /// Points spread over the benchmark ranges.
 fn points() -> Vec<([f64; 4], [f64; 2], [f64; 4])> {
@@ -28,24 +40,18 @@ fn points() -> Vec<([f64; 4], [f64; 2], [f64; 4])> {
         .collect()
 }
 
-fn check<const NU: usize, const NZ: usize, const NH: usize>(
-    model: for<'g> fn(&'g Graph) -> models::DiscreteModel<'g>,
-    step: fn(&[f64; 4], &[f64; NU], &mut [f64; 4]),
-    jac: fn(&[f64; 4], &[f64; NU], &mut [[f64; NZ]; 4]),
-    lamhess: LamHess<NU, NH>,
-    lamhess_parts: LamHess<NU, NH>,
-) {
-    let g = Graph::new();
-    run(&g, model(&g), step, jac, lamhess, lamhess_parts);
+/// Equal to rounding: libm's sin and cos may differ from std's in the last bit.
+fn close(a: &[f64], b: &[f64], what: &str) {
+    let scale = b.iter().fold(1.0f64, |m, v| m.max(v.abs()));
+    for (k, (x, y)) in a.iter().zip(b).enumerate() {
+        assert!((x - y).abs() <= 1e-13 * scale, "{what}[{k}]: {x} vs {y}");
+    }
 }
 
-fn run<'g, const NU: usize, const NZ: usize, const NH: usize>(
+fn check<'g, const NU: usize, const NZ: usize, const NH: usize>(
     g: &'g Graph,
     m: models::DiscreteModel<'g>,
-    step: fn(&[f64; 4], &[f64; NU], &mut [f64; 4]),
-    jac: fn(&[f64; 4], &[f64; NU], &mut [[f64; NZ]; 4]),
-    lamhess: LamHess<NU, NH>,
-    lamhess_parts: LamHess<NU, NH>,
+    f: Functions<NU, NZ, NH>,
 ) {
     let xu = m.xu();
     let inputs: Vec<_> = m.x.iter().chain(&m.u).chain(&m.lambda).copied().collect();
@@ -59,29 +65,27 @@ fn run<'g, const NU: usize, const NZ: usize, const NH: usize>(
     for (x, u2, lam) in points() {
         let u: [f64; NU] = std::array::from_fn(|i| u2[i]);
         let at: Vec<f64> = x.iter().chain(&u).chain(&lam).copied().collect();
+        let name = m.name;
+
         let mut next = [0.0; 4];
-        step(&x, &u, &mut next);
-        assert_eq!(
-            next.to_vec(),
-            step_tape.eval(&at).unwrap(),
-            "{} step",
-            m.name
-        );
-        let mut jo = [[0.0; NZ]; 4];
-        jac(&x, &u, &mut jo);
+        (f.step)(&x, &u, &mut next);
+        assert_eq!(next.to_vec(), step_tape.eval(&at).unwrap(), "{name} step");
+
+        let (mut jo, mut jl) = ([[0.0; NZ]; 4], [[0.0; NZ]; 4]);
+        (f.jac)(&x, &u, &mut jo);
+        (f.jac_libm)(&x, &u, &mut jl);
         let flat: Vec<f64> = jo.iter().flatten().copied().collect();
-        assert_eq!(flat, jac_tape.eval(&at).unwrap(), "{} jacobian", m.name);
-        let mut ho = [0.0; NH];
-        lamhess(&x, &u, &lam, &mut ho);
-        assert_eq!(
-            ho.to_vec(),
-            hess_tape.eval(&at).unwrap(),
-            "{} hessian",
-            m.name
-        );
-        let mut parts = [0.0; NH];
-        lamhess_parts(&x, &u, &lam, &mut parts);
-        assert_eq!(parts, ho, "{} hessian emitted in parts", m.name);
+        assert_eq!(flat, jac_tape.eval(&at).unwrap(), "{name} jacobian");
+        let flat_libm: Vec<f64> = jl.iter().flatten().copied().collect();
+        close(&flat_libm, &flat, &format!("{name} jacobian with libm"));
+
+        let (mut ho, mut hp, mut hl) = ([0.0; NH], [0.0; NH], [0.0; NH]);
+        (f.lamhess)(&x, &u, &lam, &mut ho);
+        (f.lamhess_parts)(&x, &u, &lam, &mut hp);
+        (f.lamhess_libm)(&x, &u, &lam, &mut hl);
+        assert_eq!(ho.to_vec(), hess_tape.eval(&at).unwrap(), "{name} hessian");
+        assert_eq!(hp, ho, "{name} hessian emitted in parts");
+        close(&hl, &ho, &format!("{name} hessian with libm"));
     }
     let count = |name: String| {
         emitted::OP_COUNTS
@@ -94,37 +98,47 @@ fn run<'g, const NU: usize, const NZ: usize, const NH: usize>(
     assert_eq!(count(format!("{}_step", m.name)), ops(&step_exprs));
     assert_eq!(count(format!("{}_jac", m.name)), ops(&jac_exprs));
     assert_eq!(count(format!("{}_lamhess", m.name)), ops(&hess_exprs));
+    assert_eq!(count(format!("{}_lamhess_parts", m.name)), ops(&hess_exprs));
 }
 
 #[test]
 fn cartpole() {
-    check(
-        models::cartpole,
-        emitted::cartpole_step,
-        emitted::cartpole_jac,
-        emitted::cartpole_lamhess,
-        emitted::cartpole_lamhess_parts,
-    );
+    let g = Graph::new();
+    let f = Functions {
+        step: emitted::cartpole_step,
+        jac: emitted::cartpole_jac,
+        jac_libm: emitted::cartpole_jac_libm,
+        lamhess: emitted::cartpole_lamhess,
+        lamhess_parts: emitted::cartpole_lamhess_parts,
+        lamhess_libm: emitted::cartpole_lamhess_libm,
+    };
+    check(&g, models::cartpole(&g), f);
 }
 
 #[test]
 fn arm2() {
-    check(
-        models::arm2,
-        emitted::arm2_step,
-        emitted::arm2_jac,
-        emitted::arm2_lamhess,
-        emitted::arm2_lamhess_parts,
-    );
+    let g = Graph::new();
+    let f = Functions {
+        step: emitted::arm2_step,
+        jac: emitted::arm2_jac,
+        jac_libm: emitted::arm2_jac_libm,
+        lamhess: emitted::arm2_lamhess,
+        lamhess_parts: emitted::arm2_lamhess_parts,
+        lamhess_libm: emitted::arm2_lamhess_libm,
+    };
+    check(&g, models::arm2(&g), f);
 }
 
 #[test]
 fn rocket() {
-    check(
-        models::rocket,
-        emitted::rocket_step,
-        emitted::rocket_jac,
-        emitted::rocket_lamhess,
-        emitted::rocket_lamhess_parts,
-    );
+    let g = Graph::new();
+    let f = Functions {
+        step: emitted::rocket_step,
+        jac: emitted::rocket_jac,
+        jac_libm: emitted::rocket_jac_libm,
+        lamhess: emitted::rocket_lamhess,
+        lamhess_parts: emitted::rocket_lamhess_parts,
+        lamhess_libm: emitted::rocket_lamhess_libm,
+    };
+    check(&g, models::rocket(&g), f);
 }

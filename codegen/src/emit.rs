@@ -135,6 +135,7 @@ pub struct FunctionBuilder<'g> {
     doc: Option<String>,
     max_statements: usize,
     share_reciprocals: bool,
+    libm: Option<TokenStream>,
 }
 
 /// An emitted function: its tokens and what it costs.
@@ -160,6 +161,7 @@ impl<'g> FunctionBuilder<'g> {
             doc: None,
             max_statements: DEFAULT_MAX_STATEMENTS,
             share_reciprocals: true,
+            libm: None,
         }
     }
 
@@ -214,6 +216,15 @@ impl<'g> FunctionBuilder<'g> {
     /// intermediates through one `work` array. See [`DEFAULT_MAX_STATEMENTS`].
     pub fn max_statements(mut self, n: usize) -> Self {
         self.max_statements = n.max(1);
+        self
+    }
+
+    /// Emit math functions as calls into the `libm` crate at `path` (for example
+    /// `quote!(::libm)`) instead of `f64` methods: for `no_std` targets, and usually faster,
+    /// since sine and cosine of one argument become one `sincos` call. `powi` becomes
+    /// multiplications. Results may differ from `f64`'s methods in the last bit.
+    pub fn libm(mut self, path: TokenStream) -> Self {
+        self.libm = Some(path);
         self
     }
 
@@ -355,15 +366,46 @@ impl<'g> FunctionBuilder<'g> {
             }
         };
         let root_set: FxHashSet<Id> = roots.iter().copied().collect();
+        let libm = self.libm.as_ref();
         let chunk_body = |c: usize, chunk: &[(Id, Op, [Id; 4])]| -> Vec<TokenStream> {
             let user = split.then_some(c);
+            // With libm, sin and cos of one argument are one `sincos` call, emitted where the
+            // first of the two stands.
+            let mut sincos: FxHashMap<Id, (Id, Id)> = FxHashMap::default();
+            if libm.is_some() {
+                let of = |want: Op| -> FxHashMap<Id, Id> {
+                    chunk
+                        .iter()
+                        .filter(|s| s.1 == want)
+                        .map(|s| (s.2[0], s.0))
+                        .collect()
+                };
+                let (sins, coss) = (of(Op::Sin), of(Op::Cos));
+                for (arg, &sin) in &sins {
+                    if let Some(&cos) = coss.get(arg) {
+                        sincos.insert(sin.min(cos), (sin, cos));
+                        sincos.insert(sin.max(cos), (sin, cos));
+                    }
+                }
+            }
             let mut lets = Vec::with_capacity(chunk.len());
             for (id, op, args) in chunk {
                 let (id, op) = (*id, *op);
-                let mut operands: Vec<TokenStream> = args[..op.arity()]
-                    .iter()
-                    .map(|&a| operand(a, user))
-                    .collect();
+                let args = &args[..op.arity()];
+                let mut operands: Vec<TokenStream> =
+                    args.iter().map(|&a| operand(a, user)).collect();
+                if let (Some(m), Some(&(sin, cos))) = (libm, sincos.get(&id)) {
+                    if id == sin.min(cos) {
+                        let x = &operands[0];
+                        let (ts, tc) = (local(sin), local(cos));
+                        lets.push((
+                            vec![sin, cos],
+                            args,
+                            quote!(let (#ts, #tc) = #m::sincos(#x);),
+                        ));
+                    }
+                    continue;
+                }
                 // A literal receiver of a method call needs its type spelled out.
                 if is_method(op)
                     && let Some(v) = as_const(args[0])
@@ -371,8 +413,8 @@ impl<'g> FunctionBuilder<'g> {
                     operands[0] = typed_constant(v);
                 }
                 let t = local(id);
-                let expr = op.emit(&operands);
-                lets.push((id, &args[..op.arity()], quote!(let #t = #expr;)));
+                let expr = op.emit(&operands, libm);
+                lets.push((vec![id], args, quote!(let #t = #expr;)));
             }
             if !split {
                 return scoped(lets, &root_set, &local);
@@ -525,7 +567,7 @@ const SCOPE_GROUP: usize = 256;
 /// `let (a, b, ..) = { ..; (a, b, ..) };`, handing on the values later statements or `live_after`
 /// use; the optimiser sees through the tuples, so this costs nothing at run time.
 fn scoped(
-    lets: Vec<(Id, &[Id], TokenStream)>,
+    lets: Vec<(Vec<Id>, &[Id], TokenStream)>,
     live_after: &FxHashSet<Id>,
     local: &impl Fn(Id) -> Ident,
 ) -> Vec<TokenStream> {
@@ -535,7 +577,7 @@ fn scoped(
     let group_of: FxHashMap<Id, usize> = lets
         .iter()
         .enumerate()
-        .map(|(k, l)| (l.0, k / SCOPE_GROUP))
+        .flat_map(|(k, l)| l.0.iter().map(move |&id| (id, k / SCOPE_GROUP)))
         .collect();
     let mut handed_on: FxHashSet<Id> = live_after
         .iter()
@@ -553,8 +595,9 @@ fn scoped(
     for group in lets.chunks(SCOPE_GROUP) {
         let outs: Vec<Ident> = group
             .iter()
-            .filter(|l| handed_on.contains(&l.0))
-            .map(|l| local(l.0))
+            .flat_map(|l| l.0.iter())
+            .filter(|id| handed_on.contains(id))
+            .map(|&id| local(id))
             .collect();
         let stmts = group.iter().map(|l| &l.2);
         body.push(quote! {

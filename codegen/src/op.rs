@@ -282,8 +282,15 @@ impl Op {
 
     /// The Rust spelling of the operation applied to already-emitted operands. Operands are
     /// identifiers, array elements or parenthesised literals, so no precedence is needed here.
-    pub(crate) fn emit(self, a: &[TokenStream]) -> TokenStream {
+    /// With `libm`, the path of the `libm` crate, math functions are calls into it instead of
+    /// `f64` methods (which need `std`).
+    pub(crate) fn emit(self, a: &[TokenStream], libm: Option<&TokenStream>) -> TokenStream {
         let (x, y) = (&a[0], a.get(1));
+        if let Some(m) = libm
+            && let Some(call) = self.emit_libm(m, x, y)
+        {
+            return call;
+        }
         match self {
             Op::Add => quote!(#x + #y),
             Op::Sub => quote!(#x - #y),
@@ -311,6 +318,57 @@ impl Op {
                 let (t, e) = (&a[2], &a[3]);
                 quote!(if #x #c #y { #t } else { #e })
             }
+        }
+    }
+
+    /// The `libm` spelling of a math function (`None` for operators and `select`).
+    fn emit_libm(
+        self,
+        m: &TokenStream,
+        x: &TokenStream,
+        y: Option<&TokenStream>,
+    ) -> Option<TokenStream> {
+        Some(match self {
+            Op::Sqrt => quote!(#m::sqrt(#x)),
+            Op::Exp => quote!(#m::exp(#x)),
+            Op::Ln => quote!(#m::log(#x)),
+            Op::Sin => quote!(#m::sin(#x)),
+            Op::Cos => quote!(#m::cos(#x)),
+            Op::Tan => quote!(#m::tan(#x)),
+            Op::Tanh => quote!(#m::tanh(#x)),
+            Op::Atan2 => quote!(#m::atan2(#x, #y)),
+            Op::Abs => quote!(#m::fabs(#x)),
+            Op::Min => quote!(#m::fmin(#x, #y)),
+            Op::Max => quote!(#m::fmax(#x, #y)),
+            Op::Powf => quote!(#m::pow(#x, #y)),
+            Op::Powi(n) if n.unsigned_abs() <= 16 => {
+                let p = power_chain(x, n.unsigned_abs());
+                if n < 0 { quote!(1.0 / (#p)) } else { p }
+            }
+            Op::Powi(n) => {
+                let n = proc_macro2::Literal::f64_unsuffixed(f64::from(n));
+                quote!(#m::pow(#x, #n))
+            }
+            _ => return None,
+        })
+    }
+}
+
+/// `x^n` by repeated squaring, as `f64::powi` expands it: `x^5 = (x^2)^2 x`.
+fn power_chain(x: &TokenStream, n: u32) -> TokenStream {
+    match n {
+        0 => quote!(1.0),
+        1 => x.clone(),
+        _ if n.is_multiple_of(2) => {
+            let half = power_chain(x, n / 2);
+            quote!({
+                let s = #half;
+                s * s
+            })
+        }
+        _ => {
+            let rest = power_chain(x, n - 1);
+            quote!(#rest * #x)
         }
     }
 }

@@ -126,3 +126,19 @@ fn large_bodies_split_into_parts() {
         .unwrap();
     insta::assert_snapshot!(pretty(&e));
 }
+
+#[test]
+fn libm_math_for_no_std() {
+    // sin and cos of one argument become one sincos call; powi becomes multiplications
+    let g = Graph::new();
+    let q = g.symbols("q", 2);
+    let tip = [q[0].cos() + q[1].powi(3), q[0].sin() * q[1].sqrt()];
+    let jac = g.jacobian(&tip, &q).unwrap();
+    let e = FunctionBuilder::new(&g, "tip_jac")
+        .input("q", &q)
+        .output_matrix("jac", &jac)
+        .libm(quote::quote!(::libm))
+        .emit()
+        .unwrap();
+    insta::assert_snapshot!(pretty(&e));
+}
