@@ -14,11 +14,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut counts = Vec::new();
     for name in ["cartpole", "arm2", "rocket"] {
         let g = Graph::new();
-        let m = match name {
-            "cartpole" => models::cartpole(&g),
-            "arm2" => models::arm2(&g),
-            _ => models::rocket(&g),
-        };
+        let m = models::by_name(&g, name).ok_or("unknown model")?;
         let xu = m.xu();
         let jac = g.jacobian(&m.step, &xu)?;
         let hess = g.lambda_hessian(&m.step, &m.lambda, &xu)?;

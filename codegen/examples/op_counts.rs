@@ -23,11 +23,7 @@ fn main() -> Result<(), costate_codegen::Error> {
     let mut result = Vec::new();
     for (name, casadi) in CASADI {
         let g = Graph::new();
-        let m = match name {
-            "cartpole" => models::cartpole(&g),
-            "arm2" => models::arm2(&g),
-            _ => models::rocket(&g),
-        };
+        let m = models::by_name(&g, name).expect("a reference model");
         let xu = m.xu();
         let f = FunctionBuilder::new(&g, "f")
             .input("x", &m.x)

@@ -132,6 +132,17 @@ pub fn rocket(g: &Graph) -> DiscreteModel<'_> {
     DiscreteModel::new(g, "rocket", 4, 1, |x, u| rk4(rocket_ode, x, u, ROCKET.3))
 }
 
+/// The reference model called `name` (`cartpole`, `arm2`, `rocket`; `arm` as the CasADi peer
+/// calls the 2-link arm), or `None`.
+pub fn by_name<'g>(g: &'g Graph, name: &str) -> Option<DiscreteModel<'g>> {
+    match name {
+        "cartpole" => Some(cartpole(g)),
+        "arm2" | "arm" => Some(arm2(g)),
+        "rocket" => Some(rocket(g)),
+        _ => None,
+    }
+}
+
 /// All three reference models, in the order cart-pole, arm, rocket.
 pub fn all(g: &Graph) -> [DiscreteModel<'_>; 3] {
     [cartpole(g), arm2(g), rocket(g)]

@@ -32,11 +32,7 @@ fn close(ours: &[f64], theirs: &[f64], what: &str) {
 }
 
 fn model<'g>(g: &'g Graph, name: &str) -> models::DiscreteModel<'g> {
-    match name {
-        "cartpole" => models::cartpole(g),
-        "arm" => models::arm2(g),
-        _ => models::rocket(g),
-    }
+    models::by_name(g, name).expect("a reference model")
 }
 
 #[test]
