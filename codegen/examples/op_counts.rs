@@ -4,6 +4,9 @@
 //! them). Every arithmetic operation and math call counts one, as CasADi's `n_instructions`
 //! less its input, output and constant instructions.
 //!
+//! The `grad/f` column is the cheap-gradient principle: the gradient of the scalar `lam' f`
+//! with respect to `(x, u)`, by one reverse sweep, costs a small constant times `f`.
+//!
 //! `cargo run --release -p costate-codegen --example op_counts`
 
 use costate_codegen::{FunctionBuilder, Graph, models};
@@ -17,8 +20,20 @@ const CASADI: [(&str, [usize; 3]); 3] = [
 
 fn main() -> Result<(), costate_codegen::Error> {
     println!(
-        "{:<9} {:>6} {:>6} {:>6}   {:>7} {:>7}   {:>6} {:>6} {:>6}   {:>5} {:>5} {:>5}",
-        "model", "f", "jac", "hess", "jac/f", "hess/f", "CasADi", "jac", "hess", "f", "jac", "hess"
+        "{:<9} {:>6} {:>6} {:>6}   {:>6} {:>6} {:>6}   {:>6} {:>6} {:>6}   {:>5} {:>5} {:>5}",
+        "model",
+        "f",
+        "jac",
+        "hess",
+        "grad/f",
+        "jac/f",
+        "hess/f",
+        "CasADi",
+        "jac",
+        "hess",
+        "f",
+        "jac",
+        "hess"
     );
     let mut result = Vec::new();
     for (name, casadi) in CASADI {
@@ -44,13 +59,16 @@ fn main() -> Result<(), costate_codegen::Error> {
             .output_lower("hess", &hess)
             .emit()?;
         let ours = [f.ops.total(), jac.ops.total(), hess.ops.total()];
+        let grad = g.reverse(&m.step, &m.lambda, &xu)?;
+        let grad = g.op_count(&grad)?.total();
         let ratio = |a: usize, b: usize| a as f64 / b as f64;
         println!(
-            "{:<9} {:>6} {:>6} {:>6}   {:>7.2} {:>7.2}   {:>6} {:>6} {:>6}   {:>5.2} {:>5.2} {:>5.2}",
+            "{:<9} {:>6} {:>6} {:>6}   {:>6.2} {:>6.2} {:>6.2}   {:>6} {:>6} {:>6}   {:>5.2} {:>5.2} {:>5.2}",
             name,
             ours[0],
             ours[1],
             ours[2],
+            ratio(grad, ours[0]),
             ratio(ours[1], ours[0]),
             ratio(ours[2], ours[0]),
             casadi[0],

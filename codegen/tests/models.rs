@@ -136,3 +136,17 @@ fn op_counts_are_below_casadi() {
         }
     }
 }
+
+#[test]
+fn cheap_gradient_principle() {
+    // The gradient of the scalar lam' f by one reverse sweep costs at most a small constant
+    // times f (Griewank's bound for reverse mode is 4 or 5 with these operations).
+    for name in ["cartpole", "arm", "rocket"] {
+        let g = Graph::new();
+        let m = model(&g, name);
+        let f = g.op_count(&m.step).unwrap().total();
+        let grad = g.reverse(&m.step, &m.lambda, &m.xu()).unwrap();
+        let grad = g.op_count(&grad).unwrap().total();
+        assert!(grad <= 4 * f, "{name}: gradient {grad} ops, f {f}");
+    }
+}
