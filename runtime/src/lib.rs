@@ -8,5 +8,7 @@
 //! - [`lqr`]: the LQR and Riccati family: finite-horizon time-varying LQR (nalgebra fixed-size
 //!   and faer versions), DARE and CARE with gains, ZOH discretisation by the matrix
 //!   exponential, the Kalman filter and LQG.
+//! - [`adp`]: approximate dynamic programming for LQ problems: Hewer, value iteration, Kleinman, ADHDP Q-learning, IRL / CT HDP, the H-infinity game (GARE and Q-learning).
 
+pub mod adp;
 pub mod lqr;

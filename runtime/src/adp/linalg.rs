@@ -219,7 +219,7 @@ impl LeastSquares {
             if k == 0 {
                 first = norm;
             }
-            if !(norm > self.rank_tol * first) || norm == 0.0 {
+            if not_gt(norm, self.rank_tol * first) || norm == 0.0 {
                 rcond = if first > 0.0 { norm / first } else { 0.0 };
                 break;
             }
@@ -400,7 +400,7 @@ impl LyapunovSolver {
                 }
             }
             let piv = self.m[p + k * nn];
-            if !(piv.abs() > 1e-13 * scale) {
+            if not_gt(piv.abs(), 1e-13 * scale) {
                 return Err(AdpError::Singular { what });
             }
             if p != k {
@@ -438,11 +438,10 @@ pub(crate) fn eigenvalues(a: MatRef<'_, f64>) -> Result<Vec<(f64, f64)>, AdpErro
     let n = a.nrows();
     check_finite("matrix of the eigenvalue test", a)?;
     let m = DMatrix::from_fn(n, n, |i, j| a[(i, j)]);
-    let schur = nalgebra::linalg::Schur::try_new(m, f64::EPSILON, 100_000).ok_or(
-        AdpError::Singular {
+    let schur =
+        nalgebra::linalg::Schur::try_new(m, f64::EPSILON, 100_000).ok_or(AdpError::Singular {
             what: "Schur decomposition (no convergence)",
-        },
-    )?;
+        })?;
     Ok(schur
         .complex_eigenvalues()
         .iter()
@@ -473,7 +472,7 @@ pub fn is_positive_definite(m: MatRef<'_, f64>) -> bool {
     }
     let mut l = vec![0.0; n * n];
     let scale = (0..n).fold(0.0f64, |s, i| s.max(m[(i, i)].abs()));
-    if !(scale > 0.0) || !scale.is_finite() {
+    if not_gt(scale, 0.0) || !scale.is_finite() {
         return false;
     }
     for j in 0..n {
@@ -481,7 +480,7 @@ pub fn is_positive_definite(m: MatRef<'_, f64>) -> bool {
         for k in 0..j {
             d -= l[j + k * n] * l[j + k * n];
         }
-        if !(d > 1e-14 * scale) {
+        if not_gt(d, 1e-14 * scale) {
             return false;
         }
         let d = d.sqrt();
@@ -517,7 +516,7 @@ pub(crate) fn solve_small(
                 p = i;
             }
         }
-        if !(a[(p, k)].abs() > 1e-14 * scale) {
+        if not_gt(a[(p, k)].abs(), 1e-14 * scale) {
             return Err(AdpError::Singular { what });
         }
         if p != k {
@@ -580,4 +579,17 @@ pub fn max_abs_diff(a: MatRef<'_, f64>, b: MatRef<'_, f64>) -> f64 {
         }
     }
     s
+}
+
+/// `true` unless `a > b` (so also when either is NaN): the NaN-safe form of `!(a > b)`.
+pub(crate) fn not_gt(a: f64, b: f64) -> bool {
+    !matches!(a.partial_cmp(&b), Some(std::cmp::Ordering::Greater))
+}
+
+/// `true` unless `a >= b` (so also when either is NaN).
+pub(crate) fn not_ge(a: f64, b: f64) -> bool {
+    !matches!(
+        a.partial_cmp(&b),
+        Some(std::cmp::Ordering::Greater | std::cmp::Ordering::Equal)
+    )
 }

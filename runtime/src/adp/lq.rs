@@ -19,7 +19,8 @@
 use faer::{Mat, MatRef};
 
 use super::linalg::{
-    LyapunovSolver, check_shape, fro, fro_diff, solve_small, spectral_abscissa, spectral_radius,
+    LyapunovSolver, check_shape, fro, fro_diff, not_ge, not_gt, solve_small, spectral_abscissa,
+    spectral_radius,
 };
 use super::{AdpError, Status};
 use crate::lqr::riccati::{care_residual, dare_residual};
@@ -87,7 +88,8 @@ fn validate(
     check_shape("B", b, n, m)?;
     check_shape("Q", q, n, n)?;
     check_shape("R", r, m, m)?;
-    if opts.max_iterations == 0 || !(opts.tolerance >= 0.0) || !(opts.divergence_bound > 0.0) {
+    if opts.max_iterations == 0 || not_ge(opts.tolerance, 0.0) || not_gt(opts.divergence_bound, 0.0)
+    {
         return Err(AdpError::InvalidOption {
             what: "max_iterations >= 1, tolerance >= 0, divergence_bound > 0",
         });
@@ -176,7 +178,8 @@ pub fn hewer(
         let w = q + k.transpose() * r * &k;
         lyap.discrete(ac.as_ref(), w.as_ref(), &mut p_new)?;
         diverged(j, p_new.as_ref(), opts.divergence_bound)?;
-        let change = fro_diff(p_new.as_ref(), p.as_ref()) / fro(p_new.as_ref()).max(f64::MIN_POSITIVE);
+        let change =
+            fro_diff(p_new.as_ref(), p.as_ref()) / fro(p_new.as_ref()).max(f64::MIN_POSITIVE);
         p.copy_from(&p_new);
         k = dt_gain(a, b, r, p.as_ref())?;
         let residual = dare_residual(a, b, q, r, p.as_ref())?;
@@ -240,7 +243,8 @@ pub fn dt_value_iteration(
         let p_new = ac.transpose() * &p * &ac + q + k.transpose() * r * &k;
         let p_new = Mat::from_fn(n, n, |i, l| 0.5 * (p_new[(i, l)] + p_new[(l, i)]));
         diverged(j, p_new.as_ref(), opts.divergence_bound)?;
-        let change = fro_diff(p_new.as_ref(), p.as_ref()) / fro(p_new.as_ref()).max(f64::MIN_POSITIVE);
+        let change =
+            fro_diff(p_new.as_ref(), p.as_ref()) / fro(p_new.as_ref()).max(f64::MIN_POSITIVE);
         p = p_new;
         k = dt_gain(a, b, r, p.as_ref())?;
         let residual = dare_residual(a, b, q, r, p.as_ref())?;
@@ -314,7 +318,8 @@ pub fn kleinman(
         let w = q + k.transpose() * r * &k;
         lyap.continuous(ac.as_ref(), w.as_ref(), &mut p_new)?;
         diverged(j, p_new.as_ref(), opts.divergence_bound)?;
-        let change = fro_diff(p_new.as_ref(), p.as_ref()) / fro(p_new.as_ref()).max(f64::MIN_POSITIVE);
+        let change =
+            fro_diff(p_new.as_ref(), p.as_ref()) / fro(p_new.as_ref()).max(f64::MIN_POSITIVE);
         p.copy_from(&p_new);
         k = ct_gain(b, r, p.as_ref())?;
         let residual = care_residual(a, b, q, r, p.as_ref())?;

@@ -10,7 +10,7 @@
 use faer::{Mat, MatRef};
 
 use super::AdpError;
-use super::linalg::{check_shape, check_vec};
+use super::linalg::{check_shape, check_vec, not_ge};
 
 /// Deterministic probing noise: uniform on `[-amplitude, amplitude]` from the SplitMix64
 /// generator (Steele, Lea & Flood 2014), so a learning run is reproducible without a `rand`
@@ -149,7 +149,7 @@ impl ContinuousLinearPlant {
     ) -> Result<f64, AdpError> {
         let (n, m) = (self.a.nrows(), self.b.ncols());
         check_shape("K", gain, m, n)?;
-        if substeps == 0 || !(duration >= 0.0) || !duration.is_finite() {
+        if substeps == 0 || not_ge(duration, 0.0) || !duration.is_finite() {
             return Err(AdpError::InvalidOption {
                 what: "substeps >= 1 and a finite duration >= 0",
             });
@@ -175,7 +175,8 @@ impl ContinuousLinearPlant {
             self.rhs(gain, &t, 3);
             self.tmp = t;
             for i in 0..n {
-                x[i] += h / 6.0 * (self.k[0][i] + 2.0 * self.k[1][i] + 2.0 * self.k[2][i] + self.k[3][i]);
+                x[i] += h / 6.0
+                    * (self.k[0][i] + 2.0 * self.k[1][i] + 2.0 * self.k[2][i] + self.k[3][i]);
             }
             cost += h / 6.0 * (self.kc[0] + 2.0 * self.kc[1] + 2.0 * self.kc[2] + self.kc[3]);
         }
