@@ -9,6 +9,8 @@
 //!   and faer versions), DARE and CARE with gains, ZOH discretisation by the matrix
 //!   exponential, the Kalman filter and LQG.
 //! - [`adp`]: approximate dynamic programming for LQ problems: Hewer, value iteration, Kleinman, ADHDP Q-learning, IRL / CT HDP, the H-infinity game (GARE and Q-learning).
+//! - [`hjb`]: HJB by value-function approximation: polynomial bases with exact gradients, policy iteration for control-affine systems, bounded controls, fixed-final-time HJB.
 
 pub mod adp;
+pub mod hjb;
 pub mod lqr;

@@ -1,0 +1,168 @@
+//! Nonlinear HJB by value-function approximation and policy iteration (Abu-Khalaf & Lewis
+//! 2005's least-squares form of Beard's Galerkin method) on the system of Vamvoudakis & Lewis
+//! 2010 (Automatica 46, example 2, after Nevistic & Primbs 1996):
+//!
+//! `x1' = -x1 + x2`, `x2' = -x1/2 - x2 (1 - (cos 2x1 + 2)^2) / 2 + (cos 2x1 + 2) u`, Q = I, R = 1,
+//! whose optimal value is `V* = x1^2 / 2 + x2^2` (u* = -(cos 2x1 + 2) x2; substituting into the
+//! HJB gives zero identically, checked by `runtime/tests/hjb.rs` through the residual).
+//!
+//! Basis: all 12 monomials of degree 2 to 4 (exact gradients), samples: an 11 x 11 grid on
+//! [-1, 1]^2, initial admissible policy u0 = -2 x2. Exact weights: (1/2, 0, 1, 0, ..., 0).
+//! Writes the weight history and a closed-loop run from (1, -1) under the learned and the exact
+//! policy to `out/hjb_nonlinear/`, then one `RESULT` line.
+
+use costate::adp::AdpError;
+use costate::hjb::ControlAffine;
+use costate::hjb::basis::{Basis, Monomials};
+use costate::hjb::policy_iteration::{HjbPiOptions, InputCost, control, policy_iteration};
+use costate_examples::{ExampleError, Series, line_plot, out_dir, result_line, write_csv};
+use nalgebra::{SMatrix, SVector, vector};
+
+struct VamvoudakisLewis;
+impl ControlAffine<2, 1> for VamvoudakisLewis {
+    fn f(&self, x: &SVector<f64, 2>) -> SVector<f64, 2> {
+        let c = (2.0 * x[0]).cos() + 2.0;
+        vector![-x[0] + x[1], -0.5 * x[0] - 0.5 * x[1] * (1.0 - c * c)]
+    }
+    fn g(&self, x: &SVector<f64, 2>) -> SMatrix<f64, 2, 1> {
+        SMatrix::<f64, 2, 1>::new(0.0, (2.0 * x[0]).cos() + 2.0)
+    }
+    fn state_cost(&self, x: &SVector<f64, 2>) -> f64 {
+        x.norm_squared()
+    }
+}
+
+#[derive(Debug, thiserror::Error)]
+enum Error {
+    #[error(transparent)]
+    Example(#[from] ExampleError),
+    #[error(transparent)]
+    Adp(#[from] AdpError),
+}
+
+fn main() -> Result<(), Error> {
+    let dir = out_dir("hjb_nonlinear")?;
+    let sys = VamvoudakisLewis;
+    let basis = Monomials::<2>::new(2, 4)?;
+    let samples: Vec<SVector<f64, 2>> = (0..11)
+        .flat_map(|i| (0..11).map(move |j| vector![-1.0 + 0.2 * i as f64, -1.0 + 0.2 * j as f64]))
+        .collect();
+    let cost = InputCost::Quadratic(SMatrix::identity());
+    let s = policy_iteration(
+        &sys,
+        &basis,
+        &cost,
+        &samples,
+        |x| vector![-2.0 * x[1]],
+        &HjbPiOptions::default(),
+    )?;
+    let names: Vec<String> = basis
+        .exponents()
+        .iter()
+        .map(|e| format!("x1^{} x2^{}", e[0], e[1]))
+        .collect();
+    println!(
+        "policy iteration, {} basis functions, {} samples:",
+        basis.len(),
+        samples.len()
+    );
+    for h in &s.history {
+        println!(
+            "  iteration {:>2}  max|dW| {:.3e}  HJB residual (rms) {:.3e}",
+            h.iteration, h.w_change, h.hjb_residual
+        );
+    }
+    let mut exact = vec![0.0; basis.len()];
+    exact[0] = 0.5;
+    exact[2] = 1.0;
+    let max_err = s
+        .weights
+        .iter()
+        .zip(&exact)
+        .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+    println!("{:?} after {} iterations", s.status, s.iterations);
+    for (k, n) in names.iter().enumerate() {
+        println!(
+            "  W[{k:>2}] {n:<10} {:>+.15e}   exact {:+.1}",
+            s.weights[k], exact[k]
+        );
+    }
+    println!("max |W - W*| = {max_err:.3e}");
+
+    // closed loop from (1, -1), learned vs exact policy, RK4 h = 0.01 over 8 s
+    let (mut phi, mut grad) = (
+        vec![0.0; basis.len()],
+        vec![SVector::<f64, 2>::zeros(); basis.len()],
+    );
+    let mut rows = vec![];
+    let (mut xl, mut xe): (SVector<f64, 2>, SVector<f64, 2>) =
+        (vector![1.0, -1.0], vector![1.0, -1.0]);
+    let h = 0.01;
+    for k in 0..=800 {
+        let ul = control(&sys, &basis, &cost, &s.weights, &xl, &mut phi, &mut grad)?;
+        let ue = -((2.0 * xe[0]).cos() + 2.0) * xe[1];
+        rows.push(vec![k as f64 * h, xl[0], xl[1], ul[0], xe[0], xe[1], ue]);
+        let step = |x: SVector<f64, 2>, law: &mut dyn FnMut(&SVector<f64, 2>) -> f64| {
+            let fx = |x: &SVector<f64, 2>, u: f64| sys.f(x) + sys.g(x) * vector![u];
+            let k1 = fx(&x, law(&x));
+            let x2 = x + 0.5 * h * k1;
+            let k2 = fx(&x2, law(&x2));
+            let x3 = x + 0.5 * h * k2;
+            let k3 = fx(&x3, law(&x3));
+            let x4 = x + h * k3;
+            let k4 = fx(&x4, law(&x4));
+            x + h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+        };
+        let w = s.weights.clone();
+        xl = step(xl, &mut |x| {
+            control(&sys, &basis, &cost, &w, x, &mut phi, &mut grad).map_or(f64::NAN, |u| u[0])
+        });
+        xe = step(xe, &mut |x| -((2.0 * x[0]).cos() + 2.0) * x[1]);
+    }
+    let traj_err = rows.iter().fold(0.0f64, |m, r| {
+        m.max((r[1] - r[4]).abs()).max((r[2] - r[5]).abs())
+    });
+    println!("closed loop from (1, -1): max |x_learned - x_exact| over 8 s = {traj_err:.3e}");
+    let hist: Vec<Vec<f64>> = s
+        .history
+        .iter()
+        .map(|r| vec![r.iteration as f64, r.w_change, r.hjb_residual])
+        .collect();
+    write_csv(
+        &dir.join("iterations.csv"),
+        &["iteration", "max_dW", "hjb_residual"],
+        &hist,
+    )?;
+    write_csv(
+        &dir.join("closed_loop.csv"),
+        &["t", "x1", "x2", "u", "x1_exact", "x2_exact", "u_exact"],
+        &rows,
+    )?;
+    let col = |c: usize| rows.iter().map(|r| (r[0], r[c])).collect::<Vec<_>>();
+    line_plot(
+        &dir.join("closed_loop.png"),
+        "HJB policy iteration: closed loop from (1, -1)",
+        "t [s]",
+        "state / control",
+        &[
+            Series::new("x1 (learned V)", col(1)),
+            Series::new("x2 (learned V)", col(2)),
+            Series::new("u (learned V)", col(3)),
+            Series::new("x1 (exact V*)", col(4)),
+            Series::new("x2 (exact V*)", col(5)),
+        ],
+    )?;
+    println!(
+        "wrote {}/{{iterations,closed_loop}}.csv, closed_loop.png",
+        dir.display()
+    );
+    result_line(&serde_json::json!({
+        "weights": s.weights,
+        "exact": exact,
+        "max_err": max_err,
+        "basis": names,
+        "iterations": s.iterations,
+        "closed_loop_max_state_err": traj_err,
+    }));
+    Ok(())
+}
