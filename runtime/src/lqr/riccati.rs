@@ -411,7 +411,7 @@ impl RiccatiSolver {
         self.e.copy_from(a);
         self.h.copy_from(q);
         symmetrize(self.h.as_mut());
-        let e0 = self.e.norm_l2().max(1.0);
+        let e0 = fro(self.e.as_ref()).max(1.0);
         match self.doubling(opts, e0) {
             Ok(iterations) => self.finish(Kind::Discrete, a, b, q, r, opts, iterations),
             Err(e) => Err(diagnose(Kind::Discrete, a, b, q).unwrap_or(e)),
@@ -430,14 +430,13 @@ impl RiccatiSolver {
         self.validate(a, b, q, r)?;
         self.form_g(b, r)?;
         let n = self.n;
-        let ham =
-            (2.0 * a.squared_norm_l2() + self.g.squared_norm_l2() + q.squared_norm_l2()).sqrt();
+        let ham = (2.0 * fro2(a.as_ref()) + fro2(self.g.as_ref()) + fro2(q.as_ref())).sqrt();
         let mut gamma = (ham / ((2 * n).max(1) as f64).sqrt()).max(f64::MIN_POSITIVE.sqrt());
         let mut last = LqrError::Singular { what: "A - γI" };
         for _attempt in 0..6 {
             match self.cayley(a, q, gamma) {
                 Ok(()) => {
-                    let e0 = self.e.norm_l2().max(1.0);
+                    let e0 = fro(self.e.as_ref()).max(1.0);
                     return match self.doubling(opts, e0) {
                         Ok(iterations) => {
                             self.finish(Kind::Continuous, a, b, q, r, opts, iterations)
@@ -606,18 +605,22 @@ impl RiccatiSolver {
                 }
             }
             std::mem::swap(&mut self.h, &mut self.t2);
-            let hn = self.h.norm_l2();
+            let hn = fro(self.h.as_ref());
             if !hn.is_finite() || !all_finite(self.e.as_ref()) || !all_finite(self.g.as_ref()) {
                 return Err(LqrError::Overflow {
                     what: "doubling iterate",
                 });
             }
             let change = diff.sqrt() / hn.max(f64::MIN_POSITIVE);
-            let converged = change <= opts.tolerance;
+            // G_k, H_k are symmetric positive semidefinite, so H W^{-1} = H (I + GH)^{-1}
+            // <= H (Loewner order) and the next increment E' (H W^{-1}) E of H is bounded by
+            // |E|_2² |H|_2 <= |E|_F² |H|_F: with |E|_F² <= tolerance, H has converged without
+            // the confirming step (which would only show a change at the rounding floor).
+            let en = fro(self.e.as_ref());
+            let converged = change <= opts.tolerance || en * en <= opts.tolerance;
             // At the rounding floor the change stops shrinking quadratically: stop there too.
             let stalled = change < 1e-8 && change > 0.25 * prev;
             if converged || stalled {
-                let en = self.e.norm_l2();
                 if en > 1e-6 * e0 {
                     // H settled but E did not vanish: the limit is not the stabilizing solution.
                     return Err(LqrError::NoConvergence {
@@ -655,7 +658,7 @@ impl RiccatiSolver {
         let mut newton_steps = 0;
         if residual > opts.refine_above
             && self
-                .newton_correction(kind, a, b, k.as_ref(), res.as_ref())
+                .newton_correction(kind, a, b, k.as_ref(), res.as_ref(), fro(p.as_ref()))
                 .is_ok()
         {
             // t3 holds Δ
@@ -753,10 +756,10 @@ impl RiccatiSolver {
                     PAR,
                 );
                 let (n_apa, n_p, n_corr, n_q) = (
-                    self.t2.norm_l2(),
-                    p.norm_l2(),
-                    self.t3.norm_l2(),
-                    q.norm_l2(),
+                    fro(self.t2.as_ref()),
+                    fro(p.as_ref()),
+                    fro(self.t3.as_ref()),
+                    fro(q.as_ref()),
                 );
                 for j in 0..n {
                     for i in 0..n {
@@ -764,7 +767,7 @@ impl RiccatiSolver {
                     }
                 }
                 symmetrize(res.rb_mut());
-                Ok(res.norm_l2() / (n_apa + n_p + n_corr + n_q).max(f64::MIN_POSITIVE))
+                Ok(fro(res.as_ref()) / (n_apa + n_p + n_corr + n_q).max(f64::MIN_POSITIVE))
             }
             Kind::Continuous => {
                 // K = -R^{-1} B'P (lr must hold chol(R): refactor, cheap at m x m)
@@ -794,7 +797,11 @@ impl RiccatiSolver {
                     -1.0,
                     PAR,
                 );
-                let (n_ap, n_pgp, n_q) = (self.t1.norm_l2(), self.t2.norm_l2(), q.norm_l2());
+                let (n_ap, n_pgp, n_q) = (
+                    fro(self.t1.as_ref()),
+                    fro(self.t2.as_ref()),
+                    fro(q.as_ref()),
+                );
                 for j in 0..n {
                     for i in 0..n {
                         res[(i, j)] =
@@ -802,7 +809,7 @@ impl RiccatiSolver {
                     }
                 }
                 symmetrize(res.rb_mut());
-                Ok(res.norm_l2() / (2.0 * n_ap + n_pgp + n_q).max(f64::MIN_POSITIVE))
+                Ok(fro(res.as_ref()) / (2.0 * n_ap + n_pgp + n_q).max(f64::MIN_POSITIVE))
             }
         }
     }
@@ -816,6 +823,7 @@ impl RiccatiSolver {
         b: MatRef<'_, f64>,
         k: MatRef<'_, f64>,
         res: MatRef<'_, f64>,
+        p_norm: f64,
     ) -> Result<(), LqrError> {
         let n = self.n;
         let stack = MemStack::new(&mut self.mem);
@@ -830,7 +838,7 @@ impl RiccatiSolver {
             }
             Kind::Continuous => {
                 let gamma =
-                    (self.e.norm_l2() / (n.max(1) as f64).sqrt()).max(f64::MIN_POSITIVE.sqrt());
+                    (fro(self.e.as_ref()) / (n.max(1) as f64).sqrt()).max(f64::MIN_POSITIVE.sqrt());
                 // U = A_c - γI ; M = (A_c + γI) U^{-1}, M' = U^{-T} (A_c + γI)'
                 self.lu_a.lu.copy_from(&self.e);
                 for i in 0..n {
@@ -855,8 +863,16 @@ impl RiccatiSolver {
                 symmetrize(self.h.as_mut());
             }
         }
-        // Smith: X += M' X M ; M' <- M' M'
+        // Smith: X += M' X M ; M' <- M' M'. The increment is bounded by |M|_F² |X|_F and the
+        // later ones by far less, and Δ only corrects P: stop when that bound is below
+        // 1e-17 max(|P|_F, |X|_F), before computing the increment.
         for _ in 0..64 {
+            let mn = fro2(self.g.as_ref());
+            let xn0 = fro(self.h.as_ref());
+            if mn * xn0 <= 1e-17 * p_norm.max(xn0) {
+                self.t3.copy_from(&self.h);
+                return Ok(());
+            }
             matmul(
                 self.t1.as_mut(),
                 Accum::Replace,
@@ -873,14 +889,14 @@ impl RiccatiSolver {
                 1.0,
                 PAR,
             );
-            let inc = self.t2.norm_l2();
+            let inc = fro(self.t2.as_ref());
             for j in 0..n {
                 for i in 0..n {
                     self.h[(i, j)] += self.t2[(i, j)];
                 }
             }
             symmetrize(self.h.as_mut());
-            let xn = self.h.norm_l2();
+            let xn = fro(self.h.as_ref());
             if !xn.is_finite() {
                 return Err(LqrError::Overflow {
                     what: "Smith iteration",
@@ -907,6 +923,51 @@ impl RiccatiSolver {
     }
 }
 
+/// `|M|_F²` by a plain sum of squares (faer's `squared_norm_l2` scales against overflow, which
+/// at n <= 16 costs more than the doubling step's GEMMs); falls back to faer's robust version
+/// when the plain sum overflows or underflows.
+fn fro2(m: MatRef<'_, f64>) -> f64 {
+    let mut s = 0.0;
+    for j in 0..m.ncols() {
+        let c = m.col(j);
+        match c.try_as_col_major() {
+            Some(c) => s += sum_sq(c.as_slice()),
+            None => {
+                for i in 0..m.nrows() {
+                    s += c[i] * c[i];
+                }
+            }
+        }
+    }
+    if s.is_finite() && (s == 0.0 || s > 1e-280) {
+        s
+    } else {
+        m.squared_norm_l2()
+    }
+}
+
+/// Sum of squares with four accumulators (so that it vectorises).
+fn sum_sq(x: &[f64]) -> f64 {
+    let mut acc = [0.0; 4];
+    let mut chunks = x.chunks_exact(4);
+    for c in &mut chunks {
+        for l in 0..4 {
+            acc[l] += c[l] * c[l];
+        }
+    }
+    let mut s = (acc[0] + acc[1]) + (acc[2] + acc[3]);
+    for &v in chunks.remainder() {
+        s += v * v;
+    }
+    s
+}
+
+/// `|M|_F` (see [`fro2`]).
+fn fro(m: MatRef<'_, f64>) -> f64 {
+    let s = fro2(m);
+    if s.is_finite() { s.sqrt() } else { m.norm_l2() }
+}
+
 fn check_symmetric(what: &'static str, m: MatRef<'_, f64>) -> Result<(), LqrError> {
     let n = m.nrows();
     let mut d = 0.0;
@@ -916,7 +977,7 @@ fn check_symmetric(what: &'static str, m: MatRef<'_, f64>) -> Result<(), LqrErro
             d += 2.0 * x * x;
         }
     }
-    let asym = d.sqrt() / m.norm_l2().max(f64::MIN_POSITIVE);
+    let asym = d.sqrt() / fro(m.as_ref()).max(f64::MIN_POSITIVE);
     if asym > 1e-10 {
         Err(LqrError::NotSymmetric {
             what,
@@ -974,8 +1035,8 @@ fn diagnose(
     let schur = Schur::try_new(an.clone(), 1e-14, 10_000)?;
     let eig = schur.complex_eigenvalues();
     let scale = an.norm().max(1.0);
-    let bn = b.norm_l2().max(f64::MIN_POSITIVE);
-    let qn = q.norm_l2().max(f64::MIN_POSITIVE);
+    let bn = fro(b.as_ref()).max(f64::MIN_POSITIVE);
+    let qn = fro(q.as_ref()).max(f64::MIN_POSITIVE);
     let c = |x: f64| Complex::new(x, 0.0);
     for lam in eig.iter() {
         let unstable = match kind {
@@ -1010,7 +1071,7 @@ fn diagnose(
                 }
             }
             let sv = mtx.singular_values();
-            if q.norm_l2() == 0.0
+            if fro(q.as_ref()) == 0.0
                 || sv.iter().cloned().fold(f64::INFINITY, f64::min) <= 1e-9 * scale
             {
                 return Some(LqrError::NotDetectable {
