@@ -150,3 +150,41 @@ fn cheap_gradient_principle() {
         assert!(grad <= 4 * f, "{name}: gradient {grad} ops, f {f}");
     }
 }
+
+#[test]
+fn structural_sparsity_of_the_cartpole() {
+    // The cart position p = x[0] enters nothing but its own update, so column 0 of the
+    // Jacobian is e_0 and row/column 0 of every Hessian is zero; d p+ / d p = 1 exactly. The
+    // cart velocity v = x[2] enters only p+ and v+, so theta+ and omega+ do not depend on it.
+    let g = Graph::new();
+    let m = models::cartpole(&g);
+    let xu = m.xu();
+    let jac = g.jacobian(&m.step, &xu).unwrap();
+    let pattern = jac.sparsity();
+    for i in 1..4 {
+        assert!(
+            !pattern.contains(i, 0),
+            "d x{i}+ / d p is structurally zero"
+        );
+    }
+    assert!(!pattern.contains(1, 2) && !pattern.contains(3, 2));
+    assert_eq!(jac.get(0, 0).unwrap().as_const(), Some(1.0));
+    assert_eq!(pattern.nnz(), 4 * 5 - 5);
+    let hess = g.lambda_hessian(&m.step, &m.lambda, &xu).unwrap();
+    let hp = hess.sparsity();
+    assert!(hp.nonzeros.iter().all(|&(i, j)| i > 0 && j > 0));
+    // the pattern is exactly the set of entries that are not identically zero: every entry
+    // in it is non-zero at a generic point
+    let at: Vec<(costate_codegen::Expr<'_>, f64)> =
+        m.x.iter()
+            .chain(&m.u)
+            .chain(&m.lambda)
+            .zip([0.3, 0.7, -0.4, 1.1, 2.0, 0.9, -0.6, 0.5, 1.3])
+            .map(|(&s, v)| (s, v))
+            .collect();
+    let values = g.eval(hess.lower(), &at).unwrap();
+    for (i, j) in hp.nonzeros {
+        let v = values[costate_codegen::SymmetricMatrix::packed_index(i, j)];
+        assert!(v != 0.0, "H[{i}][{j}] is in the pattern but zero");
+    }
+}
