@@ -27,7 +27,7 @@ use faer::{Mat, MatRef};
 
 use super::linalg::{
     LeastSquares, LyapunovSolver, check_shape, check_vec, fro, fro_diff, is_positive_definite,
-    not_gt, quad_features, quad_len, solve_small, spectral_radius, unpack_sym,
+    not_gt, quad_features, quad_len, relative_change, solve_small, spectral_radius, unpack_sym,
 };
 use super::{AdpError, Status};
 
@@ -508,8 +508,7 @@ impl HinfQLearning {
         self.updates += 1;
         Ok(HinfQRecord {
             iteration: self.updates,
-            h_change: fro_diff(self.h.as_ref(), h_old.as_ref())
-                / fro(self.h.as_ref()).max(f64::MIN_POSITIVE),
+            h_change: relative_change(self.h.as_ref(), h_old.as_ref()),
             rcond: info.rcond,
         })
     }

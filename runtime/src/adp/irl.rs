@@ -28,8 +28,8 @@ use faer::{Mat, MatRef};
 
 use super::AdpError;
 use super::linalg::{
-    LeastSquares, check_shape, check_vec, fro, fro_diff, is_positive_definite, not_gt,
-    quad_features, quad_len, solve_small, unpack_sym,
+    LeastSquares, check_shape, check_vec, is_positive_definite, not_gt, quad_features, quad_len,
+    relative_change, solve_small, unpack_sym,
 };
 
 /// Which integral Bellman equation is solved.
@@ -249,8 +249,7 @@ impl IrlLearner {
                 what: "value matrix of the evaluated policy (the policy is not stabilizing)",
             });
         }
-        let p_change = fro_diff(self.p_new.as_ref(), self.p.as_ref())
-            / fro(self.p_new.as_ref()).max(f64::MIN_POSITIVE);
+        let p_change = relative_change(self.p_new.as_ref(), self.p.as_ref());
         std::mem::swap(&mut self.p, &mut self.p_new);
         let rhs = -(self.b.transpose() * &self.p);
         self.gain = solve_small(self.r.as_ref(), rhs.as_ref(), "R")?;

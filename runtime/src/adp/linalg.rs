@@ -26,6 +26,23 @@ pub(crate) fn check_shape(
     check_finite(what, m)
 }
 
+/// Checks the shapes (and finiteness) of a linear-quadratic problem: `A` n x n, `B` n x m,
+/// `Q` n x n, `R` m x m, with `n` the rows of `A` and `m` the columns of `B`. Returns `(n, m)`.
+pub(crate) fn check_lq_shapes(
+    a: MatRef<'_, f64>,
+    b: MatRef<'_, f64>,
+    q: MatRef<'_, f64>,
+    r: MatRef<'_, f64>,
+) -> Result<(usize, usize), AdpError> {
+    let n = a.nrows();
+    let m = b.ncols();
+    check_shape("A", a, n, n)?;
+    check_shape("B", b, n, m)?;
+    check_shape("Q", q, n, n)?;
+    check_shape("R", r, m, m)?;
+    Ok((n, m))
+}
+
 /// Checks that every entry of `m` is finite.
 pub(crate) fn check_finite(what: &'static str, m: MatRef<'_, f64>) -> Result<(), AdpError> {
     for j in 0..m.ncols() {
@@ -568,6 +585,12 @@ pub(crate) fn fro_diff(a: MatRef<'_, f64>, b: MatRef<'_, f64>) -> f64 {
         }
     }
     s.sqrt()
+}
+
+/// The relative change `|new - old|_F / |new|_F` of an iterate (the denominator is kept away
+/// from zero).
+pub(crate) fn relative_change(new: MatRef<'_, f64>, old: MatRef<'_, f64>) -> f64 {
+    fro_diff(new, old) / fro(new).max(f64::MIN_POSITIVE)
 }
 
 /// Largest entrywise `|A - B|`.

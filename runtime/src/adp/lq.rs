@@ -19,8 +19,8 @@
 use faer::{Mat, MatRef};
 
 use super::linalg::{
-    LyapunovSolver, check_shape, fro, fro_diff, not_ge, not_gt, solve_small, spectral_abscissa,
-    spectral_radius,
+    LyapunovSolver, check_lq_shapes, check_shape, fro, not_ge, not_gt, relative_change,
+    solve_small, spectral_abscissa, spectral_radius,
 };
 use super::{AdpError, Status};
 use crate::lqr::riccati::{care_residual, dare_residual};
@@ -82,12 +82,7 @@ fn validate(
     r: MatRef<'_, f64>,
     opts: &LqIterationOptions,
 ) -> Result<(usize, usize), AdpError> {
-    let n = a.nrows();
-    let m = b.ncols();
-    check_shape("A", a, n, n)?;
-    check_shape("B", b, n, m)?;
-    check_shape("Q", q, n, n)?;
-    check_shape("R", r, m, m)?;
+    let (n, m) = check_lq_shapes(a, b, q, r)?;
     if opts.max_iterations == 0 || not_ge(opts.tolerance, 0.0) || not_gt(opts.divergence_bound, 0.0)
     {
         return Err(AdpError::InvalidOption {
@@ -133,6 +128,103 @@ fn diverged(iteration: usize, p: MatRef<'_, f64>, bound: f64) -> Result<(), AdpE
     }
 }
 
+/// The loop the three iterations share. `step(K_j, P_j, out)` writes the next value matrix
+/// into `out`; `improve(P)` returns the gain of `P` and its relative Riccati residual. Stops
+/// when the relative change of `P` is at most `opts.tolerance` or after `opts.max_iterations`.
+fn iterate(
+    n: usize,
+    k0: Mat<f64>,
+    opts: &LqIterationOptions,
+    mut step: impl FnMut(MatRef<'_, f64>, MatRef<'_, f64>, &mut Mat<f64>) -> Result<(), AdpError>,
+    improve: impl Fn(MatRef<'_, f64>) -> Result<(Mat<f64>, f64), AdpError>,
+) -> Result<LqAdpSolution, AdpError> {
+    let mut k = k0;
+    let mut p = Mat::zeros(n, n);
+    let mut p_new = Mat::zeros(n, n);
+    let mut history = Vec::new();
+    for j in 1..=opts.max_iterations {
+        step(k.as_ref(), p.as_ref(), &mut p_new)?;
+        diverged(j, p_new.as_ref(), opts.divergence_bound)?;
+        let change = relative_change(p_new.as_ref(), p.as_ref());
+        p.copy_from(&p_new);
+        let (k_next, residual) = improve(p.as_ref())?;
+        k = k_next;
+        history.push(IterationRecord {
+            iteration: j,
+            p_change: change,
+            residual,
+        });
+        if change <= opts.tolerance {
+            return Ok(LqAdpSolution {
+                p,
+                k,
+                status: Status::Converged,
+                iterations: j,
+                residual,
+                history,
+            });
+        }
+    }
+    let residual = history.last().map_or(f64::INFINITY, |h| h.residual);
+    Ok(LqAdpSolution {
+        p,
+        k,
+        status: Status::IterationLimit,
+        iterations: opts.max_iterations,
+        residual,
+        history,
+    })
+}
+
+/// Discrete or continuous time: which Lyapunov equation, gain and Riccati residual a policy
+/// iteration uses.
+#[derive(Clone, Copy)]
+enum Time {
+    Discrete,
+    Continuous,
+}
+
+/// Policy iteration from the stabilizing gain `k0`: [`hewer`] in discrete, [`kleinman`] in
+/// continuous time.
+fn policy_iteration(
+    time: Time,
+    a: MatRef<'_, f64>,
+    b: MatRef<'_, f64>,
+    q: MatRef<'_, f64>,
+    r: MatRef<'_, f64>,
+    k0: MatRef<'_, f64>,
+    opts: &LqIterationOptions,
+) -> Result<LqAdpSolution, AdpError> {
+    let (n, m) = validate(a, b, q, r, opts)?;
+    check_shape("K0", k0, m, n)?;
+    let a0 = a + b * k0;
+    let (measure, value, bound) = match time {
+        Time::Discrete => ("spectral radius", spectral_radius(a0.as_ref())?, 1.0),
+        Time::Continuous => ("spectral abscissa", spectral_abscissa(a0.as_ref())?, 0.0),
+    };
+    if value >= bound {
+        return Err(AdpError::NotStabilizing { measure, value });
+    }
+    let mut lyap = LyapunovSolver::new(n);
+    iterate(
+        n,
+        k0.to_owned(),
+        opts,
+        |k, _, p_new| {
+            let ac = a + b * k;
+            let w = q + k.transpose() * r * k;
+            match time {
+                Time::Discrete => lyap.discrete(ac.as_ref(), w.as_ref(), p_new),
+                Time::Continuous => lyap.continuous(ac.as_ref(), w.as_ref(), p_new),
+            }
+        },
+        |p| match time {
+            Time::Discrete => Ok((dt_gain(a, b, r, p)?, dare_residual(a, b, q, r, p)?)),
+            Time::Continuous => Ok((ct_gain(b, r, p)?, care_residual(a, b, q, r, p)?)),
+        },
+    )
+}
+
 /// DT policy iteration (Hewer 1971) from the stabilizing gain `k0` (`u = K x`).
 ///
 /// Each step solves the Stein equation `P_j = A_j' P_j A_j + Q + K_j'RK_j`, `A_j = A + BK_j`,
@@ -159,55 +251,7 @@ pub fn hewer(
     k0: MatRef<'_, f64>,
     opts: &LqIterationOptions,
 ) -> Result<LqAdpSolution, AdpError> {
-    let (n, m) = validate(a, b, q, r, opts)?;
-    check_shape("K0", k0, m, n)?;
-    let rho = spectral_radius((a + b * k0).as_ref())?;
-    if rho >= 1.0 {
-        return Err(AdpError::NotStabilizing {
-            measure: "spectral radius",
-            value: rho,
-        });
-    }
-    let mut lyap = LyapunovSolver::new(n);
-    let mut k = k0.to_owned();
-    let mut p = Mat::zeros(n, n);
-    let mut p_new = Mat::zeros(n, n);
-    let mut history = Vec::new();
-    for j in 1..=opts.max_iterations {
-        let ac = a + b * &k;
-        let w = q + k.transpose() * r * &k;
-        lyap.discrete(ac.as_ref(), w.as_ref(), &mut p_new)?;
-        diverged(j, p_new.as_ref(), opts.divergence_bound)?;
-        let change =
-            fro_diff(p_new.as_ref(), p.as_ref()) / fro(p_new.as_ref()).max(f64::MIN_POSITIVE);
-        p.copy_from(&p_new);
-        k = dt_gain(a, b, r, p.as_ref())?;
-        let residual = dare_residual(a, b, q, r, p.as_ref())?;
-        history.push(IterationRecord {
-            iteration: j,
-            p_change: change,
-            residual,
-        });
-        if change <= opts.tolerance {
-            return Ok(LqAdpSolution {
-                p,
-                k,
-                status: Status::Converged,
-                iterations: j,
-                residual,
-                history,
-            });
-        }
-    }
-    let residual = history.last().map_or(f64::INFINITY, |h| h.residual);
-    Ok(LqAdpSolution {
-        p,
-        k,
-        status: Status::IterationLimit,
-        iterations: opts.max_iterations,
-        residual,
-        history,
-    })
+    policy_iteration(Time::Discrete, a, b, q, r, k0, opts)
 }
 
 /// DT value iteration / HDP (Lancaster & Rodman 1995) from `P_0 = 0`: no stabilizing gain is
@@ -234,45 +278,19 @@ pub fn dt_value_iteration(
     opts: &LqIterationOptions,
 ) -> Result<LqAdpSolution, AdpError> {
     let (n, m) = validate(a, b, q, r, opts)?;
-    let mut p = Mat::<f64>::zeros(n, n);
-    let mut k = Mat::<f64>::zeros(m, n);
-    let mut history = Vec::new();
-    for j in 1..=opts.max_iterations {
-        // P_{j+1} = (A + BK_j)' P_j (A + BK_j) + Q + K_j' R K_j with the greedy K_j of P_j
-        let ac = a + b * &k;
-        let p_new = ac.transpose() * &p * &ac + q + k.transpose() * r * &k;
-        let p_new = Mat::from_fn(n, n, |i, l| 0.5 * (p_new[(i, l)] + p_new[(l, i)]));
-        diverged(j, p_new.as_ref(), opts.divergence_bound)?;
-        let change =
-            fro_diff(p_new.as_ref(), p.as_ref()) / fro(p_new.as_ref()).max(f64::MIN_POSITIVE);
-        p = p_new;
-        k = dt_gain(a, b, r, p.as_ref())?;
-        let residual = dare_residual(a, b, q, r, p.as_ref())?;
-        history.push(IterationRecord {
-            iteration: j,
-            p_change: change,
-            residual,
-        });
-        if change <= opts.tolerance {
-            return Ok(LqAdpSolution {
-                p,
-                k,
-                status: Status::Converged,
-                iterations: j,
-                residual,
-                history,
-            });
-        }
-    }
-    let residual = history.last().map_or(f64::INFINITY, |h| h.residual);
-    Ok(LqAdpSolution {
-        p,
-        k,
-        status: Status::IterationLimit,
-        iterations: opts.max_iterations,
-        residual,
-        history,
-    })
+    iterate(
+        n,
+        Mat::zeros(m, n),
+        opts,
+        |k, p, p_new| {
+            // P_{j+1} = (A + BK_j)' P_j (A + BK_j) + Q + K_j' R K_j with the greedy K_j of P_j
+            let ac = a + b * k;
+            let f = ac.transpose() * p * &ac + q + k.transpose() * r * k;
+            *p_new = Mat::from_fn(n, n, |i, l| 0.5 * (f[(i, l)] + f[(l, i)]));
+            Ok(())
+        },
+        |p| Ok((dt_gain(a, b, r, p)?, dare_residual(a, b, q, r, p)?)),
+    )
 }
 
 /// CT policy iteration (Kleinman 1968) from the stabilizing gain `k0` (`u = K x`).
@@ -299,53 +317,5 @@ pub fn kleinman(
     k0: MatRef<'_, f64>,
     opts: &LqIterationOptions,
 ) -> Result<LqAdpSolution, AdpError> {
-    let (n, m) = validate(a, b, q, r, opts)?;
-    check_shape("K0", k0, m, n)?;
-    let alpha = spectral_abscissa((a + b * k0).as_ref())?;
-    if alpha >= 0.0 {
-        return Err(AdpError::NotStabilizing {
-            measure: "spectral abscissa",
-            value: alpha,
-        });
-    }
-    let mut lyap = LyapunovSolver::new(n);
-    let mut k = k0.to_owned();
-    let mut p = Mat::zeros(n, n);
-    let mut p_new = Mat::zeros(n, n);
-    let mut history = Vec::new();
-    for j in 1..=opts.max_iterations {
-        let ac = a + b * &k;
-        let w = q + k.transpose() * r * &k;
-        lyap.continuous(ac.as_ref(), w.as_ref(), &mut p_new)?;
-        diverged(j, p_new.as_ref(), opts.divergence_bound)?;
-        let change =
-            fro_diff(p_new.as_ref(), p.as_ref()) / fro(p_new.as_ref()).max(f64::MIN_POSITIVE);
-        p.copy_from(&p_new);
-        k = ct_gain(b, r, p.as_ref())?;
-        let residual = care_residual(a, b, q, r, p.as_ref())?;
-        history.push(IterationRecord {
-            iteration: j,
-            p_change: change,
-            residual,
-        });
-        if change <= opts.tolerance {
-            return Ok(LqAdpSolution {
-                p,
-                k,
-                status: Status::Converged,
-                iterations: j,
-                residual,
-                history,
-            });
-        }
-    }
-    let residual = history.last().map_or(f64::INFINITY, |h| h.residual);
-    Ok(LqAdpSolution {
-        p,
-        k,
-        status: Status::IterationLimit,
-        iterations: opts.max_iterations,
-        residual,
-        history,
-    })
+    policy_iteration(Time::Continuous, a, b, q, r, k0, opts)
 }

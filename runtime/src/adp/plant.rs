@@ -10,7 +10,7 @@
 use faer::{Mat, MatRef};
 
 use super::AdpError;
-use super::linalg::{check_shape, check_vec, not_ge};
+use super::linalg::{check_lq_shapes, check_shape, check_vec, not_ge};
 
 /// Deterministic probing noise: uniform on `[-amplitude, amplitude]` from the SplitMix64
 /// generator (Steele, Lea & Flood 2014), so a learning run is reproducible without a `rand`
@@ -81,12 +81,7 @@ impl ContinuousLinearPlant {
         r: MatRef<'_, f64>,
         x0: &[f64],
     ) -> Result<Self, AdpError> {
-        let n = a.nrows();
-        let m = b.ncols();
-        check_shape("A", a, n, n)?;
-        check_shape("B", b, n, m)?;
-        check_shape("Q", q, n, n)?;
-        check_shape("R", r, m, m)?;
+        let (n, m) = check_lq_shapes(a, b, q, r)?;
         check_vec("x0", x0, n)?;
         Ok(Self {
             a: a.to_owned(),

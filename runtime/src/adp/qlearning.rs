@@ -32,8 +32,8 @@ use faer::{Mat, MatRef};
 
 use super::AdpError;
 use super::linalg::{
-    LeastSquares, check_shape, check_vec, fro, fro_diff, is_positive_definite, not_gt,
-    quad_features, quad_len, solve_small, unpack_sym,
+    LeastSquares, check_shape, check_vec, is_positive_definite, not_gt, quad_features, quad_len,
+    relative_change, solve_small, unpack_sym,
 };
 
 /// How the Q function is updated from a batch.
@@ -349,8 +349,7 @@ impl QLearningLqr {
             self.gain = greedy_gain(self.h_new.as_ref(), n, m)?;
             std::mem::swap(&mut self.h, &mut self.h_new);
         }
-        rec.h_change =
-            fro_diff(self.h.as_ref(), h_old.as_ref()) / fro(self.h.as_ref()).max(f64::MIN_POSITIVE);
+        rec.h_change = relative_change(self.h.as_ref(), h_old.as_ref());
         self.updates += 1;
         Ok(rec)
     }
