@@ -2,8 +2,8 @@
 //! reinforcement learning without `A` (Vrabie et al. 2009) and CT HDP on the seed's schedule,
 //! and DT ADHDP Q-learning without `A` and `B` on the ZOH discretisation (T = 0.01, Q T, R T).
 //!
-//! Plant: A(1,1) = -0.0665, A(4,1) = 0.6 (the source system; the slides lost digits), B as
-//! printed, Q = I, R = 1. References: `lqr::riccati::care` and `dare` (agree with SciPy).
+//! Plant ([`costate::adp::plant::power_plant`]): A(1,1) = -0.0665, A(4,1) = 0.6 (the source
+//! system; the slides lost digits), B as printed, Q = I, R = 1. References: `lqr::riccati::care` and `dare` (agree with SciPy).
 //!
 //! Schedules (as in the seed):
 //! * IRL / CT HDP: the state is measured every 0.1 s, the cost integral over each 0.1 s interval
@@ -25,11 +25,10 @@
 //! Output: `out/power_plant_adp/{irl,adhdp}.csv` and `.png` (P(1,1), P(1,3), P(2,4), P(4,4)
 //! against time, as the seed's figures), then one `RESULT` line.
 
-use costate::adp::AdpError;
 use costate::adp::irl::{IrlLearner, IrlOptions, IrlRecord, IrlUpdate};
 use costate::adp::linalg::max_abs_diff;
 use costate::adp::lq::{LqIterationOptions, kleinman};
-use costate::adp::plant::{ContinuousLinearPlant, DiscreteLinearPlant, ProbingNoise};
+use costate::adp::plant::{ContinuousLinearPlant, DiscreteLinearPlant, ProbingNoise, power_plant};
 use costate::adp::qlearning::{QLearningLqr, QLearningOptions, QUpdate};
 use costate::lqr::expm::zoh;
 use costate::lqr::riccati::{care, dare};
@@ -38,13 +37,6 @@ use costate_examples::{
 };
 use faer::{Mat, MatRef};
 
-const A: [[f64; 4]; 4] = [
-    [-0.0665, 8.0, 0.0, 0.0],
-    [0.0, -3.663, 3.663, 0.0],
-    [-6.86, 0.0, -13.736, -13.736],
-    [0.6, 0.0, 0.0, 0.0],
-];
-const B: [f64; 4] = [0.0, 0.0, 13.736, 0.0];
 /// Seed 002, "P_CT-HDP" table.
 const SEED_P_CT_HDP: [[f64; 4]; 4] = [
     [0.4753, 0.4771, 0.0602, 0.4770],
@@ -61,16 +53,6 @@ const SEED_P_DT_ADHDP: [[f64; 4]; 4] = [
 ];
 /// The four entries the seed plots (1-based in the seed).
 const TRACKED: [(usize, usize); 4] = [(0, 0), (0, 2), (1, 3), (3, 3)];
-
-#[derive(Debug, thiserror::Error)]
-enum Error {
-    #[error(transparent)]
-    Example(#[from] ExampleError),
-    #[error(transparent)]
-    Adp(#[from] AdpError),
-    #[error(transparent)]
-    Lqr(#[from] costate::lqr::LqrError),
-}
 
 fn table(m: &[[f64; 4]; 4]) -> Mat<f64> {
     Mat::from_fn(4, 4, |i, j| m[i][j])
@@ -89,7 +71,7 @@ fn run_irl(
     update: IrlUpdate,
     a: &Mat<f64>,
     b: &Mat<f64>,
-) -> Result<(Mat<f64>, Vec<Vec<f64>>), Error> {
+) -> Result<(Mat<f64>, Vec<Vec<f64>>), ExampleError> {
     let (q, r) = (eye(4), eye(1));
     let opts = IrlOptions {
         update,
@@ -151,7 +133,7 @@ fn run_q(
     bd: &Mat<f64>,
     dt: f64,
     log: bool,
-) -> Result<(Mat<f64>, Vec<Vec<f64>>), Error> {
+) -> Result<(Mat<f64>, Vec<Vec<f64>>), ExampleError> {
     let (q, r) = (
         Mat::from_fn(4, 4, |i, j| if i == j { dt } else { 0.0 }),
         Mat::from_fn(1, 1, |_, _| dt),
@@ -216,10 +198,9 @@ fn plot(
     line_plot(path, title, "t [s]", "P entries", &series)
 }
 
-fn main() -> Result<(), Error> {
+fn main() -> Result<(), ExampleError> {
     let dir = out_dir("power_plant_adp")?;
-    let a = table(&A);
-    let b = Mat::from_fn(4, 1, |i, _| B[i]);
+    let (a, b) = power_plant();
     let (q, r) = (eye(4), eye(1));
     let p_care = care(a.as_ref(), b.as_ref(), q.as_ref(), r.as_ref())?.p;
     let dt = 0.01;

@@ -17,6 +17,7 @@
 
 use std::path::Path;
 
+use costate::adp::plant::power_plant;
 use costate::lqr::expm::zoh;
 use costate::lqr::riccati::{care, dare};
 use costate_examples::{
@@ -24,13 +25,6 @@ use costate_examples::{
 };
 use faer::{Mat, MatRef};
 
-const A: [[f64; 4]; 4] = [
-    [-0.0665, 8.0, 0.0, 0.0],
-    [0.0, -3.663, 3.663, 0.0],
-    [-6.86, 0.0, -13.736, -13.736],
-    [0.6, 0.0, 0.0, 0.0],
-];
-const B: [f64; 4] = [0.0, 0.0, 13.736, 0.0];
 /// Seed 002, "CARE:" table.
 const SEED_P_CARE: [[f64; 4]; 4] = [
     [0.4750, 0.4766, 0.0601, 0.4751],
@@ -96,8 +90,7 @@ fn scipy_reference() -> Option<(Mat<f64>, Mat<f64>)> {
 }
 
 fn main() -> Result<(), ExampleError> {
-    let a = Mat::from_fn(4, 4, |i, j| A[i][j]);
-    let b = Mat::from_fn(4, 1, |i, _| B[i]);
+    let (a, b) = power_plant();
     let q = Mat::<f64>::identity(4, 4);
     let r = Mat::<f64>::identity(1, 1);
     let t = 0.01;

@@ -35,6 +35,9 @@ pub enum ExampleError {
     /// A solver failed.
     #[error("solver: {0}")]
     Solver(#[from] costate::lqr::LqrError),
+    /// An ADP or HJB solver failed.
+    #[error("adp: {0}")]
+    Adp(#[from] costate::adp::AdpError),
 }
 
 /// The output folder `out/<example>/` at the workspace root (gitignored), created if missing.

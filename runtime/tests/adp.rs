@@ -5,23 +5,12 @@
 use costate::adp::irl::{IrlLearner, IrlOptions, IrlUpdate};
 use costate::adp::linalg::max_abs_diff;
 use costate::adp::lq::{LqIterationOptions, dt_value_iteration, hewer, kleinman};
-use costate::adp::plant::{ContinuousLinearPlant, DiscreteLinearPlant, ProbingNoise};
+use costate::adp::plant::{ContinuousLinearPlant, DiscreteLinearPlant, ProbingNoise, power_plant};
 use costate::adp::qlearning::{QLearningLqr, QLearningOptions, QUpdate};
 use costate::adp::{AdpError, Status};
 use costate::lqr::expm::zoh;
 use costate::lqr::riccati::{care, dare};
 use faer::{Mat, mat};
-
-fn power_plant() -> (Mat<f64>, Mat<f64>) {
-    let a = mat![
-        [-0.0665, 8.0, 0.0, 0.0],
-        [0.0, -3.663, 3.663, 0.0],
-        [-6.86, 0.0, -13.736, -13.736],
-        [0.6, 0.0, 0.0, 0.0]
-    ];
-    let b = mat![[0.0], [0.0], [13.736], [0.0]];
-    (a, b)
-}
 
 /// SciPy `solve_continuous_are` on the power plant (peers/README.md, riccati.py), 17 digits.
 fn scipy_care() -> Mat<f64> {
@@ -270,7 +259,7 @@ fn run_irl(
     reset_every: Option<usize>,
     intervals: usize,
 ) -> Result<IrlLearner, AdpError> {
-    let b = mat![[0.0], [0.0], [13.736], [0.0]];
+    let (_, b) = power_plant();
     let n = a.nrows();
     let (q, r) = (eye(n), eye(1));
     let mut irl = IrlLearner::new(

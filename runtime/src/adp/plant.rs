@@ -5,7 +5,8 @@
 //! state feedback together with the running cost (the cost is an extra state, as the seed's
 //! "adding V as a state" prescribes) by classical RK4; [`DiscreteLinearPlant`] steps
 //! `x+ = A x + B u`. [`ProbingNoise`] is a small deterministic generator of the exploration
-//! signal that keeps the data persistently exciting.
+//! signal that keeps the data persistently exciting. [`power_plant`] is seed 002's benchmark
+//! system.
 
 use faer::{Mat, MatRef};
 
@@ -233,4 +234,29 @@ impl DiscreteLinearPlant {
         std::mem::swap(&mut self.x, &mut self.next);
         Ok(&self.x)
     }
+}
+
+/// Seed 002's power plant (Wang, Zhou & Wen 1993, as used by Vrabie et al. 2009): `(A, B)` of
+/// `xdot = A x + B u`, 4 states and 1 input, open-loop stable.
+///
+/// `A(1,1) = -0.0665` and `A(4,1) = 0.6` are the source system's values (the seed's slides lost
+/// digits and print -0.665 and 6); `B` is as printed. The seed's cost is `Q = I`, `R = 1`.
+///
+/// ```
+/// use costate::adp::linalg::spectral_abscissa;
+/// use costate::adp::plant::power_plant;
+/// let (a, b) = power_plant();
+/// assert_eq!((a.nrows(), a.ncols(), b.nrows(), b.ncols()), (4, 4, 4, 1));
+/// assert!(spectral_abscissa(a.as_ref())? < 0.0);
+/// # Ok::<(), costate::adp::AdpError>(())
+/// ```
+pub fn power_plant() -> (Mat<f64>, Mat<f64>) {
+    let a = faer::mat![
+        [-0.0665, 8.0, 0.0, 0.0],
+        [0.0, -3.663, 3.663, 0.0],
+        [-6.86, 0.0, -13.736, -13.736],
+        [0.6, 0.0, 0.0, 0.0]
+    ];
+    let b = faer::mat![[0.0], [0.0], [13.736], [0.0]];
+    (a, b)
 }
