@@ -4,43 +4,22 @@
 //!
 //! `x1' = -x1 + x2`, `x2' = -x1/2 - x2 (1 - (cos 2x1 + 2)^2) / 2 + (cos 2x1 + 2) u`, Q = I, R = 1,
 //! whose optimal value is `V* = x1^2 / 2 + x2^2` (u* = -(cos 2x1 + 2) x2; substituting into the
-//! HJB gives zero identically, checked by `runtime/tests/hjb.rs` through the residual).
+//! HJB gives zero identically, checked by `runtime/tests/hjb.rs` through the residual). The system
+//! is [`costate::hjb::systems::VamvoudakisLewis`].
 //!
 //! Basis: all 12 monomials of degree 2 to 4 (exact gradients), samples: an 11 x 11 grid on
 //! [-1, 1]^2, initial admissible policy u0 = -2 x2. Exact weights: (1/2, 0, 1, 0, ..., 0).
 //! Writes the weight history and a closed-loop run from (1, -1) under the learned and the exact
 //! policy to `out/hjb_nonlinear/`, then one `RESULT` line.
 
-use costate::adp::AdpError;
 use costate::hjb::ControlAffine;
 use costate::hjb::basis::{Basis, Monomials};
 use costate::hjb::policy_iteration::{HjbPiOptions, InputCost, control, policy_iteration};
+use costate::hjb::systems::VamvoudakisLewis;
 use costate_examples::{ExampleError, Series, line_plot, out_dir, result_line, write_csv};
 use nalgebra::{SMatrix, SVector, vector};
 
-struct VamvoudakisLewis;
-impl ControlAffine<2, 1> for VamvoudakisLewis {
-    fn f(&self, x: &SVector<f64, 2>) -> SVector<f64, 2> {
-        let c = (2.0 * x[0]).cos() + 2.0;
-        vector![-x[0] + x[1], -0.5 * x[0] - 0.5 * x[1] * (1.0 - c * c)]
-    }
-    fn g(&self, x: &SVector<f64, 2>) -> SMatrix<f64, 2, 1> {
-        SMatrix::<f64, 2, 1>::new(0.0, (2.0 * x[0]).cos() + 2.0)
-    }
-    fn state_cost(&self, x: &SVector<f64, 2>) -> f64 {
-        x.norm_squared()
-    }
-}
-
-#[derive(Debug, thiserror::Error)]
-enum Error {
-    #[error(transparent)]
-    Example(#[from] ExampleError),
-    #[error(transparent)]
-    Adp(#[from] AdpError),
-}
-
-fn main() -> Result<(), Error> {
+fn main() -> Result<(), ExampleError> {
     let dir = out_dir("hjb_nonlinear")?;
     let sys = VamvoudakisLewis;
     let basis = Monomials::<2>::new(2, 4)?;
@@ -100,7 +79,7 @@ fn main() -> Result<(), Error> {
     let h = 0.01;
     for k in 0..=800 {
         let ul = control(&sys, &basis, &cost, &s.weights, &xl, &mut phi, &mut grad)?;
-        let ue = -((2.0 * xe[0]).cos() + 2.0) * xe[1];
+        let ue = sys.optimal_control(&xe);
         rows.push(vec![k as f64 * h, xl[0], xl[1], ul[0], xe[0], xe[1], ue]);
         let step = |x: SVector<f64, 2>, law: &mut dyn FnMut(&SVector<f64, 2>) -> f64| {
             let fx = |x: &SVector<f64, 2>, u: f64| sys.f(x) + sys.g(x) * vector![u];
@@ -117,7 +96,7 @@ fn main() -> Result<(), Error> {
         xl = step(xl, &mut |x| {
             control(&sys, &basis, &cost, &w, x, &mut phi, &mut grad).map_or(f64::NAN, |u| u[0])
         });
-        xe = step(xe, &mut |x| -((2.0 * x[0]).cos() + 2.0) * x[1]);
+        xe = step(xe, &mut |x| sys.optimal_control(x));
     }
     let traj_err = rows.iter().fold(0.0f64, |m, r| {
         m.max((r[1] - r[4]).abs()).max((r[2] - r[5]).abs())

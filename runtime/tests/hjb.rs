@@ -7,24 +7,9 @@ use costate::hjb::ControlAffine;
 use costate::hjb::basis::{Basis, Monomials};
 use costate::hjb::fixed_time::fixed_final_time;
 use costate::hjb::policy_iteration::{HjbPiOptions, InputCost, control, policy_iteration};
+use costate::hjb::systems::VamvoudakisLewis;
 use costate::lqr::expm::expm;
 use nalgebra::{SMatrix, SVector, vector};
-
-/// Vamvoudakis & Lewis 2010 (Automatica 46, "Online actor-critic algorithm ..."), example 2
-/// (after Nevistic & Primbs 1996): V* = x1^2 / 2 + x2^2, u* = -(cos 2x1 + 2) x2.
-struct Vl;
-impl ControlAffine<2, 1> for Vl {
-    fn f(&self, x: &SVector<f64, 2>) -> SVector<f64, 2> {
-        let c = (2.0 * x[0]).cos() + 2.0;
-        vector![-x[0] + x[1], -0.5 * x[0] - 0.5 * x[1] * (1.0 - c * c)]
-    }
-    fn g(&self, x: &SVector<f64, 2>) -> SMatrix<f64, 2, 1> {
-        SMatrix::<f64, 2, 1>::new(0.0, (2.0 * x[0]).cos() + 2.0)
-    }
-    fn state_cost(&self, x: &SVector<f64, 2>) -> f64 {
-        x.norm_squared()
-    }
-}
 
 fn grid(n: usize, r: f64) -> Vec<SVector<f64, 2>> {
     let h = 2.0 * r / (n - 1) as f64;
@@ -63,7 +48,7 @@ fn monomial_gradients_match_central_differences() {
 fn policy_iteration_recovers_the_known_value_function() {
     let basis = Monomials::<2>::new(2, 4).unwrap();
     let s = policy_iteration(
-        &Vl,
+        &VamvoudakisLewis,
         &basis,
         &InputCost::Quadratic(SMatrix::identity()),
         &grid(11, 1.0),
@@ -89,7 +74,7 @@ fn policy_iteration_rejects_a_non_admissible_initial_policy() {
     // u = +2 x2 destabilises the origin (x2' ~ 10 x2 near 0): the "value" is not positive
     let basis = Monomials::<2>::new(2, 4).unwrap();
     let e = policy_iteration(
-        &Vl,
+        &VamvoudakisLewis,
         &basis,
         &InputCost::Quadratic(SMatrix::identity()),
         &grid(11, 1.0),
@@ -100,7 +85,7 @@ fn policy_iteration_rejects_a_non_admissible_initial_policy() {
     assert!(matches!(e, AdpError::NotPositiveDefinite { .. }), "{e}");
     // too few samples for the basis
     let e = policy_iteration(
-        &Vl,
+        &VamvoudakisLewis,
         &basis,
         &InputCost::Quadratic(SMatrix::identity()),
         &grid(3, 1.0),

@@ -12,6 +12,7 @@
 //! | [`policy_iteration::policy_iteration`] | `W_j' grad phi (f + g u_j) + Q + W(u_j) = 0` by LS, `u_{j+1} = -1/2 R^{-1} g' grad phi' W_j` | Beard, Saridis & Wen 1997 (Galerkin); Abu-Khalaf & Lewis 2005 |
 //! | [`policy_iteration::InputCost::Bounded`] | `|u_i| <= lambda` via `W(u) = 2 int_0^u lambda atanh(v / lambda) R dv` | Abu-Khalaf & Lewis 2005 |
 //! | [`fixed_time::fixed_final_time`] | `V(x, t) = w(t)' phi(x)`, weights integrated backward from `t_f` | Cheng, Lewis & Abu-Khalaf 2007 |
+//! | [`systems::VamvoudakisLewis`] | a nonlinear benchmark with known `V*` and `u*` | Vamvoudakis & Lewis 2010 |
 //!
 //! Failures are [`crate::adp::AdpError`] values: a rank-deficient sample set, a policy that is
 //! not admissible (the evaluated `V` is not positive on the samples), non-finite numbers.
@@ -19,6 +20,7 @@
 pub mod basis;
 pub mod fixed_time;
 pub mod policy_iteration;
+pub mod systems;
 
 use nalgebra::{SMatrix, SVector};
 
