@@ -1,5 +1,5 @@
 //! The Rust that build.rs emitted computes exactly what the interpreter computes on the same
-//! graph (after the emitter's shared-reciprocal pass, which it applies by default), the split
+//! graph (in its emission form: the rewrites the emitter applies by default), the split
 //! form equals the whole one bit for bit, the libm form agrees to rounding, and the op counts
 //! the emitter reports are the graph's: emission loses and adds nothing.
 
@@ -55,7 +55,7 @@ fn check<'g, const NU: usize, const NZ: usize, const NH: usize>(
 ) {
     let xu = m.xu();
     let inputs: Vec<_> = m.x.iter().chain(&m.u).chain(&m.lambda).copied().collect();
-    let emitted_form = |e: &[Expr<'g>]| g.with_shared_reciprocals(e).unwrap();
+    let emitted_form = |e: &[Expr<'g>]| g.emission_form(e).unwrap();
     let step_exprs = emitted_form(&m.step);
     let jac_exprs = emitted_form(g.jacobian(&m.step, &xu).unwrap().entries());
     let hess_exprs = emitted_form(g.lambda_hessian(&m.step, &m.lambda, &xu).unwrap().lower());

@@ -17,6 +17,13 @@ use crate::graph::{Id, Node};
 use crate::matrix::{ExprMatrix, SymmetricMatrix};
 use crate::op::{Op, OpClass};
 use crate::reciprocal::share_reciprocals;
+use crate::scale::propagate_scales;
+
+/// The rewrites [`FunctionBuilder`] applies before emission by default.
+fn optimise(g: &mut crate::graph::GraphData, roots: &[Id]) -> Vec<Id> {
+    let scaled = propagate_scales(g, roots);
+    share_reciprocals(g, &scaled)
+}
 
 /// How many operations of each kind a function performs: every arithmetic operation and math
 /// call counts one, constants and input reads count nothing (as CasADi's `n_instructions`
@@ -72,6 +79,14 @@ impl fmt::Display for OpCount {
 }
 
 impl Graph {
+    /// `exprs` as [`FunctionBuilder`] emits them by default (see
+    /// [`FunctionBuilder::optimise`]): the same values up to re-associated constants.
+    pub fn emission_form<'g>(&'g self, exprs: &[Expr<'g>]) -> Result<Vec<Expr<'g>>> {
+        let ids = self.ids("Graph::emission_form", exprs)?;
+        let new = optimise(&mut self.data_mut(), &ids);
+        Ok(new.into_iter().map(|id| self.wrap(id)).collect())
+    }
+
     /// The operations needed to compute `outputs` together (shared work counted once).
     pub fn op_count(&self, outputs: &[Expr<'_>]) -> Result<OpCount> {
         let ids = self.ids("Graph::op_count", outputs)?;
@@ -134,7 +149,7 @@ pub struct FunctionBuilder<'g> {
     attributes: Vec<TokenStream>,
     doc: Option<String>,
     max_statements: usize,
-    share_reciprocals: bool,
+    optimise: bool,
     libm: Option<TokenStream>,
 }
 
@@ -160,7 +175,7 @@ impl<'g> FunctionBuilder<'g> {
             attributes: Vec::new(),
             doc: None,
             max_statements: DEFAULT_MAX_STATEMENTS,
-            share_reciprocals: true,
+            optimise: true,
             libm: None,
         }
     }
@@ -228,12 +243,13 @@ impl<'g> FunctionBuilder<'g> {
         self
     }
 
-    /// Whether divisions that share a denominator are emitted as multiplications by its
-    /// reciprocal, computed once (default: yes). Derivative code divides many terms by the
-    /// same denominator, and a division costs several multiplications; the results may differ
-    /// from plain division in the last bit.
-    pub fn share_reciprocals(mut self, yes: bool) -> Self {
-        self.share_reciprocals = yes;
+    /// Whether the outputs are rewritten before emission (default: yes): constant factors
+    /// carried outwards to where they merge (`scale.rs`), then divisions that share a
+    /// denominator turned into multiplications by one reciprocal (`reciprocal.rs`). Both
+    /// re-associate constants, so results may differ from the graph's in the last bits;
+    /// [`Graph::emission_form`] gives the rewritten expressions.
+    pub fn optimise(mut self, yes: bool) -> Self {
+        self.optimise = yes;
         self
     }
 
@@ -266,8 +282,8 @@ impl<'g> FunctionBuilder<'g> {
             ));
         }
         let mut roots: Vec<Id> = outputs.iter().flat_map(|o| o.2.iter().copied()).collect();
-        if self.share_reciprocals {
-            roots = share_reciprocals(&mut self.graph.data_mut(), &roots);
+        if self.optimise {
+            roots = optimise(&mut self.graph.data_mut(), &roots);
             let mut k = 0;
             for out in &mut outputs {
                 for id in &mut out.2 {

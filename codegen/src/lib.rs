@@ -61,6 +61,7 @@ mod matrix;
 pub mod models;
 mod op;
 mod reciprocal;
+mod scale;
 mod simplify;
 
 pub use emit::{DEFAULT_MAX_STATEMENTS, Emitted, FunctionBuilder, OpCount, Shape};

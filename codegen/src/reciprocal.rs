@@ -5,7 +5,6 @@
 
 use rustc_hash::FxHashMap;
 
-use crate::expr::{Expr, Graph};
 use crate::graph::{GraphData, Id, Node};
 use crate::op::Op;
 
@@ -62,19 +61,4 @@ pub(crate) fn share_reciprocals(g: &mut GraphData, roots: &[Id]) -> Vec<Id> {
         .iter()
         .map(|r| map.get(r).copied().unwrap_or(*r))
         .collect()
-}
-
-impl Graph {
-    /// `exprs` with every denominator shared by three or more divisions inverted once and the
-    /// divisions turned into multiplications: what [`crate::FunctionBuilder`] emits by default
-    /// (see [`crate::FunctionBuilder::share_reciprocals`]). Values may differ from the
-    /// originals in the last bit.
-    pub fn with_shared_reciprocals<'g>(
-        &'g self,
-        exprs: &[Expr<'g>],
-    ) -> crate::Result<Vec<Expr<'g>>> {
-        let ids = self.ids("Graph::with_shared_reciprocals", exprs)?;
-        let new = share_reciprocals(&mut self.data_mut(), &ids);
-        Ok(new.into_iter().map(|id| self.wrap(id)).collect())
-    }
 }

@@ -110,6 +110,15 @@ fn add(g: &mut GraphData, a: Id, b: Id) -> Option<Id> {
     if let Some(y) = negated(g, a) {
         return Some(g.make(Op::Sub, &[b, y]));
     }
+    // a + (-k) = a - k for a constant k > 0, exactly (reads as written)
+    for (x, k) in [(a, b), (b, a)] {
+        if let Some(k) = g.as_const(k)
+            && k < 0.0
+        {
+            let m = g.constant(-k);
+            return Some(g.make(Op::Sub, &[x, m]));
+        }
+    }
     // a + a = 2 a, exactly
     if a == b {
         let two = g.constant(2.0);

@@ -706,6 +706,16 @@ proptest! {
             "simplified {v} vs reference {reference} (scale {})",
             st.scale
         );
+
+        // The emitter's rewrites (scale propagation, shared reciprocals) re-associate
+        // constant factors the same way, so the same tolerance holds for what is emitted.
+        let emitted = g.emission_form(&[e]).unwrap()[0];
+        let w = g.eval(&[emitted], &bindings(&x, &p)).unwrap()[0];
+        prop_assert!(
+            (w - reference).abs() <= tol,
+            "emission form {w} vs reference {reference} (scale {})",
+            st.scale
+        );
     }
 
     /// (b) Reverse mode == forward mode == central differences, with and without simplification.
