@@ -45,3 +45,32 @@ fn generated_basis_equals_the_hand_written_one() {
         }
     }
 }
+
+#[test]
+fn hjb_policy_iteration_on_the_generated_basis_finds_the_optimal_value() {
+    use costate::hjb::policy_iteration::{HjbPiOptions, InputCost, policy_iteration};
+    use costate::hjb::systems::VamvoudakisLewis;
+    use nalgebra::{SMatrix, vector};
+    // V* = x1^2 / 2 + x2^2: weights (1/2, 0, 1, 0, ..., 0) in the monomial order
+    let samples: Vec<SVector<f64, 2>> = (0..11)
+        .flat_map(|i| (0..11).map(move |j| vector![-1.0 + 0.2 * i as f64, -1.0 + 0.2 * j as f64]))
+        .collect();
+    let s = policy_iteration(
+        &VamvoudakisLewis,
+        &GeneratedMonomials,
+        &InputCost::Quadratic(SMatrix::identity()),
+        &samples,
+        |x| vector![-2.0 * x[1]],
+        &HjbPiOptions::default(),
+    )
+    .unwrap();
+    let mut exact = [0.0; 12];
+    exact[0] = 0.5;
+    exact[2] = 1.0;
+    let err = s
+        .weights
+        .iter()
+        .zip(exact)
+        .fold(0.0f64, |m, (w, e)| m.max((w - e).abs()));
+    assert!(err < 1e-10, "weights {:?}, max error {err}", s.weights);
+}
