@@ -242,6 +242,13 @@ impl Lu {
         Ok(())
     }
 
+    /// `ln |det M|` of the factored matrix (the pivots' logarithms).
+    fn ln_abs_det(&self) -> f64 {
+        (0..self.lu.nrows())
+            .map(|i| self.lu[(i, i)].abs().ln())
+            .sum()
+    }
+
     fn perm(&self) -> PermRef<'_, usize> {
         PermRef::new_checked(&self.fwd, &self.inv, self.lu.nrows())
     }
@@ -305,6 +312,8 @@ pub struct RiccatiSolver {
     /// m x n scratch.
     bt2: Mat<f64>,
     mem: MemBuffer,
+    /// The Cayley shift of the last CARE (reused by its Newton step), 0 for none.
+    cayley_gamma: f64,
 }
 
 #[derive(Clone, Copy, PartialEq, Eq)]
@@ -348,6 +357,7 @@ impl RiccatiSolver {
             bt: Mat::zeros(m, n),
             bt2: Mat::zeros(m, n),
             mem: MemBuffer::new(req),
+            cayley_gamma: 0.0,
         }
     }
 
@@ -429,13 +439,19 @@ impl RiccatiSolver {
     ) -> Result<RiccatiSolution, LqrError> {
         self.validate(a, b, q, r)?;
         self.form_g(b, r)?;
+        self.cayley_gamma = 0.0;
         let n = self.n;
         let ham = (2.0 * fro2(a.as_ref()) + fro2(self.g.as_ref()) + fro2(q.as_ref())).sqrt();
-        let mut gamma = (ham / ((2 * n).max(1) as f64).sqrt()).max(f64::MIN_POSITIVE.sqrt());
+        let ham_rms = (ham / ((2 * n).max(1) as f64).sqrt()).max(f64::MIN_POSITIVE.sqrt());
+        let mut gamma = match self.hamiltonian_geo_mean(a, q) {
+            Some(g) if g.is_finite() && g >= 1e-3 * ham_rms && g <= ham_rms => g,
+            _ => ham_rms,
+        };
         let mut last = LqrError::Singular { what: "A - γI" };
         for _attempt in 0..6 {
             match self.cayley(a, q, gamma) {
                 Ok(()) => {
+                    self.cayley_gamma = gamma;
                     let e0 = fro(self.e.as_ref()).max(1.0);
                     return match self.doubling(opts, e0) {
                         Ok(iterations) => {
@@ -451,6 +467,29 @@ impl RiccatiSolver {
             }
         }
         Err(diagnose(Kind::Continuous, a, b, q).unwrap_or(last))
+    }
+
+    /// The geometric mean of the moduli of the Hamiltonian's eigenvalues (±λ of the optimal
+    /// closed loop), `|det Ham|^{1/(2n)}` with `det Ham = (-1)^n det A det(A' + Q A^{-1} G)`;
+    /// `None` when `A` is (numerically) singular. Uses `lu_a`, `lu_w` and `t1`; `g` holds G.
+    fn hamiltonian_geo_mean(&mut self, a: MatRef<'_, f64>, q: MatRef<'_, f64>) -> Option<f64> {
+        let n = self.n;
+        let stack = MemStack::new(&mut self.mem);
+        self.lu_a.lu.copy_from(a);
+        self.lu_a.factor("A", stack).ok()?;
+        self.t1.copy_from(&self.g);
+        self.lu_a.solve(self.t1.as_mut(), stack);
+        self.lu_w.lu.copy_from(a.transpose());
+        matmul(
+            self.lu_w.lu.as_mut(),
+            Accum::Add,
+            q,
+            self.t1.as_ref(),
+            1.0,
+            PAR,
+        );
+        self.lu_w.factor("A' + Q A^{-1} G", stack).ok()?;
+        Some(((self.lu_a.ln_abs_det() + self.lu_w.ln_abs_det()) / (2 * n) as f64).exp())
     }
 
     /// The Cayley transform of the CARE into the SDA start `(E_0, G_0, H_0)`.
@@ -567,7 +606,7 @@ impl RiccatiSolver {
                 1.0,
                 PAR,
             );
-            symmetrize(self.t2.as_mut());
+            sym_with(&mut self.t2, &mut self.lu_w.lu);
             // G_{k+1} = G + (E Y2) E'
             matmul(
                 self.t1.as_mut(),
@@ -585,7 +624,7 @@ impl RiccatiSolver {
                 1.0,
                 PAR,
             );
-            symmetrize(self.g.as_mut());
+            sym_with(&mut self.g, &mut self.lu_w.lu);
             // E_{k+1} = E Y1
             matmul(
                 self.t3.as_mut(),
@@ -597,16 +636,12 @@ impl RiccatiSolver {
             );
             std::mem::swap(&mut self.e, &mut self.t3);
             // change of H
-            let mut diff = 0.0;
-            for j in 0..n {
-                for i in 0..n {
-                    let d = self.t2[(i, j)] - self.h[(i, j)];
-                    diff += d * d;
-                }
-            }
+            let diff = diff2(&self.t2, &self.h);
             std::mem::swap(&mut self.h, &mut self.t2);
             let hn = fro(self.h.as_ref());
-            if !hn.is_finite() || !all_finite(self.e.as_ref()) || !all_finite(self.g.as_ref()) {
+            // finite norms <=> finite entries
+            let en = fro(self.e.as_ref());
+            if !hn.is_finite() || !en.is_finite() || !fro(self.g.as_ref()).is_finite() {
                 return Err(LqrError::Overflow {
                     what: "doubling iterate",
                 });
@@ -616,7 +651,6 @@ impl RiccatiSolver {
             // <= H (Loewner order) and the next increment E' (H W^{-1}) E of H is bounded by
             // |E|_2² |H|_2 <= |E|_F² |H|_F: with |E|_F² <= tolerance, H has converged without
             // the confirming step (which would only show a change at the rounding floor).
-            let en = fro(self.e.as_ref());
             let converged = change <= opts.tolerance || en * en <= opts.tolerance;
             // At the rounding floor the change stops shrinking quadratically: stop there too.
             let stalled = change < 1e-8 && change > 0.25 * prev;
@@ -837,8 +871,32 @@ impl RiccatiSolver {
                 self.h.copy_from(res);
             }
             Kind::Continuous => {
-                let gamma =
-                    (fro(self.e.as_ref()) / (n.max(1) as f64).sqrt()).max(f64::MIN_POSITIVE.sqrt());
+                // Smith converges like ρ(M)^{2^k}, ρ(M) = max |(λ + γ) / (λ - γ)| over the
+                // eigenvalues λ of A_c: γ = |det A_c|^{1/n}, the geometric mean of their moduli,
+                // balances the fastest and the slowest pole (on the peer's systems 6-8 Smith
+                // steps instead of 10-12 with the RMS |A_c|_F / sqrt(n), which stays the
+                // fallback when A_c is singular).
+                let rn = (n.max(1) as f64).sqrt();
+                let g_max = (fro(self.e.as_ref()) / rn).max(f64::MIN_POSITIVE.sqrt());
+                // The CARE's own Cayley shift is the same geometric mean (the Hamiltonian's
+                // eigenvalues are ±λ(A_c)), so it is reused when it is set.
+                self.lu_a.lu.copy_from(&self.e);
+                let reuse = self.cayley_gamma;
+                let gamma = if reuse > 0.0 && reuse <= g_max {
+                    reuse
+                } else {
+                    match self.lu_a.factor("A_c", stack) {
+                        Ok(()) => {
+                            let g = (self.lu_a.ln_abs_det() / n as f64).exp();
+                            if g.is_finite() && g >= 1e-3 * g_max && g <= g_max {
+                                g
+                            } else {
+                                g_max
+                            }
+                        }
+                        Err(_) => g_max,
+                    }
+                };
                 // U = A_c - γI ; M = (A_c + γI) U^{-1}, M' = U^{-T} (A_c + γI)'
                 self.lu_a.lu.copy_from(&self.e);
                 for i in 0..n {
@@ -866,10 +924,10 @@ impl RiccatiSolver {
         // Smith: X += M' X M ; M' <- M' M'. The increment is bounded by |M|_F² |X|_F and the
         // later ones by far less, and Δ only corrects P: stop when that bound is below
         // 1e-17 max(|P|_F, |X|_F), before computing the increment.
+        let mut xn = fro(self.h.as_ref());
         for _ in 0..64 {
             let mn = fro2(self.g.as_ref());
-            let xn0 = fro(self.h.as_ref());
-            if mn * xn0 <= 1e-17 * p_norm.max(xn0) {
+            if mn * xn <= 1e-17 * p_norm.max(xn) {
                 self.t3.copy_from(&self.h);
                 return Ok(());
             }
@@ -890,13 +948,9 @@ impl RiccatiSolver {
                 PAR,
             );
             let inc = fro(self.t2.as_ref());
-            for j in 0..n {
-                for i in 0..n {
-                    self.h[(i, j)] += self.t2[(i, j)];
-                }
-            }
-            symmetrize(self.h.as_mut());
-            let xn = fro(self.h.as_ref());
+            add_to(&mut self.h, &self.t2);
+            sym_with(&mut self.h, &mut self.t1);
+            xn = fro(self.h.as_ref());
             if !xn.is_finite() {
                 return Err(LqrError::Overflow {
                     what: "Smith iteration",
@@ -920,6 +974,36 @@ impl RiccatiSolver {
             iterations: 64,
             residual: f64::NAN,
         })
+    }
+}
+
+/// `m <- (m + m') / 2` (exactly symmetric) through column slices, `tmp` (n x n) as scratch.
+fn sym_with(m: &mut Mat<f64>, tmp: &mut Mat<f64>) {
+    tmp.copy_from(m.transpose());
+    for j in 0..m.ncols() {
+        for (x, &y) in m.col_as_slice_mut(j).iter_mut().zip(tmp.col_as_slice(j)) {
+            *x = 0.5 * (*x + y);
+        }
+    }
+}
+
+/// `|a - b|_F²` through column slices.
+fn diff2(a: &Mat<f64>, b: &Mat<f64>) -> f64 {
+    let mut s = 0.0;
+    for j in 0..a.ncols() {
+        for (&x, &y) in a.col_as_slice(j).iter().zip(b.col_as_slice(j)) {
+            s += (x - y) * (x - y);
+        }
+    }
+    s
+}
+
+/// `a += b` through column slices.
+fn add_to(a: &mut Mat<f64>, b: &Mat<f64>) {
+    for j in 0..a.ncols() {
+        for (x, &y) in a.col_as_slice_mut(j).iter_mut().zip(b.col_as_slice(j)) {
+            *x += y;
+        }
     }
 }
 
