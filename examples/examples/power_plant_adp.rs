@@ -32,31 +32,14 @@ use costate::adp::plant::{ContinuousLinearPlant, DiscreteLinearPlant, ProbingNoi
 use costate::adp::qlearning::{QLearningLqr, QLearningOptions, QUpdate};
 use costate::lqr::expm::zoh;
 use costate::lqr::riccati::{care, dare};
+use costate_examples::seed002::{self, table};
 use costate_examples::{
     ExampleError, Series, line_plot, mat_json, out_dir, result_line, write_csv,
 };
 use faer::{Mat, MatRef};
 
-/// Seed 002, "P_CT-HDP" table.
-const SEED_P_CT_HDP: [[f64; 4]; 4] = [
-    [0.4753, 0.4771, 0.0602, 0.4770],
-    [0.4771, 0.7838, 0.1238, 0.3852],
-    [0.0602, 0.1238, 0.0513, 0.0302],
-    [0.4770, 0.3852, 0.0302, 2.3462],
-];
-/// Seed 002, "P_DT-ADHDP" table (printed as in the seed, not symmetric).
-const SEED_P_DT_ADHDP: [[f64; 4]; 4] = [
-    [0.4802, 0.4768, 0.0603, 0.4754],
-    [0.4768, 0.7887, 0.1239, 0.3834],
-    [0.0603, 0.1239, 0.0567, 0.0300],
-    [0.4754, 0.3843, 0.0300, 2.3433],
-];
 /// The four entries the seed plots (1-based in the seed).
 const TRACKED: [(usize, usize); 4] = [(0, 0), (0, 2), (1, 3), (3, 3)];
-
-fn table(m: &[[f64; 4]; 4]) -> Mat<f64> {
-    Mat::from_fn(4, 4, |i, j| m[i][j])
-}
 
 fn eye(n: usize) -> Mat<f64> {
     Mat::from_fn(n, n, |i, j| if i == j { 1.0 } else { 0.0 })
@@ -244,8 +227,8 @@ fn main() -> Result<(), ExampleError> {
     let (p_qpi, _) = run_q(QUpdate::PolicyIteration, &ad, &bd, dt, false)?;
     let err_qpi = max_abs_diff(p_qpi.as_ref(), p_dare.as_ref());
 
-    let seed_err_ct = max_abs_diff(table(&SEED_P_CT_HDP).as_ref(), p_care.as_ref());
-    let seed_err_dt = max_abs_diff(table(&SEED_P_DT_ADHDP).as_ref(), p_dare.as_ref());
+    let seed_err_ct = max_abs_diff(table(&seed002::P_CT_HDP).as_ref(), p_care.as_ref());
+    let seed_err_dt = max_abs_diff(table(&seed002::P_DT_ADHDP).as_ref(), p_dare.as_ref());
     println!("largest entrywise difference to the exact Riccati solution:");
     println!(
         "  CT: IRL policy iteration        {err_irl:.3e}   (seed P_CT-HDP: {seed_err_ct:.3e}, printed to 4 decimals)"

@@ -17,46 +17,15 @@
 
 use std::path::Path;
 
+use costate::adp::linalg::max_abs_diff;
 use costate::adp::plant::power_plant;
 use costate::lqr::expm::zoh;
 use costate::lqr::riccati::{care, dare};
+use costate_examples::seed002::{self, table};
 use costate_examples::{
     ExampleError, Series, line_plot, mat_json, out_dir, result_line, write_csv,
 };
 use faer::{Mat, MatRef};
-
-/// Seed 002, "CARE:" table.
-const SEED_P_CARE: [[f64; 4]; 4] = [
-    [0.4750, 0.4766, 0.0601, 0.4751],
-    [0.4766, 0.7831, 0.1237, 0.3829],
-    [0.0601, 0.1237, 0.0513, 0.0298],
-    [0.4751, 0.3829, 0.0298, 2.3370],
-];
-/// Seed 002, "P_CT-HDP" table.
-const SEED_P_CT_HDP: [[f64; 4]; 4] = [
-    [0.4753, 0.4771, 0.0602, 0.4770],
-    [0.4771, 0.7838, 0.1238, 0.3852],
-    [0.0602, 0.1238, 0.0513, 0.0302],
-    [0.4770, 0.3852, 0.0302, 2.3462],
-];
-/// Seed 002, "P_DT-ADHDP" table (T = 0.01, 400 iterations; printed as in the seed, not symmetric).
-const SEED_P_DT_ADHDP: [[f64; 4]; 4] = [
-    [0.4802, 0.4768, 0.0603, 0.4754],
-    [0.4768, 0.7887, 0.1239, 0.3834],
-    [0.0603, 0.1239, 0.0567, 0.0300],
-    [0.4754, 0.3843, 0.0300, 2.3433],
-];
-
-fn table(m: &[[f64; 4]; 4]) -> Mat<f64> {
-    Mat::from_fn(4, 4, |i, j| m[i][j])
-}
-
-fn max_abs_diff(a: MatRef<'_, f64>, b: MatRef<'_, f64>) -> f64 {
-    (0..a.nrows())
-        .flat_map(|i| (0..a.ncols()).map(move |j| (i, j)))
-        .map(|(i, j)| (a[(i, j)] - b[(i, j)]).abs())
-        .fold(0.0, f64::max)
-}
 
 fn print_side_by_side(names: &[&str], mats: &[MatRef<'_, f64>]) {
     for name in names {
@@ -101,7 +70,7 @@ fn main() -> Result<(), ExampleError> {
         c.iterations, c.newton_steps, c.residual
     );
     let scipy = scipy_reference();
-    let (hdp, seed_care) = (table(&SEED_P_CT_HDP), table(&SEED_P_CARE));
+    let (hdp, seed_care) = (table(&seed002::P_CT_HDP), table(&seed002::P_CARE));
     match &scipy {
         Some((pc, _)) => print_side_by_side(
             &["P_care (costate)", "SciPy solve_continuous_are"],
@@ -120,7 +89,7 @@ fn main() -> Result<(), ExampleError> {
     let d_hdp = max_abs_diff(c.p.as_ref(), hdp.as_ref());
     let d_care = max_abs_diff(c.p.as_ref(), seed_care.as_ref());
     let rounds_to_hdp = (0..4).all(|i| {
-        (0..4).all(|j| ((c.p[(i, j)] * 1e4).round() / 1e4 - SEED_P_CT_HDP[i][j]).abs() < 1e-12)
+        (0..4).all(|j| ((c.p[(i, j)] * 1e4).round() / 1e4 - seed002::P_CT_HDP[i][j]).abs() < 1e-12)
     });
     println!(
         "max |P_care - SciPy| = {}; max |P_care - P_CT-HDP| = {d_hdp:.1e} (rounds to the table at 4 decimals: {rounds_to_hdp}); max |P_care - seed P_CARE| = {d_care:.4}",
@@ -137,7 +106,7 @@ fn main() -> Result<(), ExampleError> {
         "ZOH at T = {t}, DARE with Q T, R T: {} doubling steps, {} Newton step(s), relative residual {:.1e}",
         dsol.iterations, dsol.newton_steps, dsol.residual
     );
-    let adhdp = table(&SEED_P_DT_ADHDP);
+    let adhdp = table(&seed002::P_DT_ADHDP);
     match &scipy {
         Some((_, pd)) => print_side_by_side(
             &[

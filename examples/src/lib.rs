@@ -204,3 +204,39 @@ pub fn mat_json(m: faer::MatRef<'_, f64>) -> serde_json::Value {
             .collect(),
     )
 }
+
+/// The value matrices printed in seed 002 for its power plant
+/// ([`costate::adp::plant::power_plant`], `Q = I`, `R = 1`), 4 decimals, as printed.
+pub mod seed002 {
+    use faer::Mat;
+
+    /// The "CARE:" table (not the solution of the CARE: see the `power_plant_lqr` example).
+    pub const P_CARE: [[f64; 4]; 4] = [
+        [0.4750, 0.4766, 0.0601, 0.4751],
+        [0.4766, 0.7831, 0.1237, 0.3829],
+        [0.0601, 0.1237, 0.0513, 0.0298],
+        [0.4751, 0.3829, 0.0298, 2.3370],
+    ];
+
+    /// The "P_CT-HDP" table (what the integral-RL / CT-HDP iteration converged to).
+    pub const P_CT_HDP: [[f64; 4]; 4] = [
+        [0.4753, 0.4771, 0.0602, 0.4770],
+        [0.4771, 0.7838, 0.1238, 0.3852],
+        [0.0602, 0.1238, 0.0513, 0.0302],
+        [0.4770, 0.3852, 0.0302, 2.3462],
+    ];
+
+    /// The "P_DT-ADHDP" table (T = 0.01, 400 iterations; printed as in the seed, not
+    /// symmetric).
+    pub const P_DT_ADHDP: [[f64; 4]; 4] = [
+        [0.4802, 0.4768, 0.0603, 0.4754],
+        [0.4768, 0.7887, 0.1239, 0.3834],
+        [0.0603, 0.1239, 0.0567, 0.0300],
+        [0.4754, 0.3843, 0.0300, 2.3433],
+    ];
+
+    /// A table as a 4 x 4 matrix.
+    pub fn table(m: &[[f64; 4]; 4]) -> Mat<f64> {
+        Mat::from_fn(4, 4, |i, j| m[i][j])
+    }
+}

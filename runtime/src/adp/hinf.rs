@@ -26,9 +26,11 @@
 use faer::{Mat, MatRef};
 
 use super::linalg::{
-    LeastSquares, LyapunovSolver, check_shape, check_vec, fro, fro_diff, is_positive_definite,
-    not_gt, quad_features, quad_len, relative_change, solve_small, spectral_radius, unpack_sym,
+    LeastSquares, LyapunovSolver, add_quadratic_form, check_shape, check_vec, fro, fro_diff,
+    is_positive_definite, not_gt, quad_features, quad_len, relative_change, solve_small,
+    spectral_radius, unpack_sym,
 };
+use super::qlearning::value_of;
 use super::{AdpError, Status};
 
 /// Options of [`gare`].
@@ -411,17 +413,14 @@ impl HinfQLearning {
     /// `P = [I; L; K]' H [I; L; K]`.
     pub fn value_matrix(&self) -> Mat<f64> {
         let (n, m, mw) = (self.n, self.m, self.mw);
-        let t = Mat::from_fn(n + m + mw, n, |i, j| {
-            if i < n {
-                if i == j { 1.0 } else { 0.0 }
-            } else if i < n + m {
-                self.l[(i - n, j)]
+        let g = Mat::from_fn(m + mw, n, |i, j| {
+            if i < m {
+                self.l[(i, j)]
             } else {
-                self.k[(i - n - m, j)]
+                self.k[(i - m, j)]
             }
         });
-        let p = t.transpose() * &self.h * &t;
-        Mat::from_fn(n, n, |i, j| 0.5 * (p[(i, j)] + p[(j, i)]))
+        value_of(self.h.as_ref(), g.as_ref(), n)
     }
 
     /// Records `(x_k, u_k, w_k, x_{k+1})`; when the batch is full, updates `H` and both gains.
@@ -473,17 +472,11 @@ impl HinfQLearning {
             for s in 0..rows {
                 let z = &self.zs[s * qd..(s + 1) * qd];
                 let (x, u, w) = (&z[..n], &z[n..n + m], &z[n + m..]);
-                let mut t = 0.0;
-                for i in 0..n {
-                    for j in 0..n {
-                        t += x[i] * self.q[(i, j)] * x[j];
-                    }
-                }
-                for i in 0..m {
-                    for j in 0..m {
-                        t += u[i] * self.r[(i, j)] * u[j];
-                    }
-                }
+                let mut t = add_quadratic_form(
+                    add_quadratic_form(0.0, self.q.as_ref(), x),
+                    self.r.as_ref(),
+                    u,
+                );
                 t -= g2 * w.iter().map(|v| v * v).sum::<f64>();
                 let xn = &self.xn[s * n..(s + 1) * n];
                 self.z[..n].copy_from_slice(xn);
@@ -493,11 +486,7 @@ impl HinfQLearning {
                 for i in 0..mw {
                     self.z[n + m + i] = (0..n).map(|j| self.k[(i, j)] * xn[j]).sum();
                 }
-                for i in 0..qd {
-                    for j in 0..qd {
-                        t += self.z[i] * self.h[(i, j)] * self.z[j];
-                    }
-                }
+                let t = add_quadratic_form(t, self.h.as_ref(), &self.z);
                 self.rhs[s] = t * self.scale[s];
             }
             self.ls.solve(&self.rhs, &mut self.w)?;

@@ -28,8 +28,8 @@ use faer::{Mat, MatRef};
 
 use super::AdpError;
 use super::linalg::{
-    LeastSquares, check_shape, check_vec, is_positive_definite, not_gt, quad_features, quad_len,
-    relative_change, solve_small, unpack_sym,
+    LeastSquares, add_quadratic_form, check_shape, check_vec, is_positive_definite, not_gt,
+    quad_features, quad_len, relative_change, solve_small, unpack_sym,
 };
 
 /// Which integral Bellman equation is solved.
@@ -224,11 +224,7 @@ impl IrlLearner {
             quad_features(x0, &mut self.feat);
             let mut t = self.cost[s];
             if greedy {
-                for i in 0..n {
-                    for j in 0..n {
-                        t += x1[i] * self.p[(i, j)] * x1[j];
-                    }
-                }
+                t = add_quadratic_form(t, self.p.as_ref(), x1);
             } else {
                 quad_features(x1, &mut self.feat2);
                 for (f, g) in self.feat.iter_mut().zip(&self.feat2) {

@@ -593,6 +593,18 @@ pub(crate) fn relative_change(new: MatRef<'_, f64>, old: MatRef<'_, f64>) -> f64
     fro_diff(new, old) / fro(new).max(f64::MIN_POSITIVE)
 }
 
+/// `acc + x'Mx`, summed term by term onto `acc` (row-major: `x_i M_ij x_j` for `i`, then `j`),
+/// so that several forms and other terms can be accumulated in one running sum.
+pub(crate) fn add_quadratic_form(mut acc: f64, m: MatRef<'_, f64>, x: &[f64]) -> f64 {
+    let n = x.len();
+    for i in 0..n {
+        for j in 0..n {
+            acc += x[i] * m[(i, j)] * x[j];
+        }
+    }
+    acc
+}
+
 /// Largest entrywise `|A - B|`.
 pub fn max_abs_diff(a: MatRef<'_, f64>, b: MatRef<'_, f64>) -> f64 {
     let mut s = 0.0f64;

@@ -32,8 +32,8 @@ use faer::{Mat, MatRef};
 
 use super::AdpError;
 use super::linalg::{
-    LeastSquares, check_shape, check_vec, is_positive_definite, not_gt, quad_features, quad_len,
-    relative_change, solve_small, unpack_sym,
+    LeastSquares, add_quadratic_form, check_shape, check_vec, is_positive_definite, not_gt,
+    quad_features, quad_len, relative_change, solve_small, unpack_sym,
 };
 
 /// How the Q function is updated from a batch.
@@ -250,18 +250,11 @@ impl QLearningLqr {
         let (n, m) = (self.n, self.m);
         let x = &self.xs[s * n..(s + 1) * n];
         let u = &self.us[s * m..(s + 1) * m];
-        let mut c = 0.0;
-        for i in 0..n {
-            for j in 0..n {
-                c += x[i] * self.q[(i, j)] * x[j];
-            }
-        }
-        for i in 0..m {
-            for j in 0..m {
-                c += u[i] * self.r[(i, j)] * u[j];
-            }
-        }
-        c
+        add_quadratic_form(
+            add_quadratic_form(0.0, self.q.as_ref(), x),
+            self.r.as_ref(),
+            u,
+        )
     }
 
     /// `z = (x_{s+1}, L x_{s+1})` into `self.z`.
@@ -273,17 +266,6 @@ impl QLearningLqr {
         for i in 0..m {
             self.z[n + i] = (0..n).map(|j| self.gain[(i, j)] * self.xn[s * n + j]).sum();
         }
-    }
-
-    fn quad(h: &Mat<f64>, z: &[f64]) -> f64 {
-        let q = z.len();
-        let mut s = 0.0;
-        for i in 0..q {
-            for j in 0..q {
-                s += z[i] * h[(i, j)] * z[j];
-            }
-        }
-        s
     }
 
     fn update(&mut self) -> Result<QRecord, AdpError> {
@@ -332,7 +314,7 @@ impl QLearningLqr {
                 let mut t = self.stage_cost(s);
                 if greedy {
                     self.next_z(s);
-                    t += Self::quad(&self.h, &self.z);
+                    t += add_quadratic_form(0.0, self.h.as_ref(), &self.z);
                 }
                 self.rhs[s] = t * self.scale[s];
             }
