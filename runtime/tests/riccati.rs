@@ -295,3 +295,167 @@ fn power_plant_care_agrees_with_seed_ct_hdp_not_seed_care() {
     }
     assert!(max_care > 0.009 && max_care < 0.0095, "{max_care}");
 }
+
+#[test]
+fn doubling_alone_matches_scipy_small() {
+    // The early stop (|E_k|_F² <= tol bounds the next increment) must not lean on the Newton
+    // step: without refinement, doubling alone agrees with SciPy at n = 4 and 16, in the step
+    // counts measured when the stop was introduced (one fewer than with the confirming step).
+    let no_refine = RiccatiOptions {
+        refine_above: f64::INFINITY,
+        ..RiccatiOptions::default()
+    };
+    for (n, max_dare, max_care) in [(4, 5, 5), (16, 6, 6)] {
+        let d = fixture(&format!("riccati_n{n}.json"));
+        let (a, b, q, r) = (mat(&d["A"]), mat(&d["B"]), mat(&d["Q"]), mat(&d["R"]));
+        let mut solver = RiccatiSolver::new(n, b.ncols());
+        let sd = solver
+            .dare(a.as_ref(), b.as_ref(), q.as_ref(), r.as_ref(), &no_refine)
+            .expect("dare");
+        let sc = solver
+            .care(a.as_ref(), b.as_ref(), q.as_ref(), r.as_ref(), &no_refine)
+            .expect("care");
+        assert_eq!((sd.newton_steps, sc.newton_steps), (0, 0));
+        let (ed, ec) = (
+            rel_err(&sd.p, &mat(&d["P_dare"])),
+            rel_err(&sc.p, &mat(&d["P_care"])),
+        );
+        assert!(
+            ed < 1e-12 && sd.residual < 1e-13,
+            "n = {n}: DARE {ed:e} {:e}",
+            sd.residual
+        );
+        assert!(
+            ec < 1e-11 && sc.residual < 1e-12,
+            "n = {n}: CARE {ec:e} {:e}",
+            sc.residual
+        );
+        assert!(
+            sd.iterations <= max_dare && sc.iterations <= max_care,
+            "n = {n}: {} / {} doubling steps",
+            sd.iterations,
+            sc.iterations
+        );
+    }
+}
+
+#[test]
+fn solver_reuse_and_forced_newton_small() {
+    // One solver for CARE, DARE, CARE with a forced Newton step each time: the CARE's Cayley
+    // shift (reused by its Smith iteration) must not leak into the DARE, and the refined P
+    // keeps agreeing with SciPy; the residual reported is the one of the returned P.
+    let always = RiccatiOptions {
+        refine_above: 0.0,
+        ..RiccatiOptions::default()
+    };
+    for n in [4, 16] {
+        let d = fixture(&format!("riccati_n{n}.json"));
+        let (a, b, q, r) = (mat(&d["A"]), mat(&d["B"]), mat(&d["Q"]), mat(&d["R"]));
+        let mut solver = RiccatiSolver::new(n, b.ncols());
+        for _ in 0..2 {
+            let sc = solver
+                .care(a.as_ref(), b.as_ref(), q.as_ref(), r.as_ref(), &always)
+                .expect("care");
+            assert!(rel_err(&sc.p, &mat(&d["P_care"])) < 1e-11);
+            let res = costate::lqr::riccati::care_residual(
+                a.as_ref(),
+                b.as_ref(),
+                q.as_ref(),
+                r.as_ref(),
+                sc.p.as_ref(),
+            )
+            .unwrap();
+            assert!(
+                (res - sc.residual).abs() <= 1e-15,
+                "{res:e} vs {:e}",
+                sc.residual
+            );
+            let sd = solver
+                .dare(a.as_ref(), b.as_ref(), q.as_ref(), r.as_ref(), &always)
+                .expect("dare");
+            assert!(rel_err(&sd.p, &mat(&d["P_dare"])) < 1e-12);
+            assert!(sd.residual < 1e-14);
+        }
+    }
+}
+
+#[test]
+fn care_with_singular_a_falls_back_to_the_rms_shift() {
+    // Double integrator, Q = I, R = 1: A is singular (the geometric-mean shift needs det A),
+    // P = [[sqrt 3, 1], [1, sqrt 3]], K = -[1, sqrt 3].
+    let a = mat![[0.0, 1.0], [0.0, 0.0]];
+    let b = mat![[0.0], [1.0]];
+    let s = care(a.as_ref(), b.as_ref(), id(2).as_ref(), id(1).as_ref()).unwrap();
+    let r3 = 3f64.sqrt();
+    let p = mat![[r3, 1.0], [1.0, r3]];
+    assert!(rel_err(&s.p, &p) < 1e-13, "{:?}", s.p);
+    assert!((s.k[(0, 0)] + 1.0).abs() < 1e-13 && (s.k[(0, 1)] + r3).abs() < 1e-13);
+    assert!(s.residual < 1e-14);
+}
+
+#[test]
+fn typed_errors_at_fixture_size() {
+    // The error paths at n = 16 (the peer's system, perturbed): non-finite input, R not
+    // positive definite, not stabilizable (an unstable mode decoupled from B).
+    let d = fixture("riccati_n16.json");
+    let (a, b, q, r) = (mat(&d["A"]), mat(&d["B"]), mat(&d["Q"]), mat(&d["R"]));
+    let mut solver = RiccatiSolver::new(16, b.ncols());
+    let opts = RiccatiOptions::default();
+    let mut qn = q.clone();
+    qn[(3, 5)] = f64::INFINITY;
+    for e in [
+        solver.dare(a.as_ref(), b.as_ref(), qn.as_ref(), r.as_ref(), &opts),
+        solver.care(a.as_ref(), b.as_ref(), qn.as_ref(), r.as_ref(), &opts),
+    ] {
+        assert_eq!(
+            e.unwrap_err(),
+            LqrError::NonFinite {
+                what: "Q",
+                row: 3,
+                col: 5
+            }
+        );
+    }
+    let mut rn = r.clone();
+    for i in 0..rn.nrows() {
+        rn[(i, i)] -= 10.0;
+    }
+    assert_eq!(
+        solver
+            .dare(a.as_ref(), b.as_ref(), q.as_ref(), rn.as_ref(), &opts)
+            .unwrap_err(),
+        LqrError::RNotPositiveDefinite
+    );
+    assert_eq!(
+        solver
+            .care(a.as_ref(), b.as_ref(), q.as_ref(), rn.as_ref(), &opts)
+            .unwrap_err(),
+        LqrError::RNotPositiveDefinite
+    );
+    // state 15 evolves alone with eigenvalue 1.5 (discrete) / 0.5 (continuous), B does not
+    // reach it
+    let (mut au, mut bu) = (a.clone(), b.clone());
+    for j in 0..16 {
+        au[(15, j)] = 0.0;
+        au[(j, 15)] = 0.0;
+    }
+    for j in 0..bu.ncols() {
+        bu[(15, j)] = 0.0;
+    }
+    au[(15, 15)] = 1.5;
+    let e = solver
+        .dare(au.as_ref(), bu.as_ref(), q.as_ref(), r.as_ref(), &opts)
+        .unwrap_err();
+    assert!(
+        matches!(e, LqrError::NotStabilizable { re, .. } if (re - 1.5).abs() < 1e-9),
+        "{e}"
+    );
+    au[(15, 15)] = 0.5;
+    let e = solver
+        .care(au.as_ref(), bu.as_ref(), q.as_ref(), r.as_ref(), &opts)
+        .unwrap_err();
+    assert!(
+        matches!(e, LqrError::NotStabilizable { re, .. } if (re - 0.5).abs() < 1e-9),
+        "{e}"
+    );
+}

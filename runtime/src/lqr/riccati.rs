@@ -39,16 +39,30 @@
 //!    `(H + γI)(H - γI)^{-1}` (γ > 0), which maps the open left half plane into the unit disc:
 //!    with `A_γ = A - γI` and `W_γ = A_γ' + Q A_γ^{-1} G`,
 //!    `E_0 = I + 2γ W_γ^{-T}`, `G_0 = 2γ A_γ^{-1} G W_γ^{-1}`, `H_0 = 2γ W_γ^{-1} Q A_γ^{-1}`,
-//!    then the same iteration. γ is chosen from the Frobenius norm of the Hamiltonian
-//!    (`|H|_F / sqrt(2n)`, a scale of its eigenvalues) and moved if `A_γ` or `W_γ` is
-//!    ill-conditioned.
+//!    then the same iteration. The Cayley transform maps an eigenvalue λ of the optimal closed
+//!    loop to `(λ - γ)/(λ + γ)`, so γ should balance the fastest and the slowest pole: it is
+//!    the geometric mean of the moduli of the Hamiltonian's eigenvalues (±λ),
+//!    `γ = |det Ham|^{1/(2n)}` with `det Ham = (-1)^n det A det(A' + Q A^{-1} G)` (two LU
+//!    factorisations), or, when `A` is singular, the RMS scale `|Ham|_F / sqrt(2n)` (an upper
+//!    bound of the geometric mean, the previous choice: on the peer's random systems 7 / 10 / 12
+//!    doubling steps at n = 16 / 64 / 256 against 6 / 7 / 8 with the geometric mean). γ is
+//!    moved if `A_γ` or `W_γ` is ill-conditioned.
+//!
+//!    **Stopping.** `G_k` and `H_k` stay symmetric positive semidefinite, so
+//!    `H_k W_k^{-1} = H_k (I + G_k H_k)^{-1} <= H_k` and the next increment
+//!    `E_k' H_k W_k^{-1} E_k` of `H` is at most `|E_k|_F² |H_k|_F` in norm: the iteration
+//!    stops as soon as `|E_k|_F² <=` [`RiccatiOptions::tolerance`] (or the change of `H` is
+//!    below it, or stalls at the rounding floor), without a confirming step.
 //! 2. **One Newton step** (Hewer 1971 for the DARE, Kleinman 1968 for the CARE) when the
 //!    residual after doubling is above [`RiccatiOptions::refine_above`]: with `K` the gain of
 //!    the current `P` and `A_c = A + BK`, solve the Stein equation `Δ - A_c'ΔA_c = Res(P)`
 //!    (resp. the Lyapunov equation `A_c'Δ + ΔA_c = -Res(P)`) and take `P + Δ` if it lowers the
 //!    residual. The Stein / Lyapunov equation is solved by Smith's doubling
-//!    (`X += M'XM, M = M²`), after a Cayley transform in the continuous case. Newton's method is
-//!    self-correcting, so this removes the rounding error that doubling accumulates.
+//!    (`X += M'XM, M = M²`), after a Cayley transform in the continuous case (with the shift
+//!    `|det A_c|^{1/n}`, the same geometric mean, so the CARE reuses its own shift). Smith
+//!    stops when the bound `|M|_F² |X|_F` of the next increment is below `1e-17 |P|_F`: `Δ` is
+//!    a correction, it needs only that absolute accuracy. Newton's method is self-correcting,
+//!    so this removes the rounding error that doubling accumulates.
 //!
 //! When doubling fails (no convergence, overflow, `E_k` not going to zero) the solver finds out
 //! why with nalgebra's Schur decomposition of `A` and PBH rank tests, and returns
@@ -75,6 +89,10 @@ use super::LqrError;
 use super::finite_dense::{all_finite, check_finite, check_shape, symmetrize};
 
 const PAR: Par = Par::Seq;
+
+/// Up to this order [`Lu`] uses its own unblocked factorisation instead of faer's (measured
+/// faster at n = 4 and 16; larger orders keep faer's blocked LU).
+const SMALL_LU: usize = 16;
 
 /// Options of the Riccati solvers.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -218,14 +236,18 @@ impl Lu {
 
     /// Factors the matrix already stored in `self.lu`.
     fn factor(&mut self, what: &'static str, stack: &mut MemStack) -> Result<(), LqrError> {
-        let _ = plu::factor::lu_in_place(
-            self.lu.as_mut(),
-            &mut self.fwd,
-            &mut self.inv,
-            PAR,
-            stack,
-            Default::default(),
-        );
+        if self.lu.nrows() <= SMALL_LU {
+            self.factor_small();
+        } else {
+            let _ = plu::factor::lu_in_place(
+                self.lu.as_mut(),
+                &mut self.fwd,
+                &mut self.inv,
+                PAR,
+                stack,
+                Default::default(),
+            );
+        }
         let n = self.lu.nrows();
         let (mut lo, mut hi) = (f64::INFINITY, 0.0f64);
         for i in 0..n {
@@ -240,6 +262,58 @@ impl Lu {
             return Err(LqrError::Singular { what });
         }
         Ok(())
+    }
+
+    /// Unblocked right-looking LU with partial pivoting, in faer's layout (unit lower `L` and
+    /// `U` in place, `fwd[i]` = the original row now at row `i`, `inv` its inverse), so that
+    /// faer's solves use it. At n <= [`SMALL_LU`] faer's recursive LU spends most of its time
+    /// in dispatch (1.0 µs at n = 16 for 2.7 kflop); these column-slice loops vectorise.
+    fn factor_small(&mut self) {
+        let n = self.lu.nrows();
+        for (i, f) in self.fwd.iter_mut().enumerate() {
+            *f = i;
+        }
+        let mut lcol = [0.0f64; SMALL_LU];
+        for k in 0..n {
+            let (mut p, mut best) = (k, -1.0);
+            for (i, &x) in self.lu.col_as_slice(k).iter().enumerate().skip(k) {
+                if x.abs() > best {
+                    best = x.abs();
+                    p = i;
+                }
+            }
+            if p != k {
+                for j in 0..n {
+                    self.lu.col_as_slice_mut(j).swap(k, p);
+                }
+                self.fwd.swap(k, p);
+            }
+            let ck = self.lu.col_as_slice_mut(k);
+            let piv = ck[k];
+            if piv == 0.0 || !piv.is_finite() {
+                // singular (or overflowed): `factor` reports it from the diagonal
+                continue;
+            }
+            let r = 1.0 / piv;
+            let below = &mut ck[k + 1..];
+            for x in below.iter_mut() {
+                *x *= r;
+            }
+            let l = &mut lcol[..n - k - 1];
+            l.copy_from_slice(below);
+            for j in k + 1..n {
+                let cj = self.lu.col_as_slice_mut(j);
+                let akj = cj[k];
+                if akj != 0.0 {
+                    for (x, &li) in cj[k + 1..].iter_mut().zip(l.iter()) {
+                        *x -= li * akj;
+                    }
+                }
+            }
+        }
+        for (i, &f) in self.fwd.iter().enumerate() {
+            self.inv[f] = i;
+        }
     }
 
     /// `ln |det M|` of the factored matrix (the pivots' logarithms).
