@@ -4,10 +4,11 @@ SciPy / python-control (the peer's riccati.py), with the time ratios and the goa
 
 Usage (from the repository root):
 
-    python3 scripts/compare_riccati.py [--python ~/.cache/costate-peers/venv-casadi/bin/python] [--quick]
+    python3 scripts/compare_riccati.py [--python ~/.cache/costate-peers/venv-casadi/bin/python] [--quick] [--runs N]
 
 Both sides run single-threaded (the peer sets OMP/OPENBLAS/MKL_NUM_THREADS=1; our solvers use
-faer with Par::Seq). The machine has 2 shared, noisy cores: compare only numbers from the same run.
+faer with Par::Seq). The machine has 2 shared, noisy cores: compare only numbers from the same run,
+and prefer `--runs 3` (medians of interleaved runs) to a single run.
 """
 
 import argparse
@@ -66,16 +67,8 @@ def run_bench(quick):
     return res
 
 
-def main():
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--python", default=str(Path.home() / ".cache/costate-peers/venv-casadi/bin/python"))
-    ap.add_argument("--quick", action="store_true", help="short runs on both sides: a smoke test")
-    ap.add_argument("--flops-per-cycle", type=float, default=32.0,
-                    help="one core's f64 peak per cycle (AVX-512: 2 FMA ports x 8 lanes x 2 = 32)")
-    args = ap.parse_args()
-    peer = run_peer(args.python, args.quick)
-    ours = run_bench(args.quick)
-    print()
+def table(peer, ours):
+    """The comparison table of one run (or of medians); returns whether every goal is met."""
     print(f"{'case':<9}{'costate':>12}{'SciPy':>12}{'control':>12}{'/SciPy':>9}{'/control':>10}  goal")
     ok_all = True
     for kind, sp, ct in (("dare", "scipy_dare_us", "control_dlqr_us"), ("care", "scipy_care_us", "control_lqr_us")):
@@ -89,6 +82,44 @@ def main():
                 goal, ok = "<= 0.5x SciPy and <= 1.0x control", rs <= 0.5 and rc <= 1.0
             ok_all &= ok
             print(f"{kind} {n:<4}{us:>10.1f}us{f[sp]:>10.1f}us{f[ct]:>10.1f}us{rs:>9.3f}{rc:>10.3f}  {goal}: {'met' if ok else 'NOT met'}")
+    return ok_all
+
+
+def median(xs):
+    xs = sorted(xs)
+    k = len(xs) // 2
+    return xs[k] if len(xs) % 2 else 0.5 * (xs[k - 1] + xs[k])
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--python", default=str(Path.home() / ".cache/costate-peers/venv-casadi/bin/python"))
+    ap.add_argument("--quick", action="store_true", help="short runs on both sides: a smoke test")
+    ap.add_argument("--runs", type=int, default=1,
+                    help="interleaved runs (peer, then ours, repeated); with more than one, the "
+                         "table of medians over the runs follows the per-run tables")
+    ap.add_argument("--flops-per-cycle", type=float, default=32.0,
+                    help="one core's f64 peak per cycle (AVX-512: 2 FMA ports x 8 lanes x 2 = 32)")
+    args = ap.parse_args()
+    runs = []
+    for i in range(args.runs):
+        peer = run_peer(args.python, args.quick)
+        ours = run_bench(args.quick)
+        runs.append((peer, ours))
+        print(f"\nrun {i + 1} of {args.runs}")
+        table(peer, ours)
+    peer, ours = runs[-1]
+    if args.runs > 1:
+        keys = [k for k in ours if not k.startswith("backward")]
+        ours_med = {k: median([o[k] for _, o in runs]) for k in keys}
+        ours_med.update({k: v for k, v in ours.items() if k.startswith("backward")})
+        peer_med = {
+            f"n{n}": {c: median([p[f"n{n}"][c] for p, _ in runs])
+                      for c in ("scipy_dare_us", "scipy_care_us", "control_dlqr_us", "control_lqr_us")}
+            for n in SIZES
+        }
+        print(f"\nmedians over {args.runs} interleaved runs")
+        table(peer_med, ours_med)
     mhz = cpu_mhz()
     peak = mhz * 1e6 * args.flops_per_cycle / 1e9
     print()

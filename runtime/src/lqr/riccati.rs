@@ -42,8 +42,9 @@
 //!    then the same iteration. The Cayley transform maps an eigenvalue λ of the optimal closed
 //!    loop to `(λ - γ)/(λ + γ)`, so γ should balance the fastest and the slowest pole: it is
 //!    the geometric mean of the moduli of the Hamiltonian's eigenvalues (±λ),
-//!    `γ = |det Ham|^{1/(2n)}` with `det Ham = (-1)^n det A det(A' + Q A^{-1} G)` (two LU
-//!    factorisations), or, when `A` is singular, the RMS scale `|Ham|_F / sqrt(2n)` (an upper
+//!    `γ = |det Ham|^{1/(2n)}` with `det Ham = (-1)^n det A det(A' + Q A^{-1} G)
+//!    = (-1)^n (det A)² det(I_m + Z'QZ)`, `Z = A^{-1} B L_R^{-T}` (one LU and an m x m
+//!    Cholesky), or, when `A` is singular, the RMS scale `|Ham|_F / sqrt(2n)` (an upper
 //!    bound of the geometric mean, the previous choice: on the peer's random systems 7 / 10 / 12
 //!    doubling steps at n = 16 / 64 / 256 against 6 / 7 / 8 with the geometric mean). γ is
 //!    moved if `A_γ` or `W_γ` is ill-conditioned.
@@ -316,6 +317,22 @@ impl Lu {
         }
     }
 
+    /// Columns `off..off + n` of `dst` <- `P src` (the factorisation's row permutation).
+    fn gather_rows(&self, dst: &mut Mat<f64>, off: usize, src: &Mat<f64>) {
+        for j in 0..src.ncols() {
+            let s = src.col_as_slice(j);
+            for (d, &f) in dst.col_as_slice_mut(off + j).iter_mut().zip(&self.fwd) {
+                *d = s[f];
+            }
+        }
+    }
+
+    /// `rhs <- U^{-1} L^{-1} rhs` for a right-hand side already permuted by [`Self::gather_rows`].
+    fn solve_permuted(&self, mut rhs: MatMut<'_, f64>) {
+        triangular_solve::solve_unit_lower_triangular_in_place(self.lu.as_ref(), rhs.rb_mut(), PAR);
+        triangular_solve::solve_upper_triangular_in_place(self.lu.as_ref(), rhs, PAR);
+    }
+
     /// `ln |det M|` of the factored matrix (the pivots' logarithms).
     fn ln_abs_det(&self) -> f64 {
         (0..self.lu.nrows())
@@ -545,25 +562,42 @@ impl RiccatiSolver {
 
     /// The geometric mean of the moduli of the Hamiltonian's eigenvalues (±λ of the optimal
     /// closed loop), `|det Ham|^{1/(2n)}` with `det Ham = (-1)^n det A det(A' + Q A^{-1} G)`;
-    /// `None` when `A` is (numerically) singular. Uses `lu_a`, `lu_w` and `t1`; `g` holds G.
+    /// `None` when `A` is (numerically) singular. Needs `bt` from [`Self::form_g`]; uses
+    /// `lu_a`, `lr`, `t1` and `t2`.
     fn hamiltonian_geo_mean(&mut self, a: MatRef<'_, f64>, q: MatRef<'_, f64>) -> Option<f64> {
-        let n = self.n;
+        let (n, m) = (self.n, self.m);
         let stack = MemStack::new(&mut self.mem);
         self.lu_a.lu.copy_from(a);
         self.lu_a.factor("A", stack).ok()?;
-        self.t1.copy_from(&self.g);
-        self.lu_a.solve(self.t1.as_mut(), stack);
-        self.lu_w.lu.copy_from(a.transpose());
+        // det(A' + Q A^{-1} Y'Y) = det A · det(I_m + Z'QZ), Z = A^{-1} Y' (Sylvester), with
+        // Y = L_R^{-1} B' still in `bt` from `form_g`: one n x n LU and an m x m Cholesky.
+        let mut z = self.t1.as_mut().subcols_mut(0, m);
+        z.copy_from(self.bt.transpose());
+        self.lu_a.solve(z.rb_mut(), stack);
+        let mut qz = self.t2.as_mut().subcols_mut(0, m);
+        matmul(qz.rb_mut(), Accum::Replace, q, z.rb(), 1.0, PAR);
         matmul(
-            self.lu_w.lu.as_mut(),
-            Accum::Add,
-            q,
-            self.t1.as_ref(),
+            self.lr.as_mut(),
+            Accum::Replace,
+            z.rb().transpose(),
+            qz.rb(),
             1.0,
             PAR,
         );
-        self.lu_w.factor("A' + Q A^{-1} G", stack).ok()?;
-        Some(((self.lu_a.ln_abs_det() + self.lu_w.ln_abs_det()) / (2 * n) as f64).exp())
+        for i in 0..m {
+            self.lr[(i, i)] += 1.0;
+        }
+        symmetrize(self.lr.as_mut());
+        llt::factor::cholesky_in_place(
+            self.lr.as_mut(),
+            Default::default(),
+            PAR,
+            stack,
+            Default::default(),
+        )
+        .ok()?;
+        let ln_det_s: f64 = (0..m).map(|i| 2.0 * self.lr[(i, i)].ln()).sum();
+        Some(((2.0 * self.lu_a.ln_abs_det() + ln_det_s) / (2 * n) as f64).exp())
     }
 
     /// The Cayley transform of the CARE into the SDA start `(E_0, G_0, H_0)`.
@@ -657,9 +691,10 @@ impl RiccatiSolver {
             }
             self.lu_w.factor("I + G_k H_k", stack)?;
             // [Y1, Y2] = W^{-1} [E, G]
-            self.rhs.as_mut().subcols_mut(0, n).copy_from(&self.e);
-            self.rhs.as_mut().subcols_mut(n, n).copy_from(&self.g);
-            self.lu_w.solve(self.rhs.as_mut(), stack);
+            // (the row permutation applied while copying, then the two triangular solves)
+            self.lu_w.gather_rows(&mut self.rhs, 0, &self.e);
+            self.lu_w.gather_rows(&mut self.rhs, n, &self.g);
+            self.lu_w.solve_permuted(self.rhs.as_mut());
             let y1 = self.rhs.as_ref().subcols(0, n);
             let y2 = self.rhs.as_ref().subcols(n, n);
             // H_{k+1} = H + E' (H Y1)  -> t2
