@@ -1,10 +1,11 @@
 #!/usr/bin/env python3
 """Emitted Rust vs CasADi's generated C on the same functions, side by side in one run.
 
-Runs, in this order: our criterion benchmark (`costate-benches`, bench `emitted`), the CasADi peer
+Runs, alternating: our criterion benchmark (`costate-benches`, bench `emitted`), the CasADi peer
 (`shared/peers/casadi/codegen_bench.py`: CasADi 3.8.2 SX -> C, gcc -O3 -march=native, called
-through a pointer from another translation unit), and our benchmark again; ours is the median of
-its two runs. Prints ns per call, the ratio ours / CasADi, and both op counts.
+through a pointer from another translation unit), ours, the peer, ours. Each side's figure is
+the median over its runs (the peer's own figure is already a median of 5 runs). Prints ns per
+call, the ratio ours / CasADi, both op counts, and our libm variant.
 
     python3 scripts/compare_codegen.py [--quick]
 
@@ -22,6 +23,7 @@ ROOT = Path(__file__).resolve().parent.parent
 SHARED = ROOT.parent / "shared"
 PEERS_HOME = Path(os.environ.get("PEERS_HOME", Path.home() / ".cache" / "costate-peers"))
 FUNCTIONS = [f"{m}_{f}" for m in ("cartpole", "arm2", "rocket") for f in ("jac", "lamhess")]
+VARIANTS = ["", "_libm"]
 PEER_NAME = {"arm2": "arm"}  # the peer calls the 2-link arm `arm`
 
 
@@ -32,8 +34,9 @@ def ours(quick):
                    cwd=ROOT, check=True, stdout=subprocess.DEVNULL)
     out = {}
     for name in FUNCTIONS:
-        est = json.loads((ROOT / "target" / "criterion" / name / "new" / "estimates.json").read_text())
-        out[name] = est["median"]["point_estimate"]
+        for v in VARIANTS:
+            est = json.loads((ROOT / "target" / "criterion" / (name + v) / "new" / "estimates.json").read_text())
+            out[name + v] = est["median"]["point_estimate"]
     return out
 
 
@@ -50,9 +53,16 @@ def peer(quick):
 
 def main():
     quick = "--quick" in sys.argv
-    first = ours(quick)
-    casadi = peer(quick)
-    second = ours(quick)
+    mine_runs, peer_runs = [ours(quick)], []
+    for _ in range(1 if quick else 2):
+        peer_runs.append(peer(quick))
+        mine_runs.append(ours(quick))
+    casadi = {k: v for k, v in peer_runs[0].items() if not isinstance(v, dict)}
+    for k, v in peer_runs[0].items():
+        if isinstance(v, dict):
+            casadi[k] = {f: (statistics.median([r[k][f] for r in peer_runs]) if f in ("ns", "ns_nocontract") else x)
+                         for f, x in v.items()}
+    casadi["call_overhead_ns"] = statistics.median([r["call_overhead_ns"] for r in peer_runs])
     ops = {}
     text = subprocess.run(["cargo", "run", "-q", "--release", "-p", "costate-codegen", "--example", "op_counts"],
                           cwd=ROOT, check=True, capture_output=True, text=True).stdout
@@ -60,15 +70,18 @@ def main():
     for m, c in counts.items():
         ops[f"{m}_jac"], ops[f"{m}_lamhess"] = c["jac"], c["hess"]
     print(f"{'function':<18} {'ours ns':>9} {'CasADi ns':>10} {'(no FMA)':>9} {'ratio':>6} {'(no FMA)':>9}"
-          f" {'ours ops':>9} {'CasADi ops':>11}")
+          f" {'ours ops':>9} {'CasADi ops':>11} {'libm ns':>8} {'ratio':>6}")
     ratios = {}
     for name in FUNCTIONS:
         model, f = name.split("_")
         theirs = casadi[f"{PEER_NAME.get(model, model)}_{f}"]
-        mine = statistics.median([first[name], second[name]])
+        mine = statistics.median([r[name] for r in mine_runs])
+        libm = statistics.median([r[name + "_libm"] for r in mine_runs])
         ratios[name] = mine / theirs["ns"]
+        ratios[name + "_libm"] = libm / theirs["ns"]
         print(f"{name:<18} {mine:>9.1f} {theirs['ns']:>10.1f} {theirs['ns_nocontract']:>9.1f} "
-              f"{ratios[name]:>6.2f} {mine / theirs['ns_nocontract']:>9.2f} {ops[name]:>9} {theirs['arith_ops']:>11}")
+              f"{ratios[name]:>6.2f} {mine / theirs['ns_nocontract']:>9.2f} {ops[name]:>9} {theirs['arith_ops']:>11}"
+              f" {libm:>8.1f} {ratios[name + '_libm']:>6.2f}")
     print(f"CasADi call overhead (empty function): {casadi['call_overhead_ns']:.1f} ns"
           + ("   [--quick: timings mean little]" if quick else ""))
     print("RESULT " + json.dumps({"ratio_to_casadi": {k: round(v, 3) for k, v in ratios.items()}}))
