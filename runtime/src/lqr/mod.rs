@@ -15,14 +15,19 @@
 //!
 //! # Measured (2 shared, noisy cores, Xeon @ 2.6 GHz with AVX-512, single thread)
 //!
-//! `python3 scripts/compare_riccati.py` runs SciPy 1.17 / python-control 0.10.2 (SLICOT) and
-//! `cargo bench -p costate --bench lqr` in the same run and prints the ratios. In one such run,
-//! on the peer's random systems (m = n/4), time relative to SciPy / python-control was:
-//! DARE 0.018 / 0.10 (n = 4, 8.6 µs), 0.055 / 0.14 (n = 16, 86 µs), 0.14 / 0.22 (n = 64,
-//! 3.1 ms), 0.062 / 0.14 (n = 256, 100 ms); CARE 0.013 / 0.09 (n = 4, 7.4 µs), 0.11 / 0.36
-//! (n = 16, 165 µs), 0.17 / 0.36 (n = 64, 3.6 ms), 0.089 / 0.54 (n = 256, 165 ms). The goals
-//! (<= 0.5x SciPy and <= 1x python-control at n = 64, 256; <= 0.05x SciPy at n <= 16) are met
-//! except at n = 16, where faer's small-matrix LU / triangular-solve overheads dominate.
+//! `python3 scripts/compare_riccati.py --runs 3` runs SciPy 1.17 / python-control 0.10.2 (SLICOT)
+//! and `cargo bench -p costate --bench lqr` interleaved, three times, and prints the ratios of
+//! the medians. On the peer's random systems (m = n/4), time relative to SciPy /
+//! python-control was: DARE 0.008 / 0.038 (n = 4, 3.4 µs), 0.019 / 0.085 (n = 16, 32 µs),
+//! 0.028 / 0.084 (n = 64, 0.75 ms), 0.040 / 0.094 (n = 256, 55 ms); CARE 0.010 / 0.074
+//! (n = 4, 5.0 µs), 0.053 / 0.23 (n = 16, 59 µs), 0.082 / 0.21 (n = 64, 1.5 ms), 0.049 / 0.27
+//! (n = 256, 79 ms). Before the small-n work of [`riccati`] (plain norms, own small LU, the
+//! shifts and stopping rules there) one run gave DARE 8.6 µs / 86 µs / 3.1 ms / 100 ms and
+//! CARE 7.4 µs / 165 µs / 3.6 ms / 165 ms. The goals (<= 0.5x SciPy and <= 1x python-control
+//! at n = 64, 256; <= 0.05x SciPy at n <= 16) are met except narrowly by the CARE at n = 16,
+//! where SciPy's own time swung from 1.06 to 2.29 ms between runs (ratios 0.026-0.055); a
+//! quarter of that CARE is its Newton refinement (the residual after doubling is ~1e-13 there,
+//! above the default `refine_above` of 1e-14).
 //! Agreement with SciPy's P: relative error below 1e-12 at every size
 //! (`runtime/tests/riccati.rs`).
 //!

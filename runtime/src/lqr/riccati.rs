@@ -76,6 +76,19 @@
 //! it (P = 3 there); doubling started at `H_0 = Q` stays at the non-stabilizing `P = 0`, so
 //! this solver reports `NotDetectable` instead (pinned by a test). On the stability boundary no
 //! stabilizing solution exists at all.
+//!
+//! # Cost at small n
+//!
+//! At n <= 16 a doubling step is a handful of 16 x 16 kernels, and per-call overheads, not
+//! flops, decided the time (profiled on the peer's n = 16 system). Three things were changed
+//! for that, with no change of the public API: Frobenius norms are plain sums of squares
+//! (faer's `norm_l2` rescales against overflow and took a third of the time; the robust
+//! version remains the fallback on overflow or underflow), the LU factorisations up to
+//! n = 16 are an unblocked column-slice LU in faer's layout (faer's recursive LU: 1.0 µs at
+//! n = 16; faer's GEMM, 0.23 µs at n = 16, beat plain loops 4x and stays), and the stopping
+//! rules and shifts above save one doubling step for the DARE and two to five for the CARE
+//! (8 / 11 / 13 -> 6 / 7 / 8 steps at n = 16 / 64 / 256), and three to five Smith steps. A fixed-size `nalgebra::SMatrix` path was not needed: `SMatrix` GEMM is 2x
+//! slower than faer's at n = 16, and at n = 4 the solvers already take 3-6 µs.
 
 use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
 use faer::linalg::cholesky::llt;
