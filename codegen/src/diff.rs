@@ -152,6 +152,8 @@ fn jacobian_ids(g: &mut GraphData, outputs: &[Id], wrt: &[Id]) -> Vec<Vec<Id>> {
         }
         candidates.push(by_forward);
     }
+    // A reverse sweep costs about what a forward sweep does, so with several times more
+    // outputs than inputs reverse mode cannot win and is not built.
     if !outputs.is_empty() && outputs.len() <= 4 * wrt.len().max(1) {
         let mut by_reverse = vec![vec![zero; wrt.len()]; outputs.len()];
         for (i, &o) in outputs.iter().enumerate() {
