@@ -411,6 +411,12 @@ pub struct RiccatiSolver {
     lu_a: Lu,
     /// Cholesky factor of R (or R + B'PB), m x m.
     lr: Mat<f64>,
+    /// m x m scratch of the CARE's shift (so that `lr` keeps chol(R) for the residuals).
+    ls: Mat<f64>,
+    /// The residual matrix, n x n.
+    res: Mat<f64>,
+    /// The refined gain, m x n.
+    k1: Mat<f64>,
     /// m x n scratch.
     bt: Mat<f64>,
     /// m x n scratch.
@@ -458,6 +464,9 @@ impl RiccatiSolver {
             lu_w: Lu::new(n),
             lu_a: Lu::new(n),
             lr: Mat::zeros(m, m),
+            ls: Mat::zeros(m, m),
+            res: Mat::zeros(n, n),
+            k1: Mat::zeros(m, n),
             bt: Mat::zeros(m, n),
             bt2: Mat::zeros(m, n),
             mem: MemBuffer::new(req),
@@ -576,7 +585,7 @@ impl RiccatiSolver {
     /// The geometric mean of the moduli of the Hamiltonian's eigenvalues (±λ of the optimal
     /// closed loop), `|det Ham|^{1/(2n)}` with `det Ham = (-1)^n det A det(A' + Q A^{-1} G)`;
     /// `None` when `A` is (numerically) singular. Needs `bt` from [`Self::form_g`]; uses
-    /// `lu_a`, `lr`, `t1` and `t2`.
+    /// `lu_a`, `ls`, `t1` and `t2` (`lr` keeps chol(R) for [`Self::residual_and_gain`]).
     fn hamiltonian_geo_mean(&mut self, a: MatRef<'_, f64>, q: MatRef<'_, f64>) -> Option<f64> {
         let (n, m) = (self.n, self.m);
         let stack = MemStack::new(&mut self.mem);
@@ -590,7 +599,7 @@ impl RiccatiSolver {
         let mut qz = self.t2.as_mut().subcols_mut(0, m);
         matmul(qz.rb_mut(), Accum::Replace, q, z.rb(), 1.0, PAR);
         matmul(
-            self.lr.as_mut(),
+            self.ls.as_mut(),
             Accum::Replace,
             z.rb().transpose(),
             qz.rb(),
@@ -598,18 +607,18 @@ impl RiccatiSolver {
             PAR,
         );
         for i in 0..m {
-            self.lr[(i, i)] += 1.0;
+            self.ls[(i, i)] += 1.0;
         }
-        symmetrize(self.lr.as_mut());
+        symmetrize(self.ls.as_mut());
         llt::factor::cholesky_in_place(
-            self.lr.as_mut(),
+            self.ls.as_mut(),
             Default::default(),
             PAR,
             stack,
             Default::default(),
         )
         .ok()?;
-        let ln_det_s: f64 = (0..m).map(|i| 2.0 * self.lr[(i, i)].ln()).sum();
+        let ln_det_s: f64 = (0..m).map(|i| 2.0 * self.ls[(i, i)].ln()).sum();
         Some(((2.0 * self.lu_a.ln_abs_det() + ln_det_s) / (2 * n) as f64).exp())
     }
 
@@ -794,7 +803,9 @@ impl RiccatiSolver {
         })
     }
 
-    /// From `h` = P: gain, residual, optional Newton step, solution.
+    /// From `h` = P: gain, residual, optional Newton step, solution. The residual matrix, the
+    /// refined `P + Δ` and its gain live in the workspace (`res`, `h`, `k1`); only the returned
+    /// `P` and `K` are allocated.
     fn finish(
         &mut self,
         kind: Kind,
@@ -808,34 +819,13 @@ impl RiccatiSolver {
         let mut p = self.h.clone();
         symmetrize(p.as_mut());
         let mut k = Mat::zeros(self.m, self.n);
-        let mut res = Mat::zeros(self.n, self.n);
-        let mut residual =
-            self.residual_and_gain(kind, a, b, q, r, p.as_ref(), k.as_mut(), res.as_mut())?;
-        let mut newton_steps = 0;
-        if residual > opts.refine_above
-            && self
-                .newton_correction(kind, a, b, k.as_ref(), res.as_ref(), fro(p.as_ref()))
-                .is_ok()
-        {
-            // t3 holds Δ
-            let mut p1 = p.clone();
-            for j in 0..self.n {
-                for i in 0..self.n {
-                    p1[(i, j)] += self.t3[(i, j)];
-                }
-            }
-            symmetrize(p1.as_mut());
-            let mut k1 = Mat::zeros(self.m, self.n);
-            if let Ok(r1) =
-                self.residual_and_gain(kind, a, b, q, r, p1.as_ref(), k1.as_mut(), res.as_mut())
-                && r1 < residual
-            {
-                p = p1;
-                k = k1;
-                residual = r1;
-                newton_steps = 1;
-            }
-        }
+        // Taken out of `self` for the calls below and put back before returning.
+        let mut res = std::mem::replace(&mut self.res, Mat::new());
+        let mut k1 = std::mem::replace(&mut self.k1, Mat::new());
+        let out = self.finish_in(kind, a, b, q, r, opts, &mut p, &mut k, &mut res, &mut k1);
+        self.res = res;
+        self.k1 = k1;
+        let (residual, newton_steps) = out?;
         if !residual.is_finite() {
             return Err(LqrError::Overflow { what: "residual" });
         }
@@ -846,6 +836,79 @@ impl RiccatiSolver {
             iterations,
             newton_steps,
         })
+    }
+
+    /// The body of [`Self::finish`]: `p` in, refined `p` and `k` out; returns the relative
+    /// residual and the number of Newton steps kept.
+    #[allow(clippy::too_many_arguments)]
+    fn finish_in(
+        &mut self,
+        kind: Kind,
+        a: MatRef<'_, f64>,
+        b: MatRef<'_, f64>,
+        q: MatRef<'_, f64>,
+        r: MatRef<'_, f64>,
+        opts: &RiccatiOptions,
+        p: &mut Mat<f64>,
+        k: &mut Mat<f64>,
+        res: &mut Mat<f64>,
+        k1: &mut Mat<f64>,
+    ) -> Result<(f64, usize), LqrError> {
+        // For the CARE `lr` holds chol(R) from `form_g` (nothing since overwrites it).
+        let r_factored = kind == Kind::Continuous;
+        let residual = self.residual_and_gain(
+            kind,
+            a,
+            b,
+            q,
+            r,
+            p.as_ref(),
+            k.as_mut(),
+            res.as_mut(),
+            r_factored,
+        )?;
+        if residual > opts.refine_above
+            && self
+                .newton_correction(kind, a, b, k.as_ref(), res.as_ref(), fro(p.as_ref()))
+                .is_ok()
+        {
+            // t3 holds Δ; P + Δ -> p1 (the `h` buffer, free after doubling)
+            let mut p1 = std::mem::replace(&mut self.h, Mat::new());
+            for j in 0..self.n {
+                for ((x, &y), &d) in p1
+                    .col_as_slice_mut(j)
+                    .iter_mut()
+                    .zip(p.col_as_slice(j))
+                    .zip(self.t3.col_as_slice(j))
+                {
+                    *x = y + d;
+                }
+            }
+            symmetrize(p1.as_mut());
+            let r1 = self
+                .residual_and_gain(
+                    kind,
+                    a,
+                    b,
+                    q,
+                    r,
+                    p1.as_ref(),
+                    k1.as_mut(),
+                    res.as_mut(),
+                    r_factored,
+                )
+                .ok()
+                .filter(|&r1| r1 < residual);
+            if r1.is_some() {
+                p.copy_from(&p1);
+                k.copy_from(&*k1);
+            }
+            self.h = p1;
+            if let Some(r1) = r1 {
+                return Ok((r1, 1));
+            }
+        }
+        Ok((residual, 0))
     }
 
     /// Gain `k` and residual matrix `res` of `p`; returns the relative residual.
@@ -859,6 +922,7 @@ impl RiccatiSolver {
         p: MatRef<'_, f64>,
         mut k: MatMut<'_, f64>,
         mut res: MatMut<'_, f64>,
+        r_factored: bool,
     ) -> Result<f64, LqrError> {
         let n = self.n;
         let stack = MemStack::new(&mut self.mem);
@@ -926,16 +990,19 @@ impl RiccatiSolver {
                 Ok(fro(res.as_ref()) / (n_apa + n_p + n_corr + n_q).max(f64::MIN_POSITIVE))
             }
             Kind::Continuous => {
-                // K = -R^{-1} B'P (lr must hold chol(R): refactor, cheap at m x m)
-                self.lr.copy_from(r);
-                llt::factor::cholesky_in_place(
-                    self.lr.as_mut(),
-                    Default::default(),
-                    PAR,
-                    stack,
-                    Default::default(),
-                )
-                .map_err(|_| LqrError::RNotPositiveDefinite)?;
+                // K = -R^{-1} B'P (lr must hold chol(R): factored here unless the caller
+                // says it already is)
+                if !r_factored {
+                    self.lr.copy_from(r);
+                    llt::factor::cholesky_in_place(
+                        self.lr.as_mut(),
+                        Default::default(),
+                        PAR,
+                        stack,
+                        Default::default(),
+                    )
+                    .map_err(|_| LqrError::RNotPositiveDefinite)?;
+                }
                 k.copy_from(&self.bt);
                 llt::solve::solve_in_place(self.lr.as_ref(), k.rb_mut(), PAR, stack);
                 for j in 0..n {
@@ -1002,11 +1069,11 @@ impl RiccatiSolver {
                 let g_max = (fro(self.e.as_ref()) / rn).max(f64::MIN_POSITIVE.sqrt());
                 // The CARE's own Cayley shift is the same geometric mean (the Hamiltonian's
                 // eigenvalues are ±λ(A_c)), so it is reused when it is set.
-                self.lu_a.lu.copy_from(&self.e);
                 let reuse = self.cayley_gamma;
                 let gamma = if reuse > 0.0 && reuse <= g_max {
                     reuse
                 } else {
+                    self.lu_a.lu.copy_from(&self.e);
                     match self.lu_a.factor("A_c", stack) {
                         Ok(()) => {
                             let g = (self.lu_a.ln_abs_det() / n as f64).exp();
@@ -1019,28 +1086,43 @@ impl RiccatiSolver {
                         Err(_) => g_max,
                     }
                 };
-                // U = A_c - γI ; M = (A_c + γI) U^{-1}, M' = U^{-T} (A_c + γI)'
+                // U = A_c - γI ; M = (A_c + γI) U^{-1} = I + 2γ U^{-1} (A_c + γI = U + 2γI).
+                // One transposed solve gives V = U^{-T}; then X_0 = 2γ U^{-T} Res U^{-1}
+                // = 2γ V Res V' by two GEMMs and M' = I + 2γ V (no further solves or copies).
                 self.lu_a.lu.copy_from(&self.e);
                 for i in 0..n {
                     self.lu_a.lu[(i, i)] -= gamma;
                 }
                 self.lu_a.factor("A_c - γI", stack)?;
-                self.g.copy_from(self.e.transpose());
+                self.g.fill(0.0);
                 for i in 0..n {
-                    self.g[(i, i)] += gamma;
+                    self.g[(i, i)] = 1.0;
                 }
                 self.lu_a.solve_t(self.g.as_mut(), stack);
-                // X_0 = 2γ U^{-T} Res U^{-1} = 2γ (U^{-T} (U^{-T} Res)')'
-                self.t1.copy_from(res);
-                self.lu_a.solve_t(self.t1.as_mut(), stack);
-                self.t2.copy_from(self.t1.transpose());
-                self.lu_a.solve_t(self.t2.as_mut(), stack);
+                matmul(
+                    self.t1.as_mut(),
+                    Accum::Replace,
+                    res,
+                    self.g.transpose(),
+                    1.0,
+                    PAR,
+                );
+                matmul(
+                    self.h.as_mut(),
+                    Accum::Replace,
+                    self.g.as_ref(),
+                    self.t1.as_ref(),
+                    2.0 * gamma,
+                    PAR,
+                );
+                sym_with(&mut self.h, &mut self.t1);
+                let s2 = 2.0 * gamma;
                 for j in 0..n {
-                    for i in 0..n {
-                        self.h[(i, j)] = 2.0 * gamma * self.t2[(j, i)];
+                    for x in self.g.col_as_slice_mut(j) {
+                        *x *= s2;
                     }
+                    self.g[(j, j)] += 1.0;
                 }
-                symmetrize(self.h.as_mut());
             }
         }
         // Smith: X += M' X M ; M' <- M' M'. The increment is bounded by |M|_F² |X|_F and the
@@ -1050,7 +1132,7 @@ impl RiccatiSolver {
         for _ in 0..64 {
             let mn = fro2(self.g.as_ref());
             if mn * xn <= 1e-17 * p_norm.max(xn) {
-                self.t3.copy_from(&self.h);
+                std::mem::swap(&mut self.t3, &mut self.h);
                 return Ok(());
             }
             matmul(
@@ -1079,7 +1161,7 @@ impl RiccatiSolver {
                 });
             }
             if inc <= 1e-17 * xn {
-                self.t3.copy_from(&self.h);
+                std::mem::swap(&mut self.t3, &mut self.h);
                 return Ok(());
             }
             matmul(
@@ -1207,7 +1289,17 @@ pub fn dare_residual(
     check_shape("P", p, a.nrows(), a.nrows())?;
     let mut k = Mat::zeros(b.ncols(), a.nrows());
     let mut res = Mat::zeros(a.nrows(), a.nrows());
-    s.residual_and_gain(Kind::Discrete, a, b, q, r, p, k.as_mut(), res.as_mut())
+    s.residual_and_gain(
+        Kind::Discrete,
+        a,
+        b,
+        q,
+        r,
+        p,
+        k.as_mut(),
+        res.as_mut(),
+        false,
+    )
 }
 
 /// The relative CARE residual of `p` (SciPy's peer definition; see the module docs).
@@ -1223,7 +1315,17 @@ pub fn care_residual(
     check_shape("P", p, a.nrows(), a.nrows())?;
     let mut k = Mat::zeros(b.ncols(), a.nrows());
     let mut res = Mat::zeros(a.nrows(), a.nrows());
-    s.residual_and_gain(Kind::Continuous, a, b, q, r, p, k.as_mut(), res.as_mut())
+    s.residual_and_gain(
+        Kind::Continuous,
+        a,
+        b,
+        q,
+        r,
+        p,
+        k.as_mut(),
+        res.as_mut(),
+        false,
+    )
 }
 
 /// Why doubling failed: PBH tests on the eigenvalues of A (nalgebra Schur, complex SVD).
