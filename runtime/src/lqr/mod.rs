@@ -18,16 +18,18 @@
 //! `python3 scripts/compare_riccati.py --runs 3` runs SciPy 1.17 / python-control 0.10.2 (SLICOT)
 //! and `cargo bench -p costate --bench lqr` interleaved, three times, and prints the ratios of
 //! the medians. On the peer's random systems (m = n/4), time relative to SciPy /
-//! python-control was: DARE 0.008 / 0.038 (n = 4, 3.4 µs), 0.019 / 0.085 (n = 16, 32 µs),
-//! 0.028 / 0.084 (n = 64, 0.75 ms), 0.040 / 0.094 (n = 256, 55 ms); CARE 0.010 / 0.074
-//! (n = 4, 5.0 µs), 0.053 / 0.23 (n = 16, 59 µs), 0.082 / 0.21 (n = 64, 1.5 ms), 0.049 / 0.27
-//! (n = 256, 79 ms). Before the small-n work of [`riccati`] (plain norms, own small LU, the
-//! shifts and stopping rules there) one run gave DARE 8.6 µs / 86 µs / 3.1 ms / 100 ms and
-//! CARE 7.4 µs / 165 µs / 3.6 ms / 165 ms. The goals (<= 0.5x SciPy and <= 1x python-control
-//! at n = 64, 256; <= 0.05x SciPy at n <= 16) are met except narrowly by the CARE at n = 16,
-//! where SciPy's own time swung from 1.06 to 2.29 ms between runs (ratios 0.026-0.055); a
-//! quarter of that CARE is its Newton refinement (the residual after doubling is ~1e-13 there,
-//! above the default `refine_above` of 1e-14).
+//! python-control was (medians of three interleaved runs): DARE 0.008 / 0.037 (n = 4, 3.4 µs),
+//! 0.023 / 0.086 (n = 16, 32 µs), 0.034 / 0.085 (n = 64, 0.74 ms), 0.040 / 0.088 (n = 256,
+//! 50 ms); CARE 0.009 / 0.065 (n = 4, 4.4 µs), 0.047 / 0.21 (n = 16, 54 µs), 0.072 / 0.19
+//! (n = 64, 1.3 ms), 0.044 / 0.27 (n = 256, 68 ms). Before the small-n work of [`riccati`]
+//! (plain norms, own small LU, the shifts and stopping rules there) one run gave DARE 8.6 µs /
+//! 86 µs / 3.1 ms / 100 ms and CARE 7.4 µs / 165 µs / 3.6 ms / 165 ms. The goals (<= 0.5x SciPy
+//! and <= 1x python-control at n = 64, 256; <= 0.05x SciPy at n <= 16) are met; the CARE at
+//! n = 16 only narrowly, as SciPy's own time there swings between runs (1.04 / 1.35 / 1.16 ms,
+//! ratios 0.040-0.054). Its Newton refinement (the residual after doubling is ~1e-13 there,
+//! above the default `refine_above` of 1e-14) was made leaner (see [`riccati`]): CARE n = 16
+//! 65 -> 59 µs in an interleaved before/after criterion run (the earlier figure was 59 µs in a
+//! quieter run; 0.053x SciPy).
 //! Agreement with SciPy's P: relative error below 1e-12 at every size
 //! (`runtime/tests/riccati.rs`).
 //!

@@ -89,6 +89,15 @@
 //! rules and shifts above save one doubling step for the DARE and two to five for the CARE
 //! (8 / 11 / 13 -> 6 / 7 / 8 steps at n = 16 / 64 / 256), and three to five Smith steps. A fixed-size `nalgebra::SMatrix` path was not needed: `SMatrix` GEMM is 2x
 //! slower than faer's at n = 16, and at n = 4 the solvers already take 3-6 µs.
+//!
+//! The CARE's Newton step works in the solver's workspace: one transposed solve gives
+//! `V = U^{-T}` (`U = A_c - γI`), from which the Smith matrix is `M' = I + 2γV` and the start
+//! `X_0 = 2γ V Res V'` (two GEMMs instead of three n x n solves and transposed copies);
+//! `chol(R)` from forming `G` serves both residual evaluations, and `P + Δ`, its gain and the
+//! residual matrix live in preallocated buffers (no clones). That took the refinement from
+//! about 14.5 to 11.5 µs at n = 16 (CARE 60 -> 57 µs in one interleaved run), Smith itself
+//! being about 5 µs of it. A packed-slice variant of the small LU was tried and was not
+//! faster (its inner loops are baseline-x86-64 SSE2 code either way).
 
 use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
 use faer::linalg::cholesky::llt;
