@@ -118,6 +118,22 @@ pub enum Shape {
     LowerTriangle(usize),
 }
 
+impl Shape {
+    /// Number of `f64` values the output holds.
+    pub fn len(&self) -> usize {
+        match *self {
+            Shape::Vector(n) => n,
+            Shape::Matrix { rows, cols } => rows * cols,
+            Shape::LowerTriangle(n) => n * (n + 1) / 2,
+        }
+    }
+
+    /// Whether the output holds no values.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+}
+
 struct Param<'g> {
     name: String,
     shape: Shape,
@@ -493,12 +509,8 @@ impl<'g> FunctionBuilder<'g> {
         let mut writes = Vec::new();
         for (name, shape, ids) in &outputs {
             match *shape {
-                Shape::Vector(n) | Shape::LowerTriangle(n) => {
-                    let len = match shape {
-                        Shape::LowerTriangle(_) => n * (n + 1) / 2,
-                        _ => n,
-                    };
-                    let len = Literal::usize_unsuffixed(len);
+                Shape::Vector(_) | Shape::LowerTriangle(_) => {
+                    let len = Literal::usize_unsuffixed(shape.len());
                     params.push(quote!(#name: &mut [f64; #len]));
                     for (i, &id) in ids.iter().enumerate() {
                         let i = Literal::usize_unsuffixed(i);
