@@ -11,6 +11,8 @@
 
 use rustc_hash::FxHashMap;
 
+use crate::eliminate;
+use crate::emit::optimise;
 use crate::error::{Error, Result};
 use crate::expr::{Expr, Graph};
 use crate::graph::{GraphData, Id, Node};
@@ -19,10 +21,10 @@ use crate::op::{Op, Partials};
 
 /// Local partials, computed on first use: every sweep over a node needs the same ones.
 #[derive(Default)]
-struct PartialsCache(FxHashMap<Id, Partials>);
+pub(crate) struct PartialsCache(FxHashMap<Id, Partials>);
 
 impl PartialsCache {
-    fn get(&mut self, g: &mut GraphData, v: Id, op: Op, args: &[Id]) -> Partials {
+    pub(crate) fn get(&mut self, g: &mut GraphData, v: Id, op: Op, args: &[Id]) -> Partials {
         if let Some(p) = self.0.get(&v) {
             return *p;
         }
@@ -134,15 +136,40 @@ pub(crate) fn cost(g: &GraphData, roots: &[Id]) -> usize {
         .count()
 }
 
-/// The Jacobian `d outputs / d wrt` (rows = outputs), by forward and by reverse mode; the one
-/// needing fewer operations is kept.
-fn jacobian_ids(g: &mut GraphData, outputs: &[Id], wrt: &[Id]) -> Vec<Vec<Id>> {
+/// How [`Graph::jacobian_by`] accumulates a Jacobian. All methods give the same values up to
+/// rounding; they differ in how many operations the result needs.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum JacobianMethod {
+    /// Every method below; the one needing the fewest operations once emitted is kept.
+    #[default]
+    Cheapest,
+    /// One tangent sweep per column (per symbol of `wrt`).
+    Forward,
+    /// One adjoint sweep per row (per output).
+    Reverse,
+    /// Vertex elimination on the linearised graph in Markowitz order, with both tie rules; the
+    /// cheaper is kept. Usually the fewest operations when the graph has narrow waists, such
+    /// as the stages of a Runge-Kutta step.
+    Elimination,
+}
+
+/// The Jacobian `d outputs / d wrt` (rows = outputs) by `method`.
+fn jacobian_ids(
+    g: &mut GraphData,
+    outputs: &[Id],
+    wrt: &[Id],
+    method: JacobianMethod,
+) -> Vec<Vec<Id>> {
+    use JacobianMethod::{Cheapest, Elimination, Forward, Reverse};
     let zero = g.constant(0.0);
     let one = g.constant(1.0);
+    if outputs.is_empty() || wrt.is_empty() {
+        return vec![vec![zero; wrt.len()]; outputs.len()];
+    }
     let cone = g.cone(outputs);
     let mut cache = PartialsCache::default();
     let mut candidates = Vec::new();
-    if !wrt.is_empty() {
+    if matches!(method, Cheapest | Forward) {
         let mut by_forward = vec![vec![zero; wrt.len()]; outputs.len()];
         for (j, &w) in wrt.iter().enumerate() {
             let t = forward_sweep(g, &mut cache, &cone, &[(w, one)]);
@@ -153,8 +180,8 @@ fn jacobian_ids(g: &mut GraphData, outputs: &[Id], wrt: &[Id]) -> Vec<Vec<Id>> {
         candidates.push(by_forward);
     }
     // A reverse sweep costs about what a forward sweep does, so with several times more
-    // outputs than inputs reverse mode cannot win and is not built.
-    if !outputs.is_empty() && outputs.len() <= 4 * wrt.len().max(1) {
+    // outputs than inputs reverse mode cannot win and is not tried.
+    if method == Reverse || (method == Cheapest && outputs.len() <= 4 * wrt.len()) {
         let mut by_reverse = vec![vec![zero; wrt.len()]; outputs.len()];
         for (i, &o) in outputs.iter().enumerate() {
             let a = reverse_sweep(g, &mut cache, &cone, &[(o, one)]);
@@ -164,20 +191,34 @@ fn jacobian_ids(g: &mut GraphData, outputs: &[Id], wrt: &[Id]) -> Vec<Vec<Id>> {
         }
         candidates.push(by_reverse);
     }
-    cheapest(g, candidates).unwrap_or_else(|| vec![vec![zero; wrt.len()]; outputs.len()])
+    if matches!(method, Cheapest | Elimination) {
+        for ties_to_outputs in [false, true] {
+            let order = eliminate::Order::Markowitz { ties_to_outputs };
+            candidates.push(eliminate::jacobian(
+                g, &mut cache, &cone, outputs, wrt, order,
+            ));
+        }
+    }
+    let flat: Vec<Vec<Id>> = candidates.iter().map(|c| c.concat()).collect();
+    let best = cheapest(g, &flat);
+    candidates.swap_remove(best)
 }
 
-/// The candidate whose entries need the fewest operations.
-fn cheapest(g: &GraphData, candidates: Vec<Vec<Vec<Id>>>) -> Option<Vec<Vec<Id>>> {
-    candidates
-        .into_iter()
-        .min_by_key(|c| cost(g, &c.iter().flatten().copied().collect::<Vec<_>>()))
+/// The index of the candidate whose entries need the fewest operations as emitted (after the
+/// rewrites of [`crate::emit`], which change the counts unevenly between candidates).
+fn cheapest(g: &mut GraphData, candidates: &[Vec<Id>]) -> usize {
+    let mut best = (usize::MAX, 0);
+    for (k, roots) in candidates.iter().enumerate() {
+        let emitted = optimise(g, roots);
+        best = best.min((cost(g, &emitted), k));
+    }
+    best.1
 }
 
 /// The lower triangle of the Jacobian of a gradient `grad` (a symmetric Hessian), by
-/// forward-over-reverse (column j from a tangent sweep) and by reverse-over-reverse (row i
-/// from an adjoint sweep); the cheaper is kept. Only entries `i >= j` are requested, so the
-/// upper triangle is never built into the result.
+/// forward-over-reverse (column j from a tangent sweep), by reverse-over-reverse (row i from
+/// an adjoint sweep) and by vertex elimination; the cheapest is kept. Only entries `i >= j`
+/// are requested, so the upper triangle is never built into the result.
 fn hessian_of_gradient(g: &mut GraphData, grad: &[Id], wrt: &[Id]) -> Vec<Id> {
     let n = wrt.len();
     let zero = g.constant(0.0);
@@ -201,11 +242,14 @@ fn hessian_of_gradient(g: &mut GraphData, grad: &[Id], wrt: &[Id]) -> Vec<Id> {
             reverse[packed(i, j)] = a.get(&wrt[j]).copied().unwrap_or(zero);
         }
     }
-    if cost(g, &reverse) < cost(g, &forward) {
-        reverse
-    } else {
-        forward
+    let mut candidates = vec![forward, reverse];
+    for ties_to_outputs in [false, true] {
+        let order = eliminate::Order::Markowitz { ties_to_outputs };
+        let full = eliminate::jacobian(g, &mut cache, &cone, grad, wrt, order);
+        candidates.push((0..n).flat_map(|i| full[i][..=i].to_vec()).collect());
     }
+    let best = cheapest(g, &candidates);
+    candidates.swap_remove(best)
 }
 
 impl Graph {
@@ -265,15 +309,28 @@ impl Graph {
     }
 
     /// The Jacobian `d outputs / d wrt`: one row per output, one column per symbol of `wrt`.
-    /// Built by forward and by reverse mode; the variant needing fewer operations is kept.
+    /// Built by forward mode, reverse mode and vertex elimination; the variant needing the
+    /// fewest operations is kept ([`JacobianMethod::Cheapest`]).
     pub fn jacobian<'g>(
         &'g self,
         outputs: &[Expr<'g>],
         wrt: &[Expr<'g>],
     ) -> Result<ExprMatrix<'g>> {
+        self.jacobian_by(outputs, wrt, JacobianMethod::Cheapest)
+    }
+
+    /// The Jacobian `d outputs / d wrt` accumulated by `method`: to compare the methods, or to
+    /// pin one (forward mode, for instance, leaves the least work after the last primal
+    /// operation, which can matter more than the operation count on a latency-bound target).
+    pub fn jacobian_by<'g>(
+        &'g self,
+        outputs: &[Expr<'g>],
+        wrt: &[Expr<'g>],
+        method: JacobianMethod,
+    ) -> Result<ExprMatrix<'g>> {
         let out = self.ids("Graph::jacobian outputs", outputs)?;
         let w = self.symbol_ids("Graph::jacobian wrt", wrt)?;
-        let rows = jacobian_ids(&mut self.data_mut(), &out, &w);
+        let rows = jacobian_ids(&mut self.data_mut(), &out, &w, method);
         let data = rows.into_iter().flatten().map(|id| self.wrap(id)).collect();
         Ok(ExprMatrix::new(outputs.len(), wrt.len(), data))
     }

@@ -20,7 +20,7 @@ use crate::reciprocal::share_reciprocals;
 use crate::scale::propagate_scales;
 
 /// The rewrites [`FunctionBuilder`] applies before emission by default.
-fn optimise(g: &mut crate::graph::GraphData, roots: &[Id]) -> Vec<Id> {
+pub(crate) fn optimise(g: &mut crate::graph::GraphData, roots: &[Id]) -> Vec<Id> {
     let scaled = propagate_scales(g, roots);
     share_reciprocals(g, &scaled)
 }

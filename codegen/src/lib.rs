@@ -51,6 +51,7 @@
 //! the `#[costate::model]` macro and from a `build.rs` (see the `costate-benches` crate).
 
 mod diff;
+mod eliminate;
 mod emit;
 mod error;
 mod eval;
@@ -64,6 +65,7 @@ mod reciprocal;
 mod scale;
 mod simplify;
 
+pub use diff::JacobianMethod;
 pub use emit::{DEFAULT_MAX_STATEMENTS, Emitted, FunctionBuilder, OpCount, Shape};
 pub use error::{Error, Result};
 pub use eval::Tape;

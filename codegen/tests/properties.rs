@@ -26,7 +26,7 @@
 //! cut and the origin of atan2): each case carries four candidate points and uses the first
 //! one clear of every kink.
 
-use costate_codegen::{Cmp, Expr, Graph};
+use costate_codegen::{Cmp, Expr, Graph, JacobianMethod};
 use proptest::prelude::*;
 
 /// Number of variables.
@@ -736,6 +736,39 @@ proptest! {
         let (p, st) = found.unwrap();
         check_hessian(&Graph::new(), &a, &p, &st)?;
         check_hessian(&Graph::without_simplification(), &a, &p, &st)?;
+    }
+
+    /// (e) Every Jacobian method gives the same matrix: forward mode, reverse mode and vertex
+    /// elimination, on outputs that share subexpressions (and one output feeding another).
+    #[test]
+    fn jacobian_methods_agree(a in expr(), b in expr(), ps in points()) {
+        let p = ps.iter().copied().find(|p| {
+            smooth_point(&a, &[*p]).is_some() && smooth_point(&b, &[*p]).is_some()
+        });
+        prop_assume!(p.is_some());
+        let p = p.unwrap();
+        let g = Graph::new();
+        let x = g.symbols("x", N);
+        let (fa, fb) = (build(&g, &x, &a), build(&g, &x, &b));
+        let outputs = [fa, fb, fa * fb + x[0]];
+        let value = |method| {
+            let jac = g.jacobian_by(&outputs, &x, method).unwrap();
+            g.eval(jac.entries(), &bindings(&x, &p)).unwrap()
+        };
+        let reference = value(JacobianMethod::Forward);
+        for method in [
+            JacobianMethod::Reverse,
+            JacobianMethod::Elimination,
+            JacobianMethod::Cheapest,
+        ] {
+            let v = value(method);
+            for (k, (&e, &r)) in v.iter().zip(&reference).enumerate() {
+                prop_assert!(
+                    close(e, r, MODE_TOL),
+                    "{method:?} entry {k}: {e} vs forward {r}"
+                );
+            }
+        }
     }
 
     /// (d) The lambda-contracted Hessian is the lambda-weighted sum of the Hessians (at a

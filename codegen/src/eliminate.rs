@@ -1,0 +1,276 @@
+//! Jacobian accumulation by vertex elimination on the linearised graph ("cross-country"
+//! elimination, Griewank & Walther, *Evaluating Derivatives*, ch. 9–10).
+//!
+//! Every edge `a -> v` of the function's graph carries its local partial `dv/da`. A Jacobian
+//! entry is the sum, over all paths from an input to an output, of the products of the labels.
+//! Eliminating an intermediate vertex `v` folds it away: every pair of a predecessor `p` and a
+//! successor `s` gets `e(p,s) += e(p,v) * e(v,s)`. Eliminating in increasing order is forward
+//! mode, in decreasing order reverse mode; any other order is also exact, and a good one needs
+//! far fewer multiplications when the graph has narrow waists (an RK4 step funnels through
+//! the few states of each stage). The order here is greedy Markowitz: always the vertex whose
+//! elimination costs the fewest multiplications and additions right now.
+
+use std::collections::{BTreeMap, BTreeSet};
+
+use rustc_hash::FxHashMap;
+
+use crate::diff::PartialsCache;
+use crate::graph::{GraphData, Id, Node};
+use crate::op::Op;
+
+/// The order in which intermediate vertices are eliminated.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Order {
+    /// Cheapest first (the operations the elimination would create now); among equally cheap
+    /// vertices the one nearest the inputs, or with `ties_to_outputs` the outputs. Neither
+    /// tie rule is better on every graph, so callers try both.
+    Markowitz { ties_to_outputs: bool },
+    /// Increasing ids: forward mode, as vertex elimination (used to cross-check).
+    #[cfg(test)]
+    Forward,
+}
+
+/// One vertex of the linearised graph: labelled in-edges, and the vertices it feeds.
+#[derive(Default)]
+struct Vertex {
+    preds: BTreeMap<u32, Id>,
+    succs: BTreeSet<u32>,
+}
+
+struct Linearised {
+    vertices: Vec<Vertex>,
+}
+
+impl Linearised {
+    /// Adds `label` to the edge `p -> s`, creating it if needed.
+    fn add_edge(&mut self, g: &mut GraphData, p: u32, s: u32, label: Id) {
+        let entry = self.vertices[s as usize].preds.entry(p);
+        match entry {
+            std::collections::btree_map::Entry::Occupied(mut e) => {
+                let sum = g.make(Op::Add, &[*e.get(), label]);
+                e.insert(sum);
+            }
+            std::collections::btree_map::Entry::Vacant(e) => {
+                e.insert(label);
+                self.vertices[p as usize].succs.insert(s);
+            }
+        }
+    }
+
+    /// Operations that eliminating `v` would create: one product per (pred, succ) pair unless
+    /// a factor is ±1, one addition per pair whose edge already exists.
+    fn elimination_cost(&self, g: &GraphData, v: u32) -> usize {
+        let vx = &self.vertices[v as usize];
+        let trivial = |id: Id| matches!(g.as_const(id), Some(c) if c.abs() == 1.0);
+        let mut cost = 0;
+        for &s in &vx.succs {
+            let out = self.vertices[s as usize].preds[&v];
+            for (&p, &inp) in &vx.preds {
+                cost += usize::from(!trivial(out) && !trivial(inp));
+                cost += usize::from(self.vertices[s as usize].preds.contains_key(&p));
+            }
+        }
+        cost
+    }
+
+    /// Folds `v` into its neighbours and removes it.
+    fn eliminate(&mut self, g: &mut GraphData, v: u32) {
+        let vx = std::mem::take(&mut self.vertices[v as usize]);
+        for &s in &vx.succs {
+            let out = self.vertices[s as usize]
+                .preds
+                .remove(&v)
+                .expect("edge of a successor");
+            for (&p, &inp) in &vx.preds {
+                let term = g.make(Op::Mul, &[inp, out]);
+                if g.as_const(term) != Some(0.0) {
+                    self.add_edge(g, p, s, term);
+                }
+            }
+        }
+        for &p in vx.preds.keys() {
+            self.vertices[p as usize].succs.remove(&v);
+        }
+    }
+}
+
+/// The Jacobian `d outputs / d wrt` (rows = outputs) by vertex elimination in `order`.
+pub(crate) fn jacobian(
+    g: &mut GraphData,
+    cache: &mut PartialsCache,
+    cone: &[Id],
+    outputs: &[Id],
+    wrt: &[Id],
+    order: Order,
+) -> Vec<Vec<Id>> {
+    let zero = g.constant(0.0);
+    let one = g.constant(1.0);
+
+    // The vertices: nodes of the cone that depend on `wrt`, then one sink per output (so an
+    // output that also feeds other nodes can be eliminated like any intermediate).
+    let mut index: FxHashMap<Id, u32> = FxHashMap::default();
+    let mut ids: Vec<Id> = Vec::new();
+    for &w in wrt {
+        index.entry(w).or_insert_with(|| {
+            ids.push(w);
+            (ids.len() - 1) as u32
+        });
+    }
+    let inputs = ids.len();
+    let mut lin = Linearised {
+        vertices: Vec::new(),
+    };
+    let mut edges: Vec<(u32, u32, Id)> = Vec::new();
+    for &v in cone {
+        let Node::Apply(op, args) = g.node(v) else {
+            continue;
+        };
+        let args = &args[..op.arity()];
+        if !args.iter().any(|a| index.contains_key(a)) {
+            continue;
+        }
+        let p = cache.get(g, v, op, args);
+        let vi = ids.len() as u32;
+        ids.push(v);
+        index.insert(v, vi);
+        for (i, a) in args.iter().enumerate() {
+            if let (Some(&ai), Some(c)) = (index.get(a), p.coefs[i]) {
+                let label = match p.scale {
+                    Some(s) => g.make(Op::Div, &[c, s]),
+                    None => c,
+                };
+                edges.push((ai, vi, label));
+            }
+        }
+    }
+    let sinks = ids.len() as u32;
+    lin.vertices
+        .resize_with(ids.len() + outputs.len(), Vertex::default);
+    for (p, s, label) in edges {
+        if g.as_const(label) != Some(0.0) {
+            lin.add_edge(g, p, s, label);
+        }
+    }
+    for (i, o) in outputs.iter().enumerate() {
+        if let Some(&oi) = index.get(o) {
+            lin.add_edge(g, oi, sinks + i as u32, one);
+        }
+    }
+
+    let intermediates = (inputs as u32)..sinks;
+    match order {
+        #[cfg(test)]
+        Order::Forward => {
+            for v in intermediates {
+                lin.eliminate(g, v);
+            }
+        }
+        Order::Markowitz { ties_to_outputs } => {
+            let mut cost: Vec<usize> = vec![0; ids.len()];
+            // Ties go to the vertex nearest the inputs or the outputs, by the order's choice.
+            let tie = |v: u32| if ties_to_outputs { u32::MAX - v } else { v };
+            let mut queue: BTreeSet<(usize, u32)> = BTreeSet::new();
+            for v in intermediates.clone() {
+                cost[v as usize] = lin.elimination_cost(g, v);
+                queue.insert((cost[v as usize], tie(v)));
+            }
+            while let Some((_, key)) = queue.pop_first() {
+                let v = tie(key);
+                let neighbours: BTreeSet<u32> = {
+                    let vx = &lin.vertices[v as usize];
+                    vx.preds.keys().chain(&vx.succs).copied().collect()
+                };
+                lin.eliminate(g, v);
+                for n in neighbours {
+                    if intermediates.contains(&n) && queue.remove(&(cost[n as usize], tie(n))) {
+                        cost[n as usize] = lin.elimination_cost(g, n);
+                        queue.insert((cost[n as usize], tie(n)));
+                    }
+                }
+            }
+        }
+    }
+
+    let mut columns: FxHashMap<u32, Vec<usize>> = FxHashMap::default();
+    for (j, w) in wrt.iter().enumerate() {
+        columns.entry(index[w]).or_default().push(j);
+    }
+    let mut jac = vec![vec![zero; wrt.len()]; outputs.len()];
+    for (i, row) in jac.iter_mut().enumerate() {
+        for (&p, &label) in &lin.vertices[sinks as usize + i].preds {
+            for &j in &columns[&p] {
+                row[j] = label;
+            }
+        }
+    }
+    jac
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{Graph, JacobianMethod, models};
+
+    /// Eliminating in increasing order is forward mode: the same values, and on the reference
+    /// models Markowitz order needs no more operations than either pure mode.
+    #[test]
+    fn orders_agree_and_markowitz_is_no_worse_than_forward() {
+        for name in ["cartpole", "arm2", "rocket"] {
+            let g = Graph::new();
+            let m = models::by_name(&g, name).unwrap();
+            let xu = m.xu();
+            let out = g.ids("test", &m.step).unwrap();
+            let wrt = g.ids("test", &xu).unwrap();
+            let mut results = Vec::new();
+            for order in [
+                Order::Forward,
+                Order::Markowitz {
+                    ties_to_outputs: false,
+                },
+                Order::Markowitz {
+                    ties_to_outputs: true,
+                },
+            ] {
+                let mut data = g.data_mut();
+                let cone = data.cone(&out);
+                let jac = jacobian(
+                    &mut data,
+                    &mut PartialsCache::default(),
+                    &cone,
+                    &out,
+                    &wrt,
+                    order,
+                );
+                let ops = crate::diff::cost(&data, &jac.concat());
+                drop(data);
+                let exprs: Vec<_> = jac.concat().into_iter().map(|id| g.wrap(id)).collect();
+                results.push((ops, exprs));
+            }
+            let point: Vec<_> = xu
+                .iter()
+                .enumerate()
+                .map(|(k, &s)| (s, 0.3 + 0.1 * k as f64))
+                .collect();
+            let forward = g
+                .jacobian_by(&m.step, &xu, JacobianMethod::Forward)
+                .unwrap();
+            let reference = g.eval(forward.entries(), &point).unwrap();
+            for (ops, exprs) in &results {
+                let v = g.eval(exprs, &point).unwrap();
+                for (a, b) in v.iter().zip(&reference) {
+                    assert!(
+                        (a - b).abs() <= 1e-13 * b.abs().max(1.0),
+                        "{name}: {a} vs {b}"
+                    );
+                }
+                assert!(*ops > 0);
+            }
+            let forward_ops = results[0].0;
+            let markowitz_ops = results[1].0.min(results[2].0);
+            assert!(
+                markowitz_ops <= forward_ops,
+                "{name}: Markowitz {markowitz_ops} ops, forward {forward_ops}"
+            );
+        }
+    }
+}
