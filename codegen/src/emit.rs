@@ -11,6 +11,7 @@ use proc_macro2::{Ident, Literal, Span, TokenStream};
 use quote::{format_ident, quote};
 use rustc_hash::{FxHashMap, FxHashSet};
 
+use crate::contract::fuse_multiply_adds;
 use crate::error::{Error, Result};
 use crate::expr::{Expr, Graph};
 use crate::graph::{Id, Node};
@@ -42,6 +43,9 @@ pub struct OpCount {
     pub calls: usize,
     /// Comparisons with a branch (`select`).
     pub selects: usize,
+    /// Fused multiply-adds; each is also counted in `muls` and `adds`, so totals compare
+    /// with unfused code.
+    pub fused: usize,
 }
 
 impl OpCount {
@@ -58,6 +62,11 @@ impl OpCount {
             OpClass::Neg => self.negs += 1,
             OpClass::Call => self.calls += 1,
             OpClass::Select => self.selects += 1,
+            OpClass::MulAdd => {
+                self.fused += 1;
+                self.muls += 1;
+                self.adds += 1;
+            }
         }
     }
 }
@@ -66,14 +75,19 @@ impl fmt::Display for OpCount {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         write!(
             f,
-            "{} ops ({} add, {} mul, {} div, {} neg, {} call, {} select)",
+            "{} ops ({} add, {} mul, {} div, {} neg, {} call, {} select{})",
             self.total(),
             self.adds,
             self.muls,
             self.divs,
             self.negs,
             self.calls,
-            self.selects
+            self.selects,
+            if self.fused > 0 {
+                format!("; {} fused", self.fused)
+            } else {
+                String::new()
+            }
         )
     }
 }
@@ -84,6 +98,15 @@ impl Graph {
     pub fn emission_form<'g>(&'g self, exprs: &[Expr<'g>]) -> Result<Vec<Expr<'g>>> {
         let ids = self.ids("Graph::emission_form", exprs)?;
         let new = optimise(&mut self.data_mut(), &ids);
+        Ok(new.into_iter().map(|id| self.wrap(id)).collect())
+    }
+
+    /// `exprs` with every product whose only use is a sum or difference fused into it, as
+    /// [`FunctionBuilder::fused_multiply_add`] emits them (apply it after
+    /// [`Graph::emission_form`] to get what an optimised, fused function computes).
+    pub fn fused_multiply_adds<'g>(&'g self, exprs: &[Expr<'g>]) -> Result<Vec<Expr<'g>>> {
+        let ids = self.ids("Graph::fused_multiply_adds", exprs)?;
+        let new = fuse_multiply_adds(&mut self.data_mut(), &ids);
         Ok(new.into_iter().map(|id| self.wrap(id)).collect())
     }
 
@@ -166,6 +189,7 @@ pub struct FunctionBuilder<'g> {
     doc: Option<String>,
     max_statements: usize,
     optimise: bool,
+    fused: bool,
     libm: Option<TokenStream>,
 }
 
@@ -192,6 +216,7 @@ impl<'g> FunctionBuilder<'g> {
             doc: None,
             max_statements: DEFAULT_MAX_STATEMENTS,
             optimise: true,
+            fused: false,
             libm: None,
         }
     }
@@ -259,6 +284,17 @@ impl<'g> FunctionBuilder<'g> {
         self
     }
 
+    /// Fuse every product whose only use is a sum or difference into one `mul_add` (default:
+    /// no). On a target with hardware FMA (x86-64 with `-C target-cpu=haswell` or later,
+    /// aarch64) this is the contraction gcc applies to C by default: fewer instructions and
+    /// shorter dependency chains. `mul_add` rounds once on every target, so results do not
+    /// depend on the CPU, but without hardware FMA each one is a slow library call: enable it
+    /// only for such targets. [`Graph::fused_multiply_adds`] gives the rewritten expressions.
+    pub fn fused_multiply_add(mut self, yes: bool) -> Self {
+        self.fused = yes;
+        self
+    }
+
     /// Whether the outputs are rewritten before emission (default: yes): constant factors
     /// carried outwards to where they merge (`scale.rs`), then divisions that share a
     /// denominator turned into multiplications by one reciprocal (`reciprocal.rs`). Both
@@ -298,8 +334,15 @@ impl<'g> FunctionBuilder<'g> {
             ));
         }
         let mut roots: Vec<Id> = outputs.iter().flat_map(|o| o.2.iter().copied()).collect();
-        if self.optimise {
-            roots = optimise(&mut self.graph.data_mut(), &roots);
+        if self.optimise || self.fused {
+            let mut g = self.graph.data_mut();
+            if self.optimise {
+                roots = optimise(&mut g, &roots);
+            }
+            if self.fused {
+                roots = fuse_multiply_adds(&mut g, &roots);
+            }
+            drop(g);
             let mut k = 0;
             for out in &mut outputs {
                 for id in &mut out.2 {

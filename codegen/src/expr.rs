@@ -214,6 +214,12 @@ impl<'g> Expr<'g> {
         self.apply(op, &[other])
     }
 
+    /// `self * b + c` rounded once, as `f64::mul_add`.
+    pub fn mul_add(self, b: impl IntoExpr<'g>, c: impl IntoExpr<'g>) -> Self {
+        let (b, c) = (b.into_expr(self.graph), c.into_expr(self.graph));
+        self.apply(Op::MulAdd, &[b, c])
+    }
+
     /// `self^n` for an integer `n`, as `f64::powi`.
     pub fn powi(self, n: i32) -> Self {
         self.apply(Op::Powi(n), &[])

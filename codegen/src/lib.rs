@@ -50,6 +50,7 @@
 //! The crate depends on no proc-macro machinery beyond `proc-macro2`, so it works both inside
 //! the `#[costate::model]` macro and from a `build.rs` (see the `costate-benches` crate).
 
+mod contract;
 mod diff;
 mod eliminate;
 mod emit;

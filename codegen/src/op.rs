@@ -92,6 +92,14 @@ pub enum Op {
     /// `if lhs CMP rhs { then } else { else }`, operands `[lhs, rhs, then, else]`. Its
     /// derivative is the derivative of the branch taken.
     Select(Cmp),
+    /// `a.mul_add(b, c)`: `a * b + c` rounded once. Emission creates it and the next two on
+    /// request ([`crate::FunctionBuilder::fused_multiply_add`]) from a product that only
+    /// feeds a sum or difference.
+    MulAdd,
+    /// `a.mul_add(b, -c)`: `a * b - c` rounded once (one `vfmsub` on x86-64).
+    MulSub,
+    /// `(-a).mul_add(b, c)`: `c - a * b` rounded once (one `vfnmadd` on x86-64).
+    NegMulAdd,
 }
 
 /// What kind of arithmetic an operation costs, for [`crate::OpCount`].
@@ -109,6 +117,8 @@ pub enum OpClass {
     Call,
     /// a comparison and branch
     Select,
+    /// a fused multiply-add (counted as one multiplication and one addition)
+    MulAdd,
 }
 
 /// The local linearisation of one node `v = op(a_0, ..)`:
@@ -130,6 +140,7 @@ impl Op {
         match self {
             Op::Add | Op::Sub | Op::Mul | Op::Div | Op::Powf | Op::Atan2 | Op::Min | Op::Max => 2,
             Op::Select(_) => 4,
+            Op::MulAdd | Op::MulSub | Op::NegMulAdd => 3,
             _ => 1,
         }
     }
@@ -148,6 +159,7 @@ impl Op {
             Op::Div => OpClass::Div,
             Op::Neg => OpClass::Neg,
             Op::Select(_) => OpClass::Select,
+            Op::MulAdd | Op::MulSub | Op::NegMulAdd => OpClass::MulAdd,
             _ => OpClass::Call,
         }
     }
@@ -170,6 +182,9 @@ impl Op {
             Op::Tan => a[0].tan(),
             Op::Atan2 => a[0].atan2(a[1]),
             Op::Tanh => a[0].tanh(),
+            Op::MulAdd => a[0].mul_add(a[1], a[2]),
+            Op::MulSub => a[0].mul_add(a[1], -a[2]),
+            Op::NegMulAdd => (-a[0]).mul_add(a[1], a[2]),
             Op::Abs => a[0].abs(),
             Op::Min => a[0].min(a[1]),
             Op::Max => a[0].max(a[1]),
@@ -270,6 +285,15 @@ impl Op {
                 p.coefs[0] = Some(g.make(Op::Select(cmp), &[a, b, one, zero]));
                 p.coefs[1] = Some(g.make(Op::Select(cmp), &[a, b, zero, one]));
             }
+            Op::MulAdd | Op::MulSub | Op::NegMulAdd => {
+                let (b, a) = (args[1], args[0]);
+                let (da, db, dc) = match self {
+                    Op::MulAdd => (b, a, one),
+                    Op::MulSub => (b, a, g.constant(-1.0)),
+                    _ => (g.make(Op::Neg, &[b]), g.make(Op::Neg, &[a]), one),
+                };
+                p.coefs[..3].copy_from_slice(&[Some(da), Some(db), Some(dc)]);
+            }
             Op::Select(cmp) => {
                 let zero = g.constant(0.0);
                 let (l, r) = (args[0], args[1]);
@@ -287,7 +311,7 @@ impl Op {
     pub(crate) fn emit(self, a: &[TokenStream], libm: Option<&TokenStream>) -> TokenStream {
         let (x, y) = (&a[0], a.get(1));
         if let Some(m) = libm
-            && let Some(call) = self.emit_libm(m, x, y)
+            && let Some(call) = self.emit_libm(m, a)
         {
             return call;
         }
@@ -313,6 +337,18 @@ impl Op {
             Op::Abs => quote!(#x.abs()),
             Op::Min => quote!(#x.min(#y)),
             Op::Max => quote!(#x.max(#y)),
+            Op::MulAdd => {
+                let c = &a[2];
+                quote!(#x.mul_add(#y, #c))
+            }
+            Op::MulSub => {
+                let c = &a[2];
+                quote!(#x.mul_add(#y, -#c))
+            }
+            Op::NegMulAdd => {
+                let c = &a[2];
+                quote!((-#x).mul_add(#y, #c))
+            }
             Op::Select(cmp) => {
                 let c = cmp.tokens();
                 let (t, e) = (&a[2], &a[3]);
@@ -322,12 +358,8 @@ impl Op {
     }
 
     /// The `libm` spelling of a math function (`None` for operators and `select`).
-    fn emit_libm(
-        self,
-        m: &TokenStream,
-        x: &TokenStream,
-        y: Option<&TokenStream>,
-    ) -> Option<TokenStream> {
+    fn emit_libm(self, m: &TokenStream, a: &[TokenStream]) -> Option<TokenStream> {
+        let (x, y) = (&a[0], a.get(1));
         Some(match self {
             Op::Sqrt => quote!(#m::sqrt(#x)),
             Op::Exp => quote!(#m::exp(#x)),
@@ -341,6 +373,14 @@ impl Op {
             Op::Min => quote!(#m::fmin(#x, #y)),
             Op::Max => quote!(#m::fmax(#x, #y)),
             Op::Powf => quote!(#m::pow(#x, #y)),
+            Op::MulAdd | Op::MulSub | Op::NegMulAdd => {
+                let (y, z) = (&a[1], &a[2]);
+                match self {
+                    Op::MulAdd => quote!(#m::fma(#x, #y, #z)),
+                    Op::MulSub => quote!(#m::fma(#x, #y, -#z)),
+                    _ => quote!(#m::fma(-#x, #y, #z)),
+                }
+            }
             Op::Powi(n) if n.unsigned_abs() <= 16 => {
                 let p = power_chain(x, n.unsigned_abs());
                 if n < 0 { quote!(1.0 / (#p)) } else { p }

@@ -66,7 +66,7 @@ pub(crate) fn rewrite(g: &mut GraphData, op: Op, a: &[Id]) -> Option<Id> {
         },
         Op::Min | Op::Max => (a[0] == a[1]).then_some(a[0]),
         Op::Select(cmp) => select(g, cmp, a),
-        Op::Powf | Op::Atan2 => None,
+        Op::Powf | Op::Atan2 | Op::MulAdd | Op::MulSub | Op::NegMulAdd => None,
     }
 }
 

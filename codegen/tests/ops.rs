@@ -366,6 +366,51 @@ fn atan2_in_all_four_quadrants() {
     assert!(v < -std::f64::consts::FRAC_PI_2, "quadrant III: {v}");
 }
 
+/// The three fused multiply-adds: `mul_add` directly, and `a b - c`, `c - a b` as
+/// [`Graph::fused_multiply_adds`] contracts them (one rounding each, as `f64::mul_add`).
+#[test]
+fn fused_multiply_adds() {
+    fn fused<'g>(g: &'g Graph, e: Expr<'g>) -> Expr<'g> {
+        g.fused_multiply_adds(&[e]).unwrap()[0]
+    }
+    let points: &[&[f64]] = &[
+        &[1.5, -0.3, 2.0],
+        &[-0.7, 2.5, 0.1],
+        &[0.1 + 0.2, 3.0, -0.9],
+    ];
+    check_op(
+        "a.mul_add(b, c)",
+        |_, x| x[0].mul_add(x[1], x[2]),
+        &|p| p[0].mul_add(p[1], p[2]),
+        &|p| vec![p[1], p[0], 1.0],
+        3,
+        points,
+    );
+    check_op(
+        "a b - c, fused",
+        |g, x| fused(g, x[0] * x[1] - x[2]),
+        &|p| p[0].mul_add(p[1], -p[2]),
+        &|p| vec![p[1], p[0], -1.0],
+        3,
+        points,
+    );
+    check_op(
+        "c - a b, fused",
+        |g, x| fused(g, x[2] - x[0] * x[1]),
+        &|p| (-p[0]).mul_add(p[1], p[2]),
+        &|p| vec![-p[1], -p[0], 1.0],
+        3,
+        points,
+    );
+    // One rounding, not two: (1 + e)(1 - e) - 1 is -e^2 fused, 0 when the product is rounded.
+    let e = 2f64.powi(-30);
+    let g = Graph::new();
+    let x = g.symbols("x", 3);
+    let f = fused(&g, x[0] * x[1] - x[2]);
+    let v = g.eval(&[f], &[(x[0], 1.0 + e), (x[1], 1.0 - e), (x[2], 1.0)]);
+    assert_eq!(v.unwrap()[0], -e * e);
+}
+
 #[test]
 fn abs_on_both_sides() {
     check_op(

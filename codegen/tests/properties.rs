@@ -716,6 +716,15 @@ proptest! {
             "emission form {w} vs reference {reference} (scale {})",
             st.scale
         );
+
+        // Fusing multiply-adds only drops roundings: the same tolerance holds again.
+        let fused = g.fused_multiply_adds(&[emitted]).unwrap()[0];
+        let w = g.eval(&[fused], &bindings(&x, &p)).unwrap()[0];
+        prop_assert!(
+            (w - reference).abs() <= tol,
+            "fused emission form {w} vs reference {reference} (scale {})",
+            st.scale
+        );
     }
 
     /// (b) Reverse mode == forward mode == central differences, with and without simplification.

@@ -142,3 +142,20 @@ fn libm_math_for_no_std() {
         .unwrap();
     insta::assert_snapshot!(pretty(&e));
 }
+
+#[test]
+fn fused_multiply_adds() {
+    // a product feeding only a sum or difference becomes one mul_add (c - ab and ab - c too);
+    // x0 x1 also feeds the second output, so it stays a product
+    let g = Graph::new();
+    let x = g.symbols("x", 3);
+    let p = x[0] * x[1];
+    let outputs = [p + x[2], x[2] - x[1] * x[2], x[0] * x[2] - p];
+    let e = FunctionBuilder::new(&g, "fused")
+        .input("x", &x)
+        .output_vector("y", &outputs)
+        .fused_multiply_add(true)
+        .emit()
+        .unwrap();
+    insta::assert_snapshot!(pretty(&e));
+}
