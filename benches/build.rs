@@ -47,22 +47,41 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             .input("lam", &m.lambda)
             .output_lower("hess", &hess)
             .max_statements(500);
-        // The Jacobian and lambda-Hessian with math from the libm crate (no_std; sin and cos of
-        // one argument in one sincos call).
-        let libm_jac = FunctionBuilder::new(&g, &format!("{name}_jac_libm"))
-            .doc("`<model>_jac` with math from the libm crate.")
-            .input("x", &m.x)
-            .input("u", &m.u)
-            .output_matrix("jac", &jac)
-            .libm(quote!(::libm));
-        let libm_hess = FunctionBuilder::new(&g, &format!("{name}_lamhess_libm"))
-            .doc("`<model>_lamhess` with math from the libm crate.")
-            .input("x", &m.x)
-            .input("u", &m.u)
-            .input("lam", &m.lambda)
-            .output_lower("hess", &hess)
-            .libm(quote!(::libm));
-        for f in functions.into_iter().chain([parts, libm_jac, libm_hess]) {
+        // The Jacobian and lambda-Hessian with fused multiply-adds (`_fma`), with math from
+        // the libm crate (`_libm`: no_std; sin and cos of one argument in one sincos call),
+        // and with both (`_libm_fma`, through `crate::math`, which is libm with an inline fma).
+        let variants = [
+            ("_fma", true, None),
+            ("_libm", false, Some(quote!(::libm))),
+            ("_libm_fma", true, Some(quote!(crate::math))),
+        ];
+        let mut extra = vec![parts];
+        for (suffix, fused, libm) in variants {
+            let what = match (fused, libm.is_some()) {
+                (true, false) => "fused multiply-adds",
+                (false, true) => "math from the libm crate",
+                _ => "fused multiply-adds and libm math",
+            };
+            let mut jac_fn = FunctionBuilder::new(&g, &format!("{name}_jac{suffix}"))
+                .doc(&format!("`<model>_jac` with {what}."))
+                .input("x", &m.x)
+                .input("u", &m.u)
+                .output_matrix("jac", &jac)
+                .fused_multiply_add(fused);
+            let mut hess_fn = FunctionBuilder::new(&g, &format!("{name}_lamhess{suffix}"))
+                .doc(&format!("`<model>_lamhess` with {what}."))
+                .input("x", &m.x)
+                .input("u", &m.u)
+                .input("lam", &m.lambda)
+                .output_lower("hess", &hess)
+                .fused_multiply_add(fused);
+            if let Some(path) = libm {
+                jac_fn = jac_fn.libm(path.clone());
+                hess_fn = hess_fn.libm(path);
+            }
+            extra.extend([jac_fn, hess_fn]);
+        }
+        for f in functions.into_iter().chain(extra) {
             let emitted = f.attribute(attr.clone()).emit()?;
             counts.push((emitted.name.clone(), emitted.ops.total()));
             items.push(emitted.tokens);

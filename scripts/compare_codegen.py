@@ -4,10 +4,19 @@
 Runs, alternating: our criterion benchmark (`costate-benches`, bench `emitted`), the CasADi peer
 (`shared/peers/casadi/codegen_bench.py`: CasADi 3.8.2 SX -> C, gcc -O3 -march=native, called
 through a pointer from another translation unit), ours, the peer, ours. Each side's figure is
-the median over its runs (the peer's own figure is already a median of 5 runs). Prints ns per
-call, the ratio ours / CasADi, both op counts, and our libm variant.
+the median over its runs (the peer's own figure is already a median of 5 runs).
 
-    python3 scripts/compare_codegen.py [--quick]
+Both sides are built for the machine's CPU: ours with `-C target-cpu=native` (in its own target
+directory, target/native), as the peer's C with `-march=native`. gcc contracts a * b + c into
+FMA by default; our `_fma` variants do the same by request, the plain ones never. So the fair
+pairs are: plain vs CasADi built with -ffp-contract=off, `_fma` vs CasADi's default build.
+Prints ns per call of our four variants (plain, `_fma`, `_libm`, `_libm_fma`), both CasADi
+builds, the ratios, and both op counts.
+
+    python3 scripts/compare_codegen.py [--quick] [--baseline-cpu]
+
+`--baseline-cpu` builds ours for baseline x86-64 instead (no FMA: the `_fma` variants then call
+a software fma and are slow).
 
 Needs the peer venv: bash ../shared/peers/casadi/setup.sh (PEERS_HOME as there).
 """
@@ -23,19 +32,23 @@ ROOT = Path(__file__).resolve().parent.parent
 SHARED = ROOT.parent / "shared"
 PEERS_HOME = Path(os.environ.get("PEERS_HOME", Path.home() / ".cache" / "costate-peers"))
 FUNCTIONS = [f"{m}_{f}" for m in ("cartpole", "arm2", "rocket") for f in ("jac", "lamhess")]
-VARIANTS = ["", "_libm"]
+VARIANTS = ["", "_fma", "_libm", "_libm_fma"]
 PEER_NAME = {"arm2": "arm"}  # the peer calls the 2-link arm `arm`
 
 
-def ours(quick):
+def ours(quick, native):
     times = ["--warm-up-time", "0.5", "--measurement-time", "1"] if quick else \
         ["--warm-up-time", "1", "--measurement-time", "4"]
+    target = ROOT / "target" / ("native" if native else "baseline-cpu")
+    env = dict(os.environ, CARGO_TARGET_DIR=str(target))
+    if native:
+        env["RUSTFLAGS"] = (env.get("RUSTFLAGS", "") + " -C target-cpu=native").strip()
     subprocess.run(["cargo", "bench", "-q", "-p", "costate-benches", "--bench", "emitted", "--", *times],
-                   cwd=ROOT, check=True, stdout=subprocess.DEVNULL)
+                   cwd=ROOT, check=True, stdout=subprocess.DEVNULL, env=env)
     out = {}
     for name in FUNCTIONS:
         for v in VARIANTS:
-            est = json.loads((ROOT / "target" / "criterion" / (name + v) / "new" / "estimates.json").read_text())
+            est = json.loads((target / "criterion" / (name + v) / "new" / "estimates.json").read_text())
             out[name + v] = est["median"]["point_estimate"]
     return out
 
@@ -53,10 +66,11 @@ def peer(quick):
 
 def main():
     quick = "--quick" in sys.argv
-    mine_runs, peer_runs = [ours(quick)], []
+    native = "--baseline-cpu" not in sys.argv
+    mine_runs, peer_runs = [ours(quick, native)], []
     for _ in range(1 if quick else 2):
         peer_runs.append(peer(quick))
-        mine_runs.append(ours(quick))
+        mine_runs.append(ours(quick, native))
     casadi = {k: v for k, v in peer_runs[0].items() if not isinstance(v, dict)}
     for k, v in peer_runs[0].items():
         if isinstance(v, dict):
@@ -69,19 +83,20 @@ def main():
     counts = json.loads([ln for ln in text.splitlines() if ln.startswith("RESULT ")][-1][7:])
     for m, c in counts.items():
         ops[f"{m}_jac"], ops[f"{m}_lamhess"] = c["jac"], c["hess"]
-    print(f"{'function':<18} {'ours ns':>9} {'CasADi ns':>10} {'(no FMA)':>9} {'ratio':>6} {'(no FMA)':>9}"
-          f" {'ours ops':>9} {'CasADi ops':>11} {'libm ns':>8} {'ratio':>6}")
+    print(f"ours built for {'the native CPU' if native else 'baseline x86-64'}; ns per call, ratio = ours / CasADi")
+    print(f"{'function':<16} {'CasADi':>7} {'no-FMA':>7} {'plain':>7} {'_fma':>7} {'_libm':>7} {'libm_fma':>8}"
+          f" {'plain/noFMA':>11} {'fma/CasADi':>10} {'libm_fma/C':>10} {'ops':>5} {'CasADi':>6}")
     ratios = {}
     for name in FUNCTIONS:
         model, f = name.split("_")
         theirs = casadi[f"{PEER_NAME.get(model, model)}_{f}"]
-        mine = statistics.median([r[name] for r in mine_runs])
-        libm = statistics.median([r[name + "_libm"] for r in mine_runs])
-        ratios[name] = mine / theirs["ns"]
-        ratios[name + "_libm"] = libm / theirs["ns"]
-        print(f"{name:<18} {mine:>9.1f} {theirs['ns']:>10.1f} {theirs['ns_nocontract']:>9.1f} "
-              f"{ratios[name]:>6.2f} {mine / theirs['ns_nocontract']:>9.2f} {ops[name]:>9} {theirs['arith_ops']:>11}"
-              f" {libm:>8.1f} {ratios[name + '_libm']:>6.2f}")
+        mine = {v: statistics.median([r[name + v] for r in mine_runs]) for v in VARIANTS}
+        for v in VARIANTS:
+            ratios[name + v] = mine[v] / theirs["ns"]
+        ratios[name + "_vs_nocontract"] = mine[""] / theirs["ns_nocontract"]
+        print(f"{name:<16} {theirs['ns']:>7.1f} {theirs['ns_nocontract']:>7.1f} {mine['']:>7.1f} {mine['_fma']:>7.1f}"
+              f" {mine['_libm']:>7.1f} {mine['_libm_fma']:>8.1f} {ratios[name + '_vs_nocontract']:>11.2f}"
+              f" {ratios[name + '_fma']:>10.2f} {ratios[name + '_libm_fma']:>10.2f} {ops[name]:>5} {theirs['arith_ops']:>6}")
     print(f"CasADi call overhead (empty function): {casadi['call_overhead_ns']:.1f} ns"
           + ("   [--quick: timings mean little]" if quick else ""))
     print("RESULT " + json.dumps({"ratio_to_casadi": {k: round(v, 3) for k, v in ratios.items()}}))

@@ -51,15 +51,15 @@ fn bench_model<const NU: usize, const NZ: usize, const NH: usize>(
     c: &mut Criterion,
     name: &str,
     ranges: Ranges<NU>,
-    jacs: [(&str, Jac<NU, NZ>); 2],
-    hessians: [(&str, LamHess<NU, NH>); 3],
+    jacs: &[(&str, Jac<NU, NZ>)],
+    hessians: &[(&str, LamHess<NU, NH>)],
 ) {
     let mut rng = Uniform(49);
     let xs = rng.sets(ranges.x_mid, ranges.x_half);
     let us = rng.sets([0.0; NU], ranges.u_half);
     let lams = rng.sets([0.0; 4], [1.0; 4]);
 
-    for (suffix, f) in jacs {
+    for &(suffix, f) in jacs {
         let f = black_box(f);
         c.bench_function(&format!("{name}_jac{suffix}"), |b| {
             let (mut k, mut out) = (0, [[0.0; NZ]; 4]);
@@ -70,7 +70,7 @@ fn bench_model<const NU: usize, const NZ: usize, const NH: usize>(
             })
         });
     }
-    for (suffix, f) in hessians {
+    for &(suffix, f) in hessians {
         let f = black_box(f);
         c.bench_function(&format!("{name}_lamhess{suffix}"), |b| {
             let (mut k, mut out) = (0, [0.0; NH]);
@@ -93,14 +93,18 @@ fn benches(c: &mut Criterion) {
             x_half: [1.0, PI, 2.0, 5.0],
             u_half: [10.0],
         },
-        [
+        &[
             ("", emitted::cartpole_jac),
+            ("_fma", emitted::cartpole_jac_fma),
             ("_libm", emitted::cartpole_jac_libm),
+            ("_libm_fma", emitted::cartpole_jac_libm_fma),
         ],
-        [
+        &[
             ("", emitted::cartpole_lamhess),
             ("_parts", emitted::cartpole_lamhess_parts),
+            ("_fma", emitted::cartpole_lamhess_fma),
             ("_libm", emitted::cartpole_lamhess_libm),
+            ("_libm_fma", emitted::cartpole_lamhess_libm_fma),
         ],
     );
     bench_model(
@@ -111,11 +115,18 @@ fn benches(c: &mut Criterion) {
             x_half: [PI, PI, 2.0, 2.0],
             u_half: [10.0, 10.0],
         },
-        [("", emitted::arm2_jac), ("_libm", emitted::arm2_jac_libm)],
-        [
+        &[
+            ("", emitted::arm2_jac),
+            ("_fma", emitted::arm2_jac_fma),
+            ("_libm", emitted::arm2_jac_libm),
+            ("_libm_fma", emitted::arm2_jac_libm_fma),
+        ],
+        &[
             ("", emitted::arm2_lamhess),
             ("_parts", emitted::arm2_lamhess_parts),
+            ("_fma", emitted::arm2_lamhess_fma),
             ("_libm", emitted::arm2_lamhess_libm),
+            ("_libm_fma", emitted::arm2_lamhess_libm_fma),
         ],
     );
     bench_model(
@@ -126,14 +137,18 @@ fn benches(c: &mut Criterion) {
             x_half: [0.2, 0.1, 0.1, 0.1],
             u_half: [PI],
         },
-        [
+        &[
             ("", emitted::rocket_jac),
+            ("_fma", emitted::rocket_jac_fma),
             ("_libm", emitted::rocket_jac_libm),
+            ("_libm_fma", emitted::rocket_jac_libm_fma),
         ],
-        [
+        &[
             ("", emitted::rocket_lamhess),
             ("_parts", emitted::rocket_lamhess_parts),
+            ("_fma", emitted::rocket_lamhess_fma),
             ("_libm", emitted::rocket_lamhess_libm),
+            ("_libm_fma", emitted::rocket_lamhess_libm_fma),
         ],
     );
 }

@@ -28,3 +28,16 @@
 #![allow(missing_docs)] // the generated items carry their own doc comments
 
 include!(concat!(env!("OUT_DIR"), "/emitted.rs"));
+
+/// The libm crate's functions, except `fma`, which is `f64::mul_add` here: libm 0.2's `fma`
+/// is an out-of-line call (it detects the CPU at run time), which would give back everything
+/// fusing gains. The `_libm_fma` variants call into this module.
+pub mod math {
+    pub use libm::*;
+
+    /// `a * b + c` rounded once, inline (one instruction on a target with FMA).
+    #[inline(always)]
+    pub fn fma(a: f64, b: f64, c: f64) -> f64 {
+        a.mul_add(b, c)
+    }
+}

@@ -1,7 +1,8 @@
 //! The Rust that build.rs emitted computes exactly what the interpreter computes on the same
-//! graph (in its emission form: the rewrites the emitter applies by default), the split
-//! form equals the whole one bit for bit, the libm form agrees to rounding, and the op counts
-//! the emitter reports are the graph's: emission loses and adds nothing.
+//! graph (in its emission form: the rewrites the emitter applies by default; fused where
+//! the function fuses multiply-adds), the split form equals the whole one bit for bit, the
+//! libm forms agree to rounding, and the op counts the emitter reports are the graph's:
+//! emission loses and adds nothing.
 
 use costate_benches as emitted;
 use costate_codegen::{Expr, Graph, models};
@@ -15,10 +16,14 @@ type LamHess<const NU: usize, const NH: usize> =
 struct Functions<const NU: usize, const NZ: usize, const NH: usize> {
     step: Step<NU>,
     jac: Jac<NU, NZ>,
+    jac_fma: Jac<NU, NZ>,
     jac_libm: Jac<NU, NZ>,
+    jac_libm_fma: Jac<NU, NZ>,
     lamhess: LamHess<NU, NH>,
     lamhess_parts: LamHess<NU, NH>,
+    lamhess_fma: LamHess<NU, NH>,
     lamhess_libm: LamHess<NU, NH>,
+    lamhess_libm_fma: LamHess<NU, NH>,
 }
 
 /// Points spread over the benchmark ranges.
@@ -59,9 +64,13 @@ fn check<'g, const NU: usize, const NZ: usize, const NH: usize>(
     let step_exprs = emitted_form(&m.step);
     let jac_exprs = emitted_form(g.jacobian(&m.step, &xu).unwrap().entries());
     let hess_exprs = emitted_form(g.lambda_hessian(&m.step, &m.lambda, &xu).unwrap().lower());
+    let fused = |e: &[Expr<'g>]| g.fused_multiply_adds(e).unwrap();
+    let (jac_fused, hess_fused) = (fused(&jac_exprs), fused(&hess_exprs));
     let step_tape = g.tape(&step_exprs, &inputs).unwrap();
     let jac_tape = g.tape(&jac_exprs, &inputs).unwrap();
     let hess_tape = g.tape(&hess_exprs, &inputs).unwrap();
+    let jac_fused_tape = g.tape(&jac_fused, &inputs).unwrap();
+    let hess_fused_tape = g.tape(&hess_fused, &inputs).unwrap();
     for (x, u2, lam) in points() {
         let u: [f64; NU] = std::array::from_fn(|i| u2[i]);
         let at: Vec<f64> = x.iter().chain(&u).chain(&lam).copied().collect();
@@ -71,21 +80,60 @@ fn check<'g, const NU: usize, const NZ: usize, const NH: usize>(
         (f.step)(&x, &u, &mut next);
         assert_eq!(next.to_vec(), step_tape.eval(&at).unwrap(), "{name} step");
 
-        let (mut jo, mut jl) = ([[0.0; NZ]; 4], [[0.0; NZ]; 4]);
-        (f.jac)(&x, &u, &mut jo);
-        (f.jac_libm)(&x, &u, &mut jl);
-        let flat: Vec<f64> = jo.iter().flatten().copied().collect();
+        let jac_of = |jac: Jac<NU, NZ>| {
+            let mut out = [[0.0; NZ]; 4];
+            jac(&x, &u, &mut out);
+            out.iter().flatten().copied().collect::<Vec<f64>>()
+        };
+        let flat = jac_of(f.jac);
         assert_eq!(flat, jac_tape.eval(&at).unwrap(), "{name} jacobian");
-        let flat_libm: Vec<f64> = jl.iter().flatten().copied().collect();
-        close(&flat_libm, &flat, &format!("{name} jacobian with libm"));
+        let flat_fma = jac_of(f.jac_fma);
+        assert_eq!(
+            flat_fma,
+            jac_fused_tape.eval(&at).unwrap(),
+            "{name} fused jacobian"
+        );
+        close(&flat_fma, &flat, &format!("{name} jacobian, fused"));
+        close(
+            &jac_of(f.jac_libm),
+            &flat,
+            &format!("{name} jacobian with libm"),
+        );
+        close(
+            &jac_of(f.jac_libm_fma),
+            &flat_fma,
+            &format!("{name} jacobian, fused, libm"),
+        );
 
-        let (mut ho, mut hp, mut hl) = ([0.0; NH], [0.0; NH], [0.0; NH]);
-        (f.lamhess)(&x, &u, &lam, &mut ho);
-        (f.lamhess_parts)(&x, &u, &lam, &mut hp);
-        (f.lamhess_libm)(&x, &u, &lam, &mut hl);
-        assert_eq!(ho.to_vec(), hess_tape.eval(&at).unwrap(), "{name} hessian");
-        assert_eq!(hp, ho, "{name} hessian emitted in parts");
-        close(&hl, &ho, &format!("{name} hessian with libm"));
+        let hess_of = |hess: LamHess<NU, NH>| {
+            let mut out = [0.0; NH];
+            hess(&x, &u, &lam, &mut out);
+            out.to_vec()
+        };
+        let ho = hess_of(f.lamhess);
+        assert_eq!(ho, hess_tape.eval(&at).unwrap(), "{name} hessian");
+        assert_eq!(
+            hess_of(f.lamhess_parts),
+            ho,
+            "{name} hessian emitted in parts"
+        );
+        let ho_fma = hess_of(f.lamhess_fma);
+        assert_eq!(
+            ho_fma,
+            hess_fused_tape.eval(&at).unwrap(),
+            "{name} fused hessian"
+        );
+        close(&ho_fma, &ho, &format!("{name} hessian, fused"));
+        close(
+            &hess_of(f.lamhess_libm),
+            &ho,
+            &format!("{name} hessian with libm"),
+        );
+        close(
+            &hess_of(f.lamhess_libm_fma),
+            &ho_fma,
+            &format!("{name} hessian, fused, libm"),
+        );
     }
     let count = |name: String| {
         emitted::OP_COUNTS
@@ -99,6 +147,9 @@ fn check<'g, const NU: usize, const NZ: usize, const NH: usize>(
     assert_eq!(count(format!("{}_jac", m.name)), ops(&jac_exprs));
     assert_eq!(count(format!("{}_lamhess", m.name)), ops(&hess_exprs));
     assert_eq!(count(format!("{}_lamhess_parts", m.name)), ops(&hess_exprs));
+    // a fused multiply-add counts as the multiplication and the addition it replaces
+    assert_eq!(count(format!("{}_jac_fma", m.name)), ops(&jac_fused));
+    assert_eq!(count(format!("{}_lamhess_fma", m.name)), ops(&hess_fused));
 }
 
 #[test]
@@ -107,10 +158,14 @@ fn cartpole() {
     let f = Functions {
         step: emitted::cartpole_step,
         jac: emitted::cartpole_jac,
+        jac_fma: emitted::cartpole_jac_fma,
         jac_libm: emitted::cartpole_jac_libm,
+        jac_libm_fma: emitted::cartpole_jac_libm_fma,
         lamhess: emitted::cartpole_lamhess,
         lamhess_parts: emitted::cartpole_lamhess_parts,
+        lamhess_fma: emitted::cartpole_lamhess_fma,
         lamhess_libm: emitted::cartpole_lamhess_libm,
+        lamhess_libm_fma: emitted::cartpole_lamhess_libm_fma,
     };
     check(&g, models::cartpole(&g), f);
 }
@@ -121,10 +176,14 @@ fn arm2() {
     let f = Functions {
         step: emitted::arm2_step,
         jac: emitted::arm2_jac,
+        jac_fma: emitted::arm2_jac_fma,
         jac_libm: emitted::arm2_jac_libm,
+        jac_libm_fma: emitted::arm2_jac_libm_fma,
         lamhess: emitted::arm2_lamhess,
         lamhess_parts: emitted::arm2_lamhess_parts,
+        lamhess_fma: emitted::arm2_lamhess_fma,
         lamhess_libm: emitted::arm2_lamhess_libm,
+        lamhess_libm_fma: emitted::arm2_lamhess_libm_fma,
     };
     check(&g, models::arm2(&g), f);
 }
@@ -135,10 +194,14 @@ fn rocket() {
     let f = Functions {
         step: emitted::rocket_step,
         jac: emitted::rocket_jac,
+        jac_fma: emitted::rocket_jac_fma,
         jac_libm: emitted::rocket_jac_libm,
+        jac_libm_fma: emitted::rocket_jac_libm_fma,
         lamhess: emitted::rocket_lamhess,
         lamhess_parts: emitted::rocket_lamhess_parts,
+        lamhess_fma: emitted::rocket_lamhess_fma,
         lamhess_libm: emitted::rocket_lamhess_libm,
+        lamhess_libm_fma: emitted::rocket_lamhess_libm_fma,
     };
     check(&g, models::rocket(&g), f);
 }
