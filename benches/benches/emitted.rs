@@ -3,9 +3,10 @@
 //! each call cycles through 256 pre-drawn input sets in the same ranges, goes through a function
 //! pointer the optimiser cannot see through, and two outputs feed a sink.
 //! `<model>_lamhess_parts` is the same Hessian emitted in parts of at most 500 statements, to
-//! show what splitting costs at run time; `_libm` variants take their math from the libm crate
-//! (one `sincos` call for sine and cosine of one argument). `scripts/compare_codegen.py` runs this next to the
-//! peer and prints the ratios.
+//! show what splitting costs at run time; `_fma` variants fuse multiply-adds (build with
+//! `-C target-cpu=native`, or they call a software fma); `_libm` variants take their math
+//! from the libm crate (one `sincos` call for sine and cosine of one argument).
+//! `scripts/compare_codegen.py` runs this next to the peer and prints the ratios.
 
 use std::hint::black_box;
 

@@ -40,12 +40,16 @@
 //!   where the original is undefined.
 //! - Differentiation (`diff.rs`) runs forward and reverse sweeps on the graph itself and adds
 //!   the derivative nodes to it: [`Graph::forward`], [`Graph::reverse`], [`Graph::jacobian`],
-//!   [`Graph::gradient`], [`Graph::hessian`] (forward-over-reverse or reverse-over-reverse,
-//!   whichever needs fewer operations) and [`Graph::lambda_hessian`], the symmetric
-//!   second-order term `d^2 (lambda' f) / dz^2` that DDP needs.
+//!   [`Graph::gradient`], [`Graph::hessian`] and [`Graph::lambda_hessian`], the symmetric
+//!   second-order term `d^2 (lambda' f) / dz^2` that DDP needs. Jacobians and Hessians are
+//!   accumulated three ways, by forward mode, reverse mode and vertex elimination in
+//!   Markowitz order (`eliminate.rs`), and the one needing the fewest operations once emitted
+//!   is kept; [`Graph::jacobian_by`] pins a [`JacobianMethod`].
 //! - [`FunctionBuilder`] emits a function of `let` statements over `f64` for the live nodes
 //!   only, reading `&[f64; N]` inputs and writing `&mut` array outputs, with an [`OpCount`].
-//!   [`Tape`] interprets the same program, for tests.
+//!   On request it fuses multiply-adds (`contract.rs`, for targets with hardware FMA) and
+//!   takes its math from a libm-compatible crate (for `no_std`). [`Tape`] interprets the same
+//!   program, for tests.
 //!
 //! The crate depends on no proc-macro machinery beyond `proc-macro2`, so it works both inside
 //! the `#[costate::model]` macro and from a `build.rs` (see the `costate-benches` crate).
