@@ -149,7 +149,8 @@ pub enum JacobianMethod {
     Reverse,
     /// Vertex elimination on the linearised graph in Markowitz order, with both tie rules; the
     /// cheaper is kept. Usually the fewest operations when the graph has narrow waists, such
-    /// as the stages of a Runge-Kutta step.
+    /// as the stages of a Runge-Kutta step. An order that forms more products than forward
+    /// mode would is abandoned; if both are, the result is forward mode's.
     Elimination,
 }
 
@@ -168,16 +169,19 @@ fn jacobian_ids(
     }
     let cone = g.cone(outputs);
     let mut cache = PartialsCache::default();
-    let mut candidates = Vec::new();
-    if matches!(method, Cheapest | Forward) {
-        let mut by_forward = vec![vec![zero; wrt.len()]; outputs.len()];
+    let by_forward = |g: &mut GraphData, cache: &mut PartialsCache| {
+        let mut jac = vec![vec![zero; wrt.len()]; outputs.len()];
         for (j, &w) in wrt.iter().enumerate() {
-            let t = forward_sweep(g, &mut cache, &cone, &[(w, one)]);
+            let t = forward_sweep(g, cache, &cone, &[(w, one)]);
             for (i, o) in outputs.iter().enumerate() {
-                by_forward[i][j] = t.get(o).copied().unwrap_or(zero);
+                jac[i][j] = t.get(o).copied().unwrap_or(zero);
             }
         }
-        candidates.push(by_forward);
+        jac
+    };
+    let mut candidates = Vec::new();
+    if matches!(method, Cheapest | Forward) {
+        candidates.push(by_forward(g, &mut cache));
     }
     // A reverse sweep costs about what a forward sweep does, so with several times more
     // outputs than inputs reverse mode cannot win and is not tried.
@@ -194,9 +198,13 @@ fn jacobian_ids(
     if matches!(method, Cheapest | Elimination) {
         for ties_to_outputs in [false, true] {
             let order = eliminate::Order::Markowitz { ties_to_outputs };
-            candidates.push(eliminate::jacobian(
+            candidates.extend(eliminate::jacobian(
                 g, &mut cache, &cone, outputs, wrt, order,
             ));
+        }
+        // both orders abandoned as worse than forward mode: forward mode it is
+        if candidates.is_empty() {
+            candidates.push(by_forward(g, &mut cache));
         }
     }
     let flat: Vec<Vec<Id>> = candidates.iter().map(|c| c.concat()).collect();
@@ -245,8 +253,9 @@ fn hessian_of_gradient(g: &mut GraphData, grad: &[Id], wrt: &[Id]) -> Vec<Id> {
     let mut candidates = vec![forward, reverse];
     for ties_to_outputs in [false, true] {
         let order = eliminate::Order::Markowitz { ties_to_outputs };
-        let full = eliminate::jacobian(g, &mut cache, &cone, grad, wrt, order);
-        candidates.push((0..n).flat_map(|i| full[i][..=i].to_vec()).collect());
+        if let Some(full) = eliminate::jacobian(g, &mut cache, &cone, grad, wrt, order) {
+            candidates.push((0..n).flat_map(|i| full[i][..=i].to_vec()).collect());
+        }
     }
     let best = cheapest(g, &candidates);
     candidates.swap_remove(best)

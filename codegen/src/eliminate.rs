@@ -18,6 +18,9 @@ use crate::diff::PartialsCache;
 use crate::graph::{GraphData, Id, Node};
 use crate::op::Op;
 
+/// Vertices with more (pred, succ) pairs than this are costed by the pair count alone.
+const EXACT_COST_PAIRS: usize = 256;
+
 /// The order in which intermediate vertices are eliminated.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub(crate) enum Order {
@@ -58,9 +61,15 @@ impl Linearised {
     }
 
     /// Operations that eliminating `v` would create: one product per (pred, succ) pair unless
-    /// a factor is ±1, one addition per pair whose edge already exists.
+    /// a factor is ±1, one addition per pair whose edge already exists. Above
+    /// `EXACT_COST_PAIRS` pairs the plain Markowitz product |preds| |succs| stands in, so that
+    /// costing a hub stays cheap.
     fn elimination_cost(&self, g: &GraphData, v: u32) -> usize {
         let vx = &self.vertices[v as usize];
+        let pairs = vx.preds.len() * vx.succs.len();
+        if pairs > EXACT_COST_PAIRS {
+            return 2 * pairs;
+        }
         let trivial = |id: Id| matches!(g.as_const(id), Some(c) if c.abs() == 1.0);
         let mut cost = 0;
         for &s in &vx.succs {
@@ -73,9 +82,10 @@ impl Linearised {
         cost
     }
 
-    /// Folds `v` into its neighbours and removes it.
-    fn eliminate(&mut self, g: &mut GraphData, v: u32) {
+    /// Folds `v` into its neighbours and removes it; returns the number of products formed.
+    fn eliminate(&mut self, g: &mut GraphData, v: u32) -> usize {
         let vx = std::mem::take(&mut self.vertices[v as usize]);
+        let products = vx.preds.len() * vx.succs.len();
         for &s in &vx.succs {
             let out = self.vertices[s as usize]
                 .preds
@@ -91,10 +101,14 @@ impl Linearised {
         for &p in vx.preds.keys() {
             self.vertices[p as usize].succs.remove(&v);
         }
+        products
     }
 }
 
-/// The Jacobian `d outputs / d wrt` (rows = outputs) by vertex elimination in `order`.
+/// The Jacobian `d outputs / d wrt` (rows = outputs) by vertex elimination in `order`, or
+/// `None` when the elimination forms more products than forward mode would (one per edge and
+/// column): a heuristic order can fill in badly on long chains, and is then abandoned rather
+/// than left to grow quadratically.
 pub(crate) fn jacobian(
     g: &mut GraphData,
     cache: &mut PartialsCache,
@@ -102,7 +116,7 @@ pub(crate) fn jacobian(
     outputs: &[Id],
     wrt: &[Id],
     order: Order,
-) -> Vec<Vec<Id>> {
+) -> Option<Vec<Vec<Id>>> {
     let zero = g.constant(0.0);
     let one = g.constant(1.0);
 
@@ -158,11 +172,16 @@ pub(crate) fn jacobian(
     }
 
     let intermediates = (inputs as u32)..sinks;
+    let budget = lin.vertices.iter().map(|v| v.preds.len()).sum::<usize>() * (wrt.len() + 1);
+    let mut products = 0;
     match order {
         #[cfg(test)]
         Order::Forward => {
             for v in intermediates {
-                lin.eliminate(g, v);
+                products += lin.eliminate(g, v);
+                if products > budget {
+                    return None;
+                }
             }
         }
         Order::Markowitz { ties_to_outputs } => {
@@ -180,7 +199,10 @@ pub(crate) fn jacobian(
                     let vx = &lin.vertices[v as usize];
                     vx.preds.keys().chain(&vx.succs).copied().collect()
                 };
-                lin.eliminate(g, v);
+                products += lin.eliminate(g, v);
+                if products > budget {
+                    return None;
+                }
                 for n in neighbours {
                     if intermediates.contains(&n) && queue.remove(&(cost[n as usize], tie(n))) {
                         cost[n as usize] = lin.elimination_cost(g, n);
@@ -203,13 +225,13 @@ pub(crate) fn jacobian(
             }
         }
     }
-    jac
+    Some(jac)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::{Graph, JacobianMethod, models};
+    use crate::{Graph, JacobianMethod, integrate, models};
 
     /// Eliminating in increasing order is forward mode: the same values, and on the reference
     /// models Markowitz order needs no more operations than either pure mode.
@@ -240,7 +262,8 @@ mod tests {
                     &out,
                     &wrt,
                     order,
-                );
+                )
+                .expect("within budget");
                 let ops = crate::diff::cost(&data, &jac.concat());
                 drop(data);
                 let exprs: Vec<_> = jac.concat().into_iter().map(|id| g.wrap(id)).collect();
@@ -271,6 +294,47 @@ mod tests {
                 markowitz_ops <= forward_ops,
                 "{name}: Markowitz {markowitz_ops} ops, forward {forward_ops}"
             );
+        }
+    }
+
+    /// On ten composed RK4 steps of the arm, eliminating outputs-first fills in far beyond
+    /// forward mode and is abandoned; the public method still returns the right Jacobian.
+    #[test]
+    fn a_filling_order_is_abandoned_and_the_result_stays_exact() {
+        let g = Graph::new();
+        let (x, u) = (g.symbols("x", 4), g.symbols("u", 2));
+        let mut state = x.clone();
+        for _ in 0..10 {
+            state = integrate::rk4(models::arm2_ode, &state, &u, 0.01);
+        }
+        let xu: Vec<_> = x.iter().chain(&u).copied().collect();
+        let (out, wrt) = (g.ids("t", &state).unwrap(), g.ids("t", &xu).unwrap());
+        let abandoned = {
+            let mut data = g.data_mut();
+            let cone = data.cone(&out);
+            let order = Order::Markowitz {
+                ties_to_outputs: true,
+            };
+            jacobian(
+                &mut data,
+                &mut PartialsCache::default(),
+                &cone,
+                &out,
+                &wrt,
+                order,
+            )
+            .is_none()
+        };
+        assert!(abandoned);
+        let point: Vec<_> = xu.iter().map(|&s| (s, 0.2)).collect();
+        let forward = g.jacobian_by(&state, &xu, JacobianMethod::Forward).unwrap();
+        let elim = g
+            .jacobian_by(&state, &xu, JacobianMethod::Elimination)
+            .unwrap();
+        let f = g.eval(forward.entries(), &point).unwrap();
+        let e = g.eval(elim.entries(), &point).unwrap();
+        for (a, b) in e.iter().zip(&f) {
+            assert!((a - b).abs() <= 1e-12 * b.abs().max(1.0), "{a} vs {b}");
         }
     }
 }
