@@ -196,8 +196,7 @@ fn jacobian_ids(
         candidates.push(by_reverse);
     }
     if matches!(method, Cheapest | Elimination) {
-        for ties_to_outputs in [false, true] {
-            let order = eliminate::Order::Markowitz { ties_to_outputs };
+        for order in eliminate::MARKOWITZ_ORDERS {
             candidates.extend(eliminate::jacobian(
                 g, &mut cache, &cone, outputs, wrt, order,
             ));
@@ -251,8 +250,7 @@ fn hessian_of_gradient(g: &mut GraphData, grad: &[Id], wrt: &[Id]) -> Vec<Id> {
         }
     }
     let mut candidates = vec![forward, reverse];
-    for ties_to_outputs in [false, true] {
-        let order = eliminate::Order::Markowitz { ties_to_outputs };
+    for order in eliminate::MARKOWITZ_ORDERS {
         if let Some(full) = eliminate::jacobian(g, &mut cache, &cone, grad, wrt, order) {
             candidates.push((0..n).flat_map(|i| full[i][..=i].to_vec()).collect());
         }

@@ -18,20 +18,30 @@ use crate::diff::PartialsCache;
 use crate::graph::{GraphData, Id, Node};
 use crate::op::Op;
 
-/// Vertices with more (pred, succ) pairs than this are costed by the pair count alone.
-const EXACT_COST_PAIRS: usize = 256;
-
 /// The order in which intermediate vertices are eliminated.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub(crate) enum Order {
-    /// Cheapest first (the operations the elimination would create now); among equally cheap
-    /// vertices the one nearest the inputs, or with `ties_to_outputs` the outputs. Neither
-    /// tie rule is better on every graph, so callers try both.
+    /// Least Markowitz degree |preds| |succs| first (the products its elimination forms now);
+    /// among equal degrees the vertex nearest the inputs, or with `ties_to_outputs` the
+    /// outputs. Neither tie rule is better on every graph, so callers try both
+    /// ([`MARKOWITZ_ORDERS`]).
     Markowitz { ties_to_outputs: bool },
     /// Increasing ids: forward mode, as vertex elimination (used to cross-check).
     #[cfg(test)]
     Forward,
 }
+
+/// The greedy orders worth trying. (Costing a vertex by the operations its elimination would
+/// create, with products by ±1 free, was tried: it never won on the reference models and lost
+/// by 15-20% on their Hessians, since eliminating cheap pass-through vertices early fills in.)
+pub(crate) const MARKOWITZ_ORDERS: [Order; 2] = [
+    Order::Markowitz {
+        ties_to_outputs: false,
+    },
+    Order::Markowitz {
+        ties_to_outputs: true,
+    },
+];
 
 /// One vertex of the linearised graph: labelled in-edges, and the vertices it feeds.
 #[derive(Default)]
@@ -60,26 +70,10 @@ impl Linearised {
         }
     }
 
-    /// Operations that eliminating `v` would create: one product per (pred, succ) pair unless
-    /// a factor is ±1, one addition per pair whose edge already exists. Above
-    /// `EXACT_COST_PAIRS` pairs the plain Markowitz product |preds| |succs| stands in, so that
-    /// costing a hub stays cheap.
-    fn elimination_cost(&self, g: &GraphData, v: u32) -> usize {
+    /// The Markowitz degree of `v`: the products its elimination would form.
+    fn degree(&self, v: u32) -> usize {
         let vx = &self.vertices[v as usize];
-        let pairs = vx.preds.len() * vx.succs.len();
-        if pairs > EXACT_COST_PAIRS {
-            return 2 * pairs;
-        }
-        let trivial = |id: Id| matches!(g.as_const(id), Some(c) if c.abs() == 1.0);
-        let mut cost = 0;
-        for &s in &vx.succs {
-            let out = self.vertices[s as usize].preds[&v];
-            for (&p, &inp) in &vx.preds {
-                cost += usize::from(!trivial(out) && !trivial(inp));
-                cost += usize::from(self.vertices[s as usize].preds.contains_key(&p));
-            }
-        }
-        cost
+        vx.preds.len() * vx.succs.len()
     }
 
     /// Folds `v` into its neighbours and removes it; returns the number of products formed.
@@ -116,6 +110,19 @@ pub(crate) fn jacobian(
     outputs: &[Id],
     wrt: &[Id],
     order: Order,
+) -> Option<Vec<Vec<Id>>> {
+    jacobian_within(g, cache, cone, outputs, wrt, order, wrt.len() + 1)
+}
+
+/// [`jacobian`], abandoned past `products_per_edge` products per edge of the linearised graph.
+fn jacobian_within(
+    g: &mut GraphData,
+    cache: &mut PartialsCache,
+    cone: &[Id],
+    outputs: &[Id],
+    wrt: &[Id],
+    order: Order,
+    products_per_edge: usize,
 ) -> Option<Vec<Vec<Id>>> {
     let zero = g.constant(0.0);
     let one = g.constant(1.0);
@@ -172,7 +179,8 @@ pub(crate) fn jacobian(
     }
 
     let intermediates = (inputs as u32)..sinks;
-    let budget = lin.vertices.iter().map(|v| v.preds.len()).sum::<usize>() * (wrt.len() + 1);
+    let edges: usize = lin.vertices.iter().map(|v| v.preds.len()).sum();
+    let budget = edges * products_per_edge;
     let mut products = 0;
     match order {
         #[cfg(test)]
@@ -190,7 +198,7 @@ pub(crate) fn jacobian(
             let tie = |v: u32| if ties_to_outputs { u32::MAX - v } else { v };
             let mut queue: BTreeSet<(usize, u32)> = BTreeSet::new();
             for v in intermediates.clone() {
-                cost[v as usize] = lin.elimination_cost(g, v);
+                cost[v as usize] = lin.degree(v);
                 queue.insert((cost[v as usize], tie(v)));
             }
             while let Some((_, key)) = queue.pop_first() {
@@ -205,7 +213,7 @@ pub(crate) fn jacobian(
                 }
                 for n in neighbours {
                     if intermediates.contains(&n) && queue.remove(&(cost[n as usize], tie(n))) {
-                        cost[n as usize] = lin.elimination_cost(g, n);
+                        cost[n as usize] = lin.degree(n);
                         queue.insert((cost[n as usize], tie(n)));
                     }
                 }
@@ -244,15 +252,7 @@ mod tests {
             let out = g.ids("test", &m.step).unwrap();
             let wrt = g.ids("test", &xu).unwrap();
             let mut results = Vec::new();
-            for order in [
-                Order::Forward,
-                Order::Markowitz {
-                    ties_to_outputs: false,
-                },
-                Order::Markowitz {
-                    ties_to_outputs: true,
-                },
-            ] {
+            for order in std::iter::once(Order::Forward).chain(MARKOWITZ_ORDERS) {
                 let mut data = g.data_mut();
                 let cone = data.cone(&out);
                 let jac = jacobian(
@@ -289,7 +289,7 @@ mod tests {
                 assert!(*ops > 0);
             }
             let forward_ops = results[0].0;
-            let markowitz_ops = results[1].0.min(results[2].0);
+            let markowitz_ops = results[1..].iter().map(|r| r.0).min().unwrap();
             assert!(
                 markowitz_ops <= forward_ops,
                 "{name}: Markowitz {markowitz_ops} ops, forward {forward_ops}"
@@ -297,10 +297,11 @@ mod tests {
         }
     }
 
-    /// On ten composed RK4 steps of the arm, eliminating outputs-first fills in far beyond
-    /// forward mode and is abandoned; the public method still returns the right Jacobian.
+    /// An elimination past its product budget is abandoned, and the public method then still
+    /// returns the exact Jacobian (on ten composed RK4 steps of the arm, where the default
+    /// budget is never reached).
     #[test]
-    fn a_filling_order_is_abandoned_and_the_result_stays_exact() {
+    fn an_order_past_its_budget_is_abandoned() {
         let g = Graph::new();
         let (x, u) = (g.symbols("x", 4), g.symbols("u", 2));
         let mut state = x.clone();
@@ -309,23 +310,23 @@ mod tests {
         }
         let xu: Vec<_> = x.iter().chain(&u).copied().collect();
         let (out, wrt) = (g.ids("t", &state).unwrap(), g.ids("t", &xu).unwrap());
-        let abandoned = {
+        let within = |per_edge: usize| {
             let mut data = g.data_mut();
             let cone = data.cone(&out);
-            let order = Order::Markowitz {
-                ties_to_outputs: true,
-            };
-            jacobian(
+            let mut cache = PartialsCache::default();
+            jacobian_within(
                 &mut data,
-                &mut PartialsCache::default(),
+                &mut cache,
                 &cone,
                 &out,
                 &wrt,
-                order,
+                MARKOWITZ_ORDERS[1],
+                per_edge,
             )
-            .is_none()
+            .is_some()
         };
-        assert!(abandoned);
+        assert!(!within(1));
+        assert!(within(wrt.len() + 1));
         let point: Vec<_> = xu.iter().map(|&s| (s, 0.2)).collect();
         let forward = g.jacobian_by(&state, &xu, JacobianMethod::Forward).unwrap();
         let elim = g
