@@ -8,7 +8,9 @@
 //! mode, in decreasing order reverse mode; any other order is also exact, and a good one needs
 //! far fewer multiplications when the graph has narrow waists (an RK4 step funnels through
 //! the few states of each stage). The order here is greedy Markowitz: always the vertex whose
-//! elimination costs the fewest multiplications and additions right now.
+//! elimination forms the fewest products right now (its degree |preds| |succs|). Greedy orders
+//! can fill in badly on long chains, so an elimination that forms more products than forward
+//! mode would is abandoned.
 
 use std::collections::{BTreeMap, BTreeSet};
 
@@ -81,10 +83,10 @@ impl Linearised {
         let vx = std::mem::take(&mut self.vertices[v as usize]);
         let products = vx.preds.len() * vx.succs.len();
         for &s in &vx.succs {
-            let out = self.vertices[s as usize]
-                .preds
-                .remove(&v)
-                .expect("edge of a successor");
+            // every successor has the in-edge (add_edge keeps both sides in step)
+            let Some(out) = self.vertices[s as usize].preds.remove(&v) else {
+                continue;
+            };
             for (&p, &inp) in &vx.preds {
                 let term = g.make(Op::Mul, &[inp, out]);
                 if g.as_const(term) != Some(0.0) {
