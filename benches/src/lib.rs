@@ -15,24 +15,28 @@
 //!
 //! | function | CasADi | no FMA | plain | `_fma` | `_libm` | `_libm_fma` | ratio `_fma` | ratio `_libm_fma` | ops ours / CasADi |
 //! |---|---|---|---|---|---|---|---|---|---|
-//! | cart-pole Jacobian | 111.0 | 145.3 | 103.8 | 85.7 | 83.7 | 73.7 | 0.77 | 0.66 | 379 / 500 |
-//! | cart-pole lambda-Hessian | 274.1 | 290.1 | 178.7 | 147.8 | 161.5 | 137.1 | 0.54 | 0.50 | 1049 / 1289 |
-//! | arm Jacobian | 267.9 | 277.6 | 206.3 | 171.4 | 193.5 | 148.0 | 0.64 | 0.55 | 860 / 1107 |
-//! | arm lambda-Hessian | 607.4 | 628.6 | 399.6 | 325.6 | 359.8 | 299.2 | 0.54 | 0.49 | 2814 / 3174 |
-//! | rocket Jacobian | 86.7 | 91.5 | 60.4 | 50.9 | 55.4 | 45.9 | 0.59 | 0.53 | 337 / 423 |
-//! | rocket lambda-Hessian | 235.0 | 250.7 | 128.9 | 110.2 | 125.9 | 101.0 | 0.47 | 0.43 | 1049 / 1203 |
+//! | cart-pole Jacobian | 107.8 | 131.6 | 108.8 | 94.0 | 85.0 | 74.0 | 0.87 | 0.69 | 360 / 500 |
+//! | cart-pole lambda-Hessian | 276.0 | 298.6 | 148.5 | 131.3 | 134.4 | 123.4 | 0.48 | 0.45 | 849 / 1289 |
+//! | arm Jacobian | 265.4 | 282.0 | 192.2 | 174.0 | 169.8 | 143.0 | 0.66 | 0.54 | 845 / 1107 |
+//! | arm lambda-Hessian | 654.6 | 649.6 | 348.9 | 306.7 | 298.2 | 258.5 | 0.47 | 0.39 | 2208 / 3174 |
+//! | rocket Jacobian | 88.5 | 93.7 | 58.3 | 57.2 | 54.8 | 43.2 | 0.65 | 0.49 | 334 / 423 |
+//! | rocket lambda-Hessian | 235.4 | 264.8 | 125.6 | 100.1 | 121.7 | 95.6 | 0.43 | 0.41 | 969 / 1203 |
 //!
-//! Like for like, plain against CasADi without FMA: 0.71, 0.62, 0.74, 0.64, 0.66, 0.51.
+//! Like for like, plain against CasADi without FMA: 0.83, 0.50, 0.68, 0.54, 0.62, 0.47.
 //!
 //! - **What the time is made of.** The cart-pole step spends most of its time in glibc's
 //!   `sincos`, which both sides call (LLVM and gcc both merge `sin` and `cos` of one argument):
 //!   with the four calls replaced by a multiplication, the step falls from 58 to 16.5 ns and
-//!   the Jacobian from 88 to 48 ns. So the cart-pole Jacobian with std math cannot go much
-//!   below 0.77x; the libm crate's `sincos` is faster here, which gives 0.66x.
+//!   the Jacobian from about 88 to 47–50 ns. So with std math the cart-pole Jacobian stays
+//!   above 0.7x; the libm crate's `sincos` is faster here, which gives 0.69x.
+//! - **Ops are not the whole story.** The Jacobian is chosen by emitted op count; on the
+//!   cart-pole the 360-op elimination result runs at 94 ns with std math where forward mode's
+//!   434 ops run at 87 ns (same critical-path estimate; with libm math the order reverses,
+//!   74 against 78 ns). A latency- or register-aware choice is open work.
 //! - **FMA.** gcc contracts `a * b + c` by default, rustc never does; fusing (opt-in, since
-//!   without hardware FMA `mul_add` is a library call) is worth 10–20%.
+//!   without hardware FMA `mul_add` is a library call) is worth 5–20%.
 //! - **Elimination.** Vertex elimination in Markowitz order cut the cart-pole Jacobian from 434
-//!   to 379 ops and every Hessian by 4–8%.
+//!   to 360 ops and the Hessians by 11–25% (1137 -> 849, 2956 -> 2208, 1087 -> 969).
 //! - **Tried, no gain:** emitting statements in latency-weighted ASAP order (the CPU reorders
 //!   anyway), and an inline branch-free polynomial `sincos` (slower than libm's out-of-line
 //!   one, inlined or not).
