@@ -26,6 +26,37 @@ pub(crate) fn optimise(g: &mut crate::graph::GraphData, roots: &[Id]) -> Vec<Id>
     share_reciprocals(g, &scaled)
 }
 
+/// In a build script: whether the crate being built targets hardware FMA, so that
+/// [`FunctionBuilder::fused_multiply_add`] pays off. Reads what cargo tells build scripts
+/// (`CARGO_CFG_TARGET_ARCH`, `CARGO_CFG_TARGET_FEATURE`); anywhere else, such as in a proc
+/// macro, those are unset and the answer is `false`.
+///
+/// ```
+/// use costate_codegen::{FunctionBuilder, Graph, target_has_fma};
+///
+/// let g = Graph::new();
+/// let x = g.symbols("x", 3);
+/// let f = FunctionBuilder::new(&g, "f")
+///     .input("x", &x)
+///     .output_vector("y", &[x[0] * x[1] + x[2]])
+///     .fused_multiply_add(target_has_fma()) // from build.rs: fused only where it is fast
+///     .emit()
+///     .unwrap();
+/// assert_eq!(f.ops.total(), 2);
+/// ```
+pub fn target_has_fma() -> bool {
+    let var = |name| std::env::var(name).unwrap_or_default();
+    has_fma(
+        &var("CARGO_CFG_TARGET_ARCH"),
+        &var("CARGO_CFG_TARGET_FEATURE"),
+    )
+}
+
+/// FMA is part of the baseline on aarch64; elsewhere it is the `fma` target feature.
+fn has_fma(arch: &str, features: &str) -> bool {
+    arch == "aarch64" || features.split(',').any(|f| f == "fma")
+}
+
 /// How many operations of each kind a function performs: every arithmetic operation and math
 /// call counts one, constants and input reads count nothing (as CasADi's `n_instructions`
 /// less its input, output and constant instructions).
@@ -285,7 +316,7 @@ impl<'g> FunctionBuilder<'g> {
     }
 
     /// Fuse every product whose only use is a sum or difference into one `mul_add` (default:
-    /// no). On a target with hardware FMA (x86-64 with `-C target-cpu=haswell` or later,
+    /// no; from a build script, [`target_has_fma`] tells whether the crate being built can). On a target with hardware FMA (x86-64 with `-C target-cpu=haswell` or later,
     /// aarch64) this is the contraction gcc applies to C by default: fewer instructions and
     /// shorter dependency chains. `mul_add` rounds once on every target, so results do not
     /// depend on the CPU, but without hardware FMA each one is a slow library call: enable it
@@ -760,5 +791,19 @@ fn ident(name: &str) -> Result<Ident> {
         Ok(Ident::new(name, Span::call_site()))
     } else {
         Err(Error::InvalidIdentifier(name.to_owned()))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::has_fma;
+
+    #[test]
+    fn fma_is_read_from_the_target_features() {
+        assert!(has_fma("x86_64", "avx,avx2,fma,fxsr,sse,sse2"));
+        assert!(!has_fma("x86_64", "fxsr,sse,sse2"));
+        assert!(!has_fma("x86_64", "fma4"));
+        assert!(has_fma("aarch64", "neon"));
+        assert!(!has_fma("", ""));
     }
 }

@@ -71,7 +71,7 @@ mod scale;
 mod simplify;
 
 pub use diff::JacobianMethod;
-pub use emit::{DEFAULT_MAX_STATEMENTS, Emitted, FunctionBuilder, OpCount, Shape};
+pub use emit::{DEFAULT_MAX_STATEMENTS, Emitted, FunctionBuilder, OpCount, Shape, target_has_fma};
 pub use error::{Error, Result};
 pub use eval::Tape;
 pub use expr::{Cond, Expr, Graph, IntoExpr};
