@@ -701,30 +701,22 @@ proptest! {
         // relative to the largest intermediate, not to the result (which may be a small
         // difference of large terms); the floor 1 covers results near zero.
         let tol = SIMPLIFY_TOL * st.scale.max(1.0);
-        prop_assert!(
-            (v - reference).abs() <= tol,
-            "simplified {v} vs reference {reference} (scale {})",
-            st.scale
-        );
-
+        let within = |what: &str, e: Expr<'_>| -> Result<(), TestCaseError> {
+            let w = g.eval(&[e], &bindings(&x, &p)).unwrap()[0];
+            prop_assert!(
+                (w - reference).abs() <= tol,
+                "{what} {w} vs reference {reference} (scale {})",
+                st.scale
+            );
+            Ok(())
+        };
+        within("simplified", e)?;
         // The emitter's rewrites (scale propagation, shared reciprocals) re-associate
-        // constant factors the same way, so the same tolerance holds for what is emitted.
+        // constant factors the same way, so the same tolerance holds for what is emitted;
+        // fusing multiply-adds only drops roundings, so it holds after that too.
         let emitted = g.emission_form(&[e]).unwrap()[0];
-        let w = g.eval(&[emitted], &bindings(&x, &p)).unwrap()[0];
-        prop_assert!(
-            (w - reference).abs() <= tol,
-            "emission form {w} vs reference {reference} (scale {})",
-            st.scale
-        );
-
-        // Fusing multiply-adds only drops roundings: the same tolerance holds again.
-        let fused = g.fused_multiply_adds(&[emitted]).unwrap()[0];
-        let w = g.eval(&[fused], &bindings(&x, &p)).unwrap()[0];
-        prop_assert!(
-            (w - reference).abs() <= tol,
-            "fused emission form {w} vs reference {reference} (scale {})",
-            st.scale
-        );
+        within("emission form", emitted)?;
+        within("fused emission form", g.fused_multiply_adds(&[emitted]).unwrap()[0])?;
     }
 
     /// (b) Reverse mode == forward mode == central differences, with and without simplification.
