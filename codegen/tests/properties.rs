@@ -574,6 +574,14 @@ fn smooth_point(a: &Ast, points: &[[f64; N]]) -> Option<([f64; N], Stats)> {
     })
 }
 
+/// The first of `points` at which both `a` and `b` are clear of kinks.
+fn smooth_for_both(a: &Ast, b: &Ast, points: &[[f64; N]]) -> Option<[f64; N]> {
+    points
+        .iter()
+        .copied()
+        .find(|p| smooth_point(a, &[*p]).is_some() && smooth_point(b, &[*p]).is_some())
+}
+
 fn point() -> impl Strategy<Value = [f64; N]> {
     prop::array::uniform3(-BOX..BOX)
 }
@@ -743,9 +751,7 @@ proptest! {
     /// elimination, on outputs that share subexpressions (and one output feeding another).
     #[test]
     fn jacobian_methods_agree(a in expr(), b in expr(), ps in points()) {
-        let p = ps.iter().copied().find(|p| {
-            smooth_point(&a, &[*p]).is_some() && smooth_point(&b, &[*p]).is_some()
-        });
+        let p = smooth_for_both(&a, &b, &ps);
         prop_assume!(p.is_some());
         let p = p.unwrap();
         let g = Graph::new();
@@ -781,9 +787,7 @@ proptest! {
         ps in points(),
         lambda in prop::array::uniform2(-2.0..2.0f64),
     ) {
-        let p = ps.iter().copied().find(|p| {
-            smooth_point(&a, &[*p]).is_some() && smooth_point(&b, &[*p]).is_some()
-        });
+        let p = smooth_for_both(&a, &b, &ps);
         prop_assume!(p.is_some());
         let p = p.unwrap();
         let g = Graph::new();
