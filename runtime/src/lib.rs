@@ -1,16 +1,34 @@
 //! costate: optimal control in Rust.
 //!
-//! This is the crate users depend on. It holds the model traits and the solvers, and will
-//! re-export the `#[costate::model]` macro once the DSL lands. Solvers return results that say
-//! what happened and errors as typed values, never a panic or a silent NaN.
+//! This is the crate users depend on. Solvers return results that say what happened and
+//! errors as typed values, never a panic or a silent NaN.
 //!
 //! Available now:
+//! - [`model`]: the model traits (dynamics with `fx`, `fu`, the lambda-contracted second-order
+//!   blocks and the parameter Jacobian; stage and terminal costs, also as weighted residuals),
+//!   built-in linear dynamics and quadratic costs, and a finite-difference checker for
+//!   hand-written derivatives.
 //! - [`lqr`]: the LQR and Riccati family: finite-horizon time-varying LQR (nalgebra fixed-size
 //!   and faer versions), DARE and CARE with gains, ZOH discretisation by the matrix
 //!   exponential, the Kalman filter and LQG.
 //! - [`adp`]: approximate dynamic programming for LQ problems: Hewer, value iteration, Kleinman, ADHDP Q-learning, IRL / CT HDP, the H-infinity game (GARE and Q-learning).
 //! - [`hjb`]: HJB by value-function approximation: polynomial bases with exact gradients, policy iteration for control-affine systems, bounded controls, fixed-final-time HJB.
+//!
+//! Not yet here: the `#[costate::model]` macro that writes [`model`] implementations from a
+//! declaration, and the iLQR / DDP / MPC solvers that consume them.
+//!
+//! The matrix crates of the public API are re-exported as [`nalgebra`] and [`faer`], so a
+//! user names the versions costate was built with.
 
 pub mod adp;
 pub mod hjb;
 pub mod lqr;
+pub mod model;
+
+/// The matrix crate of the public API, re-exported so that users (and the code the
+/// `#[costate::model]` macro writes) name the version costate was built with.
+pub use nalgebra;
+
+/// The dense linear-algebra crate that `lqr`'s Riccati, matrix-exponential and Kalman
+/// functions take, re-exported for the same reason.
+pub use faer;

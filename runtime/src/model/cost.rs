@@ -1,0 +1,245 @@
+//! The cost traits: stage costs `l(x, u, t)` and terminal costs `lf(x)` with gradients and
+//! Hessians, and their weighted-residual form `0.5 r' W r` for Gauss-Newton Hessians.
+//!
+//! A cost owns its run-time inputs (a target state, weights, a reference trajectory) as fields,
+//! and receives the knot index `t`: the solver never has to know what a cost reads, and a
+//! model (the plant) is declared once for any number of costs (the tasks).
+
+use nalgebra::{SMatrix, SVector};
+
+/// The first and second derivatives of a stage cost at one point.
+///
+/// `lux` is `d2 l / du dx` (`NU x NX`); `lxx` and `luu` are stored in full (both triangles),
+/// as the backward pass adds them to full matrices.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StageDerivatives<const NX: usize, const NU: usize> {
+    /// `dl/dx`.
+    pub lx: SVector<f64, NX>,
+    /// `dl/du`.
+    pub lu: SVector<f64, NU>,
+    /// `d2l/dx2`.
+    pub lxx: SMatrix<f64, NX, NX>,
+    /// `d2l/du dx`.
+    pub lux: SMatrix<f64, NU, NX>,
+    /// `d2l/du2`.
+    pub luu: SMatrix<f64, NU, NU>,
+}
+
+impl<const NX: usize, const NU: usize> Default for StageDerivatives<NX, NU> {
+    fn default() -> Self {
+        Self {
+            lx: SVector::zeros(),
+            lu: SVector::zeros(),
+            lxx: SMatrix::zeros(),
+            lux: SMatrix::zeros(),
+            luu: SMatrix::zeros(),
+        }
+    }
+}
+
+/// The first and second derivatives of a terminal cost at one point.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TerminalDerivatives<const NX: usize> {
+    /// `dlf/dx`.
+    pub lx: SVector<f64, NX>,
+    /// `d2lf/dx2` (both triangles).
+    pub lxx: SMatrix<f64, NX, NX>,
+}
+
+impl<const NX: usize> Default for TerminalDerivatives<NX> {
+    fn default() -> Self {
+        Self {
+            lx: SVector::zeros(),
+            lxx: SMatrix::zeros(),
+        }
+    }
+}
+
+/// A running cost `l(x, u, t)` at knot `t`, with its gradient and exact Hessian.
+pub trait StageCost<const NX: usize, const NU: usize> {
+    /// The cost at `(x, u)` at knot `t`.
+    fn value(&self, t: usize, x: &SVector<f64, NX>, u: &SVector<f64, NU>) -> f64;
+
+    /// The cost, with every entry of `d` written: the gradient and the exact Hessian.
+    fn derivatives(
+        &self,
+        t: usize,
+        x: &SVector<f64, NX>,
+        u: &SVector<f64, NU>,
+        d: &mut StageDerivatives<NX, NU>,
+    ) -> f64;
+}
+
+/// A final cost `lf(x)`, with its gradient and exact Hessian.
+pub trait TerminalCost<const NX: usize> {
+    /// The cost at `x`.
+    fn value(&self, x: &SVector<f64, NX>) -> f64;
+
+    /// The cost, with every entry of `d` written.
+    fn derivatives(&self, x: &SVector<f64, NX>, d: &mut TerminalDerivatives<NX>) -> f64;
+}
+
+/// A stage cost written as a weighted residual, `l = 0.5 r(x, u, t)' W_t r(x, u, t)` with `W_t`
+/// symmetric positive semidefinite. Besides the exact Hessian of [`StageCost`], a solver can
+/// then use the Gauss-Newton Hessian `J' W J`, which is positive semidefinite by construction
+/// and needs only first derivatives of `r` ([`StageResidual::gauss_newton`]).
+pub trait StageResidual<const NX: usize, const NU: usize, const NR: usize>:
+    StageCost<NX, NU>
+{
+    /// The residual `r(x, u, t)`.
+    fn residual(&self, t: usize, x: &SVector<f64, NX>, u: &SVector<f64, NU>) -> SVector<f64, NR>;
+
+    /// The residual, with its Jacobians `rx = dr/dx` and `ru = dr/du` written in full.
+    fn residual_jacobians(
+        &self,
+        t: usize,
+        x: &SVector<f64, NX>,
+        u: &SVector<f64, NU>,
+        rx: &mut SMatrix<f64, NR, NX>,
+        ru: &mut SMatrix<f64, NR, NU>,
+    ) -> SVector<f64, NR>;
+
+    /// The weight `W_t` (symmetric positive semidefinite).
+    fn weight(&self, t: usize) -> SMatrix<f64, NR, NR>;
+
+    /// The cost, with `d` holding its gradient and the Gauss-Newton Hessian
+    /// (`lxx = rx' W rx`, `lux = ru' W rx`, `luu = ru' W ru`). Allocates nothing.
+    fn gauss_newton(
+        &self,
+        t: usize,
+        x: &SVector<f64, NX>,
+        u: &SVector<f64, NU>,
+        d: &mut StageDerivatives<NX, NU>,
+    ) -> f64 {
+        let mut rx = SMatrix::<f64, NR, NX>::zeros();
+        let mut ru = SMatrix::<f64, NR, NU>::zeros();
+        let r = self.residual_jacobians(t, x, u, &mut rx, &mut ru);
+        let w = self.weight(t);
+        let wr = w * r;
+        let wrx = w * rx;
+        let wru = w * ru;
+        d.lx = rx.tr_mul(&wr);
+        d.lu = ru.tr_mul(&wr);
+        d.lxx = rx.tr_mul(&wrx);
+        d.lux = ru.tr_mul(&wrx);
+        d.luu = ru.tr_mul(&wru);
+        0.5 * r.dot(&wr)
+    }
+}
+
+/// A terminal cost written as a weighted residual, `lf = 0.5 r(x)' W r(x)`.
+pub trait TerminalResidual<const NX: usize, const NR: usize>: TerminalCost<NX> {
+    /// The residual `r(x)`.
+    fn residual(&self, x: &SVector<f64, NX>) -> SVector<f64, NR>;
+
+    /// The residual, with its Jacobian `rx = dr/dx` written in full.
+    fn residual_jacobian(
+        &self,
+        x: &SVector<f64, NX>,
+        rx: &mut SMatrix<f64, NR, NX>,
+    ) -> SVector<f64, NR>;
+
+    /// The weight `W` (symmetric positive semidefinite).
+    fn weight(&self) -> SMatrix<f64, NR, NR>;
+
+    /// The cost, with `d` holding its gradient and the Gauss-Newton Hessian `rx' W rx`.
+    fn gauss_newton(&self, x: &SVector<f64, NX>, d: &mut TerminalDerivatives<NX>) -> f64 {
+        let mut rx = SMatrix::<f64, NR, NX>::zeros();
+        let r = self.residual_jacobian(x, &mut rx);
+        let w = self.weight();
+        let wr = w * r;
+        d.lx = rx.tr_mul(&wr);
+        d.lxx = rx.tr_mul(&(w * rx));
+        0.5 * r.dot(&wr)
+    }
+}
+
+/// The quadratic tracking cost
+/// `0.5 (x - x_ref)' Q (x - x_ref) + (x - x_ref)' N (u - u_ref) + 0.5 (u - u_ref)' R (u - u_ref)`,
+/// the same at every knot. Its Gauss-Newton and exact Hessians coincide.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct QuadraticCost<const NX: usize, const NU: usize> {
+    /// `Q` (symmetric).
+    pub q: SMatrix<f64, NX, NX>,
+    /// `R` (symmetric).
+    pub r: SMatrix<f64, NU, NU>,
+    /// The cross weight `N` (`NX x NU`).
+    pub n: SMatrix<f64, NX, NU>,
+    /// The state reference.
+    pub x_ref: SVector<f64, NX>,
+    /// The control reference.
+    pub u_ref: SVector<f64, NU>,
+}
+
+impl<const NX: usize, const NU: usize> QuadraticCost<NX, NU> {
+    /// `0.5 x'Qx + 0.5 u'Ru` (no cross term, references at zero).
+    pub fn new(q: SMatrix<f64, NX, NX>, r: SMatrix<f64, NU, NU>) -> Self {
+        Self {
+            q,
+            r,
+            n: SMatrix::zeros(),
+            x_ref: SVector::zeros(),
+            u_ref: SVector::zeros(),
+        }
+    }
+
+    /// The same weights around the references `x_ref`, `u_ref`.
+    pub fn tracking(mut self, x_ref: SVector<f64, NX>, u_ref: SVector<f64, NU>) -> Self {
+        self.x_ref = x_ref;
+        self.u_ref = u_ref;
+        self
+    }
+}
+
+impl<const NX: usize, const NU: usize> StageCost<NX, NU> for QuadraticCost<NX, NU> {
+    fn value(&self, _t: usize, x: &SVector<f64, NX>, u: &SVector<f64, NU>) -> f64 {
+        let (dx, du) = (x - self.x_ref, u - self.u_ref);
+        0.5 * dx.dot(&(self.q * dx)) + dx.dot(&(self.n * du)) + 0.5 * du.dot(&(self.r * du))
+    }
+
+    fn derivatives(
+        &self,
+        t: usize,
+        x: &SVector<f64, NX>,
+        u: &SVector<f64, NU>,
+        d: &mut StageDerivatives<NX, NU>,
+    ) -> f64 {
+        let (dx, du) = (x - self.x_ref, u - self.u_ref);
+        d.lx = self.q * dx + self.n * du;
+        d.lu = self.r * du + self.n.tr_mul(&dx);
+        d.lxx = self.q;
+        d.lux = self.n.transpose();
+        d.luu = self.r;
+        self.value(t, x, u)
+    }
+}
+
+/// The quadratic terminal cost `0.5 (x - x_ref)' Q (x - x_ref)`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct QuadraticTerminalCost<const NX: usize> {
+    /// `Q` (symmetric).
+    pub q: SMatrix<f64, NX, NX>,
+    /// The state reference.
+    pub x_ref: SVector<f64, NX>,
+}
+
+impl<const NX: usize> QuadraticTerminalCost<NX> {
+    /// `0.5 (x - x_ref)' Q (x - x_ref)`.
+    pub fn new(q: SMatrix<f64, NX, NX>, x_ref: SVector<f64, NX>) -> Self {
+        Self { q, x_ref }
+    }
+}
+
+impl<const NX: usize> TerminalCost<NX> for QuadraticTerminalCost<NX> {
+    fn value(&self, x: &SVector<f64, NX>) -> f64 {
+        let dx = x - self.x_ref;
+        0.5 * dx.dot(&(self.q * dx))
+    }
+
+    fn derivatives(&self, x: &SVector<f64, NX>, d: &mut TerminalDerivatives<NX>) -> f64 {
+        let dx = x - self.x_ref;
+        d.lx = self.q * dx;
+        d.lxx = self.q;
+        0.5 * dx.dot(&d.lx)
+    }
+}
