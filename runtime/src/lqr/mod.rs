@@ -1,6 +1,9 @@
 //! The LQR and Riccati family: finite-horizon time-varying LQR, DARE and CARE with their gains,
 //! zero-order-hold discretisation, the Kalman filter and LQG.
 //!
+//! Every item below is also at the module level (`costate::lqr::{dare, dlqr, care, lqr,
+//! FiniteHorizonLqr, ...}`).
+//!
 //! | item | what | size |
 //! |---|---|---|
 //! | [`finite::FiniteHorizonLqr`] | finite-horizon LQR, affine dynamics, cross terms (seed 001) | fixed (nalgebra `SMatrix`) |
@@ -55,3 +58,11 @@ pub mod kalman;
 pub mod riccati;
 
 pub use error::LqrError;
+pub use expm::{expm, zoh};
+pub use finite::{FiniteHorizonLqr, Stage, Terminal};
+pub use finite_dense::{DenseFiniteHorizonLqr, DenseStage, DenseTerminal};
+pub use kalman::{KalmanFilter, Lqg, SteadyStateKalman, set_point, steady_state_kalman};
+pub use riccati::{
+    RiccatiOptions, RiccatiSolution, RiccatiSolver, care, care_residual, dare, dare_residual, dlqr,
+    lqr,
+};
