@@ -1,11 +1,12 @@
 //! Operation counts of the reference models: the RK4 step, its Jacobian `[df/dx df/du]` and
 //! its lambda-Hessian, next to the counts of CasADi 3.8.2's SX with `cse=True` for the same
-//! functions (`shared/peers/casadi/codegen_bench.py`; `scripts/casadi_op_counts.py` recounts
-//! them). Every arithmetic operation and math call counts one, as CasADi's `n_instructions`
-//! less its input, output and constant instructions.
+//! functions (counted by `shared/peers/casadi/codegen_bench.py`, which writes them to its
+//! `codegen.json`). Every arithmetic operation and math call counts one, as CasADi's
+//! `n_instructions` less its input, output and constant instructions.
 //!
-//! The `grad/f` column is the cheap-gradient principle: the gradient of the scalar `lam' f`
-//! with respect to `(x, u)`, by one reverse sweep, costs a small constant times `f`.
+//! The `grad` column is the cheap-gradient principle: the gradient of the scalar `lam' f`
+//! with respect to `(x, u)`, by one reverse sweep, costs a small constant times `f`
+//! (`grad/f`).
 //!
 //! `cargo run --release -p costate-codegen --example op_counts`
 
@@ -19,21 +20,19 @@ const CASADI: [(&str, [usize; 3]); 3] = [
 ];
 
 fn main() -> Result<(), costate_codegen::Error> {
+    println!("Arithmetic operations per call (additions, multiplications, divisions, negations");
     println!(
-        "{:<9} {:>6} {:>6} {:>6}   {:>6} {:>6} {:>6}   {:>6} {:>6} {:>6}   {:>5} {:>5} {:>5}",
-        "model",
-        "f",
-        "jac",
-        "hess",
-        "grad/f",
-        "jac/f",
-        "hess/f",
-        "CasADi",
-        "jac",
-        "hess",
-        "f",
-        "jac",
-        "hess"
+        "and math calls) of one RK4 step f, the gradient of lam'f, the Jacobian [df/dx df/du]"
+    );
+    println!("and the lambda-Hessian d2(lam'f)/d(x,u)2; CasADi 3.8.2 SX with cse=True.");
+    println!();
+    println!(
+        "{:<9} | {:^27} | {:^20} | {:^25}",
+        "", "ours", "CasADi SX", "ours / CasADi"
+    );
+    println!(
+        "{:<9} | {:>5} {:>5} {:>6} {:>6}  | {:>5} {:>6} {:>6}  | {:>5} {:>5} {:>5} {:>6}",
+        "model", "f", "grad", "jac", "hess", "f", "jac", "hess", "f", "jac", "hess", "grad/f"
     );
     let mut result = Vec::new();
     for (name, casadi) in CASADI {
@@ -63,27 +62,25 @@ fn main() -> Result<(), costate_codegen::Error> {
         let grad = g.op_count(&grad)?.total();
         let ratio = |a: usize, b: usize| a as f64 / b as f64;
         println!(
-            "{:<9} {:>6} {:>6} {:>6}   {:>6.2} {:>6.2} {:>6.2}   {:>6} {:>6} {:>6}   {:>5.2} {:>5.2} {:>5.2}",
+            "{:<9} | {:>5} {:>5} {:>6} {:>6}  | {:>5} {:>6} {:>6}  | {:>5.2} {:>5.2} {:>5.2} {:>6.2}",
             name,
             ours[0],
+            grad,
             ours[1],
             ours[2],
-            ratio(grad, ours[0]),
-            ratio(ours[1], ours[0]),
-            ratio(ours[2], ours[0]),
             casadi[0],
             casadi[1],
             casadi[2],
             ratio(ours[0], casadi[0]),
             ratio(ours[1], casadi[1]),
             ratio(ours[2], casadi[2]),
+            ratio(grad, ours[0]),
         );
         result.push(format!(
-            "\"{name}\":{{\"f\":{},\"jac\":{},\"hess\":{}}}",
-            ours[0], ours[1], ours[2]
+            "\"{name}\":{{\"f\":{},\"grad\":{grad},\"jac\":{},\"hess\":{},\"casadi\":{{\"f\":{},\"jac\":{},\"hess\":{}}}}}",
+            ours[0], ours[1], ours[2], casadi[0], casadi[1], casadi[2]
         ));
     }
-    println!("(last three columns: ours / CasADi)");
     println!("RESULT {{{}}}", result.join(","));
     Ok(())
 }

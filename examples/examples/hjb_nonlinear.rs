@@ -120,21 +120,18 @@ fn main() -> Result<(), ExampleError> {
     let col = |c: usize| rows.iter().map(|r| (r[0], r[c])).collect::<Vec<_>>();
     line_plot(
         &dir.join("closed_loop.png"),
-        "HJB policy iteration: closed loop from (1, -1)",
+        "Vamvoudakis-Lewis system (Q = I, R = 1): HJB policy iteration, closed loop from (1, -1)",
         "t [s]",
         "state / control",
         &[
             Series::new("x1 (learned V)", col(1)),
             Series::new("x2 (learned V)", col(2)),
             Series::new("u (learned V)", col(3)),
-            Series::new("x1 (exact V*)", col(4)),
-            Series::new("x2 (exact V*)", col(5)),
+            Series::reference("x1 (exact V*)", col(4)),
+            Series::reference("x2 (exact V*)", col(5)),
+            Series::reference("u (exact V*)", col(6)),
         ],
     )?;
-    println!(
-        "wrote {}/{{iterations,closed_loop}}.csv, closed_loop.png",
-        dir.display()
-    );
     result_line(&serde_json::json!({
         "weights": s.weights,
         "exact": exact,

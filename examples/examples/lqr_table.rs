@@ -71,9 +71,13 @@ fn main() -> Result<(), ExampleError> {
         "Scalar LQR: x+ = x + u, Q = R = 1, N = 10",
         "t",
         "value",
-        &[Series::new("P_t", pts(&p)), Series::new("K_t", pts(&k))],
+        &[
+            Series::new("P_t", pts(&p)),
+            Series::new("K_t", pts(&k)),
+            Series::reference("lecture P_t", pts(&LECTURE_P)),
+            Series::reference("lecture K_t", pts(&LECTURE_K)),
+        ],
     )?;
-    println!("wrote {}", dir.display());
     result_line(&serde_json::json!({ "P": p, "K": k }));
     Ok(())
 }

@@ -173,7 +173,7 @@ fn plot(
         .collect();
     let t_end = rows.last().map_or(1.0, |r| r[0]);
     for (c, &(i, j)) in TRACKED.iter().enumerate() {
-        series.push(Series::new(
+        series.push(Series::reference(
             format!("{} exact", names[c]),
             vec![(0.0, exact[(i, j)]), (t_end, exact[(i, j)])],
         ));
@@ -272,10 +272,6 @@ fn main() -> Result<(), ExampleError> {
         &adhdp1_rows,
         p_dare.as_ref(),
     )?;
-    println!(
-        "wrote {}/{{irl,ct_hdp,adhdp,adhdp_one_sweep}}.{{csv,png}}",
-        dir.display()
-    );
 
     result_line(&serde_json::json!({
         "P_kleinman": mat_json(kl.p.as_ref()),

@@ -174,11 +174,10 @@ fn main() -> Result<(), ExampleError> {
         &[
             Series::new("x1 (CARE K)", s1),
             Series::new("x4 (CARE K)", s4),
-            Series::new("x1 (DARE K)", d1),
-            Series::new("x4 (DARE K)", d4),
+            Series::dashed("x1 (DARE K)", d1),
+            Series::dashed("x4 (DARE K)", d4),
         ],
     )?;
-    println!("wrote {}", dir.display());
     result_line(&serde_json::json!({
         "P_care": mat_json(c.p.as_ref()),
         "P_dare": mat_json(dsol.p.as_ref()),

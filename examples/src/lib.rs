@@ -50,7 +50,8 @@ pub fn out_dir(example: &str) -> Result<PathBuf, ExampleError> {
     Ok(dir)
 }
 
-/// Writes a CSV file with a header row and one row of numbers per entry of `rows`.
+/// Writes a CSV file with a header row and one row of numbers per entry of `rows`, and says
+/// so on stdout (`wrote out/NAME/file.csv`).
 pub fn write_csv(path: &Path, header: &[&str], rows: &[Vec<f64>]) -> Result<(), ExampleError> {
     let mut w = csv::Writer::from_path(path)?;
     w.write_record(header)?;
@@ -58,7 +59,31 @@ pub fn write_csv(path: &Path, header: &[&str], rows: &[Vec<f64>]) -> Result<(), 
         w.write_record(r.iter().map(|v| format!("{v:.17e}")))?;
     }
     w.flush()?;
+    announce(path);
     Ok(())
+}
+
+/// Prints `wrote PATH`, relative to the workspace root where possible.
+fn announce(path: &Path) {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .parent()
+        .unwrap_or(Path::new("."));
+    println!(
+        "wrote {}",
+        path.strip_prefix(root).unwrap_or(path).display()
+    );
+}
+
+/// How a [`Series`] is drawn.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Style {
+    /// A solid line: something computed.
+    Solid,
+    /// A dashed line with a marker at every point, drawn over the solid ones: a reference
+    /// (exact solution, published table), which stays visible where it coincides.
+    Reference,
+    /// A dashed line without markers: a second computed variant to compare with.
+    Dashed,
 }
 
 /// One named curve of a [`line_plot`].
@@ -68,16 +93,49 @@ pub struct Series {
     pub name: String,
     /// The points `(x, y)` in drawing order.
     pub points: Vec<(f64, f64)>,
+    /// How it is drawn.
+    pub style: Style,
 }
 
 impl Series {
-    /// A named curve.
+    /// A named solid curve.
     pub fn new(name: impl Into<String>, points: Vec<(f64, f64)>) -> Self {
         Self {
             name: name.into(),
             points,
+            style: Style::Solid,
         }
     }
+
+    /// A named reference curve (dashed, with markers).
+    pub fn reference(name: impl Into<String>, points: Vec<(f64, f64)>) -> Self {
+        Self {
+            style: Style::Reference,
+            ..Self::new(name, points)
+        }
+    }
+
+    /// A named dashed curve.
+    pub fn dashed(name: impl Into<String>, points: Vec<(f64, f64)>) -> Self {
+        Self {
+            style: Style::Dashed,
+            ..Self::new(name, points)
+        }
+    }
+}
+
+/// The first earlier series that `s` lies on (same abscissae, ordinates within 0.2 % of the
+/// plot's height), for a legend that says so instead of hiding a curve.
+fn coincides_with<'a>(s: &Series, earlier: &'a [Series], height: f64) -> Option<&'a str> {
+    earlier
+        .iter()
+        .find(|e| {
+            e.points.len() == s.points.len()
+                && e.points.iter().zip(&s.points).all(|(a, b)| {
+                    a.0 == b.0 && (a.1 - b.1).abs() <= 2e-3 * height.max(f64::MIN_POSITIVE)
+                })
+        })
+        .map(|e| e.name.as_str())
 }
 
 fn register_fonts() {
@@ -92,8 +150,10 @@ fn register_fonts() {
     });
 }
 
-/// Draws the series as lines with a legend into `path`: SVG if it ends in `.svg`, else PNG
-/// (800 x 500).
+/// Draws the series with a legend into `path`: SVG if it ends in `.svg`, else PNG (800 x 500),
+/// and says so on stdout. Reference and dashed series are drawn after the solid ones, and a
+/// series that lies on an earlier one says so in the legend (`... (on x1)`): every series is
+/// either visible or named as coinciding. Put the system and its parameters in `title`.
 pub fn line_plot(
     path: &Path,
     title: &str,
@@ -102,7 +162,7 @@ pub fn line_plot(
     series: &[Series],
 ) -> Result<(), ExampleError> {
     register_fonts();
-    if path.extension().is_some_and(|e| e == "svg") {
+    let drawn = if path.extension().is_some_and(|e| e == "svg") {
         draw(
             SVGBackend::new(path, (800, 500)).into_drawing_area(),
             title,
@@ -118,7 +178,8 @@ pub fn line_plot(
             y_label,
             series,
         )
-    }
+    };
+    drawn.map(|()| announce(path))
 }
 
 fn draw<DB: DrawingBackend>(
@@ -167,18 +228,45 @@ where
         .label_style(("sans-serif", 14))
         .draw()
         .map_err(e)?;
-    for (i, s) in series.iter().enumerate() {
+    // solid curves first, so dashed ones and markers stay visible on top of them
+    let mut order: Vec<usize> = (0..series.len()).collect();
+    order.sort_by_key(|&i| series[i].style != Style::Solid);
+    let height = y1 - y0;
+    for (k, &i) in order.iter().enumerate() {
+        let s = &series[i];
         let color = Palette99::pick(i).to_rgba();
-        chart
-            .draw_series(LineSeries::new(
-                s.points.iter().copied(),
-                color.stroke_width(2),
-            ))
-            .map_err(e)?
-            .label(s.name.clone())
-            .legend(move |(x, y)| {
-                PathElement::new(vec![(x, y), (x + 18, y)], color.stroke_width(2))
-            });
+        let earlier: Vec<Series> = order[..k].iter().map(|&j| series[j].clone()).collect();
+        let label = match coincides_with(s, &earlier, height) {
+            Some(other) => format!("{} (on {other})", s.name),
+            None => s.name.clone(),
+        };
+        let pts = s.points.iter().copied();
+        let drawn = match s.style {
+            Style::Solid => chart.draw_series(LineSeries::new(pts, color.stroke_width(2))),
+            Style::Dashed | Style::Reference => {
+                chart.draw_series(DashedLineSeries::new(pts, 8, 6, color.stroke_width(2)))
+            }
+        }
+        .map_err(e)?;
+        // a dashed legend entry is two short strokes, a solid one a single stroke
+        let (first, second) = match s.style {
+            Style::Solid => ((0, 18), (18, 18)),
+            Style::Dashed | Style::Reference => ((0, 7), (11, 18)),
+        };
+        drawn.label(label).legend(move |(x, y)| {
+            EmptyElement::at((x, y))
+                + PathElement::new(vec![(first.0, 0), (first.1, 0)], color.stroke_width(2))
+                + PathElement::new(vec![(second.0, 0), (second.1, 0)], color.stroke_width(2))
+        });
+        if s.style == Style::Reference {
+            chart
+                .draw_series(
+                    s.points
+                        .iter()
+                        .map(|&p| Circle::new(p, 3, color.stroke_width(1))),
+                )
+                .map_err(e)?;
+        }
     }
     chart
         .configure_series_labels()
