@@ -18,7 +18,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let (x, u) = (g.symbols("x", 4), g.symbols("u", 2));
     let mut state = x.clone();
     for _ in 0..steps {
-        state = integrate::rk4(models::arm2_ode, &state, &u, 0.01);
+        state = integrate::rk4(models::arm2_ode, &state, &u, 0.01)?;
     }
     let xu: Vec<_> = x.iter().chain(&u).copied().collect();
     let jac = g.jacobian(&state, &xu)?;

@@ -308,7 +308,7 @@ mod tests {
         let (x, u) = (g.symbols("x", 4), g.symbols("u", 2));
         let mut state = x.clone();
         for _ in 0..10 {
-            state = integrate::rk4(models::arm2_ode, &state, &u, 0.01);
+            state = integrate::rk4(models::arm2_ode, &state, &u, 0.01).unwrap();
         }
         let xu: Vec<_> = x.iter().chain(&u).copied().collect();
         let (out, wrt) = (g.ids("t", &state).unwrap(), g.ids("t", &xu).unwrap());

@@ -31,6 +31,16 @@ pub enum Error {
         /// The symbol's name.
         name: String,
     },
+    /// The dimensions of two matrices (or a matrix and a vector) do not fit the operation.
+    #[error("{context}: a {left:?} matrix and a {right:?} operand do not fit (rows, columns)")]
+    DimensionMismatch {
+        /// Which operation.
+        context: &'static str,
+        /// `(rows, columns)` of the left operand.
+        left: (usize, usize),
+        /// `(rows, columns)` of the right operand (a vector of length n is `(n, 1)`).
+        right: (usize, usize),
+    },
     /// No symbol of that name was made in this graph.
     #[error("unknown symbol `{0}`")]
     UnknownSymbol(String),

@@ -54,6 +54,7 @@
 //! The crate depends on no proc-macro machinery beyond `proc-macro2`, so it works both inside
 //! the `#[costate::model]` macro and from a `build.rs` (see the `costate-benches` crate).
 
+mod compose;
 mod contract;
 mod diff;
 mod eliminate;
@@ -63,6 +64,7 @@ mod eval;
 mod expr;
 mod graph;
 pub mod integrate;
+mod linalg;
 mod matrix;
 pub mod models;
 mod op;
@@ -70,11 +72,13 @@ mod reciprocal;
 mod scale;
 mod simplify;
 
+pub use compose::Function;
 pub use diff::JacobianMethod;
 pub use emit::{DEFAULT_MAX_STATEMENTS, Emitted, FunctionBuilder, OpCount, Shape, target_has_fma};
 pub use error::{Error, Result};
 pub use eval::Tape;
 pub use expr::{Cond, Expr, Graph, IntoExpr};
 pub use graph::{Id, Node};
+pub use linalg::Ldl;
 pub use matrix::{ExprMatrix, Sparsity, SymmetricMatrix};
 pub use op::{Cmp, Op, OpClass, Partials};

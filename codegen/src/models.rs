@@ -115,21 +115,35 @@ pub fn rocket_ode<'g>(x: &[Expr<'g>], u: &[Expr<'g>]) -> Vec<Expr<'g>> {
     ]
 }
 
+/// [`rk4`] of a reference model, whose rates have one entry per state by construction.
+fn reference_rk4<'g>(
+    ode: fn(&[Expr<'g>], &[Expr<'g>]) -> Vec<Expr<'g>>,
+    x: &[Expr<'g>],
+    u: &[Expr<'g>],
+    dt: f64,
+) -> Vec<Expr<'g>> {
+    rk4(ode, x, u, dt).expect("a reference model returns one rate per state")
+}
+
 /// One RK4 step of the cart-pole (dt = 0.05).
 pub fn cartpole(g: &Graph) -> DiscreteModel<'_> {
     DiscreteModel::new(g, "cartpole", 4, 1, |x, u| {
-        rk4(cartpole_ode, x, u, CARTPOLE.4)
+        reference_rk4(cartpole_ode, x, u, CARTPOLE.4)
     })
 }
 
 /// One RK4 step of the 2-link arm (dt = 0.01).
 pub fn arm2(g: &Graph) -> DiscreteModel<'_> {
-    DiscreteModel::new(g, "arm2", 4, 2, |x, u| rk4(arm2_ode, x, u, ARM2.5))
+    DiscreteModel::new(g, "arm2", 4, 2, |x, u| {
+        reference_rk4(arm2_ode, x, u, ARM2.5)
+    })
 }
 
 /// One RK4 step of the rocket (dt = 0.0332).
 pub fn rocket(g: &Graph) -> DiscreteModel<'_> {
-    DiscreteModel::new(g, "rocket", 4, 1, |x, u| rk4(rocket_ode, x, u, ROCKET.3))
+    DiscreteModel::new(g, "rocket", 4, 1, |x, u| {
+        reference_rk4(rocket_ode, x, u, ROCKET.3)
+    })
 }
 
 /// The reference model called `name` (`cartpole`, `arm2`, `rocket`; `arm` as the CasADi peer

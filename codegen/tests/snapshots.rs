@@ -98,7 +98,7 @@ fn pendulum_lambda_hessian() {
         let q: &[costate_codegen::Expr<'_>] = q;
         vec![-9.81 * q[0].sin() - 0.1 * qd[0] + u[0]]
     };
-    let step = integrate::semi_implicit_euler(acc, &x, &u, 0.01);
+    let step = integrate::semi_implicit_euler(acc, &x, &u, 0.01).unwrap();
     let xu: Vec<_> = x.iter().chain(&u).copied().collect();
     let h = g.lambda_hessian(&step, &lam, &xu).unwrap();
     let e = FunctionBuilder::new(&g, "pendulum_lamhess")
