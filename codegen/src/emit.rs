@@ -1,7 +1,9 @@
 //! Emission: a set of outputs becomes one Rust function of straight-line `let` statements over
 //! `f64`. Only nodes the outputs need are emitted, each exactly once, in the arena's
-//! topological order; inputs are read from `&[f64; N]` arrays and outputs written into
-//! caller-provided `&mut` arrays. Structural zeros are stored as literals, never computed.
+//! topological order; inputs are read from `&[f64; N]` arrays or nalgebra `SVector`s and
+//! outputs written into caller-provided `&mut` arrays or nalgebra `SVector`s / `SMatrix`es
+//! (through their storage arrays, at the caller's path to nalgebra). Structural zeros are
+//! stored as literals, never computed.
 //! The emitted code allocates nothing, contains no `unsafe` and cannot panic (every index is
 //! a constant within its array's length).
 
@@ -170,15 +172,28 @@ pub enum Shape {
     /// `&mut [f64; n (n + 1) / 2]`: the lower triangle of a symmetric `n x n` matrix, packed
     /// row by row as [`SymmetricMatrix::lower`].
     LowerTriangle(usize),
+    /// `&mut nalgebra::SVector<f64, n>` (see [`FunctionBuilder::nalgebra`]).
+    SVector(usize),
+    /// `&mut nalgebra::SMatrix<f64, rows, cols>`, column-major as nalgebra stores it.
+    SMatrix {
+        /// Number of rows.
+        rows: usize,
+        /// Number of columns.
+        cols: usize,
+    },
+    /// `&mut nalgebra::SMatrix<f64, n, n>` holding a symmetric matrix whole: each entry of
+    /// the lower triangle is computed once and stored in both triangles.
+    SymmetricSMatrix(usize),
 }
 
 impl Shape {
     /// Number of `f64` values the output holds.
     pub fn len(&self) -> usize {
         match *self {
-            Shape::Vector(n) => n,
-            Shape::Matrix { rows, cols } => rows * cols,
+            Shape::Vector(n) | Shape::SVector(n) => n,
+            Shape::Matrix { rows, cols } | Shape::SMatrix { rows, cols } => rows * cols,
             Shape::LowerTriangle(n) => n * (n + 1) / 2,
+            Shape::SymmetricSMatrix(n) => n * n,
         }
     }
 
@@ -191,11 +206,28 @@ impl Shape {
 struct Param<'g> {
     name: String,
     shape: Shape,
+    /// Row-major for the matrix shapes, the packed lower triangle for the symmetric ones.
     entries: Vec<Expr<'g>>,
 }
 
+/// How an input parameter is typed.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum InputFormat {
+    /// `&[f64; n]`
+    Array,
+    /// `&nalgebra::SVector<f64, n>`
+    SVector,
+}
+
+struct Input<'g> {
+    name: String,
+    symbols: Vec<Expr<'g>>,
+    format: InputFormat,
+}
+
 /// Describes one function to emit: its name, its inputs (lists of symbols, each becoming a
-/// `&[f64; N]` parameter) and its outputs (each a `&mut` array parameter).
+/// `&[f64; N]` or `&nalgebra::SVector<f64, N>` parameter) and its outputs (each a `&mut`
+/// array or nalgebra fixed-size matrix parameter), in the order they are added.
 ///
 /// ```
 /// use costate_codegen::{FunctionBuilder, Graph};
@@ -214,7 +246,7 @@ struct Param<'g> {
 pub struct FunctionBuilder<'g> {
     graph: &'g Graph,
     name: String,
-    inputs: Vec<(String, Vec<Expr<'g>>)>,
+    inputs: Vec<Input<'g>>,
     outputs: Vec<Param<'g>>,
     attributes: Vec<TokenStream>,
     doc: Option<String>,
@@ -222,6 +254,7 @@ pub struct FunctionBuilder<'g> {
     optimise: bool,
     fused: bool,
     libm: Option<TokenStream>,
+    nalgebra: TokenStream,
 }
 
 /// An emitted function: its tokens and what it costs.
@@ -249,12 +282,28 @@ impl<'g> FunctionBuilder<'g> {
             optimise: true,
             fused: false,
             libm: None,
+            nalgebra: quote!(::nalgebra),
         }
     }
 
     /// An input parameter `name: &[f64; symbols.len()]`; element `i` is symbol `symbols[i]`.
-    pub fn input(mut self, name: &str, symbols: &[Expr<'g>]) -> Self {
-        self.inputs.push((name.to_owned(), symbols.to_vec()));
+    pub fn input(self, name: &str, symbols: &[Expr<'g>]) -> Self {
+        self.input_as(name, symbols, InputFormat::Array)
+    }
+
+    /// An input parameter `name: &nalgebra::SVector<f64, symbols.len()>`; element `i` is
+    /// symbol `symbols[i]`. Read through the storage array (`name.data.0[0][i]`), so no index
+    /// is checked at run time and none can be out of range.
+    pub fn input_svector(self, name: &str, symbols: &[Expr<'g>]) -> Self {
+        self.input_as(name, symbols, InputFormat::SVector)
+    }
+
+    fn input_as(mut self, name: &str, symbols: &[Expr<'g>], format: InputFormat) -> Self {
+        self.inputs.push(Input {
+            name: name.to_owned(),
+            symbols: symbols.to_vec(),
+            format,
+        });
         self
     }
 
@@ -275,6 +324,39 @@ impl<'g> FunctionBuilder<'g> {
     /// An output parameter holding the packed lower triangle of `m`.
     pub fn output_lower(self, name: &str, m: &SymmetricMatrix<'g>) -> Self {
         self.output(name, Shape::LowerTriangle(m.dim()), m.lower().to_vec())
+    }
+
+    /// An output parameter `name: &mut nalgebra::SVector<f64, values.len()>`.
+    pub fn output_svector(self, name: &str, values: &[Expr<'g>]) -> Self {
+        self.output(name, Shape::SVector(values.len()), values.to_vec())
+    }
+
+    /// An output parameter `name: &mut nalgebra::SMatrix<f64, rows, cols>`, written entry by
+    /// entry in nalgebra's column-major storage order.
+    pub fn output_smatrix(self, name: &str, m: &ExprMatrix<'g>) -> Self {
+        let shape = Shape::SMatrix {
+            rows: m.rows(),
+            cols: m.cols(),
+        };
+        self.output(name, shape, m.entries().to_vec())
+    }
+
+    /// An output parameter `name: &mut nalgebra::SMatrix<f64, n, n>` holding the symmetric
+    /// `m` whole: each entry of the lower triangle is computed once (only the lower triangle
+    /// is ever differentiated) and stored at `(i, j)` and `(j, i)`, so a caller reads the
+    /// matrix as any other, at the price of `n (n - 1) / 2` extra stores and no arithmetic.
+    pub fn output_symmetric_smatrix(self, name: &str, m: &SymmetricMatrix<'g>) -> Self {
+        self.output(name, Shape::SymmetricSMatrix(m.dim()), m.lower().to_vec())
+    }
+
+    /// The path of the nalgebra crate in the emitted code (default `::nalgebra`), for the
+    /// `SVector` and `SMatrix` parameters: the code lives in the caller's crate, which may
+    /// reach nalgebra through a re-export, e.g. `quote!(::costate::nalgebra)`. Entries are
+    /// read and written through the public storage array (`m.data.0[column][row]`), whose
+    /// constant indices the compiler checks, so the emitted code cannot panic.
+    pub fn nalgebra(mut self, path: TokenStream) -> Self {
+        self.nalgebra = path;
+        self
     }
 
     fn output(mut self, name: &str, shape: Shape, entries: Vec<Expr<'g>>) -> Self {
@@ -345,10 +427,10 @@ impl<'g> FunctionBuilder<'g> {
         let mut reads: FxHashMap<Id, (usize, usize)> = FxHashMap::default();
         let mut input_idents = Vec::new();
         let mut all_symbols = Vec::new();
-        for (k, (name, symbols)) in self.inputs.iter().enumerate() {
-            input_idents.push(ident(name)?);
-            all_symbols.extend_from_slice(symbols);
-            let ids = self.graph.ids("FunctionBuilder inputs", symbols)?;
+        for (k, input) in self.inputs.iter().enumerate() {
+            input_idents.push(ident(&input.name)?);
+            all_symbols.extend_from_slice(&input.symbols);
+            let ids = self.graph.ids("FunctionBuilder inputs", &input.symbols)?;
             for (i, id) in ids.into_iter().enumerate() {
                 reads.insert(id, (k, i));
             }
@@ -402,7 +484,11 @@ impl<'g> FunctionBuilder<'g> {
                     };
                     let param = &input_idents[k];
                     let i = Literal::usize_unsuffixed(i);
-                    leaf.insert(id, quote!(#param[#i]));
+                    let read = match self.inputs[k].format {
+                        InputFormat::Array => quote!(#param[#i]),
+                        InputFormat::SVector => quote!(#param.data.0[0][#i]),
+                    };
+                    leaf.insert(id, read);
                 }
                 Node::Apply(op, args) => {
                     ops.record(op);
@@ -473,6 +559,7 @@ impl<'g> FunctionBuilder<'g> {
         };
         let root_set: FxHashSet<Id> = roots.iter().copied().collect();
         let libm = self.libm.as_ref();
+        let nalgebra = &self.nalgebra;
         let chunk_body = |c: usize, chunk: &[(Id, Op, [Id; 4])]| -> Vec<TokenStream> {
             let user = split.then_some(c);
             // With libm, sin and cos of one argument are one `sincos` call, emitted where the
@@ -543,9 +630,12 @@ impl<'g> FunctionBuilder<'g> {
         let params_in: Vec<TokenStream> = input_idents
             .iter()
             .zip(&self.inputs)
-            .map(|(name, (_, symbols))| {
-                let n = Literal::usize_unsuffixed(symbols.len());
-                quote!(#name: &[f64; #n])
+            .map(|(name, input)| {
+                let n = Literal::usize_unsuffixed(input.symbols.len());
+                match input.format {
+                    InputFormat::Array => quote!(#name: &[f64; #n]),
+                    InputFormat::SVector => quote!(#name: &#nalgebra::SVector<f64, #n>),
+                }
             })
             .collect();
         // Inputs a body never reads are discarded explicitly, so no warning fires.
@@ -580,6 +670,7 @@ impl<'g> FunctionBuilder<'g> {
         }
 
         let mut params = params_in.clone();
+        let unsuffixed = Literal::usize_unsuffixed;
         let mut writes = Vec::new();
         for (name, shape, ids) in &outputs {
             match *shape {
@@ -603,6 +694,37 @@ impl<'g> FunctionBuilder<'g> {
                         let j = Literal::usize_unsuffixed(k % cols);
                         let v = operand(id, None);
                         writes.push(quote!(#name[#i][#j] = #v;));
+                    }
+                }
+                Shape::SVector(n) => {
+                    let n = unsuffixed(n);
+                    params.push(quote!(#name: &mut #nalgebra::SVector<f64, #n>));
+                    for (i, &id) in ids.iter().enumerate() {
+                        let (i, v) = (unsuffixed(i), operand(id, None));
+                        writes.push(quote!(#name.data.0[0][#i] = #v;));
+                    }
+                }
+                Shape::SMatrix { rows, cols } => {
+                    let (r, c) = (unsuffixed(rows), unsuffixed(cols));
+                    params.push(quote!(#name: &mut #nalgebra::SMatrix<f64, #r, #c>));
+                    // column by column, as the storage lies
+                    for j in 0..cols {
+                        for i in 0..rows {
+                            let v = operand(ids[i * cols + j], None);
+                            let (i, j) = (unsuffixed(i), unsuffixed(j));
+                            writes.push(quote!(#name.data.0[#j][#i] = #v;));
+                        }
+                    }
+                }
+                Shape::SymmetricSMatrix(n) => {
+                    let nn = unsuffixed(n);
+                    params.push(quote!(#name: &mut #nalgebra::SMatrix<f64, #nn, #nn>));
+                    for j in 0..n {
+                        for i in 0..n {
+                            let v = operand(ids[SymmetricMatrix::packed_index(i, j)], None);
+                            let (i, j) = (unsuffixed(i), unsuffixed(j));
+                            writes.push(quote!(#name.data.0[#j][#i] = #v;));
+                        }
                     }
                 }
             }
@@ -634,7 +756,7 @@ impl<'g> FunctionBuilder<'g> {
         for name in self
             .inputs
             .iter()
-            .map(|i| i.0.as_str())
+            .map(|i| i.name.as_str())
             .chain(self.outputs.iter().map(|o| o.name.as_str()))
         {
             ident(name)?;

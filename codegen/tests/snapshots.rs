@@ -1,7 +1,7 @@
 //! Snapshots of emitted code, formatted with prettyplease, so every change to what the compiler
 //! sees is reviewed (see DEVELOPMENT.md for updating them).
 
-use costate_codegen::{Emitted, FunctionBuilder, Graph, integrate, models};
+use costate_codegen::{Emitted, Expr, FunctionBuilder, Graph, integrate, models};
 
 fn pretty(e: &Emitted) -> String {
     let file: syn::File = syn::parse2(e.tokens.clone()).expect("emitted code parses");
@@ -155,6 +155,31 @@ fn fused_multiply_adds() {
         .input("x", &x)
         .output_vector("y", &outputs)
         .fused_multiply_add(true)
+        .emit()
+        .unwrap();
+    insta::assert_snapshot!(pretty(&e));
+}
+
+#[test]
+fn nalgebra_formats() {
+    // a pendulum step read from an SVector, its Jacobian into an SMatrix (column-major) and
+    // its lambda-Hessian whole into a symmetric SMatrix, through a re-exported nalgebra
+    let g = Graph::new();
+    let (x, u, lam) = (g.symbols("x", 2), g.symbols("u", 1), g.symbols("lam", 2));
+    fn acc<'g>(q: &[Expr<'g>], _: &[Expr<'g>], u: &[Expr<'g>]) -> Vec<Expr<'g>> {
+        vec![-9.81 * q[0].sin() + u[0]]
+    }
+    let step = integrate::semi_implicit_euler(acc, &x, &u, 0.01).unwrap();
+    let jac = g.jacobian(&step, &x).unwrap();
+    let h = g.lambda_hessian(&step, &lam, &x).unwrap();
+    let e = FunctionBuilder::new(&g, "pendulum_derivatives")
+        .input_svector("x", &x)
+        .input("u", &u)
+        .input_svector("lam", &lam)
+        .output_svector("next", &step)
+        .output_smatrix("fx", &jac)
+        .output_symmetric_smatrix("hxx", &h)
+        .nalgebra(quote::quote!(::costate::nalgebra))
         .emit()
         .unwrap();
     insta::assert_snapshot!(pretty(&e));
