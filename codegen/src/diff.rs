@@ -11,28 +11,13 @@
 
 use rustc_hash::FxHashMap;
 
+use crate::cost::emitted_ops;
 use crate::eliminate;
-use crate::emit::optimise;
 use crate::error::{Error, Result};
 use crate::expr::{Expr, Graph};
 use crate::graph::{GraphData, Id, Node};
 use crate::matrix::{ExprMatrix, SymmetricMatrix};
-use crate::op::{Op, Partials};
-
-/// Local partials, computed on first use: every sweep over a node needs the same ones.
-#[derive(Default)]
-pub(crate) struct PartialsCache(FxHashMap<Id, Partials>);
-
-impl PartialsCache {
-    pub(crate) fn get(&mut self, g: &mut GraphData, v: Id, op: Op, args: &[Id]) -> Partials {
-        if let Some(p) = self.0.get(&v) {
-            return *p;
-        }
-        let p = op.partials(g, v, args);
-        self.0.insert(v, p);
-        p
-    }
-}
+use crate::op::{Op, PartialsCache};
 
 /// `acc + term`, where `None` is a structural zero.
 fn accumulate(g: &mut GraphData, acc: Option<Id>, term: Id) -> Option<Id> {
@@ -128,14 +113,6 @@ fn reverse_sweep(
     adjoint
 }
 
-/// Number of operations needed to compute `roots` (constants and symbols are free).
-pub(crate) fn cost(g: &GraphData, roots: &[Id]) -> usize {
-    g.cone(roots)
-        .iter()
-        .filter(|&&id| matches!(g.node(id), Node::Apply(..)))
-        .count()
-}
-
 /// How [`Graph::jacobian_by`] accumulates a Jacobian. All methods give the same values up to
 /// rounding; they differ in how many operations the result needs.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
@@ -211,13 +188,11 @@ fn jacobian_ids(
     candidates.swap_remove(best)
 }
 
-/// The index of the candidate whose entries need the fewest operations as emitted (after the
-/// rewrites of [`crate::emit`], which change the counts unevenly between candidates).
+/// The index of the candidate whose entries need the fewest operations as emitted.
 fn cheapest(g: &mut GraphData, candidates: &[Vec<Id>]) -> usize {
     let mut best = (usize::MAX, 0);
     for (k, roots) in candidates.iter().enumerate() {
-        let emitted = optimise(g, roots);
-        best = best.min((cost(g, &emitted), k));
+        best = best.min((emitted_ops(g, roots), k));
     }
     best.1
 }

@@ -16,9 +16,8 @@ use std::collections::{BTreeMap, BTreeSet};
 
 use rustc_hash::FxHashMap;
 
-use crate::diff::PartialsCache;
 use crate::graph::{GraphData, Id, Node};
-use crate::op::Op;
+use crate::op::{Op, PartialsCache};
 
 /// The order in which intermediate vertices are eliminated.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -266,7 +265,7 @@ mod tests {
                     order,
                 )
                 .expect("within budget");
-                let ops = crate::diff::cost(&data, &jac.concat());
+                let ops = data.ops(&jac.concat());
                 drop(data);
                 let exprs: Vec<_> = jac.concat().into_iter().map(|id| g.wrap(id)).collect();
                 results.push((ops, exprs));

@@ -14,19 +14,12 @@ use quote::{format_ident, quote};
 use rustc_hash::{FxHashMap, FxHashSet};
 
 use crate::contract::fuse_multiply_adds;
+use crate::cost::emission_form;
 use crate::error::{Error, Result};
 use crate::expr::{Expr, Graph};
 use crate::graph::{Id, Node};
 use crate::matrix::{ExprMatrix, SymmetricMatrix};
 use crate::op::{Op, OpClass};
-use crate::reciprocal::share_reciprocals;
-use crate::scale::propagate_scales;
-
-/// The rewrites [`FunctionBuilder`] applies before emission by default.
-pub(crate) fn optimise(g: &mut crate::graph::GraphData, roots: &[Id]) -> Vec<Id> {
-    let scaled = propagate_scales(g, roots);
-    share_reciprocals(g, &scaled)
-}
 
 /// In a build script: whether the crate being built targets hardware FMA, so that
 /// [`FunctionBuilder::fused_multiply_add`] pays off. Reads what cargo tells build scripts
@@ -130,7 +123,7 @@ impl Graph {
     /// [`FunctionBuilder::optimise`]): the same values up to re-associated constants.
     pub fn emission_form<'g>(&'g self, exprs: &[Expr<'g>]) -> Result<Vec<Expr<'g>>> {
         let ids = self.ids("Graph::emission_form", exprs)?;
-        let new = optimise(&mut self.data_mut(), &ids);
+        let new = emission_form(&mut self.data_mut(), &ids);
         Ok(new.into_iter().map(|id| self.wrap(id)).collect())
     }
 
@@ -450,7 +443,7 @@ impl<'g> FunctionBuilder<'g> {
         if self.optimise || self.fused {
             let mut g = self.graph.data_mut();
             if self.optimise {
-                roots = optimise(&mut g, &roots);
+                roots = emission_form(&mut g, &roots);
             }
             if self.fused {
                 roots = fuse_multiply_adds(&mut g, &roots);

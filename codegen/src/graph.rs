@@ -144,6 +144,15 @@ impl GraphData {
         self.intern(Node::Apply(op, a))
     }
 
+    /// Number of operations needed to compute `roots` together (constants and symbols are
+    /// free, shared nodes count once).
+    pub(crate) fn ops(&self, roots: &[Id]) -> usize {
+        self.cone(roots)
+            .iter()
+            .filter(|&&id| matches!(self.node(id), Node::Apply(..)))
+            .count()
+    }
+
     /// All nodes that `roots` depend on (themselves included), in increasing id order.
     pub(crate) fn cone(&self, roots: &[Id]) -> Vec<Id> {
         let mut seen = vec![false; self.nodes.len()];

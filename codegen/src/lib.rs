@@ -56,6 +56,7 @@
 
 mod compose;
 mod contract;
+mod cost;
 mod diff;
 mod eliminate;
 mod emit;

@@ -5,6 +5,8 @@
 use proc_macro2::TokenStream;
 use quote::quote;
 
+use rustc_hash::FxHashMap;
+
 use crate::graph::{GraphData, Id};
 
 /// A comparison used by [`Op::Select`]. Comparisons follow IEEE 754: any comparison with NaN
@@ -410,5 +412,20 @@ fn power_chain(x: &TokenStream, n: u32) -> TokenStream {
             let rest = power_chain(x, n - 1);
             quote!(#rest * #x)
         }
+    }
+}
+
+/// Local partials, computed on first use: every sweep over a node needs the same ones.
+#[derive(Default)]
+pub(crate) struct PartialsCache(FxHashMap<Id, Partials>);
+
+impl PartialsCache {
+    pub(crate) fn get(&mut self, g: &mut GraphData, v: Id, op: Op, args: &[Id]) -> Partials {
+        if let Some(p) = self.0.get(&v) {
+            return *p;
+        }
+        let p = op.partials(g, v, args);
+        self.0.insert(v, p);
+        p
     }
 }

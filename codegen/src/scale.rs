@@ -16,7 +16,6 @@
 
 use rustc_hash::FxHashMap;
 
-use crate::diff::cost;
 use crate::graph::{GraphData, Id, Node};
 use crate::op::Op;
 
@@ -48,11 +47,7 @@ pub(crate) fn propagate_scales(g: &mut GraphData, roots: &[Id]) -> Vec<Id> {
     [everywhere, single_use]
         .into_iter()
         .fold(roots.to_vec(), |best, c| {
-            if cost(g, &c) < cost(g, &best) {
-                c
-            } else {
-                best
-            }
+            if g.ops(&c) < g.ops(&best) { c } else { best }
         })
 }
 
