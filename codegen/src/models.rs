@@ -1,9 +1,12 @@
-//! Reference systems built with the engine: the cart-pole, a 2-link planar arm and the rocket
-//! orbit-injection problem of seed 002, as continuous dynamics and as one RK4 step. They are
+//! Reference systems built with the engine: the cart-pole, a 2-link planar arm, the rocket
+//! orbit-injection problem of seed 002 and a planar N-link chain derived from its Lagrangian,
+//! as continuous dynamics and as one RK4 step. They are
 //! the shared test, benchmark and op-count problems (the same systems, constants and step
 //! sizes as the CasADi peer in `shared/peers/casadi/models.py`), and examples of writing
 //! dynamics with [`Expr`].
 
+use crate::compose::Function;
+use crate::error::Result;
 use crate::expr::{Expr, Graph};
 use crate::integrate::rk4;
 
@@ -160,4 +163,69 @@ pub fn by_name<'g>(g: &'g Graph, name: &str) -> Option<DiscreteModel<'g>> {
 /// All three reference models, in the order cart-pole, arm, rocket.
 pub fn all(g: &Graph) -> [DiscreteModel<'_>; 3] {
     [cartpole(g), arm2(g), rocket(g)]
+}
+
+/// Chain constants: every link's mass (a point mass at its end) and length, gravity, step.
+/// With two links this is the 2-link arm ([`ARM2`]).
+pub const CHAIN: (f64, f64, f64, f64) = (1.0, 1.0, 9.81, 0.01);
+
+/// The continuous dynamics of a planar chain of `n` links, derived from its Lagrangian through
+/// the public API, as a [`Function`] of `x = (q, qd)` (relative joint angles, `q = 0` along
+/// `+x`, gravity along `-y`) and `u` (joint torques): the way a model declared by its kinetic
+/// and potential energy is built.
+///
+/// The positions of the point masses are cumulative sums of `l (cos, sin)` of the absolute
+/// angles (cumulative sums of `q`); their velocities are one forward sweep along `qd`. With
+/// `T = 1/2 sum m |v|^2` and `V = sum m g y`, the equations of motion
+/// `d/dt dT/dqd - dT/dq + dV/dq = u` become `M(q) qdd = u + dT/dq - dV/dq - (d(dT/dqd)/dq) qd`,
+/// where `M = d^2 T / dqd^2` and the last term is a forward sweep of `dT/dqd` along `qd`; the
+/// symmetric positive-definite `M` is solved by the straight-line `L D L'` of
+/// [`crate::SymmetricMatrix::solve`].
+///
+/// # Errors
+/// Only if the engine's own calls are misused (they are not: the symbols are fresh).
+pub fn chain_ode(g: &Graph, n: usize) -> Result<Function<'_>> {
+    let (m, l, g0, _) = CHAIN;
+    let xs = g.symbols("chain_x", 2 * n);
+    let us = g.symbols("chain_u", n);
+    let (q, qd) = xs.split_at(n);
+    let theta = g.cumsum(q);
+    let px = g.cumsum(&theta.iter().map(|t| l * t.cos()).collect::<Vec<_>>());
+    let py = g.cumsum(&theta.iter().map(|t| l * t.sin()).collect::<Vec<_>>());
+    let along_qd: Vec<_> = q.iter().copied().zip(qd.iter().copied()).collect();
+    let vx = g.forward(&px, &along_qd)?;
+    let vy = g.forward(&py, &along_qd)?;
+    let kinetic = 0.5 * m * g.sum(vx.iter().zip(&vy).map(|(&a, &b)| a * a + b * b));
+    let potential = m * g0 * g.sum(py.iter().copied());
+    let momentum = g.gradient(kinetic, qd)?;
+    let mass = g.hessian(kinetic, qd)?;
+    let momentum_rate_q = g.forward(&momentum, &along_qd)?;
+    let dt_dq = g.gradient(kinetic, q)?;
+    let dv_dq = g.gradient(potential, q)?;
+    let rhs: Vec<_> = (0..n)
+        .map(|i| us[i] + dt_dq[i] - dv_dq[i] - momentum_rate_q[i])
+        .collect();
+    let qdd = mass.solve(&rhs)?;
+    let rates: Vec<_> = qd.iter().copied().chain(qdd).collect();
+    g.function(&[&xs, &us], &rates)
+}
+
+/// One RK4 step (dt = 0.01) of the `n`-link chain of [`chain_ode`], its derived dynamics built
+/// once and applied at each stage.
+///
+/// # Errors
+/// As [`chain_ode`].
+pub fn chain(g: &Graph, n: usize) -> Result<DiscreteModel<'_>> {
+    let f = chain_ode(g, n)?;
+    let x = g.symbols("x", 2 * n);
+    let u = g.symbols("u", n);
+    let lambda = g.symbols("lam", 2 * n);
+    let step = rk4(&f, &x, &u, CHAIN.3)?;
+    Ok(DiscreteModel {
+        name: "chain",
+        x,
+        u,
+        lambda,
+        step,
+    })
 }
