@@ -131,6 +131,52 @@ pub enum JacobianMethod {
     Elimination,
 }
 
+/// A way of accumulating a derivative, tried by [`cheapest_of`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Candidate {
+    Forward,
+    Reverse,
+    Elimination(eliminate::Order),
+}
+
+/// The cheapest of `candidates` once emitted ([`emitted_ops`]), built by `build`, which may
+/// give up on one (`None`: an elimination past its budget).
+///
+/// Every candidate is built, counted and then rolled out of the arena again (nodes, memo
+/// entries and cached partials), so the arena never holds more than one candidate beyond what
+/// it held before: only the winner stays. The winner is rebuilt, unless it was the last one
+/// tried, which is kept as built (so put the usual winner last). Rebuilding from the same
+/// arena state gives the same nodes, so the result is what keeping every candidate gave, at
+/// a fraction of the memory. Ties go to the earlier candidate.
+fn cheapest_of<T>(
+    g: &mut GraphData,
+    cache: &mut PartialsCache,
+    candidates: &[Candidate],
+    mut build: impl FnMut(&mut GraphData, &mut PartialsCache, Candidate) -> Option<T>,
+    entries: impl Fn(&T) -> Vec<Id>,
+) -> Option<T> {
+    let mut best: Option<(usize, Candidate)> = None;
+    for (k, &candidate) in candidates.iter().enumerate() {
+        let (before, mark) = (g.checkpoint(), cache.mark());
+        if let Some(built) = build(g, cache, candidate) {
+            let counted = g.checkpoint();
+            let ops = emitted_ops(g, &entries(&built));
+            g.rollback(counted);
+            let better = best.is_none_or(|(b, _)| ops < b);
+            if better {
+                best = Some((ops, candidate));
+                if k + 1 == candidates.len() {
+                    return Some(built);
+                }
+            }
+        }
+        g.rollback(before);
+        cache.rollback(mark);
+    }
+    let (_, winner) = best?;
+    build(g, cache, winner)
+}
+
 /// The Jacobian `d outputs / d wrt` (rows = outputs) by `method`.
 fn jacobian_ids(
     g: &mut GraphData,
@@ -146,55 +192,46 @@ fn jacobian_ids(
     }
     let cone = g.cone(outputs);
     let mut cache = PartialsCache::default();
-    let by_forward = |g: &mut GraphData, cache: &mut PartialsCache| {
-        let mut jac = vec![vec![zero; wrt.len()]; outputs.len()];
-        for (j, &w) in wrt.iter().enumerate() {
-            let t = forward_sweep(g, cache, &cone, &[(w, one)]);
-            for (i, o) in outputs.iter().enumerate() {
-                jac[i][j] = t.get(o).copied().unwrap_or(zero);
+    let build = |g: &mut GraphData, cache: &mut PartialsCache, c: Candidate| match c {
+        Candidate::Forward => {
+            let mut jac = vec![vec![zero; wrt.len()]; outputs.len()];
+            for (j, &w) in wrt.iter().enumerate() {
+                let t = forward_sweep(g, cache, &cone, &[(w, one)]);
+                for (i, o) in outputs.iter().enumerate() {
+                    jac[i][j] = t.get(o).copied().unwrap_or(zero);
+                }
             }
+            Some(jac)
         }
-        jac
+        Candidate::Reverse => {
+            let mut jac = vec![vec![zero; wrt.len()]; outputs.len()];
+            for (i, &o) in outputs.iter().enumerate() {
+                let a = reverse_sweep(g, cache, &cone, &[(o, one)]);
+                for (j, w) in wrt.iter().enumerate() {
+                    jac[i][j] = a.get(w).copied().unwrap_or(zero);
+                }
+            }
+            Some(jac)
+        }
+        Candidate::Elimination(order) => eliminate::jacobian(g, cache, &cone, outputs, wrt, order),
     };
     let mut candidates = Vec::new();
     if matches!(method, Cheapest | Forward) {
-        candidates.push(by_forward(g, &mut cache));
+        candidates.push(Candidate::Forward);
     }
     // A reverse sweep costs about what a forward sweep does, so with several times more
     // outputs than inputs reverse mode cannot win and is not tried.
     if method == Reverse || (method == Cheapest && outputs.len() <= 4 * wrt.len()) {
-        let mut by_reverse = vec![vec![zero; wrt.len()]; outputs.len()];
-        for (i, &o) in outputs.iter().enumerate() {
-            let a = reverse_sweep(g, &mut cache, &cone, &[(o, one)]);
-            for (j, w) in wrt.iter().enumerate() {
-                by_reverse[i][j] = a.get(w).copied().unwrap_or(zero);
-            }
-        }
-        candidates.push(by_reverse);
+        candidates.push(Candidate::Reverse);
     }
     if matches!(method, Cheapest | Elimination) {
-        for order in eliminate::MARKOWITZ_ORDERS {
-            candidates.extend(eliminate::jacobian(
-                g, &mut cache, &cone, outputs, wrt, order,
-            ));
-        }
-        // both orders abandoned as worse than forward mode: forward mode it is
-        if candidates.is_empty() {
-            candidates.push(by_forward(g, &mut cache));
-        }
+        candidates.extend(eliminate::MARKOWITZ_ORDERS.map(Candidate::Elimination));
     }
-    let flat: Vec<Vec<Id>> = candidates.iter().map(|c| c.concat()).collect();
-    let best = cheapest(g, &flat);
-    candidates.swap_remove(best)
-}
-
-/// The index of the candidate whose entries need the fewest operations as emitted.
-fn cheapest(g: &mut GraphData, candidates: &[Vec<Id>]) -> usize {
-    let mut best = (usize::MAX, 0);
-    for (k, roots) in candidates.iter().enumerate() {
-        best = best.min((emitted_ops(g, roots), k));
-    }
-    best.1
+    let mut build = build;
+    cheapest_of(g, &mut cache, &candidates, &mut build, |jac| jac.concat())
+        // every order abandoned as worse than forward mode: forward mode it is
+        .or_else(|| build(g, &mut cache, Candidate::Forward))
+        .unwrap_or_default()
 }
 
 /// The lower triangle of the Jacobian of a gradient `grad` (a symmetric Hessian), by
@@ -208,30 +245,38 @@ fn hessian_of_gradient(g: &mut GraphData, grad: &[Id], wrt: &[Id]) -> Vec<Id> {
     let cone = g.cone(grad);
     let mut cache = PartialsCache::default();
     let packed = |i: usize, j: usize| i * (i + 1) / 2 + j;
-
-    let mut forward = vec![zero; n * (n + 1) / 2];
-    for j in 0..n {
-        let sub_cone = g.cone(&grad[j..]);
-        let t = forward_sweep(g, &mut cache, &sub_cone, &[(wrt[j], one)]);
-        for i in j..n {
-            forward[packed(i, j)] = t.get(&grad[i]).copied().unwrap_or(zero);
+    let build = |g: &mut GraphData, cache: &mut PartialsCache, c: Candidate| match c {
+        Candidate::Forward => {
+            let mut lower = vec![zero; n * (n + 1) / 2];
+            for j in 0..n {
+                let sub_cone = g.cone(&grad[j..]);
+                let t = forward_sweep(g, cache, &sub_cone, &[(wrt[j], one)]);
+                for i in j..n {
+                    lower[packed(i, j)] = t.get(&grad[i]).copied().unwrap_or(zero);
+                }
+            }
+            Some(lower)
         }
-    }
-    let mut reverse = vec![zero; n * (n + 1) / 2];
-    for i in 0..n {
-        let a = reverse_sweep(g, &mut cache, &cone, &[(grad[i], one)]);
-        for j in 0..=i {
-            reverse[packed(i, j)] = a.get(&wrt[j]).copied().unwrap_or(zero);
+        Candidate::Reverse => {
+            let mut lower = vec![zero; n * (n + 1) / 2];
+            for i in 0..n {
+                let a = reverse_sweep(g, cache, &cone, &[(grad[i], one)]);
+                for j in 0..=i {
+                    lower[packed(i, j)] = a.get(&wrt[j]).copied().unwrap_or(zero);
+                }
+            }
+            Some(lower)
         }
-    }
-    let mut candidates = vec![forward, reverse];
-    for order in eliminate::MARKOWITZ_ORDERS {
-        if let Some(full) = eliminate::jacobian(g, &mut cache, &cone, grad, wrt, order) {
-            candidates.push((0..n).flat_map(|i| full[i][..=i].to_vec()).collect());
+        Candidate::Elimination(order) => {
+            let full = eliminate::jacobian(g, cache, &cone, grad, wrt, order)?;
+            Some((0..n).flat_map(|i| full[i][..=i].to_vec()).collect())
         }
-    }
-    let best = cheapest(g, &candidates);
-    candidates.swap_remove(best)
+    };
+    let mut candidates = vec![Candidate::Forward, Candidate::Reverse];
+    candidates.extend(eliminate::MARKOWITZ_ORDERS.map(Candidate::Elimination));
+    // forward mode never gives up, so there is always a winner
+    cheapest_of(g, &mut cache, &candidates, build, |lower| lower.clone())
+        .unwrap_or_else(|| vec![zero; n * (n + 1) / 2])
 }
 
 impl Graph {

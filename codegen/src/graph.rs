@@ -44,6 +44,13 @@ impl Node {
     }
 }
 
+/// A point in the arena's history to return to with [`GraphData::rollback`].
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Checkpoint {
+    nodes: usize,
+    symbols: usize,
+}
+
 /// The arena and its memo table; [`crate::Graph`] wraps it for the operator-overloading API.
 #[derive(Debug, Default)]
 pub(crate) struct GraphData {
@@ -125,6 +132,26 @@ impl GraphData {
             }
         };
         self.intern(Node::Symbol(k))
+    }
+
+    /// The arena as it is now, to return to with [`GraphData::rollback`].
+    pub(crate) fn checkpoint(&self) -> Checkpoint {
+        Checkpoint {
+            nodes: self.nodes.len(),
+            symbols: self.symbol_names.len(),
+        }
+    }
+
+    /// Forgets every node (and symbol) made since `checkpoint`, so an arena used to build and
+    /// count a candidate that is then discarded does not keep it. Ids made since are invalid
+    /// afterwards; anything holding them (a [`crate::op::PartialsCache`]) is rolled back too.
+    pub(crate) fn rollback(&mut self, checkpoint: Checkpoint) {
+        for node in self.nodes.drain(checkpoint.nodes..) {
+            self.memo.remove(&node);
+        }
+        for name in self.symbol_names.drain(checkpoint.symbols..) {
+            self.symbol_index.remove(&name);
+        }
     }
 
     /// Builds `op(args)`: canonical operand order for commutative operations, then the

@@ -415,17 +415,35 @@ fn power_chain(x: &TokenStream, n: u32) -> TokenStream {
     }
 }
 
-/// Local partials, computed on first use: every sweep over a node needs the same ones.
+/// Local partials, computed on first use: every sweep over a node needs the same ones. The
+/// order of insertion is kept, so that entries made after a [`GraphData::checkpoint`] can be
+/// forgotten with the nodes they name.
 #[derive(Default)]
-pub(crate) struct PartialsCache(FxHashMap<Id, Partials>);
+pub(crate) struct PartialsCache {
+    partials: FxHashMap<Id, Partials>,
+    inserted: Vec<Id>,
+}
 
 impl PartialsCache {
     pub(crate) fn get(&mut self, g: &mut GraphData, v: Id, op: Op, args: &[Id]) -> Partials {
-        if let Some(p) = self.0.get(&v) {
+        if let Some(p) = self.partials.get(&v) {
             return *p;
         }
         let p = op.partials(g, v, args);
-        self.0.insert(v, p);
+        self.partials.insert(v, p);
+        self.inserted.push(v);
         p
+    }
+
+    /// How many entries the cache holds, to return to with [`PartialsCache::rollback`].
+    pub(crate) fn mark(&self) -> usize {
+        self.inserted.len()
+    }
+
+    /// Forgets the entries made since `mark`.
+    pub(crate) fn rollback(&mut self, mark: usize) {
+        for v in self.inserted.drain(mark..) {
+            self.partials.remove(&v);
+        }
     }
 }
