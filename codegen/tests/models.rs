@@ -188,3 +188,102 @@ fn structural_sparsity_of_the_cartpole() {
         assert!(v != 0.0, "H[{i}][{j}] is in the pattern but zero");
     }
 }
+
+/// The chain derived from its Lagrangian, with two links, is the closed-form 2-link arm:
+/// the same continuous dynamics and the same RK4 step at random points, and its Jacobian
+/// equals central differences of the step.
+#[test]
+fn two_link_chain_by_its_lagrangian_is_the_arm() {
+    let g = Graph::new();
+    let f = models::chain_ode(&g, 2).unwrap();
+    let (xs, us) = (f.inputs()[0].clone(), f.inputs()[1].clone());
+    let arm = models::arm2_ode(&xs, &us);
+    let chain = models::chain(&g, 2).unwrap();
+    let arm_step = models::arm2(&g);
+    let mut seed = 0x9e37_79b9_u64;
+    let mut next = || {
+        seed = seed
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (seed >> 11) as f64 / (1u64 << 53) as f64 * 4.0 - 2.0
+    };
+    for _ in 0..100 {
+        let z: Vec<f64> = (0..6).map(|_| next()).collect();
+        let at: Vec<_> = xs
+            .iter()
+            .chain(&us)
+            .copied()
+            .zip(z.iter().copied())
+            .collect();
+        let (a, c) = (
+            g.eval(&arm, &at).unwrap(),
+            g.eval(f.outputs(), &at).unwrap(),
+        );
+        for (a, c) in a.iter().zip(&c) {
+            assert!(
+                (a - c).abs() <= 1e-12 * a.abs().max(1.0),
+                "arm {a}, chain {c}"
+            );
+        }
+        let at: Vec<_> = chain.xu().into_iter().zip(z.iter().copied()).collect();
+        let (a, c) = (
+            g.eval(&arm_step.step, &at).unwrap(),
+            g.eval(&chain.step, &at).unwrap(),
+        );
+        for (a, c) in a.iter().zip(&c) {
+            assert!(
+                (a - c).abs() <= 1e-12 * a.abs().max(1.0),
+                "arm step {a}, chain {c}"
+            );
+        }
+    }
+    let xu = chain.xu();
+    let jac = g.jacobian(&chain.step, &xu).unwrap();
+    let tape = g.tape(&chain.step, &xu).unwrap();
+    let z = [0.3, -0.8, 0.5, 1.1, 0.2, -0.4];
+    let exact = g
+        .eval(
+            jac.entries(),
+            &xu.iter().copied().zip(z).collect::<Vec<_>>(),
+        )
+        .unwrap();
+    let h = 1e-6;
+    for j in 0..6 {
+        let (mut p, mut m) = (z, z);
+        p[j] += h;
+        m[j] -= h;
+        let (fp, fm) = (tape.eval(&p).unwrap(), tape.eval(&m).unwrap());
+        for i in 0..4 {
+            let fd = (fp[i] - fm[i]) / (2.0 * h);
+            let e = exact[i * 6 + j];
+            assert!(
+                (fd - e).abs() <= 1e-6 * e.abs().max(1.0),
+                "({i}, {j}): {e} vs {fd}"
+            );
+        }
+    }
+}
+
+/// Losing candidate derivatives are rolled out of the arena: the Jacobian by the default
+/// method grows the arena exactly as much as building the winning method alone does, far less
+/// than all methods together.
+#[test]
+fn only_the_winning_derivative_stays_in_the_arena() {
+    use costate_codegen::JacobianMethod;
+    let growth = |method: JacobianMethod| {
+        let g = Graph::new();
+        let m = models::arm2(&g);
+        let before = g.len();
+        let jac = g.jacobian_by(&m.step, &m.xu(), method).unwrap();
+        (g.len() - before, g.op_count(jac.entries()).unwrap().total())
+    };
+    let cheapest = growth(JacobianMethod::Cheapest);
+    let pinned = [
+        growth(JacobianMethod::Forward),
+        growth(JacobianMethod::Reverse),
+        growth(JacobianMethod::Elimination),
+    ];
+    assert!(pinned.contains(&cheapest), "{cheapest:?} vs {pinned:?}");
+    let all: usize = pinned.iter().map(|p| p.0).sum();
+    assert!(2 * cheapest.0 < all, "{cheapest:?} vs {pinned:?}");
+}
