@@ -67,25 +67,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             .output_vector("xdot", ode.outputs())
             .emit()?;
         let m = models::chain(&g, n)?;
-        let xu = m.xu();
-        let step = FunctionBuilder::new(&g, "step")
-            .input("x", &m.x)
-            .input("u", &m.u)
-            .output_vector("next", &m.step)
-            .emit()?;
-        let jac = g.jacobian(&m.step, &xu)?;
-        let jac = FunctionBuilder::new(&g, "jac")
-            .input("x", &m.x)
-            .input("u", &m.u)
-            .output_matrix("jac", &jac)
-            .emit()?;
-        let hess = g.lambda_hessian(&m.step, &m.lambda, &xu)?;
-        let hess = FunctionBuilder::new(&g, "hess")
-            .input("x", &m.x)
-            .input("u", &m.u)
-            .input("lam", &m.lambda)
-            .output_lower("hess", &hess)
-            .emit()?;
+        let [step, jac, hess] = m.emit_step_and_derivatives(&g)?;
         let seconds = start.elapsed().as_secs_f64();
         let ours = [
             f.ops.total(),

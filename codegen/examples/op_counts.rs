@@ -9,7 +9,7 @@
 //!
 //! `cargo run --release -p costate-codegen --example op_counts`
 
-use costate_codegen::{FunctionBuilder, Graph, models};
+use costate_codegen::{Graph, models};
 
 /// CasADi SX (cse=True) arithmetic operation counts: F, jac, lamhess (full dense Hessian).
 const CASADI: [(&str, [usize; 3]); 3] = [
@@ -40,24 +40,7 @@ fn main() -> Result<(), costate_codegen::Error> {
         let g = Graph::new();
         let m = models::by_name(&g, name).expect("a reference model");
         let xu = m.xu();
-        let f = FunctionBuilder::new(&g, "f")
-            .input("x", &m.x)
-            .input("u", &m.u)
-            .output_vector("next", &m.step)
-            .emit()?;
-        let jac = g.jacobian(&m.step, &xu)?;
-        let jac = FunctionBuilder::new(&g, "jac")
-            .input("x", &m.x)
-            .input("u", &m.u)
-            .output_matrix("jac", &jac)
-            .emit()?;
-        let hess = g.lambda_hessian(&m.step, &m.lambda, &xu)?;
-        let hess = FunctionBuilder::new(&g, "hess")
-            .input("x", &m.x)
-            .input("u", &m.u)
-            .input("lam", &m.lambda)
-            .output_lower("hess", &hess)
-            .emit()?;
+        let [f, jac, hess] = m.emit_step_and_derivatives(&g)?;
         let ours = [f.ops.total(), jac.ops.total(), hess.ops.total()];
         let grad = g.reverse(&m.step, &m.lambda, &xu)?;
         let grad = g.op_count(&grad)?.total();

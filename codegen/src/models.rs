@@ -6,6 +6,7 @@
 //! dynamics with [`Expr`].
 
 use crate::compose::Function;
+use crate::emit::{Emitted, FunctionBuilder};
 use crate::error::Result;
 use crate::expr::{Expr, Graph};
 use crate::integrate::rk4;
@@ -50,6 +51,37 @@ impl<'g> DiscreteModel<'g> {
     /// The symbols `(x, u)` the derivatives are taken with respect to.
     pub fn xu(&self) -> Vec<Expr<'g>> {
         self.x.iter().chain(&self.u).copied().collect()
+    }
+
+    /// The functions a DDP solver needs, emitted with [`FunctionBuilder`]'s defaults: the step
+    /// `step(x, u, next)`, its Jacobian `jac(x, u, jac)` (`[fx fu]`, row-major) and the lower
+    /// triangle of its lambda-Hessian `hess(x, u, lam, hess)`; their
+    /// [`Emitted::ops`](crate::Emitted) are the counts `op_counts` reports.
+    ///
+    /// # Errors
+    /// As [`Graph::jacobian`], [`Graph::lambda_hessian`] and [`FunctionBuilder::emit`] (not for
+    /// the models of this module).
+    pub fn emit_step_and_derivatives(&self, g: &'g Graph) -> Result<[Emitted; 3]> {
+        let xu = self.xu();
+        let step = FunctionBuilder::new(g, "step")
+            .input("x", &self.x)
+            .input("u", &self.u)
+            .output_vector("next", &self.step)
+            .emit()?;
+        let jac = g.jacobian(&self.step, &xu)?;
+        let jac = FunctionBuilder::new(g, "jac")
+            .input("x", &self.x)
+            .input("u", &self.u)
+            .output_matrix("jac", &jac)
+            .emit()?;
+        let hess = g.lambda_hessian(&self.step, &self.lambda, &xu)?;
+        let hess = FunctionBuilder::new(g, "hess")
+            .input("x", &self.x)
+            .input("u", &self.u)
+            .input("lam", &self.lambda)
+            .output_lower("hess", &hess)
+            .emit()?;
+        Ok([step, jac, hess])
     }
 }
 

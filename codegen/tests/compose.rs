@@ -2,6 +2,8 @@
 //! the same values, the same derivatives and (by hash-consing) the same nodes as building the
 //! expressions directly at the arguments.
 
+mod common;
+
 use costate_codegen::{Error, Expr, Graph, integrate, models};
 
 type Ode = for<'g> fn(&[Expr<'g>], &[Expr<'g>]) -> Vec<Expr<'g>>;
@@ -34,7 +36,7 @@ fn rk4_through_a_function_is_the_direct_step() {
 /// Derivatives through substituted expressions equal central differences of the composed map.
 #[test]
 fn jacobians_through_a_function_equal_differences() {
-    for (name, ode, nx, nu, dt) in MODELS {
+    for (_, ode, nx, nu, dt) in MODELS {
         let g = Graph::new();
         let (xs, us) = (g.symbols("xs", nx), g.symbols("us", nu));
         let f = g.function(&[&xs, &us], &ode(&xs, &us)).unwrap();
@@ -43,26 +45,7 @@ fn jacobians_through_a_function_equal_differences() {
         let once = integrate::rk4(&f, &x, &u, dt).unwrap();
         let twice = integrate::rk4(&f, &once, &u, dt).unwrap();
         let xu: Vec<Expr<'_>> = x.iter().chain(&u).copied().collect();
-        let jac = g.jacobian(&twice, &xu).unwrap();
-        let tape = g.tape(&twice, &xu).unwrap();
-        let z = point(nx + nu);
-        let bound: Vec<_> = xu.iter().copied().zip(z.iter().copied()).collect();
-        let exact = g.eval(jac.entries(), &bound).unwrap();
-        let h = 1e-6;
-        for j in 0..nx + nu {
-            let (mut plus, mut minus) = (z.clone(), z.clone());
-            plus[j] += h;
-            minus[j] -= h;
-            let (fp, fm) = (tape.eval(&plus).unwrap(), tape.eval(&minus).unwrap());
-            for i in 0..nx {
-                let fd = (fp[i] - fm[i]) / (2.0 * h);
-                let e = exact[i * (nx + nu) + j];
-                assert!(
-                    (fd - e).abs() <= 1e-6 * e.abs().max(1.0),
-                    "{name}: d{i}/d{j} {e} vs differences {fd}"
-                );
-            }
-        }
+        common::assert_jacobian_equals_differences(&g, &twice, &xu, &point(nx + nu), 1e-6);
     }
 }
 

@@ -2,6 +2,8 @@
 //! `L D L'` solve of symmetric positive-definite systems, whose derivatives also equal central
 //! differences.
 
+mod common;
+
 use costate_codegen::{Error, Expr, ExprMatrix, Graph, SymmetricMatrix};
 use nalgebra::{DMatrix, DVector};
 
@@ -161,27 +163,7 @@ fn derivatives_through_the_solve_equal_differences() {
     });
     let b: Vec<_> = (0..n).map(|i| q[0] * (i as f64) + 1.0).collect();
     let x = m.solve(&b).unwrap();
-    let jac = g.jacobian(&x, &q).unwrap();
-    let tape = g.tape(&x, &q).unwrap();
-    let z = [0.3, -0.7];
-    let exact = g
-        .eval(jac.entries(), &[(q[0], z[0]), (q[1], z[1])])
-        .unwrap();
-    let h = 1e-6;
-    for j in 0..2 {
-        let (mut p, mut mm) = (z, z);
-        p[j] += h;
-        mm[j] -= h;
-        let (fp, fm) = (tape.eval(&p).unwrap(), tape.eval(&mm).unwrap());
-        for i in 0..n {
-            let fd = (fp[i] - fm[i]) / (2.0 * h);
-            assert!(
-                close(exact[i * 2 + j], fd, 1e-7),
-                "{} vs {fd}",
-                exact[i * 2 + j]
-            );
-        }
-    }
+    common::assert_jacobian_equals_differences(&g, &x, &q, &[0.3, -0.7], 1e-7);
 }
 
 #[test]

@@ -4,6 +4,8 @@
 //! the 2-link arm and the rocket. Also the Jacobian against central differences of the step,
 //! and the op-count goal: no more operations than CasADi's SX needs.
 
+mod common;
+
 use costate_codegen::{Expr, Graph, models};
 use serde_json::Value;
 
@@ -237,31 +239,8 @@ fn two_link_chain_by_its_lagrangian_is_the_arm() {
             );
         }
     }
-    let xu = chain.xu();
-    let jac = g.jacobian(&chain.step, &xu).unwrap();
-    let tape = g.tape(&chain.step, &xu).unwrap();
     let z = [0.3, -0.8, 0.5, 1.1, 0.2, -0.4];
-    let exact = g
-        .eval(
-            jac.entries(),
-            &xu.iter().copied().zip(z).collect::<Vec<_>>(),
-        )
-        .unwrap();
-    let h = 1e-6;
-    for j in 0..6 {
-        let (mut p, mut m) = (z, z);
-        p[j] += h;
-        m[j] -= h;
-        let (fp, fm) = (tape.eval(&p).unwrap(), tape.eval(&m).unwrap());
-        for i in 0..4 {
-            let fd = (fp[i] - fm[i]) / (2.0 * h);
-            let e = exact[i * 6 + j];
-            assert!(
-                (fd - e).abs() <= 1e-6 * e.abs().max(1.0),
-                "({i}, {j}): {e} vs {fd}"
-            );
-        }
-    }
+    common::assert_jacobian_equals_differences(&g, &chain.step, &chain.xu(), &z, 1e-6);
 }
 
 /// Losing candidate derivatives are rolled out of the arena: the Jacobian by the default
