@@ -45,8 +45,16 @@
 //!   accumulated three ways, by forward mode, reverse mode and vertex elimination in
 //!   Markowitz order (`eliminate.rs`), and the one needing the fewest operations once emitted
 //!   is kept; [`Graph::jacobian_by`] pins a [`JacobianMethod`].
+//! - Expressions built once at their own symbols are applied at others by substitution
+//!   ([`Graph::substitute`], [`Function`]): a model's dynamics, derived once, evaluated at
+//!   every Runge-Kutta stage ([`integrate`]).
+//! - [`ExprMatrix`] and [`SymmetricMatrix`] carry products, blocks and transposes written
+//!   out entry by entry, and [`SymmetricMatrix::solve`] a straight-line `L D L'` solve for
+//!   symmetric positive-definite systems such as mass matrices ([`Ldl`]);
+//!   [`Graph::sum`], [`Graph::cumsum`] and [`Graph::dot`] sum vectors.
 //! - [`FunctionBuilder`] emits a function of `let` statements over `f64` for the live nodes
-//!   only, reading `&[f64; N]` inputs and writing `&mut` array outputs, with an [`OpCount`].
+//!   only, reading `&[f64; N]` or nalgebra `SVector` inputs and writing `&mut` array or
+//!   nalgebra `SVector` / `SMatrix` outputs, with an [`OpCount`].
 //!   On request it fuses multiply-adds (`contract.rs`, for targets with hardware FMA) and
 //!   takes its math from a libm-compatible crate (for `no_std`). [`Tape`] interprets the same
 //!   program, for tests.
