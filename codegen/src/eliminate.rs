@@ -16,9 +16,8 @@ use std::collections::{BTreeMap, BTreeSet};
 
 use rustc_hash::FxHashMap;
 
-use crate::diff::PartialsCache;
 use crate::graph::{GraphData, Id, Node};
-use crate::op::Op;
+use crate::op::{Op, PartialsCache};
 
 /// The order in which intermediate vertices are eliminated.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -266,7 +265,7 @@ mod tests {
                     order,
                 )
                 .expect("within budget");
-                let ops = crate::diff::cost(&data, &jac.concat());
+                let ops = data.ops(&jac.concat());
                 drop(data);
                 let exprs: Vec<_> = jac.concat().into_iter().map(|id| g.wrap(id)).collect();
                 results.push((ops, exprs));
@@ -308,7 +307,7 @@ mod tests {
         let (x, u) = (g.symbols("x", 4), g.symbols("u", 2));
         let mut state = x.clone();
         for _ in 0..10 {
-            state = integrate::rk4(models::arm2_ode, &state, &u, 0.01);
+            state = integrate::rk4(models::arm2_ode, &state, &u, 0.01).unwrap();
         }
         let xu: Vec<_> = x.iter().chain(&u).copied().collect();
         let (out, wrt) = (g.ids("t", &state).unwrap(), g.ids("t", &xu).unwrap());

@@ -45,8 +45,16 @@
 //!   accumulated three ways, by forward mode, reverse mode and vertex elimination in
 //!   Markowitz order (`eliminate.rs`), and the one needing the fewest operations once emitted
 //!   is kept; [`Graph::jacobian_by`] pins a [`JacobianMethod`].
+//! - Expressions built once at their own symbols are applied at others by substitution
+//!   ([`Graph::substitute`], [`Function`]): a model's dynamics, derived once, evaluated at
+//!   every Runge-Kutta stage ([`integrate`]).
+//! - [`ExprMatrix`] and [`SymmetricMatrix`] carry products, blocks and transposes written
+//!   out entry by entry, and [`SymmetricMatrix::solve`] a straight-line `L D L'` solve for
+//!   symmetric positive-definite systems such as mass matrices ([`Ldl`]);
+//!   [`Graph::sum`], [`Graph::cumsum`] and [`Graph::dot`] sum vectors.
 //! - [`FunctionBuilder`] emits a function of `let` statements over `f64` for the live nodes
-//!   only, reading `&[f64; N]` inputs and writing `&mut` array outputs, with an [`OpCount`].
+//!   only, reading `&[f64; N]` or nalgebra `SVector` inputs and writing `&mut` array or
+//!   nalgebra `SVector` / `SMatrix` outputs, with an [`OpCount`].
 //!   On request it fuses multiply-adds (`contract.rs`, for targets with hardware FMA) and
 //!   takes its math from a libm-compatible crate (for `no_std`). [`Tape`] interprets the same
 //!   program, for tests.
@@ -54,7 +62,9 @@
 //! The crate depends on no proc-macro machinery beyond `proc-macro2`, so it works both inside
 //! the `#[costate::model]` macro and from a `build.rs` (see the `costate-benches` crate).
 
+mod compose;
 mod contract;
+mod cost;
 mod diff;
 mod eliminate;
 mod emit;
@@ -63,6 +73,7 @@ mod eval;
 mod expr;
 mod graph;
 pub mod integrate;
+mod linalg;
 mod matrix;
 pub mod models;
 mod op;
@@ -70,11 +81,13 @@ mod reciprocal;
 mod scale;
 mod simplify;
 
+pub use compose::Function;
 pub use diff::JacobianMethod;
 pub use emit::{DEFAULT_MAX_STATEMENTS, Emitted, FunctionBuilder, OpCount, Shape, target_has_fma};
 pub use error::{Error, Result};
 pub use eval::Tape;
 pub use expr::{Cond, Expr, Graph, IntoExpr};
 pub use graph::{Id, Node};
+pub use linalg::Ldl;
 pub use matrix::{ExprMatrix, Sparsity, SymmetricMatrix};
 pub use op::{Cmp, Op, OpClass, Partials};

@@ -1,9 +1,13 @@
-//! Reference systems built with the engine: the cart-pole, a 2-link planar arm and the rocket
-//! orbit-injection problem of seed 002, as continuous dynamics and as one RK4 step. They are
+//! Reference systems built with the engine: the cart-pole, a 2-link planar arm, the rocket
+//! orbit-injection problem of seed 002 and a planar N-link chain derived from its Lagrangian,
+//! as continuous dynamics and as one RK4 step. They are
 //! the shared test, benchmark and op-count problems (the same systems, constants and step
 //! sizes as the CasADi peer in `shared/peers/casadi/models.py`), and examples of writing
 //! dynamics with [`Expr`].
 
+use crate::compose::Function;
+use crate::emit::{Emitted, FunctionBuilder};
+use crate::error::Result;
 use crate::expr::{Expr, Graph};
 use crate::integrate::rk4;
 
@@ -47,6 +51,37 @@ impl<'g> DiscreteModel<'g> {
     /// The symbols `(x, u)` the derivatives are taken with respect to.
     pub fn xu(&self) -> Vec<Expr<'g>> {
         self.x.iter().chain(&self.u).copied().collect()
+    }
+
+    /// The functions a DDP solver needs, emitted with [`FunctionBuilder`]'s defaults: the step
+    /// `step(x, u, next)`, its Jacobian `jac(x, u, jac)` (`[fx fu]`, row-major) and the lower
+    /// triangle of its lambda-Hessian `hess(x, u, lam, hess)`; their
+    /// [`Emitted::ops`](crate::Emitted) are the counts `op_counts` reports.
+    ///
+    /// # Errors
+    /// As [`Graph::jacobian`], [`Graph::lambda_hessian`] and [`FunctionBuilder::emit`] (not for
+    /// the models of this module).
+    pub fn emit_step_and_derivatives(&self, g: &'g Graph) -> Result<[Emitted; 3]> {
+        let xu = self.xu();
+        let step = FunctionBuilder::new(g, "step")
+            .input("x", &self.x)
+            .input("u", &self.u)
+            .output_vector("next", &self.step)
+            .emit()?;
+        let jac = g.jacobian(&self.step, &xu)?;
+        let jac = FunctionBuilder::new(g, "jac")
+            .input("x", &self.x)
+            .input("u", &self.u)
+            .output_matrix("jac", &jac)
+            .emit()?;
+        let hess = g.lambda_hessian(&self.step, &self.lambda, &xu)?;
+        let hess = FunctionBuilder::new(g, "hess")
+            .input("x", &self.x)
+            .input("u", &self.u)
+            .input("lam", &self.lambda)
+            .output_lower("hess", &hess)
+            .emit()?;
+        Ok([step, jac, hess])
     }
 }
 
@@ -115,21 +150,35 @@ pub fn rocket_ode<'g>(x: &[Expr<'g>], u: &[Expr<'g>]) -> Vec<Expr<'g>> {
     ]
 }
 
+/// [`rk4`] of a reference model, whose rates have one entry per state by construction.
+fn reference_rk4<'g>(
+    ode: fn(&[Expr<'g>], &[Expr<'g>]) -> Vec<Expr<'g>>,
+    x: &[Expr<'g>],
+    u: &[Expr<'g>],
+    dt: f64,
+) -> Vec<Expr<'g>> {
+    rk4(ode, x, u, dt).expect("a reference model returns one rate per state")
+}
+
 /// One RK4 step of the cart-pole (dt = 0.05).
 pub fn cartpole(g: &Graph) -> DiscreteModel<'_> {
     DiscreteModel::new(g, "cartpole", 4, 1, |x, u| {
-        rk4(cartpole_ode, x, u, CARTPOLE.4)
+        reference_rk4(cartpole_ode, x, u, CARTPOLE.4)
     })
 }
 
 /// One RK4 step of the 2-link arm (dt = 0.01).
 pub fn arm2(g: &Graph) -> DiscreteModel<'_> {
-    DiscreteModel::new(g, "arm2", 4, 2, |x, u| rk4(arm2_ode, x, u, ARM2.5))
+    DiscreteModel::new(g, "arm2", 4, 2, |x, u| {
+        reference_rk4(arm2_ode, x, u, ARM2.5)
+    })
 }
 
 /// One RK4 step of the rocket (dt = 0.0332).
 pub fn rocket(g: &Graph) -> DiscreteModel<'_> {
-    DiscreteModel::new(g, "rocket", 4, 1, |x, u| rk4(rocket_ode, x, u, ROCKET.3))
+    DiscreteModel::new(g, "rocket", 4, 1, |x, u| {
+        reference_rk4(rocket_ode, x, u, ROCKET.3)
+    })
 }
 
 /// The reference model called `name` (`cartpole`, `arm2`, `rocket`; `arm` as the CasADi peer
@@ -146,4 +195,69 @@ pub fn by_name<'g>(g: &'g Graph, name: &str) -> Option<DiscreteModel<'g>> {
 /// All three reference models, in the order cart-pole, arm, rocket.
 pub fn all(g: &Graph) -> [DiscreteModel<'_>; 3] {
     [cartpole(g), arm2(g), rocket(g)]
+}
+
+/// Chain constants: every link's mass (a point mass at its end) and length, gravity, step.
+/// With two links this is the 2-link arm ([`ARM2`]).
+pub const CHAIN: (f64, f64, f64, f64) = (1.0, 1.0, 9.81, 0.01);
+
+/// The continuous dynamics of a planar chain of `n` links, derived from its Lagrangian through
+/// the public API, as a [`Function`] of `x = (q, qd)` (relative joint angles, `q = 0` along
+/// `+x`, gravity along `-y`) and `u` (joint torques): the way a model declared by its kinetic
+/// and potential energy is built.
+///
+/// The positions of the point masses are cumulative sums of `l (cos, sin)` of the absolute
+/// angles (cumulative sums of `q`); their velocities are one forward sweep along `qd`. With
+/// `T = 1/2 sum m |v|^2` and `V = sum m g y`, the equations of motion
+/// `d/dt dT/dqd - dT/dq + dV/dq = u` become `M(q) qdd = u + dT/dq - dV/dq - (d(dT/dqd)/dq) qd`,
+/// where `M = d^2 T / dqd^2` and the last term is a forward sweep of `dT/dqd` along `qd`; the
+/// symmetric positive-definite `M` is solved by the straight-line `L D L'` of
+/// [`crate::SymmetricMatrix::solve`].
+///
+/// # Errors
+/// Only if the engine's own calls are misused (they are not: the symbols are fresh).
+pub fn chain_ode(g: &Graph, n: usize) -> Result<Function<'_>> {
+    let (m, l, g0, _) = CHAIN;
+    let xs = g.symbols("chain_x", 2 * n);
+    let us = g.symbols("chain_u", n);
+    let (q, qd) = xs.split_at(n);
+    let theta = g.cumsum(q);
+    let px = g.cumsum(&theta.iter().map(|t| l * t.cos()).collect::<Vec<_>>());
+    let py = g.cumsum(&theta.iter().map(|t| l * t.sin()).collect::<Vec<_>>());
+    let along_qd: Vec<_> = q.iter().copied().zip(qd.iter().copied()).collect();
+    let vx = g.forward(&px, &along_qd)?;
+    let vy = g.forward(&py, &along_qd)?;
+    let kinetic = 0.5 * m * g.sum(vx.iter().zip(&vy).map(|(&a, &b)| a * a + b * b));
+    let potential = m * g0 * g.sum(py.iter().copied());
+    let momentum = g.gradient(kinetic, qd)?;
+    let mass = g.hessian(kinetic, qd)?;
+    let momentum_rate_q = g.forward(&momentum, &along_qd)?;
+    let dt_dq = g.gradient(kinetic, q)?;
+    let dv_dq = g.gradient(potential, q)?;
+    let rhs: Vec<_> = (0..n)
+        .map(|i| us[i] + dt_dq[i] - dv_dq[i] - momentum_rate_q[i])
+        .collect();
+    let qdd = mass.solve(&rhs)?;
+    let rates: Vec<_> = qd.iter().copied().chain(qdd).collect();
+    g.function(&[&xs, &us], &rates)
+}
+
+/// One RK4 step (dt = 0.01) of the `n`-link chain of [`chain_ode`], its derived dynamics built
+/// once and applied at each stage.
+///
+/// # Errors
+/// As [`chain_ode`].
+pub fn chain(g: &Graph, n: usize) -> Result<DiscreteModel<'_>> {
+    let f = chain_ode(g, n)?;
+    let x = g.symbols("x", 2 * n);
+    let u = g.symbols("u", n);
+    let lambda = g.symbols("lam", 2 * n);
+    let step = rk4(&f, &x, &u, CHAIN.3)?;
+    Ok(DiscreteModel {
+        name: "chain",
+        x,
+        u,
+        lambda,
+        step,
+    })
 }

@@ -5,6 +5,8 @@
 use proc_macro2::TokenStream;
 use quote::quote;
 
+use rustc_hash::FxHashMap;
+
 use crate::graph::{GraphData, Id};
 
 /// A comparison used by [`Op::Select`]. Comparisons follow IEEE 754: any comparison with NaN
@@ -409,6 +411,39 @@ fn power_chain(x: &TokenStream, n: u32) -> TokenStream {
         _ => {
             let rest = power_chain(x, n - 1);
             quote!(#rest * #x)
+        }
+    }
+}
+
+/// Local partials, computed on first use: every sweep over a node needs the same ones. The
+/// order of insertion is kept, so that entries made after a [`GraphData::checkpoint`] can be
+/// forgotten with the nodes they name.
+#[derive(Default)]
+pub(crate) struct PartialsCache {
+    partials: FxHashMap<Id, Partials>,
+    inserted: Vec<Id>,
+}
+
+impl PartialsCache {
+    pub(crate) fn get(&mut self, g: &mut GraphData, v: Id, op: Op, args: &[Id]) -> Partials {
+        if let Some(p) = self.partials.get(&v) {
+            return *p;
+        }
+        let p = op.partials(g, v, args);
+        self.partials.insert(v, p);
+        self.inserted.push(v);
+        p
+    }
+
+    /// How many entries the cache holds, to return to with [`PartialsCache::rollback`].
+    pub(crate) fn mark(&self) -> usize {
+        self.inserted.len()
+    }
+
+    /// Forgets the entries made since `mark`.
+    pub(crate) fn rollback(&mut self, mark: usize) {
+        for v in self.inserted.drain(mark..) {
+            self.partials.remove(&v);
         }
     }
 }
