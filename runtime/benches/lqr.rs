@@ -1,13 +1,16 @@
 //! Criterion benchmarks of the LQR family (single-threaded):
 //!
 //! - `dare/{n}`, `care/{n}`: the SciPy peer's random systems (n = 4, 16, 64, 256, m = n/4, read
-//!   from `tests/fixtures/riccati_n{n}.json`), one reused [`RiccatiSolver`] per size.
+//!   from `tests/fixtures/riccati_n{n}.{json,bin}`), one reused [`RiccatiSolver`] per size.
 //! - `backward_n12_m4_N1000/{fixed,faer}`: the finite-horizon backward pass with affine terms and
 //!   cross terms, n = 12, m = 4, N = 1000. Throughput is reported in elements = floating-point
 //!   operations, so criterion's `Gelem/s` reads as GFLOP/s (the count is in [`backward_flops`]).
 //!
 //! `cargo bench -p costate --bench lqr`; `scripts/compare_riccati.py` runs it beside SciPy and
 //! python-control and prints the ratios.
+
+#[path = "../tests/common/mod.rs"]
+mod common;
 
 use std::hint::black_box;
 use std::time::Duration;
@@ -20,18 +23,8 @@ use faer::{Col, Mat};
 use nalgebra::{SMatrix, SVector};
 
 fn fixture(n: usize) -> [Mat<f64>; 4] {
-    let path = format!(
-        "{}/tests/fixtures/riccati_n{n}.json",
-        env!("CARGO_MANIFEST_DIR")
-    );
-    let v: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(path).expect("fixture")).expect("json");
-    let mat = |v: &serde_json::Value| {
-        let rows = v.as_array().expect("rows");
-        let nc = rows[0].as_array().expect("row").len();
-        Mat::from_fn(rows.len(), nc, |i, j| rows[i][j].as_f64().expect("number"))
-    };
-    [mat(&v["A"]), mat(&v["B"]), mat(&v["Q"]), mat(&v["R"])]
+    let v = common::fixture(&format!("riccati_n{n}.json"));
+    [&v["A"], &v["B"], &v["Q"], &v["R"]].map(common::mat)
 }
 
 fn riccati(c: &mut Criterion) {

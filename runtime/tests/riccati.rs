@@ -112,20 +112,36 @@ fn scalar_closed_forms() {
 }
 
 #[test]
-fn unobservable_unstable_mode_is_reported_not_detectable() {
-    // x+ = 2x + u, Q = 0, R = 1: SciPy returns the semidefinite P = 3; doubling from H_0 = Q = 0
-    // cannot reach it, and the solver says why (documented in the module docs).
-    let e = dare(
+fn unobservable_mode_outside_the_region_gives_the_semidefinite_solution() {
+    // x+ = 2x + u, Q = 0, R = 1: (A, Q) is not detectable, but a stabilizing semidefinite
+    // solution exists, P = 3 (SciPy: 3.0): P = 4P - 4P²/(1 + P), K = -2P/(1 + P) = -3/2.
+    let s = dare(
         mat![[2.0]].as_ref(),
         mat![[1.0]].as_ref(),
         mat![[0.0]].as_ref(),
         mat![[1.0]].as_ref(),
     )
-    .unwrap_err();
-    assert!(
-        matches!(e, LqrError::NotDetectable { re, .. } if (re - 2.0).abs() < 1e-9),
-        "{e}"
-    );
+    .unwrap();
+    assert!((s.p[(0, 0)] - 3.0).abs() < 1e-13, "{}", s.p[(0, 0)]);
+    assert!((s.k[(0, 0)] + 1.5).abs() < 1e-13);
+    // xdot = x + u, Q = 0, R = 1: 2P - P² = 0, the stabilizing root P = 2, K = -2
+    let s = care(
+        mat![[1.0]].as_ref(),
+        mat![[1.0]].as_ref(),
+        mat![[0.0]].as_ref(),
+        mat![[1.0]].as_ref(),
+    )
+    .unwrap();
+    assert!((s.p[(0, 0)] - 2.0).abs() < 1e-13, "{}", s.p[(0, 0)]);
+    // two decoupled states: a weighted stable one and the unweighted unstable one (P_22 = 3)
+    let s = dare(
+        mat![[0.5, 0.0], [0.0, 2.0]].as_ref(),
+        mat![[1.0, 0.0], [0.0, 1.0]].as_ref(),
+        mat![[1.0, 0.0], [0.0, 0.0]].as_ref(),
+        mat![[1.0, 0.0], [0.0, 1.0]].as_ref(),
+    )
+    .unwrap();
+    assert!((s.p[(1, 1)] - 3.0).abs() < 1e-12 && s.p[(0, 1)].abs() < 1e-12);
     // a weak but non-zero Q makes it detectable, and P tends to that solution
     let s = dare(
         mat![[2.0]].as_ref(),
@@ -458,4 +474,47 @@ fn typed_errors_at_fixture_size() {
         matches!(e, LqrError::NotStabilizable { re, .. } if (re - 0.5).abs() < 1e-9),
         "{e}"
     );
+}
+
+#[test]
+fn indefinite_q_without_a_solution_names_q() {
+    // diag(-1, 1) on x+ = x + u (resp. xdot = u): no stabilizing solution; the error says why
+    let (a, b) = (id(2), id(2));
+    let q = mat![[-1.0, 0.0], [0.0, 1.0]];
+    let want = LqrError::NotPositiveSemidefinite { what: "Q" };
+    assert_eq!(
+        dare(a.as_ref(), b.as_ref(), q.as_ref(), id(2).as_ref()).unwrap_err(),
+        want
+    );
+    let z = Mat::<f64>::zeros(2, 2);
+    assert_eq!(
+        care(z.as_ref(), b.as_ref(), q.as_ref(), id(2).as_ref()).unwrap_err(),
+        want
+    );
+}
+
+#[test]
+fn dare_with_singular_r() {
+    // x+ = x + u, R = 0, Q = 2: deadbeat u = -x, P = Q (SciPy: P = 2); and a singular 2 x 2 R
+    let s = dare(
+        mat![[1.0]].as_ref(),
+        mat![[1.0]].as_ref(),
+        mat![[2.0]].as_ref(),
+        mat![[0.0]].as_ref(),
+    )
+    .unwrap();
+    assert!((s.p[(0, 0)] - 2.0).abs() < 1e-14 && (s.k[(0, 0)] + 1.0).abs() < 1e-14);
+    let a = mat![[1.0, 0.1], [0.0, 1.0]];
+    let b = id(2);
+    let q = id(2);
+    let r = mat![[1.0, 0.0], [0.0, 0.0]];
+    let s = dare(a.as_ref(), b.as_ref(), q.as_ref(), r.as_ref()).unwrap();
+    let res = costate::lqr::riccati::dare_residual(
+        a.as_ref(),
+        b.as_ref(),
+        q.as_ref(),
+        mat![[1.0, 0.0], [0.0, 1e-300]].as_ref(),
+        s.p.as_ref(),
+    );
+    assert!(s.residual < 1e-14, "{} {res:?}", s.residual);
 }

@@ -45,6 +45,13 @@ pub enum LqrError {
     /// The control weight `R` is not symmetric positive definite.
     #[error("R is not symmetric positive definite")]
     RNotPositiveDefinite,
+    /// A weight that must be positive semidefinite (the state weight `Q` of a Riccati
+    /// equation) has a negative eigenvalue.
+    #[error("{what} is not positive semidefinite")]
+    NotPositiveSemidefinite {
+        /// Which argument.
+        what: &'static str,
+    },
     /// The state weight `Q` is not symmetric.
     #[error("{what} is not symmetric (relative asymmetry {asymmetry:e})")]
     NotSymmetric {
@@ -63,9 +70,9 @@ pub enum LqrError {
         im: f64,
     },
     /// `(A, Q)` is not detectable: an eigenvalue of `A` with |λ| >= 1 (discrete) or
-    /// Re λ >= 0 (continuous) is unobservable through `Q`. On the boundary no stabilizing
-    /// solution exists; outside it the doubling solvers cannot reach the (only semidefinite)
-    /// stabilizing solution (see [`crate::lqr::riccati`]).
+    /// Re λ >= 0 (continuous) is unobservable through `Q` and no stabilizing solution was
+    /// found: on the boundary none exists (strictly outside it the Riccati solvers return the
+    /// only semidefinite stabilizing solution; see [`crate::lqr::riccati`]).
     #[error("(A, Q) is not detectable: the eigenvalue {re} + {im}i of A is unobservable")]
     NotDetectable {
         /// Real part of the unobservable eigenvalue.

@@ -1,0 +1,252 @@
+//! Infinite-horizon LQR: the discrete (DARE) and continuous (CARE) algebraic Riccati equations
+//! and their gains, on faer.
+//!
+//! ```text
+//! DARE:  P = A'PA - A'PB (R + B'PB)^{-1} B'PA + Q,     K = -(R + B'PB)^{-1} B'PA   (u = K x)
+//! CARE:  0 = A'P + PA - P B R^{-1} B' P + Q,           K = -R^{-1} B'P             (u = K x)
+//! ```
+//!
+//! Both return the stabilizing solution `P` (the closed loop `A + BK` has all eigenvalues inside
+//! the unit circle / in the open left half plane), the gain, the number of iterations and the
+//! **relative residual**, defined as SciPy's peer script does it:
+//! `|A'PA - P - A'PB(R+B'PB)^{-1}B'PA + Q|_F / (|A'PA|_F + |P|_F + |A'PB(R+B'PB)^{-1}B'PA|_F + |Q|_F)`
+//! for the DARE and `|A'P + PA - PBR^{-1}B'P + Q|_F / (2|A'P|_F + |PBR^{-1}B'P|_F + |Q|_F)` for
+//! the CARE.
+//!
+//! # Method, and why
+//!
+//! SciPy and SLICOT solve these equations by an ordered (generalised) real Schur decomposition
+//! of the Hamiltonian / symplectic pencil. faer has no real Schur form and no eigenvalue
+//! reordering, and a hand-written ordered QZ would be a large, delicate piece of code. Instead:
+//!
+//! 1. **Structure-preserving doubling (SDA)** (Chu, Fan, Lin & Wang 2004 for the DARE; Chu, Fan &
+//!    Lin 2005 for the CARE). With `G = B R^{-1} B'`, start from `E_0 = A, G_0 = G, H_0 = Q` for
+//!    the DARE, and iterate
+//!
+//!    ```text
+//!    W_k     = I + G_k H_k
+//!    E_{k+1} = E_k W_k^{-1} E_k
+//!    G_{k+1} = G_k + E_k W_k^{-1} G_k E_k'
+//!    H_{k+1} = H_k + E_k' H_k W_k^{-1} E_k
+//!    ```
+//!
+//!    `H_k` converges **quadratically** to the stabilizing `P` (the error is `O(ρ^{2^k})` with
+//!    `ρ` the spectral radius of the optimal closed loop), `E_k -> 0` certifies that the limit is
+//!    stabilizing, and every step is one LU factorisation and a few GEMMs — exactly what faer is
+//!    fast at. It needs no initial stabilizing gain (unlike Newton/Kleinman) and preserves the
+//!    symplectic structure, so it does not drift off the solution manifold as the matrix sign
+//!    function can. For the CARE, the Hamiltonian is first mapped by the Cayley transform
+//!    `(H + γI)(H - γI)^{-1}` (γ > 0), which maps the open left half plane into the unit disc:
+//!    with `A_γ = A - γI` and `W_γ = A_γ' + Q A_γ^{-1} G`,
+//!    `E_0 = I + 2γ W_γ^{-T}`, `G_0 = 2γ A_γ^{-1} G W_γ^{-1}`, `H_0 = 2γ W_γ^{-1} Q A_γ^{-1}`,
+//!    then the same iteration. The Cayley transform maps an eigenvalue λ of the optimal closed
+//!    loop to `(λ - γ)/(λ + γ)`, so γ should balance the fastest and the slowest pole: it is
+//!    the geometric mean of the moduli of the Hamiltonian's eigenvalues (±λ),
+//!    `γ = |det Ham|^{1/(2n)}` with `det Ham = (-1)^n det A det(A' + Q A^{-1} G)
+//!    = (-1)^n (det A)² det(I_m + Z'QZ)`, `Z = A^{-1} B L_R^{-T}` (one LU and an m x m
+//!    Cholesky), or, when `A` is singular, the RMS scale `|Ham|_F / sqrt(2n)` (an upper
+//!    bound of the geometric mean, the previous choice: on the peer's random systems 7 / 10 / 12
+//!    doubling steps at n = 16 / 64 / 256 against 6 / 7 / 8 with the geometric mean). γ is
+//!    moved if `A_γ` or `W_γ` is ill-conditioned.
+//!
+//!    **Stopping.** `G_k` and `H_k` stay symmetric positive semidefinite, so
+//!    `H_k W_k^{-1} = H_k (I + G_k H_k)^{-1} <= H_k` and the next increment
+//!    `E_k' H_k W_k^{-1} E_k` of `H` is at most `|E_k|_F² |H_k|_F` in norm: the iteration
+//!    stops as soon as `|E_k|_F² <=` [`RiccatiOptions::tolerance`] (or the change of `H` is
+//!    below it, or stalls at the rounding floor), without a confirming step. `E_k -> 0`
+//!    certifies the limit as stabilizing; when `H_k` has settled and `E_k` has not vanished
+//!    (a closed-loop mode at distance 1e-8 from the stability boundary makes `E_k` decay like
+//!    `(1 - 1e-8)^{2^k}`, while `H_k` is accurate after the usual few steps), the solver stops
+//!    on the solution instead: it refines `P`, and accepts it when its relative residual is at
+//!    most 1e-10 and the closed loop is proved stable by repeated squaring (of `A + BK`, resp.
+//!    of its Cayley transform) until the norm drops below 1/2 (at most 64 GEMMs).
+//! 2. **One Newton step** (Hewer 1971 for the DARE, Kleinman 1968 for the CARE) when the
+//!    residual after doubling is above [`RiccatiOptions::refine_above`]: with `K` the gain of
+//!    the current `P` and `A_c = A + BK`, solve the Stein equation `Δ - A_c'ΔA_c = Res(P)`
+//!    (resp. the Lyapunov equation `A_c'Δ + ΔA_c = -Res(P)`) and take `P + Δ` if it lowers the
+//!    residual. The Stein / Lyapunov equation is solved by Smith's doubling
+//!    (`X += M'XM, M = M²`), after a Cayley transform in the continuous case (with the shift
+//!    `|det A_c|^{1/n}`, the same geometric mean, so the CARE reuses its own shift). Smith
+//!    stops when the bound `|M|_F² |X|_F` of the next increment is below `1e-17 |P|_F`: `Δ` is
+//!    a correction, it needs only that absolute accuracy. Newton's method is self-correcting,
+//!    so this removes the rounding error that doubling accumulates.
+//!
+//! When doubling fails (no convergence, overflow, `E_k` not going to zero) the solver finds out
+//! why: an indefinite `Q` is reported as [`LqrError::NotPositiveSemidefinite`] naming `Q`;
+//! otherwise nalgebra's Schur decomposition of `A` and PBH rank tests give
+//! [`LqrError::NotStabilizable`] (an eigenvalue outside the stability region that `B` cannot
+//! move) or [`LqrError::NotDetectable`] (an eigenvalue in the closed unstable region that `Q`
+//! does not see). `Q` must be positive semidefinite for the theory (SDA's convergence and the
+//! uniqueness of the stabilizing solution); an indefinite `Q` is not refused up front, as
+//! SciPy's benchmark suite has indefinite ones with a stabilizing solution (CAREX 3, 4, 11,
+//! DAREX 8), which are solved. The solvers require what SDA's convergence theory requires:
+//! `(A, B)` stabilizable and `(A, Q)` detectable. With an unobservable mode strictly
+//! *outside* the stability region (e.g. `x+ = 2x + u`, `Q = 0`) a positive *semi*definite
+//! stabilizing solution still exists, which SciPy's Schur method returns (P = 3 there);
+//! doubling started at `H_0 = Q` stays at the non-stabilizing `P = 0`, so after the diagnosis
+//! finds such a mode the solver starts from the solution for `Q + cI` (stabilizing) and runs
+//! Newton's iteration on the original problem, which decreases monotonically to the
+//! stabilizing solution, and returns it (accepted as a settled iterate is). On the stability
+//! boundary no stabilizing solution exists at all, and [`LqrError::NotDetectable`] stays.
+//!
+//! The generalized equations (cross weight `S`, descriptor `E`) and the DARE with a singular
+//! `R` are reduced exactly to the standard form ([`dare_generalized`], [`care_generalized`];
+//! [`dare`] takes the singular-`R` route itself when `R` is semidefinite and singular).
+//!
+//! # SciPy's test suite
+//!
+//! `runtime/tests/riccati_scipy.rs` runs every case of SciPy's own ARE tests
+//! (`scipy/linalg/tests/test_solvers.py`, SciPy 1.17.1; the CAREX / DAREX benchmark
+//! collections of Benner, Laub & Mehrmann 1995 and the generalized cases) with SciPy's residual
+//! formula and bar. Of the 36 real cases SciPy passes here, 35 pass (`S` / `E` ones included),
+//! usually with a smaller residual than SciPy's; the three DARE cases with complex data are not
+//! supported (the solvers are real). The cases SciPy marks as known failures, and the one it
+//! passes and this solver does not (max |residual|, SciPy's formula):
+//!
+//! | case | n | SciPy | ours |
+//! |---|---|---|---|
+//! | CAREX 7 (`#6`, "bad residual accuracy") | 2 | 7.2 | 2.0e-3 |
+//! | CAREX 12 (`#11`) | 3 | 1.3e16 | `Singular` (`I + G_k H_k`) |
+//! | CAREX 17 (`#16`) | 21 | 2.0e2 | `Singular` (`I + G_k H_k`) |
+//! | CAREX 19 (`#18`) | 60 | refused ("eigenvalues too close to the imaginary axis") | 1.4e-14 |
+//! | CAREX 20 (`#19`) | 421 | 6.7e4 | 2.1e-4 |
+//! | CAREX 14 (`#13`), SciPy passes | 4 | 1.8e-15 | 2.5e-13 (bar 1.5e-14) |
+//!
+//! # Cost at small n
+//!
+//! At n <= 16 a doubling step is a handful of 16 x 16 kernels, and per-call overheads, not
+//! flops, decided the time (profiled on the peer's n = 16 system). Three things were changed
+//! for that, with no change of the public API: Frobenius norms are plain sums of squares
+//! (faer's `norm_l2` rescales against overflow and took a third of the time; the robust
+//! version remains the fallback on overflow or underflow), the LU factorisations up to
+//! n = 16 are an unblocked column-slice LU in faer's layout (faer's recursive LU: 1.0 µs at
+//! n = 16; faer's GEMM, 0.23 µs at n = 16, beat plain loops 4x and stays), and the stopping
+//! rules and shifts above save one doubling step for the DARE and two to five for the CARE
+//! (8 / 11 / 13 -> 6 / 7 / 8 steps at n = 16 / 64 / 256), and three to five Smith steps. A fixed-size `nalgebra::SMatrix` path was not needed: `SMatrix` GEMM is 2x
+//! slower than faer's at n = 16, and at n = 4 the solvers already take 3-6 µs.
+//!
+//! The CARE's Newton step works in the solver's workspace: one transposed solve gives
+//! `V = U^{-T}` (`U = A_c - γI`), from which the Smith matrix is `M' = I + 2γV` and the start
+//! `X_0 = 2γ V Res V'` (two GEMMs instead of three n x n solves and transposed copies);
+//! `chol(R)` from forming `G` serves both residual evaluations, and `P + Δ`, its gain and the
+//! residual matrix live in preallocated buffers (no clones). That took the refinement from
+//! about 14.5 to 11.5 µs at n = 16 (CARE 60 -> 57 µs in one interleaved run), Smith itself
+//! being about 5 µs of it. A packed-slice variant of the small LU was tried and was not
+//! faster (its inner loops are baseline-x86-64 SSE2 code either way).
+
+//! # Layout
+//!
+//! | file | concept |
+//! |---|---|
+//! | `options.rs` | [`RiccatiOptions`], [`RiccatiSolution`] |
+//! | `solver.rs` | [`RiccatiSolver`]: workspace, argument checks, the DARE and CARE starts |
+//! | `doubling.rs` | the CARE's Cayley start and shift, the doubling iteration |
+//! | `newton.rs` | the Newton refinement (Smith's doubling) and the returned solution |
+//! | `residual.rs` | gains and relative residuals ([`dare_residual`], [`care_residual`]) |
+//! | `general.rs` | cross weights `S`, descriptor `E`, singular `R`: reduced to the standard form |
+//! | `diagnose.rs` | why a solve failed (PBH tests) |
+//! | `lu.rs`, `dense.rs` | the small LU, norms and one-line GEMMs |
+
+mod dense;
+mod diagnose;
+mod doubling;
+mod general;
+mod lu;
+mod newton;
+mod options;
+mod residual;
+mod solver;
+
+use faer::MatRef;
+
+use super::LqrError;
+pub use general::{care_generalized, dare_generalized};
+pub use options::{RiccatiOptions, RiccatiSolution};
+pub use residual::{care_residual, dare_residual};
+pub use solver::RiccatiSolver;
+
+/// Solves the DARE `P = A'PA - A'PB(R + B'PB)^{-1}B'PA + Q` with default options.
+///
+/// ```
+/// use costate::lqr::riccati::dare;
+/// use faer::mat;
+/// // x+ = x + u, Q = R = 1: P is the golden ratio, K = -P / (1 + P).
+/// let s = dare(mat![[1.0]].as_ref(), mat![[1.0]].as_ref(), mat![[1.0]].as_ref(), mat![[1.0]].as_ref())?;
+/// let phi = (1.0 + 5f64.sqrt()) / 2.0;
+/// assert!((s.p[(0, 0)] - phi).abs() < 1e-14);
+/// assert!((s.k[(0, 0)] + phi / (1.0 + phi)).abs() < 1e-14);
+/// assert!(s.residual < 1e-15);
+/// # Ok::<(), costate::lqr::LqrError>(())
+/// ```
+pub fn dare(
+    a: MatRef<'_, f64>,
+    b: MatRef<'_, f64>,
+    q: MatRef<'_, f64>,
+    r: MatRef<'_, f64>,
+) -> Result<RiccatiSolution, LqrError> {
+    RiccatiSolver::new(a.nrows(), b.ncols()).dare(a, b, q, r, &RiccatiOptions::default())
+}
+
+/// The discrete LQR gain: the same as [`dare`] (named after MATLAB's and python-control's
+/// `dlqr`); the gain is `solution.k = -(R + B'PB)^{-1}B'PA`.
+///
+/// ```
+/// use costate::lqr::riccati::dlqr;
+/// use faer::mat;
+/// let s = dlqr(mat![[1.0, 1.0], [0.0, 1.0]].as_ref(), mat![[0.5], [1.0]].as_ref(),
+///              mat![[1.0, 0.0], [0.0, 0.0]].as_ref(), mat![[1.0]].as_ref())?;
+/// // closed loop A + BK is stable (Jury: |det| < 1, |trace| < 1 + det)
+/// let (k0, k1) = (s.k[(0, 0)], s.k[(0, 1)]);
+/// let (tr, det) = (2.0 + 0.5 * k0 + k1, 1.0 + k1 - 0.5 * k0);
+/// assert!(det.abs() < 1.0 && tr.abs() < 1.0 + det);
+/// assert!(s.residual < 1e-14);
+/// # Ok::<(), costate::lqr::LqrError>(())
+/// ```
+pub fn dlqr(
+    a: MatRef<'_, f64>,
+    b: MatRef<'_, f64>,
+    q: MatRef<'_, f64>,
+    r: MatRef<'_, f64>,
+) -> Result<RiccatiSolution, LqrError> {
+    dare(a, b, q, r)
+}
+
+/// Solves the CARE `0 = A'P + PA - PBR^{-1}B'P + Q` with default options.
+///
+/// ```
+/// use costate::lqr::riccati::care;
+/// use faer::mat;
+/// // xdot = u, Q = R = 1: P = 1, K = -1.
+/// let s = care(mat![[0.0]].as_ref(), mat![[1.0]].as_ref(), mat![[1.0]].as_ref(), mat![[1.0]].as_ref())?;
+/// assert!((s.p[(0, 0)] - 1.0).abs() < 1e-14 && (s.k[(0, 0)] + 1.0).abs() < 1e-14);
+/// # Ok::<(), costate::lqr::LqrError>(())
+/// ```
+pub fn care(
+    a: MatRef<'_, f64>,
+    b: MatRef<'_, f64>,
+    q: MatRef<'_, f64>,
+    r: MatRef<'_, f64>,
+) -> Result<RiccatiSolution, LqrError> {
+    RiccatiSolver::new(a.nrows(), b.ncols()).care(a, b, q, r, &RiccatiOptions::default())
+}
+
+/// The continuous LQR gain: the same as [`care`] (named after MATLAB's and python-control's
+/// `lqr`); the gain is `solution.k = -R^{-1}B'P`.
+///
+/// ```
+/// use costate::lqr::riccati::lqr;
+/// use faer::mat;
+/// // double integrator, Q = I, R = 1: K = -[1, sqrt(3)].
+/// let s = lqr(mat![[0.0, 1.0], [0.0, 0.0]].as_ref(), mat![[0.0], [1.0]].as_ref(),
+///             mat![[1.0, 0.0], [0.0, 1.0]].as_ref(), mat![[1.0]].as_ref())?;
+/// assert!((s.k[(0, 0)] + 1.0).abs() < 1e-13 && (s.k[(0, 1)] + 3f64.sqrt()).abs() < 1e-13);
+/// # Ok::<(), costate::lqr::LqrError>(())
+/// ```
+pub fn lqr(
+    a: MatRef<'_, f64>,
+    b: MatRef<'_, f64>,
+    q: MatRef<'_, f64>,
+    r: MatRef<'_, f64>,
+) -> Result<RiccatiSolution, LqrError> {
+    care(a, b, q, r)
+}

@@ -1,0 +1,336 @@
+//! The solver object: its workspace, the argument checks, and the two entry points that set up
+//! the doubling start of the DARE and of the CARE.
+
+use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
+use faer::linalg::cholesky::llt;
+use faer::linalg::lu::partial_pivoting as plu;
+use faer::linalg::triangular_solve;
+use faer::{Accum, Mat, MatRef};
+
+use super::dense::{PAR, check_symmetric, cholesky, fro, fro2, mul, shift_diag};
+use super::diagnose::diagnose;
+use super::lu::Lu;
+use super::options::{RiccatiOptions, RiccatiSolution};
+use crate::lqr::LqrError;
+use crate::lqr::finite_dense::{check_finite, check_shape, symmetrize};
+
+/// The largest relative residual at which a settled doubling iterate whose `E_k` has not
+/// vanished is accepted (with a closed loop proved stable); SciPy's own test bars for the
+/// benchmark cases range from 1e-14 to 1e-6 in absolute terms.
+pub(super) const SETTLED_RESIDUAL: f64 = 1e-10;
+
+/// Whether the symmetric `m` is positive semidefinite to rounding: the Cholesky factorisation
+/// of `M + 1e-12 |M|_F I` (in `scratch`) succeeds, so an eigenvalue below `-1e-12 |M|_F`, far
+/// outside rounding, fails it.
+fn psd(m: MatRef<'_, f64>, scratch: &mut Mat<f64>, mem: &mut MemBuffer) -> bool {
+    let tau = (1e-12 * fro(m)).max(f64::MIN_POSITIVE.sqrt());
+    scratch.copy_from(m);
+    shift_diag(scratch.as_mut(), tau);
+    let stack = MemStack::new(mem);
+    cholesky(scratch.as_mut(), stack)
+}
+
+/// The options of a settled iterate whose `E_k` has not vanished: always refine (its relative
+/// residual understates its error when the closed loop is barely stable).
+fn settled_opts(opts: &RiccatiOptions) -> RiccatiOptions {
+    RiccatiOptions {
+        refine_above: 0.0,
+        ..*opts
+    }
+}
+
+/// Discrete (DARE) or continuous (CARE) time.
+#[derive(Clone, Copy, PartialEq, Eq, Debug)]
+pub(super) enum Kind {
+    Discrete,
+    Continuous,
+}
+
+/// One Riccati problem: its kind and its matrices.
+#[derive(Clone, Copy)]
+pub(super) struct Problem<'a> {
+    pub(super) kind: Kind,
+    pub(super) a: MatRef<'a, f64>,
+    pub(super) b: MatRef<'a, f64>,
+    pub(super) q: MatRef<'a, f64>,
+    pub(super) r: MatRef<'a, f64>,
+}
+
+impl<'a> Problem<'a> {
+    pub(super) fn new(
+        kind: Kind,
+        a: MatRef<'a, f64>,
+        b: MatRef<'a, f64>,
+        q: MatRef<'a, f64>,
+        r: MatRef<'a, f64>,
+    ) -> Self {
+        Self { kind, a, b, q, r }
+    }
+}
+
+/// A Riccati solver for fixed `n` (states) and `m` (inputs) with its workspace, allocated once
+/// and reused across calls (the hot loop allocates nothing; only the returned `P` and `K` are
+/// new).
+///
+/// ```
+/// use costate::lqr::riccati::{RiccatiOptions, RiccatiSolver};
+/// use faer::mat;
+/// let mut solver = RiccatiSolver::new(1, 1);
+/// let (a, b, q, r) = (mat![[1.0]], mat![[1.0]], mat![[1.0]], mat![[1.0]]);
+/// let d = solver.dare(a.as_ref(), b.as_ref(), q.as_ref(), r.as_ref(), &RiccatiOptions::default())?;
+/// let c = solver.care(a.as_ref(), b.as_ref(), q.as_ref(), r.as_ref(), &RiccatiOptions::default())?;
+/// assert!((d.p[(0, 0)] - 1.618033988749895).abs() < 1e-14);
+/// assert!((c.p[(0, 0)] - (1.0 + 2f64.sqrt())).abs() < 1e-13);
+/// # Ok::<(), costate::lqr::LqrError>(())
+/// ```
+pub struct RiccatiSolver {
+    pub(super) n: usize,
+    pub(super) m: usize,
+    pub(super) e: Mat<f64>,
+    pub(super) g: Mat<f64>,
+    pub(super) h: Mat<f64>,
+    /// `[E_k, G_k]` and then `W_k^{-1} [E_k, G_k]`, n x 2n.
+    pub(super) rhs: Mat<f64>,
+    pub(super) t1: Mat<f64>,
+    pub(super) t2: Mat<f64>,
+    pub(super) t3: Mat<f64>,
+    pub(super) lu_w: Lu,
+    pub(super) lu_a: Lu,
+    /// Cholesky factor of R (or R + B'PB), m x m.
+    pub(super) lr: Mat<f64>,
+    /// m x m scratch of the CARE's shift (so that `lr` keeps chol(R) for the residuals).
+    pub(super) ls: Mat<f64>,
+    /// The residual matrix, n x n.
+    pub(super) res: Mat<f64>,
+    /// The refined gain, m x n.
+    pub(super) k1: Mat<f64>,
+    /// m x n scratch.
+    pub(super) bt: Mat<f64>,
+    /// m x n scratch.
+    pub(super) bt2: Mat<f64>,
+    pub(super) mem: MemBuffer,
+    /// The Cayley shift of the last CARE (reused by its Newton step), 0 for none.
+    pub(super) cayley_gamma: f64,
+}
+
+impl std::fmt::Debug for RiccatiSolver {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("RiccatiSolver")
+            .field("n", &self.n)
+            .field("m", &self.m)
+            .finish_non_exhaustive()
+    }
+}
+
+impl RiccatiSolver {
+    /// A solver for `n` states and `m` inputs.
+    pub fn new(n: usize, m: usize) -> Self {
+        let req = StackReq::any_of(&[
+            plu::factor::lu_in_place_scratch::<usize, f64>(n, n, PAR, Default::default()),
+            plu::solve::solve_in_place_scratch::<usize, f64>(n, 2 * n, PAR),
+            plu::solve::solve_transpose_in_place_scratch::<usize, f64>(n, 2 * n, PAR),
+            llt::factor::cholesky_in_place_scratch::<f64>(m.max(n), PAR, Default::default()),
+            llt::solve::solve_in_place_scratch::<f64>(m, n, PAR),
+        ]);
+        let sq = || Mat::zeros(n, n);
+        Self {
+            n,
+            m,
+            e: sq(),
+            g: sq(),
+            h: sq(),
+            rhs: Mat::zeros(n, 2 * n),
+            t1: sq(),
+            t2: sq(),
+            t3: sq(),
+            lu_w: Lu::new(n),
+            lu_a: Lu::new(n),
+            lr: Mat::zeros(m, m),
+            ls: Mat::zeros(m, m),
+            res: sq(),
+            k1: Mat::zeros(m, n),
+            bt: Mat::zeros(m, n),
+            bt2: Mat::zeros(m, n),
+            mem: MemBuffer::new(req),
+            cayley_gamma: 0.0,
+        }
+    }
+
+    /// Shapes, finiteness and symmetry of the arguments.
+    pub(super) fn validate(&self, p: &Problem<'_>) -> Result<(), LqrError> {
+        let (n, m) = (self.n, self.m);
+        check_shape("A", p.a, n, n)?;
+        check_shape("B", p.b, n, m)?;
+        check_shape("Q", p.q, n, n)?;
+        check_shape("R", p.r, m, m)?;
+        check_finite("A", p.a)?;
+        check_finite("B", p.b)?;
+        check_finite("Q", p.q)?;
+        check_finite("R", p.r)?;
+        check_symmetric("Q", p.q)?;
+        check_symmetric("R", p.r)
+    }
+
+    /// `Err(NotPositiveSemidefinite("Q"))` unless `Q` passes [`psd`] (one n x n Cholesky), in
+    /// `t1`. Checked when a solve has failed, before the diagnosis: an indefinite `Q` may still
+    /// have a stabilizing solution (CAREX examples 3, 4 and 11 of SciPy's suite have one), so
+    /// it is not refused up front, but a failure with one names `Q`.
+    fn check_q_psd(&mut self, q: MatRef<'_, f64>) -> Result<(), LqrError> {
+        if psd(q, &mut self.t1, &mut self.mem) {
+            Ok(())
+        } else {
+            Err(LqrError::NotPositiveSemidefinite { what: "Q" })
+        }
+    }
+
+    /// Cholesky of R into `lr`, then `G = B R^{-1} B'` into `g` (via `Y = L^{-1} B'`, `G = Y'Y`).
+    fn form_g(&mut self, b: MatRef<'_, f64>, r: MatRef<'_, f64>) -> Result<(), LqrError> {
+        self.lr.copy_from(r);
+        let stack = MemStack::new(&mut self.mem);
+        if !cholesky(self.lr.as_mut(), stack) {
+            return Err(LqrError::RNotPositiveDefinite);
+        }
+        self.bt.copy_from(b.transpose());
+        triangular_solve::solve_lower_triangular_in_place(self.lr.as_ref(), self.bt.as_mut(), PAR);
+        mul(
+            self.g.as_mut(),
+            Accum::Replace,
+            self.bt.transpose(),
+            self.bt.as_ref(),
+            1.0,
+        );
+        symmetrize(self.g.as_mut());
+        Ok(())
+    }
+
+    /// Solves the DARE (see the module docs).
+    pub fn dare(
+        &mut self,
+        a: MatRef<'_, f64>,
+        b: MatRef<'_, f64>,
+        q: MatRef<'_, f64>,
+        r: MatRef<'_, f64>,
+        opts: &RiccatiOptions,
+    ) -> Result<RiccatiSolution, LqrError> {
+        let p = Problem::new(Kind::Discrete, a, b, q, r);
+        self.validate(&p)?;
+        if let Err(err) = self.form_g(b, r) {
+            // R singular but semidefinite: the exact shift of `general` needs only
+            // R + B'QB positive definite (as SciPy needs only R + B'PB invertible)
+            return if psd(r, &mut self.ls, &mut self.mem) {
+                super::general::dare_generalized(a, b, q, r, None, None)
+            } else {
+                Err(err)
+            };
+        }
+        self.cayley_gamma = 0.0;
+        self.e.copy_from(a);
+        self.h.copy_from(q);
+        symmetrize(self.h.as_mut());
+        self.run(&p, opts)
+    }
+
+    /// Solves the CARE (see the module docs).
+    pub fn care(
+        &mut self,
+        a: MatRef<'_, f64>,
+        b: MatRef<'_, f64>,
+        q: MatRef<'_, f64>,
+        r: MatRef<'_, f64>,
+        opts: &RiccatiOptions,
+    ) -> Result<RiccatiSolution, LqrError> {
+        let p = Problem::new(Kind::Continuous, a, b, q, r);
+        self.validate(&p)?;
+        self.form_g(b, r)?;
+        self.cayley_gamma = 0.0;
+        let n = self.n;
+        let ham = (2.0 * fro2(a) + fro2(self.g.as_ref()) + fro2(q)).sqrt();
+        let ham_rms = (ham / ((2 * n).max(1) as f64).sqrt()).max(f64::MIN_POSITIVE.sqrt());
+        let mut gamma = match self.hamiltonian_geo_mean(a, q) {
+            Some(g) if g.is_finite() && g >= 1e-3 * ham_rms && g <= ham_rms => g,
+            _ => ham_rms,
+        };
+        let mut last = LqrError::Singular { what: "A - γI" };
+        for _attempt in 0..6 {
+            match self.cayley(a, q, gamma) {
+                Ok(()) => {
+                    self.cayley_gamma = gamma;
+                    return self.run(&p, opts);
+                }
+                Err(e) => {
+                    last = e;
+                    gamma *= 1.7;
+                }
+            }
+        }
+        self.check_q_psd(q)?;
+        Err(diagnose(&p).unwrap_or(last))
+    }
+
+    /// Doubling from the start in `(e, g, h)`, then the refinement; on failure, the diagnosis.
+    ///
+    /// When `H_k` settled while `E_k` had not vanished, the candidate is accepted on its own
+    /// merits: a relative residual of at most [`SETTLED_RESIDUAL`] and a closed loop proved
+    /// stable ([`Self::closed_loop_stable`]) make it the stabilizing solution (which is unique).
+    /// That is the case of a barely stable mode that `Q` does not weight: `E_k` decays like
+    /// `ρ^{2^k}` with ρ = 1 - 1e-8, while `H_k` is exact after the usual few steps.
+    fn run(&mut self, p: &Problem<'_>, opts: &RiccatiOptions) -> Result<RiccatiSolution, LqrError> {
+        let e0 = fro(self.e.as_ref()).max(1.0);
+        let failed = match self.doubling(opts, e0) {
+            Ok((iterations, true)) => return self.finish(p, opts, iterations),
+            Ok((iterations, false)) => match self.finish(p, &settled_opts(opts), iterations) {
+                Ok(s)
+                    if s.residual <= SETTLED_RESIDUAL
+                        && self.closed_loop_stable(p, s.k.as_ref()) =>
+                {
+                    return Ok(s);
+                }
+                Ok(s) => LqrError::NoConvergence {
+                    iterations,
+                    residual: s.residual,
+                },
+                Err(e) => e,
+            },
+            Err(e) => e,
+        };
+        self.check_q_psd(p.q)?;
+        let why = diagnose(p);
+        if let Some(LqrError::NotDetectable { re, im }) = why {
+            let outside = match p.kind {
+                Kind::Discrete => re.hypot(im) > 1.0 + 1e-6,
+                Kind::Continuous => re > 1e-6 * fro(p.a).max(1.0),
+            };
+            if outside && let Ok(s) = self.semidefinite(p, opts) {
+                return Ok(s);
+            }
+        }
+        Err(why.unwrap_or(failed))
+    }
+
+    /// The stabilizing, only semidefinite solution when `Q` does not see a mode strictly
+    /// outside the stability region (`x+ = 2x + u`, `Q = 0`: P = 3, as SciPy): the problem with
+    /// `Q + cI` (c = max(|Q|_F, 1)) gives a stabilizing start, from which Newton's iteration
+    /// (Hewer / Kleinman) on the original problem decreases monotonically to the stabilizing
+    /// solution. Accepted as [`Self::run`] accepts a settled iterate.
+    fn semidefinite(
+        &mut self,
+        p: &Problem<'_>,
+        opts: &RiccatiOptions,
+    ) -> Result<RiccatiSolution, LqrError> {
+        let mut q1 = p.q.to_owned();
+        shift_diag(q1.as_mut(), fro(p.q).max(1.0));
+        let start = match p.kind {
+            Kind::Discrete => self.dare(p.a, p.b, q1.as_ref(), p.r, opts),
+            Kind::Continuous => self.care(p.a, p.b, q1.as_ref(), p.r, opts),
+        }?;
+        let s = self.newton_from(p, start.p, 60)?;
+        if s.residual <= SETTLED_RESIDUAL && self.closed_loop_stable(p, s.k.as_ref()) {
+            Ok(s)
+        } else {
+            Err(LqrError::NoConvergence {
+                iterations: s.newton_steps,
+                residual: s.residual,
+            })
+        }
+    }
+}
