@@ -2,6 +2,7 @@
 //!
 //! - `dare/{n}`, `care/{n}`: the SciPy peer's random systems (n = 4, 16, 64, 256, m = n/4, read
 //!   from `tests/fixtures/riccati_n{n}.{json,bin}`), one reused [`RiccatiSolver`] per size.
+//! - `scipy/carex20_n421`: CAREX 20 of SciPy's ARE suite (n = 421, m = 211).
 //! - `backward_n12_m4_N1000/{fixed,faer}`: the finite-horizon backward pass with affine terms and
 //!   cross terms, n = 12, m = 4, N = 1000. Throughput is reported in elements = floating-point
 //!   operations, so criterion's `Gelem/s` reads as GFLOP/s (the count is in [`backward_flops`]).
@@ -53,6 +54,29 @@ fn riccati(c: &mut Criterion) {
         }
         g.finish();
     }
+}
+
+/// CAREX 20 of SciPy's suite (n = 421, m = 211; `tests/fixtures/scipy_are.json`), which the
+/// solver once diagnosed for 181 s: now solved (or refused) in one solve's time.
+fn carex20(c: &mut Criterion) {
+    let d = common::fixture("scipy_are.json");
+    let case = d["cases"]
+        .as_array()
+        .expect("cases")
+        .iter()
+        .find(|c| c["suite"] == "TestSolveContinuousAre" && c["index"] == 19)
+        .expect("CAREX 20");
+    let [a, b, q, r] = [&case["A"], &case["B"], &case["Q"], &case["R"]].map(common::mat);
+    let mut solver = RiccatiSolver::new(a.nrows(), b.ncols());
+    let opts = RiccatiOptions::default();
+    let mut g = c.benchmark_group("scipy");
+    g.sample_size(10).measurement_time(Duration::from_secs(10));
+    g.bench_function("carex20_n421", |bench| {
+        bench.iter(|| {
+            black_box(solver.care(a.as_ref(), b.as_ref(), q.as_ref(), r.as_ref(), &opts)).is_ok()
+        })
+    });
+    g.finish();
 }
 
 /// Floating-point operations of one backward step (n states, m inputs), counting a multiply-add
@@ -135,5 +159,5 @@ fn backward(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, riccati, backward);
+criterion_group!(benches, riccati, carex20, backward);
 criterion_main!(benches);

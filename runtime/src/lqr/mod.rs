@@ -7,6 +7,7 @@
 //! | [`finite_dense::DenseFiniteHorizonLqr`] | the same on faer | run-time (faer `Mat`) |
 //! | [`riccati::dare`], [`riccati::dlqr`] | discrete algebraic Riccati equation, discrete LQR gain | faer |
 //! | [`riccati::care`], [`riccati::lqr`] | continuous algebraic Riccati equation, continuous LQR gain | faer |
+//! | [`riccati::dare_generalized`], [`riccati::care_generalized`] | the same with cross weight `S` and descriptor `E` (SciPy's `s`, `e`) | faer |
 //! | [`expm::expm`], [`expm::zoh`] | matrix exponential (Padé 13, scaling and squaring), ZOH discretisation | faer |
 //! | [`kalman::KalmanFilter`], [`kalman::steady_state_kalman`] | Kalman filter, steady-state gain by the dual DARE | nalgebra / faer |
 //! | [`kalman::Lqg`] | LQR gain on the Kalman estimate, with set-point tracking | nalgebra |
@@ -42,7 +43,7 @@
 //! AVX2/AVX-512 at run time).
 //!
 //! Errors are [`LqrError`] values: dimension mismatch, non-finite input, `R` not positive
-//! definite, not stabilizable, not detectable, a singular matrix, no convergence. No solver
+//! definite, `Q` not positive semidefinite (when that is why a solve failed), not stabilizable, not detectable, a singular matrix, no convergence. No solver
 //! panics on bad numbers or returns a NaN.
 
 mod error;

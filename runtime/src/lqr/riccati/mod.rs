@@ -112,6 +112,10 @@
 //! | CAREX 20 (`#19`) | 421 | 6.7e4 | 2.1e-4 |
 //! | CAREX 14 (`#13`), SciPy passes | 4 | 1.8e-15 | 2.5e-13 (bar 1.5e-14) |
 //!
+//! CAREX 20 (n = 421, m = 211), once diagnosed "not stabilizable" after 181 s, now returns in
+//! one solve's time: 10.2 s (criterion `scipy/carex20_n421`) against SciPy's 43 s (median of
+//! three, one thread) on the same, heavily loaded machine (SciPy took 4 s on a quiet one).
+//!
 //! # Cost at small n
 //!
 //! At n <= 16 a doubling step is a handful of 16 x 16 kernels, and per-call overheads, not
