@@ -52,15 +52,11 @@ fn scipy_residual(kind: &str, c: &Value, x: &Mat<f64>) -> f64 {
 /// (`#13`, residual 2.5e-13 against the bar 1.5e-14).
 const SCIPY_KNOWN_MISSES: [&str; 1] = ["care TestSolveContinuousAre #13"];
 
-/// Near-marginal members SciPy solves that this solver does not yet (issue 10, left open): the
-/// first refines to a residual of 1e-14 but keeps an error of 2e-7 (Newton's step gains little
-/// where the closed loop's Lyapunov operator is near-singular); the other two fail the
-/// closed-loop stability proof by squaring, and so are refused.
-const MARGINAL_KNOWN_MISSES: [&str; 3] = [
-    "care n = 4 delta = 1e-6",
-    "care n = 64 delta = 1e-8",
-    "dare n = 16 delta = 1e-8",
-];
+/// The near-marginal member SciPy solves that this solver does not yet solve to the bar
+/// (issue 10, left open): it refines to a relative residual of 8e-15 but keeps an error of
+/// 2.4e-7 against the reference (SciPy 2.5e-11); Newton's step gains little where the closed
+/// loop's Lyapunov operator is near-singular.
+const MARGINAL_KNOWN_MISSES: [&str; 1] = ["care n = 4 delta = 1e-6"];
 
 #[test]
 fn scipy_are_test_suite() {

@@ -270,8 +270,12 @@ impl RiccatiSolver {
     /// Doubling from the start in `(e, g, h)`, then the refinement; on failure, the diagnosis.
     ///
     /// When `H_k` settled while `E_k` had not vanished, the candidate is accepted on its own
-    /// merits: a relative residual of at most [`SETTLED_RESIDUAL`] and a closed loop proved
-    /// stable ([`Self::closed_loop_stable`]) make it the stabilizing solution (which is unique).
+    /// merits: a relative residual of at most [`SETTLED_RESIDUAL`] and either a closed loop
+    /// proved stable ([`Self::closed_loop_stable`]) or no defect found by the diagnosis
+    /// (`(A, B)` stabilizable and `(A, Q)` detectable: then the stabilizing solution is the
+    /// only semidefinite one). The second is needed when a mode sits closer to the boundary
+    /// than `P`'s own accuracy lets the computed closed loop show (1e-8 with an error of
+    /// 1e-9 in `P`); a mode on the boundary that `Q` does not see still fails it.
     /// That is the case of a barely stable mode that `Q` does not weight: `E_k` decays like
     /// `ρ^{2^k}` with ρ = 1 - 1e-8, while `H_k` is exact after the usual few steps.
     fn run(&mut self, p: &Problem<'_>, opts: &RiccatiOptions) -> Result<RiccatiSolution, LqrError> {
@@ -281,7 +285,7 @@ impl RiccatiSolver {
             Ok((iterations, false)) => match self.finish(p, &settled_opts(opts), iterations) {
                 Ok(s)
                     if s.residual <= SETTLED_RESIDUAL
-                        && self.closed_loop_stable(p, s.k.as_ref()) =>
+                        && (self.closed_loop_stable(p, s.k.as_ref()) || diagnose(p).is_none()) =>
                 {
                     return Ok(s);
                 }
