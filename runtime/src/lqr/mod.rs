@@ -64,6 +64,6 @@ pub use finite::{FiniteHorizonLqr, Stage, Terminal};
 pub use finite_dense::{DenseFiniteHorizonLqr, DenseStage, DenseTerminal};
 pub use kalman::{KalmanFilter, Lqg, SteadyStateKalman, set_point, steady_state_kalman};
 pub use riccati::{
-    RiccatiOptions, RiccatiSolution, RiccatiSolver, care, care_residual, dare, dare_residual, dlqr,
-    lqr,
+    RiccatiOptions, RiccatiSolution, RiccatiSolver, care, care_generalized, care_residual, dare,
+    dare_generalized, dare_residual, dlqr, lqr,
 };
