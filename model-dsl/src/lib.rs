@@ -1,10 +1,80 @@
-//! The `#[costate::model]` procedural macro (not written yet).
+//! The `#[costate::model]` procedural macro: a model declared as ordinary Rust in an inline
+//! module becomes, at compile time, a struct implementing the `costate::model` traits with
+//! exact first and second derivatives.
 //!
-//! This crate will read a model declared as ordinary Rust (state, control and parameter
-//! structs, dynamics and cost functions), build it into a [`costate_codegen`] expression graph,
-//! differentiate it at compile time and emit the plain functions next to their exact Jacobians
-//! and Hessians. Until the DSL issue lands it exports nothing: models are built with the
-//! `costate-codegen` API directly (see its crate docs), or generated from a `build.rs`.
-//!
-//! Layout to come (see `ARCHITECTURE.md`): a thin entry point here, with parsing, checking and
-//! expansion in ordinary modules that tests call on a `proc_macro2::TokenStream`.
+//! Use it through the runtime crate, as `#[costate::model]`; the guide to the grammar is on
+//! [`macro@model`]. The pipeline is one module per phase: `parse` (the module into a model,
+//! with the declaration checks), `build` (the interpreter of bodies into a
+//! [`costate_codegen::Graph`]), `expand` (differentiation and emission); errors are collected
+//! in `errors` and reported together, each at its token.
+
+mod build;
+mod errors;
+mod expand;
+mod parse;
+
+#[cfg(test)]
+mod tests;
+
+/// Declares a model: dynamics and costs written as Rust, with exact derivatives generated
+/// at compile time.
+///
+/// # Grammar
+///
+/// The attribute goes on an inline module (valid Rust, so rustfmt and rust-analyzer work on
+/// it) holding:
+///
+/// - `#[state] pub struct State { pub p: f64, pub q: [f64; 2], .. }`: the state, of `f64`
+///   fields and fixed-size `[f64; N]` arrays (entries in declaration order, arrays
+///   flattened). `#[control]` declares the control the same way.
+/// - `#[params] pub struct Params { #[default = 1.0] pub m: f64, .. }`: **run-time**
+///   parameters of the dynamics. This struct *is* the model: it implements the traits, its
+///   fields are `pub` and its `Default` uses the declared defaults (0.0 where none is
+///   given), so a mass can change without recompiling. Without one, the macro declares a unit
+///   `struct Model`.
+/// - `const G: f64 = 9.81;`: **compile-time** constants, folded into the expressions;
+///   `const N: usize = 3;` gives array lengths and loop bounds.
+/// - `#[dynamics(continuous, integrator = rk4, dt = 0.05)] fn f(x: &State, u: &Control, p:
+///   &Params) -> State`: the state derivative, discretised by `rk4`, `euler` or
+///   `semi_implicit_euler` (the state is positions then velocities; the velocities step
+///   first, then the positions with the new velocities). `#[dynamics(discrete)]` declares
+///   the step itself. `p` may be left out.
+/// - `#[stage_cost] fn l(x: &State, u: &Control, c: &Inputs) -> f64` and `#[terminal_cost]
+///   fn lf(x: &State, c: &Inputs) -> f64`, where `Inputs` is a `#[cost_inputs]` struct (a
+///   target, weights; fields with `#[default = ..]`) that then implements the cost trait;
+///   a cost without inputs is implemented on a generated unit struct named after it
+///   (`fn running_cost` -> `RunningCost`). Costs do not read the knot index `t`: set a
+///   per-step reference in the inputs' fields.
+/// - helper fns, called from the bodies (inlined), and `use` items.
+///
+/// Bodies are a subset of Rust that also compiles as plain f64 code (the macro keeps the
+/// user's functions as the reference implementation): `let` (also `let mut`, tuples,
+/// type annotations), `+ - * /`, unary `-`, compound assignment to `let mut` locals and their
+/// elements, float literals, `usize` integers for indices and loop bounds (`i as f64`
+/// converts), the f64 methods `sin cos tan tanh sinh cosh asin acos atan exp ln log10 log2
+/// sqrt abs recip sin_cos powi powf atan2 min max hypot mul_add`, `std::f64::consts::*`,
+/// field access, arrays `[a, b]`, `[0.0; N]` and constant indices, struct literals naming
+/// every field, calls of the model's fns (no recursion), `if`/`else` on one comparison (a
+/// select; both branches are built; a comparison of integers is decided at compile time),
+/// and `for i in A..B` with constant bounds (unrolled).
+///
+/// # What it emits
+///
+/// The module with the user's items (structs gain `Debug, Clone, Copy, PartialEq`, state and
+/// control `Default`), `NX`, `NU`, `NP`, per struct `LEN`, `NAMES`, `to_array`,
+/// `from_array` (and nalgebra `to_vector`, `from_vector`), the plain discrete `step(x, u,
+/// p)`, a `kernels` module of straight-line functions, and implementations of
+/// `costate::model::{Dynamics, SecondOrderDynamics, ParametricDynamics, StageCost,
+/// TerminalCost}` (the last two for each cost).
+///
+/// # Errors
+///
+/// Every mistake is a compile error at its token with a sentence saying what is allowed;
+/// all errors of a model are reported together.
+#[proc_macro_attribute]
+pub fn model(
+    attr: proc_macro::TokenStream,
+    item: proc_macro::TokenStream,
+) -> proc_macro::TokenStream {
+    expand::expand(attr.into(), item.into()).into()
+}

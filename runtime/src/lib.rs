@@ -14,3 +14,10 @@
 pub mod adp;
 pub mod hjb;
 pub mod lqr;
+pub mod model;
+
+/// The `#[costate::model]` attribute: declares a model as Rust and emits its exact derivatives
+/// (the attribute and the [`mod@model`] module of traits live in different namespaces).
+pub use costate_model_dsl::model;
+/// The linear-algebra crate of the model traits, re-exported so generated code can name it.
+pub use nalgebra;

@@ -1,6 +1,10 @@
-//! Cross-crate integration tests of costate live in `tests/tests/`. This library only makes the
-//! README's tour a doctest, so the README cannot drift from the API.
+//! Cross-crate integration tests of costate live in `tests/tests/`. This library holds the
+//! models declared with `#[costate::model]` that those tests exercise, and makes the README's
+//! tour a doctest, so the README cannot drift from the API.
 
 #[doc = include_str!("../../README.md")]
 #[cfg(doctest)]
 pub struct ReadmeTour;
+
+include!("models/cartpole.rs");
+include!("models/unicycle.rs");

@@ -1,0 +1,920 @@
+//! Parse and check: the inline module becomes a [`Model`] (its structs with their flattened
+//! fields, its constants, the dynamics and cost functions, the helpers), and every declaration
+//! the grammar does not allow is reported at its token. Bodies are checked later, when the
+//! interpreter (`build.rs`) walks them.
+
+use proc_macro2::Span;
+use syn::spanned::Spanned;
+use syn::{Attribute, Expr, FnArg, Item, ItemFn, ItemMod, ItemStruct, Lit, Type, UnOp};
+
+use crate::errors::Errors;
+
+/// Attribute names of the grammar, kept in one place.
+pub(crate) mod kw {
+    pub const STATE: &str = "state";
+    pub const CONTROL: &str = "control";
+    pub const PARAMS: &str = "params";
+    pub const COST_INPUTS: &str = "cost_inputs";
+    pub const DEFAULT: &str = "default";
+    pub const DYNAMICS: &str = "dynamics";
+    pub const STAGE_COST: &str = "stage_cost";
+    pub const TERMINAL_COST: &str = "terminal_cost";
+}
+
+/// Names the expansion defines in the model's module; user items may not take them.
+const RESERVED: &[&str] = &["NX", "NU", "NP", "step", "kernels", "Model"];
+
+/// What a struct declares.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Role {
+    State,
+    Control,
+    Params,
+    CostInputs,
+}
+
+impl Role {
+    fn attr(self) -> &'static str {
+        match self {
+            Role::State => kw::STATE,
+            Role::Control => kw::CONTROL,
+            Role::Params => kw::PARAMS,
+            Role::CostInputs => kw::COST_INPUTS,
+        }
+    }
+}
+
+/// One field of a declared struct: a scalar (`len == None`) or a fixed-size array.
+pub(crate) struct Field {
+    pub ident: syn::Ident,
+    pub len: Option<usize>,
+    /// Declared default, one value per flattened entry (zeros when none is declared).
+    pub default: Vec<f64>,
+}
+
+/// A struct of f64 fields with a role.
+pub(crate) struct Struct {
+    pub role: Role,
+    pub item: ItemStruct,
+    pub fields: Vec<Field>,
+}
+
+impl Struct {
+    pub fn ident(&self) -> &syn::Ident {
+        &self.item.ident
+    }
+
+    /// Number of f64 values.
+    pub fn len(&self) -> usize {
+        self.fields.iter().map(|f| f.len.unwrap_or(1)).sum()
+    }
+
+    /// Names of the flattened entries: `p`, `q[0]`, `q[1]`, ...
+    pub fn names(&self) -> Vec<String> {
+        let mut names = Vec::new();
+        for f in &self.fields {
+            match f.len {
+                None => names.push(f.ident.to_string()),
+                Some(n) => names.extend((0..n).map(|i| format!("{}[{i}]", f.ident))),
+            }
+        }
+        names
+    }
+}
+
+/// A compile-time constant: folded into the expressions.
+pub(crate) enum ConstValue {
+    F64(f64),
+    Usize(i64),
+}
+
+pub(crate) struct Const {
+    pub ident: syn::Ident,
+    pub value: ConstValue,
+}
+
+/// How continuous dynamics become the discrete map.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) enum Integrator {
+    Euler,
+    SemiImplicitEuler,
+    Rk4,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) enum Discretisation {
+    Continuous { integrator: Integrator, dt: f64 },
+    Discrete,
+}
+
+pub(crate) struct Dynamics {
+    pub kind: Discretisation,
+    pub item: ItemFn,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum CostKind {
+    Stage,
+    Terminal,
+}
+
+pub(crate) struct Cost {
+    pub kind: CostKind,
+    pub item: ItemFn,
+    /// The `#[cost_inputs]` struct it reads, which is then the type implementing the cost.
+    pub inputs: Option<syn::Ident>,
+}
+
+/// A parsed model.
+pub(crate) struct Model {
+    pub module: ItemMod,
+    pub structs: Vec<Struct>,
+    pub consts: Vec<Const>,
+    pub dynamics: Option<Dynamics>,
+    pub costs: Vec<Cost>,
+    pub helpers: Vec<ItemFn>,
+    /// `use` items, passed through.
+    pub uses: Vec<Item>,
+}
+
+impl Model {
+    pub fn by_role(&self, role: Role) -> Option<&Struct> {
+        self.structs.iter().find(|s| s.role == role)
+    }
+
+    pub fn struct_named(&self, name: &str) -> Option<&Struct> {
+        self.structs.iter().find(|s| s.ident() == name)
+    }
+
+    pub fn constant(&self, name: &str) -> Option<&ConstValue> {
+        self.consts
+            .iter()
+            .find(|c| c.ident == name)
+            .map(|c| &c.value)
+    }
+
+    pub fn helper(&self, name: &str) -> Option<&ItemFn> {
+        self.helpers.iter().find(|f| f.sig.ident == name)
+    }
+
+    pub fn fn_named(&self, name: &str) -> Option<&ItemFn> {
+        self.helper(name)
+            .or_else(|| {
+                self.dynamics
+                    .as_ref()
+                    .map(|d| &d.item)
+                    .filter(|f| f.sig.ident == name)
+            })
+            .or_else(|| {
+                self.costs
+                    .iter()
+                    .map(|c| &c.item)
+                    .find(|f| f.sig.ident == name)
+            })
+    }
+}
+
+/// The single identifier of a path attribute (`#[state]`), if it is one of ours.
+fn our_attr(attr: &Attribute) -> Option<String> {
+    let name = attr.path().get_ident()?.to_string();
+    [
+        kw::STATE,
+        kw::CONTROL,
+        kw::PARAMS,
+        kw::COST_INPUTS,
+        kw::DEFAULT,
+        kw::DYNAMICS,
+        kw::STAGE_COST,
+        kw::TERMINAL_COST,
+    ]
+    .contains(&name.as_str())
+    .then_some(name)
+}
+
+/// Removes the grammar's attributes, so the items compile as plain Rust.
+pub(crate) fn strip(attrs: &mut Vec<Attribute>) {
+    attrs.retain(|a| our_attr(a).is_none());
+}
+
+/// Parses the attribute arguments (none are allowed) and the module.
+pub(crate) fn parse(
+    attr: proc_macro2::TokenStream,
+    item: proc_macro2::TokenStream,
+    errors: &mut Errors,
+) -> Option<Model> {
+    if !attr.is_empty() {
+        errors.at(
+            &attr,
+            "#[costate::model] takes no arguments: declare the dynamics and costs inside the module",
+        );
+    }
+    let module: ItemMod = match syn::parse2(item.clone()) {
+        Ok(m) => m,
+        Err(_) => {
+            errors.push(syn::Error::new(
+                first_span(&item),
+                "#[costate::model] goes on an inline module: `pub mod name { ... }`",
+            ));
+            return None;
+        }
+    };
+    let Some((_, items)) = &module.content else {
+        errors.at(
+            &module,
+            "#[costate::model] needs an inline module with its items in braces, not `mod name;`",
+        );
+        return None;
+    };
+    let mut model = Model {
+        module: module.clone(),
+        structs: Vec::new(),
+        consts: Vec::new(),
+        dynamics: None,
+        costs: Vec::new(),
+        helpers: Vec::new(),
+        uses: Vec::new(),
+    };
+    // Constants first: struct fields and loops may use them as lengths.
+    for item in items {
+        if let Item::Const(c) = item {
+            parse_const(c, &mut model, errors);
+        }
+    }
+    let mut names: Vec<syn::Ident> = model.consts.iter().map(|c| c.ident.clone()).collect();
+    for item in items {
+        let ident = match item {
+            Item::Struct(s) => Some(&s.ident),
+            Item::Fn(f) => Some(&f.sig.ident),
+            _ => None,
+        };
+        if let Some(ident) = ident {
+            if RESERVED.contains(&ident.to_string().as_str()) {
+                errors.at(
+                    ident,
+                    format!("`{ident}` is defined by the macro in the model's module: choose another name"),
+                );
+            }
+            if names.iter().any(|n| n == ident) {
+                errors.at(
+                    ident,
+                    format!("`{ident}` is declared twice in this model: every name must be unique"),
+                );
+            }
+            names.push(ident.clone());
+        }
+        match item {
+            Item::Const(_) => {}
+            Item::Struct(s) => parse_struct(s, &mut model, errors),
+            Item::Fn(f) => parse_fn(f, &mut model, errors),
+            Item::Use(_) => model.uses.push(item.clone()),
+            other => errors.at(
+                other,
+                "a model holds only structs (#[state], #[control], #[params], #[cost_inputs]), consts, fns and `use` items",
+            ),
+        }
+    }
+    check_roles(&model, errors);
+    check_signatures(&mut model, errors);
+    Some(model)
+}
+
+fn first_span(tokens: &proc_macro2::TokenStream) -> Span {
+    tokens
+        .clone()
+        .into_iter()
+        .next()
+        .map_or_else(Span::call_site, |t| t.span())
+}
+
+fn check_roles(model: &Model, errors: &mut Errors) {
+    let span = &model.module.ident;
+    for role in [Role::State, Role::Control, Role::Params] {
+        let all: Vec<&Struct> = model.structs.iter().filter(|s| s.role == role).collect();
+        if let [_, second, ..] = all.as_slice() {
+            errors.at(
+                second.ident(),
+                format!(
+                    "a model has one #[{}] struct; this is the second",
+                    role.attr()
+                ),
+            );
+        }
+    }
+    if model.by_role(Role::State).is_none() {
+        errors.at(
+            span,
+            "the model declares no state: add `#[state] pub struct State { pub x: f64, .. }`",
+        );
+    }
+    let has_control = model.by_role(Role::Control).is_some();
+    let needs_control =
+        model.dynamics.is_some() || model.costs.iter().any(|c| c.kind == CostKind::Stage);
+    if !has_control && needs_control {
+        errors.at(
+            span,
+            "the model declares no control: add `#[control] pub struct Control { pub u: f64 }`",
+        );
+    }
+    if model.dynamics.is_none() {
+        errors.at(
+            span,
+            "the model has no dynamics: add a `#[dynamics(continuous, integrator = rk4, dt = 0.05)]` or `#[dynamics(discrete)]` fn",
+        );
+    }
+}
+
+fn parse_const(c: &syn::ItemConst, model: &mut Model, errors: &mut Errors) {
+    let int_in_f64 =
+        "integer literal where an f64 is needed: write it with a decimal point, e.g. `2.0`";
+    let value = match type_name(&c.ty).as_deref() {
+        Some("f64") => match (literal(&c.expr), f64_literal(&c.expr)) {
+            (_, Some(v)) => ConstValue::F64(v),
+            (Some(Lit::Int(_)), _) => return errors.at(&c.expr, int_in_f64),
+            _ => {
+                return errors.at(
+                    &c.expr,
+                    "an f64 const of a model is a float literal such as `9.81`",
+                );
+            }
+        },
+        Some("usize") => match literal(&c.expr) {
+            Some(Lit::Int(i)) if matches!(&*c.expr, Expr::Lit(_)) => {
+                match i.base10_parse::<i64>() {
+                    Ok(v) => ConstValue::Usize(v),
+                    Err(e) => return errors.push(e),
+                }
+            }
+            _ => {
+                return errors.at(
+                    &c.expr,
+                    "a usize const of a model is an integer literal such as `3`",
+                );
+            }
+        },
+        _ => {
+            return errors.at(
+                &c.ty,
+                "a const of a model is `f64` (folded into the expressions) or `usize` (a length or loop bound)",
+            );
+        }
+    };
+    model.consts.push(Const {
+        ident: c.ident.clone(),
+        value,
+    });
+}
+
+/// The literal of `e` or of `-e`.
+fn literal(e: &Expr) -> Option<&Lit> {
+    match e {
+        Expr::Lit(l) => Some(&l.lit),
+        Expr::Unary(u) if matches!(u.op, UnOp::Neg(_)) => literal(&u.expr),
+        Expr::Paren(p) => literal(&p.expr),
+        _ => None,
+    }
+}
+
+/// A float literal, possibly negated.
+pub(crate) fn f64_literal(e: &Expr) -> Option<f64> {
+    match e {
+        Expr::Lit(l) => match &l.lit {
+            Lit::Float(f) => f.base10_parse().ok(),
+            _ => None,
+        },
+        Expr::Unary(u) if matches!(u.op, UnOp::Neg(_)) => f64_literal(&u.expr).map(|v| -v),
+        Expr::Paren(p) => f64_literal(&p.expr),
+        _ => None,
+    }
+}
+
+/// `f64`, `usize`, `State`, ... for a single-identifier path type.
+pub(crate) fn type_name(ty: &Type) -> Option<String> {
+    match ty {
+        Type::Path(p) if p.qself.is_none() => p.path.get_ident().map(|i| i.to_string()),
+        Type::Paren(p) => type_name(&p.elem),
+        _ => None,
+    }
+}
+
+/// The length of an array type `[f64; N]` (a literal or a usize const of the model).
+pub(crate) fn array_len(model: &Model, len: &Expr) -> Option<usize> {
+    match len {
+        Expr::Lit(l) => match &l.lit {
+            Lit::Int(i) => i.base10_parse().ok(),
+            _ => None,
+        },
+        Expr::Path(p) => {
+            let name = p.path.get_ident()?.to_string();
+            match model.constant(&name) {
+                Some(ConstValue::Usize(n)) => usize::try_from(*n).ok(),
+                _ => None,
+            }
+        }
+        _ => None,
+    }
+}
+
+fn parse_struct(s: &ItemStruct, model: &mut Model, errors: &mut Errors) {
+    let mut role = None;
+    for attr in &s.attrs {
+        let r = match our_attr(attr).as_deref() {
+            Some(kw::STATE) => Role::State,
+            Some(kw::CONTROL) => Role::Control,
+            Some(kw::PARAMS) => Role::Params,
+            Some(kw::COST_INPUTS) => Role::CostInputs,
+            Some(_) => {
+                errors.at(
+                    attr,
+                    "this attribute belongs on a fn or a field; a struct takes #[state], #[control], #[params] or #[cost_inputs]",
+                );
+                continue;
+            }
+            None => continue,
+        };
+        if !matches!(attr.meta, syn::Meta::Path(_)) {
+            errors.at(attr, format!("write `#[{}]` without arguments", r.attr()));
+        }
+        if role.is_some() {
+            errors.at(
+                attr,
+                "a struct has one role: #[state], #[control], #[params] or #[cost_inputs]",
+            );
+        }
+        role = Some(r);
+    }
+    let Some(role) = role else {
+        errors.at(
+            &s.ident,
+            "a struct of a model needs its role: #[state], #[control], #[params] (run-time parameters of the dynamics) or #[cost_inputs] (run-time inputs of a cost)",
+        );
+        return;
+    };
+    if !s.generics.params.is_empty() {
+        errors.at(&s.generics, "a model's structs have no generic parameters");
+    }
+    let syn::Fields::Named(named) = &s.fields else {
+        errors.at(
+            &s.ident,
+            "a model's struct has named f64 fields: `struct State { pub p: f64, .. }`",
+        );
+        return;
+    };
+    let mut fields: Vec<Field> = Vec::new();
+    for f in &named.named {
+        let Some(ident) = f.ident.clone() else {
+            continue;
+        };
+        if fields.iter().any(|g| g.ident == ident) {
+            errors.at(&ident, format!("field `{ident}` is declared twice"));
+        }
+        let len = match &f.ty {
+            ty if type_name(ty).as_deref() == Some("f64") => None,
+            Type::Array(a) if type_name(&a.elem).as_deref() == Some("f64") => {
+                match array_len(model, &a.len) {
+                    Some(n) => Some(n),
+                    None => {
+                        errors.at(
+                            &a.len,
+                            "an array length is an integer literal or a usize const of the model",
+                        );
+                        continue;
+                    }
+                }
+            }
+            ty => {
+                errors.at(
+                    ty,
+                    "fields of a model's structs are `f64` or fixed-size arrays `[f64; N]`",
+                );
+                continue;
+            }
+        };
+        let n = len.unwrap_or(1);
+        let mut default = vec![0.0; n];
+        for attr in &f.attrs {
+            match our_attr(attr).as_deref() {
+                Some(kw::DEFAULT) => {}
+                Some(_) => {
+                    errors.at(attr, "a field takes only #[default = <f64>]");
+                    continue;
+                }
+                None => continue,
+            }
+            if !matches!(role, Role::Params | Role::CostInputs) {
+                errors.at(
+                    attr,
+                    "#[default = ..] belongs on fields of #[params] and #[cost_inputs] structs",
+                );
+                continue;
+            }
+            match parse_default(attr, n) {
+                Ok(v) => default = v,
+                Err(e) => errors.push(e),
+            }
+        }
+        fields.push(Field {
+            ident,
+            len,
+            default,
+        });
+    }
+    if fields.is_empty() && role != Role::CostInputs {
+        errors.at(
+            &s.ident,
+            "this struct declares no fields: add at least one `pub name: f64`",
+        );
+    }
+    model.structs.push(Struct {
+        role,
+        item: s.clone(),
+        fields,
+    });
+}
+
+/// `#[default = 1.0]` or `#[default = [1.0, 2.0]]`.
+fn parse_default(attr: &Attribute, n: usize) -> syn::Result<Vec<f64>> {
+    let syn::Meta::NameValue(nv) = &attr.meta else {
+        return crate::errors::err(attr, "write the default as `#[default = 1.0]`");
+    };
+    let not_float = |e: &Expr| {
+        let msg = if matches!(literal(e), Some(Lit::Int(_))) {
+            "integer literal where an f64 is needed: write it with a decimal point, e.g. `2.0`"
+        } else {
+            "a default is a float literal such as `1.0`, or an array of them for an array field"
+        };
+        syn::Error::new_spanned(e, msg)
+    };
+    match &nv.value {
+        Expr::Array(a) => {
+            if a.elems.len() != n {
+                return crate::errors::err(
+                    a,
+                    format!(
+                        "the field holds {n} values; the default gives {}",
+                        a.elems.len()
+                    ),
+                );
+            }
+            a.elems
+                .iter()
+                .map(|e| f64_literal(e).ok_or_else(|| not_float(e)))
+                .collect()
+        }
+        e => f64_literal(e)
+            .map(|v| vec![v; n])
+            .ok_or_else(|| not_float(e)),
+    }
+}
+
+fn parse_fn(f: &ItemFn, model: &mut Model, errors: &mut Errors) {
+    let mut role: Option<(&Attribute, String)> = None;
+    for attr in &f.attrs {
+        if let Some(name) = our_attr(attr) {
+            if ![kw::DYNAMICS, kw::STAGE_COST, kw::TERMINAL_COST].contains(&name.as_str()) {
+                errors.at(
+                    attr,
+                    "a fn takes #[dynamics(..)], #[stage_cost] or #[terminal_cost]; struct roles go on structs",
+                );
+                continue;
+            }
+            if role.is_some() {
+                errors.at(
+                    attr,
+                    "a fn has one role: dynamics, stage cost or terminal cost",
+                );
+                continue;
+            }
+            role = Some((attr, name));
+        }
+    }
+    if let Some(c) = &f.sig.constness {
+        errors.at(c, "model functions are plain `fn`s: remove `const`");
+    }
+    if let Some(a) = &f.sig.asyncness {
+        errors.at(a, "model functions are plain `fn`s: remove `async`");
+    }
+    if let syn::Safety::Unsafe(u) = &f.sig.safety {
+        errors.at(u, "model functions are plain `fn`s: remove `unsafe`");
+    }
+    if !f.sig.generics.params.is_empty() {
+        errors.at(
+            &f.sig.generics,
+            "model functions have no generic parameters",
+        );
+    }
+    let Some((attr, name)) = role else {
+        model.helpers.push(f.clone());
+        return;
+    };
+    match name.as_str() {
+        kw::DYNAMICS => {
+            let kind = match parse_dynamics_attr(attr) {
+                Ok(k) => k,
+                Err(e) => {
+                    errors.push(e);
+                    return;
+                }
+            };
+            if model.dynamics.is_some() {
+                errors.at(
+                    &f.sig.ident,
+                    "a model has one #[dynamics] fn; declare another plant in its own module",
+                );
+                return;
+            }
+            model.dynamics = Some(Dynamics {
+                kind,
+                item: f.clone(),
+            });
+        }
+        _ => {
+            if !matches!(attr.meta, syn::Meta::Path(_)) {
+                errors.at(attr, format!("write `#[{name}]` without arguments"));
+            }
+            let kind = if name == kw::STAGE_COST {
+                CostKind::Stage
+            } else {
+                CostKind::Terminal
+            };
+            model.costs.push(Cost {
+                kind,
+                item: f.clone(),
+                inputs: None,
+            });
+        }
+    }
+}
+
+fn parse_dynamics_attr(attr: &Attribute) -> syn::Result<Discretisation> {
+    let syn::Meta::List(_) = &attr.meta else {
+        return crate::errors::err(
+            attr,
+            "say how the dynamics are meant: `#[dynamics(continuous, integrator = rk4, dt = 0.05)]` or `#[dynamics(discrete)]`",
+        );
+    };
+    let mut continuous: Option<Span> = None;
+    let mut discrete = false;
+    let mut integrator = None;
+    let mut dt = None;
+    attr.parse_nested_meta(|meta| {
+        let path = &meta.path;
+        if path.is_ident("continuous") {
+            continuous = Some(path.span());
+        } else if path.is_ident("discrete") {
+            discrete = true;
+        } else if path.is_ident("integrator") {
+            let value: syn::Ident = meta.value()?.parse()?;
+            integrator = Some(match value.to_string().as_str() {
+                "rk4" => Integrator::Rk4,
+                "euler" => Integrator::Euler,
+                "semi_implicit_euler" => Integrator::SemiImplicitEuler,
+                _ => {
+                    return Err(syn::Error::new_spanned(
+                        &value,
+                        "unknown integrator: choose `rk4`, `euler` or `semi_implicit_euler`",
+                    ));
+                }
+            });
+        } else if path.is_ident("dt") {
+            let value: Expr = meta.value()?.parse()?;
+            match f64_literal(&value) {
+                Some(v) if v > 0.0 && v.is_finite() => dt = Some(v),
+                Some(_) => return Err(meta.error("the step `dt` must be positive")),
+                None => {
+                    return Err(syn::Error::new_spanned(
+                        &value,
+                        "the step `dt` is a float literal such as `0.05`",
+                    ));
+                }
+            }
+        } else {
+            return Err(meta.error(
+                "unknown dynamics option: the options are `continuous`, `discrete`, `integrator = ..` and `dt = ..`",
+            ));
+        }
+        Ok(())
+    })?;
+    match (continuous, discrete) {
+        (Some(_), true) => crate::errors::err(
+            attr,
+            "dynamics are either `continuous` or `discrete`, not both",
+        ),
+        (None, true) => {
+            if integrator.is_some() || dt.is_some() {
+                return crate::errors::err(
+                    attr,
+                    "discrete dynamics are the step itself: remove `integrator` and `dt`",
+                );
+            }
+            Ok(Discretisation::Discrete)
+        }
+        (Some(_), false) => {
+            let Some(integrator) = integrator else {
+                return crate::errors::err(
+                    attr,
+                    "continuous dynamics need an integrator: add `integrator = rk4` (or `euler`, `semi_implicit_euler`)",
+                );
+            };
+            let Some(dt) = dt else {
+                return crate::errors::err(
+                    attr,
+                    "continuous dynamics need a step: add `dt = 0.05`",
+                );
+            };
+            Ok(Discretisation::Continuous { integrator, dt })
+        }
+        (None, false) => crate::errors::err(
+            attr,
+            "say how the dynamics are meant: `continuous` (with an integrator and `dt`) or `discrete`",
+        ),
+    }
+}
+
+/// The type behind `&T` or `T`, as a single identifier.
+pub(crate) fn arg_type(arg: &FnArg) -> Option<(syn::Ident, String)> {
+    let FnArg::Typed(t) = arg else {
+        return None;
+    };
+    let syn::Pat::Ident(p) = &*t.pat else {
+        return None;
+    };
+    let ty = match &*t.ty {
+        Type::Reference(r) => &*r.elem,
+        ty => ty,
+    };
+    Some((p.ident.clone(), type_name(ty)?))
+}
+
+/// `running_cost` -> `RunningCost`: the type a cost without inputs is implemented on.
+pub(crate) fn camel(ident: &syn::Ident) -> syn::Ident {
+    let mut out = String::new();
+    for part in ident.to_string().split('_').filter(|p| !p.is_empty()) {
+        let mut chars = part.chars();
+        if let Some(c) = chars.next() {
+            out.extend(c.to_uppercase());
+            out.push_str(chars.as_str());
+        }
+    }
+    syn::Ident::new(&out, ident.span())
+}
+
+/// The arguments and return types of the dynamics and costs.
+fn check_signatures(model: &mut Model, errors: &mut Errors) {
+    let name = |role| model.by_role(role).map(|s| s.ident().to_string());
+    let (state, control, params) = (name(Role::State), name(Role::Control), name(Role::Params));
+    let inputs: Vec<String> = model
+        .structs
+        .iter()
+        .filter(|s| s.role == Role::CostInputs)
+        .map(|s| s.ident().to_string())
+        .collect();
+    let returns = |f: &ItemFn| match &f.sig.output {
+        syn::ReturnType::Type(_, ty) => type_name(ty),
+        syn::ReturnType::Default => None,
+    };
+    let return_span = |f: &ItemFn| -> proc_macro2::TokenStream {
+        match &f.sig.output {
+            syn::ReturnType::Type(_, ty) => quote::quote!(#ty),
+            syn::ReturnType::Default => {
+                let i = &f.sig.ident;
+                quote::quote!(#i)
+            }
+        }
+    };
+    if let Some(d) = &model.dynamics {
+        let f = &d.item;
+        let mut want: Vec<Option<&String>> = vec![state.as_ref(), control.as_ref()];
+        want.extend(params.as_ref().map(Some));
+        let shape = match &params {
+            Some(p) => format!("(x: &{}, u: &{}, p: &{p})", or_q(&state), or_q(&control)),
+            None => format!("(x: &{}, u: &{})", or_q(&state), or_q(&control)),
+        };
+        check_args(f, &want, params.is_some(), &shape, "the dynamics", errors);
+        if let Some(extra) = f.sig.inputs.iter().nth(want.len()) {
+            errors.at(
+                extra,
+                format!("the dynamics take {shape}; remove this argument"),
+            );
+        }
+        if let Some(state) = &state
+            && returns(f).as_ref() != Some(state)
+        {
+            let what = match d.kind {
+                Discretisation::Discrete => "the next state",
+                Discretisation::Continuous { .. } => "the state derivative",
+            };
+            errors.at(
+                return_span(f),
+                format!("the dynamics return {what} as `-> {state}`"),
+            );
+        }
+        if let Discretisation::Continuous {
+            integrator: Integrator::SemiImplicitEuler,
+            ..
+        } = d.kind
+            && let Some(s) = model.by_role(Role::State)
+            && s.len() % 2 == 1
+        {
+            errors.at(
+                &f.sig.ident,
+                "semi_implicit_euler needs a state of positions then velocities (an even number of entries); use rk4 or euler",
+            );
+        }
+    }
+    let mut seen: Vec<(CostKind, String)> = Vec::new();
+    let mut costs = std::mem::take(&mut model.costs);
+    for cost in &mut costs {
+        let f = &cost.item;
+        let fixed = match cost.kind {
+            CostKind::Stage => 2,
+            CostKind::Terminal => 1,
+        };
+        let shape = match cost.kind {
+            CostKind::Stage => format!("(x: &{}, u: &{})", or_q(&state), or_q(&control)),
+            CostKind::Terminal => format!("(x: &{})", or_q(&state)),
+        };
+        let what = match cost.kind {
+            CostKind::Stage => "a stage cost",
+            CostKind::Terminal => "a terminal cost",
+        };
+        let mut want = vec![state.as_ref(), control.as_ref()];
+        want.truncate(fixed);
+        check_args(f, &want, false, &shape, what, errors);
+        if let Some(arg) = f.sig.inputs.iter().nth(fixed) {
+            match arg_type(arg) {
+                Some((_, ty)) if inputs.contains(&ty) => {
+                    cost.inputs = Some(syn::Ident::new(&ty, arg.span()));
+                }
+                _ => errors.at(
+                    arg,
+                    format!("after {shape}, {what} may take one `&Inputs` argument, a #[cost_inputs] struct of the model"),
+                ),
+            }
+        }
+        if f.sig.inputs.len() > fixed + 1 {
+            errors.at(
+                f.sig.inputs.iter().nth(fixed + 1),
+                format!("{what} takes {shape} and at most one #[cost_inputs] argument"),
+            );
+        }
+        let key = cost
+            .inputs
+            .as_ref()
+            .map_or_else(|| camel(&f.sig.ident).to_string(), |i| i.to_string());
+        if seen.contains(&(cost.kind, key.clone())) {
+            errors.at(
+                &f.sig.ident,
+                format!("`{key}` already implements {what}: give each cost of one kind its own #[cost_inputs] struct"),
+            );
+        }
+        seen.push((cost.kind, key));
+        if returns(f).as_deref() != Some("f64") {
+            errors.at(
+                return_span(f),
+                format!("{what} returns one `f64`; write a vector cost as a sum, e.g. `r[0].powi(2) + r[1].powi(2)`"),
+            );
+        }
+    }
+    model.costs = costs;
+}
+
+fn or_q(name: &Option<String>) -> &str {
+    name.as_deref().unwrap_or("State")
+}
+
+/// The first arguments of `f` must be references to the types `want`, in order; the last may
+/// be left out when `last_optional`.
+fn check_args(
+    f: &ItemFn,
+    want: &[Option<&String>],
+    last_optional: bool,
+    shape: &str,
+    what: &str,
+    errors: &mut Errors,
+) {
+    let args: Vec<&FnArg> = f.sig.inputs.iter().collect();
+    let min = want.len() - usize::from(last_optional);
+    if args.len() < min {
+        errors.at(
+            &f.sig.ident,
+            format!(
+                "{what} take{} {shape}",
+                if what.starts_with("the") { "" } else { "s" }
+            ),
+        );
+        return;
+    }
+    for (arg, ty) in args.iter().zip(want) {
+        let Some(ty) = ty else { continue };
+        match arg_type(arg) {
+            Some((_, found)) if &found == *ty => {}
+            _ => errors.at(
+                arg,
+                format!(
+                    "expected an argument of type `&{ty}` here: {what} take{} {shape}",
+                    if what.starts_with("the") { "" } else { "s" }
+                ),
+            ),
+        }
+    }
+}
