@@ -8,3 +8,6 @@ pub struct ReadmeTour;
 
 include!("models/cartpole.rs");
 include!("models/unicycle.rs");
+include!("models/arm2.rs");
+include!("models/rocket.rs");
+include!("models/pendulum.rs");

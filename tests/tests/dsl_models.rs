@@ -1,0 +1,436 @@
+//! Models declared with `#[costate::model]` (in `src/models/`): their generated derivatives
+//! against central differences of the plain functions the macro keeps (the user's own code,
+//! compiled by rustc), and the cart-pole, arm and rocket against the engine's reference
+//! models (`costate_codegen::models`).
+
+use costate::model::{
+    Dynamics, ParametricDynamics, SecondOrderDynamics, StageCost, StageDerivatives, TerminalCost,
+    TerminalDerivatives,
+};
+use costate::nalgebra::{SMatrix, SVector};
+use costate_codegen::{Graph, models};
+use costate_tests::{arm2, cartpole, pendulum, rocket, unicycle};
+
+/// A small deterministic generator (xorshift64*), so failures reproduce.
+struct Rng(u64);
+
+impl Rng {
+    fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
+        self.0 ^= self.0 >> 12;
+        self.0 ^= self.0 << 25;
+        self.0 ^= self.0 >> 27;
+        let r = self.0.wrapping_mul(0x2545_f491_4f6c_dd1d) >> 11;
+        lo + (hi - lo) * (r as f64 / (1u64 << 53) as f64)
+    }
+
+    fn vector<const N: usize>(&mut self, lo: f64, hi: f64) -> SVector<f64, N> {
+        SVector::from_fn(|_, _| self.uniform(lo, hi))
+    }
+}
+
+const POINTS: usize = 100;
+const H: f64 = 1e-6;
+
+/// `|a - b| <= tol (1 + |b|)` entrywise, relative where the entry is large.
+fn close<const R: usize, const C: usize>(
+    a: &SMatrix<f64, R, C>,
+    b: &SMatrix<f64, R, C>,
+    tol: f64,
+    what: &str,
+) {
+    for i in 0..R {
+        for j in 0..C {
+            let (x, y) = (a[(i, j)], b[(i, j)]);
+            assert!(
+                (x - y).abs() <= tol * (1.0 + y.abs()),
+                "{what} ({i}, {j}): {x} vs {y}"
+            );
+        }
+    }
+}
+
+/// Central differences of `f` along each coordinate of `z`.
+fn differences<const N: usize, const M: usize>(
+    z: &SVector<f64, N>,
+    f: impl Fn(&SVector<f64, N>) -> SVector<f64, M>,
+) -> SMatrix<f64, M, N> {
+    let mut j = SMatrix::<f64, M, N>::zeros();
+    for k in 0..N {
+        let h = H * (1.0 + z[k].abs());
+        let (mut a, mut b) = (*z, *z);
+        a[k] += h;
+        b[k] -= h;
+        j.set_column(k, &((f(&a) - f(&b)) / (2.0 * h)));
+    }
+    j
+}
+
+/// Jacobians against differences of `plain`, the lambda-Hessian against differences of
+/// `lambda' [fx fu]`, and the trait's step against the plain step.
+fn check_dynamics<M, const NX: usize, const NU: usize>(
+    model: &M,
+    plain: impl Fn(&SVector<f64, NX>, &SVector<f64, NU>) -> SVector<f64, NX>,
+    sample: impl Fn(&mut Rng) -> (SVector<f64, NX>, SVector<f64, NU>),
+) where
+    M: SecondOrderDynamics<NX, NU>,
+{
+    let mut rng = Rng(0x9e37_79b9_7f4a_7c15);
+    for _ in 0..POINTS {
+        let (x, u) = sample(&mut rng);
+        let lambda: SVector<f64, NX> = rng.vector(-1.0, 1.0);
+        let (mut fx, mut fu) = (SMatrix::zeros(), SMatrix::zeros());
+        let next = model.linearize(&x, &u, &mut fx, &mut fu);
+        close(&next, &plain(&x, &u), 1e-13, "step vs plain step");
+        // The two kernels are emitted apart, so the emission rewrites may round differently.
+        close(&model.step(&x, &u), &next, 1e-14, "step vs linearize");
+        close(&fx, &differences(&x, |x| plain(x, &u)), 1e-6, "fx");
+        close(&fu, &differences(&u, |u| plain(&x, u)), 1e-6, "fu");
+
+        let (mut hxx, mut hux, mut huu) = (SMatrix::zeros(), SMatrix::zeros(), SMatrix::zeros());
+        model.lambda_hessian(&x, &u, &lambda, &mut hxx, &mut hux, &mut huu);
+        // d/dx of lambda' fx (a row per x) is hxx; d/dx of lambda' fu is hux'.
+        let grad_x = |x: &SVector<f64, NX>, u: &SVector<f64, NU>| {
+            let (mut fx, mut fu) = (SMatrix::zeros(), SMatrix::<f64, NX, NU>::zeros());
+            model.linearize(x, u, &mut fx, &mut fu);
+            fx.transpose() * lambda
+        };
+        let grad_u = |x: &SVector<f64, NX>, u: &SVector<f64, NU>| {
+            let (mut fx, mut fu) = (SMatrix::<f64, NX, NX>::zeros(), SMatrix::zeros());
+            model.linearize(x, u, &mut fx, &mut fu);
+            fu.transpose() * lambda
+        };
+        close(&hxx, &differences(&x, |x| grad_x(x, &u)), 1e-6, "hxx");
+        close(&hux, &differences(&x, |x| grad_u(x, &u)), 1e-6, "hux");
+        close(&huu, &differences(&u, |u| grad_u(&x, u)), 1e-6, "huu");
+        close(&hxx, &hxx.transpose(), 0.0, "hxx symmetric");
+    }
+}
+
+fn check_stage_cost<C, const NX: usize, const NU: usize>(
+    cost: &C,
+    plain: impl Fn(&SVector<f64, NX>, &SVector<f64, NU>) -> f64,
+    sample: impl Fn(&mut Rng) -> (SVector<f64, NX>, SVector<f64, NU>),
+) where
+    C: StageCost<NX, NU>,
+{
+    let mut rng = Rng(0x2545_f491_4f6c_dd1d);
+    for _ in 0..POINTS {
+        let (x, u) = sample(&mut rng);
+        let mut d = StageDerivatives::<NX, NU>::default();
+        let v = cost.derivatives(0, &x, &u, &mut d);
+        let reference = plain(&x, &u);
+        assert!((v - reference).abs() <= 1e-13 * (1.0 + reference.abs()));
+        assert_eq!(cost.value(3, &x, &u), v);
+        let scalar = |v: f64| SVector::<f64, 1>::new(v);
+        close(
+            &d.lx.transpose(),
+            &differences(&x, |x| scalar(plain(x, &u))),
+            1e-6,
+            "lx",
+        );
+        close(
+            &d.lu.transpose(),
+            &differences(&u, |u| scalar(plain(&x, u))),
+            1e-6,
+            "lu",
+        );
+        let gx = |x: &SVector<f64, NX>, u: &SVector<f64, NU>| {
+            let mut d = StageDerivatives::<NX, NU>::default();
+            cost.derivatives(0, x, u, &mut d);
+            d
+        };
+        close(&d.lxx, &differences(&x, |x| gx(x, &u).lx), 1e-6, "lxx");
+        close(&d.lux, &differences(&x, |x| gx(x, &u).lu), 1e-6, "lux");
+        close(&d.luu, &differences(&u, |u| gx(&x, u).lu), 1e-6, "luu");
+    }
+}
+
+fn check_terminal_cost<C, const NX: usize>(
+    cost: &C,
+    plain: impl Fn(&SVector<f64, NX>) -> f64,
+    sample: impl Fn(&mut Rng) -> SVector<f64, NX>,
+) where
+    C: TerminalCost<NX>,
+{
+    let mut rng = Rng(0x1234_5678_9abc_def1);
+    for _ in 0..POINTS {
+        let x = sample(&mut rng);
+        let mut d = TerminalDerivatives::<NX>::default();
+        let v = cost.derivatives(&x, &mut d);
+        assert!((v - plain(&x)).abs() <= 1e-13 * (1.0 + v.abs()));
+        assert_eq!(cost.value(&x), v);
+        let scalar = |v: f64| SVector::<f64, 1>::new(v);
+        close(
+            &d.lx.transpose(),
+            &differences(&x, |x| scalar(plain(x))),
+            1e-6,
+            "lx",
+        );
+        let g = |x: &SVector<f64, NX>| {
+            let mut d = TerminalDerivatives::<NX>::default();
+            cost.derivatives(x, &mut d);
+            d.lx
+        };
+        close(&d.lxx, &differences(&x, g), 1e-6, "lxx");
+    }
+}
+
+/// The step, `fx`, `fu` of a macro model against the engine's reference model of that name,
+/// evaluated by the engine's interpreter, to 1e-13.
+fn agrees_with_reference<M, const NX: usize, const NU: usize>(
+    model: &M,
+    name: &str,
+    sample: impl Fn(&mut Rng) -> (SVector<f64, NX>, SVector<f64, NU>),
+) where
+    M: Dynamics<NX, NU>,
+{
+    let g = Graph::new();
+    let Some(reference) = models::by_name(&g, name) else {
+        panic!("no reference model {name}");
+    };
+    let jac = g.jacobian(&reference.step, &reference.xu()).unwrap();
+    let mut outputs = reference.step.clone();
+    outputs.extend_from_slice(jac.entries());
+    let tape = g.tape(&outputs, &reference.xu()).unwrap();
+    let mut rng = Rng(0x0dd_b1a5_e5ba_d5e7);
+    for _ in 0..POINTS {
+        let (x, u) = sample(&mut rng);
+        let input: Vec<f64> = x.iter().chain(u.iter()).copied().collect();
+        let r = tape.eval(&input).unwrap();
+        let (mut fx, mut fu) = (SMatrix::zeros(), SMatrix::zeros());
+        let next = model.linearize(&x, &u, &mut fx, &mut fu);
+        let n = NX + NU;
+        let want_next = SVector::<f64, NX>::from_fn(|i, _| r[i]);
+        let want_fx = SMatrix::<f64, NX, NX>::from_fn(|i, j| r[NX + i * n + j]);
+        let want_fu = SMatrix::<f64, NX, NU>::from_fn(|i, j| r[NX + i * n + NX + j]);
+        close(&next, &want_next, 1e-13, "step vs reference");
+        close(&fx, &want_fx, 1e-13, "fx vs reference");
+        close(&fu, &want_fu, 1e-13, "fu vs reference");
+    }
+}
+
+fn cartpole_point(rng: &mut Rng) -> (SVector<f64, 4>, SVector<f64, 1>) {
+    (rng.vector(-2.0, 2.0), rng.vector(-10.0, 10.0))
+}
+
+#[test]
+fn cartpole_derivatives_match_differences() {
+    let m = cartpole::Cartpole::default();
+    let plain = |x: &SVector<f64, 4>, u: &SVector<f64, 1>| {
+        let (x, u) = (
+            cartpole::State::from_vector(x),
+            cartpole::Control::from_vector(u),
+        );
+        cartpole::step(&x, &u, &m).to_vector()
+    };
+    check_dynamics(&m, plain, cartpole_point);
+    let task = cartpole::Task::default();
+    check_stage_cost(
+        &task,
+        |x, u| {
+            let (x, u) = (
+                cartpole::State::from_vector(x),
+                cartpole::Control::from_vector(u),
+            );
+            cartpole::running(&x, &u, &task)
+        },
+        cartpole_point,
+    );
+    check_terminal_cost(
+        &task,
+        |x| cartpole::terminal(&cartpole::State::from_vector(x), &task),
+        |rng| rng.vector(-2.0, 2.0),
+    );
+}
+
+#[test]
+fn cartpole_agrees_with_the_engine_reference() {
+    agrees_with_reference(&cartpole::Cartpole::default(), "cartpole", cartpole_point);
+}
+
+#[test]
+fn cartpole_parameter_jacobian_matches_differences() {
+    let m = cartpole::Cartpole {
+        mc: 1.3,
+        mp: 0.4,
+        l: 0.7,
+    };
+    assert_eq!(
+        <cartpole::Cartpole as ParametricDynamics<4, 1, 3>>::PARAMETER_NAMES,
+        ["mc", "mp", "l"]
+    );
+    let mut rng = Rng(7);
+    for _ in 0..POINTS {
+        let (x, u) = cartpole_point(&mut rng);
+        let mut fp = SMatrix::<f64, 4, 3>::zeros();
+        m.parameter_jacobian(&x, &u, &mut fp);
+        let by_params = |p: &SVector<f64, 3>| {
+            let mut q = m;
+            q.set_parameters(p);
+            q.step(&x, &u)
+        };
+        close(&fp, &differences(&m.parameters(), by_params), 1e-6, "fp");
+    }
+}
+
+fn arm_point(rng: &mut Rng) -> (SVector<f64, 4>, SVector<f64, 2>) {
+    (rng.vector(-2.0, 2.0), rng.vector(-5.0, 5.0))
+}
+
+#[test]
+fn arm2_derivatives_match_differences_and_the_reference() {
+    let plain = |x: &SVector<f64, 4>, u: &SVector<f64, 2>| {
+        arm2::step(&arm2::State::from_vector(x), &arm2::Control::from_vector(u)).to_vector()
+    };
+    check_dynamics(&arm2::Model, plain, arm_point);
+    agrees_with_reference(&arm2::Model, "arm2", arm_point);
+}
+
+fn rocket_point(rng: &mut Rng) -> (SVector<f64, 4>, SVector<f64, 1>) {
+    let x = SVector::<f64, 4>::new(
+        rng.uniform(1.0, 1.6),
+        rng.uniform(-0.3, 0.3),
+        rng.uniform(0.5, 1.2),
+        rng.uniform(0.6, 1.0),
+    );
+    (x, rng.vector(-3.0, 3.0))
+}
+
+#[test]
+fn rocket_derivatives_match_differences_and_the_reference() {
+    let plain = |x: &SVector<f64, 4>, u: &SVector<f64, 1>| {
+        rocket::step(
+            &rocket::State::from_vector(x),
+            &rocket::Control::from_vector(u),
+        )
+        .to_vector()
+    };
+    check_dynamics(&rocket::Model, plain, rocket_point);
+    agrees_with_reference(&rocket::Model, "rocket", rocket_point);
+    check_terminal_cost(
+        &rocket::FinalRadius,
+        |x| rocket::final_radius(&rocket::State::from_vector(x)),
+        |rng| rocket_point(rng).0,
+    );
+}
+
+fn pendulum_point(rng: &mut Rng) -> (SVector<f64, 2>, SVector<f64, 1>) {
+    (rng.vector(-4.0, 4.0), rng.vector(-3.0, 3.0))
+}
+
+#[test]
+fn pendulum_derivatives_match_differences() {
+    let m = pendulum::Pendulum {
+        m: 0.8,
+        l: 1.2,
+        b: 0.05,
+    };
+    let plain = |x: &SVector<f64, 2>, u: &SVector<f64, 1>| {
+        let (x, u) = (
+            pendulum::State::from_vector(x),
+            pendulum::Control::from_vector(u),
+        );
+        pendulum::step(&x, &u, &m).to_vector()
+    };
+    check_dynamics(&m, plain, pendulum_point);
+    check_stage_cost(
+        &pendulum::Effort,
+        |x, u| {
+            let (x, u) = (
+                pendulum::State::from_vector(x),
+                pendulum::Control::from_vector(u),
+            );
+            pendulum::effort(&x, &u)
+        },
+        pendulum_point,
+    );
+    check_terminal_cost(
+        &pendulum::Upright,
+        |x| pendulum::upright(&pendulum::State::from_vector(x)),
+        |rng| rng.vector(-4.0, 4.0),
+    );
+}
+
+#[test]
+fn pendulum_steps_rate_first_then_angle() {
+    // Semi-implicit Euler by hand: omega+ = omega + dt a(theta, omega), theta+ = theta + dt omega+.
+    let p = pendulum::Pendulum::default();
+    let (theta, omega, tau) = (0.4, -0.7, 0.3);
+    let a = (tau - p.b * omega - p.m * 9.81 * p.l * f64::sin(theta)) / (p.m * p.l * p.l);
+    let omega_next = omega + 0.02 * a;
+    let next = p.step(&SVector::from([theta, omega]), &SVector::from([tau]));
+    assert!((next[1] - omega_next).abs() < 1e-15);
+    assert!((next[0] - (theta + 0.02 * omega_next)).abs() < 1e-15);
+}
+
+fn unicycle_point(rng: &mut Rng) -> (SVector<f64, 3>, SVector<f64, 2>) {
+    (rng.vector(-2.0, 2.0), rng.vector(-2.0, 2.0))
+}
+
+#[test]
+fn unicycle_derivatives_match_differences() {
+    let plain = |x: &SVector<f64, 3>, u: &SVector<f64, 2>| {
+        unicycle::step(
+            &unicycle::State::from_vector(x),
+            &unicycle::Control::from_vector(u),
+        )
+        .to_vector()
+    };
+    check_dynamics(&unicycle::Model, plain, unicycle_point);
+    let w = unicycle::Weights::default();
+    check_stage_cost(
+        &w,
+        |x, u| {
+            let (x, u) = (
+                unicycle::State::from_vector(x),
+                unicycle::Control::from_vector(u),
+            );
+            unicycle::running(&x, &u, &w)
+        },
+        unicycle_point,
+    );
+    check_terminal_cost(
+        &w,
+        |x| unicycle::terminal(&unicycle::State::from_vector(x), &w),
+        |rng| rng.vector(-2.0, 2.0),
+    );
+}
+
+#[test]
+fn unicycle_is_crocoddyls() {
+    // ActionModelUnicycle (shared/peers/crocoddyl/unicycle.py): dt = 0.1, cost weights (10, 1),
+    // running cost 50 |x|^2 + 0.5 |u|^2, terminal 50 |x|^2, x0 = (-1, -1, 1).
+    let (x, u) = (SVector::from([-1.0, -1.0, 1.0]), SVector::from([0.5, -0.2]));
+    let next = unicycle::Model.step(&x, &u);
+    let want = [
+        -1.0 + 0.1 * 0.5 * 1f64.cos(),
+        -1.0 + 0.1 * 0.5 * 1f64.sin(),
+        1.0 - 0.02,
+    ];
+    for i in 0..3 {
+        assert!((next[i] - want[i]).abs() < 1e-15);
+    }
+    let w = unicycle::Weights::default();
+    assert!((StageCost::value(&w, 0, &x, &u) - (50.0 * 3.0 + 0.5 * 0.29)).abs() < 1e-12);
+    assert!((TerminalCost::value(&w, &x) - 150.0).abs() < 1e-12);
+    let mut d = StageDerivatives::<3, 2>::default();
+    StageCost::derivatives(&w, 0, &x, &u, &mut d);
+    assert_eq!(d.lxx, SMatrix::<f64, 3, 3>::identity() * 100.0);
+    assert_eq!(d.luu, SMatrix::<f64, 2, 2>::identity());
+    assert_eq!(d.lux, SMatrix::<f64, 2, 3>::zeros());
+}
+
+#[test]
+fn names_and_sizes_come_from_the_declaration() {
+    assert_eq!(
+        <arm2::Model as Dynamics<4, 2>>::STATE_NAMES,
+        ["q[0]", "q[1]", "qd[0]", "qd[1]"]
+    );
+    assert_eq!(
+        <arm2::Model as Dynamics<4, 2>>::CONTROL_NAMES,
+        ["tau[0]", "tau[1]"]
+    );
+    assert_eq!((cartpole::NX, cartpole::NU, cartpole::NP), (4, 1, 3));
+    assert_eq!(cartpole::Task::default().q, [1.0, 10.0, 0.1, 0.1]);
+    assert_eq!(unicycle::State::NAMES, ["x", "y", "th"]);
+}
