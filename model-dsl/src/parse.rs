@@ -135,6 +135,8 @@ pub(crate) struct Model {
     pub helpers: Vec<ItemFn>,
     /// `use` items, passed through.
     pub uses: Vec<Item>,
+    /// A `#[dynamics]` fn was declared, even if its attribute was wrong.
+    pub dynamics_declared: bool,
 }
 
 impl Model {
@@ -233,6 +235,7 @@ pub(crate) fn parse(
         costs: Vec::new(),
         helpers: Vec::new(),
         uses: Vec::new(),
+        dynamics_declared: false,
     };
     // Constants first: struct fields and loops may use them as lengths.
     for item in items {
@@ -315,7 +318,7 @@ fn check_roles(model: &Model, errors: &mut Errors) {
             "the model declares no control: add `#[control] pub struct Control { pub u: f64 }`",
         );
     }
-    if model.dynamics.is_none() {
+    if model.dynamics.is_none() && !model.dynamics_declared {
         errors.at(
             span,
             "the model has no dynamics: add a `#[dynamics(continuous, integrator = rk4, dt = 0.05)]` or `#[dynamics(discrete)]` fn",
@@ -612,6 +615,7 @@ fn parse_fn(f: &ItemFn, model: &mut Model, errors: &mut Errors) {
                 Ok(k) => k,
                 Err(e) => {
                     errors.push(e);
+                    model.dynamics_declared = true;
                     return;
                 }
             };

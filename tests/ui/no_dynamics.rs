@@ -1,0 +1,17 @@
+#![allow(dead_code)]
+
+#[costate::model]
+mod m {
+    #[state]
+    pub struct State {
+        pub p: f64,
+        pub v: f64,
+    }
+
+    #[control]
+    pub struct Control {
+        pub f: f64,
+    }
+}
+
+fn main() {}

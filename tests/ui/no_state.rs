@@ -1,0 +1,18 @@
+#![allow(dead_code)]
+
+#[costate::model]
+mod m {
+    pub const K: f64 = 1.0;
+
+    #[control]
+    pub struct Control {
+        pub f: f64,
+    }
+
+    #[dynamics(continuous, integrator = rk4, dt = 0.1)]
+    fn f(x: &State, u: &Control) -> State {
+        State { p: x.v, v: u.f }
+    }
+}
+
+fn main() {}

@@ -1,0 +1,6 @@
+#[costate::model]
+struct NotAModule {
+    a: f64,
+}
+
+fn main() {}
