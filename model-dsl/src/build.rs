@@ -873,7 +873,12 @@ impl<'m, 'g> Interp<'m, 'g> {
             );
         };
         if self.calls.contains(&name) {
-            return err(ident, format!("recursion is not allowed: `{name}` is called while it runs (a model body is unrolled at compile time; use a `for` loop with constant bounds)"));
+            return err(
+                ident,
+                format!(
+                    "recursion is not allowed: `{name}` is called while it runs (a model body is unrolled at compile time; use a `for` loop with constant bounds)"
+                ),
+            );
         }
         if f.sig.inputs.len() != args.len() {
             return err(
@@ -995,7 +1000,10 @@ impl<'m, 'g> Interp<'m, 'g> {
             );
         };
         if matches!(b.op, BinOp::And(_) | BinOp::Or(_)) {
-            return err(b.op, "`&&` and `||` are not supported in a condition: nest two `if`s, each on one comparison");
+            return err(
+                b.op,
+                "`&&` and `||` are not supported in a condition: nest two `if`s, each on one comparison",
+            );
         }
         let l = self.expr(&b.left)?;
         let r = self.expr(&b.right)?;
