@@ -1,123 +1,98 @@
-//! PROVISIONAL (branch `dsl` only): the model traits in the shape the lead specified, so the
-//! macro's output compiles before the real module lands on `main`. On merge, main's
-//! `runtime/src/model/` replaces this file.
+//! The model traits: what the `#[costate::model]` macro implements and the trajectory
+//! solvers consume. Hand-written implementations are first-class too; [`check`] tells
+//! whether their derivatives are right.
+//!
+//! | trait | what | used by |
+//! |---|---|---|
+//! | [`Dynamics`] | discrete map `x+ = F(x, u)`, its Jacobians `fx`, `fu` | iLQR, DDP, MPC, linearisation for LQR |
+//! | [`SecondOrderDynamics`] | the blocks `hxx, hux, huu` of the Hessian of `lambda' F` | DDP |
+//! | [`ParametricDynamics`] | run-time parameters `p`, the Jacobian `fp = dF/dp` | system identification, sensitivities |
+//! | [`StageCost`], [`TerminalCost`] | `l(x, u, t)`, `lf(x)`: value, gradient, exact Hessian | every solver |
+//! | [`StageResidual`], [`TerminalResidual`] | costs written as `0.5 r' W r`: `r`, its Jacobians, `W`, the Gauss-Newton Hessian | iLQR with Gauss-Newton Hessians |
+//!
+//! Built-in implementations: [`LinearDynamics`] (`x+ = A x + B u + c`), [`QuadraticCost`] and
+//! [`QuadraticTerminalCost`] (tracking costs).
+//!
+//! # Conventions
+//! - Sizes are const generic parameters (`NX` states, `NU` controls, `NP` parameters, `NR`
+//!   residuals), so a solver generic over a model sizes its per-knot arrays by them; all
+//!   vectors and matrices are nalgebra's fixed-size [`SVector`](nalgebra::SVector) and
+//!   [`SMatrix`](nalgebra::SMatrix) on the stack.
+//! - Derivatives are written into `&mut` outputs (every entry, so a solver can reuse its
+//!   workspace without clearing it), and values are returned. Symmetric blocks are written in
+//!   full; mixed blocks are `d2/du dx`, of shape `NU x NX`.
+//! - The derivatives are those of the discrete map the solver uses. A continuous model
+//!   discretised by RK4 is differentiated through the RK4 step, not approximated by
+//!   `I + dt * df/dx`.
+//! - A cost owns its run-time inputs (targets, weights, references) and is given the knot
+//!   index `t`.
+//! - Implementations do not allocate or panic. A model that cannot be evaluated at a point
+//!   returns non-finite values, which solvers report as a typed error.
+//!
+//! # A hand-written model
+//!
+//! A pendulum `theta'' = -(g / l) sin(theta) + u`, discretised by explicit Euler with
+//! `dt = 0.05`, its derivatives written by hand and checked:
+//!
+//! ```
+//! use costate::model::{check, Dynamics, SecondOrderDynamics};
+//! use nalgebra::{SMatrix, SVector, vector};
+//!
+//! struct Pendulum { g_over_l: f64, dt: f64 }
+//!
+//! impl Dynamics<2, 1> for Pendulum {
+//!     const STATE_NAMES: [&'static str; 2] = ["theta", "omega"];
+//!     const CONTROL_NAMES: [&'static str; 1] = ["torque"];
+//!
+//!     fn step(&self, x: &SVector<f64, 2>, u: &SVector<f64, 1>) -> SVector<f64, 2> {
+//!         vector![x[0] + self.dt * x[1], x[1] + self.dt * (-self.g_over_l * x[0].sin() + u[0])]
+//!     }
+//!
+//!     fn linearize(
+//!         &self,
+//!         x: &SVector<f64, 2>,
+//!         u: &SVector<f64, 1>,
+//!         fx: &mut SMatrix<f64, 2, 2>,
+//!         fu: &mut SMatrix<f64, 2, 1>,
+//!     ) -> SVector<f64, 2> {
+//!         *fx = SMatrix::<f64, 2, 2>::new(1.0, self.dt, -self.dt * self.g_over_l * x[0].cos(), 1.0);
+//!         *fu = SMatrix::<f64, 2, 1>::new(0.0, self.dt);
+//!         self.step(x, u)
+//!     }
+//! }
+//!
+//! impl SecondOrderDynamics<2, 1> for Pendulum {
+//!     fn lambda_hessian(
+//!         &self,
+//!         x: &SVector<f64, 2>,
+//!         _u: &SVector<f64, 1>,
+//!         lambda: &SVector<f64, 2>,
+//!         hxx: &mut SMatrix<f64, 2, 2>,
+//!         hux: &mut SMatrix<f64, 1, 2>,
+//!         huu: &mut SMatrix<f64, 1, 1>,
+//!     ) {
+//!         *hxx = SMatrix::<f64, 2, 2>::new(
+//!             lambda[1] * self.dt * self.g_over_l * x[0].sin(), 0.0,
+//!             0.0, 0.0,
+//!         );
+//!         hux.fill(0.0);
+//!         huu.fill(0.0);
+//!     }
+//! }
+//!
+//! let p = Pendulum { g_over_l: 9.81, dt: 0.05 };
+//! let (x, u, lambda) = (vector![0.4, -1.2], vector![0.7], vector![1.5, -2.0]);
+//! let opts = check::FdOptions::default();
+//! check::dynamics(&p, &x, &u, &opts).unwrap().ensure(1e-6).unwrap();
+//! check::second_order(&p, &x, &u, &lambda, &opts).unwrap().ensure(1e-6).unwrap();
+//! ```
 
-use nalgebra::{SMatrix, SVector};
+pub mod check;
+mod cost;
+mod dynamics;
 
-/// A discrete map `x+ = F(x, u)`.
-pub trait Dynamics<const NX: usize, const NU: usize> {
-    /// State names.
-    const STATE_NAMES: [&'static str; NX];
-    /// Control names.
-    const CONTROL_NAMES: [&'static str; NU];
-    /// The step.
-    fn step(&self, x: &SVector<f64, NX>, u: &SVector<f64, NU>) -> SVector<f64, NX>;
-    /// `fx`, `fu`; returns the step too.
-    fn linearize(
-        &self,
-        x: &SVector<f64, NX>,
-        u: &SVector<f64, NU>,
-        fx: &mut SMatrix<f64, NX, NX>,
-        fu: &mut SMatrix<f64, NX, NU>,
-    ) -> SVector<f64, NX>;
-}
-
-/// The lambda-contracted second-order blocks.
-pub trait SecondOrderDynamics<const NX: usize, const NU: usize>: Dynamics<NX, NU> {
-    /// Blocks of `d^2(lambda' F)/d(x,u)^2`.
-    fn lambda_hessian(
-        &self,
-        x: &SVector<f64, NX>,
-        u: &SVector<f64, NU>,
-        lambda: &SVector<f64, NX>,
-        hxx: &mut SMatrix<f64, NX, NX>,
-        hux: &mut SMatrix<f64, NU, NX>,
-        huu: &mut SMatrix<f64, NU, NU>,
-    );
-}
-
-/// Dynamics with run-time parameters.
-pub trait ParametricDynamics<const NX: usize, const NU: usize, const NP: usize>:
-    Dynamics<NX, NU>
-{
-    /// Parameter names.
-    const PARAMETER_NAMES: [&'static str; NP];
-    /// The parameters.
-    fn parameters(&self) -> SVector<f64, NP>;
-    /// Sets the parameters.
-    fn set_parameters(&mut self, p: &SVector<f64, NP>);
-    /// `fp`.
-    fn parameter_jacobian(
-        &self,
-        x: &SVector<f64, NX>,
-        u: &SVector<f64, NU>,
-        fp: &mut SMatrix<f64, NX, NP>,
-    );
-}
-
-/// Stage-cost derivatives.
-#[derive(Debug, Clone, PartialEq)]
-pub struct StageDerivatives<const NX: usize, const NU: usize> {
-    /// `lx`
-    pub lx: SVector<f64, NX>,
-    /// `lu`
-    pub lu: SVector<f64, NU>,
-    /// `lxx`
-    pub lxx: SMatrix<f64, NX, NX>,
-    /// `lux`
-    pub lux: SMatrix<f64, NU, NX>,
-    /// `luu`
-    pub luu: SMatrix<f64, NU, NU>,
-}
-
-impl<const NX: usize, const NU: usize> Default for StageDerivatives<NX, NU> {
-    fn default() -> Self {
-        StageDerivatives {
-            lx: SVector::zeros(),
-            lu: SVector::zeros(),
-            lxx: SMatrix::zeros(),
-            lux: SMatrix::zeros(),
-            luu: SMatrix::zeros(),
-        }
-    }
-}
-
-/// A stage cost.
-pub trait StageCost<const NX: usize, const NU: usize> {
-    /// The value.
-    fn value(&self, t: usize, x: &SVector<f64, NX>, u: &SVector<f64, NU>) -> f64;
-    /// Value returned; gradient and exact Hessian written.
-    fn derivatives(
-        &self,
-        t: usize,
-        x: &SVector<f64, NX>,
-        u: &SVector<f64, NU>,
-        d: &mut StageDerivatives<NX, NU>,
-    ) -> f64;
-}
-
-/// Terminal-cost derivatives.
-#[derive(Debug, Clone, PartialEq)]
-pub struct TerminalDerivatives<const NX: usize> {
-    /// `lx`
-    pub lx: SVector<f64, NX>,
-    /// `lxx`
-    pub lxx: SMatrix<f64, NX, NX>,
-}
-
-impl<const NX: usize> Default for TerminalDerivatives<NX> {
-    fn default() -> Self {
-        TerminalDerivatives {
-            lx: SVector::zeros(),
-            lxx: SMatrix::zeros(),
-        }
-    }
-}
-
-/// A terminal cost.
-pub trait TerminalCost<const NX: usize> {
-    /// The value.
-    fn value(&self, x: &SVector<f64, NX>) -> f64;
-    /// Value returned; gradient and exact Hessian written.
-    fn derivatives(&self, x: &SVector<f64, NX>, d: &mut TerminalDerivatives<NX>) -> f64;
-}
+pub use cost::{
+    QuadraticCost, QuadraticTerminalCost, StageCost, StageDerivatives, StageResidual, TerminalCost,
+    TerminalDerivatives, TerminalResidual,
+};
+pub use dynamics::{Dynamics, LinearDynamics, ParametricDynamics, SecondOrderDynamics};
