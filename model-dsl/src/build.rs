@@ -702,10 +702,12 @@ impl<'m, 'g> Interp<'m, 'g> {
             .map(|s| s.ident.to_string())
             .collect();
         let n = segs.len();
-        if n >= 3 && segs[n - 3] == "f64" && segs[n - 2] == "consts" {
-            if let Some(v) = f64_constant(&segs[n - 1]) {
-                return Ok(Val::F(self.g.constant(v)));
-            }
+        if n >= 3
+            && segs[n - 3] == "f64"
+            && segs[n - 2] == "consts"
+            && let Some(v) = f64_constant(&segs[n - 1])
+        {
+            return Ok(Val::F(self.g.constant(v)));
         }
         err(
             p,
