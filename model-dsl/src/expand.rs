@@ -511,7 +511,9 @@ fn dynamics_parts<'g>(
         }
     });
     if np > 0 {
-        let jp = g.jacobian(step, p)?;
+        // Few columns: forward mode is the natural method, and trying the others (as
+        // `jacobian` does) costs expansion time for a kernel off the solvers' hot path.
+        let jp = g.jacobian_by(step, p, costate_codegen::JacobianMethod::Forward)?;
         let fp = FunctionBuilder::new(g, "parameter_jacobian")
             .input("x", x)
             .input("u", u)

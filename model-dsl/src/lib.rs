@@ -67,10 +67,41 @@ mod tests;
 /// `costate::model::{Dynamics, SecondOrderDynamics, ParametricDynamics, StageCost,
 /// TerminalCost}` (the last two for each cost).
 ///
+/// # Example
+///
+/// ```ignore
+/// #[costate::model]
+/// pub mod unicycle {
+///     #[state]
+///     pub struct State { pub x: f64, pub y: f64, pub th: f64 }
+///     #[control]
+///     pub struct Control { pub v: f64, pub w: f64 }
+///     const DT: f64 = 0.1;
+///     #[cost_inputs]
+///     pub struct Weights { #[default = 10.0] pub state: f64, #[default = 1.0] pub control: f64 }
+///
+///     #[dynamics(discrete)]
+///     pub fn next(s: &State, u: &Control) -> State {
+///         let (sin, cos) = s.th.sin_cos();
+///         State { x: s.x + DT * u.v * cos, y: s.y + DT * u.v * sin, th: s.th + DT * u.w }
+///     }
+///     #[stage_cost]
+///     pub fn running(s: &State, u: &Control, w: &Weights) -> f64 {
+///         0.5 * w.state.powi(2) * (s.x.powi(2) + s.y.powi(2) + s.th.powi(2))
+///             + 0.5 * w.control.powi(2) * (u.v.powi(2) + u.w.powi(2))
+///     }
+/// }
+/// // unicycle::Model: Dynamics<3, 2> + SecondOrderDynamics<3, 2>;
+/// // unicycle::Weights: StageCost<3, 2>; unicycle::step(&x, &u) is the plain f64 step.
+/// ```
+///
 /// # Errors
 ///
-/// Every mistake is a compile error at its token with a sentence saying what is allowed;
-/// all errors of a model are reported together.
+/// Every mistake is a compile error at its token with a sentence saying what is allowed
+/// instead (for example ``integer literal where an f64 is needed: write it with a decimal
+/// point, e.g. `2.0` `` under the `2` of `2 * u.f`); all errors of a model are reported
+/// together, and the module is still emitted with its structs and consts, so code using them
+/// adds no second wave of errors. `tests/ui/` in the repository pins every message.
 #[proc_macro_attribute]
 pub fn model(
     attr: proc_macro::TokenStream,

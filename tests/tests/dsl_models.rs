@@ -434,3 +434,50 @@ fn names_and_sizes_come_from_the_declaration() {
     assert_eq!(cartpole::Task::default().q, [1.0, 10.0, 0.1, 0.1]);
     assert_eq!(unicycle::State::NAMES, ["x", "y", "th"]);
 }
+
+/// The runtime's finite-difference checker (`costate::model::check`, written for hand-written
+/// models) passes every macro model at random points too.
+#[test]
+fn the_runtime_checker_accepts_every_macro_model() {
+    use costate::model::check;
+    let opts = check::FdOptions::default();
+    let mut rng = Rng(99);
+    for _ in 0..20 {
+        let (x, u) = cartpole_point(&mut rng);
+        let lam = rng.vector(-1.0, 1.0);
+        let m = cartpole::Cartpole::default();
+        check::dynamics(&m, &x, &u, &opts)
+            .unwrap()
+            .ensure(1e-6)
+            .unwrap();
+        check::second_order(&m, &x, &u, &lam, &opts)
+            .unwrap()
+            .ensure(1e-6)
+            .unwrap();
+        let task = cartpole::Task::default();
+        check::stage_cost(&task, 0, &x, &u, &opts)
+            .unwrap()
+            .ensure(1e-6)
+            .unwrap();
+        check::terminal_cost(&task, &x, &opts)
+            .unwrap()
+            .ensure(1e-6)
+            .unwrap();
+
+        let (x, u) = arm_point(&mut rng);
+        check::second_order(&arm2::Model, &x, &u, &lam, &opts)
+            .unwrap()
+            .ensure(1e-6)
+            .unwrap();
+        let (x, u) = unicycle_point(&mut rng);
+        let lam3 = rng.vector(-1.0, 1.0);
+        check::dynamics(&unicycle::Model, &x, &u, &opts)
+            .unwrap()
+            .ensure(1e-6)
+            .unwrap();
+        check::second_order(&unicycle::Model, &x, &u, &lam3, &opts)
+            .unwrap()
+            .ensure(1e-6)
+            .unwrap();
+    }
+}

@@ -1,0 +1,58 @@
+//! Calling every trait method the macro generated allocates nothing, under allocation-counter's
+//! counting global allocator (it counts per thread).
+
+use costate::model::{
+    Dynamics, ParametricDynamics, SecondOrderDynamics, StageCost, StageDerivatives, TerminalCost,
+    TerminalDerivatives,
+};
+use costate::nalgebra::{SMatrix, SVector};
+use costate_tests::{cartpole, pendulum, unicycle};
+
+#[test]
+fn generated_trait_methods_allocate_nothing() {
+    let m = cartpole::Cartpole::default();
+    let task = cartpole::Task::default();
+    let (x, u, lam) = (
+        SVector::<f64, 4>::new(0.1, 2.9, -0.3, 0.4),
+        SVector::<f64, 1>::new(1.5),
+        SVector::<f64, 4>::new(0.2, -0.1, 0.7, 1.0),
+    );
+    let (mut fx, mut fu) = (SMatrix::zeros(), SMatrix::zeros());
+    let (mut hxx, mut hux, mut huu) = (SMatrix::zeros(), SMatrix::zeros(), SMatrix::zeros());
+    let mut fp = SMatrix::<f64, 4, 3>::zeros();
+    let mut ds = StageDerivatives::<4, 1>::default();
+    let mut dt = TerminalDerivatives::<4>::default();
+    let mut p = pendulum::Pendulum::default();
+    let mut dsp = StageDerivatives::<2, 1>::default();
+    let mut du = StageDerivatives::<3, 2>::default();
+    let w = unicycle::Weights::default();
+
+    let mut sink = 0.0;
+    let info = allocation_counter::measure(|| {
+        sink += m.step(&x, &u)[0];
+        sink += m.linearize(&x, &u, &mut fx, &mut fu)[0];
+        m.lambda_hessian(&x, &u, &lam, &mut hxx, &mut hux, &mut huu);
+        m.parameter_jacobian(&x, &u, &mut fp);
+        sink += m.parameters()[0];
+        sink +=
+            StageCost::value(&task, 0, &x, &u) + StageCost::derivatives(&task, 0, &x, &u, &mut ds);
+        sink += TerminalCost::value(&task, &x) + TerminalCost::derivatives(&task, &x, &mut dt);
+        let q = p.parameters();
+        p.set_parameters(&q);
+        let (xp, up) = (
+            SVector::<f64, 2>::new(0.3, -1.0),
+            SVector::<f64, 1>::new(0.2),
+        );
+        sink += p.step(&xp, &up)[0];
+        sink += pendulum::Effort.derivatives(0, &xp, &up, &mut dsp);
+        let (xu, uu) = (
+            SVector::<f64, 3>::new(1.0, -1.0, 0.5),
+            SVector::<f64, 2>::new(0.3, 0.1),
+        );
+        sink += unicycle::Model.step(&xu, &uu)[0];
+        sink += StageCost::derivatives(&w, 0, &xu, &uu, &mut du);
+    });
+
+    assert!(sink.is_finite() && fx[(0, 0)] == 1.0 && hxx == hxx.transpose());
+    assert_eq!(info.count_total, 0, "generated trait methods allocated");
+}
