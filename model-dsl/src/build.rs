@@ -293,14 +293,6 @@ impl<'m, 'g> Interp<'m, 'g> {
                 self.for_loop(f)?;
                 Ok(Val::Unit)
             }
-            syn::Expr::While(w) => err(
-                w.while_token,
-                "`while` loops are not supported: write `for i in 0..N` with constant bounds",
-            ),
-            syn::Expr::Loop(l) => err(
-                l.loop_token,
-                "`loop` is not supported: write `for i in 0..N` with constant bounds",
-            ),
             _ => self.expr(e),
         }
     }
