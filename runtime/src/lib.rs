@@ -25,6 +25,10 @@ pub mod hjb;
 pub mod lqr;
 pub mod model;
 
+/// The `#[costate::model]` attribute: declares a model as Rust and emits its exact derivatives
+/// (the attribute and the [`mod@model`] module of traits live in different namespaces).
+pub use costate_model_dsl::model;
+
 /// The matrix crate of the public API, re-exported so that users (and the code the
 /// `#[costate::model]` macro writes) name the version costate was built with.
 pub use nalgebra;
