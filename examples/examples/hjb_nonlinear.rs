@@ -120,7 +120,7 @@ fn main() -> Result<(), ExampleError> {
     let col = |c: usize| rows.iter().map(|r| (r[0], r[c])).collect::<Vec<_>>();
     line_plot(
         &dir.join("closed_loop.png"),
-        "Vamvoudakis-Lewis system (Q = I, R = 1): HJB policy iteration, closed loop from (1, -1)",
+        "Vamvoudakis-Lewis system, Q = I, R = 1: HJB policy iteration, closed loop from (1, -1)",
         "t [s]",
         "state / control",
         &[

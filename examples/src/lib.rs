@@ -215,7 +215,11 @@ where
     }
     let pad = ((y1 - y0) * 0.05).max(1e-12);
     let mut chart = ChartBuilder::on(&root)
-        .caption(title, ("sans-serif", 22))
+        // a long title (system and parameters) gets a smaller font rather than being cut
+        .caption(
+            title,
+            ("sans-serif", if title.len() > 64 { 17 } else { 22 }),
+        )
         .margin(12)
         .x_label_area_size(40)
         .y_label_area_size(60)
@@ -261,8 +265,10 @@ where
         if s.style == Style::Reference {
             chart
                 .draw_series(
+                    // about 25 markers, however dense the samples
                     s.points
                         .iter()
+                        .step_by(s.points.len().div_ceil(25).max(1))
                         .map(|&p| Circle::new(p, 3, color.stroke_width(1))),
                 )
                 .map_err(e)?;
