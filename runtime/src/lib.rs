@@ -12,5 +12,6 @@
 //! - [`hjb`]: HJB by value-function approximation: polynomial bases with exact gradients, policy iteration for control-affine systems, bounded controls, fixed-final-time HJB.
 
 pub mod adp;
+mod check;
 pub mod hjb;
 pub mod lqr;

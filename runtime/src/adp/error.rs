@@ -6,32 +6,11 @@ use crate::lqr::LqrError;
 ///
 /// Every learner checks the data it is given and what it computed: a failure is one of these
 /// values, never a panic and never a silently non-finite matrix. [`crate::hjb`] uses the same
-/// type.
+/// type. Argument errors (shapes, finiteness) and singular systems are not repeated here: they
+/// are [`LqrError`] values in [`AdpError::Lqr`], the one vocabulary the crate's solvers share.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[non_exhaustive]
 pub enum AdpError {
-    /// A matrix or vector has the wrong shape for the problem.
-    #[error(
-        "dimension mismatch: {what} is {got_rows}x{got_cols}, expected {expected_rows}x{expected_cols}"
-    )]
-    DimensionMismatch {
-        /// Which argument.
-        what: &'static str,
-        /// Rows the problem needs.
-        expected_rows: usize,
-        /// Columns the problem needs.
-        expected_cols: usize,
-        /// Rows given.
-        got_rows: usize,
-        /// Columns given.
-        got_cols: usize,
-    },
-    /// An input entry is NaN or infinite.
-    #[error("non-finite input: {what} has a NaN or infinite entry")]
-    NonFinite {
-        /// Which argument.
-        what: &'static str,
-    },
     /// An option is out of its domain (for example a zero batch size or a negative tolerance).
     #[error("invalid option: {what}")]
     InvalidOption {
@@ -73,12 +52,6 @@ pub enum AdpError {
         /// Which matrix (and what it usually means).
         what: &'static str,
     },
-    /// A linear system that must be solved is numerically singular.
-    #[error("{what} is numerically singular")]
-    Singular {
-        /// Which matrix.
-        what: &'static str,
-    },
     /// The zero-sum game has no saddle point for this `gamma`: `gamma^2 I - E'PE` is not
     /// positive definite, or the game Riccati iteration has no stabilizing solution. `gamma` is
     /// below (or too close to) the smallest achievable L2 gain.
@@ -99,7 +72,10 @@ pub enum AdpError {
         /// Its Frobenius norm (or `inf`).
         norm: f64,
     },
-    /// A reference or helper solver of [`crate::lqr`] failed.
-    #[error("lqr: {0}")]
+    /// An argument error in the crate's shared vocabulary (a wrong shape, a non-finite entry:
+    /// the checks `lqr`, `adp` and `hjb` share), a singular linear system, or a failure of a
+    /// solver of [`crate::lqr`] used inside (the Lyapunov / Stein solves of the policy
+    /// iterations, the Riccati residuals). Its message is the [`LqrError`]'s, unchanged.
+    #[error(transparent)]
     Lqr(#[from] LqrError),
 }

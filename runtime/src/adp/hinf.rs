@@ -26,12 +26,13 @@
 use faer::{Mat, MatRef};
 
 use super::linalg::{
-    LeastSquares, LyapunovSolver, add_quadratic_form, check_shape, check_vec, fro, fro_diff,
-    is_positive_definite, not_gt, quad_features, quad_len, relative_change, solve_small,
-    spectral_radius, unpack_sym,
+    LeastSquares, add_quadratic_form, fro, fro_diff, quad_features, quad_len, relative_change,
+    solve_small, spectral_radius, unpack_sym,
 };
 use super::qlearning::value_of;
 use super::{AdpError, Status};
+use crate::check::{check_matrix, check_vector, is_positive_definite, not_gt};
+use crate::lqr::lyapunov::{self, Method};
 
 /// Options of [`gare`].
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -149,11 +150,11 @@ pub fn gare(
     let n = a.nrows();
     let m = b.ncols();
     let mw = e.ncols();
-    check_shape("A", a, n, n)?;
-    check_shape("B", b, n, m)?;
-    check_shape("E", e, n, mw)?;
-    check_shape("Q", q, n, n)?;
-    check_shape("R", r, m, m)?;
+    check_matrix("A", a, n, n)?;
+    check_matrix("B", b, n, m)?;
+    check_matrix("E", e, n, mw)?;
+    check_matrix("Q", q, n, n)?;
+    check_matrix("R", r, m, m)?;
     if not_gt(gamma, 0.0) || !gamma.is_finite() {
         return Err(AdpError::InvalidOption {
             what: "gamma must be finite and > 0",
@@ -200,13 +201,11 @@ pub fn gare(
     }
     let mut residual = game.residual(p.as_ref())?;
     let mut newton_steps = 0;
-    let mut lyap = LyapunovSolver::new(n);
-    let mut p_next = Mat::zeros(n, n);
     while residual > opts.tolerance && newton_steps < opts.max_newton {
         let g = game.gains(p.as_ref())?;
         let ac = a + &game.bt * &g;
         let w = q + g.transpose() * &game.rt * &g;
-        lyap.discrete(ac.as_ref(), w.as_ref(), &mut p_next)?;
+        let p_next = lyapunov::discrete(ac.as_ref(), w.as_ref(), Method::Auto)?.x;
         newton_steps += 1;
         let res_next = game.residual(p_next.as_ref())?;
         if not_gt(residual, res_next) {
@@ -354,8 +353,8 @@ impl HinfQLearning {
     ) -> Result<Self, AdpError> {
         let n = q.nrows();
         let m = r.nrows();
-        check_shape("Q", q, n, n)?;
-        check_shape("R", r, m, m)?;
+        check_matrix("Q", q, n, n)?;
+        check_matrix("R", r, m, m)?;
         let qd = n + m + mw;
         let p = quad_len(qd);
         let batch = opts.batch.unwrap_or(p);
@@ -432,10 +431,10 @@ impl HinfQLearning {
         x_next: &[f64],
     ) -> Result<Option<HinfQRecord>, AdpError> {
         let (n, m, mw) = (self.n, self.m, self.mw);
-        check_vec("x", x, n)?;
-        check_vec("u", u, m)?;
-        check_vec("w", w, mw)?;
-        check_vec("x_next", x_next, n)?;
+        check_vector("x", x, n)?;
+        check_vector("u", u, m)?;
+        check_vector("w", w, mw)?;
+        check_vector("x_next", x_next, n)?;
         let qd = n + m + mw;
         let c = self.count;
         let z = &mut self.zs[c * qd..(c + 1) * qd];

@@ -28,9 +28,11 @@ use faer::{Mat, MatRef};
 
 use super::AdpError;
 use super::linalg::{
-    LeastSquares, add_quadratic_form, check_shape, check_vec, is_positive_definite, not_gt,
-    quad_features, quad_len, relative_change, solve_small, unpack_sym,
+    LeastSquares, add_quadratic_form, quad_features, quad_len, relative_change, solve_small,
+    unpack_sym,
 };
+use crate::check::{check_matrix, check_vector, is_positive_definite, not_gt};
+use crate::lqr::LqrError;
 
 /// Which integral Bellman equation is solved.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -129,9 +131,9 @@ impl IrlLearner {
     ) -> Result<Self, AdpError> {
         let n = b.nrows();
         let m = b.ncols();
-        check_shape("B", b, n, m)?;
-        check_shape("R", r, m, m)?;
-        check_shape("K0", k0, m, n)?;
+        check_matrix("B", b, n, m)?;
+        check_matrix("R", r, m, m)?;
+        check_matrix("K0", k0, m, n)?;
         let p = quad_len(n);
         let batch = opts.batch.unwrap_or(p);
         if batch == 0 || not_gt(opts.rank_tol, 0.0) {
@@ -195,10 +197,15 @@ impl IrlLearner {
         cost: f64,
     ) -> Result<Option<IrlRecord>, AdpError> {
         let n = self.n;
-        check_vec("x_start", x_start, n)?;
-        check_vec("x_end", x_end, n)?;
+        check_vector("x_start", x_start, n)?;
+        check_vector("x_end", x_end, n)?;
         if !cost.is_finite() {
-            return Err(AdpError::NonFinite { what: "cost" });
+            return Err(LqrError::NonFinite {
+                what: "cost",
+                row: 0,
+                col: 0,
+            }
+            .into());
         }
         let c = self.count;
         self.x0[c * n..(c + 1) * n].copy_from_slice(x_start);

@@ -1,76 +1,16 @@
 //! Small dense kernels the ADP and HJB solvers share: the quadratic (Kronecker) basis, a
-//! rank-revealing least-squares solver, Lyapunov / Stein solvers, stability and definiteness
-//! tests. All of them work on preallocated buffers.
+//! rank-revealing least-squares solver, stability and definiteness tests. The Lyapunov / Stein
+//! solves of the policy iterations are [`crate::lqr::lyapunov`]'s; the argument checks are the
+//! crate's shared ones.
 
 use faer::{Mat, MatRef};
 use nalgebra::DMatrix;
 
 use super::AdpError;
+use crate::check::{check_finite, not_gt};
+use crate::lqr::LqrError;
 
-/// Checks that `m` is `rows x cols`.
-pub(crate) fn check_shape(
-    what: &'static str,
-    m: MatRef<'_, f64>,
-    rows: usize,
-    cols: usize,
-) -> Result<(), AdpError> {
-    if m.nrows() != rows || m.ncols() != cols {
-        return Err(AdpError::DimensionMismatch {
-            what,
-            expected_rows: rows,
-            expected_cols: cols,
-            got_rows: m.nrows(),
-            got_cols: m.ncols(),
-        });
-    }
-    check_finite(what, m)
-}
-
-/// Checks the shapes (and finiteness) of a linear-quadratic problem: `A` n x n, `B` n x m,
-/// `Q` n x n, `R` m x m, with `n` the rows of `A` and `m` the columns of `B`. Returns `(n, m)`.
-pub(crate) fn check_lq_shapes(
-    a: MatRef<'_, f64>,
-    b: MatRef<'_, f64>,
-    q: MatRef<'_, f64>,
-    r: MatRef<'_, f64>,
-) -> Result<(usize, usize), AdpError> {
-    let n = a.nrows();
-    let m = b.ncols();
-    check_shape("A", a, n, n)?;
-    check_shape("B", b, n, m)?;
-    check_shape("Q", q, n, n)?;
-    check_shape("R", r, m, m)?;
-    Ok((n, m))
-}
-
-/// Checks that every entry of `m` is finite.
-pub(crate) fn check_finite(what: &'static str, m: MatRef<'_, f64>) -> Result<(), AdpError> {
-    for j in 0..m.ncols() {
-        for i in 0..m.nrows() {
-            if !m[(i, j)].is_finite() {
-                return Err(AdpError::NonFinite { what });
-            }
-        }
-    }
-    Ok(())
-}
-
-/// Checks a slice has length `len` and finite entries.
-pub(crate) fn check_vec(what: &'static str, v: &[f64], len: usize) -> Result<(), AdpError> {
-    if v.len() != len {
-        return Err(AdpError::DimensionMismatch {
-            what,
-            expected_rows: len,
-            expected_cols: 1,
-            got_rows: v.len(),
-            got_cols: 1,
-        });
-    }
-    if v.iter().any(|x| !x.is_finite()) {
-        return Err(AdpError::NonFinite { what });
-    }
-    Ok(())
-}
+pub use crate::check::is_positive_definite;
 
 /// Number of weights of the quadratic basis in `q` variables: `q (q + 1) / 2`.
 pub const fn quad_len(q: usize) -> usize {
@@ -207,11 +147,10 @@ impl LeastSquares {
         for j in 0..n {
             self.perm[j] = j;
         }
-        if self.a[..].iter().any(|v| !v.is_finite()) {
-            return Err(AdpError::NonFinite {
-                what: "least-squares regression matrix",
-            });
-        }
+        check_finite(
+            "least-squares regression matrix",
+            MatRef::from_column_major_slice(&self.a[..], ld, n).subrows(0, rows),
+        )?;
         let steps = rows.min(n);
         let mut rank = 0;
         let mut first = 0.0;
@@ -275,19 +214,21 @@ impl LeastSquares {
     /// residual norm `|A x - b|`. Requires a successful [`Self::factor`].
     pub fn solve(&mut self, b: &[f64], x: &mut [f64]) -> Result<f64, AdpError> {
         if !self.factored {
-            return Err(AdpError::Singular {
+            return Err(LqrError::Singular {
                 what: "least-squares system (not factored)",
-            });
+            }
+            .into());
         }
         let (ld, n, rows) = (self.rows_cap, self.cols, self.rows);
         if b.len() < rows || x.len() < n {
-            return Err(AdpError::DimensionMismatch {
+            return Err(LqrError::DimensionMismatch {
                 what: "least-squares right-hand side",
                 expected_rows: rows,
                 expected_cols: 1,
                 got_rows: b.len(),
                 got_cols: 1,
-            });
+            }
+            .into());
         }
         self.work[..rows].copy_from_slice(&b[..rows]);
         for k in 0..n {
@@ -309,144 +250,12 @@ impl LeastSquares {
         }
         let res = self.work[n..rows].iter().map(|v| v * v).sum::<f64>().sqrt();
         if x[..n].iter().any(|v| !v.is_finite()) {
-            return Err(AdpError::Singular {
+            return Err(LqrError::Singular {
                 what: "least-squares system",
-            });
+            }
+            .into());
         }
         Ok(res)
-    }
-}
-
-/// Solver of the continuous Lyapunov equation `A'X + XA + W = 0` and the discrete Lyapunov
-/// (Stein) equation `X = A'XA + W`, by the Kronecker form and an LU factorisation with partial
-/// pivoting of the `n^2 x n^2` operator in a preallocated buffer. Meant for the state
-/// dimensions of the Kronecker-basis learners (n up to a few tens).
-#[derive(Debug, Clone)]
-pub struct LyapunovSolver {
-    n: usize,
-    m: Vec<f64>,
-    rhs: Vec<f64>,
-}
-
-impl LyapunovSolver {
-    /// A solver for `n x n` equations.
-    pub fn new(n: usize) -> Self {
-        Self {
-            n,
-            m: vec![0.0; n * n * n * n],
-            rhs: vec![0.0; n * n],
-        }
-    }
-
-    /// Solves `A'X + XA + W = 0` into `x` (symmetrised).
-    pub fn continuous(
-        &mut self,
-        a: MatRef<'_, f64>,
-        w: MatRef<'_, f64>,
-        x: &mut Mat<f64>,
-    ) -> Result<(), AdpError> {
-        let n = self.n;
-        let nn = n * n;
-        // M[(i + j n), (k + l n)] = d_jl A_ki + d_ik A_lj
-        self.m.iter_mut().for_each(|v| *v = 0.0);
-        for j in 0..n {
-            for i in 0..n {
-                let r = i + j * n;
-                for k in 0..n {
-                    self.m[r + (k + j * n) * nn] += a[(k, i)];
-                }
-                for l in 0..n {
-                    self.m[r + (i + l * n) * nn] += a[(l, j)];
-                }
-                self.rhs[r] = -w[(i, j)];
-            }
-        }
-        self.lu_solve("A'X + XA (eigenvalues of A sum to zero)")?;
-        self.read(x);
-        Ok(())
-    }
-
-    /// Solves `X = A'XA + W` into `x` (symmetrised).
-    pub fn discrete(
-        &mut self,
-        a: MatRef<'_, f64>,
-        w: MatRef<'_, f64>,
-        x: &mut Mat<f64>,
-    ) -> Result<(), AdpError> {
-        let n = self.n;
-        let nn = n * n;
-        // (I - A' (x) A')[(i + j n), (k + l n)] = d_ik d_jl - A_lj A_ki
-        for j in 0..n {
-            for i in 0..n {
-                let r = i + j * n;
-                for l in 0..n {
-                    for k in 0..n {
-                        let d = if i == k && j == l { 1.0 } else { 0.0 };
-                        self.m[r + (k + l * n) * nn] = d - a[(l, j)] * a[(k, i)];
-                    }
-                }
-                self.rhs[r] = w[(i, j)];
-            }
-        }
-        self.lu_solve("X - A'XA (eigenvalues of A with product one)")?;
-        self.read(x);
-        Ok(())
-    }
-
-    fn read(&self, x: &mut Mat<f64>) {
-        let n = self.n;
-        for j in 0..n {
-            for i in 0..n {
-                x[(i, j)] = 0.5 * (self.rhs[i + j * n] + self.rhs[j + i * n]);
-            }
-        }
-    }
-
-    /// Gaussian elimination with partial pivoting on `m`, applied to `rhs`.
-    fn lu_solve(&mut self, what: &'static str) -> Result<(), AdpError> {
-        let nn = self.n * self.n;
-        let scale = self.m.iter().fold(0.0f64, |s, v| s.max(v.abs()));
-        if !scale.is_finite() {
-            return Err(AdpError::NonFinite { what });
-        }
-        for k in 0..nn {
-            let mut p = k;
-            for i in k + 1..nn {
-                if self.m[i + k * nn].abs() > self.m[p + k * nn].abs() {
-                    p = i;
-                }
-            }
-            let piv = self.m[p + k * nn];
-            if not_gt(piv.abs(), 1e-13 * scale) {
-                return Err(AdpError::Singular { what });
-            }
-            if p != k {
-                for j in 0..nn {
-                    self.m.swap(k + j * nn, p + j * nn);
-                }
-                self.rhs.swap(k, p);
-            }
-            for i in k + 1..nn {
-                let f = self.m[i + k * nn] / piv;
-                if f != 0.0 {
-                    for j in k + 1..nn {
-                        self.m[i + j * nn] -= f * self.m[k + j * nn];
-                    }
-                    self.rhs[i] -= f * self.rhs[k];
-                }
-            }
-        }
-        for k in (0..nn).rev() {
-            let mut s = self.rhs[k];
-            for j in k + 1..nn {
-                s -= self.m[k + j * nn] * self.rhs[j];
-            }
-            self.rhs[k] = s / self.m[k + k * nn];
-        }
-        if self.rhs.iter().any(|v| !v.is_finite()) {
-            return Err(AdpError::Singular { what });
-        }
-        Ok(())
     }
 }
 
@@ -456,7 +265,7 @@ pub(crate) fn eigenvalues(a: MatRef<'_, f64>) -> Result<Vec<(f64, f64)>, AdpErro
     check_finite("matrix of the eigenvalue test", a)?;
     let m = DMatrix::from_fn(n, n, |i, j| a[(i, j)]);
     let schur =
-        nalgebra::linalg::Schur::try_new(m, f64::EPSILON, 100_000).ok_or(AdpError::Singular {
+        nalgebra::linalg::Schur::try_new(m, f64::EPSILON, 100_000).ok_or(LqrError::Singular {
             what: "Schur decomposition (no convergence)",
         })?;
     Ok(schur
@@ -480,39 +289,6 @@ pub fn spectral_radius(a: MatRef<'_, f64>) -> Result<f64, AdpError> {
         .fold(0.0f64, |s, &(re, im)| s.max(re.hypot(im))))
 }
 
-/// `true` when the symmetric part of `m` is positive definite (a Cholesky factorisation with a
-/// pivot threshold relative to the diagonal succeeds).
-pub fn is_positive_definite(m: MatRef<'_, f64>) -> bool {
-    let n = m.nrows();
-    if n == 0 {
-        return true;
-    }
-    let mut l = vec![0.0; n * n];
-    let scale = (0..n).fold(0.0f64, |s, i| s.max(m[(i, i)].abs()));
-    if not_gt(scale, 0.0) || !scale.is_finite() {
-        return false;
-    }
-    for j in 0..n {
-        let mut d = m[(j, j)];
-        for k in 0..j {
-            d -= l[j + k * n] * l[j + k * n];
-        }
-        if not_gt(d, 1e-14 * scale) {
-            return false;
-        }
-        let d = d.sqrt();
-        l[j + j * n] = d;
-        for i in j + 1..n {
-            let mut s = 0.5 * (m[(i, j)] + m[(j, i)]);
-            for k in 0..j {
-                s -= l[i + k * n] * l[j + k * n];
-            }
-            l[i + j * n] = s / d;
-        }
-    }
-    true
-}
-
 /// Solves `M X = B` for a small square `M` by Gaussian elimination with partial pivoting
 /// (allocates; used once per policy update, never per sample).
 pub(crate) fn solve_small(
@@ -534,7 +310,7 @@ pub(crate) fn solve_small(
             }
         }
         if not_gt(a[(p, k)].abs(), 1e-14 * scale) {
-            return Err(AdpError::Singular { what });
+            return Err(LqrError::Singular { what }.into());
         }
         if p != k {
             for j in 0..n {
@@ -567,7 +343,7 @@ pub(crate) fn solve_small(
             x[(k, j)] = s / a[(k, k)];
         }
     }
-    check_finite(what, x.as_ref()).map_err(|_| AdpError::Singular { what })?;
+    check_finite(what, x.as_ref()).map_err(|_| LqrError::Singular { what })?;
     Ok(x)
 }
 
@@ -614,17 +390,4 @@ pub fn max_abs_diff(a: MatRef<'_, f64>, b: MatRef<'_, f64>) -> f64 {
         }
     }
     s
-}
-
-/// `true` unless `a > b` (so also when either is NaN): the NaN-safe form of `!(a > b)`.
-pub(crate) fn not_gt(a: f64, b: f64) -> bool {
-    !matches!(a.partial_cmp(&b), Some(std::cmp::Ordering::Greater))
-}
-
-/// `true` unless `a >= b` (so also when either is NaN).
-pub(crate) fn not_ge(a: f64, b: f64) -> bool {
-    !matches!(
-        a.partial_cmp(&b),
-        Some(std::cmp::Ordering::Greater | std::cmp::Ordering::Equal)
-    )
 }

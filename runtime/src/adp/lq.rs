@@ -18,11 +18,10 @@
 
 use faer::{Mat, MatRef};
 
-use super::linalg::{
-    LyapunovSolver, check_lq_shapes, check_shape, fro, not_ge, not_gt, relative_change,
-    solve_small, spectral_abscissa, spectral_radius,
-};
+use super::linalg::{fro, relative_change, solve_small, spectral_abscissa, spectral_radius};
 use super::{AdpError, Status};
+use crate::check::{check_lq, check_matrix, not_ge, not_gt};
+use crate::lqr::lyapunov::{self, Method};
 use crate::lqr::riccati::{care_residual, dare_residual};
 
 /// Options of the model-based LQ iterations.
@@ -82,7 +81,7 @@ fn validate(
     r: MatRef<'_, f64>,
     opts: &LqIterationOptions,
 ) -> Result<(usize, usize), AdpError> {
-    let (n, m) = check_lq_shapes(a, b, q, r)?;
+    let (n, m) = check_lq(a, b, q, r)?;
     if opts.max_iterations == 0 || not_ge(opts.tolerance, 0.0) || not_gt(opts.divergence_bound, 0.0)
     {
         return Err(AdpError::InvalidOption {
@@ -196,7 +195,7 @@ fn policy_iteration(
     opts: &LqIterationOptions,
 ) -> Result<LqAdpSolution, AdpError> {
     let (n, m) = validate(a, b, q, r, opts)?;
-    check_shape("K0", k0, m, n)?;
+    check_matrix("K0", k0, m, n)?;
     let a0 = a + b * k0;
     let (measure, value, bound) = match time {
         Time::Discrete => ("spectral radius", spectral_radius(a0.as_ref())?, 1.0),
@@ -205,7 +204,6 @@ fn policy_iteration(
     if value >= bound {
         return Err(AdpError::NotStabilizing { measure, value });
     }
-    let mut lyap = LyapunovSolver::new(n);
     iterate(
         n,
         k0.to_owned(),
@@ -213,10 +211,12 @@ fn policy_iteration(
         |k, _, p_new| {
             let ac = a + b * k;
             let w = q + k.transpose() * r * k;
-            match time {
-                Time::Discrete => lyap.discrete(ac.as_ref(), w.as_ref(), p_new),
-                Time::Continuous => lyap.continuous(ac.as_ref(), w.as_ref(), p_new),
-            }
+            let solve = match time {
+                Time::Discrete => lyapunov::discrete,
+                Time::Continuous => lyapunov::continuous,
+            };
+            *p_new = solve(ac.as_ref(), w.as_ref(), Method::Auto)?.x;
+            Ok(())
         },
         |p| match time {
             Time::Discrete => Ok((dt_gain(a, b, r, p)?, dare_residual(a, b, q, r, p)?)),

@@ -11,7 +11,7 @@
 use faer::{Mat, MatRef};
 
 use super::AdpError;
-use super::linalg::{check_lq_shapes, check_shape, check_vec, not_ge};
+use crate::check::{check_lq, check_matrix, check_vector, not_ge};
 
 /// Deterministic probing noise: uniform on `[-amplitude, amplitude]` from the SplitMix64
 /// generator (Steele, Lea & Flood 2014), so a learning run is reproducible without a `rand`
@@ -82,8 +82,8 @@ impl ContinuousLinearPlant {
         r: MatRef<'_, f64>,
         x0: &[f64],
     ) -> Result<Self, AdpError> {
-        let (n, m) = check_lq_shapes(a, b, q, r)?;
-        check_vec("x0", x0, n)?;
+        let (n, m) = check_lq(a, b, q, r)?;
+        check_vector("x0", x0, n)?;
         Ok(Self {
             a: a.to_owned(),
             b: b.to_owned(),
@@ -104,7 +104,7 @@ impl ContinuousLinearPlant {
 
     /// Sets the state (a new initial condition, e.g. to re-excite the learner).
     pub fn reset(&mut self, x: &[f64]) -> Result<(), AdpError> {
-        check_vec("x", x, self.x.len())?;
+        check_vector("x", x, self.x.len())?;
         self.x.copy_from_slice(x);
         Ok(())
     }
@@ -144,7 +144,7 @@ impl ContinuousLinearPlant {
         substeps: usize,
     ) -> Result<f64, AdpError> {
         let (n, m) = (self.a.nrows(), self.b.ncols());
-        check_shape("K", gain, m, n)?;
+        check_matrix("K", gain, m, n)?;
         if substeps == 0 || not_ge(duration, 0.0) || !duration.is_finite() {
             return Err(AdpError::InvalidOption {
                 what: "substeps >= 1 and a finite duration >= 0",
@@ -201,9 +201,9 @@ impl DiscreteLinearPlant {
     /// A plant with state `x0`.
     pub fn new(a: MatRef<'_, f64>, b: MatRef<'_, f64>, x0: &[f64]) -> Result<Self, AdpError> {
         let n = a.nrows();
-        check_shape("A", a, n, n)?;
-        check_shape("B", b, n, b.ncols())?;
-        check_vec("x0", x0, n)?;
+        check_matrix("A", a, n, n)?;
+        check_matrix("B", b, n, b.ncols())?;
+        check_vector("x0", x0, n)?;
         Ok(Self {
             a: a.to_owned(),
             b: b.to_owned(),
@@ -220,7 +220,7 @@ impl DiscreteLinearPlant {
     /// Applies `u` for one step and returns the new state.
     pub fn step(&mut self, u: &[f64]) -> Result<&[f64], AdpError> {
         let (n, m) = (self.a.nrows(), self.b.ncols());
-        check_vec("u", u, m)?;
+        check_vector("u", u, m)?;
         for i in 0..n {
             let mut s = 0.0;
             for j in 0..n {

@@ -32,9 +32,10 @@ use faer::{Mat, MatRef};
 
 use super::AdpError;
 use super::linalg::{
-    LeastSquares, add_quadratic_form, check_shape, check_vec, is_positive_definite, not_gt,
-    quad_features, quad_len, relative_change, solve_small, unpack_sym,
+    LeastSquares, add_quadratic_form, quad_features, quad_len, relative_change, solve_small,
+    unpack_sym,
 };
+use crate::check::{check_matrix, check_vector, is_positive_definite, not_gt};
 
 /// How the Q function is updated from a batch.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -151,9 +152,9 @@ impl QLearningLqr {
     ) -> Result<Self, AdpError> {
         let n = q.nrows();
         let m = r.nrows();
-        check_shape("Q", q, n, n)?;
-        check_shape("R", r, m, m)?;
-        check_shape("L0", l0, m, n)?;
+        check_matrix("Q", q, n, n)?;
+        check_matrix("R", r, m, m)?;
+        check_matrix("L0", l0, m, n)?;
         let p = quad_len(n + m);
         let batch = opts.batch.unwrap_or(p);
         let window = opts.window.unwrap_or(batch);
@@ -230,9 +231,9 @@ impl QLearningLqr {
         x_next: &[f64],
     ) -> Result<Option<QRecord>, AdpError> {
         let (n, m) = (self.n, self.m);
-        check_vec("x", x, n)?;
-        check_vec("u", u, m)?;
-        check_vec("x_next", x_next, n)?;
+        check_vector("x", x, n)?;
+        check_vector("u", u, m)?;
+        check_vector("x_next", x_next, n)?;
         let c = self.total % self.window;
         self.xs[c * n..(c + 1) * n].copy_from_slice(x);
         self.us[c * m..(c + 1) * m].copy_from_slice(u);

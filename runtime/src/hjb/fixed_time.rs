@@ -19,7 +19,8 @@ use nalgebra::{SMatrix, SVector};
 use super::ControlAffine;
 use super::basis::Basis;
 use crate::adp::AdpError;
-use crate::adp::linalg::{LeastSquares, not_gt};
+use crate::adp::linalg::LeastSquares;
+use crate::check::not_gt;
 
 /// The weights `w(t)` on the time grid.
 #[derive(Debug, Clone)]

@@ -22,8 +22,10 @@ use nalgebra::{SMatrix, SVector};
 
 use super::ControlAffine;
 use super::basis::Basis;
-use crate::adp::linalg::{LeastSquares, not_ge, not_gt};
+use crate::adp::linalg::LeastSquares;
 use crate::adp::{AdpError, Status};
+use crate::check::{not_ge, not_gt};
+use crate::lqr::LqrError;
 
 /// The input cost `W(u)`.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -308,8 +310,9 @@ where
     if r.is_finite() {
         Ok(r)
     } else {
-        Err(AdpError::NonFinite {
+        Err(LqrError::Overflow {
             what: "HJB residual",
-        })
+        }
+        .into())
     }
 }

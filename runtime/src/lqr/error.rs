@@ -86,6 +86,22 @@ pub enum LqrError {
         /// Which matrix.
         what: &'static str,
     },
+    /// A Lyapunov, Stein or Sylvester equation is singular to working precision: two
+    /// eigenvalues `λ` (of the left factor) and `μ` (of the right one) have `λ + μ ≈ 0`
+    /// (Lyapunov, Sylvester) or `λ μ ≈ 1` (Stein), so the solution is not unique or does not
+    /// exist (see [`crate::lqr::lyapunov`]).
+    #[error(
+        "{equation} is singular: the eigenvalues {} + {}i and {} + {}i are a critical pair",
+        lambda.0, lambda.1, mu.0, mu.1
+    )]
+    SingularEquation {
+        /// The equation, for example `"A'X + XA + Q = 0"`.
+        equation: &'static str,
+        /// One eigenvalue `(re, im)` of the pair.
+        lambda: (f64, f64),
+        /// The other eigenvalue `(re, im)`.
+        mu: (f64, f64),
+    },
     /// An iteration did not reach its tolerance although no structural defect was found.
     #[error("no convergence after {iterations} iterations (relative residual {residual:e})")]
     NoConvergence {

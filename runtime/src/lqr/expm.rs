@@ -18,7 +18,7 @@ use faer::linalg::matmul::matmul;
 use faer::{Accum, Mat, MatRef, Par};
 
 use super::LqrError;
-use super::finite_dense::{all_finite, check_finite, check_shape};
+use crate::check::{all_finite, check_finite, check_shape};
 
 const B13: [f64; 14] = [
     64764752532480000.0,

@@ -16,6 +16,8 @@ use faer::linalg::matmul::matmul;
 use faer::{Accum, Col, Mat, MatMut, MatRef, Par};
 
 use super::LqrError;
+// riccati.rs imports the shared checks from here until it adopts `crate::check` itself.
+pub(crate) use crate::check::{all_finite, check_finite, check_shape, symmetrize};
 
 /// One stage: dynamics `x+ = A x + B u + f`, cost
 /// `0.5 x'C_xx x + x'C_xu u + 0.5 u'C_uu u + c_x'x + c_u'u`.
@@ -395,55 +397,6 @@ impl DenseFiniteHorizonLqr {
             Err(LqrError::Overflow {
                 what: "rollout cost",
             })
-        }
-    }
-}
-
-pub(crate) fn check_shape(
-    what: &'static str,
-    m: MatRef<'_, f64>,
-    rows: usize,
-    cols: usize,
-) -> Result<(), LqrError> {
-    if m.nrows() == rows && m.ncols() == cols {
-        Ok(())
-    } else {
-        Err(LqrError::DimensionMismatch {
-            what,
-            expected_rows: rows,
-            expected_cols: cols,
-            got_rows: m.nrows(),
-            got_cols: m.ncols(),
-        })
-    }
-}
-
-pub(crate) fn check_finite(what: &'static str, m: MatRef<'_, f64>) -> Result<(), LqrError> {
-    for j in 0..m.ncols() {
-        for i in 0..m.nrows() {
-            if !m[(i, j)].is_finite() {
-                return Err(LqrError::NonFinite {
-                    what,
-                    row: i,
-                    col: j,
-                });
-            }
-        }
-    }
-    Ok(())
-}
-
-pub(crate) fn all_finite(m: MatRef<'_, f64>) -> bool {
-    (0..m.ncols()).all(|j| (0..m.nrows()).all(|i| m[(i, j)].is_finite()))
-}
-
-pub(crate) fn symmetrize(mut m: MatMut<'_, f64>) {
-    let n = m.nrows();
-    for j in 0..n {
-        for i in (j + 1)..n {
-            let s = 0.5 * (m[(i, j)] + m[(j, i)]);
-            m[(i, j)] = s;
-            m[(j, i)] = s;
         }
     }
 }

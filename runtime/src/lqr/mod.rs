@@ -7,6 +7,7 @@
 //! | [`finite_dense::DenseFiniteHorizonLqr`] | the same on faer | run-time (faer `Mat`) |
 //! | [`riccati::dare`], [`riccati::dlqr`] | discrete algebraic Riccati equation, discrete LQR gain | faer |
 //! | [`riccati::care`], [`riccati::lqr`] | continuous algebraic Riccati equation, continuous LQR gain | faer |
+//! | [`lyapunov::lyapunov`], [`lyapunov::stein`], [`lyapunov::sylvester`] | continuous / discrete Lyapunov and Sylvester equations (Bartels–Stewart, Smith doubling), residuals | nalgebra (any `Matrix`) |
 //! | [`expm::expm`], [`expm::zoh`] | matrix exponential (Padé 13, scaling and squaring), ZOH discretisation | faer |
 //! | [`kalman::KalmanFilter`], [`kalman::steady_state_kalman`] | Kalman filter, steady-state gain by the dual DARE | nalgebra / faer |
 //! | [`kalman::Lqg`] | LQR gain on the Kalman estimate, with set-point tracking | nalgebra |
@@ -42,7 +43,9 @@
 //! AVX2/AVX-512 at run time).
 //!
 //! Errors are [`LqrError`] values: dimension mismatch, non-finite input, `R` not positive
-//! definite, not stabilizable, not detectable, a singular matrix, no convergence. No solver
+//! definite, not stabilizable, not detectable, a singular matrix or equation, no convergence.
+//! The argument variants are the crate's shared vocabulary: [`crate::adp`] and [`crate::hjb`]
+//! report wrong shapes and non-finite data with the same values (inside `AdpError::Lqr`). No solver
 //! panics on bad numbers or returns a NaN.
 
 mod error;
@@ -51,7 +54,9 @@ pub mod expm;
 pub mod finite;
 pub mod finite_dense;
 pub mod kalman;
+pub mod lyapunov;
 
 pub mod riccati;
 
 pub use error::LqrError;
+pub use lyapunov::{LyapunovSolution, lyapunov, stein, sylvester};

@@ -1,6 +1,8 @@
 //! Shared helpers of the integration tests: fixture loading.
 #![allow(dead_code)]
 
+pub mod seeded;
+
 use faer::Mat;
 use serde_json::Value;
 

@@ -1,0 +1,826 @@
+//! Linear matrix equations: the continuous Lyapunov equation, the discrete Lyapunov (Stein)
+//! equation and the Sylvester equation, in O(n³).
+//!
+//! ```text
+//! lyapunov:   A'X + XA + Q = 0          (solution exists and is unique iff λi + λj != 0)
+//! stein:      A'XA - X + Q = 0          (unique iff λi λj != 1)
+//! sylvester:  AX + XB = C               (unique iff λi(A) + μj(B) != 0)
+//! ```
+//!
+//! (SciPy's `solve_continuous_lyapunov(A', -Q)`, `solve_discrete_lyapunov(A', Q)` and
+//! `solve_sylvester(A, B, C)`.) Every solver returns `X` with its **relative residual**
+//! `|A'X + XA + Q|_F / (|A'X|_F + |XA|_F + |Q|_F)`,
+//! `|A'XA - X + Q|_F / (|A'XA|_F + |X|_F + |Q|_F)` and
+//! `|AX + XB - C|_F / (|AX|_F + |XB|_F + |C|_F)`, and reports failure as an [`LqrError`]:
+//! a wrong shape, a non-finite entry, a singular equation
+//! ([`LqrError::SingularEquation`], naming the two eigenvalues) or a Schur decomposition that
+//! did not converge. If `Q` is symmetric, so is the returned `X` (symmetrised exactly).
+//!
+//! # Methods, and why
+//!
+//! - **Bartels–Stewart** ([`Method::Schur`]; Bartels & Stewart 1972, as LAPACK's `trsyl` and
+//!   SLICOT's `sb03md`): a real Schur form `A = U T U'` (nalgebra's Francis QR: faer 0.24 has a
+//!   real Schur internally but does not export it), `F = U'QU`, one sweep over the quasi-
+//!   triangular equation in 1x1 / 2x2 blocks, `X = U Y U'`. It works for any `A` for which the
+//!   equation is nonsingular, and it is the only method for the Sylvester equation here.
+//! - **Smith doubling** ([`Method::Smith`]; Smith 1968): `X_{k+1} = X_k + M_k' X_k M_k`,
+//!   `M_{k+1} = M_k²` from `X_0 = Q, M_0 = A` sums `Σ A'^i Q A^i` in `k` steps over `2^k`
+//!   terms; the continuous equation is first mapped by the Cayley transform
+//!   `M = (A + γI)(A - γI)^{-1}`, `X_0 = 2γ (A - γI)^{-T} Q (A - γI)^{-1}` with the shift
+//!   `γ = |det A|^{1/n}` (the geometric mean of the eigenvalue moduli balances the fastest and
+//!   the slowest mode). Each step is three GEMMs, which faer runs near peak, but it converges
+//!   only for stable `A` (`ρ(A) < 1`, resp. `Re λ < 0`), like `ρ^{2^k}`.
+//! - [`Method::Auto`] (the default) runs Smith and falls back to Schur when Smith does not
+//!   converge (an unstable or nearly marginal `A` makes `|M_k|` stall or grow, seen within a
+//!   few cheap steps). Measured (`cargo bench -p costate --bench lyapunov`, seeded stable
+//!   systems of [`crate::lqr::lyapunov`]'s comparison script): see the table in
+//!   `scripts/compare_lyapunov.py`'s output, reproduced in the measurements below.
+//!
+//! # Measured
+//!
+//! See the module table of [`crate::lqr`] for the comparison against SciPy.
+//!
+//! The public functions take any nalgebra matrix (`DMatrix`, `SMatrix`, views) and return a
+//! `DMatrix`; the solvers compute in faer.
+
+use faer::linalg::matmul::matmul;
+use faer::linalg::solvers::DenseSolveCore;
+use faer::reborrow::{Reborrow, ReborrowMut};
+use faer::{Accum, Mat, MatMut, MatRef, Par};
+use nalgebra::{DMatrix, Dim, Matrix, RawStorage};
+
+use super::LqrError;
+use crate::check::{check_matrix, is_symmetric, symmetrize};
+
+const PAR: Par = Par::Seq;
+
+/// Largest number of Smith doubling steps (`2^48` terms of the series: a spectral radius up
+/// to about `1 - 1e-13`).
+const SMITH_STEPS: usize = 48;
+
+/// How a Lyapunov or Stein equation is solved (see the module docs).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Method {
+    /// Smith doubling, and Bartels–Stewart if it does not converge.
+    #[default]
+    Auto,
+    /// Bartels–Stewart on a real Schur form (any `A` with a nonsingular equation).
+    Schur,
+    /// Smith doubling (stable `A` only; otherwise [`LqrError::NoConvergence`]).
+    Smith,
+}
+
+/// A solution `X` of a Lyapunov, Stein or Sylvester equation.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LyapunovSolution {
+    /// The solution.
+    pub x: DMatrix<f64>,
+    /// Its relative residual (definitions in the module docs).
+    pub residual: f64,
+    /// The method that produced it ([`Method::Schur`] or [`Method::Smith`]).
+    pub method: Method,
+    /// Smith doubling steps taken (0 for Bartels–Stewart).
+    pub iterations: usize,
+}
+
+/// A solution in faer, as the crate's solvers use it.
+#[derive(Debug, Clone)]
+pub(crate) struct Solved {
+    pub x: Mat<f64>,
+    pub residual: f64,
+    pub method: Method,
+    pub iterations: usize,
+}
+
+impl Solved {
+    fn into_public(self) -> LyapunovSolution {
+        LyapunovSolution {
+            x: DMatrix::from_fn(self.x.nrows(), self.x.ncols(), |i, j| self.x[(i, j)]),
+            residual: self.residual,
+            method: self.method,
+            iterations: self.iterations,
+        }
+    }
+}
+
+fn to_faer<R: Dim, C: Dim, S: RawStorage<f64, R, C>>(m: &Matrix<f64, R, C, S>) -> Mat<f64> {
+    Mat::from_fn(m.nrows(), m.ncols(), |i, j| m[(i, j)])
+}
+
+/// Solves the continuous Lyapunov equation `A'X + XA + Q = 0` ([`Method::Auto`]).
+///
+/// ```
+/// use costate::lqr::lyapunov::lyapunov;
+/// use nalgebra::dmatrix;
+/// // xdot = -x: 2 (-1) X + 1 = 0, X = 1/2
+/// let s = lyapunov(&dmatrix![-1.0], &dmatrix![1.0])?;
+/// assert!((s.x[(0, 0)] - 0.5).abs() < 1e-15 && s.residual < 1e-15);
+/// # Ok::<(), costate::lqr::LqrError>(())
+/// ```
+pub fn lyapunov<R1: Dim, C1: Dim, S1, R2: Dim, C2: Dim, S2>(
+    a: &Matrix<f64, R1, C1, S1>,
+    q: &Matrix<f64, R2, C2, S2>,
+) -> Result<LyapunovSolution, LqrError>
+where
+    S1: RawStorage<f64, R1, C1>,
+    S2: RawStorage<f64, R2, C2>,
+{
+    lyapunov_with(a, q, Method::Auto)
+}
+
+/// [`lyapunov`] with a chosen [`Method`].
+pub fn lyapunov_with<R1: Dim, C1: Dim, S1, R2: Dim, C2: Dim, S2>(
+    a: &Matrix<f64, R1, C1, S1>,
+    q: &Matrix<f64, R2, C2, S2>,
+    method: Method,
+) -> Result<LyapunovSolution, LqrError>
+where
+    S1: RawStorage<f64, R1, C1>,
+    S2: RawStorage<f64, R2, C2>,
+{
+    continuous(to_faer(a).as_ref(), to_faer(q).as_ref(), method).map(Solved::into_public)
+}
+
+/// Solves the discrete Lyapunov (Stein) equation `A'XA - X + Q = 0` ([`Method::Auto`]).
+///
+/// ```
+/// use costate::lqr::lyapunov::stein;
+/// use nalgebra::dmatrix;
+/// // x+ = x / 2: X / 4 - X + 1 = 0, X = 4/3
+/// let s = stein(&dmatrix![0.5], &dmatrix![1.0])?;
+/// assert!((s.x[(0, 0)] - 4.0 / 3.0).abs() < 1e-15);
+/// # Ok::<(), costate::lqr::LqrError>(())
+/// ```
+pub fn stein<R1: Dim, C1: Dim, S1, R2: Dim, C2: Dim, S2>(
+    a: &Matrix<f64, R1, C1, S1>,
+    q: &Matrix<f64, R2, C2, S2>,
+) -> Result<LyapunovSolution, LqrError>
+where
+    S1: RawStorage<f64, R1, C1>,
+    S2: RawStorage<f64, R2, C2>,
+{
+    stein_with(a, q, Method::Auto)
+}
+
+/// [`stein`] with a chosen [`Method`].
+pub fn stein_with<R1: Dim, C1: Dim, S1, R2: Dim, C2: Dim, S2>(
+    a: &Matrix<f64, R1, C1, S1>,
+    q: &Matrix<f64, R2, C2, S2>,
+    method: Method,
+) -> Result<LyapunovSolution, LqrError>
+where
+    S1: RawStorage<f64, R1, C1>,
+    S2: RawStorage<f64, R2, C2>,
+{
+    discrete(to_faer(a).as_ref(), to_faer(q).as_ref(), method).map(Solved::into_public)
+}
+
+/// Solves the Sylvester equation `AX + XB = C` (`A` m x m, `B` n x n, `C` m x n) by
+/// Bartels–Stewart.
+///
+/// ```
+/// use costate::lqr::lyapunov::sylvester;
+/// use nalgebra::dmatrix;
+/// let a = dmatrix![1.0, 2.0; 0.0, 3.0];
+/// let b = dmatrix![4.0];
+/// let c = dmatrix![1.0; 2.0];
+/// let s = sylvester(&a, &b, &c)?;
+/// assert!((&a * &s.x + &s.x * &b - &c).norm() < 1e-14);
+/// # Ok::<(), costate::lqr::LqrError>(())
+/// ```
+pub fn sylvester<R1: Dim, C1: Dim, S1, R2: Dim, C2: Dim, S2, R3: Dim, C3: Dim, S3>(
+    a: &Matrix<f64, R1, C1, S1>,
+    b: &Matrix<f64, R2, C2, S2>,
+    c: &Matrix<f64, R3, C3, S3>,
+) -> Result<LyapunovSolution, LqrError>
+where
+    S1: RawStorage<f64, R1, C1>,
+    S2: RawStorage<f64, R2, C2>,
+    S3: RawStorage<f64, R3, C3>,
+{
+    sylvester_faer(
+        to_faer(a).as_ref(),
+        to_faer(b).as_ref(),
+        to_faer(c).as_ref(),
+    )
+    .map(Solved::into_public)
+}
+
+/// Which equation a solver works on (for the checks, the residual and the error messages).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Equation {
+    Continuous,
+    Discrete,
+}
+
+impl Equation {
+    fn name(self) -> &'static str {
+        match self {
+            Self::Continuous => "A'X + XA + Q = 0",
+            Self::Discrete => "A'XA - X + Q = 0",
+        }
+    }
+}
+
+/// `A'X + XA + Q = 0` on faer matrices.
+pub(crate) fn continuous(
+    a: MatRef<'_, f64>,
+    q: MatRef<'_, f64>,
+    method: Method,
+) -> Result<Solved, LqrError> {
+    solve_lyapunov(Equation::Continuous, a, q, method)
+}
+
+/// `A'XA - X + Q = 0` on faer matrices.
+pub(crate) fn discrete(
+    a: MatRef<'_, f64>,
+    q: MatRef<'_, f64>,
+    method: Method,
+) -> Result<Solved, LqrError> {
+    solve_lyapunov(Equation::Discrete, a, q, method)
+}
+
+fn solve_lyapunov(
+    eq: Equation,
+    a: MatRef<'_, f64>,
+    q: MatRef<'_, f64>,
+    method: Method,
+) -> Result<Solved, LqrError> {
+    let n = a.nrows();
+    check_matrix("A", a, n, n)?;
+    check_matrix("Q", q, n, n)?;
+    let (mut x, method, iterations) = match method {
+        Method::Schur => (schur_lyapunov(eq, a, q)?, Method::Schur, 0),
+        Method::Smith => {
+            let (x, k) = smith(eq, a, q)?;
+            (x, Method::Smith, k)
+        }
+        Method::Auto => match smith(eq, a, q) {
+            Ok((x, k)) => (x, Method::Smith, k),
+            Err(_) => (schur_lyapunov(eq, a, q)?, Method::Schur, 0),
+        },
+    };
+    if is_symmetric(q) {
+        symmetrize(x.as_mut());
+    }
+    let residual = lyapunov_residual(eq, a, q, x.as_ref());
+    if !residual.is_finite() {
+        return Err(LqrError::Overflow { what: "X" });
+    }
+    Ok(Solved {
+        x,
+        residual,
+        method,
+        iterations,
+    })
+}
+
+/// `AX + XB = C` on faer matrices.
+pub(crate) fn sylvester_faer(
+    a: MatRef<'_, f64>,
+    b: MatRef<'_, f64>,
+    c: MatRef<'_, f64>,
+) -> Result<Solved, LqrError> {
+    let (m, n) = (a.nrows(), b.nrows());
+    check_matrix("A", a, m, m)?;
+    check_matrix("B", b, n, n)?;
+    check_matrix("C", c, m, n)?;
+    let sa = RealSchur::new(a)?;
+    let sb = RealSchur::new(b)?;
+    // F = U'CV ; S Y + Y T = F ; X = U Y V'
+    let mut f = sa.u.transpose() * c * &sb.u;
+    quasi_triangular(
+        Left::Upper(sa.t.as_ref()),
+        sb.t.as_ref(),
+        Kind::Sylvester,
+        f.as_mut(),
+    )
+    .map_err(|e| e.into_error("AX + XB = C", &sa.t, &sb.t))?;
+    let x = &sa.u * &f * sb.u.transpose();
+    let ax = a * &x;
+    let xb = &x * b;
+    let res = fro((&ax + &xb - c).as_ref());
+    let residual = res / (fro(ax.as_ref()) + fro(xb.as_ref()) + fro(c)).max(f64::MIN_POSITIVE);
+    if !residual.is_finite() {
+        return Err(LqrError::Overflow { what: "X" });
+    }
+    Ok(Solved {
+        x,
+        residual,
+        method: Method::Schur,
+        iterations: 0,
+    })
+}
+
+/// The relative residual of `X` (module docs).
+fn lyapunov_residual(
+    eq: Equation,
+    a: MatRef<'_, f64>,
+    q: MatRef<'_, f64>,
+    x: MatRef<'_, f64>,
+) -> f64 {
+    let atx = a.transpose() * x;
+    match eq {
+        Equation::Continuous => {
+            let xa = x * a;
+            fro((&atx + &xa + q).as_ref())
+                / (fro(atx.as_ref()) + fro(xa.as_ref()) + fro(q)).max(f64::MIN_POSITIVE)
+        }
+        Equation::Discrete => {
+            let atxa = &atx * a;
+            fro((&atxa - x + q).as_ref())
+                / (fro(atxa.as_ref()) + fro(x) + fro(q)).max(f64::MIN_POSITIVE)
+        }
+    }
+}
+
+/// `|M|_F` by a plain sum of squares, with faer's overflow-safe norm as the fallback.
+fn fro(m: MatRef<'_, f64>) -> f64 {
+    let mut s = 0.0;
+    for j in 0..m.ncols() {
+        for i in 0..m.nrows() {
+            s += m[(i, j)] * m[(i, j)];
+        }
+    }
+    if s.is_finite() && (s == 0.0 || s > 1e-280) {
+        s.sqrt()
+    } else {
+        m.norm_l2()
+    }
+}
+
+fn fro2(m: MatRef<'_, f64>) -> f64 {
+    let f = fro(m);
+    f * f
+}
+
+/// Smith doubling (module docs). Returns `X` and the number of steps, or
+/// [`LqrError::NoConvergence`] when `A` is not stable enough for it.
+fn smith(
+    eq: Equation,
+    a: MatRef<'_, f64>,
+    q: MatRef<'_, f64>,
+) -> Result<(Mat<f64>, usize), LqrError> {
+    let n = a.nrows();
+    let no_convergence = |iterations| LqrError::NoConvergence {
+        iterations,
+        residual: f64::NAN,
+    };
+    let (mut m, mut x) = match eq {
+        Equation::Discrete => (a.to_owned(), q.to_owned()),
+        Equation::Continuous => {
+            let rms = (fro(a) / (n.max(1) as f64).sqrt()).max(f64::MIN_POSITIVE.sqrt());
+            let gm = geometric_mean_modulus(a);
+            let gamma = if gm.is_finite() && gm >= 1e-3 * rms && gm <= rms {
+                gm
+            } else {
+                rms
+            };
+            let mut u = a.to_owned();
+            for i in 0..n {
+                u[(i, i)] -= gamma;
+            }
+            // W = (A - γI)^{-1}; M = I + 2γW; X_0 = 2γ W'QW
+            let w = u.partial_piv_lu().inverse();
+            if !crate::check::all_finite(w.as_ref()) {
+                return Err(no_convergence(0));
+            }
+            let mut m = Mat::zeros(n, n);
+            for j in 0..n {
+                for i in 0..n {
+                    m[(i, j)] = 2.0 * gamma * w[(i, j)];
+                }
+                m[(j, j)] += 1.0;
+            }
+            let mut x = Mat::zeros(n, n);
+            let qw = q * &w;
+            matmul(
+                x.as_mut(),
+                Accum::Replace,
+                w.transpose(),
+                qw.as_ref(),
+                2.0 * gamma,
+                PAR,
+            );
+            (m, x)
+        }
+    };
+    let mut t1 = Mat::zeros(n, n);
+    let mut t2 = Mat::zeros(n, n);
+    // The tail after k steps is M_k' X_inf M_k, at most |M_k|_F² |X|: stop when that is below
+    // the rounding level, give up when |M_k| has not started to shrink after a few steps
+    // (not stable) or when the steps run out.
+    for k in 0..=SMITH_STEPS {
+        let mn2 = fro2(m.as_ref());
+        if mn2 <= 1e-17 {
+            return Ok((x, k));
+        }
+        if !mn2.is_finite() || mn2 > 1e30 || k == SMITH_STEPS {
+            return Err(no_convergence(k));
+        }
+        matmul(
+            t1.as_mut(),
+            Accum::Replace,
+            x.as_ref(),
+            m.as_ref(),
+            1.0,
+            PAR,
+        );
+        matmul(x.as_mut(), Accum::Add, m.transpose(), t1.as_ref(), 1.0, PAR);
+        matmul(
+            t2.as_mut(),
+            Accum::Replace,
+            m.as_ref(),
+            m.as_ref(),
+            1.0,
+            PAR,
+        );
+        std::mem::swap(&mut m, &mut t2);
+    }
+    Err(no_convergence(SMITH_STEPS))
+}
+
+/// `|det A|^{1/n}` from an LU factorisation (`0` or non-finite when `A` is singular).
+fn geometric_mean_modulus(a: MatRef<'_, f64>) -> f64 {
+    let n = a.nrows();
+    let lu = a.partial_piv_lu();
+    let u = lu.U();
+    let ln: f64 = (0..n).map(|i| u[(i, i)].abs().ln()).sum();
+    (ln / n.max(1) as f64).exp()
+}
+
+/// A real Schur form `A = U T U'` (`T` quasi upper triangular with 1x1 and 2x2 blocks).
+struct RealSchur {
+    u: Mat<f64>,
+    t: Mat<f64>,
+}
+
+impl RealSchur {
+    fn new(a: MatRef<'_, f64>) -> Result<Self, LqrError> {
+        let n = a.nrows();
+        let max_iter = 1000 + 100 * n;
+        let m = DMatrix::from_fn(n, n, |i, j| a[(i, j)]);
+        let (u, t) = nalgebra::linalg::Schur::try_new(m, f64::EPSILON, max_iter)
+            .ok_or(LqrError::NoConvergence {
+                iterations: max_iter,
+                residual: f64::NAN,
+            })?
+            .unpack();
+        Ok(Self {
+            u: to_faer(&u),
+            t: to_faer(&t),
+        })
+    }
+}
+
+fn schur_lyapunov(
+    eq: Equation,
+    a: MatRef<'_, f64>,
+    q: MatRef<'_, f64>,
+) -> Result<Mat<f64>, LqrError> {
+    let s = RealSchur::new(a)?;
+    // F = -U'QU ; T'Y + YT = F (continuous) or T'YT - Y = F (discrete) ; X = U Y U'
+    let mut f = s.u.transpose() * q * &s.u;
+    for j in 0..f.ncols() {
+        for v in f.col_as_slice_mut(j) {
+            *v = -*v;
+        }
+    }
+    let kind = match eq {
+        Equation::Continuous => Kind::Sylvester,
+        Equation::Discrete => Kind::Stein,
+    };
+    quasi_triangular(
+        Left::Transposed(s.t.as_ref()),
+        s.t.as_ref(),
+        kind,
+        f.as_mut(),
+    )
+    .map_err(|e| e.into_error(eq.name(), &s.t, &s.t))?;
+    Ok(&s.u * &f * s.u.transpose())
+}
+
+/// The left factor of a quasi-triangular equation.
+#[derive(Clone, Copy)]
+enum Left<'a> {
+    /// `S` upper quasi-triangular, used as is.
+    Upper(MatRef<'a, f64>),
+    /// `T'` for `T` upper quasi-triangular (lower quasi-triangular).
+    Transposed(MatRef<'a, f64>),
+}
+
+impl Left<'_> {
+    fn mat(&self) -> MatRef<'_, f64> {
+        match self {
+            Left::Upper(s) | Left::Transposed(s) => *s,
+        }
+    }
+}
+
+/// Which quasi-triangular equation.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Kind {
+    /// `L Y + Y T = F`.
+    Sylvester,
+    /// `L Y T - Y = F` (with `L = T'`).
+    Stein,
+}
+
+/// The diagonal blocks `(start, size)` of a quasi upper triangular matrix.
+fn blocks(t: MatRef<'_, f64>) -> Vec<(usize, usize)> {
+    let n = t.nrows();
+    let mut out = Vec::with_capacity(n);
+    let mut i = 0;
+    while i < n {
+        let size = if i + 1 < n && t[(i + 1, i)] != 0.0 {
+            2
+        } else {
+            1
+        };
+        out.push((i, size));
+        i += size;
+    }
+    out
+}
+
+/// A singular diagonal subproblem: the blocks `(start, size)` of the left and right factor.
+struct SingularBlock {
+    left: (usize, usize),
+    right: (usize, usize),
+}
+
+impl SingularBlock {
+    fn into_error(self, equation: &'static str, left: &Mat<f64>, right: &Mat<f64>) -> LqrError {
+        let (re_i, im_i) = block_eigenvalue(left.as_ref(), self.left);
+        let (re_j, im_j) = block_eigenvalue(right.as_ref(), self.right);
+        LqrError::SingularEquation {
+            equation,
+            lambda: (re_i, im_i),
+            mu: (re_j, im_j),
+        }
+    }
+}
+
+/// One eigenvalue (the one with `im >= 0`) of a diagonal block.
+fn block_eigenvalue(t: MatRef<'_, f64>, (i, size): (usize, usize)) -> (f64, f64) {
+    if size == 1 {
+        return (t[(i, i)], 0.0);
+    }
+    let (a, b, c, d) = (t[(i, i)], t[(i, i + 1)], t[(i + 1, i)], t[(i + 1, i + 1)]);
+    let half = 0.5 * (a - d);
+    let disc = half * half + b * c;
+    let re = 0.5 * (a + d);
+    if disc >= 0.0 {
+        (re + disc.sqrt(), 0.0)
+    } else {
+        (re, (-disc).sqrt())
+    }
+}
+
+/// Solves `L Y + Y T = F` or `L Y T - Y = F` in place in `f` (`Y` overwrites `F`), `T` upper
+/// quasi-triangular, `L` upper quasi-triangular or the transpose of one: column blocks of `T`
+/// left to right, and within each the row blocks of `L` in the order its triangle allows, each a
+/// Kronecker system of at most 4 unknowns.
+fn quasi_triangular(
+    left: Left<'_>,
+    t: MatRef<'_, f64>,
+    kind: Kind,
+    mut f: MatMut<'_, f64>,
+) -> Result<(), SingularBlock> {
+    let l = left.mat();
+    let m = l.nrows();
+    let lb = blocks(l);
+    let tb = blocks(t);
+    let scale = max_abs(l).max(max_abs(t)).max(f64::MIN_POSITIVE);
+    // A pivot below this makes the equation singular to working precision.
+    let tiny = f64::EPSILON
+        * match kind {
+            Kind::Sylvester => scale,
+            Kind::Stein => scale * scale.max(1.0),
+        };
+    let mut w = Mat::<f64>::zeros(m, 2);
+    for &(c, bk) in &tb {
+        // Coupling to the solved columns: Y_{<c} T_{<c, k}
+        if c > 0 {
+            let (solved, rest) = f.rb_mut().split_at_col_mut(c);
+            let fk = rest.subcols_mut(0, bk);
+            let tk = t.submatrix(0, c, c, bk);
+            match kind {
+                Kind::Sylvester => matmul(fk, Accum::Add, solved.rb(), tk, -1.0, PAR),
+                Kind::Stein => {
+                    let mut wk = w.as_mut().subcols_mut(0, bk);
+                    matmul(wk.rb_mut(), Accum::Replace, solved.rb(), tk, 1.0, PAR);
+                    matmul(fk, Accum::Add, l.transpose(), wk.rb(), -1.0, PAR);
+                }
+            }
+        }
+        let tkk = [
+            [t[(c, c)], if bk == 2 { t[(c, c + 1)] } else { 0.0 }],
+            [
+                if bk == 2 { t[(c + 1, c)] } else { 0.0 },
+                if bk == 2 { t[(c + 1, c + 1)] } else { 0.0 },
+            ],
+        ];
+        match left {
+            Left::Transposed(_) => {
+                // forward: rows r use (L)_{r, <r} y_{<r} = (T_{<r, r})' y_{<r}
+                for &(r, bi) in &lb {
+                    let mut acc = [[0.0; 2]; 2];
+                    for (ii, row) in acc.iter_mut().enumerate().take(bi) {
+                        let tc = &l
+                            .col(r + ii)
+                            .try_as_col_major()
+                            .expect("contiguous")
+                            .as_slice()[..r];
+                        for (jj, v) in row.iter_mut().enumerate().take(bk) {
+                            let yc = &f
+                                .rb()
+                                .col(c + jj)
+                                .try_as_col_major()
+                                .expect("contiguous")
+                                .as_slice()[..r];
+                            *v = dot(tc, yc);
+                        }
+                    }
+                    let mut rhs = [[0.0; 2]; 2];
+                    for ii in 0..bi {
+                        for jj in 0..bk {
+                            let coupling = match kind {
+                                Kind::Sylvester => acc[ii][jj],
+                                Kind::Stein => (0..bk).map(|p| acc[ii][p] * tkk[p][jj]).sum(),
+                            };
+                            rhs[ii][jj] = f[(r + ii, c + jj)] - coupling;
+                        }
+                    }
+                    let lii = [
+                        [l[(r, r)], if bi == 2 { l[(r + 1, r)] } else { 0.0 }],
+                        [
+                            if bi == 2 { l[(r, r + 1)] } else { 0.0 },
+                            if bi == 2 { l[(r + 1, r + 1)] } else { 0.0 },
+                        ],
+                    ];
+                    let y =
+                        small_solve(kind, &lii, bi, &tkk, bk, &rhs, tiny).ok_or(SingularBlock {
+                            left: (r, bi),
+                            right: (c, bk),
+                        })?;
+                    for ii in 0..bi {
+                        for jj in 0..bk {
+                            f[(r + ii, c + jj)] = y[ii][jj];
+                        }
+                    }
+                }
+            }
+            Left::Upper(_) => {
+                // backward, right-looking: after y_r, F_{<r} -= S_{<r, r} y_r
+                for &(r, bi) in lb.iter().rev() {
+                    let mut rhs = [[0.0; 2]; 2];
+                    for (ii, row) in rhs.iter_mut().enumerate().take(bi) {
+                        for (jj, v) in row.iter_mut().enumerate().take(bk) {
+                            *v = f[(r + ii, c + jj)];
+                        }
+                    }
+                    let sii = [
+                        [l[(r, r)], if bi == 2 { l[(r, r + 1)] } else { 0.0 }],
+                        [
+                            if bi == 2 { l[(r + 1, r)] } else { 0.0 },
+                            if bi == 2 { l[(r + 1, r + 1)] } else { 0.0 },
+                        ],
+                    ];
+                    let y =
+                        small_solve(kind, &sii, bi, &tkk, bk, &rhs, tiny).ok_or(SingularBlock {
+                            left: (r, bi),
+                            right: (c, bk),
+                        })?;
+                    for jj in 0..bk {
+                        let fc = f
+                            .rb_mut()
+                            .col_mut(c + jj)
+                            .try_as_col_major_mut()
+                            .expect("contiguous");
+                        let fc = &mut fc.as_slice_mut()[..r + bi];
+                        for ii in 0..bi {
+                            fc[r + ii] = y[ii][jj];
+                            let s = l
+                                .col(r + ii)
+                                .try_as_col_major()
+                                .expect("contiguous")
+                                .as_slice();
+                            for (x, &sv) in fc[..r].iter_mut().zip(&s[..r]) {
+                                *x -= sv * y[ii][jj];
+                            }
+                        }
+                    }
+                }
+            }
+        }
+    }
+    Ok(())
+}
+
+fn dot(x: &[f64], y: &[f64]) -> f64 {
+    let mut acc = [0.0; 4];
+    let mut cx = x.chunks_exact(4);
+    let mut cy = y.chunks_exact(4);
+    for (a, b) in (&mut cx).zip(&mut cy) {
+        for p in 0..4 {
+            acc[p] += a[p] * b[p];
+        }
+    }
+    let mut s = (acc[0] + acc[1]) + (acc[2] + acc[3]);
+    for (a, b) in cx.remainder().iter().zip(cy.remainder()) {
+        s += a * b;
+    }
+    s
+}
+
+fn max_abs(m: MatRef<'_, f64>) -> f64 {
+    let mut s = 0.0f64;
+    for j in 0..m.ncols() {
+        for i in 0..m.nrows() {
+            s = s.max(m[(i, j)].abs());
+        }
+    }
+    s
+}
+
+/// The diagonal subproblem `A y + y B = rhs` (Sylvester) or `A y B - y = rhs` (Stein) with
+/// `A` `p x p`, `B` `q x q`, `p, q <= 2`, as one Kronecker system of `p q` unknowns by Gaussian
+/// elimination with complete pivoting; `None` if a pivot is below `tiny`.
+fn small_solve(
+    kind: Kind,
+    a: &[[f64; 2]; 2],
+    p: usize,
+    b: &[[f64; 2]; 2],
+    q: usize,
+    rhs: &[[f64; 2]; 2],
+    tiny: f64,
+) -> Option<[[f64; 2]; 2]> {
+    let nu = p * q;
+    // unknown index of y[r][c]: r + p c
+    let mut k = [[0.0; 4]; 4];
+    let mut v = [0.0; 4];
+    for c in 0..q {
+        for r in 0..p {
+            let row = r + p * c;
+            v[row] = rhs[r][c];
+            for c2 in 0..q {
+                for r2 in 0..p {
+                    let col = r2 + p * c2;
+                    k[row][col] = match kind {
+                        // (A y)[r][c] = Σ A[r][r2] y[r2][c] ; (y B)[r][c] = Σ y[r][c2] B[c2][c]
+                        Kind::Sylvester => {
+                            (if c == c2 { a[r][r2] } else { 0.0 })
+                                + (if r == r2 { b[c2][c] } else { 0.0 })
+                        }
+                        // (A y B)[r][c] = Σ A[r][r2] y[r2][c2] B[c2][c]
+                        Kind::Stein => a[r][r2] * b[c2][c] - if row == col { 1.0 } else { 0.0 },
+                    };
+                }
+            }
+        }
+    }
+    let mut perm = [0, 1, 2, 3];
+    for s in 0..nu {
+        let (mut pi, mut pj, mut best) = (s, s, -1.0);
+        for (i, ki) in k.iter().enumerate().take(nu).skip(s) {
+            for (j, &kij) in ki.iter().enumerate().take(nu).skip(s) {
+                if kij.abs() > best {
+                    (pi, pj, best) = (i, j, kij.abs());
+                }
+            }
+        }
+        if best.is_nan() || best < tiny {
+            return None;
+        }
+        k.swap(s, pi);
+        v.swap(s, pi);
+        if pj != s {
+            for row in k.iter_mut() {
+                row.swap(s, pj);
+            }
+            perm.swap(s, pj);
+        }
+        for i in s + 1..nu {
+            let fct = k[i][s] / k[s][s];
+            for j in s..nu {
+                k[i][j] -= fct * k[s][j];
+            }
+            v[i] -= fct * v[s];
+        }
+    }
+    let mut z = [0.0; 4];
+    for s in (0..nu).rev() {
+        let mut acc = v[s];
+        for j in s + 1..nu {
+            acc -= k[s][j] * z[j];
+        }
+        z[s] = acc / k[s][s];
+    }
+    let mut y = [[0.0; 2]; 2];
+    for s in 0..nu {
+        let idx = perm[s];
+        y[idx % p][idx / p] = z[s];
+    }
+    Some(y)
+}
