@@ -119,8 +119,9 @@ fn rectangular_sylvester_and_complex_blocks_match_kronecker() {
 
 #[test]
 fn nonsymmetric_q_and_unstable_a_use_schur() {
-    // eigenvalues 1 and 2 (unstable, but λi + λj != 0): Smith cannot, Schur can
-    let a = dmatrix![1.0, 3.0; 0.0, 2.0];
+    // eigenvalues 1.5 and 2 (unstable, but λi + λj != 0 and λi λj != 1): Smith cannot,
+    // Schur can
+    let a = dmatrix![1.5, 3.0; 0.0, 2.0];
     let q = dmatrix![1.0, 2.0; -1.0, 4.0];
     let sol = lyapunov(&a, &q).expect("solves");
     assert_eq!(sol.method, Method::Schur);
@@ -131,7 +132,7 @@ fn nonsymmetric_q_and_unstable_a_use_schur() {
         lyapunov_with(&a, &q, Method::Smith),
         Err(LqrError::NoConvergence { .. })
     ));
-    // Stein with an unstable A: ρ = 2, λi λj != 1
+    // Stein with the same unstable A
     let sol = stein(&a, &q).expect("solves");
     assert_eq!(sol.method, Method::Schur);
     assert!(sol.residual < 1e-15);

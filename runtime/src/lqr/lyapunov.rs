@@ -31,14 +31,42 @@
 //!   the slowest mode). Each step is three GEMMs, which faer runs near peak, but it converges
 //!   only for stable `A` (`ρ(A) < 1`, resp. `Re λ < 0`), like `ρ^{2^k}`.
 //! - [`Method::Auto`] (the default) runs Smith and falls back to Schur when Smith does not
-//!   converge (an unstable or nearly marginal `A` makes `|M_k|` stall or grow, seen within a
-//!   few cheap steps). Measured (`cargo bench -p costate --bench lyapunov`, seeded stable
-//!   systems of [`crate::lqr::lyapunov`]'s comparison script): see the table in
-//!   `scripts/compare_lyapunov.py`'s output, reproduced in the measurements below.
+//!   converge: for an unstable `A`, `|M_k|` passes `1e30` within a few steps, so the
+//!   fallback costs a few GEMMs; a nearly marginal `A` (`ρ` within about `1e-13` of 1) may
+//!   use all 48 steps first.
 //!
-//! # Measured
+//! The choice was measured (`cargo bench -p costate --bench lyapunov`, group
+//! `lyapunov_method`, the seeded stable systems of `scripts/compare_lyapunov.py`, medians on
+//! 2 shared and heavily loaded cores, so read the ratios rather than the absolute times):
 //!
-//! See the module table of [`crate::lqr`] for the comparison against SciPy.
+//! | n | continuous Schur | continuous Smith | discrete Schur | discrete Smith |
+//! |---|---|---|---|---|
+//! | 4 | 29 µs | 33 µs | 30 µs | 19 µs |
+//! | 16 | 405 µs | 102 µs | 402 µs | 69 µs |
+//! | 64 | 22.4 ms | 2.4 ms | 24.9 ms | 1.8 ms |
+//! | 256 | 1.21 s | 91 ms | 1.31 s | 94 ms |
+//!
+//! Smith is 4-14x faster from n = 16 on: its work is GEMM, where faer is fast, while
+//! nalgebra's Schur decomposition is unblocked Francis QR. The Sylvester equation has no such shortcut here, which is why it is the slowest
+//! of the three against SciPy (LAPACK's blocked `dgees` and `trsyl`).
+//!
+//! # Measured against SciPy
+//!
+//! `~/.cache/costate-peers/venv-casadi/bin/python scripts/compare_lyapunov.py` (SciPy 1.17.1,
+//! single-threaded BLAS; the same seeded systems, one interleaved run on the loaded machine;
+//! time ratio ours / SciPy, and the relative difference `|X - X_SciPy|_F / |X_SciPy|_F`):
+//!
+//! | equation | n = 4 | 16 | 64 | 256 |
+//! |---|---|---|---|---|
+//! | continuous | 0.067 (1e-15) | 0.087 (3e-15) | 0.14 (5e-15) | 0.24 (1e-14) |
+//! | discrete | 0.025 (3e-16) | 0.042 (3e-15) | 0.098 (5e-15) | 0.23 (1e-14) |
+//! | Sylvester | 0.057 (3e-15) | 0.17 (8e-15) | 1.05 (3e-14) | 3.1 (1e-13) |
+//!
+//! The goal of 0.1x SciPy is met for the Lyapunov and Stein equations up to n = 16 (Stein up
+//! to 64), not at n = 256, and not for the Sylvester equation beyond n = 4: there a blocked
+//! real Schur form (faer has one internally; nalgebra's is unblocked) is what is missing.
+//! Agreement with SciPy is at rounding level everywhere (`runtime/tests/lyapunov.rs` checks
+//! `< 1e-10` at n = 4, 16, 64 against stored SciPy solutions).
 //!
 //! The public functions take any nalgebra matrix (`DMatrix`, `SMatrix`, views) and return a
 //! `DMatrix`; the solvers compute in faer.
@@ -103,8 +131,16 @@ impl Solved {
     }
 }
 
-fn to_faer<R: Dim, C: Dim, S: RawStorage<f64, R, C>>(m: &Matrix<f64, R, C, S>) -> Mat<f64> {
-    Mat::from_fn(m.nrows(), m.ncols(), |i, j| m[(i, j)])
+/// Any nalgebra matrix of `f64` (`DMatrix`, `SMatrix`, views): what the public solvers accept.
+pub trait MatrixInput {
+    /// A faer copy, the layout the solvers compute in.
+    fn to_faer(&self) -> Mat<f64>;
+}
+
+impl<R: Dim, C: Dim, S: RawStorage<f64, R, C>> MatrixInput for Matrix<f64, R, C, S> {
+    fn to_faer(&self) -> Mat<f64> {
+        Mat::from_fn(self.nrows(), self.ncols(), |i, j| self[(i, j)])
+    }
 }
 
 /// Solves the continuous Lyapunov equation `A'X + XA + Q = 0` ([`Method::Auto`]).
@@ -117,28 +153,17 @@ fn to_faer<R: Dim, C: Dim, S: RawStorage<f64, R, C>>(m: &Matrix<f64, R, C, S>) -
 /// assert!((s.x[(0, 0)] - 0.5).abs() < 1e-15 && s.residual < 1e-15);
 /// # Ok::<(), costate::lqr::LqrError>(())
 /// ```
-pub fn lyapunov<R1: Dim, C1: Dim, S1, R2: Dim, C2: Dim, S2>(
-    a: &Matrix<f64, R1, C1, S1>,
-    q: &Matrix<f64, R2, C2, S2>,
-) -> Result<LyapunovSolution, LqrError>
-where
-    S1: RawStorage<f64, R1, C1>,
-    S2: RawStorage<f64, R2, C2>,
-{
+pub fn lyapunov(a: &impl MatrixInput, q: &impl MatrixInput) -> Result<LyapunovSolution, LqrError> {
     lyapunov_with(a, q, Method::Auto)
 }
 
 /// [`lyapunov`] with a chosen [`Method`].
-pub fn lyapunov_with<R1: Dim, C1: Dim, S1, R2: Dim, C2: Dim, S2>(
-    a: &Matrix<f64, R1, C1, S1>,
-    q: &Matrix<f64, R2, C2, S2>,
+pub fn lyapunov_with(
+    a: &impl MatrixInput,
+    q: &impl MatrixInput,
     method: Method,
-) -> Result<LyapunovSolution, LqrError>
-where
-    S1: RawStorage<f64, R1, C1>,
-    S2: RawStorage<f64, R2, C2>,
-{
-    continuous(to_faer(a).as_ref(), to_faer(q).as_ref(), method).map(Solved::into_public)
+) -> Result<LyapunovSolution, LqrError> {
+    continuous(a.to_faer().as_ref(), q.to_faer().as_ref(), method).map(Solved::into_public)
 }
 
 /// Solves the discrete Lyapunov (Stein) equation `A'XA - X + Q = 0` ([`Method::Auto`]).
@@ -151,28 +176,17 @@ where
 /// assert!((s.x[(0, 0)] - 4.0 / 3.0).abs() < 1e-15);
 /// # Ok::<(), costate::lqr::LqrError>(())
 /// ```
-pub fn stein<R1: Dim, C1: Dim, S1, R2: Dim, C2: Dim, S2>(
-    a: &Matrix<f64, R1, C1, S1>,
-    q: &Matrix<f64, R2, C2, S2>,
-) -> Result<LyapunovSolution, LqrError>
-where
-    S1: RawStorage<f64, R1, C1>,
-    S2: RawStorage<f64, R2, C2>,
-{
+pub fn stein(a: &impl MatrixInput, q: &impl MatrixInput) -> Result<LyapunovSolution, LqrError> {
     stein_with(a, q, Method::Auto)
 }
 
 /// [`stein`] with a chosen [`Method`].
-pub fn stein_with<R1: Dim, C1: Dim, S1, R2: Dim, C2: Dim, S2>(
-    a: &Matrix<f64, R1, C1, S1>,
-    q: &Matrix<f64, R2, C2, S2>,
+pub fn stein_with(
+    a: &impl MatrixInput,
+    q: &impl MatrixInput,
     method: Method,
-) -> Result<LyapunovSolution, LqrError>
-where
-    S1: RawStorage<f64, R1, C1>,
-    S2: RawStorage<f64, R2, C2>,
-{
-    discrete(to_faer(a).as_ref(), to_faer(q).as_ref(), method).map(Solved::into_public)
+) -> Result<LyapunovSolution, LqrError> {
+    discrete(a.to_faer().as_ref(), q.to_faer().as_ref(), method).map(Solved::into_public)
 }
 
 /// Solves the Sylvester equation `AX + XB = C` (`A` m x m, `B` n x n, `C` m x n) by
@@ -188,22 +202,13 @@ where
 /// assert!((&a * &s.x + &s.x * &b - &c).norm() < 1e-14);
 /// # Ok::<(), costate::lqr::LqrError>(())
 /// ```
-pub fn sylvester<R1: Dim, C1: Dim, S1, R2: Dim, C2: Dim, S2, R3: Dim, C3: Dim, S3>(
-    a: &Matrix<f64, R1, C1, S1>,
-    b: &Matrix<f64, R2, C2, S2>,
-    c: &Matrix<f64, R3, C3, S3>,
-) -> Result<LyapunovSolution, LqrError>
-where
-    S1: RawStorage<f64, R1, C1>,
-    S2: RawStorage<f64, R2, C2>,
-    S3: RawStorage<f64, R3, C3>,
-{
-    sylvester_faer(
-        to_faer(a).as_ref(),
-        to_faer(b).as_ref(),
-        to_faer(c).as_ref(),
-    )
-    .map(Solved::into_public)
+pub fn sylvester(
+    a: &impl MatrixInput,
+    b: &impl MatrixInput,
+    c: &impl MatrixInput,
+) -> Result<LyapunovSolution, LqrError> {
+    let (a, b, c) = (a.to_faer(), b.to_faer(), c.to_faer());
+    sylvester_faer(a.as_ref(), b.as_ref(), c.as_ref()).map(Solved::into_public)
 }
 
 /// Which equation a solver works on (for the checks, the residual and the error messages).
@@ -467,8 +472,8 @@ impl RealSchur {
             })?
             .unpack();
         Ok(Self {
-            u: to_faer(&u),
-            t: to_faer(&t),
+            u: u.to_faer(),
+            t: t.to_faer(),
         })
     }
 }
