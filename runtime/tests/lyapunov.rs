@@ -8,7 +8,9 @@ mod common;
 
 use common::seeded::Seeded;
 use costate::lqr::LqrError;
-use costate::lqr::lyapunov::{Method, lyapunov, lyapunov_with, stein, stein_with, sylvester};
+use costate::lqr::lyapunov::{
+    LyapunovSolution, Method, lyapunov, lyapunov_with, stein, stein_with, sylvester,
+};
 use nalgebra::{DMatrix, SMatrix, dmatrix};
 
 /// A 2-D float64 C-order `.npy` file (format version 1.0 / 2.0).
@@ -47,37 +49,47 @@ fn rel(a: &DMatrix<f64>, b: &DMatrix<f64>) -> f64 {
     (a - b).norm() / b.norm()
 }
 
-#[test]
-fn continuous_matches_scipy() {
+/// Every method against SciPy's solution for `eq` at n = 4, 16, 64.
+fn matches_scipy(
+    eq: &str,
+    a_of: fn(&Seeded) -> DMatrix<f64>,
+    solve: fn(&DMatrix<f64>, &DMatrix<f64>, Method) -> Result<LyapunovSolution, LqrError>,
+) {
     for n in [4, 16, 64] {
         let s = Seeded::new(n);
-        let reference = npy(&format!("lyapunov_continuous_n{n}.npy"));
+        let reference = npy(&format!("lyapunov_{eq}_n{n}.npy"));
         for method in [Method::Auto, Method::Schur, Method::Smith] {
-            let sol = lyapunov_with(&s.a_continuous(), &s.q, method).expect("solves");
+            let sol = solve(&a_of(&s), &s.q, method).expect("solves");
             let e = rel(&sol.x, &reference);
-            assert!(e < 1e-10, "n = {n}, {method:?}: relative error {e:e}");
-            assert!(sol.residual < 1e-13, "n = {n}: residual {:e}", sol.residual);
+            assert!(e < 1e-10, "{eq}, n = {n}, {method:?}: relative error {e:e}");
+            assert!(
+                sol.residual < 1e-13,
+                "{eq}, n = {n}: residual {:e}",
+                sol.residual
+            );
             assert_eq!(sol.x, sol.x.transpose(), "symmetric Q gives a symmetric X");
+            let expected = if method == Method::Schur {
+                Method::Schur
+            } else {
+                Method::Smith
+            };
+            assert_eq!(sol.method, expected, "stable A: Auto takes Smith");
         }
-        assert_eq!(
-            lyapunov(&s.a_continuous(), &s.q).unwrap().method,
-            Method::Smith
-        );
     }
 }
 
 #[test]
+fn continuous_matches_scipy() {
+    matches_scipy("continuous", Seeded::a_continuous, |a, q, m| {
+        lyapunov_with(a, q, m)
+    });
+}
+
+#[test]
 fn discrete_matches_scipy() {
-    for n in [4, 16, 64] {
-        let s = Seeded::new(n);
-        let reference = npy(&format!("lyapunov_discrete_n{n}.npy"));
-        for method in [Method::Auto, Method::Schur, Method::Smith] {
-            let sol = stein_with(&s.a_discrete(), &s.q, method).expect("solves");
-            let e = rel(&sol.x, &reference);
-            assert!(e < 1e-10, "n = {n}, {method:?}: relative error {e:e}");
-            assert!(sol.residual < 1e-13, "n = {n}: residual {:e}", sol.residual);
-        }
-    }
+    matches_scipy("discrete", Seeded::a_discrete, |a, q, m| {
+        stein_with(a, q, m)
+    });
 }
 
 #[test]
