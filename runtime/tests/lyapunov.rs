@@ -49,12 +49,11 @@ fn rel(a: &DMatrix<f64>, b: &DMatrix<f64>) -> f64 {
     (a - b).norm() / b.norm()
 }
 
+/// A solver of `A, Q` with a method: [`lyapunov_with`] or [`stein_with`].
+type Solver = fn(&DMatrix<f64>, &DMatrix<f64>, Method) -> Result<LyapunovSolution, LqrError>;
+
 /// Every method against SciPy's solution for `eq` at n = 4, 16, 64.
-fn matches_scipy(
-    eq: &str,
-    a_of: fn(&Seeded) -> DMatrix<f64>,
-    solve: fn(&DMatrix<f64>, &DMatrix<f64>, Method) -> Result<LyapunovSolution, LqrError>,
-) {
+fn matches_scipy(eq: &str, a_of: fn(&Seeded) -> DMatrix<f64>, solve: Solver) {
     for n in [4, 16, 64] {
         let s = Seeded::new(n);
         let reference = npy(&format!("lyapunov_{eq}_n{n}.npy"));
