@@ -21,6 +21,7 @@
 //! user names the versions costate was built with.
 
 pub mod adp;
+mod check;
 pub mod hjb;
 pub mod lqr;
 pub mod model;

@@ -11,6 +11,7 @@
 //! | [`riccati::dare`], [`riccati::dlqr`] | discrete algebraic Riccati equation, discrete LQR gain | faer |
 //! | [`riccati::care`], [`riccati::lqr`] | continuous algebraic Riccati equation, continuous LQR gain | faer |
 //! | [`riccati::dare_generalized`], [`riccati::care_generalized`] | the same with cross weight `S` and descriptor `E` (SciPy's `s`, `e`) | faer |
+//! | [`lyapunov::lyapunov`], [`lyapunov::stein`], [`lyapunov::sylvester`] | continuous / discrete Lyapunov and Sylvester equations (Bartels–Stewart, Smith doubling), residuals | nalgebra (any `Matrix`) |
 //! | [`expm::expm`], [`expm::zoh`] | matrix exponential (Padé 13, scaling and squaring), ZOH discretisation | faer |
 //! | [`kalman::KalmanFilter`], [`kalman::steady_state_kalman`] | Kalman filter, steady-state gain by the dual DARE | nalgebra / faer |
 //! | [`kalman::Lqg`] | LQR gain on the Kalman estimate, with set-point tracking | nalgebra |
@@ -46,7 +47,10 @@
 //! AVX2/AVX-512 at run time).
 //!
 //! Errors are [`LqrError`] values: dimension mismatch, non-finite input, `R` not positive
-//! definite, `Q` not positive semidefinite (when that is why a solve failed), not stabilizable, not detectable, a singular matrix, no convergence. No solver
+//! definite, `Q` not positive semidefinite (when that is why a solve failed), not stabilizable,
+//! not detectable, a singular matrix or equation, no convergence.
+//! The argument variants are the crate's shared vocabulary: [`crate::adp`] and [`crate::hjb`]
+//! report wrong shapes and non-finite data with the same values (inside `AdpError::Lqr`). No solver
 //! panics on bad numbers or returns a NaN.
 
 mod error;
@@ -55,6 +59,7 @@ pub mod expm;
 pub mod finite;
 pub mod finite_dense;
 pub mod kalman;
+pub mod lyapunov;
 
 pub mod riccati;
 
@@ -67,3 +72,4 @@ pub use riccati::{
     RiccatiOptions, RiccatiSolution, RiccatiSolver, care, care_generalized, care_residual, dare,
     dare_generalized, dare_residual, dlqr, lqr,
 };
+pub use lyapunov::{LyapunovSolution, lyapunov, stein, sylvester};
