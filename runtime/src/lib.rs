@@ -14,13 +14,18 @@
 //! - [`adp`]: approximate dynamic programming for LQ problems: Hewer, value iteration, Kleinman, ADHDP Q-learning, IRL / CT HDP, the H-infinity game (GARE and Q-learning).
 //! - [`hjb`]: HJB by value-function approximation: polynomial bases with exact gradients, policy iteration for control-affine systems, bounded controls, fixed-final-time HJB.
 //!
+//! - [`ddp`]: iLQR, DDP and FDDP-style multiple shooting on the [`model`] traits, with
+//!   control bounds (box-QP backward pass), the regularisation schedule of Tassa et al. and a
+//!   per-iteration log.
+//!
 //! Not yet here: the `#[costate::model]` macro that writes [`model`] implementations from a
-//! declaration, and the iLQR / DDP / MPC solvers that consume them.
+//! declaration, and MPC.
 //!
 //! The matrix crates of the public API are re-exported as [`nalgebra`] and [`faer`], so a
 //! user names the versions costate was built with.
 
 pub mod adp;
+pub mod ddp;
 pub mod hjb;
 pub mod lqr;
 pub mod model;

@@ -1,0 +1,232 @@
+//! What the solver is told (options) and what it tells back (status, solution, iteration log).
+
+use core::fmt;
+
+/// The regularisation schedule of Tassa, Erez & Todorov (2012), applied as `Q_uu + mu I`.
+///
+/// On a failure (a `Q_uu + mu I` that is not positive definite, or a line search that finds
+/// no acceptable step) the factor `delta` grows to `max(factor, delta * factor)` and
+/// `mu <- max(min, mu * delta)`; on an accepted step `delta <- min(1 / factor, delta / factor)`
+/// and `mu <- mu * delta`, set to 0 once below `min`. A `mu` above `max` ends the solve as
+/// [`Status::Diverged`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Regularization {
+    /// `mu` at the first iteration (0: the first step is the plain Newton step, which solves
+    /// a linear-quadratic problem exactly).
+    pub initial: f64,
+    /// The smallest non-zero `mu`.
+    pub min: f64,
+    /// The largest `mu` before the solve gives up.
+    pub max: f64,
+    /// The growth factor `delta_0` (> 1).
+    pub factor: f64,
+}
+
+impl Default for Regularization {
+    fn default() -> Self {
+        Self {
+            initial: 0.0,
+            min: 1e-8,
+            max: 1e10,
+            factor: 2.0,
+        }
+    }
+}
+
+/// The backtracking line search on the expected reduction: step lengths `1, shrink,
+/// shrink^2, ...` down to `min_step`, accepting the first with
+/// `actual reduction >= acceptance * expected reduction` (Armijo-like).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LineSearch {
+    /// The step-length factor per trial, in (0, 1).
+    pub shrink: f64,
+    /// The shortest step tried.
+    pub min_step: f64,
+    /// The fraction of the expected reduction a step must achieve, in (0, 1).
+    pub acceptance: f64,
+    /// With gaps, the model may predict an increase of the cost (closing gaps costs); such a
+    /// step is accepted if the actual increase is at most this multiple of the predicted one
+    /// (Crocoddyl's FDDP uses 2).
+    pub infeasible_acceptance: f64,
+}
+
+impl Default for LineSearch {
+    fn default() -> Self {
+        Self {
+            shrink: 0.5,
+            min_step: 1e-4,
+            acceptance: 0.1,
+            infeasible_acceptance: 2.0,
+        }
+    }
+}
+
+/// Options of a solve.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Options {
+    /// The most iterations (backward pass plus line search).
+    pub max_iterations: usize,
+    /// Converged when the expected reduction of a full step is below this (absolute) ...
+    pub reduction_tolerance: f64,
+    /// ... and the largest `|Q_u|` entry over the knots (free directions only, under bounds)
+    /// is below this, with the gaps closed.
+    pub gradient_tolerance: f64,
+    /// The largest gap (infinity norm) counted as closed.
+    pub gap_tolerance: f64,
+    /// The regularisation schedule.
+    pub regularization: Regularization,
+    /// The line search.
+    pub line_search: LineSearch,
+    /// Record an [`IterationLog`] per iteration (off by default; the log is the one
+    /// allocation of a solve, reserved before the first iteration).
+    pub log: bool,
+}
+
+impl Default for Options {
+    fn default() -> Self {
+        Self {
+            max_iterations: 200,
+            reduction_tolerance: 1e-10,
+            gradient_tolerance: 1e-6,
+            gap_tolerance: 1e-10,
+            regularization: Regularization::default(),
+            line_search: LineSearch::default(),
+            log: false,
+        }
+    }
+}
+
+impl Options {
+    pub(crate) fn validate(&self) -> Result<(), super::DdpError> {
+        use super::DdpError::InvalidOption;
+        let r = &self.regularization;
+        let l = &self.line_search;
+        let pos = |v: f64| v.is_finite() && v > 0.0;
+        if !(self.reduction_tolerance >= 0.0 && self.reduction_tolerance.is_finite()) {
+            return Err(InvalidOption("reduction_tolerance must be finite and >= 0"));
+        }
+        if !(self.gradient_tolerance >= 0.0 && self.gradient_tolerance.is_finite()) {
+            return Err(InvalidOption("gradient_tolerance must be finite and >= 0"));
+        }
+        if !(self.gap_tolerance >= 0.0 && self.gap_tolerance.is_finite()) {
+            return Err(InvalidOption("gap_tolerance must be finite and >= 0"));
+        }
+        if !(pos(r.min) && pos(r.max) && r.min <= r.max) {
+            return Err(InvalidOption("regularization: need 0 < min <= max, both finite"));
+        }
+        if !(r.initial >= 0.0 && r.initial <= r.max) {
+            return Err(InvalidOption("regularization.initial must be in [0, max]"));
+        }
+        if !(r.factor.is_finite() && r.factor > 1.0) {
+            return Err(InvalidOption("regularization.factor must be finite and > 1"));
+        }
+        if !(l.shrink > 0.0 && l.shrink < 1.0) {
+            return Err(InvalidOption("line_search.shrink must be in (0, 1)"));
+        }
+        if !(pos(l.min_step) && l.min_step <= 1.0) {
+            return Err(InvalidOption("line_search.min_step must be in (0, 1]"));
+        }
+        if !(l.acceptance > 0.0 && l.acceptance < 1.0) {
+            return Err(InvalidOption("line_search.acceptance must be in (0, 1)"));
+        }
+        if !(l.infeasible_acceptance.is_finite() && l.infeasible_acceptance >= 1.0) {
+            return Err(InvalidOption("line_search.infeasible_acceptance must be finite and >= 1"));
+        }
+        Ok(())
+    }
+}
+
+/// How a solve ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Status {
+    /// The gaps are closed and the expected reduction and the gradient are within tolerance.
+    Converged,
+    /// `max_iterations` ran out first.
+    IterationLimit,
+    /// The regularisation exceeded its maximum: no descent step could be found.
+    Diverged,
+    /// The model returned a NaN or infinite value (or derivative) at the current trajectory,
+    /// which is left at the last point where everything was finite.
+    NonFinite {
+        /// What was non-finite (`"dynamics"`, `"stage cost"`, `"terminal cost"`).
+        what: &'static str,
+        /// The knot.
+        knot: usize,
+    },
+}
+
+/// The outcome of a solve with the numbers to check it by. The trajectory and the gains are
+/// read from the solver ([`super::Solver::states`], [`super::Solver::controls`], ...).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Solution {
+    /// How it ended.
+    pub status: Status,
+    /// The cost of the final trajectory (stage costs plus terminal cost; with open gaps, of
+    /// the infeasible trajectory).
+    pub cost: f64,
+    /// Iterations that took a step (a linear-quadratic problem converges after 1).
+    pub iterations: usize,
+    /// The expected reduction of a full step at the final trajectory.
+    pub expected_reduction: f64,
+    /// The largest `|Q_u|` entry (free directions) at the final trajectory.
+    pub gradient: f64,
+    /// The final regularisation `mu`.
+    pub regularization: f64,
+    /// The largest gap (infinity norm) of the final trajectory: 0 for a rollout.
+    pub max_gap: f64,
+    /// How many control components are clamped at a bound, summed over the knots, in the
+    /// last backward pass.
+    pub clamped: usize,
+}
+
+impl Solution {
+    /// `status == Status::Converged`.
+    pub fn converged(&self) -> bool {
+        self.status == Status::Converged
+    }
+}
+
+/// One iteration, as the per-iteration log records it. Its `Display` is one line under
+/// [`IterationLog::HEADER`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct IterationLog {
+    /// The iteration (1-based).
+    pub iteration: usize,
+    /// The cost after the iteration.
+    pub cost: f64,
+    /// The expected reduction of a full step, from the backward pass of this iteration.
+    pub expected_reduction: f64,
+    /// The accepted step length (0 if the line search failed).
+    pub step: f64,
+    /// `mu` used in the backward pass.
+    pub regularization: f64,
+    /// The largest `|Q_u|` entry (free directions) before the step.
+    pub gradient: f64,
+    /// The largest gap after the iteration.
+    pub max_gap: f64,
+    /// Clamped control components in the backward pass.
+    pub clamped: usize,
+}
+
+impl IterationLog {
+    /// The column header matching the `Display` line.
+    pub const HEADER: &'static str =
+        " iter         cost   exp. reduct.   step       reg   gradient       gaps  clamped";
+}
+
+impl fmt::Display for IterationLog {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(
+            f,
+            "{:5} {:12.6e} {:14.6e} {:6.4} {:9.2e} {:10.3e} {:10.3e} {:8}",
+            self.iteration,
+            self.cost,
+            self.expected_reduction,
+            self.step,
+            self.regularization,
+            self.gradient,
+            self.max_gap,
+            self.clamped
+        )
+    }
+}

@@ -1,0 +1,751 @@
+//! The workspace and the iteration: derivatives along the trajectory, the backward pass
+//! (gap-aware, optionally second order, optionally box-constrained), the forward pass with gap
+//! closing, the line search and the regularisation schedule.
+
+use nalgebra::{Cholesky, SMatrix, SVector};
+
+use super::boxqp;
+use super::report::{IterationLog, Options, Solution, Status};
+use super::DdpError;
+use crate::model::{
+    Dynamics, SecondOrderDynamics, StageCost, StageDerivatives, TerminalCost, TerminalDerivatives,
+};
+
+/// Box bounds on every control: `lower <= u_t <= upper` componentwise (an infinite entry
+/// leaves that side free).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ControlBounds<const NU: usize> {
+    /// Lower bounds.
+    pub lower: SVector<f64, NU>,
+    /// Upper bounds.
+    pub upper: SVector<f64, NU>,
+}
+
+/// The optimal-control problem: `min sum_t l(x_t, u_t, t) + lf(x_T)` subject to
+/// `x_{t+1} = F(x_t, u_t)`, `x_0` given, and optionally box bounds on the controls.
+#[derive(Debug, Clone, Copy)]
+pub struct Problem<'a, M, C, T, const NU: usize> {
+    /// The dynamics `F`.
+    pub dynamics: &'a M,
+    /// The stage cost `l`.
+    pub cost: &'a C,
+    /// The terminal cost `lf`.
+    pub terminal: &'a T,
+    /// Control bounds (`None`: unconstrained).
+    pub bounds: Option<ControlBounds<NU>>,
+}
+
+impl<'a, M, C, T, const NU: usize> Problem<'a, M, C, T, NU> {
+    /// An unconstrained problem.
+    pub fn new(dynamics: &'a M, cost: &'a C, terminal: &'a T) -> Self {
+        Self {
+            dynamics,
+            cost,
+            terminal,
+            bounds: None,
+        }
+    }
+
+    /// The same problem with control bounds.
+    pub fn with_bounds(mut self, lower: SVector<f64, NU>, upper: SVector<f64, NU>) -> Self {
+        self.bounds = Some(ControlBounds { lower, upper });
+        self
+    }
+}
+
+/// Where a solve starts.
+#[derive(Debug, Clone, Copy)]
+pub enum WarmStart<'a, const NX: usize, const NU: usize> {
+    /// Controls `u_0 .. u_{T-1}`, rolled out from `x0` (single shooting: no gaps).
+    Controls(&'a [SVector<f64, NU>]),
+    /// A state trajectory `x_0 .. x_T` and controls that need not be dynamically consistent
+    /// (multiple shooting, as Crocoddyl's FDDP): the gaps `F(x_t, u_t) - x_{t+1}` and
+    /// `x0 - x_0` close along the iterations (a full step closes them all).
+    Trajectory {
+        /// States, `T + 1` of them.
+        states: &'a [SVector<f64, NX>],
+        /// Controls, `T` of them.
+        controls: &'a [SVector<f64, NU>],
+    },
+}
+
+/// How the second-order dynamics term enters the backward pass.
+trait Curvature<const NX: usize, const NU: usize, M> {
+    /// Adds the Hessian blocks of `lambda' F` at `(x, u)` to the `Q` blocks.
+    fn add(
+        &self,
+        m: &M,
+        x: &SVector<f64, NX>,
+        u: &SVector<f64, NU>,
+        lambda: &SVector<f64, NX>,
+        qxx: &mut SMatrix<f64, NX, NX>,
+        qux: &mut SMatrix<f64, NU, NX>,
+        quu: &mut SMatrix<f64, NU, NU>,
+    );
+}
+
+/// iLQR: first-order dynamics.
+struct FirstOrder;
+
+impl<const NX: usize, const NU: usize, M> Curvature<NX, NU, M> for FirstOrder {
+    #[inline(always)]
+    fn add(
+        &self,
+        _: &M,
+        _: &SVector<f64, NX>,
+        _: &SVector<f64, NU>,
+        _: &SVector<f64, NX>,
+        _: &mut SMatrix<f64, NX, NX>,
+        _: &mut SMatrix<f64, NU, NX>,
+        _: &mut SMatrix<f64, NU, NU>,
+    ) {
+    }
+}
+
+/// DDP: the lambda-contracted second-order term.
+struct SecondOrder;
+
+impl<const NX: usize, const NU: usize, M: SecondOrderDynamics<NX, NU>> Curvature<NX, NU, M>
+    for SecondOrder
+{
+    #[inline(always)]
+    fn add(
+        &self,
+        m: &M,
+        x: &SVector<f64, NX>,
+        u: &SVector<f64, NU>,
+        lambda: &SVector<f64, NX>,
+        qxx: &mut SMatrix<f64, NX, NX>,
+        qux: &mut SMatrix<f64, NU, NX>,
+        quu: &mut SMatrix<f64, NU, NU>,
+    ) {
+        let (mut hxx, mut hux, mut huu) = (SMatrix::zeros(), SMatrix::zeros(), SMatrix::zeros());
+        m.lambda_hessian(x, u, lambda, &mut hxx, &mut hux, &mut huu);
+        *qxx += hxx;
+        *qux += hux;
+        *quu += huu;
+    }
+}
+
+/// The iLQR / DDP / FDDP solver: a workspace for one horizon `T`, allocated once by
+/// [`Solver::new`] and reused by every solve (the iterations allocate nothing).
+#[derive(Debug, Clone)]
+pub struct Solver<const NX: usize, const NU: usize> {
+    xs: Vec<SVector<f64, NX>>,
+    us: Vec<SVector<f64, NU>>,
+    xs_try: Vec<SVector<f64, NX>>,
+    us_try: Vec<SVector<f64, NU>>,
+    /// `gaps[0] = x0 - x_0`, `gaps[t + 1] = F(x_t, u_t) - x_{t+1}`.
+    gaps: Vec<SVector<f64, NX>>,
+    fx: Vec<SMatrix<f64, NX, NX>>,
+    fu: Vec<SMatrix<f64, NX, NU>>,
+    stage: Vec<StageDerivatives<NX, NU>>,
+    terminal: TerminalDerivatives<NX>,
+    gains: Vec<SMatrix<f64, NU, NX>>,
+    feedforwards: Vec<SVector<f64, NU>>,
+    vx: Vec<SVector<f64, NX>>,
+    vxx: Vec<SMatrix<f64, NX, NX>>,
+    clamped: Vec<[bool; NU]>,
+    log: Vec<IterationLog>,
+}
+
+/// What one backward pass found.
+#[derive(Debug, Clone, Copy, Default)]
+struct Backward {
+    /// The linear term of the expected reduction (`d1` of `alpha d1 + alpha^2 d2 / 2`), gaps
+    /// not yet counted.
+    dg: f64,
+    /// The quadratic term, gaps not yet counted.
+    dq: f64,
+    gradient: f64,
+    clamped: usize,
+}
+
+impl<const NX: usize, const NU: usize> Solver<NX, NU> {
+    /// A workspace for `horizon` controls (`horizon + 1` states).
+    pub fn new(horizon: usize) -> Self {
+        let n = horizon;
+        Self {
+            xs: vec![SVector::zeros(); n + 1],
+            us: vec![SVector::zeros(); n],
+            xs_try: vec![SVector::zeros(); n + 1],
+            us_try: vec![SVector::zeros(); n],
+            gaps: vec![SVector::zeros(); n + 1],
+            fx: vec![SMatrix::zeros(); n],
+            fu: vec![SMatrix::zeros(); n],
+            stage: vec![StageDerivatives::default(); n],
+            terminal: TerminalDerivatives::default(),
+            gains: vec![SMatrix::zeros(); n],
+            feedforwards: vec![SVector::zeros(); n],
+            vx: vec![SVector::zeros(); n + 1],
+            vxx: vec![SMatrix::zeros(); n + 1],
+            clamped: vec![[false; NU]; n],
+            log: Vec::new(),
+        }
+    }
+
+    /// The horizon `T`.
+    pub fn horizon(&self) -> usize {
+        self.us.len()
+    }
+
+    /// The states `x_0 .. x_T` of the last solve.
+    pub fn states(&self) -> &[SVector<f64, NX>] {
+        &self.xs
+    }
+
+    /// The controls `u_0 .. u_{T-1}` of the last solve.
+    pub fn controls(&self) -> &[SVector<f64, NU>] {
+        &self.us
+    }
+
+    /// The gaps of the last solve: `x0 - x_0`, then `F(x_t, u_t) - x_{t+1}` (zero once closed).
+    pub fn gaps(&self) -> &[SVector<f64, NX>] {
+        &self.gaps
+    }
+
+    /// The feedback gains `K_t` of the last backward pass (the local policy is
+    /// `u = u_t + K_t (x - x_t)` at convergence).
+    pub fn gains(&self) -> &[SMatrix<f64, NU, NX>] {
+        &self.gains
+    }
+
+    /// The feedforward steps `k_t` of the last backward pass.
+    pub fn feedforwards(&self) -> &[SVector<f64, NU>] {
+        &self.feedforwards
+    }
+
+    /// The value gradients `V_x` at the knots `0 .. T` from the last backward pass.
+    pub fn value_gradients(&self) -> &[SVector<f64, NX>] {
+        &self.vx
+    }
+
+    /// The value Hessians `V_xx` at the knots `0 .. T` from the last backward pass.
+    pub fn value_hessians(&self) -> &[SMatrix<f64, NX, NX>] {
+        &self.vxx
+    }
+
+    /// Which control components were clamped at a bound in the last backward pass, per knot.
+    pub fn clamped(&self) -> &[[bool; NU]] {
+        &self.clamped
+    }
+
+    /// The per-iteration log of the last solve (empty unless [`Options::log`]).
+    pub fn log(&self) -> &[IterationLog] {
+        &self.log
+    }
+
+    /// iLQR: the backward pass with first-order dynamics and the cost's own Hessians (exact,
+    /// or Gauss-Newton through [`super::GaussNewton`]).
+    pub fn ilqr<M, C, T>(
+        &mut self,
+        problem: &Problem<'_, M, C, T, NU>,
+        x0: &SVector<f64, NX>,
+        warm: WarmStart<'_, NX, NU>,
+        options: &Options,
+    ) -> Result<Solution, DdpError>
+    where
+        M: Dynamics<NX, NU>,
+        C: StageCost<NX, NU>,
+        T: TerminalCost<NX>,
+    {
+        self.run(problem, x0, warm, options, &FirstOrder)
+    }
+
+    /// DDP: iLQR plus the second-order dynamics term (the Hessian of `lambda' F` with
+    /// `lambda` the gap-corrected value gradient of the next knot).
+    pub fn ddp<M, C, T>(
+        &mut self,
+        problem: &Problem<'_, M, C, T, NU>,
+        x0: &SVector<f64, NX>,
+        warm: WarmStart<'_, NX, NU>,
+        options: &Options,
+    ) -> Result<Solution, DdpError>
+    where
+        M: SecondOrderDynamics<NX, NU>,
+        C: StageCost<NX, NU>,
+        T: TerminalCost<NX>,
+    {
+        self.run(problem, x0, warm, options, &SecondOrder)
+    }
+
+    fn validate(
+        &self,
+        bounds: &Option<ControlBounds<NU>>,
+        x0: &SVector<f64, NX>,
+        warm: &WarmStart<'_, NX, NU>,
+        options: &Options,
+    ) -> Result<(), DdpError> {
+        let n = self.horizon();
+        if n == 0 {
+            return Err(DdpError::EmptyHorizon);
+        }
+        options.validate()?;
+        let finite = |what: &'static str, knot: usize, v: &[f64]| match v
+            .iter()
+            .position(|e| !e.is_finite())
+        {
+            Some(index) => Err(DdpError::NonFinite { what, knot, index }),
+            None => Ok(()),
+        };
+        finite("x0", 0, x0.as_slice())?;
+        let controls = match warm {
+            WarmStart::Controls(us) => us,
+            WarmStart::Trajectory { states, controls } => {
+                if states.len() != n + 1 {
+                    return Err(DdpError::LengthMismatch {
+                        what: "states",
+                        expected: n + 1,
+                        got: states.len(),
+                    });
+                }
+                for (t, x) in states.iter().enumerate() {
+                    finite("states", t, x.as_slice())?;
+                }
+                controls
+            }
+        };
+        if controls.len() != n {
+            return Err(DdpError::LengthMismatch {
+                what: "controls",
+                expected: n,
+                got: controls.len(),
+            });
+        }
+        for (t, u) in controls.iter().enumerate() {
+            finite("controls", t, u.as_slice())?;
+        }
+        if let Some(b) = bounds {
+            for i in 0..NU {
+                let (lo, hi) = (b.lower[i], b.upper[i]);
+                if lo.is_nan() || hi.is_nan() || lo == f64::INFINITY || hi == f64::NEG_INFINITY {
+                    return Err(DdpError::NonFinite {
+                        what: "bounds",
+                        knot: 0,
+                        index: i,
+                    });
+                }
+                if lo > hi {
+                    return Err(DdpError::InvertedBounds {
+                        index: i,
+                        lower: lo,
+                        upper: hi,
+                    });
+                }
+            }
+        }
+        Ok(())
+    }
+
+    fn run<M, C, T, H>(
+        &mut self,
+        p: &Problem<'_, M, C, T, NU>,
+        x0: &SVector<f64, NX>,
+        warm: WarmStart<'_, NX, NU>,
+        options: &Options,
+        curvature: &H,
+    ) -> Result<Solution, DdpError>
+    where
+        M: Dynamics<NX, NU>,
+        C: StageCost<NX, NU>,
+        T: TerminalCost<NX>,
+        H: Curvature<NX, NU, M>,
+    {
+        self.validate(&p.bounds, x0, &warm, options)?;
+        let n = self.horizon();
+        self.log.clear();
+        if options.log {
+            self.log.reserve(options.max_iterations);
+        }
+        let project = |u: &SVector<f64, NU>| match &p.bounds {
+            Some(b) => u.zip_zip_map(&b.lower, &b.upper, |v, l, h| v.max(l).min(h)),
+            None => *u,
+        };
+        for k in self.feedforwards.iter_mut() {
+            *k = SVector::zeros();
+        }
+        for g in self.gains.iter_mut() {
+            *g = SMatrix::zeros();
+        }
+        let mut feasible;
+        match warm {
+            WarmStart::Controls(us) => {
+                for (dst, u) in self.us.iter_mut().zip(us) {
+                    *dst = project(u);
+                }
+                self.xs[0] = *x0;
+                for t in 0..n {
+                    self.xs[t + 1] = p.dynamics.step(&self.xs[t], &self.us[t]);
+                }
+                feasible = true;
+            }
+            WarmStart::Trajectory { states, controls } => {
+                for (dst, u) in self.us.iter_mut().zip(controls) {
+                    *dst = project(u);
+                }
+                self.xs.copy_from_slice(states);
+                feasible = false;
+            }
+        }
+        for g in self.gaps.iter_mut() {
+            *g = SVector::zeros();
+        }
+        let reg = options.regularization;
+        let ls = options.line_search;
+        let mut mu = reg.initial;
+        let mut delta: f64 = 1.0;
+        let initial = self.cost_of(p, &self.xs, &self.us);
+        let mut solution = Solution {
+            status: Status::IterationLimit,
+            cost: *initial.as_ref().unwrap_or(&f64::NAN),
+            iterations: 0,
+            expected_reduction: f64::NAN,
+            gradient: f64::NAN,
+            regularization: mu,
+            max_gap: 0.0,
+            clamped: 0,
+        };
+        if let Err((what, knot)) = initial {
+            solution.status = Status::NonFinite { what, knot };
+            return Ok(solution);
+        }
+        for iteration in 0..=options.max_iterations {
+            if let Err((what, knot)) = self.derivatives(p, x0, feasible) {
+                solution.status = Status::NonFinite { what, knot };
+                return Ok(solution);
+            }
+            let max_gap = self
+                .gaps
+                .iter()
+                .map(|g| g.amax())
+                .fold(0.0, f64::max);
+            if feasible || max_gap <= options.gap_tolerance {
+                feasible = true;
+                for g in self.gaps.iter_mut() {
+                    *g = SVector::zeros();
+                }
+            }
+            solution.max_gap = if feasible { 0.0 } else { max_gap };
+            // backward pass, regularised until Q_uu is positive definite
+            let bw = loop {
+                match self.backward(p, curvature, mu, feasible) {
+                    Some(bw) => break Some(bw),
+                    None => {
+                        delta = delta.max(1.0) * reg.factor;
+                        mu = (mu * delta).max(reg.min);
+                        if mu > reg.max {
+                            break None;
+                        }
+                    }
+                }
+            };
+            solution.regularization = mu;
+            let Some(bw) = bw else {
+                solution.status = Status::Diverged;
+                return Ok(solution);
+            };
+            let (mut dg, mut dq) = (bw.dg, bw.dq);
+            if !feasible {
+                for t in 0..=n {
+                    dg -= self.vx[t].dot(&self.gaps[t]);
+                    dq += self.gaps[t].dot(&(self.vxx[t] * self.gaps[t]));
+                }
+            }
+            // before the forward pass the trial trajectory is unknown: the gap-free model
+            let full_step = self.expected(dg, dq, 1.0, false);
+            solution.expected_reduction = full_step;
+            solution.gradient = bw.gradient;
+            solution.clamped = bw.clamped;
+            if feasible
+                && full_step.abs() <= options.reduction_tolerance
+                && bw.gradient <= options.gradient_tolerance
+            {
+                solution.status = Status::Converged;
+                return Ok(solution);
+            }
+            if iteration == options.max_iterations {
+                break;
+            }
+            // line search
+            let current = solution.cost;
+            let mut alpha = 1.0;
+            let mut accepted = None;
+            while alpha >= ls.min_step {
+                let trial = self.forward(p, alpha, feasible, x0);
+                let expected = self.expected(dg, dq, alpha, !feasible);
+                if let Some(trial_cost) = trial {
+                    let actual = current - trial_cost;
+                    let ok = if expected >= 0.0 {
+                        actual >= ls.acceptance * expected
+                    } else {
+                        !feasible && actual >= ls.infeasible_acceptance * expected
+                    };
+                    if ok {
+                        accepted = Some(trial_cost);
+                        break;
+                    }
+                }
+                alpha *= ls.shrink;
+            }
+            let step = if let Some(c) = accepted {
+                core::mem::swap(&mut self.xs, &mut self.xs_try);
+                core::mem::swap(&mut self.us, &mut self.us_try);
+                solution.cost = c;
+                solution.iterations += 1;
+                if alpha == 1.0 {
+                    feasible = true;
+                }
+                delta = (delta / reg.factor).min(1.0 / reg.factor);
+                mu *= delta;
+                if mu < reg.min {
+                    mu = 0.0;
+                }
+                alpha
+            } else {
+                delta = delta.max(1.0) * reg.factor;
+                mu = (mu * delta).max(reg.min);
+                if mu > reg.max {
+                    solution.status = Status::Diverged;
+                    solution.regularization = mu;
+                    return Ok(solution);
+                }
+                0.0
+            };
+            if options.log && self.log.len() < self.log.capacity() {
+                self.log.push(IterationLog {
+                    iteration: iteration + 1,
+                    cost: solution.cost,
+                    expected_reduction: full_step,
+                    step,
+                    regularization: solution.regularization,
+                    gradient: bw.gradient,
+                    max_gap: if feasible { 0.0 } else { max_gap * (1.0 - step) },
+                    clamped: bw.clamped,
+                });
+            }
+        }
+        solution.status = Status::IterationLimit;
+        Ok(solution)
+    }
+
+    /// The total cost of a trajectory, or what was non-finite and where.
+    fn cost_of<M, C, T>(
+        &self,
+        p: &Problem<'_, M, C, T, NU>,
+        xs: &[SVector<f64, NX>],
+        us: &[SVector<f64, NU>],
+    ) -> Result<f64, (&'static str, usize)>
+    where
+        C: StageCost<NX, NU>,
+        T: TerminalCost<NX>,
+    {
+        let n = us.len();
+        let mut cost = 0.0;
+        for t in 0..n {
+            if !xs[t].iter().all(|v| v.is_finite()) {
+                return Err(("dynamics", t.saturating_sub(1)));
+            }
+            let l = p.cost.value(t, &xs[t], &us[t]);
+            if !l.is_finite() {
+                return Err(("stage cost", t));
+            }
+            cost += l;
+        }
+        if !xs[n].iter().all(|v| v.is_finite()) {
+            return Err(("dynamics", n - 1));
+        }
+        let lf = p.terminal.value(&xs[n]);
+        if !lf.is_finite() {
+            return Err(("terminal cost", n));
+        }
+        Ok(cost + lf)
+    }
+
+    /// Derivatives of the model and the costs along the trajectory, and the gaps (unless the
+    /// trajectory is a rollout, whose gaps are zero by construction).
+    fn derivatives<M, C, T>(
+        &mut self,
+        p: &Problem<'_, M, C, T, NU>,
+        x0: &SVector<f64, NX>,
+        feasible: bool,
+    ) -> Result<(), (&'static str, usize)>
+    where
+        M: Dynamics<NX, NU>,
+        C: StageCost<NX, NU>,
+        T: TerminalCost<NX>,
+    {
+        let n = self.horizon();
+        let finite = |s: &[f64]| s.iter().all(|v| v.is_finite());
+        if !feasible {
+            self.gaps[0] = x0 - self.xs[0];
+        }
+        for t in 0..n {
+            let next = p
+                .dynamics
+                .linearize(&self.xs[t], &self.us[t], &mut self.fx[t], &mut self.fu[t]);
+            if !(finite(next.as_slice()) && finite(self.fx[t].as_slice()) && finite(self.fu[t].as_slice())) {
+                return Err(("dynamics", t));
+            }
+            if !feasible {
+                self.gaps[t + 1] = next - self.xs[t + 1];
+            }
+            let d = &mut self.stage[t];
+            let l = p.cost.derivatives(t, &self.xs[t], &self.us[t], d);
+            if !(l.is_finite()
+                && finite(d.lx.as_slice())
+                && finite(d.lu.as_slice())
+                && finite(d.lxx.as_slice())
+                && finite(d.lux.as_slice())
+                && finite(d.luu.as_slice()))
+            {
+                return Err(("stage cost", t));
+            }
+        }
+        let lf = p.terminal.derivatives(&self.xs[n], &mut self.terminal);
+        if !(lf.is_finite() && finite(self.terminal.lx.as_slice()) && finite(self.terminal.lxx.as_slice())) {
+            return Err(("terminal cost", n));
+        }
+        Ok(())
+    }
+
+    /// The backward pass with regularisation `mu`; `None` if a `Q_uu + mu I` (or its free
+    /// block, under bounds) is not positive definite or the value function overflows.
+    fn backward<M, C, T, H>(
+        &mut self,
+        p: &Problem<'_, M, C, T, NU>,
+        curvature: &H,
+        mu: f64,
+        feasible: bool,
+    ) -> Option<Backward>
+    where
+        H: Curvature<NX, NU, M>,
+    {
+        let n = self.horizon();
+        self.vx[n] = self.terminal.lx;
+        self.vxx[n] = self.terminal.lxx;
+        let mut out = Backward::default();
+        for t in (0..n).rev() {
+            let vxx_next = self.vxx[t + 1];
+            // the value gradient at the state the dynamics reach, x_{t+1} + gap
+            let vx_next = if feasible {
+                self.vx[t + 1]
+            } else {
+                self.vx[t + 1] + vxx_next * self.gaps[t + 1]
+            };
+            let (fx, fu, d) = (&self.fx[t], &self.fu[t], &self.stage[t]);
+            let vxx_fx = vxx_next * fx;
+            let vxx_fu = vxx_next * fu;
+            let mut qxx = d.lxx + fx.tr_mul(&vxx_fx);
+            let mut qux = d.lux + fu.tr_mul(&vxx_fx);
+            let mut quu = d.luu + fu.tr_mul(&vxx_fu);
+            let qx = d.lx + fx.tr_mul(&vx_next);
+            let qu = d.lu + fu.tr_mul(&vx_next);
+            curvature.add(
+                p.dynamics, &self.xs[t], &self.us[t], &vx_next, &mut qxx, &mut qux, &mut quu,
+            );
+            let mut quu_reg = quu;
+            for i in 0..NU {
+                quu_reg[(i, i)] += mu;
+            }
+            let (k, gain, clamped) = match &p.bounds {
+                None => {
+                    let chol = Cholesky::new(quu_reg)?;
+                    (-chol.solve(&qu), -chol.solve(&qux), [false; NU])
+                }
+                Some(b) => {
+                    let lower = b.lower - self.us[t];
+                    let upper = b.upper - self.us[t];
+                    let qp = boxqp::solve(&quu_reg, &qu, &lower, &upper, &self.feedforwards[t])?;
+                    let mut rhs = qux;
+                    for i in 0..NU {
+                        if qp.clamped[i] {
+                            rhs.row_mut(i).fill(0.0);
+                        }
+                    }
+                    (qp.x, -qp.free_factor.solve(&rhs), qp.clamped)
+                }
+            };
+            let quu_k = quu * k;
+            let vx = qx + gain.tr_mul(&(quu_k + qu)) + qux.tr_mul(&k);
+            let qux_k = qux.tr_mul(&gain);
+            let vxx = qxx + gain.tr_mul(&(quu * gain)) + qux_k + qux_k.transpose();
+            let vxx = (vxx + vxx.transpose()) * 0.5;
+            if !(vx.iter().all(|v| v.is_finite()) && vxx.iter().all(|v| v.is_finite())) {
+                return None;
+            }
+            self.vx[t] = vx;
+            self.vxx[t] = vxx;
+            self.feedforwards[t] = k;
+            self.gains[t] = gain;
+            self.clamped[t] = clamped;
+            out.dg -= qu.dot(&k);
+            out.dq -= k.dot(&quu_k);
+            for i in 0..NU {
+                if clamped[i] {
+                    out.clamped += 1;
+                } else {
+                    out.gradient = out.gradient.max(qu[i].abs());
+                }
+            }
+        }
+        Some(out)
+    }
+
+    /// The expected reduction of a step of length `alpha`: `alpha d1 + alpha^2 d2 / 2`, with
+    /// the gap terms of the trial trajectory in `xs_try` if `with_trial` (open gaps).
+    fn expected(&self, dg: f64, dq: f64, alpha: f64, with_trial: bool) -> f64 {
+        let mut dv = 0.0;
+        if with_trial {
+            for t in 0..self.xs.len() {
+                let dx = self.xs_try[t] - self.xs[t];
+                dv -= self.gaps[t].dot(&(self.vxx[t] * dx));
+            }
+        }
+        alpha * (dg + dv) + 0.5 * alpha * alpha * (dq - 2.0 * dv)
+    }
+
+    /// The forward pass of length `alpha` into `xs_try`, `us_try`: the policy
+    /// `u = u_t + alpha k_t + K_t (x - x_t)`, projected on the bounds, with the gaps shrunk to
+    /// `(1 - alpha)` of their size. Its cost, or `None` if anything became non-finite.
+    fn forward<M, C, T>(
+        &mut self,
+        p: &Problem<'_, M, C, T, NU>,
+        alpha: f64,
+        feasible: bool,
+        x0: &SVector<f64, NX>,
+    ) -> Option<f64>
+    where
+        M: Dynamics<NX, NU>,
+        C: StageCost<NX, NU>,
+        T: TerminalCost<NX>,
+    {
+        let n = self.horizon();
+        let keep = 1.0 - alpha;
+        self.xs_try[0] = if feasible {
+            *x0
+        } else {
+            x0 - self.gaps[0] * keep
+        };
+        let mut cost = 0.0;
+        for t in 0..n {
+            let dx = self.xs_try[t] - self.xs[t];
+            let mut u = self.us[t] + self.feedforwards[t] * alpha + self.gains[t] * dx;
+            if let Some(b) = &p.bounds {
+                u = u.zip_zip_map(&b.lower, &b.upper, |v, l, h| v.max(l).min(h));
+            }
+            self.us_try[t] = u;
+            cost += p.cost.value(t, &self.xs_try[t], &u);
+            let next = p.dynamics.step(&self.xs_try[t], &u);
+            self.xs_try[t + 1] = if feasible {
+                next
+            } else {
+                next - self.gaps[t + 1] * keep
+            };
+            if !(cost.is_finite() && self.xs_try[t + 1].iter().all(|v| v.is_finite())) {
+                return None;
+            }
+        }
+        cost += p.terminal.value(&self.xs_try[n]);
+        cost.is_finite().then_some(cost)
+    }
+}
