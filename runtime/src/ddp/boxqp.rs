@@ -105,7 +105,8 @@ pub(crate) fn solve<const N: usize>(
             }
         }
         let target = -factor.solve(&rhs);
-        let search = SVector::<f64, N>::from_fn(|i, _| if clamped[i] { 0.0 } else { target[i] - x[i] });
+        let search =
+            SVector::<f64, N>::from_fn(|i, _| if clamped[i] { 0.0 } else { target[i] - x[i] });
         let slope = search.dot(&grad);
         if slope >= 0.0 {
             break;
@@ -158,7 +159,14 @@ mod tests {
         // unconstrained minimum at (2, -1); the box [-1, 1]^2 clamps both
         let h = SMatrix::<f64, 2, 2>::identity();
         let g = vector![-2.0, 1.0];
-        let s = solve(&h, &g, &vector![-1.0, -1.0], &vector![1.0, 1.0], &SVector::zeros()).unwrap();
+        let s = solve(
+            &h,
+            &g,
+            &vector![-1.0, -1.0],
+            &vector![1.0, 1.0],
+            &SVector::zeros(),
+        )
+        .unwrap();
         assert!((s.x - vector![1.0, -1.0]).norm() < 1e-12);
         assert_eq!(s.clamped, [true, true]);
         // one clamped, one free with coupling: KKT checked by the projected gradient

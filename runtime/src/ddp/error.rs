@@ -19,7 +19,9 @@ pub enum DdpError {
         got: usize,
     },
     /// An input entry is NaN or infinite.
-    #[error("non-finite input: {what} has a NaN or infinite entry at knot {knot}, component {index}")]
+    #[error(
+        "non-finite input: {what} has a NaN or infinite entry at knot {knot}, component {index}"
+    )]
     NonFinite {
         /// Which input (`"x0"`, `"controls"`, `"states"`, `"bounds"`).
         what: &'static str,

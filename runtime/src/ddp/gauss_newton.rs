@@ -4,7 +4,9 @@ use core::marker::PhantomData;
 
 use nalgebra::SVector;
 
-use crate::model::{StageCost, StageDerivatives, StageResidual, TerminalCost, TerminalDerivatives, TerminalResidual};
+use crate::model::{
+    StageCost, StageDerivatives, StageResidual, TerminalCost, TerminalDerivatives, TerminalResidual,
+};
 
 /// A residual cost whose [`StageCost::derivatives`] (or [`TerminalCost::derivatives`]) returns
 /// the Gauss-Newton Hessian instead of the exact one, so that the solver runs iLQR with

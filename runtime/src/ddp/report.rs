@@ -112,13 +112,17 @@ impl Options {
             return Err(InvalidOption("gap_tolerance must be finite and >= 0"));
         }
         if !(pos(r.min) && pos(r.max) && r.min <= r.max) {
-            return Err(InvalidOption("regularization: need 0 < min <= max, both finite"));
+            return Err(InvalidOption(
+                "regularization: need 0 < min <= max, both finite",
+            ));
         }
         if !(r.initial >= 0.0 && r.initial <= r.max) {
             return Err(InvalidOption("regularization.initial must be in [0, max]"));
         }
         if !(r.factor.is_finite() && r.factor > 1.0) {
-            return Err(InvalidOption("regularization.factor must be finite and > 1"));
+            return Err(InvalidOption(
+                "regularization.factor must be finite and > 1",
+            ));
         }
         if !(l.shrink > 0.0 && l.shrink < 1.0) {
             return Err(InvalidOption("line_search.shrink must be in (0, 1)"));
@@ -130,7 +134,9 @@ impl Options {
             return Err(InvalidOption("line_search.acceptance must be in (0, 1)"));
         }
         if !(l.infeasible_acceptance.is_finite() && l.infeasible_acceptance >= 1.0) {
-            return Err(InvalidOption("line_search.infeasible_acceptance must be finite and >= 1"));
+            return Err(InvalidOption(
+                "line_search.infeasible_acceptance must be finite and >= 1",
+            ));
         }
         Ok(())
     }

@@ -4,9 +4,9 @@
 
 use nalgebra::{Cholesky, SMatrix, SVector};
 
+use super::DdpError;
 use super::boxqp;
 use super::report::{IterationLog, Options, Solution, Status};
-use super::DdpError;
 use crate::model::{
     Dynamics, SecondOrderDynamics, StageCost, StageDerivatives, TerminalCost, TerminalDerivatives,
 };
@@ -414,11 +414,7 @@ impl<const NX: usize, const NU: usize> Solver<NX, NU> {
                 solution.status = Status::NonFinite { what, knot };
                 return Ok(solution);
             }
-            let max_gap = self
-                .gaps
-                .iter()
-                .map(|g| g.amax())
-                .fold(0.0, f64::max);
+            let max_gap = self.gaps.iter().map(|g| g.amax()).fold(0.0, f64::max);
             if feasible || max_gap <= options.gap_tolerance {
                 feasible = true;
                 for g in self.gaps.iter_mut() {
@@ -519,7 +515,11 @@ impl<const NX: usize, const NU: usize> Solver<NX, NU> {
                     step,
                     regularization: solution.regularization,
                     gradient: bw.gradient,
-                    max_gap: if feasible { 0.0 } else { max_gap * (1.0 - step) },
+                    max_gap: if feasible {
+                        0.0
+                    } else {
+                        max_gap * (1.0 - step)
+                    },
                     clamped: bw.clamped,
                 });
             }
@@ -580,10 +580,13 @@ impl<const NX: usize, const NU: usize> Solver<NX, NU> {
             self.gaps[0] = x0 - self.xs[0];
         }
         for t in 0..n {
-            let next = p
-                .dynamics
-                .linearize(&self.xs[t], &self.us[t], &mut self.fx[t], &mut self.fu[t]);
-            if !(finite(next.as_slice()) && finite(self.fx[t].as_slice()) && finite(self.fu[t].as_slice())) {
+            let next =
+                p.dynamics
+                    .linearize(&self.xs[t], &self.us[t], &mut self.fx[t], &mut self.fu[t]);
+            if !(finite(next.as_slice())
+                && finite(self.fx[t].as_slice())
+                && finite(self.fu[t].as_slice()))
+            {
                 return Err(("dynamics", t));
             }
             if !feasible {
@@ -602,7 +605,10 @@ impl<const NX: usize, const NU: usize> Solver<NX, NU> {
             }
         }
         let lf = p.terminal.derivatives(&self.xs[n], &mut self.terminal);
-        if !(lf.is_finite() && finite(self.terminal.lx.as_slice()) && finite(self.terminal.lxx.as_slice())) {
+        if !(lf.is_finite()
+            && finite(self.terminal.lx.as_slice())
+            && finite(self.terminal.lxx.as_slice()))
+        {
             return Err(("terminal cost", n));
         }
         Ok(())
@@ -641,7 +647,13 @@ impl<const NX: usize, const NU: usize> Solver<NX, NU> {
             let qx = d.lx + fx.tr_mul(&vx_next);
             let qu = d.lu + fu.tr_mul(&vx_next);
             curvature.add(
-                p.dynamics, &self.xs[t], &self.us[t], &vx_next, &mut qxx, &mut qux, &mut quu,
+                p.dynamics,
+                &self.xs[t],
+                &self.us[t],
+                &vx_next,
+                &mut qxx,
+                &mut qux,
+                &mut quu,
             );
             let mut quu_reg = quu;
             for i in 0..NU {
