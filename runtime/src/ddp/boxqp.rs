@@ -156,9 +156,9 @@ mod tests {
 
     #[test]
     fn active_bound_satisfies_kkt() {
-        // unconstrained minimum at (2, -1); the box [-1, 1]^2 clamps both
+        // unconstrained minimum at (2, -2); the box [-1, 1]^2 clamps both
         let h = SMatrix::<f64, 2, 2>::identity();
-        let g = vector![-2.0, 1.0];
+        let g = vector![-2.0, 2.0];
         let s = solve(
             &h,
             &g,
