@@ -4,24 +4,30 @@
 //! errors as typed values, never a panic or a silent NaN.
 //!
 //! Available now:
-//! - [`model`]: the model traits (dynamics with `fx`, `fu`, the lambda-contracted second-order
+//! - [`mod@model`]: the model traits (dynamics with `fx`, `fu`, the lambda-contracted second-order
 //!   blocks and the parameter Jacobian; stage and terminal costs, also as weighted residuals),
 //!   built-in linear dynamics and quadratic costs, and a finite-difference checker for
-//!   hand-written derivatives.
+//!   hand-written derivatives; and the [`macro@model`] attribute, `#[costate::model]`, that
+//!   declares a model as ordinary Rust and writes those implementations with exact
+//!   derivatives generated at compile time.
+//! - [`ddp`]: iLQR, DDP and FDDP-style multiple shooting on the model traits, with control
+//!   bounds (box-QP backward pass), the regularisation schedule of Tassa et al. and a
+//!   per-iteration log.
 //! - [`lqr`]: the LQR and Riccati family: finite-horizon time-varying LQR (nalgebra fixed-size
 //!   and faer versions), DARE and CARE with gains, ZOH discretisation by the matrix
 //!   exponential, the Kalman filter and LQG.
 //! - [`adp`]: approximate dynamic programming for LQ problems: Hewer, value iteration, Kleinman, ADHDP Q-learning, IRL / CT HDP, the H-infinity game (GARE and Q-learning).
 //! - [`hjb`]: HJB by value-function approximation: polynomial bases with exact gradients, policy iteration for control-affine systems, bounded controls, fixed-final-time HJB.
 //!
-//! Not yet here: the `#[costate::model]` macro that writes [`model`] implementations from a
-//! declaration, and the iLQR / DDP / MPC solvers that consume them.
+//! Not yet here: MPC, constrained trajectory optimisation (augmented Lagrangian), `no_std`
+//! builds, and the showcase examples on the solvers.
 //!
 //! The matrix crates of the public API are re-exported as [`nalgebra`] and [`faer`], so a
 //! user names the versions costate was built with.
 
 pub mod adp;
 mod check;
+pub mod ddp;
 pub mod hjb;
 pub mod lqr;
 pub mod model;
