@@ -68,8 +68,8 @@ pub use expm::{expm, zoh};
 pub use finite::{FiniteHorizonLqr, Stage, Terminal};
 pub use finite_dense::{DenseFiniteHorizonLqr, DenseStage, DenseTerminal};
 pub use kalman::{KalmanFilter, Lqg, SteadyStateKalman, set_point, steady_state_kalman};
+pub use lyapunov::{LyapunovSolution, lyapunov, stein, sylvester};
 pub use riccati::{
     RiccatiOptions, RiccatiSolution, RiccatiSolver, care, care_generalized, care_residual, dare,
     dare_generalized, dare_residual, dlqr, lqr,
 };
-pub use lyapunov::{LyapunovSolution, lyapunov, stein, sylvester};
