@@ -135,6 +135,9 @@ fn struct_impls(s: &Struct) -> TokenStream {
         quote! {
             impl Default for #ident {
                 /// The declared defaults.
+                // they are the user's literals re-emitted as parsed: a user who writes pi's
+                // digits means pi, and the lint would point at the attribute, not at them
+                #[allow(clippy::approx_constant)]
                 fn default() -> Self {
                     #ident { #(#defaults),* }
                 }
