@@ -1,6 +1,6 @@
 //! Small dense kernels the ADP and HJB solvers share: the quadratic (Kronecker) basis, a
 //! rank-revealing least-squares solver, stability and definiteness tests. The Lyapunov / Stein
-//! solves of the policy iterations are [`crate::lqr::lyapunov`]'s; the argument checks are the
+//! solves of the policy iterations are [`mod@crate::lqr::lyapunov`]'s; the argument checks are the
 //! crate's shared ones.
 
 use faer::{Mat, MatRef};

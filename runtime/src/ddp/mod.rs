@@ -1,4 +1,4 @@
-//! iLQR, DDP and FDDP-style multiple shooting on the [`crate::model`] traits, with control
+//! iLQR, DDP and FDDP-style multiple shooting on the [`mod@crate::model`] traits, with control
 //! bounds: one backward / forward machinery, one [`Solver`] workspace per horizon.
 //!
 //! One module rather than `ilqr` and `ddp`: the two differ only in whether the backward pass

@@ -96,7 +96,7 @@ pub enum LqrError {
     /// A Lyapunov, Stein or Sylvester equation is singular to working precision: two
     /// eigenvalues `λ` (of the left factor) and `μ` (of the right one) have `λ + μ ≈ 0`
     /// (Lyapunov, Sylvester) or `λ μ ≈ 1` (Stein), so the solution is not unique or does not
-    /// exist (see [`crate::lqr::lyapunov`]).
+    /// exist (see [`mod@crate::lqr::lyapunov`]).
     #[error(
         "{equation} is singular: the eigenvalues {} + {}i and {} + {}i are a critical pair",
         lambda.0, lambda.1, mu.0, mu.1
