@@ -22,6 +22,8 @@
 //! Not yet here: MPC, constrained trajectory optimisation (augmented Lagrangian), `no_std`
 //! builds, and the showcase examples on the solvers.
 //!
+//! [`prelude`] gathers the traits and types most programs use.
+//!
 //! The matrix crates of the public API are re-exported as [`nalgebra`] and [`faer`], so a
 //! user names the versions costate was built with.
 
@@ -31,6 +33,7 @@ pub mod ddp;
 pub mod hjb;
 pub mod lqr;
 pub mod model;
+pub mod prelude;
 
 /// The `#[costate::model]` attribute: declares a model as Rust and emits its exact derivatives
 /// (the attribute and the [`mod@model`] module of traits live in different namespaces).

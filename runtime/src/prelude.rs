@@ -1,0 +1,21 @@
+//! The names most programs need, in one import: `use costate::prelude::*;`.
+//!
+//! The model traits (so their methods are in scope), the built-in models and costs, the
+//! trajectory solver and its problem description, the fixed-size matrix types, and the
+//! `#[costate::model]` attribute.
+//!
+//! ```
+//! use costate::prelude::*;
+//!
+//! let plant = LinearDynamics::new(SMatrix::<f64, 1, 1>::new(1.0), SMatrix::<f64, 1, 1>::new(1.0));
+//! let x: SVector<f64, 1> = plant.step(&SVector::from([1.0]), &SVector::from([-0.5]));
+//! assert_eq!(x[0], 0.5);
+//! ```
+
+pub use crate::ddp::{Problem, Solver, Status, WarmStart};
+pub use crate::model;
+pub use crate::model::{
+    Dynamics, LinearDynamics, ParametricDynamics, QuadraticCost, QuadraticTerminalCost,
+    SecondOrderDynamics, StageCost, StageResidual, TerminalCost, TerminalResidual,
+};
+pub use nalgebra::{SMatrix, SVector};
