@@ -7,61 +7,18 @@ use costate::ddp::{DdpError, IterationLog, Options, Problem, Solver, Status, War
 use costate::lqr::finite::{FiniteHorizonLqr, Stage, Terminal};
 use costate::model::check::{self, FdOptions};
 use costate::model::{
-    Dynamics, LinearDynamics, QuadraticCost, QuadraticTerminalCost, SecondOrderDynamics, StageCost,
-    TerminalCost,
+    Dynamics, LinearDynamics, QuadraticCost, QuadraticTerminalCost, StageCost, TerminalCost,
 };
 use nalgebra::{SMatrix, SVector, matrix, vector};
 
-/// A damped pendulum `theta'' = -a sin(theta) - b omega + u` (theta = 0 hangs down) by
-/// explicit Euler, derivatives by hand.
-#[derive(Debug, Clone, Copy)]
-struct Pendulum {
-    a: f64,
-    b: f64,
-    dt: f64,
-}
+mod common;
+use common::pendulum::Pendulum;
 
+/// The shared hand-written pendulum with light damping (theta = 0 hangs down).
 const PENDULUM: Pendulum = Pendulum {
-    a: 9.81,
     b: 0.1,
-    dt: 0.05,
+    ..Pendulum::new()
 };
-
-impl Dynamics<2, 1> for Pendulum {
-    fn step(&self, x: &SVector<f64, 2>, u: &SVector<f64, 1>) -> SVector<f64, 2> {
-        vector![
-            x[0] + self.dt * x[1],
-            x[1] + self.dt * (-self.a * x[0].sin() - self.b * x[1] + u[0])
-        ]
-    }
-    fn linearize(
-        &self,
-        x: &SVector<f64, 2>,
-        u: &SVector<f64, 1>,
-        fx: &mut SMatrix<f64, 2, 2>,
-        fu: &mut SMatrix<f64, 2, 1>,
-    ) -> SVector<f64, 2> {
-        *fx = matrix![1.0, self.dt; -self.dt * self.a * x[0].cos(), 1.0 - self.dt * self.b];
-        *fu = matrix![0.0; self.dt];
-        self.step(x, u)
-    }
-}
-
-impl SecondOrderDynamics<2, 1> for Pendulum {
-    fn lambda_hessian(
-        &self,
-        x: &SVector<f64, 2>,
-        _u: &SVector<f64, 1>,
-        lambda: &SVector<f64, 2>,
-        hxx: &mut SMatrix<f64, 2, 2>,
-        hux: &mut SMatrix<f64, 1, 2>,
-        huu: &mut SMatrix<f64, 1, 1>,
-    ) {
-        *hxx = matrix![lambda[1] * self.dt * self.a * x[0].sin(), 0.0; 0.0, 0.0];
-        hux.fill(0.0);
-        huu.fill(0.0);
-    }
-}
 
 /// A model whose step turns NaN beyond |theta| > 1 (a square root of a negative number).
 struct Fragile;

@@ -1,6 +1,8 @@
-//! Shared helpers of the integration tests: fixture loading.
+//! Shared helpers of the integration tests: fixture loading, seeded systems, a hand-written
+//! pendulum.
 #![allow(dead_code)]
 
+pub mod pendulum;
 pub mod seeded;
 
 use faer::Mat;
