@@ -70,6 +70,8 @@ pub mod lqr;
 pub mod model;
 pub mod mpc;
 pub mod prelude;
+#[cfg(feature = "std")]
+mod splitmix;
 
 /// The `#[costate::model]` attribute: declares a model as Rust and emits its exact derivatives
 /// (the attribute and the [`mod@model`] module of traits live in different namespaces).

@@ -13,6 +13,7 @@ use faer::{Mat, MatRef};
 
 use super::AdpError;
 use crate::check::{check_lq, check_matrix, check_vector, not_ge};
+use crate::splitmix::{GOLDEN, mix};
 
 /// Deterministic probing noise: uniform on `[-amplitude, amplitude]` from the SplitMix64
 /// generator (Steele, Lea & Flood 2014), so a learning run is reproducible without a `rand`
@@ -35,18 +36,15 @@ impl ProbingNoise {
     /// Noise of the given amplitude from a seed.
     pub fn new(amplitude: f64, seed: u64) -> Self {
         Self {
-            state: seed ^ 0x9e37_79b9_7f4a_7c15,
+            state: seed ^ GOLDEN,
             amplitude,
         }
     }
 
     /// The next value, uniform on `[-amplitude, amplitude]`.
     pub fn sample(&mut self) -> f64 {
-        self.state = self.state.wrapping_add(0x9e37_79b9_7f4a_7c15);
-        let mut z = self.state;
-        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-        z ^= z >> 31;
+        self.state = self.state.wrapping_add(GOLDEN);
+        let z = mix(self.state);
         let unit = (z >> 11) as f64 / (1u64 << 53) as f64; // [0, 1)
         self.amplitude * (2.0 * unit - 1.0)
     }

@@ -14,19 +14,11 @@
 
 use super::DpError;
 use super::table::{Probability, Successor, TransitionTable};
-
-const GOLDEN: u64 = 0x9e37_79b9_7f4a_7c15;
-
-/// SplitMix64's output function.
-fn splitmix64(mut z: u64) -> u64 {
-    z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-    z ^ (z >> 31)
-}
+use crate::splitmix::{GOLDEN, mix};
 
 /// The hash of row `k` of the gridworld with `seed`.
 pub fn row_hash(seed: u64, k: u64) -> u64 {
-    splitmix64(seed.wrapping_add(k.wrapping_add(1).wrapping_mul(GOLDEN)))
+    mix(seed.wrapping_add(k.wrapping_add(1).wrapping_mul(GOLDEN)))
 }
 
 /// The seeded `width x height` gridworld of the [module docs](self).
