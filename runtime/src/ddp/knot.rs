@@ -311,7 +311,10 @@ fn kernel<const NX: usize, const NU: usize>(
     // only lower triangles are read from here on: l_xx enters V_xx additively, so its
     // symmetric part is what the symmetrised V_xx of the plain formulas sees (and a NaN
     // anywhere in it still reaches the finite check)
-    let mut qxx = d.lxx;
+    // (Q_xx and Q_x are built where V_xx and V_x go, and updated there in place: no copies
+    // of the NX x NX blocks)
+    let qxx = out.vxx;
+    *qxx = d.lxx;
     for c in 0..NX {
         for r in c + 1..NX {
             qxx.data.0[c][r] = 0.5 * (qxx.data.0[c][r] + qxx.data.0[r][c]);
@@ -319,7 +322,8 @@ fn kernel<const NX: usize, const NU: usize>(
     }
     let mut qxu = d.lux.transpose();
     let mut quu = d.luu;
-    let mut qx = d.lx;
+    let qx = out.vx;
+    *qx = d.lx;
     let mut qu = d.lu;
     // Q_xx and, below, V_xx are symmetric: their lower triangles are computed, and the upper
     // one of V_xx mirrored at the end
@@ -328,7 +332,7 @@ fn kernel<const NX: usize, const NU: usize>(
     gemm::<false, NU, NX, NU>(f, &mut quu.data.0, &fu_t, &wu);
     gemv(f, &mut qx.data.0[0], &fx_t, lambda_col);
     gemv(f, &mut qu.data.0[0], &fu_t, lambda_col);
-    curvature.add(&lambda, &mut qxx, &mut qxu, &mut quu);
+    curvature.add(&lambda, qxx, &mut qxu, &mut quu);
 
     let mut quu_reg = quu;
     for i in 0..NU {
@@ -378,7 +382,7 @@ fn kernel<const NX: usize, const NU: usize>(
 
     // V_x = Q_x + K' (Q_uu k + Q_u) + Q_xu k
     let quu_k = quu * k;
-    let mut vx = qx;
+    let vx = qx;
     for i in 0..NU {
         axpy(f, &mut vx.data.0[0], quu_k[i] + qu[i], &kt[i]);
         axpy(f, &mut vx.data.0[0], k[i], &qxu.data.0[i]);
@@ -390,14 +394,14 @@ fn kernel<const NX: usize, const NU: usize>(
             axpy(f, &mut m[i], quu[(j, i)], &kt[j]);
         }
     }
-    let mut gain = SMatrix::<f64, NU, NX>::zeros();
+    let gain = out.gain;
     for c in 0..NX {
         for i in 0..NU {
             gain.data.0[c][i] = kt[i][c];
         }
     }
     let qux = qxu.transpose();
-    let mut vxx = qxx;
+    let vxx = qxx;
     gemm::<true, NX, NU, NX>(f, &mut vxx.data.0, &m, &gain.data.0);
     gemm::<true, NX, NU, NX>(f, &mut vxx.data.0, &kt, &qux.data.0);
     let vc = &mut vxx.data.0;
@@ -419,10 +423,7 @@ fn kernel<const NX: usize, const NU: usize>(
     if !finite {
         return None;
     }
-    *out.vx = vx;
-    *out.vxx = vxx;
     *out.k = k;
-    *out.gain = gain;
     *out.clamped = clamped;
     Some(KnotSummary::new(&qu, &k, &quu_k, &clamped))
 }
