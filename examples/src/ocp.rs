@@ -4,7 +4,7 @@
 
 use std::path::Path;
 
-use costate::ddp::{DdpError, IterationLog, Options, Solution, Solver};
+use costate::ddp::{DdpError, IterationLog, Options, Profile, Solution, Solver};
 use costate::model::Dynamics;
 use costate::nalgebra::SVector;
 use serde_json::{Map, Value, json};
@@ -67,6 +67,42 @@ pub fn solve_result<const NX: usize>(
     );
     m.insert("solve_ms".into(), json!(solve_ms));
     m
+}
+
+/// One line saying where a solve's time went: each phase in milliseconds and as a share of
+/// the total, with the counts of backward passes and rollouts.
+pub fn profile_line(p: &Profile) -> String {
+    let ms = |d: std::time::Duration| d.as_secs_f64() * 1e3;
+    let share = |d: std::time::Duration| 100.0 * ms(d) / ms(p.total).max(f64::MIN_POSITIVE);
+    format!(
+        "time {:.3} ms: derivatives {:.3} ms ({:.0} %, {} passes), backward {:.3} ms ({:.0} %, \
+         {} passes), rollouts {:.3} ms ({:.0} %, {}), other {:.3} ms",
+        ms(p.total),
+        ms(p.derivatives),
+        share(p.derivatives),
+        p.derivative_passes,
+        ms(p.backward),
+        share(p.backward),
+        p.backward_passes,
+        ms(p.forward),
+        share(p.forward),
+        p.rollouts,
+        ms(p.other()),
+    )
+}
+
+/// A solve's [`Profile`] as `RESULT` keys: the phases in milliseconds and the counts.
+pub fn profile_json(p: &Profile) -> Value {
+    let ms = |d: std::time::Duration| d.as_secs_f64() * 1e3;
+    json!({
+        "total_ms": ms(p.total),
+        "derivatives_ms": ms(p.derivatives),
+        "backward_ms": ms(p.backward),
+        "rollouts_ms": ms(p.forward),
+        "derivative_passes": p.derivative_passes,
+        "backward_passes": p.backward_passes,
+        "rollouts": p.rollouts,
+    })
 }
 
 /// The median wall time in milliseconds of `repeats` calls of `f` (at least one), after one
@@ -138,10 +174,17 @@ where
         let (states, controls) = (solver.states().to_vec(), solver.controls().to_vec());
         let path = dir.join(format!("{}.csv", method.key()));
         write_trajectory::<M, NX, NU>(&path, dt, &states, &controls)?;
+        let mut profiles = Vec::new();
         let solve_ms = median_ms(5, || {
             let _ = solve(solver, method, &quiet);
+            profiles.push(*solver.profile());
         });
-        let result = solve_result(&solution, &states[states.len() - 1], solve_ms);
+        // where the time of the median solve went
+        profiles.sort_by_key(|p| p.total);
+        let profile = profiles[profiles.len() / 2];
+        println!("{}\n", profile_line(&profile));
+        let mut result = solve_result(&solution, &states[states.len() - 1], solve_ms);
+        result.insert("profile".into(), profile_json(&profile));
         runs.push(MethodRun {
             method,
             solution,

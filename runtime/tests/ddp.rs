@@ -242,6 +242,44 @@ fn pendulum_swing_up_converges_with_ilqr_and_ddp() {
     );
 }
 
+/// The profile counts what the solve did: one derivative pass per iteration plus the final
+/// check, a backward pass per iteration plus one per regularisation increase, and one rollout
+/// per step length the line search tried (`1, 1/2, ..` down to the accepted one, all 14 down
+/// to `min_step` when none was); the phase times add up to no more than the total.
+#[test]
+fn the_profile_counts_the_phases_of_a_solve() {
+    let options = Options {
+        log: true,
+        ..Options::default()
+    };
+    for second_order in [false, true] {
+        let (solver, sol) = solve_swing_up(second_order, &options);
+        assert!(sol.converged());
+        let p = *solver.profile();
+        let log = solver.log();
+        assert_eq!(p.derivative_passes, log.len() + 1, "{p:?}");
+        assert!(p.backward_passes >= p.derivative_passes, "{p:?}");
+        let ls = options.line_search;
+        let tries = |alpha: f64| (alpha.ln() / ls.shrink.ln()).round() as usize + 1;
+        let rollouts: usize = log
+            .iter()
+            .map(|l| {
+                if l.step > 0.0 {
+                    tries(l.step)
+                } else {
+                    (ls.min_step.ln() / ls.shrink.ln()).floor() as usize + 1
+                }
+            })
+            .sum();
+        assert_eq!(p.rollouts, rollouts, "{p:?}");
+        assert!(p.derivatives > std::time::Duration::ZERO);
+        assert!(p.backward > std::time::Duration::ZERO);
+        assert!(p.forward > std::time::Duration::ZERO);
+        assert!(p.derivatives + p.backward + p.forward <= p.total, "{p:?}");
+        assert_eq!(p.other(), p.total - p.derivatives - p.backward - p.forward);
+    }
+}
+
 #[test]
 fn fddp_from_an_infeasible_warm_start_reaches_the_rollout_optimum() {
     let (cost, term) = swing_up();

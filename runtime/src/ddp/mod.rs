@@ -139,7 +139,7 @@ pub use constrained::{
 };
 pub use error::DdpError;
 pub use gauss_newton::GaussNewton;
-pub use report::{IterationLog, LineSearch, Options, Regularization, Solution, Status};
+pub use report::{IterationLog, LineSearch, Options, Profile, Regularization, Solution, Status};
 pub use solver::{ControlBounds, Method, Problem, Solver, WarmStart};
 #[cfg(feature = "std")]
 pub use storage::Heap;

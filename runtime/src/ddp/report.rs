@@ -1,6 +1,7 @@
 //! What the solver is told (options) and what it tells back (status, solution, iteration log).
 
 use core::fmt;
+use core::time::Duration;
 
 /// The regularisation schedule of Tassa, Erez & Todorov (2012), applied as `Q_uu + mu I`.
 ///
@@ -189,6 +190,66 @@ impl Solution {
     /// `status == Status::Converged`.
     pub fn converged(&self) -> bool {
         self.status == Status::Converged
+    }
+}
+
+/// Where the last solve spent its work and time: how many backward passes and rollouts it
+/// ran, and the wall time of each phase. The times need a clock: with the `std` feature they
+/// are measured (two clock reads per phase call, tens of nanoseconds against microseconds);
+/// without it they stay zero and only the counts are kept.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Profile {
+    /// The whole solve, from the argument checks to the returned status.
+    pub total: Duration,
+    /// Evaluating the derivatives of the dynamics and the costs along the trajectory, once
+    /// per iteration.
+    pub derivatives: Duration,
+    /// The backward passes, those repeated with a larger regularisation included.
+    pub backward: Duration,
+    /// The line searches' rollouts, each with the cost of its trial trajectory.
+    pub forward: Duration,
+    /// Derivative evaluations along the trajectory (one per iteration).
+    pub derivative_passes: usize,
+    /// Backward passes run: one per iteration plus one per regularisation increase.
+    pub backward_passes: usize,
+    /// Rollouts the line searches ran (one per step length tried).
+    pub rollouts: usize,
+}
+
+impl Profile {
+    /// The time outside the three phases: the initial rollout and cost, the checks, the
+    /// expected reductions and the bookkeeping.
+    pub fn other(&self) -> Duration {
+        self.total
+            .saturating_sub(self.derivatives + self.backward + self.forward)
+    }
+}
+
+/// A clock for [`Profile`]: `std`'s monotonic clock, or nothing without `std`.
+#[derive(Clone, Copy)]
+pub(crate) struct Stopwatch {
+    #[cfg(feature = "std")]
+    start: std::time::Instant,
+}
+
+impl Stopwatch {
+    pub(crate) fn start() -> Self {
+        Self {
+            #[cfg(feature = "std")]
+            start: std::time::Instant::now(),
+        }
+    }
+
+    /// The time since [`Stopwatch::start`] (zero without `std`).
+    pub(crate) fn elapsed(&self) -> Duration {
+        #[cfg(feature = "std")]
+        {
+            self.start.elapsed()
+        }
+        #[cfg(not(feature = "std"))]
+        {
+            Duration::ZERO
+        }
     }
 }
 

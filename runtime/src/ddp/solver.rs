@@ -6,7 +6,7 @@ use nalgebra::{SMatrix, SVector};
 
 use super::DdpError;
 use super::knot::{self, KnotInput, KnotOutput};
-use super::report::{IterationLog, Options, Solution, Status};
+use super::report::{IterationLog, Options, Profile, Solution, Status, Stopwatch};
 #[cfg(feature = "std")]
 use super::storage::Heap;
 use super::storage::{Fixed, IterationRecord, Storage};
@@ -188,6 +188,7 @@ pub struct Solver<
     vxx: S::Buf<SMatrix<f64, NX, NX>>,
     clamped: S::Buf<[bool; NU]>,
     log: S::Log,
+    profile: Profile,
 }
 
 /// What one backward pass found.
@@ -246,6 +247,7 @@ impl<const NX: usize, const NU: usize, S: Storage> Solver<NX, NU, S> {
             vxx: S::buffer(n + 1, SMatrix::zeros()),
             clamped: S::buffer(n, [false; NU]),
             log: S::Log::default(),
+            profile: Profile::default(),
         }
     }
 
@@ -299,6 +301,11 @@ impl<const NX: usize, const NU: usize, S: Storage> Solver<NX, NU, S> {
     /// iteration on the heap, the last one for [`Fixed`] storage).
     pub fn log(&self) -> &[IterationLog] {
         self.log.entries()
+    }
+
+    /// Where the last solve spent its work and time (phase times need `std`).
+    pub fn profile(&self) -> &Profile {
+        &self.profile
     }
 
     /// iLQR: the backward pass with first-order dynamics and the cost's own Hessians (exact,
@@ -423,7 +430,29 @@ impl<const NX: usize, const NU: usize, S: Storage> Solver<NX, NU, S> {
         Ok(())
     }
 
+    /// One solve, profiled.
     fn run<M, C, T, H>(
+        &mut self,
+        p: &Problem<'_, M, C, T, NU>,
+        x0: &SVector<f64, NX>,
+        warm: WarmStart<'_, NX, NU>,
+        options: &Options,
+        curvature: &H,
+    ) -> Result<Solution, DdpError>
+    where
+        M: Dynamics<NX, NU>,
+        C: StageCost<NX, NU>,
+        T: TerminalCost<NX>,
+        H: Curvature<NX, NU, M>,
+    {
+        let clock = Stopwatch::start();
+        self.profile = Profile::default();
+        let result = self.iterate(p, x0, warm, options, curvature);
+        self.profile.total = clock.elapsed();
+        result
+    }
+
+    fn iterate<M, C, T, H>(
         &mut self,
         p: &Problem<'_, M, C, T, NU>,
         x0: &SVector<f64, NX>,
@@ -497,7 +526,11 @@ impl<const NX: usize, const NU: usize, S: Storage> Solver<NX, NU, S> {
             return Ok(solution);
         }
         for iteration in 0..=options.max_iterations {
-            if let Err((what, knot)) = self.derivatives(p, x0, feasible) {
+            let clock = Stopwatch::start();
+            let derivatives = self.derivatives(p, x0, feasible);
+            self.profile.derivatives += clock.elapsed();
+            self.profile.derivative_passes += 1;
+            if let Err((what, knot)) = derivatives {
                 solution.status = Status::NonFinite { what, knot };
                 return Ok(solution);
             }
@@ -511,7 +544,11 @@ impl<const NX: usize, const NU: usize, S: Storage> Solver<NX, NU, S> {
             solution.max_gap = if feasible { 0.0 } else { max_gap };
             // backward pass, regularised until Q_uu is positive definite
             let bw = loop {
-                match self.backward(p, curvature, mu, feasible) {
+                let clock = Stopwatch::start();
+                let pass = self.backward(p, curvature, mu, feasible);
+                self.profile.backward += clock.elapsed();
+                self.profile.backward_passes += 1;
+                match pass {
                     Some(bw) => break Some(bw),
                     None => {
                         delta = delta.max(1.0) * reg.factor;
@@ -558,7 +595,10 @@ impl<const NX: usize, const NU: usize, S: Storage> Solver<NX, NU, S> {
             let mut alpha = 1.0;
             let mut accepted = None;
             while alpha >= ls.min_step {
+                let clock = Stopwatch::start();
                 let trial = self.forward(p, alpha, feasible, x0);
+                self.profile.forward += clock.elapsed();
+                self.profile.rollouts += 1;
                 let expected = self.expected(dg, dq, alpha, !feasible);
                 if let Some(trial_cost) = trial {
                     let actual = current - trial_cost;
