@@ -10,6 +10,7 @@ use costate::nalgebra::{SMatrix, SVector, vector};
 
 use crate::models::cartpole::{Cartpole, Task};
 use crate::models::pendulum::{Pendulum, Task as PendulumTask};
+use crate::models::quadrotor::{G as QUADROTOR_G, Quadrotor, Task as QuadrotorTask};
 use crate::ocp::Method;
 
 /// The cart-pole swing-up: from hanging down at rest (`x0 = 0`) to the task's target (upright
@@ -101,6 +102,38 @@ pub fn pendulum_swing_up(
     let us = [SVector::<f64, 1>::zeros(); PENDULUM_HORIZON];
     let limit = SVector::<f64, 1>::new(PENDULUM_TORQUE_LIMIT);
     let problem = Problem::new(model, task, task).with_bounds(-limit, limit);
+    solver.solve(method, &problem, &x0, WarmStart::Controls(&us), options)
+}
+
+/// Knots of the quadrotor's flight: 1.4 s at the model's dt = 0.02, short enough that the
+/// optimal flight saturates the rotors.
+pub const QUADROTOR_HORIZON: usize = 70;
+
+/// The least thrust a rotor gives (N): it spins one way only.
+pub const QUADROTOR_MIN_THRUST: f64 = 0.0;
+
+/// The most thrust a rotor gives (N): 1.3 times what hovering takes, so the climb and the
+/// sideways acceleration compete for the margin.
+pub const QUADROTOR_MAX_THRUST: f64 = 3.1;
+
+/// The planar quadrotor from hovering at the origin to the task's target (hovering at `(2, 1)`
+/// by default) in [`QUADROTOR_HORIZON`] knots, each thrust within
+/// `[QUADROTOR_MIN_THRUST, QUADROTOR_MAX_THRUST]`, starting from the hover thrust `m g / 2`.
+pub fn quadrotor_flight(
+    solver: &mut Solver<6, 2>,
+    method: Method,
+    model: &Quadrotor,
+    task: &QuadrotorTask,
+    options: &Options,
+) -> Result<Solution, DdpError> {
+    let x0 = SVector::<f64, 6>::zeros();
+    let hover = 0.5 * model.m * QUADROTOR_G;
+    let us = [SVector::<f64, 2>::repeat(hover); QUADROTOR_HORIZON];
+    let (lower, upper) = (
+        SVector::<f64, 2>::repeat(QUADROTOR_MIN_THRUST),
+        SVector::<f64, 2>::repeat(QUADROTOR_MAX_THRUST),
+    );
+    let problem = Problem::new(model, task, task).with_bounds(lower, upper);
     solver.solve(method, &problem, &x0, WarmStart::Controls(&us), options)
 }
 

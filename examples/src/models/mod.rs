@@ -8,5 +8,6 @@
 include!("arm2.rs");
 include!("cartpole.rs");
 include!("pendulum.rs");
+include!("quadrotor.rs");
 include!("rocket.rs");
 include!("unicycle.rs");
