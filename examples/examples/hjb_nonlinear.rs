@@ -13,32 +13,22 @@
 //! policy to `out/hjb_nonlinear/`, then one `RESULT` line.
 
 use costate::hjb::ControlAffine;
-use costate::hjb::basis::{Basis, Monomials};
-use costate::hjb::policy_iteration::{HjbPiOptions, InputCost, control, policy_iteration};
+use costate::hjb::basis::Basis;
+use costate::hjb::policy_iteration::control;
 use costate::hjb::systems::VamvoudakisLewis;
+use costate_examples::models::vamvoudakis_lewis::{Model, Monomials};
+use costate_examples::problems::{HJB_INPUT_COST, hjb_policy_iteration, hjb_samples};
 use costate_examples::{ExampleError, Series, line_plot, out_dir, result_line, write_csv};
-use nalgebra::{SMatrix, SVector, vector};
+use nalgebra::{SVector, vector};
 
 fn main() -> Result<(), ExampleError> {
     let dir = out_dir("hjb_nonlinear")?;
-    let sys = VamvoudakisLewis;
-    let basis = Monomials::<2>::new(2, 4)?;
-    let samples: Vec<SVector<f64, 2>> = (0..11)
-        .flat_map(|i| (0..11).map(move |j| vector![-1.0 + 0.2 * i as f64, -1.0 + 0.2 * j as f64]))
-        .collect();
-    let cost = InputCost::Quadratic(SMatrix::identity());
-    let s = policy_iteration(
-        &sys,
-        &basis,
-        &cost,
-        &samples,
-        |x| vector![-2.0 * x[1]],
-        &HjbPiOptions::default(),
-    )?;
-    let names: Vec<String> = basis
-        .exponents()
-        .iter()
-        .map(|e| format!("x1^{} x2^{}", e[0], e[1]))
+    let (sys, basis, cost) = (Model, Monomials, HJB_INPUT_COST);
+    let samples = hjb_samples();
+    let s = hjb_policy_iteration()?;
+    // the basis's order: by degree, then by decreasing exponent of x1
+    let names: Vec<String> = (2..=4)
+        .flat_map(|d| (0..=d).rev().map(move |a| format!("x1^{a} x2^{}", d - a)))
         .collect();
     println!(
         "policy iteration, {} basis functions, {} samples:",
@@ -79,7 +69,7 @@ fn main() -> Result<(), ExampleError> {
     let h = 0.01;
     for k in 0..=800 {
         let ul = control(&sys, &basis, &cost, &s.weights, &xl, &mut phi, &mut grad)?;
-        let ue = sys.optimal_control(&xe);
+        let ue = VamvoudakisLewis.optimal_control(&xe);
         rows.push(vec![k as f64 * h, xl[0], xl[1], ul[0], xe[0], xe[1], ue]);
         let step = |x: SVector<f64, 2>, law: &mut dyn FnMut(&SVector<f64, 2>) -> f64| {
             let fx = |x: &SVector<f64, 2>, u: f64| sys.f(x) + sys.g(x) * vector![u];
@@ -96,7 +86,7 @@ fn main() -> Result<(), ExampleError> {
         xl = step(xl, &mut |x| {
             control(&sys, &basis, &cost, &w, x, &mut phi, &mut grad).map_or(f64::NAN, |u| u[0])
         });
-        xe = step(xe, &mut |x| sys.optimal_control(x));
+        xe = step(xe, &mut |x| VamvoudakisLewis.optimal_control(x));
     }
     let traj_err = rows.iter().fold(0.0f64, |m, r| {
         m.max((r[1] - r[4]).abs()).max((r[2] - r[5]).abs())

@@ -1,7 +1,9 @@
 //! The optimal-control problems the examples solve, in one place so that an example and the
 //! test that checks its numbers solve the same problem.
 
+use costate::adp::AdpError;
 use costate::ddp::{DdpError, Options, Problem, Solution, Solver, WarmStart};
+use costate::hjb::policy_iteration::{HjbPiOptions, HjbPiSolution, InputCost, policy_iteration};
 use costate::learn::{self, IterationLog, LearnError, LearnedIlqr};
 use costate::lqr::{LqrError, ToNalgebra, dare};
 use costate::model::Dynamics;
@@ -11,6 +13,7 @@ use costate::nalgebra::{SMatrix, SVector, vector};
 use crate::models::cartpole::{Cartpole, Task};
 use crate::models::pendulum::{Pendulum, Task as PendulumTask};
 use crate::models::quadrotor::{G as QUADROTOR_G, Quadrotor, Task as QuadrotorTask};
+use crate::models::vamvoudakis_lewis::{Model as VamvoudakisLewis, Monomials};
 use crate::ocp::Method;
 
 /// The cart-pole swing-up: from hanging down at rest (`x0 = 0`) to the task's target (upright
@@ -135,6 +138,31 @@ pub fn quadrotor_flight(
     );
     let problem = Problem::new(model, task, task).with_bounds(lower, upper);
     solver.solve(method, &problem, &x0, WarmStart::Controls(&us), options)
+}
+
+/// The samples of the HJB policy iteration on the Vamvoudakis-Lewis system: an 11 x 11 grid
+/// on `[-1, 1]^2`.
+pub fn hjb_samples() -> Vec<SVector<f64, 2>> {
+    (0..11)
+        .flat_map(|i| (0..11).map(move |j| vector![-1.0 + 0.2 * i as f64, -1.0 + 0.2 * j as f64]))
+        .collect()
+}
+
+/// The input cost of the HJB problem: `R = 1`.
+pub const HJB_INPUT_COST: InputCost<1> = InputCost::Quadratic(SMatrix::<f64, 1, 1>::new(1.0));
+
+/// HJB policy iteration on the macro's Vamvoudakis-Lewis system and monomial basis
+/// (`models::vamvoudakis_lewis`) over [`hjb_samples`], from the admissible policy
+/// `u0 = -2 x2`. The exact weights are `(1/2, 0, 1, 0, ..., 0)` (`V* = x1^2 / 2 + x2^2`).
+pub fn hjb_policy_iteration() -> Result<HjbPiSolution, AdpError> {
+    policy_iteration(
+        &VamvoudakisLewis,
+        &Monomials,
+        &HJB_INPUT_COST,
+        &hjb_samples(),
+        |x| vector![-2.0 * x[1]],
+        &HjbPiOptions::default(),
+    )
 }
 
 /// The MPC horizon of the cart-pole (2 s).

@@ -167,13 +167,18 @@ fn struct_impls(s: &Struct) -> TokenStream {
 }
 
 /// Everything the graph gives: the kernels and the trait implementations.
-struct Parts {
-    kernels: Vec<TokenStream>,
-    impls: Vec<TokenStream>,
+#[derive(Default)]
+pub(crate) struct Parts {
+    pub(crate) kernels: Vec<TokenStream>,
+    pub(crate) impls: Vec<TokenStream>,
 }
 
 fn generate(model: &Model, errors: &mut Errors) -> Option<TokenStream> {
     let g = Graph::new();
+    if model.dynamics.is_none() {
+        // a control-affine system or bases only (`affine.rs`)
+        return crate::affine::generate(&g, model, errors);
+    }
     generate_in(&g, model, errors)
 }
 
@@ -274,10 +279,7 @@ fn generate_in<'g>(g: &'g Graph, model: &Model, errors: &mut Errors) -> Option<T
         return None;
     }
     let ty = params.map_or_else(|| format_ident!("Model"), |s| s.ident().clone());
-    let mut parts = Parts {
-        kernels: Vec::new(),
-        impls: Vec::new(),
-    };
+    let mut parts = Parts::default();
     let emitted = dynamics_parts(g, model, &ty, (&x, &u, &p), &step, &mut parts);
     if let Err(e) = emitted {
         errors.at(
@@ -296,6 +298,20 @@ fn generate_in<'g>(g: &'g Graph, model: &Model, errors: &mut Errors) -> Option<T
         }
     }
 
+    crate::affine::bases(g, model, &x, &mut parts, errors)?;
+    let plain_step = plain_step(model, state, control, params, dynamics.kind);
+    Some(module(model, (nx, nu, np), plain_step, parts))
+}
+
+/// The emitted module: the user's items, the sizes, the structs' impls, the unit structs,
+/// the plain step, the kernels and the trait implementations.
+pub(crate) fn module(
+    model: &Model,
+    (nx, nu, np): (usize, usize, usize),
+    plain_step: TokenStream,
+    parts: Parts,
+) -> TokenStream {
+    let params = model.by_role(Role::Params);
     let m = &model.module;
     let (attrs, vis, ident) = (&m.attrs, &m.vis, &m.ident);
     let items = user_items(model);
@@ -320,7 +336,6 @@ fn generate_in<'g>(g: &'g Graph, model: &Model, errors: &mut Errors) -> Option<T
             pub struct #name;
         }
     });
-    let plain_step = plain_step(model, state, control, params, dynamics.kind);
     let Parts { kernels, impls } = parts;
     // The user's bodies and the plain kernels call f64's methods (`x.sin()`), which only std
     // has. A crate without std still finds them through these traits (nalgebra's, over libm
@@ -331,7 +346,7 @@ fn generate_in<'g>(g: &'g Graph, model: &Model, errors: &mut Errors) -> Option<T
         #[allow(unused_imports)]
         use ::costate::nalgebra::{ComplexField as _, RealField as _};
     };
-    Some(quote! {
+    quote! {
         #(#attrs)*
         #vis mod #ident {
             #float_methods
@@ -356,7 +371,7 @@ fn generate_in<'g>(g: &'g Graph, model: &Model, errors: &mut Errors) -> Option<T
             }
             #(#impls)*
         }
-    })
+    }
 }
 
 fn kind_of(v: &Val<'_>) -> &'static str {

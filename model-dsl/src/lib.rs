@@ -8,6 +8,7 @@
 //! [`costate_codegen::Graph`]), `expand` (differentiation and emission); errors are collected
 //! in `errors` and reported together, each at its token.
 
+mod affine;
 mod build;
 mod errors;
 mod expand;

@@ -137,6 +137,8 @@ pub(crate) struct Model {
     pub uses: Vec<Item>,
     /// A `#[dynamics]` fn was declared, even if its attribute was wrong.
     pub dynamics_declared: bool,
+    /// The control-affine system and value-function bases for `hjb` (`affine.rs`).
+    pub affine: crate::affine::Affine,
 }
 
 impl Model {
@@ -190,7 +192,8 @@ fn our_attr(attr: &Attribute) -> Option<String> {
         kw::TERMINAL_COST,
     ]
     .contains(&name.as_str())
-    .then_some(name)
+    .then(|| name.clone())
+    .or_else(|| crate::affine::our_attr(&name))
 }
 
 /// Removes the grammar's attributes, so the items compile as plain Rust.
@@ -236,6 +239,7 @@ pub(crate) fn parse(
         helpers: Vec::new(),
         uses: Vec::new(),
         dynamics_declared: false,
+        affine: Default::default(),
     };
     // Constants first: struct fields and loops may use them as lengths.
     for item in items {
@@ -278,6 +282,7 @@ pub(crate) fn parse(
     }
     check_roles(&model, errors);
     check_signatures(&mut model, errors);
+    crate::affine::check(&mut model, errors);
     Some(model)
 }
 
@@ -318,7 +323,7 @@ fn check_roles(model: &Model, errors: &mut Errors) {
             "the model declares no control: add `#[control] pub struct Control { pub u: f64 }`",
         );
     }
-    if model.dynamics.is_none() && !model.dynamics_declared {
+    if model.dynamics.is_none() && !model.dynamics_declared && model.affine.is_empty() {
         errors.at(
             span,
             "the model has no dynamics: add a `#[dynamics(continuous, integrator = rk4, dt = 0.05)]` or `#[dynamics(discrete)]` fn",
@@ -570,6 +575,9 @@ fn parse_default(attr: &Attribute, n: usize) -> syn::Result<Vec<f64>> {
 }
 
 fn parse_fn(f: &ItemFn, model: &mut Model, errors: &mut Errors) {
+    if crate::affine::parse_fn(f, model, errors) {
+        return;
+    }
     let mut role: Option<(&Attribute, String)> = None;
     for attr in &f.attrs {
         if let Some(name) = our_attr(attr) {

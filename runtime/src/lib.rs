@@ -75,6 +75,25 @@ pub mod prelude;
 /// (the attribute and the [`mod@model`] module of traits live in different namespaces).
 pub use costate_model_dsl::model;
 
+/// Expands to its input when costate is built with `std` and to nothing without: how the
+/// code `#[costate::model]` writes implements std-only traits (`hjb`'s) without seeing the
+/// feature (a proc macro cannot, and Cargo's feature unification may give the macro crate
+/// `std` while this crate has none).
+#[doc(hidden)]
+#[cfg(feature = "std")]
+#[macro_export]
+macro_rules! __std_only {
+    ($($item:item)*) => { $($item)* };
+}
+
+/// Without `std`: the items are dropped.
+#[doc(hidden)]
+#[cfg(not(feature = "std"))]
+#[macro_export]
+macro_rules! __std_only {
+    ($($item:item)*) => {};
+}
+
 /// The matrix crate of the public API, re-exported so that users (and the code the
 /// `#[costate::model]` macro writes) name the version costate was built with.
 pub use nalgebra;

@@ -11,3 +11,4 @@ include!("pendulum.rs");
 include!("quadrotor.rs");
 include!("rocket.rs");
 include!("unicycle.rs");
+include!("vamvoudakis_lewis.rs");

@@ -14,6 +14,11 @@
 //! | [`fixed_time::fixed_final_time`] | `V(x, t) = w(t)' phi(x)`, weights integrated backward from `t_f` | Cheng, Lewis & Abu-Khalaf 2007 |
 //! | [`systems::VamvoudakisLewis`] | a nonlinear benchmark with known `V*` and `u*` | Vamvoudakis & Lewis 2010 |
 //!
+//! Systems and bases may also be declared through `#[costate::model]` (`#[drift]`,
+//! `#[input_gain]`, `#[state_cost]`, `#[basis]`): the macro implements [`ControlAffine`],
+//! [`ControlAffineJacobians`] and [`basis::Basis`] with exact derivatives generated at compile
+//! time.
+//!
 //! Failures are [`crate::adp::AdpError`] values: a rank-deficient sample set, a policy that is
 //! not admissible (the evaluated `V` is not positive on the samples), non-finite numbers.
 
@@ -32,4 +37,27 @@ pub trait ControlAffine<const NX: usize, const NU: usize> {
     fn g(&self, x: &SVector<f64, NX>) -> SMatrix<f64, NX, NU>;
     /// The state cost `Q(x)`.
     fn state_cost(&self, x: &SVector<f64, NX>) -> f64;
+}
+
+/// The exact first derivatives of a [`ControlAffine`] system, which `#[costate::model]`
+/// generates for a `#[drift]` and `#[input_gain]` declaration: what a linearisation about an
+/// operating point needs (an LQR design there, or an initial admissible policy).
+pub trait ControlAffineJacobians<const NX: usize, const NU: usize>: ControlAffine<NX, NU> {
+    /// `df/dx` at `x`.
+    fn drift_jacobian(&self, x: &SVector<f64, NX>) -> SMatrix<f64, NX, NX>;
+    /// `d g_j / dx` at `x` for every input `j`, `g_j` the `j`-th column of `g`.
+    fn gain_jacobians(&self, x: &SVector<f64, NX>) -> [SMatrix<f64, NX, NX>; NU];
+    /// The linearisation `d(xdot) = A dx + B du` at `(x, u)`: `A = df/dx + sum_j u_j dg_j/dx`,
+    /// `B = g(x)`.
+    fn linearize(
+        &self,
+        x: &SVector<f64, NX>,
+        u: &SVector<f64, NU>,
+    ) -> (SMatrix<f64, NX, NX>, SMatrix<f64, NX, NU>) {
+        let mut a = self.drift_jacobian(x);
+        for (gj, uj) in self.gain_jacobians(x).iter().zip(u.iter()) {
+            a += gj * *uj;
+        }
+        (a, self.g(x))
+    }
 }
