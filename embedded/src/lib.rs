@@ -30,6 +30,9 @@ use costate::mpc::{Mpc, MpcStep};
 use costate::nalgebra::SVector;
 
 include!("../../examples/src/models/cartpole.rs");
+// A control-affine system and basis for `hjb` (std-only): without std the macro's `hjb` trait
+// implementations drop out (`costate::__std_only!`) and its kernels still build.
+include!("../../examples/src/models/vamvoudakis_lewis.rs");
 
 use cartpole::{Cartpole, Task};
 

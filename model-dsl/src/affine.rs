@@ -427,6 +427,18 @@ fn table<'g>(v: &Val<'g>, rows: usize, cols: usize) -> Option<Vec<Expr<'g>>> {
     Some(out)
 }
 
+/// The value a body ends with (its tail expression), where a wrong value is spanned; the
+/// block when it has none.
+fn tail(f: &ItemFn) -> TokenStream {
+    match f.block.stmts.last() {
+        Some(syn::Stmt::Expr(e, None)) => quote!(#e),
+        _ => {
+            let b = &f.block;
+            quote!(#b)
+        }
+    }
+}
+
 fn internal(errors: &mut Errors, f: &ItemFn, e: costate_codegen::Error) -> Option<()> {
     errors.at(
         &f.sig.ident,
@@ -458,7 +470,7 @@ fn system<'g>(
     match &f_val {
         Val::Rec(name, _) if state.ident() == name => flatten(&f_val, &mut rate),
         _ => errors.at(
-            &drift.block,
+            tail(drift),
             format!(
                 "the drift ends with `{} {{ .. }}`, a rate for every state",
                 state.ident()
@@ -468,7 +480,7 @@ fn system<'g>(
     let gains = table(&g_val, nx, nu);
     if gains.is_none() {
         errors.at(
-            &gain.block,
+            tail(gain),
             format!(
                 "the input gain ends with an array of {nx} rows of {nu} f64s, `[[..; {nu}]; {nx}]`"
             ),
@@ -477,7 +489,7 @@ fn system<'g>(
     let q = match q_val {
         Val::F(q) => Some(q),
         _ => {
-            errors.at(&cost.block, "the state cost ends with one f64 value");
+            errors.at(tail(cost), "the state cost ends with one f64 value");
             None
         }
     };
@@ -614,7 +626,7 @@ pub(crate) fn bases<'g>(
         };
         let Some(phi) = phi else {
             errors.at(
-                &b.item.block,
+                tail(&b.item),
                 format!(
                     "this basis ends with an array of {} f64 values, `[..; {}]`",
                     b.len, b.len

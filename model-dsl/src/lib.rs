@@ -47,6 +47,15 @@ mod tests;
 ///   a cost without inputs is implemented on a generated unit struct named after it
 ///   (`fn running_cost` -> `RunningCost`). Costs do not read the knot index `t`: set a
 ///   per-step reference in the inputs' fields.
+/// - Instead of `#[dynamics]`, a **control-affine** system `xdot = f(x) + g(x) u` for
+///   `costate::hjb`: `#[drift] fn f(x: &State, p: &Params) -> State`, `#[input_gain] fn g(x:
+///   &State, p: &Params) -> [[f64; NU]; NX]` (row `i` holds the gains of `xdot_i` on each
+///   control) and `#[state_cost] fn q(x: &State, p: &Params) -> f64` (`Q(x)`), all three
+///   functions of the state alone (`p` may be left out). The model type then implements
+///   `hjb::ControlAffine` and `hjb::ControlAffineJacobians` (`df/dx`, `dg_j/dx`).
+/// - `#[basis] fn phi(x: &State) -> [f64; K]`: a value-function basis for `V(x) = W' phi(x)`,
+///   in any model; a unit struct named after it (`fn monomials` -> `Monomials`) implements
+///   `hjb::basis::Basis` with the exact gradients.
 /// - helper fns, called from the bodies (inlined), and `use` items.
 ///
 /// Bodies are a subset of Rust that also compiles as plain f64 code (the macro keeps the
@@ -67,7 +76,10 @@ mod tests;
 /// `from_array` (and nalgebra `to_vector`, `from_vector`), the plain discrete `step(x, u,
 /// p)`, a `kernels` module of straight-line functions, and implementations of
 /// `costate::model::{Dynamics, SecondOrderDynamics, ParametricDynamics, StageCost,
-/// TerminalCost}` (the last two for each cost) that call them.
+/// TerminalCost}` (the last two for each cost) that call them. A control-affine model gets
+/// kernels `drift`, `drift_jacobian`, `input_gain`, `input_gain_jacobian`, `state_cost` and
+/// each basis `basis_{name}` instead, and the `hjb` implementations; `hjb` needs the
+/// runtime's `std`, so without it those implementations are left out (the kernels stay).
 ///
 /// Each kernel writes the nalgebra matrices the trait methods are handed (symmetric blocks:
 /// the lower triangle computed once, stored in both triangles), and `kernels::{NAME}_OPS` is

@@ -22,6 +22,7 @@ fn expanded(source: &str) -> String {
 
 const CARTPOLE: &str = include_str!("../../examples/src/models/cartpole.rs");
 const UNICYCLE: &str = include_str!("../../examples/src/models/unicycle.rs");
+const VAMVOUDAKIS_LEWIS: &str = include_str!("../../examples/src/models/vamvoudakis_lewis.rs");
 
 // The snapshots are of the default build: plain kernels over f64's methods.
 #[cfg(feature = "std")]
@@ -36,9 +37,16 @@ fn unicycle_expansion() {
     insta::assert_snapshot!(expanded(UNICYCLE));
 }
 
+/// A control-affine system and a basis (`affine.rs`).
+#[cfg(feature = "std")]
+#[test]
+fn vamvoudakis_lewis_expansion() {
+    insta::assert_snapshot!(expanded(VAMVOUDAKIS_LEWIS));
+}
+
 #[test]
 fn expansion_has_no_errors_and_no_panicking_constructs() {
-    for source in [CARTPOLE, UNICYCLE] {
+    for source in [CARTPOLE, UNICYCLE, VAMVOUDAKIS_LEWIS] {
         let text = expanded(source);
         for bad in [
             "compile_error",

@@ -12,3 +12,4 @@ include!("models/arm2.rs");
 include!("models/rocket.rs");
 include!("models/pendulum.rs");
 include!("models/chain.rs");
+include!("models/quadrotor_affine.rs");
