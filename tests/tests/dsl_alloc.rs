@@ -9,6 +9,26 @@ use costate::nalgebra::{SMatrix, SVector};
 use costate_tests::{cartpole, pendulum, unicycle};
 
 #[test]
+fn generated_hjb_trait_methods_allocate_nothing() {
+    use costate::hjb::basis::Basis;
+    use costate::hjb::{ControlAffine, ControlAffineJacobians};
+    use costate_tests::quadrotor_affine::{Attitude, QuadrotorAffine};
+    let m = QuadrotorAffine::default();
+    let x = SVector::<f64, 6>::new(0.1, 0.2, 0.3, -0.4, 0.5, 0.6);
+    let u = SVector::<f64, 2>::new(2.0, 2.5);
+    let (mut phi, mut grad) = ([0.0; 3], [SVector::<f64, 6>::zeros(); 3]);
+    let mut sink = 0.0;
+    let info = allocation_counter::measure(|| {
+        sink += m.f(&x)[4] + m.g(&x)[(5, 0)] + m.state_cost(&x);
+        sink += m.drift_jacobian(&x)[(0, 3)] + m.gain_jacobians(&x)[1][(3, 2)];
+        sink += m.linearize(&x, &u).0[(3, 2)];
+        Attitude.eval(&x, &mut phi, &mut grad);
+    });
+    assert!(sink.is_finite() && phi[0] > 0.0 && grad[1][3] == 0.3);
+    assert_eq!(info.count_total, 0, "generated hjb trait methods allocated");
+}
+
+#[test]
 fn generated_trait_methods_allocate_nothing() {
     let m = cartpole::Cartpole::default();
     let task = cartpole::Task::default();
