@@ -1,7 +1,8 @@
 //! A control-affine model with two controls and run-time parameters
 //! (`src/models/quadrotor_affine.rs`): `f + g u` is Tedrake's planar quadrotor, and the
 //! macro's `df/dx`, `dg_j/dx` (both columns) and basis gradients equal central differences of
-//! the plain functions at 100 random points, at non-default parameters.
+//! the plain functions at 100 random points, at non-default parameters; a basis declared
+//! beside `#[dynamics]` (the tests' pendulum) against its gradient in closed form.
 
 use costate::hjb::basis::Basis;
 use costate::hjb::{ControlAffine, ControlAffineJacobians};
@@ -119,4 +120,30 @@ fn short_output_slices_are_filled_as_far_as_they_go() {
     qa::Attitude.eval(&x, &mut phi, &mut grad);
     assert_eq!(phi[0], 0.3f64.powi(2));
     assert_eq!(grad[1][3], 0.3);
+}
+
+#[test]
+fn a_basis_beside_dynamics_has_its_exact_gradient() {
+    use costate_tests::pendulum::Energy;
+    let mut rng = Rng(0x1234_5678_9abc_def1);
+    let (mut phi, mut grad) = ([0.0; 2], [SVector::zeros(); 2]);
+    for _ in 0..100 {
+        let x = rng.vector::<2>(4.0);
+        Energy.eval(&x, &mut phi, &mut grad);
+        let (s, c) = x[0].sin_cos();
+        // within rounding: the fused build's cosine is libm's, not the platform's
+        close(
+            &SVector::from(phi),
+            &SVector::from([1.0 - c, x[1] * x[1]]),
+            1e-15,
+            "phi",
+        );
+        close(&grad[0], &SVector::from([s, 0.0]), 1e-15, "grad (1 - cos)");
+        close(
+            &grad[1],
+            &SVector::from([0.0, 2.0 * x[1]]),
+            1e-15,
+            "grad omega^2",
+        );
+    }
 }

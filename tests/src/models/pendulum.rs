@@ -51,6 +51,13 @@ pub mod pendulum {
         (1.0 + x.theta.cos()) + 0.1 * x.omega.powi(2) + 0.01 * u.tau.powi(2) + upright
     }
 
+    /// A value-function basis beside the dynamics (the energy's terms), so a model with
+    /// `#[dynamics]` carries a `#[basis]` too.
+    #[basis]
+    pub fn energy(x: &State) -> [f64; 2] {
+        [1.0 - x.theta.cos(), x.omega.powi(2)]
+    }
+
     /// Upright at the end.
     #[terminal_cost]
     pub fn upright(x: &State) -> f64 {
