@@ -209,10 +209,9 @@ pub const CHAIN: (f64, f64, f64, f64) = (1.0, 1.0, 9.81, 0.01);
 /// The positions of the point masses are cumulative sums of `l (cos, sin)` of the absolute
 /// angles (cumulative sums of `q`); their velocities are one forward sweep along `qd`. With
 /// `T = 1/2 sum m |v|^2` and `V = sum m g y`, the equations of motion
-/// `d/dt dT/dqd - dT/dq + dV/dq = u` become `M(q) qdd = u + dT/dq - dV/dq - (d(dT/dqd)/dq) qd`,
-/// where `M = d^2 T / dqd^2` and the last term is a forward sweep of `dT/dqd` along `qd`; the
-/// symmetric positive-definite `M` is solved by the straight-line `L D L'` of
-/// [`crate::SymmetricMatrix::solve`].
+/// `d/dt dT/dqd - dT/dq + dV/dq = u` are derived by [`Graph::lagrange`]:
+/// `M(q) qdd = u + dT/dq - dV/dq - (d(dT/dqd)/dq) qd` with `M = d^2 T / dqd^2`, solved by the
+/// straight-line `L D L'` of [`crate::SymmetricMatrix::solve`].
 ///
 /// # Errors
 /// Only if the engine's own calls are misused (they are not: the symbols are fresh).
@@ -229,15 +228,7 @@ pub fn chain_ode(g: &Graph, n: usize) -> Result<Function<'_>> {
     let vy = g.forward(&py, &along_qd)?;
     let kinetic = 0.5 * m * g.sum(vx.iter().zip(&vy).map(|(&a, &b)| a * a + b * b));
     let potential = m * g0 * g.sum(py.iter().copied());
-    let momentum = g.gradient(kinetic, qd)?;
-    let mass = g.hessian(kinetic, qd)?;
-    let momentum_rate_q = g.forward(&momentum, &along_qd)?;
-    let dt_dq = g.gradient(kinetic, q)?;
-    let dv_dq = g.gradient(potential, q)?;
-    let rhs: Vec<_> = (0..n)
-        .map(|i| us[i] + dt_dq[i] - dv_dq[i] - momentum_rate_q[i])
-        .collect();
-    let qdd = mass.solve(&rhs)?;
+    let qdd = g.lagrange(q, qd, kinetic, potential, &us)?.accelerations;
     let rates: Vec<_> = qd.iter().copied().chain(qdd).collect();
     g.function(&[&xs, &us], &rates)
 }
