@@ -2,6 +2,10 @@
 //! `V(x) = W' phi(x)` used by `tests/generated_basis.rs`: all monomials of `x in R^2` of degree
 //! 2 to 4 and their exact gradients, as one straight-line function in `OUT_DIR`. This is the
 //! path the DSL will take for bases; today it shows that `runtime::hjb` runs on generated code.
+//!
+//! Also writes `lagrangian_chain3.rs`: the chain of `src/models/lagrangian_chain.rs` with three
+//! links (a model's sizes are consts of its module, so a second size is a second module; this
+//! keeps one source for both).
 
 use std::{env, fs, path::PathBuf};
 
@@ -17,6 +21,20 @@ fn exponents(lo: u32, hi: u32) -> Vec<[u32; 2]> {
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     println!("cargo::rerun-if-changed=build.rs");
+    println!("cargo::rerun-if-changed=src/models/lagrangian_chain.rs");
+    let out_dir = PathBuf::from(env::var("OUT_DIR")?);
+    let chain = fs::read_to_string("src/models/lagrangian_chain.rs")?;
+    let (two, module) = ("pub const N: usize = 2;", "pub mod lagrangian_chain {");
+    if !chain.contains(two) || !chain.contains(module) {
+        return Err(
+            "src/models/lagrangian_chain.rs no longer declares `N = 2` in `lagrangian_chain`"
+                .into(),
+        );
+    }
+    let three = chain
+        .replace(two, "pub const N: usize = 3;")
+        .replace(module, "pub mod lagrangian_chain3 {");
+    fs::write(out_dir.join("lagrangian_chain3.rs"), three)?;
     let g = Graph::new();
     let x = g.symbols("x", 2);
     let phi: Vec<Expr<'_>> = exponents(2, 4)
@@ -30,7 +48,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         .output_vector("phi", &phi)
         .output_matrix("grad", &grad)
         .emit()?;
-    let out = PathBuf::from(env::var("OUT_DIR")?).join("basis.rs");
+    let out = out_dir.join("basis.rs");
     fs::write(out, f.tokens.to_string())?;
     Ok(())
 }

@@ -197,7 +197,9 @@ fn generate_in<'g>(g: &'g Graph, model: &Model, errors: &mut Errors) -> Option<T
     // The body is interpreted once, at the symbols `x`, `u`: the continuous dynamics are
     // then applied at each integrator stage by substitution (`Function::call`).
     let mut rate = Vec::new();
-    match Interp::new(g, model).call(&dynamics.item, args(&x, &u)) {
+    // a model declared by its Lagrangian: the state derivative derived from its energies
+    let derived = crate::lagrangian::derived_rate(g, model, (&x, &u), ps.as_ref());
+    match derived.unwrap_or_else(|| Interp::new(g, model).call(&dynamics.item, args(&x, &u))) {
         Ok(v @ Val::Rec(..)) if matches!(&v, Val::Rec(name, _) if state.ident() == name) => {
             flatten(&v, &mut rate);
         }
@@ -243,7 +245,7 @@ fn generate_in<'g>(g: &'g Graph, model: &Model, errors: &mut Errors) -> Option<T
         return None;
     }
     let step = match dynamics.kind {
-        Discretisation::Discrete => Ok(rate),
+        Discretisation::Discrete => Ok(rate.clone()),
         Discretisation::Continuous { integrator, dt } => {
             g.function(&[&x, &u], &rate)
                 .and_then(|ode| match integrator {
@@ -279,6 +281,14 @@ fn generate_in<'g>(g: &'g Graph, model: &Model, errors: &mut Errors) -> Option<T
         impls: Vec::new(),
     };
     let emitted = dynamics_parts(g, model, &ty, (&x, &u, &p), &step, &mut parts);
+    let emitted = emitted.and_then(|()| {
+        let rate_items = crate::lagrangian::rate_items(g, model, (&x, &u, &p), &rate)?;
+        if let Some((kernel, plain)) = rate_items {
+            parts.kernels.push(kernel);
+            parts.impls.push(plain);
+        }
+        Ok(())
+    });
     if let Err(e) = emitted {
         errors.at(
             &dynamics.item.sig.ident,
@@ -677,14 +687,19 @@ fn plain_step(
     let Some(d) = &model.dynamics else {
         return quote!();
     };
-    let f = &d.item.sig.ident;
     let (s, c) = (state.ident(), control.ident());
     let n = lit(state.len());
     let p_param = params.map(|p| {
         let p = p.ident();
         quote!(, p: &#p)
     });
-    let p_arg = (d.item.sig.inputs.len() == 3).then(|| quote!(, p));
+    let mut p_arg = (d.item.sig.inputs.len() == 3).then(|| quote!(, p));
+    let mut f = d.item.sig.ident.clone();
+    if model.lagrangian.is_lagrangian() {
+        // the derived state derivative (`crate::lagrangian`), which takes every parameter
+        f = format_ident!("rate");
+        p_arg = params.is_some().then(|| quote!(, p));
+    }
     let call = quote!(|x: &[f64; #n]| -> [f64; #n] { #f(&#s::from_array(x), u #p_arg).to_array() });
     let body = match kind {
         Discretisation::Discrete => quote!(#f(x, u #p_arg)),

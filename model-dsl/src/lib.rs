@@ -12,6 +12,7 @@ mod build;
 mod errors;
 mod expand;
 mod kernel;
+mod lagrangian;
 mod parse;
 
 #[cfg(test)]

@@ -19,6 +19,8 @@ pub(crate) mod kw {
     pub const DYNAMICS: &str = "dynamics";
     pub const STAGE_COST: &str = "stage_cost";
     pub const TERMINAL_COST: &str = "terminal_cost";
+    pub const KINETIC_ENERGY: &str = "kinetic_energy";
+    pub const POTENTIAL_ENERGY: &str = "potential_energy";
 }
 
 /// Names the expansion defines in the model's module; user items may not take them.
@@ -137,6 +139,8 @@ pub(crate) struct Model {
     pub uses: Vec<Item>,
     /// A `#[dynamics]` fn was declared, even if its attribute was wrong.
     pub dynamics_declared: bool,
+    /// The energies of a model declared by its Lagrangian (`crate::lagrangian`).
+    pub lagrangian: crate::lagrangian::Declaration,
 }
 
 impl Model {
@@ -188,6 +192,8 @@ fn our_attr(attr: &Attribute) -> Option<String> {
         kw::DYNAMICS,
         kw::STAGE_COST,
         kw::TERMINAL_COST,
+        kw::KINETIC_ENERGY,
+        kw::POTENTIAL_ENERGY,
     ]
     .contains(&name.as_str())
     .then_some(name)
@@ -236,6 +242,7 @@ pub(crate) fn parse(
         helpers: Vec::new(),
         uses: Vec::new(),
         dynamics_declared: false,
+        lagrangian: crate::lagrangian::Declaration::default(),
     };
     // Constants first: struct fields and loops may use them as lengths.
     for item in items {
@@ -278,6 +285,7 @@ pub(crate) fn parse(
     }
     check_roles(&model, errors);
     check_signatures(&mut model, errors);
+    crate::lagrangian::check(&model, errors);
     Some(model)
 }
 
@@ -573,10 +581,18 @@ fn parse_fn(f: &ItemFn, model: &mut Model, errors: &mut Errors) {
     let mut role: Option<(&Attribute, String)> = None;
     for attr in &f.attrs {
         if let Some(name) = our_attr(attr) {
-            if ![kw::DYNAMICS, kw::STAGE_COST, kw::TERMINAL_COST].contains(&name.as_str()) {
+            if ![
+                kw::DYNAMICS,
+                kw::STAGE_COST,
+                kw::TERMINAL_COST,
+                kw::KINETIC_ENERGY,
+                kw::POTENTIAL_ENERGY,
+            ]
+            .contains(&name.as_str())
+            {
                 errors.at(
                     attr,
-                    "a fn takes #[dynamics(..)], #[stage_cost] or #[terminal_cost]; struct roles go on structs",
+                    "a fn takes #[dynamics(..)], #[stage_cost], #[terminal_cost], #[kinetic_energy] or #[potential_energy]; struct roles go on structs",
                 );
                 continue;
             }
@@ -610,6 +626,9 @@ fn parse_fn(f: &ItemFn, model: &mut Model, errors: &mut Errors) {
         return;
     };
     match name.as_str() {
+        kw::KINETIC_ENERGY | kw::POTENTIAL_ENERGY => {
+            crate::lagrangian::parse_energy(&name, attr, f, model, errors);
+        }
         kw::DYNAMICS => {
             let kind = match parse_dynamics_attr(attr) {
                 Ok(k) => k,
@@ -619,13 +638,17 @@ fn parse_fn(f: &ItemFn, model: &mut Model, errors: &mut Errors) {
                     return;
                 }
             };
+            let lagrangian = crate::lagrangian::flag(attr, errors);
             if model.dynamics.is_some() {
-                errors.at(
-                    &f.sig.ident,
-                    "a model has one #[dynamics] fn; declare another plant in its own module",
-                );
+                let message = if lagrangian.is_some() || model.lagrangian.flag.is_some() {
+                    crate::lagrangian::SECOND_DYNAMICS
+                } else {
+                    "a model has one #[dynamics] fn; declare another plant in its own module"
+                };
+                errors.at(&f.sig.ident, message);
                 return;
             }
+            model.lagrangian.flag = lagrangian;
             model.dynamics = Some(Dynamics {
                 kind,
                 item: f.clone(),
@@ -662,7 +685,8 @@ fn parse_dynamics_attr(attr: &Attribute) -> syn::Result<Discretisation> {
     let mut dt = None;
     attr.parse_nested_meta(|meta| {
         let path = &meta.path;
-        if path.is_ident("continuous") {
+        // `lagrangian`: continuous dynamics derived from the energies (`crate::lagrangian`)
+        if path.is_ident("continuous") || path.is_ident("lagrangian") {
             continuous = Some(path.span());
         } else if path.is_ident("discrete") {
             discrete = true;
@@ -693,7 +717,7 @@ fn parse_dynamics_attr(attr: &Attribute) -> syn::Result<Discretisation> {
             }
         } else {
             return Err(meta.error(
-                "unknown dynamics option: the options are `continuous`, `discrete`, `integrator = ..` and `dt = ..`",
+                "unknown dynamics option: the options are `continuous`, `discrete`, `lagrangian`, `integrator = ..` and `dt = ..`",
             ));
         }
         Ok(())
@@ -801,6 +825,7 @@ fn check_signatures(model: &mut Model, errors: &mut Errors) {
             );
         }
         if let Some(state) = &state
+            && model.lagrangian.flag.is_none()
             && returns(f).as_ref() != Some(state)
         {
             let what = match d.kind {
@@ -888,7 +913,7 @@ fn or_q(name: &Option<String>) -> &str {
 
 /// The first arguments of `f` must be references to the types `want`, in order; the last may
 /// be left out when `last_optional`.
-fn check_args(
+pub(crate) fn check_args(
     f: &ItemFn,
     want: &[Option<&String>],
     last_optional: bool,

@@ -12,3 +12,8 @@ include!("models/arm2.rs");
 include!("models/rocket.rs");
 include!("models/pendulum.rs");
 include!("models/chain.rs");
+include!("models/lagrangian_chain.rs");
+include!("models/lagrangian_pendulum.rs");
+include!("models/lagrangian_cartpole.rs");
+// the chain of `models/lagrangian_chain.rs` with three links, written by build.rs
+include!(concat!(env!("OUT_DIR"), "/lagrangian_chain3.rs"));

@@ -9,7 +9,10 @@ use costate::model::{
 };
 use costate::nalgebra::{SMatrix, SVector};
 use costate_codegen::{Graph, models};
-use costate_tests::{arm2, cartpole, pendulum, rocket, unicycle};
+use costate_tests::{
+    arm2, cartpole, lagrangian_cartpole, lagrangian_chain, lagrangian_chain3, lagrangian_pendulum,
+    pendulum, rocket, unicycle,
+};
 
 /// A small deterministic generator (xorshift64*), so failures reproduce.
 struct Rng(u64);
@@ -188,6 +191,19 @@ fn agrees_with_reference<M, const NX: usize, const NU: usize>(
     let Some(reference) = models::by_name(&g, name) else {
         panic!("no reference model {name}");
     };
+    agrees_with(model, &g, &reference, sample);
+}
+
+/// The step, `fx`, `fu` of a macro model against a model built with the engine, evaluated by
+/// the engine's interpreter, to 1e-13.
+fn agrees_with<'g, M, const NX: usize, const NU: usize>(
+    model: &M,
+    g: &'g Graph,
+    reference: &models::DiscreteModel<'g>,
+    sample: impl Fn(&mut Rng) -> (SVector<f64, NX>, SVector<f64, NU>),
+) where
+    M: Dynamics<NX, NU>,
+{
     let jac = g.jacobian(&reference.step, &reference.xu()).unwrap();
     let mut outputs = reference.step.clone();
     outputs.extend_from_slice(jac.entries());
@@ -602,6 +618,41 @@ fn arm2_and_rocket_kernels_equal_the_interpreter() {
     kernels_equal_the_interpreter(&rocket::Model, "rocket", rocket_point);
 }
 
+/// Two declarations of one system: step, Jacobians and lambda-Hessian equal to `tol`
+/// (relative where an entry is large) at 100 random points.
+fn same_dynamics<A, B, const NX: usize, const NU: usize>(
+    a: &A,
+    b: &B,
+    sample: impl Fn(&mut Rng) -> (SVector<f64, NX>, SVector<f64, NU>),
+    tol: f64,
+) where
+    A: SecondOrderDynamics<NX, NU>,
+    B: SecondOrderDynamics<NX, NU>,
+{
+    let mut rng = Rng(0xc4a1_2a12_0000_0001);
+    for _ in 0..POINTS {
+        let (x, u) = sample(&mut rng);
+        let lambda: SVector<f64, NX> = rng.vector(-1.0, 1.0);
+        let (mut fx, mut fu) = (SMatrix::zeros(), SMatrix::zeros());
+        let (mut ax, mut au) = (SMatrix::zeros(), SMatrix::zeros());
+        close(
+            &a.linearize(&x, &u, &mut fx, &mut fu),
+            &b.linearize(&x, &u, &mut ax, &mut au),
+            tol,
+            "step",
+        );
+        close(&fx, &ax, tol, "fx");
+        close(&fu, &au, tol, "fu");
+        let (mut hxx, mut hux, mut huu) = (SMatrix::zeros(), SMatrix::zeros(), SMatrix::zeros());
+        let (mut bxx, mut bux, mut buu) = (SMatrix::zeros(), SMatrix::zeros(), SMatrix::zeros());
+        a.lambda_hessian(&x, &u, &lambda, &mut hxx, &mut hux, &mut huu);
+        b.lambda_hessian(&x, &u, &lambda, &mut bxx, &mut bux, &mut buu);
+        close(&hxx, &bxx, tol, "hxx");
+        close(&hux, &bux, tol, "hux");
+        close(&huu, &buu, tol, "huu");
+    }
+}
+
 /// The 2-link chain, written by its mass matrix and solved by `L D L'`, is the closed-form arm
 /// (the 2x2 inverse written out): step, Jacobians and lambda-Hessian to 1e-12; its
 /// derivatives match differences as every model's do.
@@ -617,26 +668,125 @@ fn chain_of_two_links_is_the_closed_form_arm() {
     };
     check_dynamics(&chain::Model, plain, arm_point);
     agrees_with_reference(&chain::Model, "arm2", arm_point);
-    let mut rng = Rng(0xc4a1_2a12_0000_0001);
+    same_dynamics(&chain::Model, &arm2::Model, arm_point, 1e-12);
+}
+
+fn chain3_point(rng: &mut Rng) -> (SVector<f64, 6>, SVector<f64, 3>) {
+    (rng.vector(-2.0, 2.0), rng.vector(-5.0, 5.0))
+}
+
+/// The 2-link chain declared by its Lagrangian (the macro derives `M(q)`, the velocity and
+/// gravity terms and the solve) is the closed-form arm to 1e-12 in step, Jacobians and
+/// lambda-Hessian; its derived state derivative `rate` is the arm's hand-written one; its
+/// derivatives match differences of its plain step.
+#[test]
+fn lagrangian_chain_of_two_links_is_the_closed_form_arm() {
+    let plain = |x: &SVector<f64, 4>, u: &SVector<f64, 2>| {
+        lagrangian_chain::step(
+            &lagrangian_chain::State::from_vector(x),
+            &lagrangian_chain::Control::from_vector(u),
+        )
+        .to_vector()
+    };
+    check_dynamics(&lagrangian_chain::Model, plain, arm_point);
+    agrees_with_reference(&lagrangian_chain::Model, "arm2", arm_point);
+    same_dynamics(&lagrangian_chain::Model, &arm2::Model, arm_point, 1e-12);
+    let mut rng = Rng(31);
     for _ in 0..POINTS {
         let (x, u) = arm_point(&mut rng);
-        let lambda: SVector<f64, 4> = rng.vector(-1.0, 1.0);
-        let (mut fx, mut fu) = (SMatrix::zeros(), SMatrix::zeros());
-        let (mut ax, mut au) = (SMatrix::zeros(), SMatrix::zeros());
-        close(
-            &chain::Model.linearize(&x, &u, &mut fx, &mut fu),
-            &arm2::Model.linearize(&x, &u, &mut ax, &mut au),
-            1e-12,
-            "step",
+        let derived = lagrangian_chain::rate(
+            &lagrangian_chain::State::from_vector(&x),
+            &lagrangian_chain::Control::from_vector(&u),
         );
-        close(&fx, &ax, 1e-12, "fx");
-        close(&fu, &au, 1e-12, "fu");
-        let (mut hxx, mut hux, mut huu) = (SMatrix::zeros(), SMatrix::zeros(), SMatrix::zeros());
-        let (mut bxx, mut bux, mut buu) = (SMatrix::zeros(), SMatrix::zeros(), SMatrix::zeros());
-        chain::Model.lambda_hessian(&x, &u, &lambda, &mut hxx, &mut hux, &mut huu);
-        arm2::Model.lambda_hessian(&x, &u, &lambda, &mut bxx, &mut bux, &mut buu);
-        close(&hxx, &bxx, 1e-12, "hxx");
-        close(&hux, &bux, 1e-12, "hux");
-        close(&huu, &buu, 1e-12, "huu");
+        let written = arm2::f(
+            &arm2::State::from_vector(&x),
+            &arm2::Control::from_vector(&u),
+        );
+        close(&derived.to_vector(), &written.to_vector(), 1e-12, "rate");
     }
+}
+
+/// The 3-link chain by its Lagrangian against the engine's chain (`models::chain`, derived
+/// through the engine's API from its own `T` and `V`) to 1e-13, and against differences.
+#[test]
+fn lagrangian_chain_of_three_links_is_the_engine_chain() {
+    let g = Graph::new();
+    let reference = models::chain(&g, 3).unwrap();
+    agrees_with(&lagrangian_chain3::Model, &g, &reference, chain3_point);
+    let plain = |x: &SVector<f64, 6>, u: &SVector<f64, 3>| {
+        lagrangian_chain3::step(
+            &lagrangian_chain3::State::from_vector(x),
+            &lagrangian_chain3::Control::from_vector(u),
+        )
+        .to_vector()
+    };
+    check_dynamics(&lagrangian_chain3::Model, plain, chain3_point);
+}
+
+/// Without torques the chain conserves `T + V` (the user's own energy fns, kept as plain
+/// Rust): one RK4 step of 0.01 s changes it by no more than the method's local error.
+#[test]
+fn lagrangian_chain_conserves_energy_without_torques() {
+    use lagrangian_chain3::{Control, State, kinetic, potential, step};
+    let mut rng = Rng(5);
+    let energy = |x: &State| kinetic(x) + potential(x);
+    for _ in 0..POINTS {
+        let x = State::from_vector(&rng.vector(-1.0, 1.0));
+        let next = step(&x, &Control::default());
+        let (e0, e1) = (energy(&x), energy(&next));
+        assert!((e1 - e0).abs() < 1e-8 * (1.0 + e0.abs()), "{e0} -> {e1}");
+    }
+}
+
+/// The damped pendulum by its Lagrangian is the hand-written one (`pendulum.rs`) at other
+/// than default parameters: step, Jacobians, lambda-Hessian and parameter Jacobian.
+#[test]
+fn lagrangian_pendulum_is_the_hand_written_one() {
+    let (m, l, b) = (0.8, 1.2, 0.05);
+    let ours = lagrangian_pendulum::Pendulum { m, l, b };
+    let written = pendulum::Pendulum { m, l, b };
+    same_dynamics(&ours, &written, pendulum_point, 1e-13);
+    let plain = |x: &SVector<f64, 2>, u: &SVector<f64, 1>| {
+        let (x, u) = (
+            lagrangian_pendulum::State::from_vector(x),
+            lagrangian_pendulum::Control::from_vector(u),
+        );
+        lagrangian_pendulum::step(&x, &u, &ours).to_vector()
+    };
+    check_dynamics(&ours, plain, pendulum_point);
+    let mut rng = Rng(11);
+    for _ in 0..POINTS {
+        let (x, u) = pendulum_point(&mut rng);
+        let (mut fp, mut wp) = (SMatrix::<f64, 2, 3>::zeros(), SMatrix::zeros());
+        ours.parameter_jacobian(&x, &u, &mut fp);
+        written.parameter_jacobian(&x, &u, &mut wp);
+        close(&fp, &wp, 1e-13, "fp");
+    }
+}
+
+/// The cart-pole by its Lagrangian is the examples' closed-form cart-pole at other than
+/// default parameters, and the engine's reference at the defaults.
+#[test]
+fn lagrangian_cartpole_is_the_closed_form_one() {
+    let (mc, mp, l) = (1.3, 0.4, 0.7);
+    let ours = lagrangian_cartpole::Cartpole { mc, mp, l };
+    same_dynamics(
+        &ours,
+        &cartpole::Cartpole { mc, mp, l },
+        cartpole_point,
+        1e-12,
+    );
+    agrees_with_reference(
+        &lagrangian_cartpole::Cartpole::default(),
+        "cartpole",
+        cartpole_point,
+    );
+    let plain = |x: &SVector<f64, 4>, u: &SVector<f64, 1>| {
+        let (x, u) = (
+            lagrangian_cartpole::State::from_vector(x),
+            lagrangian_cartpole::Control::from_vector(u),
+        );
+        lagrangian_cartpole::step(&x, &u, &ours).to_vector()
+    };
+    check_dynamics(&ours, plain, cartpole_point);
 }
