@@ -114,18 +114,16 @@ pub(crate) fn check(model: &Model, errors: &mut Errors) {
     let energies = [
         (
             &l.kinetic,
-            kw::KINETIC_ENERGY,
             "a kinetic energy",
             "`#[potential_energy] fn v(x: &State) -> f64` (return `0.0` if there is none)",
         ),
         (
             &l.potential,
-            kw::POTENTIAL_ENERGY,
             "a potential energy",
             "`#[kinetic_energy] fn t(x: &State) -> f64`",
         ),
     ];
-    for (k, (this, _, what, other)) in energies.iter().enumerate() {
+    for (k, (this, what, other)) in energies.iter().enumerate() {
         let partner = energies[1 - k].0;
         if let (Some(f), None) = (this, partner) {
             errors.at(
@@ -168,7 +166,7 @@ pub(crate) fn check(model: &Model, errors: &mut Errors) {
         if let Some(extra) = f.sig.inputs.iter().nth(want.len()) {
             errors.at(
                 extra,
-                format!("{what} takes {shape}: the state and the parameters; remove this argument"),
+                format!("{what} takes {shape} (energies read no control; a force that does is a generalised force); remove this argument"),
             );
         }
         if returns(f).and_then(|t| type_name(&t)).as_deref() != Some("f64") {

@@ -22,6 +22,7 @@ fn expanded(source: &str) -> String {
 
 const CARTPOLE: &str = include_str!("../../examples/src/models/cartpole.rs");
 const UNICYCLE: &str = include_str!("../../examples/src/models/unicycle.rs");
+const LAGRANGIAN_CHAIN: &str = include_str!("../../tests/src/models/lagrangian_chain.rs");
 
 // The snapshots are of the default build: plain kernels over f64's methods.
 #[cfg(feature = "std")]
@@ -36,9 +37,17 @@ fn unicycle_expansion() {
     insta::assert_snapshot!(expanded(UNICYCLE));
 }
 
+/// The 2-link chain declared by its Lagrangian: the derived `rate` and its plain fn, then the
+/// same kernels and impls as any continuous model.
+#[cfg(feature = "std")]
+#[test]
+fn lagrangian_chain_expansion() {
+    insta::assert_snapshot!(expanded(LAGRANGIAN_CHAIN));
+}
+
 #[test]
 fn expansion_has_no_errors_and_no_panicking_constructs() {
-    for source in [CARTPOLE, UNICYCLE] {
+    for source in [CARTPOLE, UNICYCLE, LAGRANGIAN_CHAIN] {
         let text = expanded(source);
         for bad in [
             "compile_error",
@@ -86,16 +95,27 @@ fn expansion_time() {
 
 const CHAIN: &str = include_str!("../../tests/src/models/chain.rs");
 
+/// The chain `source` (`tests/src/models/chain.rs` or `lagrangian_chain.rs`) with `n` links.
+fn with_links(source: &str, n: usize) -> String {
+    let two = "pub const N: usize = 2;";
+    assert!(source.contains(two));
+    source.replace(two, &format!("pub const N: usize = {n};"))
+}
+
 /// The chain of `tests/src/models/chain.rs` with `n` links.
 fn chain_of(n: usize) -> String {
-    let two = "pub const N: usize = 2;";
-    assert!(CHAIN.contains(two));
-    CHAIN.replace(two, &format!("pub const N: usize = {n};"))
+    with_links(CHAIN, n)
+}
+
+/// The step, linearize and lambda-Hessian operation counts of an expansion.
+fn dynamics_ops(text: &str) -> [usize; 3] {
+    ["step", "linearize", "lambda_hessian"].map(|k| kernel_ops(text, k))
 }
 
 /// The expansion time of the N-link chain (`cargo test -p costate-model-dsl --release --
 /// --ignored --nocapture chain_expansion_time`, `COSTATE_CHAIN_LINKS` links, default 7; one
-/// expansion, as a large one takes long) and its kernels' operation counts.
+/// expansion, as a large one takes long) and its kernels' operation counts, written in the
+/// body subset (`chain.rs`) and by its Lagrangian (`lagrangian_chain.rs`).
 #[test]
 #[ignore]
 fn chain_expansion_time() {
@@ -103,16 +123,66 @@ fn chain_expansion_time() {
         .ok()
         .and_then(|v| v.parse().ok())
         .unwrap_or(7);
-    let start = std::time::Instant::now();
-    let text = expanded(&chain_of(n));
-    let seconds = start.elapsed().as_secs_f64();
-    let ops: Vec<usize> = ["step", "linearize", "lambda_hessian"]
-        .iter()
-        .map(|k| kernel_ops(&text, k))
-        .collect();
-    println!(
-        "{n}-link chain: step / linearize / lambda-Hessian {ops:?} ops; one expansion (and formatting) {seconds:.2} s"
-    );
+    for (form, source) in [("body subset", CHAIN), ("Lagrangian", LAGRANGIAN_CHAIN)] {
+        let start = std::time::Instant::now();
+        let text = expanded(&with_links(source, n));
+        let seconds = start.elapsed().as_secs_f64();
+        let ops = dynamics_ops(&text);
+        println!(
+            "{n}-link chain ({form}): step / linearize / lambda-Hessian {ops:?} ops; one expansion (and formatting) {seconds:.2} s"
+        );
+    }
+}
+
+/// The median expansion times of the 2- and 3-link chains in both forms (`cargo test -p
+/// costate-model-dsl --release --lib -- --ignored --nocapture --exact
+/// tests::lagrangian_expansion_time`): a measurement to read, not a check.
+#[test]
+#[ignore]
+fn lagrangian_expansion_time() {
+    for n in [2, 3] {
+        let subset = median_expansion_ms(&chain_of(n));
+        let lagrangian = median_expansion_ms(&with_links(LAGRANGIAN_CHAIN, n));
+        println!(
+            "{n}-link chain expansion, median of 11: body subset {subset:.1} ms, Lagrangian {lagrangian:.1} ms ({:.2}x)",
+            lagrangian / subset
+        );
+    }
+}
+
+/// The op counts of the chain by its Lagrangian against the engine's chain (`models::chain`,
+/// derived through the API from its own `T` and `V`) called directly, and the same chain
+/// written out in the body subset (`chain.rs`: mass matrix and velocity terms by hand,
+/// exploiting the chain's structure, which differentiating `T` twice does not). The step and
+/// its Jacobian are no higher than the engine's, the lambda-Hessian within 5% of it (4% higher
+/// with 2 links, 3% lower with 3: the user's `T` is built in another order than the
+/// engine's). The body subset's chain is 0.75-0.87x the Lagrangian's. The counts are pinned,
+/// so a change either way is seen.
+#[test]
+fn lagrangian_chain_op_counts() {
+    use costate_codegen::{FunctionBuilder, Graph, models};
+    for (n, pinned) in [(2, [368, 1637, 6950]), (3, [680, 4730, 19491])] {
+        let ours = dynamics_ops(&expanded(&with_links(LAGRANGIAN_CHAIN, n)));
+        let subset = dynamics_ops(&expanded(&chain_of(n)));
+        let g = Graph::new();
+        let m = models::chain(&g, n).expect("the engine's chain");
+        let [step, _, hess] = m.emit_step_and_derivatives(&g).expect("emits");
+        let jacobian = g.jacobian(&m.step, &m.xu()).expect("jacobian");
+        let lin = FunctionBuilder::new(&g, "l")
+            .input("x", &m.x)
+            .input("u", &m.u)
+            .output_vector("next", &m.step)
+            .output_matrix("jac", &jacobian)
+            .emit()
+            .expect("emits");
+        let engine = [step.ops.total(), lin.ops.total(), hess.ops.total()];
+        println!("{n}-link chain: Lagrangian {ours:?}, body subset {subset:?}, engine {engine:?}");
+        assert!(
+            ours[0] <= engine[0] && ours[1] <= engine[1] && ours[2] * 100 <= engine[2] * 105,
+            "{n} links: {ours:?} vs the engine's {engine:?}"
+        );
+        assert_eq!(ours, pinned, "{n} links: the pinned op counts changed");
+    }
 }
 
 const ARM2: &str = include_str!("../../tests/src/models/arm2.rs");
@@ -203,7 +273,7 @@ fn op_counts_are_no_higher_than_the_engine_called_directly() {
 #[cfg(not(feature = "std"))]
 #[test]
 fn without_std_every_kernel_calls_libm() {
-    for source in [CARTPOLE, UNICYCLE, ARM2, ROCKET] {
+    for source in [CARTPOLE, UNICYCLE, ARM2, ROCKET, LAGRANGIAN_CHAIN] {
         let text = expanded(source);
         let kernels = &text[text.find("pub mod kernels").expect("kernels emitted")..];
         for method in [

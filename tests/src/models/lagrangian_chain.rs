@@ -36,16 +36,16 @@ pub mod lagrangian_chain {
         let mut rate = 0.0;
         let mut vx = 0.0;
         let mut vy = 0.0;
-        let mut t = 0.0;
+        let mut speeds = 0.0;
         for j in 0..N {
             angle += x.q[j];
             rate += x.qd[j];
             let (s, c) = angle.sin_cos();
             vx -= L * rate * s;
             vy += L * rate * c;
-            t += 0.5 * M * (vx * vx + vy * vy);
+            speeds += vx * vx + vy * vy;
         }
-        t
+        0.5 * M * speeds
     }
 
     /// `V = M G sum_k y_k`, `y_k` the height of mass `k`.
@@ -53,13 +53,13 @@ pub mod lagrangian_chain {
     pub fn potential(x: &State) -> f64 {
         let mut angle = 0.0;
         let mut y = 0.0;
-        let mut v = 0.0;
+        let mut heights = 0.0;
         for j in 0..N {
             angle += x.q[j];
             y += L * angle.sin();
-            v += M * G * y;
+            heights += y;
         }
-        v
+        M * G * heights
     }
 
     /// The joint torques are the generalised forces of the relative angles.
