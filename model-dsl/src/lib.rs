@@ -41,6 +41,23 @@ mod tests;
 ///   `semi_implicit_euler` (the state is positions then velocities; the velocities step
 ///   first, then the positions with the new velocities). `#[dynamics(discrete)]` declares
 ///   the step itself. `p` may be left out.
+/// - Mechanical systems by their Lagrangian, instead of a state derivative:
+///   `#[kinetic_energy] fn t(x: &State, p: &Params) -> f64` (`T(q, qd)`), `#[potential_energy]
+///   fn v(x: &State, p: &Params) -> f64` (`V(q)`) and, as the dynamics fn, the generalised
+///   forces (actuation, damping): `#[dynamics(lagrangian, integrator = rk4, dt = 0.01)] fn
+///   forces(x: &State, u: &Control, p: &Params) -> [f64; N]` (`p` may be left out of each).
+///   The state is the positions `q`, its first half, then the velocities `qd`, its second
+///   half, field by field the same shapes (`q: [f64; N], qd: [f64; N]`, or `p, theta, v,
+///   omega`): `x.qd[i]` is the rate of `x.q[i]`. The macro derives Lagrange's equations
+///   `d/dt dT/dqd - dT/dq + dV/dq = Q`: the mass matrix `M(q) = d^2 T / dqd^2`, the Coriolis
+///   and centrifugal terms `(d^2 T / dqd dq) qd - dT/dq`, gravity `dV/dq`, and `qdd = M^-1 (Q
+///   - ..)` by a straight-line `L D L'` (no pivoting: `M` must be positive definite, as a
+///   physical `T`'s is); `(qd, qdd)` is then stepped and differentiated as a continuous
+///   body's would be. It checks that `V` reads no velocity, that `T` is quadratic in the
+///   velocities (`M` free of them) and that no velocity lacks inertia, and emits the derived
+///   state derivative as `rate(x, u, p)`, which the plain `step` integrates. That reference is
+///   then the macro's own evaluation, so check such a model against a closed form or a
+///   conservation law (`tests/tests/dsl_models.rs` does both).
 /// - `#[stage_cost] fn l(x: &State, u: &Control, c: &Inputs) -> f64` and `#[terminal_cost]
 ///   fn lf(x: &State, c: &Inputs) -> f64`, where `Inputs` is a `#[cost_inputs]` struct (a
 ///   target, weights; fields with `#[default = ..]`) that then implements the cost trait;
@@ -65,7 +82,7 @@ mod tests;
 /// The module with the user's items (structs gain `Debug, Clone, Copy, PartialEq`, state and
 /// control `Default`), `NX`, `NU`, `NP`, per struct `LEN`, `NAMES`, `to_array`,
 /// `from_array` (and nalgebra `to_vector`, `from_vector`), the plain discrete `step(x, u,
-/// p)`, a `kernels` module of straight-line functions, and implementations of
+/// p)` (and, for a Lagrangian model, its state derivative `rate(x, u, p)`), a `kernels` module of straight-line functions, and implementations of
 /// `costate::model::{Dynamics, SecondOrderDynamics, ParametricDynamics, StageCost,
 /// TerminalCost}` (the last two for each cost) that call them.
 ///
@@ -105,6 +122,28 @@ mod tests;
 /// }
 /// // unicycle::Model: Dynamics<3, 2> + SecondOrderDynamics<3, 2>;
 /// // unicycle::Weights: StageCost<3, 2>; unicycle::step(&x, &u) is the plain f64 step.
+/// ```
+///
+/// A damped pendulum by its Lagrangian (`theta = 0` hanging down):
+///
+/// ```ignore
+/// #[costate::model]
+/// pub mod pendulum {
+///     #[state]
+///     pub struct State { pub theta: f64, pub omega: f64 }
+///     #[control]
+///     pub struct Control { pub tau: f64 }
+///     #[params]
+///     pub struct Pendulum { #[default = 1.0] pub m: f64, #[default = 1.0] pub l: f64, #[default = 0.1] pub b: f64 }
+///
+///     #[kinetic_energy]
+///     pub fn kinetic(x: &State, p: &Pendulum) -> f64 { 0.5 * p.m * (p.l * x.omega).powi(2) }
+///     #[potential_energy]
+///     pub fn potential(x: &State, p: &Pendulum) -> f64 { -p.m * 9.81 * p.l * x.theta.cos() }
+///     #[dynamics(lagrangian, integrator = semi_implicit_euler, dt = 0.02)]
+///     pub fn forces(x: &State, u: &Control, p: &Pendulum) -> [f64; 1] { [u.tau - p.b * x.omega] }
+/// }
+/// // pendulum::rate(&x, &u, &p) is the derived (omega, (tau - b omega - m g l sin theta) / (m l^2)).
 /// ```
 ///
 /// # Errors
