@@ -289,3 +289,43 @@ fn without_std_every_kernel_calls_libm() {
         assert!(kernels.contains("::costate::libm::sincos("));
     }
 }
+
+/// The size and build time of the continuous dynamics alone that the chain by its Lagrangian
+/// gives (what a stage-wise integrator differentiates, instead of the unrolled step), against
+/// the engine's `models::chain_ode` (`cargo test -p costate-model-dsl --release --lib --
+/// --ignored --nocapture --exact tests::lagrangian_ode_size`): a measurement to read.
+#[test]
+#[ignore]
+fn lagrangian_ode_size() {
+    use costate_codegen::{Graph, models};
+    for n in [2, 3, 5, 7] {
+        let source = with_links(LAGRANGIAN_CHAIN, n);
+        let file: syn::File = syn::parse_str(&source).expect("parses");
+        let Some(syn::Item::Mod(module)) = file.items.into_iter().next() else {
+            panic!("module");
+        };
+        let mut errors = crate::errors::Errors::default();
+        let model =
+            crate::parse::parse(TokenStream::new(), module.into_token_stream(), &mut errors)
+                .expect("the chain parses");
+        assert!(errors.is_empty());
+        let start = std::time::Instant::now();
+        let g = Graph::new();
+        let (x, u) = (g.symbols("x", 2 * n), g.symbols("u", n));
+        let rate = crate::lagrangian::derived_rate(&g, &model, (&x, &u), None)
+            .expect("a Lagrangian model")
+            .expect("derives");
+        let seconds = start.elapsed().as_secs_f64();
+        let mut ours = Vec::new();
+        crate::build::flatten(&rate, &mut ours);
+        let ours = g.op_count(&ours).expect("counts").total();
+        let e = Graph::new();
+        let f = models::chain_ode(&e, n).expect("the engine's chain");
+        let engine = e.op_count(f.outputs()).expect("counts").total();
+        println!(
+            "{n}-link chain ODE by its Lagrangian: {ours} ops (engine's chain_ode {engine}), derived in {:.1} ms, {} graph nodes",
+            seconds * 1e3,
+            g.len()
+        );
+    }
+}
