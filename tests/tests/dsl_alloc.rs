@@ -6,7 +6,7 @@ use costate::model::{
     TerminalDerivatives,
 };
 use costate::nalgebra::{SMatrix, SVector};
-use costate_tests::{cartpole, pendulum, unicycle};
+use costate_tests::{cartpole, lagrangian_pendulum, pendulum, unicycle};
 
 #[test]
 fn generated_trait_methods_allocate_nothing() {
@@ -26,6 +26,10 @@ fn generated_trait_methods_allocate_nothing() {
     let mut dsp = StageDerivatives::<2, 1>::default();
     let mut du = StageDerivatives::<3, 2>::default();
     let w = unicycle::Weights::default();
+    let (mut lfx, mut lfu) = (SMatrix::<f64, 2, 2>::zeros(), SMatrix::<f64, 2, 1>::zeros());
+    let (mut lhxx, mut lhux, mut lhuu) = (SMatrix::zeros(), SMatrix::zeros(), SMatrix::zeros());
+    let mut lfp = SMatrix::<f64, 2, 3>::zeros();
+    let llam = SVector::<f64, 2>::new(0.4, -0.9);
 
     let mut sink = 0.0;
     let info = allocation_counter::measure(|| {
@@ -51,6 +55,16 @@ fn generated_trait_methods_allocate_nothing() {
         );
         sink += unicycle::Model.step(&xu, &uu)[0];
         sink += StageCost::derivatives(&w, 0, &xu, &uu, &mut du);
+        // a model by its Lagrangian: the same kernels, and the derived plain `rate`
+        let lp = lagrangian_pendulum::Pendulum::default();
+        sink += lp.linearize(&xp, &up, &mut lfx, &mut lfu)[0];
+        lp.lambda_hessian(&xp, &up, &llam, &mut lhxx, &mut lhux, &mut lhuu);
+        lp.parameter_jacobian(&xp, &up, &mut lfp);
+        let (ls, lc) = (
+            lagrangian_pendulum::State::from_vector(&xp),
+            lagrangian_pendulum::Control::from_vector(&up),
+        );
+        sink += lagrangian_pendulum::rate(&ls, &lc, &lp).omega;
     });
 
     assert!(sink.is_finite() && fx[(0, 0)] == 1.0 && hxx == hxx.transpose());
