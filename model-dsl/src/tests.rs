@@ -156,8 +156,10 @@ fn lagrangian_expansion_time() {
 /// exploiting the chain's structure, which differentiating `T` twice does not). The step and
 /// its Jacobian are no higher than the engine's, the lambda-Hessian within 5% of it (4% higher
 /// with 2 links, 3% lower with 3: the user's `T` is built in another order than the
-/// engine's). The body subset's chain is 0.75-0.87x the Lagrangian's. The counts are pinned,
-/// so a change either way is seen.
+/// engine's). The body subset's chain is 0.75-0.87x the Lagrangian's with 2 and 3 links, but
+/// 1.0-1.1x with 5 and 1.1-1.3x with 7 (`chain_expansion_time`: 1696 / 20637 / 94050 against
+/// 1540 / 20568 / 86812 with 5; 3616 / 65073 / 291030 against 2768 / 60201 / 218933 with 7).
+/// The counts are pinned, so a change either way is seen.
 #[test]
 fn lagrangian_chain_op_counts() {
     use costate_codegen::{FunctionBuilder, Graph, models};
