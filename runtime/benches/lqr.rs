@@ -3,6 +3,9 @@
 //! - `dare/{n}`, `care/{n}`: the SciPy peer's random systems (n = 4, 16, 64, 256, m = n/4, read
 //!   from `tests/fixtures/riccati_n{n}.{json,bin}`), one reused [`RiccatiSolver`] per size.
 //! - `scipy/carex20_n421`: CAREX 20 of SciPy's ARE suite (n = 421, m = 211).
+//! - `care_near_marginal/{n}`: the near-marginal CAREs of `tests/fixtures/near_marginal.json`
+//!   with δ = 1e-6 (n = 4, 16, 64): the path where doubling settles with `E_k` not vanished
+//!   and the solver takes the Schur route.
 //! - `backward_n12_m4_N1000/{fixed,faer}`: the finite-horizon backward pass with affine terms and
 //!   cross terms, n = 12, m = 4, N = 1000. Throughput is reported in elements = floating-point
 //!   operations, so criterion's `Gelem/s` reads as GFLOP/s (the count is in [`backward_flops`]).
@@ -54,6 +57,29 @@ fn riccati(c: &mut Criterion) {
         }
         g.finish();
     }
+}
+
+/// The near-marginal CAREs (δ = 1e-6) of the test family: the Schur route's cost.
+fn near_marginal(c: &mut Criterion) {
+    let d = common::fixture("near_marginal.json");
+    let mut g = c.benchmark_group("care_near_marginal");
+    g.sample_size(20).measurement_time(Duration::from_secs(3));
+    for case in d["cases"].as_array().expect("cases") {
+        if case["kind"] != "care" || case["delta"].as_f64() != Some(1e-6) {
+            continue;
+        }
+        let n = case["n"].as_u64().expect("n") as usize;
+        let [a, b, q, r] = [&case["A"], &case["B"], &case["Q"], &case["R"]].map(common::mat);
+        let mut solver = RiccatiSolver::new(n, b.ncols());
+        let opts = RiccatiOptions::default();
+        g.bench_with_input(BenchmarkId::from_parameter(n), &n, |bench, _| {
+            bench.iter(|| {
+                let s = solver.care(a.as_ref(), b.as_ref(), q.as_ref(), r.as_ref(), &opts);
+                black_box(s.expect("solves"))
+            })
+        });
+    }
+    g.finish();
 }
 
 /// CAREX 20 of SciPy's suite (n = 421, m = 211; `tests/fixtures/scipy_are.json`), which the
@@ -159,5 +185,5 @@ fn backward(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, riccati, carex20, backward);
+criterion_group!(benches, riccati, near_marginal, carex20, backward);
 criterion_main!(benches);

@@ -48,16 +48,6 @@ fn scipy_residual(kind: &str, c: &Value, x: &Mat<f64>) -> f64 {
     res.amax()
 }
 
-/// The case SciPy passes that this solver does not yet (issue 10, left open): CAREX 14
-/// (`#13`, residual 2.5e-13 against the bar 1.5e-14).
-const SCIPY_KNOWN_MISSES: [&str; 1] = ["care TestSolveContinuousAre #13"];
-
-/// The near-marginal member SciPy solves that this solver does not yet solve to the bar
-/// (issue 10, left open): it refines to a relative residual of 8e-15 but keeps an error of
-/// 2.4e-7 against the reference (SciPy 2.5e-11); Newton's step gains little where the closed
-/// loop's Lyapunov operator is near-singular.
-const MARGINAL_KNOWN_MISSES: [&str; 1] = ["care n = 4 delta = 1e-6"];
-
 #[test]
 fn scipy_are_test_suite() {
     let d = fixture("scipy_are.json");
@@ -116,9 +106,6 @@ fn scipy_are_test_suite() {
         if c["scipy_passes"].as_bool() == Some(true) {
             match (&ours, bar) {
                 (Ok(x), Some(bar)) if *x < bar => {}
-                _ if SCIPY_KNOWN_MISSES.contains(&name.as_str()) => {
-                    println!("  (known miss: {name})")
-                }
                 _ => failed.push(format!("{name}: ours {ours_s}, bar {bar_s}")),
             }
         }
@@ -152,9 +139,7 @@ fn near_marginal_family_matches_the_reduced_reference() {
             dare(a.as_ref(), b.as_ref(), q.as_ref(), r.as_ref())
         };
         let scipy = c["scipy_rel_err"].as_f64().unwrap_or(f64::NAN);
-        let label = format!("{kind} n = {n} delta = {delta:.0e}");
-        let must = c["scipy_solves"].as_bool() == Some(true)
-            && !MARGINAL_KNOWN_MISSES.contains(&label.as_str());
+        let must = c["scipy_solves"].as_bool() == Some(true);
         // the Stein / Lyapunov operator of the closed loop is near-singular (its inverse grows
         // like 1/delta): an error of eps/delta is the conditioning's, not the method's
         let bar = (1e-14 / delta).max(1e-10).max(10.0 * scipy);

@@ -80,6 +80,7 @@ use nalgebra::DMatrix;
 use super::LqrError;
 use super::dense::{PAR, add_to, fro, fro2, mul, shift_diag, square, sym_with};
 pub use super::matrix::MatrixInput;
+use super::schur::{RealSchur, block_eigenvalue, blocks};
 use crate::check::{check_matrix, is_symmetric, symmetrize};
 
 /// Largest number of Smith doubling steps (`2^48` terms of the series: a spectral radius up
@@ -436,30 +437,6 @@ fn smith(
     Ok((x, steps))
 }
 
-/// A real Schur form `A = U T U'` (`T` quasi upper triangular with 1x1 and 2x2 blocks).
-struct RealSchur {
-    u: Mat<f64>,
-    t: Mat<f64>,
-}
-
-impl RealSchur {
-    fn new(a: MatRef<'_, f64>) -> Result<Self, LqrError> {
-        let n = a.nrows();
-        let max_iter = 1000 + 100 * n;
-        let m = DMatrix::from_fn(n, n, |i, j| a[(i, j)]);
-        let (u, t) = nalgebra::linalg::Schur::try_new(m, f64::EPSILON, max_iter)
-            .ok_or(LqrError::NoConvergence {
-                iterations: max_iter,
-                residual: f64::NAN,
-            })?
-            .unpack();
-        Ok(Self {
-            u: u.as_faer().to_owned(),
-            t: t.as_faer().to_owned(),
-        })
-    }
-}
-
 fn schur_lyapunov(
     eq: Equation,
     a: MatRef<'_, f64>,
@@ -506,28 +483,11 @@ impl Left<'_> {
 
 /// Which quasi-triangular equation.
 #[derive(Clone, Copy, PartialEq, Eq)]
-enum Kind {
+pub(crate) enum Kind {
     /// `L Y + Y T = F`.
     Sylvester,
     /// `L Y T - Y = F` (with `L = T'`).
     Stein,
-}
-
-/// The diagonal blocks `(start, size)` of a quasi upper triangular matrix.
-fn blocks(t: MatRef<'_, f64>) -> Vec<(usize, usize)> {
-    let n = t.nrows();
-    let mut out = Vec::with_capacity(n);
-    let mut i = 0;
-    while i < n {
-        let size = if i + 1 < n && t[(i + 1, i)] != 0.0 {
-            2
-        } else {
-            1
-        };
-        out.push((i, size));
-        i += size;
-    }
-    out
 }
 
 /// A singular diagonal subproblem: the blocks `(start, size)` of the left and right factor.
@@ -545,22 +505,6 @@ impl SingularBlock {
             lambda: (re_i, im_i),
             mu: (re_j, im_j),
         }
-    }
-}
-
-/// One eigenvalue (the one with `im >= 0`) of a diagonal block.
-fn block_eigenvalue(t: MatRef<'_, f64>, (i, size): (usize, usize)) -> (f64, f64) {
-    if size == 1 {
-        return (t[(i, i)], 0.0);
-    }
-    let (a, b, c, d) = (t[(i, i)], t[(i, i + 1)], t[(i + 1, i)], t[(i + 1, i + 1)]);
-    let half = 0.5 * (a - d);
-    let disc = half * half + b * c;
-    let re = 0.5 * (a + d);
-    if disc >= 0.0 {
-        (re + disc.sqrt(), 0.0)
-    } else {
-        (re, (-disc).sqrt())
     }
 }
 
@@ -734,7 +678,7 @@ fn max_abs(m: MatRef<'_, f64>) -> f64 {
 /// The diagonal subproblem `A y + y B = rhs` (Sylvester) or `A y B - y = rhs` (Stein) with
 /// `A` `p x p`, `B` `q x q`, `p, q <= 2`, as one Kronecker system of `p q` unknowns by Gaussian
 /// elimination with complete pivoting; `None` if a pivot is below `tiny`.
-fn small_solve(
+pub(crate) fn small_solve(
     kind: Kind,
     a: &[[f64; 2]; 2],
     p: usize,

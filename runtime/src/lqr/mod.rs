@@ -72,6 +72,7 @@ pub mod lyapunov;
 pub mod matrix;
 
 pub mod riccati;
+mod schur;
 
 pub use error::LqrError;
 pub use expm::{expm, zoh};

@@ -71,6 +71,24 @@
 //!    a correction, it needs only that absolute accuracy. Newton's method is self-correcting,
 //!    so this removes the rounding error that doubling accumulates.
 //!
+//! 3. **Laub's Schur method, near the imaginary axis** (CARE, `n <= 128`). When `H_k` settles
+//!    while `E_k` has not vanished, a closed-loop mode is near the stability boundary, and
+//!    there the residual stops measuring the error: the closed loop's Lyapunov operator has an
+//!    eigenvalue `λ + λ̄ ≈ -2δ`, so an error of size `ε / δ` along the slow mode is invisible
+//!    in the residual, and a Newton step that lowers the residual can raise the error (CAREX 14,
+//!    poles at -5e-13 ± 1i: `|Δ| = 1.3e3`; the near-marginal member n = 4, δ = 1e-6: the error
+//!    of the Schur solution goes from 6.9e-12 to 2.9e-7 under a Newton step that lowers the
+//!    residual from 7e-13 to 1e-14). The solver then computes the stable invariant subspace
+//!    of the Hamiltonian `[A, -G; -Q, -A']` by a real Schur form (nalgebra's Francis QR)
+//!    reordered by Bai & Demmel's direct swap of 1x1 / 2x2 blocks (`lqr::schur`, as LAPACK's
+//!    `trexc` / `laexc`), `P = U21 U11^{-1}` (symmetrised), whose accuracy is the subspace's
+//!    conditioning `ε / sep` and needs no residual to certify it, and keeps it without a
+//!    Newton step when its relative residual is at most 1e-10 (else the doubling candidate is
+//!    refined and accepted as before). No balancing: on SciPy's suite and the near-marginal
+//!    family it was not needed. The common path (`E_k` vanished) never computes a Schur form.
+//!    The DARE has no case that needs the same route (every DARE of SciPy's suite and of the
+//!    near-marginal family passes with doubling), so it has none.
+//!
 //! When doubling fails (no convergence, overflow, `E_k` not going to zero) the solver finds out
 //! why: an indefinite `Q` is reported as [`LqrError::NotPositiveSemidefinite`] naming `Q`;
 //! otherwise nalgebra's Schur decomposition of `A` and PBH rank tests give
@@ -98,10 +116,10 @@
 //! `runtime/tests/riccati_scipy.rs` runs every case of SciPy's own ARE tests
 //! (`scipy/linalg/tests/test_solvers.py`, SciPy 1.17.1; the CAREX / DAREX benchmark
 //! collections of Benner, Laub & Mehrmann 1995 and the generalized cases) with SciPy's residual
-//! formula and bar. Of the 36 real cases SciPy passes here, 35 pass (`S` / `E` ones included),
-//! usually with a smaller residual than SciPy's; the three DARE cases with complex data are not
-//! supported (the solvers are real). The cases SciPy marks as known failures, and the one it
-//! passes and this solver does not (max |residual|, SciPy's formula):
+//! formula and bar. All 36 real cases SciPy passes here pass (`S` / `E` ones included), usually
+//! with a smaller residual than SciPy's; the three DARE cases with complex data are not
+//! supported (the solvers are real). The cases SciPy marks as known failures (max |residual|,
+//! SciPy's formula):
 //!
 //! | case | n | SciPy | ours |
 //! |---|---|---|---|
@@ -110,7 +128,13 @@
 //! | CAREX 17 (`#16`) | 21 | 2.0e2 | `Singular` (`I + G_k H_k`) |
 //! | CAREX 19 (`#18`) | 60 | refused ("eigenvalues too close to the imaginary axis") | 1.4e-14 |
 //! | CAREX 20 (`#19`) | 421 | 6.7e4 | 2.1e-4 |
-//! | CAREX 14 (`#13`), SciPy passes | 4 | 1.8e-15 | 2.5e-13 (bar 1.5e-14) |
+//!
+//! CAREX 14 (`#13`, n = 4, closed-loop poles at -5e-13 ± 1i), which SciPy passes (1.8e-15,
+//! bar 1.5e-14), was missed by doubling + Newton (2.5e-13); the Schur route gives 4.3e-15.
+//! Of the generated near-marginal family (CARE and DARE, n = 4, 16, 64, δ = 1e-4 .. 1e-8,
+//! reference from the reduced problem), every member SciPy solves is solved to
+//! `max(1e-14 / δ, 1e-10, 10 x SciPy's error)`; the CARE member n = 4, δ = 1e-6 (doubling +
+//! Newton: 2.4e-7) is at 6.9e-12 (SciPy 2.5e-11).
 //!
 //! CAREX 20 (n = 421, m = 211), once diagnosed "not stabilizable" after 181 s, now returns in
 //! one solve's time: 10.2 s (criterion `scipy/carex20_n421`) against SciPy's 43 s (median of
@@ -148,12 +172,14 @@
 //! | `newton.rs` | the Newton refinement (Smith's doubling) and the returned solution |
 //! | `residual.rs` | gains and relative residuals ([`dare_residual`], [`care_residual`]) |
 //! | `general.rs` | cross weights `S`, descriptor `E`, singular `R`: reduced to the standard form |
+//! | `hamiltonian.rs` | the CARE by the ordered Schur form of the Hamiltonian (near the axis) |
 //! | `diagnose.rs` | why a solve failed (PBH tests) |
 //! | `lu.rs` | the small LU (norms and one-line GEMMs are `lqr::dense`, shared with `lyapunov`) |
 
 mod diagnose;
 mod doubling;
 mod general;
+mod hamiltonian;
 mod lu;
 mod newton;
 mod options;

@@ -20,6 +20,11 @@ use crate::lqr::dense::{PAR, cholesky, fro, fro2, mul, shift_diag};
 /// benchmark cases range from 1e-14 to 1e-6 in absolute terms.
 pub(super) const SETTLED_RESIDUAL: f64 = 1e-10;
 
+/// The largest `n` at which a CARE whose doubling leaves a mode near the imaginary axis takes
+/// the Schur route (nalgebra's unblocked Francis QR on the 2n x 2n Hamiltonian is O(n³) with a
+/// large constant; see the module docs for the measurement).
+pub(super) const SCHUR_MAX_N: usize = 128;
+
 /// Whether the symmetric `m` is positive semidefinite to rounding: the Cholesky factorisation
 /// of `M + 1e-12 |M|_F I` (in `scratch`) succeeds, so an eigenvalue below `-1e-12 |M|_F`, far
 /// outside rounding, fails it.
@@ -185,7 +190,11 @@ impl RiccatiSolver {
     }
 
     /// Cholesky of R into `lr`, then `G = B R^{-1} B'` into `g` (via `Y = L^{-1} B'`, `G = Y'Y`).
-    fn form_g(&mut self, b: MatRef<'_, f64>, r: MatRef<'_, f64>) -> Result<(), LqrError> {
+    pub(super) fn form_g(
+        &mut self,
+        b: MatRef<'_, f64>,
+        r: MatRef<'_, f64>,
+    ) -> Result<(), LqrError> {
         self.lr.copy_from(r);
         let stack = MemStack::new(&mut self.mem);
         if !cholesky(self.lr.as_mut(), stack) {
@@ -285,17 +294,8 @@ impl RiccatiSolver {
         let e0 = fro(self.e.as_ref()).max(1.0);
         let failed = match self.doubling(opts, e0) {
             Ok((iterations, true)) => return self.finish(p, opts, iterations),
-            Ok((iterations, false)) => match self.finish(p, &settled_opts(opts), iterations) {
-                Ok(s)
-                    if s.residual <= SETTLED_RESIDUAL
-                        && (self.closed_loop_stable(p, s.k.as_ref()) || diagnose(p).is_none()) =>
-                {
-                    return Ok(s);
-                }
-                Ok(s) => LqrError::NoConvergence {
-                    iterations,
-                    residual: s.residual,
-                },
+            Ok((iterations, false)) => match self.near_boundary(p, opts, iterations) {
+                Ok(s) => return Ok(s),
                 Err(e) => e,
             },
             Err(e) => e,
@@ -312,6 +312,42 @@ impl RiccatiSolver {
             }
         }
         Err(why.unwrap_or(failed))
+    }
+
+    /// The solution when `H_k` settled with `E_k` not vanished (a closed-loop mode near the
+    /// stability boundary), or the failure to diagnose. For the CARE with `n <=`
+    /// [`SCHUR_MAX_N`] the Schur route ([`Self::care_schur`]) is taken first and kept when its
+    /// relative residual is at most [`SETTLED_RESIDUAL`]; otherwise the doubling iterate is
+    /// refined and accepted as [`Self::run`] says.
+    fn near_boundary(
+        &mut self,
+        p: &Problem<'_>,
+        opts: &RiccatiOptions,
+        iterations: usize,
+    ) -> Result<RiccatiSolution, LqrError> {
+        if p.kind == Kind::Continuous && self.n <= SCHUR_MAX_N {
+            // the doubling candidate in `h` is overwritten by the Schur route: keep it
+            let candidate = self.h.clone();
+            match self.care_schur(p) {
+                Ok(s) if s.residual <= SETTLED_RESIDUAL => {
+                    return Ok(RiccatiSolution { iterations, ..s });
+                }
+                _ => self.h.copy_from(&candidate),
+            }
+        }
+        match self.finish(p, &settled_opts(opts), iterations) {
+            Ok(s)
+                if s.residual <= SETTLED_RESIDUAL
+                    && (self.closed_loop_stable(p, s.k.as_ref()) || diagnose(p).is_none()) =>
+            {
+                Ok(s)
+            }
+            Ok(s) => Err(LqrError::NoConvergence {
+                iterations,
+                residual: s.residual,
+            }),
+            Err(e) => Err(e),
+        }
     }
 
     /// The stabilizing, only semidefinite solution when `Q` does not see a mode strictly
