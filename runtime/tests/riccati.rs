@@ -217,6 +217,16 @@ fn not_stabilizable() {
         matches!(e, LqrError::NotStabilizable { re, .. } if (re - 0.2).abs() < 1e-9),
         "{e}"
     );
+    // continuous, on the axis: an oscillator (±i) that u does not reach and Q weights (the
+    // Hamiltonian's eigenvalues ±i are double; no stabilizing solution, whatever the residual
+    // of the Schur route's candidate)
+    let a = mat![[0.0, 1.0, 0.0], [-1.0, 0.0, 0.0], [0.0, 0.0, -1.0]];
+    let b = mat![[0.0], [0.0], [1.0]];
+    let e = care(a.as_ref(), b.as_ref(), id(3).as_ref(), id(1).as_ref()).unwrap_err();
+    assert!(
+        matches!(e, LqrError::NotStabilizable { re, im } if re.abs() < 1e-9 && (im.abs() - 1.0).abs() < 1e-9),
+        "{e}"
+    );
 }
 
 #[test]

@@ -316,37 +316,37 @@ impl RiccatiSolver {
 
     /// The solution when `H_k` settled with `E_k` not vanished (a closed-loop mode near the
     /// stability boundary), or the failure to diagnose. For the CARE with `n <=`
-    /// [`SCHUR_MAX_N`] the Schur route ([`Self::care_schur`]) is taken first and kept when its
-    /// relative residual is at most [`SETTLED_RESIDUAL`]; otherwise the doubling iterate is
-    /// refined and accepted as [`Self::run`] says.
+    /// [`SCHUR_MAX_N`] the candidate is the Schur route's ([`Self::care_schur`]) when that
+    /// succeeds with a relative residual of at most [`SETTLED_RESIDUAL`]; otherwise it is the
+    /// refined doubling iterate. Either is accepted as [`Self::run`] says.
     fn near_boundary(
         &mut self,
         p: &Problem<'_>,
         opts: &RiccatiOptions,
         iterations: usize,
     ) -> Result<RiccatiSolution, LqrError> {
+        let mut schur = None;
         if p.kind == Kind::Continuous && self.n <= SCHUR_MAX_N {
             // the doubling candidate in `h` is overwritten by the Schur route: keep it
             let candidate = self.h.clone();
             match self.care_schur(p) {
-                Ok(s) if s.residual <= SETTLED_RESIDUAL => {
-                    return Ok(RiccatiSolution { iterations, ..s });
-                }
+                Ok(s) if s.residual <= SETTLED_RESIDUAL => schur = Some(s),
                 _ => self.h.copy_from(&candidate),
             }
         }
-        match self.finish(p, &settled_opts(opts), iterations) {
+        let s = match schur {
+            Some(s) => RiccatiSolution { iterations, ..s },
+            None => self.finish(p, &settled_opts(opts), iterations)?,
+        };
+        if s.residual <= SETTLED_RESIDUAL
+            && (self.closed_loop_stable(p, s.k.as_ref()) || diagnose(p).is_none())
+        {
             Ok(s)
-                if s.residual <= SETTLED_RESIDUAL
-                    && (self.closed_loop_stable(p, s.k.as_ref()) || diagnose(p).is_none()) =>
-            {
-                Ok(s)
-            }
-            Ok(s) => Err(LqrError::NoConvergence {
+        } else {
+            Err(LqrError::NoConvergence {
                 iterations,
                 residual: s.residual,
-            }),
-            Err(e) => Err(e),
+            })
         }
     }
 
