@@ -9,7 +9,7 @@ mod common;
 use common::seeded::Seeded;
 use costate::lqr::LqrError;
 use costate::lqr::lyapunov::{
-    LyapunovSolution, Method, lyapunov, lyapunov_with, stein, stein_with, sylvester,
+    LyapunovSolution, Method, lyapunov, lyapunov_with, stein, stein_with, sylvester, sylvester_with,
 };
 use nalgebra::{DMatrix, SMatrix, dmatrix};
 
@@ -101,6 +101,40 @@ fn sylvester_matches_scipy() {
         assert!(e < 1e-10, "n = {n}: relative error {e:e}");
         assert!(sol.residual < 1e-13, "n = {n}: residual {:e}", sol.residual);
     }
+}
+
+/// Both methods against SciPy; `Auto` takes Smith for the seeded systems (spectra of `A` and
+/// `B` in the right half plane), and for `-A, -B` (left half plane), and falls back to
+/// Bartels–Stewart for mixed spectra, where Smith alone reports `NoConvergence`.
+#[test]
+fn sylvester_methods_agree_and_auto_picks_by_spectra() {
+    for n in [4, 16, 64] {
+        let (a, b, c) = Seeded::new(n).sylvester();
+        let reference = npy(&format!("lyapunov_sylvester_n{n}.npy"));
+        for method in [Method::Auto, Method::Schur, Method::Smith] {
+            let sol = sylvester_with(&a, &b, &c, method).expect("solves");
+            let e = rel(&sol.x, &reference);
+            assert!(e < 1e-10, "n = {n}, {method:?}: relative error {e:e}");
+            let expected = if method == Method::Schur {
+                Method::Schur
+            } else {
+                Method::Smith
+            };
+            assert_eq!(sol.method, expected);
+        }
+        let sol = sylvester(&(-&a), &(-&b), &c).expect("solves");
+        assert_eq!(sol.method, Method::Smith);
+        assert!(rel(&sol.x, &(-&reference)) < 1e-10);
+    }
+    // A: a complex pair with real part about 1 and an eigenvalue near -2 (mixed spectra)
+    let a = dmatrix![1.0, 2.0, 0.5; -3.0, 1.0, 0.2; 0.1, 0.4, -2.0];
+    let b = dmatrix![0.5, -1.5; 2.0, 0.3];
+    let c = dmatrix![1.0, 2.0; -1.0, 0.5; 3.0, -2.0];
+    let e = sylvester_with(&a, &b, &c, Method::Smith).unwrap_err();
+    assert!(matches!(e, LqrError::NoConvergence { .. }), "{e}");
+    let sol = sylvester(&a, &b, &c).expect("solves");
+    assert_eq!(sol.method, Method::Schur);
+    assert!(rel(&sol.x, &kron_sylvester(&a, &b, &c)) < 1e-13);
 }
 
 /// `vec(AX + XB) = (I ⊗ A + B' ⊗ I) vec(X)`, solved by nalgebra's LU.

@@ -178,8 +178,9 @@ pub fn stein_with(
     discrete(a.as_faer(), q.as_faer(), method).map(Solved::into_public)
 }
 
-/// Solves the Sylvester equation `AX + XB = C` (`A` m x m, `B` n x n, `C` m x n) by
-/// Bartels–Stewart.
+/// Solves the Sylvester equation `AX + XB = C` (`A` m x m, `B` n x n, `C` m x n)
+/// ([`Method::Auto`]: Smith doubling when the spectra of `A` and `B` lie in the same open half
+/// plane, Bartels–Stewart otherwise).
 ///
 /// ```
 /// use costate::lqr::lyapunov::sylvester;
@@ -196,8 +197,19 @@ pub fn sylvester(
     b: &impl MatrixInput,
     c: &impl MatrixInput,
 ) -> Result<LyapunovSolution, LqrError> {
+    sylvester_with(a, b, c, Method::Auto)
+}
+
+/// [`sylvester`] with a chosen [`Method`] ([`Method::Smith`] needs the spectra of `A` and `B`
+/// in the same open half plane; otherwise [`LqrError::NoConvergence`]).
+pub fn sylvester_with(
+    a: &impl MatrixInput,
+    b: &impl MatrixInput,
+    c: &impl MatrixInput,
+    method: Method,
+) -> Result<LyapunovSolution, LqrError> {
     let (a, b, c) = (a.as_faer(), b.as_faer(), c.as_faer());
-    sylvester_faer(a.as_ref(), b.as_ref(), c.as_ref()).map(Solved::into_public)
+    sylvester_faer(a.as_ref(), b.as_ref(), c.as_ref(), method).map(Solved::into_public)
 }
 
 /// Which equation a solver works on (for the checks, the residual and the error messages).
@@ -274,23 +286,23 @@ pub(crate) fn sylvester_faer(
     a: MatRef<'_, f64>,
     b: MatRef<'_, f64>,
     c: MatRef<'_, f64>,
+    method: Method,
 ) -> Result<Solved, LqrError> {
     let (m, n) = (a.nrows(), b.nrows());
     check_matrix("A", a, m, m)?;
     check_matrix("B", b, n, n)?;
     check_matrix("C", c, m, n)?;
-    let sa = RealSchur::new(a)?;
-    let sb = RealSchur::new(b)?;
-    // F = U'CV ; S Y + Y T = F ; X = U Y V'
-    let mut f = sa.u.transpose() * c * &sb.u;
-    quasi_triangular(
-        Left::Upper(sa.t.as_ref()),
-        sb.t.as_ref(),
-        Kind::Sylvester,
-        f.as_mut(),
-    )
-    .map_err(|e| e.into_error("AX + XB = C", &sa.t, &sb.t))?;
-    let x = &sa.u * &f * sb.u.transpose();
+    let (x, method, iterations) = match method {
+        Method::Schur => (schur_sylvester(a, b, c)?, Method::Schur, 0),
+        Method::Smith => {
+            let (x, k) = smith_sylvester(a, b, c)?;
+            (x, Method::Smith, k)
+        }
+        Method::Auto => match smith_sylvester(a, b, c) {
+            Ok((x, k)) => (x, Method::Smith, k),
+            Err(_) => (schur_sylvester(a, b, c)?, Method::Schur, 0),
+        },
+    };
     let ax = a * &x;
     let xb = &x * b;
     let res = fro((&ax + &xb - c).as_ref());
@@ -301,9 +313,133 @@ pub(crate) fn sylvester_faer(
     Ok(Solved {
         x,
         residual,
-        method: Method::Schur,
-        iterations: 0,
+        method,
+        iterations,
     })
+}
+
+/// Bartels–Stewart for `AX + XB = C`: `F = U'CV`, `S Y + Y T = F`, `X = U Y V'`.
+fn schur_sylvester(
+    a: MatRef<'_, f64>,
+    b: MatRef<'_, f64>,
+    c: MatRef<'_, f64>,
+) -> Result<Mat<f64>, LqrError> {
+    let sa = RealSchur::new(a)?;
+    let sb = RealSchur::new(b)?;
+    let mut f = sa.u.transpose() * c * &sb.u;
+    quasi_triangular(
+        Left::Upper(sa.t.as_ref()),
+        sb.t.as_ref(),
+        Kind::Sylvester,
+        f.as_mut(),
+    )
+    .map_err(|e| e.into_error("AX + XB = C", &sa.t, &sb.t))?;
+    Ok(&sa.u * &f * sb.u.transpose())
+}
+
+/// Smith doubling for `AX + XB = C` when the spectra of `A` and `B` lie in the same open half
+/// plane (Smith 1968; the single-shift ADI iteration, doubled). For the right half plane,
+/// `(A + γI) X (B + γI) - (A - γI) X (B - γI) = 2γ C` gives
+/// `X = Σ_k M_A^k X_0 M_B^k` with `M_A = (A + γI)^{-1}(A - γI)`,
+/// `M_B = (B - γI)(B + γI)^{-1}`, `X_0 = 2γ (A + γI)^{-1} C (B + γI)^{-1}`, whose `2^k`
+/// terms `X += M_A X M_B, M_A <- M_A², M_B <- M_B²` sums in `k` steps: it converges like
+/// `ρ^{2^k}`, `ρ = max |(λ - γ)/(λ + γ)| < 1`. The left half plane is the same equation for
+/// `-A, -B, -C`. `γ` is the geometric mean of the eigenvalue moduli of both (`|det A|`,
+/// `|det B|`, as [`cayley_shift`] for one matrix). Tries the right half plane, then the left;
+/// [`LqrError::NoConvergence`] when neither converges (mixed spectra), so that
+/// [`Method::Auto`] falls back to Bartels–Stewart after a few GEMMs.
+fn smith_sylvester(
+    a: MatRef<'_, f64>,
+    b: MatRef<'_, f64>,
+    c: MatRef<'_, f64>,
+) -> Result<(Mat<f64>, usize), LqrError> {
+    let (m, n) = (a.nrows(), b.nrows());
+    let ln_abs_det = |x: MatRef<'_, f64>| {
+        let lu = x.partial_piv_lu();
+        let u = lu.U();
+        (0..x.nrows()).map(|i| u[(i, i)].abs().ln()).sum::<f64>()
+    };
+    let scale = (fro2(a) + fro2(b)).sqrt();
+    let gamma = cayley_shift(m + n, scale, Some(ln_abs_det(a) + ln_abs_det(b)));
+    let mut last = LqrError::NoConvergence {
+        iterations: 0,
+        residual: f64::NAN,
+    };
+    for sign in [1.0, -1.0] {
+        // (sA + γI)^{-1}, (sB + γI)^{-1}
+        let inv = |x: MatRef<'_, f64>| {
+            let mut y = Mat::from_fn(x.nrows(), x.ncols(), |i, j| sign * x[(i, j)]);
+            shift_diag(y.as_mut(), gamma);
+            y.partial_piv_lu().inverse()
+        };
+        let (wa, wb) = (inv(a), inv(b));
+        if !crate::check::all_finite(wa.as_ref()) || !crate::check::all_finite(wb.as_ref()) {
+            continue;
+        }
+        // M_A = I - 2γ Wa, M_B = I - 2γ Wb (from (sA - γI) = (sA + γI) - 2γI)
+        let cayley = |w: &Mat<f64>| {
+            let mut mm = Mat::from_fn(w.nrows(), w.ncols(), |i, j| -2.0 * gamma * w[(i, j)]);
+            shift_diag(mm.as_mut(), 1.0);
+            mm
+        };
+        let (mut ma, mut mb) = (cayley(&wa), cayley(&wb));
+        let cw = c * &wb;
+        let mut x = Mat::zeros(m, n);
+        mul(
+            x.as_mut(),
+            Accum::Replace,
+            wa.as_ref(),
+            cw.as_ref(),
+            2.0 * gamma * sign,
+        );
+        match smith_sylvester_doubling(&mut x, &mut ma, &mut mb) {
+            Ok(k) => return Ok((x, k)),
+            Err(e) => last = e,
+        }
+    }
+    Err(last)
+}
+
+/// The doubling of [`smith_sylvester`]: `X += M_A X M_B`, `M_A <- M_A²`, `M_B <- M_B²` until
+/// the bound `|M_A|_F |M_B|_F |X|_F` of the tail, or the last increment, is below
+/// `1e-17 |X|_F`; [`LqrError::NoConvergence`] when the norms grow past `1e30` or after
+/// [`SMITH_STEPS`].
+fn smith_sylvester_doubling(
+    x: &mut Mat<f64>,
+    ma: &mut Mat<f64>,
+    mb: &mut Mat<f64>,
+) -> Result<usize, LqrError> {
+    let (m, n) = (x.nrows(), x.ncols());
+    let no_convergence = |iterations| LqrError::NoConvergence {
+        iterations,
+        residual: f64::NAN,
+    };
+    let (mut xm, mut t) = (Mat::zeros(m, n), Mat::zeros(m, n));
+    let (mut sa, mut sb) = (Mat::zeros(m, m), Mat::zeros(n, n));
+    let mut xn = fro(x.as_ref());
+    for k in 0..=SMITH_STEPS {
+        let bound = fro(ma.as_ref()) * fro(mb.as_ref());
+        if bound <= 1e-17 {
+            return Ok(k);
+        }
+        if !bound.is_finite() || bound > 1e30 || k == SMITH_STEPS {
+            return Err(no_convergence(k));
+        }
+        mul(xm.as_mut(), Accum::Replace, x.as_ref(), mb.as_ref(), 1.0);
+        mul(t.as_mut(), Accum::Replace, ma.as_ref(), xm.as_ref(), 1.0);
+        let inc = fro(t.as_ref());
+        add_to(x, &t);
+        xn = fro(x.as_ref());
+        if !xn.is_finite() {
+            return Err(no_convergence(k + 1));
+        }
+        if inc <= 1e-17 * xn {
+            return Ok(k + 1);
+        }
+        square(ma, &mut sa);
+        square(mb, &mut sb);
+    }
+    Err(no_convergence(SMITH_STEPS))
 }
 
 /// The relative residual of `X` (module docs).
