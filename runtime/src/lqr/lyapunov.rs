@@ -401,8 +401,8 @@ fn smith_sylvester(
 }
 
 /// The doubling of [`smith_sylvester`]: `X += M_A X M_B`, `M_A <- M_A²`, `M_B <- M_B²` until
-/// the bound `|M_A|_F |M_B|_F |X|_F` of the tail, or the last increment, is below
-/// `1e-17 |X|_F`; [`LqrError::NoConvergence`] when the norms grow past `1e30` or after
+/// the relative bound `|M_A|_F |M_B|_F` of the next term, or the last increment relative to
+/// `|X|_F`, is below `1e-17`; [`LqrError::NoConvergence`] when the norms grow past `1e30` or after
 /// [`SMITH_STEPS`].
 fn smith_sylvester_doubling(
     x: &mut Mat<f64>,
@@ -416,7 +416,6 @@ fn smith_sylvester_doubling(
     };
     let (mut xm, mut t) = (Mat::zeros(m, n), Mat::zeros(m, n));
     let (mut sa, mut sb) = (Mat::zeros(m, m), Mat::zeros(n, n));
-    let mut xn = fro(x.as_ref());
     for k in 0..=SMITH_STEPS {
         let bound = fro(ma.as_ref()) * fro(mb.as_ref());
         if bound <= 1e-17 {
@@ -429,7 +428,7 @@ fn smith_sylvester_doubling(
         mul(t.as_mut(), Accum::Replace, ma.as_ref(), xm.as_ref(), 1.0);
         let inc = fro(t.as_ref());
         add_to(x, &t);
-        xn = fro(x.as_ref());
+        let xn = fro(x.as_ref());
         if !xn.is_finite() {
             return Err(no_convergence(k + 1));
         }
