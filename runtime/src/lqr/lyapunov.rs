@@ -22,16 +22,23 @@
 //!   SLICOT's `sb03md`): a real Schur form `A = U T U'` (nalgebra's Francis QR: faer 0.24 has a
 //!   real Schur internally but does not export it), `F = U'QU`, one sweep over the quasi-
 //!   triangular equation in 1x1 / 2x2 blocks, `X = U Y U'`. It works for any `A` for which the
-//!   equation is nonsingular, and it is the only method for the Sylvester equation here.
+//!   equation is nonsingular (for the Sylvester equation: Schur forms of `A` and `B`).
 //! - **Smith doubling** ([`Method::Smith`]; Smith 1968): `X_{k+1} = X_k + M_k' X_k M_k`,
 //!   `M_{k+1} = M_k²` from `X_0 = Q, M_0 = A` sums `Σ A'^i Q A^i` in `k` steps over `2^k`
 //!   terms; the continuous equation is first mapped by the Cayley transform
 //!   `M = (A + γI)(A - γI)^{-1}`, `X_0 = 2γ (A - γI)^{-T} Q (A - γI)^{-1}` with the shift
 //!   `γ = |det A|^{1/n}` (the geometric mean of the eigenvalue moduli balances the fastest and
 //!   the slowest mode). Each step is three GEMMs, which faer runs near peak, but it converges
-//!   only for stable `A` (`ρ(A) < 1`, resp. `Re λ < 0`), like `ρ^{2^k}`.
+//!   only for stable `A` (`ρ(A) < 1`, resp. `Re λ < 0`), like `ρ^{2^k}`. The Sylvester
+//!   equation `AX + XB = C` has the same doubling when the spectra of `A` and `B` lie in one
+//!   open half plane (the single-shift ADI iteration, doubled): with
+//!   `M_A = (A + γI)^{-1}(A - γI)`, `M_B = (B - γI)(B + γI)^{-1}` and
+//!   `X_0 = 2γ (A + γI)^{-1} C (B + γI)^{-1}`, `X = Σ M_A^k X_0 M_B^k` (for the left half
+//!   plane, the same for `-A, -B, -C`; `γ` the geometric mean of the eigenvalue moduli of
+//!   both).
 //! - [`Method::Auto`] (the default) runs Smith and falls back to Schur when Smith does not
-//!   converge: for an unstable `A`, `|M_k|` passes `1e30` within a few steps, so the
+//!   converge (for the Sylvester equation: neither half plane holds both spectra): for an
+//!   unstable `A`, `|M_k|` passes `1e30` within a few steps, so the
 //!   fallback costs a few GEMMs; a nearly marginal `A` (`ρ` within about `1e-13` of 1) may
 //!   use all 48 steps first.
 //!
@@ -47,24 +54,35 @@
 //! | 256 | 1.21 s | 91 ms | 1.31 s | 94 ms |
 //!
 //! Smith is 4-14x faster from n = 16 on: its work is GEMM, where faer is fast, while
-//! nalgebra's Schur decomposition is unblocked Francis QR. The Sylvester equation has no such shortcut here, which is why it is the slowest
-//! of the three against SciPy (LAPACK's blocked `dgees` and `trsyl`).
+//! nalgebra's Schur decomposition is unblocked Francis QR. For the Sylvester equation on the
+//! seeded systems (`lyapunov_sylvester`, Bartels–Stewart before, Smith after, two interleaved
+//! criterion runs): n = 4: 11.7 / 11.6 -> 10.2 / 7.6 µs, 16: 170 / 170 -> 65 / 34 µs,
+//! 64: 6.1 / 5.8 -> 0.80 / 0.58 ms, 256: 376 / 322 -> 43 / 42 ms (7-9x from n = 64 on).
+//! Sylvester equations with mixed spectra still take Bartels–Stewart at the old speed: a
+//! blocked real Schur form (faer's is internal in 0.24) is what that route lacks.
 //!
 //! # Measured against SciPy
 //!
 //! `~/.cache/costate-peers/venv-casadi/bin/python scripts/compare_lyapunov.py` (SciPy 1.17.1,
 //! single-threaded BLAS; the same seeded systems, one interleaved run on the loaded machine;
-//! time ratio ours / SciPy, and the relative difference `|X - X_SciPy|_F / |X_SciPy|_F`):
+//! time ratio ours / SciPy, and the relative difference `|X - X_SciPy|_F / |X_SciPy|_F`),
+//! with the Sylvester equation by Smith doubling:
 //!
 //! | equation | n = 4 | 16 | 64 | 256 |
 //! |---|---|---|---|---|
-//! | continuous | 0.067 (1e-15) | 0.087 (3e-15) | 0.14 (5e-15) | 0.24 (1e-14) |
-//! | discrete | 0.025 (3e-16) | 0.042 (3e-15) | 0.098 (5e-15) | 0.23 (1e-14) |
-//! | Sylvester | 0.057 (3e-15) | 0.17 (8e-15) | 1.05 (3e-14) | 3.1 (1e-13) |
+//! | continuous | 0.061 (1e-15) | 0.105 (3e-15) | 0.108 (5e-15) | 0.16 (1e-14) |
+//! | discrete | 0.021 (3e-16) | 0.045 (3e-15) | 0.098 (5e-15) | 0.52 (1e-14) |
+//! | Sylvester | 0.063 (1e-15) | 0.28 (3e-15) | 0.18 (4e-15) | 0.75 (9e-15) |
 //!
-//! The goal of 0.1x SciPy is met for the Lyapunov and Stein equations up to n = 16 (Stein up
-//! to 64), not at n = 256, and not for the Sylvester equation beyond n = 4: there a blocked
-//! real Schur form (faer has one internally; nalgebra's is unblocked) is what is missing.
+//! (The previous run, with Bartels–Stewart for the Sylvester equation: continuous 0.067 /
+//! 0.087 / 0.14 / 0.24, discrete 0.025 / 0.042 / 0.098 / 0.23, Sylvester 0.057 / 0.17 / 1.05 /
+//! 3.1. The Lyapunov and Stein code did not change in between: their differences, 0.23 ->
+//! 0.52 for Stein at n = 256 above all, are the machine's load, which is why the Sylvester
+//! change is also given as interleaved criterion runs above, 7-9x from n = 64 on.)
+//! The goal of 0.1x SciPy is met for the Lyapunov and Stein equations up to n = 16 to 64,
+//! not at n = 256, and for the Sylvester equation at n = 4 only; with mixed spectra it takes
+//! Bartels–Stewart, as slow as before (1x / 3x SciPy at n = 64 / 256): a blocked real Schur
+//! form (faer has one internally; nalgebra's is unblocked) is what is missing there.
 //! Agreement with SciPy is at rounding level everywhere (`runtime/tests/lyapunov.rs` checks
 //! `< 1e-10` at n = 4, 16, 64 against stored SciPy solutions).
 //!

@@ -71,7 +71,7 @@
 //!    a correction, it needs only that absolute accuracy. Newton's method is self-correcting,
 //!    so this removes the rounding error that doubling accumulates.
 //!
-//! 3. **Laub's Schur method, near the imaginary axis** (CARE, `n <= 128`). When `H_k` settles
+//! 3. **Laub's Schur method, near the imaginary axis** (CARE, `n <= 64`). When `H_k` settles
 //!    while `E_k` has not vanished, a closed-loop mode is near the stability boundary, and
 //!    there the residual stops measuring the error: the closed loop's Lyapunov operator has an
 //!    eigenvalue `λ + λ̄ ≈ -2δ`, so an error of size `ε / δ` along the slow mode is invisible
@@ -84,8 +84,18 @@
 //!    `trexc` / `laexc`), `P = U21 U11^{-1}` (symmetrised), whose accuracy is the subspace's
 //!    conditioning `ε / sep` and needs no residual to certify it, and keeps it without a
 //!    Newton step when its relative residual is at most 1e-10 (else the doubling candidate is
-//!    refined and accepted as before). No balancing: on SciPy's suite and the near-marginal
+//!    refined and accepted as before). Its accuracy is bounded by nalgebra's Schur form, which
+//!    is not backward stable to rounding (on the double integrator's 4x4 Hamiltonian
+//!    `|H - UTU'|_max = 7.9e-14`, `|U'U - I|_max = 4.6e-14`, `P` at 3.8e-14 of the closed
+//!    form, where doubling + Newton is at 1e-16): one more reason it is the fallback and not
+//!    the default. No balancing: on SciPy's suite and the near-marginal
 //!    family it was not needed. The common path (`E_k` vanished) never computes a Schur form.
+//!    Cost (criterion `care_near_marginal`, the δ = 1e-6 members, medians of two interleaved
+//!    runs on the loaded machine, doubling + refinement + checks before, the Schur route
+//!    after): n = 4: 25 -> 24 µs, n = 16: 171 -> 413 µs, n = 64: 4.6 -> 13.3 ms. Only the
+//!    n = 4 cases needed it to pass; it is kept up to n = 64 for its accuracy (`ε / sep`
+//!    without a residual to trust) at under 3x the cost, and not beyond, where nalgebra's
+//!    O(n³) Schur form grows to seconds.
 //!    The DARE has no case that needs the same route (every DARE of SciPy's suite and of the
 //!    near-marginal family passes with doubling), so it has none.
 //!

@@ -21,9 +21,11 @@ use crate::lqr::dense::{PAR, cholesky, fro, fro2, mul, shift_diag};
 pub(super) const SETTLED_RESIDUAL: f64 = 1e-10;
 
 /// The largest `n` at which a CARE whose doubling leaves a mode near the imaginary axis takes
-/// the Schur route (nalgebra's unblocked Francis QR on the 2n x 2n Hamiltonian is O(n³) with a
-/// large constant; see the module docs for the measurement).
-pub(super) const SCHUR_MAX_N: usize = 128;
+/// the Schur route: nalgebra's unblocked Francis QR on the 2n x 2n Hamiltonian is O(n³) with
+/// a large constant (the route costs 1.0x / 2.5x / 2.9x the doubling path's refinement and
+/// checks at n = 4 / 16 / 64, criterion `care_near_marginal`; see the module docs), and no
+/// larger case of SciPy's suite or the near-marginal family needs it.
+pub(super) const SCHUR_MAX_N: usize = 64;
 
 /// Whether the symmetric `m` is positive semidefinite to rounding: the Cholesky factorisation
 /// of `M + 1e-12 |M|_F I` (in `scratch`) succeeds, so an eigenvalue below `-1e-12 |M|_F`, far
