@@ -37,7 +37,10 @@
 //!   plane, the same for `-A, -B, -C`; `γ` the geometric mean of the eigenvalue moduli of
 //!   both).
 //! - [`Method::Auto`] (the default) runs Smith and falls back to Schur when Smith does not
-//!   converge (for the Sylvester equation: neither half plane holds both spectra): for an
+//!   converge (for the Sylvester equation: neither half plane holds both spectra; and when
+//!   Smith's relative residual is above 1e-12, Bartels–Stewart is tried too and the better
+//!   kept, as Smith's inverses of `A + γI`, `B + γI` can lose accuracy on a very non-normal
+//!   pair): for an
 //!   unstable `A`, `|M_k|` passes `1e30` within a few steps, so the
 //!   fallback costs a few GEMMs; a nearly marginal `A` (`ρ` within about `1e-13` of 1) may
 //!   use all 48 steps first.
@@ -310,30 +313,49 @@ pub(crate) fn sylvester_faer(
     check_matrix("A", a, m, m)?;
     check_matrix("B", b, n, n)?;
     check_matrix("C", c, m, n)?;
-    let (x, method, iterations) = match method {
-        Method::Schur => (schur_sylvester(a, b, c)?, Method::Schur, 0),
-        Method::Smith => {
-            let (x, k) = smith_sylvester(a, b, c)?;
-            (x, Method::Smith, k)
+    let solved = |x: Mat<f64>, method, iterations| {
+        let residual = sylvester_residual(a, b, c, x.as_ref());
+        Solved {
+            x,
+            residual,
+            method,
+            iterations,
         }
-        Method::Auto => match smith_sylvester(a, b, c) {
-            Ok((x, k)) => (x, Method::Smith, k),
-            Err(_) => (schur_sylvester(a, b, c)?, Method::Schur, 0),
+    };
+    let schur = || schur_sylvester(a, b, c).map(|x| solved(x, Method::Schur, 0));
+    let smith = || smith_sylvester(a, b, c).map(|(x, k)| solved(x, Method::Smith, k));
+    let s = match method {
+        Method::Schur => schur()?,
+        Method::Smith => smith()?,
+        // Smith's inverses of `A + γI`, `B + γI` may lose accuracy on a very non-normal
+        // pair: above a relative residual of 1e-12, Bartels–Stewart is tried too and the
+        // better one kept
+        Method::Auto => match smith() {
+            Ok(s) if s.residual <= 1e-12 => s,
+            Ok(s) => match schur() {
+                Ok(t) if t.residual < s.residual => t,
+                _ => s,
+            },
+            Err(_) => schur()?,
         },
     };
-    let ax = a * &x;
-    let xb = &x * b;
-    let res = fro((&ax + &xb - c).as_ref());
-    let residual = res / (fro(ax.as_ref()) + fro(xb.as_ref()) + fro(c)).max(f64::MIN_POSITIVE);
-    if !residual.is_finite() {
+    if !s.residual.is_finite() {
         return Err(LqrError::Overflow { what: "X" });
     }
-    Ok(Solved {
-        x,
-        residual,
-        method,
-        iterations,
-    })
+    Ok(s)
+}
+
+/// `|AX + XB - C|_F / (|AX|_F + |XB|_F + |C|_F)`.
+fn sylvester_residual(
+    a: MatRef<'_, f64>,
+    b: MatRef<'_, f64>,
+    c: MatRef<'_, f64>,
+    x: MatRef<'_, f64>,
+) -> f64 {
+    let ax = a * x;
+    let xb = x * b;
+    let res = fro((&ax + &xb - c).as_ref());
+    res / (fro(ax.as_ref()) + fro(xb.as_ref()) + fro(c)).max(f64::MIN_POSITIVE)
 }
 
 /// Bartels–Stewart for `AX + XB = C`: `F = U'CV`, `S Y + Y T = F`, `X = U Y V'`.
