@@ -7,6 +7,8 @@
 //!   little-endian), which the script compares with SciPy's.
 //! - `lyapunov_method/{continuous,discrete}_{schur,smith}_{n}`: the two methods, the
 //!   measurement that chose [`Method::Auto`].
+//! - `sylvester_split/{schur_forms,bartels_stewart,smith}_{n}`: where Bartels–Stewart's time
+//!   goes: nalgebra's two real Schur forms alone, the whole Bartels–Stewart solve, and Smith.
 //! - `hewer/16`: Hewer's policy iteration (`adp::lq::hewer`) on a seeded n = 16, m = 4 plant from
 //!   the zero gain, whose Stein solves are this module's.
 
@@ -15,7 +17,7 @@ use std::io::Write;
 use std::time::Duration;
 
 use costate::adp::lq::{LqIterationOptions, hewer};
-use costate::lqr::lyapunov::{Method, lyapunov_with, stein_with, sylvester};
+use costate::lqr::lyapunov::{Method, lyapunov_with, stein_with, sylvester, sylvester_with};
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
 use faer::Mat;
 use nalgebra::DMatrix;
@@ -96,6 +98,27 @@ fn methods(c: &mut Criterion) {
     g.finish();
 }
 
+fn sylvester_split(c: &mut Criterion) {
+    let mut g = c.benchmark_group("sylvester_split");
+    for n in [64, 256] {
+        let (a, b, cc) = Seeded::new(n).sylvester();
+        timing(&mut g, n);
+        g.bench_function(format!("schur_forms_{n}"), |bench| {
+            bench.iter(|| {
+                let sa = nalgebra::linalg::Schur::new(a.clone());
+                let sb = nalgebra::linalg::Schur::new(b.clone());
+                black_box((sa, sb))
+            })
+        });
+        for (name, method) in [("bartels_stewart", Method::Schur), ("smith", Method::Smith)] {
+            g.bench_function(format!("{name}_{n}"), |bench| {
+                bench.iter(|| black_box(sylvester_with(&a, &b, &cc, method).expect("solves")))
+            });
+        }
+    }
+    g.finish();
+}
+
 fn policy_iteration(c: &mut Criterion) {
     let (n, m) = (16, 4);
     let s = Seeded::new(n);
@@ -125,5 +148,5 @@ fn policy_iteration(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, equations, methods, policy_iteration);
+criterion_group!(benches, equations, methods, sylvester_split, policy_iteration);
 criterion_main!(benches);

@@ -62,7 +62,11 @@
 //! criterion runs): n = 4: 11.7 / 11.6 -> 10.2 / 7.6 µs, 16: 170 / 170 -> 65 / 34 µs,
 //! 64: 6.1 / 5.8 -> 0.80 / 0.58 ms, 256: 376 / 322 -> 43 / 42 ms (7-9x from n = 64 on).
 //! Sylvester equations with mixed spectra still take Bartels–Stewart at the old speed: a
-//! blocked real Schur form (faer's is internal in 0.24) is what that route lacks.
+//! blocked real Schur form (faer's is internal in 0.24) is what that route lacks. Where its
+//! time goes (criterion `sylvester_split`, one run): nalgebra's two Schur forms take 2.7 of
+//! 3.3 ms at n = 64 and 135 of 139 ms at n = 256; the quasi-triangular solve and the four
+//! GEMMs of the transformations are the rest (0.6 / 4.5 ms), so a blocked triangular solve
+//! would gain at most that; Smith takes 0.38 / 24 ms in the same run.
 //!
 //! # Measured against SciPy
 //!
