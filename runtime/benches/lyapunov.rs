@@ -148,5 +148,11 @@ fn policy_iteration(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, equations, methods, sylvester_split, policy_iteration);
+criterion_group!(
+    benches,
+    equations,
+    methods,
+    sylvester_split,
+    policy_iteration
+);
 criterion_main!(benches);
