@@ -77,17 +77,20 @@
 //!
 //! | equation | n = 4 | 16 | 64 | 256 |
 //! |---|---|---|---|---|
-//! | continuous | 0.061 (1e-15) | 0.105 (3e-15) | 0.108 (5e-15) | 0.16 (1e-14) |
-//! | discrete | 0.021 (3e-16) | 0.045 (3e-15) | 0.098 (5e-15) | 0.52 (1e-14) |
-//! | Sylvester | 0.063 (1e-15) | 0.28 (3e-15) | 0.18 (4e-15) | 0.75 (9e-15) |
+//! | continuous | 0.072 (1e-15) | 0.17 (3e-15) | 0.17 (5e-15) | 0.24 (1e-14) |
+//! | discrete | 0.034 (3e-16) | 0.057 (3e-15) | 0.16 (5e-15) | 0.37 (1e-14) |
+//! | Sylvester | 0.18 (1e-15) | 0.25 (3e-15) | 0.21 (4e-15) | 0.44 (9e-15) |
 //!
-//! (The previous run, with Bartels–Stewart for the Sylvester equation: continuous 0.067 /
-//! 0.087 / 0.14 / 0.24, discrete 0.025 / 0.042 / 0.098 / 0.23, Sylvester 0.057 / 0.17 / 1.05 /
-//! 3.1. The Lyapunov and Stein code did not change in between: their differences, 0.23 ->
-//! 0.52 for Stein at n = 256 above all, are the machine's load, which is why the Sylvester
-//! change is also given as interleaved criterion runs above, 7-9x from n = 64 on.)
-//! The goal of 0.1x SciPy is met for the Lyapunov and Stein equations up to n = 16 to 64,
-//! not at n = 256, and for the Sylvester equation at n = 4 only; with mixed spectra it takes
+//! (An earlier run the same hour: Sylvester 0.063 / 0.28 / 0.18 / 0.75, continuous 0.061 /
+//! 0.105 / 0.108 / 0.16, discrete 0.021 / 0.045 / 0.098 / 0.52. The run before this change,
+//! with Bartels–Stewart for the Sylvester equation: continuous 0.067 / 0.087 / 0.14 / 0.24,
+//! discrete 0.025 / 0.042 / 0.098 / 0.23, Sylvester 0.057 / 0.17 / 1.05 / 3.1. The Lyapunov
+//! and Stein code did not change: their spread between runs is the machine's load, which is
+//! why the Sylvester change is also given as interleaved criterion runs above, 7-9x from
+//! n = 64 on.)
+//! The goal of 0.1x SciPy is met for the Lyapunov and Stein equations at small n only (up to
+//! 4 to 64 depending on the run), not at n = 256, and for the Sylvester equation nowhere
+//! reliably (0.06-0.18 at n = 4, 0.2-0.3 at 16 and 64, 0.4-0.75 at 256); with mixed spectra it takes
 //! Bartels–Stewart, as slow as before (1x / 3x SciPy at n = 64 / 256): a blocked real Schur
 //! form (faer has one internally; nalgebra's is unblocked) is what is missing there.
 //! Agreement with SciPy is at rounding level everywhere (`runtime/tests/lyapunov.rs` checks
