@@ -22,16 +22,26 @@
 //!   SLICOT's `sb03md`): a real Schur form `A = U T U'` (nalgebra's Francis QR: faer 0.24 has a
 //!   real Schur internally but does not export it), `F = U'QU`, one sweep over the quasi-
 //!   triangular equation in 1x1 / 2x2 blocks, `X = U Y U'`. It works for any `A` for which the
-//!   equation is nonsingular, and it is the only method for the Sylvester equation here.
+//!   equation is nonsingular (for the Sylvester equation: Schur forms of `A` and `B`).
 //! - **Smith doubling** ([`Method::Smith`]; Smith 1968): `X_{k+1} = X_k + M_k' X_k M_k`,
 //!   `M_{k+1} = M_k²` from `X_0 = Q, M_0 = A` sums `Σ A'^i Q A^i` in `k` steps over `2^k`
 //!   terms; the continuous equation is first mapped by the Cayley transform
 //!   `M = (A + γI)(A - γI)^{-1}`, `X_0 = 2γ (A - γI)^{-T} Q (A - γI)^{-1}` with the shift
 //!   `γ = |det A|^{1/n}` (the geometric mean of the eigenvalue moduli balances the fastest and
 //!   the slowest mode). Each step is three GEMMs, which faer runs near peak, but it converges
-//!   only for stable `A` (`ρ(A) < 1`, resp. `Re λ < 0`), like `ρ^{2^k}`.
+//!   only for stable `A` (`ρ(A) < 1`, resp. `Re λ < 0`), like `ρ^{2^k}`. The Sylvester
+//!   equation `AX + XB = C` has the same doubling when the spectra of `A` and `B` lie in one
+//!   open half plane (the single-shift ADI iteration, doubled): with
+//!   `M_A = (A + γI)^{-1}(A - γI)`, `M_B = (B - γI)(B + γI)^{-1}` and
+//!   `X_0 = 2γ (A + γI)^{-1} C (B + γI)^{-1}`, `X = Σ M_A^k X_0 M_B^k` (for the left half
+//!   plane, the same for `-A, -B, -C`; `γ` the geometric mean of the eigenvalue moduli of
+//!   both).
 //! - [`Method::Auto`] (the default) runs Smith and falls back to Schur when Smith does not
-//!   converge: for an unstable `A`, `|M_k|` passes `1e30` within a few steps, so the
+//!   converge (for the Sylvester equation: neither half plane holds both spectra; and when
+//!   Smith's relative residual is above 1e-12, Bartels–Stewart is tried too and the better
+//!   kept, as Smith's inverses of `A + γI`, `B + γI` can lose accuracy on a very non-normal
+//!   pair): for an
+//!   unstable `A`, `|M_k|` passes `1e30` within a few steps, so the
 //!   fallback costs a few GEMMs; a nearly marginal `A` (`ρ` within about `1e-13` of 1) may
 //!   use all 48 steps first.
 //!
@@ -47,24 +57,42 @@
 //! | 256 | 1.21 s | 91 ms | 1.31 s | 94 ms |
 //!
 //! Smith is 4-14x faster from n = 16 on: its work is GEMM, where faer is fast, while
-//! nalgebra's Schur decomposition is unblocked Francis QR. The Sylvester equation has no such shortcut here, which is why it is the slowest
-//! of the three against SciPy (LAPACK's blocked `dgees` and `trsyl`).
+//! nalgebra's Schur decomposition is unblocked Francis QR. For the Sylvester equation on the
+//! seeded systems (`lyapunov_sylvester`, Bartels–Stewart before, Smith after, two interleaved
+//! criterion runs): n = 4: 11.7 / 11.6 -> 10.2 / 7.6 µs, 16: 170 / 170 -> 65 / 34 µs,
+//! 64: 6.1 / 5.8 -> 0.80 / 0.58 ms, 256: 376 / 322 -> 43 / 42 ms (7-9x from n = 64 on).
+//! Sylvester equations with mixed spectra still take Bartels–Stewart at the old speed: a
+//! blocked real Schur form (faer's is internal in 0.24) is what that route lacks. Where its
+//! time goes (criterion `sylvester_split`, one run): nalgebra's two Schur forms take 2.7 of
+//! 3.3 ms at n = 64 and 135 of 139 ms at n = 256; the quasi-triangular solve and the four
+//! GEMMs of the transformations are the rest (0.6 / 4.5 ms), so a blocked triangular solve
+//! would gain at most that; Smith takes 0.38 / 24 ms in the same run.
 //!
 //! # Measured against SciPy
 //!
 //! `~/.cache/costate-peers/venv-casadi/bin/python scripts/compare_lyapunov.py` (SciPy 1.17.1,
 //! single-threaded BLAS; the same seeded systems, one interleaved run on the loaded machine;
-//! time ratio ours / SciPy, and the relative difference `|X - X_SciPy|_F / |X_SciPy|_F`):
+//! time ratio ours / SciPy, and the relative difference `|X - X_SciPy|_F / |X_SciPy|_F`),
+//! with the Sylvester equation by Smith doubling:
 //!
 //! | equation | n = 4 | 16 | 64 | 256 |
 //! |---|---|---|---|---|
-//! | continuous | 0.067 (1e-15) | 0.087 (3e-15) | 0.14 (5e-15) | 0.24 (1e-14) |
-//! | discrete | 0.025 (3e-16) | 0.042 (3e-15) | 0.098 (5e-15) | 0.23 (1e-14) |
-//! | Sylvester | 0.057 (3e-15) | 0.17 (8e-15) | 1.05 (3e-14) | 3.1 (1e-13) |
+//! | continuous | 0.072 (1e-15) | 0.17 (3e-15) | 0.17 (5e-15) | 0.24 (1e-14) |
+//! | discrete | 0.034 (3e-16) | 0.057 (3e-15) | 0.16 (5e-15) | 0.37 (1e-14) |
+//! | Sylvester | 0.18 (1e-15) | 0.25 (3e-15) | 0.21 (4e-15) | 0.44 (9e-15) |
 //!
-//! The goal of 0.1x SciPy is met for the Lyapunov and Stein equations up to n = 16 (Stein up
-//! to 64), not at n = 256, and not for the Sylvester equation beyond n = 4: there a blocked
-//! real Schur form (faer has one internally; nalgebra's is unblocked) is what is missing.
+//! (An earlier run the same hour: Sylvester 0.063 / 0.28 / 0.18 / 0.75, continuous 0.061 /
+//! 0.105 / 0.108 / 0.16, discrete 0.021 / 0.045 / 0.098 / 0.52. The run before this change,
+//! with Bartels–Stewart for the Sylvester equation: continuous 0.067 / 0.087 / 0.14 / 0.24,
+//! discrete 0.025 / 0.042 / 0.098 / 0.23, Sylvester 0.057 / 0.17 / 1.05 / 3.1. The Lyapunov
+//! and Stein code did not change: their spread between runs is the machine's load, which is
+//! why the Sylvester change is also given as interleaved criterion runs above, 7-9x from
+//! n = 64 on.)
+//! The goal of 0.1x SciPy is met for the Lyapunov and Stein equations at small n only (up to
+//! 4 to 64 depending on the run), not at n = 256, and for the Sylvester equation nowhere
+//! reliably (0.06-0.18 at n = 4, 0.2-0.3 at 16 and 64, 0.4-0.75 at 256); with mixed spectra it takes
+//! Bartels–Stewart, as slow as before (1x / 3x SciPy at n = 64 / 256): a blocked real Schur
+//! form (faer has one internally; nalgebra's is unblocked) is what is missing there.
 //! Agreement with SciPy is at rounding level everywhere (`runtime/tests/lyapunov.rs` checks
 //! `< 1e-10` at n = 4, 16, 64 against stored SciPy solutions).
 //!
@@ -80,6 +108,7 @@ use nalgebra::DMatrix;
 use super::LqrError;
 use super::dense::{PAR, add_to, fro, fro2, mul, shift_diag, square, sym_with};
 pub use super::matrix::MatrixInput;
+use super::schur::{RealSchur, block_eigenvalue, blocks};
 use crate::check::{check_matrix, is_symmetric, symmetrize};
 
 /// Largest number of Smith doubling steps (`2^48` terms of the series: a spectral radius up
@@ -177,8 +206,9 @@ pub fn stein_with(
     discrete(a.as_faer(), q.as_faer(), method).map(Solved::into_public)
 }
 
-/// Solves the Sylvester equation `AX + XB = C` (`A` m x m, `B` n x n, `C` m x n) by
-/// Bartels–Stewart.
+/// Solves the Sylvester equation `AX + XB = C` (`A` m x m, `B` n x n, `C` m x n)
+/// ([`Method::Auto`]: Smith doubling when the spectra of `A` and `B` lie in the same open half
+/// plane, Bartels–Stewart otherwise).
 ///
 /// ```
 /// use costate::lqr::lyapunov::sylvester;
@@ -195,8 +225,19 @@ pub fn sylvester(
     b: &impl MatrixInput,
     c: &impl MatrixInput,
 ) -> Result<LyapunovSolution, LqrError> {
+    sylvester_with(a, b, c, Method::Auto)
+}
+
+/// [`sylvester`] with a chosen [`Method`] ([`Method::Smith`] needs the spectra of `A` and `B`
+/// in the same open half plane; otherwise [`LqrError::NoConvergence`]).
+pub fn sylvester_with(
+    a: &impl MatrixInput,
+    b: &impl MatrixInput,
+    c: &impl MatrixInput,
+    method: Method,
+) -> Result<LyapunovSolution, LqrError> {
     let (a, b, c) = (a.as_faer(), b.as_faer(), c.as_faer());
-    sylvester_faer(a.as_ref(), b.as_ref(), c.as_ref()).map(Solved::into_public)
+    sylvester_faer(a.as_ref(), b.as_ref(), c.as_ref(), method).map(Solved::into_public)
 }
 
 /// Which equation a solver works on (for the checks, the residual and the error messages).
@@ -273,14 +314,65 @@ pub(crate) fn sylvester_faer(
     a: MatRef<'_, f64>,
     b: MatRef<'_, f64>,
     c: MatRef<'_, f64>,
+    method: Method,
 ) -> Result<Solved, LqrError> {
     let (m, n) = (a.nrows(), b.nrows());
     check_matrix("A", a, m, m)?;
     check_matrix("B", b, n, n)?;
     check_matrix("C", c, m, n)?;
+    let solved = |x: Mat<f64>, method, iterations| {
+        let residual = sylvester_residual(a, b, c, x.as_ref());
+        Solved {
+            x,
+            residual,
+            method,
+            iterations,
+        }
+    };
+    let schur = || schur_sylvester(a, b, c).map(|x| solved(x, Method::Schur, 0));
+    let smith = || smith_sylvester(a, b, c).map(|(x, k)| solved(x, Method::Smith, k));
+    let s = match method {
+        Method::Schur => schur()?,
+        Method::Smith => smith()?,
+        // Smith's inverses of `A + γI`, `B + γI` may lose accuracy on a very non-normal
+        // pair: above a relative residual of 1e-12, Bartels–Stewart is tried too and the
+        // better one kept
+        Method::Auto => match smith() {
+            Ok(s) if s.residual <= 1e-12 => s,
+            Ok(s) => match schur() {
+                Ok(t) if t.residual < s.residual => t,
+                _ => s,
+            },
+            Err(_) => schur()?,
+        },
+    };
+    if !s.residual.is_finite() {
+        return Err(LqrError::Overflow { what: "X" });
+    }
+    Ok(s)
+}
+
+/// `|AX + XB - C|_F / (|AX|_F + |XB|_F + |C|_F)`.
+fn sylvester_residual(
+    a: MatRef<'_, f64>,
+    b: MatRef<'_, f64>,
+    c: MatRef<'_, f64>,
+    x: MatRef<'_, f64>,
+) -> f64 {
+    let ax = a * x;
+    let xb = x * b;
+    let res = fro((&ax + &xb - c).as_ref());
+    res / (fro(ax.as_ref()) + fro(xb.as_ref()) + fro(c)).max(f64::MIN_POSITIVE)
+}
+
+/// Bartels–Stewart for `AX + XB = C`: `F = U'CV`, `S Y + Y T = F`, `X = U Y V'`.
+fn schur_sylvester(
+    a: MatRef<'_, f64>,
+    b: MatRef<'_, f64>,
+    c: MatRef<'_, f64>,
+) -> Result<Mat<f64>, LqrError> {
     let sa = RealSchur::new(a)?;
     let sb = RealSchur::new(b)?;
-    // F = U'CV ; S Y + Y T = F ; X = U Y V'
     let mut f = sa.u.transpose() * c * &sb.u;
     quasi_triangular(
         Left::Upper(sa.t.as_ref()),
@@ -289,20 +381,111 @@ pub(crate) fn sylvester_faer(
         f.as_mut(),
     )
     .map_err(|e| e.into_error("AX + XB = C", &sa.t, &sb.t))?;
-    let x = &sa.u * &f * sb.u.transpose();
-    let ax = a * &x;
-    let xb = &x * b;
-    let res = fro((&ax + &xb - c).as_ref());
-    let residual = res / (fro(ax.as_ref()) + fro(xb.as_ref()) + fro(c)).max(f64::MIN_POSITIVE);
-    if !residual.is_finite() {
-        return Err(LqrError::Overflow { what: "X" });
-    }
-    Ok(Solved {
-        x,
-        residual,
-        method: Method::Schur,
+    Ok(&sa.u * &f * sb.u.transpose())
+}
+
+/// Smith doubling for `AX + XB = C` when the spectra of `A` and `B` lie in the same open half
+/// plane (Smith 1968; the single-shift ADI iteration, doubled). For the right half plane,
+/// `(A + γI) X (B + γI) - (A - γI) X (B - γI) = 2γ C` gives
+/// `X = Σ_k M_A^k X_0 M_B^k` with `M_A = (A + γI)^{-1}(A - γI)`,
+/// `M_B = (B - γI)(B + γI)^{-1}`, `X_0 = 2γ (A + γI)^{-1} C (B + γI)^{-1}`, whose `2^k`
+/// terms `X += M_A X M_B, M_A <- M_A², M_B <- M_B²` sums in `k` steps: it converges like
+/// `ρ^{2^k}`, `ρ = max |(λ - γ)/(λ + γ)| < 1`. The left half plane is the same equation for
+/// `-A, -B, -C`. `γ` is the geometric mean of the eigenvalue moduli of both (`|det A|`,
+/// `|det B|`, as [`cayley_shift`] for one matrix). Tries the right half plane, then the left;
+/// [`LqrError::NoConvergence`] when neither converges (mixed spectra), so that
+/// [`Method::Auto`] falls back to Bartels–Stewart after a few GEMMs.
+fn smith_sylvester(
+    a: MatRef<'_, f64>,
+    b: MatRef<'_, f64>,
+    c: MatRef<'_, f64>,
+) -> Result<(Mat<f64>, usize), LqrError> {
+    let (m, n) = (a.nrows(), b.nrows());
+    let ln_abs_det = |x: MatRef<'_, f64>| {
+        let lu = x.partial_piv_lu();
+        let u = lu.U();
+        (0..x.nrows()).map(|i| u[(i, i)].abs().ln()).sum::<f64>()
+    };
+    let scale = (fro2(a) + fro2(b)).sqrt();
+    let gamma = cayley_shift(m + n, scale, Some(ln_abs_det(a) + ln_abs_det(b)));
+    let mut last = LqrError::NoConvergence {
         iterations: 0,
-    })
+        residual: f64::NAN,
+    };
+    for sign in [1.0, -1.0] {
+        // (sA + γI)^{-1}, (sB + γI)^{-1}
+        let inv = |x: MatRef<'_, f64>| {
+            let mut y = Mat::from_fn(x.nrows(), x.ncols(), |i, j| sign * x[(i, j)]);
+            shift_diag(y.as_mut(), gamma);
+            y.partial_piv_lu().inverse()
+        };
+        let (wa, wb) = (inv(a), inv(b));
+        if !crate::check::all_finite(wa.as_ref()) || !crate::check::all_finite(wb.as_ref()) {
+            continue;
+        }
+        // M_A = I - 2γ Wa, M_B = I - 2γ Wb (from (sA - γI) = (sA + γI) - 2γI)
+        let cayley = |w: &Mat<f64>| {
+            let mut mm = Mat::from_fn(w.nrows(), w.ncols(), |i, j| -2.0 * gamma * w[(i, j)]);
+            shift_diag(mm.as_mut(), 1.0);
+            mm
+        };
+        let (mut ma, mut mb) = (cayley(&wa), cayley(&wb));
+        let cw = c * &wb;
+        let mut x = Mat::zeros(m, n);
+        mul(
+            x.as_mut(),
+            Accum::Replace,
+            wa.as_ref(),
+            cw.as_ref(),
+            2.0 * gamma * sign,
+        );
+        match smith_sylvester_doubling(&mut x, &mut ma, &mut mb) {
+            Ok(k) => return Ok((x, k)),
+            Err(e) => last = e,
+        }
+    }
+    Err(last)
+}
+
+/// The doubling of [`smith_sylvester`]: `X += M_A X M_B`, `M_A <- M_A²`, `M_B <- M_B²` until
+/// the relative bound `|M_A|_F |M_B|_F` of the next term, or the last increment relative to
+/// `|X|_F`, is below `1e-17`; [`LqrError::NoConvergence`] when the norms grow past `1e30` or after
+/// [`SMITH_STEPS`].
+fn smith_sylvester_doubling(
+    x: &mut Mat<f64>,
+    ma: &mut Mat<f64>,
+    mb: &mut Mat<f64>,
+) -> Result<usize, LqrError> {
+    let (m, n) = (x.nrows(), x.ncols());
+    let no_convergence = |iterations| LqrError::NoConvergence {
+        iterations,
+        residual: f64::NAN,
+    };
+    let (mut xm, mut t) = (Mat::zeros(m, n), Mat::zeros(m, n));
+    let (mut sa, mut sb) = (Mat::zeros(m, m), Mat::zeros(n, n));
+    for k in 0..=SMITH_STEPS {
+        let bound = fro(ma.as_ref()) * fro(mb.as_ref());
+        if bound <= 1e-17 {
+            return Ok(k);
+        }
+        if !bound.is_finite() || bound > 1e30 || k == SMITH_STEPS {
+            return Err(no_convergence(k));
+        }
+        mul(xm.as_mut(), Accum::Replace, x.as_ref(), mb.as_ref(), 1.0);
+        mul(t.as_mut(), Accum::Replace, ma.as_ref(), xm.as_ref(), 1.0);
+        let inc = fro(t.as_ref());
+        add_to(x, &t);
+        let xn = fro(x.as_ref());
+        if !xn.is_finite() {
+            return Err(no_convergence(k + 1));
+        }
+        if inc <= 1e-17 * xn {
+            return Ok(k + 1);
+        }
+        square(ma, &mut sa);
+        square(mb, &mut sb);
+    }
+    Err(no_convergence(SMITH_STEPS))
 }
 
 /// The relative residual of `X` (module docs).
@@ -436,30 +619,6 @@ fn smith(
     Ok((x, steps))
 }
 
-/// A real Schur form `A = U T U'` (`T` quasi upper triangular with 1x1 and 2x2 blocks).
-struct RealSchur {
-    u: Mat<f64>,
-    t: Mat<f64>,
-}
-
-impl RealSchur {
-    fn new(a: MatRef<'_, f64>) -> Result<Self, LqrError> {
-        let n = a.nrows();
-        let max_iter = 1000 + 100 * n;
-        let m = DMatrix::from_fn(n, n, |i, j| a[(i, j)]);
-        let (u, t) = nalgebra::linalg::Schur::try_new(m, f64::EPSILON, max_iter)
-            .ok_or(LqrError::NoConvergence {
-                iterations: max_iter,
-                residual: f64::NAN,
-            })?
-            .unpack();
-        Ok(Self {
-            u: u.as_faer().to_owned(),
-            t: t.as_faer().to_owned(),
-        })
-    }
-}
-
 fn schur_lyapunov(
     eq: Equation,
     a: MatRef<'_, f64>,
@@ -506,28 +665,11 @@ impl Left<'_> {
 
 /// Which quasi-triangular equation.
 #[derive(Clone, Copy, PartialEq, Eq)]
-enum Kind {
+pub(crate) enum Kind {
     /// `L Y + Y T = F`.
     Sylvester,
     /// `L Y T - Y = F` (with `L = T'`).
     Stein,
-}
-
-/// The diagonal blocks `(start, size)` of a quasi upper triangular matrix.
-fn blocks(t: MatRef<'_, f64>) -> Vec<(usize, usize)> {
-    let n = t.nrows();
-    let mut out = Vec::with_capacity(n);
-    let mut i = 0;
-    while i < n {
-        let size = if i + 1 < n && t[(i + 1, i)] != 0.0 {
-            2
-        } else {
-            1
-        };
-        out.push((i, size));
-        i += size;
-    }
-    out
 }
 
 /// A singular diagonal subproblem: the blocks `(start, size)` of the left and right factor.
@@ -545,22 +687,6 @@ impl SingularBlock {
             lambda: (re_i, im_i),
             mu: (re_j, im_j),
         }
-    }
-}
-
-/// One eigenvalue (the one with `im >= 0`) of a diagonal block.
-fn block_eigenvalue(t: MatRef<'_, f64>, (i, size): (usize, usize)) -> (f64, f64) {
-    if size == 1 {
-        return (t[(i, i)], 0.0);
-    }
-    let (a, b, c, d) = (t[(i, i)], t[(i, i + 1)], t[(i + 1, i)], t[(i + 1, i + 1)]);
-    let half = 0.5 * (a - d);
-    let disc = half * half + b * c;
-    let re = 0.5 * (a + d);
-    if disc >= 0.0 {
-        (re + disc.sqrt(), 0.0)
-    } else {
-        (re, (-disc).sqrt())
     }
 }
 
@@ -734,7 +860,7 @@ fn max_abs(m: MatRef<'_, f64>) -> f64 {
 /// The diagonal subproblem `A y + y B = rhs` (Sylvester) or `A y B - y = rhs` (Stein) with
 /// `A` `p x p`, `B` `q x q`, `p, q <= 2`, as one Kronecker system of `p q` unknowns by Gaussian
 /// elimination with complete pivoting; `None` if a pivot is below `tiny`.
-fn small_solve(
+pub(crate) fn small_solve(
     kind: Kind,
     a: &[[f64; 2]; 2],
     p: usize,
