@@ -13,7 +13,6 @@
 //! assert_eq!(x[0], 0.5);
 //! ```
 
-#[cfg(feature = "std")]
 pub use crate::ddp::AlSolver;
 pub use crate::ddp::{Fixed, Method, Options, Problem, Solver, Status, WarmStart};
 pub use crate::model;

@@ -7,7 +7,7 @@
 
 use costate::ddp::{
     AlOptions, AlSolution, AlSolver, AlStatus, AugmentedStageCost, AugmentedTerminalCost, DdpError,
-    OuterIterationLog, Problem, WarmStart,
+    Fixed, MultiplierStart, OuterIterationLog, Problem, WarmStart,
 };
 use costate::model::check::{self, FdOptions};
 use costate::model::{
@@ -586,6 +586,93 @@ fn a_constrained_solve_allocates_nothing() {
     });
     assert!(outer > 10, "{outer}");
     assert_eq!(info.count_total, 0, "{info:?}");
+}
+
+#[test]
+fn a_logged_heap_solve_allocates_only_its_outer_log_and_a_fixed_one_nothing() {
+    let m = double_integrator();
+    let (cost, term) = move_costs();
+    let limit = SpeedLimit::new(0.5);
+    let problem = Problem::new(&m, &cost, &term).with_constraints(&limit, &limit);
+    let us = vec![SVector::<f64, 1>::zeros(); HORIZON];
+    // the inner log stays off: its reservation is the inner solver's (tested in ddp.rs)
+    let o = AlOptions {
+        log: true,
+        ..AlOptions::default()
+    };
+    let mut heap = AlSolver::<2, 1, 1, 1>::new(HORIZON);
+    let mut fixed = AlSolver::<2, 1, 1, 1, Fixed<{ HORIZON + 1 }>>::fixed();
+    let x0 = SVector::zeros();
+    let mut heap_sol = None;
+    let heap_info = allocation_counter::measure(|| {
+        heap_sol = Some(
+            heap.ddp(&problem, &x0, WarmStart::Controls(&us), &o)
+                .unwrap(),
+        );
+    });
+    let mut fixed_sol = None;
+    let fixed_info = allocation_counter::measure(|| {
+        fixed_sol = Some(
+            fixed
+                .ddp(&problem, &x0, WarmStart::Controls(&us), &o)
+                .unwrap(),
+        );
+    });
+    let (heap_sol, fixed_sol) = (heap_sol.unwrap(), fixed_sol.unwrap());
+    assert!(
+        heap_sol.converged() && heap_sol.outer_iterations > 2,
+        "{heap_sol:?}"
+    );
+    // one reservation of the outer log, nothing else
+    assert_eq!(heap_info.count_total, 1, "{heap_info:?}");
+    assert_eq!(heap.log().len(), heap_sol.outer_iterations);
+    assert_eq!(fixed_info.count_total, 0, "{fixed_info:?}");
+    // the same arithmetic on either storage; the fixed log keeps the last outer iteration
+    assert_eq!(fixed_sol.outer_iterations, heap_sol.outer_iterations);
+    assert_eq!(fixed_sol.cost, heap_sol.cost);
+    assert_eq!(fixed.solver().states(), heap.solver().states());
+    assert_eq!(fixed.multipliers(), heap.multipliers());
+    assert_eq!(fixed.log(), &heap.log()[heap.log().len() - 1..]);
+    // the summed profile counts every inner iteration's derivative pass
+    assert!(heap_sol.profile.derivative_passes >= heap_sol.iterations);
+}
+
+#[test]
+fn kept_multipliers_restart_a_solved_problem_in_fewer_inner_iterations() {
+    let limit = SpeedLimit::new(0.5);
+    let m = double_integrator();
+    let (cost, term) = move_costs();
+    let problem = Problem::new(&m, &cost, &term).with_constraints(&limit, &limit);
+    let us = vec![SVector::<f64, 1>::zeros(); HORIZON];
+    let x0 = SVector::zeros();
+    let mut al = AlSolver::<2, 1, 1, 1>::new(HORIZON);
+    let cold = al
+        .ddp(
+            &problem,
+            &x0,
+            WarmStart::Controls(&us),
+            &AlOptions::default(),
+        )
+        .unwrap();
+    for start in [MultiplierStart::Kept, MultiplierStart::KeptWithPenalty] {
+        let mut again = al.clone();
+        let o = AlOptions {
+            multipliers: start,
+            ..AlOptions::default()
+        };
+        let warm = again
+            .ddp(&problem, &x0, WarmStart::Controls(&us), &o)
+            .unwrap();
+        assert!(warm.converged(), "{start:?} {warm:?}");
+        assert!(
+            warm.iterations < cold.iterations,
+            "{start:?}: {warm:?} vs {cold:?}"
+        );
+        assert!(
+            (warm.cost - cold.cost).abs() <= 1e-6 * cold.cost.abs(),
+            "{warm:?}"
+        );
+    }
 }
 
 #[test]

@@ -45,7 +45,9 @@
 //! after [`AlOptions::max_outer_iterations`]; and with the inner status
 //! ([`AlStatus::Inner`]) if an inner solve diverged or met a non-finite value.
 //!
-//! Every solve starts from zero multipliers and [`AlOptions::initial_penalty`]; the
+//! A solve starts from zero multipliers and [`AlOptions::initial_penalty`] unless
+//! [`AlOptions::multipliers`] keeps those of the last solve ([`MultiplierStart`]; a receding
+//! horizon shifts them by one knot first, [`AlSolver::shift_multipliers`]); the
 //! multipliers it ends with are [`AlSolver::multipliers`] and
 //! [`AlSolver::terminal_multipliers`] (estimates of the Lagrange multipliers, `>= 0` for
 //! inequalities, zero where an inequality is inactive).
@@ -75,7 +77,11 @@
 //!
 //! [`AlSolver::new`] allocates the inner [`Solver`], the multipliers and the trajectory the
 //! next outer iteration starts from; a solve allocates nothing (with [`AlOptions::log`], the
-//! outer log reserves its capacity once per solve).
+//! outer log reserves its capacity once per solve). [`AlSolver::fixed`] keeps all of it
+//! inline ([`Fixed`] storage, as [`Solver::fixed`]): no allocation at all, so it runs without
+//! `std` and `alloc`, its outer log keeping the last outer iteration. The iLQR-or-DDP choice
+//! is a [`Method`] ([`AlSolver::solve`]), as for [`Solver::solve`]; [`AlSolver::ilqr`] also
+//! takes dynamics without second-order derivatives.
 //!
 //! ```
 //! use costate::ddp::{AlOptions, AlSolver, Problem, WarmStart};
@@ -117,8 +123,11 @@ use core::fmt;
 use nalgebra::{SMatrix, SVector};
 
 use super::DdpError;
-use super::report::{Options, Solution, Status};
-use super::solver::{ControlBounds, Problem, Solver, WarmStart};
+use super::report::{Options, Profile, Solution, Status};
+use super::solver::{ControlBounds, Method, Problem, Solver, WarmStart};
+#[cfg(feature = "std")]
+use super::storage::Heap;
+use super::storage::{Fixed, IterationRecord, Storage};
 use crate::model::{
     ConstraintKind, Dynamics, SecondOrderDynamics, StageConstraint, StageCost, StageDerivatives,
     TerminalConstraint, TerminalCost, TerminalDerivatives,
@@ -311,6 +320,23 @@ pub struct AlOptions {
     pub max_outer_iterations: usize,
     /// Record an [`OuterIterationLog`] per outer iteration (off by default).
     pub log: bool,
+    /// Where the multipliers and the penalty start (from zero by default; a receding
+    /// horizon keeps the shifted ones, [`crate::mpc::ConstrainedMpc`]).
+    pub multipliers: MultiplierStart,
+}
+
+/// Where a constrained solve's multipliers and penalty start.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum MultiplierStart {
+    /// Zero multipliers and [`AlOptions::initial_penalty`]: a solve from scratch.
+    #[default]
+    Zero,
+    /// The multipliers the workspace holds (the last solve's, or those shifted by
+    /// [`AlSolver::shift_multipliers`]), with the penalty restarted at
+    /// [`AlOptions::initial_penalty`].
+    Kept,
+    /// The multipliers the workspace holds and the last solve's final penalty.
+    KeptWithPenalty,
 }
 
 impl Default for AlOptions {
@@ -326,6 +352,7 @@ impl Default for AlOptions {
             violation_decrease: 0.25,
             max_outer_iterations: 30,
             log: false,
+            multipliers: MultiplierStart::Zero,
         }
     }
 }
@@ -425,6 +452,9 @@ pub struct AlSolution {
     pub penalty: f64,
     /// The last inner solve's solution (its cost includes the penalty terms).
     pub inner: Solution,
+    /// The inner solves' [`Solver::profile`]s summed: where the whole constrained solve spent
+    /// its work and time (the multiplier updates not counted).
+    pub profile: Profile,
 }
 
 impl AlSolution {
@@ -482,11 +512,13 @@ impl fmt::Display for OuterIterationLog {
     }
 }
 
-/// Which inner solver an outer loop runs (iLQR or DDP), so one loop serves both entry points
-/// with the bounds each needs on the dynamics.
-trait Inner<const NX: usize, const NU: usize, M> {
-    fn solve<C: StageCost<NX, NU>, T: TerminalCost<NX>>(
-        solver: &mut Solver<NX, NU>,
+/// Which inner solver an outer loop runs: a [`Method`] (iLQR or DDP, for dynamics with
+/// second-order derivatives) or [`FirstOrderOnly`] (iLQR on any [`Dynamics`]), so one loop
+/// serves every entry point with the bounds each needs on the dynamics.
+trait InnerSolve<const NX: usize, const NU: usize, M> {
+    fn solve<C: StageCost<NX, NU>, T: TerminalCost<NX>, S: Storage>(
+        &self,
+        solver: &mut Solver<NX, NU, S>,
         problem: &Problem<'_, M, C, T, NU>,
         x0: &SVector<f64, NX>,
         warm: WarmStart<'_, NX, NU>,
@@ -494,11 +526,30 @@ trait Inner<const NX: usize, const NU: usize, M> {
     ) -> Result<Solution, DdpError>;
 }
 
-struct Ilqr;
+impl<const NX: usize, const NU: usize, M: SecondOrderDynamics<NX, NU>> InnerSolve<NX, NU, M>
+    for Method
+{
+    fn solve<C: StageCost<NX, NU>, T: TerminalCost<NX>, S: Storage>(
+        &self,
+        solver: &mut Solver<NX, NU, S>,
+        problem: &Problem<'_, M, C, T, NU>,
+        x0: &SVector<f64, NX>,
+        warm: WarmStart<'_, NX, NU>,
+        options: &Options,
+    ) -> Result<Solution, DdpError> {
+        solver.solve(*self, problem, x0, warm, options)
+    }
+}
 
-impl<const NX: usize, const NU: usize, M: Dynamics<NX, NU>> Inner<NX, NU, M> for Ilqr {
-    fn solve<C: StageCost<NX, NU>, T: TerminalCost<NX>>(
-        solver: &mut Solver<NX, NU>,
+/// iLQR on dynamics without second-order derivatives.
+struct FirstOrderOnly;
+
+impl<const NX: usize, const NU: usize, M: Dynamics<NX, NU>> InnerSolve<NX, NU, M>
+    for FirstOrderOnly
+{
+    fn solve<C: StageCost<NX, NU>, T: TerminalCost<NX>, S: Storage>(
+        &self,
+        solver: &mut Solver<NX, NU, S>,
         problem: &Problem<'_, M, C, T, NU>,
         x0: &SVector<f64, NX>,
         warm: WarmStart<'_, NX, NU>,
@@ -508,50 +559,83 @@ impl<const NX: usize, const NU: usize, M: Dynamics<NX, NU>> Inner<NX, NU, M> for
     }
 }
 
-struct Ddp;
+/// The augmented-Lagrangian solver for `NC` stage-constraint rows and `NCT` terminal rows: the
+/// inner [`Solver`] for one horizon, the multipliers and the trajectory the next outer
+/// iteration starts from, built once. Like [`Solver`] it is generic over where its buffers
+/// live ([`Storage`]): on the heap ([`AlSolver::new`], `std` only) or inline for a horizon
+/// fixed at compile time ([`AlSolver::fixed`], also without `std` and `alloc`; its outer log
+/// keeps the last outer iteration).
+#[derive(Debug, Clone)]
+pub struct AlSolver<
+    const NX: usize,
+    const NU: usize,
+    const NC: usize,
+    const NCT: usize,
+    #[cfg(feature = "std")] S: Storage = Heap,
+    #[cfg(not(feature = "std"))] S: Storage,
+> {
+    solver: Solver<NX, NU, S>,
+    multipliers: S::Buf<SVector<f64, NC>>,
+    terminal_multipliers: SVector<f64, NCT>,
+    /// The final penalty of the last solve ([`MultiplierStart::KeptWithPenalty`] starts there).
+    penalty: Option<f64>,
+    xs: S::Buf<SVector<f64, NX>>,
+    us: S::Buf<SVector<f64, NU>>,
+    log: S::Log<OuterIterationLog>,
+}
 
-impl<const NX: usize, const NU: usize, M: SecondOrderDynamics<NX, NU>> Inner<NX, NU, M> for Ddp {
-    fn solve<C: StageCost<NX, NU>, T: TerminalCost<NX>>(
-        solver: &mut Solver<NX, NU>,
-        problem: &Problem<'_, M, C, T, NU>,
-        x0: &SVector<f64, NX>,
-        warm: WarmStart<'_, NX, NU>,
-        options: &Options,
-    ) -> Result<Solution, DdpError> {
-        solver.ddp(problem, x0, warm, options)
+#[cfg(feature = "std")]
+impl<const NX: usize, const NU: usize, const NC: usize, const NCT: usize>
+    AlSolver<NX, NU, NC, NCT, Heap>
+{
+    /// A workspace on the heap for `horizon` controls.
+    pub fn new(horizon: usize) -> Self {
+        Self::around(Solver::new(horizon))
     }
 }
 
-/// The augmented-Lagrangian solver for `NC` stage-constraint rows and `NCT` terminal rows: the
-/// inner [`Solver`] for one horizon, the multipliers and the trajectory the next outer
-/// iteration starts from, allocated once by [`AlSolver::new`].
-#[derive(Debug, Clone)]
-pub struct AlSolver<const NX: usize, const NU: usize, const NC: usize, const NCT: usize> {
-    solver: Solver<NX, NU>,
-    multipliers: Vec<SVector<f64, NC>>,
-    terminal_multipliers: SVector<f64, NCT>,
-    xs: Vec<SVector<f64, NX>>,
-    us: Vec<SVector<f64, NU>>,
-    log: Vec<OuterIterationLog>,
+impl<const NX: usize, const NU: usize, const NC: usize, const NCT: usize, const KNOTS: usize>
+    AlSolver<NX, NU, NC, NCT, Fixed<KNOTS>>
+{
+    /// A workspace inline for `KNOTS` knots, horizon `T = KNOTS - 1` (see [`Solver::fixed`]):
+    /// no allocation.
+    pub fn fixed() -> Self {
+        Self::around(Solver::fixed())
+    }
 }
 
-impl<const NX: usize, const NU: usize, const NC: usize, const NCT: usize>
-    AlSolver<NX, NU, NC, NCT>
+impl<const NX: usize, const NU: usize, const NC: usize, const NCT: usize, const KNOTS: usize>
+    Default for AlSolver<NX, NU, NC, NCT, Fixed<KNOTS>>
 {
-    /// A workspace for `horizon` controls.
-    pub fn new(horizon: usize) -> Self {
+    fn default() -> Self {
+        Self::fixed()
+    }
+}
+
+impl<const NX: usize, const NU: usize, const NC: usize, const NCT: usize, S: Storage>
+    AlSolver<NX, NU, NC, NCT, S>
+{
+    /// The outer loop around `solver`, with buffers of its horizon.
+    fn around(solver: Solver<NX, NU, S>) -> Self {
+        let n = solver.horizon();
         Self {
-            solver: Solver::new(horizon),
-            multipliers: vec![SVector::zeros(); horizon],
+            solver,
+            multipliers: S::buffer(n, SVector::zeros()),
             terminal_multipliers: SVector::zeros(),
-            xs: vec![SVector::zeros(); horizon + 1],
-            us: vec![SVector::zeros(); horizon],
-            log: Vec::new(),
+            penalty: None,
+            xs: S::buffer(n + 1, SVector::zeros()),
+            us: S::buffer(n, SVector::zeros()),
+            log: Default::default(),
         }
     }
 
+    /// The horizon `T`.
+    pub fn horizon(&self) -> usize {
+        self.solver.horizon()
+    }
+
     /// The inner solver: the trajectory, gains and inner log of the last solve.
-    pub fn solver(&self) -> &Solver<NX, NU> {
+    pub fn solver(&self) -> &Solver<NX, NU, S> {
         &self.solver
     }
 
@@ -566,12 +650,28 @@ impl<const NX: usize, const NU: usize, const NC: usize, const NCT: usize>
         &self.terminal_multipliers
     }
 
-    /// The outer log of the last solve (empty unless [`AlOptions::log`]).
-    pub fn log(&self) -> &[OuterIterationLog] {
-        &self.log
+    /// The final penalty `rho` of the last solve (`None` before the first).
+    pub fn penalty(&self) -> Option<f64> {
+        self.penalty
     }
 
-    /// The augmented Lagrangian around iLQR ([`Solver::ilqr`]).
+    /// Shifts the stage multipliers by one knot, `lambda_1 .. lambda_{T-1}, lambda_{T-1}` (the
+    /// last repeated), as a receding horizon shifts its trajectory; the terminal ones stay.
+    /// The next solve with [`MultiplierStart::Kept`] starts from them.
+    pub fn shift_multipliers(&mut self) {
+        let n = self.multipliers.len();
+        if n > 1 {
+            self.multipliers.copy_within(1.., 0);
+        }
+    }
+
+    /// The outer log of the last solve (empty unless [`AlOptions::log`]; every outer
+    /// iteration on the heap, the last one for [`Fixed`] storage).
+    pub fn log(&self) -> &[OuterIterationLog] {
+        self.log.entries()
+    }
+
+    /// The augmented Lagrangian around iLQR ([`Solver::ilqr`]), for any [`Dynamics`].
     pub fn ilqr<M, C, T, K, KT>(
         &mut self,
         problem: &ConstrainedProblem<'_, M, C, T, K, KT, NU>,
@@ -586,7 +686,7 @@ impl<const NX: usize, const NU: usize, const NC: usize, const NCT: usize>
         K: StageConstraint<NX, NU, NC>,
         KT: TerminalConstraint<NX, NCT>,
     {
-        self.run::<_, _, _, _, _, Ilqr>(problem, x0, warm, options)
+        self.run(&FirstOrderOnly, problem, x0, warm, options)
     }
 
     /// The augmented Lagrangian around DDP ([`Solver::ddp`]).
@@ -604,11 +704,31 @@ impl<const NX: usize, const NU: usize, const NC: usize, const NCT: usize>
         K: StageConstraint<NX, NU, NC>,
         KT: TerminalConstraint<NX, NCT>,
     {
-        self.run::<_, _, _, _, _, Ddp>(problem, x0, warm, options)
+        self.run(&Method::Ddp, problem, x0, warm, options)
     }
 
-    fn run<M, C, T, K, KT, S>(
+    /// The augmented Lagrangian around [`Solver::solve`]`(method, ..)`.
+    pub fn solve<M, C, T, K, KT>(
         &mut self,
+        method: Method,
+        problem: &ConstrainedProblem<'_, M, C, T, K, KT, NU>,
+        x0: &SVector<f64, NX>,
+        warm: WarmStart<'_, NX, NU>,
+        options: &AlOptions,
+    ) -> Result<AlSolution, DdpError>
+    where
+        M: SecondOrderDynamics<NX, NU>,
+        C: StageCost<NX, NU>,
+        T: TerminalCost<NX>,
+        K: StageConstraint<NX, NU, NC>,
+        KT: TerminalConstraint<NX, NCT>,
+    {
+        self.run(&method, problem, x0, warm, options)
+    }
+
+    fn run<M, C, T, K, KT>(
+        &mut self,
+        method: &impl InnerSolve<NX, NU, M>,
         p: &ConstrainedProblem<'_, M, C, T, K, KT, NU>,
         x0: &SVector<f64, NX>,
         warm: WarmStart<'_, NX, NU>,
@@ -619,18 +739,25 @@ impl<const NX: usize, const NU: usize, const NC: usize, const NCT: usize>
         T: TerminalCost<NX>,
         K: StageConstraint<NX, NU, NC>,
         KT: TerminalConstraint<NX, NCT>,
-        S: Inner<NX, NU, M>,
     {
         o.validate()?;
-        self.log.clear();
-        if o.log {
-            self.log.reserve(o.max_outer_iterations);
-        }
-        for l in self.multipliers.iter_mut() {
-            *l = SVector::zeros();
-        }
-        self.terminal_multipliers = SVector::zeros();
+        self.log
+            .start(if o.log { o.max_outer_iterations } else { 0 });
         let mut rho = o.initial_penalty;
+        match o.multipliers {
+            MultiplierStart::Zero => {
+                for l in self.multipliers.iter_mut() {
+                    *l = SVector::zeros();
+                }
+                self.terminal_multipliers = SVector::zeros();
+            }
+            MultiplierStart::Kept => {}
+            MultiplierStart::KeptWithPenalty => {
+                if let Some(last) = self.penalty {
+                    rho = last.clamp(o.initial_penalty, o.max_penalty);
+                }
+            }
+        }
         let mut previous = f64::INFINITY;
         let mut tight = false;
         let mut out = AlSolution {
@@ -650,6 +777,7 @@ impl<const NX: usize, const NU: usize, const NC: usize, const NCT: usize>
                 max_gap: f64::NAN,
                 clamped: 0,
             },
+            profile: Profile::default(),
         };
         for outer in 1..=o.max_outer_iterations {
             let stage = AugmentedStageCost {
@@ -683,7 +811,7 @@ impl<const NX: usize, const NU: usize, const NC: usize, const NCT: usize>
                     controls: &self.us,
                 }
             };
-            let inner = S::solve(
+            let inner = method.solve(
                 &mut self.solver,
                 &inner_problem,
                 x0,
@@ -692,10 +820,12 @@ impl<const NX: usize, const NU: usize, const NC: usize, const NCT: usize>
             )?;
             self.xs.copy_from_slice(self.solver.states());
             self.us.copy_from_slice(self.solver.controls());
+            out.profile.accumulate(self.solver.profile());
             out.inner = inner;
             out.outer_iterations = outer;
             out.iterations += inner.iterations;
             out.penalty = rho;
+            self.penalty = Some(rho);
             let measured = self.update(p, rho);
             let (cost, violation) = match measured {
                 Ok(v) => v,
@@ -706,8 +836,8 @@ impl<const NX: usize, const NU: usize, const NC: usize, const NCT: usize>
             };
             out.cost = cost;
             out.violation = violation;
-            if o.log && self.log.len() < self.log.capacity() {
-                self.log.push(OuterIterationLog {
+            if o.log {
+                self.log.record(OuterIterationLog {
                     iteration: outer,
                     inner_iterations: inner.iterations,
                     inner_status: inner.status,

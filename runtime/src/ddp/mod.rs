@@ -95,9 +95,10 @@
 //! move it. An accepted step swaps the trial and current trajectories by copying `Fixed`
 //! buffers (a pointer swap with `Heap`).
 //!
-//! What `Fixed` changes: the per-iteration log keeps only the last iteration
-//! ([`LastIteration`]; the [`Solution`] has the final numbers); the augmented Lagrangian
-//! ([`constrained`]) and [`crate::mpc::Mpc::closed_loop`] are `std` only. Without `std`,
+//! What `Fixed` changes: the per-iteration logs keep only the last iteration
+//! ([`LastIteration`]; the [`Solution`] has the final numbers; the same for the augmented
+//! Lagrangian's outer log, [`AlSolver::fixed`]); [`crate::mpc::Mpc::closed_loop`] is `std`
+//! only. Without `std`,
 //! float functions go through libm (nalgebra's `libm` feature, the DSL's libm kernels).
 //!
 //! ```
@@ -122,7 +123,6 @@
 //! ```
 
 mod boxqp;
-#[cfg(feature = "std")]
 pub mod constrained;
 mod error;
 mod gauss_newton;
@@ -132,10 +132,9 @@ mod report;
 mod solver;
 mod storage;
 
-#[cfg(feature = "std")]
 pub use constrained::{
     AlOptions, AlSolution, AlSolver, AlStatus, AugmentedStageCost, AugmentedTerminalCost,
-    ConstrainedProblem, OuterIterationLog,
+    ConstrainedProblem, MultiplierStart, OuterIterationLog,
 };
 pub use error::DdpError;
 pub use gauss_newton::GaussNewton;

@@ -217,6 +217,18 @@ pub struct Profile {
 }
 
 impl Profile {
+    /// Adds `other`'s counts and times to this one (the augmented Lagrangian sums its inner
+    /// solves' profiles so).
+    pub fn accumulate(&mut self, other: &Profile) {
+        self.total += other.total;
+        self.derivatives += other.derivatives;
+        self.backward += other.backward;
+        self.forward += other.forward;
+        self.derivative_passes += other.derivative_passes;
+        self.backward_passes += other.backward_passes;
+        self.rollouts += other.rollouts;
+    }
+
     /// The time outside the three phases: the initial rollout and cost, the checks, the
     /// expected reductions and the bookkeeping.
     pub fn other(&self) -> Duration {

@@ -187,7 +187,7 @@ pub struct Solver<
     vx: S::Buf<SVector<f64, NX>>,
     vxx: S::Buf<SMatrix<f64, NX, NX>>,
     clamped: S::Buf<[bool; NU]>,
-    log: S::Log,
+    log: S::Log<IterationLog>,
     profile: Profile,
 }
 
@@ -246,7 +246,7 @@ impl<const NX: usize, const NU: usize, S: Storage> Solver<NX, NU, S> {
             vx: S::buffer(n + 1, SVector::zeros()),
             vxx: S::buffer(n + 1, SMatrix::zeros()),
             clamped: S::buffer(n, [false; NU]),
-            log: S::Log::default(),
+            log: Default::default(),
             profile: Profile::default(),
         }
     }

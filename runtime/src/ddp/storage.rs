@@ -5,7 +5,8 @@
 //! the same code for both. A storage names a buffer type per element type (a generic
 //! associated type) that dereferences to a slice of the knots in use, so the solver indexes,
 //! iterates and copies it as it would a `Vec`, and it names the per-iteration log kept by a
-//! solve.
+//! solve (per entry type: the inner solver's [`IterationLog`], the augmented Lagrangian's
+//! [`super::OuterIterationLog`]).
 
 use core::fmt::Debug;
 use core::ops::{Deref, DerefMut};
@@ -21,21 +22,21 @@ mod sealed {
 pub trait Storage: sealed::Sealed + Debug + Clone {
     /// A buffer of knots, a slice to the solver.
     type Buf<T: Copy + Debug>: Deref<Target = [T]> + DerefMut + Clone + Debug;
-    /// The per-iteration log of a solve.
-    type Log: IterationRecord;
+    /// The per-iteration log of a solve, of entries `E`.
+    type Log<E: Copy + Debug>: IterationRecord<E>;
 
     /// A buffer of `len` copies of `value` (at most the storage's capacity, for [`Fixed`]).
     fn buffer<T: Copy + Debug>(len: usize, value: T) -> Self::Buf<T>;
 }
 
-/// What a solve does with its [`IterationLog`]s.
-pub trait IterationRecord: sealed::Sealed + Default + Debug + Clone {
+/// What a solve does with its log entries `E` (by default [`IterationLog`]s).
+pub trait IterationRecord<E = IterationLog>: sealed::Sealed + Default + Debug + Clone {
     /// Forgets the last solve's entries and makes room for up to `iterations` entries.
     fn start(&mut self, iterations: usize);
     /// Records one iteration.
-    fn record(&mut self, entry: IterationLog);
+    fn record(&mut self, entry: E);
     /// The entries kept, oldest first.
-    fn entries(&self) -> &[IterationLog];
+    fn entries(&self) -> &[E];
 }
 
 /// Buffers on the heap, sized at construction ([`super::Solver::new`] takes the horizon); the
@@ -50,7 +51,7 @@ impl sealed::Sealed for Heap {}
 #[cfg(feature = "std")]
 impl Storage for Heap {
     type Buf<T: Copy + Debug> = Vec<T>;
-    type Log = Vec<IterationLog>;
+    type Log<E: Copy + Debug> = Vec<E>;
 
     fn buffer<T: Copy + Debug>(len: usize, value: T) -> Vec<T> {
         vec![value; len]
@@ -58,23 +59,23 @@ impl Storage for Heap {
 }
 
 #[cfg(feature = "std")]
-impl sealed::Sealed for Vec<IterationLog> {}
+impl<E> sealed::Sealed for Vec<E> {}
 
 #[cfg(feature = "std")]
-impl IterationRecord for Vec<IterationLog> {
+impl<E: Copy + Debug> IterationRecord<E> for Vec<E> {
     fn start(&mut self, iterations: usize) {
         self.clear();
         self.reserve(iterations);
     }
 
-    fn record(&mut self, entry: IterationLog) {
+    fn record(&mut self, entry: E) {
         // capacity reserved by `start`: a solve never reallocates its log
         if self.len() < self.capacity() {
             self.push(entry);
         }
     }
 
-    fn entries(&self) -> &[IterationLog] {
+    fn entries(&self) -> &[E] {
         self
     }
 }
@@ -92,7 +93,7 @@ impl<const KNOTS: usize> sealed::Sealed for Fixed<KNOTS> {}
 
 impl<const KNOTS: usize> Storage for Fixed<KNOTS> {
     type Buf<T: Copy + Debug> = FixedBuf<T, KNOTS>;
-    type Log = LastIteration;
+    type Log<E: Copy + Debug> = LastIteration<E>;
 
     fn buffer<T: Copy + Debug>(len: usize, value: T) -> FixedBuf<T, KNOTS> {
         FixedBuf {
@@ -126,21 +127,27 @@ impl<T, const N: usize> DerefMut for FixedBuf<T, N> {
 
 /// The log of [`Fixed`]: the last iteration of the last solve (an allocation-free record; the
 /// [`super::Solution`] has the final numbers in any case).
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct LastIteration(Option<IterationLog>);
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LastIteration<E = IterationLog>(Option<E>);
 
-impl sealed::Sealed for LastIteration {}
+impl<E> Default for LastIteration<E> {
+    fn default() -> Self {
+        Self(None)
+    }
+}
 
-impl IterationRecord for LastIteration {
+impl<E> sealed::Sealed for LastIteration<E> {}
+
+impl<E: Copy + Debug> IterationRecord<E> for LastIteration<E> {
     fn start(&mut self, _: usize) {
         self.0 = None;
     }
 
-    fn record(&mut self, entry: IterationLog) {
+    fn record(&mut self, entry: E) {
         self.0 = Some(entry);
     }
 
-    fn entries(&self) -> &[IterationLog] {
+    fn entries(&self) -> &[E] {
         self.0.as_slice()
     }
 }
@@ -172,7 +179,7 @@ mod tests {
             max_gap: 0.0,
             clamped: 0,
         };
-        let mut last = LastIteration::default();
+        let mut last = LastIteration::<IterationLog>::default();
         last.start(10);
         assert!(last.entries().is_empty());
         last.record(entry(1));
