@@ -58,19 +58,66 @@ use nalgebra::{SMatrix, SVector};
 
 #[cfg(feature = "std")]
 use crate::ddp::Heap;
-use crate::ddp::{DdpError, Fixed, Method, Options, Problem, Solution, Solver, Storage, WarmStart};
-use crate::model::{Dynamics, SecondOrderDynamics, StageCost, TerminalCost};
+use crate::ddp::{
+    AlOptions, AlSolution, AlSolver, AlStatus, ConstrainedProblem, DdpError, Fixed, Method,
+    MultiplierStart, Options, Problem, Solution, Solver, Status, Storage, WarmStart,
+};
+use crate::model::{
+    Dynamics, SecondOrderDynamics, StageConstraint, StageCost, TerminalConstraint, TerminalCost,
+};
 
-/// What one MPC step computed.
+/// What one MPC step computed; `R` is the solver's account of the solve ([`Solution`], or
+/// [`AlSolution`] for [`ConstrainedMpc`]).
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct MpcStep<const NX: usize, const NU: usize> {
+pub struct MpcStep<const NX: usize, const NU: usize, R = Solution> {
     /// The control to apply now, `u_0` of the solution.
     pub control: SVector<f64, NU>,
     /// The feedback gain of the first knot: near the measured state `x`, the solution's
     /// control at a state `x + dx` is about `control + gain dx`.
     pub gain: SMatrix<f64, NU, NX>,
     /// The solver's account of the solve (status, iterations, cost of the horizon).
-    pub solution: Solution,
+    pub solution: R,
+}
+
+/// What a closed loop reads from a step's solve: its iterations and whether it converged.
+pub trait StepReport {
+    /// The iterations of the solve (inner iterations over all inner solves for [`AlSolution`]).
+    fn iterations(&self) -> usize;
+    /// Whether the solve converged.
+    fn converged(&self) -> bool;
+    /// Whether the solve left a usable trajectory to warm-start the next one from.
+    fn usable(&self) -> bool;
+}
+
+impl StepReport for Solution {
+    fn iterations(&self) -> usize {
+        self.iterations
+    }
+
+    fn converged(&self) -> bool {
+        Solution::converged(self)
+    }
+
+    fn usable(&self) -> bool {
+        !matches!(self.status, Status::NonFinite { .. })
+    }
+}
+
+impl StepReport for AlSolution {
+    fn iterations(&self) -> usize {
+        self.iterations
+    }
+
+    fn converged(&self) -> bool {
+        AlSolution::converged(self)
+    }
+
+    fn usable(&self) -> bool {
+        !matches!(
+            self.status,
+            AlStatus::Inner(Status::NonFinite { .. }) | AlStatus::NonFinite { .. }
+        )
+    }
 }
 
 /// The record of a closed-loop run.
@@ -81,7 +128,8 @@ pub struct ClosedLoop<const NX: usize, const NU: usize> {
     pub states: Vec<SVector<f64, NX>>,
     /// Applied controls `u_0 .. u_{N-1}`.
     pub controls: Vec<SVector<f64, NU>>,
-    /// Solver iterations per step.
+    /// Solver iterations per step (inner iterations over all inner solves under
+    /// [`ConstrainedMpc`]).
     pub iterations: Vec<usize>,
     /// Steps whose solve did not converge (capped iterations count here).
     pub unconverged: usize,
@@ -104,6 +152,132 @@ impl<const NX: usize, const NU: usize> ClosedLoop<NX, NU> {
     pub fn worst_solve_ms(&self) -> f64 {
         self.solve_ms.iter().copied().fold(f64::NAN, f64::max)
     }
+
+    /// Runs `steps` steps of `step(x) -> MpcStep` against `plant(x, u, k) -> x+` from `x0`,
+    /// timing each step and summing the problem's stage costs and the final terminal cost:
+    /// the loop of [`Mpc::closed_loop`] and [`ConstrainedMpc::closed_loop`].
+    fn run<R: StepReport>(
+        cost: &impl StageCost<NX, NU>,
+        terminal: &impl TerminalCost<NX>,
+        x0: &SVector<f64, NX>,
+        steps: usize,
+        mut step: impl FnMut(&SVector<f64, NX>) -> Result<MpcStep<NX, NU, R>, DdpError>,
+        mut plant: impl FnMut(&SVector<f64, NX>, &SVector<f64, NU>, usize) -> SVector<f64, NX>,
+    ) -> Result<Self, DdpError> {
+        let mut run = ClosedLoop {
+            states: Vec::with_capacity(steps + 1),
+            controls: Vec::with_capacity(steps),
+            iterations: Vec::with_capacity(steps),
+            unconverged: 0,
+            cost: 0.0,
+            solve_ms: Vec::with_capacity(steps),
+        };
+        let mut x = *x0;
+        run.states.push(x);
+        for k in 0..steps {
+            let start = Instant::now();
+            let s = step(&x)?;
+            run.solve_ms.push(start.elapsed().as_secs_f64() * 1e3);
+            run.iterations.push(s.solution.iterations());
+            if !s.solution.converged() {
+                run.unconverged += 1;
+            }
+            run.cost += cost.value(0, &x, &s.control);
+            x = plant(&x, &s.control, k);
+            run.controls.push(s.control);
+            run.states.push(x);
+        }
+        run.cost += terminal.value(&x);
+        Ok(run)
+    }
+}
+
+/// The receding horizon's warm start, shared by [`Mpc`] and [`ConstrainedMpc`]: the last
+/// solution shifted by one knot, or before there is one the first solve's guess.
+#[derive(Debug, Clone)]
+struct Receding<const NX: usize, const NU: usize, S: Storage> {
+    states: S::Buf<SVector<f64, NX>>,
+    controls: S::Buf<SVector<f64, NU>>,
+    initial_controls: S::Buf<SVector<f64, NU>>,
+    /// The states of the first solve's guess, used if `initial_is_trajectory`.
+    initial_states: S::Buf<SVector<f64, NX>>,
+    /// Whether the first solve's guess is a trajectory (multiple shooting).
+    initial_is_trajectory: bool,
+    warm: bool,
+}
+
+impl<const NX: usize, const NU: usize, S: Storage> Receding<NX, NU, S> {
+    fn new(n: usize) -> Self {
+        Self {
+            states: S::buffer(n + 1, SVector::zeros()),
+            controls: S::buffer(n, SVector::zeros()),
+            initial_controls: S::buffer(n, SVector::zeros()),
+            initial_states: S::buffer(n + 1, SVector::zeros()),
+            initial_is_trajectory: false,
+            warm: false,
+        }
+    }
+
+    fn horizon(&self) -> usize {
+        self.controls.len()
+    }
+
+    fn set_initial_controls(&mut self, controls: &[SVector<f64, NU>]) -> Result<(), DdpError> {
+        check_length("controls", controls.len(), self.horizon())?;
+        self.initial_controls.copy_from_slice(controls);
+        self.initial_is_trajectory = false;
+        Ok(())
+    }
+
+    fn set_initial_trajectory(
+        &mut self,
+        states: &[SVector<f64, NX>],
+        controls: &[SVector<f64, NU>],
+    ) -> Result<(), DdpError> {
+        check_length("states", states.len(), self.horizon() + 1)?;
+        check_length("controls", controls.len(), self.horizon())?;
+        self.initial_controls.copy_from_slice(controls);
+        self.initial_states.copy_from_slice(states);
+        self.initial_is_trajectory = true;
+        Ok(())
+    }
+
+    /// The shifted trajectory once there is one, else the initial guess.
+    fn start(&self) -> WarmStart<'_, NX, NU> {
+        match (self.warm, self.initial_is_trajectory) {
+            (true, _) => WarmStart::Trajectory {
+                states: &self.states,
+                controls: &self.controls,
+            },
+            (false, true) => WarmStart::Trajectory {
+                states: &self.initial_states,
+                controls: &self.initial_controls,
+            },
+            (false, false) => WarmStart::Controls(&self.initial_controls),
+        }
+    }
+
+    /// Takes the first control and gain of `solver`'s trajectory, and shifts the trajectory
+    /// by one knot into the warm start (a solve that ended on non-finite values leaves no
+    /// usable warm start).
+    fn shift<R: StepReport>(
+        &mut self,
+        solver: &Solver<NX, NU, S>,
+        solution: R,
+    ) -> MpcStep<NX, NU, R> {
+        let (xs, us) = (solver.states(), solver.controls());
+        let n = us.len();
+        self.states[..n].copy_from_slice(&xs[1..]);
+        self.states[n] = xs[n];
+        self.controls[..n - 1].copy_from_slice(&us[1..]);
+        self.controls[n - 1] = us[n - 1];
+        self.warm = solution.usable();
+        MpcStep {
+            control: us[0],
+            gain: solver.gains()[0],
+            solution,
+        }
+    }
 }
 
 /// A receding-horizon controller: the iLQR / DDP workspace and the shifted warm start, both
@@ -121,14 +295,7 @@ pub struct Mpc<
     solver: Solver<NX, NU, S>,
     method: Method,
     options: Options,
-    states: S::Buf<SVector<f64, NX>>,
-    controls: S::Buf<SVector<f64, NU>>,
-    initial_controls: S::Buf<SVector<f64, NU>>,
-    /// The states of the first solve's guess, used if `initial_is_trajectory`.
-    initial_states: S::Buf<SVector<f64, NX>>,
-    /// Whether the first solve's guess is a trajectory (multiple shooting).
-    initial_is_trajectory: bool,
-    warm: bool,
+    receding: Receding<NX, NU, S>,
 }
 
 #[cfg(feature = "std")]
@@ -156,12 +323,7 @@ impl<const NX: usize, const NU: usize, S: Storage> Mpc<NX, NU, S> {
             solver,
             method,
             options,
-            states: S::buffer(n + 1, SVector::zeros()),
-            controls: S::buffer(n, SVector::zeros()),
-            initial_controls: S::buffer(n, SVector::zeros()),
-            initial_states: S::buffer(n + 1, SVector::zeros()),
-            initial_is_trajectory: false,
-            warm: false,
+            receding: Receding::new(n),
         }
     }
 
@@ -178,10 +340,7 @@ impl<const NX: usize, const NU: usize, S: Storage> Mpc<NX, NU, S> {
     /// [`Mpc::with_initial_controls`] in place (a [`Fixed`] controller is large: this moves
     /// nothing); on an error the guess is left as it was.
     pub fn set_initial_controls(&mut self, controls: &[SVector<f64, NU>]) -> Result<(), DdpError> {
-        check_length("controls", controls.len(), self.horizon())?;
-        self.initial_controls.copy_from_slice(controls);
-        self.initial_is_trajectory = false;
-        Ok(())
+        self.receding.set_initial_controls(controls)
     }
 
     /// The first solve (and the first after [`Mpc::reset`]) starts from this trajectory, which
@@ -206,17 +365,12 @@ impl<const NX: usize, const NU: usize, S: Storage> Mpc<NX, NU, S> {
         states: &[SVector<f64, NX>],
         controls: &[SVector<f64, NU>],
     ) -> Result<(), DdpError> {
-        check_length("states", states.len(), self.horizon() + 1)?;
-        check_length("controls", controls.len(), self.horizon())?;
-        self.initial_controls.copy_from_slice(controls);
-        self.initial_states.copy_from_slice(states);
-        self.initial_is_trajectory = true;
-        Ok(())
+        self.receding.set_initial_trajectory(states, controls)
     }
 
     /// The horizon `T`.
     pub fn horizon(&self) -> usize {
-        self.controls.len()
+        self.receding.horizon()
     }
 
     /// The options each step solves with.
@@ -226,7 +380,7 @@ impl<const NX: usize, const NU: usize, S: Storage> Mpc<NX, NU, S> {
 
     /// Forgets the warm start: the next step starts from the initial controls again.
     pub fn reset(&mut self) {
-        self.warm = false;
+        self.receding.warm = false;
     }
 
     /// The solver of the last step, for its trajectory, gains and log.
@@ -247,10 +401,14 @@ impl<const NX: usize, const NU: usize, S: Storage> Mpc<NX, NU, S> {
         C: StageCost<NX, NU>,
         T: TerminalCost<NX>,
     {
-        let method = self.method;
-        self.solve_and_shift(|solver, warm, options| {
-            solver.solve(method, problem, x, warm, options)
-        })
+        let solution = self.solver.solve(
+            self.method,
+            problem,
+            x,
+            self.receding.start(),
+            &self.options,
+        )?;
+        Ok(self.receding.shift(&self.solver, solution))
     }
 
     /// [`Mpc::step`] for dynamics without second-order derivatives: always iLQR, whatever
@@ -265,45 +423,10 @@ impl<const NX: usize, const NU: usize, S: Storage> Mpc<NX, NU, S> {
         C: StageCost<NX, NU>,
         T: TerminalCost<NX>,
     {
-        self.solve_and_shift(|solver, warm, options| solver.ilqr(problem, x, warm, options))
-    }
-
-    /// Runs `solve` from the current warm start, then [`Mpc::shift`]s its solution.
-    fn solve_and_shift(
-        &mut self,
-        solve: impl FnOnce(
-            &mut Solver<NX, NU, S>,
-            WarmStart<'_, NX, NU>,
-            &Options,
-        ) -> Result<Solution, DdpError>,
-    ) -> Result<MpcStep<NX, NU>, DdpError> {
-        let warm = warm_start(
-            self.warm,
-            &self.states,
-            &self.controls,
-            self.initial_is_trajectory.then_some(&*self.initial_states),
-            &self.initial_controls,
-        );
-        let solution = solve(&mut self.solver, warm, &self.options)?;
-        Ok(self.shift(solution))
-    }
-
-    /// Takes the first control and gain, and shifts the solved trajectory by one knot into the
-    /// warm start (a solve that ended on non-finite values leaves no usable warm start).
-    fn shift(&mut self, solution: Solution) -> MpcStep<NX, NU> {
-        let (xs, us) = (self.solver.states(), self.solver.controls());
-        let n = us.len();
-        let step = MpcStep {
-            control: us[0],
-            gain: self.solver.gains()[0],
-            solution,
-        };
-        self.states[..n].copy_from_slice(&xs[1..]);
-        self.states[n] = xs[n];
-        self.controls[..n - 1].copy_from_slice(&us[1..]);
-        self.controls[n - 1] = us[n - 1];
-        self.warm = !matches!(solution.status, crate::ddp::Status::NonFinite { .. });
-        step
+        let solution = self
+            .solver
+            .ilqr(problem, x, self.receding.start(), &self.options)?;
+        Ok(self.receding.shift(&self.solver, solution))
     }
 
     /// Runs `steps` MPC steps (each a [`Mpc::step`], so the dynamics need second-order
@@ -317,57 +440,179 @@ impl<const NX: usize, const NU: usize, S: Storage> Mpc<NX, NU, S> {
         problem: &Problem<'_, M, C, T, NU>,
         x0: &SVector<f64, NX>,
         steps: usize,
-        mut plant: impl FnMut(&SVector<f64, NX>, &SVector<f64, NU>, usize) -> SVector<f64, NX>,
+        plant: impl FnMut(&SVector<f64, NX>, &SVector<f64, NU>, usize) -> SVector<f64, NX>,
     ) -> Result<ClosedLoop<NX, NU>, DdpError>
     where
         M: SecondOrderDynamics<NX, NU>,
         C: StageCost<NX, NU>,
         T: TerminalCost<NX>,
     {
-        let mut run = ClosedLoop {
-            states: Vec::with_capacity(steps + 1),
-            controls: Vec::with_capacity(steps),
-            iterations: Vec::with_capacity(steps),
-            unconverged: 0,
-            cost: 0.0,
-            solve_ms: Vec::with_capacity(steps),
-        };
-        let mut x = *x0;
-        run.states.push(x);
-        for k in 0..steps {
-            let start = Instant::now();
-            let step = self.step(problem, &x)?;
-            run.solve_ms.push(start.elapsed().as_secs_f64() * 1e3);
-            run.iterations.push(step.solution.iterations);
-            if !step.solution.converged() {
-                run.unconverged += 1;
-            }
-            run.cost += problem.cost.value(0, &x, &step.control);
-            x = plant(&x, &step.control, k);
-            run.controls.push(step.control);
-            run.states.push(x);
-        }
-        run.cost += problem.terminal.value(&x);
-        Ok(run)
+        ClosedLoop::run(
+            problem.cost,
+            problem.terminal,
+            x0,
+            steps,
+            |x| self.step(problem, x),
+            plant,
+        )
     }
 }
 
-/// The shifted trajectory once there is one, else the initial guess (a free function so that
-/// it borrows the buffers, not the solver the caller is about to run).
-fn warm_start<'a, const NX: usize, const NU: usize>(
-    warm: bool,
-    states: &'a [SVector<f64, NX>],
-    controls: &'a [SVector<f64, NU>],
-    initial_states: Option<&'a [SVector<f64, NX>]>,
-    initial_controls: &'a [SVector<f64, NU>],
-) -> WarmStart<'a, NX, NU> {
-    match (warm, initial_states) {
-        (true, _) => WarmStart::Trajectory { states, controls },
-        (false, Some(states)) => WarmStart::Trajectory {
-            states,
-            controls: initial_controls,
-        },
-        (false, None) => WarmStart::Controls(initial_controls),
+/// A receding-horizon controller under state and terminal constraints: [`Mpc`] with the
+/// augmented-Lagrangian [`AlSolver`] in place of the plain solver. Besides the trajectory, the
+/// multipliers are warm-started: after each step they are shifted by one knot like the
+/// trajectory (the last repeated, [`AlSolver::shift_multipliers`]), and the next step starts
+/// from them as [`AlOptions::multipliers`] says ([`MultiplierStart::Kept`]: the shifted
+/// multipliers with the penalty restarted; `KeptWithPenalty` also keeps the penalty; `Zero`
+/// starts every step cold). The first step (and the first after [`ConstrainedMpc::reset`])
+/// starts from zero multipliers.
+///
+/// Which start is cheapest, measured on the cart-pole held within a cart-track limit
+/// (`examples/examples/mpc_cartpole_track.rs`, its test in
+/// `examples/tests/mpc_cartpole_track.rs`): see that example's docs for the numbers; the
+/// shifted multipliers take fewer inner iterations per step than cold ones.
+#[derive(Debug, Clone)]
+pub struct ConstrainedMpc<
+    const NX: usize,
+    const NU: usize,
+    const NC: usize,
+    const NCT: usize,
+    #[cfg(feature = "std")] S: Storage = Heap,
+    #[cfg(not(feature = "std"))] S: Storage,
+> {
+    solver: AlSolver<NX, NU, NC, NCT, S>,
+    method: Method,
+    options: AlOptions,
+    receding: Receding<NX, NU, S>,
+}
+
+#[cfg(feature = "std")]
+impl<const NX: usize, const NU: usize, const NC: usize, const NCT: usize>
+    ConstrainedMpc<NX, NU, NC, NCT, Heap>
+{
+    /// A controller over `horizon` knots running the augmented Lagrangian around `method`
+    /// with `options` at every step (cap `options.inner.max_iterations` and
+    /// `max_outer_iterations` for a bounded step time).
+    pub fn new(horizon: usize, method: Method, options: AlOptions) -> Self {
+        Self::around(AlSolver::new(horizon), method, options)
+    }
+}
+
+impl<const NX: usize, const NU: usize, const NC: usize, const NCT: usize, const KNOTS: usize>
+    ConstrainedMpc<NX, NU, NC, NCT, Fixed<KNOTS>>
+{
+    /// [`ConstrainedMpc::new`] inline for `KNOTS` knots, horizon `T = KNOTS - 1`: no
+    /// allocation, for `no_std` targets.
+    pub fn fixed(method: Method, options: AlOptions) -> Self {
+        Self::around(AlSolver::fixed(), method, options)
+    }
+}
+
+impl<const NX: usize, const NU: usize, const NC: usize, const NCT: usize, S: Storage>
+    ConstrainedMpc<NX, NU, NC, NCT, S>
+{
+    fn around(solver: AlSolver<NX, NU, NC, NCT, S>, method: Method, options: AlOptions) -> Self {
+        let n = solver.horizon();
+        Self {
+            solver,
+            method,
+            options,
+            receding: Receding::new(n),
+        }
+    }
+
+    /// [`Mpc::set_initial_controls`].
+    pub fn set_initial_controls(&mut self, controls: &[SVector<f64, NU>]) -> Result<(), DdpError> {
+        self.receding.set_initial_controls(controls)
+    }
+
+    /// [`Mpc::set_initial_trajectory`].
+    pub fn set_initial_trajectory(
+        &mut self,
+        states: &[SVector<f64, NX>],
+        controls: &[SVector<f64, NU>],
+    ) -> Result<(), DdpError> {
+        self.receding.set_initial_trajectory(states, controls)
+    }
+
+    /// The horizon `T`.
+    pub fn horizon(&self) -> usize {
+        self.receding.horizon()
+    }
+
+    /// The options each step solves with.
+    pub fn options(&self) -> &AlOptions {
+        &self.options
+    }
+
+    /// Forgets the warm start: the next step starts from the initial guess and zero
+    /// multipliers.
+    pub fn reset(&mut self) {
+        self.receding.warm = false;
+    }
+
+    /// The augmented-Lagrangian solver of the last step, for its trajectory, multipliers and
+    /// logs.
+    pub fn solver(&self) -> &AlSolver<NX, NU, NC, NCT, S> {
+        &self.solver
+    }
+
+    /// One step from the measured state `x`: solve from the shifted trajectory and
+    /// multipliers, shift both, and return the control to apply. Malformed input is a
+    /// [`DdpError`]; the warm start is then left as it was.
+    pub fn step<M, C, T, K, KT>(
+        &mut self,
+        problem: &ConstrainedProblem<'_, M, C, T, K, KT, NU>,
+        x: &SVector<f64, NX>,
+    ) -> Result<MpcStep<NX, NU, AlSolution>, DdpError>
+    where
+        M: SecondOrderDynamics<NX, NU>,
+        C: StageCost<NX, NU>,
+        T: TerminalCost<NX>,
+        K: StageConstraint<NX, NU, NC>,
+        KT: TerminalConstraint<NX, NCT>,
+    {
+        let options = AlOptions {
+            multipliers: if self.receding.warm {
+                self.options.multipliers
+            } else {
+                MultiplierStart::Zero
+            },
+            ..self.options
+        };
+        let solution =
+            self.solver
+                .solve(self.method, problem, x, self.receding.start(), &options)?;
+        self.solver.shift_multipliers();
+        Ok(self.receding.shift(self.solver.solver(), solution))
+    }
+
+    /// [`Mpc::closed_loop`] under the constraints: the closed-loop cost is the user's
+    /// (without the penalty terms), the iterations per step the inner ones over all outer
+    /// iterations.
+    #[cfg(feature = "std")]
+    pub fn closed_loop<M, C, T, K, KT>(
+        &mut self,
+        problem: &ConstrainedProblem<'_, M, C, T, K, KT, NU>,
+        x0: &SVector<f64, NX>,
+        steps: usize,
+        plant: impl FnMut(&SVector<f64, NX>, &SVector<f64, NU>, usize) -> SVector<f64, NX>,
+    ) -> Result<ClosedLoop<NX, NU>, DdpError>
+    where
+        M: SecondOrderDynamics<NX, NU>,
+        C: StageCost<NX, NU>,
+        T: TerminalCost<NX>,
+        K: StageConstraint<NX, NU, NC>,
+        KT: TerminalConstraint<NX, NCT>,
+    {
+        ClosedLoop::run(
+            problem.problem.cost,
+            problem.problem.terminal,
+            x0,
+            steps,
+            |x| self.step(problem, x),
+            plant,
+        )
     }
 }
 
