@@ -2,12 +2,14 @@
 //! test that checks its numbers solve the same problem.
 
 use costate::adp::AdpError;
-use costate::ddp::{DdpError, Options, Problem, Solution, Solver, WarmStart};
+use costate::ddp::{
+    AlOptions, DdpError, MultiplierStart, Options, Problem, Solution, Solver, WarmStart,
+};
 use costate::hjb::policy_iteration::{HjbPiOptions, HjbPiSolution, InputCost, policy_iteration};
 use costate::learn::{self, IterationLog, LearnError, LearnedIlqr};
 use costate::lqr::{LqrError, ToNalgebra, dare};
-use costate::model::Dynamics;
-use costate::mpc::{ClosedLoop, Mpc};
+use costate::model::{ConstraintKind, Dynamics, StageConstraint, TerminalConstraint};
+use costate::mpc::{ClosedLoop, ConstrainedMpc, Mpc};
 use costate::nalgebra::{SMatrix, SVector, vector};
 
 use crate::models::cartpole::{Cartpole, Task};
@@ -180,6 +182,31 @@ pub fn cartpole_mpc_plant() -> Cartpole {
     }
 }
 
+/// The weights of the cart-pole MPC: upright at rest at the origin.
+fn cartpole_mpc_task() -> Task {
+    Task {
+        q: [1.0, 10.0, 0.1, 0.1],
+        qf: [10.0, 100.0, 1.0, 1.0],
+        r: 0.01,
+        ..Task::default()
+    }
+}
+
+/// The cart-pole MPC's start: a 0.2 rad tilt at rest.
+fn cartpole_mpc_x0() -> SVector<f64, 4> {
+    vector![0.0, std::f64::consts::PI - 0.2, 0.0, 0.0]
+}
+
+/// The pushes of the cart-pole MPC run: the pole's rate jumps by 1 rad/s at step 40 (2 s),
+/// the cart's velocity by -1 m/s at step 100 (5 s).
+fn cartpole_mpc_push(k: usize) -> SVector<f64, 4> {
+    match k {
+        40 => vector![0.0, 0.0, 0.0, 1.0],
+        100 => vector![0.0, 0.0, -1.0, 0.0],
+        _ => SVector::zeros(),
+    }
+}
+
 /// The cart-pole held upright at the origin by MPC (horizon [`MPC_HORIZON`], at most 5
 /// iterations per step) from a 0.2 rad tilt, against [`cartpole_mpc_plant`] and two pushes:
 /// the pole's rate jumps by 1 rad/s at step 40 (2 s), the cart's velocity by -1 m/s at step
@@ -187,12 +214,7 @@ pub fn cartpole_mpc_plant() -> Cartpole {
 /// rollout of zero force, which falls over first.
 pub fn cartpole_mpc(method: Method, steps: usize) -> Result<ClosedLoop<4, 1>, DdpError> {
     let (model, plant) = (Cartpole::default(), cartpole_mpc_plant());
-    let task = Task {
-        q: [1.0, 10.0, 0.1, 0.1],
-        qf: [10.0, 100.0, 1.0, 1.0],
-        r: 0.01,
-        ..Task::default()
-    };
+    let task = cartpole_mpc_task();
     let problem = Problem::new(&model, &task, &task);
     let options = Options {
         max_iterations: 5,
@@ -201,15 +223,98 @@ pub fn cartpole_mpc(method: Method, steps: usize) -> Result<ClosedLoop<4, 1>, Dd
     let upright = [SVector::<f64, 4>::from(task.target); MPC_HORIZON + 1];
     let mut mpc = Mpc::<4, 1>::new(MPC_HORIZON, method, options)
         .with_initial_trajectory(&upright, &[SVector::zeros(); MPC_HORIZON])?;
-    let x0 = vector![0.0, std::f64::consts::PI - 0.2, 0.0, 0.0];
-    let push = |k: usize| -> SVector<f64, 4> {
-        match k {
-            40 => vector![0.0, 0.0, 0.0, 1.0],
-            100 => vector![0.0, 0.0, -1.0, 0.0],
-            _ => SVector::zeros(),
-        }
-    };
-    mpc.closed_loop(&problem, &x0, steps, |x, u, k| plant.step(x, u) + push(k))
+    mpc.closed_loop(&problem, &cartpole_mpc_x0(), steps, |x, u, k| {
+        plant.step(x, u) + cartpole_mpc_push(k)
+    })
+}
+
+/// The cart-track limit of [`cartpole_mpc_track`] (m): the unconstrained run of
+/// [`cartpole_mpc`] drives the cart to 0.46 m from the origin after the second push.
+pub const TRACK_LIMIT: f64 = 0.3;
+
+/// The cart's track, `|p| <= p_max` at every knot: the rows `p - p_max <= 0` and
+/// `-p - p_max <= 0`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CartTrack {
+    /// The half-length `p_max` of the track (m).
+    pub p_max: f64,
+}
+
+impl StageConstraint<4, 1, 2> for CartTrack {
+    fn kinds(&self) -> [ConstraintKind; 2] {
+        [ConstraintKind::Inequality; 2]
+    }
+
+    fn value(&self, _: usize, x: &SVector<f64, 4>, _: &SVector<f64, 1>) -> SVector<f64, 2> {
+        vector![x[0] - self.p_max, -x[0] - self.p_max]
+    }
+
+    fn jacobians(
+        &self,
+        t: usize,
+        x: &SVector<f64, 4>,
+        u: &SVector<f64, 1>,
+        cx: &mut SMatrix<f64, 2, 4>,
+        cu: &mut SMatrix<f64, 2, 1>,
+    ) -> SVector<f64, 2> {
+        *cx = SMatrix::zeros();
+        cx[(0, 0)] = 1.0;
+        cx[(1, 0)] = -1.0;
+        *cu = SMatrix::zeros();
+        StageConstraint::value(self, t, x, u)
+    }
+}
+
+impl TerminalConstraint<4, 2> for CartTrack {
+    fn kinds(&self) -> [ConstraintKind; 2] {
+        [ConstraintKind::Inequality; 2]
+    }
+
+    fn value(&self, x: &SVector<f64, 4>) -> SVector<f64, 2> {
+        StageConstraint::value(self, 0, x, &SVector::zeros())
+    }
+
+    fn jacobian(&self, x: &SVector<f64, 4>, cx: &mut SMatrix<f64, 2, 4>) -> SVector<f64, 2> {
+        self.jacobians(0, x, &SVector::zeros(), cx, &mut SMatrix::zeros())
+    }
+}
+
+/// The options of every step of [`cartpole_mpc_track`]: at most 5 inner iterations per inner
+/// solve and 8 outer iterations per step (a bounded step; with 4 the plant overran the track
+/// by 0.07 m from cold multipliers), the track met to 1e-4 m in the prediction, the
+/// multipliers started as `multipliers` says.
+pub fn cartpole_mpc_track_options(multipliers: MultiplierStart) -> AlOptions {
+    AlOptions {
+        inner: Options {
+            max_iterations: 5,
+            ..Options::default()
+        },
+        constraint_tolerance: 1e-4,
+        max_outer_iterations: 8,
+        multipliers,
+        ..AlOptions::default()
+    }
+}
+
+/// [`cartpole_mpc`] on a cart track of half-length `p_max` ([`CartTrack`], stage and terminal
+/// rows) by [`ConstrainedMpc`]: the same plant, pushes, weights and first guess; `options`
+/// (see [`cartpole_mpc_track_options`]) say how each step's multipliers start.
+pub fn cartpole_mpc_track(
+    method: Method,
+    steps: usize,
+    p_max: f64,
+    options: AlOptions,
+) -> Result<ClosedLoop<4, 1>, DdpError> {
+    let (model, plant) = (Cartpole::default(), cartpole_mpc_plant());
+    let task = cartpole_mpc_task();
+    let track = CartTrack { p_max };
+    let problem = Problem::new(&model, &task, &task).with_constraints(&track, &track);
+    let upright = [SVector::<f64, 4>::from(task.target); MPC_HORIZON + 1];
+    let mut mpc = ConstrainedMpc::<4, 1, 2, 2>::new(MPC_HORIZON, method, options);
+    mpc.set_initial_trajectory(&upright, &[SVector::zeros(); MPC_HORIZON])?;
+    mpc.closed_loop(&problem, &cartpole_mpc_x0(), steps, |x, u, k| {
+        plant.step(x, u) + cartpole_mpc_push(k)
+    })
 }
 
 /// The cart-pole's upright equilibrium (at rest at the origin, pole up).
