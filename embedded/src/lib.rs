@@ -12,6 +12,13 @@
 //! the model's, as in the `mpc_cartpole` example) moves, and one warm-started step from the
 //! shifted solution. The binary checks both controls against [`EXPECTED_CONTROLS`], which the
 //! tests here check against the same scenario on the heap workspace of the `std` build.
+//! It then runs one step of a [`ConstrainedController`] (the augmented Lagrangian around DDP,
+//! [`ConstrainedMpc`] on [`Fixed`] storage) on the cart track of the `mpc_cartpole_track`
+//! example from a state whose unconstrained prediction leaves the track
+//! ([`run_constrained`]), checked against [`EXPECTED_CONSTRAINED_CONTROL`] the same way. The
+//! two controllers live in consecutive frames: the peak stack went from 42 KiB (massif
+//! 38,400 B) with the unconstrained controller alone to 47 KiB (41,376 B) with both
+//! (`embedded/stack.sh`).
 //!
 //! Build and run without std (a separate build: inside the workspace's own test run costate
 //! has `std` from the other members):
@@ -23,18 +30,20 @@
 //! ```
 #![cfg_attr(not(test), no_std)]
 
-use costate::ddp::Method;
-use costate::ddp::{DdpError, Fixed, Options, Storage};
+use costate::ddp::{AlOptions, AlSolution, DdpError, Fixed, Method, Options, Storage};
 use costate::model::Dynamics;
-use costate::mpc::{Mpc, MpcStep};
+use costate::mpc::{ConstrainedMpc, Mpc, MpcStep};
 use costate::nalgebra::SVector;
 
 include!("../../examples/src/models/cartpole.rs");
 // A control-affine system and basis for `hjb` (std-only): without std the macro's `hjb` trait
 // implementations drop out (`costate::__std_only!`) and its kernels still build.
 include!("../../examples/src/models/vamvoudakis_lewis.rs");
+// The cart-track constraint of the examples' `mpc_cartpole_track`.
+include!("../../examples/src/track.rs");
 
 use cartpole::{Cartpole, Task};
+use track::CartTrack;
 
 /// Knots of the horizon: 40 controls of 0.05 s (2 s), as the `mpc_cartpole` example.
 pub const KNOTS: usize = 41;
@@ -109,6 +118,62 @@ pub fn as_expected(steps: &[MpcStep<4, 1>; 2]) -> bool {
     })
 }
 
+/// The constrained controller: [`Controller`]'s MPC on the cart track `|p| <= `
+/// [`TRACK_LIMIT`] by the augmented Lagrangian around DDP, in a fixed-size workspace.
+pub type ConstrainedController = ConstrainedMpc<4, 1, 2, 2, Fixed<KNOTS>>;
+
+/// The size of a [`ConstrainedController`], bytes.
+pub const CONSTRAINED_WORKSPACE_BYTES: usize = core::mem::size_of::<ConstrainedController>();
+
+/// The track's half-length (m), as the `mpc_cartpole_track` example's.
+pub const TRACK_LIMIT: f64 = 0.3;
+
+/// The control of [`run_constrained`]'s step (N), from the `std` build's heap workspace.
+pub const EXPECTED_CONSTRAINED_CONTROL: f64 = 8.343434943589415;
+
+/// The options of the constrained steps: at most 5 inner iterations per inner solve, 8 outer
+/// iterations, the track met to 1e-4 m (the `mpc_cartpole_track` example's).
+pub fn constrained_options() -> AlOptions {
+    AlOptions {
+        inner: options(),
+        constraint_tolerance: 1e-4,
+        max_outer_iterations: 8,
+        multipliers: costate::ddp::MultiplierStart::KeptWithPenalty,
+        ..AlOptions::default()
+    }
+}
+
+/// The fixed-size constrained controller (prepare it before [`run_constrained`]).
+pub fn constrained_controller() -> ConstrainedController {
+    let mut mpc = ConstrainedController::fixed(Method::Ddp, constrained_options());
+    let target = SVector::<f64, 4>::from(task().target);
+    // lengths match the horizon: cannot fail
+    let _ = mpc.set_initial_trajectory(&[target; KNOTS], &[SVector::zeros(); KNOTS - 1]);
+    mpc
+}
+
+/// The constrained scenario: upright but with the cart 0.2 m out and running outwards at
+/// 0.3 m/s, one step whose unconstrained prediction leaves the 0.3 m track.
+pub fn run_constrained<S: Storage>(
+    mpc: &mut ConstrainedMpc<4, 1, 2, 2, S>,
+) -> Result<MpcStep<4, 1, AlSolution>, DdpError> {
+    let model = Cartpole::default();
+    let task = task();
+    let track = CartTrack { p_max: TRACK_LIMIT };
+    let problem = costate::ddp::Problem::new(&model, &task, &task).with_constraints(&track, &track);
+    let x0 = SVector::<f64, 4>::new(0.2, core::f64::consts::PI, 0.3, 0.0);
+    mpc.step(&problem, &x0)
+}
+
+/// Whether the constrained step gave [`EXPECTED_CONSTRAINED_CONTROL`] within [`TOLERANCE`]
+/// with its prediction on the track (to the options' constraint tolerance).
+pub fn constrained_as_expected(step: &MpcStep<4, 1, AlSolution>) -> bool {
+    let (u, expected) = (step.control[0], EXPECTED_CONSTRAINED_CONTROL);
+    u.is_finite()
+        && (u - expected).abs() <= TOLERANCE * expected.abs().max(1.0)
+        && step.solution.violation <= constrained_options().constraint_tolerance
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -142,6 +207,7 @@ mod tests {
     fn workspace_size() {
         // printed for embedded/stack.sh, next to the measured peak stack
         println!("workspace bytes: {WORKSPACE_BYTES}");
+        println!("constrained workspace bytes: {CONSTRAINED_WORKSPACE_BYTES}");
         // per knot, in f64s: the solver's states, trial states, gaps and V_x (4 NX), controls,
         // trial controls and feedforwards (3 NU), F_x, F_u, K, V_xx, the stage derivatives
         // (NX + NU + NX^2 + NU NX + NU^2) and the MPC's warm start and initial guess
@@ -160,6 +226,61 @@ mod tests {
             WORKSPACE_BYTES >= buffers && WORKSPACE_BYTES <= buffers + 1024,
             "{WORKSPACE_BYTES} bytes for {buffers} bytes of buffers"
         );
+    }
+
+    fn heap_constrained() -> (MpcStep<4, 1, AlSolution>, f64) {
+        let mut mpc =
+            ConstrainedMpc::<4, 1, 2, 2>::new(KNOTS - 1, Method::Ddp, constrained_options());
+        let target = SVector::<f64, 4>::from(task().target);
+        mpc.set_initial_trajectory(&[target; KNOTS], &[SVector::zeros(); KNOTS - 1])
+            .unwrap();
+        let step = run_constrained(&mut mpc).unwrap();
+        let farthest = mpc
+            .solver()
+            .solver()
+            .states()
+            .iter()
+            .map(|x| x[0].abs())
+            .fold(0.0, f64::max);
+        (step, farthest)
+    }
+
+    #[test]
+    fn the_constrained_step_is_the_heap_solvers_and_keeps_the_prediction_on_the_track() {
+        let mut fixed = constrained_controller();
+        let step = run_constrained(&mut fixed).unwrap();
+        let (heap, farthest) = heap_constrained();
+        println!("constrained control: {:?}", heap.control[0]);
+        // the same numbers (the profile's wall times aside)
+        let untimed = |s: &MpcStep<4, 1, AlSolution>| {
+            let mut s = *s;
+            s.solution.profile = Default::default();
+            s
+        };
+        assert_eq!(untimed(&step), untimed(&heap));
+        // the outer iterations run out on the last tight solve, the track met in the prediction
+        assert!(step.solution.violation <= 1e-4, "{:?}", step.solution);
+        assert!(farthest <= TRACK_LIMIT + 1e-4, "{farthest}");
+        // without the track the same step's prediction leaves it: the constraint is active
+        let mut free = Mpc::<4, 1>::new(KNOTS - 1, Method::Ddp, options());
+        prepare(&mut free).unwrap();
+        let model = Cartpole::default();
+        let task = task();
+        let problem = costate::ddp::Problem::new(&model, &task, &task);
+        free.step(
+            &problem,
+            &SVector::<f64, 4>::new(0.2, core::f64::consts::PI, 0.3, 0.0),
+        )
+        .unwrap();
+        let free_farthest = free
+            .solver()
+            .states()
+            .iter()
+            .map(|x| x[0].abs())
+            .fold(0.0, f64::max);
+        assert!(free_farthest > TRACK_LIMIT + 0.02, "{free_farthest}");
+        assert!(constrained_as_expected(&step), "{}", step.control[0]);
+        assert_eq!(TRACK_LIMIT, costate_examples::problems::TRACK_LIMIT);
     }
 
     #[test]

@@ -1,8 +1,8 @@
 //! The `#![no_std]`, `#![no_main]` binary of costate-embedded: neither std nor alloc is
 //! linked (no global allocator exists, and std's panic handler would clash with the one
 //! here), so building it proves that [`costate_embedded::run`] needs neither. It runs on the
-//! host through libc's startup, which calls the C `main` below, and exits with 0 if both
-//! controls are as expected, 1 if they are not, 2 on a solver error.
+//! host through libc's startup, which calls the C `main` below, and exits with 0 if the two
+//! unconstrained controls and the constrained one are as expected, 1 if they are not, 2 on a solver error.
 #![no_std]
 #![no_main]
 
@@ -25,13 +25,32 @@ fn panic(_: &PanicInfo<'_>) -> ! {
 #[allow(unsafe_code)]
 #[unsafe(no_mangle)]
 extern "C" fn main() -> c_int {
-    // the whole workspace lives in this frame
+    match unconstrained() {
+        0 => constrained(),
+        status => status,
+    }
+}
+
+// each controller lives in its own frame, one after the other, so the peak stack is the
+// larger of the two rather than their sum
+#[inline(never)]
+fn unconstrained() -> c_int {
     let mut controller = costate_embedded::controller();
     if costate_embedded::prepare(&mut controller).is_err() {
         return 2;
     }
     match costate_embedded::run(&mut controller) {
         Ok(steps) if costate_embedded::as_expected(&steps) => 0,
+        Ok(_) => 1,
+        Err(_) => 2,
+    }
+}
+
+#[inline(never)]
+fn constrained() -> c_int {
+    let mut controller = costate_embedded::constrained_controller();
+    match costate_embedded::run_constrained(&mut controller) {
+        Ok(step) if costate_embedded::constrained_as_expected(&step) => 0,
         Ok(_) => 1,
         Err(_) => 2,
     }

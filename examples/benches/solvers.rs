@@ -3,21 +3,25 @@
 //! Crocoddyl comparison (T = 100, from gravity compensation, Crocoddyl's stopping rule), and
 //! one warm-started MPC step of the
 //! cart-pole held upright (the steady state of `examples/mpc_cartpole.rs`'s controller: the
-//! plant equals the model, so the shifted warm start is nearly optimal).
+//! plant equals the model, so the shifted warm start is nearly optimal), and the same step
+//! under the cart track of `examples/mpc_cartpole_track.rs` (`ConstrainedMpc`, shifted
+//! multipliers).
 //!
 //! `cargo bench -p costate-examples --bench solvers`
 
 use std::hint::black_box;
 use std::time::Duration;
 
-use costate::ddp::Method;
-use costate::ddp::{Options, Problem, Solver};
+use costate::ddp::{Method, MultiplierStart, Options, Problem, Solver};
 use costate::model::Dynamics;
-use costate::mpc::Mpc;
+use costate::mpc::{ConstrainedMpc, Mpc};
 use costate::nalgebra::{SVector, vector};
 use costate_examples::crocoddyl::{arm2_problem, crocoddyl_stopping};
 use costate_examples::models::cartpole::{Cartpole, Task};
-use costate_examples::problems::{CARTPOLE_HORIZON, MPC_HORIZON, cartpole_swing_up};
+use costate_examples::problems::{
+    CARTPOLE_HORIZON, CartTrack, MPC_HORIZON, TRACK_LIMIT, cartpole_mpc_track_options,
+    cartpole_swing_up,
+};
 use criterion::{Criterion, criterion_group, criterion_main};
 
 fn swing_up(c: &mut Criterion) {
@@ -83,6 +87,32 @@ fn mpc_step(c: &mut Criterion) {
     c.bench_function("cartpole_mpc_step_T40_ddp", |b| {
         b.iter(|| {
             let step = mpc.step(&problem, black_box(&x));
+            black_box(step.map(|s| s.control[0]).unwrap_or(f64::NAN))
+        })
+    });
+
+    // the same step under the cart track of `mpc_cartpole_track` (inactive at this state:
+    // the price of the outer loop, its multiplier update and the track's derivatives)
+    let track = CartTrack { p_max: TRACK_LIMIT };
+    let constrained = problem.with_constraints(&track, &track);
+    let mut al = ConstrainedMpc::<4, 1, 2, 2>::new(
+        MPC_HORIZON,
+        Method::Ddp,
+        cartpole_mpc_track_options(MultiplierStart::KeptWithPenalty),
+    );
+    al.set_initial_trajectory(&upright, &[SVector::zeros(); MPC_HORIZON])
+        .unwrap_or_else(|e| panic!("{e}"));
+    let mut y = vector![0.0, std::f64::consts::PI - 0.05, 0.0, 0.0];
+    for _ in 0..20 {
+        let u = al
+            .step(&constrained, &y)
+            .map(|s| s.control)
+            .unwrap_or_default();
+        y = model.step(&y, &u);
+    }
+    c.bench_function("cartpole_track_mpc_step_T40_ddp", |b| {
+        b.iter(|| {
+            let step = al.step(&constrained, black_box(&y));
             black_box(step.map(|s| s.control[0]).unwrap_or(f64::NAN))
         })
     });

@@ -128,7 +128,7 @@ fn main() -> Result<(), ExampleError> {
                     .map(|k| (k as f64 * DT, run.states[k][1] - pi))
                     .collect(),
             ),
-            Series::new("cart position, unconstrained (m)", curve(&free.states, 0)),
+            Series::dashed("cart position, unconstrained (m)", curve(&free.states, 0)),
             Series::dashed(
                 "track limit +0.3 m",
                 vec![(0.0, TRACK_LIMIT), (end, TRACK_LIMIT)],

@@ -18,6 +18,7 @@ pub mod crocoddyl;
 pub mod models;
 pub mod ocp;
 pub mod problems;
+include!("track.rs");
 
 use std::path::{Path, PathBuf};
 use std::sync::Once;

@@ -8,7 +8,7 @@ use costate::ddp::{
 use costate::hjb::policy_iteration::{HjbPiOptions, HjbPiSolution, InputCost, policy_iteration};
 use costate::learn::{self, IterationLog, LearnError, LearnedIlqr};
 use costate::lqr::{LqrError, ToNalgebra, dare};
-use costate::model::{ConstraintKind, Dynamics, StageConstraint, TerminalConstraint};
+use costate::model::Dynamics;
 use costate::mpc::{ClosedLoop, ConstrainedMpc, Mpc};
 use costate::nalgebra::{SMatrix, SVector, vector};
 
@@ -17,6 +17,7 @@ use crate::models::pendulum::{Pendulum, Task as PendulumTask};
 use crate::models::quadrotor::{G as QUADROTOR_G, Quadrotor, Task as QuadrotorTask};
 use crate::models::vamvoudakis_lewis::{Model as VamvoudakisLewis, Monomials};
 use crate::ocp::Method;
+pub use crate::track::CartTrack;
 
 /// The cart-pole swing-up: from hanging down at rest (`x0 = 0`) to the task's target (upright
 /// at rest at the origin by default) over [`CARTPOLE_HORIZON`] knots, starting from zero force
@@ -231,53 +232,6 @@ pub fn cartpole_mpc(method: Method, steps: usize) -> Result<ClosedLoop<4, 1>, Dd
 /// The cart-track limit of [`cartpole_mpc_track`] (m): the unconstrained run of
 /// [`cartpole_mpc`] drives the cart to 0.46 m from the origin after the second push.
 pub const TRACK_LIMIT: f64 = 0.3;
-
-/// The cart's track, `|p| <= p_max` at every knot: the rows `p - p_max <= 0` and
-/// `-p - p_max <= 0`.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct CartTrack {
-    /// The half-length `p_max` of the track (m).
-    pub p_max: f64,
-}
-
-impl StageConstraint<4, 1, 2> for CartTrack {
-    fn kinds(&self) -> [ConstraintKind; 2] {
-        [ConstraintKind::Inequality; 2]
-    }
-
-    fn value(&self, _: usize, x: &SVector<f64, 4>, _: &SVector<f64, 1>) -> SVector<f64, 2> {
-        vector![x[0] - self.p_max, -x[0] - self.p_max]
-    }
-
-    fn jacobians(
-        &self,
-        t: usize,
-        x: &SVector<f64, 4>,
-        u: &SVector<f64, 1>,
-        cx: &mut SMatrix<f64, 2, 4>,
-        cu: &mut SMatrix<f64, 2, 1>,
-    ) -> SVector<f64, 2> {
-        *cx = SMatrix::zeros();
-        cx[(0, 0)] = 1.0;
-        cx[(1, 0)] = -1.0;
-        *cu = SMatrix::zeros();
-        StageConstraint::value(self, t, x, u)
-    }
-}
-
-impl TerminalConstraint<4, 2> for CartTrack {
-    fn kinds(&self) -> [ConstraintKind; 2] {
-        [ConstraintKind::Inequality; 2]
-    }
-
-    fn value(&self, x: &SVector<f64, 4>) -> SVector<f64, 2> {
-        StageConstraint::value(self, 0, x, &SVector::zeros())
-    }
-
-    fn jacobian(&self, x: &SVector<f64, 4>, cx: &mut SMatrix<f64, 2, 4>) -> SVector<f64, 2> {
-        self.jacobians(0, x, &SVector::zeros(), cx, &mut SMatrix::zeros())
-    }
-}
 
 /// The options of every step of [`cartpole_mpc_track`]: at most 5 inner iterations per inner
 /// solve and 8 outer iterations per step (a bounded step; with 4 the plant overran the track
