@@ -28,11 +28,21 @@
 //! cost (the stage cost of every applied step plus the terminal cost of the last state) and
 //! the median and worst solve time per step (`std` only).
 //!
+//! # Under state constraints
+//!
+//! [`ConstrainedMpc`] is the same receding horizon on the augmented-Lagrangian
+//! [`AlSolver`] ([`crate::ddp::constrained`]): the trajectory is shifted as above and so are
+//! the multipliers (one knot, the last repeated), which the next step starts from as
+//! [`AlOptions::multipliers`] says. The constraints hold on the *predicted* trajectory to
+//! the options' tolerance; the plant, which the prediction does not know exactly, can go
+//! past them by what the mismatch moves it in one step (1.8 mm on the cart-pole's 0.3 m
+//! track, `examples/examples/mpc_cartpole_track.rs`).
+//!
 //! # Without `std`
 //!
 //! `Mpc<NX, NU, S>` takes the storage of [`crate::ddp::Solver`] (see [`crate::ddp`]'s
 //! "Storage"): [`Mpc::fixed`] builds a controller on [`Fixed`] storage, a plain value with no
-//! allocation, for `no_std` targets; configure it in place ([`Mpc::set_initial_trajectory`]).
+//! allocation, for `no_std` targets ([`ConstrainedMpc::fixed`] likewise); configure it in place ([`Mpc::set_initial_trajectory`]).
 //!
 //! ```
 //! use costate::ddp::{Method, Options};
@@ -467,10 +477,15 @@ impl<const NX: usize, const NU: usize, S: Storage> Mpc<NX, NU, S> {
 /// starts every step cold). The first step (and the first after [`ConstrainedMpc::reset`])
 /// starts from zero multipliers.
 ///
-/// Which start is cheapest, measured on the cart-pole held within a cart-track limit
-/// (`examples/examples/mpc_cartpole_track.rs`, its test in
-/// `examples/tests/mpc_cartpole_track.rs`): see that example's docs for the numbers; the
-/// shifted multipliers take fewer inner iterations per step than cold ones.
+/// Which start is cheapest, measured on the cart-pole MPC held within a 0.3 m cart track
+/// (`examples/examples/mpc_cartpole_track.rs`; 160 steps, DDP, at most 5 inner and 8 outer
+/// iterations per step): cold multipliers took 338 inner iterations, the shifted ones with
+/// the penalty restarted 296, the shifted ones with the penalty kept 233, so `KeptWithPenalty`
+/// converges in the fewest (the test `examples/tests/mpc_cartpole_track.rs` asserts that
+/// both kept starts beat the cold one). Keeping the penalty is no free lunch in general: a
+/// penalty left large by one hard step makes the next inner problems stiffer (with 4 outer
+/// iterations per step it overran the track less but cost twice as much), so measure on
+/// your problem.
 #[derive(Debug, Clone)]
 pub struct ConstrainedMpc<
     const NX: usize,

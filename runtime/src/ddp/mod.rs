@@ -87,9 +87,11 @@
 //! is the number of states and the control buffers leave one slot unused). The workspace is a
 //! plain value: `size_of::<Solver<NX, NU, Fixed<K>>>()` is about `8 K (5 NX + 4 NU + 3 NX^2
 //! + 3 NX NU + NU^2)` bytes (for the cart-pole's 4 states, 1 control and 41 knots 28 KB; with the MPC's warm start the `costate-embedded` controller is 31.7 KB, and the whole
-//! no_std process that runs two MPC steps with it peaks at 38.2 KB of stack by valgrind's
+//! no_std process that runs two MPC steps with it peaks at 38.4 KB of stack by valgrind's
 //! massif, 40-45 KiB by bisecting `ulimit -s`, where an empty C `main` takes 7.5 KB and
-//! 12-16 KiB: `embedded/stack.sh`). Place it where it may live: a `main` frame, a `static`, a task's
+//! 12-16 KiB: `embedded/stack.sh`; its constrained controller, [`AlSolver`] inside
+//! [`crate::mpc::ConstrainedMpc`] with the track's 2 rows, is 34.3 KB, and running one
+//! constrained step after those two, in the next frame, raises the peak to 41.4 KB, 47 KiB). Place it where it may live: a `main` frame, a `static`, a task's
 //! state; build it in place and configure it with the `&mut` setters
 //! ([`crate::mpc::Mpc::set_initial_trajectory`]) rather than the consuming builders, which
 //! move it. An accepted step swaps the trial and current trajectories by copying `Fixed`
