@@ -30,6 +30,7 @@ use core::fmt;
 
 use nalgebra::{SMatrix, SVector};
 
+use super::ode::{Ode, ParametricOde, SecondOrderOde};
 use super::{
     Dynamics, ParametricDynamics, SecondOrderDynamics, StageConstraint, StageCost,
     StageDerivatives, StageResidual, TerminalConstraint, TerminalCost, TerminalDerivatives,
@@ -386,6 +387,103 @@ where
     Ok(DerivativeReport {
         blocks: [compare(Block::Fp, &fp, &dp, opts)],
     })
+}
+
+/// A continuous model seen as the map `(x, u) -> f(x, u)`, so the checks of [`Dynamics`]
+/// apply to an ODE's own derivatives (its blocks are then those of `f`: `Fx` is `df/dx`).
+#[derive(Clone)]
+struct Rate<O>(O);
+
+impl<O: Ode<NX, NU>, const NX: usize, const NU: usize> Dynamics<NX, NU> for Rate<O> {
+    fn step(&self, x: &SVector<f64, NX>, u: &SVector<f64, NU>) -> SVector<f64, NX> {
+        self.0.rate(x, u)
+    }
+
+    fn linearize(
+        &self,
+        x: &SVector<f64, NX>,
+        u: &SVector<f64, NU>,
+        fx: &mut SMatrix<f64, NX, NX>,
+        fu: &mut SMatrix<f64, NX, NU>,
+    ) -> SVector<f64, NX> {
+        self.0.rate_jacobians(x, u, fx, fu)
+    }
+}
+
+impl<O: SecondOrderOde<NX, NU>, const NX: usize, const NU: usize> SecondOrderDynamics<NX, NU>
+    for Rate<O>
+{
+    fn lambda_hessian(
+        &self,
+        x: &SVector<f64, NX>,
+        u: &SVector<f64, NU>,
+        lambda: &SVector<f64, NX>,
+        hxx: &mut SMatrix<f64, NX, NX>,
+        hux: &mut SMatrix<f64, NU, NX>,
+        huu: &mut SMatrix<f64, NU, NU>,
+    ) {
+        self.0.rate_lambda_hessian(x, u, lambda, hxx, hux, huu);
+    }
+}
+
+impl<O, const NX: usize, const NU: usize, const NP: usize> ParametricDynamics<NX, NU, NP>
+    for Rate<O>
+where
+    O: ParametricOde<NX, NU, NP>,
+{
+    fn parameters(&self) -> SVector<f64, NP> {
+        self.0.parameters()
+    }
+
+    fn set_parameters(&mut self, p: &SVector<f64, NP>) {
+        self.0.set_parameters(p);
+    }
+
+    fn parameter_jacobian(
+        &self,
+        x: &SVector<f64, NX>,
+        u: &SVector<f64, NU>,
+        fp: &mut SMatrix<f64, NX, NP>,
+    ) {
+        self.0.rate_parameter_jacobian(x, u, fp);
+    }
+}
+
+/// Checks [`Ode::rate_jacobians`] against differences of [`Ode::rate`]: blocks `[Fx, Fu]`
+/// (here `df/dx`, `df/du` of the continuous model).
+pub fn ode<const NX: usize, const NU: usize, O: Ode<NX, NU>>(
+    ode: &O,
+    x: &SVector<f64, NX>,
+    u: &SVector<f64, NU>,
+    opts: &FdOptions,
+) -> Result<DerivativeReport<2>, CheckError> {
+    dynamics(&Rate(ode), x, u, opts)
+}
+
+/// Checks [`SecondOrderOde::rate_lambda_hessian`] for the weight `mu` against differences of
+/// `f_x' mu` and `f_u' mu` from [`Ode::rate_jacobians`]: blocks `[Hxx, Hux, Huu]` (of `mu' f`).
+pub fn ode_second_order<const NX: usize, const NU: usize, O: SecondOrderOde<NX, NU>>(
+    ode: &O,
+    x: &SVector<f64, NX>,
+    u: &SVector<f64, NU>,
+    mu: &SVector<f64, NX>,
+    opts: &FdOptions,
+) -> Result<DerivativeReport<3>, CheckError> {
+    second_order(&Rate(ode), x, u, mu, opts)
+}
+
+/// Checks [`ParametricOde::rate_parameter_jacobian`] by differences over clones of the ODE
+/// with moved parameters: block `[Fp]` (`df/dp`).
+pub fn ode_parameters<const NX: usize, const NU: usize, const NP: usize, O>(
+    ode: &O,
+    x: &SVector<f64, NX>,
+    u: &SVector<f64, NU>,
+    opts: &FdOptions,
+) -> Result<DerivativeReport<1>, CheckError>
+where
+    O: ParametricOde<NX, NU, NP> + Clone,
+{
+    parameters(&Rate(ode.clone()), x, u, opts)
 }
 
 /// Checks [`StageCost::derivatives`] at knot `t`: blocks `[Lx, Lu, Lxx, Lux, Luu]`.

@@ -7,6 +7,7 @@
 //! | [`Dynamics`] | discrete map `x+ = F(x, u)`, its Jacobians `fx`, `fu` | iLQR, DDP, MPC, linearisation for LQR |
 //! | [`SecondOrderDynamics`] | the blocks `hxx, hux, huu` of the Hessian of `lambda' F` | DDP |
 //! | [`ParametricDynamics`] | run-time parameters `p`, the Jacobian `fp = dF/dp` | system identification, sensitivities |
+//! | [`ode::Ode`], [`ode::SecondOrderOde`], [`ode::ParametricOde`] | a continuous model `xdot = f(x, u)`: `f_x`, `f_u`, the Hessian of `mu' f`, `f_p`; [`ode::Discretised`] integrates it (Euler, semi-implicit Euler, RK4) into the three traits above, with sensitivities through the stages | the macro's `derivatives = stages`, hand-written continuous models |
 //! | [`StageCost`], [`TerminalCost`] | `l(x, u, t)`, `lf(x)`: value, gradient, exact Hessian | every solver |
 //! | [`StageResidual`], [`TerminalResidual`] | costs written as `0.5 r' W r`: `r`, its Jacobians, `W`, the Gauss-Newton Hessian | iLQR with Gauss-Newton Hessians |
 //! | [`StageConstraint`], [`TerminalConstraint`] | `c(x, u, t)`, `c_T(x)`: rows `= 0` or `<= 0` ([`ConstraintKind`]), Jacobians | the augmented Lagrangian of [`crate::ddp`] |
@@ -92,6 +93,7 @@ pub mod check;
 mod constraint;
 mod cost;
 mod dynamics;
+pub mod ode;
 
 pub use constraint::{ConstraintKind, StageConstraint, TerminalConstraint, Unconstrained};
 pub use cost::{
