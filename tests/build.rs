@@ -2,6 +2,10 @@
 //! `V(x) = W' phi(x)` used by `tests/generated_basis.rs`: all monomials of `x in R^2` of degree
 //! 2 to 4 and their exact gradients, as one straight-line function in `OUT_DIR`. This is the
 //! path the DSL will take for bases; today it shows that `runtime::hjb` runs on generated code.
+//!
+//! It also writes `derivative_modes.rs`: the cart-pole, the 2-link arm and the N-link chain
+//! with `derivatives = ..` set to each mode (text replacements of the model files, so the
+//! variants cannot drift from them), for the tests that both modes give the same derivatives.
 
 use std::{env, fs, path::PathBuf};
 
@@ -15,8 +19,72 @@ fn exponents(lo: u32, hi: u32) -> Vec<[u32; 2]> {
         .collect()
 }
 
+/// `source` (one `#[costate::model] pub mod name`) as module `renamed`, with `derivatives =
+/// mode` in its dynamics attribute and, for the chain, `links` links.
+fn variant(source: &str, name: &str, renamed: &str, mode: &str, links: Option<usize>) -> String {
+    let module = format!("pub mod {name} {{");
+    assert!(source.contains(&module), "{name}: module not found");
+    let mut text = source.replace(&module, &format!("pub mod {renamed} {{"));
+    if let Some(n) = links {
+        let two = "pub const N: usize = 2;";
+        assert!(text.contains(two), "the chain has `{two}`");
+        text = text.replace(two, &format!("pub const N: usize = {n};"));
+    }
+    if mode != "default" {
+        let at = text
+            .find("#[dynamics(continuous")
+            .expect("continuous dynamics");
+        let end = at + text[at..].find(")]").expect("the attribute closes");
+        text.insert_str(end, &format!(", derivatives = {mode}"));
+    }
+    text
+}
+
+fn derivative_modes() -> Result<(), Box<dyn std::error::Error>> {
+    let cartpole = "../examples/src/models/cartpole.rs";
+    let (arm2, chain) = ("src/models/arm2.rs", "src/models/chain.rs");
+    for f in [cartpole, arm2, chain] {
+        println!("cargo::rerun-if-changed={f}");
+    }
+    let (cartpole, arm2, chain) = (
+        fs::read_to_string(cartpole)?,
+        fs::read_to_string(arm2)?,
+        fs::read_to_string(chain)?,
+    );
+    let mut out = String::new();
+    for (source, name, renamed, mode, links) in [
+        (&cartpole, "cartpole", "cartpole_stages", "stages", None),
+        (&cartpole, "cartpole", "cartpole_unrolled", "unrolled", None),
+        (&arm2, "arm2", "arm2_stages", "stages", None),
+        (&arm2, "arm2", "arm2_unrolled", "unrolled", None),
+        (&chain, "chain", "chain_stages", "stages", None),
+        (&chain, "chain", "chain_unrolled", "unrolled", None),
+        (&chain, "chain", "chain3", "default", Some(3)),
+    ] {
+        out.push_str(&variant(source, name, renamed, mode, links));
+    }
+    // behind the feature `large-models`: the 3-link chain unrolled (seconds to expand) and
+    // the 7-link chain (stage mode by the default rule)
+    out.push_str("#[cfg(feature = \"large-models\")]\n");
+    out.push_str(&variant(
+        &chain,
+        "chain",
+        "chain3_unrolled",
+        "unrolled",
+        Some(3),
+    ));
+    out.push_str("#[cfg(feature = \"large-models\")]\n");
+    out.push_str(&variant(&chain, "chain", "chain7", "default", Some(7)));
+    fs::write(
+        PathBuf::from(env::var("OUT_DIR")?).join("derivative_modes.rs"),
+        out,
+    )?;
+    Ok(())
+}
+
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     println!("cargo::rerun-if-changed=build.rs");
+    derivative_modes()?;
     let g = Graph::new();
     let x = g.symbols("x", 2);
     let phi: Vec<Expr<'_>> = exponents(2, 4)

@@ -156,13 +156,26 @@ fn cheapest_of<T>(
     entries: impl Fn(&T) -> Vec<Id>,
 ) -> Option<T> {
     let mut best: Option<(usize, Candidate)> = None;
+    // the smallest operation count as built (before the emission rewrites) so far
+    let mut best_built = usize::MAX;
     for (k, &candidate) in candidates.iter().enumerate() {
         let (before, mark) = (g.checkpoint(), cache.mark());
         if let Some(built) = build(g, cache, candidate) {
-            let counted = g.checkpoint();
-            let ops = emitted_ops(g, &entries(&built));
-            g.rollback(counted);
-            let better = best.is_none_or(|(b, _)| ops < b);
+            let roots = entries(&built);
+            let as_built = g.ops(&roots);
+            best_built = best_built.min(as_built);
+            // The emission rewrites remove a few percent of the operations, never a third:
+            // a candidate that many operations dearer as built cannot win, and counting it
+            // as emitted (the rewrites are most of the cost of choosing) is skipped.
+            let ops = if as_built.saturating_mul(2) > best_built.saturating_mul(3) {
+                usize::MAX
+            } else {
+                let counted = g.checkpoint();
+                let ops = emitted_ops(g, &roots);
+                g.rollback(counted);
+                ops
+            };
+            let better = ops != usize::MAX && best.is_none_or(|(b, _)| ops < b);
             if better {
                 best = Some((ops, candidate));
                 if k + 1 == candidates.len() {

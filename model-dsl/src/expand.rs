@@ -11,7 +11,7 @@ use syn::Item;
 use crate::build::{Interp, Val, flatten, record};
 use crate::errors::Errors;
 use crate::kernel::{self, Kernel, Out};
-use crate::parse::{self, CostKind, Discretisation, Integrator, Model, Role, Struct};
+use crate::parse::{self, CostKind, Derivatives, Discretisation, Integrator, Model, Role, Struct};
 
 /// The whole macro on token streams: what `#[costate::model]` returns for `attr` and `item`.
 pub fn expand(attr: TokenStream, item: TokenStream) -> TokenStream {
@@ -242,43 +242,39 @@ fn generate_in<'g>(g: &'g Graph, model: &Model, errors: &mut Errors) -> Option<T
     if !errors.is_empty() {
         return None;
     }
-    let step = match dynamics.kind {
-        Discretisation::Discrete => Ok(rate),
-        Discretisation::Continuous { integrator, dt } => {
-            g.function(&[&x, &u], &rate)
-                .and_then(|ode| match integrator {
-                    Integrator::Euler => integrate::euler(&ode, &x, &u, dt),
-                    Integrator::Rk4 => integrate::rk4(&ode, &x, &u, dt),
-                    Integrator::SemiImplicitEuler => {
-                        // the velocities first, then the positions at the new velocities
-                        let h = nx / 2;
-                        let v_next: Vec<Expr<'_>> = (h..nx).map(|i| x[i] + dt * rate[i]).collect();
-                        let mid: Vec<Expr<'_>> = x[..h].iter().chain(&v_next).copied().collect();
-                        let k2 = ode.call(&[&mid, &u])?;
-                        Ok((0..h).map(|i| x[i] + dt * k2[i]).chain(v_next).collect())
-                    }
-                })
-        }
-    };
-    let step: Vec<Expr<'_>> = match step {
-        Ok(step) => step,
-        Err(e) => {
-            errors.at(
-                &dynamics.item.sig.ident,
-                format!("internal error of costate-codegen: {e}"),
-            );
-            return None;
-        }
-    };
-    if step.len() != nx {
-        return None;
-    }
     let ty = params.map_or_else(|| format_ident!("Model"), |s| s.ident().clone());
     let mut parts = Parts {
         kernels: Vec::new(),
         impls: Vec::new(),
     };
-    let emitted = dynamics_parts(g, model, &ty, (&x, &u, &p), &step, &mut parts);
+    let emitted = match dynamics.kind {
+        Discretisation::Discrete => dynamics_parts(
+            g,
+            model,
+            &ty,
+            (&x, &u, &p),
+            &rate,
+            Mode::Discrete,
+            &mut parts,
+        ),
+        Discretisation::Continuous {
+            integrator,
+            dt,
+            derivatives,
+        } => derivatives
+            .map_or_else(|| default_derivatives(g, &rate), Ok)
+            .and_then(|derivatives| match derivatives {
+                Derivatives::Stages => {
+                    let mode = Mode::Stages { integrator, dt };
+                    dynamics_parts(g, model, &ty, (&x, &u, &p), &rate, mode, &mut parts)
+                }
+                Derivatives::Unrolled => {
+                    let step = unrolled_step(g, integrator, dt, (&x, &u), &rate)?;
+                    let mode = Mode::Discrete;
+                    dynamics_parts(g, model, &ty, (&x, &u, &p), &step, mode, &mut parts)
+                }
+            }),
+    };
     if let Err(e) = emitted {
         errors.at(
             &dynamics.item.sig.ident,
@@ -370,19 +366,127 @@ fn kind_of(v: &Val<'_>) -> &'static str {
     }
 }
 
+/// The ODE's operation count above which continuous dynamics default to `derivatives =
+/// stages`. Measured (`model-dsl/src/tests.rs`, `examples/benches/ode_derivatives.rs`; the
+/// numbers are in the grammar docs on `model`): the unrolled mode is faster per call on the
+/// small models, whose ODEs take at most ~70 operations (cart-pole 40, the closed-form 2-link
+/// arm 69), but its expansion grows with the ODE composed with itself per stage: the
+/// body-subset chain with 2 links (an ODE of 146 operations) already takes seconds, with 3
+/// links (282) tens of seconds. Stage mode expands in milliseconds for those and its
+/// `lambda_hessian` is at most a few times slower per call.
+pub(crate) const STAGES_ABOVE_ODE_OPS: usize = 45;
+
+/// The default derivatives mode of a continuous model whose ODE is `rate`, by
+/// [`STAGES_ABOVE_ODE_OPS`].
+fn default_derivatives<'g>(
+    g: &'g Graph,
+    rate: &[Expr<'g>],
+) -> costate_codegen::Result<Derivatives> {
+    // counted as the `rate` kernel would be emitted (its `RATE_OPS` in stage mode)
+    let ops = g.op_count(&g.emission_form(rate)?)?.total();
+    Ok(if ops > STAGES_ABOVE_ODE_OPS {
+        Derivatives::Stages
+    } else {
+        Derivatives::Unrolled
+    })
+}
+
+/// The integrator's step as expressions, the ODE `rate` applied at each stage by substitution.
+fn unrolled_step<'g>(
+    g: &'g Graph,
+    integrator: Integrator,
+    dt: f64,
+    (x, u): (&[Expr<'g>], &[Expr<'g>]),
+    rate: &[Expr<'g>],
+) -> costate_codegen::Result<Vec<Expr<'g>>> {
+    let nx = x.len();
+    let ode = g.function(&[x, u], rate)?;
+    match integrator {
+        Integrator::Euler => integrate::euler(&ode, x, u, dt),
+        Integrator::Rk4 => integrate::rk4(&ode, x, u, dt),
+        Integrator::SemiImplicitEuler => {
+            // the velocities first, then the positions at the new velocities
+            let h = nx / 2;
+            let v_next: Vec<Expr<'_>> = (h..nx).map(|i| x[i] + dt * rate[i]).collect();
+            let mid: Vec<Expr<'_>> = x[..h].iter().chain(&v_next).copied().collect();
+            let k2 = ode.call(&[&mid, u])?;
+            Ok((0..h).map(|i| x[i] + dt * k2[i]).chain(v_next).collect())
+        }
+    }
+}
+
+/// What the dynamics kernels are of.
+#[derive(Clone, Copy)]
+enum Mode {
+    /// The discrete step itself (discrete dynamics, or continuous ones unrolled): the traits
+    /// call its kernels directly.
+    Discrete,
+    /// The continuous ODE: the kernels are its own, the traits call the runtime integrator.
+    Stages { integrator: Integrator, dt: f64 },
+}
+
+/// Names and docs of the dynamics kernels in one mode.
+struct Names {
+    value: &'static str,
+    jacobians: &'static str,
+    hessian: &'static str,
+    parameters: &'static str,
+    weight: &'static str,
+    docs: [&'static str; 4],
+}
+
+impl Mode {
+    fn names(self) -> Names {
+        match self {
+            Mode::Discrete => Names {
+                value: "step",
+                jacobians: "linearize",
+                hessian: "lambda_hessian",
+                parameters: "parameter_jacobian",
+                weight: "lambda",
+                docs: [
+                    "The discrete step `x+ = F(x, u, p)`",
+                    "The step and its Jacobians `fx`, `fu`",
+                    "The blocks `hxx`, `hux`, `huu` of `d^2 (lambda' F) / d(x, u)^2`",
+                    "The parameter Jacobian `fp = dF/dp`",
+                ],
+            },
+            Mode::Stages { .. } => Names {
+                value: "rate",
+                jacobians: "rate_jacobians",
+                hessian: "rate_lambda_hessian",
+                parameters: "rate_parameter_jacobian",
+                weight: "mu",
+                docs: [
+                    "The continuous dynamics `xdot = f(x, u, p)`",
+                    "The rate and its Jacobians `fx`, `fu`",
+                    "The blocks `hxx`, `hux`, `huu` of `d^2 (mu' f) / d(x, u)^2`",
+                    "The parameter Jacobian `fp = df/dp`",
+                ],
+            },
+        }
+    }
+}
+
 type Symbols<'a, 'g> = (&'a [Expr<'g>], &'a [Expr<'g>], &'a [Expr<'g>]);
 
+/// The dynamics kernels of `map` (the discrete step, or the ODE in stage mode) and the trait
+/// implementations on `ty` that call them.
 fn dynamics_parts<'g>(
     g: &'g Graph,
     model: &Model,
     ty: &syn::Ident,
     (x, u, p): Symbols<'_, 'g>,
-    step: &[Expr<'g>],
+    map: &[Expr<'g>],
+    mode: Mode,
     parts: &mut Parts,
 ) -> costate_codegen::Result<()> {
     let (nx, nu, np) = (x.len(), u.len(), p.len());
-    let na = quote!(::costate::nalgebra);
-    let tr = quote!(::costate::model);
+    let names = mode.names();
+    let value_out = match mode {
+        Mode::Discrete => "next",
+        Mode::Stages { .. } => "xdot",
+    };
     let lam = g.symbols("lam", nx);
     let inputs = |with_lambda: bool| {
         let mut i = vec![("x", x, true), ("u", u, true)];
@@ -390,7 +494,7 @@ fn dynamics_parts<'g>(
             i.push(("p", p, false));
         }
         if with_lambda {
-            i.push(("lambda", &lam[..], true));
+            i.push((names.weight, &lam[..], true));
         }
         i
     };
@@ -399,13 +503,13 @@ fn dynamics_parts<'g>(
     parts.kernels.push(kernel::emit(
         g,
         Kernel {
-            name: "step".into(),
-            doc: "The discrete step `x+ = F(x, u, p)`".into(),
+            name: names.value.into(),
+            doc: names.docs[0].into(),
             inputs: inputs(false),
-            outputs: vec![("next", Out::Vector(step.to_vec()))],
+            outputs: vec![(value_out, Out::Vector(map.to_vec()))],
         },
     )?);
-    let jac = g.jacobian(step, &xu)?;
+    let jac = g.jacobian(map, &xu)?;
     let block = |m: &ExprMatrix<'g>, rows: std::ops::Range<usize>, cols| {
         m.block(rows, cols)
             .ok_or(costate_codegen::Error::LengthMismatch {
@@ -417,23 +521,23 @@ fn dynamics_parts<'g>(
     parts.kernels.push(kernel::emit(
         g,
         Kernel {
-            name: "linearize".into(),
-            doc: "The step and its Jacobians `fx`, `fu`".into(),
+            name: names.jacobians.into(),
+            doc: names.docs[1].into(),
             inputs: inputs(false),
             outputs: vec![
-                ("next", Out::Vector(step.to_vec())),
+                (value_out, Out::Vector(map.to_vec())),
                 ("fx", Out::Matrix(block(&jac, 0..nx, 0..nx)?)),
                 ("fu", Out::Matrix(block(&jac, 0..nx, nx..nx + nu)?)),
             ],
         },
     )?);
-    let h = g.lambda_hessian(step, &lam, &xu)?;
+    let h = g.lambda_hessian(map, &lam, &xu)?;
     let (hxx, hux, huu) = hessian_blocks(&h, nx)?;
     parts.kernels.push(kernel::emit(
         g,
         Kernel {
-            name: "lambda_hessian".into(),
-            doc: "The blocks `hxx`, `hux`, `huu` of `d^2 (lambda' F) / d(x, u)^2`".into(),
+            name: names.hessian.into(),
+            doc: names.docs[2].into(),
             inputs: inputs(true),
             outputs: vec![
                 ("hxx", Out::Symmetric(hxx)),
@@ -442,19 +546,46 @@ fn dynamics_parts<'g>(
             ],
         },
     )?);
+    if np > 0 {
+        // Few columns: forward mode is the natural method, and trying the others (as
+        // `jacobian` does) costs expansion time for a kernel off the solvers' hot path.
+        let jp = g.jacobian_by(map, p, costate_codegen::JacobianMethod::Forward)?;
+        parts.kernels.push(kernel::emit(
+            g,
+            Kernel {
+                name: names.parameters.into(),
+                doc: names.docs[3].into(),
+                inputs: inputs(false),
+                outputs: vec![("fp", Out::Matrix(jp))],
+            },
+        )?);
+    }
+    parts.impls.push(match mode {
+        Mode::Discrete => discrete_impls(model, ty, (nx, nu, np)),
+        Mode::Stages { integrator, dt } => stage_impls(model, ty, (nx, nu, np), integrator, dt),
+    });
+    Ok(())
+}
 
+/// The declared names of the states, controls and parameters.
+fn declared_names(model: &Model) -> [Vec<String>; 3] {
+    [Role::State, Role::Control, Role::Params]
+        .map(|role| model.by_role(role).map(|s| s.names()).unwrap_or_default())
+}
+
+/// The traits on the discrete step's kernels.
+fn discrete_impls(
+    model: &Model,
+    ty: &syn::Ident,
+    (nx, nu, np): (usize, usize, usize),
+) -> TokenStream {
+    let na = quote!(::costate::nalgebra);
+    let tr = quote!(::costate::model);
     let p_let = (np > 0).then(|| quote!(let p = self.to_array();));
     let p_arg = (np > 0).then(|| quote!(&p,));
     let (nx_l, nu_l) = (lit(nx), lit(nu));
-    let state = model
-        .by_role(Role::State)
-        .map(|s| s.names())
-        .unwrap_or_default();
-    let control = model
-        .by_role(Role::Control)
-        .map(|s| s.names())
-        .unwrap_or_default();
-    parts.impls.push(quote! {
+    let [state, control, param_names] = declared_names(model);
+    let mut out = quote! {
         impl #tr::Dynamics<#nx_l, #nu_l> for #ty {
             const STATE_NAMES: [&'static str; #nx_l] = [#(#state),*];
             const CONTROL_NAMES: [&'static str; #nu_l] = [#(#control),*];
@@ -491,28 +622,12 @@ fn dynamics_parts<'g>(
                 kernels::lambda_hessian(x, u, #p_arg lambda, hxx, hux, huu);
             }
         }
-    });
+    };
     if np > 0 {
-        // Few columns: forward mode is the natural method, and trying the others (as
-        // `jacobian` does) costs expansion time for a kernel off the solvers' hot path.
-        let jp = g.jacobian_by(step, p, costate_codegen::JacobianMethod::Forward)?;
-        parts.kernels.push(kernel::emit(
-            g,
-            Kernel {
-                name: "parameter_jacobian".into(),
-                doc: "The parameter Jacobian `fp = dF/dp`".into(),
-                inputs: inputs(false),
-                outputs: vec![("fp", Out::Matrix(jp))],
-            },
-        )?);
         let np_l = lit(np);
-        let names = model
-            .by_role(Role::Params)
-            .map(|s| s.names())
-            .unwrap_or_default();
-        parts.impls.push(quote! {
+        out.extend(quote! {
             impl #tr::ParametricDynamics<#nx_l, #nu_l, #np_l> for #ty {
-                const PARAMETER_NAMES: [&'static str; #np_l] = [#(#names),*];
+                const PARAMETER_NAMES: [&'static str; #np_l] = [#(#param_names),*];
                 fn parameters(&self) -> #na::SVector<f64, #np_l> {
                     self.to_vector()
                 }
@@ -531,7 +646,137 @@ fn dynamics_parts<'g>(
             }
         });
     }
-    Ok(())
+    out
+}
+
+/// The ODE traits on the ODE's kernels, and the discrete-map traits through the runtime's
+/// integrator (`costate::model::ode`), which propagates sensitivities through the stages.
+fn stage_impls(
+    model: &Model,
+    ty: &syn::Ident,
+    (nx, nu, np): (usize, usize, usize),
+    integrator: Integrator,
+    dt: f64,
+) -> TokenStream {
+    let na = quote!(::costate::nalgebra);
+    let tr = quote!(::costate::model);
+    let ode = quote!(::costate::model::ode);
+    let p_let = (np > 0).then(|| quote!(let p = self.to_array();));
+    let p_arg = (np > 0).then(|| quote!(&p,));
+    let (nx_l, nu_l) = (lit(nx), lit(nu));
+    let [state, control, param_names] = declared_names(model);
+    let scheme = match integrator {
+        Integrator::Euler => quote!(#ode::Integrator::Euler),
+        Integrator::SemiImplicitEuler => quote!(#ode::Integrator::SemiImplicitEuler),
+        Integrator::Rk4 => quote!(#ode::Integrator::Rk4),
+    };
+    let dt = Literal::f64_suffixed(dt);
+    let mut out = quote! {
+        impl #ode::Ode<#nx_l, #nu_l> for #ty {
+            fn rate(&self, x: &#na::SVector<f64, #nx_l>, u: &#na::SVector<f64, #nu_l>) -> #na::SVector<f64, #nx_l> {
+                #p_let
+                let mut xdot = #na::SVector::<f64, #nx_l>::zeros();
+                kernels::rate(x, u, #p_arg &mut xdot);
+                xdot
+            }
+            fn rate_jacobians(
+                &self,
+                x: &#na::SVector<f64, #nx_l>,
+                u: &#na::SVector<f64, #nu_l>,
+                fx: &mut #na::SMatrix<f64, #nx_l, #nx_l>,
+                fu: &mut #na::SMatrix<f64, #nx_l, #nu_l>,
+            ) -> #na::SVector<f64, #nx_l> {
+                #p_let
+                let mut xdot = #na::SVector::<f64, #nx_l>::zeros();
+                kernels::rate_jacobians(x, u, #p_arg &mut xdot, fx, fu);
+                xdot
+            }
+        }
+        impl #ode::SecondOrderOde<#nx_l, #nu_l> for #ty {
+            fn rate_lambda_hessian(
+                &self,
+                x: &#na::SVector<f64, #nx_l>,
+                u: &#na::SVector<f64, #nu_l>,
+                mu: &#na::SVector<f64, #nx_l>,
+                hxx: &mut #na::SMatrix<f64, #nx_l, #nx_l>,
+                hux: &mut #na::SMatrix<f64, #nu_l, #nx_l>,
+                huu: &mut #na::SMatrix<f64, #nu_l, #nu_l>,
+            ) {
+                #p_let
+                kernels::rate_lambda_hessian(x, u, #p_arg mu, hxx, hux, huu);
+            }
+        }
+        impl #tr::Dynamics<#nx_l, #nu_l> for #ty {
+            const STATE_NAMES: [&'static str; #nx_l] = [#(#state),*];
+            const CONTROL_NAMES: [&'static str; #nu_l] = [#(#control),*];
+            fn step(&self, x: &#na::SVector<f64, #nx_l>, u: &#na::SVector<f64, #nu_l>) -> #na::SVector<f64, #nx_l> {
+                #scheme.step(self, #dt, x, u)
+            }
+            fn linearize(
+                &self,
+                x: &#na::SVector<f64, #nx_l>,
+                u: &#na::SVector<f64, #nu_l>,
+                fx: &mut #na::SMatrix<f64, #nx_l, #nx_l>,
+                fu: &mut #na::SMatrix<f64, #nx_l, #nu_l>,
+            ) -> #na::SVector<f64, #nx_l> {
+                #scheme.linearize(self, #dt, x, u, fx, fu)
+            }
+        }
+        impl #tr::SecondOrderDynamics<#nx_l, #nu_l> for #ty {
+            fn lambda_hessian(
+                &self,
+                x: &#na::SVector<f64, #nx_l>,
+                u: &#na::SVector<f64, #nu_l>,
+                lambda: &#na::SVector<f64, #nx_l>,
+                hxx: &mut #na::SMatrix<f64, #nx_l, #nx_l>,
+                hux: &mut #na::SMatrix<f64, #nu_l, #nx_l>,
+                huu: &mut #na::SMatrix<f64, #nu_l, #nu_l>,
+            ) {
+                #scheme.lambda_hessian(self, #dt, x, u, lambda, hxx, hux, huu);
+            }
+        }
+    };
+    if np > 0 {
+        let np_l = lit(np);
+        out.extend(quote! {
+            impl #ode::ParametricOde<#nx_l, #nu_l, #np_l> for #ty {
+                const PARAMETER_NAMES: [&'static str; #np_l] = [#(#param_names),*];
+                fn parameters(&self) -> #na::SVector<f64, #np_l> {
+                    self.to_vector()
+                }
+                fn set_parameters(&mut self, p: &#na::SVector<f64, #np_l>) {
+                    *self = Self::from_vector(p);
+                }
+                fn rate_parameter_jacobian(
+                    &self,
+                    x: &#na::SVector<f64, #nx_l>,
+                    u: &#na::SVector<f64, #nu_l>,
+                    fp: &mut #na::SMatrix<f64, #nx_l, #np_l>,
+                ) {
+                    let p = self.to_array();
+                    kernels::rate_parameter_jacobian(x, u, &p, fp);
+                }
+            }
+            impl #tr::ParametricDynamics<#nx_l, #nu_l, #np_l> for #ty {
+                const PARAMETER_NAMES: [&'static str; #np_l] = [#(#param_names),*];
+                fn parameters(&self) -> #na::SVector<f64, #np_l> {
+                    self.to_vector()
+                }
+                fn set_parameters(&mut self, p: &#na::SVector<f64, #np_l>) {
+                    *self = Self::from_vector(p);
+                }
+                fn parameter_jacobian(
+                    &self,
+                    x: &#na::SVector<f64, #nx_l>,
+                    u: &#na::SVector<f64, #nu_l>,
+                    fp: &mut #na::SMatrix<f64, #nx_l, #np_l>,
+                ) {
+                    #scheme.parameter_jacobian(self, #dt, x, u, fp);
+                }
+            }
+        });
+    }
+    out
 }
 
 /// The `(x, x)`, `(u, x)` and `(u, u)` blocks of a symmetric matrix over `(x, u)`.
@@ -688,7 +933,7 @@ fn plain_step(
     let call = quote!(|x: &[f64; #n]| -> [f64; #n] { #f(&#s::from_array(x), u #p_arg).to_array() });
     let body = match kind {
         Discretisation::Discrete => quote!(#f(x, u #p_arg)),
-        Discretisation::Continuous { integrator, dt } => {
+        Discretisation::Continuous { integrator, dt, .. } => {
             let dt = Literal::f64_suffixed(dt);
             let update = match integrator {
                 Integrator::Euler => quote! {

@@ -101,9 +101,24 @@ pub(crate) enum Integrator {
     Rk4,
 }
 
+/// How the derivatives of continuous dynamics are obtained (`derivatives = ..`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Derivatives {
+    /// Differentiate the unrolled integrator step symbolically.
+    Unrolled,
+    /// Generate the ODE's derivatives only and propagate sensitivities through the stages at
+    /// run time (`costate::model::ode`).
+    Stages,
+}
+
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub(crate) enum Discretisation {
-    Continuous { integrator: Integrator, dt: f64 },
+    Continuous {
+        integrator: Integrator,
+        dt: f64,
+        /// `None`: chosen by the measured rule in `expand`.
+        derivatives: Option<Derivatives>,
+    },
     Discrete,
 }
 
@@ -660,6 +675,8 @@ fn parse_dynamics_attr(attr: &Attribute) -> syn::Result<Discretisation> {
     let mut discrete = false;
     let mut integrator = None;
     let mut dt = None;
+    let mut derivatives = None;
+    let mut derivatives_span: Option<Span> = None;
     attr.parse_nested_meta(|meta| {
         let path = &meta.path;
         if path.is_ident("continuous") {
@@ -679,6 +696,19 @@ fn parse_dynamics_attr(attr: &Attribute) -> syn::Result<Discretisation> {
                     ));
                 }
             });
+        } else if path.is_ident("derivatives") {
+            derivatives_span = Some(path.span());
+            let value: syn::Ident = meta.value()?.parse()?;
+            derivatives = Some(match value.to_string().as_str() {
+                "unrolled" => Derivatives::Unrolled,
+                "stages" => Derivatives::Stages,
+                _ => {
+                    return Err(syn::Error::new_spanned(
+                        &value,
+                        "unknown derivatives mode: choose `unrolled` (differentiate the unrolled integrator step) or `stages` (sensitivities through the stages at run time)",
+                    ));
+                }
+            });
         } else if path.is_ident("dt") {
             let value: Expr = meta.value()?.parse()?;
             match f64_literal(&value) {
@@ -693,7 +723,7 @@ fn parse_dynamics_attr(attr: &Attribute) -> syn::Result<Discretisation> {
             }
         } else {
             return Err(meta.error(
-                "unknown dynamics option: the options are `continuous`, `discrete`, `integrator = ..` and `dt = ..`",
+                "unknown dynamics option: the options are `continuous`, `discrete`, `integrator = ..`, `dt = ..` and `derivatives = ..`",
             ));
         }
         Ok(())
@@ -704,6 +734,12 @@ fn parse_dynamics_attr(attr: &Attribute) -> syn::Result<Discretisation> {
             "dynamics are either `continuous` or `discrete`, not both",
         ),
         (None, true) => {
+            if let Some(span) = derivatives_span {
+                return Err(syn::Error::new(
+                    span,
+                    "`derivatives = ..` chooses how continuous dynamics are differentiated; discrete dynamics are differentiated as written: remove it",
+                ));
+            }
             if integrator.is_some() || dt.is_some() {
                 return crate::errors::err(
                     attr,
@@ -725,7 +761,11 @@ fn parse_dynamics_attr(attr: &Attribute) -> syn::Result<Discretisation> {
                     "continuous dynamics need a step: add `dt = 0.05`",
                 );
             };
-            Ok(Discretisation::Continuous { integrator, dt })
+            Ok(Discretisation::Continuous {
+                integrator,
+                dt,
+                derivatives,
+            })
         }
         (None, false) => crate::errors::err(
             attr,

@@ -95,7 +95,8 @@ fn chain_of(n: usize) -> String {
 
 /// The expansion time of the N-link chain (`cargo test -p costate-model-dsl --release --
 /// --ignored --nocapture chain_expansion_time`, `COSTATE_CHAIN_LINKS` links, default 7; one
-/// expansion, as a large one takes long) and its kernels' operation counts.
+/// expansion, as a large one takes long) in its default mode, and its kernels' operation
+/// counts.
 #[test]
 #[ignore]
 fn chain_expansion_time() {
@@ -106,12 +107,14 @@ fn chain_expansion_time() {
     let start = std::time::Instant::now();
     let text = expanded(&chain_of(n));
     let seconds = start.elapsed().as_secs_f64();
-    let ops: Vec<usize> = ["step", "linearize", "lambda_hessian"]
-        .iter()
-        .map(|k| kernel_ops(&text, k))
-        .collect();
+    let kernels: &[&str] = if is_stage_mode(&text) {
+        &["rate", "rate_jacobians", "rate_lambda_hessian"]
+    } else {
+        &["step", "linearize", "lambda_hessian"]
+    };
+    let ops: Vec<usize> = kernels.iter().map(|k| kernel_ops(&text, k)).collect();
     println!(
-        "{n}-link chain: step / linearize / lambda-Hessian {ops:?} ops; one expansion (and formatting) {seconds:.2} s"
+        "{n}-link chain: {kernels:?} {ops:?} ops; one expansion (and formatting) {seconds:.2} s"
     );
 }
 
@@ -217,5 +220,84 @@ fn without_std_every_kernel_calls_libm() {
             assert!(!kernels.contains(method), "a kernel calls `{method}`");
         }
         assert!(kernels.contains("::costate::libm::sincos("));
+    }
+}
+
+/// `source` with `derivatives = mode` added to its `#[dynamics(continuous, ..)]` attribute.
+fn with_derivatives(source: &str, mode: &str) -> String {
+    let at = source
+        .find("#[dynamics(continuous")
+        .expect("continuous dynamics");
+    let end = at + source[at..].find(")]").expect("the attribute closes");
+    format!("{}, derivatives = {mode}{}", &source[..end], &source[end..])
+}
+
+/// Which mode the expansion `text` is in: stage mode emits the ODE's kernels (`rate`, ..),
+/// the unrolled mode the step's (`step`, `linearize`, ..).
+fn is_stage_mode(text: &str) -> bool {
+    let stages = text.contains("pub const RATE_OPS");
+    assert_ne!(stages, text.contains("pub const STEP_OPS"));
+    stages
+}
+
+/// The measured rule (`expand::STAGES_ABOVE_ODE_OPS`) keeps the small models' unrolled
+/// derivatives (so their pinned op counts and snapshots hold) and switches the chain to stage
+/// mode (from 2 links); `derivatives = ..` overrides it either way.
+#[test]
+fn the_default_mode_follows_the_ode_size_and_the_override_wins() {
+    for (source, stages) in [
+        (CARTPOLE, false),
+        (CARTPOLE_FOLDED, false),
+        (ARM2, false),
+        (ROCKET, false),
+        (CHAIN, true),
+        (&chain_of(3), true),
+    ] {
+        let text = expanded(source);
+        assert_eq!(is_stage_mode(&text), stages, "{}", &text[..80]);
+        if stages {
+            assert!(kernel_ops(&text, "rate") > crate::expand::STAGES_ABOVE_ODE_OPS);
+        }
+        assert!(is_stage_mode(&expanded(&with_derivatives(
+            source, "stages"
+        ))));
+        assert!(!is_stage_mode(&expanded(&with_derivatives(
+            source, "unrolled"
+        ))));
+    }
+}
+
+/// Both modes' expansion times and kernel op counts for the cart-pole, the arm and the chain
+/// with 2 and 3 links (`cargo test -p costate-model-dsl --release --lib -- --ignored
+/// --nocapture --exact tests::derivatives_modes`; the 3-link chain unrolled takes tens of
+/// seconds). Set `COSTATE_MODES_MAX_LINKS=2` to skip it.
+#[test]
+#[ignore]
+fn derivatives_modes() {
+    let max_links: usize = std::env::var("COSTATE_MODES_MAX_LINKS")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(3);
+    let mut models = vec![
+        ("cart-pole".to_string(), CARTPOLE.to_string()),
+        ("arm2".to_string(), ARM2.to_string()),
+    ];
+    for n in 2..=max_links {
+        models.push((format!("chain{n}"), chain_of(n)));
+    }
+    for (name, source) in models {
+        for mode in ["unrolled", "stages"] {
+            let source = with_derivatives(&source, mode);
+            let start = std::time::Instant::now();
+            let text = expanded(&source);
+            let seconds = start.elapsed().as_secs_f64();
+            let kernels: &[&str] = if mode == "stages" {
+                &["rate", "rate_jacobians", "rate_lambda_hessian"]
+            } else {
+                &["step", "linearize", "lambda_hessian"]
+            };
+            let ops: Vec<usize> = kernels.iter().map(|k| kernel_ops(&text, k)).collect();
+            println!("{name} {mode}: {kernels:?} {ops:?} ops; one expansion {seconds:.3} s");
+        }
     }
 }
