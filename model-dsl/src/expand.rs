@@ -366,14 +366,10 @@ fn kind_of(v: &Val<'_>) -> &'static str {
     }
 }
 
-/// The ODE's operation count above which continuous dynamics default to `derivatives =
-/// stages`. Measured (`model-dsl/src/tests.rs`, `examples/benches/ode_derivatives.rs`; the
-/// numbers are in the grammar docs on `model`): the unrolled mode is faster per call on the
-/// small models, whose ODEs take at most ~70 operations (cart-pole 40, the closed-form 2-link
-/// arm 69), but its expansion grows with the ODE composed with itself per stage: the
-/// body-subset chain with 2 links (an ODE of 146 operations) already takes seconds, with 3
-/// links (282) tens of seconds. Stage mode expands in milliseconds for those and its
-/// `lambda_hessian` is at most a few times slower per call.
+/// The ODE's operation count (its `rate` kernel's) above which continuous dynamics default
+/// to `derivatives = stages`: between the closed-form 2-link arm (33, unrolled) and the
+/// 2-link chain written by its mass matrix (57, stages). The measurements behind it (both
+/// modes' expansion times and ns per call) are in the grammar docs on `model`.
 pub(crate) const STAGES_ABOVE_ODE_OPS: usize = 45;
 
 /// The default derivatives mode of a continuous model whose ODE is `rate`, by

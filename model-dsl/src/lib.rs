@@ -39,7 +39,9 @@ mod tests;
 ///   &Params) -> State`: the state derivative, discretised by `rk4`, `euler` or
 ///   `semi_implicit_euler` (the state is positions then velocities; the velocities step
 ///   first, then the positions with the new velocities). `#[dynamics(discrete)]` declares
-///   the step itself. `p` may be left out.
+///   the step itself. `p` may be left out. Continuous dynamics take `derivatives = unrolled`
+///   or `derivatives = stages` (see [Derivatives of continuous dynamics](#derivatives-of-continuous-dynamics));
+///   without it the macro chooses by the size of the ODE.
 /// - `#[stage_cost] fn l(x: &State, u: &Control, c: &Inputs) -> f64` and `#[terminal_cost]
 ///   fn lf(x: &State, c: &Inputs) -> f64`, where `Inputs` is a `#[cost_inputs]` struct (a
 ///   target, weights; fields with `#[default = ..]`) that then implements the cost trait;
@@ -77,6 +79,40 @@ mod tests;
 /// bit what the engine's interpreter computes, over `f64`'s methods, or over libm when the
 /// runtime's `std` feature is off (for `no_std` targets). Nothing needs configuring: build
 /// with `-C target-cpu=native` (or `target-feature=+fma`) to get the fused code.
+///
+/// # Derivatives of continuous dynamics
+///
+/// Both ways give the exact derivatives of the same discrete step (tested equal to 1e-12 on
+/// the cart-pole, the 2-link arm and the chain):
+///
+/// - `derivatives = unrolled`: the integrator's step is built from the ODE applied at each
+///   stage, and the step itself is differentiated (kernels `step`, `linearize`,
+///   `lambda_hessian`, `parameter_jacobian`). Subexpressions are shared across stages, so it
+///   is the fastest per call for small models, but the generated code and the expansion grow
+///   with the ODE composed with itself four times (RK4).
+/// - `derivatives = stages`: only the ODE's kernels are generated (`rate`, `rate_jacobians`,
+///   `rate_lambda_hessian`, `rate_parameter_jacobian`; the model implements
+///   `costate::model::ode::{Ode, SecondOrderOde, ParametricOde}`), and the dynamics traits
+///   call the runtime integrator, which propagates forward sensitivities through the stages
+///   and, for the second order, the stages' adjoints (`costate::model::ode` has the method).
+///   The generated code is that of one ODE evaluation and its derivatives.
+///
+/// **The default rule**: stage mode when the ODE (the `rate` kernel) takes more than 45
+/// operations, unrolled otherwise. Measured (`model-dsl/src/tests.rs`'s
+/// `derivatives_modes`, `tests/benches/derivative_modes.rs`; release-built macro, on a loaded
+/// 2-core machine):
+///
+/// | model (ODE ops) | expansion unrolled / stages | `linearize` ns unrolled / stages | `lambda_hessian` ns unrolled / stages |
+/// |---|---|---|---|
+/// MODES_TABLE
+///
+/// The small models gain from unrolling per call, and their expansions are well under a
+/// second either way; from the 2-link chain written by its mass matrix (57 ODE operations)
+/// the unrolled expansion takes seconds and grows about 4x per link (the macro is built
+/// without optimisation by default, which multiplies these times), while stage mode stays
+/// within a small factor per call. The cart-pole (26), the closed-form arm (33) and the
+/// rocket stay unrolled, so their op counts and snapshots are unchanged. Override the rule
+/// either way with `derivatives = ..`.
 ///
 /// # Example
 ///

@@ -55,22 +55,22 @@ fn expansion_has_no_errors_and_no_panicking_constructs() {
     }
 }
 
-/// The median time of 11 expansions of `source`.
-fn median_expansion_ms(source: &str) -> f64 {
+/// The median time of `runs` expansions of `source` (the macro's work, without formatting).
+fn median_expansion_ms(source: &str, runs: usize) -> f64 {
     let file: syn::File = syn::parse_str(source).expect("parses");
     let Some(syn::Item::Mod(module)) = file.items.into_iter().next() else {
         panic!("module");
     };
     let tokens = module.into_token_stream();
     let mut times = Vec::new();
-    for _ in 0..11 {
+    for _ in 0..runs {
         let start = std::time::Instant::now();
         let out = expand(TokenStream::new(), tokens.clone());
         times.push(start.elapsed().as_secs_f64());
         assert!(!out.is_empty());
     }
     times.sort_by(f64::total_cmp);
-    times[5] * 1e3
+    times[runs / 2] * 1e3
 }
 
 /// The time the cart-pole expansion takes (run with `cargo test -p costate-model-dsl --release
@@ -80,7 +80,7 @@ fn median_expansion_ms(source: &str) -> f64 {
 fn expansion_time() {
     println!(
         "cart-pole expansion: median {:.1} ms over 11 runs",
-        median_expansion_ms(CARTPOLE)
+        median_expansion_ms(CARTPOLE, 11)
     );
 }
 
@@ -104,18 +104,15 @@ fn chain_expansion_time() {
         .ok()
         .and_then(|v| v.parse().ok())
         .unwrap_or(7);
-    let start = std::time::Instant::now();
+    let seconds = median_expansion_ms(&chain_of(n), 1) / 1e3;
     let text = expanded(&chain_of(n));
-    let seconds = start.elapsed().as_secs_f64();
     let kernels: &[&str] = if is_stage_mode(&text) {
         &["rate", "rate_jacobians", "rate_lambda_hessian"]
     } else {
         &["step", "linearize", "lambda_hessian"]
     };
     let ops: Vec<usize> = kernels.iter().map(|k| kernel_ops(&text, k)).collect();
-    println!(
-        "{n}-link chain: {kernels:?} {ops:?} ops; one expansion (and formatting) {seconds:.2} s"
-    );
+    println!("{n}-link chain: {kernels:?} {ops:?} ops; one expansion {seconds:.2} s");
 }
 
 const ARM2: &str = include_str!("../../tests/src/models/arm2.rs");
@@ -288,16 +285,17 @@ fn derivatives_modes() {
     for (name, source) in models {
         for mode in ["unrolled", "stages"] {
             let source = with_derivatives(&source, mode);
-            let start = std::time::Instant::now();
+            let seconds = median_expansion_ms(&source, 3) / 1e3;
             let text = expanded(&source);
-            let seconds = start.elapsed().as_secs_f64();
             let kernels: &[&str] = if mode == "stages" {
                 &["rate", "rate_jacobians", "rate_lambda_hessian"]
             } else {
                 &["step", "linearize", "lambda_hessian"]
             };
             let ops: Vec<usize> = kernels.iter().map(|k| kernel_ops(&text, k)).collect();
-            println!("{name} {mode}: {kernels:?} {ops:?} ops; one expansion {seconds:.3} s");
+            println!(
+                "{name} {mode}: {kernels:?} {ops:?} ops; expansion {seconds:.3} s (median of 3)"
+            );
         }
     }
 }

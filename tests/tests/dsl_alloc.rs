@@ -56,3 +56,29 @@ fn generated_trait_methods_allocate_nothing() {
     assert!(sink.is_finite() && fx[(0, 0)] == 1.0 && hxx == hxx.transpose());
     assert_eq!(info.count_total, 0, "generated trait methods allocated");
 }
+
+/// The same in stage mode (`derivatives = stages`): the ODE's kernels and the runtime
+/// integrator's sensitivities allocate nothing either.
+#[test]
+fn stage_mode_trait_methods_allocate_nothing() {
+    use costate_tests::modes::cartpole_stages;
+    let m = cartpole_stages::Cartpole::default();
+    let (x, u, lam) = (
+        SVector::<f64, 4>::new(0.1, 2.9, -0.3, 0.4),
+        SVector::<f64, 1>::new(1.5),
+        SVector::<f64, 4>::new(0.2, -0.1, 0.7, 1.0),
+    );
+    let (mut fx, mut fu) = (SMatrix::zeros(), SMatrix::zeros());
+    let (mut hxx, mut hux, mut huu) = (SMatrix::zeros(), SMatrix::zeros(), SMatrix::zeros());
+    let mut fp = SMatrix::<f64, 4, 3>::zeros();
+    let mut sink = 0.0;
+    let info = allocation_counter::measure(|| {
+        sink += m.step(&x, &u)[0];
+        sink += m.linearize(&x, &u, &mut fx, &mut fu)[0];
+        m.lambda_hessian(&x, &u, &lam, &mut hxx, &mut hux, &mut huu);
+        m.parameter_jacobian(&x, &u, &mut fp);
+        sink += ParametricDynamics::parameters(&m)[0];
+    });
+    assert!(sink.is_finite() && hxx == hxx.transpose() && fp.iter().all(|v| v.is_finite()));
+    assert_eq!(info.count_total, 0, "stage-mode trait methods allocated");
+}

@@ -422,6 +422,10 @@ impl Integrator {
             huu.gemm(1.0, &sux, su, 1.0);
             *huu += suu;
         }
+        // the products round the two triangles differently: keep the lower one in both, as
+        // the macro's kernels store symmetric blocks
+        mirror_lower(hxx);
+        mirror_lower(huu);
     }
 
     /// Every entry of `fp = dF/dp` at `(x, u)` and the ODE's current parameters, by
@@ -458,6 +462,15 @@ impl Integrator {
                 kp[i].gemm(1.0, &jx, &pi, 1.0);
             }
             t.b[i].add_scaled(dt, &kp[i], fp);
+        }
+    }
+}
+
+/// The lower triangle of `m` copied into the upper one.
+fn mirror_lower<const N: usize>(m: &mut SMatrix<f64, N, N>) {
+    for j in 0..N {
+        for i in 0..j {
+            m[(i, j)] = m[(j, i)];
         }
     }
 }
@@ -765,6 +778,10 @@ mod tests {
                 assert!(r.ensure(1e-7).is_ok(), "{integrator:?}: {r}");
                 let r = check::second_order(&model, &x, &u, &l, &opts).unwrap();
                 assert!(r.ensure(1e-7).is_ok(), "{integrator:?}: {r}");
+                let (mut hxx, mut hux, mut huu) =
+                    (SMatrix::zeros(), SMatrix::zeros(), SMatrix::zeros());
+                model.lambda_hessian(&x, &u, &l, &mut hxx, &mut hux, &mut huu);
+                assert!(hxx == hxx.transpose() && huu == huu.transpose());
                 let r = check::parameters(&model, &x, &u, &opts).unwrap();
                 assert!(r.ensure(1e-7).is_ok(), "{integrator:?}: {r}");
             }
