@@ -22,6 +22,18 @@ fn exponents(lo: u32, hi: u32) -> Vec<[u32; 2]> {
 /// `source` (one `#[costate::model] pub mod name`) as module `renamed`, with `derivatives =
 /// mode` in its dynamics attribute and, for the chain, `links` links.
 fn variant(source: &str, name: &str, renamed: &str, mode: &str, links: Option<usize>) -> String {
+    variant_with(source, name, renamed, mode, links, None)
+}
+
+/// [`variant`], with `integrator = rk4` replaced by `integrator = {integrator}` if given.
+fn variant_with(
+    source: &str,
+    name: &str,
+    renamed: &str,
+    mode: &str,
+    links: Option<usize>,
+    integrator: Option<&str>,
+) -> String {
     let module = format!("pub mod {name} {{");
     assert!(source.contains(&module), "{name}: module not found");
     let mut text = source.replace(&module, &format!("pub mod {renamed} {{"));
@@ -29,6 +41,10 @@ fn variant(source: &str, name: &str, renamed: &str, mode: &str, links: Option<us
         let two = "pub const N: usize = 2;";
         assert!(text.contains(two), "the chain has `{two}`");
         text = text.replace(two, &format!("pub const N: usize = {n};"));
+    }
+    if let Some(integrator) = integrator {
+        assert!(text.contains("integrator = rk4"), "{name}: not rk4");
+        text = text.replace("integrator = rk4", &format!("integrator = {integrator}"));
     }
     if mode != "default" {
         let at = text
@@ -43,7 +59,8 @@ fn variant(source: &str, name: &str, renamed: &str, mode: &str, links: Option<us
 fn derivative_modes() -> Result<(), Box<dyn std::error::Error>> {
     let cartpole = "../examples/src/models/cartpole.rs";
     let (arm2, chain) = ("src/models/arm2.rs", "src/models/chain.rs");
-    for f in [cartpole, arm2, chain] {
+    let pendulum = "src/models/pendulum.rs";
+    for f in [cartpole, arm2, chain, pendulum] {
         println!("cargo::rerun-if-changed={f}");
     }
     let (cartpole, arm2, chain) = (
@@ -51,7 +68,28 @@ fn derivative_modes() -> Result<(), Box<dyn std::error::Error>> {
         fs::read_to_string(arm2)?,
         fs::read_to_string(chain)?,
     );
+    let pendulum = fs::read_to_string(pendulum)?;
     let mut out = String::new();
+    // the other integrators: the pendulum is semi-implicit Euler, the cart-pole by Euler
+    for (renamed, mode) in [
+        ("pendulum_stages", "stages"),
+        ("pendulum_unrolled", "unrolled"),
+    ] {
+        out.push_str(&variant(&pendulum, "pendulum", renamed, mode, None));
+    }
+    for (renamed, mode) in [
+        ("cartpole_euler_stages", "stages"),
+        ("cartpole_euler_unrolled", "unrolled"),
+    ] {
+        out.push_str(&variant_with(
+            &cartpole,
+            "cartpole",
+            renamed,
+            mode,
+            None,
+            Some("euler"),
+        ));
+    }
     for (source, name, renamed, mode, links) in [
         (&cartpole, "cartpole", "cartpole_stages", "stages", None),
         (&cartpole, "cartpole", "cartpole_unrolled", "unrolled", None),

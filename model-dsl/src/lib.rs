@@ -104,13 +104,21 @@ mod tests;
 ///
 /// | model (ODE ops) | expansion unrolled / stages | `linearize` ns unrolled / stages | `lambda_hessian` ns unrolled / stages |
 /// |---|---|---|---|
-/// MODES_TABLE
+/// | cart-pole (26) | 0.44 / 0.10 s | 100 / 271 | 163 / 513 |
+/// | 2-link arm, closed form (33) | 0.59 / 0.08 s | 187 / 329 | 370 / 678 |
+/// | 2-link chain (57) | 1.17 / 0.09 s | 236 / 371 | 1,478 / 1,255 |
+/// | 3-link chain (130) | 4.68 / 0.42 s | 998 / 1,271 | 6,287 / 2,303 |
+/// | 7-link chain (862) | not run (~4x per link) / 4.6 s | | |
 ///
-/// The small models gain from unrolling per call, and their expansions are well under a
-/// second either way; from the 2-link chain written by its mass matrix (57 ODE operations)
-/// the unrolled expansion takes seconds and grows about 4x per link (the macro is built
-/// without optimisation by default, which multiplies these times), while stage mode stays
-/// within a small factor per call. The cart-pole (26), the closed-form arm (33) and the
+/// The small models are 1.8-3.1x faster per call unrolled, and expand in well under a second
+/// either way. From the 2-link chain written by its mass matrix on, stage mode's
+/// `lambda_hessian` (what DDP calls per knot) is faster (1.2x at 2 links, 2.7x at 3), its
+/// `linearize` at most 1.6x slower, and its expansion 10x shorter, while the unrolled
+/// expansion grows about 4x per link. (Expansion times of one run with the macro optimised;
+/// `cargo build` compiles proc macros without optimisation by default, which multiplies
+/// them. Bench medians of one criterion run on a loaded machine.) With stage mode the 7-link
+/// chain with its second-order terms builds (`cargo build --release` of a crate holding it,
+/// after an edit) in 11 s of CPU. The cart-pole (26), the closed-form arm (33) and the
 /// rocket stay unrolled, so their op counts and snapshots are unchanged. Override the rule
 /// either way with `derivatives = ..`.
 ///

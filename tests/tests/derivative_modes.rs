@@ -2,7 +2,8 @@
 //! integrator step differentiated symbolically; `= stages`: the ODE's derivatives with
 //! sensitivities through the stages at run time, `costate::model::ode`) give the same step,
 //! Jacobians, lambda-Hessian and parameter Jacobian, to 1e-12 relative, on the cart-pole, the
-//! 2-link arm and the 2-link chain; and the stage-mode models' derivatives equal central
+//! 2-link arm and the 2-link chain (RK4), the pendulum (semi-implicit Euler) and the cart-pole
+//! by explicit Euler; and the stage-mode models' derivatives equal central
 //! differences of the plain f64 `step` the macro keeps (the user's code compiled by rustc),
 //! also for the 3-link chain, whose unrolled mode is too slow to expand in a default test run.
 
@@ -10,8 +11,8 @@ use costate::model::check::{self, FdOptions};
 use costate::model::{Dynamics, ParametricDynamics, SecondOrderDynamics};
 use costate::nalgebra::{SMatrix, SVector};
 use costate_tests::modes::{
-    arm2_stages, arm2_unrolled, cartpole_stages, cartpole_unrolled, chain_stages, chain_unrolled,
-    chain3,
+    arm2_stages, arm2_unrolled, cartpole_euler_stages, cartpole_euler_unrolled, cartpole_stages,
+    cartpole_unrolled, chain_stages, chain_unrolled, chain3, pendulum_stages, pendulum_unrolled,
 };
 
 /// A small deterministic generator (xorshift64*), so failures reproduce.
@@ -243,6 +244,39 @@ fn chain_modes_agree_and_match_the_plain_step() {
         .to_vector()
     };
     matches_the_plain_step(&chain_stages::Model, plain, "chain2 stages", arm_point);
+}
+
+/// The other integrators: semi-implicit Euler (the pendulum, velocities first) and explicit
+/// Euler (the cart-pole), both modes against each other and the plain step.
+#[test]
+fn semi_implicit_and_explicit_euler_modes_agree() {
+    let (a, b) = (
+        pendulum_stages::Pendulum::default(),
+        pendulum_unrolled::Pendulum::default(),
+    );
+    let sample = |rng: &mut Rng| (rng.vector(-2.0, 2.0), rng.vector(-3.0, 3.0));
+    same_derivatives(&a, &b, "pendulum", sample);
+    let plain = |x: &SVector<f64, 2>, u: &SVector<f64, 1>| {
+        let (x, u) = (
+            pendulum_stages::State::from_vector(x),
+            pendulum_stages::Control::from_vector(u),
+        );
+        pendulum_stages::step(&x, &u, &a).to_vector()
+    };
+    matches_the_plain_step(&a, plain, "pendulum stages", sample);
+    let (a, b) = (
+        cartpole_euler_stages::Cartpole::default(),
+        cartpole_euler_unrolled::Cartpole::default(),
+    );
+    same_derivatives(&a, &b, "cart-pole by Euler", cartpole_point);
+    let plain = |x: &SVector<f64, 4>, u: &SVector<f64, 1>| {
+        let (x, u) = (
+            cartpole_euler_stages::State::from_vector(x),
+            cartpole_euler_stages::Control::from_vector(u),
+        );
+        cartpole_euler_stages::step(&x, &u, &a).to_vector()
+    };
+    matches_the_plain_step(&a, plain, "cart-pole by Euler, stages", cartpole_point);
 }
 
 #[test]
