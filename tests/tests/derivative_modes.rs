@@ -61,7 +61,7 @@ fn same_derivatives<A, B, const NX: usize, const NU: usize>(
     A: SecondOrderDynamics<NX, NU>,
     B: SecondOrderDynamics<NX, NU>,
 {
-    let mut rng = Rng(0x5eed_0f_5a9e_0001);
+    let mut rng = Rng(0x005e_ed0f_5a9e_0001);
     for _ in 0..POINTS {
         let (x, u) = sample(&mut rng);
         let lambda: SVector<f64, NX> = rng.vector(-1.0, 1.0);
@@ -122,7 +122,7 @@ fn matches_the_plain_step<M, const NX: usize, const NU: usize>(
         }
     }
     let opts = FdOptions::default();
-    let mut rng = Rng(0x0dd_5eed_0002);
+    let mut rng = Rng(0x0dd5_eed0_0002);
     for _ in 0..POINTS {
         let (x, u) = sample(&mut rng);
         let lambda: SVector<f64, NX> = rng.vector(-1.0, 1.0);
