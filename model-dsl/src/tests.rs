@@ -112,7 +112,13 @@ fn chain_expansion_time() {
         &["step", "linearize", "lambda_hessian"]
     };
     let ops: Vec<usize> = kernels.iter().map(|k| kernel_ops(&text, k)).collect();
-    println!("{n}-link chain: {kernels:?} {ops:?} ops; one expansion {seconds:.2} s");
+    let casadi = CASADI_CHAIN_STAGE_OPS
+        .iter()
+        .find(|c| c.0 == n)
+        .map(|c| c.1);
+    println!(
+        "{n}-link chain: {kernels:?} {ops:?} ops (CasADi SX's stage kernels {casadi:?}); one expansion {seconds:.2} s"
+    );
 }
 
 const ARM2: &str = include_str!("../../tests/src/models/arm2.rs");
@@ -297,5 +303,39 @@ fn derivatives_modes() {
                 "{name} {mode}: {kernels:?} {ops:?} ops; expansion {seconds:.3} s (median of 3)"
             );
         }
+    }
+}
+
+/// CasADi SX's operation counts of the chain's per-stage kernels (`rate`, `rate_jacobians`,
+/// `rate_lambda_hessian`), the chain built by its Lagrangian with CasADi's symbolic solve:
+/// `peers/chain_stage_counts.py 2 3 5 7`.
+const CASADI_CHAIN_STAGE_OPS: [(usize, [usize; 3]); 4] = [
+    (2, [88, 388, 1_170]),
+    (3, [196, 1_168, 3_942]),
+    (5, [654, 6_406, 22_543]),
+    (7, [1_405, 18_732, 68_857]),
+];
+
+/// The chain's stage-mode kernels (its default mode) cost fewer operations than CasADi SX's
+/// for the same chain, with 2 and 3 links (5 and 7 in `chain_expansion_time`, too slow for the
+/// default run: 394 / 2,828 / 8,211 and 862 / 8,636 / 25,594 ops, 0.37-0.61x CasADi's); the
+/// counts are pinned.
+#[test]
+fn chain_stage_kernels_cost_less_than_casadi() {
+    for (n, pinned) in [(2, [57, 185, 483]), (3, [130, 580, 1_578])] {
+        let text = expanded(&chain_of(n));
+        let ours = ["rate", "rate_jacobians", "rate_lambda_hessian"].map(|k| kernel_ops(&text, k));
+        let casadi = CASADI_CHAIN_STAGE_OPS
+            .iter()
+            .find(|c| c.0 == n)
+            .map(|c| c.1)
+            .expect("counted");
+        for k in 0..3 {
+            assert!(
+                ours[k] < casadi[k],
+                "{n} links: {ours:?} vs CasADi {casadi:?}"
+            );
+        }
+        assert_eq!(ours, pinned, "{n} links: the pinned op counts changed");
     }
 }

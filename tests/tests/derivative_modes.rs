@@ -102,6 +102,19 @@ fn matches_the_plain_step<M, const NX: usize, const NU: usize>(
 ) where
     M: SecondOrderDynamics<NX, NU>,
 {
+    matches_the_plain_step_with(model, plain, name, sample, FdOptions::default());
+}
+
+/// [`matches_the_plain_step`] with the difference step of `opts`.
+fn matches_the_plain_step_with<M, const NX: usize, const NU: usize>(
+    model: &M,
+    plain: impl Fn(&SVector<f64, NX>, &SVector<f64, NU>) -> SVector<f64, NX>,
+    name: &str,
+    sample: impl Fn(&mut Rng) -> (SVector<f64, NX>, SVector<f64, NU>),
+    opts: FdOptions,
+) where
+    M: SecondOrderDynamics<NX, NU>,
+{
     /// The plain step as a model, so the checker differences the user's own code.
     struct Plain<F>(F);
     impl<F, const NX: usize, const NU: usize> Dynamics<NX, NU> for Plain<F>
@@ -121,7 +134,6 @@ fn matches_the_plain_step<M, const NX: usize, const NU: usize>(
             (self.0)(x, u)
         }
     }
-    let opts = FdOptions::default();
     let mut rng = Rng(0x0dd5_eed0_0002);
     for _ in 0..POINTS {
         let (x, u) = sample(&mut rng);
@@ -306,9 +318,15 @@ fn chain7_in_stage_mode_matches_the_plain_step() {
         )
         .to_vector()
     };
-    matches_the_plain_step(&chain7::Model, plain, "chain7", |rng| {
-        (rng.vector(-1.0, 1.0), rng.vector(-5.0, 5.0))
-    });
+    // Its Jacobians carry more rounding (the 7x7 mass matrix's solve) than the small models',
+    // so the differences of `fu' lambda` for the O(dt^2) block `huu` take a larger step, where
+    // truncation (~h^2) is still far below the tolerance and rounding (~eps / h) is 16x less.
+    let opts = FdOptions {
+        step: 1e-4,
+        ..FdOptions::default()
+    };
+    let sample = |rng: &mut Rng| (rng.vector(-1.0, 1.0), rng.vector(-5.0, 5.0));
+    matches_the_plain_step_with(&chain7::Model, plain, "chain7", sample, opts);
 }
 
 /// Both modes of the 3-link chain agree (the unrolled one is behind `large-models`).
