@@ -305,7 +305,7 @@ fn three_link_chain_in_stage_mode_matches_the_plain_step() {
     });
 }
 
-/// The 7-link chain (stage mode by the default rule): `cargo test -p costate-tests --release
+/// The 7-link chain (stage mode by the default rule): `cargo test -p costate-tests
 /// --features large-models --test derivative_modes chain7`.
 #[cfg(feature = "large-models")]
 #[test]
