@@ -4,6 +4,11 @@
 //! `shared/DESIGN.md`), with the arena's node count, the wall time to build each and the
 //! process's peak resident memory.
 //!
+//! Also the per-stage kernels of the DSL's stage mode on this chain (the ODE with its Jacobian,
+//! the Hessian of `mu' f`); CasADi's are printed by `peers/chain_stage_counts.py` (N = 2 / 3 /
+//! 7: 388 / 1,168 / 18,732 and 1,170 / 3,942 / 68,857; ours 263 / 705 / 6,863 and 680 / 1,761
+//! / 17,878).
+//!
 //! `cargo run --release -p costate-codegen --example chain_counts -- [N ...]` (default 2 3 5 7;
 //! run one N per process to read its own peak memory).
 
@@ -66,6 +71,29 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             .input("u", us)
             .output_vector("xdot", ode.outputs())
             .emit()?;
+        // the per-stage kernels of stage mode (`derivatives = stages`): the ODE with its
+        // Jacobian, and the Hessian of mu' f, against `peers/chain_stage_counts.py`
+        let xu: Vec<_> = xs.iter().chain(us.iter()).copied().collect();
+        let ode_jac = g.jacobian(ode.outputs(), &xu)?;
+        let mu = g.symbols("mu", 2 * n);
+        let ode_hess = g.lambda_hessian(ode.outputs(), &mu, &xu)?;
+        let rate_jacobians = FunctionBuilder::new(&g, "rate_jacobians")
+            .input("x", xs)
+            .input("u", us)
+            .output_vector("xdot", ode.outputs())
+            .output_matrix("jac", &ode_jac)
+            .emit()?;
+        let rate_hessian = FunctionBuilder::new(&g, "rate_lambda_hessian")
+            .input("x", xs)
+            .input("u", us)
+            .input("mu", &mu)
+            .output_lower("h", &ode_hess)
+            .emit()?;
+        println!(
+            "   stage kernels of N = {n}: f + df/d(x, u) {}, Hessian of mu'f {} ops",
+            rate_jacobians.ops.total(),
+            rate_hessian.ops.total()
+        );
         let m = models::chain(&g, n)?;
         let [step, jac, hess] = m.emit_step_and_derivatives(&g)?;
         let seconds = start.elapsed().as_secs_f64();
