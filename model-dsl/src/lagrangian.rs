@@ -45,6 +45,9 @@ impl Declaration {
 
 /// The name of the plain state derivative a Lagrangian model gets.
 const RATE: &str = "rate";
+/// Its kernel: named apart from stage mode's `rate` kernel (the ODE with nalgebra outputs), which
+/// a Lagrangian model in stage mode also has.
+const RATE_KERNEL: &str = "lagrangian_rate";
 
 /// The error for a second `#[dynamics]` fn when one of the two is Lagrangian.
 pub(crate) const SECOND_DYNAMICS: &str = "a model declared by its Lagrangian derives its state derivative from the energies: remove this second #[dynamics] fn, and keep `#[dynamics(lagrangian, integrator = rk4, dt = 0.01)]` on the generalised forces `fn forces(x: &State, u: &Control) -> [f64; N]`";
@@ -452,7 +455,7 @@ pub(crate) fn rate_items<'g>(
     let kernel = kernel::emit(
         g,
         Kernel {
-            name: RATE.into(),
+            name: RATE_KERNEL.into(),
             doc: "The state derivative `(qd, qdd)` derived from the Lagrangian".into(),
             inputs,
             outputs: vec![("rate", Out::Array(rate.to_vec()))],
@@ -468,13 +471,14 @@ pub(crate) fn rate_items<'g>(
         None => (quote!(), quote!()),
     };
     let ident = syn::Ident::new(RATE, Span::call_site());
+    let kernel_ident = syn::Ident::new(RATE_KERNEL, Span::call_site());
     let plain = quote! {
         /// The state derivative `(qd, qdd)` of Lagrange's equations, `qdd = M(q)^-1 (Q + dT/dq
         /// - dV/dq - (d^2 T / dqd dq) qd)` with `M = d^2 T / dqd^2`, derived by the macro from
         /// the declared energies and forces: what the plain `step` integrates.
         pub fn #ident(x: &#s, u: &#c #p_param) -> #s {
             let mut rate = [0.0f64; #n];
-            kernels::#ident(&x.to_array(), &u.to_array(), #p_arg &mut rate);
+            kernels::#kernel_ident(&x.to_array(), &u.to_array(), #p_arg &mut rate);
             #s::from_array(&rate)
         }
     };

@@ -41,7 +41,9 @@ mod tests;
 ///   &Params) -> State`: the state derivative, discretised by `rk4`, `euler` or
 ///   `semi_implicit_euler` (the state is positions then velocities; the velocities step
 ///   first, then the positions with the new velocities). `#[dynamics(discrete)]` declares
-///   the step itself. `p` may be left out.
+///   the step itself. `p` may be left out. Continuous dynamics take `derivatives = unrolled`
+///   or `derivatives = stages` (see [Derivatives of continuous dynamics](#derivatives-of-continuous-dynamics));
+///   without it the macro chooses by the size of the ODE.
 /// - Mechanical systems by their Lagrangian, instead of a state derivative:
 ///   `#[kinetic_energy] fn t(x: &State, p: &Params) -> f64` (`T(q, qd)`), `#[potential_energy]
 ///   fn v(x: &State, p: &Params) -> f64` (`V(q)`) and, as the dynamics fn, the generalised
@@ -108,6 +110,48 @@ mod tests;
 /// bit what the engine's interpreter computes, over `f64`'s methods, or over libm when the
 /// runtime's `std` feature is off (for `no_std` targets). Nothing needs configuring: build
 /// with `-C target-cpu=native` (or `target-feature=+fma`) to get the fused code.
+///
+/// # Derivatives of continuous dynamics
+///
+/// Both ways give the exact derivatives of the same discrete step (tested equal to 1e-12 on
+/// the cart-pole, the 2-link arm and the chain):
+///
+/// - `derivatives = unrolled`: the integrator's step is built from the ODE applied at each
+///   stage, and the step itself is differentiated (kernels `step`, `linearize`,
+///   `lambda_hessian`, `parameter_jacobian`). Subexpressions are shared across stages, so it
+///   is the fastest per call for small models, but the generated code and the expansion grow
+///   with the ODE composed with itself four times (RK4).
+/// - `derivatives = stages`: only the ODE's kernels are generated (`rate`, `rate_jacobians`,
+///   `rate_lambda_hessian`, `rate_parameter_jacobian`; the model implements
+///   `costate::model::ode::{Ode, SecondOrderOde, ParametricOde}`), and the dynamics traits
+///   call the runtime integrator, which propagates forward sensitivities through the stages
+///   and, for the second order, the stages' adjoints (`costate::model::ode` has the method).
+///   The generated code is that of one ODE evaluation and its derivatives.
+///
+/// **The default rule**: stage mode when the ODE (the `rate` kernel) takes more than 45
+/// operations, unrolled otherwise. Measured (`model-dsl/src/tests.rs`'s
+/// `derivatives_modes`, `tests/benches/derivative_modes.rs`; release-built macro, on a loaded
+/// 2-core machine):
+///
+/// | model (ODE ops) | expansion unrolled / stages | `linearize` ns unrolled / stages | `lambda_hessian` ns unrolled / stages |
+/// |---|---|---|---|
+/// | cart-pole (26) | 0.44 / 0.10 s | 100 / 271 | 163 / 513 |
+/// | 2-link arm, closed form (33) | 0.59 / 0.08 s | 187 / 329 | 370 / 678 |
+/// | 2-link chain (57) | 1.17 / 0.09 s | 236 / 371 | 1,478 / 1,255 |
+/// | 3-link chain (130) | 4.68 / 0.42 s | 998 / 1,271 | 6,287 / 2,303 |
+/// | 7-link chain (862) | not run (~4x per link) / 4.6 s | | |
+///
+/// The small models are 1.8-3.1x faster per call unrolled, and expand in well under a second
+/// either way. From the 2-link chain written by its mass matrix on, stage mode's
+/// `lambda_hessian` (what DDP calls per knot) is faster (1.2x at 2 links, 2.7x at 3), its
+/// `linearize` at most 1.6x slower, and its expansion 10x shorter, while the unrolled
+/// expansion grows about 4x per link. (Expansion times of one run with the macro optimised;
+/// `cargo build` compiles proc macros without optimisation by default, which multiplies
+/// them. Bench medians of one criterion run on a loaded machine.) With stage mode the 7-link
+/// chain with its second-order terms builds (`cargo build --release` of a crate holding it,
+/// after an edit) in 11 s of CPU. The cart-pole (26), the closed-form arm (33) and the
+/// rocket stay unrolled, so their op counts and snapshots are unchanged. Override the rule
+/// either way with `derivatives = ..`.
 ///
 /// # Example
 ///

@@ -72,22 +72,22 @@ fn expansion_has_no_errors_and_no_panicking_constructs() {
     }
 }
 
-/// The median time of 11 expansions of `source`.
-fn median_expansion_ms(source: &str) -> f64 {
+/// The median time of `runs` expansions of `source` (the macro's work, without formatting).
+fn median_expansion_ms(source: &str, runs: usize) -> f64 {
     let file: syn::File = syn::parse_str(source).expect("parses");
     let Some(syn::Item::Mod(module)) = file.items.into_iter().next() else {
         panic!("module");
     };
     let tokens = module.into_token_stream();
     let mut times = Vec::new();
-    for _ in 0..11 {
+    for _ in 0..runs {
         let start = std::time::Instant::now();
         let out = expand(TokenStream::new(), tokens.clone());
         times.push(start.elapsed().as_secs_f64());
         assert!(!out.is_empty());
     }
     times.sort_by(f64::total_cmp);
-    times[5] * 1e3
+    times[runs / 2] * 1e3
 }
 
 /// The time the cart-pole expansion takes (run with `cargo test -p costate-model-dsl --release
@@ -97,7 +97,7 @@ fn median_expansion_ms(source: &str) -> f64 {
 fn expansion_time() {
     println!(
         "cart-pole expansion: median {:.1} ms over 11 runs",
-        median_expansion_ms(CARTPOLE)
+        median_expansion_ms(CARTPOLE, 11)
     );
 }
 
@@ -115,15 +115,22 @@ fn chain_of(n: usize) -> String {
     with_links(CHAIN, n)
 }
 
-/// The step, linearize and lambda-Hessian operation counts of an expansion.
-fn dynamics_ops(text: &str) -> [usize; 3] {
-    ["step", "linearize", "lambda_hessian"].map(|k| kernel_ops(text, k))
+/// The kernels of the dynamics in the mode of the expansion `text` (the ODE's in stage mode,
+/// the step's unrolled) and their operation counts.
+fn dynamics_ops(text: &str) -> (&'static [&'static str; 3], [usize; 3]) {
+    let kernels = if is_stage_mode(text) {
+        &["rate", "rate_jacobians", "rate_lambda_hessian"]
+    } else {
+        &["step", "linearize", "lambda_hessian"]
+    };
+    (kernels, kernels.map(|k| kernel_ops(text, k)))
 }
 
 /// The expansion time of the N-link chain (`cargo test -p costate-model-dsl --release --
 /// --ignored --nocapture chain_expansion_time`, `COSTATE_CHAIN_LINKS` links, default 7; one
-/// expansion, as a large one takes long) and its kernels' operation counts, written in the
-/// body subset (`chain.rs`) and by its Lagrangian (`lagrangian_chain.rs`).
+/// expansion, as a large one takes long) in its default mode, and its kernels' operation
+/// counts, written in the body subset (`chain.rs`) and by its Lagrangian
+/// (`lagrangian_chain.rs`).
 #[test]
 #[ignore]
 fn chain_expansion_time() {
@@ -131,13 +138,16 @@ fn chain_expansion_time() {
         .ok()
         .and_then(|v| v.parse().ok())
         .unwrap_or(7);
+    let casadi = CASADI_CHAIN_STAGE_OPS
+        .iter()
+        .find(|c| c.0 == n)
+        .map(|c| c.1);
     for (form, source) in [("body subset", CHAIN), ("Lagrangian", LAGRANGIAN_CHAIN)] {
-        let start = std::time::Instant::now();
-        let text = expanded(&with_links(source, n));
-        let seconds = start.elapsed().as_secs_f64();
-        let ops = dynamics_ops(&text);
+        let source = with_links(source, n);
+        let seconds = median_expansion_ms(&source, 1) / 1e3;
+        let (kernels, ops) = dynamics_ops(&expanded(&source));
         println!(
-            "{n}-link chain ({form}): step / linearize / lambda-Hessian {ops:?} ops; one expansion (and formatting) {seconds:.2} s"
+            "{n}-link chain ({form}): {kernels:?} {ops:?} ops (CasADi SX's stage kernels {casadi:?}); one expansion {seconds:.2} s"
         );
     }
 }
@@ -149,8 +159,8 @@ fn chain_expansion_time() {
 #[ignore]
 fn lagrangian_expansion_time() {
     for n in [2, 3] {
-        let subset = median_expansion_ms(&chain_of(n));
-        let lagrangian = median_expansion_ms(&with_links(LAGRANGIAN_CHAIN, n));
+        let subset = median_expansion_ms(&chain_of(n), 11);
+        let lagrangian = median_expansion_ms(&with_links(LAGRANGIAN_CHAIN, n), 11);
         println!(
             "{n}-link chain expansion, median of 11: body subset {subset:.1} ms, Lagrangian {lagrangian:.1} ms ({:.2}x)",
             lagrangian / subset
@@ -158,7 +168,7 @@ fn lagrangian_expansion_time() {
     }
 }
 
-/// The op counts of the chain by its Lagrangian against the engine's chain (`models::chain`,
+/// The op counts of the chain by its Lagrangian, unrolled, against the engine's chain (`models::chain`,
 /// derived through the API from its own `T` and `V`) called directly, and the same chain
 /// written out in the body subset (`chain.rs`: mass matrix and velocity terms by hand,
 /// exploiting the chain's structure, which differentiating `T` twice does not). The step and
@@ -172,8 +182,13 @@ fn lagrangian_expansion_time() {
 fn lagrangian_chain_op_counts() {
     use costate_codegen::{FunctionBuilder, Graph, models};
     for (n, pinned) in [(2, [368, 1637, 6950]), (3, [680, 4730, 19491])] {
-        let ours = dynamics_ops(&expanded(&with_links(LAGRANGIAN_CHAIN, n)));
-        let subset = dynamics_ops(&expanded(&chain_of(n)));
+        let unrolled = |source: &str| {
+            let (kernels, ops) = dynamics_ops(&expanded(&with_derivatives(source, "unrolled")));
+            assert_eq!(kernels[0], "step");
+            ops
+        };
+        let ours = unrolled(&with_links(LAGRANGIAN_CHAIN, n));
+        let subset = unrolled(&chain_of(n));
         let g = Graph::new();
         let m = models::chain(&g, n).expect("the engine's chain");
         let [step, _, hess] = m.emit_step_and_derivatives(&g).expect("emits");
@@ -297,6 +312,123 @@ fn without_std_every_kernel_calls_libm() {
             assert!(!kernels.contains(method), "a kernel calls `{method}`");
         }
         assert!(kernels.contains("::costate::libm::sincos("));
+    }
+}
+
+/// `source` with `derivatives = mode` added to its `#[dynamics(continuous | lagrangian, ..)]`
+/// attribute.
+fn with_derivatives(source: &str, mode: &str) -> String {
+    let at = source
+        .find("#[dynamics(continuous")
+        .or_else(|| source.find("#[dynamics(lagrangian"))
+        .expect("continuous dynamics");
+    let end = at + source[at..].find(")]").expect("the attribute closes");
+    format!("{}, derivatives = {mode}{}", &source[..end], &source[end..])
+}
+
+/// Which mode the expansion `text` is in: stage mode emits the ODE's kernels (`rate`, ..),
+/// the unrolled mode the step's (`step`, `linearize`, ..).
+fn is_stage_mode(text: &str) -> bool {
+    let stages = text.contains("pub const RATE_OPS");
+    assert_ne!(stages, text.contains("pub const STEP_OPS"));
+    stages
+}
+
+/// The measured rule (`expand::STAGES_ABOVE_ODE_OPS`) keeps the small models' unrolled
+/// derivatives (so their pinned op counts and snapshots hold) and switches the chain to stage
+/// mode (from 2 links); `derivatives = ..` overrides it either way.
+#[test]
+fn the_default_mode_follows_the_ode_size_and_the_override_wins() {
+    for (source, stages) in [
+        (CARTPOLE, false),
+        (CARTPOLE_FOLDED, false),
+        (ARM2, false),
+        (ROCKET, false),
+        (CHAIN, true),
+        (&chain_of(3), true),
+        (LAGRANGIAN_CHAIN, true),
+    ] {
+        let text = expanded(source);
+        assert_eq!(is_stage_mode(&text), stages, "{}", &text[..80]);
+        if stages {
+            assert!(kernel_ops(&text, "rate") > crate::expand::STAGES_ABOVE_ODE_OPS);
+        }
+        assert!(is_stage_mode(&expanded(&with_derivatives(
+            source, "stages"
+        ))));
+        assert!(!is_stage_mode(&expanded(&with_derivatives(
+            source, "unrolled"
+        ))));
+    }
+}
+
+/// Both modes' expansion times and kernel op counts for the cart-pole, the arm and the chain
+/// with 2 and 3 links (`cargo test -p costate-model-dsl --release --lib -- --ignored
+/// --nocapture --exact tests::derivatives_modes`; the 3-link chain unrolled takes tens of
+/// seconds). Set `COSTATE_MODES_MAX_LINKS=2` to skip it.
+#[test]
+#[ignore]
+fn derivatives_modes() {
+    let max_links: usize = std::env::var("COSTATE_MODES_MAX_LINKS")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(3);
+    let mut models = vec![
+        ("cart-pole".to_string(), CARTPOLE.to_string()),
+        ("arm2".to_string(), ARM2.to_string()),
+    ];
+    for n in 2..=max_links {
+        models.push((format!("chain{n}"), chain_of(n)));
+    }
+    for (name, source) in models {
+        for mode in ["unrolled", "stages"] {
+            let source = with_derivatives(&source, mode);
+            let seconds = median_expansion_ms(&source, 3) / 1e3;
+            let text = expanded(&source);
+            let kernels: &[&str] = if mode == "stages" {
+                &["rate", "rate_jacobians", "rate_lambda_hessian"]
+            } else {
+                &["step", "linearize", "lambda_hessian"]
+            };
+            let ops: Vec<usize> = kernels.iter().map(|k| kernel_ops(&text, k)).collect();
+            println!(
+                "{name} {mode}: {kernels:?} {ops:?} ops; expansion {seconds:.3} s (median of 3)"
+            );
+        }
+    }
+}
+
+/// CasADi SX's operation counts of the chain's per-stage kernels (`rate`, `rate_jacobians`,
+/// `rate_lambda_hessian`), the chain built by its Lagrangian with CasADi's symbolic solve:
+/// `peers/chain_stage_counts.py 2 3 5 7`.
+const CASADI_CHAIN_STAGE_OPS: [(usize, [usize; 3]); 4] = [
+    (2, [88, 388, 1_170]),
+    (3, [196, 1_168, 3_942]),
+    (5, [654, 6_406, 22_543]),
+    (7, [1_405, 18_732, 68_857]),
+];
+
+/// The chain's stage-mode kernels (its default mode) cost fewer operations than CasADi SX's
+/// for the same chain, with 2 and 3 links (5 and 7 in `chain_expansion_time`, too slow for the
+/// default run: 394 / 2,828 / 8,211 and 862 / 8,636 / 25,594 ops, 0.37-0.61x CasADi's); the
+/// counts are pinned.
+#[test]
+fn chain_stage_kernels_cost_less_than_casadi() {
+    for (n, pinned) in [(2, [57, 185, 483]), (3, [130, 580, 1_578])] {
+        let text = expanded(&chain_of(n));
+        let ours = ["rate", "rate_jacobians", "rate_lambda_hessian"].map(|k| kernel_ops(&text, k));
+        let casadi = CASADI_CHAIN_STAGE_OPS
+            .iter()
+            .find(|c| c.0 == n)
+            .map(|c| c.1)
+            .expect("counted");
+        for k in 0..3 {
+            assert!(
+                ours[k] < casadi[k],
+                "{n} links: {ours:?} vs CasADi {casadi:?}"
+            );
+        }
+        assert_eq!(ours, pinned, "{n} links: the pinned op counts changed");
     }
 }
 
