@@ -152,7 +152,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         .output_vector("phi", &phi)
         .output_matrix("grad", &grad)
         .emit()?;
-    let out = out_dir.join("basis.rs");
+    let out = PathBuf::from(env::var("OUT_DIR")?).join("basis.rs");
     fs::write(out, f.tokens.to_string())?;
     Ok(())
 }
