@@ -8,6 +8,10 @@
 //! replaced (`backward_T100/nalgebra`, unconstrained iLQR), on the same 100 knots.
 //!
 //! `cargo bench -p costate --bench ddp`
+//!
+//! With `KNOT_SWEEPS=N` in the environment the binary runs `N` kernel sweeps of
+//! `backward_T100` and exits: a fixed amount of work to time as CPU time on a loaded machine
+//! (`KNOT_SWEEPS=100000 perf stat -e task-clock target/release/deps/ddp-<hash>`).
 
 use std::hint::black_box;
 use std::time::Duration;
@@ -18,7 +22,7 @@ use costate::model::{
     Dynamics, LinearDynamics, QuadraticCost, QuadraticTerminalCost, StageCost, StageDerivatives,
     TerminalCost, TerminalDerivatives,
 };
-use criterion::{Criterion, criterion_group, criterion_main};
+use criterion::{Criterion, criterion_group};
 use nalgebra::{SMatrix, SVector};
 
 const NX: usize = 12;
@@ -209,4 +213,18 @@ criterion_group! {
     config = Criterion::default().measurement_time(Duration::from_secs(3)).warm_up_time(Duration::from_secs(1));
     targets = backward, solve
 }
-criterion_main!(benches);
+fn main() {
+    if let Ok(n) = std::env::var("KNOT_SWEEPS") {
+        let n: usize = n.parse().expect("KNOT_SWEEPS is a count of sweeps");
+        let kn = knots();
+        let mut s = Sweep::new();
+        let mut dg = 0.0;
+        for _ in 0..n {
+            dg += sweep_kernel(black_box(&kn), &mut s);
+        }
+        println!("{n} sweeps, sum of dg {dg:e}");
+        return;
+    }
+    benches();
+    Criterion::default().configure_from_args().final_summary();
+}
