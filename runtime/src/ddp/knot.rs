@@ -156,6 +156,7 @@ pub fn backward<const NX: usize, const NU: usize>(
     #[cfg(all(feature = "std", target_arch = "x86_64"))]
     if let Some(simd) = pulp::x86::V3::try_new() {
         return simd.vectorize(Dispatched {
+            simd,
             input,
             curvature,
             out,
@@ -168,6 +169,17 @@ pub fn backward<const NX: usize, const NU: usize>(
 /// and the baseline one (where a fused multiply-add is a library call) does not.
 trait MulAdd: Copy {
     fn mul_add(self, a: f64, b: f64, c: f64) -> f64;
+
+    /// `C += A B` (see [`gemm_loops`], the default).
+    #[inline(always)]
+    fn gemm<const LOWER: bool, const R: usize, const K: usize, const N: usize>(
+        self,
+        c: &mut [[f64; R]; N],
+        a: &[[f64; R]; K],
+        b: &[[f64; K]; N],
+    ) {
+        gemm_loops::<LOWER, R, K, N>(self, c, a, b)
+    }
 }
 
 /// A multiply, then an add.
@@ -181,10 +193,11 @@ impl MulAdd for Separate {
     }
 }
 
-/// One fused multiply-add (only where the target has the instruction).
+/// One fused multiply-add, and products by explicit AVX2 vectors (only where the target has
+/// the instructions: the token proves it).
 #[cfg(all(feature = "std", target_arch = "x86_64"))]
 #[derive(Clone, Copy)]
-struct Fused;
+struct Fused(pulp::x86::V3);
 
 #[cfg(all(feature = "std", target_arch = "x86_64"))]
 impl MulAdd for Fused {
@@ -192,12 +205,27 @@ impl MulAdd for Fused {
     fn mul_add(self, a: f64, b: f64, c: f64) -> f64 {
         f64::mul_add(a, b, c)
     }
+
+    #[inline(always)]
+    fn gemm<const LOWER: bool, const R: usize, const K: usize, const N: usize>(
+        self,
+        c: &mut [[f64; R]; N],
+        a: &[[f64; R]; K],
+        b: &[[f64; K]; N],
+    ) {
+        if R % 4 == 0 {
+            gemm_avx2::<LOWER, R, K, N>(self.0, c, a, b)
+        } else {
+            gemm_loops::<LOWER, R, K, N>(self, c, a, b)
+        }
+    }
 }
 
 /// The kernel as pulp runs it with AVX2 + FMA enabled (everything it calls is inlined into
 /// that context, which is what compiles it for those features).
 #[cfg(all(feature = "std", target_arch = "x86_64"))]
 struct Dispatched<'i, 'a, 'o, const NX: usize, const NU: usize, H> {
+    simd: pulp::x86::V3,
     input: &'i KnotInput<'a, NX, NU>,
     curvature: H,
     out: KnotOutput<'o, NX, NU>,
@@ -211,7 +239,7 @@ impl<const NX: usize, const NU: usize, H: AddCurvature<NX, NU>> pulp::NullaryFnO
 
     #[inline(always)]
     fn call(self) -> Self::Output {
-        kernel(Fused, self.input, self.curvature, self.out)
+        kernel(Fused(self.simd), self.input, self.curvature, self.out)
     }
 }
 
@@ -242,7 +270,7 @@ fn gemv<const R: usize, const C: usize>(
 /// With `LOWER` (for a symmetric result, `R = N`) a block of columns starting at `j` skips
 /// rows above `j`: the lower triangle (and a little more) is computed, the rest left as it was.
 #[inline(always)]
-fn gemm<const LOWER: bool, const R: usize, const K: usize, const N: usize>(
+fn gemm_loops<const LOWER: bool, const R: usize, const K: usize, const N: usize>(
     f: impl MulAdd,
     c: &mut [[f64; R]; N],
     a: &[[f64; R]; K],
@@ -275,6 +303,99 @@ fn gemm<const LOWER: bool, const R: usize, const K: usize, const N: usize>(
     }
 }
 
+/// [`gemm_loops`] for `R` a multiple of four, by explicit AVX2 vectors: each tile of `C`
+/// (up to twelve rows by four columns, twelve accumulators in registers) is loaded once,
+/// updated by `K` steps of `MR` column loads, four broadcasts and `MR x 4` fused
+/// multiply-adds, and stored once. The order of the operations per entry is the loops' own.
+#[cfg(all(feature = "std", target_arch = "x86_64"))]
+#[inline(always)]
+fn gemm_avx2<const LOWER: bool, const R: usize, const K: usize, const N: usize>(
+    simd: pulp::x86::V3,
+    c: &mut [[f64; R]; N],
+    a: &[[f64; R]; K],
+    b: &[[f64; K]; N],
+) {
+    #[inline(always)]
+    fn rows<const MR: usize, const NC: usize, const R: usize, const K: usize, const N: usize>(
+        simd: pulp::x86::V3,
+        c: &mut [[f64; R]; N],
+        a: &[[f64; R]; K],
+        b: &[[f64; K]; N],
+        j: usize,
+        start: usize,
+    ) {
+        let mut i = start;
+        while i + 4 * MR <= R {
+            tile::<MR, NC, R, K, N>(simd, c, a, b, i, j);
+            i += 4 * MR;
+        }
+        // what is left of R (a multiple of four) after blocks of 4 MR rows
+        match (R - i) / 4 {
+            0 => {}
+            1 => tile::<1, NC, R, K, N>(simd, c, a, b, i, j),
+            _ => tile::<2, NC, R, K, N>(simd, c, a, b, i, j),
+        }
+    }
+    // the rows from the vector holding row j down (the lower triangle, and a little more)
+    let start = |j: usize| if LOWER { j - j % 4 } else { 0 };
+    let mut j = 0;
+    while j + 3 <= N {
+        rows::<3, 3, R, K, N>(simd, c, a, b, j, start(j));
+        j += 3;
+    }
+    match N - j {
+        0 => {}
+        1 => rows::<3, 1, R, K, N>(simd, c, a, b, j, start(j)),
+        _ => rows::<3, 2, R, K, N>(simd, c, a, b, j, start(j)),
+    }
+}
+
+/// Four entries of a column from row `i`.
+#[cfg(all(feature = "std", target_arch = "x86_64"))]
+#[inline(always)]
+fn load4<const R: usize>(col: &[f64; R], i: usize) -> pulp::f64x4 {
+    pulp::cast(*col[i..].first_chunk::<4>().unwrap())
+}
+
+/// `C[i .. i + 4 MR, j .. j + NC] += A[i .. i + 4 MR, :] B[:, j .. j + NC]`, in registers.
+#[cfg(all(feature = "std", target_arch = "x86_64"))]
+#[inline(always)]
+fn tile<const MR: usize, const NC: usize, const R: usize, const K: usize, const N: usize>(
+    simd: pulp::x86::V3,
+    c: &mut [[f64; R]; N],
+    a: &[[f64; R]; K],
+    b: &[[f64; K]; N],
+    i: usize,
+    j: usize,
+) {
+    // (plain loops: `core::array::from_fn` is not always inlined)
+    let zero = simd.splat_f64x4(0.0);
+    let mut acc = [[zero; MR]; NC];
+    for jj in 0..NC {
+        for m in 0..MR {
+            acc[jj][m] = load4(&c[j + jj], i + 4 * m);
+        }
+    }
+    for k in 0..K {
+        let mut col = [zero; MR];
+        for m in 0..MR {
+            col[m] = load4(&a[k], i + 4 * m);
+        }
+        for jj in 0..NC {
+            let s = simd.splat_f64x4(b[j + jj][k]);
+            for m in 0..MR {
+                acc[jj][m] = simd.mul_add_f64x4(s, col[m], acc[jj][m]);
+            }
+        }
+    }
+    for jj in 0..NC {
+        for m in 0..MR {
+            let v: [f64; 4] = pulp::cast(acc[jj][m]);
+            c[j + jj][i + 4 * m..i + 4 * m + 4].copy_from_slice(&v);
+        }
+    }
+}
+
 #[inline(always)]
 fn kernel<const NX: usize, const NU: usize>(
     f: impl MulAdd,
@@ -293,8 +414,8 @@ fn kernel<const NX: usize, const NU: usize>(
     // W = V_xx [F_x F_u], column by column
     let mut wx = [[0.0; NX]; NX];
     let mut wu = [[0.0; NX]; NU];
-    gemm::<false, NX, NX, NX>(f, &mut wx, v, fx);
-    gemm::<false, NX, NX, NU>(f, &mut wu, v, fu);
+    f.gemm::<false, NX, NX, NX>(&mut wx, v, fx);
+    f.gemm::<false, NX, NX, NU>(&mut wu, v, fu);
     // the rows of F_x and F_u as columns
     let mut fx_t = [[0.0; NX]; NX];
     let mut fu_t = [[0.0; NU]; NX];
@@ -327,9 +448,9 @@ fn kernel<const NX: usize, const NU: usize>(
     let mut qu = d.lu;
     // Q_xx and, below, V_xx are symmetric: their lower triangles are computed, and the upper
     // one of V_xx mirrored at the end
-    gemm::<true, NX, NX, NX>(f, &mut qxx.data.0, &fx_t, &wx);
-    gemm::<false, NX, NX, NU>(f, &mut qxu.data.0, &fx_t, &wu);
-    gemm::<false, NU, NX, NU>(f, &mut quu.data.0, &fu_t, &wu);
+    f.gemm::<true, NX, NX, NX>(&mut qxx.data.0, &fx_t, &wx);
+    f.gemm::<false, NX, NX, NU>(&mut qxu.data.0, &fx_t, &wu);
+    f.gemm::<false, NU, NX, NU>(&mut quu.data.0, &fu_t, &wu);
     gemv(f, &mut qx.data.0[0], &fx_t, lambda_col);
     gemv(f, &mut qu.data.0[0], &fu_t, lambda_col);
     curvature.add(&lambda, qxx, &mut qxu, &mut quu);
@@ -402,8 +523,8 @@ fn kernel<const NX: usize, const NU: usize>(
     }
     let qux = qxu.transpose();
     let vxx = qxx;
-    gemm::<true, NX, NU, NX>(f, &mut vxx.data.0, &m, &gain.data.0);
-    gemm::<true, NX, NU, NX>(f, &mut vxx.data.0, &kt, &qux.data.0);
+    f.gemm::<true, NX, NU, NX>(&mut vxx.data.0, &m, &gain.data.0);
+    f.gemm::<true, NX, NU, NX>(&mut vxx.data.0, &kt, &qux.data.0);
     let vc = &mut vxx.data.0;
     for c in 1..NX {
         for r in 0..c {
