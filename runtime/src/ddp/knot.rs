@@ -434,11 +434,14 @@ fn kernel<const NX: usize, const NU: usize>(
     // anywhere in it still reaches the finite check)
     // (Q_xx and Q_x are built where V_xx and V_x go, and updated there in place: no copies
     // of the NX x NX blocks)
+    // (the entries above the diagonal are left as they were: the products below may add to
+    // some of them, the mirroring at the end overwrites them)
     let qxx = out.vxx;
-    *qxx = d.lxx;
+    let lxx = &d.lxx.data.0;
     for c in 0..NX {
+        qxx.data.0[c][c] = lxx[c][c];
         for r in c + 1..NX {
-            qxx.data.0[c][r] = 0.5 * (qxx.data.0[c][r] + qxx.data.0[r][c]);
+            qxx.data.0[c][r] = 0.5 * (lxx[c][r] + lxx[r][c]);
         }
     }
     let mut qxu = d.lux.transpose();
@@ -463,9 +466,9 @@ fn kernel<const NX: usize, const NU: usize>(
     // the clamped rows and columns those of the identity
     let (l, k, clamped) = match input.bounds {
         None => {
-            let l = cholesky(f, &quu_reg.data.0)?;
+            let (l, inv) = cholesky(f, &quu_reg.data.0)?;
             let mut k = -qu;
-            solve_factored(f, &l, &mut k.data.0[0]);
+            solve_factored(f, &l, &inv, &mut k.data.0[0]);
             (l, k, [false; NU])
         }
         Some((b, u)) => {
@@ -531,15 +534,17 @@ fn kernel<const NX: usize, const NU: usize>(
             vc[c][r] = vc[r][c];
         }
     }
-    // plain loops without short-circuit: the check vectorises
-    let mut finite = true;
-    for e in vx.data.0[0] {
-        finite &= e.is_finite();
-    }
+    // `e * 0` is zero for finite `e` and NaN for an infinity or NaN, so a sum of them per row
+    // is zero exactly when the row is finite: plain multiply-adds over the columns, which
+    // vectorise (a check per entry with `is_finite` did not, well)
+    let mut probe = [0.0; NX];
+    axpy(f, &mut probe, 0.0, &vx.data.0[0]);
     for col in &vxx.data.0 {
-        for e in col {
-            finite &= e.is_finite();
-        }
+        axpy(f, &mut probe, 0.0, col);
+    }
+    let mut finite = true;
+    for p in probe {
+        finite &= p == 0.0;
     }
     if !finite {
         return None;
@@ -550,11 +555,16 @@ fn kernel<const NX: usize, const NU: usize>(
 }
 
 /// The Cholesky factor `L` (lower triangle of column-major storage, the upper left zero) of a
-/// symmetric `N x N` matrix, or `None` unless it is positive definite (a pivot that is not
-/// positive, NaN included).
+/// symmetric `N x N` matrix and the inverses of its diagonal, or `None` unless it is positive
+/// definite (a pivot that is not positive, NaN included).
 #[inline(always)]
-fn cholesky<const N: usize>(f: impl MulAdd, a: &[[f64; N]; N]) -> Option<[[f64; N]; N]> {
+#[allow(clippy::type_complexity)]
+fn cholesky<const N: usize>(
+    f: impl MulAdd,
+    a: &[[f64; N]; N],
+) -> Option<([[f64; N]; N], [f64; N])> {
     let mut l = [[0.0; N]; N];
+    let mut inverses = [0.0; N];
     for j in 0..N {
         let mut diag = a[j][j];
         for p in 0..j {
@@ -567,6 +577,7 @@ fn cholesky<const N: usize>(f: impl MulAdd, a: &[[f64; N]; N]) -> Option<[[f64; 
         let ljj = sqrt(diag);
         l[j][j] = ljj;
         let inv = 1.0 / ljj;
+        inverses[j] = inv;
         for i in j + 1..N {
             let mut s = a[j][i];
             for p in 0..j {
@@ -575,25 +586,31 @@ fn cholesky<const N: usize>(f: impl MulAdd, a: &[[f64; N]; N]) -> Option<[[f64; 
             l[j][i] = s * inv;
         }
     }
-    Some(l)
+    Some((l, inverses))
 }
 
-/// `x <- (L L')^{-1} x` in place.
+/// `x <- (L L')^{-1} x` in place, given `L` and the inverses of its diagonal (multiplies
+/// instead of divides on the substitution's dependent chain).
 #[inline(always)]
-fn solve_factored<const N: usize>(f: impl MulAdd, l: &[[f64; N]; N], x: &mut [f64; N]) {
+fn solve_factored<const N: usize>(
+    f: impl MulAdd,
+    l: &[[f64; N]; N],
+    inv: &[f64; N],
+    x: &mut [f64; N],
+) {
     for i in 0..N {
         let mut s = x[i];
         for j in 0..i {
             s = f.mul_add(-l[j][i], x[j], s);
         }
-        x[i] = s / l[i][i];
+        x[i] = s * inv[i];
     }
     for i in (0..N).rev() {
         let mut s = x[i];
         for j in i + 1..N {
             s = f.mul_add(-l[i][j], x[j], s);
         }
-        x[i] = s / l[i][i];
+        x[i] = s * inv[i];
     }
 }
 
