@@ -180,6 +180,16 @@ trait MulAdd: Copy {
     ) {
         gemm_loops::<LOWER, R, K, N>(self, c, a, b)
     }
+
+    /// `T = A'` for column-major `A` (`C` columns of length `R`).
+    #[inline(always)]
+    fn transpose<const R: usize, const C: usize>(self, a: &[[f64; R]; C], t: &mut [[f64; C]; R]) {
+        for j in 0..C {
+            for k in 0..R {
+                t[k][j] = a[j][k];
+            }
+        }
+    }
 }
 
 /// A multiply, then an add.
@@ -217,6 +227,19 @@ impl MulAdd for Fused {
             gemm_avx2::<LOWER, R, K, N>(self.0, c, a, b)
         } else {
             gemm_loops::<LOWER, R, K, N>(self, c, a, b)
+        }
+    }
+
+    #[inline(always)]
+    fn transpose<const R: usize, const C: usize>(self, a: &[[f64; R]; C], t: &mut [[f64; C]; R]) {
+        if R % 4 == 0 && C % 4 == 0 {
+            transpose_avx2(self.0, a, t)
+        } else {
+            for j in 0..C {
+                for k in 0..R {
+                    t[k][j] = a[j][k];
+                }
+            }
         }
     }
 }
@@ -350,6 +373,49 @@ fn gemm_avx2<const LOWER: bool, const R: usize, const K: usize, const N: usize>(
     }
 }
 
+/// [`MulAdd::transpose`] for `R` and `C` multiples of four, in `4 x 4` blocks transposed in
+/// registers (four loads, eight shuffles, four stores a block, rather than sixteen scalar
+/// loads and stores that the products then read back as vectors).
+#[cfg(all(feature = "std", target_arch = "x86_64"))]
+#[inline(always)]
+fn transpose_avx2<const R: usize, const C: usize>(
+    simd: pulp::x86::V3,
+    a: &[[f64; R]; C],
+    t: &mut [[f64; C]; R],
+) {
+    use core::arch::x86_64::__m256d;
+    let avx = simd.avx;
+    let load = |col: &[f64; R], i: usize| -> __m256d { pulp::cast(load4(col, i)) };
+    let mut j = 0;
+    while j < C {
+        let mut k = 0;
+        while k < R {
+            let (v0, v1) = (load(&a[j], k), load(&a[j + 1], k));
+            let (v2, v3) = (load(&a[j + 2], k), load(&a[j + 3], k));
+            let (t0, t1) = (
+                avx._mm256_unpacklo_pd(v0, v1),
+                avx._mm256_unpackhi_pd(v0, v1),
+            );
+            let (t2, t3) = (
+                avx._mm256_unpacklo_pd(v2, v3),
+                avx._mm256_unpackhi_pd(v2, v3),
+            );
+            let rows = [
+                avx._mm256_permute2f128_pd::<0x20>(t0, t2),
+                avx._mm256_permute2f128_pd::<0x20>(t1, t3),
+                avx._mm256_permute2f128_pd::<0x31>(t0, t2),
+                avx._mm256_permute2f128_pd::<0x31>(t1, t3),
+            ];
+            for (kk, row) in rows.into_iter().enumerate() {
+                let v: [f64; 4] = pulp::cast(row);
+                t[k + kk][j..j + 4].copy_from_slice(&v);
+            }
+            k += 4;
+        }
+        j += 4;
+    }
+}
+
 /// Four entries of a column from row `i`.
 #[cfg(all(feature = "std", target_arch = "x86_64"))]
 #[inline(always)]
@@ -419,16 +485,8 @@ fn kernel<const NX: usize, const NU: usize>(
     // the rows of F_x and F_u as columns
     let mut fx_t = [[0.0; NX]; NX];
     let mut fu_t = [[0.0; NU]; NX];
-    for j in 0..NX {
-        for k in 0..NX {
-            fx_t[k][j] = fx[j][k];
-        }
-    }
-    for j in 0..NU {
-        for k in 0..NX {
-            fu_t[k][j] = fu[j][k];
-        }
-    }
+    f.transpose(fx, &mut fx_t);
+    f.transpose(fu, &mut fu_t);
     // only lower triangles are read from here on: l_xx enters V_xx additively, so its
     // symmetric part is what the symmetrised V_xx of the plain formulas sees (and a NaN
     // anywhere in it still reaches the finite check)
@@ -519,12 +577,9 @@ fn kernel<const NX: usize, const NU: usize>(
         }
     }
     let gain = out.gain;
-    for c in 0..NX {
-        for i in 0..NU {
-            gain.data.0[c][i] = kt[i][c];
-        }
-    }
-    let qux = qxu.transpose();
+    f.transpose(&kt, &mut gain.data.0);
+    let mut qux = SMatrix::<f64, NU, NX>::zeros();
+    f.transpose(&qxu.data.0, &mut qux.data.0);
     let vxx = qxx;
     f.gemm::<true, NX, NU, NX>(&mut vxx.data.0, &m, &gain.data.0);
     f.gemm::<true, NX, NU, NX>(&mut vxx.data.0, &kt, &qux.data.0);
