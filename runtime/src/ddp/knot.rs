@@ -181,6 +181,18 @@ trait MulAdd: Copy {
         gemm_loops::<LOWER, R, K, N>(self, c, a, b)
     }
 
+    /// `C = A B` (`C`'s entries on entry are not read).
+    #[inline(always)]
+    fn product<const R: usize, const K: usize, const N: usize>(
+        self,
+        c: &mut [[f64; R]; N],
+        a: &[[f64; R]; K],
+        b: &[[f64; K]; N],
+    ) {
+        *c = [[0.0; R]; N];
+        gemm_loops::<false, R, K, N>(self, c, a, b)
+    }
+
     /// `T = A'` for column-major `A` (`C` columns of length `R`).
     #[inline(always)]
     fn transpose<const R: usize, const C: usize>(self, a: &[[f64; R]; C], t: &mut [[f64; C]; R]) {
@@ -224,9 +236,24 @@ impl MulAdd for Fused {
         b: &[[f64; K]; N],
     ) {
         if R % 4 == 0 {
-            gemm_avx2::<LOWER, R, K, N>(self.0, c, a, b)
+            gemm_avx2::<LOWER, true, R, K, N>(self.0, c, a, b)
         } else {
             gemm_loops::<LOWER, R, K, N>(self, c, a, b)
+        }
+    }
+
+    #[inline(always)]
+    fn product<const R: usize, const K: usize, const N: usize>(
+        self,
+        c: &mut [[f64; R]; N],
+        a: &[[f64; R]; K],
+        b: &[[f64; K]; N],
+    ) {
+        if R % 4 == 0 {
+            gemm_avx2::<false, false, R, K, N>(self.0, c, a, b)
+        } else {
+            *c = [[0.0; R]; N];
+            gemm_loops::<false, R, K, N>(self, c, a, b)
         }
     }
 
@@ -330,16 +357,24 @@ fn gemm_loops<const LOWER: bool, const R: usize, const K: usize, const N: usize>
 /// (up to twelve rows by four columns, twelve accumulators in registers) is loaded once,
 /// updated by `K` steps of `MR` column loads, four broadcasts and `MR x 4` fused
 /// multiply-adds, and stored once. The order of the operations per entry is the loops' own.
+/// Without `ADD` the tiles start from zero, and `C = A B` (`C` is not read).
 #[cfg(all(feature = "std", target_arch = "x86_64"))]
 #[inline(always)]
-fn gemm_avx2<const LOWER: bool, const R: usize, const K: usize, const N: usize>(
+fn gemm_avx2<const LOWER: bool, const ADD: bool, const R: usize, const K: usize, const N: usize>(
     simd: pulp::x86::V3,
     c: &mut [[f64; R]; N],
     a: &[[f64; R]; K],
     b: &[[f64; K]; N],
 ) {
     #[inline(always)]
-    fn rows<const MR: usize, const NC: usize, const R: usize, const K: usize, const N: usize>(
+    fn rows<
+        const ADD: bool,
+        const MR: usize,
+        const NC: usize,
+        const R: usize,
+        const K: usize,
+        const N: usize,
+    >(
         simd: pulp::x86::V3,
         c: &mut [[f64; R]; N],
         a: &[[f64; R]; K],
@@ -349,27 +384,27 @@ fn gemm_avx2<const LOWER: bool, const R: usize, const K: usize, const N: usize>(
     ) {
         let mut i = start;
         while i + 4 * MR <= R {
-            tile::<MR, NC, R, K, N>(simd, c, a, b, i, j);
+            tile::<ADD, MR, NC, R, K, N>(simd, c, a, b, i, j);
             i += 4 * MR;
         }
         // what is left of R (a multiple of four) after blocks of 4 MR rows
         match (R - i) / 4 {
             0 => {}
-            1 => tile::<1, NC, R, K, N>(simd, c, a, b, i, j),
-            _ => tile::<2, NC, R, K, N>(simd, c, a, b, i, j),
+            1 => tile::<ADD, 1, NC, R, K, N>(simd, c, a, b, i, j),
+            _ => tile::<ADD, 2, NC, R, K, N>(simd, c, a, b, i, j),
         }
     }
     // the rows from the vector holding row j down (the lower triangle, and a little more)
     let start = |j: usize| if LOWER { j - j % 4 } else { 0 };
     let mut j = 0;
     while j + 3 <= N {
-        rows::<3, 3, R, K, N>(simd, c, a, b, j, start(j));
+        rows::<ADD, 3, 3, R, K, N>(simd, c, a, b, j, start(j));
         j += 3;
     }
     match N - j {
         0 => {}
-        1 => rows::<3, 1, R, K, N>(simd, c, a, b, j, start(j)),
-        _ => rows::<3, 2, R, K, N>(simd, c, a, b, j, start(j)),
+        1 => rows::<ADD, 3, 1, R, K, N>(simd, c, a, b, j, start(j)),
+        _ => rows::<ADD, 3, 2, R, K, N>(simd, c, a, b, j, start(j)),
     }
 }
 
@@ -426,7 +461,14 @@ fn load4<const R: usize>(col: &[f64; R], i: usize) -> pulp::f64x4 {
 /// `C[i .. i + 4 MR, j .. j + NC] += A[i .. i + 4 MR, :] B[:, j .. j + NC]`, in registers.
 #[cfg(all(feature = "std", target_arch = "x86_64"))]
 #[inline(always)]
-fn tile<const MR: usize, const NC: usize, const R: usize, const K: usize, const N: usize>(
+fn tile<
+    const ADD: bool,
+    const MR: usize,
+    const NC: usize,
+    const R: usize,
+    const K: usize,
+    const N: usize,
+>(
     simd: pulp::x86::V3,
     c: &mut [[f64; R]; N],
     a: &[[f64; R]; K],
@@ -437,9 +479,11 @@ fn tile<const MR: usize, const NC: usize, const R: usize, const K: usize, const 
     // (plain loops: `core::array::from_fn` is not always inlined)
     let zero = simd.splat_f64x4(0.0);
     let mut acc = [[zero; MR]; NC];
-    for jj in 0..NC {
-        for m in 0..MR {
-            acc[jj][m] = load4(&c[j + jj], i + 4 * m);
+    if ADD {
+        for jj in 0..NC {
+            for m in 0..MR {
+                acc[jj][m] = load4(&c[j + jj], i + 4 * m);
+            }
         }
     }
     for k in 0..K {
@@ -480,8 +524,8 @@ fn kernel<const NX: usize, const NU: usize>(
     // W = V_xx [F_x F_u], column by column
     let mut wx = [[0.0; NX]; NX];
     let mut wu = [[0.0; NX]; NU];
-    f.gemm::<false, NX, NX, NX>(&mut wx, v, fx);
-    f.gemm::<false, NX, NX, NU>(&mut wu, v, fu);
+    f.product::<NX, NX, NX>(&mut wx, v, fx);
+    f.product::<NX, NX, NU>(&mut wu, v, fu);
     // the rows of F_x and F_u as columns
     let mut fx_t = [[0.0; NX]; NX];
     let mut fu_t = [[0.0; NU]; NX];
