@@ -5,13 +5,26 @@
 //! backward pass alone; it is no stable API.
 //!
 //! At the sizes DDP meets (`nx` about 12, `nu` about 4) nalgebra's fixed-size products are
-//! latency-bound scalar code for baseline x86-64. Here every product is a column `axpy` over
-//! contiguous columns (`y += a * x`, with `x` a column of a column-major matrix), loops of
-//! constant length that LLVM unrolls and vectorises; the one product that needs rows
-//! (`[F_x F_u]' W`) reads them from a transposed copy of `[F_x F_u]` made once per knot. On
-//! x86-64 with the `std` feature the kernel is compiled a second time for AVX2 + FMA and chosen
-//! at run time (pulp's `V3`, the same dispatch faer uses); elsewhere, and without `std`, the
-//! baseline build runs (the same loops, with separate multiply and add).
+//! latency-bound scalar code for baseline x86-64. Here every product is `C += A B` over
+//! column-major arrays (`[[f64; R]; C]`); the one that needs rows (`[F_x F_u]' W`) reads them
+//! from a transposed copy of `[F_x F_u]` made once per knot. On x86-64 with the `std` feature
+//! the kernel is compiled a second time for AVX2 + FMA and chosen at run time (pulp's `V3`, the
+//! same dispatch faer uses); there, where the column length is a multiple of four, a product
+//! runs as a GEMM micro-kernel by explicit `f64x4` vectors: tiles of up to twelve rows by
+//! three columns kept in nine registers, each loaded (or started from zero) and stored once,
+//! updated per step of the inner dimension by three column loads, three broadcasts and nine
+//! fused multiply-adds; the transposes run in `4 x 4` register blocks. Elsewhere (other
+//! sizes, other targets, no `std`) the same products run as plain loops, with separate
+//! multiply and add in the baseline build.
+//!
+//! At nx = 12, nu = 4 one knot takes about 0.47 µs of CPU time (0.67 µs with the plain loops
+//! in both builds; Crocoddyl's backward pass 1.8-2.2 µs): about 5,000 multiply-adds, a third of
+//! the core's AVX2 peak. What is left is spread thin: the tiles themselves (about half), the
+//! `nu x nu` Cholesky and the two substitutions (a dependent chain of square roots and
+//! divisions, about a tenth), the transposes, the symmetrisation of `l_xx` and the mirroring
+//! of `V_xx` (strided scalar moves), and spills where the compiler's scheduling of the tiles
+//! needs more than sixteen registers. Measured by `KNOT_SWEEPS=20000 perf stat -e task-clock`
+//! on the `ddp` bench binary (see `benches/ddp.rs`), medians of alternating runs.
 //!
 //! With `W = V_xx' [F_x F_u]` (one pass over the columns of `V_xx`):
 //!
@@ -26,8 +39,8 @@
 //! block, and the same substitution gives `K'` with zero columns where a control is clamped.
 //! The value update is `V_x = Q_x + K' (Q_uu k + Q_u) + Q_xu k` and, with
 //! `M = K' Q_uu + Q_xu`, `V_xx = Q_xx + M K + K' Q_xu'`. `Q_xx` and `V_xx` are symmetric, so
-//! only their lower triangles are computed (in blocks of four columns, the rows from the
-//! block's first down), and `V_xx`'s upper one is mirrored.
+//! only their lower triangles are computed (in blocks of columns, the rows from the block's
+//! first, or from the vector that holds it, down), and `V_xx`'s upper one is mirrored.
 
 use nalgebra::{SMatrix, SVector};
 
@@ -165,8 +178,9 @@ pub fn backward<const NX: usize, const NU: usize>(
     kernel(Separate, input, curvature, out)
 }
 
-/// `a * b + c`, fused or not: the kernel is generic over it so that the AVX2 + FMA build fuses
-/// and the baseline one (where a fused multiply-add is a library call) does not.
+/// `a * b + c`, fused or not, and the products and transposes built on it: the kernel is
+/// generic over it so that the AVX2 + FMA build fuses and runs the products by vectors, and
+/// the baseline one (where a fused multiply-add is a library call) does neither.
 trait MulAdd: Copy {
     fn mul_add(self, a: f64, b: f64, c: f64) -> f64;
 
@@ -235,7 +249,7 @@ impl MulAdd for Fused {
         a: &[[f64; R]; K],
         b: &[[f64; K]; N],
     ) {
-        if R % 4 == 0 {
+        if R.is_multiple_of(4) {
             gemm_avx2::<LOWER, true, R, K, N>(self.0, c, a, b)
         } else {
             gemm_loops::<LOWER, R, K, N>(self, c, a, b)
@@ -249,7 +263,7 @@ impl MulAdd for Fused {
         a: &[[f64; R]; K],
         b: &[[f64; K]; N],
     ) {
-        if R % 4 == 0 {
+        if R.is_multiple_of(4) {
             gemm_avx2::<false, false, R, K, N>(self.0, c, a, b)
         } else {
             *c = [[0.0; R]; N];
@@ -259,7 +273,7 @@ impl MulAdd for Fused {
 
     #[inline(always)]
     fn transpose<const R: usize, const C: usize>(self, a: &[[f64; R]; C], t: &mut [[f64; C]; R]) {
-        if R % 4 == 0 && C % 4 == 0 {
+        if R.is_multiple_of(4) && C.is_multiple_of(4) {
             transpose_avx2(self.0, a, t)
         } else {
             for j in 0..C {
