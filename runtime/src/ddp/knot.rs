@@ -207,6 +207,16 @@ trait MulAdd: Copy {
         gemm_loops::<false, R, K, N>(self, c, a, b)
     }
 
+    /// Copies the lower triangle of `A` to the upper one.
+    #[inline(always)]
+    fn mirror<const N: usize>(self, a: &mut [[f64; N]; N]) {
+        for c in 1..N {
+            for r in 0..c {
+                a[c][r] = a[r][c];
+            }
+        }
+    }
+
     /// `T = A'` for column-major `A` (`C` columns of length `R`).
     #[inline(always)]
     fn transpose<const R: usize, const C: usize>(self, a: &[[f64; R]; C], t: &mut [[f64; C]; R]) {
@@ -268,6 +278,19 @@ impl MulAdd for Fused {
         } else {
             *c = [[0.0; R]; N];
             gemm_loops::<false, R, K, N>(self, c, a, b)
+        }
+    }
+
+    #[inline(always)]
+    fn mirror<const N: usize>(self, a: &mut [[f64; N]; N]) {
+        if N.is_multiple_of(4) {
+            mirror_avx2(self.0, a)
+        } else {
+            for c in 1..N {
+                for r in 0..c {
+                    a[c][r] = a[r][c];
+                }
+            }
         }
     }
 
@@ -422,9 +445,53 @@ fn gemm_avx2<const LOWER: bool, const ADD: bool, const R: usize, const K: usize,
     }
 }
 
+/// The `4 x 4` block of column-major `A` at rows `k`, columns `j`, transposed in registers
+/// (four loads and eight shuffles), as the four columns of the block of `A'` at rows `j`,
+/// columns `k`.
+#[cfg(all(feature = "std", target_arch = "x86_64"))]
+#[inline(always)]
+fn block_transposed<const R: usize, const C: usize>(
+    simd: pulp::x86::V3,
+    a: &[[f64; R]; C],
+    k: usize,
+    j: usize,
+) -> [pulp::f64x4; 4] {
+    use core::arch::x86_64::__m256d;
+    let avx = simd.avx;
+    let load = |col: &[f64; R]| -> __m256d { pulp::cast(load4(col, k)) };
+    let (v0, v1, v2, v3) = (
+        load(&a[j]),
+        load(&a[j + 1]),
+        load(&a[j + 2]),
+        load(&a[j + 3]),
+    );
+    let (t0, t1) = (
+        avx._mm256_unpacklo_pd(v0, v1),
+        avx._mm256_unpackhi_pd(v0, v1),
+    );
+    let (t2, t3) = (
+        avx._mm256_unpacklo_pd(v2, v3),
+        avx._mm256_unpackhi_pd(v2, v3),
+    );
+    [
+        pulp::cast(avx._mm256_permute2f128_pd::<0x20>(t0, t2)),
+        pulp::cast(avx._mm256_permute2f128_pd::<0x20>(t1, t3)),
+        pulp::cast(avx._mm256_permute2f128_pd::<0x31>(t0, t2)),
+        pulp::cast(avx._mm256_permute2f128_pd::<0x31>(t1, t3)),
+    ]
+}
+
+/// Four entries of a column from row `i` set.
+#[cfg(all(feature = "std", target_arch = "x86_64"))]
+#[inline(always)]
+fn store4<const R: usize>(col: &mut [f64; R], i: usize, v: pulp::f64x4) {
+    let v: [f64; 4] = pulp::cast(v);
+    col[i..i + 4].copy_from_slice(&v);
+}
+
 /// [`MulAdd::transpose`] for `R` and `C` multiples of four, in `4 x 4` blocks transposed in
-/// registers (four loads, eight shuffles, four stores a block, rather than sixteen scalar
-/// loads and stores that the products then read back as vectors).
+/// registers (rather than sixteen scalar loads and stores a block that the products then
+/// read back as vectors).
 #[cfg(all(feature = "std", target_arch = "x86_64"))]
 #[inline(always)]
 fn transpose_avx2<const R: usize, const C: usize>(
@@ -432,36 +499,54 @@ fn transpose_avx2<const R: usize, const C: usize>(
     a: &[[f64; R]; C],
     t: &mut [[f64; C]; R],
 ) {
-    use core::arch::x86_64::__m256d;
-    let avx = simd.avx;
-    let load = |col: &[f64; R], i: usize| -> __m256d { pulp::cast(load4(col, i)) };
     let mut j = 0;
     while j < C {
         let mut k = 0;
         while k < R {
-            let (v0, v1) = (load(&a[j], k), load(&a[j + 1], k));
-            let (v2, v3) = (load(&a[j + 2], k), load(&a[j + 3], k));
-            let (t0, t1) = (
-                avx._mm256_unpacklo_pd(v0, v1),
-                avx._mm256_unpackhi_pd(v0, v1),
-            );
-            let (t2, t3) = (
-                avx._mm256_unpacklo_pd(v2, v3),
-                avx._mm256_unpackhi_pd(v2, v3),
-            );
-            let rows = [
-                avx._mm256_permute2f128_pd::<0x20>(t0, t2),
-                avx._mm256_permute2f128_pd::<0x20>(t1, t3),
-                avx._mm256_permute2f128_pd::<0x31>(t0, t2),
-                avx._mm256_permute2f128_pd::<0x31>(t1, t3),
-            ];
-            for (kk, row) in rows.into_iter().enumerate() {
-                let v: [f64; 4] = pulp::cast(row);
-                t[k + kk][j..j + 4].copy_from_slice(&v);
+            let rows = block_transposed(simd, a, k, j);
+            for kk in 0..4 {
+                store4(&mut t[k + kk], j, rows[kk]);
             }
             k += 4;
         }
         j += 4;
+    }
+}
+
+/// [`MulAdd::mirror`] for `N` a multiple of four: each block above the diagonal is the
+/// transposed block below it; a diagonal block keeps its lower triangle and takes the upper
+/// one from its transpose.
+#[cfg(all(feature = "std", target_arch = "x86_64"))]
+#[inline(always)]
+fn mirror_avx2<const N: usize>(simd: pulp::x86::V3, a: &mut [[f64; N]; N]) {
+    use core::arch::x86_64::__m256d;
+    let avx = simd.avx;
+    let mut b = 0;
+    while b < N {
+        // the diagonal block: column `jj` takes its rows above `jj` from the transpose
+        let t = block_transposed(simd, a, b, b);
+        let blend = |col: &[f64; N], t: pulp::f64x4, mask: usize| -> pulp::f64x4 {
+            let (o, t): (__m256d, __m256d) = (pulp::cast(load4(col, b)), pulp::cast(t));
+            pulp::cast(match mask {
+                1 => avx._mm256_blend_pd::<0b0001>(o, t),
+                2 => avx._mm256_blend_pd::<0b0011>(o, t),
+                _ => avx._mm256_blend_pd::<0b0111>(o, t),
+            })
+        };
+        for jj in 1..4 {
+            let v = blend(&a[b + jj], t[jj], jj);
+            store4(&mut a[b + jj], b, v);
+        }
+        // the blocks to the right of it, from those below it
+        let mut k = b + 4;
+        while k < N {
+            let rows = block_transposed(simd, a, k, b);
+            for kk in 0..4 {
+                store4(&mut a[k + kk], b, rows[kk]);
+            }
+            k += 4;
+        }
+        b += 4;
     }
 }
 
@@ -641,12 +726,7 @@ fn kernel<const NX: usize, const NU: usize>(
     let vxx = qxx;
     f.gemm::<true, NX, NU, NX>(&mut vxx.data.0, &m, &gain.data.0);
     f.gemm::<true, NX, NU, NX>(&mut vxx.data.0, &kt, &qux.data.0);
-    let vc = &mut vxx.data.0;
-    for c in 1..NX {
-        for r in 0..c {
-            vc[c][r] = vc[r][c];
-        }
-    }
+    f.mirror(&mut vxx.data.0);
     // `e * 0` is zero for finite `e` and NaN for an infinity or NaN, so a sum of them per row
     // is zero exactly when the row is finite: plain multiply-adds over the columns, which
     // vectorise (a check per entry with `is_finite` did not, well)
