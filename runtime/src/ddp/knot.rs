@@ -13,18 +13,20 @@
 //! runs as a GEMM micro-kernel by explicit `f64x4` vectors: tiles of up to twelve rows by
 //! three columns kept in nine registers, each loaded (or started from zero) and stored once,
 //! updated per step of the inner dimension by three column loads, three broadcasts and nine
-//! fused multiply-adds; the transposes run in `4 x 4` register blocks. Elsewhere (other
-//! sizes, other targets, no `std`) the same products run as plain loops, with separate
-//! multiply and add in the baseline build.
+//! fused multiply-adds; the transposes, and the mirroring of `V_xx`'s lower triangle, run in
+//! `4 x 4` register blocks. Elsewhere (other sizes, other targets, no `std`) the same products
+//! run as plain loops, with separate multiply and add in the baseline build.
 //!
-//! At nx = 12, nu = 4 one knot takes about 0.47 µs of CPU time (0.67 µs with the plain loops
+//! At nx = 12, nu = 4 one knot takes about 0.47 µs of CPU time (0.65 µs with the plain loops
 //! in both builds; Crocoddyl's backward pass 1.8-2.2 µs): about 5,000 multiply-adds, a third of
 //! the core's AVX2 peak. What is left is spread thin: the tiles themselves (about half), the
 //! `nu x nu` Cholesky and the two substitutions (a dependent chain of square roots and
-//! divisions, about a tenth), the transposes, the symmetrisation of `l_xx` and the mirroring
-//! of `V_xx` (strided scalar moves), and spills where the compiler's scheduling of the tiles
-//! needs more than sixteen registers. Measured by `KNOT_SWEEPS=20000 perf stat -e task-clock`
-//! on the `ddp` bench binary (see `benches/ddp.rs`), medians of alternating runs.
+//! divisions, about a tenth), the transposes, the symmetrisation of `l_xx` (strided scalar
+//! moves; a blocked version measured no faster), and spills where the compiler's schedule of
+//! the tiles needs more than sixteen registers (three by four column tiles, with twelve
+//! accumulators, measured no faster than three by three). Measured by
+//! `KNOT_SWEEPS=20000 perf stat -e task-clock` on the `ddp` bench binary (see
+//! `benches/ddp.rs`), medians of seven alternating runs.
 //!
 //! With `W = V_xx' [F_x F_u]` (one pass over the columns of `V_xx`):
 //!
@@ -833,7 +835,7 @@ mod tests {
     /// The backward-pass knot as the solver computed it before this kernel: nalgebra's
     /// fixed-size products, `Q_ux` untransposed, nalgebra's Cholesky (the test oracle).
     #[allow(clippy::type_complexity)]
-    fn oracle(
+    fn oracle<const NX: usize, const NU: usize>(
         input: &KnotInput<'_, NX, NU>,
         warm: &SVector<f64, NU>,
         hessian: Option<&(
@@ -919,10 +921,18 @@ mod tests {
     /// Both builds of the kernel (the dispatched one and the baseline one) against the
     /// oracle on seeded random knots: SPD `V_xx`, `l_xx`, `l_uu`, random dynamics, open and
     /// closed gaps, with and without regularisation, a DDP term, and bounds that clamp some,
-    /// all or none of the controls.
+    /// all or none of the controls. At the sizes the solver meets most (12, 4), at sizes that
+    /// are no multiple of the vector width (6, 3: the plain loops in the dispatched build too)
+    /// and mixed (8, 2: vectors for the `nx`-long columns, loops for the `nu`-long ones).
     #[test]
     fn kernel_matches_the_nalgebra_arithmetic() {
-        let mut rng = StdRng::seed_from_u64(9);
+        matches_the_nalgebra_arithmetic::<12, 4>(9);
+        matches_the_nalgebra_arithmetic::<6, 3>(11);
+        matches_the_nalgebra_arithmetic::<8, 2>(12);
+    }
+
+    fn matches_the_nalgebra_arithmetic<const NX: usize, const NU: usize>(seed: u64) {
+        let mut rng = StdRng::seed_from_u64(seed);
         let (mut worst, mut partly_clamped, mut fully_clamped, mut cases) = (0.0f64, 0, 0, 0);
         for case in 0..400 {
             let vxx_next = spd::<NX>(&mut rng, 0.1);
@@ -1031,7 +1041,7 @@ mod tests {
             "{partly_clamped} {fully_clamped}"
         );
         assert_eq!(cases, 400);
-        eprintln!("worst relative difference {worst:e}");
+        eprintln!("{NX} x {NU}: worst relative difference {worst:e}");
     }
 
     /// An indefinite `Q_uu` (bounded or not) and a non-finite input are refused, as the
