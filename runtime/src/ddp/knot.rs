@@ -5,13 +5,28 @@
 //! backward pass alone; it is no stable API.
 //!
 //! At the sizes DDP meets (`nx` about 12, `nu` about 4) nalgebra's fixed-size products are
-//! latency-bound scalar code for baseline x86-64. Here every product is a column `axpy` over
-//! contiguous columns (`y += a * x`, with `x` a column of a column-major matrix), loops of
-//! constant length that LLVM unrolls and vectorises; the one product that needs rows
-//! (`[F_x F_u]' W`) reads them from a transposed copy of `[F_x F_u]` made once per knot. On
-//! x86-64 with the `std` feature the kernel is compiled a second time for AVX2 + FMA and chosen
-//! at run time (pulp's `V3`, the same dispatch faer uses); elsewhere, and without `std`, the
-//! baseline build runs (the same loops, with separate multiply and add).
+//! latency-bound scalar code for baseline x86-64. Here every product is `C += A B` over
+//! column-major arrays (`[[f64; R]; C]`); the one that needs rows (`[F_x F_u]' W`) reads them
+//! from a transposed copy of `[F_x F_u]` made once per knot. On x86-64 with the `std` feature
+//! the kernel is compiled a second time for AVX2 + FMA and chosen at run time (pulp's `V3`, the
+//! same dispatch faer uses); there, where the column length is a multiple of four, a product
+//! runs as a GEMM micro-kernel by explicit `f64x4` vectors: tiles of up to twelve rows by
+//! three columns kept in nine registers, each loaded (or started from zero) and stored once,
+//! updated per step of the inner dimension by three column loads, three broadcasts and nine
+//! fused multiply-adds; the transposes, and the mirroring of `V_xx`'s lower triangle, run in
+//! `4 x 4` register blocks. Elsewhere (other sizes, other targets, no `std`) the same products
+//! run as plain loops, with separate multiply and add in the baseline build.
+//!
+//! At nx = 12, nu = 4 one knot takes about 0.47 µs of CPU time (0.65 µs with the plain loops
+//! in both builds; Crocoddyl's backward pass 1.8-2.2 µs): about 5,000 multiply-adds, a third of
+//! the core's AVX2 peak. What is left is spread thin: the tiles themselves (about half), the
+//! `nu x nu` Cholesky and the two substitutions (a dependent chain of square roots and
+//! divisions, about a tenth), the transposes, the symmetrisation of `l_xx` (strided scalar
+//! moves; a blocked version measured no faster), and spills where the compiler's schedule of
+//! the tiles needs more than sixteen registers (three by four column tiles, with twelve
+//! accumulators, measured no faster than three by three). Measured by
+//! `KNOT_SWEEPS=20000 perf stat -e task-clock` on the `ddp` bench binary (see
+//! `benches/ddp.rs`), medians of seven alternating runs.
 //!
 //! With `W = V_xx' [F_x F_u]` (one pass over the columns of `V_xx`):
 //!
@@ -26,8 +41,8 @@
 //! block, and the same substitution gives `K'` with zero columns where a control is clamped.
 //! The value update is `V_x = Q_x + K' (Q_uu k + Q_u) + Q_xu k` and, with
 //! `M = K' Q_uu + Q_xu`, `V_xx = Q_xx + M K + K' Q_xu'`. `Q_xx` and `V_xx` are symmetric, so
-//! only their lower triangles are computed (in blocks of four columns, the rows from the
-//! block's first down), and `V_xx`'s upper one is mirrored.
+//! only their lower triangles are computed (in blocks of columns, the rows from the block's
+//! first, or from the vector that holds it, down), and `V_xx`'s upper one is mirrored.
 
 use nalgebra::{SMatrix, SVector};
 
@@ -156,6 +171,7 @@ pub fn backward<const NX: usize, const NU: usize>(
     #[cfg(all(feature = "std", target_arch = "x86_64"))]
     if let Some(simd) = pulp::x86::V3::try_new() {
         return simd.vectorize(Dispatched {
+            simd,
             input,
             curvature,
             out,
@@ -164,10 +180,54 @@ pub fn backward<const NX: usize, const NU: usize>(
     kernel(Separate, input, curvature, out)
 }
 
-/// `a * b + c`, fused or not: the kernel is generic over it so that the AVX2 + FMA build fuses
-/// and the baseline one (where a fused multiply-add is a library call) does not.
+/// `a * b + c`, fused or not, and the products and transposes built on it: the kernel is
+/// generic over it so that the AVX2 + FMA build fuses and runs the products by vectors, and
+/// the baseline one (where a fused multiply-add is a library call) does neither.
 trait MulAdd: Copy {
     fn mul_add(self, a: f64, b: f64, c: f64) -> f64;
+
+    /// `C += A B` (see [`gemm_loops`], the default).
+    #[inline(always)]
+    fn gemm<const LOWER: bool, const R: usize, const K: usize, const N: usize>(
+        self,
+        c: &mut [[f64; R]; N],
+        a: &[[f64; R]; K],
+        b: &[[f64; K]; N],
+    ) {
+        gemm_loops::<LOWER, R, K, N>(self, c, a, b)
+    }
+
+    /// `C = A B` (`C`'s entries on entry are not read).
+    #[inline(always)]
+    fn product<const R: usize, const K: usize, const N: usize>(
+        self,
+        c: &mut [[f64; R]; N],
+        a: &[[f64; R]; K],
+        b: &[[f64; K]; N],
+    ) {
+        *c = [[0.0; R]; N];
+        gemm_loops::<false, R, K, N>(self, c, a, b)
+    }
+
+    /// Copies the lower triangle of `A` to the upper one.
+    #[inline(always)]
+    fn mirror<const N: usize>(self, a: &mut [[f64; N]; N]) {
+        for c in 1..N {
+            for r in 0..c {
+                a[c][r] = a[r][c];
+            }
+        }
+    }
+
+    /// `T = A'` for column-major `A` (`C` columns of length `R`).
+    #[inline(always)]
+    fn transpose<const R: usize, const C: usize>(self, a: &[[f64; R]; C], t: &mut [[f64; C]; R]) {
+        for j in 0..C {
+            for k in 0..R {
+                t[k][j] = a[j][k];
+            }
+        }
+    }
 }
 
 /// A multiply, then an add.
@@ -181,10 +241,11 @@ impl MulAdd for Separate {
     }
 }
 
-/// One fused multiply-add (only where the target has the instruction).
+/// One fused multiply-add, and products by explicit AVX2 vectors (only where the target has
+/// the instructions: the token proves it).
 #[cfg(all(feature = "std", target_arch = "x86_64"))]
 #[derive(Clone, Copy)]
-struct Fused;
+struct Fused(pulp::x86::V3);
 
 #[cfg(all(feature = "std", target_arch = "x86_64"))]
 impl MulAdd for Fused {
@@ -192,12 +253,68 @@ impl MulAdd for Fused {
     fn mul_add(self, a: f64, b: f64, c: f64) -> f64 {
         f64::mul_add(a, b, c)
     }
+
+    #[inline(always)]
+    fn gemm<const LOWER: bool, const R: usize, const K: usize, const N: usize>(
+        self,
+        c: &mut [[f64; R]; N],
+        a: &[[f64; R]; K],
+        b: &[[f64; K]; N],
+    ) {
+        if R.is_multiple_of(4) {
+            gemm_avx2::<LOWER, true, R, K, N>(self.0, c, a, b)
+        } else {
+            gemm_loops::<LOWER, R, K, N>(self, c, a, b)
+        }
+    }
+
+    #[inline(always)]
+    fn product<const R: usize, const K: usize, const N: usize>(
+        self,
+        c: &mut [[f64; R]; N],
+        a: &[[f64; R]; K],
+        b: &[[f64; K]; N],
+    ) {
+        if R.is_multiple_of(4) {
+            gemm_avx2::<false, false, R, K, N>(self.0, c, a, b)
+        } else {
+            *c = [[0.0; R]; N];
+            gemm_loops::<false, R, K, N>(self, c, a, b)
+        }
+    }
+
+    #[inline(always)]
+    fn mirror<const N: usize>(self, a: &mut [[f64; N]; N]) {
+        if N.is_multiple_of(4) {
+            mirror_avx2(self.0, a)
+        } else {
+            for c in 1..N {
+                for r in 0..c {
+                    a[c][r] = a[r][c];
+                }
+            }
+        }
+    }
+
+    #[inline(always)]
+    fn transpose<const R: usize, const C: usize>(self, a: &[[f64; R]; C], t: &mut [[f64; C]; R]) {
+        if R.is_multiple_of(4) && C.is_multiple_of(4) {
+            transpose_avx2(self.0, a, t)
+        } else {
+            for j in 0..C {
+                for k in 0..R {
+                    t[k][j] = a[j][k];
+                }
+            }
+        }
+    }
 }
 
 /// The kernel as pulp runs it with AVX2 + FMA enabled (everything it calls is inlined into
 /// that context, which is what compiles it for those features).
 #[cfg(all(feature = "std", target_arch = "x86_64"))]
 struct Dispatched<'i, 'a, 'o, const NX: usize, const NU: usize, H> {
+    simd: pulp::x86::V3,
     input: &'i KnotInput<'a, NX, NU>,
     curvature: H,
     out: KnotOutput<'o, NX, NU>,
@@ -211,7 +328,7 @@ impl<const NX: usize, const NU: usize, H: AddCurvature<NX, NU>> pulp::NullaryFnO
 
     #[inline(always)]
     fn call(self) -> Self::Output {
-        kernel(Fused, self.input, self.curvature, self.out)
+        kernel(Fused(self.simd), self.input, self.curvature, self.out)
     }
 }
 
@@ -242,7 +359,7 @@ fn gemv<const R: usize, const C: usize>(
 /// With `LOWER` (for a symmetric result, `R = N`) a block of columns starting at `j` skips
 /// rows above `j`: the lower triangle (and a little more) is computed, the rest left as it was.
 #[inline(always)]
-fn gemm<const LOWER: bool, const R: usize, const K: usize, const N: usize>(
+fn gemm_loops<const LOWER: bool, const R: usize, const K: usize, const N: usize>(
     f: impl MulAdd,
     c: &mut [[f64; R]; N],
     a: &[[f64; R]; K],
@@ -275,6 +392,221 @@ fn gemm<const LOWER: bool, const R: usize, const K: usize, const N: usize>(
     }
 }
 
+/// [`gemm_loops`] for `R` a multiple of four, by explicit AVX2 vectors: each tile of `C`
+/// (up to twelve rows by four columns, twelve accumulators in registers) is loaded once,
+/// updated by `K` steps of `MR` column loads, four broadcasts and `MR x 4` fused
+/// multiply-adds, and stored once. The order of the operations per entry is the loops' own.
+/// Without `ADD` the tiles start from zero, and `C = A B` (`C` is not read).
+#[cfg(all(feature = "std", target_arch = "x86_64"))]
+#[inline(always)]
+fn gemm_avx2<const LOWER: bool, const ADD: bool, const R: usize, const K: usize, const N: usize>(
+    simd: pulp::x86::V3,
+    c: &mut [[f64; R]; N],
+    a: &[[f64; R]; K],
+    b: &[[f64; K]; N],
+) {
+    #[inline(always)]
+    fn rows<
+        const ADD: bool,
+        const MR: usize,
+        const NC: usize,
+        const R: usize,
+        const K: usize,
+        const N: usize,
+    >(
+        simd: pulp::x86::V3,
+        c: &mut [[f64; R]; N],
+        a: &[[f64; R]; K],
+        b: &[[f64; K]; N],
+        j: usize,
+        start: usize,
+    ) {
+        let mut i = start;
+        while i + 4 * MR <= R {
+            tile::<ADD, MR, NC, R, K, N>(simd, c, a, b, i, j);
+            i += 4 * MR;
+        }
+        // what is left of R (a multiple of four) after blocks of 4 MR rows
+        match (R - i) / 4 {
+            0 => {}
+            1 => tile::<ADD, 1, NC, R, K, N>(simd, c, a, b, i, j),
+            _ => tile::<ADD, 2, NC, R, K, N>(simd, c, a, b, i, j),
+        }
+    }
+    // the rows from the vector holding row j down (the lower triangle, and a little more)
+    let start = |j: usize| if LOWER { j - j % 4 } else { 0 };
+    let mut j = 0;
+    while j + 3 <= N {
+        rows::<ADD, 3, 3, R, K, N>(simd, c, a, b, j, start(j));
+        j += 3;
+    }
+    match N - j {
+        0 => {}
+        1 => rows::<ADD, 3, 1, R, K, N>(simd, c, a, b, j, start(j)),
+        _ => rows::<ADD, 3, 2, R, K, N>(simd, c, a, b, j, start(j)),
+    }
+}
+
+/// The `4 x 4` block of column-major `A` at rows `k`, columns `j`, transposed in registers
+/// (four loads and eight shuffles), as the four columns of the block of `A'` at rows `j`,
+/// columns `k`.
+#[cfg(all(feature = "std", target_arch = "x86_64"))]
+#[inline(always)]
+fn block_transposed<const R: usize, const C: usize>(
+    simd: pulp::x86::V3,
+    a: &[[f64; R]; C],
+    k: usize,
+    j: usize,
+) -> [pulp::f64x4; 4] {
+    use core::arch::x86_64::__m256d;
+    let avx = simd.avx;
+    let load = |col: &[f64; R]| -> __m256d { pulp::cast(load4(col, k)) };
+    let (v0, v1, v2, v3) = (
+        load(&a[j]),
+        load(&a[j + 1]),
+        load(&a[j + 2]),
+        load(&a[j + 3]),
+    );
+    let (t0, t1) = (
+        avx._mm256_unpacklo_pd(v0, v1),
+        avx._mm256_unpackhi_pd(v0, v1),
+    );
+    let (t2, t3) = (
+        avx._mm256_unpacklo_pd(v2, v3),
+        avx._mm256_unpackhi_pd(v2, v3),
+    );
+    [
+        pulp::cast(avx._mm256_permute2f128_pd::<0x20>(t0, t2)),
+        pulp::cast(avx._mm256_permute2f128_pd::<0x20>(t1, t3)),
+        pulp::cast(avx._mm256_permute2f128_pd::<0x31>(t0, t2)),
+        pulp::cast(avx._mm256_permute2f128_pd::<0x31>(t1, t3)),
+    ]
+}
+
+/// Four entries of a column from row `i` set.
+#[cfg(all(feature = "std", target_arch = "x86_64"))]
+#[inline(always)]
+fn store4<const R: usize>(col: &mut [f64; R], i: usize, v: pulp::f64x4) {
+    let v: [f64; 4] = pulp::cast(v);
+    col[i..i + 4].copy_from_slice(&v);
+}
+
+/// [`MulAdd::transpose`] for `R` and `C` multiples of four, in `4 x 4` blocks transposed in
+/// registers (rather than sixteen scalar loads and stores a block that the products then
+/// read back as vectors).
+#[cfg(all(feature = "std", target_arch = "x86_64"))]
+#[inline(always)]
+fn transpose_avx2<const R: usize, const C: usize>(
+    simd: pulp::x86::V3,
+    a: &[[f64; R]; C],
+    t: &mut [[f64; C]; R],
+) {
+    let mut j = 0;
+    while j < C {
+        let mut k = 0;
+        while k < R {
+            let rows = block_transposed(simd, a, k, j);
+            for kk in 0..4 {
+                store4(&mut t[k + kk], j, rows[kk]);
+            }
+            k += 4;
+        }
+        j += 4;
+    }
+}
+
+/// [`MulAdd::mirror`] for `N` a multiple of four: each block above the diagonal is the
+/// transposed block below it; a diagonal block keeps its lower triangle and takes the upper
+/// one from its transpose.
+#[cfg(all(feature = "std", target_arch = "x86_64"))]
+#[inline(always)]
+fn mirror_avx2<const N: usize>(simd: pulp::x86::V3, a: &mut [[f64; N]; N]) {
+    use core::arch::x86_64::__m256d;
+    let avx = simd.avx;
+    let mut b = 0;
+    while b < N {
+        // the diagonal block: column `jj` takes its rows above `jj` from the transpose
+        let t = block_transposed(simd, a, b, b);
+        let blend = |col: &[f64; N], t: pulp::f64x4, mask: usize| -> pulp::f64x4 {
+            let (o, t): (__m256d, __m256d) = (pulp::cast(load4(col, b)), pulp::cast(t));
+            pulp::cast(match mask {
+                1 => avx._mm256_blend_pd::<0b0001>(o, t),
+                2 => avx._mm256_blend_pd::<0b0011>(o, t),
+                _ => avx._mm256_blend_pd::<0b0111>(o, t),
+            })
+        };
+        for jj in 1..4 {
+            let v = blend(&a[b + jj], t[jj], jj);
+            store4(&mut a[b + jj], b, v);
+        }
+        // the blocks to the right of it, from those below it
+        let mut k = b + 4;
+        while k < N {
+            let rows = block_transposed(simd, a, k, b);
+            for kk in 0..4 {
+                store4(&mut a[k + kk], b, rows[kk]);
+            }
+            k += 4;
+        }
+        b += 4;
+    }
+}
+
+/// Four entries of a column from row `i`.
+#[cfg(all(feature = "std", target_arch = "x86_64"))]
+#[inline(always)]
+fn load4<const R: usize>(col: &[f64; R], i: usize) -> pulp::f64x4 {
+    pulp::cast(*col[i..].first_chunk::<4>().unwrap())
+}
+
+/// `C[i .. i + 4 MR, j .. j + NC] += A[i .. i + 4 MR, :] B[:, j .. j + NC]`, in registers.
+#[cfg(all(feature = "std", target_arch = "x86_64"))]
+#[inline(always)]
+fn tile<
+    const ADD: bool,
+    const MR: usize,
+    const NC: usize,
+    const R: usize,
+    const K: usize,
+    const N: usize,
+>(
+    simd: pulp::x86::V3,
+    c: &mut [[f64; R]; N],
+    a: &[[f64; R]; K],
+    b: &[[f64; K]; N],
+    i: usize,
+    j: usize,
+) {
+    // (plain loops: `core::array::from_fn` is not always inlined)
+    let zero = simd.splat_f64x4(0.0);
+    let mut acc = [[zero; MR]; NC];
+    if ADD {
+        for jj in 0..NC {
+            for m in 0..MR {
+                acc[jj][m] = load4(&c[j + jj], i + 4 * m);
+            }
+        }
+    }
+    for k in 0..K {
+        let mut col = [zero; MR];
+        for m in 0..MR {
+            col[m] = load4(&a[k], i + 4 * m);
+        }
+        for jj in 0..NC {
+            let s = simd.splat_f64x4(b[j + jj][k]);
+            for m in 0..MR {
+                acc[jj][m] = simd.mul_add_f64x4(s, col[m], acc[jj][m]);
+            }
+        }
+    }
+    for jj in 0..NC {
+        for m in 0..MR {
+            let v: [f64; 4] = pulp::cast(acc[jj][m]);
+            c[j + jj][i + 4 * m..i + 4 * m + 4].copy_from_slice(&v);
+        }
+    }
+}
+
 #[inline(always)]
 fn kernel<const NX: usize, const NU: usize>(
     f: impl MulAdd,
@@ -293,31 +625,26 @@ fn kernel<const NX: usize, const NU: usize>(
     // W = V_xx [F_x F_u], column by column
     let mut wx = [[0.0; NX]; NX];
     let mut wu = [[0.0; NX]; NU];
-    gemm::<false, NX, NX, NX>(f, &mut wx, v, fx);
-    gemm::<false, NX, NX, NU>(f, &mut wu, v, fu);
+    f.product::<NX, NX, NX>(&mut wx, v, fx);
+    f.product::<NX, NX, NU>(&mut wu, v, fu);
     // the rows of F_x and F_u as columns
     let mut fx_t = [[0.0; NX]; NX];
     let mut fu_t = [[0.0; NU]; NX];
-    for j in 0..NX {
-        for k in 0..NX {
-            fx_t[k][j] = fx[j][k];
-        }
-    }
-    for j in 0..NU {
-        for k in 0..NX {
-            fu_t[k][j] = fu[j][k];
-        }
-    }
+    f.transpose(fx, &mut fx_t);
+    f.transpose(fu, &mut fu_t);
     // only lower triangles are read from here on: l_xx enters V_xx additively, so its
     // symmetric part is what the symmetrised V_xx of the plain formulas sees (and a NaN
     // anywhere in it still reaches the finite check)
     // (Q_xx and Q_x are built where V_xx and V_x go, and updated there in place: no copies
     // of the NX x NX blocks)
+    // (the entries above the diagonal are left as they were: the products below may add to
+    // some of them, the mirroring at the end overwrites them)
     let qxx = out.vxx;
-    *qxx = d.lxx;
+    let lxx = &d.lxx.data.0;
     for c in 0..NX {
+        qxx.data.0[c][c] = lxx[c][c];
         for r in c + 1..NX {
-            qxx.data.0[c][r] = 0.5 * (qxx.data.0[c][r] + qxx.data.0[r][c]);
+            qxx.data.0[c][r] = 0.5 * (lxx[c][r] + lxx[r][c]);
         }
     }
     let mut qxu = d.lux.transpose();
@@ -327,9 +654,9 @@ fn kernel<const NX: usize, const NU: usize>(
     let mut qu = d.lu;
     // Q_xx and, below, V_xx are symmetric: their lower triangles are computed, and the upper
     // one of V_xx mirrored at the end
-    gemm::<true, NX, NX, NX>(f, &mut qxx.data.0, &fx_t, &wx);
-    gemm::<false, NX, NX, NU>(f, &mut qxu.data.0, &fx_t, &wu);
-    gemm::<false, NU, NX, NU>(f, &mut quu.data.0, &fu_t, &wu);
+    f.gemm::<true, NX, NX, NX>(&mut qxx.data.0, &fx_t, &wx);
+    f.gemm::<false, NX, NX, NU>(&mut qxu.data.0, &fx_t, &wu);
+    f.gemm::<false, NU, NX, NU>(&mut quu.data.0, &fu_t, &wu);
     gemv(f, &mut qx.data.0[0], &fx_t, lambda_col);
     gemv(f, &mut qu.data.0[0], &fu_t, lambda_col);
     curvature.add(&lambda, qxx, &mut qxu, &mut quu);
@@ -342,9 +669,9 @@ fn kernel<const NX: usize, const NU: usize>(
     // the clamped rows and columns those of the identity
     let (l, k, clamped) = match input.bounds {
         None => {
-            let l = cholesky(f, &quu_reg.data.0)?;
+            let (l, inv) = cholesky(f, &quu_reg.data.0)?;
             let mut k = -qu;
-            solve_factored(f, &l, &mut k.data.0[0]);
+            solve_factored(f, &l, &inv, &mut k.data.0[0]);
             (l, k, [false; NU])
         }
         Some((b, u)) => {
@@ -395,30 +722,24 @@ fn kernel<const NX: usize, const NU: usize>(
         }
     }
     let gain = out.gain;
-    for c in 0..NX {
-        for i in 0..NU {
-            gain.data.0[c][i] = kt[i][c];
-        }
-    }
-    let qux = qxu.transpose();
+    f.transpose(&kt, &mut gain.data.0);
+    let mut qux = SMatrix::<f64, NU, NX>::zeros();
+    f.transpose(&qxu.data.0, &mut qux.data.0);
     let vxx = qxx;
-    gemm::<true, NX, NU, NX>(f, &mut vxx.data.0, &m, &gain.data.0);
-    gemm::<true, NX, NU, NX>(f, &mut vxx.data.0, &kt, &qux.data.0);
-    let vc = &mut vxx.data.0;
-    for c in 1..NX {
-        for r in 0..c {
-            vc[c][r] = vc[r][c];
-        }
-    }
-    // plain loops without short-circuit: the check vectorises
-    let mut finite = true;
-    for e in vx.data.0[0] {
-        finite &= e.is_finite();
-    }
+    f.gemm::<true, NX, NU, NX>(&mut vxx.data.0, &m, &gain.data.0);
+    f.gemm::<true, NX, NU, NX>(&mut vxx.data.0, &kt, &qux.data.0);
+    f.mirror(&mut vxx.data.0);
+    // `e * 0` is zero for finite `e` and NaN for an infinity or NaN, so a sum of them per row
+    // is zero exactly when the row is finite: plain multiply-adds over the columns, which
+    // vectorise (a check per entry with `is_finite` did not, well)
+    let mut probe = [0.0; NX];
+    axpy(f, &mut probe, 0.0, &vx.data.0[0]);
     for col in &vxx.data.0 {
-        for e in col {
-            finite &= e.is_finite();
-        }
+        axpy(f, &mut probe, 0.0, col);
+    }
+    let mut finite = true;
+    for p in probe {
+        finite &= p == 0.0;
     }
     if !finite {
         return None;
@@ -429,11 +750,16 @@ fn kernel<const NX: usize, const NU: usize>(
 }
 
 /// The Cholesky factor `L` (lower triangle of column-major storage, the upper left zero) of a
-/// symmetric `N x N` matrix, or `None` unless it is positive definite (a pivot that is not
-/// positive, NaN included).
+/// symmetric `N x N` matrix and the inverses of its diagonal, or `None` unless it is positive
+/// definite (a pivot that is not positive, NaN included).
 #[inline(always)]
-fn cholesky<const N: usize>(f: impl MulAdd, a: &[[f64; N]; N]) -> Option<[[f64; N]; N]> {
+#[allow(clippy::type_complexity)]
+fn cholesky<const N: usize>(
+    f: impl MulAdd,
+    a: &[[f64; N]; N],
+) -> Option<([[f64; N]; N], [f64; N])> {
     let mut l = [[0.0; N]; N];
+    let mut inverses = [0.0; N];
     for j in 0..N {
         let mut diag = a[j][j];
         for p in 0..j {
@@ -446,6 +772,7 @@ fn cholesky<const N: usize>(f: impl MulAdd, a: &[[f64; N]; N]) -> Option<[[f64; 
         let ljj = sqrt(diag);
         l[j][j] = ljj;
         let inv = 1.0 / ljj;
+        inverses[j] = inv;
         for i in j + 1..N {
             let mut s = a[j][i];
             for p in 0..j {
@@ -454,25 +781,31 @@ fn cholesky<const N: usize>(f: impl MulAdd, a: &[[f64; N]; N]) -> Option<[[f64; 
             l[j][i] = s * inv;
         }
     }
-    Some(l)
+    Some((l, inverses))
 }
 
-/// `x <- (L L')^{-1} x` in place.
+/// `x <- (L L')^{-1} x` in place, given `L` and the inverses of its diagonal (multiplies
+/// instead of divides on the substitution's dependent chain).
 #[inline(always)]
-fn solve_factored<const N: usize>(f: impl MulAdd, l: &[[f64; N]; N], x: &mut [f64; N]) {
+fn solve_factored<const N: usize>(
+    f: impl MulAdd,
+    l: &[[f64; N]; N],
+    inv: &[f64; N],
+    x: &mut [f64; N],
+) {
     for i in 0..N {
         let mut s = x[i];
         for j in 0..i {
             s = f.mul_add(-l[j][i], x[j], s);
         }
-        x[i] = s / l[i][i];
+        x[i] = s * inv[i];
     }
     for i in (0..N).rev() {
         let mut s = x[i];
         for j in i + 1..N {
             s = f.mul_add(-l[i][j], x[j], s);
         }
-        x[i] = s / l[i][i];
+        x[i] = s * inv[i];
     }
 }
 
@@ -502,7 +835,7 @@ mod tests {
     /// The backward-pass knot as the solver computed it before this kernel: nalgebra's
     /// fixed-size products, `Q_ux` untransposed, nalgebra's Cholesky (the test oracle).
     #[allow(clippy::type_complexity)]
-    fn oracle(
+    fn oracle<const NX: usize, const NU: usize>(
         input: &KnotInput<'_, NX, NU>,
         warm: &SVector<f64, NU>,
         hessian: Option<&(
@@ -588,10 +921,18 @@ mod tests {
     /// Both builds of the kernel (the dispatched one and the baseline one) against the
     /// oracle on seeded random knots: SPD `V_xx`, `l_xx`, `l_uu`, random dynamics, open and
     /// closed gaps, with and without regularisation, a DDP term, and bounds that clamp some,
-    /// all or none of the controls.
+    /// all or none of the controls. At the sizes the solver meets most (12, 4), at sizes that
+    /// are no multiple of the vector width (6, 3: the plain loops in the dispatched build too)
+    /// and mixed (8, 2: vectors for the `nx`-long columns, loops for the `nu`-long ones).
     #[test]
     fn kernel_matches_the_nalgebra_arithmetic() {
-        let mut rng = StdRng::seed_from_u64(9);
+        matches_the_nalgebra_arithmetic::<12, 4>(9);
+        matches_the_nalgebra_arithmetic::<6, 3>(11);
+        matches_the_nalgebra_arithmetic::<8, 2>(12);
+    }
+
+    fn matches_the_nalgebra_arithmetic<const NX: usize, const NU: usize>(seed: u64) {
+        let mut rng = StdRng::seed_from_u64(seed);
         let (mut worst, mut partly_clamped, mut fully_clamped, mut cases) = (0.0f64, 0, 0, 0);
         for case in 0..400 {
             let vxx_next = spd::<NX>(&mut rng, 0.1);
@@ -700,7 +1041,7 @@ mod tests {
             "{partly_clamped} {fully_clamped}"
         );
         assert_eq!(cases, 400);
-        eprintln!("worst relative difference {worst:e}");
+        eprintln!("{NX} x {NU}: worst relative difference {worst:e}");
     }
 
     /// An indefinite `Q_uu` (bounded or not) and a non-finite input are refused, as the
