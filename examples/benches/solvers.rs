@@ -1,7 +1,8 @@
 //! Criterion benchmarks of the showcase solves on the DSL models: one full cart-pole swing-up
 //! by DDP and by iLQR (from zero force, to convergence), the 2-link arm's swing of the
-//! Crocoddyl comparison (T = 100, from gravity compensation, Crocoddyl's stopping rule), and
-//! one warm-started MPC step of the
+//! Crocoddyl comparison (T = 100, from gravity compensation, Crocoddyl's stopping rule), the
+//! 7-link chain's reach (T = 100, from zero torques; its derivatives through the RK4 stages at
+//! run time), and one warm-started MPC step of the
 //! cart-pole held upright (the steady state of `examples/mpc_cartpole.rs`'s controller: the
 //! plant equals the model, so the shifted warm start is nearly optimal), and the same step
 //! under the cart track of `examples/mpc_cartpole_track.rs` (`ConstrainedMpc`, shifted
@@ -19,8 +20,8 @@ use costate::nalgebra::{SVector, vector};
 use costate_examples::crocoddyl::{arm2_problem, crocoddyl_stopping};
 use costate_examples::models::cartpole::{Cartpole, Task};
 use costate_examples::problems::{
-    CARTPOLE_HORIZON, CartTrack, MPC_HORIZON, TRACK_LIMIT, cartpole_mpc_track_options,
-    cartpole_swing_up,
+    CARTPOLE_HORIZON, CHAIN7_HORIZON, CartTrack, MPC_HORIZON, TRACK_LIMIT,
+    cartpole_mpc_track_options, cartpole_swing_up, chain7_reach,
 };
 use criterion::{Criterion, criterion_group, criterion_main};
 
@@ -52,6 +53,23 @@ fn arm_swing(c: &mut Criterion) {
         g.bench_function(method.key(), |b| {
             b.iter(|| {
                 let sol = arm2_problem::solve(method, &mut solver, &options);
+                black_box(sol.map(|s| s.cost).unwrap_or(f64::NAN))
+            })
+        });
+    }
+    g.finish();
+}
+
+fn chain7(c: &mut Criterion) {
+    let options = Options::default();
+    let mut solver = Solver::<14, 7>::new(CHAIN7_HORIZON);
+    let mut g = c.benchmark_group("chain7_reach_T100");
+    g.sample_size(10);
+    g.measurement_time(Duration::from_secs(10));
+    for method in Method::BOTH {
+        g.bench_function(method.key(), |b| {
+            b.iter(|| {
+                let sol = chain7_reach(&mut solver, method, &options);
                 black_box(sol.map(|s| s.cost).unwrap_or(f64::NAN))
             })
         });
@@ -118,5 +136,5 @@ fn mpc_step(c: &mut Criterion) {
     });
 }
 
-criterion_group!(benches, swing_up, arm_swing, mpc_step);
+criterion_group!(benches, swing_up, arm_swing, chain7, mpc_step);
 criterion_main!(benches);

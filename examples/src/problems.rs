@@ -13,6 +13,7 @@ use costate::mpc::{ClosedLoop, ConstrainedMpc, Mpc};
 use costate::nalgebra::{SMatrix, SVector, vector};
 
 use crate::models::cartpole::{Cartpole, Task};
+use crate::models::chain7;
 use crate::models::pendulum::{Pendulum, Task as PendulumTask};
 use crate::models::quadrotor::{G as QUADROTOR_G, Quadrotor, Task as QuadrotorTask};
 use crate::models::vamvoudakis_lewis::{Model as VamvoudakisLewis, Monomials};
@@ -109,6 +110,36 @@ pub fn pendulum_swing_up(
     let limit = SVector::<f64, 1>::new(PENDULUM_TORQUE_LIMIT);
     let problem = Problem::new(model, task, task).with_bounds(-limit, limit);
     solver.solve(method, &problem, &x0, WarmStart::Controls(&us), options)
+}
+
+/// Knots of the 7-link chain's reach: 1 s at the model's dt = 0.01.
+pub const CHAIN7_HORIZON: usize = 100;
+
+/// The 7-link chain's start: hanging straight down at rest (`q_0 = -pi/2`, every other joint
+/// straight), an equilibrium at zero torque.
+pub fn chain7_start() -> SVector<f64, 14> {
+    let mut x0 = SVector::<f64, 14>::zeros();
+    x0[0] = -std::f64::consts::FRAC_PI_2;
+    x0
+}
+
+/// The 7-link chain's reach (`models::chain7`, its `Reach` task): from [`chain7_start`] to
+/// held out horizontally at rest over [`CHAIN7_HORIZON`] knots, from zero torques.
+pub fn chain7_reach(
+    solver: &mut Solver<14, 7>,
+    method: Method,
+    options: &Options,
+) -> Result<Solution, DdpError> {
+    let us = [SVector::<f64, 7>::zeros(); CHAIN7_HORIZON];
+    let reach = chain7::Reach::default();
+    let problem = Problem::new(&chain7::Model, &reach, &reach);
+    solver.solve(
+        method,
+        &problem,
+        &chain7_start(),
+        WarmStart::Controls(&us),
+        options,
+    )
 }
 
 /// Knots of the quadrotor's flight: 1.4 s at the model's dt = 0.02, short enough that the
