@@ -63,12 +63,13 @@ fn the_unforced_motion_conserves_energy() {
     println!("worst energy drift over 0.1 s: {worst:e}");
 }
 
-/// The run-time stage sensitivities against central differences of the plain step.
+/// The run-time stage sensitivities against central differences of the plain step, at 100
+/// random points.
 #[test]
 fn derivatives_match_differences() {
     let mut rng = Rng(0x0c4a_1700_0007);
     let model = chain7::Model;
-    for _ in 0..20 {
+    for _ in 0..100 {
         let x = random_state(&mut rng).to_vector();
         let u = SVector::<f64, 7>::from_fn(|_, _| rng.uniform(5.0));
         let lambda = SVector::<f64, 14>::from_fn(|_, _| rng.uniform(1.0));

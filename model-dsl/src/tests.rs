@@ -38,6 +38,14 @@ fn unicycle_expansion() {
     insta::assert_snapshot!(expanded(UNICYCLE));
 }
 
+/// The rocket of the orbit-injection example (seed 002's dynamics, its terminal constraints and
+/// `lf = -r`).
+#[cfg(feature = "std")]
+#[test]
+fn rocket_expansion() {
+    insta::assert_snapshot!(expanded(include_str!("../../examples/src/models/rocket.rs")));
+}
+
 /// A control-affine system and a basis (`affine.rs`).
 #[cfg(feature = "std")]
 #[test]
