@@ -595,60 +595,116 @@ fn declared_names(model: &Model) -> [Vec<String>; 3] {
         .map(|role| model.by_role(role).map(|s| s.names()).unwrap_or_default())
 }
 
-/// The traits on the discrete step's kernels.
-fn discrete_impls(
+/// One family of model traits: the discrete map's (`Dynamics`, `SecondOrderDynamics`,
+/// `ParametricDynamics`) or the ODE's (`Ode`, `SecondOrderOde`, `ParametricOde`), with the
+/// names of their methods.
+struct TraitFamily {
+    /// The first-order, second-order and parametric traits.
+    traits: [TokenStream; 3],
+    /// The value, Jacobians, lambda-Hessian and parameter-Jacobian methods.
+    methods: [&'static str; 4],
+    /// The name of the lambda-Hessian's weight argument.
+    weight: &'static str,
+    /// Whether the first-order trait carries the state and control names.
+    names: bool,
+}
+
+impl TraitFamily {
+    fn dynamics() -> Self {
+        let tr = quote!(::costate::model);
+        Self {
+            traits: [
+                quote!(#tr::Dynamics),
+                quote!(#tr::SecondOrderDynamics),
+                quote!(#tr::ParametricDynamics),
+            ],
+            methods: ["step", "linearize", "lambda_hessian", "parameter_jacobian"],
+            weight: "lambda",
+            names: true,
+        }
+    }
+
+    fn ode() -> Self {
+        let ode = quote!(::costate::model::ode);
+        Self {
+            traits: [
+                quote!(#ode::Ode),
+                quote!(#ode::SecondOrderOde),
+                quote!(#ode::ParametricOde),
+            ],
+            methods: [
+                "rate",
+                "rate_jacobians",
+                "rate_lambda_hessian",
+                "rate_parameter_jacobian",
+            ],
+            weight: "mu",
+            names: false,
+        }
+    }
+}
+
+/// The bodies of a family's four methods (value, Jacobians, lambda-Hessian, parameter
+/// Jacobian), over the arguments the signatures name (`x`, `u`, the weight, `fx`, `fu`, `hxx`,
+/// `hux`, `huu`, `fp`).
+type Bodies = [TokenStream; 4];
+
+/// A family's implementations on the model type `ty`: the first- and second-order traits,
+/// and the parametric one if the model has parameters.
+fn trait_impls(
     model: &Model,
     ty: &syn::Ident,
     (nx, nu, np): (usize, usize, usize),
+    family: &TraitFamily,
+    [value, jacobians, hessian, parameters]: Bodies,
 ) -> TokenStream {
     let na = quote!(::costate::nalgebra);
-    let tr = quote!(::costate::model);
-    let p_let = (np > 0).then(|| quote!(let p = self.to_array();));
-    let p_arg = (np > 0).then(|| quote!(&p,));
     let (nx_l, nu_l) = (lit(nx), lit(nu));
+    let [first, second, parametric] = &family.traits;
+    let [f_value, f_jacobians, f_hessian, f_parameters] =
+        family.methods.map(|m| format_ident!("{m}"));
+    let weight = format_ident!("{}", family.weight);
     let [state, control, param_names] = declared_names(model);
-    let mut out = quote! {
-        impl #tr::Dynamics<#nx_l, #nu_l> for #ty {
+    let names = family.names.then(|| {
+        quote! {
             const STATE_NAMES: [&'static str; #nx_l] = [#(#state),*];
             const CONTROL_NAMES: [&'static str; #nu_l] = [#(#control),*];
-            fn step(&self, x: &#na::SVector<f64, #nx_l>, u: &#na::SVector<f64, #nu_l>) -> #na::SVector<f64, #nx_l> {
-                #p_let
-                let mut next = #na::SVector::<f64, #nx_l>::zeros();
-                kernels::step(x, u, #p_arg &mut next);
-                next
+        }
+    });
+    let mut out = quote! {
+        impl #first<#nx_l, #nu_l> for #ty {
+            #names
+            fn #f_value(&self, x: &#na::SVector<f64, #nx_l>, u: &#na::SVector<f64, #nu_l>) -> #na::SVector<f64, #nx_l> {
+                #value
             }
-            fn linearize(
+            fn #f_jacobians(
                 &self,
                 x: &#na::SVector<f64, #nx_l>,
                 u: &#na::SVector<f64, #nu_l>,
                 fx: &mut #na::SMatrix<f64, #nx_l, #nx_l>,
                 fu: &mut #na::SMatrix<f64, #nx_l, #nu_l>,
             ) -> #na::SVector<f64, #nx_l> {
-                #p_let
-                let mut next = #na::SVector::<f64, #nx_l>::zeros();
-                kernels::linearize(x, u, #p_arg &mut next, fx, fu);
-                next
+                #jacobians
             }
         }
-        impl #tr::SecondOrderDynamics<#nx_l, #nu_l> for #ty {
-            fn lambda_hessian(
+        impl #second<#nx_l, #nu_l> for #ty {
+            fn #f_hessian(
                 &self,
                 x: &#na::SVector<f64, #nx_l>,
                 u: &#na::SVector<f64, #nu_l>,
-                lambda: &#na::SVector<f64, #nx_l>,
+                #weight: &#na::SVector<f64, #nx_l>,
                 hxx: &mut #na::SMatrix<f64, #nx_l, #nx_l>,
                 hux: &mut #na::SMatrix<f64, #nu_l, #nx_l>,
                 huu: &mut #na::SMatrix<f64, #nu_l, #nu_l>,
             ) {
-                #p_let
-                kernels::lambda_hessian(x, u, #p_arg lambda, hxx, hux, huu);
+                #hessian
             }
         }
     };
     if np > 0 {
         let np_l = lit(np);
         out.extend(quote! {
-            impl #tr::ParametricDynamics<#nx_l, #nu_l, #np_l> for #ty {
+            impl #parametric<#nx_l, #nu_l, #np_l> for #ty {
                 const PARAMETER_NAMES: [&'static str; #np_l] = [#(#param_names),*];
                 fn parameters(&self) -> #na::SVector<f64, #np_l> {
                     self.to_vector()
@@ -656,14 +712,13 @@ fn discrete_impls(
                 fn set_parameters(&mut self, p: &#na::SVector<f64, #np_l>) {
                     *self = Self::from_vector(p);
                 }
-                fn parameter_jacobian(
+                fn #f_parameters(
                     &self,
                     x: &#na::SVector<f64, #nx_l>,
                     u: &#na::SVector<f64, #nu_l>,
                     fp: &mut #na::SMatrix<f64, #nx_l, #np_l>,
                 ) {
-                    let p = self.to_array();
-                    kernels::parameter_jacobian(x, u, &p, fp);
+                    #parameters
                 }
             }
         });
@@ -671,133 +726,79 @@ fn discrete_impls(
     out
 }
 
+/// Bodies that call the family's kernels of the same names (`kernels::step`, ..), with the
+/// parameters read from `self` and the value written into `out`.
+fn kernel_bodies(family: &TraitFamily, nx: usize, np: usize, out: &str) -> Bodies {
+    let na = quote!(::costate::nalgebra);
+    let nx_l = lit(nx);
+    let p_let = (np > 0).then(|| quote!(let p = self.to_array();));
+    let p_arg = (np > 0).then(|| quote!(&p,));
+    let [value, jacobians, hessian, parameters] = family.methods.map(|m| format_ident!("{m}"));
+    let weight = format_ident!("{}", family.weight);
+    let out = format_ident!("{out}");
+    [
+        quote! {
+            #p_let
+            let mut #out = #na::SVector::<f64, #nx_l>::zeros();
+            kernels::#value(x, u, #p_arg &mut #out);
+            #out
+        },
+        quote! {
+            #p_let
+            let mut #out = #na::SVector::<f64, #nx_l>::zeros();
+            kernels::#jacobians(x, u, #p_arg &mut #out, fx, fu);
+            #out
+        },
+        quote! {
+            #p_let
+            kernels::#hessian(x, u, #p_arg #weight, hxx, hux, huu);
+        },
+        quote! {
+            let p = self.to_array();
+            kernels::#parameters(x, u, &p, fp);
+        },
+    ]
+}
+
+/// The traits on the discrete step's kernels.
+fn discrete_impls(model: &Model, ty: &syn::Ident, sizes: (usize, usize, usize)) -> TokenStream {
+    let family = TraitFamily::dynamics();
+    let bodies = kernel_bodies(&family, sizes.0, sizes.2, "next");
+    trait_impls(model, ty, sizes, &family, bodies)
+}
+
 /// The ODE traits on the ODE's kernels, and the discrete-map traits through the runtime's
 /// integrator (`costate::model::ode`), which propagates sensitivities through the stages.
 fn stage_impls(
     model: &Model,
     ty: &syn::Ident,
-    (nx, nu, np): (usize, usize, usize),
+    sizes: (usize, usize, usize),
     integrator: Integrator,
     dt: f64,
 ) -> TokenStream {
-    let na = quote!(::costate::nalgebra);
-    let tr = quote!(::costate::model);
     let ode = quote!(::costate::model::ode);
-    let p_let = (np > 0).then(|| quote!(let p = self.to_array();));
-    let p_arg = (np > 0).then(|| quote!(&p,));
-    let (nx_l, nu_l) = (lit(nx), lit(nu));
-    let [state, control, param_names] = declared_names(model);
     let scheme = match integrator {
         Integrator::Euler => quote!(#ode::Integrator::Euler),
         Integrator::SemiImplicitEuler => quote!(#ode::Integrator::SemiImplicitEuler),
         Integrator::Rk4 => quote!(#ode::Integrator::Rk4),
     };
     let dt = Literal::f64_suffixed(dt);
-    let mut out = quote! {
-        impl #ode::Ode<#nx_l, #nu_l> for #ty {
-            fn rate(&self, x: &#na::SVector<f64, #nx_l>, u: &#na::SVector<f64, #nu_l>) -> #na::SVector<f64, #nx_l> {
-                #p_let
-                let mut xdot = #na::SVector::<f64, #nx_l>::zeros();
-                kernels::rate(x, u, #p_arg &mut xdot);
-                xdot
-            }
-            fn rate_jacobians(
-                &self,
-                x: &#na::SVector<f64, #nx_l>,
-                u: &#na::SVector<f64, #nu_l>,
-                fx: &mut #na::SMatrix<f64, #nx_l, #nx_l>,
-                fu: &mut #na::SMatrix<f64, #nx_l, #nu_l>,
-            ) -> #na::SVector<f64, #nx_l> {
-                #p_let
-                let mut xdot = #na::SVector::<f64, #nx_l>::zeros();
-                kernels::rate_jacobians(x, u, #p_arg &mut xdot, fx, fu);
-                xdot
-            }
-        }
-        impl #ode::SecondOrderOde<#nx_l, #nu_l> for #ty {
-            fn rate_lambda_hessian(
-                &self,
-                x: &#na::SVector<f64, #nx_l>,
-                u: &#na::SVector<f64, #nu_l>,
-                mu: &#na::SVector<f64, #nx_l>,
-                hxx: &mut #na::SMatrix<f64, #nx_l, #nx_l>,
-                hux: &mut #na::SMatrix<f64, #nu_l, #nx_l>,
-                huu: &mut #na::SMatrix<f64, #nu_l, #nu_l>,
-            ) {
-                #p_let
-                kernels::rate_lambda_hessian(x, u, #p_arg mu, hxx, hux, huu);
-            }
-        }
-        impl #tr::Dynamics<#nx_l, #nu_l> for #ty {
-            const STATE_NAMES: [&'static str; #nx_l] = [#(#state),*];
-            const CONTROL_NAMES: [&'static str; #nu_l] = [#(#control),*];
-            fn step(&self, x: &#na::SVector<f64, #nx_l>, u: &#na::SVector<f64, #nu_l>) -> #na::SVector<f64, #nx_l> {
-                #scheme.step(self, #dt, x, u)
-            }
-            fn linearize(
-                &self,
-                x: &#na::SVector<f64, #nx_l>,
-                u: &#na::SVector<f64, #nu_l>,
-                fx: &mut #na::SMatrix<f64, #nx_l, #nx_l>,
-                fu: &mut #na::SMatrix<f64, #nx_l, #nu_l>,
-            ) -> #na::SVector<f64, #nx_l> {
-                #scheme.linearize(self, #dt, x, u, fx, fu)
-            }
-        }
-        impl #tr::SecondOrderDynamics<#nx_l, #nu_l> for #ty {
-            fn lambda_hessian(
-                &self,
-                x: &#na::SVector<f64, #nx_l>,
-                u: &#na::SVector<f64, #nu_l>,
-                lambda: &#na::SVector<f64, #nx_l>,
-                hxx: &mut #na::SMatrix<f64, #nx_l, #nx_l>,
-                hux: &mut #na::SMatrix<f64, #nu_l, #nx_l>,
-                huu: &mut #na::SMatrix<f64, #nu_l, #nu_l>,
-            ) {
-                #scheme.lambda_hessian(self, #dt, x, u, lambda, hxx, hux, huu);
-            }
-        }
-    };
-    if np > 0 {
-        let np_l = lit(np);
-        out.extend(quote! {
-            impl #ode::ParametricOde<#nx_l, #nu_l, #np_l> for #ty {
-                const PARAMETER_NAMES: [&'static str; #np_l] = [#(#param_names),*];
-                fn parameters(&self) -> #na::SVector<f64, #np_l> {
-                    self.to_vector()
-                }
-                fn set_parameters(&mut self, p: &#na::SVector<f64, #np_l>) {
-                    *self = Self::from_vector(p);
-                }
-                fn rate_parameter_jacobian(
-                    &self,
-                    x: &#na::SVector<f64, #nx_l>,
-                    u: &#na::SVector<f64, #nu_l>,
-                    fp: &mut #na::SMatrix<f64, #nx_l, #np_l>,
-                ) {
-                    let p = self.to_array();
-                    kernels::rate_parameter_jacobian(x, u, &p, fp);
-                }
-            }
-            impl #tr::ParametricDynamics<#nx_l, #nu_l, #np_l> for #ty {
-                const PARAMETER_NAMES: [&'static str; #np_l] = [#(#param_names),*];
-                fn parameters(&self) -> #na::SVector<f64, #np_l> {
-                    self.to_vector()
-                }
-                fn set_parameters(&mut self, p: &#na::SVector<f64, #np_l>) {
-                    *self = Self::from_vector(p);
-                }
-                fn parameter_jacobian(
-                    &self,
-                    x: &#na::SVector<f64, #nx_l>,
-                    u: &#na::SVector<f64, #nu_l>,
-                    fp: &mut #na::SMatrix<f64, #nx_l, #np_l>,
-                ) {
-                    #scheme.parameter_jacobian(self, #dt, x, u, fp);
-                }
-            }
-        });
-    }
+    let family = TraitFamily::ode();
+    let bodies = kernel_bodies(&family, sizes.0, sizes.2, "xdot");
+    let mut out = trait_impls(model, ty, sizes, &family, bodies);
+    let through_stages = [
+        quote!(#scheme.step(self, #dt, x, u)),
+        quote!(#scheme.linearize(self, #dt, x, u, fx, fu)),
+        quote!(#scheme.lambda_hessian(self, #dt, x, u, lambda, hxx, hux, huu);),
+        quote!(#scheme.parameter_jacobian(self, #dt, x, u, fp);),
+    ];
+    out.extend(trait_impls(
+        model,
+        ty,
+        sizes,
+        &TraitFamily::dynamics(),
+        through_stages,
+    ));
     out
 }
 

@@ -43,7 +43,9 @@ fn unicycle_expansion() {
 #[cfg(feature = "std")]
 #[test]
 fn rocket_expansion() {
-    insta::assert_snapshot!(expanded(include_str!("../../examples/src/models/rocket.rs")));
+    insta::assert_snapshot!(expanded(include_str!(
+        "../../examples/src/models/rocket.rs"
+    )));
 }
 
 /// A control-affine system and a basis (`affine.rs`).
