@@ -14,8 +14,9 @@
 
 use costate::ddp::Method;
 use costate_examples::models::cartpole::Cartpole;
+use costate_examples::ocp::report_closed_loop;
 use costate_examples::problems::{MPC_HORIZON, MPC_STEPS, cartpole_mpc, cartpole_mpc_plant};
-use costate_examples::{ExampleError, Series, line_plot, out_dir, result_line, write_csv};
+use costate_examples::{ExampleError, Series, line_plot, out_dir, result_line};
 use serde_json::json;
 
 /// Sampling period = the model's step (s).
@@ -32,50 +33,7 @@ fn main() -> Result<(), ExampleError> {
         "cart-pole MPC: model mp = {}, plant mp = {}, horizon {MPC_HORIZON}, DDP, at most 5 iterations per step",
         model.mp, plant.mp
     );
-    println!("     t        p    theta        v    omega    force  iters  solve ms");
-    for k in (0..STEPS).step_by(10) {
-        let (x, u) = (run.states[k], run.controls[k]);
-        println!(
-            "{:6.2} {:8.4} {:8.4} {:8.4} {:8.4} {:8.3} {:6} {:9.3}",
-            k as f64 * DT,
-            x[0],
-            x[1],
-            x[2],
-            x[3],
-            u[0],
-            run.iterations[k],
-            run.solve_ms[k]
-        );
-    }
-    let rows: Vec<Vec<f64>> = (0..STEPS)
-        .map(|k| {
-            let x = run.states[k];
-            vec![
-                k as f64 * DT,
-                x[0],
-                x[1],
-                x[2],
-                x[3],
-                run.controls[k][0],
-                run.iterations[k] as f64,
-                run.solve_ms[k],
-            ]
-        })
-        .collect();
-    write_csv(
-        &dir.join("closed_loop.csv"),
-        &[
-            "t",
-            "p",
-            "theta",
-            "v",
-            "omega",
-            "force",
-            "iterations",
-            "solve_ms",
-        ],
-        &rows,
-    )?;
+    report_closed_loop::<Cartpole, 4, 1>(&dir.join("closed_loop.csv"), DT, &run, 10)?;
     let curve = |f: &dyn Fn(usize) -> f64| -> Vec<(f64, f64)> {
         (0..STEPS).map(|k| (k as f64 * DT, f(k))).collect()
     };

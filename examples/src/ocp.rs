@@ -6,6 +6,7 @@ use std::path::Path;
 
 use costate::ddp::{DdpError, IterationLog, Options, Profile, Solution, Solver};
 use costate::model::Dynamics;
+use costate::mpc::ClosedLoop;
 use costate::nalgebra::SVector;
 use serde_json::{Map, Value, json};
 
@@ -67,6 +68,46 @@ pub fn solve_result<const NX: usize>(
     );
     m.insert("solve_ms".into(), json!(solve_ms));
     m
+}
+
+/// Prints a closed loop every `every` steps (time, the plant's state and the applied control
+/// under `M`'s names, the step's iterations and solve time) and writes all of it to `path`.
+pub fn report_closed_loop<M, const NX: usize, const NU: usize>(
+    path: &Path,
+    dt: f64,
+    run: &ClosedLoop<NX, NU>,
+    every: usize,
+) -> Result<(), ExampleError>
+where
+    M: Dynamics<NX, NU>,
+{
+    let mut header = vec!["t"];
+    header.extend(M::STATE_NAMES);
+    header.extend(M::CONTROL_NAMES);
+    header.extend(["iterations", "solve_ms"]);
+    let rows: Vec<Vec<f64>> = (0..run.controls.len())
+        .map(|k| {
+            let mut row = vec![k as f64 * dt];
+            row.extend(run.states[k].iter());
+            row.extend(run.controls[k].iter());
+            row.extend([run.iterations[k] as f64, run.solve_ms[k]]);
+            row
+        })
+        .collect();
+    let line = |cells: Vec<String>| cells.join(" ");
+    println!(
+        "{}",
+        line(header.iter().map(|h| format!("{h:>9}")).collect())
+    );
+    for row in rows.iter().step_by(every.max(1)) {
+        let (last, values) = row.split_last().expect("a row");
+        let (iterations, values) = values.split_last().expect("a row");
+        let mut cells: Vec<String> = values.iter().map(|v| format!("{v:9.4}")).collect();
+        cells.push(format!("{iterations:9}"));
+        cells.push(format!("{last:9.3}"));
+        println!("{}", line(cells));
+    }
+    write_csv(path, &header, &rows)
 }
 
 /// One line saying where a solve's time went: each phase in milliseconds and as a share of
