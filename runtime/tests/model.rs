@@ -360,6 +360,13 @@ fn built_in_linear_and_quadratic_models_pass() {
             + (dx.transpose() * cost.n * du)[0]
             + 0.5 * (du.transpose() * r * du)[0];
         assert!((cost.value(0, x, u) - by_hand).abs() < 1e-12 * by_hand.abs().max(1.0));
+        // `derivatives` returns the value too (from the gradient, to rounding)
+        let mut sd = StageDerivatives::default();
+        let v = cost.derivatives(0, x, u, &mut sd);
+        assert!(
+            (v - by_hand).abs() < 1e-12 * by_hand.abs().max(1.0),
+            "{v} vs {by_hand}"
+        );
         let mut d = TerminalDerivatives::default();
         assert_eq!(term.derivatives(x, &mut d), term.value(x));
     }

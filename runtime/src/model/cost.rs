@@ -199,7 +199,7 @@ impl<const NX: usize, const NU: usize> StageCost<NX, NU> for QuadraticCost<NX, N
 
     fn derivatives(
         &self,
-        t: usize,
+        _t: usize,
         x: &SVector<f64, NX>,
         u: &SVector<f64, NU>,
         d: &mut StageDerivatives<NX, NU>,
@@ -210,7 +210,9 @@ impl<const NX: usize, const NU: usize> StageCost<NX, NU> for QuadraticCost<NX, N
         d.lxx = self.q;
         d.lux = self.n.transpose();
         d.luu = self.r;
-        self.value(t, x, u)
+        // dx' l_x + du' l_u = dx'Q dx + 2 dx'N du + du'R du: the value from the gradient,
+        // without the three products again
+        0.5 * (dx.dot(&d.lx) + du.dot(&d.lu))
     }
 }
 
