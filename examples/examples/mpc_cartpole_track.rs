@@ -8,11 +8,11 @@
 //! Runs three times, once per multiplier start: `Zero` (every step cold), `Kept` (the last
 //! step's multipliers shifted by one knot, the penalty restarted) and `KeptWithPenalty`
 //! (shifted multipliers and the last penalty). Measured here (`cargo run --release -p
-//! costate-examples --example mpc_cartpole_track`): 338, 296 and 233 inner iterations over
+//! costate-examples --example mpc_cartpole_track`): 337, 288 and 238 inner iterations over
 //! the 160 steps, so the shifted multipliers with the kept penalty converge in the fewest;
 //! the logged and plotted run is that one. The track is an inequality on the predicted
-//! states only: the plant, which the prediction does not know exactly, goes past it by at
-//! most 2 mm.
+//! states only (from the second knot on: the first is the measured state): the plant, which
+//! the prediction does not know exactly, goes past it by at most 0.35 mm.
 //!
 //! Prints a log line per 0.5 s, writes `out/mpc_cartpole_track/closed_loop.csv` (states,
 //! force, inner iterations and solve time per step) and `closed_loop.png` (the track limit

@@ -1,6 +1,7 @@
 //! The cart-pole MPC of `examples/mpc_cartpole_track.rs` on a cart track `|p| <= 0.3 m`: the
 //! unconstrained controller of `mpc_cartpole` overruns it; the constrained one keeps the plant
-//! on it (within 5 mm, the plant's mismatch and pushes being unknown to the prediction), still
+//! on it (within 1 mm, the plant's mismatch and pushes being unknown to the prediction; 0.35 mm
+//! seen), converges at all but a few steps near the pushes, still
 //! balances, and the multipliers warm-started from the previous step take fewer inner
 //! iterations than cold ones.
 
@@ -11,7 +12,7 @@ use costate_examples::problems::{
 };
 
 /// How far the plant may go past the track limit (m).
-const TOLERANCE: f64 = 5e-3;
+const TOLERANCE: f64 = 1e-3;
 
 fn farthest(run: &ClosedLoop<4, 1>) -> f64 {
     run.states.iter().map(|x| x[0].abs()).fold(0.0, f64::max)
@@ -55,6 +56,14 @@ fn the_track_holds_the_pole_stays_up_and_warm_multipliers_save_inner_iterations(
             run.cost.is_finite() && run.cost < 30.0,
             "{start:?}: {}",
             run.cost
+        );
+        // the track's first-knot rows are held inactive, so no step is left with a penalty
+        // under which nothing moves: only steps near the pushes end unconverged (3 seen with
+        // `Kept`, 1 with `KeptWithPenalty`; 13 with the first knot's rows kept)
+        assert!(
+            run.unconverged <= 3,
+            "{start:?}: {} unconverged",
+            run.unconverged
         );
         // the same number of steps, so fewer in total is fewer per step
         assert!(

@@ -35,8 +35,14 @@
 //! the multipliers (one knot, the last repeated), which the next step starts from as
 //! [`AlOptions::multipliers`] says. The constraints hold on the *predicted* trajectory to
 //! the options' tolerance; the plant, which the prediction does not know exactly, can go
-//! past them by what the mismatch moves it in one step (1.8 mm on the cart-pole's 0.3 m
-//! track, `examples/examples/mpc_cartpole_track.rs`).
+//! past them by what the mismatch moves it in one step (0.35 mm on the cart-pole's 0.3 m
+//! track, `examples/examples/mpc_cartpole_track.rs`). A state-only row at the first knot
+//! constrains the measured state, which no control moves: leave it out (the example's
+//! `CartTrack` holds its rows inactive at knot 0). Kept in, a push that carries the plant
+//! past the limit makes that row unsatisfiable, the penalty climbs to its maximum, and with
+//! [`MultiplierStart::KeptWithPenalty`] the next steps inherit a penalty of `1e10` under which
+//! no inner step is accepted (measured on the example: 13 of 160 steps unconverged and a
+//! worst step of 2.5 ms with the row, 1 and 0.75 ms without).
 //!
 //! # Without `std`
 //!
@@ -479,8 +485,8 @@ impl<const NX: usize, const NU: usize, S: Storage> Mpc<NX, NU, S> {
 ///
 /// Which start is cheapest, measured on the cart-pole MPC held within a 0.3 m cart track
 /// (`examples/examples/mpc_cartpole_track.rs`; 160 steps, DDP, at most 5 inner and 8 outer
-/// iterations per step): cold multipliers took 338 inner iterations, the shifted ones with
-/// the penalty restarted 296, the shifted ones with the penalty kept 233, so `KeptWithPenalty`
+/// iterations per step): cold multipliers took 337 inner iterations, the shifted ones with
+/// the penalty restarted 288, the shifted ones with the penalty kept 238, so `KeptWithPenalty`
 /// converges in the fewest (the test `examples/tests/mpc_cartpole_track.rs` asserts that
 /// both kept starts beat the cold one). Keeping the penalty is no free lunch in general: a
 /// penalty left large by one hard step makes the next inner problems stiffer (with 4 outer
