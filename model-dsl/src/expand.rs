@@ -260,7 +260,8 @@ fn generate_in<'g>(g: &'g Graph, model: &Model, errors: &mut Errors) -> Option<T
             &rate,
             Mode::Discrete,
             &mut parts,
-        ),
+        )
+        .map(|()| false),
         Discretisation::Continuous {
             integrator,
             dt,
@@ -271,19 +272,22 @@ fn generate_in<'g>(g: &'g Graph, model: &Model, errors: &mut Errors) -> Option<T
                 Derivatives::Stages => {
                     let mode = Mode::Stages { integrator, dt };
                     dynamics_parts(g, model, &ty, (&x, &u, &p), &rate, mode, &mut parts)
+                        .map(|()| true)
                 }
                 Derivatives::Unrolled => {
                     let step = unrolled_step(g, integrator, dt, (&x, &u), &rate)?;
                     let mode = Mode::Discrete;
                     dynamics_parts(g, model, &ty, (&x, &u, &p), &step, mode, &mut parts)
+                        .map(|()| false)
                 }
             }),
     };
-    // a Lagrangian model's derived state derivative, as a kernel and a plain fn
-    let emitted = emitted.and_then(|()| {
-        let rate_items = crate::lagrangian::rate_items(g, model, (&x, &u, &p), &rate)?;
-        if let Some((kernel, plain)) = rate_items {
-            parts.kernels.push(kernel);
+    // a Lagrangian model's derived state derivative as a plain fn (and its kernel, unless stage
+    // mode emitted the ODE's already)
+    let emitted = emitted.and_then(|stage_mode| {
+        let items = crate::lagrangian::rate_items(g, model, (&x, &u, &p), &rate, stage_mode)?;
+        if let Some((kernel, plain)) = items {
+            parts.kernels.extend(kernel);
             parts.impls.push(plain);
         }
         Ok(())

@@ -45,8 +45,8 @@ impl Declaration {
 
 /// The name of the plain state derivative a Lagrangian model gets.
 const RATE: &str = "rate";
-/// Its kernel: named apart from stage mode's `rate` kernel (the ODE with nalgebra outputs), which
-/// a Lagrangian model in stage mode also has.
+/// Its kernel when the dynamics are unrolled (in stage mode `rate` calls the dynamics' own
+/// `kernels::rate`), named apart from that one.
 const RATE_KERNEL: &str = "lagrangian_rate";
 
 /// The error for a second `#[dynamics]` fn when one of the two is Lagrangian.
@@ -431,15 +431,17 @@ fn kind(v: &Val<'_>) -> &'static str {
     }
 }
 
-/// For a Lagrangian model: the kernel of the state derivative and the plain fn `rate(x, u,
-/// p)` over it, which the plain `step` integrates (the user wrote no state derivative). `rate`
-/// is the ODE at the symbols `x`, `u`, `p`.
+/// For a Lagrangian model: the plain fn `rate(x, u, p)`, which the plain `step` integrates
+/// (the user wrote no state derivative), and the kernel it calls. `rate` is the ODE at the
+/// symbols `x`, `u`, `p`. In stage mode the dynamics already have that kernel
+/// (`kernels::rate`, over nalgebra vectors), so none is emitted a second time.
 pub(crate) fn rate_items<'g>(
     g: &'g Graph,
     model: &Model,
     (x, u, p): (&[Expr<'g>], &[Expr<'g>], &[Expr<'g>]),
     rate: &[Expr<'g>],
-) -> costate_codegen::Result<Option<(TokenStream, TokenStream)>> {
+    stage_mode: bool,
+) -> costate_codegen::Result<Option<(Option<TokenStream>, TokenStream)>> {
     let (Some(state), Some(control)) = (model.by_role(Role::State), model.by_role(Role::Control))
     else {
         return Ok(None);
@@ -448,6 +450,32 @@ pub(crate) fn rate_items<'g>(
         return Ok(None);
     }
     let params = model.by_role(Role::Params);
+    let (s, c) = (state.ident(), control.ident());
+    let n = proc_macro2::Literal::usize_unsuffixed(state.len());
+    let (p_param, p_arg) = match params {
+        Some(p) => {
+            let p = p.ident();
+            (quote!(, p: &#p), quote!(&p.to_array(),))
+        }
+        None => (quote!(), quote!()),
+    };
+    let ident = syn::Ident::new(RATE, Span::call_site());
+    let doc = quote! {
+        /// The state derivative `(qd, qdd)` of Lagrange's equations, `qdd = M(q)^-1 (Q + dT/dq
+        /// - dV/dq - (d^2 T / dqd dq) qd)` with `M = d^2 T / dqd^2`, derived by the macro from
+        /// the declared energies and forces: what the plain `step` integrates.
+    };
+    if stage_mode {
+        let plain = quote! {
+            #doc
+            pub fn #ident(x: &#s, u: &#c #p_param) -> #s {
+                let mut xdot = ::costate::nalgebra::SVector::<f64, #n>::zeros();
+                kernels::rate(&x.to_vector(), &u.to_vector(), #p_arg &mut xdot);
+                #s::from_vector(&xdot)
+            }
+        };
+        return Ok(Some((None, plain)));
+    }
     let mut inputs = vec![("x", x, false), ("u", u, false)];
     if params.is_some() {
         inputs.push(("p", p, false));
@@ -461,26 +489,14 @@ pub(crate) fn rate_items<'g>(
             outputs: vec![("rate", Out::Array(rate.to_vec()))],
         },
     )?;
-    let (s, c) = (state.ident(), control.ident());
-    let n = proc_macro2::Literal::usize_unsuffixed(state.len());
-    let (p_param, p_arg) = match params {
-        Some(p) => {
-            let p = p.ident();
-            (quote!(, p: &#p), quote!(&p.to_array(),))
-        }
-        None => (quote!(), quote!()),
-    };
-    let ident = syn::Ident::new(RATE, Span::call_site());
     let kernel_ident = syn::Ident::new(RATE_KERNEL, Span::call_site());
     let plain = quote! {
-        /// The state derivative `(qd, qdd)` of Lagrange's equations, `qdd = M(q)^-1 (Q + dT/dq
-        /// - dV/dq - (d^2 T / dqd dq) qd)` with `M = d^2 T / dqd^2`, derived by the macro from
-        /// the declared energies and forces: what the plain `step` integrates.
+        #doc
         pub fn #ident(x: &#s, u: &#c #p_param) -> #s {
             let mut rate = [0.0f64; #n];
             kernels::#kernel_ident(&x.to_array(), &u.to_array(), #p_arg &mut rate);
             #s::from_array(&rate)
         }
     };
-    Ok(Some((kernel, plain)))
+    Ok(Some((Some(kernel), plain)))
 }
