@@ -9,6 +9,7 @@ use costate::hjb::basis::{Basis, Monomials as HandWritten};
 use costate::hjb::systems::VamvoudakisLewis;
 use costate::hjb::{ControlAffine, ControlAffineJacobians};
 use costate::lqr::{ToNalgebra, care};
+use costate::model::check::{self, FdOptions};
 use costate::nalgebra::{SMatrix, SVector};
 use costate_examples::models::vamvoudakis_lewis::{self as vl, Model, Monomials, State};
 use costate_examples::problems::hjb_policy_iteration;
@@ -29,20 +30,12 @@ impl Rng {
 
 const POINTS: usize = 100;
 
-/// Central differences of `f` at `x`, a column per state.
+/// Central differences of `f` at `x` (`check`'s step), a column per state.
 fn differences<const M: usize>(
     x: &SVector<f64, 2>,
     f: impl Fn(&SVector<f64, 2>) -> SVector<f64, M>,
 ) -> SMatrix<f64, M, 2> {
-    let mut j = SMatrix::<f64, M, 2>::zeros();
-    for k in 0..2 {
-        let h = 1e-6 * (1.0 + x[k].abs());
-        let (mut a, mut b) = (*x, *x);
-        a[k] += h;
-        b[k] -= h;
-        j.set_column(k, &((f(&a) - f(&b)) / (2.0 * h)));
-    }
-    j
+    check::central_jacobian(x, &FdOptions::default(), f)
 }
 
 /// `|a - b| <= tol (1 + |b|)` entrywise.

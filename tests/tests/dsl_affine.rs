@@ -6,6 +6,7 @@
 
 use costate::hjb::basis::Basis;
 use costate::hjb::{ControlAffine, ControlAffineJacobians};
+use costate::model::check::{self, FdOptions};
 use costate::nalgebra::{SMatrix, SVector};
 use costate_tests::quadrotor_affine::{self as qa, QuadrotorAffine, State};
 
@@ -23,19 +24,12 @@ impl Rng {
     }
 }
 
+/// Central differences of `f` at `x` (`check`'s step), a column per state.
 fn differences<const M: usize>(
     x: &SVector<f64, 6>,
     f: impl Fn(&SVector<f64, 6>) -> SVector<f64, M>,
 ) -> SMatrix<f64, M, 6> {
-    let mut j = SMatrix::<f64, M, 6>::zeros();
-    for k in 0..6 {
-        let h = 1e-6 * (1.0 + x[k].abs());
-        let (mut a, mut b) = (*x, *x);
-        a[k] += h;
-        b[k] -= h;
-        j.set_column(k, &((f(&a) - f(&b)) / (2.0 * h)));
-    }
-    j
+    check::central_jacobian(x, &FdOptions::default(), f)
 }
 
 fn close<const R: usize, const C: usize>(

@@ -235,7 +235,19 @@ struct Differenced<const R: usize, const C: usize> {
     values: f64,
 }
 
-/// The central-difference Jacobian of `f` at `z`.
+/// The central-difference Jacobian of `f` at `z`, with the step of `opts` (relative,
+/// `opts.step * max(1, |z_j|)` per column): the differences the checks here compare against,
+/// for checking a derivative these functions do not cover (a control-affine gain, a basis
+/// gradient).
+pub fn central_jacobian<const R: usize, const C: usize>(
+    z: &SVector<f64, C>,
+    opts: &FdOptions,
+    f: impl FnMut(&SVector<f64, C>) -> SVector<f64, R>,
+) -> SMatrix<f64, R, C> {
+    central(z, opts, f).jac
+}
+
+/// The central-difference Jacobian of `f` at `z`, with the largest finite value seen.
 fn central<const R: usize, const C: usize>(
     z: &SVector<f64, C>,
     opts: &FdOptions,
