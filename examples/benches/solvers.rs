@@ -1,5 +1,6 @@
 //! Criterion benchmarks of the showcase solves on the DSL models: one full cart-pole swing-up
-//! by DDP and by iLQR (from zero force, to convergence), the 2-link arm's swing of the
+//! by DDP and by iLQR (from zero force, to convergence; with the examples' Gauss-Newton
+//! fallback, `Options::gauss_newton_fallback`, as for the 7-link chain), the 2-link arm's swing of the
 //! Crocoddyl comparison (T = 100, from gravity compensation, Crocoddyl's stopping rule), the
 //! 7-link chain's reach (T = 100, from zero torques; its derivatives through the RK4 stages at
 //! run time), and one warm-started MPC step of the
@@ -29,6 +30,7 @@ fn swing_up(c: &mut Criterion) {
     let (model, task) = (Cartpole::default(), Task::default());
     let options = Options {
         max_iterations: 500,
+        gauss_newton_fallback: true,
         ..Options::default()
     };
     let mut solver = Solver::<4, 1>::new(CARTPOLE_HORIZON);
@@ -61,7 +63,10 @@ fn arm_swing(c: &mut Criterion) {
 }
 
 fn chain7(c: &mut Criterion) {
-    let options = Options::default();
+    let options = Options {
+        gauss_newton_fallback: true,
+        ..Options::default()
+    };
     let mut solver = Solver::<14, 7>::new(CHAIN7_HORIZON);
     let mut g = c.benchmark_group("chain7_reach_T100");
     g.sample_size(10);

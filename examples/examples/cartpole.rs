@@ -12,7 +12,7 @@
 //! CasADi + Ipopt on the same problem (`scripts/compare_cartpole_ipopt.py`) finds the same
 //! optimum, 2.3953672356 (relative difference 1e-12).
 
-use costate::ddp::Solver;
+use costate::ddp::{Options, Solver};
 use costate::nalgebra::SVector;
 use costate_examples::models::cartpole::{Cartpole, Task};
 use costate_examples::ocp::{Method, solve_both};
@@ -31,7 +31,13 @@ fn main() -> Result<(), ExampleError> {
     let mut solver = Solver::<4, 1>::new(CARTPOLE_HORIZON);
     let runs =
         solve_both::<Cartpole, 4, 1>(&dir, "cart-pole swing-up", DT, &mut solver, |s, m, o| {
-            cartpole_swing_up(s, m, &model, &task, o)
+            // far from the optimum the second-order term leaves Q_uu indefinite: take the
+            // Gauss-Newton step there (65 -> 35 DDP iterations; `Options` docs)
+            let o = Options {
+                gauss_newton_fallback: true,
+                ..*o
+            };
+            cartpole_swing_up(s, m, &model, &task, &o)
         })?;
 
     let mut result = serde_json::Map::new();

@@ -11,7 +11,7 @@
 //! the same keys for iLQR under `ilqr`, `reached` (every final angle and rate within 0.01 of
 //! the target), `tip_final` and `max_torque`.
 
-use costate::ddp::Solver;
+use costate::ddp::{Options, Solver};
 use costate::nalgebra::SVector;
 use costate_examples::models::chain7;
 use costate_examples::ocp::{Method, solve_both};
@@ -40,7 +40,14 @@ fn main() -> Result<(), ExampleError> {
         "7-link chain, hanging to horizontal",
         chain7::DT,
         &mut solver,
-        chain7_reach,
+        // DDP takes the Gauss-Newton step where its Q_uu is indefinite (13 -> 5 iterations)
+        |s, m, o| {
+            let o = Options {
+                gauss_newton_fallback: true,
+                ..*o
+            };
+            chain7_reach(s, m, &o)
+        },
     )?;
 
     let mut result = serde_json::Map::new();

@@ -111,13 +111,14 @@ where
 }
 
 /// One line saying where a solve's time went: each phase in milliseconds and as a share of
-/// the total, with the counts of backward passes and rollouts.
+/// the total, with the counts of backward passes (and of DDP's Gauss-Newton fallbacks) and
+/// rollouts.
 pub fn profile_line(p: &Profile) -> String {
     let ms = |d: std::time::Duration| d.as_secs_f64() * 1e3;
     let share = |d: std::time::Duration| 100.0 * ms(d) / ms(p.total).max(f64::MIN_POSITIVE);
     format!(
         "time {:.3} ms: derivatives {:.3} ms ({:.0} %, {} passes), backward {:.3} ms ({:.0} %, \
-         {} passes), rollouts {:.3} ms ({:.0} %, {}), other {:.3} ms",
+         {} passes, {} Gauss-Newton), rollouts {:.3} ms ({:.0} %, {}), other {:.3} ms",
         ms(p.total),
         ms(p.derivatives),
         share(p.derivatives),
@@ -125,6 +126,7 @@ pub fn profile_line(p: &Profile) -> String {
         ms(p.backward),
         share(p.backward),
         p.backward_passes,
+        p.gauss_newton_steps,
         ms(p.forward),
         share(p.forward),
         p.rollouts,
@@ -142,6 +144,7 @@ pub fn profile_json(p: &Profile) -> Value {
         "rollouts_ms": ms(p.forward),
         "derivative_passes": p.derivative_passes,
         "backward_passes": p.backward_passes,
+        "gauss_newton_steps": p.gauss_newton_steps,
         "rollouts": p.rollouts,
     })
 }

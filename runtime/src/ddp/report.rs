@@ -78,6 +78,17 @@ pub struct Options {
     pub regularization: Regularization,
     /// The line search.
     pub line_search: LineSearch,
+    /// DDP only: when `Q_uu` with the second-order dynamics term is not positive definite at
+    /// the current regularisation, take this iteration's Gauss-Newton (iLQR) step instead of
+    /// raising the regularisation; the regularisation is raised only if that step's `Q_uu` is
+    /// indefinite too. Off by default: it pays where the indefiniteness comes from a
+    /// trajectory far from the optimum and Gauss-Newton is a good global method there, and it
+    /// hurts where Gauss-Newton has little curvature. Measured (the examples, DDP
+    /// iterations without / with): cart-pole swing-up 65 / 35 (2.8 / 1.2 ms), 7-link chain
+    /// 13 / 5; planar quadrotor 16 / 50 (the regularised DDP step was the better one), and
+    /// the rocket's augmented Lagrangian no longer converges within its limits (a
+    /// terminal-only objective, where Gauss-Newton stalls).
+    pub gauss_newton_fallback: bool,
     /// Record an [`IterationLog`] per iteration (off by default; the log is the one
     /// allocation of a solve, reserved before the first iteration).
     pub log: bool,
@@ -92,6 +103,7 @@ impl Default for Options {
             gap_tolerance: 1e-10,
             regularization: Regularization::default(),
             line_search: LineSearch::default(),
+            gauss_newton_fallback: false,
             log: false,
         }
     }
@@ -210,8 +222,12 @@ pub struct Profile {
     pub forward: Duration,
     /// Derivative evaluations along the trajectory (one per iteration).
     pub derivative_passes: usize,
-    /// Backward passes run: one per iteration plus one per regularisation increase.
+    /// Backward passes run: one per iteration plus one per regularisation increase and one per
+    /// Gauss-Newton fallback ([`Options::gauss_newton_fallback`]).
     pub backward_passes: usize,
+    /// DDP iterations that took the Gauss-Newton step because the second-order `Q_uu` was
+    /// indefinite (counted with the passes above).
+    pub gauss_newton_steps: usize,
     /// Rollouts the line searches ran (one per step length tried).
     pub rollouts: usize,
 }
@@ -226,6 +242,7 @@ impl Profile {
         self.forward += other.forward;
         self.derivative_passes += other.derivative_passes;
         self.backward_passes += other.backward_passes;
+        self.gauss_newton_steps += other.gauss_newton_steps;
         self.rollouts += other.rollouts;
     }
 
@@ -285,19 +302,22 @@ pub struct IterationLog {
     pub max_gap: f64,
     /// Clamped control components in the backward pass.
     pub clamped: usize,
+    /// Whether the step used the second-order dynamics term (DDP's step; `false` for iLQR,
+    /// with open gaps, and for a Gauss-Newton fallback).
+    pub second_order: bool,
 }
 
 impl IterationLog {
     /// The column header matching the `Display` line.
     pub const HEADER: &'static str =
-        " iter         cost   exp. reduct.   step       reg   gradient       gaps  clamped";
+        " iter         cost   exp. reduct.   step       reg   gradient       gaps  clamped  order";
 }
 
 impl fmt::Display for IterationLog {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         write!(
             f,
-            "{:5} {:12.6e} {:14.6e} {:6.4} {:9.2e} {:10.3e} {:10.3e} {:8}",
+            "{:5} {:12.6e} {:14.6e} {:6.4} {:9.2e} {:10.3e} {:10.3e} {:8} {:>6}",
             self.iteration,
             self.cost,
             self.expected_reduction,
@@ -305,7 +325,8 @@ impl fmt::Display for IterationLog {
             self.regularization,
             self.gradient,
             self.max_gap,
-            self.clamped
+            self.clamped,
+            if self.second_order { "2nd" } else { "1st" }
         )
     }
 }

@@ -74,6 +74,9 @@ pub enum WarmStart<'a, const NX: usize, const NU: usize> {
 
 /// How the second-order dynamics term enters the backward pass.
 trait Curvature<const NX: usize, const NU: usize, M> {
+    /// Whether [`Curvature::add`] adds anything (DDP), so that a Gauss-Newton fallback differs.
+    const SECOND_ORDER: bool;
+
     /// Adds the Hessian blocks of `lambda' F` at `(x, u)` to the `Q` blocks (`Q_ux` as its
     /// transpose `Q_xu`, the layout of [`knot`]).
     fn add(
@@ -92,6 +95,8 @@ trait Curvature<const NX: usize, const NU: usize, M> {
 struct FirstOrder;
 
 impl<const NX: usize, const NU: usize, M> Curvature<NX, NU, M> for FirstOrder {
+    const SECOND_ORDER: bool = false;
+
     #[inline(always)]
     fn add(
         &self,
@@ -112,6 +117,8 @@ struct SecondOrder;
 impl<const NX: usize, const NU: usize, M: SecondOrderDynamics<NX, NU>> Curvature<NX, NU, M>
     for SecondOrder
 {
+    const SECOND_ORDER: bool = true;
+
     #[inline(always)]
     fn add(
         &self,
@@ -542,12 +549,22 @@ impl<const NX: usize, const NU: usize, S: Storage> Solver<NX, NU, S> {
                 }
             }
             solution.max_gap = if feasible { 0.0 } else { max_gap };
-            // backward pass, regularised until Q_uu is positive definite
+            // backward pass, regularised until Q_uu is positive definite; DDP's falls back to
+            // the Gauss-Newton step first (module docs)
+            let fallback = H::SECOND_ORDER && feasible && options.gauss_newton_fallback;
+            let mut second_order;
             let bw = loop {
                 let clock = Stopwatch::start();
-                let pass = self.backward(p, curvature, mu, feasible);
-                self.profile.backward += clock.elapsed();
+                let mut pass = self.backward(p, curvature, mu, feasible);
                 self.profile.backward_passes += 1;
+                second_order = H::SECOND_ORDER && feasible;
+                if pass.is_none() && fallback {
+                    pass = self.backward(p, &FirstOrder, mu, feasible);
+                    self.profile.backward_passes += 1;
+                    self.profile.gauss_newton_steps += usize::from(pass.is_some());
+                    second_order = false;
+                }
+                self.profile.backward += clock.elapsed();
                 match pass {
                     Some(bw) => break Some(bw),
                     None => {
@@ -657,6 +674,7 @@ impl<const NX: usize, const NU: usize, S: Storage> Solver<NX, NU, S> {
                         max_gap * (1.0 - step)
                     },
                     clamped: bw.clamped,
+                    second_order,
                 });
             }
         }

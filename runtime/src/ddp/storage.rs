@@ -178,6 +178,7 @@ mod tests {
             gradient: 0.0,
             max_gap: 0.0,
             clamped: 0,
+            second_order: false,
         };
         let mut last = LastIteration::<IterationLog>::default();
         last.start(10);
