@@ -687,3 +687,24 @@ fn state_constraints_and_control_bounds_hold_together() {
     assert!(s.controls().iter().any(|u| u[0].abs() >= 0.6 - 1e-12));
     assert!(s.states().iter().any(|x| x[1] >= 0.5 - 1e-6));
 }
+
+/// A constraint that never binds (a speed limit of 2 on a move that peaks near 0.6) costs
+/// one inner solve: the loose solve of a linear-quadratic problem lands on the optimum in one
+/// step, its last backward pass already meets the tight tolerances, and the outer loop ends
+/// there with the unconstrained optimum instead of solving the stationary point again.
+#[test]
+fn an_inactive_constraint_ends_after_one_inner_solve() {
+    let (_, free) = solve_move(&Unconstrained, &Unconstrained, None, &AlOptions::default());
+    let limit = SpeedLimit::new(2.0);
+    let (al, sol) = solve_move(&limit, &limit, None, &AlOptions::default());
+    assert!(sol.converged(), "{sol:?}");
+    assert_eq!(sol.outer_iterations, 1, "{sol:?}");
+    assert_eq!(sol.violation, 0.0);
+    assert!(
+        (sol.cost - free.cost).abs() <= 1e-12 * free.cost,
+        "{} vs {}",
+        sol.cost,
+        free.cost
+    );
+    assert!(al.multipliers().iter().all(|l| l[0] == 0.0));
+}

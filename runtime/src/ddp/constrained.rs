@@ -39,7 +39,8 @@
 //! 3. multiplies `rho` by [`AlOptions::penalty_factor`] if the largest violation did not drop
 //!    below [`AlOptions::violation_decrease`] times the previous one.
 //!
-//! It stops as [`AlStatus::Converged`] after a tight inner solve that converged with the
+//! It stops as [`AlStatus::Converged`] after a tight inner solve (or a loose one whose last
+//! backward pass already met the tight tolerances) that converged with the
 //! largest violation at most [`AlOptions::constraint_tolerance`]; as [`AlStatus::Infeasible`]
 //! when `rho` should grow beyond [`AlOptions::max_penalty`]; as [`AlStatus::IterationLimit`]
 //! after [`AlOptions::max_outer_iterations`]; and with the inner status
@@ -414,7 +415,8 @@ impl AlOptions {
 /// How a constrained solve ended.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum AlStatus {
-    /// A tight inner solve converged with every constraint within tolerance.
+    /// A tight inner solve (or a loose one that already met the tight tolerances) converged
+    /// with every constraint within tolerance.
     Converged,
     /// The violation did not drop enough even at the largest penalty: the constraints are
     /// probably infeasible (or the inner solver cannot reach them).
@@ -851,7 +853,13 @@ impl<const NX: usize, const NU: usize, const NC: usize, const NCT: usize, S: Sto
                 out.status = AlStatus::Inner(inner.status);
                 return Ok(out);
             }
-            if tight && inner.converged() && violation <= o.constraint_tolerance {
+            // a loose inner solve whose last backward pass already met the tight tolerances is
+            // as good as a tight one: no second solve
+            let met_tight = inner.converged()
+                && (tight
+                    || (inner.expected_reduction.abs() <= o.inner.reduction_tolerance
+                        && inner.gradient <= o.inner.gradient_tolerance));
+            if met_tight && violation <= o.constraint_tolerance {
                 out.status = AlStatus::Converged;
                 return Ok(out);
             }
