@@ -8,7 +8,7 @@
 //! Runs three times, once per multiplier start: `Zero` (every step cold), `Kept` (the last
 //! step's multipliers shifted by one knot, the penalty restarted) and `KeptWithPenalty`
 //! (shifted multipliers and the last penalty). Measured here (`cargo run --release -p
-//! costate-examples --example mpc_cartpole_track`): 337, 288 and 238 inner iterations over
+//! costate-examples --example mpc_cartpole_track`): 333, 283 and 232 inner iterations over
 //! the 160 steps, so the shifted multipliers with the kept penalty converge in the fewest;
 //! the logged and plotted run is that one. The track is an inequality on the predicted
 //! states only (from the second knot on: the first is the measured state): the plant, which

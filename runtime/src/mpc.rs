@@ -485,8 +485,8 @@ impl<const NX: usize, const NU: usize, S: Storage> Mpc<NX, NU, S> {
 ///
 /// Which start is cheapest, measured on the cart-pole MPC held within a 0.3 m cart track
 /// (`examples/examples/mpc_cartpole_track.rs`; 160 steps, DDP, at most 5 inner and 8 outer
-/// iterations per step): cold multipliers took 337 inner iterations, the shifted ones with
-/// the penalty restarted 288, the shifted ones with the penalty kept 238, so `KeptWithPenalty`
+/// iterations per step): cold multipliers took 333 inner iterations, the shifted ones with
+/// the penalty restarted 283, the shifted ones with the penalty kept 232, so `KeptWithPenalty`
 /// converges in the fewest (the test `examples/tests/mpc_cartpole_track.rs` asserts that
 /// both kept starts beat the cold one). Keeping the penalty is no free lunch in general: a
 /// penalty left large by one hard step makes the next inner problems stiffer (with 4 outer
