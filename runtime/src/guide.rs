@@ -110,7 +110,8 @@
 //! With `Options { log: true, .. }` the solver records one [`crate::ddp::IterationLog`] per
 //! iteration ([`crate::ddp::Solver::log`]; its `Display` is a line under
 //! [`crate::ddp::IterationLog::HEADER`]): cost, expected reduction, step length,
-//! regularisation, gradient, gaps. The examples print it (`cargo run --release -p
+//! regularisation, gradient, gaps, clamped controls, and whether the step used DDP's
+//! second-order term (`2nd`) or the Gauss-Newton one (`1st`). The examples print it (`cargo run --release -p
 //! costate-examples --example pendulum`).
 //!
 //! # 6. Without the macro

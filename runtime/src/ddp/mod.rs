@@ -41,7 +41,15 @@
 //! the rounding of the cost and so cannot be compared with the actual one, when the cost did
 //! not clearly rise).
 //!
-//! The regularisation `mu` follows Tassa, Erez & Todorov (2012) ([`Regularization`]). Control
+//! The regularisation `mu` follows Tassa, Erez & Todorov (2012) ([`Regularization`]). Far from
+//! the optimum DDP's second-order term can leave `Q_uu` indefinite at many iterations, and
+//! each then costs a pass per regularisation increase and a step damped by a large `mu`;
+//! with [`Options::gauss_newton_fallback`] such an iteration takes the Gauss-Newton step
+//! instead (positive definite whenever the cost's Hessians are and `V_xx` stays
+//! semidefinite), and `mu` grows only if that fails too, so DDP runs as iLQR until its own
+//! `Q_uu` is positive definite and converges as DDP from there. Off by default, as it only
+//! pays where Gauss-Newton is a good global method (the option's docs give the measurements;
+//! the log's last column says which step each iteration took). Control
 //! bounds are handled as in Tassa, Mansard & Todorov (2014): `k` solves a box-constrained QP by
 //! projected Newton, `K` is zero in the clamped rows, and the forward pass projects onto the
 //! box, so no returned control violates a bound ([`Solver::clamped`] says which are active).
