@@ -86,8 +86,9 @@ pub struct Options {
     /// hurts where Gauss-Newton has little curvature. Measured (the examples, DDP
     /// iterations without / with): cart-pole swing-up 65 / 35 (2.8 / 1.2 ms), 7-link chain
     /// 13 / 5; planar quadrotor 16 / 50 (the regularised DDP step was the better one), and
-    /// the rocket's augmented Lagrangian no longer converges within its limits (a
-    /// terminal-only objective, where Gauss-Newton stalls).
+    /// the rocket's augmented Lagrangian ends `Infeasible` at `r_T` = 1.09 after 1,380 inner
+    /// iterations instead of converging to 1.5253 in 42 (a terminal-only objective, where
+    /// Gauss-Newton has almost no curvature and stalls).
     pub gauss_newton_fallback: bool,
     /// Record an [`IterationLog`] per iteration (off by default; the log is the one
     /// allocation of a solve, reserved before the first iteration).
