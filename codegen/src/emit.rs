@@ -382,9 +382,13 @@ impl<'g> FunctionBuilder<'g> {
     }
 
     /// Emit math functions as calls into the `libm` crate at `path` (for example
-    /// `quote!(::libm)`) instead of `f64` methods: for `no_std` targets, and usually faster,
-    /// since sine and cosine of one argument become one `sincos` call. `powi` becomes
-    /// multiplications. Results may differ from `f64`'s methods in the last bit.
+    /// `quote!(::libm)`) instead of `f64` methods: for `no_std` targets. Sine and cosine of
+    /// one argument become one `sincos` call, `powi` multiplications, and a fused multiply-add
+    /// `fma`, which libm 0.2.16 dispatches through a function pointer on x86-64: with
+    /// [`FunctionBuilder::fused_multiply_add`] and `std` available, `f64`'s `mul_add` (one
+    /// inline instruction on a target with FMA) is the faster choice (the cart-pole's DDP
+    /// solve built with `+fma`: 2.46 ms through libm, 1.16 ms through `f64`'s methods).
+    /// Results may differ from `f64`'s methods in the last bit.
     pub fn libm(mut self, path: TokenStream) -> Self {
         self.libm = Some(path);
         self

@@ -3,10 +3,13 @@
 //! macro cannot see the target's features but its output can:
 //!
 //! - `#[cfg(any(target_arch = "aarch64", target_feature = "fma"))]`: every single-use product
-//!   feeding a sum fused into a multiply-add, math through `::costate::libm` (one `sincos`
-//!   for the sine and cosine of one argument). The fast variant by measurement (issue 8:
-//!   0.41-0.68x CasADi's C against 0.54-0.92x with std math and no FMA); within rounding of
-//!   the plain one.
+//!   feeding a sum fused into a multiply-add (`f64::mul_add`, one instruction there), math
+//!   through `f64`'s methods (the platform's libm; LLVM turns the sine and cosine of one
+//!   argument into one `sincos` call), within rounding of the plain variant. Without the
+//!   runtime's `std` feature, multiply-adds and math go through `::costate::libm` instead:
+//!   that crate's `fma` (0.2.16) dispatches through a function pointer on x86-64, an
+//!   out-of-line call per multiply-add, which made the fused variant of the cart-pole twice as
+//!   slow as the plain one where `std` gives the hardware instruction inline.
 //! - its negation: plain, bit for bit what the engine's interpreter computes on the same
 //!   expressions (`f64` methods), or, with the runtime's `std` feature off (this crate's
 //!   `std`), libm calls for `no_std` targets.
@@ -94,7 +97,7 @@ pub(crate) fn emit(g: &Graph, k: Kernel<'_, '_>) -> costate_codegen::Result<Toke
             .nalgebra(quote!(::costate::nalgebra))
             .optimise(false)
             .fused_multiply_add(fused);
-        if fused || !cfg!(feature = "std") {
+        if !cfg!(feature = "std") {
             b = b.libm(libm.clone());
         }
         for &(name, symbols, vector) in &k.inputs {
@@ -121,7 +124,7 @@ pub(crate) fn emit(g: &Graph, k: Kernel<'_, '_>) -> costate_codegen::Result<Toke
     let ops = plain.ops;
     let (plain_doc, fused_doc) = (
         format!("{}: {ops}.", k.doc),
-        format!("{} (fused multiply-adds, libm): {}.", k.doc, fused.ops),
+        format!("{} (fused multiply-adds): {}.", k.doc, fused.ops),
     );
     let (p, f) = (&plain.tokens, &fused.tokens);
     let count = ops_const(&k.name);

@@ -105,9 +105,9 @@ mod tests;
 /// the lower triangle computed once, stored in both triangles), and `kernels::{NAME}_OPS` is
 /// its operation count. Continuous dynamics are interpreted once and applied at each
 /// integrator stage by substitution. Every kernel comes twice: under `#[cfg(any(target_arch
-/// = "aarch64", target_feature = "fma"))]` with fused multiply-adds and libm's math
-/// (`sincos`), the fast variant where the hardware has FMA; under its negation plain, bit for
-/// bit what the engine's interpreter computes, over `f64`'s methods, or over libm when the
+/// = "aarch64", target_feature = "fma"))]` with fused multiply-adds, the fast variant where
+/// the hardware has FMA; under its negation plain, bit for bit what the engine's interpreter
+/// computes. Both call `f64`'s methods (`mul_add`, `sin`, ..), or libm's functions when the
 /// runtime's `std` feature is off (for `no_std` targets). Nothing needs configuring: build
 /// with `-C target-cpu=native` (or `target-feature=+fma`) to get the fused code.
 ///
