@@ -14,8 +14,9 @@ B = s B0 + I, C = H; n = 4, 16, 64, 256.
 --write-fixtures stores SciPy's solutions for n = 4, 16, 64 as .npy (float64) in
 runtime/tests/fixtures/ for `cargo test -p costate --test lyapunov`. Otherwise the script times
 SciPy (timeit, single-threaded BLAS), runs `cargo bench -p costate --bench lyapunov`, and prints
-per equation and size: SciPy's median, ours, the ratio, and the relative difference between
-the two solutions (ours read from the bench's dump, see runtime/benches/lyapunov.rs), and draws
+per equation and size: SciPy's median, ours, the ratio, the relative difference between
+the two solutions (ours read from the bench's dump, see runtime/benches/lyapunov.rs) and our
+Smith doubling steps (a measure of the work that does not depend on the machine's load), and draws
 the table as docs/figures/lyapunov.png (out/figures/ with --quick).
 """
 
@@ -114,7 +115,8 @@ def time_scipy(quick):
 def run_bench(quick):
     dump = Path(os.environ.get("TMPDIR", "/tmp")) / "costate-lyapunov-solutions"
     dump.mkdir(parents=True, exist_ok=True)
-    cmd = ["cargo", "bench", "-p", "costate", "--bench", "lyapunov", "--"]
+    # only the groups this script reads (the method and split groups take minutes at n = 256)
+    cmd = ["cargo", "bench", "-p", "costate", "--bench", "lyapunov", "--", "^lyapunov_(continuous|discrete|sylvester)/"]
     if quick:
         cmd += ["--warm-up-time", "0.2", "--measurement-time", "0.5"]
     print("$", " ".join(cmd), flush=True)
@@ -130,14 +132,17 @@ def run_bench(quick):
 
 
 def accuracy(dump):
-    out = {}
+    """The relative difference to SciPy's solution and our Smith steps (0: Bartels-Stewart)."""
+    out, steps = {}, {}
     for n in SIZES:
         sys_ = seeded(n)
         for eq in EQUATIONS:
             ref = scipy_solve(eq, sys_[eq])()
             ours = np.fromfile(dump / f"{eq}_n{n}.f64", dtype="<f8").reshape((n, n), order="F")
             out[f"{eq}{n}"] = np.linalg.norm(ours - ref) / np.linalg.norm(ref)
-    return out
+            st = dump / f"{eq}_n{n}.steps"
+            steps[f"{eq}{n}"] = st.read_text().strip() if st.exists() else "?"
+    return out, steps
 
 
 def main():
@@ -155,9 +160,9 @@ def main():
         scipy_runs.append(time_scipy(args.quick))
         o, dump = run_bench(args.quick)
         ours.append(o)
-    acc = accuracy(dump)
+    acc, steps = accuracy(dump)
     med = lambda rs, k: float(np.median([r[k] for r in rs]))  # noqa: E731
-    print(f"{'equation':<11}{'n':>5}{'SciPy us':>12}{'costate us':>12}{'ratio':>8}{'rel. diff':>11}  goal <= 0.1x")
+    print(f"{'equation':<11}{'n':>5}{'SciPy us':>12}{'costate us':>12}{'ratio':>8}{'rel. diff':>11}{'steps':>7}  goal <= 0.1x")
     ok = True
     for eq in EQUATIONS:
         for n in SIZES:
@@ -165,7 +170,7 @@ def main():
             sp, us = med(scipy_runs, k), med(ours, k)
             r = us / sp
             ok &= r <= 0.1 and acc[k] <= 1e-10
-            print(f"{eq:<11}{n:>5}{sp:>12.1f}{us:>12.1f}{r:>8.3f}{acc[k]:>11.1e}  {'met' if r <= 0.1 else 'missed'}")
+            print(f"{eq:<11}{n:>5}{sp:>12.1f}{us:>12.1f}{r:>8.3f}{acc[k]:>11.1e}{steps[k]:>7}  {'met' if r <= 0.1 else 'missed'}")
     print("all goals met" if ok else "some goals missed")
     series = []
     for eq, color in zip(EQUATIONS, ("C0", "C1", "C2")):

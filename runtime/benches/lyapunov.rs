@@ -4,7 +4,8 @@
 //! - `lyapunov_{continuous,discrete,sylvester}/{n}`, n = 4, 16, 64, 256: the default method;
 //!   `scripts/compare_lyapunov.py` runs these beside SciPy. With `COSTATE_LYAPUNOV_DUMP=dir`
 //!   set, each solution is also written to `dir/{equation}_n{n}.f64` (column-major
-//!   little-endian), which the script compares with SciPy's.
+//!   little-endian), which the script compares with SciPy's, and its Smith steps to
+//!   `dir/{equation}_n{n}.steps`.
 //! - `lyapunov_method/{continuous,discrete}_{schur,smith}_{n}`: the two methods, the
 //!   measurement that chose [`Method::Auto`].
 //! - `sylvester_split/{schur_forms,bartels_stewart,smith}_{n}`: where Bartels–Stewart's time
@@ -17,10 +18,11 @@ use std::io::Write;
 use std::time::Duration;
 
 use costate::adp::lq::{LqIterationOptions, hewer};
-use costate::lqr::lyapunov::{Method, lyapunov_with, stein_with, sylvester, sylvester_with};
+use costate::lqr::lyapunov::{
+    LyapunovSolution, Method, lyapunov_with, stein_with, sylvester, sylvester_with,
+};
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
 use faer::Mat;
-use nalgebra::DMatrix;
 
 #[path = "../tests/common/seeded.rs"]
 mod seeded;
@@ -28,13 +30,18 @@ use seeded::Seeded;
 
 const SIZES: [usize; 4] = [4, 16, 64, 256];
 
-fn dump(eq: &str, n: usize, x: &DMatrix<f64>) {
+fn dump(eq: &str, n: usize, s: &LyapunovSolution) {
     if let Some(dir) = std::env::var_os("COSTATE_LYAPUNOV_DUMP") {
-        let path = std::path::Path::new(&dir).join(format!("{eq}_n{n}.f64"));
-        let mut f = std::fs::File::create(path).expect("dump file");
-        for v in x.as_slice() {
+        let dir = std::path::Path::new(&dir);
+        let mut f = std::fs::File::create(dir.join(format!("{eq}_n{n}.f64"))).expect("dump file");
+        for v in s.x.as_slice() {
             f.write_all(&v.to_le_bytes()).expect("write");
         }
+        std::fs::write(
+            dir.join(format!("{eq}_n{n}.steps")),
+            s.iterations.to_string(),
+        )
+        .expect("write");
     }
 }
 
@@ -61,7 +68,7 @@ fn equations(c: &mut Criterion) {
                     sylvester(&a, &b, &cc)
                 }
             };
-            dump(eq, n, &solve().expect("solves").x);
+            dump(eq, n, &solve().expect("solves"));
             let (ac, ad, (sa, sb, sc)) = (s.a_continuous(), s.a_discrete(), s.sylvester());
             g.bench_with_input(BenchmarkId::from_parameter(n), &n, |bench, _| {
                 bench.iter(|| {

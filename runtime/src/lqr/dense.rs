@@ -127,3 +127,75 @@ pub(crate) fn fro(m: MatRef<'_, f64>) -> f64 {
     let s = fro2(m);
     if s.is_finite() { s.sqrt() } else { m.norm_l2() }
 }
+
+/// From this order on, [`mul_lower`] computes only the lower triangle (faer's triangular-output
+/// matmul, time relative to a full GEMM: 1.4 at n = 16, 0.90 at 32, 0.86 at 64, 0.71 at 128,
+/// 0.56 at 256; single-threaded, medians of 7 alternating runs); below it the full product is
+/// cheaper.
+const LOWER_ONLY_FROM: usize = 32;
+
+/// The lower triangle (with the diagonal) of `dst <- alpha a b`, for a product known to be
+/// symmetric: half the flops of [`mul`] at n >= [`LOWER_ONLY_FROM`]. The strict upper
+/// triangle of `dst` is unspecified afterwards.
+pub(crate) fn mul_lower(dst: MatMut<'_, f64>, a: MatRef<'_, f64>, b: MatRef<'_, f64>, alpha: f64) {
+    use faer::linalg::matmul::triangular::{BlockStructure, matmul};
+    if dst.nrows() < LOWER_ONLY_FROM {
+        mul(dst, Accum::Replace, a, b, alpha);
+        return;
+    }
+    matmul(
+        dst,
+        BlockStructure::TriangularLower,
+        Accum::Replace,
+        a,
+        BlockStructure::Rectangular,
+        b,
+        BlockStructure::Rectangular,
+        alpha,
+        PAR,
+    );
+}
+
+/// The strict upper triangle of the square `m` from its lower one (`m` exactly symmetric).
+pub(crate) fn mirror_lower(mut m: MatMut<'_, f64>) {
+    for j in 0..m.ncols() {
+        for i in j + 1..m.nrows() {
+            m[(j, i)] = m[(i, j)];
+        }
+    }
+}
+
+/// `|M|_F²` of a symmetric `m` from its lower triangle (the strict upper one is not read).
+pub(crate) fn fro2_lower(m: MatRef<'_, f64>) -> f64 {
+    let mut s = 0.0;
+    for j in 0..m.ncols() {
+        let c = m.col(j);
+        let d = c[j];
+        let below = match c.subrows(j + 1, m.nrows() - j - 1).try_as_col_major() {
+            Some(c) => sum_sq(c.as_slice()),
+            None => (j + 1..m.nrows()).map(|i| c[i] * c[i]).sum(),
+        };
+        s += d * d + 2.0 * below;
+    }
+    if s.is_finite() && (s == 0.0 || s > 1e-280) {
+        s
+    } else {
+        // faer's overflow-safe norms, column by column
+        (0..m.ncols())
+            .map(|j| {
+                let c = m.col(j);
+                c[j] * c[j] + 2.0 * c.subrows(j + 1, m.nrows() - j - 1).squared_norm_l2()
+            })
+            .sum()
+    }
+}
+
+/// `a += b` on the lower triangles (with the diagonal) of square `a`, `b`.
+pub(crate) fn add_lower(a: &mut Mat<f64>, b: &Mat<f64>) {
+    for j in 0..a.ncols() {
+        let (x, y) = (&mut a.col_as_slice_mut(j)[j..], &b.col_as_slice(j)[j..]);
+        for (x, &y) in x.iter_mut().zip(y) {
+            *x += y;
+        }
+    }
+}

@@ -99,14 +99,17 @@
 //! The public functions take any nalgebra matrix (`DMatrix`, `SMatrix`, views) and return a
 //! `DMatrix`; the solvers compute in faer.
 
+use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
 use faer::linalg::matmul::matmul;
-use faer::linalg::solvers::DenseSolveCore;
 use faer::reborrow::{Reborrow, ReborrowMut};
 use faer::{Accum, Mat, MatMut, MatRef};
 use nalgebra::DMatrix;
 
 use super::LqrError;
-use super::dense::{PAR, add_to, fro, fro2, mul, shift_diag, square, sym_with};
+use super::dense::{
+    PAR, add_lower, add_to, fro, fro2, fro2_lower, mirror_lower, mul, mul_lower, shift_diag, square,
+};
+use super::lu::Lu;
 pub use super::matrix::MatrixInput;
 use super::schur::{RealSchur, block_eigenvalue, blocks};
 use crate::check::{check_matrix, is_symmetric, symmetrize};
@@ -283,21 +286,23 @@ fn solve_lyapunov(
     let n = a.nrows();
     check_matrix("A", a, n, n)?;
     check_matrix("Q", q, n, n)?;
+    let symmetric = is_symmetric(q);
     let (mut x, method, iterations) = match method {
         Method::Schur => (schur_lyapunov(eq, a, q)?, Method::Schur, 0),
         Method::Smith => {
-            let (x, k) = smith(eq, a, q)?;
+            let (x, k) = smith(eq, a, q, symmetric)?;
             (x, Method::Smith, k)
         }
-        Method::Auto => match smith(eq, a, q) {
+        Method::Auto => match smith(eq, a, q, symmetric) {
             Ok((x, k)) => (x, Method::Smith, k),
             Err(_) => (schur_lyapunov(eq, a, q)?, Method::Schur, 0),
         },
     };
-    if is_symmetric(q) {
+    if symmetric && method == Method::Schur {
+        // Smith's X is symmetric by construction
         symmetrize(x.as_mut());
     }
-    let residual = lyapunov_residual(eq, a, q, x.as_ref());
+    let residual = lyapunov_residual(eq, a, q, x.as_ref(), symmetric);
     if !residual.is_finite() {
         return Err(LqrError::Overflow { what: "X" });
     }
@@ -401,41 +406,54 @@ fn smith_sylvester(
     c: MatRef<'_, f64>,
 ) -> Result<(Mat<f64>, usize), LqrError> {
     let (m, n) = (a.nrows(), b.nrows());
-    let ln_abs_det = |x: MatRef<'_, f64>| {
-        let lu = x.partial_piv_lu();
-        let u = lu.U();
-        (0..x.nrows()).map(|i| u[(i, i)].abs().ln()).sum::<f64>()
+    let (mut lu_a, mut lu_b) = (Lu::new(m), Lu::new(n));
+    let mut mem = MemBuffer::new(StackReq::any_of(&[Lu::scratch(m), Lu::scratch(n)]));
+    let stack = MemStack::new(&mut mem);
+    lu_a.lu.copy_from(a);
+    lu_b.lu.copy_from(b);
+    let ln_abs_det = match (lu_a.factor("A", stack), lu_b.factor("B", stack)) {
+        (Ok(()), Ok(())) => Some(lu_a.ln_abs_det() + lu_b.ln_abs_det()),
+        _ => None,
     };
     let scale = (fro2(a) + fro2(b)).sqrt();
-    let gamma = cayley_shift(m + n, scale, Some(ln_abs_det(a) + ln_abs_det(b)));
+    let gamma = cayley_shift(m + n, scale, ln_abs_det);
     let mut last = LqrError::NoConvergence {
         iterations: 0,
         residual: f64::NAN,
     };
     for sign in [1.0, -1.0] {
-        // (sA + γI)^{-1}, (sB + γI)^{-1}
-        let inv = |x: MatRef<'_, f64>| {
-            let mut y = Mat::from_fn(x.nrows(), x.ncols(), |i, j| sign * x[(i, j)]);
-            shift_diag(y.as_mut(), gamma);
-            y.partial_piv_lu().inverse()
+        // W' = (sX + γI)^{-T}, None when singular
+        let inv_t = |lu: &mut Lu, x: MatRef<'_, f64>, stack: &mut MemStack| {
+            for j in 0..x.ncols() {
+                for (i, v) in lu.lu.col_as_slice_mut(j).iter_mut().enumerate() {
+                    *v = sign * x[(i, j)];
+                }
+            }
+            shift_diag(lu.lu.as_mut(), gamma);
+            lu.factor("sX + γI", stack).ok()?;
+            let mut w = Mat::zeros(x.nrows(), x.nrows());
+            lu.inverse_transpose(&mut w, stack);
+            Some(w)
         };
-        let (wa, wb) = (inv(a), inv(b));
-        if !crate::check::all_finite(wa.as_ref()) || !crate::check::all_finite(wb.as_ref()) {
+        let (Some(wat), Some(wbt)) = (inv_t(&mut lu_a, a, stack), inv_t(&mut lu_b, b, stack))
+        else {
             continue;
-        }
+        };
         // M_A = I - 2γ Wa, M_B = I - 2γ Wb (from (sA - γI) = (sA + γI) - 2γI)
-        let cayley = |w: &Mat<f64>| {
-            let mut mm = Mat::from_fn(w.nrows(), w.ncols(), |i, j| -2.0 * gamma * w[(i, j)]);
+        let cayley = |wt: &Mat<f64>| {
+            let mut mm = Mat::from_fn(wt.nrows(), wt.ncols(), |i, j| -2.0 * gamma * wt[(j, i)]);
             shift_diag(mm.as_mut(), 1.0);
             mm
         };
-        let (mut ma, mut mb) = (cayley(&wa), cayley(&wb));
-        let cw = c * &wb;
+        let (mut ma, mut mb) = (cayley(&wat), cayley(&wbt));
+        // X_0 = 2γ s Wa (C Wb)
+        let mut cw = Mat::zeros(m, n);
+        mul(cw.as_mut(), Accum::Replace, c, wbt.transpose(), 1.0);
         let mut x = Mat::zeros(m, n);
         mul(
             x.as_mut(),
             Accum::Replace,
-            wa.as_ref(),
+            wat.transpose(),
             cw.as_ref(),
             2.0 * gamma * sign,
         );
@@ -448,9 +466,10 @@ fn smith_sylvester(
 }
 
 /// The doubling of [`smith_sylvester`]: `X += M_A X M_B`, `M_A <- M_A²`, `M_B <- M_B²` until
-/// the relative bound `|M_A|_F |M_B|_F` of the next term, or the last increment relative to
-/// `|X|_F`, is below `1e-17`; [`LqrError::NoConvergence`] when the norms grow past `1e30` or after
-/// [`SMITH_STEPS`].
+/// the tail is below rounding by the bound of [`tail_below_rounding`] with
+/// `mu = |M_A|_F |M_B|_F` (the tail is `T = M_A (inc + T) M_B` here), tested before the
+/// squarings so that the last step skips them, or the last increment is below `1e-17 |X|_F`;
+/// [`LqrError::NoConvergence`] when the norms grow past `1e30` or after [`SMITH_STEPS`].
 fn smith_sylvester_doubling(
     x: &mut Mat<f64>,
     ma: &mut Mat<f64>,
@@ -463,12 +482,13 @@ fn smith_sylvester_doubling(
     };
     let (mut xm, mut t) = (Mat::zeros(m, n), Mat::zeros(m, n));
     let (mut sa, mut sb) = (Mat::zeros(m, m), Mat::zeros(n, n));
-    for k in 0..=SMITH_STEPS {
-        let bound = fro(ma.as_ref()) * fro(mb.as_ref());
-        if bound <= 1e-17 {
-            return Ok(k);
-        }
-        if !bound.is_finite() || bound > 1e30 || k == SMITH_STEPS {
+    let mut mu = fro(ma.as_ref()) * fro(mb.as_ref());
+    let xn = fro(x.as_ref());
+    if tail_below_rounding(mu, xn, xn) {
+        return Ok(0);
+    }
+    for k in 0..SMITH_STEPS {
+        if !mu.is_finite() || mu > 1e30 {
             return Err(no_convergence(k));
         }
         mul(xm.as_mut(), Accum::Replace, x.as_ref(), mb.as_ref(), 1.0);
@@ -479,33 +499,60 @@ fn smith_sylvester_doubling(
         if !xn.is_finite() {
             return Err(no_convergence(k + 1));
         }
-        if inc <= 1e-17 * xn {
+        if tail_below_rounding(mu, inc, xn) || inc <= 1e-17 * xn {
             return Ok(k + 1);
         }
         square(ma, &mut sa);
         square(mb, &mut sb);
+        mu = fro(ma.as_ref()) * fro(mb.as_ref());
     }
     Err(no_convergence(SMITH_STEPS))
 }
 
-/// The relative residual of `X` (module docs).
+/// The relative residual of `X` (module docs). With `symmetric` (`Q` and `X` exactly
+/// symmetric) it takes one GEMM instead of two: `XA = (A'X)'` (continuous), and `A'XA` as the
+/// lower triangle of `(A'X)A` (discrete).
 fn lyapunov_residual(
     eq: Equation,
     a: MatRef<'_, f64>,
     q: MatRef<'_, f64>,
     x: MatRef<'_, f64>,
+    symmetric: bool,
 ) -> f64 {
-    let atx = a.transpose() * x;
-    match eq {
-        Equation::Continuous => {
-            let xa = x * a;
-            fro((&atx + &xa + q).as_ref())
-                / (fro(atx.as_ref()) + fro(xa.as_ref()) + fro(q)).max(f64::MIN_POSITIVE)
+    let n = a.nrows();
+    let mut atx = Mat::zeros(n, n);
+    mul(atx.as_mut(), Accum::Replace, a.transpose(), x, 1.0);
+    let ratio = |num: f64, den: f64| num / den.max(f64::MIN_POSITIVE);
+    match (eq, symmetric) {
+        (Equation::Continuous, true) => {
+            let r = Mat::from_fn(n, n, |i, j| atx[(i, j)] + atx[(j, i)] + q[(i, j)]);
+            ratio(fro(r.as_ref()), 2.0 * fro(atx.as_ref()) + fro(q))
         }
-        Equation::Discrete => {
+        (Equation::Continuous, false) => {
+            let xa = x * a;
+            ratio(
+                fro((&atx + &xa + q).as_ref()),
+                fro(atx.as_ref()) + fro(xa.as_ref()) + fro(q),
+            )
+        }
+        (Equation::Discrete, true) => {
+            let mut atxa = Mat::zeros(n, n);
+            mul_lower(atxa.as_mut(), atx.as_ref(), a, 1.0);
+            let atxa_fro = fro2_lower(atxa.as_ref()).sqrt();
+            // the residual's lower triangle in place
+            for j in 0..n {
+                for i in j..n {
+                    atxa[(i, j)] += q[(i, j)] - x[(i, j)];
+                }
+            }
+            ratio(fro2_lower(atxa.as_ref()).sqrt(), atxa_fro + fro(x) + fro(q))
+        }
+        (Equation::Discrete, false) => {
             let atxa = &atx * a;
-            fro((&atxa - x + q).as_ref())
-                / (fro(atxa.as_ref()) + fro(x) + fro(q)).max(f64::MIN_POSITIVE)
+            ratio(
+                fro((&atxa - x + q).as_ref()),
+                fro(atxa.as_ref()) + fro(x) + fro(q),
+            )
         }
     }
 }
@@ -525,13 +572,32 @@ pub(crate) fn cayley_shift(n: usize, a_fro: f64, ln_abs_det: Option<f64>) -> f64
     }
 }
 
+/// The omitted tail of a Smith sum is below rounding once it is below half an ulp of `|X|`
+/// (the sum itself carries rounding errors of that size).
+const SMITH_TAIL: f64 = 0.5 * f64::EPSILON;
+
+/// Whether the tail `T` of a Smith sum is below rounding after a step with iteration matrix
+/// `M_k` (`mu = |M_k|_F² >= |M_k|_2²`) and increment norm `inc` (for the step before the
+/// first, `|X_0|`). With `t_i` the sum's terms, step `k` adds `inc_k = Σ_{2^k <= i < 2^{k+1}}
+/// t_i` and leaves `T = Σ_{i >= 2^{k+1}} t_i = M_k'(inc_k + T)M_k`, so
+/// `|T| <= mu (|inc_k| + |T|)`, i.e. `|T| <= mu |inc_k| / (1 - mu)` for `mu < 1`: a bound
+/// known before `M_k` is squared, so the last step skips that squaring, and one that uses
+/// the increment actually added (the old test `|M_{k+1}|_F² |X|` was loose by the
+/// non-normality and needed the squaring first, and on the seeded Stein system at n = 256 cost
+/// one more step).
+fn tail_below_rounding(mu: f64, inc: f64, scale: f64) -> bool {
+    mu < 1.0 && mu * inc <= SMITH_TAIL * (1.0 - mu) * scale
+}
+
 /// Smith's doubling on `x` = X_0 and `mt` = M': `X += M'XM`, `M' <- M'M'`, until the sum
-/// `X = sum_k (M')^k X_0 M^k` is complete to rounding. The tail after a step is at most
-/// `|M_k|_F² |X|_F`: stop when that bound, or the last increment, is below
-/// `1e-17 max(scale, |X|_F)` (`scale` > 0 when X only corrects a larger matrix, as the Newton
-/// step of the Riccati solvers does). Gives up with [`LqrError::NoConvergence`] when `|M_k|`
-/// grows instead (the equation's `A` is not stable) or after `max_steps`. With `symmetric`,
-/// `X` is kept exactly symmetric. `t1`, `t2` are n x n scratch; returns the steps taken.
+/// `X = sum_k (M')^k X_0 M^k` is complete to rounding: the tail bound of
+/// [`tail_below_rounding`] below `SMITH_TAIL max(scale, |X|_F)` (`scale` > 0 when X only
+/// corrects a larger matrix, as the Newton step of the Riccati solvers does), or an increment
+/// below `1e-17 |X|_F` (for an `M` so non-normal that `|M_k|_F >= 1` still). Gives up with
+/// [`LqrError::NoConvergence`] when `|M_k|` grows instead (the equation's `A` is not stable) or
+/// after `max_steps`. With `symmetric` (`X_0` exactly symmetric), each `M'XM` is computed as its
+/// lower triangle only (`XM` in full, then half of `M'(XM)`: three instead of four n³ flops)
+/// and `X` stays exactly symmetric. `t1`, `t2` are n x n scratch; returns the steps taken.
 pub(crate) fn smith_doubling(
     x: &mut Mat<f64>,
     mt: &mut Mat<f64>,
@@ -546,76 +612,104 @@ pub(crate) fn smith_doubling(
         residual: f64::NAN,
     };
     let mut xn = fro(x.as_ref());
-    for k in 0..=max_steps {
-        let mn2 = fro2(mt.as_ref());
-        if mn2 * xn <= 1e-17 * scale.max(xn) {
-            return Ok(k);
-        }
-        if !mn2.is_finite() || mn2 > 1e30 || k == max_steps {
+    let mut mu = fro2(mt.as_ref());
+    if tail_below_rounding(mu, xn, scale.max(xn)) {
+        return Ok(0);
+    }
+    for k in 0..max_steps {
+        if !mu.is_finite() || mu > 1e30 {
             return Err(no_convergence(k));
         }
         mul(t1.as_mut(), Accum::Replace, x.as_ref(), mt.transpose(), 1.0);
-        mul(t2.as_mut(), Accum::Replace, mt.as_ref(), t1.as_ref(), 1.0);
-        let inc = fro(t2.as_ref());
-        add_to(x, t2);
-        if symmetric {
-            sym_with(x, t1);
-        }
+        let inc = if symmetric {
+            mul_lower(t2.as_mut(), mt.as_ref(), t1.as_ref(), 1.0);
+            add_lower(x, t2);
+            mirror_lower(x.as_mut());
+            fro2_lower(t2.as_ref()).sqrt()
+        } else {
+            mul(t2.as_mut(), Accum::Replace, mt.as_ref(), t1.as_ref(), 1.0);
+            add_to(x, t2);
+            fro(t2.as_ref())
+        };
         xn = fro(x.as_ref());
         if !xn.is_finite() {
             return Err(no_convergence(k + 1));
         }
-        if inc <= 1e-17 * xn {
+        if tail_below_rounding(mu, inc, scale.max(xn)) || inc <= 1e-17 * xn {
             return Ok(k + 1);
         }
         square(mt, t1);
+        mu = fro2(mt.as_ref());
     }
     Err(no_convergence(max_steps))
 }
 
 /// Smith doubling for [`solve_lyapunov`]: `M = A` (discrete) or the Cayley transform of `A`
-/// with `X_0 = 2γ W'QW`, `W = (A - γI)^{-1}` (continuous). Returns `X` and the steps, or
+/// with `X_0 = 2γ W'QW`, `W = (A - γI)^{-1}` (continuous); `symmetric`: `Q` is exactly
+/// symmetric, and so is every iterate (one triangle of each congruence). Returns `X` and the steps, or
 /// [`LqrError::NoConvergence`] when `A` is not stable enough for it.
 fn smith(
     eq: Equation,
     a: MatRef<'_, f64>,
     q: MatRef<'_, f64>,
+    symmetric: bool,
 ) -> Result<(Mat<f64>, usize), LqrError> {
     let n = a.nrows();
+    let (mut t1, mut t2) = (Mat::zeros(n, n), Mat::zeros(n, n));
     let (mut mt, mut x) = match eq {
         Equation::Discrete => (a.transpose().to_owned(), q.to_owned()),
         Equation::Continuous => {
-            let lu = a.partial_piv_lu();
-            let u = lu.U();
-            let ln_abs_det = (0..n).map(|i| u[(i, i)].abs().ln()).sum();
-            let gamma = cayley_shift(n, fro(a), Some(ln_abs_det));
-            let mut u = a.to_owned();
-            shift_diag(u.as_mut(), -gamma);
-            let w = u.partial_piv_lu().inverse();
-            if !crate::check::all_finite(w.as_ref()) {
-                return Err(LqrError::NoConvergence {
+            let mut lu = Lu::new(n);
+            let mut mem = MemBuffer::new(Lu::scratch(n));
+            let stack = MemStack::new(&mut mem);
+            lu.lu.copy_from(a);
+            let ln_abs_det = lu.factor("A", stack).ok().map(|()| lu.ln_abs_det());
+            let gamma = cayley_shift(n, fro(a), ln_abs_det);
+            lu.lu.copy_from(a);
+            shift_diag(lu.lu.as_mut(), -gamma);
+            // A - γI singular: A has the eigenvalue γ > 0, not stable
+            lu.factor("A - γI", stack)
+                .map_err(|_| LqrError::NoConvergence {
                     iterations: 0,
                     residual: f64::NAN,
-                });
+                })?;
+            // mt <- W' = (A - γI)^{-T}
+            let mut mt = Mat::zeros(n, n);
+            lu.inverse_transpose(&mut mt, stack);
+            // X_0 = 2γ W'(QW)
+            let mut x = Mat::zeros(n, n);
+            mul(t1.as_mut(), Accum::Replace, q, mt.transpose(), 1.0);
+            if symmetric {
+                mul_lower(x.as_mut(), mt.as_ref(), t1.as_ref(), 2.0 * gamma);
+                mirror_lower(x.as_mut());
+            } else {
+                mul(
+                    x.as_mut(),
+                    Accum::Replace,
+                    mt.as_ref(),
+                    t1.as_ref(),
+                    2.0 * gamma,
+                );
             }
             // M' = I + 2γW'
-            let mut mt = Mat::from_fn(n, n, |i, j| 2.0 * gamma * w[(j, i)]);
+            for j in 0..n {
+                for v in mt.col_as_slice_mut(j) {
+                    *v *= 2.0 * gamma;
+                }
+            }
             shift_diag(mt.as_mut(), 1.0);
-            let mut x = Mat::zeros(n, n);
-            let qw = q * &w;
-            mul(
-                x.as_mut(),
-                Accum::Replace,
-                w.transpose(),
-                qw.as_ref(),
-                2.0 * gamma,
-            );
             (mt, x)
         }
     };
-    let (mut t1, mut t2) = (Mat::zeros(n, n), Mat::zeros(n, n));
-    // symmetrised once at the end by the caller, not per step (a tenth of the time at n = 16)
-    let steps = smith_doubling(&mut x, &mut mt, &mut t1, &mut t2, 0.0, false, SMITH_STEPS)?;
+    let steps = smith_doubling(
+        &mut x,
+        &mut mt,
+        &mut t1,
+        &mut t2,
+        0.0,
+        symmetric,
+        SMITH_STEPS,
+    )?;
     Ok((x, steps))
 }
 

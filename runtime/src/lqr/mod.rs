@@ -63,6 +63,7 @@
 
 mod dense;
 mod error;
+mod lu;
 
 pub mod expm;
 pub mod finite;

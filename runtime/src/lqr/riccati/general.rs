@@ -23,12 +23,12 @@ use faer::linalg::lu::partial_pivoting as plu;
 use faer::linalg::solvers::Solve;
 use faer::{MatRef, Side};
 
-use super::lu::Lu;
 use super::options::{RiccatiOptions, RiccatiSolution};
 use super::solver::{Kind, RiccatiSolver};
 use crate::check::{SYMMETRY_TOL, check_finite, check_shape, check_symmetric, symmetrize};
 use crate::lqr::LqrError;
 use crate::lqr::dense::PAR;
+use crate::lqr::lu::Lu;
 
 /// Solves the generalized DARE
 /// `A'PA - E'PE - (A'PB + S)(R + B'PB)^{-1}(B'PA + S') + Q = 0` (`None` for `S = 0`, `E = I`),

@@ -184,13 +184,13 @@
 //! | `general.rs` | cross weights `S`, descriptor `E`, singular `R`: reduced to the standard form |
 //! | `hamiltonian.rs` | the CARE by the ordered Schur form of the Hamiltonian (near the axis) |
 //! | `diagnose.rs` | why a solve failed (PBH tests) |
-//! | `lu.rs` | the small LU (norms and one-line GEMMs are `lqr::dense`, shared with `lyapunov`) |
+//!
+//! The LU (`lqr::lu`), norms and one-line GEMMs (`lqr::dense`) are shared with `lyapunov`.
 
 mod diagnose;
 mod doubling;
 mod general;
 mod hamiltonian;
-mod lu;
 mod newton;
 mod options;
 mod residual;

@@ -9,11 +9,11 @@ use faer::linalg::triangular_solve;
 use faer::{Accum, Mat, MatRef};
 
 use super::diagnose::diagnose;
-use super::lu::Lu;
 use super::options::{RiccatiOptions, RiccatiSolution};
 use crate::check::{SYMMETRY_TOL, check_finite, check_shape, check_symmetric, symmetrize};
 use crate::lqr::LqrError;
 use crate::lqr::dense::{PAR, cholesky, fro, fro2, mul, shift_diag};
+use crate::lqr::lu::Lu;
 
 /// The largest relative residual at which a settled doubling iterate whose `E_k` has not
 /// vanished is accepted (with a closed loop proved stable); SciPy's own test bars for the

@@ -1,31 +1,33 @@
-//! The LU factorisation the solvers reuse: faer's blocked LU above [`SMALL_LU`], an unblocked
-//! column-slice LU in faer's layout below it, with the singularity test and the solves.
+//! The LU factorisation the Riccati and Lyapunov solvers reuse: faer's blocked LU above
+//! [`SMALL_LU`], an unblocked column-slice LU in faer's layout below it, with the singularity
+//! test, the solves and the transposed inverse.
 
-use faer::dyn_stack::MemStack;
+use faer::dyn_stack::{MemStack, StackReq};
 use faer::linalg::lu::partial_pivoting as plu;
 use faer::linalg::triangular_solve;
+use faer::mat::AsMatMut;
 use faer::perm::PermRef;
 use faer::reborrow::ReborrowMut;
 use faer::{Mat, MatMut};
 
 use crate::lqr::LqrError;
-use crate::lqr::dense::PAR;
+use crate::lqr::dense::{PAR, set_scaled_identity};
 
 /// Up to this order [`Lu`] uses its own unblocked factorisation instead of faer's (measured
 /// faster at n = 4 and 16; larger orders keep faer's blocked LU).
-pub(super) const SMALL_LU: usize = 16;
+pub(crate) const SMALL_LU: usize = 16;
 
 /// An LU factorisation with its permutation, reusable.
 #[derive(Debug)]
-pub(super) struct Lu {
+pub(crate) struct Lu {
     /// The matrix to factor, overwritten by its factors.
-    pub(super) lu: Mat<f64>,
+    pub(crate) lu: Mat<f64>,
     fwd: Vec<usize>,
     inv: Vec<usize>,
 }
 
 impl Lu {
-    pub(super) fn new(n: usize) -> Self {
+    pub(crate) fn new(n: usize) -> Self {
         Self {
             lu: Mat::zeros(n, n),
             fwd: vec![0; n],
@@ -34,7 +36,7 @@ impl Lu {
     }
 
     /// Factors the matrix already stored in `self.lu`.
-    pub(super) fn factor(
+    pub(crate) fn factor(
         &mut self,
         what: &'static str,
         stack: &mut MemStack,
@@ -120,7 +122,7 @@ impl Lu {
     }
 
     /// Columns `off..off + n` of `dst` <- `P src` (the factorisation's row permutation).
-    pub(super) fn gather_rows(&self, dst: &mut Mat<f64>, off: usize, src: &Mat<f64>) {
+    pub(crate) fn gather_rows(&self, dst: &mut Mat<f64>, off: usize, src: &Mat<f64>) {
         for j in 0..src.ncols() {
             let s = src.col_as_slice(j);
             for (d, &f) in dst.col_as_slice_mut(off + j).iter_mut().zip(&self.fwd) {
@@ -130,13 +132,13 @@ impl Lu {
     }
 
     /// `rhs <- U^{-1} L^{-1} rhs` for a right-hand side already permuted by [`Self::gather_rows`].
-    pub(super) fn solve_permuted(&self, mut rhs: MatMut<'_, f64>) {
+    pub(crate) fn solve_permuted(&self, mut rhs: MatMut<'_, f64>) {
         triangular_solve::solve_unit_lower_triangular_in_place(self.lu.as_ref(), rhs.rb_mut(), PAR);
         triangular_solve::solve_upper_triangular_in_place(self.lu.as_ref(), rhs, PAR);
     }
 
     /// `ln |det M|` of the factored matrix (the pivots' logarithms).
-    pub(super) fn ln_abs_det(&self) -> f64 {
+    pub(crate) fn ln_abs_det(&self) -> f64 {
         (0..self.lu.nrows())
             .map(|i| self.lu[(i, i)].abs().ln())
             .sum()
@@ -147,7 +149,7 @@ impl Lu {
     }
 
     /// `rhs <- M^{-1} rhs`.
-    pub(super) fn solve(&self, rhs: MatMut<'_, f64>, stack: &mut MemStack) {
+    pub(crate) fn solve(&self, rhs: MatMut<'_, f64>, stack: &mut MemStack) {
         plu::solve::solve_in_place(
             self.lu.as_ref(),
             self.lu.as_ref(),
@@ -158,8 +160,42 @@ impl Lu {
         );
     }
 
+    /// `dst <- M^{-T}`: solves against `I` up to [`SMALL_LU`] (faer's inverse spends most of
+    /// its time in dispatch there), faer's inverse (`4/3 n³` flops instead of `2 n³`) above.
+    pub(crate) fn inverse_transpose(&self, dst: &mut Mat<f64>, stack: &mut MemStack) {
+        let n = self.lu.nrows();
+        if n <= SMALL_LU {
+            set_scaled_identity(dst, 1.0);
+            self.solve_t(dst.as_mut(), stack);
+        } else {
+            let (mut inv, stack) = faer::linalg::temp_mat_zeroed::<f64, _, _>(n, n, stack);
+            let mut inv = inv.as_mat_mut();
+            plu::inverse::inverse(
+                inv.rb_mut(),
+                self.lu.as_ref(),
+                self.lu.as_ref(),
+                self.perm(),
+                PAR,
+                stack,
+            );
+            dst.copy_from(inv.transpose());
+        }
+    }
+
+    /// The scratch [`Self::factor`] and [`Self::inverse_transpose`] need at order `n`.
+    pub(crate) fn scratch(n: usize) -> StackReq {
+        StackReq::any_of(&[
+            plu::factor::lu_in_place_scratch::<usize, f64>(n, n, PAR, Default::default()),
+            plu::solve::solve_transpose_in_place_scratch::<usize, f64>(n, n, PAR),
+            StackReq::all_of(&[
+                faer::linalg::temp_mat_scratch::<f64>(n, n),
+                plu::inverse::inverse_scratch::<usize, f64>(n, PAR),
+            ]),
+        ])
+    }
+
     /// `rhs <- M^{-T} rhs`.
-    pub(super) fn solve_t(&self, rhs: MatMut<'_, f64>, stack: &mut MemStack) {
+    pub(crate) fn solve_t(&self, rhs: MatMut<'_, f64>, stack: &mut MemStack) {
         plu::solve::solve_transpose_in_place(
             self.lu.as_ref(),
             self.lu.as_ref(),
