@@ -190,12 +190,49 @@ pub(crate) fn fro2_lower(m: MatRef<'_, f64>) -> f64 {
     }
 }
 
-/// `a += b` on the lower triangles (with the diagonal) of square `a`, `b`.
-pub(crate) fn add_lower(a: &mut Mat<f64>, b: &Mat<f64>) {
-    for j in 0..a.ncols() {
-        let (x, y) = (&mut a.col_as_slice_mut(j)[j..], &b.col_as_slice(j)[j..]);
-        for (x, &y) in x.iter_mut().zip(y) {
-            *x += y;
+/// `x += t` on the lower triangles (with the diagonal) of the square symmetric `x`, `t`, in
+/// one pass that also returns `(|t|_F², |x + t|_F²)` (both symmetric, so the strict lower
+/// triangle counts twice); the strict upper triangles are not touched. Falls back to
+/// [`fro2_lower`] when the plain sums overflow or underflow.
+pub(crate) fn add_lower_with_norms(x: &mut Mat<f64>, t: &Mat<f64>) -> (f64, f64) {
+    let (mut st, mut sx) = (0.0, 0.0);
+    for j in 0..x.ncols() {
+        let (xc, tc) = (&mut x.col_as_slice_mut(j)[j..], &t.col_as_slice(j)[j..]);
+        xc[0] += tc[0];
+        let (d_t, d_x) = (tc[0] * tc[0], xc[0] * xc[0]);
+        let (mut at, mut ax) = ([0.0; 4], [0.0; 4]);
+        let mut xs = xc[1..].chunks_exact_mut(4);
+        let mut ts = tc[1..].chunks_exact(4);
+        for (xv, tv) in (&mut xs).zip(&mut ts) {
+            for l in 0..4 {
+                xv[l] += tv[l];
+                at[l] += tv[l] * tv[l];
+                ax[l] += xv[l] * xv[l];
+            }
         }
+        let (mut bt, mut bx) = (
+            (at[0] + at[1]) + (at[2] + at[3]),
+            (ax[0] + ax[1]) + (ax[2] + ax[3]),
+        );
+        for (xv, &tv) in xs.into_remainder().iter_mut().zip(ts.remainder()) {
+            *xv += tv;
+            bt += tv * tv;
+            bx += *xv * *xv;
+        }
+        st += d_t + 2.0 * bt;
+        sx += d_x + 2.0 * bx;
     }
+    let plain = |s: f64| s.is_finite() && (s == 0.0 || s > 1e-280);
+    (
+        if plain(st) {
+            st
+        } else {
+            fro2_lower(t.as_ref())
+        },
+        if plain(sx) {
+            sx
+        } else {
+            fro2_lower(x.as_ref())
+        },
+    )
 }

@@ -107,7 +107,8 @@ use nalgebra::DMatrix;
 
 use super::LqrError;
 use super::dense::{
-    PAR, add_lower, add_to, fro, fro2, fro2_lower, mirror_lower, mul, mul_lower, shift_diag, square,
+    PAR, add_lower_with_norms, add_to, fro, fro2, fro2_lower, mirror_lower, mul, mul_lower,
+    shift_diag, square,
 };
 use super::lu::Lu;
 pub use super::matrix::MatrixInput;
@@ -621,17 +622,17 @@ pub(crate) fn smith_doubling(
             return Err(no_convergence(k));
         }
         mul(t1.as_mut(), Accum::Replace, x.as_ref(), mt.transpose(), 1.0);
-        let inc = if symmetric {
+        let inc;
+        (inc, xn) = if symmetric {
             mul_lower(t2.as_mut(), mt.as_ref(), t1.as_ref(), 1.0);
-            add_lower(x, t2);
+            let (inc2, xn2) = add_lower_with_norms(x, t2);
             mirror_lower(x.as_mut());
-            fro2_lower(t2.as_ref()).sqrt()
+            (inc2.sqrt(), xn2.sqrt())
         } else {
             mul(t2.as_mut(), Accum::Replace, mt.as_ref(), t1.as_ref(), 1.0);
             add_to(x, t2);
-            fro(t2.as_ref())
+            (fro(t2.as_ref()), fro(x.as_ref()))
         };
-        xn = fro(x.as_ref());
         if !xn.is_finite() {
             return Err(no_convergence(k + 1));
         }
