@@ -28,14 +28,21 @@
 //!   terms; the continuous equation is first mapped by the Cayley transform
 //!   `M = (A + γI)(A - γI)^{-1}`, `X_0 = 2γ (A - γI)^{-T} Q (A - γI)^{-1}` with the shift
 //!   `γ = |det A|^{1/n}` (the geometric mean of the eigenvalue moduli balances the fastest and
-//!   the slowest mode). Each step is three GEMMs, which faer runs near peak, but it converges
-//!   only for stable `A` (`ρ(A) < 1`, resp. `Re λ < 0`), like `ρ^{2^k}`. The Sylvester
+//!   the slowest mode, and is optimal, `sqrt(ab)`, for a real spectrum in `[-b, -a]`). It
+//!   converges only for stable `A` (`ρ(A) < 1`, resp. `Re λ < 0`), like `ρ^{2^k}`, and stops
+//!   as soon as the omitted tail is provably below half an ulp of `|X|`: after step `k` the
+//!   tail is `T = M_k'(inc_k + T) M_k` (`inc_k` the increment just added), so
+//!   `|T| <= μ |inc_k| / (1 - μ)` with `μ = |M_k|_F²`, known before `M_k` is squared, so the
+//!   last step skips its squaring. For a symmetric `Q` (then `X` is exactly symmetric) a step
+//!   is `XM` in full and only the lower triangle of `M'(XM)` (faer's triangular-output matmul
+//!   from n = 32, 0.56x a GEMM's time at n = 256), plus the squaring: 5n³ flops where a plain
+//!   step takes 6n³, and the residual takes one GEMM (`XA = (A'X)'`). The Sylvester
 //!   equation `AX + XB = C` has the same doubling when the spectra of `A` and `B` lie in one
 //!   open half plane (the single-shift ADI iteration, doubled): with
 //!   `M_A = (A + γI)^{-1}(A - γI)`, `M_B = (B - γI)(B + γI)^{-1}` and
 //!   `X_0 = 2γ (A + γI)^{-1} C (B + γI)^{-1}`, `X = Σ M_A^k X_0 M_B^k` (for the left half
 //!   plane, the same for `-A, -B, -C`; `γ` the geometric mean of the eigenvalue moduli of
-//!   both).
+//!   both), with the same stop for `μ = |M_A|_F |M_B|_F` and 8n³ flops a step.
 //! - [`Method::Auto`] (the default) runs Smith and falls back to Schur when Smith does not
 //!   converge (for the Sylvester equation: neither half plane holds both spectra; and when
 //!   Smith's relative residual is above 1e-12, Bartels–Stewart is tried too and the better
@@ -526,8 +533,23 @@ fn lyapunov_residual(
     let ratio = |num: f64, den: f64| num / den.max(f64::MIN_POSITIVE);
     match (eq, symmetric) {
         (Equation::Continuous, true) => {
-            let r = Mat::from_fn(n, n, |i, j| atx[(i, j)] + atx[(j, i)] + q[(i, j)]);
-            ratio(fro(r.as_ref()), 2.0 * fro(atx.as_ref()) + fro(q))
+            // the residual A'X + (A'X)' + Q is symmetric: its lower triangle, doubled
+            let mut r2 = 0.0;
+            for j in 0..n {
+                let (c, d) = (atx.col_as_slice(j), 2.0 * atx[(j, j)] + q[(j, j)]);
+                r2 += d * d;
+                for i in j + 1..n {
+                    let r = c[i] + atx[(j, i)] + q[(i, j)];
+                    r2 += 2.0 * r * r;
+                }
+            }
+            let r = if r2.is_finite() {
+                r2.sqrt()
+            } else {
+                let full = Mat::from_fn(n, n, |i, j| atx[(i, j)] + atx[(j, i)] + q[(i, j)]);
+                fro(full.as_ref())
+            };
+            ratio(r, 2.0 * fro(atx.as_ref()) + fro(q))
         }
         (Equation::Continuous, false) => {
             let xa = x * a;
