@@ -52,18 +52,19 @@
 //!   fallback costs a few GEMMs; a nearly marginal `A` (`ρ` within about `1e-13` of 1) may
 //!   use all 48 steps first.
 //!
-//! The choice was measured (`cargo bench -p costate --bench lyapunov`, group
-//! `lyapunov_method`, the seeded stable systems of `scripts/compare_lyapunov.py`, medians on
-//! 2 shared and heavily loaded cores, so read the ratios rather than the absolute times):
+//! The choice was measured (`cargo bench -p costate --bench lyapunov -- lyapunov_method
+//! --warm-up-time 0.2 --measurement-time 0.5`, the seeded stable systems of
+//! `scripts/compare_lyapunov.py`, medians of one run on 2 shared, loaded cores, so read the
+//! ratios rather than the absolute times):
 //!
 //! | n | continuous Schur | continuous Smith | discrete Schur | discrete Smith |
 //! |---|---|---|---|---|
-//! | 4 | 29 µs | 33 µs | 30 µs | 19 µs |
-//! | 16 | 405 µs | 102 µs | 402 µs | 69 µs |
-//! | 64 | 22.4 ms | 2.4 ms | 24.9 ms | 1.8 ms |
-//! | 256 | 1.21 s | 91 ms | 1.31 s | 94 ms |
+//! | 4 | 4.2 µs | 2.4 µs | 4.6 µs | 2.5 µs |
+//! | 16 | 60 µs | 17 µs | 60 µs | 12 µs |
+//! | 64 | 1.73 ms | 0.31 ms | 1.75 ms | 0.22 ms |
+//! | 256 | 81 ms | 15.9 ms | 84 ms | 14.7 ms |
 //!
-//! Smith is 4-14x faster from n = 16 on: its work is GEMM, where faer is fast, while
+//! Smith is 3.5-8x faster from n = 16 on: its work is GEMM, where faer is fast, while
 //! nalgebra's Schur decomposition is unblocked Francis QR. For the Sylvester equation on the
 //! seeded systems (`lyapunov_sylvester`, Bartels–Stewart before, Smith after, two interleaved
 //! criterion runs): n = 4: 11.7 / 11.6 -> 10.2 / 7.6 µs, 16: 170 / 170 -> 65 / 34 µs,
@@ -77,31 +78,55 @@
 //!
 //! # Measured against SciPy
 //!
-//! `~/.cache/costate-peers/venv-casadi/bin/python scripts/compare_lyapunov.py` (SciPy 1.17.1,
-//! single-threaded BLAS; the same seeded systems, one interleaved run on the loaded machine;
-//! time ratio ours / SciPy, and the relative difference `|X - X_SciPy|_F / |X_SciPy|_F`),
-//! with the Sylvester equation by Smith doubling:
+//! `python3 scripts/compare_lyapunov.py --quick --runs 3` (SciPy 1.17.1, single-threaded
+//! BLAS; the seeded systems; the ratio ours / SciPy of the medians over interleaved runs, the
+//! relative difference `|X - X_SciPy|_F / |X_SciPy|_F`, and our Smith steps; SciPy took 44 µs
+//! / 103 µs / 2.1 ms / 58 ms for the continuous equation, ours 13.6 ms at n = 256):
 //!
 //! | equation | n = 4 | 16 | 64 | 256 |
 //! |---|---|---|---|---|
-//! | continuous | 0.072 (1e-15) | 0.17 (3e-15) | 0.17 (5e-15) | 0.24 (1e-14) |
-//! | discrete | 0.034 (3e-16) | 0.057 (3e-15) | 0.16 (5e-15) | 0.37 (1e-14) |
-//! | Sylvester | 0.18 (1e-15) | 0.25 (3e-15) | 0.21 (4e-15) | 0.44 (9e-15) |
+//! | continuous | 0.041 (1e-15, 4) | 0.103 (3e-15, 5) | 0.110 (5e-15, 5) | 0.234 (1e-14, 5) |
+//! | discrete | 0.023 (3e-16, 7) | 0.056 (3e-15, 6) | 0.110 (5e-15, 7) | 0.197 (1e-14, 6) |
+//! | Sylvester | 0.057 (1e-15, 5) | 0.083 (3e-15, 4) | 0.133 (4e-15, 5) | 0.208 (9e-15, 5) |
 //!
-//! (An earlier run the same hour: Sylvester 0.063 / 0.28 / 0.18 / 0.75, continuous 0.061 /
-//! 0.105 / 0.108 / 0.16, discrete 0.021 / 0.045 / 0.098 / 0.52. The run before this change,
-//! with Bartels–Stewart for the Sylvester equation: continuous 0.067 / 0.087 / 0.14 / 0.24,
-//! discrete 0.025 / 0.042 / 0.098 / 0.23, Sylvester 0.057 / 0.17 / 1.05 / 3.1. The Lyapunov
-//! and Stein code did not change: their spread between runs is the machine's load, which is
-//! why the Sylvester change is also given as interleaved criterion runs above, 7-9x from
-//! n = 64 on.)
-//! The goal of 0.1x SciPy is met for the Lyapunov and Stein equations at small n only (up to
-//! 4 to 64 depending on the run), not at n = 256, and for the Sylvester equation nowhere
-//! reliably (0.06-0.18 at n = 4, 0.2-0.3 at 16 and 64, 0.4-0.75 at 256); with mixed spectra it takes
-//! Bartels–Stewart, as slow as before (1x / 3x SciPy at n = 64 / 256): a blocked real Schur
-//! form (faer has one internally; nalgebra's is unblocked) is what is missing there.
-//! Agreement with SciPy is at rounding level everywhere (`runtime/tests/lyapunov.rs` checks
-//! `< 1e-10` at n = 4, 16, 64 against stored SciPy solutions).
+//! Before and after the tail-bound stop, the triangular congruences and residuals and the
+//! small-LU setup (the two bench binaries alternated 4 times beside SciPy's timings with the
+//! script's functions, medians; 3 builds shared the 2 cores, so single runs spread by up to
+//! 3x):
+//!
+//! | equation | n = 4 | 16 | 64 | 256 |
+//! |---|---|---|---|---|
+//! | continuous | 0.118 -> 0.031 | 0.155 -> 0.077 | 0.185 -> 0.121 | 0.275 -> 0.175 |
+//! | discrete | 0.057 -> 0.018 | 0.093 -> 0.050 | 0.138 -> 0.107 | 0.215 -> 0.161 |
+//! | Sylvester | 0.126 -> 0.064 | 0.160 -> 0.073 | 0.151 -> 0.118 | 0.275 -> 0.206 |
+//!
+//! The load-independent measures: Smith steps continuous 4 / 5 / 5 / 5 before and after,
+//! discrete 7 / 6 / 7 / 7 -> 7 / 6 / 7 / 6, Sylvester 5 / 5 / 5 / 5 -> 5 / 4 / 5 / 5 (the
+//! step before the last leaves a difference to SciPy of 1e-14 to 6e-10, except for the Stein
+//! equation at n = 64, whose last step adds 1e-15 relative, a few ulps the bound cannot tell
+//! from a larger tail); flops at n = 256 continuous 41 n³ -> 31 n³, discrete 44 n³ -> 31 n³,
+//! Sylvester 53 n³ -> 49 n³; instructions per solve (callgrind) new / old continuous
+//! 0.55 / 0.73 / 0.83 / 0.78, discrete 0.87 / 0.94 / 0.85 / 0.72, Sylvester 0.66 / 0.70 /
+//! 0.93 / 0.93; CPU time per solve (`perf stat -e task-clock` over a loop of
+//! solves, medians of 3 alternating runs) new / old continuous 0.55 / 0.77 / 0.85 / 0.83,
+//! discrete 0.91 / 0.96 / 0.92 / 0.78, Sylvester 0.61 / 0.70 / 0.95 / 0.96 at n = 4 / 16 / 64 /
+//! 256 (before the one-pass increment norms and the in-place continuous residual, another
+//! 2-5% at n <= 64).
+//!
+//! The goal of 0.1x SciPy is met at n = 4 and 16 for all three equations, nearly at n = 64
+//! (0.11-0.12), not at n = 256 (0.16-0.21), and not reachable there by Smith doubling on one
+//! core: at n = 256 the continuous solve is `5.7 n³` of setup (two LUs, one inverse, `X_0`),
+//! 5 steps of `3 n³`, 4 squarings of `2 n³` and a `2 n³` residual, `31 n³ = 0.52 GFlop`, the
+//! Stein solve 6 steps, 5 squarings and `3 n³` of residual, `31 n³` too; at the 50-65 GFlop/s
+//! faer's GEMM reaches here that is 8-10 ms, where 0.1x SciPy (57 ms on the quiet machine) is
+//! 5.7 ms, i.e. at most about `20 n³`. Fewer steps would need a smaller `ρ(M)`: for the
+//! continuous systems (spectrum in a disc around -1 of radius 0.58) the optimal disc shift
+//! `sqrt(c² - R²)` lowers `ρ(M)` from 0.39-0.40 to 0.32-0.36 (numpy eigenvalues), but the
+//! steps stay 5 at every size, so the geometric-mean shift, which needs no eigenvalues, stays.
+//! With mixed spectra the Sylvester equation takes Bartels–Stewart (nalgebra's unblocked
+//! Schur forms; faer's blocked one is internal in 0.24). Agreement with SciPy is at rounding
+//! level everywhere (`runtime/tests/lyapunov.rs` checks `< 1e-10` at n = 4, 16, 64 against
+//! stored SciPy solutions).
 //!
 //! The public functions take any nalgebra matrix (`DMatrix`, `SMatrix`, views) and return a
 //! `DMatrix`; the solvers compute in faer.
