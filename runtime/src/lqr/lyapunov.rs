@@ -28,14 +28,21 @@
 //!   terms; the continuous equation is first mapped by the Cayley transform
 //!   `M = (A + γI)(A - γI)^{-1}`, `X_0 = 2γ (A - γI)^{-T} Q (A - γI)^{-1}` with the shift
 //!   `γ = |det A|^{1/n}` (the geometric mean of the eigenvalue moduli balances the fastest and
-//!   the slowest mode). Each step is three GEMMs, which faer runs near peak, but it converges
-//!   only for stable `A` (`ρ(A) < 1`, resp. `Re λ < 0`), like `ρ^{2^k}`. The Sylvester
+//!   the slowest mode, and is optimal, `sqrt(ab)`, for a real spectrum in `[-b, -a]`). It
+//!   converges only for stable `A` (`ρ(A) < 1`, resp. `Re λ < 0`), like `ρ^{2^k}`, and stops
+//!   as soon as the omitted tail is provably below half an ulp of `|X|`: after step `k` the
+//!   tail is `T = M_k'(inc_k + T) M_k` (`inc_k` the increment just added), so
+//!   `|T| <= μ |inc_k| / (1 - μ)` with `μ = |M_k|_F²`, known before `M_k` is squared, so the
+//!   last step skips its squaring. For a symmetric `Q` (then `X` is exactly symmetric) a step
+//!   is `XM` in full and only the lower triangle of `M'(XM)` (faer's triangular-output matmul
+//!   from n = 32, 0.56x a GEMM's time at n = 256), plus the squaring: 5n³ flops where a plain
+//!   step takes 6n³, and the residual takes one GEMM (`XA = (A'X)'`). The Sylvester
 //!   equation `AX + XB = C` has the same doubling when the spectra of `A` and `B` lie in one
 //!   open half plane (the single-shift ADI iteration, doubled): with
 //!   `M_A = (A + γI)^{-1}(A - γI)`, `M_B = (B - γI)(B + γI)^{-1}` and
 //!   `X_0 = 2γ (A + γI)^{-1} C (B + γI)^{-1}`, `X = Σ M_A^k X_0 M_B^k` (for the left half
 //!   plane, the same for `-A, -B, -C`; `γ` the geometric mean of the eigenvalue moduli of
-//!   both).
+//!   both), with the same stop for `μ = |M_A|_F |M_B|_F` and 8n³ flops a step.
 //! - [`Method::Auto`] (the default) runs Smith and falls back to Schur when Smith does not
 //!   converge (for the Sylvester equation: neither half plane holds both spectra; and when
 //!   Smith's relative residual is above 1e-12, Bartels–Stewart is tried too and the better
@@ -45,18 +52,19 @@
 //!   fallback costs a few GEMMs; a nearly marginal `A` (`ρ` within about `1e-13` of 1) may
 //!   use all 48 steps first.
 //!
-//! The choice was measured (`cargo bench -p costate --bench lyapunov`, group
-//! `lyapunov_method`, the seeded stable systems of `scripts/compare_lyapunov.py`, medians on
-//! 2 shared and heavily loaded cores, so read the ratios rather than the absolute times):
+//! The choice was measured (`cargo bench -p costate --bench lyapunov -- lyapunov_method
+//! --warm-up-time 0.2 --measurement-time 0.5`, the seeded stable systems of
+//! `scripts/compare_lyapunov.py`, medians of one run on 2 shared, loaded cores, so read the
+//! ratios rather than the absolute times):
 //!
 //! | n | continuous Schur | continuous Smith | discrete Schur | discrete Smith |
 //! |---|---|---|---|---|
-//! | 4 | 29 µs | 33 µs | 30 µs | 19 µs |
-//! | 16 | 405 µs | 102 µs | 402 µs | 69 µs |
-//! | 64 | 22.4 ms | 2.4 ms | 24.9 ms | 1.8 ms |
-//! | 256 | 1.21 s | 91 ms | 1.31 s | 94 ms |
+//! | 4 | 4.2 µs | 2.4 µs | 4.6 µs | 2.5 µs |
+//! | 16 | 60 µs | 17 µs | 60 µs | 12 µs |
+//! | 64 | 1.73 ms | 0.31 ms | 1.75 ms | 0.22 ms |
+//! | 256 | 81 ms | 15.9 ms | 84 ms | 14.7 ms |
 //!
-//! Smith is 4-14x faster from n = 16 on: its work is GEMM, where faer is fast, while
+//! Smith is 3.5-8x faster from n = 16 on: its work is GEMM, where faer is fast, while
 //! nalgebra's Schur decomposition is unblocked Francis QR. For the Sylvester equation on the
 //! seeded systems (`lyapunov_sylvester`, Bartels–Stewart before, Smith after, two interleaved
 //! criterion runs): n = 4: 11.7 / 11.6 -> 10.2 / 7.6 µs, 16: 170 / 170 -> 65 / 34 µs,
@@ -70,43 +78,71 @@
 //!
 //! # Measured against SciPy
 //!
-//! `~/.cache/costate-peers/venv-casadi/bin/python scripts/compare_lyapunov.py` (SciPy 1.17.1,
-//! single-threaded BLAS; the same seeded systems, one interleaved run on the loaded machine;
-//! time ratio ours / SciPy, and the relative difference `|X - X_SciPy|_F / |X_SciPy|_F`),
-//! with the Sylvester equation by Smith doubling:
+//! `python3 scripts/compare_lyapunov.py --quick --runs 3` (SciPy 1.17.1, single-threaded
+//! BLAS; the seeded systems; the ratio ours / SciPy of the medians over interleaved runs, the
+//! relative difference `|X - X_SciPy|_F / |X_SciPy|_F`, and our Smith steps; SciPy took 44 µs
+//! / 103 µs / 2.1 ms / 58 ms for the continuous equation, ours 13.6 ms at n = 256):
 //!
 //! | equation | n = 4 | 16 | 64 | 256 |
 //! |---|---|---|---|---|
-//! | continuous | 0.072 (1e-15) | 0.17 (3e-15) | 0.17 (5e-15) | 0.24 (1e-14) |
-//! | discrete | 0.034 (3e-16) | 0.057 (3e-15) | 0.16 (5e-15) | 0.37 (1e-14) |
-//! | Sylvester | 0.18 (1e-15) | 0.25 (3e-15) | 0.21 (4e-15) | 0.44 (9e-15) |
+//! | continuous | 0.041 (1e-15, 4) | 0.103 (3e-15, 5) | 0.110 (5e-15, 5) | 0.234 (1e-14, 5) |
+//! | discrete | 0.023 (3e-16, 7) | 0.056 (3e-15, 6) | 0.110 (5e-15, 7) | 0.197 (1e-14, 6) |
+//! | Sylvester | 0.057 (1e-15, 5) | 0.083 (3e-15, 4) | 0.133 (4e-15, 5) | 0.208 (9e-15, 5) |
 //!
-//! (An earlier run the same hour: Sylvester 0.063 / 0.28 / 0.18 / 0.75, continuous 0.061 /
-//! 0.105 / 0.108 / 0.16, discrete 0.021 / 0.045 / 0.098 / 0.52. The run before this change,
-//! with Bartels–Stewart for the Sylvester equation: continuous 0.067 / 0.087 / 0.14 / 0.24,
-//! discrete 0.025 / 0.042 / 0.098 / 0.23, Sylvester 0.057 / 0.17 / 1.05 / 3.1. The Lyapunov
-//! and Stein code did not change: their spread between runs is the machine's load, which is
-//! why the Sylvester change is also given as interleaved criterion runs above, 7-9x from
-//! n = 64 on.)
-//! The goal of 0.1x SciPy is met for the Lyapunov and Stein equations at small n only (up to
-//! 4 to 64 depending on the run), not at n = 256, and for the Sylvester equation nowhere
-//! reliably (0.06-0.18 at n = 4, 0.2-0.3 at 16 and 64, 0.4-0.75 at 256); with mixed spectra it takes
-//! Bartels–Stewart, as slow as before (1x / 3x SciPy at n = 64 / 256): a blocked real Schur
-//! form (faer has one internally; nalgebra's is unblocked) is what is missing there.
-//! Agreement with SciPy is at rounding level everywhere (`runtime/tests/lyapunov.rs` checks
-//! `< 1e-10` at n = 4, 16, 64 against stored SciPy solutions).
+//! Before and after the tail-bound stop, the triangular congruences and residuals and the
+//! small-LU setup (the two bench binaries alternated 4 times beside SciPy's timings with the
+//! script's functions, medians; 3 builds shared the 2 cores, so single runs spread by up to
+//! 3x):
+//!
+//! | equation | n = 4 | 16 | 64 | 256 |
+//! |---|---|---|---|---|
+//! | continuous | 0.118 -> 0.031 | 0.155 -> 0.077 | 0.185 -> 0.121 | 0.275 -> 0.175 |
+//! | discrete | 0.057 -> 0.018 | 0.093 -> 0.050 | 0.138 -> 0.107 | 0.215 -> 0.161 |
+//! | Sylvester | 0.126 -> 0.064 | 0.160 -> 0.073 | 0.151 -> 0.118 | 0.275 -> 0.206 |
+//!
+//! The load-independent measures: Smith steps continuous 4 / 5 / 5 / 5 before and after,
+//! discrete 7 / 6 / 7 / 7 -> 7 / 6 / 7 / 6, Sylvester 5 / 5 / 5 / 5 -> 5 / 4 / 5 / 5 (the
+//! step before the last leaves a difference to SciPy of 1e-14 to 6e-10, except for the Stein
+//! equation at n = 64, whose last step adds 1e-15 relative, a few ulps the bound cannot tell
+//! from a larger tail); flops at n = 256 continuous 41 n³ -> 31 n³, discrete 44 n³ -> 31 n³,
+//! Sylvester 53 n³ -> 49 n³; instructions per solve (callgrind) new / old continuous
+//! 0.55 / 0.73 / 0.83 / 0.78, discrete 0.87 / 0.94 / 0.85 / 0.72, Sylvester 0.66 / 0.70 /
+//! 0.93 / 0.93; CPU time per solve (`perf stat -e task-clock` over a loop of
+//! solves, medians of 3 alternating runs) new / old continuous 0.55 / 0.77 / 0.85 / 0.83,
+//! discrete 0.91 / 0.96 / 0.92 / 0.78, Sylvester 0.61 / 0.70 / 0.95 / 0.96 at n = 4 / 16 / 64 /
+//! 256 (before the one-pass increment norms and the in-place continuous residual, another
+//! 2-5% at n <= 64).
+//!
+//! The goal of 0.1x SciPy is met at n = 4 and 16 for all three equations, nearly at n = 64
+//! (0.11-0.12), not at n = 256 (0.16-0.21), and not reachable there by Smith doubling on one
+//! core: at n = 256 the continuous solve is `5.7 n³` of setup (two LUs, one inverse, `X_0`),
+//! 5 steps of `3 n³`, 4 squarings of `2 n³` and a `2 n³` residual, `31 n³ = 0.52 GFlop`, the
+//! Stein solve 6 steps, 5 squarings and `3 n³` of residual, `31 n³` too; at the 50-65 GFlop/s
+//! faer's GEMM reaches here that is 8-10 ms, where 0.1x SciPy (57 ms on the quiet machine) is
+//! 5.7 ms, i.e. at most about `20 n³`. Fewer steps would need a smaller `ρ(M)`: for the
+//! continuous systems (spectrum in a disc around -1 of radius 0.58) the optimal disc shift
+//! `sqrt(c² - R²)` lowers `ρ(M)` from 0.39-0.40 to 0.32-0.36 (numpy eigenvalues), but the
+//! steps stay 5 at every size, so the geometric-mean shift, which needs no eigenvalues, stays.
+//! With mixed spectra the Sylvester equation takes Bartels–Stewart (nalgebra's unblocked
+//! Schur forms; faer's blocked one is internal in 0.24). Agreement with SciPy is at rounding
+//! level everywhere (`runtime/tests/lyapunov.rs` checks `< 1e-10` at n = 4, 16, 64 against
+//! stored SciPy solutions).
 //!
 //! The public functions take any nalgebra matrix (`DMatrix`, `SMatrix`, views) and return a
 //! `DMatrix`; the solvers compute in faer.
 
+use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
 use faer::linalg::matmul::matmul;
-use faer::linalg::solvers::DenseSolveCore;
 use faer::reborrow::{Reborrow, ReborrowMut};
 use faer::{Accum, Mat, MatMut, MatRef};
 use nalgebra::DMatrix;
 
 use super::LqrError;
-use super::dense::{PAR, add_to, fro, fro2, mul, shift_diag, square, sym_with};
+use super::dense::{
+    PAR, add_lower_with_norms, add_to, fro, fro2, fro2_lower, mirror_lower, mul, mul_lower,
+    shift_diag, square,
+};
+use super::lu::Lu;
 pub use super::matrix::MatrixInput;
 use super::schur::{RealSchur, block_eigenvalue, blocks};
 use crate::check::{check_matrix, is_symmetric, symmetrize};
@@ -283,21 +319,23 @@ fn solve_lyapunov(
     let n = a.nrows();
     check_matrix("A", a, n, n)?;
     check_matrix("Q", q, n, n)?;
+    let symmetric = is_symmetric(q);
     let (mut x, method, iterations) = match method {
         Method::Schur => (schur_lyapunov(eq, a, q)?, Method::Schur, 0),
         Method::Smith => {
-            let (x, k) = smith(eq, a, q)?;
+            let (x, k) = smith(eq, a, q, symmetric)?;
             (x, Method::Smith, k)
         }
-        Method::Auto => match smith(eq, a, q) {
+        Method::Auto => match smith(eq, a, q, symmetric) {
             Ok((x, k)) => (x, Method::Smith, k),
             Err(_) => (schur_lyapunov(eq, a, q)?, Method::Schur, 0),
         },
     };
-    if is_symmetric(q) {
+    if symmetric && method == Method::Schur {
+        // Smith's X is symmetric by construction
         symmetrize(x.as_mut());
     }
-    let residual = lyapunov_residual(eq, a, q, x.as_ref());
+    let residual = lyapunov_residual(eq, a, q, x.as_ref(), symmetric);
     if !residual.is_finite() {
         return Err(LqrError::Overflow { what: "X" });
     }
@@ -401,41 +439,54 @@ fn smith_sylvester(
     c: MatRef<'_, f64>,
 ) -> Result<(Mat<f64>, usize), LqrError> {
     let (m, n) = (a.nrows(), b.nrows());
-    let ln_abs_det = |x: MatRef<'_, f64>| {
-        let lu = x.partial_piv_lu();
-        let u = lu.U();
-        (0..x.nrows()).map(|i| u[(i, i)].abs().ln()).sum::<f64>()
+    let (mut lu_a, mut lu_b) = (Lu::new(m), Lu::new(n));
+    let mut mem = MemBuffer::new(StackReq::any_of(&[Lu::scratch(m), Lu::scratch(n)]));
+    let stack = MemStack::new(&mut mem);
+    lu_a.lu.copy_from(a);
+    lu_b.lu.copy_from(b);
+    let ln_abs_det = match (lu_a.factor("A", stack), lu_b.factor("B", stack)) {
+        (Ok(()), Ok(())) => Some(lu_a.ln_abs_det() + lu_b.ln_abs_det()),
+        _ => None,
     };
     let scale = (fro2(a) + fro2(b)).sqrt();
-    let gamma = cayley_shift(m + n, scale, Some(ln_abs_det(a) + ln_abs_det(b)));
+    let gamma = cayley_shift(m + n, scale, ln_abs_det);
     let mut last = LqrError::NoConvergence {
         iterations: 0,
         residual: f64::NAN,
     };
     for sign in [1.0, -1.0] {
-        // (sA + γI)^{-1}, (sB + γI)^{-1}
-        let inv = |x: MatRef<'_, f64>| {
-            let mut y = Mat::from_fn(x.nrows(), x.ncols(), |i, j| sign * x[(i, j)]);
-            shift_diag(y.as_mut(), gamma);
-            y.partial_piv_lu().inverse()
+        // W' = (sX + γI)^{-T}, None when singular
+        let inv_t = |lu: &mut Lu, x: MatRef<'_, f64>, stack: &mut MemStack| {
+            for j in 0..x.ncols() {
+                for (i, v) in lu.lu.col_as_slice_mut(j).iter_mut().enumerate() {
+                    *v = sign * x[(i, j)];
+                }
+            }
+            shift_diag(lu.lu.as_mut(), gamma);
+            lu.factor("sX + γI", stack).ok()?;
+            let mut w = Mat::zeros(x.nrows(), x.nrows());
+            lu.inverse_transpose(&mut w, stack);
+            Some(w)
         };
-        let (wa, wb) = (inv(a), inv(b));
-        if !crate::check::all_finite(wa.as_ref()) || !crate::check::all_finite(wb.as_ref()) {
+        let (Some(wat), Some(wbt)) = (inv_t(&mut lu_a, a, stack), inv_t(&mut lu_b, b, stack))
+        else {
             continue;
-        }
+        };
         // M_A = I - 2γ Wa, M_B = I - 2γ Wb (from (sA - γI) = (sA + γI) - 2γI)
-        let cayley = |w: &Mat<f64>| {
-            let mut mm = Mat::from_fn(w.nrows(), w.ncols(), |i, j| -2.0 * gamma * w[(i, j)]);
+        let cayley = |wt: &Mat<f64>| {
+            let mut mm = Mat::from_fn(wt.nrows(), wt.ncols(), |i, j| -2.0 * gamma * wt[(j, i)]);
             shift_diag(mm.as_mut(), 1.0);
             mm
         };
-        let (mut ma, mut mb) = (cayley(&wa), cayley(&wb));
-        let cw = c * &wb;
+        let (mut ma, mut mb) = (cayley(&wat), cayley(&wbt));
+        // X_0 = 2γ s Wa (C Wb)
+        let mut cw = Mat::zeros(m, n);
+        mul(cw.as_mut(), Accum::Replace, c, wbt.transpose(), 1.0);
         let mut x = Mat::zeros(m, n);
         mul(
             x.as_mut(),
             Accum::Replace,
-            wa.as_ref(),
+            wat.transpose(),
             cw.as_ref(),
             2.0 * gamma * sign,
         );
@@ -448,9 +499,10 @@ fn smith_sylvester(
 }
 
 /// The doubling of [`smith_sylvester`]: `X += M_A X M_B`, `M_A <- M_A²`, `M_B <- M_B²` until
-/// the relative bound `|M_A|_F |M_B|_F` of the next term, or the last increment relative to
-/// `|X|_F`, is below `1e-17`; [`LqrError::NoConvergence`] when the norms grow past `1e30` or after
-/// [`SMITH_STEPS`].
+/// the tail is below rounding by the bound of [`tail_below_rounding`] with
+/// `mu = |M_A|_F |M_B|_F` (the tail is `T = M_A (inc + T) M_B` here), tested before the
+/// squarings so that the last step skips them, or the last increment is below `1e-17 |X|_F`;
+/// [`LqrError::NoConvergence`] when the norms grow past `1e30` or after [`SMITH_STEPS`].
 fn smith_sylvester_doubling(
     x: &mut Mat<f64>,
     ma: &mut Mat<f64>,
@@ -463,12 +515,13 @@ fn smith_sylvester_doubling(
     };
     let (mut xm, mut t) = (Mat::zeros(m, n), Mat::zeros(m, n));
     let (mut sa, mut sb) = (Mat::zeros(m, m), Mat::zeros(n, n));
-    for k in 0..=SMITH_STEPS {
-        let bound = fro(ma.as_ref()) * fro(mb.as_ref());
-        if bound <= 1e-17 {
-            return Ok(k);
-        }
-        if !bound.is_finite() || bound > 1e30 || k == SMITH_STEPS {
+    let mut mu = fro(ma.as_ref()) * fro(mb.as_ref());
+    let xn = fro(x.as_ref());
+    if tail_below_rounding(mu, xn, xn) {
+        return Ok(0);
+    }
+    for k in 0..SMITH_STEPS {
+        if !mu.is_finite() || mu > 1e30 {
             return Err(no_convergence(k));
         }
         mul(xm.as_mut(), Accum::Replace, x.as_ref(), mb.as_ref(), 1.0);
@@ -479,33 +532,75 @@ fn smith_sylvester_doubling(
         if !xn.is_finite() {
             return Err(no_convergence(k + 1));
         }
-        if inc <= 1e-17 * xn {
+        if tail_below_rounding(mu, inc, xn) || inc <= 1e-17 * xn {
             return Ok(k + 1);
         }
         square(ma, &mut sa);
         square(mb, &mut sb);
+        mu = fro(ma.as_ref()) * fro(mb.as_ref());
     }
     Err(no_convergence(SMITH_STEPS))
 }
 
-/// The relative residual of `X` (module docs).
+/// The relative residual of `X` (module docs). With `symmetric` (`Q` and `X` exactly
+/// symmetric) it takes one GEMM instead of two: `XA = (A'X)'` (continuous), and `A'XA` as the
+/// lower triangle of `(A'X)A` (discrete).
 fn lyapunov_residual(
     eq: Equation,
     a: MatRef<'_, f64>,
     q: MatRef<'_, f64>,
     x: MatRef<'_, f64>,
+    symmetric: bool,
 ) -> f64 {
-    let atx = a.transpose() * x;
-    match eq {
-        Equation::Continuous => {
-            let xa = x * a;
-            fro((&atx + &xa + q).as_ref())
-                / (fro(atx.as_ref()) + fro(xa.as_ref()) + fro(q)).max(f64::MIN_POSITIVE)
+    let n = a.nrows();
+    let mut atx = Mat::zeros(n, n);
+    mul(atx.as_mut(), Accum::Replace, a.transpose(), x, 1.0);
+    let ratio = |num: f64, den: f64| num / den.max(f64::MIN_POSITIVE);
+    match (eq, symmetric) {
+        (Equation::Continuous, true) => {
+            // the residual A'X + (A'X)' + Q is symmetric: its lower triangle, doubled
+            let mut r2 = 0.0;
+            for j in 0..n {
+                let (c, d) = (atx.col_as_slice(j), 2.0 * atx[(j, j)] + q[(j, j)]);
+                r2 += d * d;
+                for i in j + 1..n {
+                    let r = c[i] + atx[(j, i)] + q[(i, j)];
+                    r2 += 2.0 * r * r;
+                }
+            }
+            let r = if r2.is_finite() {
+                r2.sqrt()
+            } else {
+                let full = Mat::from_fn(n, n, |i, j| atx[(i, j)] + atx[(j, i)] + q[(i, j)]);
+                fro(full.as_ref())
+            };
+            ratio(r, 2.0 * fro(atx.as_ref()) + fro(q))
         }
-        Equation::Discrete => {
+        (Equation::Continuous, false) => {
+            let xa = x * a;
+            ratio(
+                fro((&atx + &xa + q).as_ref()),
+                fro(atx.as_ref()) + fro(xa.as_ref()) + fro(q),
+            )
+        }
+        (Equation::Discrete, true) => {
+            let mut atxa = Mat::zeros(n, n);
+            mul_lower(atxa.as_mut(), atx.as_ref(), a, 1.0);
+            let atxa_fro = fro2_lower(atxa.as_ref()).sqrt();
+            // the residual's lower triangle in place
+            for j in 0..n {
+                for i in j..n {
+                    atxa[(i, j)] += q[(i, j)] - x[(i, j)];
+                }
+            }
+            ratio(fro2_lower(atxa.as_ref()).sqrt(), atxa_fro + fro(x) + fro(q))
+        }
+        (Equation::Discrete, false) => {
             let atxa = &atx * a;
-            fro((&atxa - x + q).as_ref())
-                / (fro(atxa.as_ref()) + fro(x) + fro(q)).max(f64::MIN_POSITIVE)
+            ratio(
+                fro((&atxa - x + q).as_ref()),
+                fro(atxa.as_ref()) + fro(x) + fro(q),
+            )
         }
     }
 }
@@ -525,13 +620,32 @@ pub(crate) fn cayley_shift(n: usize, a_fro: f64, ln_abs_det: Option<f64>) -> f64
     }
 }
 
+/// The omitted tail of a Smith sum is below rounding once it is below half an ulp of `|X|`
+/// (the sum itself carries rounding errors of that size).
+const SMITH_TAIL: f64 = 0.5 * f64::EPSILON;
+
+/// Whether the tail `T` of a Smith sum is below rounding after a step with iteration matrix
+/// `M_k` (`mu = |M_k|_F² >= |M_k|_2²`) and increment norm `inc` (for the step before the
+/// first, `|X_0|`). With `t_i` the sum's terms, step `k` adds `inc_k = Σ_{2^k <= i < 2^{k+1}}
+/// t_i` and leaves `T = Σ_{i >= 2^{k+1}} t_i = M_k'(inc_k + T)M_k`, so
+/// `|T| <= mu (|inc_k| + |T|)`, i.e. `|T| <= mu |inc_k| / (1 - mu)` for `mu < 1`: a bound
+/// known before `M_k` is squared, so the last step skips that squaring, and one that uses
+/// the increment actually added (the old test `|M_{k+1}|_F² |X|` was loose by the
+/// non-normality and needed the squaring first, and on the seeded Stein system at n = 256 cost
+/// one more step).
+fn tail_below_rounding(mu: f64, inc: f64, scale: f64) -> bool {
+    mu < 1.0 && mu * inc <= SMITH_TAIL * (1.0 - mu) * scale
+}
+
 /// Smith's doubling on `x` = X_0 and `mt` = M': `X += M'XM`, `M' <- M'M'`, until the sum
-/// `X = sum_k (M')^k X_0 M^k` is complete to rounding. The tail after a step is at most
-/// `|M_k|_F² |X|_F`: stop when that bound, or the last increment, is below
-/// `1e-17 max(scale, |X|_F)` (`scale` > 0 when X only corrects a larger matrix, as the Newton
-/// step of the Riccati solvers does). Gives up with [`LqrError::NoConvergence`] when `|M_k|`
-/// grows instead (the equation's `A` is not stable) or after `max_steps`. With `symmetric`,
-/// `X` is kept exactly symmetric. `t1`, `t2` are n x n scratch; returns the steps taken.
+/// `X = sum_k (M')^k X_0 M^k` is complete to rounding: the tail bound of
+/// [`tail_below_rounding`] below `SMITH_TAIL max(scale, |X|_F)` (`scale` > 0 when X only
+/// corrects a larger matrix, as the Newton step of the Riccati solvers does), or an increment
+/// below `1e-17 |X|_F` (for an `M` so non-normal that `|M_k|_F >= 1` still). Gives up with
+/// [`LqrError::NoConvergence`] when `|M_k|` grows instead (the equation's `A` is not stable) or
+/// after `max_steps`. With `symmetric` (`X_0` exactly symmetric), each `M'XM` is computed as its
+/// lower triangle only (`XM` in full, then half of `M'(XM)`: three instead of four n³ flops)
+/// and `X` stays exactly symmetric. `t1`, `t2` are n x n scratch; returns the steps taken.
 pub(crate) fn smith_doubling(
     x: &mut Mat<f64>,
     mt: &mut Mat<f64>,
@@ -546,76 +660,104 @@ pub(crate) fn smith_doubling(
         residual: f64::NAN,
     };
     let mut xn = fro(x.as_ref());
-    for k in 0..=max_steps {
-        let mn2 = fro2(mt.as_ref());
-        if mn2 * xn <= 1e-17 * scale.max(xn) {
-            return Ok(k);
-        }
-        if !mn2.is_finite() || mn2 > 1e30 || k == max_steps {
+    let mut mu = fro2(mt.as_ref());
+    if tail_below_rounding(mu, xn, scale.max(xn)) {
+        return Ok(0);
+    }
+    for k in 0..max_steps {
+        if !mu.is_finite() || mu > 1e30 {
             return Err(no_convergence(k));
         }
         mul(t1.as_mut(), Accum::Replace, x.as_ref(), mt.transpose(), 1.0);
-        mul(t2.as_mut(), Accum::Replace, mt.as_ref(), t1.as_ref(), 1.0);
-        let inc = fro(t2.as_ref());
-        add_to(x, t2);
-        if symmetric {
-            sym_with(x, t1);
-        }
-        xn = fro(x.as_ref());
+        let inc;
+        (inc, xn) = if symmetric {
+            mul_lower(t2.as_mut(), mt.as_ref(), t1.as_ref(), 1.0);
+            let (inc2, xn2) = add_lower_with_norms(x, t2);
+            mirror_lower(x.as_mut());
+            (inc2.sqrt(), xn2.sqrt())
+        } else {
+            mul(t2.as_mut(), Accum::Replace, mt.as_ref(), t1.as_ref(), 1.0);
+            add_to(x, t2);
+            (fro(t2.as_ref()), fro(x.as_ref()))
+        };
         if !xn.is_finite() {
             return Err(no_convergence(k + 1));
         }
-        if inc <= 1e-17 * xn {
+        if tail_below_rounding(mu, inc, scale.max(xn)) || inc <= 1e-17 * xn {
             return Ok(k + 1);
         }
         square(mt, t1);
+        mu = fro2(mt.as_ref());
     }
     Err(no_convergence(max_steps))
 }
 
 /// Smith doubling for [`solve_lyapunov`]: `M = A` (discrete) or the Cayley transform of `A`
-/// with `X_0 = 2γ W'QW`, `W = (A - γI)^{-1}` (continuous). Returns `X` and the steps, or
+/// with `X_0 = 2γ W'QW`, `W = (A - γI)^{-1}` (continuous); `symmetric`: `Q` is exactly
+/// symmetric, and so is every iterate (one triangle of each congruence). Returns `X` and the steps, or
 /// [`LqrError::NoConvergence`] when `A` is not stable enough for it.
 fn smith(
     eq: Equation,
     a: MatRef<'_, f64>,
     q: MatRef<'_, f64>,
+    symmetric: bool,
 ) -> Result<(Mat<f64>, usize), LqrError> {
     let n = a.nrows();
+    let (mut t1, mut t2) = (Mat::zeros(n, n), Mat::zeros(n, n));
     let (mut mt, mut x) = match eq {
         Equation::Discrete => (a.transpose().to_owned(), q.to_owned()),
         Equation::Continuous => {
-            let lu = a.partial_piv_lu();
-            let u = lu.U();
-            let ln_abs_det = (0..n).map(|i| u[(i, i)].abs().ln()).sum();
-            let gamma = cayley_shift(n, fro(a), Some(ln_abs_det));
-            let mut u = a.to_owned();
-            shift_diag(u.as_mut(), -gamma);
-            let w = u.partial_piv_lu().inverse();
-            if !crate::check::all_finite(w.as_ref()) {
-                return Err(LqrError::NoConvergence {
+            let mut lu = Lu::new(n);
+            let mut mem = MemBuffer::new(Lu::scratch(n));
+            let stack = MemStack::new(&mut mem);
+            lu.lu.copy_from(a);
+            let ln_abs_det = lu.factor("A", stack).ok().map(|()| lu.ln_abs_det());
+            let gamma = cayley_shift(n, fro(a), ln_abs_det);
+            lu.lu.copy_from(a);
+            shift_diag(lu.lu.as_mut(), -gamma);
+            // A - γI singular: A has the eigenvalue γ > 0, not stable
+            lu.factor("A - γI", stack)
+                .map_err(|_| LqrError::NoConvergence {
                     iterations: 0,
                     residual: f64::NAN,
-                });
+                })?;
+            // mt <- W' = (A - γI)^{-T}
+            let mut mt = Mat::zeros(n, n);
+            lu.inverse_transpose(&mut mt, stack);
+            // X_0 = 2γ W'(QW)
+            let mut x = Mat::zeros(n, n);
+            mul(t1.as_mut(), Accum::Replace, q, mt.transpose(), 1.0);
+            if symmetric {
+                mul_lower(x.as_mut(), mt.as_ref(), t1.as_ref(), 2.0 * gamma);
+                mirror_lower(x.as_mut());
+            } else {
+                mul(
+                    x.as_mut(),
+                    Accum::Replace,
+                    mt.as_ref(),
+                    t1.as_ref(),
+                    2.0 * gamma,
+                );
             }
             // M' = I + 2γW'
-            let mut mt = Mat::from_fn(n, n, |i, j| 2.0 * gamma * w[(j, i)]);
+            for j in 0..n {
+                for v in mt.col_as_slice_mut(j) {
+                    *v *= 2.0 * gamma;
+                }
+            }
             shift_diag(mt.as_mut(), 1.0);
-            let mut x = Mat::zeros(n, n);
-            let qw = q * &w;
-            mul(
-                x.as_mut(),
-                Accum::Replace,
-                w.transpose(),
-                qw.as_ref(),
-                2.0 * gamma,
-            );
             (mt, x)
         }
     };
-    let (mut t1, mut t2) = (Mat::zeros(n, n), Mat::zeros(n, n));
-    // symmetrised once at the end by the caller, not per step (a tenth of the time at n = 16)
-    let steps = smith_doubling(&mut x, &mut mt, &mut t1, &mut t2, 0.0, false, SMITH_STEPS)?;
+    let steps = smith_doubling(
+        &mut x,
+        &mut mt,
+        &mut t1,
+        &mut t2,
+        0.0,
+        symmetric,
+        SMITH_STEPS,
+    )?;
     Ok((x, steps))
 }
 
