@@ -14,12 +14,19 @@
 //! three columns kept in nine registers, each loaded (or started from zero) and stored once,
 //! updated per step of the inner dimension by three column loads, three broadcasts and nine
 //! fused multiply-adds; the transposes, and the mirroring of `V_xx`'s lower triangle, run in
-//! `4 x 4` register blocks. Elsewhere (other sizes, other targets, no `std`) the same products
-//! run as plain loops, with separate multiply and add in the baseline build.
+//! `4 x 4` register blocks. Where the CPU has AVX-512 (F, VL, DQ, BW, CD: pulp's `V4`), a
+//! third build is chosen before that one: its products hold a column as `f64x8` vectors and,
+//! for a remainder of four rows, one `f64x4` (so a column of twelve is one vector of each and
+//! no masked loads are needed), in tiles of up to sixteen rows by six columns (of the 32
+//! registers, at nx = 12 twelve accumulators); the transposes and the mirroring are the AVX2
+//! build's. Elsewhere (other sizes, other targets, no `std`) the same products run as plain
+//! loops, with separate multiply and add in the baseline build.
 //!
-//! At nx = 12, nu = 4 one knot takes about 0.47 µs of CPU time (0.65 µs with the plain loops
-//! in both builds; Crocoddyl's backward pass 1.8-2.2 µs): about 5,000 multiply-adds, a third of
-//! the core's AVX2 peak. What is left is spread thin: the tiles themselves (about half), the
+//! At nx = 12, nu = 4 one knot takes about 0.47 µs of CPU time in the AVX2 build (0.65 µs with
+//! the plain loops in both builds; Crocoddyl's backward pass 1.8-2.2 µs): about 5,000
+//! multiply-adds, a third of the core's AVX2 peak. The AVX-512 build takes about 0.45 µs
+//! (0.479 -> 0.449, medians of five alternating runs of `KNOT_SWEEPS=30000`; four-, three-
+//! and twelve-column tiles 0.455, 0.46, 0.465): the products are not most of the time. What is left is spread thin: the tiles themselves (about half), the
 //! `nu x nu` Cholesky and the two substitutions (a dependent chain of square roots and
 //! divisions, about a tenth), the transposes, the symmetrisation of `l_xx` (strided scalar
 //! moves; a blocked version measured no faster), and spills where the compiler's schedule of
@@ -169,13 +176,24 @@ pub fn backward<const NX: usize, const NU: usize>(
     out: KnotOutput<'_, NX, NU>,
 ) -> Option<KnotSummary> {
     #[cfg(all(feature = "std", target_arch = "x86_64"))]
-    if let Some(simd) = pulp::x86::V3::try_new() {
-        return simd.vectorize(Dispatched {
-            simd,
-            input,
-            curvature,
-            out,
-        });
+    {
+        use pulp::x86::{V3, V4};
+        if let Some(simd) = V4::try_new() {
+            return simd.vectorize(Dispatched {
+                f: Fused512(simd),
+                input,
+                curvature,
+                out,
+            });
+        }
+        if let Some(simd) = V3::try_new() {
+            return simd.vectorize(Dispatched {
+                f: Fused(simd),
+                input,
+                curvature,
+                out,
+            });
+        }
     }
     kernel(Separate, input, curvature, out)
 }
@@ -310,25 +328,232 @@ impl MulAdd for Fused {
     }
 }
 
-/// The kernel as pulp runs it with AVX2 + FMA enabled (everything it calls is inlined into
-/// that context, which is what compiles it for those features).
+/// The kernel as pulp runs it with the instructions of `F`'s token enabled (everything it
+/// calls is inlined into that context, which is what compiles it for those features).
 #[cfg(all(feature = "std", target_arch = "x86_64"))]
-struct Dispatched<'i, 'a, 'o, const NX: usize, const NU: usize, H> {
-    simd: pulp::x86::V3,
+struct Dispatched<'i, 'a, 'o, const NX: usize, const NU: usize, F, H> {
+    f: F,
     input: &'i KnotInput<'a, NX, NU>,
     curvature: H,
     out: KnotOutput<'o, NX, NU>,
 }
 
 #[cfg(all(feature = "std", target_arch = "x86_64"))]
-impl<const NX: usize, const NU: usize, H: AddCurvature<NX, NU>> pulp::NullaryFnOnce
-    for Dispatched<'_, '_, '_, NX, NU, H>
+impl<const NX: usize, const NU: usize, F: MulAdd, H: AddCurvature<NX, NU>> pulp::NullaryFnOnce
+    for Dispatched<'_, '_, '_, NX, NU, F, H>
 {
     type Output = Option<KnotSummary>;
 
     #[inline(always)]
     fn call(self) -> Self::Output {
-        kernel(Fused(self.simd), self.input, self.curvature, self.out)
+        kernel(self.f, self.input, self.curvature, self.out)
+    }
+}
+
+/// One fused multiply-add, and products by explicit AVX-512 vectors: columns as `f64x8`
+/// vectors and, for a remainder of four rows, one `f64x4` (AVX-512VL's 256-bit forms, so no
+/// masks are needed where the column length is a multiple of four); transposes and the
+/// mirroring as in the AVX2 build (the token proves AVX2 too).
+#[cfg(all(feature = "std", target_arch = "x86_64"))]
+#[derive(Clone, Copy)]
+struct Fused512(pulp::x86::V4);
+
+#[cfg(all(feature = "std", target_arch = "x86_64"))]
+impl MulAdd for Fused512 {
+    #[inline(always)]
+    fn mul_add(self, a: f64, b: f64, c: f64) -> f64 {
+        f64::mul_add(a, b, c)
+    }
+
+    #[inline(always)]
+    fn gemm<const LOWER: bool, const R: usize, const K: usize, const N: usize>(
+        self,
+        c: &mut [[f64; R]; N],
+        a: &[[f64; R]; K],
+        b: &[[f64; K]; N],
+    ) {
+        if R.is_multiple_of(4) {
+            gemm_avx512::<LOWER, true, R, K, N>(self.0, c, a, b)
+        } else {
+            gemm_loops::<LOWER, R, K, N>(self, c, a, b)
+        }
+    }
+
+    #[inline(always)]
+    fn product<const R: usize, const K: usize, const N: usize>(
+        self,
+        c: &mut [[f64; R]; N],
+        a: &[[f64; R]; K],
+        b: &[[f64; K]; N],
+    ) {
+        if R.is_multiple_of(4) {
+            gemm_avx512::<false, false, R, K, N>(self.0, c, a, b)
+        } else {
+            *c = [[0.0; R]; N];
+            gemm_loops::<false, R, K, N>(self, c, a, b)
+        }
+    }
+
+    #[inline(always)]
+    fn mirror<const N: usize>(self, a: &mut [[f64; N]; N]) {
+        Fused(*self.0).mirror(a)
+    }
+
+    #[inline(always)]
+    fn transpose<const R: usize, const C: usize>(self, a: &[[f64; R]; C], t: &mut [[f64; C]; R]) {
+        Fused(*self.0).transpose(a, t)
+    }
+}
+
+/// [`gemm_avx2`] by AVX-512 vectors (32 registers): a tile is up to sixteen rows (two
+/// `f64x8`) or, for what is left, eight, four or twelve rows (`f64x8`, `f64x4`, both) by
+/// `NC` columns, so that a column of twelve (nx = 12) is one tile high.
+#[cfg(all(feature = "std", target_arch = "x86_64"))]
+#[inline(always)]
+fn gemm_avx512<
+    const LOWER: bool,
+    const ADD: bool,
+    const R: usize,
+    const K: usize,
+    const N: usize,
+>(
+    simd: pulp::x86::V4,
+    c: &mut [[f64; R]; N],
+    a: &[[f64; R]; K],
+    b: &[[f64; K]; N],
+) {
+    // six columns of twelve rows: twelve accumulators, and a lower triangle of twelve in
+    // two tiles (the second from row four); measured faster than three, four or twelve
+    gemm_avx512_nc::<LOWER, ADD, 6, R, K, N>(simd, c, a, b)
+}
+
+#[cfg(all(feature = "std", target_arch = "x86_64"))]
+#[inline(always)]
+fn gemm_avx512_nc<
+    const LOWER: bool,
+    const ADD: bool,
+    const NC: usize,
+    const R: usize,
+    const K: usize,
+    const N: usize,
+>(
+    simd: pulp::x86::V4,
+    c: &mut [[f64; R]; N],
+    a: &[[f64; R]; K],
+    b: &[[f64; K]; N],
+) {
+    #[inline(always)]
+    fn rows<const ADD: bool, const NC: usize, const R: usize, const K: usize, const N: usize>(
+        simd: pulp::x86::V4,
+        c: &mut [[f64; R]; N],
+        a: &[[f64; R]; K],
+        b: &[[f64; K]; N],
+        j: usize,
+        start: usize,
+    ) {
+        let mut i = start;
+        while i + 16 <= R {
+            tile512::<ADD, 2, 0, NC, R, K, N>(simd, c, a, b, i, j);
+            i += 16;
+        }
+        // what is left of R (a multiple of four) after blocks of sixteen rows
+        match R - i {
+            0 => {}
+            4 => tile512::<ADD, 0, 1, NC, R, K, N>(simd, c, a, b, i, j),
+            8 => tile512::<ADD, 1, 0, NC, R, K, N>(simd, c, a, b, i, j),
+            _ => tile512::<ADD, 1, 1, NC, R, K, N>(simd, c, a, b, i, j),
+        }
+    }
+    // the rows from the vector of four holding row j down (the lower triangle, and a little
+    // more)
+    let start = |j: usize| if LOWER { j - j % 4 } else { 0 };
+    let mut j = 0;
+    while j + NC <= N {
+        rows::<ADD, NC, R, K, N>(simd, c, a, b, j, start(j));
+        j += NC;
+    }
+    // the last columns (N - j < NC), four at a time, then what is left
+    if NC > 4 {
+        while j + 4 <= N {
+            rows::<ADD, 4, R, K, N>(simd, c, a, b, j, start(j));
+            j += 4;
+        }
+    }
+    match N - j {
+        0 => {}
+        1 => rows::<ADD, 1, R, K, N>(simd, c, a, b, j, start(j)),
+        2 => rows::<ADD, 2, R, K, N>(simd, c, a, b, j, start(j)),
+        _ => rows::<ADD, 3, R, K, N>(simd, c, a, b, j, start(j)),
+    }
+}
+
+/// `C[i .. i + 8 M8 + 4 M4, j .. j + NC] += A[.., :] B[:, j .. j + NC]` in registers: `M8`
+/// vectors of eight rows and `M4` (0 or 1) of four per column.
+#[cfg(all(feature = "std", target_arch = "x86_64"))]
+#[inline(always)]
+fn tile512<
+    const ADD: bool,
+    const M8: usize,
+    const M4: usize,
+    const NC: usize,
+    const R: usize,
+    const K: usize,
+    const N: usize,
+>(
+    simd: pulp::x86::V4,
+    c: &mut [[f64; R]; N],
+    a: &[[f64; R]; K],
+    b: &[[f64; K]; N],
+    i: usize,
+    j: usize,
+) {
+    let v3 = *simd;
+    let load8 = |col: &[f64; R], i: usize| -> pulp::f64x8 {
+        pulp::cast(*col[i..].first_chunk::<8>().unwrap())
+    };
+    let tail = i + 8 * M8;
+    let (zero8, zero4) = (simd.splat_f64x8(0.0), v3.splat_f64x4(0.0));
+    let mut acc8 = [[zero8; M8]; NC];
+    let mut acc4 = [[zero4; M4]; NC];
+    if ADD {
+        for jj in 0..NC {
+            for m in 0..M8 {
+                acc8[jj][m] = load8(&c[j + jj], i + 8 * m);
+            }
+            for m in 0..M4 {
+                acc4[jj][m] = load4(&c[j + jj], tail);
+            }
+        }
+    }
+    for k in 0..K {
+        let mut col8 = [zero8; M8];
+        let mut col4 = [zero4; M4];
+        for m in 0..M8 {
+            col8[m] = load8(&a[k], i + 8 * m);
+        }
+        for m in 0..M4 {
+            col4[m] = load4(&a[k], tail);
+        }
+        for jj in 0..NC {
+            let s = b[j + jj][k];
+            let s8 = simd.splat_f64x8(s);
+            for m in 0..M8 {
+                acc8[jj][m] = simd.mul_add_f64x8(s8, col8[m], acc8[jj][m]);
+            }
+            let s4 = v3.splat_f64x4(s);
+            for m in 0..M4 {
+                acc4[jj][m] = v3.mul_add_f64x4(s4, col4[m], acc4[jj][m]);
+            }
+        }
+    }
+    for jj in 0..NC {
+        for m in 0..M8 {
+            let v: [f64; 8] = pulp::cast(acc8[jj][m]);
+            c[j + jj][i + 8 * m..i + 8 * m + 8].copy_from_slice(&v);
+        }
+        for m in 0..M4 {
+            store4(&mut c[j + jj], tail, acc4[jj][m]);
+        }
     }
 }
 
@@ -926,12 +1151,19 @@ mod tests {
     /// and mixed (8, 2: vectors for the `nx`-long columns, loops for the `nu`-long ones).
     #[test]
     fn kernel_matches_the_nalgebra_arithmetic() {
-        matches_the_nalgebra_arithmetic::<12, 4>(9);
-        matches_the_nalgebra_arithmetic::<6, 3>(11);
-        matches_the_nalgebra_arithmetic::<8, 2>(12);
+        matches_the_nalgebra_arithmetic::<12, 4>(9, 20);
+        matches_the_nalgebra_arithmetic::<6, 3>(11, 20);
+        matches_the_nalgebra_arithmetic::<8, 2>(12, 20);
+        // the AVX-512 build's other row blocks: sixteen (two `f64x8`), twenty (and a
+        // remainder of four) and four rows (one `f64x4`)
+        // (at nx = 20 the random boxes clamp fewer controls partly)
+        matches_the_nalgebra_arithmetic::<16, 5>(13, 20);
+        matches_the_nalgebra_arithmetic::<20, 3>(14, 5);
+        matches_the_nalgebra_arithmetic::<4, 2>(15, 20);
     }
 
-    fn matches_the_nalgebra_arithmetic<const NX: usize, const NU: usize>(seed: u64) {
+    /// `partly` is how many of the 400 cases must have some but not all controls clamped.
+    fn matches_the_nalgebra_arithmetic<const NX: usize, const NU: usize>(seed: u64, partly: usize) {
         let mut rng = StdRng::seed_from_u64(seed);
         let (mut worst, mut partly_clamped, mut fully_clamped, mut cases) = (0.0f64, 0, 0, 0);
         for case in 0..400 {
@@ -995,7 +1227,7 @@ mod tests {
                     *quu += hessian.2;
                 }
             };
-            for build in 0..2 {
+            for build in 0..3 {
                 let (mut vx, mut vxx, mut k, mut gain) = (
                     SVector::zeros(),
                     SMatrix::zeros(),
@@ -1010,10 +1242,20 @@ mod tests {
                     gain: &mut gain,
                     clamped: &mut clamped,
                 };
-                let summary = if build == 0 {
-                    backward(&input, add, out)
-                } else {
-                    kernel(Separate, &input, add, out)
+                let summary = match build {
+                    0 => backward(&input, add, out),
+                    #[cfg(all(feature = "std", target_arch = "x86_64"))]
+                    1 => match pulp::x86::V3::try_new() {
+                        // the AVX2 build, which the dispatch passes over where AVX-512 is
+                        Some(simd) => simd.vectorize(Dispatched {
+                            f: Fused(simd),
+                            input: &input,
+                            curvature: add,
+                            out,
+                        }),
+                        None => continue,
+                    },
+                    _ => kernel(Separate, &input, add, out),
                 }
                 .unwrap();
                 assert_eq!(clamped, want.4, "case {case}");
@@ -1037,7 +1279,7 @@ mod tests {
         }
         // the bounds must have exercised the clamped paths
         assert!(
-            partly_clamped > 20 && fully_clamped > 0,
+            partly_clamped > partly && fully_clamped > 0,
             "{partly_clamped} {fully_clamped}"
         );
         assert_eq!(cases, 400);
