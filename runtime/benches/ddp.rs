@@ -139,7 +139,8 @@ fn sweep_kernel(kn: &Knots, s: &mut Sweep) -> f64 {
             gap: None,
             fx: &kn.fx[t],
             fu: &kn.fu[t],
-            stage: &kn.stage[t],
+            gradient: &kn.stage[t],
+            hessians: &kn.stage[t],
             mu: 0.0,
             bounds: None,
         };

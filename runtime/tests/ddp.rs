@@ -7,7 +7,8 @@ use costate::ddp::{DdpError, Fixed, IterationLog, Options, Problem, Solver, Stat
 use costate::lqr::finite::{FiniteHorizonLqr, Stage, Terminal};
 use costate::model::check::{self, FdOptions};
 use costate::model::{
-    Dynamics, LinearDynamics, QuadraticCost, QuadraticTerminalCost, StageCost, TerminalCost,
+    Dynamics, LinearDynamics, QuadraticCost, QuadraticTerminalCost, SecondOrderDynamics, StageCost,
+    StageDerivatives, TerminalCost,
 };
 use nalgebra::{SMatrix, SVector, matrix, vector};
 
@@ -653,4 +654,137 @@ fn fixed_storage_solves_as_the_heap_does() {
         empty.ilqr(&problem, &x0, WarmStart::Controls(&[]), &options),
         Err(DdpError::EmptyHorizon)
     );
+}
+
+/// Dynamics that hide their constant Jacobians: the trait's default (`false`), so the solver
+/// linearizes at every knot.
+struct PerKnotDynamics<M>(M);
+
+impl<M: Dynamics<NX, NU>, const NX: usize, const NU: usize> Dynamics<NX, NU>
+    for PerKnotDynamics<M>
+{
+    fn step(&self, x: &SVector<f64, NX>, u: &SVector<f64, NU>) -> SVector<f64, NX> {
+        self.0.step(x, u)
+    }
+    fn linearize(
+        &self,
+        x: &SVector<f64, NX>,
+        u: &SVector<f64, NU>,
+        fx: &mut SMatrix<f64, NX, NX>,
+        fu: &mut SMatrix<f64, NX, NU>,
+    ) -> SVector<f64, NX> {
+        self.0.linearize(x, u, fx, fu)
+    }
+}
+
+impl<M: SecondOrderDynamics<NX, NU>, const NX: usize, const NU: usize> SecondOrderDynamics<NX, NU>
+    for PerKnotDynamics<M>
+{
+    fn lambda_hessian(
+        &self,
+        x: &SVector<f64, NX>,
+        u: &SVector<f64, NU>,
+        lambda: &SVector<f64, NX>,
+        hxx: &mut SMatrix<f64, NX, NX>,
+        hux: &mut SMatrix<f64, NU, NX>,
+        huu: &mut SMatrix<f64, NU, NU>,
+    ) {
+        self.0.lambda_hessian(x, u, lambda, hxx, hux, huu)
+    }
+}
+
+/// A stage cost that hides its constant Hessians (the default `false` and `gradient`).
+struct PerKnotCost<C>(C);
+
+impl<C: StageCost<NX, NU>, const NX: usize, const NU: usize> StageCost<NX, NU> for PerKnotCost<C> {
+    fn value(&self, t: usize, x: &SVector<f64, NX>, u: &SVector<f64, NU>) -> f64 {
+        self.0.value(t, x, u)
+    }
+    fn derivatives(
+        &self,
+        t: usize,
+        x: &SVector<f64, NX>,
+        u: &SVector<f64, NU>,
+        d: &mut StageDerivatives<NX, NU>,
+    ) -> f64 {
+        self.0.derivatives(t, x, u, d)
+    }
+}
+
+/// Constant Jacobians and cost Hessians written once and shared by every knot give the
+/// same solves, to the bit, as the same model and cost linearized at every knot: iLQR and
+/// DDP, from a rollout and from an infeasible trajectory (so the gaps go through `step`),
+/// with and without control bounds (the box QP, several iterations).
+#[test]
+fn shared_constant_derivatives_change_no_solve() {
+    let (m, cost, term) = lq_problem();
+    assert!(m.constant_jacobians() && cost.constant_hessians());
+    let (per_knot_m, per_knot_cost) = (PerKnotDynamics(m), PerKnotCost(cost));
+    assert!(!per_knot_m.constant_jacobians() && !per_knot_cost.constant_hessians());
+    let x0 = vector![0.5, -1.0, 2.0, 0.0];
+    let n = 40;
+    let xs: Vec<_> = (0..=n)
+        .map(|t| vector![0.1 * t as f64, -0.05 * t as f64, 1.0, 0.3])
+        .collect();
+    let us = vec![vector![0.2, -0.1]; n];
+    let options = Options {
+        log: true,
+        ..Options::default()
+    };
+    let mut results = Vec::new();
+    for shared in [(true, true), (true, false), (false, true), (false, false)] {
+        let mut per_case = Vec::new();
+        for second_order in [false, true] {
+            for bounded in [false, true] {
+                for infeasible in [false, true] {
+                    let warm = if infeasible {
+                        WarmStart::Trajectory {
+                            states: &xs,
+                            controls: &us,
+                        }
+                    } else {
+                        WarmStart::Controls(&us)
+                    };
+                    let mut solver = Solver::<4, 2>::new(n);
+                    macro_rules! go {
+                        ($m:expr, $c:expr) => {{
+                            let mut problem = Problem::new($m, $c, &term);
+                            if bounded {
+                                problem =
+                                    problem.with_bounds(vector![-0.3, -0.3], vector![0.3, 0.3]);
+                            }
+                            if second_order {
+                                solver.ddp(&problem, &x0, warm, &options)
+                            } else {
+                                solver.ilqr(&problem, &x0, warm, &options)
+                            }
+                        }};
+                    }
+                    let sol = match shared {
+                        (true, true) => go!(&m, &cost),
+                        (true, false) => go!(&m, &per_knot_cost),
+                        (false, true) => go!(&per_knot_m, &cost),
+                        (false, false) => go!(&per_knot_m, &per_knot_cost),
+                    }
+                    .unwrap();
+                    assert_eq!(sol.status, Status::Converged, "{shared:?} {sol:?}");
+                    per_case.push((
+                        sol,
+                        solver.states().to_vec(),
+                        solver.controls().to_vec(),
+                        solver.gains().to_vec(),
+                        solver.log().to_vec(),
+                    ));
+                }
+            }
+        }
+        results.push(per_case);
+    }
+    // the bounds were active and the infeasible starts took more than one iteration
+    let reference = &results[3];
+    assert!(reference.iter().any(|r| r.0.iterations > 2));
+    assert!(reference.iter().any(|r| r.4.iter().any(|l| l.clamped > 0)));
+    for (i, r) in results.iter().enumerate() {
+        assert_eq!(r, reference, "sharing {i}");
+    }
 }

@@ -16,7 +16,9 @@
 //! `scripts/compare_crocoddyl.py` runs it beside Crocoddyl and prints the table.
 //!
 //! Phases, at the optimum `(xs, us)` with its gains:
-//! - `derivatives`: `linearize` and the cost derivatives at every knot (Crocoddyl's `calcDiff`);
+//! - `derivatives`: `linearize` and the cost derivatives at every knot (Crocoddyl's `calcDiff`),
+//!   as the solver's sweep does it: constant Jacobians and cost Hessians (`constant_jacobians`,
+//!   `constant_hessians`) written at the first knot only, the gradients at every knot;
 //! - `forward`: one closed-loop rollout `u = u_t + k_t + K_t (x - x_t)` with the stage costs
 //!   (Crocoddyl's `forwardPass(1)`), written here as the solver's forward pass does it;
 //! - `one_pass`: a solve with `max_iterations = 0` started at the optimum: the argument
@@ -129,14 +131,26 @@ where
         let mut fu = vec![SMatrix::<f64, NX, NU>::zeros(); horizon];
         let mut stage = vec![StageDerivatives::<NX, NU>::default(); horizon];
         let mut terminal = TerminalDerivatives::<NX>::default();
+        let (shared_jacobians, shared_hessians) = (
+            problem.dynamics.constant_jacobians(),
+            problem.cost.constant_hessians(),
+        );
         let derivatives = bench(schedule, || {
             for t in 0..horizon {
-                black_box(
-                    problem
-                        .dynamics
-                        .linearize(&xs[t], &us[t], &mut fx[t], &mut fu[t]),
-                );
-                black_box(problem.cost.derivatives(t, &xs[t], &us[t], &mut stage[t]));
+                // at the optimum the trajectory is a rollout: no gaps, so no step where the
+                // Jacobians are shared
+                if t == 0 || !shared_jacobians {
+                    black_box(
+                        problem
+                            .dynamics
+                            .linearize(&xs[t], &us[t], &mut fx[t], &mut fu[t]),
+                    );
+                }
+                if t == 0 || !shared_hessians {
+                    black_box(problem.cost.derivatives(t, &xs[t], &us[t], &mut stage[t]));
+                } else {
+                    black_box(problem.cost.gradient(t, &xs[t], &us[t], &mut stage[t]));
+                }
             }
             black_box(problem.terminal.derivatives(&xs[horizon], &mut terminal));
         });

@@ -69,8 +69,12 @@ pub struct KnotInput<'a, const NX: usize, const NU: usize> {
     pub fx: &'a SMatrix<f64, NX, NX>,
     /// `F_u` at this knot.
     pub fu: &'a SMatrix<f64, NX, NU>,
-    /// The stage cost's derivatives at this knot.
-    pub stage: &'a StageDerivatives<NX, NU>,
+    /// The stage cost's derivatives at this knot, of which the gradient (`lx`, `lu`) is read.
+    pub gradient: &'a StageDerivatives<NX, NU>,
+    /// The stage cost's derivatives of which the Hessians (`lxx`, `lux`, `luu`) are read: this
+    /// knot's (the same as `gradient`), or one knot's for all when the cost's Hessians are
+    /// constant ([`crate::model::StageCost::constant_hessians`]).
+    pub hessians: &'a StageDerivatives<NX, NU>,
     /// The regularisation added to the diagonal of `Q_uu` for the step.
     pub mu: f64,
     /// The control bounds and this knot's control `u_t` (the step is bounded by
@@ -840,7 +844,8 @@ fn kernel<const NX: usize, const NU: usize>(
     out: KnotOutput<'_, NX, NU>,
 ) -> Option<KnotSummary> {
     let v = &input.vxx_next.data.0;
-    let (fx, fu, d) = (&input.fx.data.0, &input.fu.data.0, input.stage);
+    let (fx, fu) = (&input.fx.data.0, &input.fu.data.0);
+    let (g, h) = (input.gradient, input.hessians);
     // the value gradient at the state the dynamics reach, x_{t+1} + gap
     let mut lambda = *input.vx_next;
     if let Some(gap) = input.gap {
@@ -865,18 +870,18 @@ fn kernel<const NX: usize, const NU: usize>(
     // (the entries above the diagonal are left as they were: the products below may add to
     // some of them, the mirroring at the end overwrites them)
     let qxx = out.vxx;
-    let lxx = &d.lxx.data.0;
+    let lxx = &h.lxx.data.0;
     for c in 0..NX {
         qxx.data.0[c][c] = lxx[c][c];
         for r in c + 1..NX {
             qxx.data.0[c][r] = 0.5 * (lxx[c][r] + lxx[r][c]);
         }
     }
-    let mut qxu = d.lux.transpose();
-    let mut quu = d.luu;
+    let mut qxu = h.lux.transpose();
+    let mut quu = h.luu;
     let qx = out.vx;
-    *qx = d.lx;
-    let mut qu = d.lu;
+    *qx = g.lx;
+    let mut qu = g.lu;
     // Q_xx and, below, V_xx are symmetric: their lower triangles are computed, and the upper
     // one of V_xx mirrored at the end
     f.gemm::<true, NX, NX, NX>(&mut qxx.data.0, &fx_t, &wx);
@@ -1081,7 +1086,7 @@ mod tests {
             None => *input.vx_next,
             Some(g) => input.vx_next + vxx_next * g,
         };
-        let (fx, fu, d) = (input.fx, input.fu, input.stage);
+        let (fx, fu, d) = (input.fx, input.fu, input.gradient);
         let vxx_fx = vxx_next * fx;
         let vxx_fu = vxx_next * fu;
         let mut qxx = d.lxx + fx.tr_mul(&vxx_fx);
@@ -1211,7 +1216,8 @@ mod tests {
                 gap: (case % 3 == 0).then_some(&gap),
                 fx: &fx,
                 fu: &fu,
-                stage: &stage,
+                gradient: &stage,
+                hessians: &stage,
                 mu: if case % 5 == 0 { 1e-3 } else { 0.0 },
                 bounds: bounded.then_some((&bounds, &u)),
             };
@@ -1324,7 +1330,8 @@ mod tests {
                     gap: None,
                     fx: &fx,
                     fu: &fu,
-                    stage: &stage,
+                    gradient: &stage,
+                    hessians: &stage,
                     mu: 0.0,
                     bounds,
                 };

@@ -181,6 +181,12 @@ pub struct Solver<
     fx: S::Buf<SMatrix<f64, NX, NX>>,
     fu: S::Buf<SMatrix<f64, NX, NU>>,
     stage: S::Buf<StageDerivatives<NX, NU>>,
+    /// The model's Jacobians are constant: the last derivative sweep wrote `fx[0]`, `fu[0]`
+    /// only, and every knot reads those.
+    shared_jacobians: bool,
+    /// The stage cost's Hessians are constant: the last sweep wrote them into `stage[0]` only
+    /// (the gradients at every knot), and every knot reads them there.
+    shared_hessians: bool,
     terminal: TerminalDerivatives<NX>,
     gains: S::Buf<SMatrix<f64, NU, NX>>,
     feedforwards: S::Buf<SVector<f64, NU>>,
@@ -240,6 +246,8 @@ impl<const NX: usize, const NU: usize, S: Storage> Solver<NX, NU, S> {
             fx: S::buffer(n, SMatrix::zeros()),
             fu: S::buffer(n, SMatrix::zeros()),
             stage: S::buffer(n, StageDerivatives::default()),
+            shared_jacobians: false,
+            shared_hessians: false,
             terminal: TerminalDerivatives::default(),
             gains: S::buffer(n, SMatrix::zeros()),
             feedforwards: S::buffer(n, SVector::zeros()),
@@ -698,7 +706,11 @@ impl<const NX: usize, const NU: usize, S: Storage> Solver<NX, NU, S> {
     }
 
     /// Derivatives of the model and the costs along the trajectory, and the gaps (unless the
-    /// trajectory is a rollout, whose gaps are zero by construction).
+    /// trajectory is a rollout, whose gaps are zero by construction). Constant Jacobians
+    /// ([`Dynamics::constant_jacobians`]) and constant cost Hessians
+    /// ([`StageCost::constant_hessians`]) are written once, at the first knot, and shared by
+    /// all: the same numbers as a sweep that writes them everywhere, without copying them
+    /// `T` times an iteration.
     fn derivatives<M, C, T>(
         &mut self,
         p: &Problem<'_, M, C, T, NU>,
@@ -715,27 +727,43 @@ impl<const NX: usize, const NU: usize, S: Storage> Solver<NX, NU, S> {
         if !feasible {
             self.gaps[0] = x0 - self.xs[0];
         }
+        self.shared_jacobians = p.dynamics.constant_jacobians();
+        self.shared_hessians = p.cost.constant_hessians();
         for t in 0..n {
-            let next =
-                p.dynamics
-                    .linearize(&self.xs[t], &self.us[t], &mut self.fx[t], &mut self.fu[t]);
-            if !(finite(next.as_slice())
-                && finite(self.fx[t].as_slice())
-                && finite(self.fu[t].as_slice()))
-            {
-                return Err(("dynamics", t));
-            }
-            if !feasible {
+            let (x, u) = (&self.xs[t], &self.us[t]);
+            if t == 0 || !self.shared_jacobians {
+                let next = p.dynamics.linearize(x, u, &mut self.fx[t], &mut self.fu[t]);
+                if !(finite(next.as_slice())
+                    && finite(self.fx[t].as_slice())
+                    && finite(self.fu[t].as_slice()))
+                {
+                    return Err(("dynamics", t));
+                }
+                if !feasible {
+                    self.gaps[t + 1] = next - self.xs[t + 1];
+                }
+            } else if !feasible {
+                // (a rollout's states were checked as it ran: only the gaps need a step)
+                let next = p.dynamics.step(x, u);
+                if !finite(next.as_slice()) {
+                    return Err(("dynamics", t));
+                }
                 self.gaps[t + 1] = next - self.xs[t + 1];
             }
             let d = &mut self.stage[t];
-            let l = p.cost.derivatives(t, &self.xs[t], &self.us[t], d);
+            let hessians = t == 0 || !self.shared_hessians;
+            let l = if hessians {
+                p.cost.derivatives(t, x, u, d)
+            } else {
+                p.cost.gradient(t, x, u, d)
+            };
             if !(l.is_finite()
                 && finite(d.lx.as_slice())
                 && finite(d.lu.as_slice())
-                && finite(d.lxx.as_slice())
-                && finite(d.lux.as_slice())
-                && finite(d.luu.as_slice()))
+                && (!hessians
+                    || finite(d.lxx.as_slice())
+                        && finite(d.lux.as_slice())
+                        && finite(d.luu.as_slice())))
             {
                 return Err(("stage cost", t));
             }
@@ -766,6 +794,11 @@ impl<const NX: usize, const NU: usize, S: Storage> Solver<NX, NU, S> {
         self.vx[n] = self.terminal.lx;
         self.vxx[n] = self.terminal.lxx;
         let mut out = Backward::default();
+        // constant Jacobians are affine dynamics, whose second-order term is zero: DDP's step
+        // is iLQR's, without asking the model for zeros at every knot
+        let second_order = feasible && !self.shared_jacobians;
+        let jacobians = |t: usize| if self.shared_jacobians { 0 } else { t };
+        let hessians = |t: usize| if self.shared_hessians { 0 } else { t };
         for t in (0..n).rev() {
             // knot t is written, knot t + 1 read
             let (vx, vx_after) = self.vx.split_at_mut(t + 1);
@@ -774,9 +807,10 @@ impl<const NX: usize, const NU: usize, S: Storage> Solver<NX, NU, S> {
                 vx_next: &vx_after[0],
                 vxx_next: &vxx_after[0],
                 gap: (!feasible).then_some(&self.gaps[t + 1]),
-                fx: &self.fx[t],
-                fu: &self.fu[t],
-                stage: &self.stage[t],
+                fx: &self.fx[jacobians(t)],
+                fu: &self.fu[jacobians(t)],
+                gradient: &self.stage[t],
+                hessians: &self.stage[hessians(t)],
                 mu,
                 bounds: p.bounds.as_ref().map(|b| (b, &self.us[t])),
             };
@@ -789,7 +823,7 @@ impl<const NX: usize, const NU: usize, S: Storage> Solver<NX, NU, S> {
                        qxx: &mut SMatrix<f64, NX, NX>,
                        qxu: &mut SMatrix<f64, NX, NU>,
                        quu: &mut SMatrix<f64, NU, NU>| {
-                if feasible {
+                if second_order {
                     curvature.add(p.dynamics, x, u, lambda, qxx, qxu, quu);
                 }
             };

@@ -68,6 +68,28 @@ pub trait StageCost<const NX: usize, const NU: usize> {
         u: &SVector<f64, NU>,
         d: &mut StageDerivatives<NX, NU>,
     ) -> f64;
+
+    /// Whether the Hessians `lxx`, `lux`, `luu` are the same at every knot and point (a
+    /// quadratic cost with fixed weights). A solver may then take them from
+    /// [`StageCost::derivatives`] at one knot of a trajectory and ask only for
+    /// [`StageCost::gradient`] at the others. The default, `false`, is always correct; `true`
+    /// is a promise, and a cost whose Hessians vary gets wrong steps from it.
+    fn constant_hessians(&self) -> bool {
+        false
+    }
+
+    /// The cost, with `d.lx` and `d.lu` written (the Hessians in `d` may be written too, or
+    /// left as they were). The default is [`StageCost::derivatives`]; a cost with
+    /// [`StageCost::constant_hessians`] overrides it to skip them.
+    fn gradient(
+        &self,
+        t: usize,
+        x: &SVector<f64, NX>,
+        u: &SVector<f64, NU>,
+        d: &mut StageDerivatives<NX, NU>,
+    ) -> f64 {
+        self.derivatives(t, x, u, d)
+    }
 }
 
 /// A final cost `lf(x)`, with its gradient and exact Hessian.
@@ -199,6 +221,23 @@ impl<const NX: usize, const NU: usize> StageCost<NX, NU> for QuadraticCost<NX, N
 
     fn derivatives(
         &self,
+        t: usize,
+        x: &SVector<f64, NX>,
+        u: &SVector<f64, NU>,
+        d: &mut StageDerivatives<NX, NU>,
+    ) -> f64 {
+        d.lxx = self.q;
+        d.lux = self.n.transpose();
+        d.luu = self.r;
+        self.gradient(t, x, u, d)
+    }
+
+    fn constant_hessians(&self) -> bool {
+        true
+    }
+
+    fn gradient(
+        &self,
         _t: usize,
         x: &SVector<f64, NX>,
         u: &SVector<f64, NU>,
@@ -207,9 +246,6 @@ impl<const NX: usize, const NU: usize> StageCost<NX, NU> for QuadraticCost<NX, N
         let (dx, du) = (x - self.x_ref, u - self.u_ref);
         d.lx = self.q * dx + self.n * du;
         d.lu = self.r * du + self.n.tr_mul(&dx);
-        d.lxx = self.q;
-        d.lux = self.n.transpose();
-        d.luu = self.r;
         // dx' l_x + du' l_u = dx'Q dx + 2 dx'N du + du'R du: the value from the gradient,
         // without the three products again
         0.5 * (dx.dot(&d.lx) + du.dot(&d.lu))

@@ -35,6 +35,16 @@ pub trait Dynamics<const NX: usize, const NU: usize> {
         fx: &mut SMatrix<f64, NX, NX>,
         fu: &mut SMatrix<f64, NX, NU>,
     ) -> SVector<f64, NX>;
+
+    /// Whether `dF/dx` and `dF/du` are the same at every `(x, u)` (affine dynamics). A solver
+    /// may then [`Dynamics::linearize`] at one knot of a trajectory and use that pair of
+    /// Jacobians at every knot, rather than have the same matrices written at each; and, as
+    /// affine dynamics have no second derivatives, DDP need not ask
+    /// [`SecondOrderDynamics::lambda_hessian`] for zeros. The default, `false`, is always
+    /// correct; `true` is a promise, and a model whose Jacobians vary gets wrong steps from it.
+    fn constant_jacobians(&self) -> bool {
+        false
+    }
 }
 
 /// The second-order term of the dynamics that DDP adds to iLQR: the Hessian of the scalar
@@ -125,6 +135,10 @@ impl<const NX: usize, const NU: usize> Dynamics<NX, NU> for LinearDynamics<NX, N
         fx.copy_from(&self.a);
         fu.copy_from(&self.b);
         self.step(x, u)
+    }
+
+    fn constant_jacobians(&self) -> bool {
+        true
     }
 }
 
