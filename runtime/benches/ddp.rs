@@ -126,6 +126,7 @@ impl Sweep {
 }
 
 fn sweep_kernel(kn: &Knots, s: &mut Sweep) -> f64 {
+    let isa = knot::Isa::detect();
     s.vx[T] = kn.terminal.lx;
     s.vxx[T] = kn.terminal.lxx;
     let mut clamped = [false; NU];
@@ -155,7 +156,7 @@ fn sweep_kernel(kn: &Knots, s: &mut Sweep) -> f64 {
                     _: &mut SMatrix<f64, NX, NX>,
                     _: &mut SMatrix<f64, NX, NU>,
                     _: &mut SMatrix<f64, NU, NU>| {};
-        dg += knot::backward(&input, none, out).unwrap().dg;
+        dg += knot::backward(isa, &input, none, out).unwrap().dg;
     }
     dg
 }

@@ -169,37 +169,65 @@ where
     }
 }
 
-/// One knot of the backward pass: the `Q` expansion, `curvature` (DDP's term, or nothing),
-/// the regularised step (`k`, `K`, by Cholesky or under bounds by the box QP) and the value
-/// function. `None` if `Q_uu + mu I` (or its free block) is not positive definite or the value
-/// function is not finite; the outputs are then partly written and must not be used.
+/// Which build of the kernel runs, detected once (for a backward pass) rather than at every
+/// knot: the feature checks behind a pulp token are one atomic load each, nineteen for AVX-512.
+#[derive(Clone, Copy)]
+pub enum Isa {
+    /// AVX-512 (pulp's `V4`).
+    #[cfg(all(feature = "std", target_arch = "x86_64"))]
+    Avx512(pulp::x86::V4),
+    /// AVX2 + FMA (pulp's `V3`).
+    #[cfg(all(feature = "std", target_arch = "x86_64"))]
+    Avx2(pulp::x86::V3),
+    /// The target's baseline, plain loops.
+    Baseline,
+}
+
+impl Isa {
+    /// The widest build the CPU runs.
+    pub fn detect() -> Self {
+        #[cfg(all(feature = "std", target_arch = "x86_64"))]
+        {
+            if let Some(simd) = pulp::x86::V4::try_new() {
+                return Isa::Avx512(simd);
+            }
+            if let Some(simd) = pulp::x86::V3::try_new() {
+                return Isa::Avx2(simd);
+            }
+        }
+        Isa::Baseline
+    }
+}
+
+/// One knot of the backward pass in the build `isa` names: the `Q` expansion, `curvature`
+/// (DDP's term, or nothing), the regularised step (`k`, `K`, by Cholesky or under bounds by
+/// the box QP) and the value function. `None` if `Q_uu + mu I` (or its free block) is not
+/// positive definite or the value function is not finite; the outputs are then partly written
+/// and must not be used.
 #[inline]
 pub fn backward<const NX: usize, const NU: usize>(
+    isa: Isa,
     input: &KnotInput<'_, NX, NU>,
     curvature: impl AddCurvature<NX, NU>,
     out: KnotOutput<'_, NX, NU>,
 ) -> Option<KnotSummary> {
-    #[cfg(all(feature = "std", target_arch = "x86_64"))]
-    {
-        use pulp::x86::{V3, V4};
-        if let Some(simd) = V4::try_new() {
-            return simd.vectorize(Dispatched {
-                f: Fused512(simd),
-                input,
-                curvature,
-                out,
-            });
-        }
-        if let Some(simd) = V3::try_new() {
-            return simd.vectorize(Dispatched {
-                f: Fused(simd),
-                input,
-                curvature,
-                out,
-            });
-        }
+    match isa {
+        #[cfg(all(feature = "std", target_arch = "x86_64"))]
+        Isa::Avx512(simd) => simd.vectorize(Dispatched {
+            f: Fused512(simd),
+            input,
+            curvature,
+            out,
+        }),
+        #[cfg(all(feature = "std", target_arch = "x86_64"))]
+        Isa::Avx2(simd) => simd.vectorize(Dispatched {
+            f: Fused(simd),
+            input,
+            curvature,
+            out,
+        }),
+        Isa::Baseline => kernel(Separate, input, curvature, out),
     }
-    kernel(Separate, input, curvature, out)
 }
 
 /// `a * b + c`, fused or not, and the products and transposes built on it: the kernel is
@@ -852,10 +880,8 @@ fn kernel<const NX: usize, const NU: usize>(
         gemv(f, &mut lambda.data.0[0], v, &gap.data.0[0]);
     }
     let lambda_col = &lambda.data.0[0];
-    // W = V_xx [F_x F_u], column by column
-    let mut wx = [[0.0; NX]; NX];
+    // W_u = V_xx F_u, column by column (W_x = V_xx F_x comes after the factorisation)
     let mut wu = [[0.0; NX]; NU];
-    f.product::<NX, NX, NX>(&mut wx, v, fx);
     f.product::<NX, NX, NU>(&mut wu, v, fu);
     // the rows of F_x and F_u as columns
     let mut fx_t = [[0.0; NX]; NX];
@@ -882,12 +908,12 @@ fn kernel<const NX: usize, const NU: usize>(
     let qx = out.vx;
     *qx = g.lx;
     let mut qu = g.lu;
-    // Q_xx and, below, V_xx are symmetric: their lower triangles are computed, and the upper
-    // one of V_xx mirrored at the end
-    f.gemm::<true, NX, NX, NX>(&mut qxx.data.0, &fx_t, &wx);
+    // what the step needs first, so that the factorisation's chain of square roots,
+    // divisions and substitutions starts early and the largest products (Q_xx's), which do
+    // not depend on it, run while it waits (out of order); DDP's term goes into Q_xx before
+    // F_x' W_x does
     f.gemm::<false, NX, NX, NU>(&mut qxu.data.0, &fx_t, &wu);
     f.gemm::<false, NU, NX, NU>(&mut quu.data.0, &fu_t, &wu);
-    gemv(f, &mut qx.data.0[0], &fx_t, lambda_col);
     gemv(f, &mut qu.data.0[0], &fu_t, lambda_col);
     curvature.add(&lambda, qxx, &mut qxu, &mut quu);
 
@@ -897,25 +923,27 @@ fn kernel<const NX: usize, const NU: usize>(
     }
     // the factor L (lower triangle, column-major) of Q_uu + mu I, or of its free block with
     // the clamped rows and columns those of the identity
-    let (l, k, clamped) = match input.bounds {
+    // (and the inverses of its diagonal, the Cholesky's own where it ran here)
+    let (l, inv, k, clamped) = match input.bounds {
         None => {
             let (l, inv) = cholesky(f, &quu_reg.data.0)?;
             let mut k = -qu;
             solve_factored(f, &l, &inv, &mut k.data.0[0]);
-            (l, k, [false; NU])
+            (l, inv, k, [false; NU])
         }
         Some((b, u)) => {
             let qp = boxqp::solve(&quu_reg, &qu, &(b.lower - u), &(b.upper - u), out.k)?;
-            (qp.free_factor.l_dirty().data.0, qp.x, qp.clamped)
+            let l = qp.free_factor.l_dirty().data.0;
+            let mut inv = [0.0; NU];
+            for i in 0..NU {
+                inv[i] = 1.0 / l[i][i];
+            }
+            (l, inv, qp.x, qp.clamped)
         }
     };
     // K' = -Q_xu (Q_uu + mu I)^{-1}, zero in the clamped columns: K' L L' = -Q_xu, solved
     // first for Z = K' L (forward over the columns), then for K' (backward)
     let mut kt = [[0.0; NX]; NU];
-    let mut inv = [0.0; NU];
-    for i in 0..NU {
-        inv[i] = 1.0 / l[i][i];
-    }
     for i in 0..NU {
         if clamped[i] {
             continue;
@@ -937,6 +965,13 @@ fn kernel<const NX: usize, const NU: usize>(
         kt[i] = z.map(|e| e * inv[i]);
     }
 
+    // Q_xx = l_xx + F_x' V_xx F_x (+ DDP's term) and Q_x: Q_xx and, below, V_xx are
+    // symmetric, so their lower triangles are computed, and the upper one of V_xx mirrored
+    // at the end
+    let mut wx = [[0.0; NX]; NX];
+    f.product::<NX, NX, NX>(&mut wx, v, fx);
+    f.gemm::<true, NX, NX, NX>(&mut qxx.data.0, &fx_t, &wx);
+    gemv(f, &mut qx.data.0[0], &fx_t, lambda_col);
     // V_x = Q_x + K' (Q_uu k + Q_u) + Q_xu k
     let quu_k = quu * k;
     let vx = qx;
@@ -1249,19 +1284,14 @@ mod tests {
                     clamped: &mut clamped,
                 };
                 let summary = match build {
-                    0 => backward(&input, add, out),
+                    0 => backward(Isa::detect(), &input, add, out),
                     #[cfg(all(feature = "std", target_arch = "x86_64"))]
                     1 => match pulp::x86::V3::try_new() {
                         // the AVX2 build, which the dispatch passes over where AVX-512 is
-                        Some(simd) => simd.vectorize(Dispatched {
-                            f: Fused(simd),
-                            input: &input,
-                            curvature: add,
-                            out,
-                        }),
+                        Some(simd) => backward(Isa::Avx2(simd), &input, add, out),
                         None => continue,
                     },
-                    _ => kernel(Separate, &input, add, out),
+                    _ => backward(Isa::Baseline, &input, add, out),
                 }
                 .unwrap();
                 assert_eq!(clamped, want.4, "case {case}");
@@ -1346,7 +1376,10 @@ mod tests {
                     gain: &mut gain,
                     clamped: &mut clamped,
                 };
-                assert!(backward(&input, none, out).is_none(), "nan {nan}");
+                assert!(
+                    backward(Isa::detect(), &input, none, out).is_none(),
+                    "nan {nan}"
+                );
             }
         }
     }

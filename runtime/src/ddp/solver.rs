@@ -797,6 +797,7 @@ impl<const NX: usize, const NU: usize, S: Storage> Solver<NX, NU, S> {
         // constant Jacobians are affine dynamics, whose second-order term is zero: DDP's step
         // is iLQR's, without asking the model for zeros at every knot
         let second_order = feasible && !self.shared_jacobians;
+        let isa = knot::Isa::detect();
         let jacobians = |t: usize| if self.shared_jacobians { 0 } else { t };
         let hessians = |t: usize| if self.shared_hessians { 0 } else { t };
         for t in (0..n).rev() {
@@ -834,7 +835,7 @@ impl<const NX: usize, const NU: usize, S: Storage> Solver<NX, NU, S> {
                 gain: &mut self.gains[t],
                 clamped: &mut self.clamped[t],
             };
-            let knot = knot::backward(&input, add, output)?;
+            let knot = knot::backward(isa, &input, add, output)?;
             out.dg += knot.dg;
             out.dq += knot.dq;
             out.gradient = out.gradient.max(knot.gradient);
