@@ -142,6 +142,7 @@ fn sweep_kernel(kn: &Knots, s: &mut Sweep) -> f64 {
             fu: &kn.fu[t],
             gradient: &kn.stage[t],
             hessians: &kn.stage[t],
+            lxx_symmetric: false,
             mu: 0.0,
             bounds: None,
         };

@@ -22,18 +22,25 @@
 //! build's. Elsewhere (other sizes, other targets, no `std`) the same products run as plain
 //! loops, with separate multiply and add in the baseline build.
 //!
-//! At nx = 12, nu = 4 one knot takes about 0.47 µs of CPU time in the AVX2 build (0.65 µs with
+//! The build is detected once per backward pass ([`Isa::detect`]) and passed to every knot.
+//! The step's inputs (`Q_uu`, `Q_u`, `Q_xu`) and the factorisation come first, the largest
+//! products (`Q_xx`'s) after them: they do not depend on the factorisation's dependent chain
+//! of square roots, divisions and substitutions, and run (out of order) while it waits.
+//!
+//! At nx = 12, nu = 4 one knot took about 0.47 µs of CPU time in the AVX2 build (0.65 µs with
 //! the plain loops in both builds; Crocoddyl's backward pass 1.8-2.2 µs): about 5,000
-//! multiply-adds, a third of the core's AVX2 peak. The AVX-512 build takes about 0.45 µs
-//! (0.479 -> 0.449, medians of five alternating runs of `KNOT_SWEEPS=30000`; four-, three-
-//! and twelve-column tiles 0.455, 0.46, 0.465): the products are not most of the time. What is left is spread thin: the tiles themselves (about half), the
-//! `nu x nu` Cholesky and the two substitutions (a dependent chain of square roots and
-//! divisions, about a tenth), the transposes, the symmetrisation of `l_xx` (strided scalar
-//! moves; a blocked version measured no faster), and spills where the compiler's schedule of
-//! the tiles needs more than sixteen registers (three by four column tiles, with twelve
-//! accumulators, measured no faster than three by three). Measured by
-//! `KNOT_SWEEPS=20000 perf stat -e task-clock` on the `ddp` bench binary (see
-//! `benches/ddp.rs`), medians of seven alternating runs.
+//! multiply-adds, a third of the core's AVX2 peak. The AVX-512 build took 0.449 µs (0.479 for
+//! AVX2; four-, three- and twelve-column tiles 0.455, 0.46, 0.465), and the order above, the
+//! dispatch once per pass and the Cholesky's own inverses of the diagonal 0.427 µs (medians
+//! of five alternating runs of `KNOT_SWEEPS=30000 perf stat -e task-clock` on the `ddp`
+//! bench binary, see `benches/ddp.rs`): the products are not most of the time. What is
+//! left is spread thin (a `perf record` profile): the tiles (about half), the `nu x nu`
+//! Cholesky and the substitutions, the transposes (about 5 %; handing the kernel transposes
+//! formed once for shared Jacobians measured slower, 60.2 -> 63.4 µs an iteration at
+//! T = 100), and the symmetrisation of `l_xx` (strided scalar moves, up to a tenth; a
+//! blocked version measured no faster, and a caller whose `l_xx` is exactly symmetric, as the
+//! solver makes shared Hessians once, says so by [`KnotInput::lxx_symmetric`] and has its
+//! columns copied instead).
 //!
 //! With `W = V_xx' [F_x F_u]` (one pass over the columns of `V_xx`):
 //!
@@ -75,6 +82,10 @@ pub struct KnotInput<'a, const NX: usize, const NU: usize> {
     /// knot's (the same as `gradient`), or one knot's for all when the cost's Hessians are
     /// constant ([`crate::model::StageCost::constant_hessians`]).
     pub hessians: &'a StageDerivatives<NX, NU>,
+    /// `hessians.lxx` is exactly symmetric (the solver made it so, once, for Hessians shared
+    /// by every knot): its columns are copied as they are, instead of averaged with its rows
+    /// entry by entry (the same numbers for a symmetric `lxx`).
+    pub lxx_symmetric: bool,
     /// The regularisation added to the diagonal of `Q_uu` for the step.
     pub mu: f64,
     /// The control bounds and this knot's control `u_t` (the step is bounded by
@@ -897,10 +908,14 @@ fn kernel<const NX: usize, const NU: usize>(
     // some of them, the mirroring at the end overwrites them)
     let qxx = out.vxx;
     let lxx = &h.lxx.data.0;
-    for c in 0..NX {
-        qxx.data.0[c][c] = lxx[c][c];
-        for r in c + 1..NX {
-            qxx.data.0[c][r] = 0.5 * (lxx[c][r] + lxx[r][c]);
+    if input.lxx_symmetric {
+        qxx.data.0 = *lxx;
+    } else {
+        for c in 0..NX {
+            qxx.data.0[c][c] = lxx[c][c];
+            for r in c + 1..NX {
+                qxx.data.0[c][r] = 0.5 * (lxx[c][r] + lxx[r][c]);
+            }
         }
     }
     let mut qxu = h.lux.transpose();
@@ -1214,12 +1229,18 @@ mod tests {
             let fu = gauss::<NX, NU>(&mut rng, 0.5);
             let a = gauss::<NX, NX>(&mut rng, 1.0);
             let b = gauss::<NX, NX>(&mut rng, 1.0);
+            let symmetric = case % 6 == 5;
             let stage = StageDerivatives {
                 lx: gauss(&mut rng, 1.0),
                 lu: gauss(&mut rng, 1.0),
                 // not quite symmetric: the kernel reads its symmetric part, as the old
-                // arithmetic's symmetrised V_xx did
-                lxx: a * a.transpose() + (b - b.transpose()) * 0.1,
+                // arithmetic's symmetrised V_xx did; exactly symmetric, and said to be,
+                // in every sixth case
+                lxx: if symmetric {
+                    a * a.transpose()
+                } else {
+                    a * a.transpose() + (b - b.transpose()) * 0.1
+                },
                 lux: gauss(&mut rng, 0.3),
                 luu: spd::<NU>(&mut rng, 0.1),
             };
@@ -1253,6 +1274,7 @@ mod tests {
                 fu: &fu,
                 gradient: &stage,
                 hessians: &stage,
+                lxx_symmetric: symmetric,
                 mu: if case % 5 == 0 { 1e-3 } else { 0.0 },
                 bounds: bounded.then_some((&bounds, &u)),
             };
@@ -1362,6 +1384,7 @@ mod tests {
                     fu: &fu,
                     gradient: &stage,
                     hessians: &stage,
+                    lxx_symmetric: false,
                     mu: 0.0,
                     bounds,
                 };

@@ -767,6 +767,17 @@ impl<const NX: usize, const NU: usize, S: Storage> Solver<NX, NU, S> {
             {
                 return Err(("stage cost", t));
             }
+            if hessians && self.shared_hessians {
+                // the symmetric part the backward pass reads of l_xx, formed once for all
+                // knots (the kernel's own arithmetic, so the same numbers)
+                for c in 0..NX {
+                    for r in c + 1..NX {
+                        let s = 0.5 * (d.lxx[(r, c)] + d.lxx[(c, r)]);
+                        d.lxx[(r, c)] = s;
+                        d.lxx[(c, r)] = s;
+                    }
+                }
+            }
         }
         let lf = p.terminal.derivatives(&self.xs[n], &mut self.terminal);
         if !(lf.is_finite()
@@ -812,6 +823,7 @@ impl<const NX: usize, const NU: usize, S: Storage> Solver<NX, NU, S> {
                 fu: &self.fu[jacobians(t)],
                 gradient: &self.stage[t],
                 hessians: &self.stage[hessians(t)],
+                lxx_symmetric: self.shared_hessians,
                 mu,
                 bounds: p.bounds.as_ref().map(|b| (b, &self.us[t])),
             };
