@@ -33,7 +33,10 @@
 //! AVX2; four-, three- and twelve-column tiles 0.455, 0.46, 0.465), and the order above, the
 //! dispatch once per pass and the Cholesky's own inverses of the diagonal 0.427 µs (medians
 //! of five alternating runs of `KNOT_SWEEPS=30000 perf stat -e task-clock` on the `ddp`
-//! bench binary, see `benches/ddp.rs`): the products are not most of the time. What is
+//! bench binary, see `benches/ddp.rs`). Each pivot's root and reciprocal are taken side by
+//! side (`1 / sqrt(d) = sqrt(d) / d`), not the division after the root: 63.0 -> 61.5 µs an
+//! iteration at T = 100, 657 -> 614 µs at T = 1000 (`peer_crocoddyl --only lqr`, medians of
+//! six alternating runs, a loaded machine). The products are not most of the time. What is
 //! left is spread thin (a `perf record` profile): the tiles (about half), the `nu x nu`
 //! Cholesky and the substitutions, the transposes (about 5 %; handing the kernel transposes
 //! formed once for shared Jacobians measured slower, 60.2 -> 63.4 µs an iteration at
@@ -1049,9 +1052,12 @@ fn cholesky<const N: usize>(
         if diag.is_nan() || diag <= 0.0 {
             return None;
         }
+        // the root and the reciprocal of the pivot side by side, then 1 / sqrt(d) =
+        // sqrt(d) / d: one multiply after both instead of a division after the root, on the
+        // chain every later column waits for
         let ljj = sqrt(diag);
         l[j][j] = ljj;
-        let inv = 1.0 / ljj;
+        let inv = ljj * (1.0 / diag);
         inverses[j] = inv;
         for i in j + 1..N {
             let mut s = a[j][i];
