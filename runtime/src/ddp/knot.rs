@@ -14,19 +14,36 @@
 //! three columns kept in nine registers, each loaded (or started from zero) and stored once,
 //! updated per step of the inner dimension by three column loads, three broadcasts and nine
 //! fused multiply-adds; the transposes, and the mirroring of `V_xx`'s lower triangle, run in
-//! `4 x 4` register blocks. Elsewhere (other sizes, other targets, no `std`) the same products
-//! run as plain loops, with separate multiply and add in the baseline build.
+//! `4 x 4` register blocks. Where the CPU has AVX-512 (F, VL, DQ, BW, CD: pulp's `V4`), a
+//! third build is chosen before that one: its products hold a column as `f64x8` vectors and,
+//! for a remainder of four rows, one `f64x4` (so a column of twelve is one vector of each and
+//! no masked loads are needed), in tiles of up to sixteen rows by six columns (of the 32
+//! registers, at nx = 12 twelve accumulators); the transposes and the mirroring are the AVX2
+//! build's. Elsewhere (other sizes, other targets, no `std`) the same products run as plain
+//! loops, with separate multiply and add in the baseline build.
 //!
-//! At nx = 12, nu = 4 one knot takes about 0.47 µs of CPU time (0.65 µs with the plain loops
-//! in both builds; Crocoddyl's backward pass 1.8-2.2 µs): about 5,000 multiply-adds, a third of
-//! the core's AVX2 peak. What is left is spread thin: the tiles themselves (about half), the
-//! `nu x nu` Cholesky and the two substitutions (a dependent chain of square roots and
-//! divisions, about a tenth), the transposes, the symmetrisation of `l_xx` (strided scalar
-//! moves; a blocked version measured no faster), and spills where the compiler's schedule of
-//! the tiles needs more than sixteen registers (three by four column tiles, with twelve
-//! accumulators, measured no faster than three by three). Measured by
-//! `KNOT_SWEEPS=20000 perf stat -e task-clock` on the `ddp` bench binary (see
-//! `benches/ddp.rs`), medians of seven alternating runs.
+//! The build is detected once per backward pass ([`Isa::detect`]) and passed to every knot.
+//! The step's inputs (`Q_uu`, `Q_u`, `Q_xu`) and the factorisation come first, the largest
+//! products (`Q_xx`'s) after them: they do not depend on the factorisation's dependent chain
+//! of square roots, divisions and substitutions, and run (out of order) while it waits.
+//!
+//! At nx = 12, nu = 4 one knot took about 0.47 µs of CPU time in the AVX2 build (0.65 µs with
+//! the plain loops in both builds; Crocoddyl's backward pass 1.8-2.2 µs): about 5,000
+//! multiply-adds, a third of the core's AVX2 peak. The AVX-512 build took 0.449 µs (0.479 for
+//! AVX2; four-, three- and twelve-column tiles 0.455, 0.46, 0.465), and the order above, the
+//! dispatch once per pass and the Cholesky's own inverses of the diagonal 0.427 µs (medians
+//! of five alternating runs of `KNOT_SWEEPS=30000 perf stat -e task-clock` on the `ddp`
+//! bench binary, see `benches/ddp.rs`). Each pivot's root and reciprocal are taken side by
+//! side (`1 / sqrt(d) = sqrt(d) / d`), not the division after the root: 63.0 -> 61.5 µs an
+//! iteration at T = 100, 657 -> 614 µs at T = 1000 (`peer_crocoddyl --only lqr`, medians of
+//! six alternating runs, a loaded machine). The products are not most of the time. What is
+//! left is spread thin (a `perf record` profile): the tiles (about half), the `nu x nu`
+//! Cholesky and the substitutions, the transposes (about 5 %; handing the kernel transposes
+//! formed once for shared Jacobians measured slower, 60.2 -> 63.4 µs an iteration at
+//! T = 100), and the symmetrisation of `l_xx` (strided scalar moves, up to a tenth; a
+//! blocked version measured no faster, and a caller whose `l_xx` is exactly symmetric, as the
+//! solver makes shared Hessians once, says so by [`KnotInput::lxx_symmetric`] and has its
+//! columns copied instead).
 //!
 //! With `W = V_xx' [F_x F_u]` (one pass over the columns of `V_xx`):
 //!
@@ -62,8 +79,16 @@ pub struct KnotInput<'a, const NX: usize, const NU: usize> {
     pub fx: &'a SMatrix<f64, NX, NX>,
     /// `F_u` at this knot.
     pub fu: &'a SMatrix<f64, NX, NU>,
-    /// The stage cost's derivatives at this knot.
-    pub stage: &'a StageDerivatives<NX, NU>,
+    /// The stage cost's derivatives at this knot, of which the gradient (`lx`, `lu`) is read.
+    pub gradient: &'a StageDerivatives<NX, NU>,
+    /// The stage cost's derivatives of which the Hessians (`lxx`, `lux`, `luu`) are read: this
+    /// knot's (the same as `gradient`), or one knot's for all when the cost's Hessians are
+    /// constant ([`crate::model::StageCost::constant_hessians`]).
+    pub hessians: &'a StageDerivatives<NX, NU>,
+    /// `hessians.lxx` is exactly symmetric (the solver made it so, once, for Hessians shared
+    /// by every knot): its columns are copied as they are, instead of averaged with its rows
+    /// entry by entry (the same numbers for a symmetric `lxx`).
+    pub lxx_symmetric: bool,
     /// The regularisation added to the diagonal of `Q_uu` for the step.
     pub mu: f64,
     /// The control bounds and this knot's control `u_t` (the step is bounded by
@@ -158,26 +183,65 @@ where
     }
 }
 
-/// One knot of the backward pass: the `Q` expansion, `curvature` (DDP's term, or nothing),
-/// the regularised step (`k`, `K`, by Cholesky or under bounds by the box QP) and the value
-/// function. `None` if `Q_uu + mu I` (or its free block) is not positive definite or the value
-/// function is not finite; the outputs are then partly written and must not be used.
+/// Which build of the kernel runs, detected once (for a backward pass) rather than at every
+/// knot: the feature checks behind a pulp token are one atomic load each, nineteen for AVX-512.
+#[derive(Clone, Copy)]
+pub enum Isa {
+    /// AVX-512 (pulp's `V4`).
+    #[cfg(all(feature = "std", target_arch = "x86_64"))]
+    Avx512(pulp::x86::V4),
+    /// AVX2 + FMA (pulp's `V3`).
+    #[cfg(all(feature = "std", target_arch = "x86_64"))]
+    Avx2(pulp::x86::V3),
+    /// The target's baseline, plain loops.
+    Baseline,
+}
+
+impl Isa {
+    /// The widest build the CPU runs.
+    pub fn detect() -> Self {
+        #[cfg(all(feature = "std", target_arch = "x86_64"))]
+        {
+            if let Some(simd) = pulp::x86::V4::try_new() {
+                return Isa::Avx512(simd);
+            }
+            if let Some(simd) = pulp::x86::V3::try_new() {
+                return Isa::Avx2(simd);
+            }
+        }
+        Isa::Baseline
+    }
+}
+
+/// One knot of the backward pass in the build `isa` names: the `Q` expansion, `curvature`
+/// (DDP's term, or nothing), the regularised step (`k`, `K`, by Cholesky or under bounds by
+/// the box QP) and the value function. `None` if `Q_uu + mu I` (or its free block) is not
+/// positive definite or the value function is not finite; the outputs are then partly written
+/// and must not be used.
 #[inline]
 pub fn backward<const NX: usize, const NU: usize>(
+    isa: Isa,
     input: &KnotInput<'_, NX, NU>,
     curvature: impl AddCurvature<NX, NU>,
     out: KnotOutput<'_, NX, NU>,
 ) -> Option<KnotSummary> {
-    #[cfg(all(feature = "std", target_arch = "x86_64"))]
-    if let Some(simd) = pulp::x86::V3::try_new() {
-        return simd.vectorize(Dispatched {
-            simd,
+    match isa {
+        #[cfg(all(feature = "std", target_arch = "x86_64"))]
+        Isa::Avx512(simd) => simd.vectorize(Dispatched {
+            f: Fused512(simd),
             input,
             curvature,
             out,
-        });
+        }),
+        #[cfg(all(feature = "std", target_arch = "x86_64"))]
+        Isa::Avx2(simd) => simd.vectorize(Dispatched {
+            f: Fused(simd),
+            input,
+            curvature,
+            out,
+        }),
+        Isa::Baseline => kernel(Separate, input, curvature, out),
     }
-    kernel(Separate, input, curvature, out)
 }
 
 /// `a * b + c`, fused or not, and the products and transposes built on it: the kernel is
@@ -310,25 +374,232 @@ impl MulAdd for Fused {
     }
 }
 
-/// The kernel as pulp runs it with AVX2 + FMA enabled (everything it calls is inlined into
-/// that context, which is what compiles it for those features).
+/// The kernel as pulp runs it with the instructions of `F`'s token enabled (everything it
+/// calls is inlined into that context, which is what compiles it for those features).
 #[cfg(all(feature = "std", target_arch = "x86_64"))]
-struct Dispatched<'i, 'a, 'o, const NX: usize, const NU: usize, H> {
-    simd: pulp::x86::V3,
+struct Dispatched<'i, 'a, 'o, const NX: usize, const NU: usize, F, H> {
+    f: F,
     input: &'i KnotInput<'a, NX, NU>,
     curvature: H,
     out: KnotOutput<'o, NX, NU>,
 }
 
 #[cfg(all(feature = "std", target_arch = "x86_64"))]
-impl<const NX: usize, const NU: usize, H: AddCurvature<NX, NU>> pulp::NullaryFnOnce
-    for Dispatched<'_, '_, '_, NX, NU, H>
+impl<const NX: usize, const NU: usize, F: MulAdd, H: AddCurvature<NX, NU>> pulp::NullaryFnOnce
+    for Dispatched<'_, '_, '_, NX, NU, F, H>
 {
     type Output = Option<KnotSummary>;
 
     #[inline(always)]
     fn call(self) -> Self::Output {
-        kernel(Fused(self.simd), self.input, self.curvature, self.out)
+        kernel(self.f, self.input, self.curvature, self.out)
+    }
+}
+
+/// One fused multiply-add, and products by explicit AVX-512 vectors: columns as `f64x8`
+/// vectors and, for a remainder of four rows, one `f64x4` (AVX-512VL's 256-bit forms, so no
+/// masks are needed where the column length is a multiple of four); transposes and the
+/// mirroring as in the AVX2 build (the token proves AVX2 too).
+#[cfg(all(feature = "std", target_arch = "x86_64"))]
+#[derive(Clone, Copy)]
+struct Fused512(pulp::x86::V4);
+
+#[cfg(all(feature = "std", target_arch = "x86_64"))]
+impl MulAdd for Fused512 {
+    #[inline(always)]
+    fn mul_add(self, a: f64, b: f64, c: f64) -> f64 {
+        f64::mul_add(a, b, c)
+    }
+
+    #[inline(always)]
+    fn gemm<const LOWER: bool, const R: usize, const K: usize, const N: usize>(
+        self,
+        c: &mut [[f64; R]; N],
+        a: &[[f64; R]; K],
+        b: &[[f64; K]; N],
+    ) {
+        if R.is_multiple_of(4) {
+            gemm_avx512::<LOWER, true, R, K, N>(self.0, c, a, b)
+        } else {
+            gemm_loops::<LOWER, R, K, N>(self, c, a, b)
+        }
+    }
+
+    #[inline(always)]
+    fn product<const R: usize, const K: usize, const N: usize>(
+        self,
+        c: &mut [[f64; R]; N],
+        a: &[[f64; R]; K],
+        b: &[[f64; K]; N],
+    ) {
+        if R.is_multiple_of(4) {
+            gemm_avx512::<false, false, R, K, N>(self.0, c, a, b)
+        } else {
+            *c = [[0.0; R]; N];
+            gemm_loops::<false, R, K, N>(self, c, a, b)
+        }
+    }
+
+    #[inline(always)]
+    fn mirror<const N: usize>(self, a: &mut [[f64; N]; N]) {
+        Fused(*self.0).mirror(a)
+    }
+
+    #[inline(always)]
+    fn transpose<const R: usize, const C: usize>(self, a: &[[f64; R]; C], t: &mut [[f64; C]; R]) {
+        Fused(*self.0).transpose(a, t)
+    }
+}
+
+/// [`gemm_avx2`] by AVX-512 vectors (32 registers): a tile is up to sixteen rows (two
+/// `f64x8`) or, for what is left, eight, four or twelve rows (`f64x8`, `f64x4`, both) by
+/// `NC` columns, so that a column of twelve (nx = 12) is one tile high.
+#[cfg(all(feature = "std", target_arch = "x86_64"))]
+#[inline(always)]
+fn gemm_avx512<
+    const LOWER: bool,
+    const ADD: bool,
+    const R: usize,
+    const K: usize,
+    const N: usize,
+>(
+    simd: pulp::x86::V4,
+    c: &mut [[f64; R]; N],
+    a: &[[f64; R]; K],
+    b: &[[f64; K]; N],
+) {
+    // six columns of twelve rows: twelve accumulators, and a lower triangle of twelve in
+    // two tiles (the second from row four); measured faster than three, four or twelve
+    gemm_avx512_nc::<LOWER, ADD, 6, R, K, N>(simd, c, a, b)
+}
+
+#[cfg(all(feature = "std", target_arch = "x86_64"))]
+#[inline(always)]
+fn gemm_avx512_nc<
+    const LOWER: bool,
+    const ADD: bool,
+    const NC: usize,
+    const R: usize,
+    const K: usize,
+    const N: usize,
+>(
+    simd: pulp::x86::V4,
+    c: &mut [[f64; R]; N],
+    a: &[[f64; R]; K],
+    b: &[[f64; K]; N],
+) {
+    #[inline(always)]
+    fn rows<const ADD: bool, const NC: usize, const R: usize, const K: usize, const N: usize>(
+        simd: pulp::x86::V4,
+        c: &mut [[f64; R]; N],
+        a: &[[f64; R]; K],
+        b: &[[f64; K]; N],
+        j: usize,
+        start: usize,
+    ) {
+        let mut i = start;
+        while i + 16 <= R {
+            tile512::<ADD, 2, 0, NC, R, K, N>(simd, c, a, b, i, j);
+            i += 16;
+        }
+        // what is left of R (a multiple of four) after blocks of sixteen rows
+        match R - i {
+            0 => {}
+            4 => tile512::<ADD, 0, 1, NC, R, K, N>(simd, c, a, b, i, j),
+            8 => tile512::<ADD, 1, 0, NC, R, K, N>(simd, c, a, b, i, j),
+            _ => tile512::<ADD, 1, 1, NC, R, K, N>(simd, c, a, b, i, j),
+        }
+    }
+    // the rows from the vector of four holding row j down (the lower triangle, and a little
+    // more)
+    let start = |j: usize| if LOWER { j - j % 4 } else { 0 };
+    let mut j = 0;
+    while j + NC <= N {
+        rows::<ADD, NC, R, K, N>(simd, c, a, b, j, start(j));
+        j += NC;
+    }
+    // the last columns (N - j < NC), four at a time, then what is left
+    if NC > 4 {
+        while j + 4 <= N {
+            rows::<ADD, 4, R, K, N>(simd, c, a, b, j, start(j));
+            j += 4;
+        }
+    }
+    match N - j {
+        0 => {}
+        1 => rows::<ADD, 1, R, K, N>(simd, c, a, b, j, start(j)),
+        2 => rows::<ADD, 2, R, K, N>(simd, c, a, b, j, start(j)),
+        _ => rows::<ADD, 3, R, K, N>(simd, c, a, b, j, start(j)),
+    }
+}
+
+/// `C[i .. i + 8 M8 + 4 M4, j .. j + NC] += A[.., :] B[:, j .. j + NC]` in registers: `M8`
+/// vectors of eight rows and `M4` (0 or 1) of four per column.
+#[cfg(all(feature = "std", target_arch = "x86_64"))]
+#[inline(always)]
+fn tile512<
+    const ADD: bool,
+    const M8: usize,
+    const M4: usize,
+    const NC: usize,
+    const R: usize,
+    const K: usize,
+    const N: usize,
+>(
+    simd: pulp::x86::V4,
+    c: &mut [[f64; R]; N],
+    a: &[[f64; R]; K],
+    b: &[[f64; K]; N],
+    i: usize,
+    j: usize,
+) {
+    let v3 = *simd;
+    let load8 = |col: &[f64; R], i: usize| -> pulp::f64x8 {
+        pulp::cast(*col[i..].first_chunk::<8>().unwrap())
+    };
+    let tail = i + 8 * M8;
+    let (zero8, zero4) = (simd.splat_f64x8(0.0), v3.splat_f64x4(0.0));
+    let mut acc8 = [[zero8; M8]; NC];
+    let mut acc4 = [[zero4; M4]; NC];
+    if ADD {
+        for jj in 0..NC {
+            for m in 0..M8 {
+                acc8[jj][m] = load8(&c[j + jj], i + 8 * m);
+            }
+            for m in 0..M4 {
+                acc4[jj][m] = load4(&c[j + jj], tail);
+            }
+        }
+    }
+    for k in 0..K {
+        let mut col8 = [zero8; M8];
+        let mut col4 = [zero4; M4];
+        for m in 0..M8 {
+            col8[m] = load8(&a[k], i + 8 * m);
+        }
+        for m in 0..M4 {
+            col4[m] = load4(&a[k], tail);
+        }
+        for jj in 0..NC {
+            let s = b[j + jj][k];
+            let s8 = simd.splat_f64x8(s);
+            for m in 0..M8 {
+                acc8[jj][m] = simd.mul_add_f64x8(s8, col8[m], acc8[jj][m]);
+            }
+            let s4 = v3.splat_f64x4(s);
+            for m in 0..M4 {
+                acc4[jj][m] = v3.mul_add_f64x4(s4, col4[m], acc4[jj][m]);
+            }
+        }
+    }
+    for jj in 0..NC {
+        for m in 0..M8 {
+            let v: [f64; 8] = pulp::cast(acc8[jj][m]);
+            c[j + jj][i + 8 * m..i + 8 * m + 8].copy_from_slice(&v);
+        }
+        for m in 0..M4 {
+            store4(&mut c[j + jj], tail, acc4[jj][m]);
+        }
     }
 }
 
@@ -615,17 +886,16 @@ fn kernel<const NX: usize, const NU: usize>(
     out: KnotOutput<'_, NX, NU>,
 ) -> Option<KnotSummary> {
     let v = &input.vxx_next.data.0;
-    let (fx, fu, d) = (&input.fx.data.0, &input.fu.data.0, input.stage);
+    let (fx, fu) = (&input.fx.data.0, &input.fu.data.0);
+    let (g, h) = (input.gradient, input.hessians);
     // the value gradient at the state the dynamics reach, x_{t+1} + gap
     let mut lambda = *input.vx_next;
     if let Some(gap) = input.gap {
         gemv(f, &mut lambda.data.0[0], v, &gap.data.0[0]);
     }
     let lambda_col = &lambda.data.0[0];
-    // W = V_xx [F_x F_u], column by column
-    let mut wx = [[0.0; NX]; NX];
+    // W_u = V_xx F_u, column by column (W_x = V_xx F_x comes after the factorisation)
     let mut wu = [[0.0; NX]; NU];
-    f.product::<NX, NX, NX>(&mut wx, v, fx);
     f.product::<NX, NX, NU>(&mut wu, v, fu);
     // the rows of F_x and F_u as columns
     let mut fx_t = [[0.0; NX]; NX];
@@ -640,24 +910,28 @@ fn kernel<const NX: usize, const NU: usize>(
     // (the entries above the diagonal are left as they were: the products below may add to
     // some of them, the mirroring at the end overwrites them)
     let qxx = out.vxx;
-    let lxx = &d.lxx.data.0;
-    for c in 0..NX {
-        qxx.data.0[c][c] = lxx[c][c];
-        for r in c + 1..NX {
-            qxx.data.0[c][r] = 0.5 * (lxx[c][r] + lxx[r][c]);
+    let lxx = &h.lxx.data.0;
+    if input.lxx_symmetric {
+        qxx.data.0 = *lxx;
+    } else {
+        for c in 0..NX {
+            qxx.data.0[c][c] = lxx[c][c];
+            for r in c + 1..NX {
+                qxx.data.0[c][r] = 0.5 * (lxx[c][r] + lxx[r][c]);
+            }
         }
     }
-    let mut qxu = d.lux.transpose();
-    let mut quu = d.luu;
+    let mut qxu = h.lux.transpose();
+    let mut quu = h.luu;
     let qx = out.vx;
-    *qx = d.lx;
-    let mut qu = d.lu;
-    // Q_xx and, below, V_xx are symmetric: their lower triangles are computed, and the upper
-    // one of V_xx mirrored at the end
-    f.gemm::<true, NX, NX, NX>(&mut qxx.data.0, &fx_t, &wx);
+    *qx = g.lx;
+    let mut qu = g.lu;
+    // what the step needs first, so that the factorisation's chain of square roots,
+    // divisions and substitutions starts early and the largest products (Q_xx's), which do
+    // not depend on it, run while it waits (out of order); DDP's term goes into Q_xx before
+    // F_x' W_x does
     f.gemm::<false, NX, NX, NU>(&mut qxu.data.0, &fx_t, &wu);
     f.gemm::<false, NU, NX, NU>(&mut quu.data.0, &fu_t, &wu);
-    gemv(f, &mut qx.data.0[0], &fx_t, lambda_col);
     gemv(f, &mut qu.data.0[0], &fu_t, lambda_col);
     curvature.add(&lambda, qxx, &mut qxu, &mut quu);
 
@@ -667,25 +941,27 @@ fn kernel<const NX: usize, const NU: usize>(
     }
     // the factor L (lower triangle, column-major) of Q_uu + mu I, or of its free block with
     // the clamped rows and columns those of the identity
-    let (l, k, clamped) = match input.bounds {
+    // (and the inverses of its diagonal, the Cholesky's own where it ran here)
+    let (l, inv, k, clamped) = match input.bounds {
         None => {
             let (l, inv) = cholesky(f, &quu_reg.data.0)?;
             let mut k = -qu;
             solve_factored(f, &l, &inv, &mut k.data.0[0]);
-            (l, k, [false; NU])
+            (l, inv, k, [false; NU])
         }
         Some((b, u)) => {
             let qp = boxqp::solve(&quu_reg, &qu, &(b.lower - u), &(b.upper - u), out.k)?;
-            (qp.free_factor.l_dirty().data.0, qp.x, qp.clamped)
+            let l = qp.free_factor.l_dirty().data.0;
+            let mut inv = [0.0; NU];
+            for i in 0..NU {
+                inv[i] = 1.0 / l[i][i];
+            }
+            (l, inv, qp.x, qp.clamped)
         }
     };
     // K' = -Q_xu (Q_uu + mu I)^{-1}, zero in the clamped columns: K' L L' = -Q_xu, solved
     // first for Z = K' L (forward over the columns), then for K' (backward)
     let mut kt = [[0.0; NX]; NU];
-    let mut inv = [0.0; NU];
-    for i in 0..NU {
-        inv[i] = 1.0 / l[i][i];
-    }
     for i in 0..NU {
         if clamped[i] {
             continue;
@@ -707,6 +983,13 @@ fn kernel<const NX: usize, const NU: usize>(
         kt[i] = z.map(|e| e * inv[i]);
     }
 
+    // Q_xx = l_xx + F_x' V_xx F_x (+ DDP's term) and Q_x: Q_xx and, below, V_xx are
+    // symmetric, so their lower triangles are computed, and the upper one of V_xx mirrored
+    // at the end
+    let mut wx = [[0.0; NX]; NX];
+    f.product::<NX, NX, NX>(&mut wx, v, fx);
+    f.gemm::<true, NX, NX, NX>(&mut qxx.data.0, &fx_t, &wx);
+    gemv(f, &mut qx.data.0[0], &fx_t, lambda_col);
     // V_x = Q_x + K' (Q_uu k + Q_u) + Q_xu k
     let quu_k = quu * k;
     let vx = qx;
@@ -769,9 +1052,12 @@ fn cholesky<const N: usize>(
         if diag.is_nan() || diag <= 0.0 {
             return None;
         }
+        // the root and the reciprocal of the pivot side by side, then 1 / sqrt(d) =
+        // sqrt(d) / d: one multiply after both instead of a division after the root, on the
+        // chain every later column waits for
         let ljj = sqrt(diag);
         l[j][j] = ljj;
-        let inv = 1.0 / ljj;
+        let inv = ljj * (1.0 / diag);
         inverses[j] = inv;
         for i in j + 1..N {
             let mut s = a[j][i];
@@ -856,7 +1142,7 @@ mod tests {
             None => *input.vx_next,
             Some(g) => input.vx_next + vxx_next * g,
         };
-        let (fx, fu, d) = (input.fx, input.fu, input.stage);
+        let (fx, fu, d) = (input.fx, input.fu, input.gradient);
         let vxx_fx = vxx_next * fx;
         let vxx_fu = vxx_next * fu;
         let mut qxx = d.lxx + fx.tr_mul(&vxx_fx);
@@ -926,12 +1212,19 @@ mod tests {
     /// and mixed (8, 2: vectors for the `nx`-long columns, loops for the `nu`-long ones).
     #[test]
     fn kernel_matches_the_nalgebra_arithmetic() {
-        matches_the_nalgebra_arithmetic::<12, 4>(9);
-        matches_the_nalgebra_arithmetic::<6, 3>(11);
-        matches_the_nalgebra_arithmetic::<8, 2>(12);
+        matches_the_nalgebra_arithmetic::<12, 4>(9, 20);
+        matches_the_nalgebra_arithmetic::<6, 3>(11, 20);
+        matches_the_nalgebra_arithmetic::<8, 2>(12, 20);
+        // the AVX-512 build's other row blocks: sixteen (two `f64x8`), twenty (and a
+        // remainder of four) and four rows (one `f64x4`)
+        // (at nx = 20 the random boxes clamp fewer controls partly)
+        matches_the_nalgebra_arithmetic::<16, 5>(13, 20);
+        matches_the_nalgebra_arithmetic::<20, 3>(14, 5);
+        matches_the_nalgebra_arithmetic::<4, 2>(15, 20);
     }
 
-    fn matches_the_nalgebra_arithmetic<const NX: usize, const NU: usize>(seed: u64) {
+    /// `partly` is how many of the 400 cases must have some but not all controls clamped.
+    fn matches_the_nalgebra_arithmetic<const NX: usize, const NU: usize>(seed: u64, partly: usize) {
         let mut rng = StdRng::seed_from_u64(seed);
         let (mut worst, mut partly_clamped, mut fully_clamped, mut cases) = (0.0f64, 0, 0, 0);
         for case in 0..400 {
@@ -942,12 +1235,18 @@ mod tests {
             let fu = gauss::<NX, NU>(&mut rng, 0.5);
             let a = gauss::<NX, NX>(&mut rng, 1.0);
             let b = gauss::<NX, NX>(&mut rng, 1.0);
+            let symmetric = case % 6 == 5;
             let stage = StageDerivatives {
                 lx: gauss(&mut rng, 1.0),
                 lu: gauss(&mut rng, 1.0),
                 // not quite symmetric: the kernel reads its symmetric part, as the old
-                // arithmetic's symmetrised V_xx did
-                lxx: a * a.transpose() + (b - b.transpose()) * 0.1,
+                // arithmetic's symmetrised V_xx did; exactly symmetric, and said to be,
+                // in every sixth case
+                lxx: if symmetric {
+                    a * a.transpose()
+                } else {
+                    a * a.transpose() + (b - b.transpose()) * 0.1
+                },
                 lux: gauss(&mut rng, 0.3),
                 luu: spd::<NU>(&mut rng, 0.1),
             };
@@ -979,7 +1278,9 @@ mod tests {
                 gap: (case % 3 == 0).then_some(&gap),
                 fx: &fx,
                 fu: &fu,
-                stage: &stage,
+                gradient: &stage,
+                hessians: &stage,
+                lxx_symmetric: symmetric,
                 mu: if case % 5 == 0 { 1e-3 } else { 0.0 },
                 bounds: bounded.then_some((&bounds, &u)),
             };
@@ -995,7 +1296,7 @@ mod tests {
                     *quu += hessian.2;
                 }
             };
-            for build in 0..2 {
+            for build in 0..3 {
                 let (mut vx, mut vxx, mut k, mut gain) = (
                     SVector::zeros(),
                     SMatrix::zeros(),
@@ -1010,10 +1311,15 @@ mod tests {
                     gain: &mut gain,
                     clamped: &mut clamped,
                 };
-                let summary = if build == 0 {
-                    backward(&input, add, out)
-                } else {
-                    kernel(Separate, &input, add, out)
+                let summary = match build {
+                    0 => backward(Isa::detect(), &input, add, out),
+                    #[cfg(all(feature = "std", target_arch = "x86_64"))]
+                    1 => match pulp::x86::V3::try_new() {
+                        // the AVX2 build, which the dispatch passes over where AVX-512 is
+                        Some(simd) => backward(Isa::Avx2(simd), &input, add, out),
+                        None => continue,
+                    },
+                    _ => backward(Isa::Baseline, &input, add, out),
                 }
                 .unwrap();
                 assert_eq!(clamped, want.4, "case {case}");
@@ -1037,7 +1343,7 @@ mod tests {
         }
         // the bounds must have exercised the clamped paths
         assert!(
-            partly_clamped > 20 && fully_clamped > 0,
+            partly_clamped > partly && fully_clamped > 0,
             "{partly_clamped} {fully_clamped}"
         );
         assert_eq!(cases, 400);
@@ -1082,7 +1388,9 @@ mod tests {
                     gap: None,
                     fx: &fx,
                     fu: &fu,
-                    stage: &stage,
+                    gradient: &stage,
+                    hessians: &stage,
+                    lxx_symmetric: false,
                     mu: 0.0,
                     bounds,
                 };
@@ -1097,7 +1405,10 @@ mod tests {
                     gain: &mut gain,
                     clamped: &mut clamped,
                 };
-                assert!(backward(&input, none, out).is_none(), "nan {nan}");
+                assert!(
+                    backward(Isa::detect(), &input, none, out).is_none(),
+                    "nan {nan}"
+                );
             }
         }
     }
