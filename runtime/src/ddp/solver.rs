@@ -558,14 +558,16 @@ impl<const NX: usize, const NU: usize, S: Storage> Solver<NX, NU, S> {
             }
             solution.max_gap = if feasible { 0.0 } else { max_gap };
             // backward pass, regularised until Q_uu is positive definite; DDP's falls back to
-            // the Gauss-Newton step first (module docs)
-            let fallback = H::SECOND_ORDER && feasible && options.gauss_newton_fallback;
+            // the Gauss-Newton step first (module docs), unless the dynamics are affine, when
+            // its pass already is iLQR's
+            let curved = H::SECOND_ORDER && feasible && !self.shared_jacobians;
+            let fallback = curved && options.gauss_newton_fallback;
             let mut second_order;
             let bw = loop {
                 let clock = Stopwatch::start();
                 let mut pass = self.backward(p, curvature, mu, feasible);
                 self.profile.backward_passes += 1;
-                second_order = H::SECOND_ORDER && feasible;
+                second_order = curved;
                 if pass.is_none() && fallback {
                     pass = self.backward(p, &FirstOrder, mu, feasible);
                     self.profile.backward_passes += 1;
