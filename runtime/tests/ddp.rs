@@ -773,7 +773,16 @@ fn shared_constant_derivatives_change_no_solve() {
                         solver.states().to_vec(),
                         solver.controls().to_vec(),
                         solver.gains().to_vec(),
-                        solver.log().to_vec(),
+                        // the order column differs by design: DDP on dynamics that say
+                        // their Jacobians are constant skips the (zero) second-order term
+                        solver
+                            .log()
+                            .iter()
+                            .map(|l| IterationLog {
+                                second_order: false,
+                                ..*l
+                            })
+                            .collect::<Vec<_>>(),
                     ));
                 }
             }
