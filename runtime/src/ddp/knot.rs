@@ -228,7 +228,7 @@ pub fn backward<const NX: usize, const NU: usize>(
     match isa {
         #[cfg(all(feature = "std", target_arch = "x86_64"))]
         Isa::Avx512(simd) => simd.vectorize(Dispatched {
-            f: Fused512(simd),
+            f: Fused(simd),
             input,
             curvature,
             out,
@@ -305,14 +305,68 @@ impl MulAdd for Separate {
     }
 }
 
-/// One fused multiply-add, and products by explicit AVX2 vectors (only where the target has
-/// the instructions: the token proves it).
+/// The register-tiled products of one instruction set: AVX2 + FMA (pulp's `V3`, `f64x4`
+/// columns) or AVX-512 (`V4`, `f64x8` columns and an `f64x4` remainder, 32 registers), each
+/// token proving its instructions. Transposes and the mirroring use AVX2 on both.
 #[cfg(all(feature = "std", target_arch = "x86_64"))]
-#[derive(Clone, Copy)]
-struct Fused(pulp::x86::V3);
+trait Tiles: Copy {
+    /// `C (+)= A B` for a column length that is a multiple of four (`ADD`: accumulate).
+    fn tiles<const LOWER: bool, const ADD: bool, const R: usize, const K: usize, const N: usize>(
+        self,
+        c: &mut [[f64; R]; N],
+        a: &[[f64; R]; K],
+        b: &[[f64; K]; N],
+    );
+
+    /// The AVX2 token this one implies.
+    fn avx2(self) -> pulp::x86::V3;
+}
 
 #[cfg(all(feature = "std", target_arch = "x86_64"))]
-impl MulAdd for Fused {
+impl Tiles for pulp::x86::V3 {
+    #[inline(always)]
+    fn tiles<const LOWER: bool, const ADD: bool, const R: usize, const K: usize, const N: usize>(
+        self,
+        c: &mut [[f64; R]; N],
+        a: &[[f64; R]; K],
+        b: &[[f64; K]; N],
+    ) {
+        gemm_avx2::<LOWER, ADD, R, K, N>(self, c, a, b)
+    }
+
+    #[inline(always)]
+    fn avx2(self) -> pulp::x86::V3 {
+        self
+    }
+}
+
+#[cfg(all(feature = "std", target_arch = "x86_64"))]
+impl Tiles for pulp::x86::V4 {
+    #[inline(always)]
+    fn tiles<const LOWER: bool, const ADD: bool, const R: usize, const K: usize, const N: usize>(
+        self,
+        c: &mut [[f64; R]; N],
+        a: &[[f64; R]; K],
+        b: &[[f64; K]; N],
+    ) {
+        gemm_avx512::<LOWER, ADD, R, K, N>(self, c, a, b)
+    }
+
+    #[inline(always)]
+    fn avx2(self) -> pulp::x86::V3 {
+        *self
+    }
+}
+
+/// One fused multiply-add, and products by explicit vectors of `T`'s instruction set (only
+/// where the target has the instructions: the token proves it); the plain loops for sizes
+/// that are no multiple of four.
+#[cfg(all(feature = "std", target_arch = "x86_64"))]
+#[derive(Clone, Copy)]
+struct Fused<T>(T);
+
+#[cfg(all(feature = "std", target_arch = "x86_64"))]
+impl<T: Tiles> MulAdd for Fused<T> {
     #[inline(always)]
     fn mul_add(self, a: f64, b: f64, c: f64) -> f64 {
         f64::mul_add(a, b, c)
@@ -326,7 +380,7 @@ impl MulAdd for Fused {
         b: &[[f64; K]; N],
     ) {
         if R.is_multiple_of(4) {
-            gemm_avx2::<LOWER, true, R, K, N>(self.0, c, a, b)
+            self.0.tiles::<LOWER, true, R, K, N>(c, a, b)
         } else {
             gemm_loops::<LOWER, R, K, N>(self, c, a, b)
         }
@@ -340,7 +394,7 @@ impl MulAdd for Fused {
         b: &[[f64; K]; N],
     ) {
         if R.is_multiple_of(4) {
-            gemm_avx2::<false, false, R, K, N>(self.0, c, a, b)
+            self.0.tiles::<false, false, R, K, N>(c, a, b)
         } else {
             *c = [[0.0; R]; N];
             gemm_loops::<false, R, K, N>(self, c, a, b)
@@ -350,26 +404,18 @@ impl MulAdd for Fused {
     #[inline(always)]
     fn mirror<const N: usize>(self, a: &mut [[f64; N]; N]) {
         if N.is_multiple_of(4) {
-            mirror_avx2(self.0, a)
+            mirror_avx2(self.0.avx2(), a)
         } else {
-            for c in 1..N {
-                for r in 0..c {
-                    a[c][r] = a[r][c];
-                }
-            }
+            Separate.mirror(a)
         }
     }
 
     #[inline(always)]
     fn transpose<const R: usize, const C: usize>(self, a: &[[f64; R]; C], t: &mut [[f64; C]; R]) {
         if R.is_multiple_of(4) && C.is_multiple_of(4) {
-            transpose_avx2(self.0, a, t)
+            transpose_avx2(self.0.avx2(), a, t)
         } else {
-            for j in 0..C {
-                for k in 0..R {
-                    t[k][j] = a[j][k];
-                }
-            }
+            Separate.transpose(a, t)
         }
     }
 }
@@ -393,61 +439,6 @@ impl<const NX: usize, const NU: usize, F: MulAdd, H: AddCurvature<NX, NU>> pulp:
     #[inline(always)]
     fn call(self) -> Self::Output {
         kernel(self.f, self.input, self.curvature, self.out)
-    }
-}
-
-/// One fused multiply-add, and products by explicit AVX-512 vectors: columns as `f64x8`
-/// vectors and, for a remainder of four rows, one `f64x4` (AVX-512VL's 256-bit forms, so no
-/// masks are needed where the column length is a multiple of four); transposes and the
-/// mirroring as in the AVX2 build (the token proves AVX2 too).
-#[cfg(all(feature = "std", target_arch = "x86_64"))]
-#[derive(Clone, Copy)]
-struct Fused512(pulp::x86::V4);
-
-#[cfg(all(feature = "std", target_arch = "x86_64"))]
-impl MulAdd for Fused512 {
-    #[inline(always)]
-    fn mul_add(self, a: f64, b: f64, c: f64) -> f64 {
-        f64::mul_add(a, b, c)
-    }
-
-    #[inline(always)]
-    fn gemm<const LOWER: bool, const R: usize, const K: usize, const N: usize>(
-        self,
-        c: &mut [[f64; R]; N],
-        a: &[[f64; R]; K],
-        b: &[[f64; K]; N],
-    ) {
-        if R.is_multiple_of(4) {
-            gemm_avx512::<LOWER, true, R, K, N>(self.0, c, a, b)
-        } else {
-            gemm_loops::<LOWER, R, K, N>(self, c, a, b)
-        }
-    }
-
-    #[inline(always)]
-    fn product<const R: usize, const K: usize, const N: usize>(
-        self,
-        c: &mut [[f64; R]; N],
-        a: &[[f64; R]; K],
-        b: &[[f64; K]; N],
-    ) {
-        if R.is_multiple_of(4) {
-            gemm_avx512::<false, false, R, K, N>(self.0, c, a, b)
-        } else {
-            *c = [[0.0; R]; N];
-            gemm_loops::<false, R, K, N>(self, c, a, b)
-        }
-    }
-
-    #[inline(always)]
-    fn mirror<const N: usize>(self, a: &mut [[f64; N]; N]) {
-        Fused(*self.0).mirror(a)
-    }
-
-    #[inline(always)]
-    fn transpose<const R: usize, const C: usize>(self, a: &[[f64; R]; C], t: &mut [[f64; C]; R]) {
-        Fused(*self.0).transpose(a, t)
     }
 }
 
