@@ -310,7 +310,8 @@ impl MulAdd for Separate {
 /// token proving its instructions. Transposes and the mirroring use AVX2 on both.
 #[cfg(all(feature = "std", target_arch = "x86_64"))]
 trait Tiles: Copy {
-    /// `C (+)= A B` for a column length that is a multiple of four (`ADD`: accumulate).
+    /// `C (+)= A B` for a column length that is a multiple of four (`ADD`: accumulate):
+    /// [`gemm_tiled`] with this instruction set's widest column block.
     fn tiles<const LOWER: bool, const ADD: bool, const R: usize, const K: usize, const N: usize>(
         self,
         c: &mut [[f64; R]; N],
@@ -318,10 +319,22 @@ trait Tiles: Copy {
         b: &[[f64; K]; N],
     );
 
+    /// The tiles of the `NC` columns from `j`, rows `start ..` (`start` and `R` multiples of
+    /// four).
+    fn rows<const ADD: bool, const NC: usize, const R: usize, const K: usize, const N: usize>(
+        self,
+        c: &mut [[f64; R]; N],
+        a: &[[f64; R]; K],
+        b: &[[f64; K]; N],
+        j: usize,
+        start: usize,
+    );
+
     /// The AVX2 token this one implies.
     fn avx2(self) -> pulp::x86::V3;
 }
 
+/// AVX2: tiles of up to twelve rows (three `f64x4`) by three columns, nine accumulators.
 #[cfg(all(feature = "std", target_arch = "x86_64"))]
 impl Tiles for pulp::x86::V3 {
     #[inline(always)]
@@ -331,7 +344,29 @@ impl Tiles for pulp::x86::V3 {
         a: &[[f64; R]; K],
         b: &[[f64; K]; N],
     ) {
-        gemm_avx2::<LOWER, ADD, R, K, N>(self, c, a, b)
+        gemm_tiled::<Self, LOWER, ADD, 3, R, K, N>(self, c, a, b)
+    }
+
+    #[inline(always)]
+    fn rows<const ADD: bool, const NC: usize, const R: usize, const K: usize, const N: usize>(
+        self,
+        c: &mut [[f64; R]; N],
+        a: &[[f64; R]; K],
+        b: &[[f64; K]; N],
+        j: usize,
+        start: usize,
+    ) {
+        let mut i = start;
+        while i + 12 <= R {
+            tile::<ADD, 3, NC, R, K, N>(self, c, a, b, i, j);
+            i += 12;
+        }
+        // what is left of R (a multiple of four) after blocks of twelve rows
+        match (R - i) / 4 {
+            0 => {}
+            1 => tile::<ADD, 1, NC, R, K, N>(self, c, a, b, i, j),
+            _ => tile::<ADD, 2, NC, R, K, N>(self, c, a, b, i, j),
+        }
     }
 
     #[inline(always)]
@@ -340,6 +375,10 @@ impl Tiles for pulp::x86::V3 {
     }
 }
 
+/// AVX-512 (32 registers): tiles of up to sixteen rows (two `f64x8`) or, for what is left,
+/// eight, four or twelve rows (`f64x8`, `f64x4`, both), so that a column of twelve (nx = 12)
+/// is one tile high; six columns: twelve accumulators, and a lower triangle of twelve in two
+/// tiles (the second from row four), measured faster than three, four or twelve.
 #[cfg(all(feature = "std", target_arch = "x86_64"))]
 impl Tiles for pulp::x86::V4 {
     #[inline(always)]
@@ -349,7 +388,30 @@ impl Tiles for pulp::x86::V4 {
         a: &[[f64; R]; K],
         b: &[[f64; K]; N],
     ) {
-        gemm_avx512::<LOWER, ADD, R, K, N>(self, c, a, b)
+        gemm_tiled::<Self, LOWER, ADD, 6, R, K, N>(self, c, a, b)
+    }
+
+    #[inline(always)]
+    fn rows<const ADD: bool, const NC: usize, const R: usize, const K: usize, const N: usize>(
+        self,
+        c: &mut [[f64; R]; N],
+        a: &[[f64; R]; K],
+        b: &[[f64; K]; N],
+        j: usize,
+        start: usize,
+    ) {
+        let mut i = start;
+        while i + 16 <= R {
+            tile512::<ADD, 2, 0, NC, R, K, N>(self, c, a, b, i, j);
+            i += 16;
+        }
+        // what is left of R (a multiple of four) after blocks of sixteen rows
+        match R - i {
+            0 => {}
+            4 => tile512::<ADD, 0, 1, NC, R, K, N>(self, c, a, b, i, j),
+            8 => tile512::<ADD, 1, 0, NC, R, K, N>(self, c, a, b, i, j),
+            _ => tile512::<ADD, 1, 1, NC, R, K, N>(self, c, a, b, i, j),
+        }
     }
 
     #[inline(always)]
@@ -439,88 +501,6 @@ impl<const NX: usize, const NU: usize, F: MulAdd, H: AddCurvature<NX, NU>> pulp:
     #[inline(always)]
     fn call(self) -> Self::Output {
         kernel(self.f, self.input, self.curvature, self.out)
-    }
-}
-
-/// [`gemm_avx2`] by AVX-512 vectors (32 registers): a tile is up to sixteen rows (two
-/// `f64x8`) or, for what is left, eight, four or twelve rows (`f64x8`, `f64x4`, both) by
-/// `NC` columns, so that a column of twelve (nx = 12) is one tile high.
-#[cfg(all(feature = "std", target_arch = "x86_64"))]
-#[inline(always)]
-fn gemm_avx512<
-    const LOWER: bool,
-    const ADD: bool,
-    const R: usize,
-    const K: usize,
-    const N: usize,
->(
-    simd: pulp::x86::V4,
-    c: &mut [[f64; R]; N],
-    a: &[[f64; R]; K],
-    b: &[[f64; K]; N],
-) {
-    // six columns of twelve rows: twelve accumulators, and a lower triangle of twelve in
-    // two tiles (the second from row four); measured faster than three, four or twelve
-    gemm_avx512_nc::<LOWER, ADD, 6, R, K, N>(simd, c, a, b)
-}
-
-#[cfg(all(feature = "std", target_arch = "x86_64"))]
-#[inline(always)]
-fn gemm_avx512_nc<
-    const LOWER: bool,
-    const ADD: bool,
-    const NC: usize,
-    const R: usize,
-    const K: usize,
-    const N: usize,
->(
-    simd: pulp::x86::V4,
-    c: &mut [[f64; R]; N],
-    a: &[[f64; R]; K],
-    b: &[[f64; K]; N],
-) {
-    #[inline(always)]
-    fn rows<const ADD: bool, const NC: usize, const R: usize, const K: usize, const N: usize>(
-        simd: pulp::x86::V4,
-        c: &mut [[f64; R]; N],
-        a: &[[f64; R]; K],
-        b: &[[f64; K]; N],
-        j: usize,
-        start: usize,
-    ) {
-        let mut i = start;
-        while i + 16 <= R {
-            tile512::<ADD, 2, 0, NC, R, K, N>(simd, c, a, b, i, j);
-            i += 16;
-        }
-        // what is left of R (a multiple of four) after blocks of sixteen rows
-        match R - i {
-            0 => {}
-            4 => tile512::<ADD, 0, 1, NC, R, K, N>(simd, c, a, b, i, j),
-            8 => tile512::<ADD, 1, 0, NC, R, K, N>(simd, c, a, b, i, j),
-            _ => tile512::<ADD, 1, 1, NC, R, K, N>(simd, c, a, b, i, j),
-        }
-    }
-    // the rows from the vector of four holding row j down (the lower triangle, and a little
-    // more)
-    let start = |j: usize| if LOWER { j - j % 4 } else { 0 };
-    let mut j = 0;
-    while j + NC <= N {
-        rows::<ADD, NC, R, K, N>(simd, c, a, b, j, start(j));
-        j += NC;
-    }
-    // the last columns (N - j < NC), four at a time, then what is left
-    if NC > 4 {
-        while j + 4 <= N {
-            rows::<ADD, 4, R, K, N>(simd, c, a, b, j, start(j));
-            j += 4;
-        }
-    }
-    match N - j {
-        0 => {}
-        1 => rows::<ADD, 1, R, K, N>(simd, c, a, b, j, start(j)),
-        2 => rows::<ADD, 2, R, K, N>(simd, c, a, b, j, start(j)),
-        _ => rows::<ADD, 3, R, K, N>(simd, c, a, b, j, start(j)),
     }
 }
 
@@ -654,58 +634,47 @@ fn gemm_loops<const LOWER: bool, const R: usize, const K: usize, const N: usize>
     }
 }
 
-/// [`gemm_loops`] for `R` a multiple of four, by explicit AVX2 vectors: each tile of `C`
-/// (up to twelve rows by four columns, twelve accumulators in registers) is loaded once,
-/// updated by `K` steps of `MR` column loads, four broadcasts and `MR x 4` fused
-/// multiply-adds, and stored once. The order of the operations per entry is the loops' own.
-/// Without `ADD` the tiles start from zero, and `C = A B` (`C` is not read).
+/// [`gemm_loops`] for `R` a multiple of four, by explicit vectors of `T`'s instruction set:
+/// each tile of `C` ([`Tiles::rows`]: up to `NC` columns) is loaded once, updated by `K`
+/// steps of column loads, broadcasts and fused multiply-adds, and stored once. The order of
+/// the operations per entry is the loops' own. Without `ADD` the tiles start from zero, and
+/// `C = A B` (`C` is not read).
 #[cfg(all(feature = "std", target_arch = "x86_64"))]
 #[inline(always)]
-fn gemm_avx2<const LOWER: bool, const ADD: bool, const R: usize, const K: usize, const N: usize>(
-    simd: pulp::x86::V3,
+fn gemm_tiled<
+    T: Tiles,
+    const LOWER: bool,
+    const ADD: bool,
+    const NC: usize,
+    const R: usize,
+    const K: usize,
+    const N: usize,
+>(
+    simd: T,
     c: &mut [[f64; R]; N],
     a: &[[f64; R]; K],
     b: &[[f64; K]; N],
 ) {
-    #[inline(always)]
-    fn rows<
-        const ADD: bool,
-        const MR: usize,
-        const NC: usize,
-        const R: usize,
-        const K: usize,
-        const N: usize,
-    >(
-        simd: pulp::x86::V3,
-        c: &mut [[f64; R]; N],
-        a: &[[f64; R]; K],
-        b: &[[f64; K]; N],
-        j: usize,
-        start: usize,
-    ) {
-        let mut i = start;
-        while i + 4 * MR <= R {
-            tile::<ADD, MR, NC, R, K, N>(simd, c, a, b, i, j);
-            i += 4 * MR;
-        }
-        // what is left of R (a multiple of four) after blocks of 4 MR rows
-        match (R - i) / 4 {
-            0 => {}
-            1 => tile::<ADD, 1, NC, R, K, N>(simd, c, a, b, i, j),
-            _ => tile::<ADD, 2, NC, R, K, N>(simd, c, a, b, i, j),
-        }
-    }
-    // the rows from the vector holding row j down (the lower triangle, and a little more)
+    // the rows from the vector of four holding row j down (the lower triangle, and a little
+    // more)
     let start = |j: usize| if LOWER { j - j % 4 } else { 0 };
     let mut j = 0;
-    while j + 3 <= N {
-        rows::<ADD, 3, 3, R, K, N>(simd, c, a, b, j, start(j));
-        j += 3;
+    while j + NC <= N {
+        simd.rows::<ADD, NC, R, K, N>(c, a, b, j, start(j));
+        j += NC;
+    }
+    // the last columns (N - j < NC), four at a time, then what is left
+    if NC > 4 {
+        while j + 4 <= N {
+            simd.rows::<ADD, 4, R, K, N>(c, a, b, j, start(j));
+            j += 4;
+        }
     }
     match N - j {
         0 => {}
-        1 => rows::<ADD, 3, 1, R, K, N>(simd, c, a, b, j, start(j)),
-        _ => rows::<ADD, 3, 2, R, K, N>(simd, c, a, b, j, start(j)),
+        1 => simd.rows::<ADD, 1, R, K, N>(c, a, b, j, start(j)),
+        2 => simd.rows::<ADD, 2, R, K, N>(c, a, b, j, start(j)),
+        _ => simd.rows::<ADD, 3, R, K, N>(c, a, b, j, start(j)),
     }
 }
 
