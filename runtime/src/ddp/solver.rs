@@ -557,10 +557,9 @@ impl<const NX: usize, const NU: usize, S: Storage> Solver<NX, NU, S> {
                 }
             }
             solution.max_gap = if feasible { 0.0 } else { max_gap };
-            // backward pass, regularised until Q_uu is positive definite; DDP's falls back to
-            // the Gauss-Newton step first (module docs), unless the dynamics are affine, when
-            // its pass already is iLQR's
-            let curved = H::SECOND_ORDER && feasible && !self.shared_jacobians;
+            // backward pass, regularised until Q_uu is positive definite; a DDP pass with a
+            // second-order term falls back to the Gauss-Newton step first (module docs)
+            let curved = H::SECOND_ORDER && self.second_order_applies(feasible);
             let fallback = curved && options.gauss_newton_fallback;
             let mut second_order;
             let bw = loop {
@@ -725,6 +724,14 @@ impl<const NX: usize, const NU: usize, S: Storage> Solver<NX, NU, S> {
         Ok(cost + lf)
     }
 
+    /// Whether DDP's second-order term enters the backward pass along the current trajectory:
+    /// only with its gaps closed (see `backward`), and never for constant Jacobians,
+    /// which are affine dynamics whose term is zero (DDP's step is iLQR's, without asking the
+    /// model for zeros at every knot).
+    fn second_order_applies(&self, feasible: bool) -> bool {
+        feasible && !self.shared_jacobians
+    }
+
     /// Derivatives of the model and the costs along the trajectory, and the gaps (unless the
     /// trajectory is a rollout, whose gaps are zero by construction). Constant Jacobians
     /// ([`Dynamics::constant_jacobians`]) and constant cost Hessians
@@ -825,9 +832,7 @@ impl<const NX: usize, const NU: usize, S: Storage> Solver<NX, NU, S> {
         self.vx[n] = self.terminal.lx;
         self.vxx[n] = self.terminal.lxx;
         let mut out = Backward::default();
-        // constant Jacobians are affine dynamics, whose second-order term is zero: DDP's step
-        // is iLQR's, without asking the model for zeros at every knot
-        let second_order = feasible && !self.shared_jacobians;
+        let second_order = self.second_order_applies(feasible);
         let isa = knot::Isa::detect();
         let jacobians = |t: usize| if self.shared_jacobians { 0 } else { t };
         let hessians = |t: usize| if self.shared_hessians { 0 } else { t };
