@@ -11,7 +11,8 @@
 //!
 //! With `KNOT_SWEEPS=N` in the environment the binary runs `N` kernel sweeps of
 //! `backward_T100` and exits: a fixed amount of work to time as CPU time on a loaded machine
-//! (`KNOT_SWEEPS=100000 perf stat -e task-clock target/release/deps/ddp-<hash>`).
+//! (`KNOT_SWEEPS=100000 perf stat -e task-clock target/release/deps/ddp-<hash>`);
+//! with `ILQR_SOLVES=N`, `N` iLQR solves of `lq_nx12_nu4_T100` likewise.
 
 use std::hint::black_box;
 use std::time::Duration;
@@ -127,6 +128,7 @@ impl Sweep {
 
 fn sweep_kernel(kn: &Knots, s: &mut Sweep) -> f64 {
     let isa = knot::Isa::detect();
+    let mut scratch = knot::Scratch::default();
     s.vx[T] = kn.terminal.lx;
     s.vxx[T] = kn.terminal.lxx;
     let mut clamped = [false; NU];
@@ -157,7 +159,9 @@ fn sweep_kernel(kn: &Knots, s: &mut Sweep) -> f64 {
                     _: &mut SMatrix<f64, NX, NX>,
                     _: &mut SMatrix<f64, NX, NU>,
                     _: &mut SMatrix<f64, NU, NU>| {};
-        dg += knot::backward(isa, &input, none, out).unwrap().dg;
+        dg += knot::backward(isa, &input, none, out, &mut scratch)
+            .unwrap()
+            .dg;
     }
     dg
 }
@@ -226,6 +230,22 @@ fn main() {
             dg += sweep_kernel(black_box(&kn), &mut s);
         }
         println!("{n} sweeps, sum of dg {dg:e}");
+        return;
+    }
+    if let Ok(n) = std::env::var("ILQR_SOLVES") {
+        let n: usize = n.parse().expect("ILQR_SOLVES is a count of solves");
+        let (m, cost, terminal) = lq();
+        let problem = Problem::new(&m, &cost, &terminal);
+        let x0 = SVector::<f64, NX>::from_fn(|i, _| (i as f64).sin());
+        let us = vec![SVector::<f64, NU>::zeros(); T];
+        let mut solver = Solver::<NX, NU>::new(T);
+        let mut cost_sum = 0.0;
+        for _ in 0..n {
+            let warm = WarmStart::Controls(&us);
+            let s = solver.ilqr(&problem, black_box(&x0), warm, &Options::default());
+            cost_sum += s.expect("the LQ problem solves").cost;
+        }
+        println!("{n} solves, sum of costs {cost_sum:e}");
         return;
     }
     benches();

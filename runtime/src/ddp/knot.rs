@@ -23,6 +23,11 @@
 //! loops, with separate multiply and add in the baseline build.
 //!
 //! The build is detected once per backward pass ([`Isa::detect`]) and passed to every knot.
+//! The products `V_xx F_x`, `V_xx F_u` and the transposes of `F_x`, `F_u` go into a
+//! [`Scratch`] the caller keeps for the pass, instead of arrays zeroed at every knot (two
+//! 1,152-byte `memset`s a knot at nx = 12: an iLQR solve of the LQ problem below 1,772 ->
+//! 1,705 ms of CPU time for 10,000 solves, `ILQR_SOLVES=10000 perf stat -e task-clock` on the
+//! `ddp` bench binary, medians of three alternating runs on a loaded AVX2 machine).
 //! The step's inputs (`Q_uu`, `Q_u`, `Q_xu`) and the factorisation come first, the largest
 //! products (`Q_xx`'s) after them: they do not depend on the factorisation's dependent chain
 //! of square roots, divisions and substitutions, and run (out of order) while it waits.
@@ -108,6 +113,30 @@ pub struct KnotOutput<'a, const NX: usize, const NU: usize> {
     pub gain: &'a mut SMatrix<f64, NU, NX>,
     /// Which controls the box QP clamped.
     pub clamped: &'a mut [bool; NU],
+}
+
+/// The kernel's intermediate products, kept by the caller across the knots of a pass so that
+/// they are not zeroed at every knot (each is written whole before it is read).
+pub struct Scratch<const NX: usize, const NU: usize> {
+    /// `V_xx F_x`.
+    wx: [[f64; NX]; NX],
+    /// `V_xx F_u`.
+    wu: [[f64; NX]; NU],
+    /// `F_x'`.
+    fx_t: [[f64; NX]; NX],
+    /// `F_u'`.
+    fu_t: [[f64; NU]; NX],
+}
+
+impl<const NX: usize, const NU: usize> Default for Scratch<NX, NU> {
+    fn default() -> Self {
+        Self {
+            wx: [[0.0; NX]; NX],
+            wu: [[0.0; NX]; NU],
+            fx_t: [[0.0; NX]; NX],
+            fu_t: [[0.0; NU]; NX],
+        }
+    }
 }
 
 /// One knot's share of the backward pass's totals.
@@ -211,6 +240,23 @@ impl Isa {
         }
         Isa::Baseline
     }
+
+    /// `f()` compiled for this instruction set: `f` and what it inlines (the sweeps' small
+    /// fixed-size products, the models' steps) are vectorised for it, with the same numbers
+    /// as the baseline build (no contraction into fused multiply-adds is allowed, and the
+    /// order of every sum is kept).
+    /// (A closure's body is not inlined into the build, as its call is not forced to be: `f`
+    /// is a type whose `call` is `#[inline(always)]`.)
+    #[inline(always)]
+    pub fn vectorize<F: pulp::NullaryFnOnce>(self, f: F) -> F::Output {
+        match self {
+            #[cfg(all(feature = "std", target_arch = "x86_64"))]
+            Isa::Avx512(simd) => simd.vectorize(f),
+            #[cfg(all(feature = "std", target_arch = "x86_64"))]
+            Isa::Avx2(simd) => simd.vectorize(f),
+            Isa::Baseline => f.call(),
+        }
+    }
 }
 
 /// One knot of the backward pass in the build `isa` names: the `Q` expansion, `curvature`
@@ -224,6 +270,7 @@ pub fn backward<const NX: usize, const NU: usize>(
     input: &KnotInput<'_, NX, NU>,
     curvature: impl AddCurvature<NX, NU>,
     out: KnotOutput<'_, NX, NU>,
+    scratch: &mut Scratch<NX, NU>,
 ) -> Option<KnotSummary> {
     match isa {
         #[cfg(all(feature = "std", target_arch = "x86_64"))]
@@ -232,6 +279,7 @@ pub fn backward<const NX: usize, const NU: usize>(
             input,
             curvature,
             out,
+            scratch,
         }),
         #[cfg(all(feature = "std", target_arch = "x86_64"))]
         Isa::Avx2(simd) => simd.vectorize(Dispatched {
@@ -239,8 +287,9 @@ pub fn backward<const NX: usize, const NU: usize>(
             input,
             curvature,
             out,
+            scratch,
         }),
-        Isa::Baseline => kernel(Separate, input, curvature, out),
+        Isa::Baseline => kernel(Separate, input, curvature, out, scratch),
     }
 }
 
@@ -490,6 +539,7 @@ struct Dispatched<'i, 'a, 'o, const NX: usize, const NU: usize, F, H> {
     input: &'i KnotInput<'a, NX, NU>,
     curvature: H,
     out: KnotOutput<'o, NX, NU>,
+    scratch: &'o mut Scratch<NX, NU>,
 }
 
 #[cfg(all(feature = "std", target_arch = "x86_64"))]
@@ -500,7 +550,7 @@ impl<const NX: usize, const NU: usize, F: MulAdd, H: AddCurvature<NX, NU>> pulp:
 
     #[inline(always)]
     fn call(self) -> Self::Output {
-        kernel(self.f, self.input, self.curvature, self.out)
+        kernel(self.f, self.input, self.curvature, self.out, self.scratch)
     }
 }
 
@@ -844,6 +894,7 @@ fn kernel<const NX: usize, const NU: usize>(
     input: &KnotInput<'_, NX, NU>,
     curvature: impl AddCurvature<NX, NU>,
     out: KnotOutput<'_, NX, NU>,
+    scratch: &mut Scratch<NX, NU>,
 ) -> Option<KnotSummary> {
     let v = &input.vxx_next.data.0;
     let (fx, fu) = (&input.fx.data.0, &input.fu.data.0);
@@ -855,13 +906,11 @@ fn kernel<const NX: usize, const NU: usize>(
     }
     let lambda_col = &lambda.data.0[0];
     // W_u = V_xx F_u, column by column (W_x = V_xx F_x comes after the factorisation)
-    let mut wu = [[0.0; NX]; NU];
-    f.product::<NX, NX, NU>(&mut wu, v, fu);
+    let Scratch { wx, wu, fx_t, fu_t } = scratch;
+    f.product::<NX, NX, NU>(wu, v, fu);
     // the rows of F_x and F_u as columns
-    let mut fx_t = [[0.0; NX]; NX];
-    let mut fu_t = [[0.0; NU]; NX];
-    f.transpose(fx, &mut fx_t);
-    f.transpose(fu, &mut fu_t);
+    f.transpose(fx, fx_t);
+    f.transpose(fu, fu_t);
     // only lower triangles are read from here on: l_xx enters V_xx additively, so its
     // symmetric part is what the symmetrised V_xx of the plain formulas sees (and a NaN
     // anywhere in it still reaches the finite check)
@@ -890,9 +939,9 @@ fn kernel<const NX: usize, const NU: usize>(
     // divisions and substitutions starts early and the largest products (Q_xx's), which do
     // not depend on it, run while it waits (out of order); DDP's term goes into Q_xx before
     // F_x' W_x does
-    f.gemm::<false, NX, NX, NU>(&mut qxu.data.0, &fx_t, &wu);
-    f.gemm::<false, NU, NX, NU>(&mut quu.data.0, &fu_t, &wu);
-    gemv(f, &mut qu.data.0[0], &fu_t, lambda_col);
+    f.gemm::<false, NX, NX, NU>(&mut qxu.data.0, fx_t, wu);
+    f.gemm::<false, NU, NX, NU>(&mut quu.data.0, fu_t, wu);
+    gemv(f, &mut qu.data.0[0], fu_t, lambda_col);
     curvature.add(&lambda, qxx, &mut qxu, &mut quu);
 
     let mut quu_reg = quu;
@@ -946,10 +995,9 @@ fn kernel<const NX: usize, const NU: usize>(
     // Q_xx = l_xx + F_x' V_xx F_x (+ DDP's term) and Q_x: Q_xx and, below, V_xx are
     // symmetric, so their lower triangles are computed, and the upper one of V_xx mirrored
     // at the end
-    let mut wx = [[0.0; NX]; NX];
-    f.product::<NX, NX, NX>(&mut wx, v, fx);
-    f.gemm::<true, NX, NX, NX>(&mut qxx.data.0, &fx_t, &wx);
-    gemv(f, &mut qx.data.0[0], &fx_t, lambda_col);
+    f.product::<NX, NX, NX>(wx, v, fx);
+    f.gemm::<true, NX, NX, NX>(&mut qxx.data.0, fx_t, wx);
+    gemv(f, &mut qx.data.0[0], fx_t, lambda_col);
     // V_x = Q_x + K' (Q_uu k + Q_u) + Q_xu k
     let quu_k = quu * k;
     let vx = qx;
@@ -1272,14 +1320,16 @@ mod tests {
                     clamped: &mut clamped,
                 };
                 let summary = match build {
-                    0 => backward(Isa::detect(), &input, add, out),
+                    0 => backward(Isa::detect(), &input, add, out, &mut Scratch::default()),
                     #[cfg(all(feature = "std", target_arch = "x86_64"))]
                     1 => match pulp::x86::V3::try_new() {
                         // the AVX2 build, which the dispatch passes over where AVX-512 is
-                        Some(simd) => backward(Isa::Avx2(simd), &input, add, out),
+                        Some(simd) => {
+                            backward(Isa::Avx2(simd), &input, add, out, &mut Scratch::default())
+                        }
                         None => continue,
                     },
-                    _ => backward(Isa::Baseline, &input, add, out),
+                    _ => backward(Isa::Baseline, &input, add, out, &mut Scratch::default()),
                 }
                 .unwrap();
                 assert_eq!(clamped, want.4, "case {case}");
@@ -1366,7 +1416,7 @@ mod tests {
                     clamped: &mut clamped,
                 };
                 assert!(
-                    backward(Isa::detect(), &input, none, out).is_none(),
+                    backward(Isa::detect(), &input, none, out, &mut Scratch::default()).is_none(),
                     "nan {nan}"
                 );
             }

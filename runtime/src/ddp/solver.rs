@@ -462,11 +462,22 @@ impl<const NX: usize, const NU: usize, S: Storage> Solver<NX, NU, S> {
     {
         let clock = Stopwatch::start();
         self.profile = Profile::default();
-        let result = self.iterate(p, x0, warm, options, curvature);
+        // the whole solve in the widest build the CPU runs: the sweeps inline the models'
+        // small fixed-size products (the rollouts, the costs, the gradients), which the
+        // target's baseline build leaves to two-wide scalar-latency code
+        let result = knot::Isa::detect().vectorize(Iterate {
+            solver: self,
+            p,
+            x0,
+            warm,
+            options,
+            curvature,
+        });
         self.profile.total = clock.elapsed();
         result
     }
 
+    #[inline(always)]
     fn iterate<M, C, T, H>(
         &mut self,
         p: &Problem<'_, M, C, T, NU>,
@@ -692,6 +703,7 @@ impl<const NX: usize, const NU: usize, S: Storage> Solver<NX, NU, S> {
     }
 
     /// The total cost of a trajectory, or what was non-finite and where.
+    #[inline(always)]
     fn cost_of<M, C, T>(
         &self,
         p: &Problem<'_, M, C, T, NU>,
@@ -738,6 +750,7 @@ impl<const NX: usize, const NU: usize, S: Storage> Solver<NX, NU, S> {
     /// ([`StageCost::constant_hessians`]) are written once, at the first knot, and shared by
     /// all: the same numbers as a sweep that writes them everywhere, without copying them
     /// `T` times an iteration.
+    #[inline(always)]
     fn derivatives<M, C, T>(
         &mut self,
         p: &Problem<'_, M, C, T, NU>,
@@ -818,6 +831,7 @@ impl<const NX: usize, const NU: usize, S: Storage> Solver<NX, NU, S> {
 
     /// The backward pass with regularisation `mu`; `None` if a `Q_uu + mu I` (or its free
     /// block, under bounds) is not positive definite or the value function overflows.
+    #[inline(always)]
     fn backward<M, C, T, H>(
         &mut self,
         p: &Problem<'_, M, C, T, NU>,
@@ -834,6 +848,7 @@ impl<const NX: usize, const NU: usize, S: Storage> Solver<NX, NU, S> {
         let mut out = Backward::default();
         let second_order = self.second_order_applies(feasible);
         let isa = knot::Isa::detect();
+        let mut scratch = knot::Scratch::default();
         let jacobians = |t: usize| if self.shared_jacobians { 0 } else { t };
         let hessians = |t: usize| if self.shared_hessians { 0 } else { t };
         for t in (0..n).rev() {
@@ -872,7 +887,7 @@ impl<const NX: usize, const NU: usize, S: Storage> Solver<NX, NU, S> {
                 gain: &mut self.gains[t],
                 clamped: &mut self.clamped[t],
             };
-            let knot = knot::backward(isa, &input, add, output)?;
+            let knot = knot::backward(isa, &input, add, output, &mut scratch)?;
             out.dg += knot.dg;
             out.dq += knot.dq;
             out.gradient = out.gradient.max(knot.gradient);
@@ -897,6 +912,7 @@ impl<const NX: usize, const NU: usize, S: Storage> Solver<NX, NU, S> {
     /// The forward pass of length `alpha` into `xs_try`, `us_try`: the policy
     /// `u = u_t + alpha k_t + K_t (x - x_t)`, projected on the bounds, with the gaps shrunk to
     /// `(1 - alpha)` of their size. Its cost, or `None` if anything became non-finite.
+    #[inline(always)]
     fn forward<M, C, T>(
         &mut self,
         p: &Problem<'_, M, C, T, NU>,
@@ -937,5 +953,40 @@ impl<const NX: usize, const NU: usize, S: Storage> Solver<NX, NU, S> {
         }
         cost += p.terminal.value(&self.xs_try[n]);
         cost.is_finite().then_some(cost)
+    }
+}
+
+/// [`Solver::iterate`] as a call [`knot::Isa::vectorize`] inlines into its build.
+struct Iterate<'s, 'p, 'm, 'w, M, C, T, H, const NX: usize, const NU: usize, S: Storage> {
+    solver: &'s mut Solver<NX, NU, S>,
+    p: &'p Problem<'m, M, C, T, NU>,
+    x0: &'p SVector<f64, NX>,
+    warm: WarmStart<'w, NX, NU>,
+    options: &'p Options,
+    curvature: &'p H,
+}
+
+impl<M, C, T, H, const NX: usize, const NU: usize, S> pulp::NullaryFnOnce
+    for Iterate<'_, '_, '_, '_, M, C, T, H, NX, NU, S>
+where
+    M: Dynamics<NX, NU>,
+    C: StageCost<NX, NU>,
+    T: TerminalCost<NX>,
+    H: Curvature<NX, NU, M>,
+    S: Storage,
+{
+    type Output = Result<Solution, DdpError>;
+
+    #[inline(always)]
+    fn call(self) -> Self::Output {
+        let Self {
+            solver,
+            p,
+            x0,
+            warm,
+            options,
+            curvature,
+        } = self;
+        solver.iterate(p, x0, warm, options, curvature)
     }
 }

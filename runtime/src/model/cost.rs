@@ -7,6 +7,8 @@
 
 use nalgebra::{SMatrix, SVector};
 
+use super::products::{dot, mul, tr_mul};
+
 /// The first and second derivatives of a stage cost at one point.
 ///
 /// `lux` is `d2 l / du dx` (`NU x NX`); `lxx` and `luu` are stored in full (both triangles),
@@ -214,9 +216,11 @@ impl<const NX: usize, const NU: usize> QuadraticCost<NX, NU> {
 }
 
 impl<const NX: usize, const NU: usize> StageCost<NX, NU> for QuadraticCost<NX, NU> {
+    #[inline(always)]
     fn value(&self, _t: usize, x: &SVector<f64, NX>, u: &SVector<f64, NU>) -> f64 {
         let (dx, du) = (x - self.x_ref, u - self.u_ref);
-        0.5 * dx.dot(&(self.q * dx)) + dx.dot(&(self.n * du)) + 0.5 * du.dot(&(self.r * du))
+        let (q, n, r) = (&self.q, &self.n, &self.r);
+        0.5 * dot(&dx, &mul(q, &dx)) + dot(&dx, &mul(n, &du)) + 0.5 * dot(&du, &mul(r, &du))
     }
 
     fn derivatives(
@@ -236,6 +240,7 @@ impl<const NX: usize, const NU: usize> StageCost<NX, NU> for QuadraticCost<NX, N
         true
     }
 
+    #[inline(always)]
     fn gradient(
         &self,
         _t: usize,
@@ -244,8 +249,8 @@ impl<const NX: usize, const NU: usize> StageCost<NX, NU> for QuadraticCost<NX, N
         d: &mut StageDerivatives<NX, NU>,
     ) -> f64 {
         let (dx, du) = (x - self.x_ref, u - self.u_ref);
-        d.lx = self.q * dx + self.n * du;
-        d.lu = self.r * du + self.n.tr_mul(&dx);
+        d.lx = mul(&self.q, &dx) + mul(&self.n, &du);
+        d.lu = mul(&self.r, &du) + tr_mul(&self.n, &dx);
         // dx' l_x + du' l_u = dx'Q dx + 2 dx'N du + du'R du: the value from the gradient,
         // without the three products again
         0.5 * (dx.dot(&d.lx) + du.dot(&d.lu))
@@ -269,14 +274,15 @@ impl<const NX: usize> QuadraticTerminalCost<NX> {
 }
 
 impl<const NX: usize> TerminalCost<NX> for QuadraticTerminalCost<NX> {
+    #[inline(always)]
     fn value(&self, x: &SVector<f64, NX>) -> f64 {
         let dx = x - self.x_ref;
-        0.5 * dx.dot(&(self.q * dx))
+        0.5 * dot(&dx, &mul(&self.q, &dx))
     }
 
     fn derivatives(&self, x: &SVector<f64, NX>, d: &mut TerminalDerivatives<NX>) -> f64 {
         let dx = x - self.x_ref;
-        d.lx = self.q * dx;
+        d.lx = mul(&self.q, &dx);
         d.lxx = self.q;
         0.5 * dx.dot(&d.lx)
     }

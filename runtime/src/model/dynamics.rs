@@ -3,6 +3,8 @@
 
 use nalgebra::{SMatrix, SVector};
 
+use super::products::mul;
+
 /// A discrete-time map `x+ = F(x, u)` with its Jacobians: what every trajectory solver needs.
 ///
 /// Continuous models are discretised before they get here (the `#[costate::model]` macro does
@@ -121,8 +123,9 @@ impl<const NX: usize, const NU: usize> LinearDynamics<NX, NU> {
 }
 
 impl<const NX: usize, const NU: usize> Dynamics<NX, NU> for LinearDynamics<NX, NU> {
+    #[inline(always)]
     fn step(&self, x: &SVector<f64, NX>, u: &SVector<f64, NU>) -> SVector<f64, NX> {
-        self.a * x + self.b * u + self.c
+        mul(&self.a, x) + mul(&self.b, u) + self.c
     }
 
     fn linearize(

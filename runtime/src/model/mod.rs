@@ -94,6 +94,7 @@ mod constraint;
 mod cost;
 mod dynamics;
 pub mod ode;
+mod products;
 
 pub use constraint::{ConstraintKind, StageConstraint, TerminalConstraint, Unconstrained};
 pub use cost::{
