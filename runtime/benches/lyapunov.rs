@@ -12,6 +12,12 @@
 //!   goes: nalgebra's two real Schur forms alone, the whole Bartels–Stewart solve, and Smith.
 //! - `hewer/16`: Hewer's policy iteration (`adp::lq::hewer`) on a seeded n = 16, m = 4 plant from
 //!   the zero gain, whose Stein solves are this module's.
+//!
+//! With `LYAPUNOV_SOLVES=N` in the environment the binary runs `N` default-method solves of each
+//! equation at the order `LYAPUNOV_N` (default 64), or of the one equation `LYAPUNOV_EQ`
+//! (`continuous`, `discrete`, `sylvester`), and no criterion groups: a loop for
+//! `perf stat -e task-clock` (`LYAPUNOV_SOLVES=2000 perf stat -e task-clock
+//! target/release/deps/lyapunov-<hash>`), steadier than wall-clock samples on a shared machine.
 
 use std::hint::black_box;
 use std::io::Write;
@@ -21,7 +27,7 @@ use costate::adp::lq::{LqIterationOptions, hewer};
 use costate::lqr::lyapunov::{
     LyapunovSolution, Method, lyapunov_with, stein_with, sylvester, sylvester_with,
 };
-use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
+use criterion::{BenchmarkId, Criterion, criterion_group};
 use faer::Mat;
 
 #[path = "../tests/common/seeded.rs"]
@@ -54,33 +60,47 @@ fn timing(g: &mut criterion::BenchmarkGroup<'_, criterion::measurement::WallTime
     }
 }
 
+const EQUATIONS: [&str; 3] = ["continuous", "discrete", "sylvester"];
+
+/// The seeded system of one equation at one order, solved by the default method.
+struct System {
+    eq: &'static str,
+    s: Seeded,
+    ac: nalgebra::DMatrix<f64>,
+    ad: nalgebra::DMatrix<f64>,
+    syl: (
+        nalgebra::DMatrix<f64>,
+        nalgebra::DMatrix<f64>,
+        nalgebra::DMatrix<f64>,
+    ),
+}
+
+impl System {
+    fn new(eq: &'static str, n: usize) -> Self {
+        let s = Seeded::new(n);
+        let (ac, ad, syl) = (s.a_continuous(), s.a_discrete(), s.sylvester());
+        Self { eq, s, ac, ad, syl }
+    }
+
+    fn solve(&self) -> LyapunovSolution {
+        match self.eq {
+            "continuous" => lyapunov_with(&self.ac, &self.s.q, Method::Auto),
+            "discrete" => stein_with(&self.ad, &self.s.q, Method::Auto),
+            _ => sylvester(&self.syl.0, &self.syl.1, &self.syl.2),
+        }
+        .expect("solves")
+    }
+}
+
 fn equations(c: &mut Criterion) {
-    for eq in ["continuous", "discrete", "sylvester"] {
+    for eq in EQUATIONS {
         let mut g = c.benchmark_group(format!("lyapunov_{eq}"));
         for n in SIZES {
-            let s = Seeded::new(n);
+            let sys = System::new(eq, n);
             timing(&mut g, n);
-            let solve = || match eq {
-                "continuous" => lyapunov_with(&s.a_continuous(), &s.q, Method::Auto),
-                "discrete" => stein_with(&s.a_discrete(), &s.q, Method::Auto),
-                _ => {
-                    let (a, b, cc) = s.sylvester();
-                    sylvester(&a, &b, &cc)
-                }
-            };
-            dump(eq, n, &solve().expect("solves"));
-            let (ac, ad, (sa, sb, sc)) = (s.a_continuous(), s.a_discrete(), s.sylvester());
+            dump(eq, n, &sys.solve());
             g.bench_with_input(BenchmarkId::from_parameter(n), &n, |bench, _| {
-                bench.iter(|| {
-                    black_box(
-                        match eq {
-                            "continuous" => lyapunov_with(&ac, &s.q, Method::Auto),
-                            "discrete" => stein_with(&ad, &s.q, Method::Auto),
-                            _ => sylvester(&sa, &sb, &sc),
-                        }
-                        .expect("solves"),
-                    )
-                })
+                bench.iter(|| black_box(sys.solve()))
             });
         }
         g.finish();
@@ -162,4 +182,26 @@ criterion_group!(
     sylvester_split,
     policy_iteration
 );
-criterion_main!(benches);
+
+fn main() {
+    if let Ok(count) = std::env::var("LYAPUNOV_SOLVES") {
+        let count: usize = count.parse().expect("LYAPUNOV_SOLVES is a count of solves");
+        let n =
+            std::env::var("LYAPUNOV_N").map_or(64, |n| n.parse().expect("LYAPUNOV_N is an order"));
+        let only = std::env::var("LYAPUNOV_EQ").ok();
+        for eq in EQUATIONS {
+            if only.as_deref().is_some_and(|o| o != eq) {
+                continue;
+            }
+            let sys = System::new(eq, n);
+            let mut steps = 0;
+            for _ in 0..count {
+                steps += black_box(sys.solve()).iterations;
+            }
+            println!("{eq} n = {n}: {count} solves, {steps} Smith steps");
+        }
+        return;
+    }
+    benches();
+    Criterion::default().configure_from_args().final_summary();
+}
