@@ -31,8 +31,26 @@ pub(crate) fn check_shape(
     }
 }
 
+/// Whether every entry is finite: `v * 0` is 0 for a finite `v` and NaN otherwise, summed in
+/// eight accumulators (so that it vectorises, without a branch per entry).
+fn finite_slice(x: &[f64]) -> bool {
+    let mut acc = [0.0f64; 8];
+    let mut chunks = x.chunks_exact(8);
+    for c in &mut chunks {
+        for l in 0..8 {
+            acc[l] += c[l] * 0.0;
+        }
+    }
+    let tail = chunks.remainder().iter().fold(0.0, |a, &v| a + v * 0.0);
+    acc.iter().sum::<f64>() + tail == 0.0
+}
+
 /// Every entry of `m` is finite; the error names the first one that is not.
 pub(crate) fn check_finite(what: &'static str, m: MatRef<'_, f64>) -> Result<(), LqrError> {
+    // the entry by entry scan below only to name a failing entry
+    if all_finite(m) {
+        return Ok(());
+    }
     for j in 0..m.ncols() {
         for i in 0..m.nrows() {
             if !m[(i, j)].is_finite() {
@@ -111,9 +129,12 @@ pub(crate) fn check_symmetric(
     }
 }
 
-/// `true` when every entry is finite.
+/// `true` when every entry is finite (one branch-free pass per contiguous column).
 pub(crate) fn all_finite(m: MatRef<'_, f64>) -> bool {
-    (0..m.ncols()).all(|j| (0..m.nrows()).all(|i| m[(i, j)].is_finite()))
+    (0..m.ncols()).all(|j| match m.col(j).try_as_col_major() {
+        Some(c) => finite_slice(c.as_slice()),
+        None => (0..m.nrows()).all(|i| m[(i, j)].is_finite()),
+    })
 }
 
 /// `true` when `m` is exactly symmetric.

@@ -4,10 +4,25 @@
 
 use faer::dyn_stack::MemStack;
 use faer::linalg::cholesky::llt;
+use faer::mat::AsMatMut;
+use faer::reborrow::{Reborrow, ReborrowMut};
 use faer::{Accum, Mat, MatMut, MatRef, Par};
 
 /// Every kernel runs single-threaded: the solvers' sizes do not pay for faer's threading.
 pub(crate) const PAR: Par = Par::Seq;
+
+/// Runs `f` compiled for AVX2 (pulp's `V3`, detected at run time; the crate's baseline is
+/// SSE2) when the CPU has it. Callers pass an `#[inline(always)]` closure over
+/// `#[inline(always)]` loops (norms, sums), so that the loops are compiled inside pulp's
+/// target-feature function (a closure left out of line stays SSE2).
+#[inline(always)]
+pub(crate) fn vectorized<R>(f: impl FnOnce() -> R) -> R {
+    #[cfg(target_arch = "x86_64")]
+    if let Some(simd) = pulp::x86::V3::try_new() {
+        return simd.vectorize(f);
+    }
+    f()
+}
 
 /// `dst <- alpha a b` (`Accum::Replace`) or `dst <- dst + alpha a b` (`Accum::Add`).
 pub(crate) fn mul(
@@ -20,10 +35,45 @@ pub(crate) fn mul(
     faer::linalg::matmul::matmul(dst, accum, a, b, alpha, PAR);
 }
 
-/// `m <- m m` (`tmp` as scratch, swapped in).
-pub(crate) fn square(m: &mut Mat<f64>, tmp: &mut Mat<f64>) {
-    mul(tmp.as_mut(), Accum::Replace, m.as_ref(), m.as_ref(), 1.0);
+/// `m <- m m` (`tmp` as scratch, swapped in; owned matrices or views).
+pub(crate) fn square<M: AsMatMut<T = f64, Rows = usize, Cols = usize>>(m: &mut M, tmp: &mut M) {
+    mul(
+        tmp.as_mat_mut(),
+        Accum::Replace,
+        m.as_mat_ref(),
+        m.as_mat_ref(),
+        1.0,
+    );
     std::mem::swap(m, tmp);
+}
+
+/// Column `j` of a column-major view as a slice.
+#[inline(always)]
+pub(crate) fn col(m: MatRef<'_, f64>, j: usize) -> &[f64] {
+    m.col(j)
+        .try_as_col_major()
+        .expect("contiguous columns")
+        .as_slice()
+}
+
+/// Column `j` of a column-major view as a mutable slice.
+#[inline(always)]
+pub(crate) fn col_mut<'a>(m: &'a mut MatMut<'_, f64>, j: usize) -> &'a mut [f64] {
+    m.rb_mut()
+        .col_mut(j)
+        .try_as_col_major_mut()
+        .expect("contiguous columns")
+        .as_slice_mut()
+}
+
+/// `m <- s m + t I` (square or not) through column slices.
+pub(crate) fn scale_shift(mut m: MatMut<'_, f64>, s: f64, t: f64) {
+    for j in 0..m.ncols() {
+        for v in col_mut(&mut m, j) {
+            *v *= s;
+        }
+    }
+    shift_diag(m, t);
 }
 
 /// The lower Cholesky factor of `m` in place; `false` when `m` is not positive definite.
@@ -53,9 +103,9 @@ pub(crate) fn diff2(a: &Mat<f64>, b: &Mat<f64>) -> f64 {
 }
 
 /// `a += b` through column slices.
-pub(crate) fn add_to(a: &mut Mat<f64>, b: &Mat<f64>) {
+pub(crate) fn add_to(mut a: MatMut<'_, f64>, b: MatRef<'_, f64>) {
     for j in 0..a.ncols() {
-        for (x, &y) in a.col_as_slice_mut(j).iter_mut().zip(b.col_as_slice(j)) {
+        for (x, &y) in col_mut(&mut a, j).iter_mut().zip(col(b, j)) {
             *x += y;
         }
     }
@@ -87,6 +137,14 @@ pub(crate) fn scaled_transpose(dst: &mut Mat<f64>, src: &Mat<f64>, s: f64) {
 /// at n <= 16 costs more than the doubling step's GEMMs); falls back to faer's robust version
 /// when the plain sum overflows or underflows.
 pub(crate) fn fro2(m: MatRef<'_, f64>) -> f64 {
+    vectorized(
+        #[inline(always)]
+        || fro2_plain(m),
+    )
+}
+
+#[inline(always)]
+fn fro2_plain(m: MatRef<'_, f64>) -> f64 {
     let mut s = 0.0;
     for j in 0..m.ncols() {
         let c = m.col(j);
@@ -106,16 +164,21 @@ pub(crate) fn fro2(m: MatRef<'_, f64>) -> f64 {
     }
 }
 
-/// Sum of squares with four accumulators (so that it vectorises).
+/// Sum of squares with sixteen accumulators (four vectors of four, so that the additions'
+/// latency overlaps).
+#[inline(always)]
 fn sum_sq(x: &[f64]) -> f64 {
-    let mut acc = [0.0; 4];
-    let mut chunks = x.chunks_exact(4);
+    let mut acc = [0.0; 16];
+    let mut chunks = x.chunks_exact(16);
     for c in &mut chunks {
-        for l in 0..4 {
+        for l in 0..16 {
             acc[l] += c[l] * c[l];
         }
     }
-    let mut s = (acc[0] + acc[1]) + (acc[2] + acc[3]);
+    let mut s = 0.0;
+    for q in acc.chunks_exact(4) {
+        s += (q[0] + q[1]) + (q[2] + q[3]);
+    }
     for &v in chunks.remainder() {
         s += v * v;
     }
@@ -156,10 +219,34 @@ pub(crate) fn mul_lower(dst: MatMut<'_, f64>, a: MatRef<'_, f64>, b: MatRef<'_, 
     );
 }
 
-/// The strict upper triangle of the square `m` from its lower one (`m` exactly symmetric).
+/// The strict upper triangle of the square `m` from its lower one (`m` exactly symmetric),
+/// by 4 x 4 tiles through column slices (0.64 µs at n = 64, where entry by entry with strided
+/// writes took 0.94 µs and a transposing faer copy per 16 rows 1.17 µs), the last `n mod 4`
+/// rows entry by entry.
 pub(crate) fn mirror_lower(mut m: MatMut<'_, f64>) {
-    for j in 0..m.ncols() {
-        for i in j + 1..m.nrows() {
+    let n = m.nrows();
+    let full = n / 4 * 4;
+    for j0 in (0..full).step_by(4) {
+        for j in j0..j0 + 4 {
+            for i in j + 1..j0 + 4 {
+                m[(j, i)] = m[(i, j)];
+            }
+        }
+        for i0 in (j0 + 4..full).step_by(4) {
+            let mut tile = [[0.0; 4]; 4];
+            for (c, tc) in tile.iter_mut().enumerate() {
+                tc.copy_from_slice(&col(m.rb(), j0 + c)[i0..i0 + 4]);
+            }
+            for r in 0..4 {
+                let dst = &mut col_mut(&mut m, i0 + r)[j0..j0 + 4];
+                for (c, d) in dst.iter_mut().enumerate() {
+                    *d = tile[c][r];
+                }
+            }
+        }
+    }
+    for j in 0..n {
+        for i in full.max(j + 1)..n {
             m[(j, i)] = m[(i, j)];
         }
     }
@@ -190,49 +277,183 @@ pub(crate) fn fro2_lower(m: MatRef<'_, f64>) -> f64 {
     }
 }
 
+/// Whether a plain sum of squares can be trusted (no overflow, no underflow to denormals).
+fn plain(s: f64) -> bool {
+    s.is_finite() && (s == 0.0 || s > 1e-280)
+}
+
+/// `x += t` on two slices, returning `(Σ t², Σ (x + t)²)`, eight accumulators each (two
+/// vectors of four).
+#[inline(always)]
+fn add_slice_with_sums(x: &mut [f64], t: &[f64]) -> (f64, f64) {
+    let (mut at, mut ax) = ([0.0; 8], [0.0; 8]);
+    let mut xs = x.chunks_exact_mut(8);
+    let mut ts = t.chunks_exact(8);
+    for (xv, tv) in (&mut xs).zip(&mut ts) {
+        for l in 0..8 {
+            xv[l] += tv[l];
+            at[l] += tv[l] * tv[l];
+            ax[l] += xv[l] * xv[l];
+        }
+    }
+    let sum8 = |a: [f64; 8]| ((a[0] + a[1]) + (a[2] + a[3])) + ((a[4] + a[5]) + (a[6] + a[7]));
+    let (mut bt, mut bx) = (sum8(at), sum8(ax));
+    for (xv, &tv) in xs.into_remainder().iter_mut().zip(ts.remainder()) {
+        *xv += tv;
+        bt += tv * tv;
+        bx += *xv * *xv;
+    }
+    (bt, bx)
+}
+
 /// `x += t` on the lower triangles (with the diagonal) of the square symmetric `x`, `t`, in
 /// one pass that also returns `(|t|_F², |x + t|_F²)` (both symmetric, so the strict lower
 /// triangle counts twice); the strict upper triangles are not touched. Falls back to
 /// [`fro2_lower`] when the plain sums overflow or underflow.
-pub(crate) fn add_lower_with_norms(x: &mut Mat<f64>, t: &Mat<f64>) -> (f64, f64) {
-    let (mut st, mut sx) = (0.0, 0.0);
-    for j in 0..x.ncols() {
-        let (xc, tc) = (&mut x.col_as_slice_mut(j)[j..], &t.col_as_slice(j)[j..]);
-        xc[0] += tc[0];
-        let (d_t, d_x) = (tc[0] * tc[0], xc[0] * xc[0]);
-        let (mut at, mut ax) = ([0.0; 4], [0.0; 4]);
-        let mut xs = xc[1..].chunks_exact_mut(4);
-        let mut ts = tc[1..].chunks_exact(4);
-        for (xv, tv) in (&mut xs).zip(&mut ts) {
+pub(crate) fn add_lower_with_norms(mut x: MatMut<'_, f64>, t: MatRef<'_, f64>) -> (f64, f64) {
+    let (st, sx) = vectorized(
+        #[inline(always)]
+        || {
+            let (mut st, mut sx) = (0.0, 0.0);
+            for j in 0..x.ncols() {
+                let (xc, tc) = (&mut col_mut(&mut x, j)[j..], &col(t, j)[j..]);
+                xc[0] += tc[0];
+                let (d_t, d_x) = (tc[0] * tc[0], xc[0] * xc[0]);
+                let (bt, bx) = add_slice_with_sums(&mut xc[1..], &tc[1..]);
+                st += d_t + 2.0 * bt;
+                sx += d_x + 2.0 * bx;
+            }
+            (st, sx)
+        },
+    );
+    (
+        if plain(st) { st } else { fro2_lower(t) },
+        if plain(sx) { sx } else { fro2_lower(x.rb()) },
+    )
+}
+
+/// `x += t` in one pass that also returns `(|t|_F², |x + t|_F²)` (falling back to [`fro2`]
+/// when the plain sums overflow or underflow).
+pub(crate) fn add_with_norms(mut x: MatMut<'_, f64>, t: MatRef<'_, f64>) -> (f64, f64) {
+    let (st, sx) = vectorized(
+        #[inline(always)]
+        || {
+            let (mut st, mut sx) = (0.0, 0.0);
+            for j in 0..x.ncols() {
+                let (bt, bx) = add_slice_with_sums(col_mut(&mut x, j), col(t, j));
+                st += bt;
+                sx += bx;
+            }
+            (st, sx)
+        },
+    );
+    (
+        if plain(st) { st } else { fro2(t) },
+        if plain(sx) { sx } else { fro2(x.rb()) },
+    )
+}
+
+/// For three matrices `p, r, s` of one shape and two signs, the sums of squares of
+/// `p + sr r + ss s`, `p`, `r` and `s` over the entries of the slices `range(j)` of each
+/// column `j` (the whole column, or the part below the diagonal), in one pass with four
+/// accumulators each. The entries are multiplied by `scale` first (1, or the reciprocal of
+/// the largest entry when the plain sums overflow or underflow).
+#[inline(always)]
+fn combined_sums(
+    (p, r, s): (MatRef<'_, f64>, MatRef<'_, f64>, MatRef<'_, f64>),
+    (sr, ss): (f64, f64),
+    range: impl Fn(usize) -> std::ops::Range<usize>,
+    scale: f64,
+) -> [f64; 4] {
+    let mut acc = [[0.0; 4]; 4];
+    let mut tail = [0.0; 4];
+    for j in 0..p.ncols() {
+        let rg = range(j);
+        let (pc, rc, sc) = (
+            &col(p, j)[rg.clone()],
+            &col(r, j)[rg.clone()],
+            &col(s, j)[rg],
+        );
+        let mut ps = pc.chunks_exact(4);
+        let mut rs = rc.chunks_exact(4);
+        let mut ss_ = sc.chunks_exact(4);
+        for ((pv, rv), sv) in (&mut ps).zip(&mut rs).zip(&mut ss_) {
             for l in 0..4 {
-                xv[l] += tv[l];
-                at[l] += tv[l] * tv[l];
-                ax[l] += xv[l] * xv[l];
+                let (a, b, c) = (scale * pv[l], scale * rv[l], scale * sv[l]);
+                let e = a + sr * b + ss * c;
+                acc[0][l] += e * e;
+                acc[1][l] += a * a;
+                acc[2][l] += b * b;
+                acc[3][l] += c * c;
             }
         }
-        let (mut bt, mut bx) = (
-            (at[0] + at[1]) + (at[2] + at[3]),
-            (ax[0] + ax[1]) + (ax[2] + ax[3]),
-        );
-        for (xv, &tv) in xs.into_remainder().iter_mut().zip(ts.remainder()) {
-            *xv += tv;
-            bt += tv * tv;
-            bx += *xv * *xv;
+        for ((&a, &b), &c) in ps
+            .remainder()
+            .iter()
+            .zip(rs.remainder())
+            .zip(ss_.remainder())
+        {
+            let (a, b, c) = (scale * a, scale * b, scale * c);
+            let e = a + sr * b + ss * c;
+            tail[0] += e * e;
+            tail[1] += a * a;
+            tail[2] += b * b;
+            tail[3] += c * c;
         }
-        st += d_t + 2.0 * bt;
-        sx += d_x + 2.0 * bx;
     }
-    let plain = |s: f64| s.is_finite() && (s == 0.0 || s > 1e-280);
-    (
-        if plain(st) {
-            st
-        } else {
-            fro2_lower(t.as_ref())
-        },
-        if plain(sx) {
-            sx
-        } else {
-            fro2_lower(x.as_ref())
-        },
-    )
+    let mut out = [0.0; 4];
+    for k in 0..4 {
+        out[k] = tail[k] + (acc[k][0] + acc[k][1]) + (acc[k][2] + acc[k][3]);
+    }
+    out
+}
+
+/// [`combined_sums`] at scale 1, recomputed scaled by the largest entry when a plain sum
+/// overflows or underflows (and multiplied back).
+fn combined_sums_safe(
+    m: (MatRef<'_, f64>, MatRef<'_, f64>, MatRef<'_, f64>),
+    signs: (f64, f64),
+    range: impl Fn(usize) -> std::ops::Range<usize> + Copy,
+) -> [f64; 4] {
+    let out = vectorized(
+        #[inline(always)]
+        || combined_sums(m, signs, range, 1.0),
+    );
+    if out.iter().all(|&v| plain(v)) {
+        return out;
+    }
+    let big = [m.0, m.1, m.2]
+        .iter()
+        .map(|x| x.norm_max())
+        .fold(0.0f64, f64::max);
+    if !(big > 0.0 && big.is_finite()) {
+        return out;
+    }
+    combined_sums(m, signs, range, 1.0 / big).map(|v| v * big * big)
+}
+
+/// `(|p + sr r + ss s|_F², |p|_F², |r|_F², |s|_F²)` in one pass (the residuals' norms).
+pub(crate) fn residual_sums(
+    p: MatRef<'_, f64>,
+    r: MatRef<'_, f64>,
+    s: MatRef<'_, f64>,
+    signs: (f64, f64),
+) -> [f64; 4] {
+    let rows = p.nrows();
+    combined_sums_safe((p, r, s), signs, |_| 0..rows)
+}
+
+/// [`residual_sums`] of square matrices split into `[diagonal, strict lower triangle]` per
+/// quantity (for symmetric combinations, whose norm is `diagonal + 2 strict`); the strict
+/// upper triangles are not read.
+pub(crate) fn residual_sums_lower(
+    p: MatRef<'_, f64>,
+    r: MatRef<'_, f64>,
+    s: MatRef<'_, f64>,
+    signs: (f64, f64),
+) -> [[f64; 2]; 4] {
+    let n = p.nrows();
+    let strict = combined_sums_safe((p, r, s), signs, |j| (j + 1).min(n)..n);
+    let diag = combined_sums_safe((p, r, s), signs, |j| j..j + 1);
+    std::array::from_fn(|k| [diag[k], strict[k]])
 }

@@ -11,11 +11,18 @@ use faer::reborrow::ReborrowMut;
 use faer::{Mat, MatMut};
 
 use crate::lqr::LqrError;
-use crate::lqr::dense::{PAR, set_scaled_identity};
+use crate::lqr::dense::{PAR, shift_diag};
 
 /// Up to this order [`Lu`] uses its own unblocked factorisation instead of faer's (measured
 /// faster at n = 4 and 16; larger orders keep faer's blocked LU).
 pub(crate) const SMALL_LU: usize = 16;
+
+/// Up to this order [`Lu::inverse`] solves against `I` (`2 n³` flops) rather than calling
+/// faer's inverse (`4/3 n³`: both triangular inverses and their product), whose triangular
+/// kernels are the slower ones at these orders: single-threaded medians of 31 x 200 calls,
+/// solve / inverse 5.3 / 9.2 µs at n = 32, 25 / 36 µs at 64, 170 / 220 µs at 128, but
+/// 1.55 / 1.19 ms at 256.
+const SOLVE_INVERSE_UP_TO: usize = 128;
 
 /// An LU factorisation with its permutation, reusable.
 #[derive(Debug)]
@@ -160,13 +167,27 @@ impl Lu {
         );
     }
 
-    /// `dst <- M^{-T}`: solves against `I` up to [`SMALL_LU`] (faer's inverse spends most of
-    /// its time in dispatch there), faer's inverse (`4/3 n³` flops instead of `2 n³`) above.
-    pub(crate) fn inverse_transpose(&self, dst: &mut Mat<f64>, stack: &mut MemStack) {
+    /// `dst <- M^{-1}`, or `M^{-T}` with `transposed`: solves against `I` up to
+    /// [`SOLVE_INVERSE_UP_TO`], faer's inverse above (into `dst` itself unless transposed).
+    pub(crate) fn inverse(&self, mut dst: MatMut<'_, f64>, transposed: bool, stack: &mut MemStack) {
         let n = self.lu.nrows();
-        if n <= SMALL_LU {
-            set_scaled_identity(dst, 1.0);
-            self.solve_t(dst.as_mut(), stack);
+        if n <= SOLVE_INVERSE_UP_TO {
+            dst.fill(0.0);
+            shift_diag(dst.rb_mut(), 1.0);
+            if transposed {
+                self.solve_t(dst, stack);
+            } else {
+                self.solve(dst, stack);
+            }
+        } else if !transposed {
+            plu::inverse::inverse(
+                dst,
+                self.lu.as_ref(),
+                self.lu.as_ref(),
+                self.perm(),
+                PAR,
+                stack,
+            );
         } else {
             let (mut inv, stack) = faer::linalg::temp_mat_zeroed::<f64, _, _>(n, n, stack);
             let mut inv = inv.as_mat_mut();
@@ -182,11 +203,12 @@ impl Lu {
         }
     }
 
-    /// The scratch [`Self::factor`] and [`Self::inverse_transpose`] need at order `n`.
+    /// The scratch [`Self::factor`] and [`Self::inverse`] need at order `n`.
     pub(crate) fn scratch(n: usize) -> StackReq {
         StackReq::any_of(&[
             plu::factor::lu_in_place_scratch::<usize, f64>(n, n, PAR, Default::default()),
             plu::solve::solve_transpose_in_place_scratch::<usize, f64>(n, n, PAR),
+            plu::solve::solve_in_place_scratch::<usize, f64>(n, n, PAR),
             StackReq::all_of(&[
                 faer::linalg::temp_mat_scratch::<f64>(n, n),
                 plu::inverse::inverse_scratch::<usize, f64>(n, PAR),

@@ -139,8 +139,8 @@ use nalgebra::DMatrix;
 
 use super::LqrError;
 use super::dense::{
-    PAR, add_lower_with_norms, add_to, fro, fro2, fro2_lower, mirror_lower, mul, mul_lower,
-    shift_diag, square,
+    PAR, add_lower_with_norms, add_with_norms, fro, fro2, mirror_lower, mul, mul_lower,
+    residual_sums, residual_sums_lower, scale_shift, shift_diag, square,
 };
 use super::lu::Lu;
 pub use super::matrix::MatrixInput;
@@ -187,8 +187,18 @@ pub(crate) struct Solved {
 
 impl Solved {
     fn into_public(self) -> LyapunovSolution {
+        let (m, n) = (self.x.nrows(), self.x.ncols());
+        let mut x = DMatrix::zeros(m, n);
+        for (j, dst) in x
+            .as_mut_slice()
+            .chunks_exact_mut(m.max(1))
+            .enumerate()
+            .take(n)
+        {
+            dst.copy_from_slice(self.x.col_as_slice(j));
+        }
         LyapunovSolution {
-            x: DMatrix::from_fn(self.x.nrows(), self.x.ncols(), |i, j| self.x[(i, j)]),
+            x,
             residual: self.residual,
             method: self.method,
             iterations: self.iterations,
@@ -320,22 +330,33 @@ fn solve_lyapunov(
     check_matrix("A", a, n, n)?;
     check_matrix("Q", q, n, n)?;
     let symmetric = is_symmetric(q);
-    let (mut x, method, iterations) = match method {
-        Method::Schur => (schur_lyapunov(eq, a, q)?, Method::Schur, 0),
-        Method::Smith => {
-            let (x, k) = smith(eq, a, q, symmetric)?;
-            (x, Method::Smith, k)
+    // one allocation for the three n x n temporaries of Smith's iteration, which the residual
+    // reuses (not one per temporary: fewer allocator calls, and no heap trimmed and faulted in
+    // again on every solve)
+    let mut work = Mat::zeros(n, 3 * n);
+    let mut x = Mat::zeros(n, n);
+    let (method, iterations) = match method {
+        Method::Schur => {
+            x = schur_lyapunov(eq, a, q)?;
+            (Method::Schur, 0)
         }
-        Method::Auto => match smith(eq, a, q, symmetric) {
-            Ok((x, k)) => (x, Method::Smith, k),
-            Err(_) => (schur_lyapunov(eq, a, q)?, Method::Schur, 0),
+        Method::Smith => (
+            Method::Smith,
+            smith(eq, a, q, symmetric, x.as_mut(), work.as_mut())?,
+        ),
+        Method::Auto => match smith(eq, a, q, symmetric, x.as_mut(), work.as_mut()) {
+            Ok(k) => (Method::Smith, k),
+            Err(_) => {
+                x = schur_lyapunov(eq, a, q)?;
+                (Method::Schur, 0)
+            }
         },
     };
     if symmetric && method == Method::Schur {
         // Smith's X is symmetric by construction
         symmetrize(x.as_mut());
     }
-    let residual = lyapunov_residual(eq, a, q, x.as_ref(), symmetric);
+    let residual = lyapunov_residual(eq, a, q, x.as_ref(), symmetric, work.as_mut());
     if !residual.is_finite() {
         return Err(LqrError::Overflow { what: "X" });
     }
@@ -358,8 +379,10 @@ pub(crate) fn sylvester_faer(
     check_matrix("A", a, m, m)?;
     check_matrix("B", b, n, n)?;
     check_matrix("C", c, m, n)?;
-    let solved = |x: Mat<f64>, method, iterations| {
-        let residual = sylvester_residual(a, b, c, x.as_ref());
+    // one allocation for every temporary (see `smith_sylvester`; the residual reuses two)
+    let mut work = Mat::zeros(m.max(n), SYLVESTER_WORK_COLS * (m + n));
+    let solved = |x: Mat<f64>, method, iterations, work: &mut Mat<f64>| {
+        let residual = sylvester_residual(a, b, c, x.as_ref(), work.as_mut());
         Solved {
             x,
             residual,
@@ -367,21 +390,26 @@ pub(crate) fn sylvester_faer(
             iterations,
         }
     };
-    let schur = || schur_sylvester(a, b, c).map(|x| solved(x, Method::Schur, 0));
-    let smith = || smith_sylvester(a, b, c).map(|(x, k)| solved(x, Method::Smith, k));
+    let schur =
+        |work: &mut Mat<f64>| schur_sylvester(a, b, c).map(|x| solved(x, Method::Schur, 0, work));
+    let smith = |work: &mut Mat<f64>| {
+        let mut x = Mat::zeros(m, n);
+        smith_sylvester(a, b, c, x.as_mut(), work.as_mut())
+            .map(|k| solved(x, Method::Smith, k, work))
+    };
     let s = match method {
-        Method::Schur => schur()?,
-        Method::Smith => smith()?,
+        Method::Schur => schur(&mut work)?,
+        Method::Smith => smith(&mut work)?,
         // Smith's inverses of `A + γI`, `B + γI` may lose accuracy on a very non-normal
         // pair: above a relative residual of 1e-12, Bartels–Stewart is tried too and the
         // better one kept
-        Method::Auto => match smith() {
+        Method::Auto => match smith(&mut work) {
             Ok(s) if s.residual <= 1e-12 => s,
-            Ok(s) => match schur() {
+            Ok(s) => match schur(&mut work) {
                 Ok(t) if t.residual < s.residual => t,
                 _ => s,
             },
-            Err(_) => schur()?,
+            Err(_) => schur(&mut work)?,
         },
     };
     if !s.residual.is_finite() {
@@ -390,18 +418,32 @@ pub(crate) fn sylvester_faer(
     Ok(s)
 }
 
-/// `|AX + XB - C|_F / (|AX|_F + |XB|_F + |C|_F)`.
+/// `|AX + XB - C|_F / (|AX|_F + |XB|_F + |C|_F)`, the products in `work` (at least m x 2n),
+/// the norms in one pass.
 fn sylvester_residual(
     a: MatRef<'_, f64>,
     b: MatRef<'_, f64>,
     c: MatRef<'_, f64>,
     x: MatRef<'_, f64>,
+    work: MatMut<'_, f64>,
 ) -> f64 {
-    let ax = a * x;
-    let xb = x * b;
-    let res = fro((&ax + &xb - c).as_ref());
-    res / (fro(ax.as_ref()) + fro(xb.as_ref()) + fro(c)).max(f64::MIN_POSITIVE)
+    let (m, n) = x.shape();
+    let (mut ax, rest) = work.subrows_mut(0, m).split_at_col_mut(n);
+    let mut xb = rest.subcols_mut(0, n);
+    mul(ax.rb_mut(), Accum::Replace, a, x, 1.0);
+    mul(xb.rb_mut(), Accum::Replace, x, b, 1.0);
+    let [r, p, q, s] = residual_sums(ax.rb(), xb.rb(), c, (1.0, -1.0));
+    relative(r, p.sqrt() + q.sqrt() + s.sqrt())
 }
+
+/// `sqrt(r2) / den`, guarded against a zero denominator.
+fn relative(r2: f64, den: f64) -> f64 {
+    r2.sqrt() / den.max(f64::MIN_POSITIVE)
+}
+
+/// The columns of the Sylvester solvers' workspace, in units of `m + n` (rows `max(m, n)`):
+/// `M_A` and its squaring scratch (2m), `M_B` and its scratch (2n), and two m x n products (2n).
+const SYLVESTER_WORK_COLS: usize = 4;
 
 /// Bartels–Stewart for `AX + XB = C`: `F = U'CV`, `S Y + Y T = F`, `X = U Y V'`.
 fn schur_sylvester(
@@ -437,8 +479,16 @@ fn smith_sylvester(
     a: MatRef<'_, f64>,
     b: MatRef<'_, f64>,
     c: MatRef<'_, f64>,
-) -> Result<(Mat<f64>, usize), LqrError> {
+    mut x: MatMut<'_, f64>,
+    work: MatMut<'_, f64>,
+) -> Result<usize, LqrError> {
     let (m, n) = (a.nrows(), b.nrows());
+    let (wm, rest) = work.split_at_col_mut(2 * m);
+    let (wn, wmn) = rest.split_at_col_mut(2 * n);
+    let (mut ma, mut sa) = wm.subrows_mut(0, m).split_at_col_mut(m);
+    let (mut mb, mut sb) = wn.subrows_mut(0, n).split_at_col_mut(n);
+    let (mut xm, rest) = wmn.subrows_mut(0, m).split_at_col_mut(n);
+    let mut t = rest.subcols_mut(0, n);
     let (mut lu_a, mut lu_b) = (Lu::new(m), Lu::new(n));
     let mut mem = MemBuffer::new(StackReq::any_of(&[Lu::scratch(m), Lu::scratch(n)]));
     let stack = MemStack::new(&mut mem);
@@ -455,43 +505,40 @@ fn smith_sylvester(
         residual: f64::NAN,
     };
     for sign in [1.0, -1.0] {
-        // W' = (sX + γI)^{-T}, None when singular
-        let inv_t = |lu: &mut Lu, x: MatRef<'_, f64>, stack: &mut MemStack| {
-            for j in 0..x.ncols() {
-                for (i, v) in lu.lu.col_as_slice_mut(j).iter_mut().enumerate() {
-                    *v = sign * x[(i, j)];
+        // w <- W = (sX + γI)^{-1}; false when singular
+        let inverse =
+            |lu: &mut Lu, x: MatRef<'_, f64>, w: MatMut<'_, f64>, stack: &mut MemStack| {
+                lu.lu.copy_from(x);
+                scale_shift(lu.lu.as_mut(), sign, gamma);
+                let ok = lu.factor("sX + γI", stack).is_ok();
+                if ok {
+                    lu.inverse(w, false, stack);
                 }
-            }
-            shift_diag(lu.lu.as_mut(), gamma);
-            lu.factor("sX + γI", stack).ok()?;
-            let mut w = Mat::zeros(x.nrows(), x.nrows());
-            lu.inverse_transpose(&mut w, stack);
-            Some(w)
-        };
-        let (Some(wat), Some(wbt)) = (inv_t(&mut lu_a, a, stack), inv_t(&mut lu_b, b, stack))
-        else {
+                ok
+            };
+        if !(inverse(&mut lu_a, a, ma.rb_mut(), stack) && inverse(&mut lu_b, b, mb.rb_mut(), stack))
+        {
             continue;
-        };
-        // M_A = I - 2γ Wa, M_B = I - 2γ Wb (from (sA - γI) = (sA + γI) - 2γI)
-        let cayley = |wt: &Mat<f64>| {
-            let mut mm = Mat::from_fn(wt.nrows(), wt.ncols(), |i, j| -2.0 * gamma * wt[(j, i)]);
-            shift_diag(mm.as_mut(), 1.0);
-            mm
-        };
-        let (mut ma, mut mb) = (cayley(&wat), cayley(&wbt));
+        }
         // X_0 = 2γ s Wa (C Wb)
-        let mut cw = Mat::zeros(m, n);
-        mul(cw.as_mut(), Accum::Replace, c, wbt.transpose(), 1.0);
-        let mut x = Mat::zeros(m, n);
+        mul(xm.rb_mut(), Accum::Replace, c, mb.rb(), 1.0);
         mul(
-            x.as_mut(),
+            x.rb_mut(),
             Accum::Replace,
-            wat.transpose(),
-            cw.as_ref(),
+            ma.rb(),
+            xm.rb(),
             2.0 * gamma * sign,
         );
-        match smith_sylvester_doubling(&mut x, &mut ma, &mut mb) {
-            Ok(k) => return Ok((x, k)),
+        // M_A = I - 2γ Wa, M_B = I - 2γ Wb (from (sA - γI) = (sA + γI) - 2γI)
+        scale_shift(ma.rb_mut(), -2.0 * gamma, 1.0);
+        scale_shift(mb.rb_mut(), -2.0 * gamma, 1.0);
+        match smith_sylvester_doubling(
+            x.rb_mut(),
+            (ma.rb_mut(), sa.rb_mut()),
+            (mb.rb_mut(), sb.rb_mut()),
+            (xm.rb_mut(), t.rb_mut()),
+        ) {
+            Ok(k) => return Ok(k),
             Err(e) => last = e,
         }
     }
@@ -503,20 +550,19 @@ fn smith_sylvester(
 /// `mu = |M_A|_F |M_B|_F` (the tail is `T = M_A (inc + T) M_B` here), tested before the
 /// squarings so that the last step skips them, or the last increment is below `1e-17 |X|_F`;
 /// [`LqrError::NoConvergence`] when the norms grow past `1e30` or after [`SMITH_STEPS`].
-fn smith_sylvester_doubling(
-    x: &mut Mat<f64>,
-    ma: &mut Mat<f64>,
-    mb: &mut Mat<f64>,
+/// Each `M` comes with its squaring scratch (swapped with it), and `xm`, `t` are m x n scratch.
+fn smith_sylvester_doubling<'a, 'b>(
+    mut x: MatMut<'_, f64>,
+    (mut ma, mut sa): (MatMut<'a, f64>, MatMut<'a, f64>),
+    (mut mb, mut sb): (MatMut<'b, f64>, MatMut<'b, f64>),
+    (mut xm, mut t): (MatMut<'_, f64>, MatMut<'_, f64>),
 ) -> Result<usize, LqrError> {
-    let (m, n) = (x.nrows(), x.ncols());
     let no_convergence = |iterations| LqrError::NoConvergence {
         iterations,
         residual: f64::NAN,
     };
-    let (mut xm, mut t) = (Mat::zeros(m, n), Mat::zeros(m, n));
-    let (mut sa, mut sb) = (Mat::zeros(m, m), Mat::zeros(n, n));
-    let mut mu = fro(ma.as_ref()) * fro(mb.as_ref());
-    let xn = fro(x.as_ref());
+    let mut mu = fro(ma.rb()) * fro(mb.rb());
+    let xn = fro(x.rb());
     if tail_below_rounding(mu, xn, xn) {
         return Ok(0);
     }
@@ -524,83 +570,64 @@ fn smith_sylvester_doubling(
         if !mu.is_finite() || mu > 1e30 {
             return Err(no_convergence(k));
         }
-        mul(xm.as_mut(), Accum::Replace, x.as_ref(), mb.as_ref(), 1.0);
-        mul(t.as_mut(), Accum::Replace, ma.as_ref(), xm.as_ref(), 1.0);
-        let inc = fro(t.as_ref());
-        add_to(x, &t);
-        let xn = fro(x.as_ref());
+        mul(xm.rb_mut(), Accum::Replace, x.rb(), mb.rb(), 1.0);
+        mul(t.rb_mut(), Accum::Replace, ma.rb(), xm.rb(), 1.0);
+        let (inc2, xn2) = add_with_norms(x.rb_mut(), t.rb());
+        let (inc, xn) = (inc2.sqrt(), xn2.sqrt());
         if !xn.is_finite() {
             return Err(no_convergence(k + 1));
         }
         if tail_below_rounding(mu, inc, xn) || inc <= 1e-17 * xn {
             return Ok(k + 1);
         }
-        square(ma, &mut sa);
-        square(mb, &mut sb);
-        mu = fro(ma.as_ref()) * fro(mb.as_ref());
+        square(&mut ma, &mut sa);
+        square(&mut mb, &mut sb);
+        mu = fro(ma.rb()) * fro(mb.rb());
     }
     Err(no_convergence(SMITH_STEPS))
 }
 
-/// The relative residual of `X` (module docs). With `symmetric` (`Q` and `X` exactly
-/// symmetric) it takes one GEMM instead of two: `XA = (A'X)'` (continuous), and `A'XA` as the
-/// lower triangle of `(A'X)A` (discrete).
+/// The relative residual of `X` (module docs), the products in `work` (at least n x 2n) and
+/// all norms in one pass over them. With `symmetric` (`Q` and `X` exactly symmetric) it takes
+/// one GEMM instead of two: `XA = (A'X)'` (continuous), and `A'XA` as the lower triangle of
+/// `(A'X)A` (discrete), and reads lower triangles only.
 fn lyapunov_residual(
     eq: Equation,
     a: MatRef<'_, f64>,
     q: MatRef<'_, f64>,
     x: MatRef<'_, f64>,
     symmetric: bool,
+    work: MatMut<'_, f64>,
 ) -> f64 {
     let n = a.nrows();
-    let mut atx = Mat::zeros(n, n);
-    mul(atx.as_mut(), Accum::Replace, a.transpose(), x, 1.0);
-    let ratio = |num: f64, den: f64| num / den.max(f64::MIN_POSITIVE);
+    let (mut atx, rest) = work.split_at_col_mut(n);
+    let mut t = rest.subcols_mut(0, n);
+    mul(atx.rb_mut(), Accum::Replace, a.transpose(), x, 1.0);
+    // a symmetric sum's squared norm from its diagonal and strict lower triangle
+    let sym = |[d, l]: [f64; 2]| d + 2.0 * l;
     match (eq, symmetric) {
         (Equation::Continuous, true) => {
-            // the residual A'X + (A'X)' + Q is symmetric: its lower triangle, doubled
-            let mut r2 = 0.0;
-            for j in 0..n {
-                let (c, d) = (atx.col_as_slice(j), 2.0 * atx[(j, j)] + q[(j, j)]);
-                r2 += d * d;
-                for i in j + 1..n {
-                    let r = c[i] + atx[(j, i)] + q[(i, j)];
-                    r2 += 2.0 * r * r;
-                }
-            }
-            let r = if r2.is_finite() {
-                r2.sqrt()
-            } else {
-                let full = Mat::from_fn(n, n, |i, j| atx[(i, j)] + atx[(j, i)] + q[(i, j)]);
-                fro(full.as_ref())
-            };
-            ratio(r, 2.0 * fro(atx.as_ref()) + fro(q))
+            // the residual A'X + (A'X)' + Q is symmetric: its lower triangle
+            t.copy_from(atx.rb().transpose());
+            let [r, p, pt, qq] = residual_sums_lower(atx.rb(), t.rb(), q, (1.0, 1.0));
+            // |A'X|_F² = its lower triangle plus its strict upper one (t's strict lower)
+            let atx_fro = (p[0] + p[1] + pt[1]).sqrt();
+            relative(sym(r), 2.0 * atx_fro + sym(qq).sqrt())
         }
         (Equation::Continuous, false) => {
-            let xa = x * a;
-            ratio(
-                fro((&atx + &xa + q).as_ref()),
-                fro(atx.as_ref()) + fro(xa.as_ref()) + fro(q),
-            )
+            mul(t.rb_mut(), Accum::Replace, x, a, 1.0);
+            let [r, p, xa, qq] = residual_sums(atx.rb(), t.rb(), q, (1.0, 1.0));
+            relative(r, p.sqrt() + xa.sqrt() + qq.sqrt())
         }
         (Equation::Discrete, true) => {
-            let mut atxa = Mat::zeros(n, n);
-            mul_lower(atxa.as_mut(), atx.as_ref(), a, 1.0);
-            let atxa_fro = fro2_lower(atxa.as_ref()).sqrt();
-            // the residual's lower triangle in place
-            for j in 0..n {
-                for i in j..n {
-                    atxa[(i, j)] += q[(i, j)] - x[(i, j)];
-                }
-            }
-            ratio(fro2_lower(atxa.as_ref()).sqrt(), atxa_fro + fro(x) + fro(q))
+            mul_lower(t.rb_mut(), atx.rb(), a, 1.0);
+            let [r, p, xx, qq] = residual_sums_lower(t.rb(), x, q, (-1.0, 1.0));
+            relative(sym(r), sym(p).sqrt() + sym(xx).sqrt() + sym(qq).sqrt())
         }
         (Equation::Discrete, false) => {
-            let atxa = &atx * a;
-            ratio(
-                fro((&atxa - x + q).as_ref()),
-                fro(atxa.as_ref()) + fro(x) + fro(q),
-            )
+            mul(t.rb_mut(), Accum::Replace, atx.rb(), a, 1.0);
+            let [r, p, xx, qq] = residual_sums(t.rb(), x, q, (-1.0, 1.0));
+            relative(r, p.sqrt() + xx.sqrt() + qq.sqrt())
         }
     }
 }
@@ -646,11 +673,11 @@ fn tail_below_rounding(mu: f64, inc: f64, scale: f64) -> bool {
 /// after `max_steps`. With `symmetric` (`X_0` exactly symmetric), each `M'XM` is computed as its
 /// lower triangle only (`XM` in full, then half of `M'(XM)`: three instead of four n³ flops)
 /// and `X` stays exactly symmetric. `t1`, `t2` are n x n scratch; returns the steps taken.
-pub(crate) fn smith_doubling(
-    x: &mut Mat<f64>,
-    mt: &mut Mat<f64>,
-    t1: &mut Mat<f64>,
-    t2: &mut Mat<f64>,
+pub(crate) fn smith_doubling<'a>(
+    mut x: MatMut<'_, f64>,
+    mut mt: MatMut<'a, f64>,
+    mut t1: MatMut<'a, f64>,
+    mut t2: MatMut<'_, f64>,
     scale: f64,
     symmetric: bool,
     max_steps: usize,
@@ -659,8 +686,8 @@ pub(crate) fn smith_doubling(
         iterations,
         residual: f64::NAN,
     };
-    let mut xn = fro(x.as_ref());
-    let mut mu = fro2(mt.as_ref());
+    let mut xn = fro(x.rb());
+    let mut mu = fro2(mt.rb());
     if tail_below_rounding(mu, xn, scale.max(xn)) {
         return Ok(0);
     }
@@ -668,44 +695,57 @@ pub(crate) fn smith_doubling(
         if !mu.is_finite() || mu > 1e30 {
             return Err(no_convergence(k));
         }
-        mul(t1.as_mut(), Accum::Replace, x.as_ref(), mt.transpose(), 1.0);
-        let inc;
-        (inc, xn) = if symmetric {
-            mul_lower(t2.as_mut(), mt.as_ref(), t1.as_ref(), 1.0);
-            let (inc2, xn2) = add_lower_with_norms(x, t2);
-            mirror_lower(x.as_mut());
-            (inc2.sqrt(), xn2.sqrt())
+        mul(
+            t1.rb_mut(),
+            Accum::Replace,
+            x.rb(),
+            mt.rb().transpose(),
+            1.0,
+        );
+        let (inc2, xn2) = if symmetric {
+            mul_lower(t2.rb_mut(), mt.rb(), t1.rb(), 1.0);
+            let sums = add_lower_with_norms(x.rb_mut(), t2.rb());
+            mirror_lower(x.rb_mut());
+            sums
         } else {
-            mul(t2.as_mut(), Accum::Replace, mt.as_ref(), t1.as_ref(), 1.0);
-            add_to(x, t2);
-            (fro(t2.as_ref()), fro(x.as_ref()))
+            mul(t2.rb_mut(), Accum::Replace, mt.rb(), t1.rb(), 1.0);
+            add_with_norms(x.rb_mut(), t2.rb())
         };
+        let inc = inc2.sqrt();
+        xn = xn2.sqrt();
         if !xn.is_finite() {
             return Err(no_convergence(k + 1));
         }
         if tail_below_rounding(mu, inc, scale.max(xn)) || inc <= 1e-17 * xn {
             return Ok(k + 1);
         }
-        square(mt, t1);
-        mu = fro2(mt.as_ref());
+        square(&mut mt, &mut t1);
+        mu = fro2(mt.rb());
     }
     Err(no_convergence(max_steps))
 }
 
-/// Smith doubling for [`solve_lyapunov`]: `M = A` (discrete) or the Cayley transform of `A`
-/// with `X_0 = 2γ W'QW`, `W = (A - γI)^{-1}` (continuous); `symmetric`: `Q` is exactly
-/// symmetric, and so is every iterate (one triangle of each congruence). Returns `X` and the steps, or
-/// [`LqrError::NoConvergence`] when `A` is not stable enough for it.
+/// Smith doubling for [`solve_lyapunov`] into `x`: `M = A` (discrete) or the Cayley transform
+/// of `A` with `X_0 = 2γ W'QW`, `W = (A - γI)^{-1}` (continuous); `symmetric`: `Q` is exactly
+/// symmetric, and so is every iterate (one triangle of each congruence). `work` (n x 3n)
+/// holds `M'` and the two scratch matrices. Returns the steps, or [`LqrError::NoConvergence`]
+/// when `A` is not stable enough for it.
 fn smith(
     eq: Equation,
     a: MatRef<'_, f64>,
     q: MatRef<'_, f64>,
     symmetric: bool,
-) -> Result<(Mat<f64>, usize), LqrError> {
+    mut x: MatMut<'_, f64>,
+    work: MatMut<'_, f64>,
+) -> Result<usize, LqrError> {
     let n = a.nrows();
-    let (mut t1, mut t2) = (Mat::zeros(n, n), Mat::zeros(n, n));
-    let (mut mt, mut x) = match eq {
-        Equation::Discrete => (a.transpose().to_owned(), q.to_owned()),
+    let (mut mt, rest) = work.split_at_col_mut(n);
+    let (mut t1, t2) = rest.split_at_col_mut(n);
+    match eq {
+        Equation::Discrete => {
+            mt.copy_from(a.transpose());
+            x.copy_from(q);
+        }
         Equation::Continuous => {
             let mut lu = Lu::new(n);
             let mut mem = MemBuffer::new(Lu::scratch(n));
@@ -722,43 +762,20 @@ fn smith(
                     residual: f64::NAN,
                 })?;
             // mt <- W' = (A - γI)^{-T}
-            let mut mt = Mat::zeros(n, n);
-            lu.inverse_transpose(&mut mt, stack);
+            lu.inverse(mt.rb_mut(), true, stack);
             // X_0 = 2γ W'(QW)
-            let mut x = Mat::zeros(n, n);
-            mul(t1.as_mut(), Accum::Replace, q, mt.transpose(), 1.0);
+            mul(t1.rb_mut(), Accum::Replace, q, mt.rb().transpose(), 1.0);
             if symmetric {
-                mul_lower(x.as_mut(), mt.as_ref(), t1.as_ref(), 2.0 * gamma);
-                mirror_lower(x.as_mut());
+                mul_lower(x.rb_mut(), mt.rb(), t1.rb(), 2.0 * gamma);
+                mirror_lower(x.rb_mut());
             } else {
-                mul(
-                    x.as_mut(),
-                    Accum::Replace,
-                    mt.as_ref(),
-                    t1.as_ref(),
-                    2.0 * gamma,
-                );
+                mul(x.rb_mut(), Accum::Replace, mt.rb(), t1.rb(), 2.0 * gamma);
             }
             // M' = I + 2γW'
-            for j in 0..n {
-                for v in mt.col_as_slice_mut(j) {
-                    *v *= 2.0 * gamma;
-                }
-            }
-            shift_diag(mt.as_mut(), 1.0);
-            (mt, x)
+            scale_shift(mt.rb_mut(), 2.0 * gamma, 1.0);
         }
-    };
-    let steps = smith_doubling(
-        &mut x,
-        &mut mt,
-        &mut t1,
-        &mut t2,
-        0.0,
-        symmetric,
-        SMITH_STEPS,
-    )?;
-    Ok((x, steps))
+    }
+    smith_doubling(x, mt, t1, t2, 0.0, symmetric, SMITH_STEPS)
 }
 
 fn schur_lyapunov(

@@ -67,7 +67,7 @@ impl RiccatiSolver {
             // t3 holds Δ; P + Δ -> p1 (the `h` buffer, free after doubling)
             let mut p1 = std::mem::replace(&mut self.h, Mat::new());
             p1.copy_from(&*p);
-            add_to(&mut p1, &self.t3);
+            add_to(p1.as_mut(), self.t3.as_ref());
             symmetrize(p1.as_mut());
             let r1 = self
                 .residual_and_gain(pr, p1.as_ref(), k1.as_mut(), res.as_mut(), r_factored)
@@ -111,7 +111,7 @@ impl RiccatiSolver {
             if let Err(e) = self.newton_correction(pr, k.as_ref(), res.as_ref(), fro(p.as_ref())) {
                 break Err(e);
             }
-            add_to(&mut p, &self.t3);
+            add_to(p.as_mut(), self.t3.as_ref());
             symmetrize(p.as_mut());
             steps += 1;
         };
@@ -161,10 +161,10 @@ impl RiccatiSolver {
         }
         // Δ only corrects P: converged once the tail is below rounding relative to |P|
         smith_doubling(
-            &mut self.h,
-            &mut self.g,
-            &mut self.t1,
-            &mut self.t2,
+            self.h.as_mut(),
+            self.g.as_mut(),
+            self.t1.as_mut(),
+            self.t2.as_mut(),
             p_norm,
             true,
             64,
