@@ -6,6 +6,7 @@ use faer::dyn_stack::MemStack;
 use faer::linalg::cholesky::llt;
 use faer::mat::AsMatMut;
 use faer::reborrow::{Reborrow, ReborrowMut};
+use faer::traits::ComplexField;
 use faer::{Accum, Mat, MatMut, MatRef, Par};
 
 /// Every kernel runs single-threaded: the solvers' sizes do not pay for faer's threading.
@@ -25,12 +26,12 @@ pub(crate) fn vectorized<R>(f: impl FnOnce() -> R) -> R {
 }
 
 /// `dst <- alpha a b` (`Accum::Replace`) or `dst <- dst + alpha a b` (`Accum::Add`).
-pub(crate) fn mul(
-    dst: MatMut<'_, f64>,
+pub(crate) fn mul<T: ComplexField>(
+    dst: MatMut<'_, T>,
     accum: Accum,
-    a: MatRef<'_, f64>,
-    b: MatRef<'_, f64>,
-    alpha: f64,
+    a: MatRef<'_, T>,
+    b: MatRef<'_, T>,
+    alpha: T,
 ) {
     faer::linalg::matmul::matmul(dst, accum, a, b, alpha, PAR);
 }
@@ -49,7 +50,7 @@ pub(crate) fn square<M: AsMatMut<T = f64, Rows = usize, Cols = usize>>(m: &mut M
 
 /// Column `j` of a column-major view as a slice.
 #[inline(always)]
-pub(crate) fn col(m: MatRef<'_, f64>, j: usize) -> &[f64] {
+pub(crate) fn col<T>(m: MatRef<'_, T>, j: usize) -> &[T] {
     m.col(j)
         .try_as_col_major()
         .expect("contiguous columns")
@@ -58,12 +59,40 @@ pub(crate) fn col(m: MatRef<'_, f64>, j: usize) -> &[f64] {
 
 /// Column `j` of a column-major view as a mutable slice.
 #[inline(always)]
-pub(crate) fn col_mut<'a>(m: &'a mut MatMut<'_, f64>, j: usize) -> &'a mut [f64] {
+pub(crate) fn col_mut<'a, T>(m: &'a mut MatMut<'_, T>, j: usize) -> &'a mut [T] {
     m.rb_mut()
         .col_mut(j)
         .try_as_col_major_mut()
         .expect("contiguous columns")
         .as_slice_mut()
+}
+
+/// `dst <- src` rounded to single precision (through column slices).
+pub(crate) fn narrow(mut dst: MatMut<'_, f32>, src: MatRef<'_, f64>) {
+    vectorized(
+        #[inline(always)]
+        || {
+            for j in 0..dst.ncols() {
+                for (d, &v) in col_mut(&mut dst, j).iter_mut().zip(col(src, j)) {
+                    *d = v as f32;
+                }
+            }
+        },
+    );
+}
+
+/// `dst <- src` widened to double precision (through column slices).
+pub(crate) fn widen(mut dst: MatMut<'_, f64>, src: MatRef<'_, f32>) {
+    vectorized(
+        #[inline(always)]
+        || {
+            for j in 0..dst.ncols() {
+                for (d, &v) in col_mut(&mut dst, j).iter_mut().zip(col(src, j)) {
+                    *d = f64::from(v);
+                }
+            }
+        },
+    );
 }
 
 /// `m <- s m + t I` (square or not) through column slices.
@@ -200,7 +229,12 @@ const LOWER_ONLY_FROM: usize = 32;
 /// The lower triangle (with the diagonal) of `dst <- alpha a b`, for a product known to be
 /// symmetric: half the flops of [`mul`] at n >= [`LOWER_ONLY_FROM`]. The strict upper
 /// triangle of `dst` is unspecified afterwards.
-pub(crate) fn mul_lower(dst: MatMut<'_, f64>, a: MatRef<'_, f64>, b: MatRef<'_, f64>, alpha: f64) {
+pub(crate) fn mul_lower<T: ComplexField>(
+    dst: MatMut<'_, T>,
+    a: MatRef<'_, T>,
+    b: MatRef<'_, T>,
+    alpha: T,
+) {
     use faer::linalg::matmul::triangular::{BlockStructure, matmul};
     if dst.nrows() < LOWER_ONLY_FROM {
         mul(dst, Accum::Replace, a, b, alpha);

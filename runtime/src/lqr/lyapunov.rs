@@ -139,8 +139,8 @@ use nalgebra::DMatrix;
 
 use super::LqrError;
 use super::dense::{
-    PAR, add_lower_with_norms, add_with_norms, fro, fro2, mirror_lower, mul, mul_lower,
-    residual_sums, residual_sums_lower, scale_shift, shift_diag, square,
+    PAR, add_lower_with_norms, add_with_norms, fro, fro2, mirror_lower, mul, mul_lower, narrow,
+    residual_sums, residual_sums_lower, scale_shift, shift_diag, square, widen,
 };
 use super::lu::Lu;
 pub use super::matrix::MatrixInput;
@@ -561,6 +561,12 @@ fn smith_sylvester_doubling<'a, 'b>(
         iterations,
         residual: f64::NAN,
     };
+    let (m, n) = x.shape();
+    let order = m.max(n);
+    // f32 scratch for the last step and squarings: M_A and a product (m x m), M_B and a
+    // product (n x n), X and X M_B (m x n)
+    let mut single: Option<Mat<f32>> = None;
+    let single_work = || Mat::zeros(order, 2 * m + 4 * n);
     let mut mu = fro(ma.rb()) * fro(mb.rb());
     let xn = fro(x.rb());
     if tail_below_rounding(mu, xn, xn) {
@@ -570,8 +576,24 @@ fn smith_sylvester_doubling<'a, 'b>(
         if !mu.is_finite() || mu > 1e30 {
             return Err(no_convergence(k));
         }
-        mul(xm.rb_mut(), Accum::Replace, x.rb(), mb.rb(), 1.0);
-        mul(t.rb_mut(), Accum::Replace, ma.rb(), xm.rb(), 1.0);
+        // t <- M_A X M_B, in f32 when that rounding is below a quarter ulp of X
+        if single_suffices(mu, order) {
+            let w = single.get_or_insert_with(single_work);
+            let (wm, rest) = w.as_mut().split_at_col_mut(2 * m);
+            let (wn, wmn) = rest.split_at_col_mut(2 * n);
+            let mut ma32 = wm.subrows_mut(0, m).subcols_mut(0, m);
+            let mut mb32 = wn.subrows_mut(0, n).subcols_mut(0, n);
+            let (mut x32, mut p32) = wmn.subrows_mut(0, m).split_at_col_mut(n);
+            narrow(ma32.rb_mut(), ma.rb());
+            narrow(mb32.rb_mut(), mb.rb());
+            narrow(x32.rb_mut(), x.rb());
+            mul(p32.rb_mut(), Accum::Replace, x32.rb(), mb32.rb(), 1.0);
+            mul(x32.rb_mut(), Accum::Replace, ma32.rb(), p32.rb(), 1.0);
+            widen(t.rb_mut(), x32.rb());
+        } else {
+            mul(xm.rb_mut(), Accum::Replace, x.rb(), mb.rb(), 1.0);
+            mul(t.rb_mut(), Accum::Replace, ma.rb(), xm.rb(), 1.0);
+        }
         let (inc2, xn2) = add_with_norms(x.rb_mut(), t.rb());
         let (inc, xn) = (inc2.sqrt(), xn2.sqrt());
         if !xn.is_finite() {
@@ -580,8 +602,23 @@ fn smith_sylvester_doubling<'a, 'b>(
         if tail_below_rounding(mu, inc, xn) || inc <= 1e-17 * xn {
             return Ok(k + 1);
         }
-        square(&mut ma, &mut sa);
-        square(&mut mb, &mut sb);
+        if single_suffices(mu * mu, order) {
+            // the next step is the f32 one (|M_A²|_F |M_B²|_F <= mu²)
+            let w = single.get_or_insert_with(single_work);
+            let (wm, rest) = w.as_mut().split_at_col_mut(2 * m);
+            let wn = rest.subcols_mut(0, 2 * n);
+            let (mut a32, mut pa32) = wm.subrows_mut(0, m).split_at_col_mut(m);
+            let (mut b32, mut pb32) = wn.subrows_mut(0, n).split_at_col_mut(n);
+            narrow(a32.rb_mut(), ma.rb());
+            narrow(b32.rb_mut(), mb.rb());
+            mul(pa32.rb_mut(), Accum::Replace, a32.rb(), a32.rb(), 1.0);
+            mul(pb32.rb_mut(), Accum::Replace, b32.rb(), b32.rb(), 1.0);
+            widen(ma.rb_mut(), pa32.rb());
+            widen(mb.rb_mut(), pb32.rb());
+        } else {
+            square(&mut ma, &mut sa);
+            square(&mut mb, &mut sb);
+        }
         mu = fro(ma.rb()) * fro(mb.rb());
     }
     Err(no_convergence(SMITH_STEPS))
@@ -664,6 +701,25 @@ fn tail_below_rounding(mu: f64, inc: f64, scale: f64) -> bool {
     mu < 1.0 && mu * inc <= SMITH_TAIL * (1.0 - mu) * scale
 }
 
+/// Whether a Smith step whose increment is bounded by `mu |X|_F` (`mu = |M_k|_F²`, resp.
+/// `|M_A|_F |M_B|_F`; or a squaring whose next step is, for `mu²`) may run in single
+/// precision: rounding the three factors to f32 and the two products of inner dimension
+/// `order` there err by at most about `(2 order + 3) u mu |X|_F` (`u = 2^-24`), which this
+/// keeps below a quarter of an f64 ulp of `|X|_F` (`mu <= 3.5e-12` at order 64). Such a step
+/// is the last: the tail after it is below `mu² |X|_F`. f32 products take half the time of
+/// f64 ones (faer, 64 x 64: 6.0 / 12.5 µs), but below [`SINGLE_FROM`] the conversions and the
+/// scratch cost more than they save.
+fn single_suffices(mu: f64, order: usize) -> bool {
+    let u = f64::from(f32::EPSILON) / 2.0;
+    order >= SINGLE_FROM && mu * (2 * order + 3) as f64 * u <= 0.25 * f64::EPSILON
+}
+
+/// The smallest order whose last Smith step may run in f32 ([`single_suffices`]; CPU time
+/// per solve of the seeded systems, continuous / discrete / Sylvester: n = 4 2.3 / 2.2 / 3.3
+/// -> 2.4 / 2.5 / 3.8 µs with it, n = 16 and 32 unchanged, n = 64 290 / 283 / 440 -> 283 /
+/// 273 / 439 µs).
+const SINGLE_FROM: usize = 64;
+
 /// Smith's doubling on `x` = X_0 and `mt` = M': `X += M'XM`, `M' <- M'M'`, until the sum
 /// `X = sum_k (M')^k X_0 M^k` is complete to rounding: the tail bound of
 /// [`tail_below_rounding`] below `SMITH_TAIL max(scale, |X|_F)` (`scale` > 0 when X only
@@ -686,6 +742,9 @@ pub(crate) fn smith_doubling<'a>(
         iterations,
         residual: f64::NAN,
     };
+    let n = x.nrows();
+    // f32 scratch (M, X, a product) for the last step, allocated when it comes
+    let mut single: Option<Mat<f32>> = None;
     let mut xn = fro(x.rb());
     let mut mu = fro2(mt.rb());
     if tail_below_rounding(mu, xn, scale.max(xn)) {
@@ -695,20 +754,46 @@ pub(crate) fn smith_doubling<'a>(
         if !mu.is_finite() || mu > 1e30 {
             return Err(no_convergence(k));
         }
-        mul(
-            t1.rb_mut(),
-            Accum::Replace,
-            x.rb(),
-            mt.rb().transpose(),
-            1.0,
-        );
+        // t2 <- M'XM (its lower triangle if symmetric), in f32 when that rounding is below a
+        // quarter ulp of X
+        if single_suffices(mu, n) {
+            let w = single.get_or_insert_with(|| Mat::zeros(n, 3 * n));
+            let (mut m32, rest) = w.as_mut().split_at_col_mut(n);
+            let (mut x32, mut p32) = rest.split_at_col_mut(n);
+            narrow(m32.rb_mut(), mt.rb());
+            narrow(x32.rb_mut(), x.rb());
+            mul(
+                p32.rb_mut(),
+                Accum::Replace,
+                x32.rb(),
+                m32.rb().transpose(),
+                1.0,
+            );
+            if symmetric {
+                mul_lower(x32.rb_mut(), m32.rb(), p32.rb(), 1.0);
+            } else {
+                mul(x32.rb_mut(), Accum::Replace, m32.rb(), p32.rb(), 1.0);
+            }
+            widen(t2.rb_mut(), x32.rb());
+        } else {
+            mul(
+                t1.rb_mut(),
+                Accum::Replace,
+                x.rb(),
+                mt.rb().transpose(),
+                1.0,
+            );
+            if symmetric {
+                mul_lower(t2.rb_mut(), mt.rb(), t1.rb(), 1.0);
+            } else {
+                mul(t2.rb_mut(), Accum::Replace, mt.rb(), t1.rb(), 1.0);
+            }
+        }
         let (inc2, xn2) = if symmetric {
-            mul_lower(t2.rb_mut(), mt.rb(), t1.rb(), 1.0);
             let sums = add_lower_with_norms(x.rb_mut(), t2.rb());
             mirror_lower(x.rb_mut());
             sums
         } else {
-            mul(t2.rb_mut(), Accum::Replace, mt.rb(), t1.rb(), 1.0);
             add_with_norms(x.rb_mut(), t2.rb())
         };
         let inc = inc2.sqrt();
@@ -719,7 +804,17 @@ pub(crate) fn smith_doubling<'a>(
         if tail_below_rounding(mu, inc, scale.max(xn)) || inc <= 1e-17 * xn {
             return Ok(k + 1);
         }
-        square(&mut mt, &mut t1);
+        if single_suffices(mu * mu, n) {
+            // the next step is the f32 one (|M_{k+1}|_F² <= mu²), whose M may be rounded too
+            let w = single.get_or_insert_with(|| Mat::zeros(n, 3 * n));
+            let (mut m32, rest) = w.as_mut().split_at_col_mut(n);
+            let mut p32 = rest.subcols_mut(0, n);
+            narrow(m32.rb_mut(), mt.rb());
+            mul(p32.rb_mut(), Accum::Replace, m32.rb(), m32.rb(), 1.0);
+            widen(mt.rb_mut(), p32.rb());
+        } else {
+            square(&mut mt, &mut t1);
+        }
         mu = fro2(mt.rb());
     }
     Err(no_convergence(max_steps))
