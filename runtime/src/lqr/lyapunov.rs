@@ -42,7 +42,17 @@
 //!   `M_A = (A + γI)^{-1}(A - γI)`, `M_B = (B - γI)(B + γI)^{-1}` and
 //!   `X_0 = 2γ (A + γI)^{-1} C (B + γI)^{-1}`, `X = Σ M_A^k X_0 M_B^k` (for the left half
 //!   plane, the same for `-A, -B, -C`; `γ` the geometric mean of the eigenvalue moduli of
-//!   both), with the same stop for `μ = |M_A|_F |M_B|_F` and 8n³ flops a step.
+//!   both), with the same stop for `μ = |M_A|_F |M_B|_F` and 8n³ flops a step. A step whose
+//!   increment is bounded by `μ |X|` with `(2n + 3) 2^-24 μ <= ε / 4` (from n = 64) runs in
+//!   f32, and so does the squaring before it: its rounding there stays below a quarter ulp of
+//!   `X`, the tail after it below `μ² |X|`, so it is the last, and faer's f32 GEMM takes half
+//!   the time (on the seeded systems at n = 64 the result is bit-identical to the all-f64
+//!   one). A solve allocates its temporaries as one workspace (`n x 3n`; Sylvester
+//!   `max(m, n) x 4(m + n)`), which the residual reuses, computes every norm in the passes
+//!   that add the increments or read the residual's products (`dense::add_lower_with_norms`,
+//!   `dense::residual_sums`; under pulp's AVX2 dispatch where the CPU has it), and inverts
+//!   `A - γI` (`A + γI`, `B + γI`) by LU solves against `I` up to n = 128, where faer's
+//!   inverse, whose triangular kernels are slow at these orders, takes 1.3-1.4x as long.
 //! - [`Method::Auto`] (the default) runs Smith and falls back to Schur when Smith does not
 //!   converge (for the Sylvester equation: neither half plane holds both spectra; and when
 //!   Smith's relative residual is above 1e-12, Bartels–Stewart is tried too and the better
@@ -78,55 +88,77 @@
 //!
 //! # Measured against SciPy
 //!
-//! `python3 scripts/compare_lyapunov.py --quick --runs 3` (SciPy 1.17.1, single-threaded
-//! BLAS; the seeded systems; the ratio ours / SciPy of the medians over interleaved runs, the
-//! relative difference `|X - X_SciPy|_F / |X_SciPy|_F`, and our Smith steps; SciPy took 44 µs
-//! / 103 µs / 2.1 ms / 58 ms for the continuous equation, ours 13.6 ms at n = 256):
+//! `python3 scripts/compare_lyapunov.py --runs 3` (SciPy 1.17.1, single-threaded BLAS; the
+//! seeded systems; the ratio ours / SciPy of the medians over interleaved runs, the relative
+//! difference `|X - X_SciPy|_F / |X_SciPy|_F`, and our Smith steps; SciPy took
+//! 88 µs / 171 µs / 2.9 ms / 88 ms for the continuous equation at n = 4 / 16 / 64 / 256,
+//! ours 2.5 µs / 14 µs / 0.29 ms / 18 ms; 2 cores shared with other builds, load 2-3.3, so a
+//! ratio moves by 0.02-0.05 from run to run at n = 64, see the interleaved table below):
 //!
 //! | equation | n = 4 | 16 | 64 | 256 |
 //! |---|---|---|---|---|
-//! | continuous | 0.041 (1e-15, 4) | 0.103 (3e-15, 5) | 0.110 (5e-15, 5) | 0.234 (1e-14, 5) |
-//! | discrete | 0.023 (3e-16, 7) | 0.056 (3e-15, 6) | 0.110 (5e-15, 7) | 0.197 (1e-14, 6) |
-//! | Sylvester | 0.057 (1e-15, 5) | 0.083 (3e-15, 4) | 0.133 (4e-15, 5) | 0.208 (9e-15, 5) |
+//! | continuous | 0.029 (1e-15, 4) | 0.083 (2e-15, 5) | 0.101 (6e-15, 5) | 0.205 (1e-14, 5) |
+//! | discrete | 0.020 (3e-16, 7) | 0.035 (4e-15, 6) | 0.148 (5e-15, 7) | 0.145 (1e-14, 6) |
+//! | Sylvester | 0.034 (1e-15, 5) | 0.074 (2e-15, 4) | 0.129 (4e-15, 5) | 0.187 (1e-14, 5) |
 //!
-//! Before and after the tail-bound stop, the triangular congruences and residuals and the
-//! small-LU setup (the two bench binaries alternated 4 times beside SciPy's timings with the
-//! script's functions, medians; 3 builds shared the 2 cores, so single runs spread by up to
-//! 3x):
+//! Before and after the single workspace, the fused norms, the solves against `I` and the
+//! f32 last step (the two bench binaries alternated twice between three SciPy timings with
+//! the script's functions, medians; load 2.2-2.8, single runs at n = 64 spread by up to 15%):
 //!
 //! | equation | n = 4 | 16 | 64 | 256 |
 //! |---|---|---|---|---|
-//! | continuous | 0.118 -> 0.031 | 0.155 -> 0.077 | 0.185 -> 0.121 | 0.275 -> 0.175 |
-//! | discrete | 0.057 -> 0.018 | 0.093 -> 0.050 | 0.138 -> 0.107 | 0.215 -> 0.161 |
-//! | Sylvester | 0.126 -> 0.064 | 0.160 -> 0.073 | 0.151 -> 0.118 | 0.275 -> 0.206 |
+//! | continuous | 0.034 -> 0.033 | 0.089 -> 0.088 | 0.154 -> 0.143 | 0.225 -> 0.223 |
+//! | discrete | 0.022 -> 0.021 | 0.048 -> 0.047 | 0.147 -> 0.149 | 0.193 -> 0.179 |
+//! | Sylvester | 0.058 -> 0.039 | 0.093 -> 0.078 | 0.147 -> 0.143 | 0.230 -> 0.188 |
 //!
-//! The load-independent measures: Smith steps continuous 4 / 5 / 5 / 5 before and after,
-//! discrete 7 / 6 / 7 / 7 -> 7 / 6 / 7 / 6, Sylvester 5 / 5 / 5 / 5 -> 5 / 4 / 5 / 5 (the
-//! step before the last leaves a difference to SciPy of 1e-14 to 6e-10, except for the Stein
-//! equation at n = 64, whose last step adds 1e-15 relative, a few ulps the bound cannot tell
-//! from a larger tail); flops at n = 256 continuous 41 n³ -> 31 n³, discrete 44 n³ -> 31 n³,
-//! Sylvester 53 n³ -> 49 n³; instructions per solve (callgrind) new / old continuous
-//! 0.55 / 0.73 / 0.83 / 0.78, discrete 0.87 / 0.94 / 0.85 / 0.72, Sylvester 0.66 / 0.70 /
-//! 0.93 / 0.93; CPU time per solve (`perf stat -e task-clock` over a loop of
-//! solves, medians of 3 alternating runs) new / old continuous 0.55 / 0.77 / 0.85 / 0.83,
-//! discrete 0.91 / 0.96 / 0.92 / 0.78, Sylvester 0.61 / 0.70 / 0.95 / 0.96 at n = 4 / 16 / 64 /
-//! 256 (before the one-pass increment norms and the in-place continuous residual, another
-//! 2-5% at n <= 64).
+//! The steadier measure, CPU time per solve (`LYAPUNOV_SOLVES=N perf stat -e task-clock` on
+//! the bench binary, medians of 5 alternating runs, load 4-5), old -> new, continuous /
+//! discrete / Sylvester: n = 4 2.4 / 2.4 / 4.8 -> 2.4 / 2.3 / 3.4 µs, n = 16 13.9 / 9.8 / 19.1
+//! -> 12.7 / 9.3 / 15.7 µs, n = 64 302 / 287 / 688 -> 279 / 270 / 432 µs, n = 256 (3 runs)
+//! 17.3 / 16.1 / 26.9 -> 14.7 / 14.2 / 22.3 ms. The Sylvester solve had allocated a dozen
+//! matrices per call, and when their release trimmed the heap every solve faulted its pages
+//! in again (72 page faults, 0.18 ms of system time per solve at n = 64 in that loop; whether
+//! it happens depends on the caller's heap, criterion's runs mostly escaped it); the single
+//! workspace removes that at every order (at n = 256, above the allocator's mmap threshold,
+//! every temporary had been mapped and unmapped per solve). The steps are unchanged, the
+//! solutions within 4e-16 relative of the old ones (bit-identical for the Stein equation and at
+//! n = 256; the f32 steps alone change no bit of them).
 //!
-//! The goal of 0.1x SciPy is met at n = 4 and 16 for all three equations, nearly at n = 64
-//! (0.11-0.12), not at n = 256 (0.16-0.21), and not reachable there by Smith doubling on one
-//! core: at n = 256 the continuous solve is `5.7 n³` of setup (two LUs, one inverse, `X_0`),
-//! 5 steps of `3 n³`, 4 squarings of `2 n³` and a `2 n³` residual, `31 n³ = 0.52 GFlop`, the
-//! Stein solve 6 steps, 5 squarings and `3 n³` of residual, `31 n³` too; at the 50-65 GFlop/s
-//! faer's GEMM reaches here that is 8-10 ms, where 0.1x SciPy (57 ms on the quiet machine) is
-//! 5.7 ms, i.e. at most about `20 n³`. Fewer steps would need a smaller `ρ(M)`: for the
-//! continuous systems (spectrum in a disc around -1 of radius 0.58) the optimal disc shift
-//! `sqrt(c² - R²)` lowers `ρ(M)` from 0.39-0.40 to 0.32-0.36 (numpy eigenvalues), but the
-//! steps stay 5 at every size, so the geometric-mean shift, which needs no eigenvalues, stays.
-//! With mixed spectra the Sylvester equation takes Bartels–Stewart (nalgebra's unblocked
-//! Schur forms; faer's blocked one is internal in 0.24). Agreement with SciPy is at rounding
-//! level everywhere (`runtime/tests/lyapunov.rs` checks `< 1e-10` at n = 4, 16, 64 against
-//! stored SciPy solutions).
+//! An earlier round (the tail-bound stop, the triangular congruences and residuals, the
+//! small-LU setup) took the ratios at n = 4 / 16 / 64 / 256 from 0.118 / 0.155 / 0.185 /
+//! 0.275 to 0.031 / 0.077 / 0.121 / 0.175 (continuous), 0.057 / 0.093 / 0.138 / 0.215 to
+//! 0.018 / 0.050 / 0.107 / 0.161 (discrete) and 0.126 / 0.160 / 0.151 / 0.275 to 0.064 /
+//! 0.073 / 0.118 / 0.206 (Sylvester), on a quieter machine; flops at n = 256 continuous
+//! 41 n³ -> 31 n³, discrete 44 n³ -> 31 n³, Sylvester 53 n³ -> 49 n³.
+//!
+//! The goal of 0.1x SciPy is met at n = 4 and 16 for all three equations; at n = 64 the
+//! ratio is 0.10-0.15 here depending on the run (0.143-0.149 in the interleaved runs above;
+//! 0.11-0.12 on the quieter machine before this round), so not reliably met, and what is
+//! left there is the arithmetic of the method, not overhead: GEMM
+//! kernels are 70% (continuous) to 83% (discrete) of a solve's samples (`perf record`), and
+//! the pieces alone at faer's speeds here (a 64 x 64 GEMM 12.5 µs = 42 GFlop/s, its lower
+//! triangle 8.9 µs, the LU 16 µs, the solve against `I` 25 µs) add up to 0.11-0.12x of
+//! SciPy's 1.9-2.0 ms: the continuous solve two LUs, one solve, `X_0` (1.7 GEMMs), 5 steps
+//! (1.7 GEMMs each, the last in f32), 4 squarings and the residual's GEMM, 235 µs; the Stein
+//! solve 7 steps, 6 squarings (the last step and squaring in f32) and a 1.7-GEMM residual,
+//! 226 µs; the Sylvester solve four LUs, two solves and 21 GEMMs, 376 µs against 3.2-3.5 ms.
+//! No step can be dropped: the last increments are 1.3e-13 (continuous) and 1.4e-15
+//! (discrete) of `|X|`, above rounding. Faster LUs at this order did not materialise either
+//! (faer's recursion threshold 4-64, an unblocked column-slice LU under AVX2, an f32 LU for
+//! the determinant: none more than 10% faster than faer's default). At n = 256 (0.15-0.22)
+//! the goal is
+//! not reachable by Smith doubling on one core: the continuous solve is `5.7 n³` of setup
+//! (two LUs, one inverse, `X_0`), 5 steps of `3 n³`, 4 squarings of `2 n³` and a `2 n³`
+//! residual, `31 n³ = 0.52 GFlop`, the Stein solve 6 steps, 5 squarings and `3 n³` of
+//! residual, `31 n³` too; at the 50-65 GFlop/s faer's GEMM reaches here that is 8-10 ms, where
+//! 0.1x SciPy (57 ms on the quiet machine) is 5.7 ms, i.e. at most about `20 n³`. Fewer steps
+//! would need a smaller `ρ(M)`: for the continuous systems (spectrum in a disc around -1 of
+//! radius 0.58) the optimal disc shift `sqrt(c² - R²)` lowers `ρ(M)` from 0.39-0.40 to
+//! 0.32-0.36 (numpy eigenvalues), but the steps stay 5 at every size, so the geometric-mean
+//! shift, which needs no eigenvalues, stays. With mixed spectra the Sylvester equation takes
+//! Bartels–Stewart (nalgebra's unblocked Schur forms; faer's blocked one is internal in 0.24).
+//! Agreement with SciPy is at rounding level everywhere (`runtime/tests/lyapunov.rs` checks
+//! `< 1e-10` at n = 4, 16, 64 against stored SciPy solutions).
 //!
 //! The public functions take any nalgebra matrix (`DMatrix`, `SMatrix`, views) and return a
 //! `DMatrix`; the solvers compute in faer.
