@@ -42,7 +42,17 @@
 //!   `M_A = (A + γI)^{-1}(A - γI)`, `M_B = (B - γI)(B + γI)^{-1}` and
 //!   `X_0 = 2γ (A + γI)^{-1} C (B + γI)^{-1}`, `X = Σ M_A^k X_0 M_B^k` (for the left half
 //!   plane, the same for `-A, -B, -C`; `γ` the geometric mean of the eigenvalue moduli of
-//!   both), with the same stop for `μ = |M_A|_F |M_B|_F` and 8n³ flops a step.
+//!   both), with the same stop for `μ = |M_A|_F |M_B|_F` and 8n³ flops a step. A step whose
+//!   increment is bounded by `μ |X|` with `(2n + 3) 2^-24 μ <= ε / 4` (from n = 64) runs in
+//!   f32, and so does the squaring before it: its rounding there stays below a quarter ulp of
+//!   `X`, the tail after it below `μ² |X|`, so it is the last, and faer's f32 GEMM takes half
+//!   the time (on the seeded systems at n = 64 the result is bit-identical to the all-f64
+//!   one). A solve allocates its temporaries as one workspace (`n x 3n`; Sylvester
+//!   `max(m, n) x 4(m + n)`), which the residual reuses, computes every norm in the passes
+//!   that add the increments or read the residual's products (`dense::add_lower_with_norms`,
+//!   `dense::residual_sums`; under pulp's AVX2 dispatch where the CPU has it), and inverts
+//!   `A - γI` (`A + γI`, `B + γI`) by LU solves against `I` up to n = 128, where faer's
+//!   inverse, whose triangular kernels are slow at these orders, takes 1.3-1.4x as long.
 //! - [`Method::Auto`] (the default) runs Smith and falls back to Schur when Smith does not
 //!   converge (for the Sylvester equation: neither half plane holds both spectra; and when
 //!   Smith's relative residual is above 1e-12, Bartels–Stewart is tried too and the better
@@ -78,55 +88,77 @@
 //!
 //! # Measured against SciPy
 //!
-//! `python3 scripts/compare_lyapunov.py --quick --runs 3` (SciPy 1.17.1, single-threaded
-//! BLAS; the seeded systems; the ratio ours / SciPy of the medians over interleaved runs, the
-//! relative difference `|X - X_SciPy|_F / |X_SciPy|_F`, and our Smith steps; SciPy took 44 µs
-//! / 103 µs / 2.1 ms / 58 ms for the continuous equation, ours 13.6 ms at n = 256):
+//! `python3 scripts/compare_lyapunov.py --runs 3` (SciPy 1.17.1, single-threaded BLAS; the
+//! seeded systems; the ratio ours / SciPy of the medians over interleaved runs, the relative
+//! difference `|X - X_SciPy|_F / |X_SciPy|_F`, and our Smith steps; SciPy took
+//! 88 µs / 171 µs / 2.9 ms / 88 ms for the continuous equation at n = 4 / 16 / 64 / 256,
+//! ours 2.5 µs / 14 µs / 0.29 ms / 18 ms; 2 cores shared with other builds, load 2-3.3, so a
+//! ratio moves by 0.02-0.05 from run to run at n = 64, see the interleaved table below):
 //!
 //! | equation | n = 4 | 16 | 64 | 256 |
 //! |---|---|---|---|---|
-//! | continuous | 0.041 (1e-15, 4) | 0.103 (3e-15, 5) | 0.110 (5e-15, 5) | 0.234 (1e-14, 5) |
-//! | discrete | 0.023 (3e-16, 7) | 0.056 (3e-15, 6) | 0.110 (5e-15, 7) | 0.197 (1e-14, 6) |
-//! | Sylvester | 0.057 (1e-15, 5) | 0.083 (3e-15, 4) | 0.133 (4e-15, 5) | 0.208 (9e-15, 5) |
+//! | continuous | 0.029 (1e-15, 4) | 0.083 (2e-15, 5) | 0.101 (6e-15, 5) | 0.205 (1e-14, 5) |
+//! | discrete | 0.020 (3e-16, 7) | 0.035 (4e-15, 6) | 0.148 (5e-15, 7) | 0.145 (1e-14, 6) |
+//! | Sylvester | 0.034 (1e-15, 5) | 0.074 (2e-15, 4) | 0.129 (4e-15, 5) | 0.187 (1e-14, 5) |
 //!
-//! Before and after the tail-bound stop, the triangular congruences and residuals and the
-//! small-LU setup (the two bench binaries alternated 4 times beside SciPy's timings with the
-//! script's functions, medians; 3 builds shared the 2 cores, so single runs spread by up to
-//! 3x):
+//! Before and after the single workspace, the fused norms, the solves against `I` and the
+//! f32 last step (the two bench binaries alternated twice between three SciPy timings with
+//! the script's functions, medians; load 2.2-2.8, single runs at n = 64 spread by up to 15%):
 //!
 //! | equation | n = 4 | 16 | 64 | 256 |
 //! |---|---|---|---|---|
-//! | continuous | 0.118 -> 0.031 | 0.155 -> 0.077 | 0.185 -> 0.121 | 0.275 -> 0.175 |
-//! | discrete | 0.057 -> 0.018 | 0.093 -> 0.050 | 0.138 -> 0.107 | 0.215 -> 0.161 |
-//! | Sylvester | 0.126 -> 0.064 | 0.160 -> 0.073 | 0.151 -> 0.118 | 0.275 -> 0.206 |
+//! | continuous | 0.034 -> 0.033 | 0.089 -> 0.088 | 0.154 -> 0.143 | 0.225 -> 0.223 |
+//! | discrete | 0.022 -> 0.021 | 0.048 -> 0.047 | 0.147 -> 0.149 | 0.193 -> 0.179 |
+//! | Sylvester | 0.058 -> 0.039 | 0.093 -> 0.078 | 0.147 -> 0.143 | 0.230 -> 0.188 |
 //!
-//! The load-independent measures: Smith steps continuous 4 / 5 / 5 / 5 before and after,
-//! discrete 7 / 6 / 7 / 7 -> 7 / 6 / 7 / 6, Sylvester 5 / 5 / 5 / 5 -> 5 / 4 / 5 / 5 (the
-//! step before the last leaves a difference to SciPy of 1e-14 to 6e-10, except for the Stein
-//! equation at n = 64, whose last step adds 1e-15 relative, a few ulps the bound cannot tell
-//! from a larger tail); flops at n = 256 continuous 41 n³ -> 31 n³, discrete 44 n³ -> 31 n³,
-//! Sylvester 53 n³ -> 49 n³; instructions per solve (callgrind) new / old continuous
-//! 0.55 / 0.73 / 0.83 / 0.78, discrete 0.87 / 0.94 / 0.85 / 0.72, Sylvester 0.66 / 0.70 /
-//! 0.93 / 0.93; CPU time per solve (`perf stat -e task-clock` over a loop of
-//! solves, medians of 3 alternating runs) new / old continuous 0.55 / 0.77 / 0.85 / 0.83,
-//! discrete 0.91 / 0.96 / 0.92 / 0.78, Sylvester 0.61 / 0.70 / 0.95 / 0.96 at n = 4 / 16 / 64 /
-//! 256 (before the one-pass increment norms and the in-place continuous residual, another
-//! 2-5% at n <= 64).
+//! The steadier measure, CPU time per solve (`LYAPUNOV_SOLVES=N perf stat -e task-clock` on
+//! the bench binary, medians of 5 alternating runs, load 4-5), old -> new, continuous /
+//! discrete / Sylvester: n = 4 2.4 / 2.4 / 4.8 -> 2.4 / 2.3 / 3.4 µs, n = 16 13.9 / 9.8 / 19.1
+//! -> 12.7 / 9.3 / 15.7 µs, n = 64 302 / 287 / 688 -> 279 / 270 / 432 µs, n = 256 (3 runs)
+//! 17.3 / 16.1 / 26.9 -> 14.7 / 14.2 / 22.3 ms. The Sylvester solve had allocated a dozen
+//! matrices per call, and when their release trimmed the heap every solve faulted its pages
+//! in again (72 page faults, 0.18 ms of system time per solve at n = 64 in that loop; whether
+//! it happens depends on the caller's heap, criterion's runs mostly escaped it); the single
+//! workspace removes that at every order (at n = 256, above the allocator's mmap threshold,
+//! every temporary had been mapped and unmapped per solve). The steps are unchanged, the
+//! solutions within 4e-16 relative of the old ones (bit-identical for the Stein equation and at
+//! n = 256; the f32 steps alone change no bit of them).
 //!
-//! The goal of 0.1x SciPy is met at n = 4 and 16 for all three equations, nearly at n = 64
-//! (0.11-0.12), not at n = 256 (0.16-0.21), and not reachable there by Smith doubling on one
-//! core: at n = 256 the continuous solve is `5.7 n³` of setup (two LUs, one inverse, `X_0`),
-//! 5 steps of `3 n³`, 4 squarings of `2 n³` and a `2 n³` residual, `31 n³ = 0.52 GFlop`, the
-//! Stein solve 6 steps, 5 squarings and `3 n³` of residual, `31 n³` too; at the 50-65 GFlop/s
-//! faer's GEMM reaches here that is 8-10 ms, where 0.1x SciPy (57 ms on the quiet machine) is
-//! 5.7 ms, i.e. at most about `20 n³`. Fewer steps would need a smaller `ρ(M)`: for the
-//! continuous systems (spectrum in a disc around -1 of radius 0.58) the optimal disc shift
-//! `sqrt(c² - R²)` lowers `ρ(M)` from 0.39-0.40 to 0.32-0.36 (numpy eigenvalues), but the
-//! steps stay 5 at every size, so the geometric-mean shift, which needs no eigenvalues, stays.
-//! With mixed spectra the Sylvester equation takes Bartels–Stewart (nalgebra's unblocked
-//! Schur forms; faer's blocked one is internal in 0.24). Agreement with SciPy is at rounding
-//! level everywhere (`runtime/tests/lyapunov.rs` checks `< 1e-10` at n = 4, 16, 64 against
-//! stored SciPy solutions).
+//! An earlier round (the tail-bound stop, the triangular congruences and residuals, the
+//! small-LU setup) took the ratios at n = 4 / 16 / 64 / 256 from 0.118 / 0.155 / 0.185 /
+//! 0.275 to 0.031 / 0.077 / 0.121 / 0.175 (continuous), 0.057 / 0.093 / 0.138 / 0.215 to
+//! 0.018 / 0.050 / 0.107 / 0.161 (discrete) and 0.126 / 0.160 / 0.151 / 0.275 to 0.064 /
+//! 0.073 / 0.118 / 0.206 (Sylvester), on a quieter machine; flops at n = 256 continuous
+//! 41 n³ -> 31 n³, discrete 44 n³ -> 31 n³, Sylvester 53 n³ -> 49 n³.
+//!
+//! The goal of 0.1x SciPy is met at n = 4 and 16 for all three equations; at n = 64 the
+//! ratio is 0.10-0.15 here depending on the run (0.143-0.149 in the interleaved runs above;
+//! 0.11-0.12 on the quieter machine before this round), so not reliably met, and what is
+//! left there is the arithmetic of the method, not overhead: GEMM
+//! kernels are 70% (continuous) to 83% (discrete) of a solve's samples (`perf record`), and
+//! the pieces alone at faer's speeds here (a 64 x 64 GEMM 12.5 µs = 42 GFlop/s, its lower
+//! triangle 8.9 µs, the LU 16 µs, the solve against `I` 25 µs) add up to 0.11-0.12x of
+//! SciPy's 1.9-2.0 ms: the continuous solve two LUs, one solve, `X_0` (1.7 GEMMs), 5 steps
+//! (1.7 GEMMs each, the last in f32), 4 squarings and the residual's GEMM, 235 µs; the Stein
+//! solve 7 steps, 6 squarings (the last step and squaring in f32) and a 1.7-GEMM residual,
+//! 226 µs; the Sylvester solve four LUs, two solves and 21 GEMMs, 376 µs against 3.2-3.5 ms.
+//! No step can be dropped: the last increments are 1.3e-13 (continuous) and 1.4e-15
+//! (discrete) of `|X|`, above rounding. Faster LUs at this order did not materialise either
+//! (faer's recursion threshold 4-64, an unblocked column-slice LU under AVX2, an f32 LU for
+//! the determinant: none more than 10% faster than faer's default). At n = 256 (0.15-0.22)
+//! the goal is
+//! not reachable by Smith doubling on one core: the continuous solve is `5.7 n³` of setup
+//! (two LUs, one inverse, `X_0`), 5 steps of `3 n³`, 4 squarings of `2 n³` and a `2 n³`
+//! residual, `31 n³ = 0.52 GFlop`, the Stein solve 6 steps, 5 squarings and `3 n³` of
+//! residual, `31 n³` too; at the 50-65 GFlop/s faer's GEMM reaches here that is 8-10 ms, where
+//! 0.1x SciPy (57 ms on the quiet machine) is 5.7 ms, i.e. at most about `20 n³`. Fewer steps
+//! would need a smaller `ρ(M)`: for the continuous systems (spectrum in a disc around -1 of
+//! radius 0.58) the optimal disc shift `sqrt(c² - R²)` lowers `ρ(M)` from 0.39-0.40 to
+//! 0.32-0.36 (numpy eigenvalues), but the steps stay 5 at every size, so the geometric-mean
+//! shift, which needs no eigenvalues, stays. With mixed spectra the Sylvester equation takes
+//! Bartels–Stewart (nalgebra's unblocked Schur forms; faer's blocked one is internal in 0.24).
+//! Agreement with SciPy is at rounding level everywhere (`runtime/tests/lyapunov.rs` checks
+//! `< 1e-10` at n = 4, 16, 64 against stored SciPy solutions).
 //!
 //! The public functions take any nalgebra matrix (`DMatrix`, `SMatrix`, views) and return a
 //! `DMatrix`; the solvers compute in faer.
@@ -139,8 +171,8 @@ use nalgebra::DMatrix;
 
 use super::LqrError;
 use super::dense::{
-    PAR, add_lower_with_norms, add_to, fro, fro2, fro2_lower, mirror_lower, mul, mul_lower,
-    shift_diag, square,
+    PAR, add_lower_with_norms, add_with_norms, fro, fro2, mirror_lower, mul, mul_lower, narrow,
+    residual_sums, residual_sums_lower, scale_shift, shift_diag, square, widen,
 };
 use super::lu::Lu;
 pub use super::matrix::MatrixInput;
@@ -187,8 +219,18 @@ pub(crate) struct Solved {
 
 impl Solved {
     fn into_public(self) -> LyapunovSolution {
+        let (m, n) = (self.x.nrows(), self.x.ncols());
+        let mut x = DMatrix::zeros(m, n);
+        for (j, dst) in x
+            .as_mut_slice()
+            .chunks_exact_mut(m.max(1))
+            .enumerate()
+            .take(n)
+        {
+            dst.copy_from_slice(self.x.col_as_slice(j));
+        }
         LyapunovSolution {
-            x: DMatrix::from_fn(self.x.nrows(), self.x.ncols(), |i, j| self.x[(i, j)]),
+            x,
             residual: self.residual,
             method: self.method,
             iterations: self.iterations,
@@ -320,22 +362,33 @@ fn solve_lyapunov(
     check_matrix("A", a, n, n)?;
     check_matrix("Q", q, n, n)?;
     let symmetric = is_symmetric(q);
-    let (mut x, method, iterations) = match method {
-        Method::Schur => (schur_lyapunov(eq, a, q)?, Method::Schur, 0),
-        Method::Smith => {
-            let (x, k) = smith(eq, a, q, symmetric)?;
-            (x, Method::Smith, k)
+    // one allocation for the three n x n temporaries of Smith's iteration, which the residual
+    // reuses (not one per temporary: fewer allocator calls, and no heap trimmed and faulted in
+    // again on every solve)
+    let mut work = Mat::zeros(n, 3 * n);
+    let mut x = Mat::zeros(n, n);
+    let (method, iterations) = match method {
+        Method::Schur => {
+            x = schur_lyapunov(eq, a, q)?;
+            (Method::Schur, 0)
         }
-        Method::Auto => match smith(eq, a, q, symmetric) {
-            Ok((x, k)) => (x, Method::Smith, k),
-            Err(_) => (schur_lyapunov(eq, a, q)?, Method::Schur, 0),
+        Method::Smith => (
+            Method::Smith,
+            smith(eq, a, q, symmetric, x.as_mut(), work.as_mut())?,
+        ),
+        Method::Auto => match smith(eq, a, q, symmetric, x.as_mut(), work.as_mut()) {
+            Ok(k) => (Method::Smith, k),
+            Err(_) => {
+                x = schur_lyapunov(eq, a, q)?;
+                (Method::Schur, 0)
+            }
         },
     };
     if symmetric && method == Method::Schur {
         // Smith's X is symmetric by construction
         symmetrize(x.as_mut());
     }
-    let residual = lyapunov_residual(eq, a, q, x.as_ref(), symmetric);
+    let residual = lyapunov_residual(eq, a, q, x.as_ref(), symmetric, work.as_mut());
     if !residual.is_finite() {
         return Err(LqrError::Overflow { what: "X" });
     }
@@ -358,8 +411,10 @@ pub(crate) fn sylvester_faer(
     check_matrix("A", a, m, m)?;
     check_matrix("B", b, n, n)?;
     check_matrix("C", c, m, n)?;
-    let solved = |x: Mat<f64>, method, iterations| {
-        let residual = sylvester_residual(a, b, c, x.as_ref());
+    // one allocation for every temporary (see `smith_sylvester`; the residual reuses two)
+    let mut work = Mat::zeros(m.max(n), SYLVESTER_WORK_COLS * (m + n));
+    let solved = |x: Mat<f64>, method, iterations, work: &mut Mat<f64>| {
+        let residual = sylvester_residual(a, b, c, x.as_ref(), work.as_mut());
         Solved {
             x,
             residual,
@@ -367,21 +422,26 @@ pub(crate) fn sylvester_faer(
             iterations,
         }
     };
-    let schur = || schur_sylvester(a, b, c).map(|x| solved(x, Method::Schur, 0));
-    let smith = || smith_sylvester(a, b, c).map(|(x, k)| solved(x, Method::Smith, k));
+    let schur =
+        |work: &mut Mat<f64>| schur_sylvester(a, b, c).map(|x| solved(x, Method::Schur, 0, work));
+    let smith = |work: &mut Mat<f64>| {
+        let mut x = Mat::zeros(m, n);
+        smith_sylvester(a, b, c, x.as_mut(), work.as_mut())
+            .map(|k| solved(x, Method::Smith, k, work))
+    };
     let s = match method {
-        Method::Schur => schur()?,
-        Method::Smith => smith()?,
+        Method::Schur => schur(&mut work)?,
+        Method::Smith => smith(&mut work)?,
         // Smith's inverses of `A + γI`, `B + γI` may lose accuracy on a very non-normal
         // pair: above a relative residual of 1e-12, Bartels–Stewart is tried too and the
         // better one kept
-        Method::Auto => match smith() {
+        Method::Auto => match smith(&mut work) {
             Ok(s) if s.residual <= 1e-12 => s,
-            Ok(s) => match schur() {
+            Ok(s) => match schur(&mut work) {
                 Ok(t) if t.residual < s.residual => t,
                 _ => s,
             },
-            Err(_) => schur()?,
+            Err(_) => schur(&mut work)?,
         },
     };
     if !s.residual.is_finite() {
@@ -390,18 +450,32 @@ pub(crate) fn sylvester_faer(
     Ok(s)
 }
 
-/// `|AX + XB - C|_F / (|AX|_F + |XB|_F + |C|_F)`.
+/// `|AX + XB - C|_F / (|AX|_F + |XB|_F + |C|_F)`, the products in `work` (at least m x 2n),
+/// the norms in one pass.
 fn sylvester_residual(
     a: MatRef<'_, f64>,
     b: MatRef<'_, f64>,
     c: MatRef<'_, f64>,
     x: MatRef<'_, f64>,
+    work: MatMut<'_, f64>,
 ) -> f64 {
-    let ax = a * x;
-    let xb = x * b;
-    let res = fro((&ax + &xb - c).as_ref());
-    res / (fro(ax.as_ref()) + fro(xb.as_ref()) + fro(c)).max(f64::MIN_POSITIVE)
+    let (m, n) = x.shape();
+    let (mut ax, rest) = work.subrows_mut(0, m).split_at_col_mut(n);
+    let mut xb = rest.subcols_mut(0, n);
+    mul(ax.rb_mut(), Accum::Replace, a, x, 1.0);
+    mul(xb.rb_mut(), Accum::Replace, x, b, 1.0);
+    let [r, p, q, s] = residual_sums(ax.rb(), xb.rb(), c, (1.0, -1.0));
+    relative(r, p.sqrt() + q.sqrt() + s.sqrt())
 }
+
+/// `sqrt(r2) / den`, guarded against a zero denominator.
+fn relative(r2: f64, den: f64) -> f64 {
+    r2.sqrt() / den.max(f64::MIN_POSITIVE)
+}
+
+/// The columns of the Sylvester solvers' workspace, in units of `m + n` (rows `max(m, n)`):
+/// `M_A` and its squaring scratch (2m), `M_B` and its scratch (2n), and two m x n products (2n).
+const SYLVESTER_WORK_COLS: usize = 4;
 
 /// Bartels–Stewart for `AX + XB = C`: `F = U'CV`, `S Y + Y T = F`, `X = U Y V'`.
 fn schur_sylvester(
@@ -437,8 +511,16 @@ fn smith_sylvester(
     a: MatRef<'_, f64>,
     b: MatRef<'_, f64>,
     c: MatRef<'_, f64>,
-) -> Result<(Mat<f64>, usize), LqrError> {
+    mut x: MatMut<'_, f64>,
+    work: MatMut<'_, f64>,
+) -> Result<usize, LqrError> {
     let (m, n) = (a.nrows(), b.nrows());
+    let (wm, rest) = work.split_at_col_mut(2 * m);
+    let (wn, wmn) = rest.split_at_col_mut(2 * n);
+    let (mut ma, mut sa) = wm.subrows_mut(0, m).split_at_col_mut(m);
+    let (mut mb, mut sb) = wn.subrows_mut(0, n).split_at_col_mut(n);
+    let (mut xm, rest) = wmn.subrows_mut(0, m).split_at_col_mut(n);
+    let mut t = rest.subcols_mut(0, n);
     let (mut lu_a, mut lu_b) = (Lu::new(m), Lu::new(n));
     let mut mem = MemBuffer::new(StackReq::any_of(&[Lu::scratch(m), Lu::scratch(n)]));
     let stack = MemStack::new(&mut mem);
@@ -455,43 +537,40 @@ fn smith_sylvester(
         residual: f64::NAN,
     };
     for sign in [1.0, -1.0] {
-        // W' = (sX + γI)^{-T}, None when singular
-        let inv_t = |lu: &mut Lu, x: MatRef<'_, f64>, stack: &mut MemStack| {
-            for j in 0..x.ncols() {
-                for (i, v) in lu.lu.col_as_slice_mut(j).iter_mut().enumerate() {
-                    *v = sign * x[(i, j)];
+        // w <- W = (sX + γI)^{-1}; false when singular
+        let inverse =
+            |lu: &mut Lu, x: MatRef<'_, f64>, w: MatMut<'_, f64>, stack: &mut MemStack| {
+                lu.lu.copy_from(x);
+                scale_shift(lu.lu.as_mut(), sign, gamma);
+                let ok = lu.factor("sX + γI", stack).is_ok();
+                if ok {
+                    lu.inverse(w, false, stack);
                 }
-            }
-            shift_diag(lu.lu.as_mut(), gamma);
-            lu.factor("sX + γI", stack).ok()?;
-            let mut w = Mat::zeros(x.nrows(), x.nrows());
-            lu.inverse_transpose(&mut w, stack);
-            Some(w)
-        };
-        let (Some(wat), Some(wbt)) = (inv_t(&mut lu_a, a, stack), inv_t(&mut lu_b, b, stack))
-        else {
+                ok
+            };
+        if !(inverse(&mut lu_a, a, ma.rb_mut(), stack) && inverse(&mut lu_b, b, mb.rb_mut(), stack))
+        {
             continue;
-        };
-        // M_A = I - 2γ Wa, M_B = I - 2γ Wb (from (sA - γI) = (sA + γI) - 2γI)
-        let cayley = |wt: &Mat<f64>| {
-            let mut mm = Mat::from_fn(wt.nrows(), wt.ncols(), |i, j| -2.0 * gamma * wt[(j, i)]);
-            shift_diag(mm.as_mut(), 1.0);
-            mm
-        };
-        let (mut ma, mut mb) = (cayley(&wat), cayley(&wbt));
+        }
         // X_0 = 2γ s Wa (C Wb)
-        let mut cw = Mat::zeros(m, n);
-        mul(cw.as_mut(), Accum::Replace, c, wbt.transpose(), 1.0);
-        let mut x = Mat::zeros(m, n);
+        mul(xm.rb_mut(), Accum::Replace, c, mb.rb(), 1.0);
         mul(
-            x.as_mut(),
+            x.rb_mut(),
             Accum::Replace,
-            wat.transpose(),
-            cw.as_ref(),
+            ma.rb(),
+            xm.rb(),
             2.0 * gamma * sign,
         );
-        match smith_sylvester_doubling(&mut x, &mut ma, &mut mb) {
-            Ok(k) => return Ok((x, k)),
+        // M_A = I - 2γ Wa, M_B = I - 2γ Wb (from (sA - γI) = (sA + γI) - 2γI)
+        scale_shift(ma.rb_mut(), -2.0 * gamma, 1.0);
+        scale_shift(mb.rb_mut(), -2.0 * gamma, 1.0);
+        match smith_sylvester_doubling(
+            x.rb_mut(),
+            (ma.rb_mut(), sa.rb_mut()),
+            (mb.rb_mut(), sb.rb_mut()),
+            (xm.rb_mut(), t.rb_mut()),
+        ) {
+            Ok(k) => return Ok(k),
             Err(e) => last = e,
         }
     }
@@ -503,20 +582,25 @@ fn smith_sylvester(
 /// `mu = |M_A|_F |M_B|_F` (the tail is `T = M_A (inc + T) M_B` here), tested before the
 /// squarings so that the last step skips them, or the last increment is below `1e-17 |X|_F`;
 /// [`LqrError::NoConvergence`] when the norms grow past `1e30` or after [`SMITH_STEPS`].
-fn smith_sylvester_doubling(
-    x: &mut Mat<f64>,
-    ma: &mut Mat<f64>,
-    mb: &mut Mat<f64>,
+/// Each `M` comes with its squaring scratch (swapped with it), and `xm`, `t` are m x n scratch.
+fn smith_sylvester_doubling<'a, 'b>(
+    mut x: MatMut<'_, f64>,
+    (mut ma, mut sa): (MatMut<'a, f64>, MatMut<'a, f64>),
+    (mut mb, mut sb): (MatMut<'b, f64>, MatMut<'b, f64>),
+    (mut xm, mut t): (MatMut<'_, f64>, MatMut<'_, f64>),
 ) -> Result<usize, LqrError> {
-    let (m, n) = (x.nrows(), x.ncols());
     let no_convergence = |iterations| LqrError::NoConvergence {
         iterations,
         residual: f64::NAN,
     };
-    let (mut xm, mut t) = (Mat::zeros(m, n), Mat::zeros(m, n));
-    let (mut sa, mut sb) = (Mat::zeros(m, m), Mat::zeros(n, n));
-    let mut mu = fro(ma.as_ref()) * fro(mb.as_ref());
-    let xn = fro(x.as_ref());
+    let (m, n) = x.shape();
+    let order = m.max(n);
+    // f32 scratch for the last step and squarings: M_A and a product (m x m), M_B and a
+    // product (n x n), X and X M_B (m x n)
+    let mut single: Option<Mat<f32>> = None;
+    let single_work = || Mat::zeros(order, 2 * m + 4 * n);
+    let mut mu = fro(ma.rb()) * fro(mb.rb());
+    let xn = fro(x.rb());
     if tail_below_rounding(mu, xn, xn) {
         return Ok(0);
     }
@@ -524,83 +608,95 @@ fn smith_sylvester_doubling(
         if !mu.is_finite() || mu > 1e30 {
             return Err(no_convergence(k));
         }
-        mul(xm.as_mut(), Accum::Replace, x.as_ref(), mb.as_ref(), 1.0);
-        mul(t.as_mut(), Accum::Replace, ma.as_ref(), xm.as_ref(), 1.0);
-        let inc = fro(t.as_ref());
-        add_to(x, &t);
-        let xn = fro(x.as_ref());
+        // t <- M_A X M_B, in f32 when that rounding is below a quarter ulp of X
+        if single_suffices(mu, order) {
+            let w = single.get_or_insert_with(single_work);
+            let (wm, rest) = w.as_mut().split_at_col_mut(2 * m);
+            let (wn, wmn) = rest.split_at_col_mut(2 * n);
+            let mut ma32 = wm.subrows_mut(0, m).subcols_mut(0, m);
+            let mut mb32 = wn.subrows_mut(0, n).subcols_mut(0, n);
+            let (mut x32, mut p32) = wmn.subrows_mut(0, m).split_at_col_mut(n);
+            narrow(ma32.rb_mut(), ma.rb());
+            narrow(mb32.rb_mut(), mb.rb());
+            narrow(x32.rb_mut(), x.rb());
+            mul(p32.rb_mut(), Accum::Replace, x32.rb(), mb32.rb(), 1.0);
+            mul(x32.rb_mut(), Accum::Replace, ma32.rb(), p32.rb(), 1.0);
+            widen(t.rb_mut(), x32.rb());
+        } else {
+            mul(xm.rb_mut(), Accum::Replace, x.rb(), mb.rb(), 1.0);
+            mul(t.rb_mut(), Accum::Replace, ma.rb(), xm.rb(), 1.0);
+        }
+        let (inc2, xn2) = add_with_norms(x.rb_mut(), t.rb());
+        let (inc, xn) = (inc2.sqrt(), xn2.sqrt());
         if !xn.is_finite() {
             return Err(no_convergence(k + 1));
         }
         if tail_below_rounding(mu, inc, xn) || inc <= 1e-17 * xn {
             return Ok(k + 1);
         }
-        square(ma, &mut sa);
-        square(mb, &mut sb);
-        mu = fro(ma.as_ref()) * fro(mb.as_ref());
+        if single_suffices(mu * mu, order) {
+            // the next step is the f32 one (|M_A²|_F |M_B²|_F <= mu²)
+            let w = single.get_or_insert_with(single_work);
+            let (wm, rest) = w.as_mut().split_at_col_mut(2 * m);
+            let wn = rest.subcols_mut(0, 2 * n);
+            let (mut a32, mut pa32) = wm.subrows_mut(0, m).split_at_col_mut(m);
+            let (mut b32, mut pb32) = wn.subrows_mut(0, n).split_at_col_mut(n);
+            narrow(a32.rb_mut(), ma.rb());
+            narrow(b32.rb_mut(), mb.rb());
+            mul(pa32.rb_mut(), Accum::Replace, a32.rb(), a32.rb(), 1.0);
+            mul(pb32.rb_mut(), Accum::Replace, b32.rb(), b32.rb(), 1.0);
+            widen(ma.rb_mut(), pa32.rb());
+            widen(mb.rb_mut(), pb32.rb());
+        } else {
+            square(&mut ma, &mut sa);
+            square(&mut mb, &mut sb);
+        }
+        mu = fro(ma.rb()) * fro(mb.rb());
     }
     Err(no_convergence(SMITH_STEPS))
 }
 
-/// The relative residual of `X` (module docs). With `symmetric` (`Q` and `X` exactly
-/// symmetric) it takes one GEMM instead of two: `XA = (A'X)'` (continuous), and `A'XA` as the
-/// lower triangle of `(A'X)A` (discrete).
+/// The relative residual of `X` (module docs), the products in `work` (at least n x 2n) and
+/// all norms in one pass over them. With `symmetric` (`Q` and `X` exactly symmetric) it takes
+/// one GEMM instead of two: `XA = (A'X)'` (continuous), and `A'XA` as the lower triangle of
+/// `(A'X)A` (discrete), and reads lower triangles only.
 fn lyapunov_residual(
     eq: Equation,
     a: MatRef<'_, f64>,
     q: MatRef<'_, f64>,
     x: MatRef<'_, f64>,
     symmetric: bool,
+    work: MatMut<'_, f64>,
 ) -> f64 {
     let n = a.nrows();
-    let mut atx = Mat::zeros(n, n);
-    mul(atx.as_mut(), Accum::Replace, a.transpose(), x, 1.0);
-    let ratio = |num: f64, den: f64| num / den.max(f64::MIN_POSITIVE);
+    let (mut atx, rest) = work.split_at_col_mut(n);
+    let mut t = rest.subcols_mut(0, n);
+    mul(atx.rb_mut(), Accum::Replace, a.transpose(), x, 1.0);
+    // a symmetric sum's squared norm from its diagonal and strict lower triangle
+    let sym = |[d, l]: [f64; 2]| d + 2.0 * l;
     match (eq, symmetric) {
         (Equation::Continuous, true) => {
-            // the residual A'X + (A'X)' + Q is symmetric: its lower triangle, doubled
-            let mut r2 = 0.0;
-            for j in 0..n {
-                let (c, d) = (atx.col_as_slice(j), 2.0 * atx[(j, j)] + q[(j, j)]);
-                r2 += d * d;
-                for i in j + 1..n {
-                    let r = c[i] + atx[(j, i)] + q[(i, j)];
-                    r2 += 2.0 * r * r;
-                }
-            }
-            let r = if r2.is_finite() {
-                r2.sqrt()
-            } else {
-                let full = Mat::from_fn(n, n, |i, j| atx[(i, j)] + atx[(j, i)] + q[(i, j)]);
-                fro(full.as_ref())
-            };
-            ratio(r, 2.0 * fro(atx.as_ref()) + fro(q))
+            // the residual A'X + (A'X)' + Q is symmetric: its lower triangle
+            t.copy_from(atx.rb().transpose());
+            let [r, p, pt, qq] = residual_sums_lower(atx.rb(), t.rb(), q, (1.0, 1.0));
+            // |A'X|_F² = its lower triangle plus its strict upper one (t's strict lower)
+            let atx_fro = (p[0] + p[1] + pt[1]).sqrt();
+            relative(sym(r), 2.0 * atx_fro + sym(qq).sqrt())
         }
         (Equation::Continuous, false) => {
-            let xa = x * a;
-            ratio(
-                fro((&atx + &xa + q).as_ref()),
-                fro(atx.as_ref()) + fro(xa.as_ref()) + fro(q),
-            )
+            mul(t.rb_mut(), Accum::Replace, x, a, 1.0);
+            let [r, p, xa, qq] = residual_sums(atx.rb(), t.rb(), q, (1.0, 1.0));
+            relative(r, p.sqrt() + xa.sqrt() + qq.sqrt())
         }
         (Equation::Discrete, true) => {
-            let mut atxa = Mat::zeros(n, n);
-            mul_lower(atxa.as_mut(), atx.as_ref(), a, 1.0);
-            let atxa_fro = fro2_lower(atxa.as_ref()).sqrt();
-            // the residual's lower triangle in place
-            for j in 0..n {
-                for i in j..n {
-                    atxa[(i, j)] += q[(i, j)] - x[(i, j)];
-                }
-            }
-            ratio(fro2_lower(atxa.as_ref()).sqrt(), atxa_fro + fro(x) + fro(q))
+            mul_lower(t.rb_mut(), atx.rb(), a, 1.0);
+            let [r, p, xx, qq] = residual_sums_lower(t.rb(), x, q, (-1.0, 1.0));
+            relative(sym(r), sym(p).sqrt() + sym(xx).sqrt() + sym(qq).sqrt())
         }
         (Equation::Discrete, false) => {
-            let atxa = &atx * a;
-            ratio(
-                fro((&atxa - x + q).as_ref()),
-                fro(atxa.as_ref()) + fro(x) + fro(q),
-            )
+            mul(t.rb_mut(), Accum::Replace, atx.rb(), a, 1.0);
+            let [r, p, xx, qq] = residual_sums(t.rb(), x, q, (-1.0, 1.0));
+            relative(r, p.sqrt() + xx.sqrt() + qq.sqrt())
         }
     }
 }
@@ -637,6 +733,25 @@ fn tail_below_rounding(mu: f64, inc: f64, scale: f64) -> bool {
     mu < 1.0 && mu * inc <= SMITH_TAIL * (1.0 - mu) * scale
 }
 
+/// Whether a Smith step whose increment is bounded by `mu |X|_F` (`mu = |M_k|_F²`, resp.
+/// `|M_A|_F |M_B|_F`; or a squaring whose next step is, for `mu²`) may run in single
+/// precision: rounding the three factors to f32 and the two products of inner dimension
+/// `order` there err by at most about `(2 order + 3) u mu |X|_F` (`u = 2^-24`), which this
+/// keeps below a quarter of an f64 ulp of `|X|_F` (`mu <= 3.5e-12` at order 64). Such a step
+/// is the last: the tail after it is below `mu² |X|_F`. f32 products take half the time of
+/// f64 ones (faer, 64 x 64: 6.0 / 12.5 µs), but below [`SINGLE_FROM`] the conversions and the
+/// scratch cost more than they save.
+fn single_suffices(mu: f64, order: usize) -> bool {
+    let u = f64::from(f32::EPSILON) / 2.0;
+    order >= SINGLE_FROM && mu * (2 * order + 3) as f64 * u <= 0.25 * f64::EPSILON
+}
+
+/// The smallest order whose last Smith step may run in f32 ([`single_suffices`]; CPU time
+/// per solve of the seeded systems, continuous / discrete / Sylvester: n = 4 2.3 / 2.2 / 3.3
+/// -> 2.4 / 2.5 / 3.8 µs with it, n = 16 and 32 unchanged, n = 64 290 / 283 / 440 -> 283 /
+/// 273 / 439 µs).
+const SINGLE_FROM: usize = 64;
+
 /// Smith's doubling on `x` = X_0 and `mt` = M': `X += M'XM`, `M' <- M'M'`, until the sum
 /// `X = sum_k (M')^k X_0 M^k` is complete to rounding: the tail bound of
 /// [`tail_below_rounding`] below `SMITH_TAIL max(scale, |X|_F)` (`scale` > 0 when X only
@@ -646,11 +761,11 @@ fn tail_below_rounding(mu: f64, inc: f64, scale: f64) -> bool {
 /// after `max_steps`. With `symmetric` (`X_0` exactly symmetric), each `M'XM` is computed as its
 /// lower triangle only (`XM` in full, then half of `M'(XM)`: three instead of four n³ flops)
 /// and `X` stays exactly symmetric. `t1`, `t2` are n x n scratch; returns the steps taken.
-pub(crate) fn smith_doubling(
-    x: &mut Mat<f64>,
-    mt: &mut Mat<f64>,
-    t1: &mut Mat<f64>,
-    t2: &mut Mat<f64>,
+pub(crate) fn smith_doubling<'a>(
+    mut x: MatMut<'_, f64>,
+    mut mt: MatMut<'a, f64>,
+    mut t1: MatMut<'a, f64>,
+    mut t2: MatMut<'_, f64>,
     scale: f64,
     symmetric: bool,
     max_steps: usize,
@@ -659,8 +774,11 @@ pub(crate) fn smith_doubling(
         iterations,
         residual: f64::NAN,
     };
-    let mut xn = fro(x.as_ref());
-    let mut mu = fro2(mt.as_ref());
+    let n = x.nrows();
+    // f32 scratch (M, X, a product) for the last step, allocated when it comes
+    let mut single: Option<Mat<f32>> = None;
+    let mut xn = fro(x.rb());
+    let mut mu = fro2(mt.rb());
     if tail_below_rounding(mu, xn, scale.max(xn)) {
         return Ok(0);
     }
@@ -668,44 +786,93 @@ pub(crate) fn smith_doubling(
         if !mu.is_finite() || mu > 1e30 {
             return Err(no_convergence(k));
         }
-        mul(t1.as_mut(), Accum::Replace, x.as_ref(), mt.transpose(), 1.0);
-        let inc;
-        (inc, xn) = if symmetric {
-            mul_lower(t2.as_mut(), mt.as_ref(), t1.as_ref(), 1.0);
-            let (inc2, xn2) = add_lower_with_norms(x, t2);
-            mirror_lower(x.as_mut());
-            (inc2.sqrt(), xn2.sqrt())
+        // t2 <- M'XM (its lower triangle if symmetric), in f32 when that rounding is below a
+        // quarter ulp of X
+        if single_suffices(mu, n) {
+            let w = single.get_or_insert_with(|| Mat::zeros(n, 3 * n));
+            let (mut m32, rest) = w.as_mut().split_at_col_mut(n);
+            let (mut x32, mut p32) = rest.split_at_col_mut(n);
+            narrow(m32.rb_mut(), mt.rb());
+            narrow(x32.rb_mut(), x.rb());
+            mul(
+                p32.rb_mut(),
+                Accum::Replace,
+                x32.rb(),
+                m32.rb().transpose(),
+                1.0,
+            );
+            if symmetric {
+                mul_lower(x32.rb_mut(), m32.rb(), p32.rb(), 1.0);
+            } else {
+                mul(x32.rb_mut(), Accum::Replace, m32.rb(), p32.rb(), 1.0);
+            }
+            widen(t2.rb_mut(), x32.rb());
         } else {
-            mul(t2.as_mut(), Accum::Replace, mt.as_ref(), t1.as_ref(), 1.0);
-            add_to(x, t2);
-            (fro(t2.as_ref()), fro(x.as_ref()))
+            mul(
+                t1.rb_mut(),
+                Accum::Replace,
+                x.rb(),
+                mt.rb().transpose(),
+                1.0,
+            );
+            if symmetric {
+                mul_lower(t2.rb_mut(), mt.rb(), t1.rb(), 1.0);
+            } else {
+                mul(t2.rb_mut(), Accum::Replace, mt.rb(), t1.rb(), 1.0);
+            }
+        }
+        let (inc2, xn2) = if symmetric {
+            let sums = add_lower_with_norms(x.rb_mut(), t2.rb());
+            mirror_lower(x.rb_mut());
+            sums
+        } else {
+            add_with_norms(x.rb_mut(), t2.rb())
         };
+        let inc = inc2.sqrt();
+        xn = xn2.sqrt();
         if !xn.is_finite() {
             return Err(no_convergence(k + 1));
         }
         if tail_below_rounding(mu, inc, scale.max(xn)) || inc <= 1e-17 * xn {
             return Ok(k + 1);
         }
-        square(mt, t1);
-        mu = fro2(mt.as_ref());
+        if single_suffices(mu * mu, n) {
+            // the next step is the f32 one (|M_{k+1}|_F² <= mu²), whose M may be rounded too
+            let w = single.get_or_insert_with(|| Mat::zeros(n, 3 * n));
+            let (mut m32, rest) = w.as_mut().split_at_col_mut(n);
+            let mut p32 = rest.subcols_mut(0, n);
+            narrow(m32.rb_mut(), mt.rb());
+            mul(p32.rb_mut(), Accum::Replace, m32.rb(), m32.rb(), 1.0);
+            widen(mt.rb_mut(), p32.rb());
+        } else {
+            square(&mut mt, &mut t1);
+        }
+        mu = fro2(mt.rb());
     }
     Err(no_convergence(max_steps))
 }
 
-/// Smith doubling for [`solve_lyapunov`]: `M = A` (discrete) or the Cayley transform of `A`
-/// with `X_0 = 2γ W'QW`, `W = (A - γI)^{-1}` (continuous); `symmetric`: `Q` is exactly
-/// symmetric, and so is every iterate (one triangle of each congruence). Returns `X` and the steps, or
-/// [`LqrError::NoConvergence`] when `A` is not stable enough for it.
+/// Smith doubling for [`solve_lyapunov`] into `x`: `M = A` (discrete) or the Cayley transform
+/// of `A` with `X_0 = 2γ W'QW`, `W = (A - γI)^{-1}` (continuous); `symmetric`: `Q` is exactly
+/// symmetric, and so is every iterate (one triangle of each congruence). `work` (n x 3n)
+/// holds `M'` and the two scratch matrices. Returns the steps, or [`LqrError::NoConvergence`]
+/// when `A` is not stable enough for it.
 fn smith(
     eq: Equation,
     a: MatRef<'_, f64>,
     q: MatRef<'_, f64>,
     symmetric: bool,
-) -> Result<(Mat<f64>, usize), LqrError> {
+    mut x: MatMut<'_, f64>,
+    work: MatMut<'_, f64>,
+) -> Result<usize, LqrError> {
     let n = a.nrows();
-    let (mut t1, mut t2) = (Mat::zeros(n, n), Mat::zeros(n, n));
-    let (mut mt, mut x) = match eq {
-        Equation::Discrete => (a.transpose().to_owned(), q.to_owned()),
+    let (mut mt, rest) = work.split_at_col_mut(n);
+    let (mut t1, t2) = rest.split_at_col_mut(n);
+    match eq {
+        Equation::Discrete => {
+            mt.copy_from(a.transpose());
+            x.copy_from(q);
+        }
         Equation::Continuous => {
             let mut lu = Lu::new(n);
             let mut mem = MemBuffer::new(Lu::scratch(n));
@@ -722,43 +889,20 @@ fn smith(
                     residual: f64::NAN,
                 })?;
             // mt <- W' = (A - γI)^{-T}
-            let mut mt = Mat::zeros(n, n);
-            lu.inverse_transpose(&mut mt, stack);
+            lu.inverse(mt.rb_mut(), true, stack);
             // X_0 = 2γ W'(QW)
-            let mut x = Mat::zeros(n, n);
-            mul(t1.as_mut(), Accum::Replace, q, mt.transpose(), 1.0);
+            mul(t1.rb_mut(), Accum::Replace, q, mt.rb().transpose(), 1.0);
             if symmetric {
-                mul_lower(x.as_mut(), mt.as_ref(), t1.as_ref(), 2.0 * gamma);
-                mirror_lower(x.as_mut());
+                mul_lower(x.rb_mut(), mt.rb(), t1.rb(), 2.0 * gamma);
+                mirror_lower(x.rb_mut());
             } else {
-                mul(
-                    x.as_mut(),
-                    Accum::Replace,
-                    mt.as_ref(),
-                    t1.as_ref(),
-                    2.0 * gamma,
-                );
+                mul(x.rb_mut(), Accum::Replace, mt.rb(), t1.rb(), 2.0 * gamma);
             }
             // M' = I + 2γW'
-            for j in 0..n {
-                for v in mt.col_as_slice_mut(j) {
-                    *v *= 2.0 * gamma;
-                }
-            }
-            shift_diag(mt.as_mut(), 1.0);
-            (mt, x)
+            scale_shift(mt.rb_mut(), 2.0 * gamma, 1.0);
         }
-    };
-    let steps = smith_doubling(
-        &mut x,
-        &mut mt,
-        &mut t1,
-        &mut t2,
-        0.0,
-        symmetric,
-        SMITH_STEPS,
-    )?;
-    Ok((x, steps))
+    }
+    smith_doubling(x, mt, t1, t2, 0.0, symmetric, SMITH_STEPS)
 }
 
 fn schur_lyapunov(
