@@ -51,10 +51,15 @@ fn lq() -> (
     (LinearDynamics::new(a, b), cost, terminal)
 }
 
+/// The solves' initial state.
+fn x0() -> SVector<f64, NX> {
+    SVector::from_fn(|i, _| (i as f64).sin())
+}
+
 fn solve(c: &mut Criterion) {
     let (m, cost, terminal) = lq();
     let problem = Problem::new(&m, &cost, &terminal);
-    let x0 = SVector::<f64, NX>::from_fn(|i, _| (i as f64).sin());
+    let x0 = x0();
     let us = vec![SVector::<f64, NU>::zeros(); T];
     let options = Options::default();
     let mut solver = Solver::<NX, NU>::new(T);
@@ -236,7 +241,7 @@ fn main() {
         let n: usize = n.parse().expect("ILQR_SOLVES is a count of solves");
         let (m, cost, terminal) = lq();
         let problem = Problem::new(&m, &cost, &terminal);
-        let x0 = SVector::<f64, NX>::from_fn(|i, _| (i as f64).sin());
+        let x0 = x0();
         let us = vec![SVector::<f64, NU>::zeros(); T];
         let mut solver = Solver::<NX, NU>::new(T);
         let mut cost_sum = 0.0;

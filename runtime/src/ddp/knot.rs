@@ -22,7 +22,7 @@
 //! build's. Elsewhere (other sizes, other targets, no `std`) the same products run as plain
 //! loops, with separate multiply and add in the baseline build.
 //!
-//! The build is detected once per backward pass ([`Isa::detect`]) and passed to every knot.
+//! The build is detected once per solve ([`Isa::detect`]) and passed to every knot.
 //! The products `V_xx F_x`, `V_xx F_u` and the transposes of `F_x`, `F_u` go into a
 //! [`Scratch`] the caller keeps for the pass, instead of arrays zeroed at every knot (two
 //! 1,152-byte `memset`s a knot at nx = 12: an iLQR solve of the LQ problem below 1,772 ->
@@ -67,6 +67,8 @@
 //! first, or from the vector that holds it, down), and `V_xx`'s upper one is mirrored.
 
 use nalgebra::{SMatrix, SVector};
+
+pub use crate::simd::Isa;
 
 use super::boxqp;
 use super::solver::ControlBounds;
@@ -209,53 +211,6 @@ where
         quu: &mut SMatrix<f64, NU, NU>,
     ) {
         self(lambda, qxx, qxu, quu)
-    }
-}
-
-/// Which build of the kernel runs, detected once (for a backward pass) rather than at every
-/// knot: the feature checks behind a pulp token are one atomic load each, nineteen for AVX-512.
-#[derive(Clone, Copy)]
-pub enum Isa {
-    /// AVX-512 (pulp's `V4`).
-    #[cfg(all(feature = "std", target_arch = "x86_64"))]
-    Avx512(pulp::x86::V4),
-    /// AVX2 + FMA (pulp's `V3`).
-    #[cfg(all(feature = "std", target_arch = "x86_64"))]
-    Avx2(pulp::x86::V3),
-    /// The target's baseline, plain loops.
-    Baseline,
-}
-
-impl Isa {
-    /// The widest build the CPU runs.
-    pub fn detect() -> Self {
-        #[cfg(all(feature = "std", target_arch = "x86_64"))]
-        {
-            if let Some(simd) = pulp::x86::V4::try_new() {
-                return Isa::Avx512(simd);
-            }
-            if let Some(simd) = pulp::x86::V3::try_new() {
-                return Isa::Avx2(simd);
-            }
-        }
-        Isa::Baseline
-    }
-
-    /// `f()` compiled for this instruction set: `f` and what it inlines (the sweeps' small
-    /// fixed-size products, the models' steps) are vectorised for it, with the same numbers
-    /// as the baseline build (no contraction into fused multiply-adds is allowed, and the
-    /// order of every sum is kept).
-    /// (A closure's body is not inlined into the build, as its call is not forced to be: `f`
-    /// is a type whose `call` is `#[inline(always)]`.)
-    #[inline(always)]
-    pub fn vectorize<F: pulp::NullaryFnOnce>(self, f: F) -> F::Output {
-        match self {
-            #[cfg(all(feature = "std", target_arch = "x86_64"))]
-            Isa::Avx512(simd) => simd.vectorize(f),
-            #[cfg(all(feature = "std", target_arch = "x86_64"))]
-            Isa::Avx2(simd) => simd.vectorize(f),
-            Isa::Baseline => f.call(),
-        }
     }
 }
 

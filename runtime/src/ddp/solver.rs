@@ -465,8 +465,10 @@ impl<const NX: usize, const NU: usize, S: Storage> Solver<NX, NU, S> {
         // the whole solve in the widest build the CPU runs: the sweeps inline the models'
         // small fixed-size products (the rollouts, the costs, the gradients), which the
         // target's baseline build leaves to two-wide scalar-latency code
-        let result = knot::Isa::detect().vectorize(Iterate {
+        let isa = knot::Isa::detect();
+        let result = isa.vectorize(Iterate {
             solver: self,
+            isa,
             p,
             x0,
             warm,
@@ -477,9 +479,11 @@ impl<const NX: usize, const NU: usize, S: Storage> Solver<NX, NU, S> {
         result
     }
 
+    /// The iterations, in the build `isa` (which the backward passes' kernels use too).
     #[inline(always)]
     fn iterate<M, C, T, H>(
         &mut self,
+        isa: knot::Isa,
         p: &Problem<'_, M, C, T, NU>,
         x0: &SVector<f64, NX>,
         warm: WarmStart<'_, NX, NU>,
@@ -575,11 +579,11 @@ impl<const NX: usize, const NU: usize, S: Storage> Solver<NX, NU, S> {
             let mut second_order;
             let bw = loop {
                 let clock = Stopwatch::start();
-                let mut pass = self.backward(p, curvature, mu, feasible);
+                let mut pass = self.backward(isa, p, curvature, mu, feasible);
                 self.profile.backward_passes += 1;
                 second_order = curved;
                 if pass.is_none() && fallback {
-                    pass = self.backward(p, &FirstOrder, mu, feasible);
+                    pass = self.backward(isa, p, &FirstOrder, mu, feasible);
                     self.profile.backward_passes += 1;
                     self.profile.gauss_newton_steps += usize::from(pass.is_some());
                     second_order = false;
@@ -834,6 +838,7 @@ impl<const NX: usize, const NU: usize, S: Storage> Solver<NX, NU, S> {
     #[inline(always)]
     fn backward<M, C, T, H>(
         &mut self,
+        isa: knot::Isa,
         p: &Problem<'_, M, C, T, NU>,
         curvature: &H,
         mu: f64,
@@ -847,7 +852,6 @@ impl<const NX: usize, const NU: usize, S: Storage> Solver<NX, NU, S> {
         self.vxx[n] = self.terminal.lxx;
         let mut out = Backward::default();
         let second_order = self.second_order_applies(feasible);
-        let isa = knot::Isa::detect();
         let mut scratch = knot::Scratch::default();
         let jacobians = |t: usize| if self.shared_jacobians { 0 } else { t };
         let hessians = |t: usize| if self.shared_hessians { 0 } else { t };
@@ -956,9 +960,12 @@ impl<const NX: usize, const NU: usize, S: Storage> Solver<NX, NU, S> {
     }
 }
 
-/// [`Solver::iterate`] as a call [`knot::Isa::vectorize`] inlines into its build.
+/// [`Solver::iterate`] as a call [`knot::Isa::vectorize`] inlines into its build (an
+/// `#[inline(always)]` closure there was left out of line: a quarter of the LQ solve ran in
+/// its baseline body, `perf record`).
 struct Iterate<'s, 'p, 'm, 'w, M, C, T, H, const NX: usize, const NU: usize, S: Storage> {
     solver: &'s mut Solver<NX, NU, S>,
+    isa: knot::Isa,
     p: &'p Problem<'m, M, C, T, NU>,
     x0: &'p SVector<f64, NX>,
     warm: WarmStart<'w, NX, NU>,
@@ -981,12 +988,13 @@ where
     fn call(self) -> Self::Output {
         let Self {
             solver,
+            isa,
             p,
             x0,
             warm,
             options,
             curvature,
         } = self;
-        solver.iterate(p, x0, warm, options, curvature)
+        solver.iterate(isa, p, x0, warm, options, curvature)
     }
 }

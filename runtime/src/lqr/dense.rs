@@ -9,21 +9,10 @@ use faer::reborrow::{Reborrow, ReborrowMut};
 use faer::traits::ComplexField;
 use faer::{Accum, Mat, MatMut, MatRef, Par};
 
+use crate::simd::Isa;
+
 /// Every kernel runs single-threaded: the solvers' sizes do not pay for faer's threading.
 pub(crate) const PAR: Par = Par::Seq;
-
-/// Runs `f` compiled for AVX2 (pulp's `V3`, detected at run time; the crate's baseline is
-/// SSE2) when the CPU has it. Callers pass an `#[inline(always)]` closure over
-/// `#[inline(always)]` loops (norms, sums), so that the loops are compiled inside pulp's
-/// target-feature function (a closure left out of line stays SSE2).
-#[inline(always)]
-pub(crate) fn vectorized<R>(f: impl FnOnce() -> R) -> R {
-    #[cfg(target_arch = "x86_64")]
-    if let Some(simd) = pulp::x86::V3::try_new() {
-        return simd.vectorize(f);
-    }
-    f()
-}
 
 /// `dst <- alpha a b` (`Accum::Replace`) or `dst <- dst + alpha a b` (`Accum::Add`).
 pub(crate) fn mul<T: ComplexField>(
@@ -69,7 +58,7 @@ pub(crate) fn col_mut<'a, T>(m: &'a mut MatMut<'_, T>, j: usize) -> &'a mut [T] 
 
 /// `dst <- src` rounded to single precision (through column slices).
 pub(crate) fn narrow(mut dst: MatMut<'_, f32>, src: MatRef<'_, f64>) {
-    vectorized(
+    Isa::detect().vectorize(
         #[inline(always)]
         || {
             for j in 0..dst.ncols() {
@@ -83,7 +72,7 @@ pub(crate) fn narrow(mut dst: MatMut<'_, f32>, src: MatRef<'_, f64>) {
 
 /// `dst <- src` widened to double precision (through column slices).
 pub(crate) fn widen(mut dst: MatMut<'_, f64>, src: MatRef<'_, f32>) {
-    vectorized(
+    Isa::detect().vectorize(
         #[inline(always)]
         || {
             for j in 0..dst.ncols() {
@@ -166,7 +155,7 @@ pub(crate) fn scaled_transpose(dst: &mut Mat<f64>, src: &Mat<f64>, s: f64) {
 /// at n <= 16 costs more than the doubling step's GEMMs); falls back to faer's robust version
 /// when the plain sum overflows or underflows.
 pub(crate) fn fro2(m: MatRef<'_, f64>) -> f64 {
-    vectorized(
+    Isa::detect().vectorize(
         #[inline(always)]
         || fro2_plain(m),
     )
@@ -345,7 +334,7 @@ fn add_slice_with_sums(x: &mut [f64], t: &[f64]) -> (f64, f64) {
 /// triangle counts twice); the strict upper triangles are not touched. Falls back to
 /// [`fro2_lower`] when the plain sums overflow or underflow.
 pub(crate) fn add_lower_with_norms(mut x: MatMut<'_, f64>, t: MatRef<'_, f64>) -> (f64, f64) {
-    let (st, sx) = vectorized(
+    let (st, sx) = Isa::detect().vectorize(
         #[inline(always)]
         || {
             let (mut st, mut sx) = (0.0, 0.0);
@@ -369,7 +358,7 @@ pub(crate) fn add_lower_with_norms(mut x: MatMut<'_, f64>, t: MatRef<'_, f64>) -
 /// `x += t` in one pass that also returns `(|t|_F², |x + t|_F²)` (falling back to [`fro2`]
 /// when the plain sums overflow or underflow).
 pub(crate) fn add_with_norms(mut x: MatMut<'_, f64>, t: MatRef<'_, f64>) -> (f64, f64) {
-    let (st, sx) = vectorized(
+    let (st, sx) = Isa::detect().vectorize(
         #[inline(always)]
         || {
             let (mut st, mut sx) = (0.0, 0.0);
@@ -449,7 +438,7 @@ fn combined_sums_safe(
     signs: (f64, f64),
     range: impl Fn(usize) -> std::ops::Range<usize> + Copy,
 ) -> [f64; 4] {
-    let out = vectorized(
+    let out = Isa::detect().vectorize(
         #[inline(always)]
         || combined_sums(m, signs, range, 1.0),
     );

@@ -1,6 +1,6 @@
 //! The fixed-size matrix-vector products of the linear models and quadratic costs, as loops
 //! that inline: nalgebra's `Matrix * Vector` at these sizes is an out-of-line call, which the
-//! solver's sweeps (compiled for the CPU's vector width, `ddp::knot::Isa::vectorize`) cannot
+//! solver's sweeps (compiled for the CPU's vector width, `simd::Isa::vectorize`) cannot
 //! vectorise; inlined there, the same products run on the build's vectors.
 
 use nalgebra::{SMatrix, SVector};
