@@ -605,17 +605,7 @@ impl<const NX: usize, const NU: usize, S: Storage> Solver<NX, NU, S> {
                 solution.status = Status::Diverged;
                 return Ok(solution);
             };
-            let (mut dg, mut dq) = (bw.dg, bw.dq);
-            if !feasible {
-                // closing gap f_t moves x_t by f_t: the cost changes by V_x'f + f'V_xx f / 2,
-                // so the linear term takes the gradient where the dynamics land,
-                // V_x + V_xx f (Crocoddyl stores its V_x so), and the quadratic term the rest
-                for t in 0..=n {
-                    let vxx_f = self.vxx[t] * self.gaps[t];
-                    dg -= (self.vx[t] + vxx_f).dot(&self.gaps[t]);
-                    dq += self.gaps[t].dot(&vxx_f);
-                }
-            }
+            let (dg, dq) = self.reduction_terms(&bw, feasible);
             // before the forward pass the trial trajectory is unknown: the gap-free model
             let full_step = self.expected(dg, dq, 1.0, false);
             solution.expected_reduction = full_step;
@@ -900,13 +890,33 @@ impl<const NX: usize, const NU: usize, S: Storage> Solver<NX, NU, S> {
         Some(out)
     }
 
+    /// The linear and quadratic terms `(d1, d2)` of the expected reduction after the
+    /// backward pass `bw`, the open gaps' terms added.
+    fn reduction_terms(&self, bw: &Backward, feasible: bool) -> (f64, f64) {
+        let (mut dg, mut dq) = (bw.dg, bw.dq);
+        if !feasible {
+            // closing gap f_t moves x_t by f_t: the cost changes by V_x'f + f'V_xx f / 2,
+            // so the linear term takes the gradient where the dynamics land,
+            // V_x + V_xx f (Crocoddyl stores its V_x so), and the quadratic term the rest
+            for t in 0..self.xs.len() {
+                let vxx_f = self.vxx[t] * self.gaps[t];
+                dg -= (self.vx[t] + vxx_f).dot(&self.gaps[t]);
+                dq += self.gaps[t].dot(&vxx_f);
+            }
+        }
+        (dg, dq)
+    }
+
     /// The expected reduction of a step of length `alpha`: `alpha d1 + alpha^2 d2 / 2`, with
     /// the gap terms of the trial trajectory in `xs_try` if `with_trial` (open gaps).
     fn expected(&self, dg: f64, dq: f64, alpha: f64, with_trial: bool) -> f64 {
         let mut dv = 0.0;
         if with_trial {
+            // dv = -sum f_t' V_xx,t (x_t - x_try,t), as Crocoddyl's `SolverFDDP` (its
+            // `diff(xs_try, xs)` is `xs - xs_try`): with this sign the model is exact at
+            // alpha = 1 and has the actual reduction's slope there
             for t in 0..self.xs.len() {
-                let dx = self.xs_try[t] - self.xs[t];
+                let dx = self.xs[t] - self.xs_try[t];
                 dv -= self.gaps[t].dot(&(self.vxx[t] * dx));
             }
         }
@@ -938,7 +948,7 @@ impl<const NX: usize, const NU: usize, S: Storage> Solver<NX, NU, S> {
         };
         let mut cost = 0.0;
         for t in 0..n {
-            let dx = self.xs_try[t] - self.xs[t];
+            let dx = self.xs[t] - self.xs_try[t];
             let mut u = self.us[t] + self.feedforwards[t] * alpha + self.gains[t] * dx;
             if let Some(b) = &p.bounds {
                 u = u.zip_zip_map(&b.lower, &b.upper, |v, l, h| v.max(l).min(h));
@@ -998,3 +1008,7 @@ where
         solver.iterate(isa, p, x0, warm, options, curvature)
     }
 }
+
+#[cfg(test)]
+#[path = "expected_tests.rs"]
+mod expected_tests;
