@@ -8,7 +8,7 @@
 use rustc_hash::FxHashMap;
 
 use crate::op::Op;
-use crate::simplify;
+use crate::{guard, simplify};
 
 /// The index of a node in its graph's arena.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Default)]
@@ -161,14 +161,18 @@ impl GraphData {
         }
     }
 
-    /// Builds `op(args)`: canonical operand order for commutative operations, then the
-    /// simplifier's rewrite rules (when enabled), then hash-consing.
+    /// Builds `op(args)`: canonical operand order for commutative operations, then the rules
+    /// that keep guarded terms guarded (always: they decide what derivatives of a select
+    /// are), the simplifier's rewrite rules (when enabled), then hash-consing.
     pub(crate) fn make(&mut self, op: Op, args: &[Id]) -> Id {
         debug_assert_eq!(args.len(), op.arity());
         let mut a = [Id(0); 4];
         a[..args.len()].copy_from_slice(args);
         if op.is_commutative() && a[1] < a[0] {
             a.swap(0, 1);
+        }
+        if let Some(id) = guard::rewrite(self, op, &a[..args.len()]) {
+            return id;
         }
         if self.simplify
             && let Some(id) = simplify::rewrite(self, op, &a[..args.len()])

@@ -72,6 +72,7 @@ mod error;
 mod eval;
 mod expr;
 mod graph;
+mod guard;
 pub mod integrate;
 mod linalg;
 mod matrix;

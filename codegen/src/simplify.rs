@@ -11,7 +11,8 @@
 //! discontinuous; there the simplified value may have the other sign of π.
 //!
 //! Rules only ever build nodes that are no larger than what they replace, so rewriting
-//! terminates.
+//! terminates. The rules that keep a select's branch not taken out of derivatives run before
+//! these, with or without simplification (`guard.rs`).
 
 use crate::graph::{GraphData, Id};
 use crate::op::{Cmp, Op};
@@ -84,7 +85,7 @@ fn is(g: &GraphData, id: Id, value: f64) -> bool {
     g.as_const(id) == Some(value)
 }
 
-fn is_zero(g: &GraphData, id: Id) -> bool {
+pub(crate) fn is_zero(g: &GraphData, id: Id) -> bool {
     g.as_const(id) == Some(0.0) // true for -0.0 too
 }
 
@@ -124,18 +125,7 @@ fn add(g: &mut GraphData, a: Id, b: Id) -> Option<Id> {
         let two = g.constant(2.0);
         return Some(g.make(Op::Mul, &[two, a]));
     }
-    // select(c, t, 0) + select(c, 0, e) = select(c, t, e): the two branches never both count
-    if let (Some((Op::Select(c1), [l1, r1, t1, e1])), Some((Op::Select(c2), [l2, r2, t2, e2]))) =
-        (g.as_apply(a), g.as_apply(b))
-        && (c1, l1, r1) == (c2, l2, r2)
-    {
-        if is_zero(g, e1) && is_zero(g, t2) {
-            return Some(g.make(Op::Select(c1), &[l1, r1, t1, e2]));
-        }
-        if is_zero(g, t1) && is_zero(g, e2) {
-            return Some(g.make(Op::Select(c1), &[l1, r1, t2, e1]));
-        }
-    }
+    // (select(c, t, 0) + select(c, 0, e) = select(c, t, e) is a rule of `guard.rs`)
     None
 }
 
