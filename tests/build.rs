@@ -7,6 +7,11 @@
 //! with `derivatives = ..` set to each mode (text replacements of the model files, so the
 //! variants cannot drift from them), for the tests that both modes give the same derivatives.
 //!
+//! And `random_models.rs`: a batch of random declarations from `costate-fuzz` (continuous,
+//! discrete and Lagrangian), compiled here so that their emitted derivatives can be checked
+//! against differences of their plain functions (`tests/random_models.rs`), with `CHECKS`, a
+//! table of one check per model, and `SOLVES`, one solver-fuzzing run per model.
+//!
 //! And `lagrangian_chain3.rs`: the chain of `src/models/lagrangian_chain.rs` with three links
 //! (a model's sizes are consts of its module, so a second size is a second module).
 
@@ -62,8 +67,8 @@ fn variant_with(
 fn derivative_modes() -> Result<(), Box<dyn std::error::Error>> {
     let cartpole = "../examples/src/models/cartpole.rs";
     let (arm2, chain) = ("src/models/arm2.rs", "src/models/chain.rs");
-    let pendulum = "src/models/pendulum.rs";
-    for f in [cartpole, arm2, chain, pendulum] {
+    let (pendulum, piecewise) = ("src/models/pendulum.rs", "src/models/piecewise.rs");
+    for f in [cartpole, arm2, chain, pendulum, piecewise] {
         println!("cargo::rerun-if-changed={f}");
     }
     let (cartpole, arm2, chain) = (
@@ -72,6 +77,7 @@ fn derivative_modes() -> Result<(), Box<dyn std::error::Error>> {
         fs::read_to_string(chain)?,
     );
     let pendulum = fs::read_to_string(pendulum)?;
+    let piecewise = fs::read_to_string(piecewise)?;
     let mut out = String::new();
     // the other integrators: the pendulum is semi-implicit Euler, the cart-pole by Euler
     for (renamed, mode) in [
@@ -101,6 +107,14 @@ fn derivative_modes() -> Result<(), Box<dyn std::error::Error>> {
         (&chain, "chain", "chain_stages", "stages", None),
         (&chain, "chain", "chain_unrolled", "unrolled", None),
         (&chain, "chain", "chain3", "default", Some(3)),
+        (&piecewise, "piecewise", "piecewise_stages", "stages", None),
+        (
+            &piecewise,
+            "piecewise",
+            "piecewise_unrolled",
+            "unrolled",
+            None,
+        ),
     ] {
         out.push_str(&variant(source, name, renamed, mode, links));
     }
@@ -123,8 +137,62 @@ fn derivative_modes() -> Result<(), Box<dyn std::error::Error>> {
     Ok(())
 }
 
+/// How many random models the batch compiles.
+const RANDOM_MODELS: u64 = 32;
+
+fn random_models() -> Result<(), Box<dyn std::error::Error>> {
+    use costate_fuzz::{Form, declaration};
+    let mut models = String::new();
+    let mut checks = String::new();
+    let mut solves = String::new();
+    let mut seed = 0;
+    let mut count = 0;
+    while count < RANDOM_MODELS {
+        seed += 1;
+        let name = format!("random{seed}");
+        let d = declaration(seed, &name);
+        if d.form == Form::ControlAffine {
+            continue;
+        }
+        count += 1;
+        models.push_str(&format!(
+            "/// A random model of the batch (seed {seed}).\n#[costate::model]\n{}\n",
+            d.source
+        ));
+        let model = if d.params {
+            format!("{name}::Params::default()")
+        } else {
+            format!("{name}::Model")
+        };
+        let (stage, terminal) = d.costs.expect("every form here has costs");
+        let cost = |c: &str| {
+            if c == "Weights" {
+                format!("{name}::Weights::default()")
+            } else {
+                format!("{name}::{c}")
+            }
+        };
+        let p = if d.params { ", &m" } else { "" };
+        solves.push_str(&format!("    |s| crate::random_solve::run(&{model}, s),\n"));
+        checks.push_str(&format!(
+            "    ({seed}, || {{\n        let m = {model};\n        crate::random_check::check(\n            {seed},\n            &m,\n            &{},\n            &{},\n            |x, u| {name}::step(&{name}::State::from_vector(x), &{name}::Control::from_vector(u){p}).to_vector(),\n        )\n    }}),\n",
+            cost(&stage),
+            cost(&terminal),
+        ));
+    }
+    let out = format!(
+        "{models}\n/// One check per model of the batch: its seed and the check.\npub const CHECKS: &[(u64, fn() -> Result<(), String>)] = &[\n{checks}];\n\n/// One fuzzing run per model of the batch (`crate::random_solve`).\npub const SOLVES: &[fn(&crate::random_solve::Scenario) -> Result<(), String>] = &[\n{solves}];\n"
+    );
+    fs::write(
+        PathBuf::from(env::var("OUT_DIR")?).join("random_models.rs"),
+        out,
+    )?;
+    Ok(())
+}
+
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     println!("cargo::rerun-if-changed=build.rs");
+    random_models()?;
     println!("cargo::rerun-if-changed=src/models/lagrangian_chain.rs");
     let chain = fs::read_to_string("src/models/lagrangian_chain.rs")?;
     let chain3 = variant(

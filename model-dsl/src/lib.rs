@@ -17,6 +17,8 @@ mod lagrangian;
 mod parse;
 
 #[cfg(test)]
+mod fuzz;
+#[cfg(test)]
 mod tests;
 
 /// Declares a model: dynamics and costs written as Rust, with exact derivatives generated

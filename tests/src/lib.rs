@@ -11,6 +11,7 @@ pub use costate_examples::models::{cartpole, unicycle};
 include!("models/arm2.rs");
 include!("models/rocket.rs");
 include!("models/pendulum.rs");
+include!("models/piecewise.rs");
 include!("models/chain.rs");
 include!("models/quadrotor_affine.rs");
 include!("models/lagrangian_chain.rs");
@@ -18,6 +19,16 @@ include!("models/lagrangian_pendulum.rs");
 include!("models/lagrangian_cartpole.rs");
 // the chain of `models/lagrangian_chain.rs` with three links, written by build.rs
 include!(concat!(env!("OUT_DIR"), "/lagrangian_chain3.rs"));
+
+/// Random declarations of `costate-fuzz` (seeded), compiled: what `tests/random_models.rs`
+/// checks. Their bodies are generated, so rustc's style lints are off for them.
+#[allow(unused, clippy::all)]
+pub mod random {
+    include!(concat!(env!("OUT_DIR"), "/random_models.rs"));
+}
+
+pub mod random_check;
+pub mod random_solve;
 
 /// The cart-pole, arm and chain with `derivatives = stages` and `= unrolled` (`cartpole_stages`,
 /// `arm2_unrolled`, ..), the 3-link chain (`chain3`) and, with the feature `large-models`,

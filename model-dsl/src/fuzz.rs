@@ -1,0 +1,207 @@
+//! The macro fuzzed: random declarations from `costate-fuzz` and mutations of them, each run
+//! through [`expand`] as a library function (no rustc per case).
+//!
+//! Properties, per case:
+//! - the expansion never panics (a proc-macro panic is an error without a span);
+//! - an expansion that reports errors reports each with a message and a span inside the
+//!   input (its text is the input's at that range: not the call site, not a token the macro
+//!   made up);
+//! - a valid declaration (unmutated) expands without errors into a file that parses.
+//!
+//! `FUZZ_CASES` sets the number of declarations generated (default 1,000: 10^4 cases, each
+//! checked as written and in [`MUTATIONS`] mutated forms) and `FUZZ_SEED` the first seed.
+//! `scripts/fuzz_macro.sh` runs 10^6 declarations in chunks, one process each (proc-macro2's
+//! span table grows with every parsed input, per thread).
+
+use std::panic::{AssertUnwindSafe, catch_unwind};
+use std::time::{Duration, Instant};
+
+use costate_fuzz::{Rng, declaration, mutate};
+use proc_macro2::{Span, TokenStream, TokenTree};
+
+use crate::expand::expand;
+
+/// Mutated forms checked per declaration.
+const MUTATIONS: usize = 9;
+
+/// What one case did.
+#[derive(Debug, PartialEq, Eq)]
+enum Outcome {
+    /// Expanded without errors.
+    Expanded,
+    /// Reported errors, each well-formed.
+    Rejected(usize),
+    /// The mutated text is not a token stream (an unbalanced delimiter): rustc stops first.
+    NotTokens,
+}
+
+/// The `compile_error!` invocations of `out`: the span of each one's `compile_error` ident, of
+/// its braces and its message.
+fn compile_errors(out: TokenStream) -> Vec<(Span, Span, String)> {
+    let mut found = Vec::new();
+    let tokens: Vec<TokenTree> = out.into_iter().collect();
+    for (i, t) in tokens.iter().enumerate() {
+        match t {
+            TokenTree::Ident(id) if id == "compile_error" => {
+                if let Some(TokenTree::Group(g)) = tokens.get(i + 2) {
+                    let message = g.stream().to_string();
+                    found.push((id.span(), g.span(), message));
+                }
+            }
+            TokenTree::Group(g) => found.extend(compile_errors(g.stream())),
+            _ => {}
+        }
+    }
+    found
+}
+
+/// Whether `span` covers text of `source` (its own text there).
+fn inside(span: Span, source: &str) -> bool {
+    let r = span.byte_range();
+    !r.is_empty() && r.end <= source.len() && span.source_text().as_deref() == source.get(r)
+}
+
+/// Runs one case: `Err` with what went wrong.
+fn case(source: &str, valid: bool) -> Result<Outcome, String> {
+    let Ok(item) = source.parse::<TokenStream>() else {
+        return if valid {
+            Err("the generator's declaration does not tokenize".into())
+        } else {
+            Ok(Outcome::NotTokens)
+        };
+    };
+    let out = catch_unwind(AssertUnwindSafe(|| expand(TokenStream::new(), item))).map_err(|e| {
+        let what = e
+            .downcast_ref::<String>()
+            .cloned()
+            .or_else(|| e.downcast_ref::<&str>().map(|s| s.to_string()))
+            .unwrap_or_default();
+        format!("the expansion panicked: {what}")
+    })?;
+    let errors = compile_errors(out.clone());
+    if errors.is_empty() {
+        syn::parse2::<syn::File>(out).map_err(|e| format!("the expansion does not parse: {e}"))?;
+        return Ok(Outcome::Expanded);
+    }
+    if valid {
+        return Err(format!("a valid declaration was refused: {}", errors[0].2));
+    }
+    for (start, end, message) in &errors {
+        let text = message.trim_matches(|c| c == '"' || c == ' ');
+        if text.is_empty() {
+            return Err("an error without a message".into());
+        }
+        if !inside(*start, source) || !inside(*end, source) {
+            return Err(format!("the error {message} is not spanned on the input"));
+        }
+    }
+    Ok(Outcome::Rejected(errors.len()))
+}
+
+fn env(name: &str, default: u64) -> u64 {
+    std::env::var(name)
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(default)
+}
+
+/// The tally of a range of seeds.
+#[derive(Default)]
+struct Tally {
+    expanded: usize,
+    rejected: usize,
+    not_tokens: usize,
+    slowest: (Duration, u64),
+    failures: Vec<String>,
+}
+
+fn run(seeds: std::ops::Range<u64>) -> Tally {
+    let mut t = Tally::default();
+    for seed in seeds {
+        let d = declaration(seed, "fuzzed");
+        let mut rng = Rng::new(seed ^ 0x5bd1_e995);
+        let sources = std::iter::once((d.source.clone(), true))
+            .chain((0..MUTATIONS).map(|_| (mutate(&mut rng, &d.source), false)));
+        for (source, valid) in sources {
+            let clock = Instant::now();
+            match case(&source, valid) {
+                Ok(Outcome::Expanded) => t.expanded += 1,
+                Ok(Outcome::Rejected(_)) => t.rejected += 1,
+                Ok(Outcome::NotTokens) => t.not_tokens += 1,
+                Err(e) => t.failures.push(format!("seed {seed}: {e}\n{source}")),
+            }
+            if clock.elapsed() > t.slowest.0 {
+                t.slowest = (clock.elapsed(), seed);
+            }
+        }
+    }
+    t
+}
+
+#[test]
+fn the_macro_survives_random_and_mutated_declarations() {
+    // the panics caught are reported below, not printed
+    let hook = std::panic::take_hook();
+    std::panic::set_hook(Box::new(|_| {}));
+    let (declarations, first) = (env("FUZZ_CASES", 1_000), env("FUZZ_SEED", 0));
+    let clock = Instant::now();
+    // two threads: the machines here have two cores
+    let half = first + declarations / 2;
+    let (a, b) = std::thread::scope(|s| {
+        let a = s.spawn(|| run(first..half));
+        let b = run(half..first + declarations);
+        (a.join().expect("the fuzzing thread"), b)
+    });
+    std::panic::set_hook(hook);
+    let slowest = if a.slowest.0 > b.slowest.0 {
+        a.slowest
+    } else {
+        b.slowest
+    };
+    let failures: Vec<String> = a.failures.into_iter().chain(b.failures).collect();
+    let expanded = a.expanded + b.expanded;
+    let rejected = a.rejected + b.rejected;
+    println!(
+        "FUZZ declarations generated {declarations} (seeds {first}..{}), cases {}: expanded \
+         {expanded}, rejected {rejected}, not tokens {}, failures {}; {:.1} s, slowest {:.1} ms \
+         (seed {})",
+        first + declarations,
+        declarations as usize * (1 + MUTATIONS),
+        a.not_tokens + b.not_tokens,
+        failures.len(),
+        clock.elapsed().as_secs_f64(),
+        slowest.0.as_secs_f64() * 1e3,
+        slowest.1
+    );
+    let mut kinds: Vec<(String, usize)> = Vec::new();
+    for f in &failures {
+        let kind = f
+            .lines()
+            .next()
+            .unwrap_or_default()
+            .split_once(": ")
+            .map_or("", |k| k.1);
+        match kinds.iter_mut().find(|k| k.0 == kind) {
+            Some(k) => k.1 += 1,
+            None => kinds.push((kind.to_string(), 1)),
+        }
+    }
+    for (kind, n) in &kinds {
+        println!("FAILURE x{n}: {kind}");
+    }
+    assert!(
+        failures.is_empty(),
+        "{} failures; the first:\n{}",
+        failures.len(),
+        failures
+            .iter()
+            .take(3)
+            .cloned()
+            .collect::<Vec<_>>()
+            .join("\n\n")
+    );
+    assert!(
+        expanded >= declarations as usize && rejected > 0,
+        "the cases exercised both outcomes"
+    );
+}

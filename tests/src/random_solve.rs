@@ -1,0 +1,247 @@
+//! The solvers fuzzed on the random models of [`crate::random`]: one [`Scenario`] (horizon,
+//! weights from 1e-12 to 1e12, bounds that touch or cross, NaN or infinite values injected
+//! into the model's outputs at a chosen call, warm starts, MPC steps) run by iLQR or DDP, then
+//! the promise checked: no panic, and no non-finite trajectory, gain or cost behind a status
+//! that does not say `NonFinite`.
+
+use std::cell::Cell;
+
+use costate::ddp::{DdpError, Method, Options, Problem, Solver, Status, WarmStart};
+use costate::model::{Dynamics, QuadraticCost, QuadraticTerminalCost, SecondOrderDynamics};
+use costate::mpc::Mpc;
+use costate::nalgebra::{SMatrix, SVector};
+use costate_fuzz::Rng;
+
+/// Which model output an injected value replaces.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Output {
+    /// The next state of `step` (rollouts, line search).
+    Step,
+    /// The next state and `fx` of `linearize` (the derivative pass).
+    Jacobian,
+    /// `hxx` of `lambda_hessian` (DDP's backward pass).
+    Hessian,
+}
+
+/// A value the model returns once, at its `at`-th call of that output.
+#[derive(Debug, Clone, Copy)]
+pub struct Injection {
+    /// Which output.
+    pub output: Output,
+    /// At which call (counted from the solve's start).
+    pub at: usize,
+    /// NaN or an infinity.
+    pub value: f64,
+}
+
+/// Control bounds of a scenario.
+#[derive(Debug, Clone, Copy)]
+pub enum Bounds {
+    /// None.
+    Free,
+    /// `lower <= u <= upper`, symmetric about 0 with half-width `w`.
+    Box(f64),
+    /// `lower == upper == v`: touching.
+    Touching(f64),
+    /// `lower = v + 1 > upper = v`: crossing, which must be a typed error.
+    Crossing(f64),
+}
+
+/// One fuzzing case.
+#[derive(Debug, Clone)]
+pub struct Scenario {
+    /// The seed of the initial state, targets and warm start.
+    pub seed: u64,
+    /// `T`.
+    pub horizon: usize,
+    /// iLQR or DDP.
+    pub method: Method,
+    /// The state weight `Q = q I`.
+    pub q: f64,
+    /// The control weight `R = r I`.
+    pub r: f64,
+    /// The terminal weight.
+    pub qf: f64,
+    /// The control bounds.
+    pub bounds: Bounds,
+    /// A value injected into the model, if any.
+    pub injection: Option<Injection>,
+    /// A random state trajectory as the warm start (multiple shooting) instead of zero controls.
+    pub trajectory_start: bool,
+    /// Iteration budget.
+    pub max_iterations: usize,
+    /// MPC steps after the solve (0: none).
+    pub mpc_steps: usize,
+}
+
+/// The model with a value injected into one output at one call.
+struct Injected<'m, M> {
+    model: &'m M,
+    injection: Option<Injection>,
+    calls: [Cell<usize>; 3],
+}
+
+impl<M> Injected<'_, M> {
+    /// Whether this call of `output` is the injected one (and counts it).
+    fn hit(&self, output: Output) -> Option<f64> {
+        let i = output as usize;
+        let n = self.calls[i].get();
+        self.calls[i].set(n + 1);
+        self.injection
+            .filter(|inj| inj.output == output && inj.at == n)
+            .map(|inj| inj.value)
+    }
+}
+
+impl<M: Dynamics<NX, NU>, const NX: usize, const NU: usize> Dynamics<NX, NU> for Injected<'_, M> {
+    fn step(&self, x: &SVector<f64, NX>, u: &SVector<f64, NU>) -> SVector<f64, NX> {
+        let next = self.model.step(x, u);
+        match self.hit(Output::Step) {
+            Some(v) => SVector::repeat(v),
+            None => next,
+        }
+    }
+
+    fn linearize(
+        &self,
+        x: &SVector<f64, NX>,
+        u: &SVector<f64, NU>,
+        fx: &mut SMatrix<f64, NX, NX>,
+        fu: &mut SMatrix<f64, NX, NU>,
+    ) -> SVector<f64, NX> {
+        let next = self.model.linearize(x, u, fx, fu);
+        match self.hit(Output::Jacobian) {
+            Some(v) => {
+                fx[(0, 0)] = v;
+                SVector::repeat(v)
+            }
+            None => next,
+        }
+    }
+}
+
+impl<M: SecondOrderDynamics<NX, NU>, const NX: usize, const NU: usize> SecondOrderDynamics<NX, NU>
+    for Injected<'_, M>
+{
+    fn lambda_hessian(
+        &self,
+        x: &SVector<f64, NX>,
+        u: &SVector<f64, NU>,
+        lambda: &SVector<f64, NX>,
+        hxx: &mut SMatrix<f64, NX, NX>,
+        hux: &mut SMatrix<f64, NU, NX>,
+        huu: &mut SMatrix<f64, NU, NU>,
+    ) {
+        self.model.lambda_hessian(x, u, lambda, hxx, hux, huu);
+        if let Some(v) = self.hit(Output::Hessian) {
+            hxx[(0, 0)] = v;
+        }
+    }
+}
+
+fn vector<const N: usize>(rng: &mut Rng, scale: f64) -> SVector<f64, N> {
+    SVector::from_fn(|_, _| rng.uniform(-scale, scale))
+}
+
+fn finite(v: &[f64]) -> bool {
+    v.iter().all(|e| e.is_finite())
+}
+
+/// Runs `scenario` on `model`: `Err` with what broke the promise.
+pub fn run<M, const NX: usize, const NU: usize>(model: &M, s: &Scenario) -> Result<(), String>
+where
+    M: SecondOrderDynamics<NX, NU>,
+{
+    let mut rng = Rng::new(s.seed);
+    let x0: SVector<f64, NX> = vector(&mut rng, 1.0);
+    let mut cost = QuadraticCost::new(
+        SMatrix::<f64, NX, NX>::identity() * s.q,
+        SMatrix::<f64, NU, NU>::identity() * s.r,
+    );
+    cost.x_ref = vector(&mut rng, 1.0);
+    let terminal = QuadraticTerminalCost::new(SMatrix::identity() * s.qf, vector(&mut rng, 1.0));
+    let injected = Injected {
+        model,
+        injection: s.injection,
+        calls: Default::default(),
+    };
+    let mut problem = Problem::new(&injected, &cost, &terminal);
+    match s.bounds {
+        Bounds::Free => {}
+        Bounds::Box(w) => problem = problem.with_bounds(SVector::repeat(-w), SVector::repeat(w)),
+        Bounds::Touching(v) => {
+            problem = problem.with_bounds(SVector::repeat(v), SVector::repeat(v))
+        }
+        Bounds::Crossing(v) => {
+            problem = problem.with_bounds(SVector::repeat(v + 1.0), SVector::repeat(v))
+        }
+    }
+    let options = Options {
+        max_iterations: s.max_iterations,
+        ..Options::default()
+    };
+    let states: Vec<SVector<f64, NX>> = (0..=s.horizon).map(|_| vector(&mut rng, 1.0)).collect();
+    let controls: Vec<SVector<f64, NU>> = (0..s.horizon)
+        .map(|_| {
+            if s.trajectory_start {
+                vector(&mut rng, 1.0)
+            } else {
+                SVector::zeros()
+            }
+        })
+        .collect();
+    let warm = if s.trajectory_start {
+        WarmStart::Trajectory {
+            states: &states,
+            controls: &controls,
+        }
+    } else {
+        WarmStart::Controls(&controls)
+    };
+    let mut solver = Solver::<NX, NU>::new(s.horizon);
+    let result = solver.solve(s.method, &problem, &x0, warm, &options);
+    let crossing = matches!(s.bounds, Bounds::Crossing(_));
+    let solution = match result {
+        Err(DdpError::InvertedBounds { .. }) if crossing => return Ok(()),
+        Err(e) => return Err(format!("a typed error for valid input: {e:?}")),
+        Ok(_) if crossing => return Err("crossing bounds were accepted".into()),
+        Ok(solution) => solution,
+    };
+    let what = format!("{:?}", solution);
+    if !matches!(solution.status, Status::NonFinite { .. }) {
+        if !solver.states().iter().all(|x| finite(x.as_slice()))
+            || !solver.controls().iter().all(|u| finite(u.as_slice()))
+        {
+            return Err(format!("a non-finite trajectory behind {what}"));
+        }
+        if !solver.gains().iter().all(|k| finite(k.as_slice())) {
+            return Err(format!("a non-finite gain behind {what}"));
+        }
+    }
+    if solution.status == Status::Converged && !solution.cost.is_finite() {
+        return Err(format!("a non-finite cost behind {what}"));
+    }
+    if s.mpc_steps == 0 {
+        return Ok(());
+    }
+    let mut mpc = Mpc::<NX, NU>::new(s.horizon, s.method, options);
+    let mut x = x0;
+    for k in 0..s.mpc_steps {
+        let step = mpc
+            .step(&problem, &x)
+            .map_err(|e| format!("MPC step {k}: a typed error for valid input: {e:?}"))?;
+        let non_finite = matches!(step.solution.status, Status::NonFinite { .. });
+        let control_finite = finite(step.control.as_slice()) && finite(step.gain.as_slice());
+        if !non_finite && !control_finite {
+            return Err(format!(
+                "MPC step {k}: a non-finite control or gain behind {step:?}"
+            ));
+        }
+        let next = model.step(&x, &step.control);
+        if !finite(next.as_slice()) || !finite(step.control.as_slice()) {
+            break; // the random plant left the box: nothing more to ask of the controller
+        }
+        x = next;
+    }
+    Ok(())
+}

@@ -1,0 +1,145 @@
+//! The solvers fuzzed: iLQR, DDP and MPC on the random models of `costate_tests::random`
+//! (the macro fuzzing's generator, compiled) with random weights from 1e-12 to 1e12, horizons
+//! from 1 to 10^4, control bounds that are free, boxed, touching or crossing, and NaN or
+//! infinite values injected into the model's step, Jacobian or lambda-Hessian at a random call;
+//! and the Riccati solvers on random systems with weights over the same range. The promise
+//! checked (`costate_tests::random_solve`): no panic, a typed error for crossing bounds and
+//! only for them, and no non-finite trajectory, gain or control behind a status that does
+//! not say `NonFinite`; a Riccati answer is finite and stabilising, or a typed error.
+//!
+//! `SOLVER_FUZZ_CASES` sets the cases per property (default 48), `SOLVER_FUZZ_SEED` the
+//! search's seed; `scripts/fuzz_solvers.sh` runs 10^5 per property in chunks of seeds.
+
+use costate::ddp::Method;
+use costate::lqr::dare;
+use costate::nalgebra::DMatrix;
+use costate_tests::random::SOLVES;
+use costate_tests::random_solve::{Bounds, Injection, Output, Scenario};
+use proptest::prelude::*;
+use proptest::test_runner::RngSeed;
+
+/// `SOLVER_FUZZ_CASES` cases (default 48) from the seed `SOLVER_FUZZ_SEED` (default 0): a CI
+/// run is reproducible, a search sets a new seed.
+fn config() -> ProptestConfig {
+    let var = |name: &str| std::env::var(name).ok().and_then(|c| c.parse().ok());
+    ProptestConfig {
+        cases: var("SOLVER_FUZZ_CASES").map_or(48, |c: u64| c as u32),
+        rng_seed: RngSeed::Fixed(var("SOLVER_FUZZ_SEED").unwrap_or(0)),
+        failure_persistence: None,
+        ..ProptestConfig::default()
+    }
+}
+
+/// `10^e`, `e` uniform in `[-12, 12]`.
+fn weight() -> impl Strategy<Value = f64> {
+    (-12.0..12.0f64).prop_map(|e| 10f64.powf(e))
+}
+
+/// Horizons from 1 to 10^4, log-uniform, most of them short.
+fn horizon() -> impl Strategy<Value = usize> {
+    prop_oneof![
+        8 => 1usize..40,
+        2 => (0.0..4.0f64).prop_map(|e| 10f64.powf(e).round() as usize),
+    ]
+}
+
+fn bounds() -> impl Strategy<Value = Bounds> {
+    prop_oneof![
+        3 => Just(Bounds::Free),
+        2 => (1e-3..10.0f64).prop_map(Bounds::Box),
+        1 => (-1.0..1.0f64).prop_map(Bounds::Touching),
+        1 => (-1.0..1.0f64).prop_map(Bounds::Crossing),
+    ]
+}
+
+fn injection() -> impl Strategy<Value = Option<Injection>> {
+    let output = prop_oneof![
+        Just(Output::Step),
+        Just(Output::Jacobian),
+        Just(Output::Hessian)
+    ];
+    let value = prop_oneof![Just(f64::NAN), Just(f64::INFINITY), Just(f64::NEG_INFINITY)];
+    prop_oneof![
+        1 => Just(None),
+        2 => (output, 0usize..400, value).prop_map(|(output, at, value)| Some(Injection {
+            output,
+            at,
+            value
+        })),
+    ]
+}
+
+prop_compose! {
+    fn scenario()(
+        seed in any::<u64>(),
+        horizon in horizon(),
+        ddp in any::<bool>(),
+        q in weight(),
+        r in weight(),
+        qf in weight(),
+        bounds in bounds(),
+        injection in injection(),
+        trajectory_start in any::<bool>(),
+        max_iterations in 0usize..60,
+        mpc in any::<bool>(),
+    ) -> Scenario {
+        Scenario {
+            seed,
+            horizon,
+            method: if ddp { Method::Ddp } else { Method::Ilqr },
+            q,
+            r,
+            qf,
+            bounds,
+            injection,
+            trajectory_start,
+            max_iterations,
+            // MPC on short horizons only: each step is a whole solve
+            mpc_steps: if mpc && horizon <= 40 { 5 } else { 0 },
+        }
+    }
+}
+
+proptest! {
+    #![proptest_config(config())]
+
+    #[test]
+    fn ddp_and_mpc_keep_their_promise(model in 0..SOLVES.len(), s in scenario()) {
+        if let Err(e) = SOLVES[model](&s) {
+            return Err(TestCaseError::fail(format!("model {model}, {s:?}: {e}")));
+        }
+    }
+
+    #[test]
+    fn riccati_answers_are_finite_and_stabilising_or_typed_errors(
+        n in 1usize..8,
+        m in 1usize..4,
+        seed in any::<u64>(),
+        q in weight(),
+        r in weight(),
+        scale in weight(),
+    ) {
+        let mut rng = costate_fuzz::Rng::new(seed);
+        let mut random = |rows, cols, s: f64| DMatrix::from_fn(rows, cols, |_, _| s * rng.uniform(-1.0, 1.0));
+        let a = random(n, n, 1.0);
+        let b = random(n, m, scale.sqrt());
+        let qm = DMatrix::<f64>::identity(n, n) * q;
+        let rm = DMatrix::<f64>::identity(m, m) * r;
+        if let Ok(sol) = dare(&a, &b, &qm, &rm) {
+            let p = sol.p.as_ref();
+            let k = sol.k.as_ref();
+            let finite = (0..n).all(|i| (0..n).all(|j| p[(i, j)].is_finite()))
+                && (0..m).all(|i| (0..n).all(|j| k[(i, j)].is_finite()));
+            prop_assert!(finite, "a non-finite DARE answer (n {n}, m {m}, q {q}, r {r}, scale {scale})");
+            // u = K x: the closed loop A + B K has its spectral radius below 1
+            let kd = DMatrix::from_fn(m, n, |i, j| k[(i, j)]);
+            let closed = &a + &b * kd;
+            let radius = closed
+                .complex_eigenvalues()
+                .iter()
+                .map(|e| e.norm())
+                .fold(0.0, f64::max);
+            prop_assert!(radius < 1.0 + 1e-9, "closed loop radius {radius}");
+        }
+    }
+}
