@@ -83,6 +83,16 @@ pub enum Error {
         /// Which argument was wrong.
         context: &'static str,
     },
+    /// An operator (`+`, `sin`, `select`, ..) combined expressions of two graphs; operators
+    /// cannot return an error, so the graphs involved report it at their next fallible call.
+    #[error(
+        "{context}: an operator combined expressions of two graphs (build every expression of \
+         one function in one Graph)"
+    )]
+    MixedGraphs {
+        /// The call that found it.
+        context: &'static str,
+    },
 }
 
 /// Result type of the engine.

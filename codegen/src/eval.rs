@@ -118,6 +118,9 @@ impl Graph {
 
     /// The ids of `exprs`, checking they belong to this graph.
     pub(crate) fn ids(&self, context: &'static str, exprs: &[Expr<'_>]) -> Result<Vec<Id>> {
+        if self.is_mixed() {
+            return Err(Error::MixedGraphs { context });
+        }
         exprs
             .iter()
             .map(|e| {

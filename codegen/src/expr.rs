@@ -1,7 +1,7 @@
 //! The user-facing builder: a [`Graph`] and copyable [`Expr`] handles into it, with operator
 //! overloading and `f64`-style methods, so model code reads like the mathematics.
 
-use std::cell::{Ref, RefCell, RefMut};
+use std::cell::{Cell, Ref, RefCell, RefMut};
 use std::fmt;
 use std::ops::{Add, AddAssign, Div, DivAssign, Mul, MulAssign, Neg, Sub, SubAssign};
 
@@ -13,8 +13,30 @@ use crate::op::{Cmp, Op};
 /// Nodes are hash-consed, so building the same subexpression twice yields the same node, and
 /// simplified as they are built (see the `simplify` rules in the crate docs). Derivatives are
 /// new nodes in the same graph.
+///
+/// Every expression of one function must come from one graph. An operator that combines
+/// expressions of two graphs cannot return an error, so it marks both graphs as *mixed* and
+/// yields a NaN constant; from then on every fallible call of a mixed graph (differentiation, evaluation,
+/// emission) then returns [`Error::MixedGraphs`](crate::Error::MixedGraphs) instead of a wrong
+/// answer or a panic:
+///
+/// ```
+/// use costate_codegen::{Error, Graph};
+///
+/// let (g, h) = (Graph::new(), Graph::new());
+/// let (x, y) = (g.symbol("x"), h.symbol("y"));
+/// let f = x * y; // two graphs: no panic here ...
+/// assert!(matches!(g.gradient(f, &[x]), Err(Error::MixedGraphs { .. }))); // ... but an error
+/// assert!(matches!(h.eval(&[y], &[(y, 1.0)]), Err(Error::MixedGraphs { .. })));
+/// // a mixed graph stays mixed; built in one graph, as intended:
+/// let g = Graph::new();
+/// let (x, y) = (g.symbol("x"), g.symbol("y"));
+/// assert_eq!(g.eval(&g.gradient(x * y, &[x]).unwrap(), &[(x, 2.0), (y, 3.0)]).unwrap(), [3.0]);
+/// ```
 pub struct Graph {
     data: RefCell<GraphData>,
+    /// An operator combined an expression of this graph with one of another.
+    mixed: Cell<bool>,
 }
 
 impl Default for Graph {
@@ -34,6 +56,7 @@ impl Graph {
     pub fn new() -> Self {
         Graph {
             data: RefCell::new(GraphData::new(true)),
+            mixed: Cell::new(false),
         }
     }
 
@@ -42,6 +65,7 @@ impl Graph {
     pub fn without_simplification() -> Self {
         Graph {
             data: RefCell::new(GraphData::new(false)),
+            mixed: Cell::new(false),
         }
     }
 
@@ -99,21 +123,27 @@ impl Graph {
         self.wrap(id)
     }
 
-    /// The id of `e`, which must belong to this graph.
-    ///
-    /// # Panics
-    /// If `e` was built in another graph: its id would name an unrelated node here.
+    /// The id of `e` if it belongs to this graph. Otherwise (its id would name an unrelated
+    /// node here) both graphs are marked mixed and a NaN constant stands in for it: the next
+    /// fallible call of either graph reports [`crate::Error::MixedGraphs`].
     fn own(&self, e: Expr<'_>) -> Id {
-        assert!(
-            std::ptr::eq(self, e.graph),
-            "an Expr of one costate_codegen::Graph was used in another"
-        );
-        e.id
+        if std::ptr::eq(self, e.graph) {
+            return e.id;
+        }
+        self.mixed.set(true);
+        e.graph.mixed.set(true);
+        self.data_mut().constant(f64::NAN)
+    }
+
+    /// Whether an operator combined this graph's expressions with another graph's.
+    pub(crate) fn is_mixed(&self) -> bool {
+        self.mixed.get()
     }
 }
 
 /// A handle to one node of a [`Graph`]: cheap to copy, combined with `+ - * /` and `f64`-style
-/// methods. Mixing handles of two graphs in one operation panics.
+/// methods. Mixing handles of two graphs in one operation is reported by the graphs' next
+/// fallible call ([`Graph`]).
 #[derive(Clone, Copy)]
 pub struct Expr<'g> {
     pub(crate) graph: &'g Graph,

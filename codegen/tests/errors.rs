@@ -138,3 +138,27 @@ fn emission_errors() {
     );
     assert!(matches!(twice, Error::DuplicateSymbol { .. }));
 }
+
+/// An operator on expressions of two graphs does not panic: both graphs report
+/// `MixedGraphs` at every fallible call after it (differentiation, evaluation, emission), and
+/// a graph no operator mixed is unaffected.
+#[test]
+fn mixing_two_graphs_is_an_error_of_both() {
+    let (g, h, clean) = (Graph::new(), Graph::new(), Graph::new());
+    let (x, y, z) = (g.symbol("x"), h.symbol("y"), clean.symbol("z"));
+    let mixed = (x + 1.0).sin() * y;
+    let _ = g.select(y.gt(0.0), x, x); // a condition of another graph mixes too
+    let mixed_err = |r: Result<(), Error>| matches!(r, Err(Error::MixedGraphs { .. }));
+    assert!(mixed_err(g.gradient(mixed, &[x]).map(drop)));
+    assert!(mixed_err(g.jacobian(&[x], &[x]).map(drop)));
+    assert!(mixed_err(h.eval(&[y], &[(y, 1.0)]).map(drop)));
+    assert!(mixed_err(g.op_count(&[x]).map(drop)));
+    let emitted = FunctionBuilder::new(&g, "f")
+        .input("x", &[x])
+        .output_vector("y", &[x])
+        .emit();
+    assert!(mixed_err(emitted.map(drop)));
+    let err = g.gradient(x, &[x]).unwrap_err();
+    assert!(err.to_string().contains("two graphs"), "{err}");
+    assert_eq!(clean.eval(&[z.cos()], &[(z, 0.0)]).unwrap(), [1.0]);
+}
