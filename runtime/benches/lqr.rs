@@ -6,6 +6,11 @@
 //! - `care_near_marginal/{n}`: the near-marginal CAREs of `tests/fixtures/near_marginal.json`
 //!   with δ = 1e-6 (n = 4, 16, 64): the path where doubling settles with `E_k` not vanished
 //!   and the solver takes the Schur route.
+//! - `riccati_condition/{dare,care}_{plain,condition}/{n}`: one solve without and with the
+//!   condition estimate ([`RiccatiOptions::condition`]) on the seeded systems of
+//!   `tests/common/seeded.rs` (n = 4, 16, 64, 128; `A = A0 / sqrt(n)`, `B` its first n/4
+//!   columns of `B0 / sqrt(n)`, `Q = HH'/n`, `R = I`): the estimate's cost as a ratio to the
+//!   solve (`cargo bench -p costate --bench lqr -- riccati_condition`).
 //! - `backward_n12_m4_N1000/{fixed,faer}`: the finite-horizon backward pass with affine terms and
 //!   cross terms, n = 12, m = 4, N = 1000. Throughput is reported in elements = floating-point
 //!   operations, so criterion's `Gelem/s` reads as GFLOP/s (the count is in [`backward_flops`]).
@@ -78,6 +83,45 @@ fn near_marginal(c: &mut Criterion) {
                 black_box(s.expect("solves"))
             })
         });
+    }
+    g.finish();
+}
+
+/// The solve with and without the condition estimate (see the crate docs of this bench).
+fn condition(c: &mut Criterion) {
+    let mut g = c.benchmark_group("riccati_condition");
+    for n in [4usize, 16, 64, 128] {
+        let s = common::seeded::Seeded::new(n);
+        let m = (n / 4).max(1);
+        let a = Mat::from_fn(n, n, |i, j| s.a0[(i, j)]);
+        let b = Mat::from_fn(n, m, |i, j| s.b0[(i, j)]);
+        let q = Mat::from_fn(n, n, |i, j| s.q[(i, j)]);
+        let r = Mat::<f64>::identity(m, m);
+        let mut solver = RiccatiSolver::new(n, m);
+        if n >= 64 {
+            g.sample_size(10).measurement_time(Duration::from_secs(4));
+        } else {
+            g.sample_size(30).measurement_time(Duration::from_secs(2));
+        }
+        for kind in ["dare", "care"] {
+            for estimate in [false, true] {
+                let opts = RiccatiOptions {
+                    condition: estimate,
+                    ..RiccatiOptions::default()
+                };
+                let name = format!("{kind}_{}", if estimate { "condition" } else { "plain" });
+                g.bench_with_input(BenchmarkId::new(name, n), &n, |bench, _| {
+                    bench.iter(|| {
+                        let s = if kind == "dare" {
+                            solver.dare(a.as_ref(), b.as_ref(), q.as_ref(), r.as_ref(), &opts)
+                        } else {
+                            solver.care(a.as_ref(), b.as_ref(), q.as_ref(), r.as_ref(), &opts)
+                        };
+                        black_box(s.expect("solves"))
+                    })
+                });
+            }
+        }
     }
     g.finish();
 }
@@ -185,5 +229,12 @@ fn backward(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, riccati, near_marginal, carex20, backward);
+criterion_group!(
+    benches,
+    riccati,
+    near_marginal,
+    carex20,
+    condition,
+    backward
+);
 criterion_main!(benches);

@@ -223,5 +223,11 @@ fn generalized(
         None => x,
     };
     symmetrize(p.as_mut());
-    Ok(RiccatiSolution { p, k, ..std })
+    // the standard problem's condition estimate would describe X, not P: none is reported
+    Ok(RiccatiSolution {
+        p,
+        k,
+        condition: None,
+        ..std
+    })
 }

@@ -171,6 +171,65 @@
 //! about 14.5 to 11.5 µs at n = 16 (CARE 60 -> 57 µs in one interleaved run), Smith itself
 //! being about 5 µs of it. A packed-slice variant of the small LU was tried and was not
 //! faster (its inner loops are baseline-x86-64 SSE2 code either way).
+//!
+//! # Conditioning: how good an answer can be
+//!
+//! Near the stability boundary the problem itself is ill-conditioned: a closed-loop mode at
+//! distance `δ` from the imaginary axis (the unit circle) that `Q` does not weight makes the
+//! closed loop's Lyapunov (Stein) operator `Ω` nearly singular, `|Ω^{-1}| ~ 1 / (2δ)`, and an
+//! error of `ε / δ` in `P` is what rounding of the data alone causes. With
+//! [`RiccatiOptions::condition`] the solution carries a [`RiccatiCondition`]: the relative
+//! condition number estimated as SLICOT's SB02QD (CARE) / SB02SD (DARE) estimate it, from
+//! `Ω(Z) = A_c'Z + Z A_c` (resp. `A_c'Z A_c - Z`), `A_c = A + BK`, and the perturbation
+//! operators in `A` and `G = B R^{-1} B'`,
+//! `condition = (|Θ| |A| + |Ω^{-1}| |Q| + |Π| |G|) / |X|` in the 1-norm (the operators in
+//! [`RiccatiCondition`]), each operator norm by Higham's 1-norm estimator (LAPACK `dlacn2`:
+//! at most five steps and the alternating vector, each step a solve with the operator and
+//! one with its transpose). The solves are the crate's Lyapunov / Stein solvers
+//! (`lqr::lyapunov`, Smith doubling with Bartels–Stewart as the fallback when a computed mode
+//! sits on the wrong side of the boundary), 15-20 per estimate. `Ω` singular to working
+//! precision gives an infinite condition number, not an error: the solution stays usable.
+//! The forward error bound [`RiccatiCondition::forward_error`] is
+//! [`FORWARD_ERROR_FACTOR`]` · condition · u` (`u = 2^-53`).
+//!
+//! Checked (`runtime/tests/riccati_condition.rs`) on a near-marginal family whose exact
+//! solution is known by construction (dyadic data hidden by a signed, permuted Hadamard
+//! congruence, every product exact in f64 and checked so in integers; gaps `2^-13`, `2^-20`,
+//! `2^-27`, i.e. about 1e-4, 1e-6, 1e-8): the measured relative error (1-norm) over the
+//! condition number times `u`, CARE / DARE,
+//!
+//! | n | δ ≈ 1e-4 | 1e-6 | 1e-8 |
+//! |---|---|---|---|
+//! | 4 | 0.04 / 0.00 | 0.45 / 0.00 | 0.28 / 0.00 |
+//! | 16 | 0.12 / 0.04 | 0.21 / 0.00 | 0.11 / 0.07 |
+//! | 64 | 0.05 / 0.04 | 0.04 / 0.03 | 0.01 / 0.03 |
+//! | 128 | 0.01 / 0.02 | 0.01 / 0.02 | 0.002 / 0.02 |
+//!
+//! so the error stays within `0.5 condition u`, and the bound's factor 16 leaves a margin
+//! (condition numbers 3e3 .. 2e11; errors up to 5e-8, the CARE at n = 64, δ = 1e-8). At n = 4
+//! and 8 the estimate was compared with the exact value of the same formula (the operators'
+//! Kronecker forms, `n² x n²`): a lower bound at 0.90-1.00 of it for well-conditioned and
+//! δ = 1e-4 members (its three operator norms at 0.54-1.00), and within a factor 2.6 for the
+//! smaller gaps, where the estimate is taken at the computed `P` (whose closed loop is the
+//! exact one only to `ε / δ`).
+//!
+//! **Cost, and why it is on request.** Criterion `riccati_condition` (`cargo bench -p
+//! costate --bench lqr -- riccati_condition`; the seeded systems of `tests/common/seeded.rs`,
+//! m = n/4, one run on 2 loaded, shared cores, medians), solve alone / solve with the
+//! estimate:
+//!
+//! | n | DARE | CARE |
+//! |---|---|---|
+//! | 4 | 18 µs / 175 µs (9.5x) | 31 µs / 238 µs (7.6x) |
+//! | 16 | 98 µs / 820 µs (8.3x) | 249 µs / 1.10 ms (4.4x) |
+//! | 64 | 2.99 ms / 15.8 ms (5.3x) | 5.03 ms / 30.4 ms (6.0x) |
+//! | 128 | 24.2 ms / 142 ms (5.9x) | 43.4 ms / 190 ms (4.4x) |
+//!
+//! The estimate costs 3.4-8.5 times the solve (15-20 Lyapunov / Stein solves against the
+//! solve's doubling steps and one Newton step), so it is not computed by default: a caller who
+//! needs to tell a loose answer from a bad solver sets [`RiccatiOptions::condition`]. The
+//! generalized solvers ([`dare_generalized`], [`care_generalized`]) report none: their
+//! reduced standard problem's estimate would describe `X`, not `P = E^{-T} X E^{-1}`.
 
 //! # Layout
 //!
@@ -184,9 +243,11 @@
 //! | `general.rs` | cross weights `S`, descriptor `E`, singular `R`: reduced to the standard form |
 //! | `hamiltonian.rs` | the CARE by the ordered Schur form of the Hamiltonian (near the axis) |
 //! | `diagnose.rs` | why a solve failed (PBH tests) |
+//! | `condition.rs` | the condition estimate and forward error bound ([`RiccatiCondition`]) |
 //!
 //! The LU (`lqr::lu`), norms and one-line GEMMs (`lqr::dense`) are shared with `lyapunov`.
 
+mod condition;
 mod diagnose;
 mod doubling;
 mod general;
@@ -200,6 +261,7 @@ use crate::lqr::matrix::MatrixInput;
 use faer::Mat;
 
 use super::LqrError;
+pub use condition::{FORWARD_ERROR_FACTOR, RiccatiCondition};
 pub use general::{care_generalized, dare_generalized};
 pub use options::{RiccatiOptions, RiccatiSolution};
 pub use residual::{care_residual, dare_residual};

@@ -41,6 +41,7 @@ impl RiccatiSolver {
             residual,
             iterations,
             newton_steps,
+            condition: None,
         })
     }
 
@@ -123,6 +124,7 @@ impl RiccatiSolver {
             residual,
             iterations: 0,
             newton_steps: steps,
+            condition: None,
         })
     }
 

@@ -2,6 +2,8 @@
 
 use faer::Mat;
 
+use super::condition::RiccatiCondition;
+
 /// Options of the Riccati solvers.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RiccatiOptions {
@@ -12,6 +14,11 @@ pub struct RiccatiOptions {
     /// A Newton (Hewer / Kleinman) refinement step is taken when the relative residual after
     /// doubling is above this value. `0.0` always refines, `f64::INFINITY` never. Default `1e-14`.
     pub refine_above: f64,
+    /// Estimate the condition number of the solution ([`RiccatiSolution::condition`]; SLICOT
+    /// SB02QD / SB02SD, see the module docs, "Conditioning"). Default `false`: the estimate
+    /// takes 15-20 Lyapunov / Stein solves, 3.4-8.5 times the Riccati solve (measured at
+    /// n = 4 .. 128).
+    pub condition: bool,
 }
 
 impl Default for RiccatiOptions {
@@ -20,6 +27,7 @@ impl Default for RiccatiOptions {
             max_iterations: 64,
             tolerance: 1e-14,
             refine_above: 1e-14,
+            condition: false,
         }
     }
 }
@@ -37,4 +45,8 @@ pub struct RiccatiSolution {
     pub iterations: usize,
     /// Newton refinement steps kept (0 or 1).
     pub newton_steps: usize,
+    /// The condition estimate and forward error bound of `P`, when
+    /// [`RiccatiOptions::condition`] asked for it (`None` otherwise, and from the generalized
+    /// solvers).
+    pub condition: Option<RiccatiCondition>,
 }

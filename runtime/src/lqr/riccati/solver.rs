@@ -240,7 +240,8 @@ impl RiccatiSolver {
         self.e.copy_from(a);
         self.h.copy_from(q);
         symmetrize(self.h.as_mut());
-        self.run(&p, opts)
+        let s = self.run(&p, opts)?;
+        self.attach_condition(&p, opts, s)
     }
 
     /// Solves the CARE (see the module docs).
@@ -269,7 +270,8 @@ impl RiccatiSolver {
             match self.cayley(a, q, gamma) {
                 Ok(()) => {
                     self.cayley_gamma = gamma;
-                    return self.run(&p, opts);
+                    let s = self.run(&p, opts)?;
+                    return self.attach_condition(&p, opts, s);
                 }
                 Err(e) => {
                     last = e;
@@ -279,6 +281,20 @@ impl RiccatiSolver {
         }
         self.check_q_psd(q)?;
         Err(diagnose(&p).unwrap_or(last))
+    }
+
+    /// `s` with its condition estimate when `opts` asks for one.
+    fn attach_condition(
+        &mut self,
+        p: &Problem<'_>,
+        opts: &RiccatiOptions,
+        s: RiccatiSolution,
+    ) -> Result<RiccatiSolution, LqrError> {
+        if opts.condition {
+            self.with_condition(p, s)
+        } else {
+            Ok(s)
+        }
     }
 
     /// Doubling from the start in `(e, g, h)`, then the refinement; on failure, the diagnosis.
@@ -364,9 +380,14 @@ impl RiccatiSolver {
     ) -> Result<RiccatiSolution, LqrError> {
         let mut q1 = p.q.to_owned();
         shift_diag(q1.as_mut(), fro(p.q).max(1.0));
+        // the start needs no condition estimate
+        let opts = RiccatiOptions {
+            condition: false,
+            ..*opts
+        };
         let start = match p.kind {
-            Kind::Discrete => self.dare(p.a, p.b, q1.as_ref(), p.r, opts),
-            Kind::Continuous => self.care(p.a, p.b, q1.as_ref(), p.r, opts),
+            Kind::Discrete => self.dare(p.a, p.b, q1.as_ref(), p.r, &opts),
+            Kind::Continuous => self.care(p.a, p.b, q1.as_ref(), p.r, &opts),
         }?;
         let s = self.newton_from(p, start.p, 60)?;
         if s.residual <= SETTLED_RESIDUAL && self.closed_loop_stable(p, s.k.as_ref()) {
