@@ -26,7 +26,7 @@ use std::time::Duration;
 
 use costate::lqr::finite::{FiniteHorizonLqr, Stage, Terminal};
 use costate::lqr::finite_dense::{DenseFiniteHorizonLqr, DenseStage, DenseTerminal};
-use costate::lqr::riccati::{RiccatiOptions, RiccatiSolver};
+use costate::lqr::riccati::{RiccatiOptions, RiccatiSolution, RiccatiSolver};
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
 use faer::{Col, Mat};
 use nalgebra::{SMatrix, SVector};
@@ -34,6 +34,21 @@ use nalgebra::{SMatrix, SVector};
 fn fixture(n: usize) -> [Mat<f64>; 4] {
     let v = common::fixture(&format!("riccati_n{n}.json"));
     [&v["A"], &v["B"], &v["Q"], &v["R"]].map(common::mat)
+}
+
+/// One DARE (`kind == "dare"`) or CARE solve of `[A, B, Q, R]`.
+fn solve(
+    solver: &mut RiccatiSolver,
+    kind: &str,
+    [a, b, q, r]: [&Mat<f64>; 4],
+    opts: &RiccatiOptions,
+) -> RiccatiSolution {
+    let s = if kind == "dare" {
+        solver.dare(a, b, q, r, opts)
+    } else {
+        solver.care(a, b, q, r, opts)
+    };
+    s.expect("solves")
 }
 
 fn riccati(c: &mut Criterion) {
@@ -50,14 +65,7 @@ fn riccati(c: &mut Criterion) {
                 g.sample_size(50).measurement_time(Duration::from_secs(2));
             }
             g.bench_with_input(BenchmarkId::from_parameter(n), &n, |bench, _| {
-                bench.iter(|| {
-                    let s = if kind == "dare" {
-                        solver.dare(a.as_ref(), b.as_ref(), q.as_ref(), r.as_ref(), &opts)
-                    } else {
-                        solver.care(a.as_ref(), b.as_ref(), q.as_ref(), r.as_ref(), &opts)
-                    };
-                    black_box(s.expect("solves"))
-                })
+                bench.iter(|| black_box(solve(&mut solver, kind, [&a, &b, &q, &r], &opts)))
             });
         }
         g.finish();
@@ -111,14 +119,7 @@ fn condition(c: &mut Criterion) {
                 };
                 let name = format!("{kind}_{}", if estimate { "condition" } else { "plain" });
                 g.bench_with_input(BenchmarkId::new(name, n), &n, |bench, _| {
-                    bench.iter(|| {
-                        let s = if kind == "dare" {
-                            solver.dare(a.as_ref(), b.as_ref(), q.as_ref(), r.as_ref(), &opts)
-                        } else {
-                            solver.care(a.as_ref(), b.as_ref(), q.as_ref(), r.as_ref(), &opts)
-                        };
-                        black_box(s.expect("solves"))
-                    })
+                    bench.iter(|| black_box(solve(&mut solver, kind, [&a, &b, &q, &r], &opts)))
                 });
             }
         }

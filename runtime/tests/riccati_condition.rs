@@ -13,24 +13,26 @@
 //! has the solution `UPU'/n`, and every product is exact in f64 (checked in integers, so
 //! the reference has no rounding error at all).
 
+use costate::adp::plant::ProbingNoise;
 use costate::lqr::riccati::{FORWARD_ERROR_FACTOR, RiccatiOptions, RiccatiSolver};
 use faer::Mat;
 use nalgebra::DMatrix;
 
-/// splitmix64: a seeded generator (no dependency, the same numbers everywhere).
-struct Rng(u64);
+/// Seeded integers from the crate's SplitMix64 stream (the same numbers everywhere).
+struct Rng(ProbingNoise);
 
 impl Rng {
-    fn next(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-        z ^ (z >> 31)
+    fn new(seed: u64) -> Self {
+        Self(ProbingNoise::new(0.5, seed))
+    }
+    /// A bit.
+    fn coin(&mut self) -> bool {
+        self.0.sample() >= 0.0
     }
     /// An integer in `lo..=hi`.
     fn int(&mut self, lo: i64, hi: i64) -> i64 {
-        lo + (self.next() % (hi - lo + 1) as u64) as i64
+        let unit = self.0.sample() + 0.5; // [0, 1)
+        (lo + (unit * (hi - lo + 1) as f64) as i64).min(hi)
     }
     /// `k / 16` for `k` in `lo..=hi`.
     fn sixteenth(&mut self, lo: i64, hi: i64) -> f64 {
@@ -61,13 +63,7 @@ fn hadamard(n: usize, rng: &mut Rng) -> Mat<f64> {
         perm.swap(i, rng.int(0, i as i64) as usize);
     }
     let sign: Vec<f64> = (0..n)
-        .map(|_| {
-            if rng.next().is_multiple_of(2) {
-                1.0
-            } else {
-                -1.0
-            }
-        })
+        .map(|_| if rng.coin() { 1.0 } else { -1.0 })
         .collect();
     Mat::from_fn(n, n, |i, j| {
         let h = if (perm[i] & j).count_ones().is_multiple_of(2) {
@@ -129,7 +125,7 @@ fn congruence(u: &Mat<f64>, m: &Mat<f64>) -> Mat<f64> {
 
 /// The member of size `n` (a power of two) with slow modes at about `delta` from the boundary.
 fn case(kind: Kind, n: usize, delta: f64, seed: u64) -> Case {
-    let mut rng = Rng(seed);
+    let mut rng = Rng::new(seed);
     // the gap as a power of two, so the data stay dyadic
     let delta = 2f64.powi(delta.log2().round() as i32);
     let nf = (n / 4).max(2);
@@ -392,7 +388,7 @@ fn exact_condition(kind: Kind, c: &Case) -> [f64; 4] {
 /// that close to the exact one only to `|dP| / δ`, so the condition number and `|Ω^{-1}|` are
 /// only checked within a factor 10 there, and `|Θ|`, `|Π|` not at all (an error `ε / δ` of
 /// `P` along the slow modes, amplified by `|Ω^{-1}| ~ 1 / δ`, changes `Θ` at order one: 24
-/// against 1.5 for the CARE at n = 8, δ = 1e-8).
+/// against 1.5 for the CARE at n = 8, δ = 1e-8 of an earlier seed).
 #[test]
 fn estimate_matches_the_kronecker_form() {
     let mut failed = Vec::new();

@@ -175,6 +175,22 @@ impl Operators<'_> {
         Ok(s.x)
     }
 
+    /// `Ω^{-1} ∘ map` (`Θ` or `Π`), or with `transpose` its transpose `map' ∘ Ω^{-T}`.
+    fn composed(
+        &mut self,
+        w: &Mat<f64>,
+        transpose: bool,
+        map: fn(&Self, &Mat<f64>, bool) -> Mat<f64>,
+    ) -> Result<Mat<f64>, LqrError> {
+        if transpose {
+            let v = self.omega_inv(w.as_ref(), true)?;
+            Ok(map(self, &v, true))
+        } else {
+            let l = map(self, w, false);
+            self.omega_inv(l.as_ref(), false)
+        }
+    }
+
     /// `L(W) = W'(X A_c) + (X A_c)'W`, resp. its transpose `L'(V) = (X A_c)(V + V')`.
     fn theta_map(&self, w: &Mat<f64>, transpose: bool) -> Mat<f64> {
         let y = self.xac.as_ref();
@@ -240,24 +256,8 @@ pub(super) fn estimate(
     }
     let norms = (|| {
         let omega = one_norm(n, &mut |c, t| ops.omega_inv(c.as_ref(), t))?;
-        let theta = one_norm(n, &mut |w, t| {
-            if t {
-                let v = ops.omega_inv(w.as_ref(), true)?;
-                Ok(ops.theta_map(&v, true))
-            } else {
-                let l = ops.theta_map(w, false);
-                ops.omega_inv(l.as_ref(), false)
-            }
-        })?;
-        let pi = one_norm(n, &mut |w, t| {
-            if t {
-                let v = ops.omega_inv(w.as_ref(), true)?;
-                Ok(ops.pi_map(&v, true))
-            } else {
-                let l = ops.pi_map(w, false);
-                ops.omega_inv(l.as_ref(), false)
-            }
-        })?;
+        let theta = one_norm(n, &mut |w, t| ops.composed(w, t, Operators::theta_map))?;
+        let pi = one_norm(n, &mut |w, t| ops.composed(w, t, Operators::pi_map))?;
         Ok::<_, LqrError>((omega, theta, pi))
     })();
     let Ok((omega_inverse, theta, pi)) = norms else {

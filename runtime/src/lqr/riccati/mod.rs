@@ -200,18 +200,20 @@
 //!
 //! | n | δ ≈ 1e-4 | 1e-6 | 1e-8 |
 //! |---|---|---|---|
-//! | 4 | 0.04 / 0.00 | 0.45 / 0.00 | 0.28 / 0.00 |
-//! | 16 | 0.12 / 0.04 | 0.21 / 0.00 | 0.11 / 0.07 |
-//! | 64 | 0.05 / 0.04 | 0.04 / 0.03 | 0.01 / 0.03 |
-//! | 128 | 0.01 / 0.02 | 0.01 / 0.02 | 0.002 / 0.02 |
+//! | 4 | 0.01 / 0.00 | 0.23 / 0.14 | 0.72 / 0.00 |
+//! | 16 | 0.11 / 0.00 | 0.28 / 0.04 | 0.06 / 0.00 |
+//! | 64 | 0.04 / 0.04 | 0.05 / 0.03 | 0.01 / 0.02 |
+//! | 128 | 0.01 / 0.02 | 0.01 / 0.02 | 0.01 / 0.01 |
 //!
-//! so the error stays within `0.5 condition u`, and the bound's factor 16 leaves a margin
-//! (condition numbers 3e3 .. 2e11; errors up to 5e-8, the CARE at n = 64, δ = 1e-8). At n = 4
-//! and 8 the estimate was compared with the exact value of the same formula (the operators'
-//! Kronecker forms, `n² x n²`): a lower bound at 0.90-1.00 of it for well-conditioned and
-//! δ = 1e-4 members (its three operator norms at 0.54-1.00), and within a factor 2.6 for the
-//! smaller gaps, where the estimate is taken at the computed `P` (whose closed loop is the
-//! exact one only to `ε / δ`).
+//! so the error stays within `0.75 condition u`, and the bound's factor 16 leaves a margin
+//! (condition numbers 5.8e3 .. 9.8e10; errors up to 5.6e-8, the CARE at n = 128, δ = 1e-8;
+//! the DARE's errors are often far below the bound: its slow block is exactly zero in `P`
+//! and doubling keeps it near zero). At n = 4 and 8 the estimate was compared with the exact
+//! value of the same formula (the operators' Kronecker forms, `n² x n²`): a lower bound at
+//! 0.77-1.00 of it for well-conditioned and δ = 1e-4 members (its three operator norms at
+//! 0.69-1.00), and at 0.87-1.00 for the smaller gaps, where the estimate is taken at the
+//! computed `P` (whose closed loop is the exact one only to `ε / δ`: on another seed the
+//! CARE at n = 8, δ = 1e-8 was estimated at 2.6x the exact value).
 //!
 //! **Cost, and why it is on request.** Criterion `riccati_condition` (`cargo bench -p
 //! costate --bench lqr -- riccati_condition`; the seeded systems of `tests/common/seeded.rs`,
