@@ -13,6 +13,8 @@
 //! has the solution `UPU'/n`, and every product is exact in f64 (checked in integers, so
 //! the reference has no rounding error at all).
 
+mod common;
+
 use costate::adp::plant::ProbingNoise;
 use costate::lqr::riccati::{FORWARD_ERROR_FACTOR, RiccatiOptions, RiccatiSolver};
 use faer::Mat;
@@ -461,4 +463,53 @@ fn option_off_and_scalar_case() {
     assert!(
         (c.forward_error / (FORWARD_ERROR_FACTOR * exact * f64::EPSILON / 2.0) - 1.0).abs() < 1e-12
     );
+}
+
+/// On every standard real case of SciPy's ARE suite with n <= 64 (CAREX / DAREX, indefinite
+/// `Q`s and near-singular closed loops among them), the estimate is a number a user can read:
+/// positive and finite, or infinite, never NaN, with a forward error bound in `[0, 1]`; and
+/// CAREX 14 (`#13`, closed-loop poles at -5e-13 ± 1i) is reported as ill-conditioned.
+#[test]
+fn scipy_suite_estimates_are_readable() {
+    let d = common::fixture("scipy_are.json");
+    let opts = RiccatiOptions {
+        condition: true,
+        ..RiccatiOptions::default()
+    };
+    let mut failed = Vec::new();
+    for c in d["cases"].as_array().expect("cases") {
+        let general = ["E", "S", "complex"].iter().any(|k| c.get(k).is_some());
+        if general || c["n"].as_u64().expect("n") > 64 {
+            continue;
+        }
+        let kind = c["kind"].as_str().expect("kind");
+        let name = format!("{kind} {} #{}", c["suite"], c["index"]);
+        let [a, b, q, r] = [&c["A"], &c["B"], &c["Q"], &c["R"]].map(common::mat);
+        let mut s = RiccatiSolver::new(a.nrows(), b.ncols());
+        let sol = if kind == "care" {
+            s.care(&a, &b, &q, &r, &opts)
+        } else {
+            s.dare(&a, &b, &q, &r, &opts)
+        };
+        let Ok(sol) = sol else { continue };
+        // the singular-R DARE goes the generalized route, which reports none
+        let Some(k) = sol.condition else { continue };
+        println!(
+            "{name}: condition {:.1e}, forward error bound {:.1e}, {} solves",
+            k.condition, k.forward_error, k.solves
+        );
+        let readable = (k.condition > 0.0 || k.condition == f64::INFINITY)
+            && !k.condition.is_nan()
+            && (0.0..=1.0).contains(&k.forward_error);
+        if !readable {
+            failed.push(format!("{name}: {k:?}"));
+        }
+        if kind == "care" && c["index"] == 13 && k.condition < 1e8 {
+            failed.push(format!(
+                "{name}: condition {:e} for poles at 5e-13",
+                k.condition
+            ));
+        }
+    }
+    assert!(failed.is_empty(), "{failed:#?}");
 }
