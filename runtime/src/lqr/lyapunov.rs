@@ -877,17 +877,11 @@ fn smith(
             let mut lu = Lu::new(n);
             let mut mem = MemBuffer::new(Lu::scratch(n));
             let stack = MemStack::new(&mut mem);
-            lu.lu.copy_from(a);
-            let ln_abs_det = lu.factor("A", stack).ok().map(|()| lu.ln_abs_det());
-            let gamma = cayley_shift(n, fro(a), ln_abs_det);
-            lu.lu.copy_from(a);
-            shift_diag(lu.lu.as_mut(), -gamma);
             // A - γI singular: A has the eigenvalue γ > 0, not stable
-            lu.factor("A - γI", stack)
-                .map_err(|_| LqrError::NoConvergence {
-                    iterations: 0,
-                    residual: f64::NAN,
-                })?;
+            let gamma = cayley_factor(a, &mut lu, stack).ok_or(LqrError::NoConvergence {
+                iterations: 0,
+                residual: f64::NAN,
+            })?;
             // mt <- W' = (A - γI)^{-T}
             lu.inverse(mt.rb_mut(), true, stack);
             // X_0 = 2γ W'(QW)
@@ -903,6 +897,122 @@ fn smith(
         }
     }
     smith_doubling(x, mt, t1, t2, 0.0, symmetric, SMITH_STEPS)
+}
+
+/// The Cayley shift `γ` of a continuous Smith iteration on `A` ([`cayley_shift`], from the
+/// determinant of an LU of `A`) with `A - γI` factored in `lu`; `None` when that is singular.
+fn cayley_factor(a: MatRef<'_, f64>, lu: &mut Lu, stack: &mut MemStack) -> Option<f64> {
+    lu.lu.copy_from(a);
+    let ln_abs_det = lu.factor("A", stack).ok().map(|()| lu.ln_abs_det());
+    let gamma = cayley_shift(a.nrows(), fro(a), ln_abs_det);
+    lu.lu.copy_from(a);
+    shift_diag(lu.lu.as_mut(), -gamma);
+    lu.factor("A - γI", stack).ok().map(|()| gamma)
+}
+
+/// Smith's iteration for one `A` and many right-hand sides (the condition estimate of
+/// `riccati` solves 15-20 equations with one closed loop): the Cayley factor and the squares
+/// `M^{2^k}` are computed once, so a solve is the start and two GEMMs a step, where
+/// [`continuous`] / [`discrete`] also factor, invert, square and take the residual every time.
+/// A solve of the transposed equation (`A` replaced by `A'`) reads the same squares
+/// transposed: the Cayley transform of `A'` is `M'` (`(A - γI)^{-1}` and `A + γI` commute).
+pub(crate) struct SmithPowers {
+    /// `2γ` and `V = (A - γI)^{-1}` of the continuous start `X_0 = 2γ V'QV`; `None` for the
+    /// discrete equation (`X_0 = Q`).
+    start: Option<(f64, Mat<f64>)>,
+    /// `M^{2^k}`, `k = 0, 1, ..`, while `|M^{2^k}|_F² > 1e-14` (the sum's tail after them is
+    /// below `1e-14 |X|`, far below what an estimate needs).
+    powers: Vec<Mat<f64>>,
+}
+
+impl SmithPowers {
+    /// The squares for `A'X + XA + Q = 0`; `None` unless Smith converges (`A` stable, within
+    /// [`SMITH_STEPS`] squarings).
+    pub(crate) fn continuous(a: MatRef<'_, f64>) -> Option<Self> {
+        let n = a.nrows();
+        let mut lu = Lu::new(n);
+        let mut mem = MemBuffer::new(Lu::scratch(n));
+        let stack = MemStack::new(&mut mem);
+        let gamma = cayley_factor(a, &mut lu, stack)?;
+        let mut v = Mat::zeros(n, n);
+        lu.inverse(v.as_mut(), false, stack);
+        // M = (A + γI) V = I + 2γ V
+        let mut m = v.clone();
+        scale_shift(m.as_mut(), 2.0 * gamma, 1.0);
+        Self::squares(m).map(|powers| Self {
+            start: Some((2.0 * gamma, v)),
+            powers,
+        })
+    }
+
+    /// The squares for `A'XA - X + Q = 0`; `None` unless Smith converges.
+    pub(crate) fn discrete(a: MatRef<'_, f64>) -> Option<Self> {
+        Self::squares(a.to_owned()).map(|powers| Self {
+            start: None,
+            powers,
+        })
+    }
+
+    /// `M, M², M⁴, ..` until the square's `|.|_F²` is below `1e-14`; `None` when the norms
+    /// grow past `1e30` or after [`SMITH_STEPS`] squarings.
+    fn squares(mut m: Mat<f64>) -> Option<Vec<Mat<f64>>> {
+        let mut powers = Vec::new();
+        let mut tmp = Mat::zeros(m.nrows(), m.ncols());
+        for _ in 0..SMITH_STEPS {
+            let mu = fro2(m.as_ref());
+            if !mu.is_finite() || mu > 1e30 {
+                return None;
+            }
+            if mu <= 1e-14 {
+                return Some(powers);
+            }
+            powers.push(m.clone());
+            square(&mut m, &mut tmp);
+        }
+        None
+    }
+
+    /// The solution of the equation for `A` (or with `transpose` for `A'`) with right-hand
+    /// side `q` (any square matrix).
+    pub(crate) fn solve(&self, q: MatRef<'_, f64>, transpose: bool) -> Mat<f64> {
+        let n = q.nrows();
+        fn op(m: &Mat<f64>, transpose: bool) -> MatRef<'_, f64> {
+            if transpose { m.transpose() } else { m.as_ref() }
+        }
+        // a step adds op(M)' X op(M)
+        let mut x = match &self.start {
+            None => q.to_owned(),
+            Some((scale, v)) => {
+                let vq = op(v, transpose);
+                let mut t = Mat::zeros(n, n);
+                let mut x = Mat::zeros(n, n);
+                mul(t.as_mut(), Accum::Replace, q, vq, 1.0);
+                mul(
+                    x.as_mut(),
+                    Accum::Replace,
+                    vq.transpose(),
+                    t.as_ref(),
+                    *scale,
+                );
+                x
+            }
+        };
+        let mut t = Mat::zeros(n, n);
+        let mut inc = Mat::zeros(n, n);
+        for m in &self.powers {
+            let mm = op(m, transpose);
+            mul(t.as_mut(), Accum::Replace, x.as_ref(), mm, 1.0);
+            mul(
+                inc.as_mut(),
+                Accum::Replace,
+                mm.transpose(),
+                t.as_ref(),
+                1.0,
+            );
+            x += &inc;
+        }
+        x
+    }
 }
 
 fn schur_lyapunov(
@@ -1222,4 +1332,46 @@ pub(crate) fn small_solve(
         y[idx % p][idx / p] = z[s];
     }
     Some(y)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// [`SmithPowers`] solves the equation of `A` and, transposed, that of `A'` as the full
+    /// solvers do (Bartels–Stewart, an independent route), with nonsymmetric right-hand sides.
+    #[test]
+    fn smith_powers_match_bartels_stewart() {
+        let n = 7;
+        let w = |i: usize, j: usize| (((i * 7 + j * 13 + 3) % 11) as f64 - 5.0) / 20.0;
+        let c = Mat::from_fn(n, n, |i, j| w(j, i) + 0.3 * w(i + 1, j));
+        for (eq, a) in [
+            (
+                Equation::Continuous,
+                Mat::from_fn(n, n, |i, j| w(i, j) - if i == j { 1.0 } else { 0.0 }),
+            ),
+            (Equation::Discrete, Mat::from_fn(n, n, w)),
+        ] {
+            let powers = match eq {
+                Equation::Continuous => SmithPowers::continuous(a.as_ref()),
+                Equation::Discrete => SmithPowers::discrete(a.as_ref()),
+            }
+            .expect("stable");
+            for transpose in [false, true] {
+                let at = if transpose {
+                    a.transpose().to_owned()
+                } else {
+                    a.clone()
+                };
+                let exact = schur_lyapunov(eq, at.as_ref(), c.as_ref()).expect("solves");
+                let x = powers.solve(c.as_ref(), transpose);
+                let err = fro((&x - &exact).as_ref()) / fro(exact.as_ref());
+                assert!(err < 1e-13, "{eq:?} transpose {transpose}: {err:e}");
+            }
+        }
+        // an unstable A has no Smith sum
+        let unstable = Mat::from_fn(2, 2, |i, j| if i == j { 1.5 } else { 0.0 });
+        assert!(SmithPowers::discrete(unstable.as_ref()).is_none());
+        assert!(SmithPowers::continuous(unstable.as_ref()).is_none());
+    }
 }

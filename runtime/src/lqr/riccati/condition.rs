@@ -8,7 +8,7 @@ use super::options::RiccatiSolution;
 use super::solver::{Kind, Problem, RiccatiSolver};
 use crate::lqr::LqrError;
 use crate::lqr::dense::mul;
-use crate::lqr::lyapunov::{self, Method};
+use crate::lqr::lyapunov::{self, Method, SmithPowers};
 
 /// The factor between the estimated condition number times the unit roundoff and the
 /// reported forward error bound: on the near-marginal test family (n = 4 .. 128, gaps 1e-4 ..
@@ -146,13 +146,17 @@ fn prod(a: MatRef<'_, f64>, b: MatRef<'_, f64>) -> Mat<f64> {
     c
 }
 
-/// The closed loop's operator and its data: `Ω^{-1}` and its transpose by the crate's
-/// Lyapunov / Stein solvers (Smith doubling, Bartels–Stewart when that does not converge).
+/// The closed loop's operator and its data: `Ω^{-1}` and its transpose by Smith's iteration
+/// on squares computed once ([`SmithPowers`]), or by the crate's general Lyapunov / Stein
+/// solvers when that does not converge.
 struct Operators<'a> {
     kind: Kind,
     ac: MatRef<'a, f64>,
     /// `A_c'`, owned (the solvers read their argument column by column).
     act: Mat<f64>,
+    /// Smith's squares of the closed loop, when it converges (else every solve takes the
+    /// general solver, Bartels–Stewart among its routes).
+    powers: Option<SmithPowers>,
     /// `X A_c` (DARE; `X` for the CARE), for `Θ`, `Π` and their transposes.
     xac: Mat<f64>,
     solves: usize,
@@ -163,6 +167,9 @@ impl Operators<'_> {
     /// the estimator: it sees `-F` and `-F'` consistently).
     fn omega_inv(&mut self, c: MatRef<'_, f64>, transpose: bool) -> Result<Mat<f64>, LqrError> {
         self.solves += 1;
+        if let Some(p) = &self.powers {
+            return Ok(p.solve(c, transpose));
+        }
         let m = if transpose {
             self.act.as_ref()
         } else {
@@ -233,6 +240,10 @@ pub(super) fn estimate(
         kind,
         ac,
         act: ac.transpose().to_owned(),
+        powers: match kind {
+            Kind::Continuous => SmithPowers::continuous(ac),
+            Kind::Discrete => SmithPowers::discrete(ac),
+        },
         xac,
         solves: 0,
     };

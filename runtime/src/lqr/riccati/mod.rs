@@ -185,9 +185,12 @@
 //! `condition = (|Θ| |A| + |Ω^{-1}| |Q| + |Π| |G|) / |X|` in the 1-norm (the operators in
 //! [`RiccatiCondition`]), each operator norm by Higham's 1-norm estimator (LAPACK `dlacn2`:
 //! at most five steps and the alternating vector, each step a solve with the operator and
-//! one with its transpose). The solves are the crate's Lyapunov / Stein solvers
-//! (`lqr::lyapunov`, Smith doubling with Bartels–Stewart as the fallback when a computed mode
-//! sits on the wrong side of the boundary), 15-20 per estimate. `Ω` singular to working
+//! one with its transpose), 15-20 solves per estimate. They share one Smith iteration: the
+//! closed loop's Cayley factor and squares `M^{2^k}` are computed once
+//! (`lqr::lyapunov::SmithPowers`), so a solve, or a solve of the transposed equation, is two
+//! GEMMs a step; when Smith does not converge (a computed mode on the wrong side of the
+//! boundary) every solve takes the general solvers (`lqr::lyapunov`, Bartels–Stewart among
+//! their routes). `Ω` singular to working
 //! precision gives an infinite condition number, not an error: the solution stays usable.
 //! The forward error bound [`RiccatiCondition::forward_error`] is
 //! [`FORWARD_ERROR_FACTOR`]` · condition · u` (`u = 2^-53`).
@@ -222,13 +225,17 @@
 //!
 //! | n | DARE | CARE |
 //! |---|---|---|
-//! | 4 | 18 µs / 175 µs (9.5x) | 31 µs / 238 µs (7.6x) |
-//! | 16 | 98 µs / 820 µs (8.3x) | 249 µs / 1.10 ms (4.4x) |
-//! | 64 | 2.99 ms / 15.8 ms (5.3x) | 5.03 ms / 30.4 ms (6.0x) |
-//! | 128 | 24.2 ms / 142 ms (5.9x) | 43.4 ms / 190 ms (4.4x) |
+//! | 4 | 20 µs / 105 µs (5.3x) | 27 µs / 166 µs (6.2x) |
+//! | 16 | 179 µs / 669 µs (3.7x) | 312 µs / 1.09 ms (3.5x) |
+//! | 64 | 5.02 ms / 23.0 ms (4.6x) | 6.32 ms / 28.3 ms (4.5x) |
+//! | 128 | 23.1 ms / 116 ms (5.0x) | 40.8 ms / 161 ms (3.9x) |
 //!
-//! The estimate costs 3.4-8.5 times the solve (15-20 Lyapunov / Stein solves against the
-//! solve's doubling steps and one Newton step), so it is not computed by default: a caller who
+//! (With every solve a full [`lyapunov`](mod@crate::lqr::lyapunov) solve instead of
+//! `SmithPowers`, in an earlier run whose plain solve times differed by up to 1.8x, the
+//! machine being loaded: 9.5x / 8.3x / 5.3x / 5.9x for the DARE, 7.6x / 4.4x / 6.0x / 4.4x
+//! for the CARE.) The estimate costs 2.5-5.2 times the solve (15-20 Lyapunov / Stein solves
+//! against the solve's doubling steps and one Newton step), so it is not computed by
+//! default: a caller who
 //! needs to tell a loose answer from a bad solver sets [`RiccatiOptions::condition`]. The
 //! generalized solvers ([`dare_generalized`], [`care_generalized`]) report none: their
 //! reduced standard problem's estimate would describe `X`, not `P = E^{-T} X E^{-1}`.

@@ -16,7 +16,7 @@ pub struct RiccatiOptions {
     pub refine_above: f64,
     /// Estimate the condition number of the solution ([`RiccatiSolution::condition`]; SLICOT
     /// SB02QD / SB02SD, see the module docs, "Conditioning"). Default `false`: the estimate
-    /// takes 15-20 Lyapunov / Stein solves, 3.4-8.5 times the Riccati solve (measured at
+    /// takes 15-20 Lyapunov / Stein solves, 2.5-5.2 times the Riccati solve (measured at
     /// n = 4 .. 128).
     pub condition: bool,
 }
