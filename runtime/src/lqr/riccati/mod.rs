@@ -171,6 +171,74 @@
 //! about 14.5 to 11.5 µs at n = 16 (CARE 60 -> 57 µs in one interleaved run), Smith itself
 //! being about 5 µs of it. A packed-slice variant of the small LU was tried and was not
 //! faster (its inner loops are baseline-x86-64 SSE2 code either way).
+//!
+//! # Conditioning: how good an answer can be
+//!
+//! Near the stability boundary the problem itself is ill-conditioned: a closed-loop mode at
+//! distance `δ` from the imaginary axis (the unit circle) that `Q` does not weight makes the
+//! closed loop's Lyapunov (Stein) operator `Ω` nearly singular, `|Ω^{-1}| ~ 1 / (2δ)`, and an
+//! error of `ε / δ` in `P` is what rounding of the data alone causes. With
+//! [`RiccatiOptions::condition`] the solution carries a [`RiccatiCondition`]: the relative
+//! condition number estimated as SLICOT's SB02QD (CARE) / SB02SD (DARE) estimate it, from
+//! `Ω(Z) = A_c'Z + Z A_c` (resp. `A_c'Z A_c - Z`), `A_c = A + BK`, and the perturbation
+//! operators in `A` and `G = B R^{-1} B'`,
+//! `condition = (|Θ| |A| + |Ω^{-1}| |Q| + |Π| |G|) / |X|` in the 1-norm (the operators in
+//! [`RiccatiCondition`]), each operator norm by Higham's 1-norm estimator (LAPACK `dlacn2`:
+//! at most five steps and the alternating vector, each step a solve with the operator and
+//! one with its transpose), 15-20 solves per estimate. They share one Smith iteration: the
+//! closed loop's Cayley factor and squares `M^{2^k}` are computed once
+//! (`lqr::lyapunov::SmithPowers`), so a solve, or a solve of the transposed equation, is two
+//! GEMMs a step; when Smith does not converge (a computed mode on the wrong side of the
+//! boundary) every solve takes the general solvers (`lqr::lyapunov`, Bartels–Stewart among
+//! their routes). `Ω` singular to working
+//! precision gives an infinite condition number, not an error: the solution stays usable.
+//! The forward error bound [`RiccatiCondition::forward_error`] is
+//! [`FORWARD_ERROR_FACTOR`]` · condition · u` (`u = 2^-53`).
+//!
+//! Checked (`runtime/tests/riccati_condition.rs`) on a near-marginal family whose exact
+//! solution is known by construction (dyadic data hidden by a signed, permuted Hadamard
+//! congruence, every product exact in f64 and checked so in integers; gaps `2^-13`, `2^-20`,
+//! `2^-27`, i.e. about 1e-4, 1e-6, 1e-8): the measured relative error (1-norm) over the
+//! condition number times `u`, CARE / DARE,
+//!
+//! | n | δ ≈ 1e-4 | 1e-6 | 1e-8 |
+//! |---|---|---|---|
+//! | 4 | 0.01 / 0.00 | 0.23 / 0.14 | 0.72 / 0.00 |
+//! | 16 | 0.11 / 0.00 | 0.28 / 0.04 | 0.06 / 0.00 |
+//! | 64 | 0.04 / 0.04 | 0.05 / 0.03 | 0.01 / 0.02 |
+//! | 128 | 0.01 / 0.02 | 0.01 / 0.02 | 0.01 / 0.01 |
+//!
+//! so the error stays within `0.75 condition u`, and the bound's factor 16 leaves a margin
+//! (condition numbers 5.8e3 .. 9.8e10; errors up to 5.6e-8, the CARE at n = 128, δ = 1e-8;
+//! the DARE's errors are often far below the bound: its slow block is exactly zero in `P`
+//! and doubling keeps it near zero). At n = 4 and 8 the estimate was compared with the exact
+//! value of the same formula (the operators' Kronecker forms, `n² x n²`): a lower bound at
+//! 0.77-1.00 of it for well-conditioned and δ = 1e-4 members (its three operator norms at
+//! 0.69-1.00), and at 0.87-1.00 for the smaller gaps, where the estimate is taken at the
+//! computed `P` (whose closed loop is the exact one only to `ε / δ`: on another seed the
+//! CARE at n = 8, δ = 1e-8 was estimated at 2.6x the exact value).
+//!
+//! **Cost, and why it is on request.** Criterion `riccati_condition` (`cargo bench -p
+//! costate --bench lqr -- riccati_condition`; the seeded systems of `tests/common/seeded.rs`,
+//! m = n/4, one run on 2 loaded, shared cores, medians), solve alone / solve with the
+//! estimate:
+//!
+//! | n | DARE | CARE |
+//! |---|---|---|
+//! | 4 | 20 µs / 105 µs (5.3x) | 27 µs / 166 µs (6.2x) |
+//! | 16 | 179 µs / 669 µs (3.7x) | 312 µs / 1.09 ms (3.5x) |
+//! | 64 | 5.02 ms / 23.0 ms (4.6x) | 6.32 ms / 28.3 ms (4.5x) |
+//! | 128 | 23.1 ms / 116 ms (5.0x) | 40.8 ms / 161 ms (3.9x) |
+//!
+//! (With every solve a full [`lyapunov`](mod@crate::lqr::lyapunov) solve instead of
+//! `SmithPowers`, in an earlier run whose plain solve times differed by up to 1.8x, the
+//! machine being loaded: 9.5x / 8.3x / 5.3x / 5.9x for the DARE, 7.6x / 4.4x / 6.0x / 4.4x
+//! for the CARE.) The estimate costs 2.5-5.2 times the solve (15-20 Lyapunov / Stein solves
+//! against the solve's doubling steps and one Newton step), so it is not computed by
+//! default: a caller who
+//! needs to tell a loose answer from a bad solver sets [`RiccatiOptions::condition`]. The
+//! generalized solvers ([`dare_generalized`], [`care_generalized`]) report none: their
+//! reduced standard problem's estimate would describe `X`, not `P = E^{-T} X E^{-1}`.
 
 //! # Layout
 //!
@@ -184,9 +252,11 @@
 //! | `general.rs` | cross weights `S`, descriptor `E`, singular `R`: reduced to the standard form |
 //! | `hamiltonian.rs` | the CARE by the ordered Schur form of the Hamiltonian (near the axis) |
 //! | `diagnose.rs` | why a solve failed (PBH tests) |
+//! | `condition.rs` | the condition estimate and forward error bound ([`RiccatiCondition`]) |
 //!
 //! The LU (`lqr::lu`), norms and one-line GEMMs (`lqr::dense`) are shared with `lyapunov`.
 
+mod condition;
 mod diagnose;
 mod doubling;
 mod general;
@@ -200,6 +270,7 @@ use crate::lqr::matrix::MatrixInput;
 use faer::Mat;
 
 use super::LqrError;
+pub use condition::{FORWARD_ERROR_FACTOR, RiccatiCondition};
 pub use general::{care_generalized, dare_generalized};
 pub use options::{RiccatiOptions, RiccatiSolution};
 pub use residual::{care_residual, dare_residual};
