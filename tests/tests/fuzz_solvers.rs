@@ -119,27 +119,57 @@ proptest! {
         r in weight(),
         scale in weight(),
     ) {
-        let mut rng = costate_fuzz::Rng::new(seed);
-        let mut random = |rows, cols, s: f64| DMatrix::from_fn(rows, cols, |_, _| s * rng.uniform(-1.0, 1.0));
-        let a = random(n, n, 1.0);
-        let b = random(n, m, scale.sqrt());
-        let qm = DMatrix::<f64>::identity(n, n) * q;
-        let rm = DMatrix::<f64>::identity(m, m) * r;
-        if let Ok(sol) = dare(&a, &b, &qm, &rm) {
-            let p = sol.p.as_ref();
-            let k = sol.k.as_ref();
-            let finite = (0..n).all(|i| (0..n).all(|j| p[(i, j)].is_finite()))
-                && (0..m).all(|i| (0..n).all(|j| k[(i, j)].is_finite()));
-            prop_assert!(finite, "a non-finite DARE answer (n {n}, m {m}, q {q}, r {r}, scale {scale})");
-            // u = K x: the closed loop A + B K has its spectral radius below 1
-            let kd = DMatrix::from_fn(m, n, |i, j| k[(i, j)]);
-            let closed = &a + &b * kd;
-            let radius = closed
-                .complex_eigenvalues()
-                .iter()
-                .map(|e| e.norm())
-                .fold(0.0, f64::max);
-            prop_assert!(radius < 1.0 + 1e-9, "closed loop radius {radius}");
-        }
+        riccati_case(n, m, seed, q, r, scale).map_err(TestCaseError::fail)?;
     }
+}
+
+/// The DARE of a seeded random system, `Q = q I`, `R = r I`, `B` scaled by `sqrt(scale)`:
+/// `Err` if it returned a non-finite or non-stabilising answer as a solution.
+fn riccati_case(n: usize, m: usize, seed: u64, q: f64, r: f64, scale: f64) -> Result<(), String> {
+    let mut rng = costate_fuzz::Rng::new(seed);
+    let mut random =
+        |rows, cols, s: f64| DMatrix::from_fn(rows, cols, |_, _| s * rng.uniform(-1.0, 1.0));
+    let a = random(n, n, 1.0);
+    let b = random(n, m, scale.sqrt());
+    let qm = DMatrix::<f64>::identity(n, n) * q;
+    let rm = DMatrix::<f64>::identity(m, m) * r;
+    let Ok(sol) = dare(&a, &b, &qm, &rm) else {
+        return Ok(());
+    };
+    let (p, k) = (sol.p.as_ref(), sol.k.as_ref());
+    let finite = (0..n).all(|i| (0..n).all(|j| p[(i, j)].is_finite()))
+        && (0..m).all(|i| (0..n).all(|j| k[(i, j)].is_finite()));
+    if !finite {
+        return Err(format!("a non-finite DARE answer: {sol:?}"));
+    }
+    // u = K x: the closed loop A + B K has its spectral radius below 1
+    let closed = &a + &b * DMatrix::from_fn(m, n, |i, j| k[(i, j)]);
+    let radius = closed
+        .complex_eigenvalues()
+        .iter()
+        .map(|e| e.norm())
+        .fold(0.0, f64::max);
+    if radius >= 1.0 + 1e-9 {
+        return Err(format!(
+            "closed loop radius {radius}, residual {:e}",
+            sol.residual
+        ));
+    }
+    Ok(())
+}
+
+/// Found by the property above (its 2,328th case): `B` of size 2e-6 against `R` = 2e9, so that
+/// `B R^-1 B'` is 1e-21 and the unstable mode of `A` (radius 1.0028) is numerically
+/// uncontrollable; the DARE was returned as solved with that mode left unstable.
+#[test]
+fn a_numerically_uncontrollable_mode_is_not_a_solution() {
+    let case = riccati_case(
+        4,
+        2,
+        14182912175523566793,
+        300375.24943915475,
+        2184641936.745553,
+        4.417609513337371e-12,
+    );
+    assert!(case.is_ok(), "{case:?}");
 }

@@ -61,7 +61,9 @@ pub enum LqrError {
         asymmetry: f64,
     },
     /// `(A, B)` is not stabilizable: an eigenvalue of `A` outside the stability region
-    /// (|λ| >= 1 for discrete time, Re λ >= 0 for continuous time) is uncontrollable.
+    /// (|λ| >= 1 for discrete time, Re λ >= 0 for continuous time) is uncontrollable, or
+    /// controllable only below working precision (then the eigenvalue is the closed loop's
+    /// that the best answer found left outside).
     #[error("(A, B) is not stabilizable: the eigenvalue {re} + {im}i of A is uncontrollable")]
     NotStabilizable {
         /// Real part of the uncontrollable eigenvalue.

@@ -227,24 +227,78 @@ impl RiccatiSolver {
     /// ρ(M) = 1 - 1e-15). Costs a GEMM a squaring; used only when doubling's `E_k` has not
     /// vanished by the time `H_k` settled (a barely stable mode).
     pub(super) fn closed_loop_stable(&mut self, pr: &Problem<'_>, k: MatRef<'_, f64>) -> bool {
+        self.closed_loop_stability(pr, k) == Stability::Stable
+    }
+
+    /// [`Self::closed_loop_stable`] with its third answer: the squares of `M` grew past
+    /// 1e150 (or overflowed) within [`UNSTABLE_SQUARINGS`] squarings, which only a mode well
+    /// outside the stability region does (ρ(M) above about 1 + 3e-4 for a normal `M`; a
+    /// stable `M`'s powers are bounded by its eigenvector conditioning). Later growth is left
+    /// undecided: a mode within `P`'s accuracy of the boundary may compute slightly outside.
+    pub(super) fn closed_loop_stability(
+        &mut self,
+        pr: &Problem<'_>,
+        k: MatRef<'_, f64>,
+    ) -> Stability {
         self.closed_loop(pr, k);
         match pr.kind {
             Kind::Discrete => self.g.copy_from(&self.e),
             Kind::Continuous => match self.closed_loop_cayley() {
                 Ok(gamma) => self.cayley_v_to_m(gamma),
-                Err(_) => return false,
+                Err(_) => return Stability::Undecided,
             },
         }
-        for _ in 0..64 {
+        for j in 0..64 {
             let mn = fro(self.g.as_ref());
             if mn < 0.5 {
-                return true;
+                return Stability::Stable;
             }
             if !mn.is_finite() || mn > 1e150 {
-                return false;
+                return if j <= UNSTABLE_SQUARINGS {
+                    Stability::Unstable
+                } else {
+                    Stability::Undecided
+                };
             }
             square(&mut self.g, &mut self.t1);
         }
-        false
+        Stability::Undecided
     }
+
+    /// The eigenvalue of the closed loop `A + BK` farthest outside the stability region
+    /// (largest modulus, resp. real part): a mode the control does not move, to working
+    /// precision.
+    pub(super) fn worst_closed_loop_mode(
+        &mut self,
+        pr: &Problem<'_>,
+        k: MatRef<'_, f64>,
+    ) -> (f64, f64) {
+        self.closed_loop(pr, k);
+        let n = self.n;
+        let ac = nalgebra::DMatrix::from_fn(n, n, |i, j| self.e[(i, j)]);
+        let key = |z: &nalgebra::Complex<f64>| match pr.kind {
+            Kind::Discrete => z.norm(),
+            Kind::Continuous => z.re,
+        };
+        ac.complex_eigenvalues()
+            .iter()
+            .copied()
+            .max_by(|a, b| key(a).total_cmp(&key(b)))
+            .map_or((f64::NAN, 0.0), |z| (z.re, z.im))
+    }
+}
+
+/// The squarings within which a blow-up of the closed loop's powers proves it unstable:
+/// `M^(2^20)` past 1e150 needs ρ(M) above `1e150^(2^-20)` = 1 + 3.3e-4 (for a normal `M`).
+const UNSTABLE_SQUARINGS: usize = 20;
+
+/// What squaring the closed loop proved.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(super) enum Stability {
+    /// Spectral radius below 1 (after the Cayley transform for the CARE).
+    Stable,
+    /// A mode outside the stability region.
+    Unstable,
+    /// Neither within 64 squarings: a mode within rounding of the boundary.
+    Undecided,
 }

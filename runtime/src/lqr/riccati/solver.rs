@@ -9,6 +9,7 @@ use faer::linalg::triangular_solve;
 use faer::{Accum, Mat, MatRef};
 
 use super::diagnose::diagnose;
+use super::newton::Stability;
 use super::options::{RiccatiOptions, RiccatiSolution};
 use crate::check::{SYMMETRY_TOL, check_finite, check_shape, check_symmetric, symmetrize};
 use crate::lqr::LqrError;
@@ -356,15 +357,24 @@ impl RiccatiSolver {
             Some(s) => RiccatiSolution { iterations, ..s },
             None => self.finish(p, &settled_opts(opts), iterations)?,
         };
-        if s.residual <= SETTLED_RESIDUAL
-            && (self.closed_loop_stable(p, s.k.as_ref()) || diagnose(p).is_none())
-        {
-            Ok(s)
-        } else {
-            Err(LqrError::NoConvergence {
+        // a closed loop proved unstable is not the stabilizing solution, however small its
+        // residual: a mode that `B R^-1 B'` moves only below working precision (found by
+        // `tests/fuzz_solvers.rs`: |B| 2e-6 against R = 2e9 left a mode at radius 1.0028)
+        match self.closed_loop_stability(p, s.k.as_ref()) {
+            Stability::Unstable => {
+                let (re, im) = self.worst_closed_loop_mode(p, s.k.as_ref());
+                Err(LqrError::NotStabilizable { re, im })
+            }
+            stability
+                if s.residual <= SETTLED_RESIDUAL
+                    && (stability == Stability::Stable || diagnose(p).is_none()) =>
+            {
+                Ok(s)
+            }
+            _ => Err(LqrError::NoConvergence {
                 iterations,
                 residual: s.residual,
-            })
+            }),
         }
     }
 
