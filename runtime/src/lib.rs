@@ -70,6 +70,7 @@ pub mod lqr;
 pub mod model;
 pub mod mpc;
 pub mod prelude;
+pub mod qp;
 mod simd;
 #[cfg(feature = "std")]
 mod splitmix;

@@ -1,0 +1,171 @@
+//! What a QP solve is told ([`Options`], [`Start`]) and what it says ([`Status`],
+//! [`Report`], one [`IterationLog`] per iteration).
+
+use super::QpError;
+
+/// The solver's settings; [`Options::default`] is tight enough to meet the peers at a
+/// relative `1e-8` in the objective.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Options {
+    /// The most interior-point iterations of a solve (each one factorisation, two solves).
+    pub max_iterations: usize,
+    /// Solved when the largest primal residual (dynamics, constraint rows with their slacks)
+    /// is at most this times `max(1, largest |f|, largest finite |bound|)`.
+    pub tol_primal: f64,
+    /// Solved when the largest entry of the Lagrangian's gradient is at most this times
+    /// `max(1, largest |lx|, |lu|)`.
+    pub tol_dual: f64,
+    /// Solved when the mean complementarity `mu = s'lambda / m` is at most this times the
+    /// dual scale above.
+    pub tol_mu: f64,
+    /// The fraction of the step to the boundary that is taken (`0 < tau < 1`); the step to
+    /// the boundary is `1 - mu`-close when that is larger (so the last steps are nearly full).
+    pub fraction_to_boundary: f64,
+    /// Added to the diagonal of each `R_t + B_t' P B_t` (and of the free `x_0`'s `P_0`) in
+    /// the Newton matrix only, so the converged point is unchanged; keeps the Riccati
+    /// factorisation defined where a control has neither cost nor bound (and makes an
+    /// unbounded direction show as a long step, which the dual infeasibility test reads).
+    pub regularization: f64,
+    /// The relative threshold of both infeasibility certificates (see [`Status`]).
+    pub tol_infeasible: f64,
+    /// With [`Start::PrimalDual`], slacks and multipliers are raised to at least this
+    /// (an interior point needs them positive, and a warm start from a converged solve has
+    /// inactive multipliers at nearly zero).
+    pub warm_floor: f64,
+    /// Keep the per-iteration log ([`super::Qp::log`]).
+    pub log: bool,
+}
+
+impl Default for Options {
+    fn default() -> Self {
+        Self {
+            max_iterations: 100,
+            tol_primal: 1e-10,
+            tol_dual: 1e-10,
+            tol_mu: 1e-11,
+            fraction_to_boundary: 0.995,
+            regularization: 1e-12,
+            tol_infeasible: 1e-8,
+            warm_floor: 1e-3,
+            log: true,
+        }
+    }
+}
+
+impl Options {
+    pub(crate) fn check(&self) -> Result<(), QpError> {
+        let positive = |v: f64| v.is_finite() && v > 0.0;
+        if self.max_iterations == 0 {
+            return Err(QpError::InvalidOption("max_iterations must be at least 1"));
+        }
+        if !(positive(self.tol_primal) && positive(self.tol_dual) && positive(self.tol_mu)) {
+            return Err(QpError::InvalidOption("tolerances must be finite and > 0"));
+        }
+        if !(self.fraction_to_boundary > 0.0 && self.fraction_to_boundary < 1.0) {
+            return Err(QpError::InvalidOption(
+                "fraction_to_boundary must be in (0, 1)",
+            ));
+        }
+        if !(self.regularization.is_finite() && self.regularization >= 0.0) {
+            return Err(QpError::InvalidOption(
+                "regularization must be finite and >= 0",
+            ));
+        }
+        if !positive(self.tol_infeasible) || !positive(self.warm_floor) {
+            return Err(QpError::InvalidOption(
+                "tol_infeasible and warm_floor must be finite and > 0",
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// Where a solve starts.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Start {
+    /// States and controls zero (the fixed `x0` at knot 0), slacks from them (at least 1),
+    /// multipliers 1.
+    Cold,
+    /// The states and controls in the workspace (the last solution, or what
+    /// [`super::Qp::states_mut`] / [`super::Qp::controls_mut`] wrote); slacks and
+    /// multipliers as [`Start::Cold`].
+    Primal,
+    /// The whole iterate in the workspace: states, controls, costates, slacks and
+    /// multipliers (the last solve's, shifted or not), slacks and multipliers raised to
+    /// [`Options::warm_floor`].
+    PrimalDual,
+}
+
+/// How a solve ended.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Status {
+    /// The tolerances of [`Options`] are met.
+    Solved,
+    /// A Farkas certificate: multipliers `y = (pi, lambda) != 0` with the constraints'
+    /// transpose `M' y` small and the bound value negative, so no point meets the
+    /// constraints. Both numbers are divided by `|y|_inf`.
+    PrimalInfeasible {
+        /// `|M' y|_inf / |y|_inf` (at most [`Options::tol_infeasible`]).
+        residual: f64,
+        /// `(-sum pi_{t+1}' f_t + sum lambda_upper' g_upper - sum lambda_lower' g_lower) / |y|_inf`
+        /// (at most `-tol_infeasible`; the fixed `x0` enters through `f_0`).
+        farkas: f64,
+    },
+    /// A ray `d != 0` of the constraints' recession cone along which the cost falls without
+    /// bound: `H d = 0`, `M d = 0`, `h' d < 0`. Numbers divided by `|d|_inf`.
+    DualInfeasible {
+        /// `max(|H d|_inf, |M d|_inf, the bound rows' violation of the cone) / |d|_inf`.
+        residual: f64,
+        /// `h' d / |d|_inf` (at most `-tol_infeasible`).
+        slope: f64,
+    },
+    /// [`Options::max_iterations`] reached first.
+    IterationLimit,
+    /// A Riccati step met a `R_t + B_t' P B_t` (or a free `x_0`'s `P_0`) that is not positive
+    /// definite at knot `knot`: the QP is not convex there.
+    NotConvex {
+        /// The knot.
+        knot: usize,
+    },
+    /// A residual became NaN or infinite (data of extreme scale).
+    NonFinite,
+}
+
+/// One interior-point iteration, as [`super::Qp::log`] keeps it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct IterationLog {
+    /// The iteration, from 0 (the starting point's residuals).
+    pub iteration: usize,
+    /// The objective at the iterate.
+    pub cost: f64,
+    /// The mean complementarity `s'lambda / m` at the iterate.
+    pub mu: f64,
+    /// The largest primal residual at the iterate.
+    pub primal: f64,
+    /// The largest dual residual at the iterate.
+    pub dual: f64,
+    /// The predictor's step length (0 at the last row, where no step is taken).
+    pub alpha_affine: f64,
+    /// Mehrotra's centring `sigma = (mu_affine / mu)^3`.
+    pub sigma: f64,
+    /// The step length taken.
+    pub alpha: f64,
+}
+
+/// The outcome of a solve (the solution itself stays in the workspace: [`super::Qp::states`],
+/// [`super::Qp::controls`], the multipliers).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Report {
+    /// How it ended.
+    pub status: Status,
+    /// Iterations taken (factorisations).
+    pub iterations: usize,
+    /// The objective at the final iterate.
+    pub cost: f64,
+    /// The largest primal residual at the final iterate.
+    pub primal: f64,
+    /// The largest dual residual at the final iterate.
+    pub dual: f64,
+    /// The final mean complementarity.
+    pub mu: f64,
+}
