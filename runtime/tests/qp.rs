@@ -164,9 +164,10 @@ fn seeded_problem_meets_kkt() {
     let mut qp = Qp::<6, 2, 2>::new(40);
     let report = qp.solve(&p, &Options::default(), Start::Cold).unwrap();
     assert_eq!(report.status, Status::Solved, "{:?}", qp.log());
+    // the tolerances scale with the data (here the terminal gradient, about 30)
     let (stat, feas, comp) = kkt(&p, &qp);
     assert!(
-        stat <= 1e-9 && feas <= 1e-9 && comp <= 1e-9,
+        stat <= 1e-8 && feas <= 1e-9 && comp <= 1e-8,
         "{stat:e} {feas:e} {comp:e}"
     );
     // constraints bind: some multiplier is clearly positive
@@ -176,4 +177,256 @@ fn seeded_problem_meets_kkt() {
         .any(|l| l.x.upper.amax() > 1e-3 || l.x.lower.amax() > 1e-3);
     assert!(active);
     assert!((report.cost - p.cost(qp.states(), qp.controls())).abs() <= 1e-12 * report.cost.abs());
+}
+
+/// A double integrator from `x0` with `|u| <= umax` over `horizon` steps of 0.1 s.
+fn double_integrator<S: costate::ddp::Storage>(
+    mut p: OcpQp<2, 1, 1, S>,
+    x0: [f64; 2],
+    umax: f64,
+) -> OcpQp<2, 1, 1, S> {
+    p.x0 = InitialState::Fixed(SVector::from(x0));
+    for k in p.knots_mut() {
+        k.a = SMatrix::from([[1.0, 0.0], [0.1, 1.0]]);
+        k.b = SMatrix::from([[0.005, 0.1]]);
+        k.lxx = SMatrix::from_diagonal(&SVector::from([1.0, 0.1]));
+        k.luu = SMatrix::from([[0.01]]);
+        k.u_lower = SVector::from([-umax]);
+        k.u_upper = SVector::from([umax]);
+    }
+    p
+}
+
+#[test]
+fn terminal_equality_is_met() {
+    let mut p = double_integrator(OcpQp::new(30), [1.0, 0.0], 2.0);
+    let last = p.knot_mut(30);
+    last.d = SMatrix::from([[1.0], [0.0]]);
+    last.g_lower = SVector::from([0.25]);
+    last.g_upper = SVector::from([0.25]);
+    let mut qp = Qp::<2, 1, 1>::new(30);
+    let report = qp.solve(&p, &Options::default(), Start::Cold).unwrap();
+    assert_eq!(report.status, Status::Solved);
+    assert!(
+        (qp.states()[30][0] - 0.25).abs() <= 1e-9,
+        "{}",
+        qp.states()[30][0]
+    );
+    let (stat, feas, comp) = kkt(&p, &qp);
+    assert!(
+        stat <= 1e-9 && feas <= 1e-9 && comp <= 1e-9,
+        "{stat:e} {feas:e} {comp:e}"
+    );
+}
+
+#[test]
+fn unreachable_terminal_state_is_primal_infeasible() {
+    // |u| <= 0.1 for 1 s cannot move the position from 0 to 5
+    let mut p = double_integrator(OcpQp::new(10), [0.0, 0.0], 0.1);
+    let last = p.knot_mut(10);
+    last.x_lower = SVector::from([5.0, f64::NEG_INFINITY]);
+    let mut qp = Qp::<2, 1, 1>::new(10);
+    let report = qp.solve(&p, &Options::default(), Start::Cold).unwrap();
+    match report.status {
+        Status::PrimalInfeasible { residual, farkas } => {
+            assert!(
+                residual <= 1e-8 && farkas < -1e-8,
+                "{residual:e} {farkas:e}"
+            );
+        }
+        other => panic!(
+            "{other:?} after {} iterations: {:?}",
+            report.iterations,
+            qp.log()
+        ),
+    }
+}
+
+#[test]
+fn cost_falling_without_bound_is_dual_infeasible() {
+    // a control with a linear cost, no curvature and no bound
+    let mut p = double_integrator(OcpQp::new(10), [0.0, 0.0], f64::INFINITY);
+    for t in 0..10 {
+        let k = p.knot_mut(t);
+        k.luu = SMatrix::zeros();
+        k.lu = SVector::from([1.0]);
+        k.lxx = SMatrix::zeros();
+        k.a = SMatrix::identity();
+        k.b = SMatrix::zeros();
+    }
+    p.knot_mut(10).lxx = SMatrix::zeros();
+    let mut qp = Qp::<2, 1, 1>::new(10);
+    let report = qp.solve(&p, &Options::default(), Start::Cold).unwrap();
+    match report.status {
+        Status::DualInfeasible { residual, slope } => {
+            assert!(residual <= 1e-8 && slope < -1e-8, "{residual:e} {slope:e}");
+        }
+        other => panic!("{other:?}"),
+    }
+}
+
+#[test]
+fn malformed_input_is_a_typed_error() {
+    let good = double_integrator(OcpQp::new(5), [0.0, 0.0], 1.0);
+    let mut qp = Qp::<2, 1, 1>::new(5);
+    let o = Options::default();
+    let mut p = good.clone();
+    p.knot_mut(2).a[(1, 0)] = f64::NAN;
+    assert_eq!(
+        qp.solve(&p, &o, Start::Cold),
+        Err(QpError::NonFinite {
+            what: "a",
+            knot: 2,
+            index: 1
+        })
+    );
+    let mut p = good.clone();
+    p.knot_mut(3).u_lower[0] = 2.0;
+    assert!(matches!(
+        qp.solve(&p, &o, Start::Cold),
+        Err(QpError::InconsistentBounds {
+            what: "u",
+            knot: 3,
+            ..
+        })
+    ));
+    let mut p = good.clone();
+    p.knot_mut(0).x_upper[0] = -1.0;
+    assert!(matches!(
+        qp.solve(&p, &o, Start::Cold),
+        Err(QpError::InitialStateOutsideBounds { index: 0, .. })
+    ));
+    let p = double_integrator(OcpQp::new(6), [0.0, 0.0], 1.0);
+    assert_eq!(
+        qp.solve(&p, &o, Start::Cold),
+        Err(QpError::HorizonMismatch {
+            expected: 5,
+            got: 6
+        })
+    );
+    let bad = Options {
+        fraction_to_boundary: 1.0,
+        ..o
+    };
+    assert!(matches!(
+        qp.solve(&good, &bad, Start::Cold),
+        Err(QpError::InvalidOption(_))
+    ));
+    let mut empty = Qp::<2, 1, 1>::new(0);
+    assert_eq!(
+        empty.solve(&OcpQp::new(0), &o, Start::Cold),
+        Err(QpError::EmptyHorizon)
+    );
+}
+
+#[test]
+fn indefinite_hessian_is_reported_as_not_convex() {
+    let mut p = double_integrator(OcpQp::new(5), [0.5, 0.0], f64::INFINITY);
+    p.knot_mut(3).luu = SMatrix::from([[-1.0]]);
+    let mut qp = Qp::<2, 1, 1>::new(5);
+    let report = qp.solve(&p, &Options::default(), Start::Cold).unwrap();
+    assert_eq!(report.status, Status::NotConvex { knot: 3 });
+}
+
+#[test]
+fn warm_start_from_a_neighbouring_problem_takes_fewer_iterations() {
+    let p = seeded::problem::<6, 2, 2>(11, 40);
+    let mut qp = Qp::<6, 2, 2>::new(40);
+    let o = Options::default();
+    let cold = qp.solve(&p, &o, Start::Cold).unwrap();
+    assert_eq!(cold.status, Status::Solved);
+    // the next QP of an SQP or MPC step: the same structure, slightly moved data
+    let mut q = p.clone();
+    for k in q.knots_mut() {
+        k.lx *= 1.01;
+        k.f *= 0.99;
+    }
+    let mut fresh = Qp::<6, 2, 2>::new(40);
+    let cold_q = fresh.solve(&q, &o, Start::Cold).unwrap();
+    let warm = qp.solve(&q, &o, Start::PrimalDual).unwrap();
+    assert_eq!(warm.status, Status::Solved);
+    assert!(
+        warm.iterations < cold_q.iterations,
+        "warm {} cold {}",
+        warm.iterations,
+        cold_q.iterations
+    );
+    assert!((warm.cost - cold_q.cost).abs() <= 1e-9 * cold_q.cost.abs());
+}
+
+#[test]
+fn fixed_storage_and_free_initial_state() {
+    let heap = double_integrator(OcpQp::new(20), [1.0, 0.0], 0.5);
+    let fixed = double_integrator(OcpQp::<2, 1, 1, Fixed<21>>::fixed(), [1.0, 0.0], 0.5);
+    let mut a = Qp::<2, 1, 1>::new(20);
+    let mut b = Qp::<2, 1, 1, Fixed<21>>::fixed();
+    let o = Options::default();
+    let ra = a.solve(&heap, &o, Start::Cold).unwrap();
+    let rb = b.solve(&fixed, &o, Start::Cold).unwrap();
+    assert_eq!(ra.status, Status::Solved);
+    assert_eq!((ra.cost, ra.iterations), (rb.cost, rb.iterations));
+    assert_eq!(a.controls(), b.controls());
+    // Fixed keeps the last iteration of the log
+    assert_eq!(b.log().len(), 1);
+    assert_eq!(a.log().len(), ra.iterations + 1);
+
+    // x_0 free, with a linear cost pulling it to the box's corner: the KKT conditions hold
+    // with x_0 a variable, and it lands on its bound
+    let mut free = heap.clone();
+    free.x0 = InitialState::Free;
+    let k0 = free.knot_mut(0);
+    k0.lx = SVector::from([-5.0, 0.0]);
+    k0.x_upper = SVector::from([0.75, 1.0]);
+    k0.x_lower = SVector::from([-1.0, -1.0]);
+    let r = a.solve(&free, &o, Start::Cold).unwrap();
+    assert_eq!(r.status, Status::Solved);
+    let (stat, feas, comp) = kkt(&free, &a);
+    assert!(
+        stat <= 1e-9 && feas <= 1e-9 && comp <= 1e-9,
+        "{stat:e} {feas:e} {comp:e}"
+    );
+    assert!((a.states()[0][0] - 0.75).abs() <= 1e-9);
+}
+
+/// The peers' optima of the small seeded cases (`scripts/compare_qp.py --fixture`: OSQP,
+/// PIQP and Clarabel at tolerance 1e-10 on the QP that `qp_bench` wrote from the same
+/// `seeded::problem`): the same objective to a relative 1e-8 and the same controls.
+#[test]
+fn seeded_problems_meet_the_peers_optima() {
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/fixtures/qp_peers.json"
+    ))
+    .unwrap();
+    let fixture: serde_json::Value = serde_json::from_str(&text).unwrap();
+    let cases = fixture.as_object().unwrap();
+    assert_eq!(cases.len(), 3);
+    for (name, case) in cases {
+        let seed = case["seed"].as_u64().unwrap();
+        let horizon = case["horizon"].as_u64().unwrap() as usize;
+        let p = seeded::problem::<4, 2, 2>(seed, horizon);
+        let mut qp = Qp::<4, 2, 2>::new(horizon);
+        let report = qp.solve(&p, &Options::default(), Start::Cold).unwrap();
+        assert_eq!(report.status, Status::Solved, "{name}");
+        let peers = case["peers"].as_object().unwrap();
+        assert!(peers.len() >= 3, "{name}");
+        for (solver, r) in peers {
+            let cost = r["cost"].as_f64().unwrap();
+            let rel = (report.cost - cost).abs() / cost.abs();
+            assert!(
+                rel <= 1e-8,
+                "{name} {solver}: {} vs {cost}: {rel:e}",
+                report.cost
+            );
+            let mut du = 0.0f64;
+            for (t, u) in r["controls"].as_array().unwrap().iter().enumerate() {
+                for (i, v) in u.as_array().unwrap().iter().enumerate() {
+                    du = du.max((qp.controls()[t][i] - v.as_f64().unwrap()).abs());
+                }
+            }
+            // the objective is flat to first order at the optimum, the controls are not: at
+            // the peers' 1e-10 tolerances they agree with ours to a few 1e-6
+            assert!(du <= 2e-5, "{name} {solver}: controls differ by {du:e}");
+        }
+    }
 }

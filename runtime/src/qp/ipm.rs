@@ -351,6 +351,10 @@ fn bound_step(v: f64, dv: f64, alpha: &mut f64) {
     }
 }
 
+/// The largest regularisation a failed factorisation is retried with (times the dual scale):
+/// beyond it `Q_uu` is taken to be indefinite in fact ([`Status::NotConvex`]).
+const MAX_REGULARIZATION: f64 = 1e-6;
+
 /// What the residual pass sums over the knots.
 #[derive(Debug, Clone, Copy, Default)]
 struct Totals {
@@ -552,11 +556,17 @@ impl<const NX: usize, const NU: usize, const NC: usize, S: Storage> Qp<NX, NU, N
                     g: bg.weights(&s.g, &l.g),
                 };
             }
-            if let Err(knot) = self
-                .riccati
-                .factor(knots, &self.weights, x0, options.regularization)
-            {
-                return Ok(report(Status::NotConvex { knot }));
+            // near the boundary the barrier weights span many orders of magnitude and rounding
+            // can cost `Q_uu` its definiteness; more regularisation changes the Newton matrix
+            // only, not the point it converges to
+            let mut reg = options.regularization;
+            while let Err(knot) = self.riccati.factor(knots, &self.weights, x0, reg) {
+                if reg >= MAX_REGULARIZATION * scales.dual {
+                    return Ok(report(Status::NotConvex { knot }));
+                }
+                reg = (reg * 100.0)
+                    .max(1e-10 * scales.dual)
+                    .min(MAX_REGULARIZATION * scales.dual);
             }
 
             // predictor, then corrector with the same factor

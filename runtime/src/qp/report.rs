@@ -25,6 +25,10 @@ pub struct Options {
     /// the Newton matrix only, so the converged point is unchanged; keeps the Riccati
     /// factorisation defined where a control has neither cost nor bound (and makes an
     /// unbounded direction show as a long step, which the dual infeasibility test reads).
+    /// When a factorisation fails nonetheless (rounding near the boundary, where barrier
+    /// weights span many orders of magnitude), it is retried with 100 times more, up to
+    /// `1e-6` times the dual scale; a `Q_uu` still not positive definite then is
+    /// [`Status::NotConvex`].
     pub regularization: f64,
     /// The relative threshold of both infeasibility certificates (see [`Status`]).
     pub tol_infeasible: f64,
