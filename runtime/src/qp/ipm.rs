@@ -351,9 +351,14 @@ fn bound_step(v: f64, dv: f64, alpha: &mut f64) {
     }
 }
 
-/// The largest regularisation a failed factorisation is retried with (times the dual scale):
-/// beyond it `Q_uu` is taken to be indefinite in fact ([`Status::NotConvex`]).
+/// The largest regularisation a failed factorisation is retried with, times the dual scale
+/// (data) and times the largest barrier weight (rounding): beyond both, `Q_uu` is taken to be
+/// indefinite in fact ([`Status::NotConvex`]). An active row's weight `lambda / s` grows like
+/// `1 / mu`, and `P_t = Q_xx - K' Q_uu K` is then a difference of entries of that size, whose
+/// rounding (a few `1e-16` of them) can cost the next `Q_uu` its definiteness: the seeded
+/// `T = 100` problem failed so at a gap of `1e-9`, with weights near `1e16`.
 const MAX_REGULARIZATION: f64 = 1e-6;
+const MAX_REGULARIZATION_PER_WEIGHT: f64 = 1e-12;
 
 /// What the residual pass sums over the knots.
 #[derive(Debug, Clone, Copy, Default)]
@@ -531,7 +536,7 @@ impl<const NX: usize, const NU: usize, const NC: usize, S: Storage> Qp<NX, NU, N
             }
             if tot.primal <= options.tol_primal * scales.primal
                 && tot.dual <= options.tol_dual * scales.dual
-                && mu <= options.tol_mu * scales.dual
+                && tot.comp <= options.tol_gap * tot.cost.abs().max(1.0)
             {
                 return Ok(report(Status::Solved));
             }
@@ -561,12 +566,17 @@ impl<const NX: usize, const NU: usize, const NC: usize, S: Storage> Qp<NX, NU, N
             // only, not the point it converges to
             let mut reg = options.regularization;
             while let Err(knot) = self.riccati.factor(knots, &self.weights, x0, reg) {
-                if reg >= MAX_REGULARIZATION * scales.dual {
+                let max_weight = self
+                    .weights
+                    .iter()
+                    .map(|w| w.x.amax().max(w.u.amax()).max(w.g.amax()))
+                    .fold(0.0, f64::max);
+                let cap = (MAX_REGULARIZATION * scales.dual)
+                    .max(MAX_REGULARIZATION_PER_WEIGHT * max_weight);
+                if reg >= cap {
                     return Ok(report(Status::NotConvex { knot }));
                 }
-                reg = (reg * 100.0)
-                    .max(1e-10 * scales.dual)
-                    .min(MAX_REGULARIZATION * scales.dual);
+                reg = (reg * 100.0).max(1e-10 * scales.dual).min(cap);
             }
 
             // predictor, then corrector with the same factor
@@ -582,7 +592,8 @@ impl<const NX: usize, const NU: usize, const NC: usize, S: Storage> Qp<NX, NU, N
                         + bg.complementarity(&s.g, &l.g, &ds.g, &dl.g, alpha_aff);
                 }
                 let mu_aff = comp_aff / tot.rows as f64;
-                let sigma = (mu_aff / mu).powi(3).clamp(0.0, 1.0);
+                let ratio = (mu_aff / mu).clamp(0.0, 1.0);
+                let sigma = ratio * ratio * ratio;
                 let (alpha_max, ray) = self.newton_step(knots, x0, Target::Corrector(sigma * mu));
                 // nearly the whole step to the boundary once mu is small
                 let tau = options.fraction_to_boundary.max(1.0 - mu).min(1.0 - 1e-8);
@@ -590,10 +601,11 @@ impl<const NX: usize, const NU: usize, const NC: usize, S: Storage> Qp<NX, NU, N
             } else {
                 (1.0, 0.0, ray_aff)
             };
-            if let Some((residual, slope)) = ray {
-                if residual <= options.tol_infeasible && slope <= -options.tol_infeasible {
-                    return Ok(report(Status::DualInfeasible { residual, slope }));
-                }
+            if let Some((residual, slope)) = ray
+                && residual <= options.tol_infeasible
+                && slope <= -options.tol_infeasible
+            {
+                return Ok(report(Status::DualInfeasible { residual, slope }));
             }
 
             // the step

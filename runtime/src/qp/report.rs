@@ -15,9 +15,11 @@ pub struct Options {
     /// Solved when the largest entry of the Lagrangian's gradient is at most this times
     /// `max(1, largest |lx|, |lu|)`.
     pub tol_dual: f64,
-    /// Solved when the mean complementarity `mu = s'lambda / m` is at most this times the
-    /// dual scale above.
-    pub tol_mu: f64,
+    /// Solved when the duality gap `s'lambda` (the sum over all bounded sides) is at most
+    /// this times `max(1, |objective|)`. The gap, not the mean `mu`, bounds how far the
+    /// objective is from the optimum, and with it (by the Hessian's curvature) the
+    /// controls: the peers' relative gap tolerance.
+    pub tol_gap: f64,
     /// The fraction of the step to the boundary that is taken (`0 < tau < 1`); the step to
     /// the boundary is `1 - mu`-close when that is larger (so the last steps are nearly full).
     pub fraction_to_boundary: f64,
@@ -46,7 +48,7 @@ impl Default for Options {
             max_iterations: 100,
             tol_primal: 1e-10,
             tol_dual: 1e-10,
-            tol_mu: 1e-11,
+            tol_gap: 1e-10,
             fraction_to_boundary: 0.995,
             regularization: 1e-12,
             tol_infeasible: 1e-8,
@@ -62,7 +64,7 @@ impl Options {
         if self.max_iterations == 0 {
             return Err(QpError::InvalidOption("max_iterations must be at least 1"));
         }
-        if !(positive(self.tol_primal) && positive(self.tol_dual) && positive(self.tol_mu)) {
+        if !(positive(self.tol_primal) && positive(self.tol_dual) && positive(self.tol_gap)) {
             return Err(QpError::InvalidOption("tolerances must be finite and > 0"));
         }
         if !(self.fraction_to_boundary > 0.0 && self.fraction_to_boundary < 1.0) {

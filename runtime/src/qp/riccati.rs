@@ -1,6 +1,6 @@
 //! The Newton system of one interior-point iteration, solved as a Riccati recursion over the
-//! knots: factorised once per iteration ([`Riccati::factor`], `O(T (nx + nu)^3)`), then
-//! solved for as many right-hand sides as the iteration needs ([`Riccati::solve`], Mehrotra's
+//! knots: factorised once per iteration (`Riccati::factor`, `O(T (nx + nu)^3)`), then
+//! solved for as many right-hand sides as the iteration needs (`Riccati::solve`, Mehrotra's
 //! predictor and corrector, `O(T (nx + nu)^2)` each).
 //!
 //! With the slacks and multipliers eliminated, the Newton step `(dx, du, dpi)` is the
@@ -81,7 +81,8 @@ fn cholesky<const N: usize>(m: &SMatrix<f64, N, N>) -> Option<SMatrix<f64, N, N>
         for k in 0..j {
             d -= l[(j, k)] * l[(j, k)];
         }
-        if !(d > 0.0) || !d.is_finite() {
+        // NaN fails this test too
+        if d.is_nan() || d <= 0.0 || d.is_infinite() {
             return None;
         }
         let root = libm::sqrt(d);
