@@ -13,7 +13,8 @@
 //! `DIR/<case>.ours.json` our solution (cost, states, controls, iterations). The time is the
 //! median wall time of `--reps` cold solves in one workspace, after three warm-up solves
 //! (validation, every iteration; not the workspace's allocation). Prints one line per case and
-//! last `OURS {json}`. A binary rather than an example, so CI (which runs every example) does
+//! last `OURS {json}`; with `QP_LOG` set in the environment, also each case's iteration log.
+//! A binary rather than an example, so CI (which runs every example) does
 //! not time it.
 
 use std::path::{Path, PathBuf};
@@ -96,6 +97,18 @@ fn case<const NX: usize, const NU: usize, const NC: usize>(
         report = Some(r);
     }
     let report = report.expect("at least one solve");
+    if std::env::var_os("QP_LOG").is_some() {
+        let logged = Options::default();
+        qp.solve(&p, &logged, Start::Cold)
+            .expect("a well-formed problem");
+        println!("{name}: iteration, cost, mu, primal, dual, alpha_affine, sigma, alpha");
+        for e in qp.log() {
+            println!(
+                "  {:3} {:+.12e} {:.2e} {:.2e} {:.2e} {:.3} {:.2e} {:.3}",
+                e.iteration, e.cost, e.mu, e.primal, e.dual, e.alpha_affine, e.sigma, e.alpha
+            );
+        }
+    }
     times.sort_by(f64::total_cmp);
     let median = times[times.len() / 2];
     let solved = report.status == Status::Solved;

@@ -370,6 +370,8 @@ struct Totals {
     cost: f64,
     /// `|M' y|_inf` (the dual residual without the cost's gradient).
     certificate: f64,
+    /// `|H z + h|_inf` (the cost's gradient).
+    gradient: f64,
     /// The Farkas bound value of the current multipliers.
     farkas: f64,
     /// `|y|_inf`.
@@ -535,7 +537,7 @@ impl<const NX: usize, const NU: usize, const NC: usize, S: Storage> Qp<NX, NU, N
                 });
             }
             if tot.primal <= options.tol_primal * scales.primal
-                && tot.dual <= options.tol_dual * scales.dual
+                && tot.dual <= options.tol_dual * scales.dual.max(tot.gradient).max(tot.certificate)
                 && tot.comp <= options.tol_gap * tot.cost.abs().max(1.0)
             {
                 return Ok(report(Status::Solved));
@@ -747,6 +749,7 @@ impl<const NX: usize, const NU: usize, const NC: usize, S: Storage> Qp<NX, NU, N
                 let ru = kn.lux * x + kn.luu * u + kn.lu + my_u;
                 tot.dual = tot.dual.max(ru.amax());
                 tot.certificate = tot.certificate.max(my_u.amax());
+                tot.gradient = tot.gradient.max((ru - my_u).amax());
                 self.ru[t] = ru;
                 let rd = kn.step(&x, &u) - self.xs[t + 1];
                 tot.primal = tot.primal.max(rd.amax());
@@ -758,6 +761,7 @@ impl<const NX: usize, const NU: usize, const NC: usize, S: Storage> Qp<NX, NU, N
             if t > 0 || !fixed {
                 tot.dual = tot.dual.max(self.rx[t].amax());
                 tot.certificate = tot.certificate.max(my_x.amax());
+                tot.gradient = tot.gradient.max(grad_x.amax());
             } else {
                 // the fixed x0's rows: A_0' pi_1 + D_0' dlambda moves to the bound side
                 tot.farkas -= x.dot(&my_x);

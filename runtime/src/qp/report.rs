@@ -13,7 +13,10 @@ pub struct Options {
     /// is at most this times `max(1, largest |f|, largest finite |bound|)`.
     pub tol_primal: f64,
     /// Solved when the largest entry of the Lagrangian's gradient is at most this times
-    /// `max(1, largest |lx|, |lu|)`.
+    /// the largest of `1`, `|lx|`, `|lu|` and its two parts at the iterate, the cost's
+    /// gradient `|H z + h|` and the constraints' `|M' y|` (relative, as Clarabel's and
+    /// PIQP's tests are: an active bound's multiplier of 100 cannot be met to `1e-10`
+    /// absolutely, its rounding alone is `1e-14` of it per product).
     pub tol_dual: f64,
     /// Solved when the duality gap `s'lambda` (the sum over all bounded sides) is at most
     /// this times `max(1, |objective|)`. The gap, not the mean `mu`, bounds how far the
