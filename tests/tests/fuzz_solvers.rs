@@ -173,3 +173,11 @@ fn a_numerically_uncontrollable_mode_is_not_a_solution() {
     );
     assert!(case.is_ok(), "{case:?}");
 }
+
+/// Found by the property above (seed 1, case 750): `Q` = 1.2e9 against `R` = 1; the DARE was
+/// returned with a relative residual of 0.69 and a closed loop of radius 3.4.
+#[test]
+fn a_large_state_weight_is_solved_or_refused() {
+    let case = riccati_case(7, 1, 15077549851385125447, 1248984970.8223538, 1.0, 1.0);
+    assert!(case.is_ok(), "{case:?}");
+}

@@ -21,6 +21,10 @@ use crate::lqr::lu::Lu;
 /// benchmark cases range from 1e-14 to 1e-6 in absolute terms.
 pub(super) const SETTLED_RESIDUAL: f64 = 1e-10;
 
+/// The largest relative residual at which a converged doubling answer (its `E_k` vanished)
+/// is returned, after the refinement: the loosest of SciPy's bars for its benchmark cases.
+pub(super) const CONVERGED_RESIDUAL: f64 = 1e-6;
+
 /// The largest `n` at which a CARE whose doubling leaves a mode near the imaginary axis takes
 /// the Schur route: nalgebra's unblocked Francis QR on the 2n x 2n Hamiltonian is O(n³) with
 /// a large constant (the route costs 1.0x / 2.5x / 2.9x the doubling path's refinement and
@@ -312,7 +316,19 @@ impl RiccatiSolver {
     fn run(&mut self, p: &Problem<'_>, opts: &RiccatiOptions) -> Result<RiccatiSolution, LqrError> {
         let e0 = fro(self.e.as_ref()).max(1.0);
         let failed = match self.doubling(opts, e0) {
-            Ok((iterations, true)) => return self.finish(p, opts, iterations),
+            Ok((iterations, true)) => {
+                // E_k vanished, but rounding can still leave H_k far from a solution (found
+                // by `tests/fuzz_solvers.rs`: Q = 1.2e9 I against R = 1 at n = 7 came back
+                // with a relative residual of 0.69): such a candidate is no answer
+                let s = self.finish(p, opts, iterations)?;
+                if s.residual <= CONVERGED_RESIDUAL {
+                    return Ok(s);
+                }
+                LqrError::NoConvergence {
+                    iterations,
+                    residual: s.residual,
+                }
+            }
             Ok((iterations, false)) => match self.near_boundary(p, opts, iterations) {
                 Ok(s) => return Ok(s),
                 Err(e) => e,
