@@ -948,7 +948,7 @@ impl<const NX: usize, const NU: usize, S: Storage> Solver<NX, NU, S> {
         };
         let mut cost = 0.0;
         for t in 0..n {
-            let dx = self.xs[t] - self.xs_try[t];
+            let dx = self.xs_try[t] - self.xs[t];
             let mut u = self.us[t] + self.feedforwards[t] * alpha + self.gains[t] * dx;
             if let Some(b) = &p.bounds {
                 u = u.zip_zip_map(&b.lower, &b.upper, |v, l, h| v.max(l).min(h));
