@@ -30,7 +30,9 @@
 //!    violated to [`AlOptions::loose_reduction_tolerance`] and a gradient tolerance of
 //!    [`AlOptions::loose_gradient_tolerance`] or a tenth of the previous violation,
 //!    whichever is smaller (loose at first, tightening with the violation, so that the inner
-//!    solve after a multiplier update still moves), and to [`AlOptions::inner`]'s own
+//!    solve after a multiplier update still moves, below the tight tolerance if the
+//!    violation is below ten times it: an inner solve stopped by the tight gradient
+//!    tolerance before its first step would leave the outer loop only raising `rho`), and to [`AlOptions::inner`]'s own
 //!    (tight) tolerances once the previous outer iteration met
 //!    [`AlOptions::constraint_tolerance`];
 //! 2. updates the multipliers to `lambda <- lambda + rho c` (equalities) and
@@ -301,8 +303,10 @@ pub struct AlOptions {
     /// The inner `reduction_tolerance` while the constraints are violated (at least the tight
     /// one).
     pub loose_reduction_tolerance: f64,
-    /// The inner `gradient_tolerance` while the constraints are violated (at least the tight
-    /// one).
+    /// The inner `gradient_tolerance` while the constraints are violated, lowered to a tenth of
+    /// the previous violation when that is smaller: so below the tight one once the violation
+    /// is below ten times it (a loose solve must still move after a multiplier update; see
+    /// the module docs).
     pub loose_gradient_tolerance: f64,
     /// The largest violation accepted (`|c_i|` for equalities, `max(0, c_i)` for
     /// inequalities), > 0.
@@ -389,15 +393,25 @@ impl AlOptions {
         if self.max_outer_iterations == 0 {
             return Err(InvalidOption("max_outer_iterations must be >= 1"));
         }
+        if self.log && self.max_outer_iterations > Options::MAX_LOGGED_ITERATIONS {
+            return Err(InvalidOption(
+                "with log on, max_outer_iterations must be at most Options::MAX_LOGGED_ITERATIONS (2^20)",
+            ));
+        }
         Ok(())
     }
 
     /// The inner options of an outer iteration: the tight ones, or the loose ones with the
-    /// gradient tolerance also at most a tenth of the previous violation. After a multiplier
-    /// update the inner gradient is of the order of `rho |c|` times the constraint's
-    /// sensitivity to the controls: a fixed tolerance above it (the loose one, or even the
-    /// tight one when the constraint tolerance is far below it) would end the inner solve
-    /// before its first step, and the outer loop would only raise `rho`.
+    /// gradient tolerance also at most a tenth of the previous violation, which can be below
+    /// the tight one (when [`AlOptions::constraint_tolerance`] is far below the tight gradient
+    /// tolerance). After a multiplier update the inner gradient is of the order of `rho |c|`
+    /// times the constraint's sensitivity to the controls: a fixed tolerance above it (the
+    /// loose one, or even the tight one) would end the inner solve before its first step, and
+    /// the outer loop would only raise `rho`. Measured with the floor `max(.., tight)` the
+    /// issue 22 review asked about: the stacked linear-quadratic terminal equality of
+    /// `tests/ddp_constrained.rs` (constraint tolerance 1e-10, tight gradient 1e-6) took 18
+    /// outer iterations and a penalty of 1e6 instead of at most 15, and the rocket of the
+    /// examples 17 outer iterations instead of 12 (43 inner instead of 42), so there is none.
     fn inner_options(&self, tight: bool, previous_violation: f64) -> Options {
         if tight {
             return self.inner;
@@ -917,5 +931,36 @@ impl<const NX: usize, const NU: usize, const NC: usize, const NCT: usize, S: Sto
         }
         self.terminal_multipliers = penalty_terms(&kinds, &c, &self.terminal_multipliers, rho).1;
         Ok((cost, violation))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::AlOptions;
+
+    /// The loose inner tolerances as documented: the reduction tolerance at least the tight
+    /// one, the gradient tolerance the loose one or a tenth of the previous violation,
+    /// whichever is smaller, even below the tight one (the field's docs said "at least the
+    /// tight one", which the rule never was; a floor there measured worse, see
+    /// `inner_options`).
+    #[test]
+    fn the_loose_tolerances_are_what_their_docs_say() {
+        let o = AlOptions {
+            loose_reduction_tolerance: 1e-12,
+            ..AlOptions::default()
+        };
+        for violation in [1.0, 1e-3, 1e-5, 1e-7, 1e-9, 1e-12, 0.0] {
+            let loose = o.inner_options(false, violation);
+            assert_eq!(
+                loose.gradient_tolerance,
+                o.loose_gradient_tolerance.min(0.1 * violation)
+            );
+            assert_eq!(
+                loose.gradient_tolerance < o.inner.gradient_tolerance,
+                0.1 * violation < o.inner.gradient_tolerance
+            );
+            assert_eq!(loose.reduction_tolerance, o.inner.reduction_tolerance);
+        }
+        assert_eq!(o.inner_options(true, 1e-9), o.inner);
     }
 }

@@ -141,6 +141,18 @@ impl<const NX: usize, const NU: usize> Default for Scratch<NX, NU> {
     }
 }
 
+/// Why a knot of the backward pass failed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Failure {
+    /// `Q_uu + mu I` (or its free block, under bounds) is not positive definite: a larger
+    /// `mu` may cure it.
+    Indefinite,
+    /// A `Q` block or the value function is NaN or infinite (an overflow, or NaN
+    /// derivatives): a larger `mu` cures it only if the `Q` blocks are finite and the step's
+    /// gains overflowed, which the caller tells by trying the largest `mu`.
+    NonFinite,
+}
+
 /// One knot's share of the backward pass's totals.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct KnotSummary {
@@ -216,9 +228,10 @@ where
 
 /// One knot of the backward pass in the build `isa` names: the `Q` expansion, `curvature`
 /// (DDP's term, or nothing), the regularised step (`k`, `K`, by Cholesky or under bounds by
-/// the box QP) and the value function. `None` if `Q_uu + mu I` (or its free block) is not
-/// positive definite or the value function is not finite; the outputs are then partly written
-/// and must not be used.
+/// the box QP) and the value function. A [`Failure`] if `Q_uu + mu I` (or its free block) is
+/// not positive definite or something is not finite; `V_x` and `V_xx` are then partly written
+/// and must not be used, while `k`, `K` and the clamped set are written only on success (so
+/// they stay finite whatever fails).
 #[inline]
 pub fn backward<const NX: usize, const NU: usize>(
     isa: Isa,
@@ -226,7 +239,7 @@ pub fn backward<const NX: usize, const NU: usize>(
     curvature: impl AddCurvature<NX, NU>,
     out: KnotOutput<'_, NX, NU>,
     scratch: &mut Scratch<NX, NU>,
-) -> Option<KnotSummary> {
+) -> Result<KnotSummary, Failure> {
     match isa {
         #[cfg(all(feature = "std", target_arch = "x86_64"))]
         Isa::Avx512(simd) => simd.vectorize(Dispatched {
@@ -501,7 +514,7 @@ struct Dispatched<'i, 'a, 'o, const NX: usize, const NU: usize, F, H> {
 impl<const NX: usize, const NU: usize, F: MulAdd, H: AddCurvature<NX, NU>> pulp::NullaryFnOnce
     for Dispatched<'_, '_, '_, NX, NU, F, H>
 {
-    type Output = Option<KnotSummary>;
+    type Output = Result<KnotSummary, Failure>;
 
     #[inline(always)]
     fn call(self) -> Self::Output {
@@ -850,7 +863,7 @@ fn kernel<const NX: usize, const NU: usize>(
     curvature: impl AddCurvature<NX, NU>,
     out: KnotOutput<'_, NX, NU>,
     scratch: &mut Scratch<NX, NU>,
-) -> Option<KnotSummary> {
+) -> Result<KnotSummary, Failure> {
     let v = &input.vxx_next.data.0;
     let (fx, fu) = (&input.fx.data.0, &input.fu.data.0);
     let (g, h) = (input.gradient, input.hessians);
@@ -908,13 +921,15 @@ fn kernel<const NX: usize, const NU: usize>(
     // (and the inverses of its diagonal, the Cholesky's own where it ran here)
     let (l, inv, k, clamped) = match input.bounds {
         None => {
-            let (l, inv) = cholesky(f, &quu_reg.data.0)?;
+            let (l, inv) =
+                cholesky(f, &quu_reg.data.0).ok_or_else(|| refusal(&quu_reg, &qu, &qxu))?;
             let mut k = -qu;
             solve_factored(f, &l, &inv, &mut k.data.0[0]);
             (l, inv, k, [false; NU])
         }
         Some((b, u)) => {
-            let qp = boxqp::solve(&quu_reg, &qu, &(b.lower - u), &(b.upper - u), out.k)?;
+            let qp = boxqp::solve(&quu_reg, &qu, &(b.lower - u), &(b.upper - u), out.k)
+                .ok_or_else(|| refusal(&quu_reg, &qu, &qxu))?;
             let l = qp.free_factor.l_dirty().data.0;
             let mut inv = [0.0; NU];
             for i in 0..NU {
@@ -967,12 +982,14 @@ fn kernel<const NX: usize, const NU: usize>(
             axpy(f, &mut m[i], quu[(j, i)], &kt[j]);
         }
     }
-    let gain = out.gain;
-    f.transpose(&kt, &mut gain.data.0);
+    // K here, written out only once the value function is known finite: a failed pass
+    // leaves the gains of the last successful one
+    let mut gain = [[0.0; NU]; NX];
+    f.transpose(&kt, &mut gain);
     let mut qux = SMatrix::<f64, NU, NX>::zeros();
     f.transpose(&qxu.data.0, &mut qux.data.0);
     let vxx = qxx;
-    f.gemm::<true, NX, NU, NX>(&mut vxx.data.0, &m, &gain.data.0);
+    f.gemm::<true, NX, NU, NX>(&mut vxx.data.0, &m, &gain);
     f.gemm::<true, NX, NU, NX>(&mut vxx.data.0, &kt, &qux.data.0);
     f.mirror(&mut vxx.data.0);
     // `e * 0` is zero for finite `e` and NaN for an infinity or NaN, so a sum of them per row
@@ -988,11 +1005,28 @@ fn kernel<const NX: usize, const NU: usize>(
         finite &= p == 0.0;
     }
     if !finite {
-        return None;
+        return Err(Failure::NonFinite);
     }
+    out.gain.data.0 = gain;
     *out.k = k;
     *out.clamped = clamped;
-    Some(KnotSummary::new(&qu, &k, &quu_k, &clamped))
+    Ok(KnotSummary::new(&qu, &k, &quu_k, &clamped))
+}
+
+/// Why the step's factorisation refused: a non-finite `Q_uu`, `Q_u` or `Q_xu` (which no `mu`
+/// makes finite), or else an indefinite `Q_uu + mu I`. Off the hot path: only on a refusal.
+#[cold]
+fn refusal<const NX: usize, const NU: usize>(
+    quu: &SMatrix<f64, NU, NU>,
+    qu: &SVector<f64, NU>,
+    qxu: &SMatrix<f64, NX, NU>,
+) -> Failure {
+    let finite = |s: &[f64]| s.iter().all(|v| v.is_finite());
+    if finite(quu.as_slice()) && finite(qu.as_slice()) && finite(qxu.as_slice()) {
+        Failure::Indefinite
+    } else {
+        Failure::NonFinite
+    }
 }
 
 /// The Cholesky factor `L` (lower triangle of column-major storage, the upper left zero) of a
@@ -1315,37 +1349,51 @@ mod tests {
         eprintln!("{NX} x {NU}: worst relative difference {worst:e}");
     }
 
-    /// An indefinite `Q_uu` (bounded or not) and a non-finite input are refused, as the
-    /// oracle refuses them.
+    /// An indefinite `Q_uu` (bounded or not), a non-finite input and a value function that
+    /// overflows are refused, as the oracle refuses them, each for its reason; the step's
+    /// outputs (`k`, `K`, the clamped set) are left as they were, finite.
     #[test]
     fn refuses_what_the_oracle_refuses() {
         let mut rng = StdRng::seed_from_u64(10);
         let vxx_next = spd::<NX>(&mut rng, 0.1);
         let vx_next = gauss::<NX, 1>(&mut rng, 1.0);
-        let fx = SMatrix::<f64, NX, NX>::identity();
         let fu = gauss::<NX, NU>(&mut rng, 0.1);
-        let mut stage = StageDerivatives {
-            lx: gauss(&mut rng, 1.0),
-            lu: gauss(&mut rng, 1.0),
-            lxx: SMatrix::identity(),
-            lux: SMatrix::zeros(),
-            luu: -SMatrix::identity() * 10.0,
-        };
         let u = SVector::<f64, NU>::zeros();
         let wide = ControlBounds {
             lower: SVector::from_element(-1e3),
             upper: SVector::from_element(1e3),
         };
-        let warm = SVector::zeros();
+        let warm = SVector::from_element(0.25);
         let none = |_: &SVector<f64, NX>,
                     _: &mut SMatrix<f64, NX, NX>,
                     _: &mut SMatrix<f64, NX, NU>,
                     _: &mut SMatrix<f64, NU, NU>| {};
-        for nan in [false, true] {
-            if nan {
-                stage.luu = SMatrix::identity();
-                stage.lxx[(3, 5)] = f64::NAN;
-            }
+        for case in ["indefinite", "nan", "overflow"] {
+            let mut stage = StageDerivatives {
+                lx: gauss(&mut rng, 1.0),
+                lu: gauss(&mut rng, 1.0),
+                lxx: SMatrix::identity(),
+                lux: SMatrix::zeros(),
+                luu: -SMatrix::identity() * 10.0,
+            };
+            let mut fx = SMatrix::<f64, NX, NX>::identity();
+            let mut vxx_next = vxx_next;
+            let want = match case {
+                "indefinite" => Failure::Indefinite,
+                "nan" => {
+                    stage.luu = SMatrix::identity();
+                    stage.lxx[(3, 5)] = f64::NAN;
+                    Failure::NonFinite
+                }
+                _ => {
+                    // Q_uu finite and positive definite, Q_xu = F_x' V_xx F_u infinite: so
+                    // are K and V_xx
+                    stage.luu = SMatrix::identity();
+                    fx *= 1e300;
+                    vxx_next *= 1e10;
+                    Failure::NonFinite
+                }
+            };
             for bounds in [None, Some((&wide, &u))] {
                 let input = KnotInput {
                     vx_next: &vx_next,
@@ -1359,9 +1407,10 @@ mod tests {
                     mu: 0.0,
                     bounds,
                 };
-                assert!(oracle(&input, &warm, None).is_none());
+                assert!(oracle(&input, &warm, None).is_none(), "{case}");
+                let before = SMatrix::<f64, NU, NX>::from_element(7.0);
                 let (mut vx, mut vxx, mut k, mut gain) =
-                    (SVector::zeros(), SMatrix::zeros(), warm, SMatrix::zeros());
+                    (SVector::zeros(), SMatrix::zeros(), warm, before);
                 let mut clamped = [false; NU];
                 let out = KnotOutput {
                     vx: &mut vx,
@@ -1370,10 +1419,11 @@ mod tests {
                     gain: &mut gain,
                     clamped: &mut clamped,
                 };
-                assert!(
-                    backward(Isa::detect(), &input, none, out, &mut Scratch::default()).is_none(),
-                    "nan {nan}"
-                );
+                let got = backward(Isa::detect(), &input, none, out, &mut Scratch::default());
+                assert_eq!(got, Err(want), "{case}, bounded {}", bounds.is_some());
+                assert_eq!(gain, before, "{case}: the gain was overwritten");
+                assert_eq!(k, warm, "{case}: k was overwritten");
+                assert_eq!(clamped, [false; NU]);
             }
         }
     }

@@ -90,8 +90,23 @@ pub struct Options {
     /// iterations instead of converging to 1.5253 in 42 (a terminal-only objective, where
     /// Gauss-Newton has almost no curvature and stalls).
     pub gauss_newton_fallback: bool,
+    /// Add the regularisation `mu` to the diagonal of every `V_xx` as well as to `Q_uu`'s
+    /// (Crocoddyl's `preg`), so that an indefinite `Q_xx` (DDP's second-order term) does not
+    /// pass into `V_xx` unchecked. Off by default: it pays from state warm starts and costs
+    /// a little from the examples' own control starts. Measured (iterations off / on, the
+    /// examples' problems and options, default `gauss_newton_fallback` unless said):
+    /// from their own starts DDP on the cart-pole swing-up 66 / 68, the 7-link chain 13 / 11,
+    /// the planar quadrotor 16 / 21, the 2-link arm 16 / 15, the unicycle (T = 100) 15 / 16,
+    /// the rocket's augmented Lagrangian 43 / 51 inner iterations (iLQR unchanged on all but
+    /// the rocket, which ends `IterationLimit` either way); from a straight line of states to
+    /// the target (FDDP) the quadrotor 45 / 11 (DDP) and 58 / 23 (iLQR), the cart-pole 27 / 20
+    /// (DDP; 22 / 13 with the fallback), the unicycle 12 / 10, the chain and the arm unchanged;
+    /// the cart-pole MPC and its cart-track variant unchanged (162 DDP iterations over 160
+    /// steps), as their solves rarely regularise.
+    pub regularize_value_hessian: bool,
     /// Record an [`IterationLog`] per iteration (off by default; the log is the one
-    /// allocation of a solve, reserved before the first iteration).
+    /// allocation of a solve, reserved before the first iteration, so with it on
+    /// `max_iterations` may be at most [`Options::MAX_LOGGED_ITERATIONS`]).
     pub log: bool,
 }
 
@@ -105,17 +120,28 @@ impl Default for Options {
             regularization: Regularization::default(),
             line_search: LineSearch::default(),
             gauss_newton_fallback: false,
+            regularize_value_hessian: false,
             log: false,
         }
     }
 }
 
 impl Options {
+    /// The largest `max_iterations` a logged solve takes: the log reserves an entry per
+    /// iteration up front (about 80 MB at this bound), and a reservation beyond the address
+    /// space would panic or abort.
+    pub const MAX_LOGGED_ITERATIONS: usize = 1 << 20;
+
     pub(crate) fn validate(&self) -> Result<(), super::DdpError> {
         use super::DdpError::InvalidOption;
         let r = &self.regularization;
         let l = &self.line_search;
         let pos = |v: f64| v.is_finite() && v > 0.0;
+        if self.log && self.max_iterations > Self::MAX_LOGGED_ITERATIONS {
+            return Err(InvalidOption(
+                "with log on, max_iterations must be at most Options::MAX_LOGGED_ITERATIONS (2^20)",
+            ));
+        }
         if !(self.reduction_tolerance >= 0.0 && self.reduction_tolerance.is_finite()) {
             return Err(InvalidOption("reduction_tolerance must be finite and >= 0"));
         }
@@ -192,7 +218,10 @@ pub struct Solution {
     pub gradient: f64,
     /// The final regularisation `mu`.
     pub regularization: f64,
-    /// The largest gap (infinity norm) of the final trajectory: 0 for a rollout.
+    /// The largest gap (infinity norm) of the final trajectory, [`super::Solver::states`]
+    /// with [`super::Solver::controls`]: 0 for a rollout, and the gaps' true size when they
+    /// were counted as closed by [`Options::gap_tolerance`] (at most it) and no step has been
+    /// taken since.
     pub max_gap: f64,
     /// How many control components are clamped at a bound, summed over the knots, in the
     /// last backward pass.

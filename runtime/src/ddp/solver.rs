@@ -200,6 +200,8 @@ pub struct Solver<
     vx: S::Buf<SVector<f64, NX>>,
     vxx: S::Buf<SMatrix<f64, NX, NX>>,
     clamped: S::Buf<[bool; NU]>,
+    /// [`Options::regularize_value_hessian`] of the solve under way.
+    regularize_value: bool,
     log: S::Log<IterationLog>,
     profile: Profile,
 }
@@ -261,6 +263,7 @@ impl<const NX: usize, const NU: usize, S: Storage> Solver<NX, NU, S> {
             vx: S::buffer(n + 1, SVector::zeros()),
             vxx: S::buffer(n + 1, SMatrix::zeros()),
             clamped: S::buffer(n, [false; NU]),
+            regularize_value: false,
             log: Default::default(),
             profile: Profile::default(),
         }
@@ -497,6 +500,7 @@ impl<const NX: usize, const NU: usize, S: Storage> Solver<NX, NU, S> {
         H: Curvature<NX, NU, M>,
     {
         self.validate(&p.bounds, x0, &warm, options)?;
+        self.regularize_value = options.regularize_value_hessian;
         let n = self.horizon();
         self.log.start(if options.log {
             options.max_iterations
@@ -564,14 +568,14 @@ impl<const NX: usize, const NU: usize, S: Storage> Solver<NX, NU, S> {
                 solution.status = Status::NonFinite { what, knot };
                 return Ok(solution);
             }
+            // the true gaps of the trajectory in `xs`, `us`: the buffer is zero for a rollout,
+            // and keeps gaps counted as closed by the tolerance until a step replaces the
+            // trajectory by a rollout (the passes read it only while the gaps are open)
             let max_gap = self.gaps.iter().map(|g| g.amax()).fold(0.0, f64::max);
-            if feasible || max_gap <= options.gap_tolerance {
+            if max_gap <= options.gap_tolerance {
                 feasible = true;
-                for g in self.gaps.iter_mut() {
-                    *g = SVector::zeros();
-                }
             }
-            solution.max_gap = if feasible { 0.0 } else { max_gap };
+            solution.max_gap = max_gap;
             // backward pass, regularised until Q_uu is positive definite; a DDP pass with a
             // second-order term falls back to the Gauss-Newton step first (module docs)
             let curved = H::SECOND_ORDER && self.second_order_applies(feasible);
@@ -582,16 +586,36 @@ impl<const NX: usize, const NU: usize, S: Storage> Solver<NX, NU, S> {
                 let mut pass = self.backward(isa, p, curvature, mu, feasible);
                 self.profile.backward_passes += 1;
                 second_order = curved;
-                if pass.is_none() && fallback {
+                if pass.is_err() && fallback {
                     pass = self.backward(isa, p, &FirstOrder, mu, feasible);
                     self.profile.backward_passes += 1;
-                    self.profile.gauss_newton_steps += usize::from(pass.is_some());
+                    self.profile.gauss_newton_steps += usize::from(pass.is_ok());
                     second_order = false;
+                }
+                // a non-finite value function that even the largest mu leaves non-finite (the
+                // Q blocks themselves overflow, or are NaN) is cured by no regularisation:
+                // say so now instead of after a pass per increase of mu
+                if let Err((knot::Failure::NonFinite, _)) = pass {
+                    let largest = if second_order {
+                        self.backward(isa, p, curvature, reg.max, feasible)
+                    } else {
+                        self.backward(isa, p, &FirstOrder, reg.max, feasible)
+                    };
+                    self.profile.backward_passes += 1;
+                    if let Err((knot::Failure::NonFinite, knot)) = largest {
+                        self.profile.backward += clock.elapsed();
+                        solution.regularization = mu;
+                        solution.status = Status::NonFinite {
+                            what: "value function",
+                            knot,
+                        };
+                        return Ok(solution);
+                    }
                 }
                 self.profile.backward += clock.elapsed();
                 match pass {
-                    Some(bw) => break Some(bw),
-                    None => {
+                    Ok(bw) => break Some(bw),
+                    Err(_) => {
                         delta = delta.max(1.0) * reg.factor;
                         mu = (mu * delta).max(reg.min);
                         if mu > reg.max {
@@ -655,7 +679,13 @@ impl<const NX: usize, const NU: usize, S: Storage> Solver<NX, NU, S> {
                 core::mem::swap(&mut self.us, &mut self.us_try);
                 solution.cost = c;
                 solution.iterations += 1;
-                if alpha == 1.0 {
+                if feasible || alpha == 1.0 {
+                    // the trial was a rollout from x0 (or closed every gap)
+                    if max_gap > 0.0 {
+                        for g in self.gaps.iter_mut() {
+                            *g = SVector::zeros();
+                        }
+                    }
                     feasible = true;
                 }
                 delta = (delta / reg.factor).min(1.0 / reg.factor);
@@ -682,7 +712,9 @@ impl<const NX: usize, const NU: usize, S: Storage> Solver<NX, NU, S> {
                     step,
                     regularization: solution.regularization,
                     gradient: bw.gradient,
-                    max_gap: if feasible {
+                    max_gap: if step == 0.0 {
+                        max_gap
+                    } else if feasible {
                         0.0
                     } else {
                         max_gap * (1.0 - step)
@@ -823,8 +855,9 @@ impl<const NX: usize, const NU: usize, S: Storage> Solver<NX, NU, S> {
         Ok(())
     }
 
-    /// The backward pass with regularisation `mu`; `None` if a `Q_uu + mu I` (or its free
-    /// block, under bounds) is not positive definite or the value function overflows.
+    /// The backward pass with regularisation `mu`; the knot that failed and why, if a
+    /// `Q_uu + mu I` (or its free block, under bounds) is not positive definite or something
+    /// is not finite (see [`knot::Failure`]).
     #[inline(always)]
     fn backward<M, C, T, H>(
         &mut self,
@@ -833,13 +866,20 @@ impl<const NX: usize, const NU: usize, S: Storage> Solver<NX, NU, S> {
         curvature: &H,
         mu: f64,
         feasible: bool,
-    ) -> Option<Backward>
+    ) -> Result<Backward, (knot::Failure, usize)>
     where
         H: Curvature<NX, NU, M>,
     {
         let n = self.horizon();
         self.vx[n] = self.terminal.lx;
         self.vxx[n] = self.terminal.lxx;
+        // V_xx + mu I, as Crocoddyl's `preg` ([`Options::regularize_value_hessian`])
+        let value_mu = if self.regularize_value { mu } else { 0.0 };
+        if value_mu != 0.0 {
+            for i in 0..NX {
+                self.vxx[n][(i, i)] += value_mu;
+            }
+        }
         let mut out = Backward::default();
         let second_order = self.second_order_applies(feasible);
         let mut scratch = knot::Scratch::default();
@@ -881,13 +921,19 @@ impl<const NX: usize, const NU: usize, S: Storage> Solver<NX, NU, S> {
                 gain: &mut self.gains[t],
                 clamped: &mut self.clamped[t],
             };
-            let knot = knot::backward(isa, &input, add, output, &mut scratch)?;
+            let knot =
+                knot::backward(isa, &input, add, output, &mut scratch).map_err(|e| (e, t))?;
+            if value_mu != 0.0 {
+                for i in 0..NX {
+                    vxx[t][(i, i)] += value_mu;
+                }
+            }
             out.dg += knot.dg;
             out.dq += knot.dq;
             out.gradient = out.gradient.max(knot.gradient);
             out.clamped += knot.clamped;
         }
-        Some(out)
+        Ok(out)
     }
 
     /// The linear and quadratic terms `(d1, d2)` of the expected reduction after the
