@@ -192,9 +192,12 @@ pub enum Status {
     /// The regularisation exceeded its maximum: no descent step could be found.
     Diverged,
     /// The model returned a NaN or infinite value (or derivative) at the current trajectory,
-    /// which is left at the last point where everything was finite.
+    /// or the value function there is non-finite at a knot even with the largest
+    /// regularisation (an overflow no `mu` cures, or NaN second derivatives); the trajectory
+    /// is left at the last point where everything was finite.
     NonFinite {
-        /// What was non-finite (`"dynamics"`, `"stage cost"`, `"terminal cost"`).
+        /// What was non-finite (`"dynamics"`, `"stage cost"`, `"terminal cost"`,
+        /// `"value function"`).
         what: &'static str,
         /// The knot.
         knot: usize,

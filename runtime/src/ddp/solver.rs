@@ -284,7 +284,9 @@ impl<const NX: usize, const NU: usize, S: Storage> Solver<NX, NU, S> {
         &self.us
     }
 
-    /// The gaps of the last solve: `x0 - x_0`, then `F(x_t, u_t) - x_{t+1}` (zero once closed).
+    /// The gaps of the last solve: `x0 - x_0`, then `F(x_t, u_t) - x_{t+1}` (zero once a step
+    /// closed them; gaps counted as closed by [`Options::gap_tolerance`] keep their size until
+    /// the next step).
     pub fn gaps(&self) -> &[SVector<f64, NX>] {
         &self.gaps
     }
