@@ -5,19 +5,29 @@
 //! # The warm start
 //!
 //! After a solve at time `k`, the trajectory `(x_0 .. x_T, u_0 .. u_{T-1})` is shifted by one
-//! knot: `x_1 .. x_T, x_T` and `u_1 .. u_{T-1}, u_{T-1}` (the tail repeats its last knot). At
-//! `k + 1` the solver starts from that trajectory with the *measured* state as `x0`: where the
-//! plant did what the model predicted, the warm start is a rollout and one iteration or two
-//! suffice; where it did not (model mismatch, noise, a push), the difference is the initial
-//! gap `x0 - x_0`, which the first full step closes (the FDDP form of [`crate::ddp`]), so no
-//! extra rollout is needed. The first solve (or one after [`Mpc::reset`]) starts from zero
-//! controls rolled out, or from the guess of [`Mpc::with_initial_controls`] or
+//! knot: `x_1 .. x_T, F(x_T, u_{T-1})` and `u_1 .. u_{T-1}, u_{T-1}` (the last control
+//! repeated, its state rolled out, so the shift of a rollout is a rollout from `x_1`). At
+//! `k + 1`, before the solve, that trajectory is rolled out from the *measured* state `x`
+//! under the previous solve's feedback, `u_t <- u_t + K_{t+1} (x_t - x_t^shifted)` (projected
+//! on the bounds): where the plant did what the model predicted this changes nothing; where
+//! it did not (model mismatch, noise, a push) it starts the solve from a trajectory without
+//! gaps near the previous one, so its first iteration is already DDP's, with the
+//! second-order term (from the shifted trajectory itself, whose first gap `x - x_1` is open,
+//! the first iteration would be iLQR's whatever the method: with `max_iterations = 1` DDP
+//! would be iLQR). Measured on the examples' cart-pole MPC (`examples/examples/mpc_cartpole.rs`,
+//! 160 steps, at most 5 iterations a step, same closed-loop cost to 1.3e-7 relative): 203 ->
+//! 162 DDP iterations in all, 210 -> 184 iLQR; on its cart-track variant with the penalty
+//! kept 232 -> 190 (DDP) and 248 -> 218 (iLQR). Should the rollout turn non-finite it stops,
+//! and the solve closes the one gap left. The first solve (or one after [`Mpc::reset`]) starts
+//! from zero controls rolled out, or from the guess of [`Mpc::with_initial_controls`] or
 //! [`Mpc::with_initial_trajectory`].
 //!
 //! # What a step returns
 //!
-//! [`MpcStep`]: the control to apply, the feedback gain `K_0` of the first knot (so a faster
-//! inner loop can apply `u + K_0 (x - x_0)` between solves), and the solver's
+//! [`MpcStep`]: the control to apply, `u_0 + K_0 (x - x_0)` for the measured state `x`
+//! (which is `u_0` once the solve closed its first gap, and the solution's feedback from
+//! `x_0` to `x` while an iteration cap left it open), the feedback gain `K_0` of the first knot
+//! (so a faster inner loop can apply `u + K_0 (x - x_0)` between solves), and the solver's
 //! [`Solution`]. A step whose solve did not converge still returns the best control found
 //! (real-time iteration caps [`Options::max_iterations`] on purpose); its status says so.
 //!
@@ -75,8 +85,8 @@ use nalgebra::{SMatrix, SVector};
 #[cfg(feature = "std")]
 use crate::ddp::Heap;
 use crate::ddp::{
-    AlOptions, AlSolution, AlSolver, AlStatus, ConstrainedProblem, DdpError, Fixed, Method,
-    MultiplierStart, Options, Problem, Solution, Solver, Status, Storage, WarmStart,
+    AlOptions, AlSolution, AlSolver, AlStatus, ConstrainedProblem, ControlBounds, DdpError, Fixed,
+    Method, MultiplierStart, Options, Problem, Solution, Solver, Status, Storage, WarmStart,
 };
 use crate::model::{
     Dynamics, SecondOrderDynamics, StageConstraint, StageCost, TerminalConstraint, TerminalCost,
@@ -86,7 +96,8 @@ use crate::model::{
 /// [`AlSolution`] for [`ConstrainedMpc`]).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct MpcStep<const NX: usize, const NU: usize, R = Solution> {
-    /// The control to apply now, `u_0` of the solution.
+    /// The control to apply now: `u_0 + K_0 (x - x_0)` of the solution at the measured state
+    /// `x`, projected on the bounds (`u_0` once the first gap is closed).
     pub control: SVector<f64, NU>,
     /// The feedback gain of the first knot: near the measured state `x`, the solution's
     /// control at a state `x + dx` is about `control + gain dx`.
@@ -258,8 +269,43 @@ impl<const NX: usize, const NU: usize, S: Storage> Receding<NX, NU, S> {
         Ok(())
     }
 
-    /// The shifted trajectory once there is one, else the initial guess.
-    fn start(&self) -> WarmStart<'_, NX, NU> {
+    /// The shifted trajectory once there is one, else the initial guess. With `feedback`
+    /// (the gains of the solve the trajectory was shifted from, still in the solver, the
+    /// dynamics and the bounds), the shifted trajectory is first replaced by its closed-loop rollout from the measured
+    /// state `x`, `u_t = u_t + K_{t+1} (x_t - x_t^shifted)` projected on the bounds: a
+    /// trajectory without gaps, so the first iteration already takes DDP's second-order term.
+    /// Should the rollout turn non-finite, it stops there and the shifted knots from there on
+    /// are kept (one gap, which the solve closes).
+    fn start<M: Dynamics<NX, NU>>(
+        &mut self,
+        feedback: (&[SMatrix<f64, NU, NX>], &M, Option<&ControlBounds<NU>>),
+        x: &SVector<f64, NX>,
+    ) -> WarmStart<'_, NX, NU> {
+        let measured = x.iter().all(|v| v.is_finite());
+        if self.warm && measured {
+            let (gains, dynamics, bounds) = feedback;
+            let n = self.controls.len();
+            let mut next = *x;
+            for t in 0..n {
+                let shifted = self.states[t];
+                self.states[t] = next;
+                // the gain of the knot this one was before the shift (the last repeated)
+                let gain = &gains[(t + 1).min(n - 1)];
+                let mut u = self.controls[t] + gain * (next - shifted);
+                if let Some(b) = bounds {
+                    u = u.zip_zip_map(&b.lower, &b.upper, |v, l, h| v.max(l).min(h));
+                }
+                let step = dynamics.step(&next, &u);
+                if !(u.iter().all(|v| v.is_finite()) && step.iter().all(|v| v.is_finite())) {
+                    break;
+                }
+                self.controls[t] = u;
+                next = step;
+                if t + 1 == n {
+                    self.states[n] = next;
+                }
+            }
+        }
         match (self.warm, self.initial_is_trajectory) {
             (true, _) => WarmStart::Trajectory {
                 states: &self.states,
@@ -273,24 +319,45 @@ impl<const NX: usize, const NU: usize, S: Storage> Receding<NX, NU, S> {
         }
     }
 
-    /// Takes the first control and gain of `solver`'s trajectory, and shifts the trajectory
-    /// by one knot into the warm start (a solve that ended on non-finite values leaves no
-    /// usable warm start).
-    fn shift<R: StepReport>(
+    /// The control for the measured state `x` and the first gain of `solver`'s solution,
+    /// and the solution shifted by one knot into the warm start (a solve that ended on
+    /// non-finite values leaves no usable warm start). The control is
+    /// `u_0 + K_0 (x - x_0)`, projected on the bounds: `u_0` belongs to `x_0`, which is `x`
+    /// only once the first gap is closed (a solve stopped by its iteration cap after a step
+    /// shorter than 1 leaves it open). The shifted trajectory is `x_1 .. x_T` and
+    /// `u_1 .. u_{T-1}` with the last control repeated and its state rolled out,
+    /// `x_{T+1} = F(x_T, u_{T-1})`: a rollout from `x_1` wherever the solution was one.
+    fn shift<R: StepReport, M: Dynamics<NX, NU>>(
         &mut self,
         solver: &Solver<NX, NU, S>,
         solution: R,
+        dynamics: &M,
+        bounds: Option<&ControlBounds<NU>>,
+        x: &SVector<f64, NX>,
     ) -> MpcStep<NX, NU, R> {
         let (xs, us) = (solver.states(), solver.controls());
         let n = us.len();
         self.states[..n].copy_from_slice(&xs[1..]);
-        self.states[n] = xs[n];
         self.controls[..n - 1].copy_from_slice(&us[1..]);
         self.controls[n - 1] = us[n - 1];
+        let tail = dynamics.step(&xs[n], &us[n - 1]);
+        self.states[n] = if tail.iter().all(|v| v.is_finite()) {
+            tail
+        } else {
+            xs[n]
+        };
         self.warm = solution.usable();
+        let gain = solver.gains()[0];
+        let mut control = us[0] + gain * (x - xs[0]);
+        if let Some(b) = bounds {
+            control = control.zip_zip_map(&b.lower, &b.upper, |v, l, h| v.max(l).min(h));
+        }
+        if !control.iter().all(|v| v.is_finite()) {
+            control = us[0];
+        }
         MpcStep {
-            control: us[0],
-            gain: solver.gains()[0],
+            control,
+            gain,
             solution,
         }
     }
@@ -417,14 +484,22 @@ impl<const NX: usize, const NU: usize, S: Storage> Mpc<NX, NU, S> {
         C: StageCost<NX, NU>,
         T: TerminalCost<NX>,
     {
-        let solution = self.solver.solve(
-            self.method,
-            problem,
+        let feedback = (
+            self.solver.gains(),
+            problem.dynamics,
+            problem.bounds.as_ref(),
+        );
+        let warm = self.receding.start(feedback, x);
+        let solution = self
+            .solver
+            .solve(self.method, problem, x, warm, &self.options)?;
+        Ok(self.receding.shift(
+            &self.solver,
+            solution,
+            problem.dynamics,
+            problem.bounds.as_ref(),
             x,
-            self.receding.start(),
-            &self.options,
-        )?;
-        Ok(self.receding.shift(&self.solver, solution))
+        ))
     }
 
     /// [`Mpc::step`] for dynamics without second-order derivatives: always iLQR, whatever
@@ -439,10 +514,20 @@ impl<const NX: usize, const NU: usize, S: Storage> Mpc<NX, NU, S> {
         C: StageCost<NX, NU>,
         T: TerminalCost<NX>,
     {
-        let solution = self
-            .solver
-            .ilqr(problem, x, self.receding.start(), &self.options)?;
-        Ok(self.receding.shift(&self.solver, solution))
+        let feedback = (
+            self.solver.gains(),
+            problem.dynamics,
+            problem.bounds.as_ref(),
+        );
+        let warm = self.receding.start(feedback, x);
+        let solution = self.solver.ilqr(problem, x, warm, &self.options)?;
+        Ok(self.receding.shift(
+            &self.solver,
+            solution,
+            problem.dynamics,
+            problem.bounds.as_ref(),
+            x,
+        ))
     }
 
     /// Runs `steps` MPC steps (each a [`Mpc::step`], so the dynamics need second-order
@@ -601,11 +686,22 @@ impl<const NX: usize, const NU: usize, const NC: usize, const NCT: usize, S: Sto
             },
             ..self.options
         };
-        let solution =
-            self.solver
-                .solve(self.method, problem, x, self.receding.start(), &options)?;
+        let inner = &problem.problem;
+        let feedback = (
+            self.solver.solver().gains(),
+            inner.dynamics,
+            inner.bounds.as_ref(),
+        );
+        let warm = self.receding.start(feedback, x);
+        let solution = self.solver.solve(self.method, problem, x, warm, &options)?;
         self.solver.shift_multipliers();
-        Ok(self.receding.shift(self.solver.solver(), solution))
+        Ok(self.receding.shift(
+            self.solver.solver(),
+            solution,
+            inner.dynamics,
+            inner.bounds.as_ref(),
+            x,
+        ))
     }
 
     /// [`Mpc::closed_loop`] under the constraints: the closed-loop cost is the user's
