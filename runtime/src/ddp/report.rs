@@ -97,7 +97,7 @@ pub struct Options {
     /// examples' problems and options, default `gauss_newton_fallback` unless said):
     /// from their own starts DDP on the cart-pole swing-up 66 / 68, the 7-link chain 13 / 11,
     /// the planar quadrotor 16 / 21, the 2-link arm 16 / 15, the unicycle (T = 100) 15 / 16,
-    /// the rocket's augmented Lagrangian 43 / 51 inner iterations (iLQR unchanged on all but
+    /// the rocket's augmented Lagrangian 42 / 50 inner iterations (iLQR unchanged on all but
     /// the rocket, which ends `IterationLimit` either way); from a straight line of states to
     /// the target (FDDP) the quadrotor 45 / 11 (DDP) and 58 / 23 (iLQR), the cart-pole 27 / 20
     /// (DDP; 22 / 13 with the fallback), the unicycle 12 / 10, the chain and the arm unchanged;
