@@ -293,7 +293,7 @@ impl<const NX: usize, const NU: usize, S: Storage> Receding<NX, NU, S> {
                 let gain = &gains[(t + 1).min(n - 1)];
                 let mut u = self.controls[t] + gain * (next - shifted);
                 if let Some(b) = bounds {
-                    u = u.zip_zip_map(&b.lower, &b.upper, |v, l, h| v.max(l).min(h));
+                    u = b.project(&u);
                 }
                 let step = dynamics.step(&next, &u);
                 if !(u.iter().all(|v| v.is_finite()) && step.iter().all(|v| v.is_finite())) {
@@ -350,7 +350,7 @@ impl<const NX: usize, const NU: usize, S: Storage> Receding<NX, NU, S> {
         let gain = solver.gains()[0];
         let mut control = us[0] + gain * (x - xs[0]);
         if let Some(b) = bounds {
-            control = control.zip_zip_map(&b.lower, &b.upper, |v, l, h| v.max(l).min(h));
+            control = b.project(&control);
         }
         if !control.iter().all(|v| v.is_finite()) {
             control = us[0];

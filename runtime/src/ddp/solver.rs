@@ -24,6 +24,13 @@ pub struct ControlBounds<const NU: usize> {
     pub upper: SVector<f64, NU>,
 }
 
+impl<const NU: usize> ControlBounds<NU> {
+    /// `u` projected on the box, componentwise.
+    pub fn project(&self, u: &SVector<f64, NU>) -> SVector<f64, NU> {
+        u.zip_zip_map(&self.lower, &self.upper, |v, l, h| v.max(l).min(h))
+    }
+}
+
 /// The optimal-control problem: `min sum_t l(x_t, u_t, t) + lf(x_T)` subject to
 /// `x_{t+1} = F(x_t, u_t)`, `x_0` given, and optionally box bounds on the controls.
 #[derive(Debug, Clone, Copy)]
@@ -510,7 +517,7 @@ impl<const NX: usize, const NU: usize, S: Storage> Solver<NX, NU, S> {
             0
         });
         let project = |u: &SVector<f64, NU>| match &p.bounds {
-            Some(b) => u.zip_zip_map(&b.lower, &b.upper, |v, l, h| v.max(l).min(h)),
+            Some(b) => b.project(u),
             None => *u,
         };
         for k in self.feedforwards.iter_mut() {
@@ -999,7 +1006,7 @@ impl<const NX: usize, const NU: usize, S: Storage> Solver<NX, NU, S> {
             let dx = self.xs_try[t] - self.xs[t];
             let mut u = self.us[t] + self.feedforwards[t] * alpha + self.gains[t] * dx;
             if let Some(b) = &p.bounds {
-                u = u.zip_zip_map(&b.lower, &b.upper, |v, l, h| v.max(l).min(h));
+                u = b.project(&u);
             }
             self.us_try[t] = u;
             cost += p.cost.value(t, &self.xs_try[t], &u);
