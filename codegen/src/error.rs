@@ -77,6 +77,14 @@ pub enum Error {
         /// The reserved name.
         name: String,
     },
+    /// A rigid-body tree has no frame of that name.
+    #[error("no frame `{name}`; the frames are: {frames}")]
+    UnknownFrame {
+        /// The name asked for.
+        name: String,
+        /// The tree's frames, comma-separated.
+        frames: String,
+    },
     /// An expression of another graph was passed.
     #[error("{context}: an expression of another graph was passed")]
     ForeignExpr {

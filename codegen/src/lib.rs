@@ -80,6 +80,7 @@ mod mechanics;
 pub mod models;
 mod op;
 mod reciprocal;
+pub mod rigid;
 mod scale;
 mod simplify;
 

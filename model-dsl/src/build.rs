@@ -104,6 +104,16 @@ impl<'m, 'g> Interp<'m, 'g> {
         }
     }
 
+    /// The graph the bodies are built into.
+    pub(crate) fn graph(&self) -> &'g Graph {
+        self.g
+    }
+
+    /// The model whose bodies these are.
+    pub(crate) fn model(&self) -> &'m Model {
+        self.model
+    }
+
     /// Calls `f` with `args` (already values), as the macro calls the dynamics and costs.
     pub(crate) fn call(&mut self, f: &syn::ItemFn, args: Vec<Val<'g>>) -> syn::Result<Val<'g>> {
         let name = f.sig.ident.to_string();
@@ -858,6 +868,11 @@ impl<'m, 'g> Interp<'m, 'g> {
             );
         };
         let name = ident.to_string();
+        if let Some(robot) = &self.model.robot
+            && name == crate::robot::FRAME_POSITION
+        {
+            return crate::robot::frame_position(self, robot, c);
+        }
         let Some(f) = self.model.fn_named(&name) else {
             return err(
                 ident,

@@ -80,7 +80,10 @@ fn user_items(model: &Model) -> Vec<TokenStream> {
             Item::Fn(f) => {
                 let mut f = f.clone();
                 parse::strip(&mut f.attrs);
-                out.push(quote!(#f));
+                out.push(match &model.robot {
+                    Some(robot) => crate::robot::plain_frame_calls(quote!(#f), robot),
+                    None => quote!(#f),
+                });
             }
             other => out.push(quote!(#other)),
         }
@@ -203,7 +206,8 @@ fn generate_in<'g>(g: &'g Graph, model: &Model, errors: &mut Errors) -> Option<T
     // then applied at each integrator stage by substitution (`Function::call`).
     let mut rate = Vec::new();
     // a model declared by its Lagrangian: the state derivative derived from its energies
-    let derived = crate::lagrangian::derived_rate(g, model, (&x, &u), ps.as_ref());
+    let derived = crate::lagrangian::derived_rate(g, model, (&x, &u), ps.as_ref())
+        .or_else(|| crate::robot::derived_rate(g, model, (&x, &u), ps.as_ref()));
     match derived.unwrap_or_else(|| Interp::new(g, model).call(&dynamics.item, args(&x, &u))) {
         Ok(v @ Val::Rec(..)) if matches!(&v, Val::Rec(name, _) if state.ident() == name) => {
             flatten(&v, &mut rate);
@@ -288,6 +292,11 @@ fn generate_in<'g>(g: &'g Graph, model: &Model, errors: &mut Errors) -> Option<T
         let items = crate::lagrangian::rate_items(g, model, (&x, &u, &p), &rate, stage_mode)?;
         if let Some((kernel, plain)) = items {
             parts.kernels.extend(kernel);
+            parts.impls.push(plain);
+        }
+        if let Some(robot) = &model.robot {
+            let (kernel, plain) = crate::robot::items(g, robot, &x)?;
+            parts.kernels.push(kernel);
             parts.impls.push(plain);
         }
         Ok(())
@@ -957,8 +966,8 @@ fn plain_step(
     });
     let mut p_arg = (d.item.sig.inputs.len() == 3).then(|| quote!(, p));
     let mut f = d.item.sig.ident.clone();
-    if model.lagrangian.is_lagrangian() {
-        // the derived state derivative (`crate::lagrangian`), which takes every parameter
+    if model.derives_rate() {
+        // the derived state derivative (`crate::lagrangian`, `crate::robot`), which takes every parameter
         f = format_ident!("rate");
         p_arg = params.is_some().then(|| quote!(, p));
     }

@@ -446,7 +446,7 @@ pub(crate) fn rate_items<'g>(
     else {
         return Ok(None);
     };
-    if !model.lagrangian.is_lagrangian() {
+    if !model.derives_rate() {
         return Ok(None);
     }
     let params = model.by_role(Role::Params);
@@ -460,10 +460,18 @@ pub(crate) fn rate_items<'g>(
         None => (quote!(), quote!()),
     };
     let ident = syn::Ident::new(RATE, Span::call_site());
-    let doc = quote! {
-        /// The state derivative `(qd, qdd)` of Lagrange's equations, `qdd = M(q)^-1 (Q + dT/dq
-        /// - dV/dq - (d^2 T / dqd dq) qd)` with `M = d^2 T / dqd^2`, derived by the macro from
-        /// the declared energies and forces: what the plain `step` integrates.
+    let doc = if model.robot.is_some() {
+        quote! {
+            /// The state derivative `(v, qdd)` of the robot, `qdd = M(q)^-1 (joint_forces(x, u)
+            /// - C(q, v) v - g(q))` by the macro's rigid-body dynamics of the URDF: what the
+            /// plain `step` integrates.
+        }
+    } else {
+        quote! {
+            /// The state derivative `(qd, qdd)` of Lagrange's equations, `qdd = M(q)^-1 (Q + dT/dq
+            /// - dV/dq - (d^2 T / dqd dq) qd)` with `M = d^2 T / dqd^2`, derived by the macro from
+            /// the declared energies and forces: what the plain `step` integrates.
+        }
     };
     if stage_mode {
         let plain = quote! {

@@ -15,6 +15,8 @@ mod expand;
 mod kernel;
 mod lagrangian;
 mod parse;
+mod robot;
+mod urdf;
 
 #[cfg(test)]
 mod fuzz;
@@ -63,6 +65,9 @@ mod tests;
 ///   state derivative as `rate(x, u, p)`, which the plain `step` integrates. That reference is
 ///   then the macro's own evaluation, so check such a model against a closed form or a
 ///   conservation law (`tests/tests/dsl_models.rs` does both).
+/// - A **robot from its URDF**, instead of the state, control, parameters and dynamics:
+///   `#[robot(urdf = "robots/ur5.urdf", integrator = rk4, dt = 0.01)] pub struct Ur5;` (see
+///   [A robot from its URDF](#a-robot-from-its-urdf)).
 /// - `#[stage_cost] fn l(x: &State, u: &Control, c: &Inputs) -> f64` and `#[terminal_cost]
 ///   fn lf(x: &State, c: &Inputs) -> f64`, where `Inputs` is a `#[cost_inputs]` struct (a
 ///   target, weights; fields with `#[default = ..]`) that then implements the cost trait;
@@ -154,6 +159,54 @@ mod tests;
 /// after an edit) in 11 s of CPU. The cart-pole (26), the closed-form arm (33) and the
 /// rocket stay unrolled, so their op counts and snapshots are unchanged. Override the rule
 /// either way with `derivatives = ..`.
+///
+/// # A robot from its URDF
+///
+/// ```ignore
+/// #[costate::model]
+/// pub mod ur5 {
+///     /// The arm; its run-time parameters are gravity.
+///     #[robot(urdf = "robots/ur5.urdf", integrator = rk4, dt = 0.01)]
+///     pub struct Ur5;
+///     #[terminal_cost]
+///     pub fn reach(x: &State) -> f64 {
+///         let p = frame_position("ee_link", x);
+///         0.5 * ((p[0] - 0.4).powi(2) + (p[1] - 0.2).powi(2) + (p[2] - 0.5).powi(2))
+///     }
+/// }
+/// ```
+///
+/// The attribute goes on a unit struct, which becomes the model (its `#[params]`: `gravity:
+/// [f64; 3]`, default `[0.0, 0.0, -9.81]`). The path is relative to the declaring crate's
+/// `CARGO_MANIFEST_DIR`, the file is read at expansion time and `include_bytes!`d, so cargo
+/// rebuilds when it changes. The other options are those of `#[dynamics(continuous, ..)]`
+/// (`integrator`, `dt`, `derivatives`); stage mode is what the default rule gives any arm
+/// (its ODE takes thousands of operations). The macro writes, from the movable joints
+/// (revolute, continuous, prismatic; fixed joints merged) in tree order:
+/// `#[state] struct State { q: [f64; N], v: [f64; N] }`, `#[control] struct Control { tau:
+/// [f64; N] }`, the constants `JOINTS` (names), `POSITION_LOWER`, `POSITION_UPPER`,
+/// `VELOCITY_LIMIT`, `EFFORT_LIMIT` (`[f64; N]`, infinite where the URDF gives no bound),
+/// `FRAMES`, and `fn joint_forces(x, u) -> [f64; N]`, the generalised forces: `tau` less each
+/// joint's `<dynamics>` viscous damping `damping v` and Coulomb friction smoothed as
+/// `friction tanh(v / 0.01)` (a sign would have no derivative at rest). The accelerations are
+/// `qdd = M(q)^-1 (joint_forces - C(q, v) v - g(q))` by CRBA + `L D L'` over the URDF's
+/// constants, which needs fewer operations than the ABA for the accelerations and their
+/// lambda-Hessian on the arms measured (`costate_codegen::rigid`'s `aba.rs`); the model gets
+/// the plain `rate(x, u, p)` its `step` integrates, as a Lagrangian one does.
+///
+/// Why this spelling: a robot *is* its state, control, parameters and dynamics, so one item
+/// declares them all and the rest of the grammar (costs, `#[cost_inputs]`, helpers,
+/// `derivatives = ..`) applies unchanged to what it writes; putting it on the parameters
+/// struct names the model type as every other form does (`Ur5: Dynamics<12, 6>`). An
+/// attribute on the module (`#[costate::model(robot = ..)]`) would set the robot apart from
+/// the items it generates, and a `#[dynamics(robot, ..)]` fn would make the user declare the
+/// state and control that the URDF already fixes.
+///
+/// In bodies, `frame_position("ee_link", x)` is the frame's origin in the world (`[f64; 3]`)
+/// at the state's positions, with exact derivatives; a name that is not a frame of the URDF
+/// is a compile error on it, listing the frames. In the plain code the macro keeps, the call
+/// becomes `frame_position(Frame(k), x)`, the emitted fn over a `Frame` (an index that is
+/// always valid; `Frame::named` looks one up at run time).
 ///
 /// # Example
 ///

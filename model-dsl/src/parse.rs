@@ -158,11 +158,20 @@ pub(crate) struct Model {
     pub affine: crate::affine::Affine,
     /// The energies of a model declared by its Lagrangian (`crate::lagrangian`).
     pub lagrangian: crate::lagrangian::Declaration,
+    /// The robot of a model declared from its URDF (`crate::robot`).
+    pub robot: Option<crate::robot::Robot>,
 }
 
 impl Model {
     pub fn by_role(&self, role: Role) -> Option<&Struct> {
         self.structs.iter().find(|s| s.role == role)
+    }
+
+    /// Whether the macro derives the state derivative (from the energies, or the robot's
+    /// forward dynamics) from the dynamics fn, which then gives generalised forces: the model
+    /// gets the plain `rate(x, u, p)` that its plain `step` integrates.
+    pub fn derives_rate(&self) -> bool {
+        self.lagrangian.is_lagrangian() || self.robot.is_some()
     }
 
     pub fn struct_named(&self, name: &str) -> Option<&Struct> {
@@ -234,7 +243,7 @@ pub(crate) fn parse(
             "#[costate::model] takes no arguments: declare the dynamics and costs inside the module",
         );
     }
-    let module: ItemMod = match syn::parse2(item.clone()) {
+    let mut module: ItemMod = match syn::parse2(item.clone()) {
         Ok(m) => m,
         Err(_) => {
             errors.push(syn::Error::new(
@@ -244,11 +253,16 @@ pub(crate) fn parse(
             return None;
         }
     };
-    let Some((_, items)) = &module.content else {
+    if module.content.is_none() {
         errors.at(
             &module,
             "#[costate::model] needs an inline module with its items in braces, not `mod name;`",
         );
+        return None;
+    }
+    // a `#[robot(urdf = ..)]` writes the declarations it stands for into the module
+    let robot = crate::robot::prepare(&mut module, errors).ok()?;
+    let Some((_, items)) = &module.content else {
         return None;
     };
     let mut model = Model {
@@ -262,6 +276,7 @@ pub(crate) fn parse(
         dynamics_declared: false,
         affine: Default::default(),
         lagrangian: crate::lagrangian::Declaration::default(),
+        robot,
     };
     // Constants first: struct fields and loops may use them as lengths.
     for item in items {
@@ -873,7 +888,7 @@ fn check_signatures(model: &mut Model, errors: &mut Errors) {
             );
         }
         if let Some(state) = &state
-            && model.lagrangian.flag.is_none()
+            && !model.derives_rate()
             && returns(f).as_ref() != Some(state)
         {
             let what = match d.kind {

@@ -481,3 +481,70 @@ fn lagrangian_ode_size() {
         );
     }
 }
+
+const ROBOT_UR5: &str = include_str!("../../tests/src/models/robot_ur5.rs");
+
+/// The UR5 model with its URDF swapped for `urdf` (a path relative to this crate, which is
+/// also the tests crate's depth) and its six-joint loops bounded by `n`.
+fn robot_of(urdf: &str, n: usize) -> String {
+    ROBOT_UR5
+        .replace("ur5.urdf", urdf)
+        .replace("0..6", &format!("0..{n}"))
+}
+
+/// A robot model declared from its URDF expands without errors or panicking constructs, and
+/// the frame name in its cost bodies became a `Frame`.
+#[test]
+fn robot_expansion_has_no_errors_and_no_panicking_constructs() {
+    let text = expanded(ROBOT_UR5);
+    for bad in [
+        "compile_error",
+        "unwrap",
+        "expect(",
+        "panic",
+        "unsafe",
+        "Vec<",
+        "vec!",
+    ] {
+        assert!(!text.contains(bad), "the expansion contains `{bad}`");
+    }
+    assert!(
+        text.contains("frame_position(Frame("),
+        "the plain cost calls by Frame"
+    );
+    assert!(!text.contains("frame_position(\"ee_link\""));
+    assert!(
+        text.contains("include_bytes!"),
+        "cargo rebuilds on a URDF change"
+    );
+    assert!(
+        text.contains("pub fn rate_lambda_hessian"),
+        "stage mode by the default rule"
+    );
+}
+
+/// The expansion times of the UR5 (6 DoF) and the Panda (7 DoF) declared from their URDFs,
+/// with the reach costs of `tests/src/models/robot_ur5.rs`, stage mode with second-order terms,
+/// and of the UR5 with a cost that reads no frame (what the dynamics alone take)
+/// (`cargo test -p costate-model-dsl --release --lib -- --ignored --nocapture --exact
+/// tests::robot_expansion_time`): a measurement to read, not a check.
+#[test]
+#[ignore]
+fn robot_expansion_time() {
+    let no_frame = robot_of("ur5.urdf", 6)
+        .replace("frame_position(\"ee_link\", x)", "[x.q[0], x.q[1], x.q[2]]");
+    let rows = [
+        ("ur5", robot_of("ur5.urdf", 6)),
+        (
+            "panda",
+            robot_of("panda.urdf", 7).replace("ee_link", "panda_hand_tcp"),
+        ),
+        ("ur5, no frame in the costs", no_frame),
+    ];
+    for (name, source) in rows {
+        println!(
+            "{name} expansion (stages, second order): median {:.0} ms over 3 runs",
+            median_expansion_ms(&source, 3)
+        );
+    }
+}

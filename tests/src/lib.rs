@@ -17,6 +17,7 @@ include!("models/quadrotor_affine.rs");
 include!("models/lagrangian_chain.rs");
 include!("models/lagrangian_pendulum.rs");
 include!("models/lagrangian_cartpole.rs");
+include!("models/robot_ur5.rs");
 // the chain of `models/lagrangian_chain.rs` with three links, written by build.rs
 include!(concat!(env!("OUT_DIR"), "/lagrangian_chain3.rs"));
 

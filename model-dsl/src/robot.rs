@@ -1,0 +1,470 @@
+//! The robot form: `#[robot(urdf = "robots/ur5.urdf", integrator = rk4, dt = 0.01)] pub struct
+//! Ur5;` declares a rigid-body tree from its URDF (read at expansion time by `urdf.rs`).
+//!
+//! It is a declaration that writes declarations: [`prepare`] runs before the parse, reads the
+//! file and replaces the item by what a user would otherwise write by hand, so every later
+//! phase reads an ordinary model and knows of the robot only where it must:
+//! - `#[state] pub struct State { pub q: [f64; N], pub v: [f64; N] }` and `#[control] pub struct
+//!   Control { pub tau: [f64; N] }`, one entry per movable joint in tree order ([`JOINTS`]);
+//! - `#[params] pub struct Ur5 { pub gravity: [f64; 3] }` (default `[0.0, 0.0, -9.81]`,
+//!   Pinocchio's), so gravity is a run-time parameter;
+//! - `#[dynamics(continuous, integrator = rk4, dt = 0.01)] pub fn joint_forces(x: &State, u:
+//!   &Control) -> [f64; N]`: the generalised forces, `tau - damping v - friction tanh(v /
+//!   FRICTION_VELOCITY)` from each joint's `<dynamics>`, as a plain body the interpreter reads.
+//!
+//! Then [`derived_rate`] turns those forces into the state derivative `(v, qdd)`, `qdd` by
+//! CRBA + `L D L'` (`costate_codegen::rigid`): on the arms measured in `aba.rs`'s docs it
+//! takes 6-22% fewer operations than the ABA for the accelerations and 6-21% fewer for their
+//! lambda-Hessian (what DDP calls per knot); only the Jacobian is 2-7% cheaper by the ABA,
+//! and stage mode differentiates one expression, so one algorithm serves all three kernels.
+//! The rest (integrators, stage or unrolled derivatives, the plain `rate` and `step`) is the
+//! Lagrangian form's path (`Model::derives_rate`). [`frame_position`] is the interpreter's
+//! `frame_position("ee_link", x)` in cost bodies, and [`items`] the emitted constants, the
+//! `Frame` type and the plain `frame_position` those bodies call as ordinary Rust.
+
+use std::path::PathBuf;
+
+use costate_codegen::rigid::Tree;
+use costate_codegen::{Expr, Graph};
+use proc_macro2::{Delimiter, Group, Literal, TokenStream, TokenTree};
+use quote::quote;
+use syn::{Item, ItemMod, ItemStruct, parse_quote};
+
+use crate::build::{Interp, Val, flatten, record};
+use crate::errors::{Errors, err};
+use crate::kernel::{self, Kernel, Out};
+use crate::parse::{Model, Role};
+
+/// The attribute that declares a robot.
+pub(crate) const ROBOT: &str = "robot";
+/// The call of cost bodies that gives a frame's position in the world.
+pub(crate) const FRAME_POSITION: &str = "frame_position";
+/// The speed (rad/s or m/s) over which Coulomb friction `F sign(v)` is smoothed to
+/// `F tanh(v / FRICTION_VELOCITY)`: differentiable, and within 1 - tanh(3) = 0.5% of `F` above
+/// three times this speed.
+const FRICTION_VELOCITY: f64 = 0.01;
+
+/// A robot read from its URDF.
+pub(crate) struct Robot {
+    /// The file, absolute (the expansion `include_bytes!`s it, so cargo rebuilds on a change).
+    pub path: PathBuf,
+    /// Its tree: the movable joints' bodies and every named frame.
+    pub tree: Tree,
+}
+
+/// Replaces a `#[robot(urdf = "..", ..)]` struct in `module` by the items it stands for (see
+/// the module docs). `Ok(None)` when there is none; `Err(())` after an error in the
+/// declaration or the file, recorded in `errors` (the model is then not built: its state
+/// does not exist).
+pub(crate) fn prepare(module: &mut ItemMod, errors: &mut Errors) -> Result<Option<Robot>, ()> {
+    let Some((_, items)) = &mut module.content else {
+        return Ok(None);
+    };
+    let Some(at) = items.iter().position(|i| robot_attr(i).is_some()) else {
+        return Ok(None);
+    };
+    let mut bad = false;
+    let Item::Struct(s) = items[at].clone() else {
+        unreachable!("robot_attr matches structs only")
+    };
+    if let Some(second) = items.iter().skip(at + 1).find_map(robot_attr) {
+        errors.at(
+            second,
+            "a model has one #[robot]; declare another robot in its own module",
+        );
+        bad = true;
+    }
+    if !matches!(s.fields, syn::Fields::Unit) {
+        errors.at(
+            &s.fields,
+            format!("the robot's struct is its parameters, generated from the URDF (`gravity: [f64; 3]`): write `pub struct {};`", s.ident),
+        );
+        bad = true;
+    }
+    let attr = robot_attr(&items[at]).expect("found above").clone();
+    let (file, options) = match options(&attr) {
+        Ok(o) => o,
+        Err(e) => {
+            errors.push(e);
+            return Err(());
+        }
+    };
+    let dir = std::env::var_os("CARGO_MANIFEST_DIR").map_or_else(PathBuf::new, PathBuf::from);
+    let path = dir.join(file.value());
+    if !path.is_file() {
+        // the message names the literal, not the absolute path: it reads the same on any machine
+        errors.at(
+            &file,
+            format!("no URDF file at `{}`: the path is relative to the directory of the crate's Cargo.toml (`CARGO_MANIFEST_DIR`)", file.value()),
+        );
+        return Err(());
+    }
+    let tree = match crate::urdf::read_tree(&path) {
+        Ok(t) => t,
+        Err(e) => {
+            errors.at(&file, format!("{e}"));
+            return Err(());
+        }
+    };
+    if bad {
+        return Err(());
+    }
+    let generated = declarations(&s, &tree, options);
+    items.splice(at..=at, generated);
+    Ok(Some(Robot { path, tree }))
+}
+
+/// The `#[robot(..)]` attribute of a struct item.
+fn robot_attr(item: &Item) -> Option<&syn::Attribute> {
+    let Item::Struct(s) = item else { return None };
+    s.attrs.iter().find(|a| a.path().is_ident(ROBOT))
+}
+
+/// The `urdf = ".."` literal and the other options, which go to the generated
+/// `#[dynamics(continuous, ..)]` as they are (its parser checks them, at their tokens).
+fn options(attr: &syn::Attribute) -> syn::Result<(syn::LitStr, TokenStream)> {
+    const SHAPE: &str = "write `#[robot(urdf = \"robots/arm.urdf\", integrator = rk4, dt = 0.01)]` (the path relative to the crate's Cargo.toml; `derivatives = stages` or `unrolled` may follow)";
+    let syn::Meta::List(list) = &attr.meta else {
+        return err(attr, SHAPE);
+    };
+    let metas = list.parse_args_with(
+        syn::punctuated::Punctuated::<syn::MetaNameValue, syn::Token![,]>::parse_terminated,
+    )?;
+    let mut file = None;
+    let mut rest = Vec::new();
+    for m in metas {
+        if m.path.is_ident("urdf") {
+            match &m.value {
+                syn::Expr::Lit(syn::ExprLit {
+                    lit: syn::Lit::Str(s),
+                    ..
+                }) => file = Some(s.clone()),
+                other => {
+                    return err(
+                        other,
+                        "the URDF's path is a string literal: `urdf = \"robots/arm.urdf\"`",
+                    );
+                }
+            }
+        } else {
+            rest.push(m);
+        }
+    }
+    let Some(file) = file else {
+        return err(attr, SHAPE);
+    };
+    Ok((file, quote!(#(#rest),*)))
+}
+
+fn lit(n: usize) -> Literal {
+    Literal::usize_unsuffixed(n)
+}
+
+/// What the `#[robot]` struct stands for: the state, the control, the parameters and the
+/// generalised forces as the dynamics fn.
+fn declarations(s: &ItemStruct, tree: &Tree, options: TokenStream) -> Vec<Item> {
+    let n = lit(tree.dof());
+    let (vis, ident) = (&s.vis, &s.ident);
+    let docs = s.attrs.iter().filter(|a| !a.path().is_ident(ROBOT));
+    let forces = tree.bodies().iter().enumerate().map(|(i, b)| {
+        let i = lit(i);
+        let mut e = quote!(u.tau[#i]);
+        if b.damping != 0.0 {
+            let d = Literal::f64_suffixed(b.damping);
+            e = quote!(#e - #d * x.v[#i]);
+        }
+        if b.friction != 0.0 {
+            let (f, w) = (
+                Literal::f64_suffixed(b.friction),
+                Literal::f64_suffixed(FRICTION_VELOCITY),
+            );
+            e = quote!(#e - #f * (x.v[#i] / #w).tanh());
+        }
+        e
+    });
+    let friction = Literal::f64_unsuffixed(FRICTION_VELOCITY);
+    let forces_doc = format!(
+        " The generalised forces: the joint torques less each joint's `<dynamics>` viscous damping `damping v` and Coulomb friction, smoothed as `friction tanh(v / {friction})` (differentiable; within 0.5% of `friction sign(v)` above three times that speed). The macro's forward dynamics turn them into the accelerations."
+    );
+    vec![
+        parse_quote! {
+            /// Joint positions (rad, or m for prismatic joints) then velocities, one entry per
+            /// movable joint of the URDF in tree order (`JOINTS` names them).
+            #[state]
+            pub struct State {
+                /// Positions.
+                pub q: [f64; #n],
+                /// Velocities.
+                pub v: [f64; #n],
+            }
+        },
+        parse_quote! {
+            /// Joint torques (N m, or N for prismatic joints), in `JOINTS` order.
+            #[control]
+            pub struct Control {
+                /// Torques.
+                pub tau: [f64; #n],
+            }
+        },
+        parse_quote! {
+            #(#docs)*
+            #[params]
+            #vis struct #ident {
+                /// Gravity in the world frame (m/s^2).
+                #[default = [0.0, 0.0, -9.81]]
+                pub gravity: [f64; 3],
+            }
+        },
+        parse_quote! {
+            #[doc = #forces_doc]
+            #[dynamics(continuous, #options)]
+            pub fn joint_forces(x: &State, u: &Control) -> [f64; #n] {
+                [#(#forces),*]
+            }
+        },
+    ]
+}
+
+/// For a robot model, the state derivative `(v, qdd)` at the symbols `x`, `u` under the
+/// parameters `params` (gravity), `qdd` by CRBA + `L D L'` from the generalised forces the
+/// dynamics fn gives; `None` for other models.
+pub(crate) fn derived_rate<'g>(
+    g: &'g Graph,
+    model: &Model,
+    (x, u): (&[Expr<'g>], &[Expr<'g>]),
+    params: Option<&Val<'g>>,
+) -> Option<syn::Result<Val<'g>>> {
+    let robot = model.robot.as_ref()?;
+    let (d, state, control) = (
+        model.dynamics.as_ref()?,
+        model.by_role(Role::State)?,
+        model.by_role(Role::Control)?,
+    );
+    let rate = || -> syn::Result<Val<'g>> {
+        let value =
+            Interp::new(g, model).call(&d.item, vec![record(state, x), record(control, u)])?;
+        let mut tau = Vec::new();
+        flatten(&value, &mut tau);
+        let mut p = Vec::new();
+        if let Some(v) = params {
+            flatten(v, &mut p);
+        }
+        let internal = |e: costate_codegen::Error| {
+            syn::Error::new_spanned(
+                &d.item.sig.ident,
+                format!("internal error of costate-codegen: {e}"),
+            )
+        };
+        let n = robot.tree.dof();
+        let (q, v) = x.split_at(n);
+        let gravity = [p[0], p[1], p[2]];
+        let body = g.rigid_body(&robot.tree, q, v, gravity).map_err(internal)?;
+        let qdd = body.forward_dynamics_ldl(&tau).map_err(internal)?;
+        let rate: Vec<Expr<'g>> = v.iter().copied().chain(qdd).collect();
+        Ok(record(state, &rate))
+    };
+    Some(rate())
+}
+
+/// `frame_position("name", x)` in a body: the frame's origin in the world at the positions of
+/// the state `x`, as `[f64; 3]`. A name that is not a frame of the URDF is an error on it,
+/// listing the frames.
+pub(crate) fn frame_position<'g>(
+    interp: &mut Interp<'_, 'g>,
+    robot: &Robot,
+    call: &syn::ExprCall,
+) -> syn::Result<Val<'g>> {
+    const SHAPE: &str =
+        "`frame_position` takes a frame's name and the state: `frame_position(\"ee_link\", x)`";
+    let args: Vec<&syn::Expr> = call.args.iter().collect();
+    let [name, state] = args[..] else {
+        return err(call, SHAPE);
+    };
+    let syn::Expr::Lit(syn::ExprLit {
+        lit: syn::Lit::Str(name),
+        ..
+    }) = name
+    else {
+        return err(name, SHAPE);
+    };
+    let Some(k) = robot.tree.frame(&name.value()) else {
+        let frames: Vec<&str> = robot
+            .tree
+            .frames()
+            .iter()
+            .map(|f| f.name.as_str())
+            .collect();
+        let e = costate_codegen::Error::UnknownFrame {
+            name: name.value(),
+            frames: frames.join(", "),
+        };
+        return err(name, format!("{e}"));
+    };
+    let value = interp.expr(state)?;
+    let model = interp.model();
+    let state_ident = model.by_role(Role::State).map(|s| s.ident().to_string());
+    let mut x = Vec::new();
+    match &value {
+        Val::Rec(ty, _) if Some(ty) == state_ident.as_ref() => flatten(&value, &mut x),
+        _ => return err(state, SHAPE),
+    }
+    let g = interp.graph();
+    let n = robot.tree.dof();
+    let zero = g.constant(0.0);
+    let body = g
+        .rigid_body(&robot.tree, &x[..n], &x[n..], [zero; 3])
+        .map_err(|e| {
+            syn::Error::new_spanned(call, format!("internal error of costate-codegen: {e}"))
+        })?;
+    let placement = body.frame_placement(k).expect("k is a frame of the tree");
+    Ok(Val::Arr(
+        placement.translation.iter().map(|&e| Val::F(e)).collect(),
+    ))
+}
+
+/// The plain Rust of a fn of a robot model: each `frame_position("name", ..)` becomes
+/// `frame_position(Frame(k), ..)`, the emitted fn over the frame's index (resolved here, so the
+/// plain code cannot name a frame that does not exist either).
+pub(crate) fn plain_frame_calls(tokens: TokenStream, robot: &Robot) -> TokenStream {
+    let mut out = Vec::new();
+    let mut after_call = false;
+    for tt in tokens {
+        let tt = match tt {
+            TokenTree::Group(group) => {
+                let inner = if after_call && group.delimiter() == Delimiter::Parenthesis {
+                    resolve_name(group.stream(), robot)
+                } else {
+                    group.stream()
+                };
+                let mut new = Group::new(group.delimiter(), plain_frame_calls(inner, robot));
+                new.set_span(group.span());
+                TokenTree::Group(new)
+            }
+            other => other,
+        };
+        after_call = matches!(&tt, TokenTree::Ident(i) if i == FRAME_POSITION);
+        out.push(tt);
+    }
+    out.into_iter().collect()
+}
+
+/// The arguments of a `frame_position` call with its leading name literal as `Frame(k)`.
+fn resolve_name(args: TokenStream, robot: &Robot) -> TokenStream {
+    let mut tokens = args.into_iter();
+    let Some(first) = tokens.next() else {
+        return TokenStream::new();
+    };
+    let k = match &first {
+        TokenTree::Literal(l) => syn::parse2::<syn::LitStr>(TokenTree::Literal(l.clone()).into())
+            .ok()
+            .and_then(|s| robot.tree.frame(&s.value())),
+        _ => None,
+    };
+    let first = match k {
+        Some(k) => {
+            let k = lit(k);
+            quote!(Frame(#k))
+        }
+        None => first.into(),
+    };
+    first.into_iter().chain(tokens).collect()
+}
+
+/// The emitted items of a robot model: the joints' names and limits, the frames, the plain
+/// `frame_position` and its kernel, and the `include_bytes!` of the URDF that makes cargo
+/// rebuild when it changes.
+pub(crate) fn items<'g>(
+    g: &'g Graph,
+    robot: &Robot,
+    x: &[Expr<'g>],
+) -> costate_codegen::Result<(TokenStream, TokenStream)> {
+    let tree = &robot.tree;
+    let n = tree.dof();
+    let (q, v) = x.split_at(n);
+    let zero = g.constant(0.0);
+    let body = g.rigid_body(tree, q, v, [zero; 3])?;
+    let frames = tree.frames();
+    let mut positions = Vec::with_capacity(3 * frames.len());
+    for k in 0..frames.len() {
+        let m = body.frame_placement(k).expect("k is a frame");
+        positions.extend(m.translation);
+    }
+    let kernel = kernel::emit(
+        g,
+        Kernel {
+            name: "frame_positions".into(),
+            doc: "Every frame's position in the world (`FRAMES` order, x y z each) at the joint positions `q`".into(),
+            inputs: vec![("q", q, false)],
+            outputs: vec![("positions", Out::Array(positions))],
+        },
+    )?;
+    let float = |x: f64| {
+        if x.is_finite() {
+            let l = Literal::f64_suffixed(x);
+            quote!(#l)
+        } else if x > 0.0 {
+            quote!(f64::INFINITY)
+        } else {
+            quote!(f64::NEG_INFINITY)
+        }
+    };
+    let limit = |f: fn(&costate_codegen::rigid::Limits) -> f64| -> Vec<TokenStream> {
+        tree.bodies().iter().map(|b| float(f(&b.limits))).collect()
+    };
+    let (lower, upper, velocity, effort) = (
+        limit(|l| l.lower),
+        limit(|l| l.upper),
+        limit(|l| l.velocity),
+        limit(|l| l.effort),
+    );
+    let joints = tree.bodies().iter().map(|b| b.joint.as_str());
+    let names = frames.iter().map(|f| f.name.as_str());
+    let (n_l, nf) = (lit(n), lit(frames.len()));
+    let path = robot.path.display().to_string();
+    let path_doc = format!(
+        " The URDF the robot was read from, `{path}`: included so that cargo rebuilds the model when it changes."
+    );
+    let plain = quote! {
+        #[doc = #path_doc]
+        const _: &[u8] = include_bytes!(#path);
+        /// The movable joints' names, in tree order: the order of `State::q`, `State::v` and
+        /// `Control::tau`.
+        pub const JOINTS: [&str; #n_l] = [#(#joints),*];
+        /// Each joint's lowest position from its URDF `<limit>` (`-inf` where it has none,
+        /// as for a continuous joint).
+        // the URDF's literals (a limit of 3.14159265359 is what the file says, not pi)
+        #[allow(clippy::approx_constant)]
+        pub const POSITION_LOWER: [f64; #n_l] = [#(#lower),*];
+        /// Each joint's highest position (`inf` where it has none).
+        #[allow(clippy::approx_constant)]
+        pub const POSITION_UPPER: [f64; #n_l] = [#(#upper),*];
+        /// Each joint's largest speed magnitude (`inf` where the URDF gives none).
+        pub const VELOCITY_LIMIT: [f64; #n_l] = [#(#velocity),*];
+        /// Each joint's largest torque magnitude (`inf` where the URDF gives none).
+        pub const EFFORT_LIMIT: [f64; #n_l] = [#(#effort),*];
+        /// The robot's frames (links, joints, fixed joints), Pinocchio's order.
+        pub const FRAMES: [&str; #nf] = [#(#names),*];
+        /// A frame of the robot: an index into `FRAMES` that is always valid.
+        #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+        pub struct Frame(usize);
+        impl Frame {
+            /// The frame of that name (the first, if several share it), if there is one.
+            pub fn named(name: &str) -> Option<Frame> {
+                FRAMES.iter().position(|f| *f == name).map(Frame)
+            }
+            /// Its name.
+            pub fn name(self) -> &'static str {
+                FRAMES[self.0]
+            }
+        }
+        /// The frame's origin in the world at the state's joint positions: what
+        /// `frame_position("name", x)` gives in a cost body (where the name is checked at
+        /// compile time and becomes a `Frame`).
+        pub fn frame_position(frame: Frame, x: &State) -> [f64; 3] {
+            let mut all = [0.0f64; 3 * #nf];
+            kernels::frame_positions(&x.q, &mut all);
+            [all[3 * frame.0], all[3 * frame.0 + 1], all[3 * frame.0 + 2]]
+        }
+    };
+    Ok((kernel, plain))
+}

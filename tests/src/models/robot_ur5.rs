@@ -1,0 +1,66 @@
+/// The UR5 arm of example-robot-data 6.0.0 (the committed, stripped URDF that
+/// `codegen/tests/rigid_body.rs` checks against Pinocchio), declared from its URDF: six joints,
+/// RK4 at 10 ms, stage mode by the default rule; the cost reaches an end-effector position.
+#[costate::model]
+pub mod robot_ur5 {
+    /// The arm (its parameters: gravity).
+    #[robot(
+        urdf = "../codegen/tests/fixtures/robots/ur5.urdf",
+        integrator = rk4,
+        dt = 0.01
+    )]
+    pub struct Ur5;
+
+    /// An end-effector position target and the weights of the reach.
+    #[cost_inputs]
+    pub struct Reach {
+        /// Target position of `ee_link` in the world (m).
+        #[default = [0.4, 0.2, 0.5]]
+        pub target: [f64; 3],
+        /// Weight of the position error along the way.
+        #[default = 10.0]
+        pub position: f64,
+        /// Weight of the position error at the end.
+        #[default = 1e5]
+        pub arrival: f64,
+        /// Weight of the joint velocities at the end.
+        #[default = 100.0]
+        pub rest: f64,
+        /// Weight of the joint velocities.
+        #[default = 0.1]
+        pub velocity: f64,
+        /// Weight of the torques.
+        #[default = 1e-3]
+        pub torque: f64,
+    }
+
+    /// Half the squared distance of `ee_link` from the target.
+    pub fn miss(x: &State, c: &Reach) -> f64 {
+        let p = frame_position("ee_link", x);
+        0.5 * ((p[0] - c.target[0]).powi(2)
+            + (p[1] - c.target[1]).powi(2)
+            + (p[2] - c.target[2]).powi(2))
+    }
+
+    /// Reach, slowly, cheaply.
+    #[stage_cost]
+    pub fn running(x: &State, u: &Control, c: &Reach) -> f64 {
+        let mut effort = 0.0;
+        let mut speed = 0.0;
+        for i in 0..6 {
+            effort += u.tau[i].powi(2);
+            speed += x.v[i].powi(2);
+        }
+        c.position * miss(x, c) + 0.5 * c.velocity * speed + 0.5 * c.torque * effort
+    }
+
+    /// Be there, at rest.
+    #[terminal_cost]
+    pub fn arrive(x: &State, c: &Reach) -> f64 {
+        let mut speed = 0.0;
+        for i in 0..6 {
+            speed += x.v[i].powi(2);
+        }
+        c.arrival * miss(x, c) + 0.5 * c.rest * speed
+    }
+}

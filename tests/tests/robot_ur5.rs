@@ -1,0 +1,210 @@
+//! The UR5 declared from its URDF (`src/models/robot_ur5.rs`): the generated derivatives
+//! against central differences of its plain step (`costate::model::check`), its state
+//! derivative and end-effector position against Pinocchio 4.0.0 at the fixture states of
+//! `codegen/tests/fixtures/robots/ur5.json` (`peers/pinocchio_fixtures.py`), the emitted
+//! limits against the URDF's, and a DDP solve that brings the end effector to a target.
+
+use costate::ddp::{Method, Options, Problem, Solver, WarmStart};
+use costate::model::{Dynamics, check};
+use costate::nalgebra::SVector;
+use costate_tests::robot_ur5::{
+    self, Control, EFFORT_LIMIT, FRAMES, Frame, JOINTS, POSITION_LOWER, POSITION_UPPER, Reach,
+    State, Ur5, VELOCITY_LIMIT,
+};
+use serde_json::Value;
+
+fn fixture() -> Value {
+    serde_json::from_str(include_str!("../../codegen/tests/fixtures/robots/ur5.json"))
+        .expect("fixture is JSON")
+}
+
+fn floats(v: &Value) -> Vec<f64> {
+    match v {
+        Value::Array(a) => a.iter().flat_map(floats).collect(),
+        Value::Number(n) => vec![n.as_f64().expect("a float")],
+        other => panic!("not numbers: {other}"),
+    }
+}
+
+fn six(v: &[f64]) -> [f64; 6] {
+    v.try_into().expect("six entries")
+}
+
+/// The states of the fixture as (x, u): positions and velocities, Pinocchio's `tau`.
+fn fixture_points(f: &Value) -> Vec<(State, Control)> {
+    f["states"]
+        .as_array()
+        .expect("states")
+        .iter()
+        .map(|s| {
+            (
+                State {
+                    q: six(&floats(&s["q"])),
+                    v: six(&floats(&s["v"])),
+                },
+                Control {
+                    tau: six(&floats(&s["tau"])),
+                },
+            )
+        })
+        .collect()
+}
+
+/// `|a - b| <= 1e-12 max(1, max |b|)`.
+fn close(ours: &[f64], theirs: &[f64], what: &str) {
+    let scale = theirs.iter().fold(1.0f64, |m, x| m.max(x.abs()));
+    for (i, (a, b)) in ours.iter().zip(theirs).enumerate() {
+        assert!(
+            (a - b).abs() <= 1e-12 * scale,
+            "{what} [{i}]: {a} vs Pinocchio's {b}"
+        );
+    }
+}
+
+/// `rate(x, u, p)` is `(v, aba(q, v, tau))` of Pinocchio (ur5 has no damping or friction, and
+/// Pinocchio's default gravity is the model's), and `frame_position` its `oMf` translation of
+/// `ee_link` and `tool0`, at the 20 fixture states.
+#[test]
+fn rate_and_frames_are_pinocchios() {
+    let f = fixture();
+    let names: Vec<&str> = f["tree"]["frames"]
+        .as_array()
+        .expect("frames")
+        .iter()
+        .map(|fr| fr["name"].as_str().expect("a name"))
+        .collect();
+    let p = Ur5::default();
+    for (k, ((x, u), s)) in fixture_points(&f)
+        .iter()
+        .zip(f["states"].as_array().expect("states"))
+        .enumerate()
+    {
+        let rate = robot_ur5::rate(x, u, &p);
+        close(&rate.q, &x.v, &format!("state {k}: rate of q"));
+        close(&rate.v, &floats(&s["aba"]), &format!("state {k}: qdd"));
+        for frame in ["ee_link", "tool0", "wrist_2_link"] {
+            let at = names
+                .iter()
+                .position(|n| *n == frame)
+                .expect("in Pinocchio");
+            let theirs = floats(&s["frames"][at]["translation"]);
+            let ours = robot_ur5::frame_position(Frame::named(frame).expect("a frame"), x);
+            close(&ours, &theirs, &format!("state {k}: {frame}"));
+        }
+    }
+}
+
+/// Gravity is a run-time parameter: turned off, the arm at rest without torque stays at rest.
+#[test]
+fn gravity_is_a_parameter() {
+    let x = State {
+        q: [0.1, -1.0, 0.8, 0.3, -0.2, 0.5],
+        v: [0.0; 6],
+    };
+    let still = Ur5 { gravity: [0.0; 3] };
+    let rate = robot_ur5::rate(&x, &Control::default(), &still);
+    assert!(rate.v.iter().all(|a| *a == 0.0), "{:?}", rate.v);
+    let falls = robot_ur5::rate(&x, &Control::default(), &Ur5::default());
+    assert!(falls.v.iter().any(|a| a.abs() > 1.0), "{:?}", falls.v);
+}
+
+/// The joints, frames and limits the URDF gives (`ur5.urdf`'s `<limit>`s: +-2 pi except the
+/// elbow's +-pi, 150 N m and 3.15 rad/s on the first three joints, 28 N m and 3.2 rad/s on the wrists).
+#[test]
+// the URDF's literals, not pi and tau
+#[allow(clippy::approx_constant)]
+fn names_and_limits_come_from_the_urdf() {
+    assert_eq!(JOINTS[0], "shoulder_pan_joint");
+    assert_eq!(JOINTS[5], "wrist_3_joint");
+    assert!(FRAMES.contains(&"ee_link"));
+    assert_eq!(Frame::named("ee_link").map(Frame::name), Some("ee_link"));
+    assert_eq!(Frame::named("no such frame"), None);
+    assert_eq!(POSITION_LOWER[2], -3.14159265359);
+    assert_eq!(POSITION_UPPER[0], 6.28318530718);
+    assert_eq!(EFFORT_LIMIT, [150.0, 150.0, 150.0, 28.0, 28.0, 28.0]);
+    assert_eq!(VELOCITY_LIMIT, [3.15, 3.15, 3.15, 3.2, 3.2, 3.2]);
+    assert_eq!(robot_ur5::NX, 12);
+    assert_eq!(robot_ur5::NU, 6);
+}
+
+/// `fx`, `fu`, the lambda-Hessian and the costs' derivatives against central differences of
+/// the plain functions, at the fixture states; the trait's step against the plain step.
+#[test]
+fn derivatives_match_differences_of_the_plain_step() {
+    let opts = check::FdOptions::default();
+    let (model, reach) = (Ur5::default(), Reach::default());
+    for (k, (x, u)) in fixture_points(&fixture()).iter().take(5).enumerate() {
+        let (xv, uv) = (x.to_vector(), u.to_vector());
+        let lambda = SVector::<f64, 12>::from_fn(|i, _| ((i * 7 + k) % 5) as f64 - 2.0);
+        check::dynamics(&model, &xv, &uv, &opts)
+            .unwrap()
+            .ensure(1e-6)
+            .unwrap();
+        check::second_order(&model, &xv, &uv, &lambda, &opts)
+            .unwrap()
+            .ensure(1e-6)
+            .unwrap();
+        check::stage_cost(&reach, 0, &xv, &uv, &opts)
+            .unwrap()
+            .ensure(1e-6)
+            .unwrap();
+        check::terminal_cost(&reach, &xv, &opts)
+            .unwrap()
+            .ensure(1e-6)
+            .unwrap();
+        let plain = robot_ur5::step(x, u, &model).to_vector();
+        let generated = model.step(&xv, &uv);
+        let err = (plain - generated).amax();
+        assert!(err <= 1e-12 * (1.0 + plain.amax()), "step {k}: {err}");
+    }
+}
+
+/// DDP from rest under gravity brings `ee_link` to a reachable target (the position at
+/// another configuration) in half a second: within 5 mm, slowed below 0.5 rad/s (the
+/// terminal cost weighs the speed far less than the miss).
+#[test]
+fn ddp_reaches_an_end_effector_target() {
+    const T: usize = 50;
+    let x0 = State {
+        q: [0.0, -1.2, 1.2, -1.5, -1.5, 0.0],
+        v: [0.0; 6],
+    };
+    let goal = State {
+        q: [0.6, -1.0, 1.5, -1.8, -1.2, 0.3],
+        v: [0.0; 6],
+    };
+    let ee = Frame::named("ee_link").expect("a frame");
+    let reach = Reach {
+        target: robot_ur5::frame_position(ee, &goal),
+        ..Reach::default()
+    };
+    let model = Ur5::default();
+    let mut solver = Solver::<12, 6>::new(T);
+    let us = vec![SVector::<f64, 6>::zeros(); T];
+    let solution = solver
+        .solve(
+            Method::Ddp,
+            &Problem::new(&model, &reach, &reach),
+            &x0.to_vector(),
+            WarmStart::Controls(&us),
+            &Options::default(),
+        )
+        .expect("a solve");
+    assert!(solution.converged(), "{solution:?}");
+    let last = State::from_vector(solver.states().last().expect("T + 1 states"));
+    let at = robot_ur5::frame_position(ee, &last);
+    let miss = (0..3)
+        .map(|i| (at[i] - reach.target[i]).powi(2))
+        .sum::<f64>()
+        .sqrt();
+    assert!(
+        miss < 5e-3,
+        "ee_link {miss} m from the target ({solution:?})"
+    );
+    let speed = last.v.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    assert!(speed < 0.5, "still moving at {speed} rad/s");
+    println!(
+        "DDP: {} iterations, cost {}, ee_link {miss} m from the target, {speed} rad/s",
+        solution.iterations, solution.cost
+    );
+}
