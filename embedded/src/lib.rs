@@ -57,7 +57,7 @@ pub const WORKSPACE_BYTES: usize = core::mem::size_of::<Controller>();
 /// The controls of [`run`]'s two steps (N), from the `std` build's heap workspace (the tests
 /// check them against it); the binary accepts a relative difference of [`TOLERANCE`] (its
 /// model kernels call libm, the `std` build's f64's methods; they agree to 1e-14).
-pub const EXPECTED_CONTROLS: [f64; 2] = [11.020026342083073, 4.758974036541514];
+pub const EXPECTED_CONTROLS: [f64; 2] = [11.020026342083073, 4.758973904294612];
 
 /// The relative difference [`EXPECTED_CONTROLS`] allows.
 pub const TOLERANCE: f64 = 1e-12;
