@@ -188,6 +188,9 @@ impl<'m, 'g> Interp<'m, 'g> {
             let last = k + 1 == stmts.len();
             match stmt {
                 Stmt::Local(local) => self.local(local)?,
+                // an empty statement (`;;`), as rustc accepts it (found by the fuzzing: its
+                // "not supported" error had no token to be spanned on)
+                Stmt::Expr(syn::Expr::Verbatim(v), Some(_)) if v.is_empty() => {}
                 Stmt::Expr(e, semi) => {
                     let v = self.statement_expr(e)?;
                     if last && semi.is_none() {

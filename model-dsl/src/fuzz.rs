@@ -205,3 +205,17 @@ fn the_macro_survives_random_and_mutated_declarations() {
         "the cases exercised both outcomes"
     );
 }
+
+/// Found by the fuzzing (seeds 623, 681, 938): an empty statement, `let t = 1.0;;`, which rustc
+/// accepts, was refused with a "not supported" error on an empty expression (no token of the
+/// input under it).
+#[test]
+fn an_empty_statement_is_accepted() {
+    let source = "pub mod m {
+        #[state] pub struct State { pub p: f64 }
+        #[control] pub struct Control { pub f: f64 }
+        #[dynamics(discrete)]
+        pub fn f(x: &State, u: &Control) -> State { let t = x.p + u.f;; State { p: t } }
+    }";
+    assert_eq!(case(source, true), Ok(Outcome::Expanded));
+}
