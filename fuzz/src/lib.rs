@@ -666,7 +666,8 @@ const POOL: &[&str] = &[
 ];
 
 /// `source` with 1 to 3 random edits: a lexeme deleted, duplicated, swapped with its
-/// neighbour, or replaced by one of [`POOL`] or by another lexeme of the source.
+/// neighbour, or replaced by one of a pool of misspelt attributes, wrong types and stray
+/// tokens, or by another lexeme of the source.
 pub fn mutate(rng: &mut Rng, source: &str) -> String {
     let mut lexemes: Vec<String> = lex(source).into_iter().map(str::to_string).collect();
     let meaningful: Vec<usize> = (0..lexemes.len())
