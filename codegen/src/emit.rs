@@ -259,6 +259,9 @@ pub struct Emitted {
     pub tokens: TokenStream,
     /// The operations it performs per call.
     pub ops: OpCount,
+    /// How many nested parts its body was split into (0: whole; see
+    /// [`FunctionBuilder::max_statements`]).
+    pub parts: usize,
 }
 
 impl<'g> FunctionBuilder<'g> {
@@ -751,6 +754,7 @@ impl<'g> FunctionBuilder<'g> {
             name: self.name,
             tokens,
             ops,
+            parts: if split { chunks.len() } else { 0 },
         })
     }
 

@@ -111,12 +111,16 @@ mod tests;
 /// Each kernel writes the nalgebra matrices the trait methods are handed (symmetric blocks:
 /// the lower triangle computed once, stored in both triangles), and `kernels::{NAME}_OPS` is
 /// its operation count. Continuous dynamics are interpreted once and applied at each
-/// integrator stage by substitution. Every kernel comes twice: under `#[cfg(any(target_arch
-/// = "aarch64", target_feature = "fma"))]` with fused multiply-adds, the fast variant where
-/// the hardware has FMA; under its negation plain, bit for bit what the engine's interpreter
-/// computes. Both call `f64`'s methods (`mul_add`, `sin`, ..), or libm's functions when the
-/// runtime's `std` feature is off (for `no_std` targets). Nothing needs configuring: build
-/// with `-C target-cpu=native` (or `target-feature=+fma`) to get the fused code.
+/// integrator stage by substitution. Every kernel comes twice: `{name}_fused` with fused
+/// multiply-adds, the fast variant where the hardware has FMA, and `{name}_plain`, bit for bit
+/// what the engine's interpreter computes; `{name}` runs one of them as
+/// `costate::model::kernels` decides: a default x86-64 build runs the fused one compiled for
+/// AVX2 + FMA where the CPU has them (chosen once per process), `-C target-cpu=native` inlines
+/// it, and `COSTATE_PLAIN_KERNELS=1` forces the plain one. A kernel large enough to be split
+/// into parts (over `costate_codegen::DEFAULT_MAX_STATEMENTS` statements) keeps one variant
+/// per build, chosen by the target's features. Both call `f64`'s methods (`mul_add`, `sin`,
+/// ..), or libm's functions when the runtime's `std` feature is off (for `no_std` targets).
+/// Nothing needs configuring.
 ///
 /// # Derivatives of continuous dynamics
 ///

@@ -98,6 +98,38 @@ macro_rules! __std_only {
     ($($item:item)*) => {};
 }
 
+/// The body of a kernel `#[costate::model]` writes: its fused variant or its plain one, as
+/// [`model::kernels`] decides (here, where the target's features and this crate's `std` are
+/// known). With `std` on x86-64 the fused variant may run compiled for AVX2 + FMA.
+#[doc(hidden)]
+#[cfg(all(feature = "std", target_arch = "x86_64"))]
+#[macro_export]
+macro_rules! __kernel_variant {
+    ($fused:expr, $plain:expr) => {
+        match $crate::model::kernels::kernel_variant() {
+            $crate::model::kernels::KernelVariant::Native => $fused,
+            $crate::model::kernels::KernelVariant::Dispatched(fma) => fma.run(
+                #[inline(always)]
+                || $fused,
+            ),
+            $crate::model::kernels::KernelVariant::Plain => $plain,
+        }
+    };
+}
+
+/// Without `std` or off x86-64: the fused variant where the target has hardware FMA.
+#[doc(hidden)]
+#[cfg(not(all(feature = "std", target_arch = "x86_64")))]
+#[macro_export]
+macro_rules! __kernel_variant {
+    ($fused:expr, $plain:expr) => {
+        match $crate::model::kernels::kernel_variant() {
+            $crate::model::kernels::KernelVariant::Native => $fused,
+            $crate::model::kernels::KernelVariant::Plain => $plain,
+        }
+    };
+}
+
 /// The matrix crate of the public API, re-exported so that users (and the code the
 /// `#[costate::model]` macro writes) name the version costate was built with.
 pub use nalgebra;

@@ -498,8 +498,12 @@ fn the_runtime_checker_accepts_every_macro_model() {
     }
 }
 
-/// Whether the macro's fused kernels are the ones compiled in (see `model-dsl/src/kernel.rs`).
-const FUSED: bool = cfg!(any(target_arch = "aarch64", target_feature = "fma"));
+/// Whether the macro's fused kernels are the ones that run (`costate::model::kernels`: on an
+/// x86-64 CPU with FMA, unless `COSTATE_PLAIN_KERNELS=1`, which `.ci/run` sets for a second
+/// run of this test so that the plain variants are checked bit for bit too).
+fn fused() -> bool {
+    costate::model::kernels::fused_kernels()
+}
 
 /// Every dynamics kernel of a macro model against the engine's interpreter on the engine's
 /// reference model of that name, after the same emission rewrites: bit for bit where the
@@ -542,7 +546,7 @@ fn kernels_equal_the_interpreter<M, const NX: usize, const NU: usize>(
     inputs.extend_from_slice(&reference.lambda);
     let tape = |outputs: &[costate_codegen::Expr<'_>]| {
         let formed = g.emission_form(outputs).unwrap();
-        let formed = if FUSED {
+        let formed = if fused() {
             g.fused_multiply_adds(&formed).unwrap()
         } else {
             formed
@@ -551,7 +555,7 @@ fn kernels_equal_the_interpreter<M, const NX: usize, const NU: usize>(
     };
     let (step, linearize, hessian) = (tape(&reference.step), tape(&linearize), tape(&hessian));
     let same = |ours: f64, interpreted: f64, what: &str| {
-        if FUSED {
+        if fused() {
             assert!(
                 (ours - interpreted).abs() <= 1e-12 * (1.0 + interpreted.abs()),
                 "{name} {what}: {ours} vs {interpreted}"

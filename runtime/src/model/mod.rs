@@ -93,6 +93,7 @@ pub mod check;
 mod constraint;
 mod cost;
 mod dynamics;
+pub mod kernels;
 pub mod ode;
 mod products;
 
