@@ -56,6 +56,9 @@ pub enum ExampleError {
     /// A discrete DP table or Q-learning run was given malformed input.
     #[error("dp: {0}")]
     Dp(#[from] costate::dp::DpError),
+    /// A per-knot reference did not cover a solve's horizon.
+    #[error("per-knot data: {0}")]
+    PerKnot(#[from] costate::model::PerKnotError),
 }
 
 /// The output folder `out/<example>/` at the workspace root (gitignored), created if missing.

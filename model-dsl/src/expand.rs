@@ -239,7 +239,22 @@ fn generate_in<'g>(g: &'g Graph, model: &Model, errors: &mut Errors) -> Option<T
         }
         a.extend(inputs.map(|s| record(s, &c)));
         match Interp::new(g, model).call(&cost.item, a) {
-            Ok(Val::F(v)) => cost_values.push((cost, inputs, c, v)),
+            Ok(value) if cost.residual.is_some() => {
+                let residual = cost.residual.as_ref().map_or(0, |r| r.len);
+                let Some(rows) = f64_rows(&value, residual) else {
+                    errors.at(
+                        tail(&cost.item.block),
+                        format!("a residual cost ends with its {residual} rows `[r0, r1, ..]`, as `-> [f64; {residual}]` says; this body gives {}", gives(&value)),
+                    );
+                    continue;
+                };
+                let weights = residual_weights(g, cost, inputs, &c);
+                // 0.5 r' W r, W diagonal
+                let terms = rows.iter().zip(&weights).map(|(r, w)| *w * *r * *r);
+                let value = 0.5 * g.sum(terms);
+                cost_values.push((cost, inputs, c, value, Some((rows, weights))));
+            }
+            Ok(Val::F(v)) => cost_values.push((cost, inputs, c, v, None)),
             Ok(other) => errors.at(
                 &cost.item.block,
                 format!(
@@ -250,6 +265,7 @@ fn generate_in<'g>(g: &'g Graph, model: &Model, errors: &mut Errors) -> Option<T
             Err(e) => errors.push(e),
         }
     }
+    let constraint_values = constraint_rows(g, model, (state, control), (&x, &u), errors);
     if !errors.is_empty() {
         return None;
     }
@@ -308,8 +324,11 @@ fn generate_in<'g>(g: &'g Graph, model: &Model, errors: &mut Errors) -> Option<T
         );
         return None;
     }
-    for (cost, inputs, c, value) in cost_values {
-        if let Err(e) = cost_parts(g, cost, inputs, (&x, &u, &c), value, &mut parts) {
+    for (cost, inputs, c, value, residual) in cost_values {
+        let residual = residual.as_ref().map(|(r, w)| (&r[..], &w[..]));
+        if let Err(e) = cost_parts(g, cost, inputs, (&x, &u, &c), value, &mut parts)
+            .and_then(|()| residual_parts(g, cost, inputs, (&x, &u, &c), residual, &mut parts))
+        {
             errors.at(
                 &cost.item.sig.ident,
                 format!("internal error of costate-codegen: {e}"),
@@ -318,6 +337,15 @@ fn generate_in<'g>(g: &'g Graph, model: &Model, errors: &mut Errors) -> Option<T
         }
     }
 
+    for (constraint, inputs, c, rows) in constraint_values {
+        if let Err(e) = constraint_parts(g, constraint, inputs, (&x, &u, &c), &rows, &mut parts) {
+            errors.at(
+                &constraint.item.sig.ident,
+                format!("internal error of costate-codegen: {e}"),
+            );
+            return None;
+        }
+    }
     crate::affine::bases(g, model, &x, &mut parts, errors)?;
     let plain_step = plain_step(model, state, control, params, dynamics.kind);
     Some(module(model, (nx, nu, np), plain_step, parts))
@@ -344,18 +372,27 @@ pub(crate) fn module(
             pub struct Model;
         }
     });
-    let unit_costs = model.costs.iter().filter(|c| c.inputs.is_none()).map(|c| {
-        let name = parse::camel(&c.item.sig.ident);
-        let doc = format!(
-            "The cost `{}` (it has no run-time inputs).",
-            c.item.sig.ident
-        );
-        quote! {
-            #[doc = #doc]
-            #[derive(Debug, Clone, Copy, Default, PartialEq)]
-            pub struct #name;
-        }
-    });
+    let costs = model
+        .costs
+        .iter()
+        .map(|c| ("cost", c.inputs.is_none(), &c.item));
+    let constraints =
+        (model.constraints.iter()).map(|c| ("constraint", c.inputs.is_none(), &c.item));
+    let unit_costs = costs
+        .chain(constraints)
+        .filter(|c| c.1)
+        .map(|(what, _, item)| {
+            let name = parse::camel(&item.sig.ident);
+            let doc = format!(
+                "The {what} `{}` (it has no run-time inputs).",
+                item.sig.ident
+            );
+            quote! {
+                #[doc = #doc]
+                #[derive(Debug, Clone, Copy, Default, PartialEq)]
+                pub struct #name;
+            }
+        });
     let Parts { kernels, impls } = parts;
     // The user's bodies and the plain kernels call f64's methods (`x.sin()`), which only std
     // has. A crate without std still finds them through these traits (nalgebra's, over libm
@@ -943,6 +980,395 @@ fn cost_parts<'g>(
             }
         });
     }
+    Ok(())
+}
+
+/// A constraint with what its body gives: the inputs struct, the inputs' symbols, the rows.
+type ConstraintRows<'m, 'g> = (
+    &'m parse::Constraint,
+    Option<&'m Struct>,
+    Vec<Expr<'g>>,
+    Vec<Expr<'g>>,
+);
+
+/// Interprets each constraint at the symbols `x`, `u` (and its inputs'): its rows, each
+/// checked to be a function of the state or the control (a row that is not would be one no
+/// solver can change). Every mistake is reported at its token.
+fn constraint_rows<'m, 'g>(
+    g: &'g Graph,
+    model: &'m Model,
+    (state, control): (&Struct, &Struct),
+    (x, u): (&[Expr<'g>], &[Expr<'g>]),
+    errors: &mut Errors,
+) -> Vec<ConstraintRows<'m, 'g>> {
+    let mut out = Vec::new();
+    for constraint in &model.constraints {
+        let inputs = (constraint.inputs.as_ref()).and_then(|i| model.struct_named(&i.to_string()));
+        let c = g.symbols("c", inputs.map_or(0, Struct::len));
+        let stage = constraint.kind == CostKind::Stage;
+        let mut a = vec![record(state, x)];
+        if stage {
+            a.push(record(control, u));
+        }
+        a.extend(inputs.map(|s| record(s, &c)));
+        let body = &constraint.item.block;
+        let value = match Interp::new(g, model).call(&constraint.item, a) {
+            Ok(v) => v,
+            Err(e) => {
+                errors.push(e);
+                continue;
+            }
+        };
+        let n = constraint.len;
+        let Some(rows) = f64_rows(&value, n) else {
+            errors.at(
+                tail(body),
+                format!("a constraint ends with its {n} rows `[c0, c1, ..]`, as `-> [f64; {n}]` says; this body gives {}", gives(&value)),
+            );
+            continue;
+        };
+        let wrt: Vec<Expr<'g>> = if stage {
+            x.iter().chain(u).copied().collect()
+        } else {
+            x.to_vec()
+        };
+        let what = if stage {
+            "the state or the control"
+        } else {
+            "the state"
+        };
+        for (i, row) in rows.iter().enumerate() {
+            // exact: a row is constant in (x, u) iff its gradient simplifies to zeros
+            let constant = g
+                .gradient(*row, &wrt)
+                .is_ok_and(|d| d.iter().all(Expr::is_zero));
+            if constant {
+                errors.at(
+                    row_token(body, i),
+                    format!("row {i} of this constraint does not depend on {what}: no solver can change it; remove it or make it a function of the arguments"),
+                );
+            }
+        }
+        out.push((constraint, inputs, c, rows));
+    }
+    out
+}
+
+/// The entries of an array of `n` f64 values.
+fn f64_rows<'g>(value: &Val<'g>, n: usize) -> Option<Vec<Expr<'g>>> {
+    let Val::Arr(items) = value else {
+        return None;
+    };
+    let rows: Option<Vec<Expr<'g>>> = items
+        .iter()
+        .map(|v| match v {
+            Val::F(e) => Some(*e),
+            _ => None,
+        })
+        .collect();
+    rows.filter(|r| r.len() == n)
+}
+
+/// What a body gives, for an error saying it is not the declared array.
+fn gives(value: &Val<'_>) -> String {
+    match value {
+        Val::Arr(items) if items.iter().all(|v| matches!(v, Val::F(_))) => {
+            format!("an array of {} f64s", items.len())
+        }
+        Val::Arr(items) => format!("an array of {} values, not all f64", items.len()),
+        other => kind_of(other).to_string(),
+    }
+}
+
+/// The diagonal of a residual cost's weight: its constants, or the symbols of its inputs'
+/// weight field.
+fn residual_weights<'g>(
+    g: &'g Graph,
+    cost: &parse::Cost,
+    inputs: Option<&Struct>,
+    c: &[Expr<'g>],
+) -> Vec<Expr<'g>> {
+    match cost.residual.as_ref().map(|r| &r.weights) {
+        Some(parse::Weights::Fixed(w, _)) => w.iter().map(|&v| g.constant(v)).collect(),
+        Some(parse::Weights::Field(field)) => {
+            let mut at = 0;
+            for f in inputs.map_or(&[][..], |s| &s.fields[..]) {
+                let len = f.len.unwrap_or(1);
+                if f.ident == *field {
+                    return c[at..at + len].to_vec();
+                }
+                at += len;
+            }
+            Vec::new()
+        }
+        None => Vec::new(),
+    }
+}
+
+/// A residual cost's kernels (`{name}_residual`: `r`; `{name}_residual_jacobians`: `r`,
+/// `rx`, `ru`) and its `StageResidual` or `TerminalResidual` implementation, beside the
+/// `StageCost` / `TerminalCost` of `0.5 r' W r` that `cost_parts` emits.
+fn residual_parts<'g>(
+    g: &'g Graph,
+    cost: &parse::Cost,
+    inputs: Option<&Struct>,
+    (x, u, c): Symbols<'_, 'g>,
+    residual: Option<(&[Expr<'g>], &[Expr<'g>])>,
+    parts: &mut Parts,
+) -> costate_codegen::Result<()> {
+    let (Some((rows, _)), Some(declared)) = (residual, &cost.residual) else {
+        return Ok(());
+    };
+    let stage = cost.kind == CostKind::Stage;
+    let name = &cost.item.sig.ident;
+    let ty = inputs.map_or_else(|| parse::camel(name), |s| s.ident().clone());
+    let nr = rows.len();
+    let jacobians = row_kernels(
+        g,
+        (stage, name, "residual"),
+        ("r", ["rx", "ru"]),
+        (x, u, c),
+        rows,
+        parts,
+    )?;
+    let na = quote!(::costate::nalgebra);
+    let tr = quote!(::costate::model);
+    let (nx_l, nu_l, nr_l) = (lit(x.len()), lit(u.len()), lit(nr));
+    let diagonal = match &declared.weights {
+        parse::Weights::Field(field) => quote!(self.#field),
+        parse::Weights::Fixed(w, _) => {
+            let w = w.iter().map(|v| Literal::f64_suffixed(*v));
+            quote!([#(#w),*])
+        }
+    };
+    let weight = quote! {
+        #na::SMatrix::<f64, #nr_l, #nr_l>::from_diagonal(&#na::SVector::<f64, #nr_l>::from(#diagonal))
+    };
+    let c_let = (!c.is_empty()).then(|| quote!(let c = self.to_array();));
+    let c_arg = (!c.is_empty()).then(|| quote!(&c,));
+    let rname = format_ident!("{name}_residual");
+    parts.impls.push(if stage {
+        quote! {
+            impl #tr::StageResidual<#nx_l, #nu_l, #nr_l> for #ty {
+                fn residual(&self, _t: usize, x: &#na::SVector<f64, #nx_l>, u: &#na::SVector<f64, #nu_l>) -> #na::SVector<f64, #nr_l> {
+                    #c_let
+                    let mut r = #na::SVector::<f64, #nr_l>::zeros();
+                    kernels::#rname(x, u, #c_arg &mut r);
+                    r
+                }
+                fn residual_jacobians(
+                    &self,
+                    _t: usize,
+                    x: &#na::SVector<f64, #nx_l>,
+                    u: &#na::SVector<f64, #nu_l>,
+                    rx: &mut #na::SMatrix<f64, #nr_l, #nx_l>,
+                    ru: &mut #na::SMatrix<f64, #nr_l, #nu_l>,
+                ) -> #na::SVector<f64, #nr_l> {
+                    #c_let
+                    let mut r = #na::SVector::<f64, #nr_l>::zeros();
+                    kernels::#jacobians(x, u, #c_arg &mut r, rx, ru);
+                    r
+                }
+                fn weight(&self, _t: usize) -> #na::SMatrix<f64, #nr_l, #nr_l> {
+                    #weight
+                }
+            }
+        }
+    } else {
+        quote! {
+            impl #tr::TerminalResidual<#nx_l, #nr_l> for #ty {
+                fn residual(&self, x: &#na::SVector<f64, #nx_l>) -> #na::SVector<f64, #nr_l> {
+                    #c_let
+                    let mut r = #na::SVector::<f64, #nr_l>::zeros();
+                    kernels::#rname(x, #c_arg &mut r);
+                    r
+                }
+                fn residual_jacobian(&self, x: &#na::SVector<f64, #nx_l>, rx: &mut #na::SMatrix<f64, #nr_l, #nx_l>) -> #na::SVector<f64, #nr_l> {
+                    #c_let
+                    let mut r = #na::SVector::<f64, #nr_l>::zeros();
+                    kernels::#jacobians(x, #c_arg &mut r, rx);
+                    r
+                }
+                fn weight(&self) -> #na::SMatrix<f64, #nr_l, #nr_l> {
+                    #weight
+                }
+            }
+        }
+    });
+    Ok(())
+}
+
+/// The two kernels of a vector of rows over `(x, u)` (a constraint's or a residual's):
+/// `{name}_{what}` writing the rows into `value`, and `{name}_{what}_jacobians` (or
+/// `{name}_jacobians` for `what = ""`) writing them and the Jacobian blocks `jx`, `ju` (`ju`
+/// only at a stage). Returns the name of the second.
+fn row_kernels<'g>(
+    g: &'g Graph,
+    (stage, name, what): (bool, &syn::Ident, &str),
+    (value, [jx, ju]): (&'static str, [&'static str; 2]),
+    (x, u, c): Symbols<'_, 'g>,
+    rows: &[Expr<'g>],
+    parts: &mut Parts,
+) -> costate_codegen::Result<syn::Ident> {
+    let (nx, nu, n) = (x.len(), u.len(), rows.len());
+    let (label, suffix) = match what {
+        "" => (format!("the constraint `{name}`"), "value".to_string()),
+        w => (format!("the {w} of the cost `{name}`"), w.to_string()),
+    };
+    let jacobians = match what {
+        "" => format_ident!("{name}_jacobians"),
+        w => format_ident!("{name}_{w}_jacobians"),
+    };
+    let mut args = vec![("x", x, true)];
+    if stage {
+        args.push(("u", u, true));
+    }
+    if !c.is_empty() {
+        args.push(("c", c, false));
+    }
+    parts.kernels.push(kernel::emit(
+        g,
+        Kernel {
+            name: format!("{name}_{suffix}"),
+            doc: format!("The rows of {label}"),
+            inputs: args.clone(),
+            outputs: vec![(value, Out::Vector(rows.to_vec()))],
+        },
+    )?);
+    let wrt: Vec<Expr<'g>> = if stage {
+        x.iter().chain(u).copied().collect()
+    } else {
+        x.to_vec()
+    };
+    let jac = g.jacobian(rows, &wrt)?;
+    let block = |cols: std::ops::Range<usize>| {
+        jac.block(0..n, cols)
+            .ok_or(costate_codegen::Error::LengthMismatch {
+                context: "costate-model-dsl: a block of a Jacobian of rows",
+                expected: wrt.len(),
+                found: jac.cols(),
+            })
+    };
+    let mut outputs = vec![
+        (value, Out::Vector(rows.to_vec())),
+        (jx, Out::Matrix(block(0..nx)?)),
+    ];
+    if stage {
+        outputs.push((ju, Out::Matrix(block(nx..nx + nu)?)));
+    }
+    parts.kernels.push(kernel::emit(
+        g,
+        Kernel {
+            name: jacobians.to_string(),
+            doc: format!("The rows of {label} and their Jacobians"),
+            inputs: args,
+            outputs,
+        },
+    )?);
+    Ok(jacobians)
+}
+
+/// The body's last expression (where its value is written), or the block.
+fn tail(body: &syn::Block) -> TokenStream {
+    match body.stmts.last() {
+        Some(syn::Stmt::Expr(e, None)) => quote!(#e),
+        _ => quote!(#body),
+    }
+}
+
+/// Row `i` of a body ending with an array literal `[a, b, ..]`, else the body's last
+/// expression.
+fn row_token(body: &syn::Block, i: usize) -> TokenStream {
+    match body.stmts.last() {
+        Some(syn::Stmt::Expr(syn::Expr::Array(a), None)) if i < a.elems.len() => {
+            let e = &a.elems[i];
+            quote!(#e)
+        }
+        _ => tail(body),
+    }
+}
+
+/// The kernels of a constraint (`{name}_value`: the rows; `{name}_jacobians`: the rows and
+/// `cx`, `cu`) and its `StageConstraint` or `TerminalConstraint` implementation.
+fn constraint_parts<'g>(
+    g: &'g Graph,
+    constraint: &parse::Constraint,
+    inputs: Option<&Struct>,
+    (x, u, c): Symbols<'_, 'g>,
+    rows: &[Expr<'g>],
+    parts: &mut Parts,
+) -> costate_codegen::Result<()> {
+    let stage = constraint.kind == CostKind::Stage;
+    let name = &constraint.item.sig.ident;
+    let ty = inputs.map_or_else(|| parse::camel(name), |s| s.ident().clone());
+    let (nx, nu, nc) = (x.len(), u.len(), rows.len());
+    let jname = row_kernels(
+        g,
+        (stage, name, ""),
+        ("value", ["cx", "cu"]),
+        (x, u, c),
+        rows,
+        parts,
+    )?;
+    let na = quote!(::costate::nalgebra);
+    let tr = quote!(::costate::model);
+    let (nx_l, nu_l, nc_l) = (lit(nx), lit(nu), lit(nc));
+    let kinds = constraint.kinds().into_iter().map(|k| match k {
+        parse::Row::Eq => quote!(#tr::ConstraintKind::Equality),
+        parse::Row::Le => quote!(#tr::ConstraintKind::Inequality),
+    });
+    let kinds = quote! {
+        fn kinds(&self) -> [#tr::ConstraintKind; #nc_l] {
+            [#(#kinds),*]
+        }
+    };
+    let c_let = (!c.is_empty()).then(|| quote!(let c = self.to_array();));
+    let c_arg = (!c.is_empty()).then(|| quote!(&c,));
+    let vname = format_ident!("{name}_value");
+    parts.impls.push(if stage {
+        quote! {
+            impl #tr::StageConstraint<#nx_l, #nu_l, #nc_l> for #ty {
+                #kinds
+                fn value(&self, _t: usize, x: &#na::SVector<f64, #nx_l>, u: &#na::SVector<f64, #nu_l>) -> #na::SVector<f64, #nc_l> {
+                    #c_let
+                    let mut value = #na::SVector::<f64, #nc_l>::zeros();
+                    kernels::#vname(x, u, #c_arg &mut value);
+                    value
+                }
+                fn jacobians(
+                    &self,
+                    _t: usize,
+                    x: &#na::SVector<f64, #nx_l>,
+                    u: &#na::SVector<f64, #nu_l>,
+                    cx: &mut #na::SMatrix<f64, #nc_l, #nx_l>,
+                    cu: &mut #na::SMatrix<f64, #nc_l, #nu_l>,
+                ) -> #na::SVector<f64, #nc_l> {
+                    #c_let
+                    let mut value = #na::SVector::<f64, #nc_l>::zeros();
+                    kernels::#jname(x, u, #c_arg &mut value, cx, cu);
+                    value
+                }
+            }
+        }
+    } else {
+        quote! {
+            impl #tr::TerminalConstraint<#nx_l, #nc_l> for #ty {
+                #kinds
+                fn value(&self, x: &#na::SVector<f64, #nx_l>) -> #na::SVector<f64, #nc_l> {
+                    #c_let
+                    let mut value = #na::SVector::<f64, #nc_l>::zeros();
+                    kernels::#vname(x, #c_arg &mut value);
+                    value
+                }
+                fn jacobian(&self, x: &#na::SVector<f64, #nx_l>, cx: &mut #na::SMatrix<f64, #nc_l, #nx_l>) -> #na::SVector<f64, #nc_l> {
+                    #c_let
+                    let mut value = #na::SVector::<f64, #nc_l>::zeros();
+                    kernels::#jname(x, #c_arg &mut value, cx);
+                    value
+                }
+            }
+        }
+    });
     Ok(())
 }
 

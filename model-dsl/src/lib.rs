@@ -72,8 +72,31 @@ mod tests;
 ///   fn lf(x: &State, c: &Inputs) -> f64`, where `Inputs` is a `#[cost_inputs]` struct (a
 ///   target, weights; fields with `#[default = ..]`) that then implements the cost trait;
 ///   a cost without inputs is implemented on a generated unit struct named after it
-///   (`fn running_cost` -> `RunningCost`). Costs do not read the knot index `t`: set a
-///   per-step reference in the inputs' fields.
+///   (`fn running_cost` -> `RunningCost`). A body does not read the knot index `t`: a
+///   reference trajectory is one inputs value per knot, made one cost by
+///   `costate::model::PerKnot` (knot `t` reads entry `start + t`; `PerKnot::window(&refs, k,
+///   horizon)` is MPC step `k`'s, a typed error when `refs` is too short for the horizon).
+/// - Costs by their **residual**, for Gauss-Newton: `#[stage_residual(weights = [1.0, 0.1])]
+///   fn r(x: &State, u: &Control, c: &Inputs) -> [f64; N]` and `#[terminal_residual(weights
+///   = w)] fn rf(x: &State, c: &Inputs) -> [f64; N]` (inputs optional). The cost is `0.5 r' W
+///   r` with `W` diagonal: `weights = [..]` gives its `N` entries (float literals or f64
+///   consts, not negative), `weights = w` names a `[f64; N]` field of the inputs (run-time
+///   weights). The type (named as for any cost) implements `StageCost` / `TerminalCost` with
+///   the exact Hessian of `0.5 r' W r` and `StageResidual` / `TerminalResidual` (`r`, its
+///   Jacobians, `W`), which `costate::ddp::GaussNewton` turns into the Gauss-Newton cost.
+/// - Constraints, for the augmented Lagrangian of `costate::ddp` (and any solver of the
+///   `costate::model` constraint traits): `#[stage_constraint(le)] fn limits(x: &State, u:
+///   &Control, c: &Inputs) -> [f64; N]` and `#[terminal_constraint(eq)] fn end(x: &State, c:
+///   &Inputs) -> [f64; N]` (the inputs argument optional, as for the costs). The body ends
+///   with the `N` rows `[c0, c1, ..]`; the attribute says what they ask: `eq` (every row `c_i
+///   = 0`), `le` (every row `c_i <= 0`) or `kinds = [eq, le, ..]` (one per row, in order). A
+///   bound `lo <= g <= hi` is two `le` rows, `lo - g` and `g - hi`. The type that implements
+///   `StageConstraint<NX, NU, N>` / `TerminalConstraint<NX, N>` (with the exact Jacobians)
+///   is named as a cost's would be: the inputs struct, or a unit struct named after the fn
+///   (`fn circular_orbit` -> `CircularOrbit`); one of each kind per type. A row that depends
+///   on neither the state nor the control (a stage row) or not on the state (a terminal row)
+///   is a compile error on it: no solver could change it. (The kinds go in the attribute so
+///   that the body stays the plain `[f64; N]` fn the macro keeps as the reference.)
 /// - Instead of `#[dynamics]`, a **control-affine** system `xdot = f(x) + g(x) u` for
 ///   `costate::hjb`: `#[drift] fn f(x: &State, p: &Params) -> State`, `#[input_gain] fn g(x:
 ///   &State, p: &Params) -> [[f64; NU]; NX]` (row `i` holds the gains of `xdot_i` on each
@@ -103,7 +126,10 @@ mod tests;
 /// `from_array` (and nalgebra `to_vector`, `from_vector`), the plain discrete `step(x, u,
 /// p)` (and, for a Lagrangian model, its state derivative `rate(x, u, p)`), a `kernels` module of straight-line functions, and implementations of
 /// `costate::model::{Dynamics, SecondOrderDynamics, ParametricDynamics, StageCost,
-/// TerminalCost}` (the last two for each cost) that call them. A control-affine model gets
+/// TerminalCost}` (the last two for each cost) and `{StageConstraint, TerminalConstraint}`
+/// (for each constraint: kernels `{name}_value` and `{name}_jacobians`) and
+/// `{StageResidual, TerminalResidual}` (for each residual cost: kernels `{name}_residual`
+/// and `{name}_residual_jacobians`) that call them. A control-affine model gets
 /// kernels `drift`, `drift_jacobian`, `input_gain`, `input_gain_jacobian`, `state_cost` and
 /// each basis `basis_{name}` instead, and the `hjb` implementations; `hjb` needs the
 /// runtime's `std`, so without it those implementations are left out (the kernels stay).

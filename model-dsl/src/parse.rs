@@ -21,6 +21,10 @@ pub(crate) mod kw {
     pub const TERMINAL_COST: &str = "terminal_cost";
     pub const KINETIC_ENERGY: &str = "kinetic_energy";
     pub const POTENTIAL_ENERGY: &str = "potential_energy";
+    pub const STAGE_CONSTRAINT: &str = "stage_constraint";
+    pub const TERMINAL_CONSTRAINT: &str = "terminal_constraint";
+    pub const STAGE_RESIDUAL: &str = "stage_residual";
+    pub const TERMINAL_RESIDUAL: &str = "terminal_residual";
 }
 
 /// Names the expansion defines in the model's module; user items may not take them.
@@ -140,6 +144,60 @@ pub(crate) struct Cost {
     pub item: ItemFn,
     /// The `#[cost_inputs]` struct it reads, which is then the type implementing the cost.
     pub inputs: Option<syn::Ident>,
+    /// A cost declared by its residual (`#[stage_residual(..)]`): the body gives `r`, the
+    /// cost is `0.5 r' W r`.
+    pub residual: Option<Residual>,
+}
+
+/// The diagonal of a residual cost's weight `W`.
+pub(crate) enum Weights {
+    /// `weights = [1.0, 0.1, ..]`: float literals or f64 consts of the model, with the list's
+    /// tokens for a length error.
+    Fixed(Vec<f64>, proc_macro2::TokenStream),
+    /// `weights = w`: the `[f64; N]` field `w` of the cost's #[cost_inputs] struct.
+    Field(syn::Ident),
+}
+
+pub(crate) struct Residual {
+    pub weights: Weights,
+    /// `N` of the declared `-> [f64; N]` (0 when the return type is wrong: already reported).
+    pub len: usize,
+}
+
+/// What a constraint row asks: `c_i = 0` or `c_i <= 0`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Row {
+    Eq,
+    Le,
+}
+
+/// The rows a constraint attribute declares: one kind for every row (`eq`, `le`), or one per
+/// row (`kinds = [eq, le]`, with the list's tokens for a length error).
+pub(crate) enum Rows {
+    All(Row),
+    Each(Vec<Row>, proc_macro2::TokenStream),
+}
+
+/// A `#[stage_constraint(..)]` or `#[terminal_constraint(..)]` fn returning `[f64; N]`.
+pub(crate) struct Constraint {
+    /// Stage `c(x, u)` or terminal `c_T(x)`: the arguments are those of the costs.
+    pub kind: CostKind,
+    pub item: ItemFn,
+    /// The `#[cost_inputs]` struct it reads, which is then the type implementing it.
+    pub inputs: Option<syn::Ident>,
+    pub rows: Rows,
+    /// `N` of the declared `[f64; N]` (0 when the return type is wrong: already reported).
+    pub len: usize,
+}
+
+impl Constraint {
+    /// The kind of every row.
+    pub fn kinds(&self) -> Vec<Row> {
+        match &self.rows {
+            Rows::All(r) => vec![*r; self.len],
+            Rows::Each(rows, _) => rows.clone(),
+        }
+    }
 }
 
 /// A parsed model.
@@ -149,6 +207,7 @@ pub(crate) struct Model {
     pub consts: Vec<Const>,
     pub dynamics: Option<Dynamics>,
     pub costs: Vec<Cost>,
+    pub constraints: Vec<Constraint>,
     pub helpers: Vec<ItemFn>,
     /// `use` items, passed through.
     pub uses: Vec<Item>,
@@ -203,6 +262,12 @@ impl Model {
                     .map(|c| &c.item)
                     .find(|f| f.sig.ident == name)
             })
+            .or_else(|| {
+                self.constraints
+                    .iter()
+                    .map(|c| &c.item)
+                    .find(|f| f.sig.ident == name)
+            })
     }
 }
 
@@ -220,6 +285,10 @@ fn our_attr(attr: &Attribute) -> Option<String> {
         kw::TERMINAL_COST,
         kw::KINETIC_ENERGY,
         kw::POTENTIAL_ENERGY,
+        kw::STAGE_CONSTRAINT,
+        kw::TERMINAL_CONSTRAINT,
+        kw::STAGE_RESIDUAL,
+        kw::TERMINAL_RESIDUAL,
     ]
     .contains(&name.as_str())
     .then(|| name.clone())
@@ -271,6 +340,7 @@ pub(crate) fn parse(
         consts: Vec::new(),
         dynamics: None,
         costs: Vec::new(),
+        constraints: Vec::new(),
         helpers: Vec::new(),
         uses: Vec::new(),
         dynamics_declared: false,
@@ -353,13 +423,22 @@ fn check_roles(model: &Model, errors: &mut Errors) {
         );
     }
     let has_control = model.by_role(Role::Control).is_some();
-    let needs_control =
-        model.dynamics.is_some() || model.costs.iter().any(|c| c.kind == CostKind::Stage);
+    let needs_control = model.dynamics.is_some()
+        || model.costs.iter().any(|c| c.kind == CostKind::Stage)
+        || model.constraints.iter().any(|c| c.kind == CostKind::Stage);
     if !has_control && needs_control {
         errors.at(
             span,
             "the model declares no control: add `#[control] pub struct Control { pub u: f64 }`",
         );
+    }
+    if model.dynamics.is_none() && !model.dynamics_declared && !model.affine.is_empty() {
+        for c in &model.constraints {
+            errors.at(
+                &c.item.sig.ident,
+                "a constraint belongs to a trajectory problem: it needs the model's #[dynamics] fn (a control-affine model has none)",
+            );
+        }
     }
     if model.dynamics.is_none() && !model.dynamics_declared && model.affine.is_empty() {
         errors.at(
@@ -625,20 +704,21 @@ fn parse_fn(f: &ItemFn, model: &mut Model, errors: &mut Errors) {
                 kw::TERMINAL_COST,
                 kw::KINETIC_ENERGY,
                 kw::POTENTIAL_ENERGY,
+                kw::STAGE_CONSTRAINT,
+                kw::TERMINAL_CONSTRAINT,
+                kw::STAGE_RESIDUAL,
+                kw::TERMINAL_RESIDUAL,
             ]
             .contains(&name.as_str())
             {
                 errors.at(
                     attr,
-                    "a fn takes #[dynamics(..)], #[stage_cost], #[terminal_cost], #[kinetic_energy] or #[potential_energy]; struct roles go on structs",
+                    "a fn takes #[dynamics(..)], #[stage_cost], #[terminal_cost], #[stage_residual(..)], #[terminal_residual(..)], #[stage_constraint(..)], #[terminal_constraint(..)], #[kinetic_energy] or #[potential_energy]; struct roles go on structs",
                 );
                 continue;
             }
             if role.is_some() {
-                errors.at(
-                    attr,
-                    "a fn has one role: dynamics, stage cost or terminal cost",
-                );
+                errors.at(attr, "a fn has one role: dynamics, a cost or a constraint");
                 continue;
             }
             role = Some((attr, name));
@@ -692,6 +772,39 @@ fn parse_fn(f: &ItemFn, model: &mut Model, errors: &mut Errors) {
                 item: f.clone(),
             });
         }
+        kw::STAGE_CONSTRAINT | kw::TERMINAL_CONSTRAINT => {
+            let kind = if name == kw::STAGE_CONSTRAINT {
+                CostKind::Stage
+            } else {
+                CostKind::Terminal
+            };
+            match parse_constraint_attr(attr, &name) {
+                Ok(rows) => model.constraints.push(Constraint {
+                    kind,
+                    item: f.clone(),
+                    inputs: None,
+                    rows,
+                    len: 0,
+                }),
+                Err(e) => errors.push(e),
+            }
+        }
+        kw::STAGE_RESIDUAL | kw::TERMINAL_RESIDUAL => {
+            let kind = if name == kw::STAGE_RESIDUAL {
+                CostKind::Stage
+            } else {
+                CostKind::Terminal
+            };
+            match parse_residual_attr(attr, &name, model) {
+                Ok(weights) => model.costs.push(Cost {
+                    kind,
+                    item: f.clone(),
+                    inputs: None,
+                    residual: Some(Residual { weights, len: 0 }),
+                }),
+                Err(e) => errors.push(e),
+            }
+        }
         _ => {
             if !matches!(attr.meta, syn::Meta::Path(_)) {
                 errors.at(attr, format!("write `#[{name}]` without arguments"));
@@ -705,9 +818,130 @@ fn parse_fn(f: &ItemFn, model: &mut Model, errors: &mut Errors) {
                 kind,
                 item: f.clone(),
                 inputs: None,
+                residual: None,
             });
         }
     }
+}
+
+/// `weights = [w0, w1, ..]` or `weights = field`.
+fn parse_residual_attr(attr: &Attribute, name: &str, model: &Model) -> syn::Result<Weights> {
+    let usage = format!(
+        "give the diagonal of the weight `W` of `0.5 r' W r`: `#[{name}(weights = [1.0, 0.1, ..])]` (one per row: float literals or f64 consts) or `#[{name}(weights = w)]` (a `[f64; N]` field of the cost's #[cost_inputs] struct)"
+    );
+    let syn::Meta::List(_) = &attr.meta else {
+        return crate::errors::err(attr, usage);
+    };
+    let mut weights = None;
+    attr.parse_nested_meta(|meta| {
+        if !meta.path.is_ident("weights") || weights.is_some() {
+            return Err(meta.error(usage.clone()));
+        }
+        let value: Expr = meta.value()?.parse()?;
+        weights = Some(match &value {
+            Expr::Array(list) => {
+                let mut w = Vec::new();
+                for e in &list.elems {
+                    let constant = || match e {
+                        Expr::Path(p) => match model.constant(&p.path.get_ident()?.to_string()) {
+                            Some(ConstValue::F64(v)) => Some(*v),
+                            _ => None,
+                        },
+                        _ => None,
+                    };
+                    match f64_literal(e).or_else(constant) {
+                        Some(v) if v >= 0.0 && v.is_finite() => w.push(v),
+                        Some(_) => {
+                            return crate::errors::err(
+                                e,
+                                "a weight is finite and not negative (`W` is positive semidefinite)",
+                            );
+                        }
+                        None => {
+                            return crate::errors::err(
+                                e,
+                                "a weight is a float literal such as `1.0` or an f64 const of the model",
+                            );
+                        }
+                    }
+                }
+                Weights::Fixed(w, quote::quote!(#list))
+            }
+            Expr::Path(p) => match p.path.get_ident() {
+                Some(ident) => Weights::Field(ident.clone()),
+                None => return crate::errors::err(&value, usage.clone()),
+            },
+            _ => return crate::errors::err(&value, usage.clone()),
+        });
+        Ok(())
+    })?;
+    weights.ok_or_else(|| syn::Error::new_spanned(attr, usage))
+}
+
+/// `N` of a declared `-> [f64; N]`.
+fn returned_len(model: &Model, f: &ItemFn) -> Option<usize> {
+    match &f.sig.output {
+        syn::ReturnType::Type(_, ty) => match &**ty {
+            Type::Array(a) if type_name(&a.elem).as_deref() == Some("f64") => {
+                array_len(model, &a.len).filter(|&n| n > 0)
+            }
+            _ => None,
+        },
+        syn::ReturnType::Default => None,
+    }
+}
+
+/// `eq`, `le` or `kinds = [eq, le, ..]`.
+fn parse_constraint_attr(attr: &Attribute, name: &str) -> syn::Result<Rows> {
+    let usage = format!(
+        "say what the rows ask: `#[{name}(eq)]` (every row `= 0`), `#[{name}(le)]` (every row `<= 0`) or `#[{name}(kinds = [eq, le, ..])]` (one per row)"
+    );
+    let syn::Meta::List(_) = &attr.meta else {
+        return crate::errors::err(attr, usage);
+    };
+    let row = |ident: &syn::Ident| match ident.to_string().as_str() {
+        "eq" => Ok(Row::Eq),
+        "le" => Ok(Row::Le),
+        _ => Err(syn::Error::new_spanned(
+            ident,
+            "a row is `eq` (`c_i = 0`) or `le` (`c_i <= 0`); write `lo <= g <= hi` as two `le` rows, `lo - g` and `g - hi`",
+        )),
+    };
+    let mut rows: Option<Rows> = None;
+    attr.parse_nested_meta(|meta| {
+        if rows.is_some() {
+            return Err(meta.error(format!("one of `eq`, `le` or `kinds = [..]`: {usage}")));
+        }
+        if meta.path.is_ident("kinds") {
+            let list: syn::ExprArray = meta.value()?.parse()?;
+            let mut each = Vec::new();
+            for e in &list.elems {
+                match e {
+                    Expr::Path(p) => match p.path.get_ident() {
+                        Some(ident) => each.push(row(ident)?),
+                        None => return crate::errors::err(e, "a row is `eq` or `le`"),
+                    },
+                    _ => return crate::errors::err(e, "a row is `eq` or `le`"),
+                }
+            }
+            rows = Some(Rows::Each(each, quote::quote!(#list)));
+            return Ok(());
+        }
+        let Some(ident) = meta.path.get_ident() else {
+            return Err(meta.error(usage.clone()));
+        };
+        match row(ident) {
+            Ok(r) => rows = Some(Rows::All(r)),
+            Err(_) => {
+                return Err(syn::Error::new_spanned(
+                    ident,
+                    format!("unknown constraint option: {usage}"),
+                ));
+            }
+        }
+        Ok(())
+    })?;
+    rows.ok_or_else(|| syn::Error::new_spanned(attr, usage))
 }
 
 fn parse_dynamics_attr(attr: &Attribute) -> syn::Result<Discretisation> {
@@ -913,42 +1147,16 @@ fn check_signatures(model: &mut Model, errors: &mut Errors) {
             );
         }
     }
+    let names = (state.as_ref(), control.as_ref(), &inputs[..]);
     let mut seen: Vec<(CostKind, String)> = Vec::new();
     let mut costs = std::mem::take(&mut model.costs);
     for cost in &mut costs {
         let f = &cost.item;
-        let fixed = match cost.kind {
-            CostKind::Stage => 2,
-            CostKind::Terminal => 1,
-        };
-        let shape = match cost.kind {
-            CostKind::Stage => format!("(x: &{}, u: &{})", or_q(&state), or_q(&control)),
-            CostKind::Terminal => format!("(x: &{})", or_q(&state)),
-        };
         let what = match cost.kind {
             CostKind::Stage => "a stage cost",
             CostKind::Terminal => "a terminal cost",
         };
-        let mut want = vec![state.as_ref(), control.as_ref()];
-        want.truncate(fixed);
-        check_args(f, &want, false, &shape, what, errors);
-        if let Some(arg) = f.sig.inputs.iter().nth(fixed) {
-            match arg_type(arg) {
-                Some((_, ty)) if inputs.contains(&ty) => {
-                    cost.inputs = Some(syn::Ident::new(&ty, arg.span()));
-                }
-                _ => errors.at(
-                    arg,
-                    format!("after {shape}, {what} may take one `&Inputs` argument, a #[cost_inputs] struct of the model"),
-                ),
-            }
-        }
-        if f.sig.inputs.len() > fixed + 1 {
-            errors.at(
-                f.sig.inputs.iter().nth(fixed + 1),
-                format!("{what} takes {shape} and at most one #[cost_inputs] argument"),
-            );
-        }
+        cost.inputs = cost_like_args(f, cost.kind, what, names, errors);
         let key = cost
             .inputs
             .as_ref()
@@ -960,14 +1168,153 @@ fn check_signatures(model: &mut Model, errors: &mut Errors) {
             );
         }
         seen.push((cost.kind, key));
-        if returns(f).as_deref() != Some("f64") {
+        if let Some(residual) = &mut cost.residual {
+            check_residual(
+                model,
+                f,
+                cost.inputs.as_ref(),
+                residual,
+                &return_span(f),
+                errors,
+            );
+        } else if returns(f).as_deref() != Some("f64") {
             errors.at(
                 return_span(f),
-                format!("{what} returns one `f64`; write a vector cost as a sum, e.g. `r[0].powi(2) + r[1].powi(2)`"),
+                format!("{what} returns one `f64`; write a vector cost as a sum, e.g. `r[0].powi(2) + r[1].powi(2)`, or declare it by its residual with #[stage_residual(weights = ..)]"),
             );
         }
     }
     model.costs = costs;
+    let mut seen: Vec<(CostKind, String)> = Vec::new();
+    let mut constraints = std::mem::take(&mut model.constraints);
+    for constraint in &mut constraints {
+        let f = &constraint.item;
+        let what = match constraint.kind {
+            CostKind::Stage => "a stage constraint",
+            CostKind::Terminal => "a terminal constraint",
+        };
+        constraint.inputs = cost_like_args(f, constraint.kind, what, names, errors);
+        let key = constraint
+            .inputs
+            .as_ref()
+            .map_or_else(|| camel(&f.sig.ident).to_string(), |i| i.to_string());
+        if seen.contains(&(constraint.kind, key.clone())) {
+            errors.at(
+                &f.sig.ident,
+                format!("`{key}` already implements {what}: a problem takes one; give each its own #[cost_inputs] struct, or write their rows in one fn"),
+            );
+        }
+        seen.push((constraint.kind, key));
+        match returned_len(model, f) {
+            Some(n) => constraint.len = n,
+            None => errors.at(
+                return_span(f),
+                format!(
+                    "{what} returns its rows as `-> [f64; N]` (N > 0, a literal or a usize const)"
+                ),
+            ),
+        }
+        if let Rows::Each(rows, list) = &constraint.rows
+            && constraint.len > 0
+            && rows.len() != constraint.len
+        {
+            errors.at(
+                list,
+                format!(
+                    "{} kinds for the {} rows of `-> [f64; {}]`: give one per row",
+                    rows.len(),
+                    constraint.len,
+                    constraint.len
+                ),
+            );
+        }
+    }
+    model.constraints = constraints;
+}
+
+/// A residual cost's `-> [f64; N]` and its weights: `N` of them, or a `[f64; N]` field of its
+/// inputs.
+fn check_residual(
+    model: &Model,
+    f: &ItemFn,
+    inputs: Option<&syn::Ident>,
+    residual: &mut Residual,
+    return_span: &proc_macro2::TokenStream,
+    errors: &mut Errors,
+) {
+    let Some(n) = returned_len(model, f) else {
+        return errors.at(
+            return_span,
+            "a residual cost returns its residual `r` as `-> [f64; N]` (N > 0, a literal or a usize const); the cost is `0.5 r' W r`",
+        );
+    };
+    residual.len = n;
+    match &residual.weights {
+        Weights::Fixed(w, list) if w.len() != n => errors.at(
+            list,
+            format!(
+                "{} weights for the {n} rows of `-> [f64; {n}]`: give one per row",
+                w.len()
+            ),
+        ),
+        Weights::Fixed(..) => {}
+        Weights::Field(field) => {
+            let found = inputs
+                .and_then(|i| model.struct_named(&i.to_string()))
+                .and_then(|s| s.fields.iter().find(|g| g.ident == *field));
+            if found.is_none_or(|g| g.len != Some(n)) {
+                errors.at(
+                    field,
+                    format!("`weights = {field}` names a `[f64; {n}]` field of the cost's #[cost_inputs] argument (one weight per row of `-> [f64; {n}]`)"),
+                );
+            }
+        }
+    }
+}
+
+/// The arguments of a cost or a constraint: `(x: &State, u: &Control)` at a stage, `(x:
+/// &State)` at the end, then at most one `&Inputs` of a #[cost_inputs] struct, which is
+/// returned.
+fn cost_like_args(
+    f: &ItemFn,
+    kind: CostKind,
+    what: &str,
+    (state, control, inputs): (Option<&String>, Option<&String>, &[String]),
+    errors: &mut Errors,
+) -> Option<syn::Ident> {
+    let (fixed, shape) = match kind {
+        CostKind::Stage => (
+            2,
+            format!(
+                "(x: &{}, u: &{})",
+                state.map_or("State", |s| s),
+                control.map_or("Control", |s| s)
+            ),
+        ),
+        CostKind::Terminal => (1, format!("(x: &{})", state.map_or("State", |s| s))),
+    };
+    let mut want = vec![state, control];
+    want.truncate(fixed);
+    check_args(f, &want, false, &shape, what, errors);
+    let mut found = None;
+    if let Some(arg) = f.sig.inputs.iter().nth(fixed) {
+        match arg_type(arg) {
+            Some((_, ty)) if inputs.contains(&ty) => {
+                found = Some(syn::Ident::new(&ty, arg.span()));
+            }
+            _ => errors.at(
+                arg,
+                format!("after {shape}, {what} may take one `&Inputs` argument, a #[cost_inputs] struct of the model"),
+            ),
+        }
+    }
+    if f.sig.inputs.len() > fixed + 1 {
+        errors.at(
+            f.sig.inputs.iter().nth(fixed + 1),
+            format!("{what} takes {shape} and at most one #[cost_inputs] argument"),
+        );
+    }
+    found
 }
 
 fn or_q(name: &Option<String>) -> &str {

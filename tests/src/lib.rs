@@ -10,6 +10,8 @@ pub struct ReadmeTour;
 pub use costate_examples::models::{cartpole, unicycle};
 include!("models/arm2.rs");
 include!("models/rocket.rs");
+include!("models/constrained.rs");
+include!("models/residual.rs");
 include!("models/pendulum.rs");
 include!("models/piecewise.rs");
 include!("models/chain.rs");

@@ -3,7 +3,7 @@
 /// velocity, mass), the thrust angle `phi` from the local horizontal; `mu = 1`, thrust
 /// `F = 0.1405`, mass flow `mdot = 0.0749`, one RK4 step of `tf / N = 3.32 / 100`. The
 /// terminal cost `-r` maximises the final radius; the circular-orbit conditions at the end
-/// are [`rocket_orbit::CircularOrbit`], a constraint (the DSL declares no constraints).
+/// are the terminal constraint [`rocket::CircularOrbit`] (`w_T = 0`, `v_T = sqrt(mu / r_T)`).
 #[costate::model]
 pub mod rocket {
     /// Radius, radial and tangential velocity, mass.
@@ -50,18 +50,23 @@ pub mod rocket {
     pub fn final_radius(x: &State) -> f64 {
         -x.r
     }
+
+    /// End on a circular orbit at the final radius: `w_T = 0`, `v_T = sqrt(mu / r_T)`.
+    #[terminal_constraint(eq)]
+    pub fn circular_orbit(x: &State) -> [f64; 2] {
+        [x.w, x.v - (MU / x.r).sqrt()]
+    }
 }
 
-/// The rest of the orbit-transfer problem: its horizon and start, and the terminal
-/// constraint `w_T = 0`, `v_T = sqrt(mu / r_T)` (a circular orbit at the final radius).
+/// The rest of the orbit-transfer problem: its horizon, start and solves.
 pub mod rocket_orbit {
     use std::time::Instant;
 
     use costate::ddp::{AlOptions, AlSolution, AlSolver, DdpError, Problem, WarmStart};
-    use costate::model::{ConstraintKind, QuadraticCost, TerminalConstraint, Unconstrained};
-    use costate::nalgebra::{SMatrix, SVector, vector};
+    use costate::model::{QuadraticCost, Unconstrained};
+    use costate::nalgebra::{SMatrix, SVector};
 
-    use super::rocket::{self, MU};
+    use super::rocket;
 
     /// The number of RK4 steps `N`.
     pub const HORIZON: usize = 100;
@@ -78,29 +83,9 @@ pub mod rocket_orbit {
     /// `scripts/rocket_casadi.py`.
     pub const R_FINAL_IPOPT: f64 = 1.525253385565;
 
-    /// `c_T(x) = (w, v - sqrt(mu / r)) = 0`.
-    #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
-    pub struct CircularOrbit;
-
-    impl TerminalConstraint<4, 2> for CircularOrbit {
-        fn kinds(&self) -> [ConstraintKind; 2] {
-            [ConstraintKind::Equality; 2]
-        }
-
-        fn value(&self, x: &SVector<f64, 4>) -> SVector<f64, 2> {
-            vector![x[1], x[2] - (MU / x[0]).sqrt()]
-        }
-
-        fn jacobian(&self, x: &SVector<f64, 4>, cx: &mut SMatrix<f64, 2, 4>) -> SVector<f64, 2> {
-            // d/dr sqrt(mu / r) = -sqrt(mu / r) / (2 r)
-            let circular = (MU / x[0]).sqrt();
-            *cx = SMatrix::<f64, 2, 4>::new(
-                0.0, 1.0, 0.0, 0.0, //
-                0.5 * circular / x[0], 0.0, 1.0, 0.0,
-            );
-            vector![x[1], x[2] - circular]
-        }
-    }
+    /// The terminal constraint `c_T(x) = (w, v - sqrt(mu / r)) = 0`, declared in the model
+    /// with its exact Jacobian.
+    pub use super::rocket::CircularOrbit;
 
     /// The first guess: a constant thrust angle (tangential thrust).
     pub const PHI_GUESS: f64 = 0.0;

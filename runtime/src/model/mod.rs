@@ -11,6 +11,7 @@
 //! | [`StageCost`], [`TerminalCost`] | `l(x, u, t)`, `lf(x)`: value, gradient, exact Hessian | every solver |
 //! | [`StageResidual`], [`TerminalResidual`] | costs written as `0.5 r' W r`: `r`, its Jacobians, `W`, the Gauss-Newton Hessian | iLQR with Gauss-Newton Hessians |
 //! | [`StageConstraint`], [`TerminalConstraint`] | `c(x, u, t)`, `c_T(x)`: rows `= 0` or `<= 0` ([`ConstraintKind`]), Jacobians | the augmented Lagrangian of [`crate::ddp`] |
+//! | [`PerKnot`] | a slice of costs or constraints, one per knot (a reference trajectory), as one; the window MPC slides | every solver, [`crate::mpc`] tracking |
 //!
 //! Built-in implementations: [`LinearDynamics`] (`x+ = A x + B u + c`), [`QuadraticCost`] and
 //! [`QuadraticTerminalCost`] (tracking costs).
@@ -94,6 +95,7 @@ mod constraint;
 mod cost;
 mod dynamics;
 pub mod ode;
+mod per_knot;
 mod products;
 
 pub use constraint::{ConstraintKind, StageConstraint, TerminalConstraint, Unconstrained};
@@ -102,3 +104,4 @@ pub use cost::{
     TerminalDerivatives, TerminalResidual,
 };
 pub use dynamics::{Dynamics, LinearDynamics, ParametricDynamics, SecondOrderDynamics};
+pub use per_knot::{PerKnot, PerKnotError};
