@@ -1,0 +1,28 @@
+#![allow(dead_code)]
+
+#[costate::model]
+mod m {
+    #[state]
+    pub struct State {
+        pub p: f64,
+        pub v: f64,
+    }
+
+    #[control]
+    pub struct Control {
+        pub f: f64,
+    }
+
+    #[dynamics(continuous, integrator = rk4, dt = 0.1)]
+    fn f(x: &State, u: &Control) -> State {
+        State { p: x.v, v: u.f }
+    }
+
+
+    #[terminal_residual(weights = [1.0, 1.0])]
+    fn g(x: &State) -> [f64; 2] {
+        x.v
+    }
+}
+
+fn main() {}
