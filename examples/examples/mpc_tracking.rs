@@ -9,7 +9,11 @@
 //!
 //! For comparison the same loop runs without the preview: every knot of step `k`'s horizon
 //! reads the reference at `k` only (what a single cost value for all knots gives). It lags
-//! the moving reference.
+//! the moving reference. Measured here (`cargo run --profile test -p costate-examples
+//! --example mpc_tracking`): tracking error 0.0075 m rms (0.023 m at worst) with the
+//! reference per knot, 0.21 m rms with the current reference only; every step converged,
+//! solve median 0.10 ms, worst 8.2 ms (the first, cold step). `examples/tests/mpc_tracking.rs`
+//! pins the comparison.
 //!
 //! Prints a log line per 0.5 s, writes `out/mpc_tracking/closed_loop.csv` (time, the plant's
 //! states, the reference, the force, the tracking error and the solve time per step) and

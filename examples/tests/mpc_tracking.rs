@@ -11,9 +11,10 @@ fn the_reference_per_knot_tracks_and_beats_the_current_reference_only() {
     let with = example::run(true).unwrap();
     let without = example::run(false).unwrap();
     assert!(with.converged);
-    assert!(with.rms() < 0.05, "rms {}", with.rms());
+    // measured: 0.0075 m rms with the preview, 0.21 m without
+    assert!(with.rms() < 0.015, "rms {}", with.rms());
     assert!(
-        with.rms() < 0.5 * without.rms(),
+        with.rms() < 0.1 * without.rms(),
         "with the preview {}, without {}",
         with.rms(),
         without.rms()
