@@ -36,8 +36,8 @@ use costate::mpc::{ConstrainedMpc, Mpc, MpcStep};
 use costate::nalgebra::SVector;
 
 include!("../../examples/src/models/cartpole.rs");
-// A control-affine system and basis for `hjb` (std-only): without std the macro's `hjb` trait
-// implementations drop out (`costate::__std_only!`) and its kernels still build.
+// A control-affine system and basis for `hjb` (a feature on std): without it the macro's `hjb` trait
+// implementations drop out (`costate::__hjb_only!`) and its kernels still build.
 include!("../../examples/src/models/vamvoudakis_lewis.rs");
 // The cart-track constraint of the examples' `mpc_cartpole_track`.
 include!("../../examples/src/track.rs");

@@ -15,6 +15,7 @@
 //! ```
 
 pub mod crocoddyl;
+pub mod fleet;
 pub mod models;
 pub mod ocp;
 pub mod problems;
@@ -56,6 +57,17 @@ pub enum ExampleError {
     /// A discrete DP table or Q-learning run was given malformed input.
     #[error("dp: {0}")]
     Dp(#[from] costate::dp::DpError),
+    /// A batch's thread pool could not be built.
+    #[error("batch: {0}")]
+    Batch(#[from] costate::batch::BatchError),
+    /// A line of an example's JSON-lines input is malformed (its number, from 1, and why).
+    #[error("input line {line}: {reason}")]
+    Input {
+        /// The line's number, from 1.
+        line: usize,
+        /// What is wrong with it.
+        reason: String,
+    },
 }
 
 /// The output folder `out/<example>/` at the workspace root (gitignored), created if missing.

@@ -215,7 +215,7 @@ pub fn cartpole_mpc_plant() -> Cartpole {
 }
 
 /// The weights of the cart-pole MPC: upright at rest at the origin.
-fn cartpole_mpc_task() -> Task {
+pub fn cartpole_mpc_task() -> Task {
     Task {
         q: [1.0, 10.0, 0.1, 0.1],
         qf: [10.0, 100.0, 1.0, 1.0],

@@ -11,9 +11,10 @@
 //!
 //! The model type (the `#[params]` struct, or `Model`) then implements `hjb::ControlAffine` and
 //! `hjb::ControlAffineJacobians` (`df/dx`, `dg_j/dx`). A model is either this or `#[dynamics]`
-//! (the discrete map of the trajectory solvers); a basis may go in either. `hjb` needs `std`,
-//! so the trait implementations go through `costate::__std_only!`, which drops them when the
-//! runtime is built without it; the kernels stay.
+//! (the discrete map of the trajectory solvers); a basis may go in either. `hjb` is a feature
+//! of the runtime (off in the lean `std` build and without `std`), so the trait
+//! implementations go through `costate::__hjb_only!`, which drops them when the runtime is
+//! built without it; the kernels stay.
 
 use costate_codegen::{Expr, ExprMatrix, Graph};
 use proc_macro2::{Literal, TokenStream};
@@ -555,7 +556,7 @@ fn system<'g>(
     let p_let = (!p.is_empty()).then(|| quote!(let p = self.to_array();));
     let p_arg = (!p.is_empty()).then(|| quote!(&p,));
     parts.impls.push(quote! {
-        ::costate::__std_only! {
+        ::costate::__hjb_only! {
             impl #hjb::ControlAffine<#nx_l, #nu_l> for #ty {
                 fn f(&self, x: &#na::SVector<f64, #nx_l>) -> #na::SVector<f64, #nx_l> {
                     #p_let
@@ -672,7 +673,7 @@ pub(crate) fn bases<'g>(
                 /// Number of basis functions.
                 pub const LEN: usize = #k_l;
             }
-            ::costate::__std_only! {
+            ::costate::__hjb_only! {
                 impl ::costate::hjb::basis::Basis<#nx_l> for #ty {
                     fn len(&self) -> usize {
                         #k_l

@@ -28,6 +28,9 @@
 //!   measured state enters as the first gap), real-time iteration caps, and a closed-loop
 //!   runner against a plant that may differ from the model, with solve times.
 //!
+//! - `batch` (the `parallel` feature): many independent problems solved across cores on
+//!   rayon, one workspace per worker, the results bit for bit those of serial solves.
+//!
 //! - [`learn`]: iLQR on time-varying linear models learned from a black-box simulator:
 //!   rollouts of the maximum-entropy stochastic controller `N(K (x - x_t) + u_t, s Q_uu^-1)`,
 //!   ridge least-squares fits of `x+ = A_t x + B_t u + D_t` per step (with a prior from the
@@ -40,9 +43,18 @@
 //! [`libm`]), and [`ddp`] and [`mpc`] on [`ddp::Fixed`] storage: iLQR, DDP and MPC whose
 //! horizon is a const generic and whose workspace is a plain value the caller owns (see
 //! [`ddp`]'s "Storage" section; the workspace crate `costate-embedded` runs an MPC step so).
-//! The `std` feature (on by default) adds heap storage ([`ddp::Heap`], the `new(horizon)`
-//! constructors), the augmented Lagrangian, [`mpc::Mpc::closed_loop`], and the modules built
-//! on faer and `Vec`s: `lqr`, `adp`, `hjb`, `dp` and `learn`.
+//! The `std` feature adds heap storage ([`ddp::Heap`], the `new(horizon)` constructors), the
+//! augmented Lagrangian, [`mpc::Mpc::closed_loop`], and `dp` (without Q-learning): the lean
+//! build, on nalgebra alone.
+//!
+//! # Features
+//!
+//! The default, `full`, is `std` and every module. The modules on dense linear algebra (faer)
+//! and random numbers (rand) are features of their own names, so that a user of the DSL,
+//! `ddp` and `mpc` builds neither: `lqr` (faer), `adp` and `hjb` (both on `lqr`), `learn`
+//! (`lqr` and rand) and `qlearning` (`dp`'s Q-learning, rand). The lean build is
+//! `costate = { version = "..", default-features = false, features = ["std"] }`. `parallel`
+//! (not in `full`) adds `batch` and rayon.
 //!
 //! Start with the [`guide`]: a model declared, checked, solved by DDP and run under MPC.
 //! [`prelude`] gathers the traits and types most programs use.
@@ -52,20 +64,22 @@
 
 #![cfg_attr(not(feature = "std"), no_std)]
 
-#[cfg(feature = "std")]
+#[cfg(feature = "adp")]
 pub mod adp;
-#[cfg(feature = "std")]
+#[cfg(feature = "parallel")]
+pub mod batch;
+#[cfg(feature = "lqr")]
 mod check;
 pub mod ddp;
 #[cfg(feature = "std")]
 pub mod dp;
 #[cfg(feature = "std")]
 pub mod guide;
-#[cfg(feature = "std")]
+#[cfg(feature = "hjb")]
 pub mod hjb;
-#[cfg(feature = "std")]
+#[cfg(feature = "learn")]
 pub mod learn;
-#[cfg(feature = "std")]
+#[cfg(feature = "lqr")]
 pub mod lqr;
 pub mod model;
 pub mod mpc;
@@ -79,22 +93,22 @@ mod splitmix;
 /// (the attribute and the [`mod@model`] module of traits live in different namespaces).
 pub use costate_model_dsl::model;
 
-/// Expands to its input when costate is built with `std` and to nothing without: how the
-/// code `#[costate::model]` writes implements std-only traits (`hjb`'s) without seeing the
-/// feature (a proc macro cannot, and Cargo's feature unification may give the macro crate
-/// `std` while this crate has none).
+/// Expands to its input when costate is built with the `hjb` feature and to nothing without:
+/// how the code `#[costate::model]` writes implements `hjb`'s traits (control-affine models)
+/// without seeing the feature (a proc macro cannot, and Cargo's feature unification may give
+/// the macro crate features this crate has not).
 #[doc(hidden)]
-#[cfg(feature = "std")]
+#[cfg(feature = "hjb")]
 #[macro_export]
-macro_rules! __std_only {
+macro_rules! __hjb_only {
     ($($item:item)*) => { $($item)* };
 }
 
-/// Without `std`: the items are dropped.
+/// Without `hjb` (the lean `std` build, and `no_std`): the items are dropped.
 #[doc(hidden)]
-#[cfg(not(feature = "std"))]
+#[cfg(not(feature = "hjb"))]
 #[macro_export]
-macro_rules! __std_only {
+macro_rules! __hjb_only {
     ($($item:item)*) => {};
 }
 
@@ -108,6 +122,6 @@ pub use nalgebra;
 pub use libm;
 
 /// The dense linear-algebra crate that `lqr`'s Riccati, matrix-exponential and Kalman
-/// functions take, re-exported for the same reason (`std` only).
-#[cfg(feature = "std")]
+/// functions take, re-exported for the same reason (the `lqr` feature).
+#[cfg(feature = "lqr")]
 pub use faer;

@@ -1,6 +1,6 @@
 //! Finite-state, finite-action dynamic programming (seeds 000 and 004): backward induction on
 //! staged graphs, value and policy iteration for discounted MDPs with stochastic transitions
-//! stored sparsely, and tabular Q-learning.
+//! stored sparsely, and tabular Q-learning (the `qlearning` feature, on rand).
 //!
 //! The items are re-exported here; each module's docs say more: [`table`] the layout and what
 //! is checked, [`sweep`] the backups, [`infinite`] the stopping rules, [`qlearning`] which
@@ -41,6 +41,7 @@ mod error;
 pub mod gridworld;
 pub mod horizon;
 pub mod infinite;
+#[cfg(feature = "qlearning")]
 pub mod qlearning;
 pub mod sweep;
 pub mod table;
@@ -50,6 +51,7 @@ pub use horizon::{StagedSolution, backward_induction};
 pub use infinite::{
     Iteration, Options, Policy, PolicyIteration, Report, Status, Value, ValueIteration,
 };
+#[cfg(feature = "qlearning")]
 pub use qlearning::{
     LearningRate, Outcome, QLearningOptions, QLearningReport, QTable, Simulator, TableSimulator,
     Transition, UpdateOrder, q_learning,

@@ -66,7 +66,7 @@ pub mod ipm;
 mod problem;
 mod report;
 pub mod riccati;
-#[cfg(feature = "std")]
+#[cfg(feature = "adp")]
 #[doc(hidden)]
 pub mod seeded;
 
