@@ -30,7 +30,7 @@ case $mode in
     *) echo "usage: $0 [lean|full] [--release] [RUNTIME_DIR]" >&2; exit 2 ;;
 esac
 # inside the checkout, so that rust-toolchain.toml pins the compiler
-dir=$root/target/lean-build-time/$mode
+dir=$root/target/lean-build-time/$mode-$(echo "$runtime" | md5sum | cut -c1-8)
 rm -rf "$dir"
 mkdir -p "$dir/src"
 cp "$root/Cargo.lock" "$dir/Cargo.lock"
@@ -52,7 +52,7 @@ cat > "$dir/src/main.rs" <<'RUST'
 use costate::ddp::{Method, Options, Problem, Solver, WarmStart};
 use costate::model::Dynamics;
 use costate::mpc::Mpc;
-use costate::nalgebra::{SVector, vector};
+use costate::nalgebra::SVector;
 
 #[costate::model]
 pub mod pendulum {
@@ -97,7 +97,7 @@ fn main() -> Result<(), costate::ddp::DdpError> {
     let problem = Problem::new(&model, &pendulum::Effort, &pendulum::Upright);
     let mut solver = Solver::<2, 1>::new(60);
     let zeros = vec![SVector::zeros(); 60];
-    let x0 = vector![0.0, 0.0];
+    let x0 = SVector::from([0.0, 0.0]);
     let sol = solver.ddp(&problem, &x0, WarmStart::Controls(&zeros), &Options::default())?;
     let mut mpc = Mpc::<2, 1>::new(60, Method::Ddp, Options::default());
     let run = mpc.closed_loop(&problem, &x0, 20, |x, u, _| model.step(x, u))?;
