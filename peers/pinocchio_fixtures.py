@@ -21,9 +21,11 @@ unaligned and negative axes, prismatic joints and fixed joints carrying mass) it
    parent, kind and axis, placement, the merged body inertia, damping, friction and limits;
    per frame its parent joint and placement;
 3. at `--states` seeded random states (q uniform within the position limits, v, a, tau
-   standard normal) records every frame's placement `data.oMf` and LOCAL spatial velocity,
-   `M(q)` (crba, both triangles), RNEA and its derivatives (`computeRNEADerivatives`), ABA and
-   its derivatives (`computeABADerivatives`: `ddq_dq`, `ddq_dv`, `Minv`).
+   standard normal) records every frame's placement `data.oMf`, its spatial velocity LOCAL and
+   LOCAL_WORLD_ALIGNED (`getFrameVelocity`) and the SO(3) log of its rotation (`log3`),
+   `M(q)` (crba, both triangles), RNEA and its derivatives (`computeRNEADerivatives`), the
+   gravity torques (`computeGeneralizedGravity`), ABA and its derivatives
+   (`computeABADerivatives`: `ddq_dq`, `ddq_dv`, `Minv`).
 
 Matrices are row-major lists of rows; spatial vectors are (linear, angular), Pinocchio's order;
 gravity is Pinocchio's default (0, 0, -9.81). The committed fixtures hold 20 states; the
@@ -224,11 +226,20 @@ def states_of(model, n, rng):
         frames = []
         for fid in range(model.nframes):
             vel = pin.getFrameVelocity(model, data, fid, pin.LOCAL)
-            frames.append({**se3(data.oMf[fid]), "velocity": vel.vector.tolist()})
+            aligned = pin.getFrameVelocity(model, data, fid, pin.LOCAL_WORLD_ALIGNED)
+            frames.append(
+                {
+                    **se3(data.oMf[fid]),
+                    "velocity": vel.vector.tolist(),
+                    "velocity_world_aligned": aligned.vector.tolist(),
+                    "log3": pin.log3(data.oMf[fid].rotation).tolist(),
+                }
+            )
         mass = sym(pin.crba(model, data, q))
         rnea = pin.rnea(model, data, q, v, a).copy()
         dtau_dq, dtau_dv, _ = pin.computeRNEADerivatives(model, data, q, v, a)
         dtau_dq, dtau_dv = np.array(dtau_dq), np.array(dtau_dv)
+        gravity = pin.computeGeneralizedGravity(model, data, q).copy()
         aba = pin.aba(model, data, q, v, tau).copy()
         ddq_dq, ddq_dv, minv = pin.computeABADerivatives(model, data, q, v, tau)
         out.append(
@@ -242,6 +253,7 @@ def states_of(model, n, rng):
                 "rnea": rnea.tolist(),
                 "rnea_dq": dtau_dq.tolist(),
                 "rnea_dv": dtau_dv.tolist(),
+                "gravity": gravity.tolist(),
                 "aba": aba.tolist(),
                 "aba_dq": np.array(ddq_dq).tolist(),
                 "aba_dv": np.array(ddq_dv).tolist(),

@@ -4,7 +4,10 @@
 //! `fixtures/robots/<name>.json` of `peers/pinocchio_fixtures.py` hold Pinocchio's model of the
 //! committed URDF (`fixtures/robots/<name>.urdf`) and, at 20 seeded random states, every
 //! frame's placement (`data.oMf`) and LOCAL velocity, `M(q)` (`crba`), `rnea` and
-//! `computeRNEADerivatives`, `aba` and `computeABADerivatives` (`ddq_dq`, `ddq_dv`, `Minv`).
+//! `computeRNEADerivatives`, `aba` and `computeABADerivatives` (`ddq_dq`, `ddq_dv`, `Minv`);
+//! panda's and ur5's also each frame's LOCAL_WORLD_ALIGNED velocity, the `log3` of its
+//! rotation (against `rigid::orientation`'s error and distance from the identity) and
+//! `computeGeneralizedGravity`.
 //! The tree is built from Pinocchio's model dump (the URDF reader of `model-dsl` is checked
 //! against the same dump there); our side is evaluated by the interpreter (`Tape`) and
 //! differentiated by the engine's `jacobian`. Agreement: 1e-12 relative to each quantity's
@@ -31,7 +34,8 @@
 use std::time::Instant;
 
 use costate_codegen::rigid::{
-    Axis, Body, Frame, FrameKind, Inertia, JointKind, Limits, RigidBody, Transform, Tree, TreeError,
+    Axis, Body, Frame, FrameKind, Inertia, JointKind, Limits, Placement, RigidBody, Transform,
+    Tree, TreeError, orientation_distance, orientation_error,
 };
 use costate_codegen::{Expr, FunctionBuilder, Graph, Tape};
 use serde_json::Value;
@@ -215,9 +219,18 @@ fn state_floats(state: &Value, keys: [&str; 3]) -> Vec<f64> {
     keys.iter().flat_map(|k| floats(&state[*k])).collect()
 }
 
-/// Frames (placement and velocity) and `M(q)`, with `u` unused.
-fn kinematics_checks<'g>(g: &'g Graph, s: &Setup<'g, '_>) -> Checks {
+/// Whether a fixture holds the quantities `peers/pinocchio_fixtures.py` records since the
+/// robot costs (world-aligned velocities, `log3`, gravity torques): `branched.json` and
+/// fixtures written before do not.
+fn has_cost_terms(fixture: &Value) -> bool {
+    !fixture["states"][0]["frames"][0]["log3"].is_null()
+}
+
+/// Frames (placement and velocity; with `costs`, the world-aligned velocity and the
+/// orientation errors from the identity) and `M(q)`, with `u` unused.
+fn kinematics_checks<'g>(g: &'g Graph, s: &Setup<'g, '_>, costs: bool) -> Checks {
     let mut groups = Vec::new();
+    let identity = Placement::identity(g).rotation;
     for k in 0..s.robot.tree().frames().len() {
         let f = s.robot.frame_state(k).expect("a frame");
         groups.push((
@@ -226,6 +239,15 @@ fn kinematics_checks<'g>(g: &'g Graph, s: &Setup<'g, '_>) -> Checks {
         ));
         let vel = [f.velocity.linear, f.velocity.angular].concat();
         groups.push((format!("frame {k} velocity"), vel));
+        if costs {
+            let aligned = f.world_aligned_velocity();
+            let vel = [aligned.linear, aligned.angular].concat();
+            groups.push((format!("frame {k} velocity_world_aligned"), vel));
+            let r = &f.placement.rotation;
+            let mut error = orientation_error(&identity, r).to_vec();
+            error.push(orientation_distance(&identity, r));
+            groups.push((format!("frame {k} orientation"), error));
+        }
     }
     groups.push(("mass".into(), s.robot.crba().to_matrix().entries().to_vec()));
     Checks::new(g, groups, &inputs(s))
@@ -246,21 +268,46 @@ fn kinematics_reference(state: &Value) -> impl Fn(&str) -> Vec<f64> + '_ {
             Some("placement") => {
                 [floats(&frame["rotation"]), floats(&frame["translation"])].concat()
             }
-            _ => floats(&frame["velocity"]),
+            Some("orientation") => {
+                // Pinocchio's log3 w = theta a: the error is sin(theta) a, the distance 1 - cos.
+                // Within 0.1 of pi, log3's theta has lost digits (sin theta / theta amplifies
+                // them), so the error there is the skew part of Pinocchio's oMf rotation.
+                let w = floats(&frame["log3"]);
+                let theta = w.iter().map(|x| x * x).sum::<f64>().sqrt();
+                let mut out: Vec<f64> = if theta > std::f64::consts::PI - 0.1 {
+                    let r = mat3(&frame["rotation"]);
+                    let skew = |i: usize, j: usize| 0.5 * (r[i][j] - r[j][i]);
+                    vec![skew(2, 1), skew(0, 2), skew(1, 0)]
+                } else {
+                    let scale = if theta > 0.0 {
+                        theta.sin() / theta
+                    } else {
+                        1.0
+                    };
+                    w.iter().map(|x| scale * x).collect()
+                };
+                out.push(1.0 - theta.cos());
+                out
+            }
+            Some(key) => floats(&frame[key]),
+            None => panic!("a frame check names its quantity"),
         }
     }
 }
 
 /// RNEA and its Jacobians at `(q, v, u = a)`.
-fn rnea_checks<'g>(g: &'g Graph, s: &Setup<'g, '_>) -> Checks {
+fn rnea_checks<'g>(g: &'g Graph, s: &Setup<'g, '_>, costs: bool) -> Checks {
     let tau = s.robot.rnea(&s.u).expect("lengths fit");
     let dq = g.jacobian(&tau, &s.q).expect("symbols");
     let dv = g.jacobian(&tau, &s.v).expect("symbols");
-    let groups = vec![
+    let mut groups = vec![
         ("rnea".into(), tau),
         ("rnea_dq".into(), dq.entries().to_vec()),
         ("rnea_dv".into(), dv.entries().to_vec()),
     ];
+    if costs {
+        groups.push(("gravity".into(), s.robot.gravity_torques()));
+    }
     Checks::new(g, groups, &inputs(s))
 }
 
@@ -292,8 +339,9 @@ fn check_all(fixture: &Value) {
     let tree = tree_of(fixture);
     let g = Graph::new();
     let s = setup(&g, &tree, fixture);
-    let kin = kinematics_checks(&g, &s);
-    let rnea = rnea_checks(&g, &s);
+    let costs = has_cost_terms(fixture);
+    let kin = kinematics_checks(&g, &s, costs);
+    let rnea = rnea_checks(&g, &s, costs);
     let aba = aba_checks(&g, &s);
     let states = fixture["states"].as_array().expect("states");
     assert!(!states.is_empty());

@@ -872,9 +872,9 @@ impl<'m, 'g> Interp<'m, 'g> {
         };
         let name = ident.to_string();
         if let Some(robot) = &self.model.robot
-            && name == crate::robot::FRAME_POSITION
+            && let Some(f) = crate::robot::RobotFn::named(&name)
         {
-            return crate::robot::frame_position(self, robot, c);
+            return crate::robot::call(self, robot, f, c);
         }
         let Some(f) = self.model.fn_named(&name) else {
             return err(

@@ -206,7 +206,26 @@ mod tests;
 /// at the state's positions, with exact derivatives; a name that is not a frame of the URDF
 /// is a compile error on it, listing the frames. In the plain code the macro keeps, the call
 /// becomes `frame_position(Frame(k), x)`, the emitted fn over a `Frame` (an index that is
-/// always valid; `Frame::named` looks one up at run time).
+/// always valid; `Frame::named` looks one up at run time). The other calls a robot's bodies
+/// may make, each an emitted fn of the same name too:
+/// - `frame_rotation("f", x) -> [[f64; 3]; 3]`: the frame's rotation in the world, by rows (its
+///   axes are the columns; Pinocchio's `oMf.rotation`).
+/// - `frame_velocity("f", x) -> [f64; 6]`: the frame's velocity in world-aligned axes at its
+///   origin, linear then angular (Pinocchio's `LOCAL_WORLD_ALIGNED`): the origin's velocity
+///   in the world and the angular velocity in the world.
+/// - `orientation_error("f", x, target) -> [f64; 3]` and `orientation_distance("f", x, target)
+///   -> f64`, for `target` a rotation as `[[f64; 3]; 3]` by rows or its 9 entries row by row
+///   (a `[f64; 9]` field of `#[cost_inputs]`): with `E = target' R` the rotation by `theta`
+///   about `a`, the error is the vee of `E`'s skew part, `sin(theta) a` (the SO(3) log
+///   `theta a` to first order: a residual for tracking near the target), and the distance
+///   `1 - cos(theta)` (zero only at the target, `theta^2 / 2` near it). Both are smooth with
+///   exact derivatives everywhere, unlike the log at the target and at `pi`; at `theta = pi`
+///   the error vanishes again, so `|e|^2` has a false minimum at the opposite orientation,
+///   while the distance has its maximum there: weigh far orientations by the distance.
+/// - `gravity_torque(x) -> [f64; N]`: the torques that hold the positions against the default
+///   gravity `[0.0, 0.0, -9.81]` (RNEA at `v = a = 0`), a control reference (`u.tau[i] -
+///   g[i]`). A cost does not read the dynamics' parameters, so a model run under another
+///   gravity should not use it.
 ///
 /// # Example
 ///

@@ -24,7 +24,7 @@
 
 use std::path::PathBuf;
 
-use costate_codegen::rigid::Tree;
+use costate_codegen::rigid::{Tree, orientation_distance, orientation_error};
 use costate_codegen::{Expr, Graph};
 use proc_macro2::{Delimiter, Group, Literal, TokenStream, TokenTree};
 use quote::quote;
@@ -38,7 +38,10 @@ use crate::parse::{Model, Role};
 /// The attribute that declares a robot.
 pub(crate) const ROBOT: &str = "robot";
 /// The call of cost bodies that gives a frame's position in the world.
-pub(crate) const FRAME_POSITION: &str = "frame_position";
+const FRAME_POSITION: &str = "frame_position";
+/// The params' default gravity (Pinocchio's), which `gravity_torque(x)` in a cost body uses:
+/// a cost does not read the dynamics' parameters.
+const DEFAULT_GRAVITY: [f64; 3] = [0.0, 0.0, -9.81];
 /// The speed (rad/s or m/s) over which Coulomb friction `F sign(v)` is smoothed to
 /// `F tanh(v / FRICTION_VELOCITY)`: differentiable, and within 1 - tanh(3) = 0.5% of `F` above
 /// three times this speed.
@@ -183,6 +186,14 @@ fn declarations(s: &ItemStruct, tree: &Tree, options: TokenStream) -> Vec<Item> 
         e
     });
     let friction = Literal::f64_unsuffixed(FRICTION_VELOCITY);
+    let gravity = DEFAULT_GRAVITY.map(|x| {
+        let magnitude = Literal::f64_unsuffixed(x.abs());
+        if x < 0.0 {
+            quote!(-#magnitude)
+        } else {
+            quote!(#magnitude)
+        }
+    });
     let forces_doc = format!(
         " The generalised forces: the joint torques less each joint's `<dynamics>` viscous damping `damping v` and Coulomb friction, smoothed as `friction tanh(v / {friction})` (differentiable; within 0.5% of `friction sign(v)` above three times that speed). The macro's forward dynamics turn them into the accelerations."
     );
@@ -211,7 +222,7 @@ fn declarations(s: &ItemStruct, tree: &Tree, options: TokenStream) -> Vec<Item> 
             #[params]
             #vis struct #ident {
                 /// Gravity in the world frame (m/s^2).
-                #[default = [0.0, 0.0, -9.81]]
+                #[default = [#(#gravity),*]]
                 pub gravity: [f64; 3],
             }
         },
@@ -266,28 +277,184 @@ pub(crate) fn derived_rate<'g>(
     Some(rate())
 }
 
-/// `frame_position("name", x)` in a body: the frame's origin in the world at the positions of
-/// the state `x`, as `[f64; 3]`. A name that is not a frame of the URDF is an error on it,
-/// listing the frames.
-pub(crate) fn frame_position<'g>(
+/// What a robot's cost bodies may call, by name; every one takes the state, and all but
+/// `gravity_torque` a frame's name first (see the grammar's docs in `lib.rs`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum RobotFn {
+    /// `frame_position("f", x) -> [f64; 3]`: the origin in the world.
+    Position,
+    /// `frame_rotation("f", x) -> [[f64; 3]; 3]`: the axes in the world (columns), by rows.
+    Rotation,
+    /// `frame_velocity("f", x) -> [f64; 6]`: linear then angular, world-aligned axes.
+    Velocity,
+    /// `orientation_error("f", x, target) -> [f64; 3]`: `sin(theta) a` of `target' R`.
+    OrientationError,
+    /// `orientation_distance("f", x, target) -> f64`: `1 - cos(theta)`.
+    OrientationDistance,
+    /// `gravity_torque(x) -> [f64; N]`: `g(q)` under the default gravity.
+    GravityTorque,
+}
+
+impl RobotFn {
+    const ALL: [RobotFn; 6] = [
+        RobotFn::Position,
+        RobotFn::Rotation,
+        RobotFn::Velocity,
+        RobotFn::OrientationError,
+        RobotFn::OrientationDistance,
+        RobotFn::GravityTorque,
+    ];
+
+    /// The fn called `name`, if a robot has one.
+    pub(crate) fn named(name: &str) -> Option<RobotFn> {
+        Self::ALL.into_iter().find(|f| f.name() == name)
+    }
+
+    fn name(self) -> &'static str {
+        match self {
+            RobotFn::Position => FRAME_POSITION,
+            RobotFn::Rotation => "frame_rotation",
+            RobotFn::Velocity => "frame_velocity",
+            RobotFn::OrientationError => "orientation_error",
+            RobotFn::OrientationDistance => "orientation_distance",
+            RobotFn::GravityTorque => "gravity_torque",
+        }
+    }
+
+    /// How a call is written, for the errors.
+    fn shape(self) -> &'static str {
+        match self {
+            RobotFn::Position => {
+                "`frame_position` takes a frame's name and the state: `frame_position(\"ee_link\", x)`"
+            }
+            RobotFn::Rotation => {
+                "`frame_rotation` takes a frame's name and the state: `frame_rotation(\"ee_link\", x)`"
+            }
+            RobotFn::Velocity => {
+                "`frame_velocity` takes a frame's name and the state: `frame_velocity(\"ee_link\", x)`"
+            }
+            RobotFn::OrientationError => {
+                "`orientation_error` takes a frame's name, the state and the target rotation (`[[f64; 3]; 3]` by rows, or its 9 entries row by row): `orientation_error(\"ee_link\", x, c.rotation)`"
+            }
+            RobotFn::OrientationDistance => {
+                "`orientation_distance` takes a frame's name, the state and the target rotation (`[[f64; 3]; 3]` by rows, or its 9 entries row by row): `orientation_distance(\"ee_link\", x, c.rotation)`"
+            }
+            RobotFn::GravityTorque => "`gravity_torque` takes the state: `gravity_torque(x)`",
+        }
+    }
+
+    /// Whether its first argument is a frame's name.
+    fn takes_frame(self) -> bool {
+        self != RobotFn::GravityTorque
+    }
+
+    /// Whether its last argument is a target rotation.
+    fn takes_target(self) -> bool {
+        matches!(
+            self,
+            RobotFn::OrientationError | RobotFn::OrientationDistance
+        )
+    }
+}
+
+/// A call of a robot's fn in a body (see [`RobotFn`]), with exact derivatives as any
+/// expression. A frame name that is not a frame of the URDF is an error on it, listing the
+/// frames; a state that is not the model's `State`, or a target that is not nine numbers, an
+/// error on that argument.
+pub(crate) fn call<'g>(
     interp: &mut Interp<'_, 'g>,
     robot: &Robot,
+    f: RobotFn,
     call: &syn::ExprCall,
 ) -> syn::Result<Val<'g>> {
-    const SHAPE: &str =
-        "`frame_position` takes a frame's name and the state: `frame_position(\"ee_link\", x)`";
+    let shape = f.shape();
     let args: Vec<&syn::Expr> = call.args.iter().collect();
-    let [name, state] = args[..] else {
-        return err(call, SHAPE);
+    let want = 1 + usize::from(f.takes_frame()) + usize::from(f.takes_target());
+    if args.len() != want {
+        return err(call, shape);
+    }
+    let frame = if f.takes_frame() {
+        Some(frame_index(robot, args[0], shape)?)
+    } else {
+        None
     };
+    let state = args[usize::from(f.takes_frame())];
+    let value = interp.expr(state)?;
+    let model = interp.model();
+    let state_ident = model.by_role(Role::State).map(|s| s.ident().to_string());
+    let mut x = Vec::new();
+    match &value {
+        Val::Rec(ty, _) if Some(ty) == state_ident.as_ref() => flatten(&value, &mut x),
+        _ => return err(state, shape),
+    }
+    let target = if f.takes_target() {
+        let arg = args[want - 1];
+        let value = interp.expr(arg)?;
+        let mut t = Vec::new();
+        let nine = match &value {
+            Val::Arr(rows) if rows.len() == 3 => rows
+                .iter()
+                .all(|r| matches!(r, Val::Arr(r) if r.len() == 3 && r.iter().all(|e| matches!(e, Val::F(_))))),
+            Val::Arr(entries) => {
+                entries.len() == 9 && entries.iter().all(|e| matches!(e, Val::F(_)))
+            }
+            _ => false,
+        };
+        if !nine {
+            return err(arg, shape);
+        }
+        flatten(&value, &mut t);
+        Some([0, 1, 2].map(|i| [t[3 * i], t[3 * i + 1], t[3 * i + 2]]))
+    } else {
+        None
+    };
+    let g = interp.graph();
+    let n = robot.tree.dof();
+    let internal = |e: costate_codegen::Error| {
+        syn::Error::new_spanned(call, format!("internal error of costate-codegen: {e}"))
+    };
+    let gravity = if f == RobotFn::GravityTorque {
+        DEFAULT_GRAVITY.map(|x| g.constant(x))
+    } else {
+        [g.constant(0.0); 3]
+    };
+    let body = g
+        .rigid_body(&robot.tree, &x[..n], &x[n..], gravity)
+        .map_err(internal)?;
+    let floats = |v: &[Expr<'g>]| Val::Arr(v.iter().map(|&e| Val::F(e)).collect());
+    let Some(k) = frame else {
+        return Ok(floats(&body.gravity_torques()));
+    };
+    let state = body.frame_state(k).expect("k is a frame of the tree");
+    let r = &state.placement.rotation;
+    Ok(match f {
+        RobotFn::Position => floats(&state.placement.translation),
+        RobotFn::Rotation => Val::Arr(r.iter().map(|row| floats(row)).collect()),
+        RobotFn::Velocity => {
+            let m = state.world_aligned_velocity();
+            floats(&[m.linear, m.angular].concat())
+        }
+        RobotFn::OrientationError => {
+            floats(&orientation_error(&target.expect("takes a target"), r))
+        }
+        RobotFn::OrientationDistance => {
+            Val::F(orientation_distance(&target.expect("takes a target"), r))
+        }
+        RobotFn::GravityTorque => unreachable!("takes no frame"),
+    })
+}
+
+/// The frame a name literal names: an error on the literal unless it is one of the URDF's,
+/// listing them.
+fn frame_index(robot: &Robot, name: &syn::Expr, shape: &str) -> syn::Result<usize> {
     let syn::Expr::Lit(syn::ExprLit {
         lit: syn::Lit::Str(name),
         ..
     }) = name
     else {
-        return err(name, SHAPE);
+        return err(name, shape);
     };
-    let Some(k) = robot.tree.frame(&name.value()) else {
+    robot.tree.frame(&name.value()).ok_or_else(|| {
         let frames: Vec<&str> = robot
             .tree
             .frames()
@@ -298,33 +465,14 @@ pub(crate) fn frame_position<'g>(
             name: name.value(),
             frames: frames.join(", "),
         };
-        return err(name, format!("{e}"));
-    };
-    let value = interp.expr(state)?;
-    let model = interp.model();
-    let state_ident = model.by_role(Role::State).map(|s| s.ident().to_string());
-    let mut x = Vec::new();
-    match &value {
-        Val::Rec(ty, _) if Some(ty) == state_ident.as_ref() => flatten(&value, &mut x),
-        _ => return err(state, SHAPE),
-    }
-    let g = interp.graph();
-    let n = robot.tree.dof();
-    let zero = g.constant(0.0);
-    let body = g
-        .rigid_body(&robot.tree, &x[..n], &x[n..], [zero; 3])
-        .map_err(|e| {
-            syn::Error::new_spanned(call, format!("internal error of costate-codegen: {e}"))
-        })?;
-    let placement = body.frame_placement(k).expect("k is a frame of the tree");
-    Ok(Val::Arr(
-        placement.translation.iter().map(|&e| Val::F(e)).collect(),
-    ))
+        syn::Error::new_spanned(name, format!("{e}"))
+    })
 }
 
-/// The plain Rust of a fn of a robot model: each `frame_position("name", ..)` becomes
-/// `frame_position(Frame(k), ..)`, the emitted fn over the frame's index (resolved here, so the
-/// plain code cannot name a frame that does not exist either).
+/// The plain Rust of a fn of a robot model: each `frame_position("name", ..)` (and every other
+/// [`RobotFn`] of a frame) becomes `frame_position(Frame(k), ..)`, the emitted fn over the
+/// frame's index (resolved here, so the plain code cannot name a frame that does not exist
+/// either).
 pub(crate) fn plain_frame_calls(tokens: TokenStream, robot: &Robot) -> TokenStream {
     let mut out = Vec::new();
     let mut after_call = false;
@@ -342,13 +490,14 @@ pub(crate) fn plain_frame_calls(tokens: TokenStream, robot: &Robot) -> TokenStre
             }
             other => other,
         };
-        after_call = matches!(&tt, TokenTree::Ident(i) if i == FRAME_POSITION);
+        after_call = matches!(&tt, TokenTree::Ident(i)
+            if RobotFn::named(&i.to_string()).is_some_and(RobotFn::takes_frame));
         out.push(tt);
     }
     out.into_iter().collect()
 }
 
-/// The arguments of a `frame_position` call with its leading name literal as `Frame(k)`.
+/// The arguments of a frame's [`RobotFn`] call with its leading name literal as `Frame(k)`.
 fn resolve_name(args: TokenStream, robot: &Robot) -> TokenStream {
     let mut tokens = args.into_iter();
     let Some(first) = tokens.next() else {
@@ -371,8 +520,8 @@ fn resolve_name(args: TokenStream, robot: &Robot) -> TokenStream {
 }
 
 /// The emitted items of a robot model: the joints' names and limits, the frames, the plain
-/// `frame_position` and its kernel, and the `include_bytes!` of the URDF that makes cargo
-/// rebuild when it changes.
+/// twins of the [`RobotFn`]s and their kernels, and the `include_bytes!` of the URDF that
+/// makes cargo rebuild when it changes.
 pub(crate) fn items<'g>(
     g: &'g Graph,
     robot: &Robot,
@@ -384,20 +533,53 @@ pub(crate) fn items<'g>(
     let zero = g.constant(0.0);
     let body = g.rigid_body(tree, q, v, [zero; 3])?;
     let frames = tree.frames();
-    let mut positions = Vec::with_capacity(3 * frames.len());
+    let (mut positions, mut rotations, mut velocities) = (Vec::new(), Vec::new(), Vec::new());
     for k in 0..frames.len() {
-        let m = body.frame_placement(k).expect("k is a frame");
-        positions.extend(m.translation);
+        let f = body.frame_state(k).expect("k is a frame");
+        positions.extend(f.placement.translation);
+        rotations.extend(f.placement.rotation.iter().flatten());
+        let m = f.world_aligned_velocity();
+        velocities.extend(m.linear.into_iter().chain(m.angular));
     }
-    let kernel = kernel::emit(
-        g,
-        Kernel {
-            name: "frame_positions".into(),
-            doc: "Every frame's position in the world (`FRAMES` order, x y z each) at the joint positions `q`".into(),
-            inputs: vec![("q", q, false)],
-            outputs: vec![("positions", Out::Array(positions))],
-        },
-    )?;
+    let weighed = g.rigid_body(tree, q, v, DEFAULT_GRAVITY.map(|x| g.constant(x)))?;
+    let kernel = |name: &str, doc: &str, inputs, out| {
+        kernel::emit(
+            g,
+            Kernel {
+                name: name.into(),
+                doc: doc.into(),
+                inputs,
+                outputs: vec![("out", Out::Array(out))],
+            },
+        )
+    };
+    let kernels = [
+        kernel(
+            "frame_positions",
+            "Every frame's position in the world (`FRAMES` order, x y z each) at the joint positions `q`",
+            vec![("q", q, false)],
+            positions,
+        )?,
+        kernel(
+            "frame_rotations",
+            "Every frame's rotation in the world (`FRAMES` order, 9 entries by rows each) at the joint positions `q`",
+            vec![("q", q, false)],
+            rotations,
+        )?,
+        kernel(
+            "frame_velocities",
+            "Every frame's velocity in world-aligned axes (`FRAMES` order, linear then angular) at the joint positions `q` and velocities `v`",
+            vec![("q", q, false), ("v", v, false)],
+            velocities,
+        )?,
+        kernel(
+            "gravity_torques",
+            "The gravity torques `g(q)` under the default gravity at the joint positions `q`",
+            vec![("q", q, false)],
+            weighed.gravity_torques(),
+        )?,
+    ];
+    let kernel = quote!(#(#kernels)*);
     let float = |x: f64| {
         if x.is_finite() {
             let l = Literal::f64_suffixed(x);
@@ -464,6 +646,74 @@ pub(crate) fn items<'g>(
             let mut all = [0.0f64; 3 * #nf];
             kernels::frame_positions(&x.q, &mut all);
             [all[3 * frame.0], all[3 * frame.0 + 1], all[3 * frame.0 + 2]]
+        }
+        /// The frame's rotation in the world (its axes are the columns), by rows:
+        /// `frame_rotation("name", x)` of a cost body.
+        pub fn frame_rotation(frame: Frame, x: &State) -> [[f64; 3]; 3] {
+            let mut all = [0.0f64; 9 * #nf];
+            kernels::frame_rotations(&x.q, &mut all);
+            let r = &all[9 * frame.0..9 * frame.0 + 9];
+            [[r[0], r[1], r[2]], [r[3], r[4], r[5]], [r[6], r[7], r[8]]]
+        }
+        /// The frame's velocity in world-aligned axes at its origin, linear (its origin's
+        /// velocity in the world) then angular (Pinocchio's `LOCAL_WORLD_ALIGNED`):
+        /// `frame_velocity("name", x)` of a cost body.
+        pub fn frame_velocity(frame: Frame, x: &State) -> [f64; 6] {
+            let mut all = [0.0f64; 6 * #nf];
+            kernels::frame_velocities(&x.q, &x.v, &mut all);
+            let m = &all[6 * frame.0..6 * frame.0 + 6];
+            [m[0], m[1], m[2], m[3], m[4], m[5]]
+        }
+        /// The joint torques that hold the state's positions against the default gravity
+        /// `[0.0, 0.0, -9.81]` (RNEA at zero velocity and acceleration):
+        /// `gravity_torque(x)` of a cost body.
+        pub fn gravity_torque(x: &State) -> [f64; #n_l] {
+            let mut tau = [0.0f64; #n_l];
+            kernels::gravity_torques(&x.q, &mut tau);
+            tau
+        }
+        /// A target rotation for `orientation_error` and `orientation_distance`: a 3x3 by
+        /// rows, or its 9 entries row by row (as a `#[cost_inputs]` field holds it).
+        pub trait RotationRows: Copy {
+            /// The rows.
+            fn rows(self) -> [[f64; 3]; 3];
+        }
+        impl RotationRows for [[f64; 3]; 3] {
+            fn rows(self) -> [[f64; 3]; 3] {
+                self
+            }
+        }
+        impl RotationRows for [f64; 9] {
+            fn rows(self) -> [[f64; 3]; 3] {
+                let r = self;
+                [[r[0], r[1], r[2]], [r[3], r[4], r[5]], [r[6], r[7], r[8]]]
+            }
+        }
+        /// The frame's orientation error from `target`: the vee of the skew part of
+        /// `E = target' R`, `sin(theta) a` for `E` the rotation by `theta` about `a`
+        /// (the SO(3) log to first order, zero again at `theta = pi`; see
+        /// `costate_codegen::rigid::orientation`): `orientation_error("name", x, target)`
+        /// of a cost body.
+        pub fn orientation_error(frame: Frame, x: &State, target: impl RotationRows) -> [f64; 3] {
+            let (t, r) = (target.rows(), frame_rotation(frame, x));
+            let e = |i: usize, j: usize| t[0][i] * r[0][j] + t[1][i] * r[1][j] + t[2][i] * r[2][j];
+            [
+                0.5 * (e(2, 1) - e(1, 2)),
+                0.5 * (e(0, 2) - e(2, 0)),
+                0.5 * (e(1, 0) - e(0, 1)),
+            ]
+        }
+        /// `1 - cos(theta)` for the frame's rotation `E = target' R` from `target` by
+        /// `theta`: zero only at the target, 2 at the opposite orientation, `theta^2 / 2`
+        /// near it: `orientation_distance("name", x, target)` of a cost body.
+        pub fn orientation_distance(frame: Frame, x: &State, target: impl RotationRows) -> f64 {
+            let (t, r) = (target.rows(), frame_rotation(frame, x));
+            let trace = t
+                .iter()
+                .flatten()
+                .zip(r.iter().flatten())
+                .fold(0.0, |sum, (a, b)| sum + a * b);
+            1.5 - 0.5 * trace
         }
     };
     Ok((kernel, plain))

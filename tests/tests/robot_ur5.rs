@@ -1,15 +1,18 @@
 //! The UR5 declared from its URDF (`src/models/robot_ur5.rs`): the generated derivatives
 //! against central differences of its plain step (`costate::model::check`), its state
 //! derivative and end-effector position against Pinocchio 4.0.0 at the fixture states of
-//! `codegen/tests/fixtures/robots/ur5.json` (`peers/pinocchio_fixtures.py`), the emitted
-//! limits against the URDF's, and a DDP solve that brings the end effector to a target.
+//! `codegen/tests/fixtures/robots/ur5.json` (`peers/pinocchio_fixtures.py`), as are the other
+//! calls of robot costs (`frame_rotation`, `frame_velocity` against `LOCAL_WORLD_ALIGNED`,
+//! `orientation_error` and `orientation_distance` against `log3`, `gravity_torque` against
+//! `computeGeneralizedGravity`), the emitted limits against the URDF's, and a DDP solve that
+//! brings the end effector to a target.
 
 use costate::ddp::{Method, Options, Problem, Solver, WarmStart};
-use costate::model::{Dynamics, check};
+use costate::model::{Dynamics, StageCost, TerminalCost, check};
 use costate::nalgebra::SVector;
 use costate_tests::robot_ur5::{
-    self, Control, EFFORT_LIMIT, FRAMES, Frame, JOINTS, POSITION_LOWER, POSITION_UPPER, Reach,
-    State, Ur5, VELOCITY_LIMIT,
+    self, Control, EFFORT_LIMIT, FRAMES, Frame, JOINTS, POSITION_LOWER, POSITION_UPPER, Pose,
+    Reach, State, Ur5, VELOCITY_LIMIT,
 };
 use serde_json::Value;
 
@@ -152,6 +155,33 @@ fn derivatives_match_differences_of_the_plain_step() {
             .unwrap()
             .ensure(1e-6)
             .unwrap();
+        // every robot call in a cost, at the fixture's (not small) torques
+        let pose = Pose::default();
+        check::stage_cost(&pose, 0, &xv, &uv, &opts)
+            .unwrap()
+            .ensure(1e-6)
+            .unwrap();
+        check::terminal_cost(&pose, &xv, &opts)
+            .unwrap()
+            .ensure(1e-6)
+            .unwrap();
+        // the generated costs are the plain bodies over the plain twins of the calls
+        let (value, plain) = (
+            StageCost::value(&pose, 0, &xv, &uv),
+            robot_ur5::pose(x, u, &pose),
+        );
+        assert!(
+            (value - plain).abs() <= 1e-12 * (1.0 + plain.abs()),
+            "{value} vs {plain}"
+        );
+        let (value, plain) = (
+            TerminalCost::value(&pose, &xv),
+            robot_ur5::pose_end(x, &pose),
+        );
+        assert!(
+            (value - plain).abs() <= 1e-12 * (1.0 + plain.abs()),
+            "{value} vs {plain}"
+        );
         let plain = robot_ur5::step(x, u, &model).to_vector();
         let generated = model.step(&xv, &uv);
         let err = (plain - generated).amax();
@@ -207,4 +237,134 @@ fn ddp_reaches_an_end_effector_target() {
         "DDP: {} iterations, cost {}, ee_link {miss} m from the target, {speed} rad/s",
         solution.iterations, solution.cost
     );
+}
+
+/// `frame_rotation` is Pinocchio's `oMf` rotation, `frame_velocity` its `getFrameVelocity(..,
+/// LOCAL_WORLD_ALIGNED)`, the orientation error and distance from the identity `sin(theta) a`
+/// and `1 - cos(theta)` of its `log3(oMf.rotation) = theta a`, and `gravity_torque` its
+/// `computeGeneralizedGravity`, at the 20 fixture states (Pinocchio's default gravity is the
+/// one `gravity_torque` uses).
+#[test]
+fn robot_calls_are_pinocchios() {
+    let f = fixture();
+    let names: Vec<&str> = f["tree"]["frames"]
+        .as_array()
+        .expect("frames")
+        .iter()
+        .map(|fr| fr["name"].as_str().expect("a name"))
+        .collect();
+    let identity = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+    for (k, ((x, _), s)) in fixture_points(&f)
+        .iter()
+        .zip(f["states"].as_array().expect("states"))
+        .enumerate()
+    {
+        let tau = robot_ur5::gravity_torque(x);
+        close(
+            &tau,
+            &floats(&s["gravity"]),
+            &format!("state {k}: gravity torque"),
+        );
+        for frame in ["ee_link", "tool0", "wrist_2_link", "shoulder_link"] {
+            let at = names
+                .iter()
+                .position(|n| *n == frame)
+                .expect("in Pinocchio");
+            let theirs = &s["frames"][at];
+            let ours = Frame::named(frame).expect("a frame");
+            let context = format!("state {k}: {frame}");
+            let r = robot_ur5::frame_rotation(ours, x);
+            close(
+                r.as_flattened(),
+                &floats(&theirs["rotation"]),
+                &format!("{context} rotation"),
+            );
+            close(
+                &robot_ur5::frame_velocity(ours, x),
+                &floats(&theirs["velocity_world_aligned"]),
+                &format!("{context} velocity"),
+            );
+            let w = floats(&theirs["log3"]);
+            let theta = w.iter().map(|c| c * c).sum::<f64>().sqrt();
+            // within 0.1 of pi log3's theta has lost digits (sin theta / theta amplifies
+            // them): there the error is checked by the known turns of the next test
+            if theta > std::f64::consts::PI - 0.1 {
+                continue;
+            }
+            let sine: Vec<f64> = w.iter().map(|c| theta.sin() / theta * c).collect();
+            close(
+                &robot_ur5::orientation_error(ours, x, identity),
+                &sine,
+                &format!("{context} orientation error"),
+            );
+            close(
+                &[robot_ur5::orientation_distance(ours, x, identity)],
+                &[1.0 - theta.cos()],
+                &format!("{context} orientation distance"),
+            );
+        }
+    }
+}
+
+/// `R` rotated by `theta` about the unit `axis` in its own axes: `R exp(theta [axis]x)`.
+fn turned(r: [[f64; 3]; 3], axis: [f64; 3], theta: f64) -> [[f64; 3]; 3] {
+    let [x, y, z] = axis;
+    let (s, c) = theta.sin_cos();
+    let k = [[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]];
+    // Rodrigues: I + sin K + (1 - cos) K^2
+    let turn: [[f64; 3]; 3] = std::array::from_fn(|i| {
+        std::array::from_fn(|j| {
+            let kk: f64 = (0..3).map(|m| k[i][m] * k[m][j]).sum();
+            f64::from(u8::from(i == j)) + s * k[i][j] + (1.0 - c) * kk
+        })
+    });
+    std::array::from_fn(|i| std::array::from_fn(|j| (0..3).map(|m| r[i][m] * turn[m][j]).sum()))
+}
+
+/// With the target `T = R exp(-theta [a]x)` (so `E = T' R` turns by `theta` about `a`), the
+/// error is `sin(theta) a` and the distance `1 - cos(theta)`, a target given by rows or as its
+/// 9 entries alike; at `theta = pi` the error vanishes and the distance is 2, its maximum.
+#[test]
+fn orientation_error_and_distance_of_a_known_turn() {
+    let x = fixture_points(&fixture())[3].0;
+    let ee = Frame::named("ee_link").expect("a frame");
+    let r = robot_ur5::frame_rotation(ee, &x);
+    let norm = 6.0f64.sqrt();
+    let axis = [1.0 / norm, 2.0 / norm, -1.0 / norm];
+    for theta in [1e-3, 0.3, 1.0, 2.5, std::f64::consts::PI] {
+        let target = turned(r, axis, -theta);
+        let e = robot_ur5::orientation_error(ee, &x, target);
+        let flat: [f64; 9] = target.as_flattened().try_into().expect("nine");
+        assert_eq!(e, robot_ur5::orientation_error(ee, &x, flat));
+        for i in 0..3 {
+            let want = theta.sin() * axis[i];
+            assert!(
+                (e[i] - want).abs() < 1e-14,
+                "theta {theta}: e[{i}] {} vs {want}",
+                e[i]
+            );
+        }
+        let d = robot_ur5::orientation_distance(ee, &x, target);
+        assert!(
+            (d - (1.0 - theta.cos())).abs() < 1e-14,
+            "theta {theta}: distance {d}"
+        );
+    }
+}
+
+/// `gravity_torque` is the control that holds the arm: at rest, the accelerations under it
+/// vanish (ur5 has no damping or friction), while the arm falls without it.
+#[test]
+fn gravity_torque_holds_the_arm_at_rest() {
+    for (x, _) in fixture_points(&fixture()).iter().take(5) {
+        let rest = State {
+            q: x.q,
+            v: [0.0; 6],
+        };
+        let hold = Control {
+            tau: robot_ur5::gravity_torque(&rest),
+        };
+        let rate = robot_ur5::rate(&rest, &hold, &Ur5::default());
+        assert!(rate.v.iter().all(|a| a.abs() < 1e-9), "{:?}", rate.v);
+    }
 }

@@ -44,6 +44,21 @@ pub struct FrameState<'g> {
     pub velocity: Motion<'g>,
 }
 
+impl<'g> FrameState<'g> {
+    /// The frame's velocity in world-aligned axes at its origin (Pinocchio's
+    /// `LOCAL_WORLD_ALIGNED`): the linear part is its origin's velocity in the world, the
+    /// angular part its angular velocity in the world.
+    pub fn world_aligned_velocity(&self) -> Motion<'g> {
+        let r = &self.placement.rotation;
+        let rotate =
+            |v: [Expr<'g>; 3]| [0, 1, 2].map(|i| r[i][0] * v[0] + r[i][1] * v[1] + r[i][2] * v[2]);
+        Motion {
+            linear: rotate(self.velocity.linear),
+            angular: rotate(self.velocity.angular),
+        }
+    }
+}
+
 impl Graph {
     /// The tree `tree` at joint positions `q`, velocities `v`, under `gravity`.
     ///

@@ -1,6 +1,8 @@
 /// The UR5 arm of example-robot-data 6.0.0 (the committed, stripped URDF that
 /// `codegen/tests/rigid_body.rs` checks against Pinocchio), declared from its URDF: six joints,
-/// RK4 at 10 ms, stage mode by the default rule; the cost reaches an end-effector position.
+/// RK4 at 10 ms, stage mode by the default rule; the cost reaches an end-effector position,
+/// and `Pose` uses every other call a robot's cost bodies have (orientation, velocity, gravity
+/// torques) for their derivative checks.
 #[costate::model]
 pub mod robot_ur5 {
     /// The arm (its parameters: gravity).
@@ -62,5 +64,53 @@ pub mod robot_ur5 {
             speed += x.v[i].powi(2);
         }
         c.arrival * miss(x, c) + 0.5 * c.rest * speed
+    }
+
+    /// A target orientation of `ee_link` and the weights of a cost that uses every robot call.
+    #[cost_inputs]
+    pub struct Pose {
+        /// Target rotation of `ee_link` in the world, row by row.
+        #[default = [0.0, 0.0, 1.0, 0.0, 1.0, 0.0, -1.0, 0.0, 0.0]]
+        pub rotation: [f64; 9],
+        /// Weight of the orientation distance `1 - cos(theta)`.
+        #[default = 1.0]
+        pub turn: f64,
+        /// Weight of the orientation error's square.
+        #[default = 0.5]
+        pub align: f64,
+        /// Weight of `ee_link`'s velocity.
+        #[default = 0.1]
+        pub still: f64,
+        /// Weight of the torques less the gravity torques.
+        #[default = 1e-2]
+        pub hold: f64,
+    }
+
+    /// Turn `ee_link` to the target, slowly, with torques near gravity compensation; and keep
+    /// `tool0` upright (a rotation entry as a cost).
+    #[stage_cost]
+    pub fn pose(x: &State, u: &Control, c: &Pose) -> f64 {
+        let e = orientation_error("ee_link", x, c.rotation);
+        let w = frame_velocity("ee_link", x);
+        let g = gravity_torque(x);
+        let r = frame_rotation("tool0", x);
+        let mut hold = 0.0;
+        let mut speed = 0.0;
+        for i in 0..6 {
+            hold += (u.tau[i] - g[i]).powi(2);
+            speed += w[i].powi(2);
+        }
+        c.turn * orientation_distance("ee_link", x, c.rotation)
+            + 0.5 * c.align * (e[0].powi(2) + e[1].powi(2) + e[2].powi(2))
+            + 0.5 * c.still * speed
+            + 0.5 * c.hold * hold
+            + (1.0 - r[2][2])
+    }
+
+    /// `ee_link` turned as `upper_arm_link` is (a frame's rotation as the target; not
+    /// `tool0`, which is fixed to the same body, so the cost would be constant).
+    #[terminal_cost]
+    pub fn pose_end(x: &State, c: &Pose) -> f64 {
+        c.turn * orientation_distance("ee_link", x, frame_rotation("upper_arm_link", x))
     }
 }
