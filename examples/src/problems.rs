@@ -14,6 +14,7 @@ use costate::nalgebra::{SMatrix, SVector, vector};
 
 use crate::models::cartpole::{Cartpole, Task};
 use crate::models::chain7;
+use crate::models::panda;
 use crate::models::pendulum::{Pendulum, Task as PendulumTask};
 use crate::models::quadrotor::{G as QUADROTOR_G, Quadrotor, Task as QuadrotorTask};
 use crate::models::vamvoudakis_lewis::{Model as VamvoudakisLewis, Monomials};
@@ -137,6 +138,42 @@ pub fn chain7_reach(
         method,
         &problem,
         &chain7_start(),
+        WarmStart::Controls(&us),
+        options,
+    )
+}
+
+/// Knots of the Panda's reach: 1 s at the model's 10 ms.
+pub const PANDA_HORIZON: usize = 100;
+
+/// The Panda's start: at rest in the reach's posture (`panda::Reach::posture`, Franka's
+/// "ready" pose, the tool pointing down in front of the base).
+pub fn panda_start() -> panda::State {
+    panda::State {
+        q: panda::Reach::default().posture,
+        v: [0.0; 7],
+    }
+}
+
+/// The Panda's reach (`panda::Reach`'s default pose) from [`panda_start`] in [`PANDA_HORIZON`]
+/// knots, each torque within the URDF's effort limits (`panda::EFFORT_LIMIT`), starting from
+/// the gravity torques at the start (the controls that hold it still).
+pub fn panda_reach(
+    solver: &mut Solver<14, 7>,
+    method: Method,
+    options: &Options,
+) -> Result<Solution, DdpError> {
+    let start = panda_start();
+    let hold = SVector::<f64, 7>::from(panda::gravity_torque(&start));
+    let us = [hold; PANDA_HORIZON];
+    let reach = panda::Reach::default();
+    let limit = SVector::<f64, 7>::from(panda::EFFORT_LIMIT);
+    let model = panda::Panda::default();
+    let problem = Problem::new(&model, &reach, &reach).with_bounds(-limit, limit);
+    solver.solve(
+        method,
+        &problem,
+        &start.to_vector(),
         WarmStart::Controls(&us),
         options,
     )

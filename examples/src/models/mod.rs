@@ -8,6 +8,7 @@
 include!("arm2.rs");
 include!("cartpole.rs");
 include!("chain7.rs");
+include!("panda.rs");
 include!("pendulum.rs");
 include!("quadrotor.rs");
 include!("rocket.rs");
