@@ -74,6 +74,7 @@ pub mod qp;
 mod simd;
 #[cfg(feature = "std")]
 mod splitmix;
+pub mod sqp;
 
 /// The `#[costate::model]` attribute: declares a model as Rust and emits its exact derivatives
 /// (the attribute and the [`mod@model`] module of traits live in different namespaces).

@@ -379,7 +379,7 @@ struct Totals {
 }
 
 impl<const NX: usize, const NU: usize, const NC: usize, S: Storage> Qp<NX, NU, NC, S> {
-    fn with_horizon(n: usize) -> Self {
+    pub(crate) fn with_horizon(n: usize) -> Self {
         let rows = Rows::filled(0.0);
         Self {
             xs: S::buffer(n + 1, SVector::zeros()),

@@ -145,7 +145,7 @@ impl<const NX: usize, const NU: usize, const NC: usize, const KNOTS: usize>
 }
 
 impl<const NX: usize, const NU: usize, const NC: usize, S: Storage> OcpQp<NX, NU, NC, S> {
-    fn with_horizon(horizon: usize) -> Self {
+    pub(crate) fn with_horizon(horizon: usize) -> Self {
         Self {
             knots: S::buffer(horizon + 1, Knot::default()),
             x0: InitialState::Fixed(SVector::zeros()),

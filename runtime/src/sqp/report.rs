@@ -1,0 +1,233 @@
+//! What an SQP solve is told ([`Options`], [`Hessian`]) and what it says ([`Status`],
+//! [`Solution`], one [`IterationLog`] per iteration).
+
+use core::fmt;
+
+use super::SqpError;
+use crate::qp;
+
+/// Which Hessian of the Lagrangian the QP gets.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Hessian {
+    /// The costs' exact Hessians plus the dynamics' `lambda`-Hessian weighted by the
+    /// dynamics multipliers (the exact Lagrangian Hessian but for the constraints'
+    /// curvature, which the first-order constraint traits do not give: exact for linear
+    /// constraints such as bounds and tracks). Needs
+    /// [`crate::model::SecondOrderDynamics`].
+    Exact,
+    /// The costs' Hessians only (Gauss-Newton; with costs wrapped in
+    /// [`crate::ddp::GaussNewton`], the residual Gauss-Newton `J' W J`). Any
+    /// [`crate::model::Dynamics`].
+    GaussNewton,
+}
+
+/// The settings of a solve.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Options {
+    /// The most SQP iterations (QP solves with their line search).
+    pub max_iterations: usize,
+    /// Converged when the largest entry of the Lagrangian's gradient is at most this times
+    /// `max(1, largest multiplier)` ...
+    pub tol_stationarity: f64,
+    /// ... the largest violation (dynamics defects, `x0 - x_0`, constraint rows, bounds) at
+    /// most this (absolute) ...
+    pub tol_primal: f64,
+    /// ... and the largest `|multiplier * slack|` of an inequality side at most this.
+    pub tol_complementarity: f64,
+    /// Armijo's fraction of the merit's directional derivative a step must achieve, in
+    /// (0, 1/2).
+    pub armijo: f64,
+    /// The step-length factor per rejected trial, in (0, 1).
+    pub shrink: f64,
+    /// The shortest step tried before the solve ends [`Status::LineSearchFailed`].
+    pub min_step: f64,
+    /// The l1 merit's penalty is raised to at least this factor times the largest QP
+    /// multiplier (> 1: then the QP step is a descent direction of the merit).
+    pub penalty_margin: f64,
+    /// When a QP's Riccati factorisation finds it not convex ([`qp::Status::NotConvex`]),
+    /// `delta I` is added to every stage's `[Q S'; S R]` and the terminal `Q`, `delta`
+    /// starting at this times `max(1, largest Hessian entry)` ...
+    pub shift_initial: f64,
+    /// ... and growing by this factor per retry ...
+    pub shift_factor: f64,
+    /// ... up to this times the scale, beyond which the solve ends [`Status::Qp`] with the
+    /// QP's [`qp::Status::NotConvex`].
+    pub shift_max: f64,
+    /// The options of every QP solve.
+    pub qp: qp::Options,
+    /// Keep an [`IterationLog`] per iteration ([`super::Sqp::log`]).
+    pub log: bool,
+}
+
+impl Default for Options {
+    fn default() -> Self {
+        Self {
+            max_iterations: 100,
+            tol_stationarity: 1e-8,
+            tol_primal: 1e-10,
+            tol_complementarity: 1e-9,
+            armijo: 1e-4,
+            shrink: 0.5,
+            min_step: 1e-8,
+            penalty_margin: 1.5,
+            shift_initial: 1e-8,
+            shift_factor: 10.0,
+            shift_max: 1e8,
+            qp: qp::Options {
+                log: false,
+                ..qp::Options::default()
+            },
+            log: true,
+        }
+    }
+}
+
+impl Options {
+    pub(crate) fn validate(&self) -> Result<(), SqpError> {
+        use SqpError::InvalidOption;
+        let positive = |v: f64| v.is_finite() && v > 0.0;
+        if self.max_iterations == 0 {
+            return Err(InvalidOption("max_iterations must be at least 1"));
+        }
+        if !(positive(self.tol_stationarity)
+            && positive(self.tol_primal)
+            && positive(self.tol_complementarity))
+        {
+            return Err(InvalidOption("tolerances must be finite and > 0"));
+        }
+        if !(self.armijo > 0.0 && self.armijo < 0.5) {
+            return Err(InvalidOption("armijo must be in (0, 0.5)"));
+        }
+        if !(self.shrink > 0.0 && self.shrink < 1.0) {
+            return Err(InvalidOption("shrink must be in (0, 1)"));
+        }
+        if !(positive(self.min_step) && self.min_step <= 1.0) {
+            return Err(InvalidOption("min_step must be in (0, 1]"));
+        }
+        if !(self.penalty_margin.is_finite() && self.penalty_margin > 1.0) {
+            return Err(InvalidOption("penalty_margin must be finite and > 1"));
+        }
+        if !(positive(self.shift_initial)
+            && self.shift_factor.is_finite()
+            && self.shift_factor > 1.0
+            && self.shift_max.is_finite()
+            && self.shift_max >= self.shift_initial)
+        {
+            return Err(InvalidOption(
+                "need 0 < shift_initial <= shift_max finite and shift_factor > 1",
+            ));
+        }
+        self.qp.check()?;
+        Ok(())
+    }
+}
+
+/// How a solve ended.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Status {
+    /// The KKT residuals are within [`Options`]' tolerances.
+    Converged,
+    /// [`Options::max_iterations`] ran out first.
+    IterationLimit,
+    /// A QP did not solve: infeasible linearised constraints (with the QP's Farkas
+    /// certificate), unbounded, its iteration limit, or not convex even at the largest shift.
+    Qp {
+        /// The QP's status.
+        status: qp::Status,
+        /// The SQP iteration whose QP it was (1-based).
+        iteration: usize,
+    },
+    /// No step length down to [`Options::min_step`] decreased the merit enough.
+    LineSearchFailed,
+    /// The model (dynamics, a cost, a constraint, or a derivative) returned NaN or infinity
+    /// at the current iterate; the iterate is left at the last finite one.
+    NonFinite {
+        /// `"dynamics"`, `"stage cost"`, `"terminal cost"`, `"stage constraint"`,
+        /// `"terminal constraint"`.
+        what: &'static str,
+        /// The knot.
+        knot: usize,
+    },
+}
+
+/// The outcome of a solve. The trajectory and multipliers are read from the workspace
+/// ([`super::Sqp::states`], [`super::Sqp::controls`], [`super::Sqp::costates`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Solution {
+    /// How it ended.
+    pub status: Status,
+    /// The cost (stage plus terminal) of the final iterate.
+    pub cost: f64,
+    /// SQP iterations that took a step.
+    pub iterations: usize,
+    /// Interior-point iterations over all QP solves.
+    pub qp_iterations: usize,
+    /// The largest violation at the final iterate: defects, `x0 - x_0`, constraint rows,
+    /// bounds.
+    pub violation: f64,
+    /// The largest entry of the Lagrangian's gradient at the final iterate.
+    pub stationarity: f64,
+    /// The largest `|multiplier * slack|` at the final iterate.
+    pub complementarity: f64,
+    /// The l1 merit's final penalty.
+    pub penalty: f64,
+    /// Iterations whose QP was convexified by a shift.
+    pub convexified: usize,
+}
+
+impl Solution {
+    /// `status == Status::Converged`.
+    pub fn converged(&self) -> bool {
+        self.status == Status::Converged
+    }
+}
+
+/// One SQP iteration, as the log records it; its `Display` is one line under
+/// [`IterationLog::HEADER`]. The residuals are those at the iterate the step starts from.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct IterationLog {
+    /// The iteration (1-based).
+    pub iteration: usize,
+    /// The cost after the step.
+    pub cost: f64,
+    /// The largest violation before the step.
+    pub violation: f64,
+    /// The largest entry of the Lagrangian's gradient before the step.
+    pub stationarity: f64,
+    /// The largest `|multiplier * slack|` before the step.
+    pub complementarity: f64,
+    /// The QP step's largest entry `|dz|_inf`.
+    pub step: f64,
+    /// The step length accepted.
+    pub alpha: f64,
+    /// The QP's interior-point iterations (over its retries, if convexified).
+    pub qp_iterations: usize,
+    /// The merit's penalty.
+    pub penalty: f64,
+    /// The shift `delta` added to the Hessian (0: the QP was convex as it was).
+    pub shift: f64,
+}
+
+impl IterationLog {
+    /// The column header matching the `Display` line.
+    pub const HEADER: &'static str = " iter         cost   violation  stationary  complement       step   alpha  qp it   penalty     shift";
+}
+
+impl fmt::Display for IterationLog {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(
+            f,
+            "{:5} {:12.6e} {:11.3e} {:11.3e} {:11.3e} {:10.3e} {:7.4} {:6} {:9.2e} {:9.2e}",
+            self.iteration,
+            self.cost,
+            self.violation,
+            self.stationarity,
+            self.complementarity,
+            self.step,
+            self.alpha,
+            self.qp_iterations,
+            self.penalty,
+            self.shift
+        )
+    }
+}

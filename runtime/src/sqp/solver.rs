@@ -1,0 +1,847 @@
+//! The workspace [`Sqp`] and the iteration: linearise at the iterate, test the KKT residuals,
+//! solve the QP (convexified when its Riccati factorisation says it is not convex), and
+//! search along its step on the l1 merit.
+
+use nalgebra::{SMatrix, SVector};
+
+use super::SqpError;
+use super::problem::{Bounds, Problem};
+use super::report::{Hessian, IterationLog, Options, Solution, Status};
+#[cfg(feature = "std")]
+use crate::ddp::Heap;
+use crate::ddp::{Fixed, IterationRecord, Storage, WarmStart};
+use crate::model::{
+    ConstraintKind, Dynamics, SecondOrderDynamics, StageConstraint, StageCost, StageDerivatives,
+    TerminalConstraint, TerminalCost, TerminalDerivatives,
+};
+use crate::qp::{self, InitialState, Knot, OcpQp, Qp, Rows, Sides, Start};
+
+/// The SQP workspace for horizon `T`: the iterate (states, controls and the multipliers of
+/// the dynamics and of every row), the trial iterate of the line search, the QP (written in
+/// place at every iteration) and its interior-point workspace, and the log; allocated once
+/// ([`Sqp::new`] on the heap, [`Sqp::fixed`] inline), a solve allocates nothing (the log
+/// reserves its capacity once per solve).
+///
+/// `NC` is the number of general rows of the QP per knot: at least the stage constraint's
+/// and the terminal constraint's row counts (a solve checks it,
+/// [`SqpError::TooManyRows`]); unused rows cost nothing.
+#[derive(Debug, Clone)]
+pub struct Sqp<
+    const NX: usize,
+    const NU: usize,
+    const NC: usize,
+    #[cfg(feature = "std")] S: Storage = Heap,
+    #[cfg(not(feature = "std"))] S: Storage,
+> {
+    xs: S::Buf<SVector<f64, NX>>,
+    us: S::Buf<SVector<f64, NU>>,
+    xs_try: S::Buf<SVector<f64, NX>>,
+    us_try: S::Buf<SVector<f64, NU>>,
+    /// `pis[t]`: the multiplier of the defect `F(x_{t-1}, u_{t-1}) - x_t` (`pis[0] = 0`).
+    pis: S::Buf<SVector<f64, NX>>,
+    /// The multipliers of the bounds and rows per knot, as the QP's.
+    lambda: S::Buf<Rows<NX, NU, NC>>,
+    problem: OcpQp<NX, NU, NC, S>,
+    qp: Qp<NX, NU, NC, S>,
+    log: S::Log<IterationLog>,
+}
+
+#[cfg(feature = "std")]
+impl<const NX: usize, const NU: usize, const NC: usize> Sqp<NX, NU, NC, Heap> {
+    /// A workspace on the heap for `horizon` controls.
+    pub fn new(horizon: usize) -> Self {
+        Self::with_horizon(horizon)
+    }
+}
+
+impl<const NX: usize, const NU: usize, const NC: usize, const KNOTS: usize>
+    Sqp<NX, NU, NC, Fixed<KNOTS>>
+{
+    /// A workspace inline for `KNOTS` knots (horizon `KNOTS - 1`), no allocation.
+    pub fn fixed() -> Self {
+        Self::with_horizon(KNOTS.saturating_sub(1))
+    }
+}
+
+/// How the dynamics' curvature enters the QP's Hessian ([`Hessian`]).
+trait Curvature<const NX: usize, const NU: usize, M> {
+    /// Adds the Hessian of `pi' F` at `(x, u)` to the knot's cost blocks.
+    fn add<const NC: usize>(
+        &self,
+        m: &M,
+        x: &SVector<f64, NX>,
+        u: &SVector<f64, NU>,
+        pi: &SVector<f64, NX>,
+        knot: &mut Knot<NX, NU, NC>,
+    );
+}
+
+/// [`Hessian::GaussNewton`]: nothing added.
+struct CostsOnly;
+
+impl<const NX: usize, const NU: usize, M> Curvature<NX, NU, M> for CostsOnly {
+    fn add<const NC: usize>(
+        &self,
+        _: &M,
+        _: &SVector<f64, NX>,
+        _: &SVector<f64, NU>,
+        _: &SVector<f64, NX>,
+        _: &mut Knot<NX, NU, NC>,
+    ) {
+    }
+}
+
+/// [`Hessian::Exact`]: the dynamics' `lambda`-Hessian with the dynamics multipliers.
+struct Lagrangian;
+
+impl<const NX: usize, const NU: usize, M: SecondOrderDynamics<NX, NU>> Curvature<NX, NU, M>
+    for Lagrangian
+{
+    fn add<const NC: usize>(
+        &self,
+        m: &M,
+        x: &SVector<f64, NX>,
+        u: &SVector<f64, NU>,
+        pi: &SVector<f64, NX>,
+        knot: &mut Knot<NX, NU, NC>,
+    ) {
+        if m.constant_jacobians() {
+            return;
+        }
+        let (mut hxx, mut hux, mut huu) = (SMatrix::zeros(), SMatrix::zeros(), SMatrix::zeros());
+        m.lambda_hessian(x, u, pi, &mut hxx, &mut hux, &mut huu);
+        knot.lxx += hxx;
+        knot.lux += hux;
+        knot.luu += huu;
+    }
+}
+
+/// The residuals of the first-order optimality conditions at the iterate, with what the
+/// merit needs.
+#[derive(Debug, Clone, Copy, Default)]
+struct Kkt {
+    /// The cost.
+    cost: f64,
+    /// The largest entry of the Lagrangian's gradient.
+    stationarity: f64,
+    /// The largest violation.
+    violation: f64,
+    /// The summed violations (the l1 merit's constraint term).
+    l1: f64,
+    /// The largest `|multiplier * slack|`.
+    complementarity: f64,
+    /// The largest multiplier.
+    multipliers: f64,
+}
+
+/// What a solve counts along the way.
+#[derive(Debug, Clone, Copy, Default)]
+struct Counters {
+    iterations: usize,
+    qp_iterations: usize,
+    penalty: f64,
+    convexified: usize,
+}
+
+impl Counters {
+    fn solution(&self, status: Status, kkt: &Kkt) -> Solution {
+        Solution {
+            status,
+            cost: kkt.cost,
+            iterations: self.iterations,
+            qp_iterations: self.qp_iterations,
+            violation: kkt.violation,
+            stationarity: kkt.stationarity,
+            complementarity: kkt.complementarity,
+            penalty: self.penalty,
+            convexified: self.convexified,
+        }
+    }
+}
+
+/// The violations of rows `c` of `kinds`: (summed, largest).
+fn row_violation<const N: usize>(kinds: &[ConstraintKind; N], c: &SVector<f64, N>) -> (f64, f64) {
+    let (mut sum, mut max) = (0.0, 0.0f64);
+    for i in 0..N {
+        let v = kinds[i].violation(c[i]);
+        sum += v;
+        max = max.max(v);
+    }
+    (sum, max)
+}
+
+/// Writes the rows `c + cx dx + cu du` (`= 0` or `<= 0` as `kinds` say) into the first `N`
+/// general rows of `knot`, the others unbounded.
+fn write_rows<const NX: usize, const NU: usize, const NC: usize, const N: usize>(
+    knot: &mut Knot<NX, NU, NC>,
+    kinds: &[ConstraintKind; N],
+    c: &SVector<f64, N>,
+    cx: &SMatrix<f64, N, NX>,
+    cu: Option<&SMatrix<f64, N, NU>>,
+) {
+    knot.d.fill(0.0);
+    knot.e.fill(0.0);
+    knot.g_lower.fill(f64::NEG_INFINITY);
+    knot.g_upper.fill(f64::INFINITY);
+    knot.d.fixed_rows_mut::<N>(0).copy_from(cx);
+    if let Some(cu) = cu {
+        knot.e.fixed_rows_mut::<N>(0).copy_from(cu);
+    }
+    for i in 0..N {
+        knot.g_upper[i] = -c[i];
+        if kinds[i] == ConstraintKind::Equality {
+            knot.g_lower[i] = -c[i];
+        }
+    }
+}
+
+/// Writes the box `bounds` around `v` (in the QP's step variables) into `lower`, `upper`.
+fn write_box<const N: usize>(
+    bounds: &Bounds<N>,
+    v: &SVector<f64, N>,
+    lower: &mut SVector<f64, N>,
+    upper: &mut SVector<f64, N>,
+) {
+    *lower = bounds.lower - v;
+    *upper = bounds.upper - v;
+}
+
+/// Adds one box's (or row block's) contribution to the residuals: its violations, its
+/// complementarity, its multipliers; returns `lambda_upper - lambda_lower`, the gradient
+/// coefficient. The bounds are in step variables (the slack at the iterate is `-lower`,
+/// `upper`).
+fn sides<const N: usize>(
+    lower: &SVector<f64, N>,
+    upper: &SVector<f64, N>,
+    lambda: &Sides<N>,
+    kkt: &mut Kkt,
+) -> SVector<f64, N> {
+    for i in 0..N {
+        for (slack, l) in [(-lower[i], lambda.lower[i]), (upper[i], lambda.upper[i])] {
+            if slack.is_finite() {
+                kkt.complementarity = kkt.complementarity.max((l * slack).abs());
+                kkt.multipliers = kkt.multipliers.max(l.abs());
+            }
+        }
+    }
+    lambda.upper - lambda.lower
+}
+
+impl<const NX: usize, const NU: usize, const NC: usize, S: Storage> Sqp<NX, NU, NC, S> {
+    fn with_horizon(n: usize) -> Self {
+        Self {
+            xs: S::buffer(n + 1, SVector::zeros()),
+            us: S::buffer(n, SVector::zeros()),
+            xs_try: S::buffer(n + 1, SVector::zeros()),
+            us_try: S::buffer(n, SVector::zeros()),
+            pis: S::buffer(n + 1, SVector::zeros()),
+            lambda: S::buffer(n + 1, zero_rows()),
+            problem: OcpQp::with_horizon(n),
+            qp: Qp::with_horizon(n),
+            log: Default::default(),
+        }
+    }
+
+    /// The horizon `T`.
+    pub fn horizon(&self) -> usize {
+        self.us.len()
+    }
+
+    /// The states `x_0 .. x_T` of the last solve.
+    pub fn states(&self) -> &[SVector<f64, NX>] {
+        &self.xs
+    }
+
+    /// The controls `u_0 .. u_{T-1}` of the last solve.
+    pub fn controls(&self) -> &[SVector<f64, NU>] {
+        &self.us
+    }
+
+    /// The multipliers of the dynamics: entry `t` is that of `F(x_{t-1}, u_{t-1}) - x_t = 0`
+    /// (entry 0 is zero).
+    pub fn costates(&self) -> &[SVector<f64, NX>] {
+        &self.pis
+    }
+
+    /// The multipliers of the bounds and rows per knot (the QP's layout: the general rows
+    /// hold the stage constraint's rows at `t < T`, the terminal constraint's at `T`; for a
+    /// row `c <= 0` the upper side's).
+    pub fn multipliers(&self) -> &[Rows<NX, NU, NC>] {
+        &self.lambda
+    }
+
+    /// The per-iteration log of the last solve (with [`Options::log`]; every iteration on
+    /// the heap, the last one for [`Fixed`]).
+    pub fn log(&self) -> &[IterationLog] {
+        self.log.entries()
+    }
+
+    /// Solves `problem` from `x0` with the Hessian `hessian`, starting from `warm`: a
+    /// state and control guess ([`WarmStart::Trajectory`], any path, not necessarily
+    /// dynamically consistent: the defects are constraints of the QP) or controls rolled
+    /// out from `x0` ([`WarmStart::Controls`]). The multipliers start at zero.
+    pub fn solve<M, C, T, K, KT, const NCS: usize, const NCT: usize>(
+        &mut self,
+        hessian: Hessian,
+        problem: &Problem<'_, M, C, T, NX, NU, K, KT>,
+        x0: &SVector<f64, NX>,
+        warm: WarmStart<'_, NX, NU>,
+        options: &Options,
+    ) -> Result<Solution, SqpError>
+    where
+        M: SecondOrderDynamics<NX, NU>,
+        C: StageCost<NX, NU>,
+        T: TerminalCost<NX>,
+        K: StageConstraint<NX, NU, NCS>,
+        KT: TerminalConstraint<NX, NCT>,
+    {
+        match hessian {
+            Hessian::Exact => self.run(problem, x0, warm, options, &Lagrangian),
+            Hessian::GaussNewton => self.run(problem, x0, warm, options, &CostsOnly),
+        }
+    }
+
+    /// [`Sqp::solve`] with [`Hessian::GaussNewton`], for dynamics without second
+    /// derivatives.
+    pub fn gauss_newton<M, C, T, K, KT, const NCS: usize, const NCT: usize>(
+        &mut self,
+        problem: &Problem<'_, M, C, T, NX, NU, K, KT>,
+        x0: &SVector<f64, NX>,
+        warm: WarmStart<'_, NX, NU>,
+        options: &Options,
+    ) -> Result<Solution, SqpError>
+    where
+        M: Dynamics<NX, NU>,
+        C: StageCost<NX, NU>,
+        T: TerminalCost<NX>,
+        K: StageConstraint<NX, NU, NCS>,
+        KT: TerminalConstraint<NX, NCT>,
+    {
+        self.run(problem, x0, warm, options, &CostsOnly)
+    }
+
+    /// Checks the input; `rows` are the stage and terminal constraints' row counts.
+    fn validate<M, C, T, K, KT>(
+        &self,
+        p: &Problem<'_, M, C, T, NX, NU, K, KT>,
+        x0: &SVector<f64, NX>,
+        warm: &WarmStart<'_, NX, NU>,
+        options: &Options,
+        rows: [usize; 2],
+    ) -> Result<(), SqpError> {
+        let n = self.horizon();
+        if n == 0 {
+            return Err(SqpError::EmptyHorizon);
+        }
+        options.validate()?;
+        for (what, rows) in ["stage constraint", "terminal constraint"]
+            .into_iter()
+            .zip(rows)
+        {
+            if rows > NC {
+                return Err(SqpError::TooManyRows {
+                    what,
+                    rows,
+                    capacity: NC,
+                });
+            }
+        }
+        let finite = |what: &'static str, knot: usize, v: &[f64]| match v
+            .iter()
+            .position(|e| !e.is_finite())
+        {
+            Some(index) => Err(SqpError::NonFinite { what, knot, index }),
+            None => Ok(()),
+        };
+        finite("x0", 0, x0.as_slice())?;
+        let check_length = |what: &'static str, expected: usize, got: usize| {
+            if expected == got {
+                Ok(())
+            } else {
+                Err(SqpError::LengthMismatch {
+                    what,
+                    expected,
+                    got,
+                })
+            }
+        };
+        let controls = match warm {
+            WarmStart::Controls(us) => us,
+            WarmStart::Trajectory { states, controls } => {
+                check_length("states", n + 1, states.len())?;
+                for (t, x) in states.iter().enumerate() {
+                    finite("states", t, x.as_slice())?;
+                }
+                controls
+            }
+        };
+        check_length("controls", n, controls.len())?;
+        for (t, u) in controls.iter().enumerate() {
+            finite("controls", t, u.as_slice())?;
+        }
+        check_bounds("state", &p.state_bounds)?;
+        check_bounds("control", &p.control_bounds)
+    }
+
+    fn run<M, C, T, K, KT, H, const NCS: usize, const NCT: usize>(
+        &mut self,
+        p: &Problem<'_, M, C, T, NX, NU, K, KT>,
+        x0: &SVector<f64, NX>,
+        warm: WarmStart<'_, NX, NU>,
+        options: &Options,
+        curvature: &H,
+    ) -> Result<Solution, SqpError>
+    where
+        M: Dynamics<NX, NU>,
+        C: StageCost<NX, NU>,
+        T: TerminalCost<NX>,
+        K: StageConstraint<NX, NU, NCS>,
+        KT: TerminalConstraint<NX, NCT>,
+        H: Curvature<NX, NU, M>,
+    {
+        self.validate(p, x0, &warm, options, [NCS, NCT])?;
+        let n = self.horizon();
+        match warm {
+            WarmStart::Controls(us) => {
+                self.us.copy_from_slice(us);
+                self.xs[0] = *x0;
+                for t in 0..n {
+                    self.xs[t + 1] = p.dynamics.step(&self.xs[t], &self.us[t]);
+                }
+            }
+            WarmStart::Trajectory { states, controls } => {
+                self.xs.copy_from_slice(states);
+                self.us.copy_from_slice(controls);
+            }
+        }
+        self.pis.fill(SVector::zeros());
+        self.lambda.fill(zero_rows());
+        self.log.start(if options.log {
+            options.max_iterations
+        } else {
+            0
+        });
+        let mut run = Counters::default();
+        loop {
+            let kkt = match self.linearise(p, x0, curvature) {
+                Ok(kkt) => kkt,
+                Err(status) => return Ok(run.solution(status, &Kkt::default())),
+            };
+            if kkt.stationarity <= options.tol_stationarity * kkt.multipliers.max(1.0)
+                && kkt.violation <= options.tol_primal
+                && kkt.complementarity <= options.tol_complementarity
+            {
+                return Ok(run.solution(Status::Converged, &kkt));
+            }
+            if run.iterations == options.max_iterations {
+                return Ok(run.solution(Status::IterationLimit, &kkt));
+            }
+            run.iterations += 1;
+            let iteration = run.iterations;
+
+            self.problem.x0 = InitialState::Fixed(x0 - self.xs[0]);
+            let (report, shift, its) = self.solve_qp(options)?;
+            run.qp_iterations += its;
+            if shift > 0.0 {
+                run.convexified += 1;
+            }
+            if report.status != qp::Status::Solved {
+                let status = Status::Qp {
+                    status: report.status,
+                    iteration,
+                };
+                return Ok(run.solution(status, &kkt));
+            }
+
+            // the l1 merit: the penalty above the QP's multipliers makes the step a descent
+            // direction, with slope at most grad' dz - penalty * l1 (Nocedal & Wright 18.29)
+            let penalty = run
+                .penalty
+                .max(options.penalty_margin * self.qp_multipliers());
+            run.penalty = penalty;
+            let (slope, step) = self.slope();
+            let slope = slope - penalty * kkt.l1;
+            let merit = kkt.cost + penalty * kkt.l1;
+            let floor = 16.0 * f64::EPSILON * merit.abs().max(1.0);
+            let mut alpha = 1.0;
+            let cost = loop {
+                self.trial(alpha);
+                if let Some((cost, l1)) = self.evaluate(p, x0)
+                    && cost + penalty * l1 <= merit + options.armijo * alpha * slope + floor
+                {
+                    break cost;
+                }
+                alpha *= options.shrink;
+                if alpha < options.min_step {
+                    return Ok(run.solution(Status::LineSearchFailed, &kkt));
+                }
+            };
+            self.accept(alpha);
+            if options.log {
+                self.log.record(IterationLog {
+                    iteration,
+                    cost,
+                    violation: kkt.violation,
+                    stationarity: kkt.stationarity,
+                    complementarity: kkt.complementarity,
+                    step,
+                    alpha,
+                    qp_iterations: its,
+                    penalty,
+                    shift,
+                });
+            }
+        }
+    }
+
+    /// Writes the QP at the iterate: the costs' gradients and Hessians (plus the dynamics'
+    /// curvature), the Jacobians, the defects, the constraint rows and the boxes, all in step
+    /// variables; returns the KKT residuals there, or the status naming what was not finite.
+    fn linearise<M, C, T, K, KT, H, const NCS: usize, const NCT: usize>(
+        &mut self,
+        p: &Problem<'_, M, C, T, NX, NU, K, KT>,
+        x0: &SVector<f64, NX>,
+        curvature: &H,
+    ) -> Result<Kkt, Status>
+    where
+        M: Dynamics<NX, NU>,
+        C: StageCost<NX, NU>,
+        T: TerminalCost<NX>,
+        K: StageConstraint<NX, NU, NCS>,
+        KT: TerminalConstraint<NX, NCT>,
+        H: Curvature<NX, NU, M>,
+    {
+        let n = self.horizon();
+        let stage_kinds = p.stage_constraint.kinds();
+        let terminal_kinds = p.terminal_constraint.kinds();
+        let non_finite = |what, knot| Status::NonFinite { what, knot };
+        let finite = |v: &[f64]| v.iter().all(|e| e.is_finite());
+        let mut kkt = Kkt::default();
+        let gap = x0 - self.xs[0];
+        kkt.violation = gap.amax();
+        kkt.l1 = gap.abs().sum();
+        let mut d = StageDerivatives::default();
+        let (mut cx, mut cu) = (SMatrix::<f64, NCS, NX>::zeros(), SMatrix::zeros());
+        for t in 0..n {
+            let (x, u) = (&self.xs[t], &self.us[t]);
+            let knot = self.problem.knot_mut(t);
+            let next = p.dynamics.linearize(x, u, &mut knot.a, &mut knot.b);
+            if !(finite(next.as_slice()) && finite(knot.a.as_slice()) && finite(knot.b.as_slice()))
+            {
+                return Err(non_finite("dynamics", t));
+            }
+            knot.f = next - self.xs[t + 1];
+            kkt.violation = kkt.violation.max(knot.f.amax());
+            kkt.l1 += knot.f.abs().sum();
+            let value = p.cost.derivatives(t, x, u, &mut d);
+            knot.lxx = d.lxx;
+            knot.lux = d.lux;
+            knot.luu = d.luu;
+            knot.lx = d.lx;
+            knot.lu = d.lu;
+            curvature.add(p.dynamics, x, u, &self.pis[t + 1], knot);
+            let stage = [
+                value,
+                knot.lxx.amax(),
+                knot.lux.amax(),
+                knot.luu.amax(),
+                knot.lx.amax(),
+                knot.lu.amax(),
+            ];
+            if !finite(&stage) {
+                return Err(non_finite("stage cost", t));
+            }
+            kkt.cost += value;
+            let c = p.stage_constraint.jacobians(t, x, u, &mut cx, &mut cu);
+            if !(finite(c.as_slice()) && finite(cx.as_slice()) && finite(cu.as_slice())) {
+                return Err(non_finite("stage constraint", t));
+            }
+            let (sum, max) = row_violation(&stage_kinds, &c);
+            write_rows(knot, &stage_kinds, &c, &cx, Some(&cu));
+            write_box(&p.control_bounds, u, &mut knot.u_lower, &mut knot.u_upper);
+            if t == 0 {
+                knot.x_lower.fill(f64::NEG_INFINITY);
+                knot.x_upper.fill(f64::INFINITY);
+            } else {
+                write_box(&p.state_bounds, x, &mut knot.x_lower, &mut knot.x_upper);
+            }
+            let boxes = p.control_bounds.violation(u)
+                + if t == 0 {
+                    0.0
+                } else {
+                    p.state_bounds.violation(x)
+                };
+            kkt.l1 += sum + boxes;
+            kkt.violation = kkt.violation.max(max).max(box_max(knot));
+        }
+        let x = &self.xs[n];
+        let mut d = TerminalDerivatives::default();
+        let value = p.terminal.derivatives(x, &mut d);
+        if !(value.is_finite() && finite(d.lx.as_slice()) && finite(d.lxx.as_slice())) {
+            return Err(non_finite("terminal cost", n));
+        }
+        kkt.cost += value;
+        let mut cx = SMatrix::<f64, NCT, NX>::zeros();
+        let c = p.terminal_constraint.jacobian(x, &mut cx);
+        if !(finite(c.as_slice()) && finite(cx.as_slice())) {
+            return Err(non_finite("terminal constraint", n));
+        }
+        let (sum, max) = row_violation(&terminal_kinds, &c);
+        let knot = self.problem.knot_mut(n);
+        knot.lxx = d.lxx;
+        knot.lx = d.lx;
+        write_rows(knot, &terminal_kinds, &c, &cx, None);
+        write_box(&p.state_bounds, x, &mut knot.x_lower, &mut knot.x_upper);
+        kkt.l1 += sum + p.state_bounds.violation(x);
+        kkt.violation = kkt.violation.max(max).max(box_max(knot));
+        self.residuals(&mut kkt);
+        Ok(kkt)
+    }
+
+    /// The Lagrangian's gradient and the complementarity at the iterate, from the QP's data
+    /// (written by [`Sqp::linearise`]) and the multipliers.
+    fn residuals(&self, kkt: &mut Kkt) {
+        let n = self.horizon();
+        let knots = self.problem.knots();
+        for t in 0..=n {
+            let (k, l) = (&knots[t], &self.lambda[t]);
+            let mut gx = k.lx - self.pis[t];
+            gx += sides(&k.x_lower, &k.x_upper, &l.x, kkt);
+            let rows = sides(&k.g_lower, &k.g_upper, &l.g, kkt);
+            gx += k.d.tr_mul(&rows);
+            kkt.multipliers = kkt.multipliers.max(self.pis[t].amax());
+            if t < n {
+                gx += k.a.tr_mul(&self.pis[t + 1]);
+                let mut gu = k.lu + k.b.tr_mul(&self.pis[t + 1]) + k.e.tr_mul(&rows);
+                gu += sides(&k.u_lower, &k.u_upper, &l.u, kkt);
+                kkt.stationarity = kkt.stationarity.max(gu.amax());
+            }
+            // x_0 is fixed: its gradient has no condition
+            if t > 0 {
+                kkt.stationarity = kkt.stationarity.max(gx.amax());
+            }
+        }
+    }
+
+    /// Solves the QP in the workspace, shifting its Hessian by `delta I` while the Riccati
+    /// factorisation finds it not convex; returns the report, the shift (0: none) and the
+    /// interior-point iterations over the tries.
+    fn solve_qp(&mut self, options: &Options) -> Result<(qp::Report, f64, usize), SqpError> {
+        let n = self.horizon();
+        let mut report = self.qp.solve(&self.problem, &options.qp, Start::Cold)?;
+        let mut iterations = report.iterations;
+        if !matches!(report.status, qp::Status::NotConvex { .. }) {
+            return Ok((report, 0.0, iterations));
+        }
+        let scale = self
+            .problem
+            .knots()
+            .iter()
+            .enumerate()
+            .map(|(t, k)| {
+                let stage = if t < n {
+                    k.lux.amax().max(k.luu.amax())
+                } else {
+                    0.0
+                };
+                k.lxx.amax().max(stage)
+            })
+            .fold(1.0, f64::max);
+        let (mut shift, mut applied) = (options.shift_initial * scale, 0.0);
+        loop {
+            for (t, k) in self.problem.knots_mut().iter_mut().enumerate() {
+                for i in 0..NX {
+                    k.lxx[(i, i)] += shift - applied;
+                }
+                if t < n {
+                    for i in 0..NU {
+                        k.luu[(i, i)] += shift - applied;
+                    }
+                }
+            }
+            applied = shift;
+            report = self.qp.solve(&self.problem, &options.qp, Start::Cold)?;
+            iterations += report.iterations;
+            if !matches!(report.status, qp::Status::NotConvex { .. })
+                || shift * options.shift_factor > options.shift_max * scale
+            {
+                return Ok((report, shift, iterations));
+            }
+            shift *= options.shift_factor;
+        }
+    }
+
+    /// The largest multiplier of the QP's solution (dynamics and every bounded side).
+    fn qp_multipliers(&self) -> f64 {
+        let mut max = 0.0f64;
+        for pi in self.qp.costates() {
+            max = max.max(pi.amax());
+        }
+        for l in self.qp.multipliers() {
+            for v in [
+                l.x.lower.amax(),
+                l.x.upper.amax(),
+                l.u.lower.amax(),
+                l.u.upper.amax(),
+                l.g.lower.amax(),
+                l.g.upper.amax(),
+            ] {
+                max = max.max(v);
+            }
+        }
+        max
+    }
+
+    /// The cost's directional derivative `grad' dz` along the QP's step and `|dz|_inf`.
+    fn slope(&self) -> (f64, f64) {
+        let n = self.horizon();
+        let knots = self.problem.knots();
+        let (dxs, dus) = (self.qp.states(), self.qp.controls());
+        let (mut slope, mut step) = (knots[n].lx.dot(&dxs[n]), dxs[n].amax());
+        for t in 0..n {
+            slope += knots[t].lx.dot(&dxs[t]) + knots[t].lu.dot(&dus[t]);
+            step = step.max(dxs[t].amax()).max(dus[t].amax());
+        }
+        (slope, step)
+    }
+
+    /// The trial iterate `z + alpha dz`.
+    fn trial(&mut self, alpha: f64) {
+        for (x, (x0, dx)) in self
+            .xs_try
+            .iter_mut()
+            .zip(self.xs.iter().zip(self.qp.states()))
+        {
+            *x = x0 + dx * alpha;
+        }
+        for (u, (u0, du)) in self
+            .us_try
+            .iter_mut()
+            .zip(self.us.iter().zip(self.qp.controls()))
+        {
+            *u = u0 + du * alpha;
+        }
+    }
+
+    /// The cost and the l1 violation of the trial iterate (`None`: not finite).
+    fn evaluate<M, C, T, K, KT, const NCS: usize, const NCT: usize>(
+        &self,
+        p: &Problem<'_, M, C, T, NX, NU, K, KT>,
+        x0: &SVector<f64, NX>,
+    ) -> Option<(f64, f64)>
+    where
+        M: Dynamics<NX, NU>,
+        C: StageCost<NX, NU>,
+        T: TerminalCost<NX>,
+        K: StageConstraint<NX, NU, NCS>,
+        KT: TerminalConstraint<NX, NCT>,
+    {
+        let n = self.horizon();
+        let (xs, us) = (&self.xs_try, &self.us_try);
+        let stage_kinds = p.stage_constraint.kinds();
+        let mut l1 = (x0 - xs[0]).abs().sum();
+        let mut cost = 0.0;
+        for t in 0..n {
+            let (x, u) = (&xs[t], &us[t]);
+            l1 += (p.dynamics.step(x, u) - xs[t + 1]).abs().sum();
+            l1 += row_violation(&stage_kinds, &p.stage_constraint.value(t, x, u)).0;
+            l1 += p.control_bounds.violation(u);
+            if t > 0 {
+                l1 += p.state_bounds.violation(x);
+            }
+            cost += p.cost.value(t, x, u);
+        }
+        let x = &xs[n];
+        l1 += row_violation(
+            &p.terminal_constraint.kinds(),
+            &p.terminal_constraint.value(x),
+        )
+        .0;
+        l1 += p.state_bounds.violation(x);
+        cost += p.terminal.value(x);
+        (cost.is_finite() && l1.is_finite()).then_some((cost, l1))
+    }
+
+    /// Takes the trial iterate and moves the multipliers the same fraction `alpha` toward
+    /// the QP's.
+    fn accept(&mut self, alpha: f64) {
+        self.xs.copy_from_slice(&self.xs_try);
+        self.us.copy_from_slice(&self.us_try);
+        for (pi, qp_pi) in self.pis.iter_mut().zip(self.qp.costates()) {
+            *pi += (qp_pi - *pi) * alpha;
+        }
+        for (l, qp_l) in self.lambda.iter_mut().zip(self.qp.multipliers()) {
+            blend(&mut l.x, &qp_l.x, alpha);
+            blend(&mut l.u, &qp_l.u, alpha);
+            blend(&mut l.g, &qp_l.g, alpha);
+        }
+    }
+}
+
+/// `a <- a + alpha (b - a)`, side by side.
+fn blend<const N: usize>(a: &mut Sides<N>, b: &Sides<N>, alpha: f64) {
+    a.lower += (b.lower - a.lower) * alpha;
+    a.upper += (b.upper - a.upper) * alpha;
+}
+
+/// The largest violation of a knot's boxes and rows (in step variables, at the iterate:
+/// `lower > 0` or `upper < 0`).
+fn box_max<const NX: usize, const NU: usize, const NC: usize>(k: &Knot<NX, NU, NC>) -> f64 {
+    let mut max = 0.0f64;
+    for (lower, upper) in [
+        (k.x_lower.as_slice(), k.x_upper.as_slice()),
+        (k.u_lower.as_slice(), k.u_upper.as_slice()),
+        (k.g_lower.as_slice(), k.g_upper.as_slice()),
+    ] {
+        for (lo, hi) in lower.iter().zip(upper) {
+            max = max.max(*lo).max(-hi);
+        }
+    }
+    max
+}
+
+fn zero_rows<const NX: usize, const NU: usize, const NC: usize>() -> Rows<NX, NU, NC> {
+    fn zero<const N: usize>() -> Sides<N> {
+        Sides {
+            lower: SVector::zeros(),
+            upper: SVector::zeros(),
+        }
+    }
+    Rows {
+        x: zero(),
+        u: zero(),
+        g: zero(),
+    }
+}
+
+fn check_bounds<const N: usize>(what: &'static str, b: &Bounds<N>) -> Result<(), SqpError> {
+    for i in 0..N {
+        let (lo, hi) = (b.lower[i], b.upper[i]);
+        if lo.is_nan() || hi.is_nan() {
+            let what = if what == "state" {
+                "state bounds"
+            } else {
+                "control bounds"
+            };
+            return Err(SqpError::NonFinite {
+                what,
+                knot: 0,
+                index: i,
+            });
+        }
+        if lo > hi || lo == f64::INFINITY || hi == f64::NEG_INFINITY {
+            let what = if what == "state" {
+                "state bound"
+            } else {
+                "control bound"
+            };
+            return Err(SqpError::InvertedBounds {
+                what,
+                index: i,
+                lower: lo,
+                upper: hi,
+            });
+        }
+    }
+    Ok(())
+}

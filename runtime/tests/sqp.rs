@@ -1,0 +1,549 @@
+//! `costate::sqp` on problems whose answer is known without it: a linear-quadratic problem
+//! (one SQP iteration from any guess equals `lqr::finite`'s solution), a bounded one (equals
+//! the QP's), the pendulum's torque-limited swing-up (the KKT conditions at the result,
+//! checked here from the model alone), and the statuses and errors of bad input: an
+//! infeasible linearisation, a model returning NaN, wrong lengths, NaN guesses, too many
+//! rows. The nonlinear constrained comparison with CasADi + Ipopt is the cart-pole on a
+//! track, `examples/tests/cartpole_track.rs`.
+
+mod common;
+
+use common::pendulum::Pendulum;
+use costate::ddp::{Fixed, WarmStart};
+use costate::lqr::finite::{FiniteHorizonLqr, Stage, Terminal};
+use costate::model::{
+    ConstraintKind, Dynamics, LinearDynamics, QuadraticCost, QuadraticTerminalCost,
+    SecondOrderDynamics, StageConstraint, TerminalConstraint, Unconstrained,
+};
+use costate::nalgebra::{SMatrix, SVector, matrix, vector};
+use costate::qp::{self, InitialState, OcpQp, Qp, Start};
+use costate::sqp::{Hessian, Options, Problem, Solution, Sqp, SqpError, Status};
+
+/// A seeded stream of uniform `[-1, 1)` numbers.
+fn stream(seed: u64) -> impl FnMut() -> f64 {
+    let mut g = costate::adp::plant::ProbingNoise::new(1.0, seed);
+    move || g.sample()
+}
+
+/// A random LQ problem: affine dynamics, a cost with a cross term.
+fn lq(
+    seed: u64,
+) -> (
+    LinearDynamics<4, 2>,
+    QuadraticCost<4, 2>,
+    QuadraticTerminalCost<4>,
+) {
+    let mut g = stream(seed);
+    let mut m = LinearDynamics::new(
+        SMatrix::identity() + SMatrix::from_fn(|_, _| 0.2 * g()),
+        SMatrix::from_fn(|_, _| g()),
+    );
+    m.c = SVector::from_fn(|_, _| 0.1 * g());
+    let h = SMatrix::<f64, 6, 6>::from_fn(|_, _| g());
+    let c = h * h.transpose() * 0.2 + SMatrix::<f64, 6, 6>::identity() * 0.1;
+    let mut cost = QuadraticCost::new(
+        c.fixed_view::<4, 4>(0, 0).into_owned(),
+        c.fixed_view::<2, 2>(4, 4).into_owned(),
+    );
+    cost.n = c.fixed_view::<4, 2>(0, 4).into_owned();
+    let h = SMatrix::<f64, 4, 4>::from_fn(|_, _| g());
+    let terminal =
+        QuadraticTerminalCost::new(h * h.transpose() + SMatrix::identity(), SVector::zeros());
+    (m, cost, terminal)
+}
+
+/// Random states and controls: a guess far from any trajectory of the dynamics.
+fn random_guess(seed: u64, horizon: usize) -> (Vec<SVector<f64, 4>>, Vec<SVector<f64, 2>>) {
+    let mut g = stream(seed);
+    let xs = (0..=horizon)
+        .map(|_| SVector::from_fn(|_, _| 3.0 * g()))
+        .collect();
+    let us = (0..horizon)
+        .map(|_| SVector::from_fn(|_, _| 3.0 * g()))
+        .collect();
+    (xs, us)
+}
+
+#[test]
+fn lq_problem_is_solved_in_one_iteration_equal_to_lqr() {
+    let horizon = 30;
+    let (m, cost, terminal) = lq(11);
+    let x0 = vector![0.5, -1.0, 0.3, 0.8];
+    let stage = Stage {
+        a: m.a,
+        b: m.b,
+        f: m.c,
+        cxx: cost.q,
+        cxu: cost.n,
+        cuu: cost.r,
+        cx: SVector::zeros(),
+        cu: SVector::zeros(),
+    };
+    let stages = vec![stage; horizon];
+    let lqr_terminal = Terminal {
+        vxx: terminal.q,
+        vx: SVector::zeros(),
+    };
+    let mut lqr = FiniteHorizonLqr::<4, 2>::new(horizon);
+    lqr.backward(&stages, &lqr_terminal).unwrap();
+    let mut xs = vec![SVector::zeros(); horizon + 1];
+    let mut us = vec![SVector::zeros(); horizon];
+    let lqr_cost = lqr
+        .rollout(&stages, &lqr_terminal, &x0, &mut xs, &mut us)
+        .unwrap();
+
+    let (states, controls) = random_guess(5, horizon);
+    let problem = Problem::new(&m, &cost, &terminal);
+    let mut sqp = Sqp::<4, 2, 0>::new(horizon);
+    let warm = WarmStart::Trajectory {
+        states: &states,
+        controls: &controls,
+    };
+    let sol = sqp
+        .solve(Hessian::Exact, &problem, &x0, warm, &Options::default())
+        .unwrap();
+    assert_eq!(sol.status, Status::Converged, "{:#?}", sqp.log());
+    assert_eq!(sol.iterations, 1);
+    assert_eq!(sqp.log()[0].alpha, 1.0);
+    let scale = 1.0 + xs.iter().map(|x| x.amax()).fold(0.0, f64::max);
+    for t in 0..=horizon {
+        assert!((sqp.states()[t] - xs[t]).amax() <= 1e-9 * scale, "x_{t}");
+    }
+    for t in 0..horizon {
+        assert!((sqp.controls()[t] - us[t]).amax() <= 1e-9 * scale, "u_{t}");
+    }
+    assert!(
+        (sol.cost - lqr_cost).abs() <= 1e-9 * lqr_cost.abs(),
+        "{} {lqr_cost}",
+        sol.cost
+    );
+    assert!(sol.violation <= 1e-10);
+    // Gauss-Newton is the same Hessian on affine dynamics
+    let gn = sqp
+        .gauss_newton(&problem, &x0, warm, &Options::default())
+        .unwrap();
+    assert!(gn.converged() && gn.iterations == 1);
+}
+
+#[test]
+fn bounded_lq_problem_equals_the_qp() {
+    let horizon = 25;
+    let (m, cost, terminal) = lq(3);
+    let x0 = vector![1.0, -1.0, 0.5, 0.8];
+    let (u_lo, u_hi) = (vector![-0.3, -0.2], vector![0.3, 0.25]);
+    let (x_lo, x_hi) = (SVector::repeat(-0.9), SVector::repeat(0.95));
+    let problem = Problem::new(&m, &cost, &terminal)
+        .with_control_bounds(u_lo, u_hi)
+        .with_state_bounds(x_lo, x_hi);
+    // the same QP written directly
+    let mut direct = OcpQp::<4, 2, 0>::new(horizon);
+    direct.x0 = InitialState::Fixed(x0);
+    for (t, k) in direct.knots_mut().iter_mut().enumerate() {
+        k.lxx = if t < horizon { cost.q } else { terminal.q };
+        if t < horizon {
+            (k.lux, k.luu, k.a, k.b, k.f) = (cost.n.transpose(), cost.r, m.a, m.b, m.c);
+            (k.u_lower, k.u_upper) = (u_lo, u_hi);
+        }
+        if t > 0 {
+            (k.x_lower, k.x_upper) = (x_lo, x_hi);
+        }
+    }
+    let mut qp = Qp::<4, 2, 0>::new(horizon);
+    let report = qp
+        .solve(&direct, &qp::Options::default(), Start::Cold)
+        .unwrap();
+    assert_eq!(report.status, qp::Status::Solved);
+    assert!(
+        qp.multipliers()
+            .iter()
+            .any(|l| l.u.upper.amax() > 1e-3 || l.u.lower.amax() > 1e-3)
+    );
+
+    let (states, controls) = random_guess(8, horizon);
+    let mut sqp = Sqp::<4, 2, 0>::new(horizon);
+    let warm = WarmStart::Trajectory {
+        states: &states,
+        controls: &controls,
+    };
+    let sol = sqp
+        .solve(Hessian::Exact, &problem, &x0, warm, &Options::default())
+        .unwrap();
+    assert_eq!(sol.status, Status::Converged, "{:#?}", sqp.log());
+    assert!(sol.iterations <= 3, "{}", sol.iterations);
+    for t in 0..=horizon {
+        assert!((sqp.states()[t] - qp.states()[t]).amax() <= 1e-7, "x_{t}");
+    }
+    assert!((sol.cost - report.cost).abs() <= 1e-8 * report.cost.abs());
+    // the same with Fixed storage
+    let mut fixed = Sqp::<4, 2, 0, Fixed<26>>::fixed();
+    let again = fixed
+        .solve(Hessian::Exact, &problem, &x0, warm, &Options::default())
+        .unwrap();
+    assert_eq!(again, sol);
+}
+
+/// A cost on the pendulum: effort and the distance to upright at the end.
+struct SwingUp;
+
+impl costate::model::StageCost<2, 1> for SwingUp {
+    fn value(&self, _: usize, _: &SVector<f64, 2>, u: &SVector<f64, 1>) -> f64 {
+        0.05 * u[0] * u[0]
+    }
+
+    fn derivatives(
+        &self,
+        t: usize,
+        x: &SVector<f64, 2>,
+        u: &SVector<f64, 1>,
+        d: &mut costate::model::StageDerivatives<2, 1>,
+    ) -> f64 {
+        *d = Default::default();
+        d.lu[0] = 0.1 * u[0];
+        d.luu[(0, 0)] = 0.1;
+        self.value(t, x, u)
+    }
+}
+
+/// Upright at rest at the end, as an equality (2 rows).
+struct Upright;
+
+impl TerminalConstraint<2, 2> for Upright {
+    fn kinds(&self) -> [ConstraintKind; 2] {
+        [ConstraintKind::Equality; 2]
+    }
+
+    fn value(&self, x: &SVector<f64, 2>) -> SVector<f64, 2> {
+        vector![x[0] - core::f64::consts::PI, x[1]]
+    }
+
+    fn jacobian(&self, x: &SVector<f64, 2>, cx: &mut SMatrix<f64, 2, 2>) -> SVector<f64, 2> {
+        *cx = SMatrix::identity();
+        self.value(x)
+    }
+}
+
+/// `omega <= 10` along the way: a stage row.
+struct RateLimit;
+
+impl StageConstraint<2, 1, 1> for RateLimit {
+    fn kinds(&self) -> [ConstraintKind; 1] {
+        [ConstraintKind::Inequality]
+    }
+
+    fn value(&self, _: usize, x: &SVector<f64, 2>, _: &SVector<f64, 1>) -> SVector<f64, 1> {
+        vector![x[1] - 10.0]
+    }
+
+    fn jacobians(
+        &self,
+        t: usize,
+        x: &SVector<f64, 2>,
+        u: &SVector<f64, 1>,
+        cx: &mut SMatrix<f64, 1, 2>,
+        cu: &mut SMatrix<f64, 1, 1>,
+    ) -> SVector<f64, 1> {
+        *cx = matrix![0.0, 1.0];
+        *cu = SMatrix::zeros();
+        self.value(t, x, u)
+    }
+}
+
+/// The pendulum swung up with `|u| <= 8` (holding it horizontal takes 9.81) in 100 steps of
+/// 0.05 s, upright at rest at the end as an equality, from hanging down at rest (zero torque: a
+/// straight line of states to upright linearises into an infeasible QP here).
+fn pendulum_swing_up(sqp: &mut Sqp<2, 1, 2>, hessian: Hessian) -> Solution {
+    let horizon = sqp.horizon();
+    let m = Pendulum::new();
+    let terminal = QuadraticTerminalCost::new(SMatrix::zeros(), SVector::zeros());
+    let problem = Problem::new(&m, &SwingUp, &terminal)
+        .with_constraints(&RateLimit, &Upright)
+        .with_control_bounds(vector![-8.0], vector![8.0]);
+    let controls = vec![SVector::zeros(); horizon];
+    let warm = WarmStart::Controls(&controls);
+    sqp.solve(
+        hessian,
+        &problem,
+        &SVector::zeros(),
+        warm,
+        &Options::default(),
+    )
+    .unwrap()
+}
+
+#[test]
+fn pendulum_swing_up_meets_the_kkt_conditions() {
+    let horizon = 100;
+    let mut sqp = Sqp::<2, 1, 2>::new(horizon);
+    let sol = pendulum_swing_up(&mut sqp, Hessian::Exact);
+    for line in sqp.log() {
+        println!("{line}");
+    }
+    assert_eq!(sol.status, Status::Converged, "{sol:?}");
+    assert!(sol.violation <= 1e-10);
+    // the KKT conditions from the model alone: feasibility ...
+    let m = Pendulum::new();
+    let (xs, us) = (sqp.states(), sqp.controls());
+    assert!(xs[0].amax() == 0.0);
+    for t in 0..horizon {
+        assert!((m.step(&xs[t], &us[t]) - xs[t + 1]).amax() <= 1e-10);
+        assert!(us[t][0].abs() <= 8.0 + 1e-10 && xs[t][1] <= 10.0 + 1e-10);
+    }
+    assert!((xs[horizon][0] - core::f64::consts::PI).abs() <= 1e-10);
+    // ... and stationarity in u with the multipliers' signs: 0.1 u + fu' pi_{t+1} +
+    // (lambda_upper - lambda_lower) = 0, lambda >= 0, zero off the bound
+    let (mut fx, mut fu) = (SMatrix::zeros(), SMatrix::zeros());
+    for t in 0..horizon {
+        m.linearize(&xs[t], &us[t], &mut fx, &mut fu);
+        let l = &sqp.multipliers()[t].u;
+        let g = 0.1 * us[t][0] + (fu.transpose() * sqp.costates()[t + 1])[0];
+        assert!((g + l.upper[0] - l.lower[0]).abs() <= 1e-7, "t {t}: {g}");
+        assert!(l.upper[0] >= -1e-12 && l.lower[0] >= -1e-12);
+        if us[t][0].abs() < 8.0 - 1e-6 {
+            assert!(l.upper[0].max(l.lower[0]) <= 1e-6, "t {t}");
+        }
+    }
+    // the costates are not zero: the dynamics' multipliers carry the terminal condition
+    assert!(sqp.costates()[horizon].amax() > 1e-3);
+    // the exact Hessian converges in fewer iterations than Gauss-Newton's
+    let mut gn = Sqp::<2, 1, 2>::new(horizon);
+    let gn_sol = pendulum_swing_up(&mut gn, Hessian::GaussNewton);
+    assert!(gn_sol.converged(), "{gn_sol:?}");
+    assert!((gn_sol.cost - sol.cost).abs() <= 1e-8 * sol.cost);
+    assert!(
+        sol.iterations < gn_sol.iterations,
+        "{} {}",
+        sol.iterations,
+        gn_sol.iterations
+    );
+}
+
+/// `x_T[0] = 5`, which the state bound `x[0] <= 1` forbids.
+struct Unreachable;
+
+impl TerminalConstraint<4, 1> for Unreachable {
+    fn kinds(&self) -> [ConstraintKind; 1] {
+        [ConstraintKind::Equality]
+    }
+
+    fn value(&self, x: &SVector<f64, 4>) -> SVector<f64, 1> {
+        vector![x[0] - 5.0]
+    }
+
+    fn jacobian(&self, x: &SVector<f64, 4>, cx: &mut SMatrix<f64, 1, 4>) -> SVector<f64, 1> {
+        *cx = matrix![1.0, 0.0, 0.0, 0.0];
+        self.value(x)
+    }
+}
+
+#[test]
+fn infeasible_linearisation_is_reported_with_its_certificate() {
+    let horizon = 10;
+    let (m, cost, terminal) = lq(2);
+    let problem = Problem::new(&m, &cost, &terminal)
+        .with_constraints(&Unconstrained, &Unreachable)
+        .with_state_bounds(SVector::repeat(-1.0), SVector::repeat(1.0));
+    let mut sqp = Sqp::<4, 2, 1>::new(horizon);
+    let us = vec![SVector::zeros(); horizon];
+    let sol = sqp
+        .solve(
+            Hessian::Exact,
+            &problem,
+            &SVector::zeros(),
+            WarmStart::Controls(&us),
+            &Options::default(),
+        )
+        .unwrap();
+    match sol.status {
+        Status::Qp {
+            status: qp::Status::PrimalInfeasible { residual, farkas },
+            iteration: 1,
+        } => assert!(residual <= 1e-8 && farkas < 0.0),
+        other => panic!("{other:?}"),
+    }
+    assert!(!sol.converged());
+}
+
+/// The pendulum, whose dynamics return NaN beyond `|theta| > 2`.
+struct Fragile(Pendulum);
+
+impl Dynamics<2, 1> for Fragile {
+    fn step(&self, x: &SVector<f64, 2>, u: &SVector<f64, 1>) -> SVector<f64, 2> {
+        let next = self.0.step(x, u);
+        if x[0].abs() > 2.0 {
+            next * f64::NAN
+        } else {
+            next
+        }
+    }
+
+    fn linearize(
+        &self,
+        x: &SVector<f64, 2>,
+        u: &SVector<f64, 1>,
+        fx: &mut SMatrix<f64, 2, 2>,
+        fu: &mut SMatrix<f64, 2, 1>,
+    ) -> SVector<f64, 2> {
+        self.0.linearize(x, u, fx, fu);
+        self.step(x, u)
+    }
+}
+
+impl SecondOrderDynamics<2, 1> for Fragile {
+    fn lambda_hessian(
+        &self,
+        x: &SVector<f64, 2>,
+        u: &SVector<f64, 1>,
+        lambda: &SVector<f64, 2>,
+        hxx: &mut SMatrix<f64, 2, 2>,
+        hux: &mut SMatrix<f64, 1, 2>,
+        huu: &mut SMatrix<f64, 1, 1>,
+    ) {
+        self.0.lambda_hessian(x, u, lambda, hxx, hux, huu);
+    }
+}
+
+#[test]
+fn nan_model_output_is_a_typed_status() {
+    let horizon = 20;
+    let m = Fragile(Pendulum::new());
+    let terminal = QuadraticTerminalCost::new(SMatrix::zeros(), SVector::zeros());
+    let problem = Problem::new(&m, &SwingUp, &terminal).with_constraints(&Unconstrained, &Upright);
+    let mut sqp = Sqp::<2, 1, 2>::new(horizon);
+    // a guess through theta = 3 at knot 7: the dynamics there are NaN
+    let mut states = vec![SVector::zeros(); horizon + 1];
+    states[7] = vector![3.0, 0.0];
+    let controls = vec![SVector::zeros(); horizon];
+    let warm = WarmStart::Trajectory {
+        states: &states,
+        controls: &controls,
+    };
+    let sol = sqp
+        .solve(
+            Hessian::Exact,
+            &problem,
+            &SVector::zeros(),
+            warm,
+            &Options::default(),
+        )
+        .unwrap();
+    assert_eq!(
+        sol.status,
+        Status::NonFinite {
+            what: "dynamics",
+            knot: 7
+        }
+    );
+    // from a feasible guess, the line search refuses the steps into NaN and the solve goes
+    // on: the swing-up needs theta = pi > 2, so it cannot converge, but it says so typed
+    let warm = WarmStart::Controls(&controls);
+    let sol = sqp
+        .solve(
+            Hessian::Exact,
+            &problem,
+            &SVector::zeros(),
+            warm,
+            &Options::default(),
+        )
+        .unwrap();
+    assert!(
+        matches!(
+            sol.status,
+            Status::LineSearchFailed | Status::IterationLimit | Status::Qp { .. }
+        ),
+        "{sol:?}"
+    );
+    assert!(sqp.states().iter().all(|x| x[0].is_finite()));
+}
+
+#[test]
+fn bad_input_is_a_typed_error() {
+    let horizon = 5;
+    let (m, cost, terminal) = lq(1);
+    let problem = Problem::new(&m, &cost, &terminal);
+    let mut sqp = Sqp::<4, 2, 0>::new(horizon);
+    let x0 = SVector::zeros();
+    let opts = Options::default();
+    let short = vec![SVector::zeros(); horizon - 1];
+    let err = sqp
+        .solve(
+            Hessian::Exact,
+            &problem,
+            &x0,
+            WarmStart::Controls(&short),
+            &opts,
+        )
+        .unwrap_err();
+    assert_eq!(
+        err,
+        SqpError::LengthMismatch {
+            what: "controls",
+            expected: 5,
+            got: 4
+        }
+    );
+    let us = vec![SVector::zeros(); horizon];
+    let mut xs = vec![SVector::zeros(); horizon + 1];
+    xs[3][2] = f64::NAN;
+    let warm = WarmStart::Trajectory {
+        states: &xs,
+        controls: &us,
+    };
+    let err = sqp
+        .solve(Hessian::Exact, &problem, &x0, warm, &opts)
+        .unwrap_err();
+    assert_eq!(
+        err,
+        SqpError::NonFinite {
+            what: "states",
+            knot: 3,
+            index: 2
+        }
+    );
+    let nan_x0 = vector![0.0, f64::NAN, 0.0, 0.0];
+    let warm = WarmStart::Controls(&us);
+    assert!(matches!(
+        sqp.solve(Hessian::Exact, &problem, &nan_x0, warm, &opts),
+        Err(SqpError::NonFinite { what: "x0", .. })
+    ));
+    let inverted = problem.with_control_bounds(vector![1.0, 0.0], vector![0.0, 0.0]);
+    assert!(matches!(
+        sqp.solve(Hessian::Exact, &inverted, &x0, warm, &opts),
+        Err(SqpError::InvertedBounds {
+            what: "control bound",
+            index: 0,
+            ..
+        })
+    ));
+    // a terminal constraint of 1 row in a workspace with no rows
+    let rows = problem.with_constraints(&Unconstrained, &Unreachable);
+    assert_eq!(
+        sqp.solve(Hessian::Exact, &rows, &x0, warm, &opts)
+            .unwrap_err(),
+        SqpError::TooManyRows {
+            what: "terminal constraint",
+            rows: 1,
+            capacity: 0
+        }
+    );
+    let bad = Options {
+        armijo: 0.7,
+        ..Options::default()
+    };
+    assert!(matches!(
+        sqp.solve(Hessian::Exact, &problem, &x0, warm, &bad),
+        Err(SqpError::InvalidOption(_))
+    ));
+    let mut empty = Sqp::<4, 2, 0>::new(0);
+    assert_eq!(
+        empty
+            .solve(
+                Hessian::Exact,
+                &problem,
+                &x0,
+                WarmStart::Controls(&[]),
+                &opts
+            )
+            .unwrap_err(),
+        SqpError::EmptyHorizon
+    );
+}
