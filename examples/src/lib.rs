@@ -18,6 +18,7 @@ pub mod crocoddyl;
 pub mod models;
 pub mod ocp;
 pub mod problems;
+pub mod sqp_problems;
 include!("track.rs");
 
 use std::path::{Path, PathBuf};
@@ -56,6 +57,9 @@ pub enum ExampleError {
     /// A discrete DP table or Q-learning run was given malformed input.
     #[error("dp: {0}")]
     Dp(#[from] costate::dp::DpError),
+    /// An SQP solve was given malformed input.
+    #[error("sqp: {0}")]
+    Sqp(#[from] costate::sqp::SqpError),
 }
 
 /// The output folder `out/<example>/` at the workspace root (gitignored), created if missing.

@@ -356,7 +356,7 @@ fn infeasible_linearisation_is_reported_with_its_certificate() {
     match sol.status {
         Status::Qp {
             status: qp::Status::PrimalInfeasible { residual, farkas },
-            iteration: 1,
+            ..
         } => assert!(residual <= 1e-8 && farkas < 0.0),
         other => panic!("{other:?}"),
     }

@@ -35,21 +35,29 @@
 //! 3. **Convexification through the Riccati factorisation.** The QP is solved with the
 //!    Hessian as it is: its interior-point Newton steps factorise `R_t + B_t' P_{t+1} B_t`
 //!    stage by stage, which is positive definite exactly when the Hessian reduced to the
-//!    dynamics' null space is (a stage block `[Q S'; S R]` may be indefinite, as the
-//!    rocket's are, without harm). When a factorisation fails the QP reports
-//!    [`crate::qp::Status::NotConvex`]; then `delta I` is added to every stage's block and
-//!    the terminal `Q`, `delta` from [`Options::shift_initial`] times the largest Hessian
-//!    entry, growing by [`Options::shift_factor`] until the QP factorises. The log's
-//!    `shift` column says when and by how much ([`IterationLog::shift`],
-//!    [`Solution::convexified`]). Shifting every knot, not only the failing one, is the
-//!    simple choice: a shift at one knot changes `P` upstream.
+//!    dynamics' null space is (a stage block `[Q S'; S R]` may be indefinite without harm).
+//!    When a factorisation fails the QP reports [`crate::qp::Status::NotConvex`]; then this
+//!    iteration's QP gets the Gauss-Newton Hessian (the costs' only; the log's `hessian`
+//!    column says `gauss-newton`), and if that is not convex (or unbounded) either,
+//!    `delta I` is added to every stage's block and the terminal `Q`, `delta` from
+//!    [`Options::shift_initial`] times the largest Hessian entry, growing by
+//!    [`Options::shift_factor`] until the QP solves (the `shift` column;
+//!    [`Solution::convexified`] counts both). On the cart-pole track the exact Hessian is
+//!    not convex at one of 9 iterations; shifting it there instead (the first version)
+//!    left 100 iterations of short steps.
+//!    An infeasible linearisation (linearised constraints with no common point) is solved
+//!    again with its violated constraints scaled by [`Options::relaxation`] (Vardi's
+//!    relaxation: the zero step is feasible in the limit; the `relax` column).
 //! 4. **Globalisation: an l1 merit line search.** `phi(z) = J(z) + nu V(z)` with `V` the
 //!    summed violations (defects, `x0 - x_0`, rows, bounds); the penalty `nu` is raised to
 //!    [`Options::penalty_margin`] times the QP's largest multiplier (never lowered), which
 //!    makes the QP step a descent direction with directional derivative at most
-//!    `grad J' dz - nu V(z)` (Nocedal & Wright, Numerical Optimization, 18.29). Backtracking
+//!    `grad J' dz - theta nu V(z)` (`theta` the relaxation, 1 unless relaxed; Nocedal &
+//!    Wright, Numerical Optimization, 18.29). There is no second-order correction: near a
+//!    solution the l1 merit can reject full steps (the Maratos effect), which is where this
+//!    SQP is weakest today. Backtracking
 //!    from `alpha = 1` by [`Options::shrink`] to the first step meeting Armijo's condition
-//!    with [`Options::armijo`]; the multipliers move the same fraction toward the QP's.
+//!    with [`Options::armijo`]; the multipliers are the QP's (a full dual step).
 //! 5. **Convergence** on the KKT residuals at the iterate: the Lagrangian's gradient
 //!    (relative to the largest multiplier), the largest violation (absolute) and the
 //!    complementarity `|multiplier * slack|`, tested before each QP.

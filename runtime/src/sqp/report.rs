@@ -44,8 +44,9 @@ pub struct Options {
     /// The l1 merit's penalty is raised to at least this factor times the largest QP
     /// multiplier (> 1: then the QP step is a descent direction of the merit).
     pub penalty_margin: f64,
-    /// When a QP's Riccati factorisation finds it not convex ([`qp::Status::NotConvex`]),
-    /// `delta I` is added to every stage's `[Q S'; S R]` and the terminal `Q`, `delta`
+    /// When a QP's Riccati factorisation finds it not convex ([`qp::Status::NotConvex`]):
+    /// with [`Hessian::Exact`] the iteration's QP gets the Gauss-Newton Hessian instead;
+    /// if that is not convex either (or with [`Hessian::GaussNewton`]), `delta I` is added to every stage's `[Q S'; S R]` and the terminal `Q`, `delta`
     /// starting at this times `max(1, largest Hessian entry)` ...
     pub shift_initial: f64,
     /// ... and growing by this factor per retry ...
@@ -53,6 +54,15 @@ pub struct Options {
     /// ... up to this times the scale, beyond which the solve ends [`Status::Qp`] with the
     /// QP's [`qp::Status::NotConvex`].
     pub shift_max: f64,
+    /// When a QP is infeasible (the linearised constraints have no common point), its
+    /// violated constraints (defects, the initial gap, violated bounds and rows) are scaled
+    /// by this factor and it is solved again, repeatedly (Vardi's relaxation: the step then
+    /// removes that fraction of the violation; at a small enough fraction the zero step is
+    /// feasible) ...
+    pub relaxation: f64,
+    /// ... while the fraction stays at least this; below it the solve ends [`Status::Qp`]
+    /// with the QP's infeasibility certificate.
+    pub min_relaxation: f64,
     /// The options of every QP solve.
     pub qp: qp::Options,
     /// Keep an [`IterationLog`] per iteration ([`super::Sqp::log`]).
@@ -73,6 +83,8 @@ impl Default for Options {
             shift_initial: 1e-8,
             shift_factor: 10.0,
             shift_max: 1e8,
+            relaxation: 0.25,
+            min_relaxation: 1e-4,
             qp: qp::Options {
                 log: false,
                 ..qp::Options::default()
@@ -117,6 +129,15 @@ impl Options {
                 "need 0 < shift_initial <= shift_max finite and shift_factor > 1",
             ));
         }
+        if !(self.relaxation > 0.0
+            && self.relaxation < 1.0
+            && self.min_relaxation > 0.0
+            && self.min_relaxation <= 1.0)
+        {
+            return Err(InvalidOption(
+                "relaxation must be in (0, 1) and min_relaxation in (0, 1]",
+            ));
+        }
         self.qp.check()?;
         Ok(())
     }
@@ -129,8 +150,8 @@ pub enum Status {
     Converged,
     /// [`Options::max_iterations`] ran out first.
     IterationLimit,
-    /// A QP did not solve: infeasible linearised constraints (with the QP's Farkas
-    /// certificate), unbounded, its iteration limit, or not convex even at the largest shift.
+    /// A QP did not solve: infeasible linearised constraints even relaxed to
+    /// [`Options::min_relaxation`] (with the QP's Farkas certificate), unbounded, its iteration limit, or not convex even at the largest shift.
     Qp {
         /// The QP's status.
         status: qp::Status,
@@ -206,18 +227,24 @@ pub struct IterationLog {
     pub penalty: f64,
     /// The shift `delta` added to the Hessian (0: the QP was convex as it was).
     pub shift: f64,
+    /// The fraction of the violation the QP's constraints asked to remove (1: all; less
+    /// when the linearisation was infeasible and relaxed, [`Options::relaxation`]).
+    pub relaxation: f64,
+    /// Whether the QP had the Gauss-Newton Hessian because the exact one was not convex
+    /// ([`Hessian::Exact`] only).
+    pub gauss_newton: bool,
 }
 
 impl IterationLog {
     /// The column header matching the `Display` line.
-    pub const HEADER: &'static str = " iter         cost   violation  stationary  complement       step   alpha  qp it   penalty     shift";
+    pub const HEADER: &'static str = " iter         cost   violation  stationary  complement       step   alpha  qp it   penalty     shift  relax  hessian";
 }
 
 impl fmt::Display for IterationLog {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         write!(
             f,
-            "{:5} {:12.6e} {:11.3e} {:11.3e} {:11.3e} {:10.3e} {:7.4} {:6} {:9.2e} {:9.2e}",
+            "{:5} {:12.6e} {:11.3e} {:11.3e} {:11.3e} {:10.3e} {:7.4} {:6} {:9.2e} {:9.2e} {:6.0e}  {}",
             self.iteration,
             self.cost,
             self.violation,
@@ -227,7 +254,13 @@ impl fmt::Display for IterationLog {
             self.alpha,
             self.qp_iterations,
             self.penalty,
-            self.shift
+            self.shift,
+            self.relaxation,
+            if self.gauss_newton {
+                "gauss-newton"
+            } else {
+                "exact"
+            }
         )
     }
 }

@@ -65,6 +65,9 @@ impl<const NX: usize, const NU: usize, const NC: usize, const KNOTS: usize>
 
 /// How the dynamics' curvature enters the QP's Hessian ([`Hessian`]).
 trait Curvature<const NX: usize, const NU: usize, M> {
+    /// Whether [`Curvature::add`] adds anything (so that a Gauss-Newton fallback differs).
+    const SECOND_ORDER: bool;
+
     /// Adds the Hessian of `pi' F` at `(x, u)` to the knot's cost blocks.
     fn add<const NC: usize>(
         &self,
@@ -80,6 +83,8 @@ trait Curvature<const NX: usize, const NU: usize, M> {
 struct CostsOnly;
 
 impl<const NX: usize, const NU: usize, M> Curvature<NX, NU, M> for CostsOnly {
+    const SECOND_ORDER: bool = false;
+
     fn add<const NC: usize>(
         &self,
         _: &M,
@@ -97,6 +102,8 @@ struct Lagrangian;
 impl<const NX: usize, const NU: usize, M: SecondOrderDynamics<NX, NU>> Curvature<NX, NU, M>
     for Lagrangian
 {
+    const SECOND_ORDER: bool = true;
+
     fn add<const NC: usize>(
         &self,
         m: &M,
@@ -440,9 +447,36 @@ impl<const NX: usize, const NU: usize, const NC: usize, S: Storage> Sqp<NX, NU, 
             let iteration = run.iterations;
 
             self.problem.x0 = InitialState::Fixed(x0 - self.xs[0]);
-            let (report, shift, its) = self.solve_qp(options)?;
+            let (mut report, mut shift, mut its) = self.solve_qp(options, !H::SECOND_ORDER)?;
+            // not convex with the dynamics' curvature: this iteration's Gauss-Newton QP (the
+            // costs' Hessians only, convex for convex costs), shifted only if still not
+            let mut gauss_newton = false;
+            if H::SECOND_ORDER
+                && matches!(
+                    report.status,
+                    qp::Status::NotConvex { .. } | qp::Status::DualInfeasible { .. }
+                )
+            {
+                if let Err(status) = self.linearise(p, x0, &CostsOnly) {
+                    return Ok(run.solution(status, &kkt));
+                }
+                gauss_newton = true;
+                let (r, s, i) = self.solve_qp(options, true)?;
+                (report, shift, its) = (r, s, its + i);
+            }
+            // an infeasible linearisation: aim at removing only the fraction theta of the
+            // violation (Vardi's relaxation), down to where the zero step is feasible
+            let mut theta = 1.0;
+            while matches!(report.status, qp::Status::PrimalInfeasible { .. })
+                && theta * options.relaxation >= options.min_relaxation
+            {
+                self.relax(options.relaxation);
+                theta *= options.relaxation;
+                let (r, s, i) = self.solve_qp(options, true)?;
+                (report, shift, its) = (r, shift.max(s), its + i);
+            }
             run.qp_iterations += its;
-            if shift > 0.0 {
+            if shift > 0.0 || gauss_newton {
                 run.convexified += 1;
             }
             if report.status != qp::Status::Solved {
@@ -454,13 +488,14 @@ impl<const NX: usize, const NU: usize, const NC: usize, S: Storage> Sqp<NX, NU, 
             }
 
             // the l1 merit: the penalty above the QP's multipliers makes the step a descent
-            // direction, with slope at most grad' dz - penalty * l1 (Nocedal & Wright 18.29)
+            // direction, with slope at most grad' dz - penalty * theta * l1 (Nocedal & Wright
+            // 18.29; theta < 1 for a relaxed QP)
             let penalty = run
                 .penalty
                 .max(options.penalty_margin * self.qp_multipliers());
             run.penalty = penalty;
             let (slope, step) = self.slope();
-            let slope = slope - penalty * kkt.l1;
+            let slope = slope - penalty * theta * kkt.l1;
             let merit = kkt.cost + penalty * kkt.l1;
             let floor = 16.0 * f64::EPSILON * merit.abs().max(1.0);
             let mut alpha = 1.0;
@@ -476,7 +511,7 @@ impl<const NX: usize, const NU: usize, const NC: usize, S: Storage> Sqp<NX, NU, 
                     return Ok(run.solution(Status::LineSearchFailed, &kkt));
                 }
             };
-            self.accept(alpha);
+            self.accept();
             if options.log {
                 self.log.record(IterationLog {
                     iteration,
@@ -489,6 +524,8 @@ impl<const NX: usize, const NU: usize, const NC: usize, S: Storage> Sqp<NX, NU, 
                     qp_iterations: its,
                     penalty,
                     shift,
+                    relaxation: theta,
+                    gauss_newton,
                 });
             }
         }
@@ -623,14 +660,26 @@ impl<const NX: usize, const NU: usize, const NC: usize, S: Storage> Sqp<NX, NU, 
         }
     }
 
-    /// Solves the QP in the workspace, shifting its Hessian by `delta I` while the Riccati
-    /// factorisation finds it not convex; returns the report, the shift (0: none) and the
-    /// interior-point iterations over the tries.
-    fn solve_qp(&mut self, options: &Options) -> Result<(qp::Report, f64, usize), SqpError> {
+    /// Solves the QP in the workspace, and (if `shift`) shifts its Hessian by `delta I`
+    /// while the Riccati factorisation finds it not convex or it is unbounded (a linear
+    /// objective, as the rocket's first QP with zero multipliers: the shift is then a
+    /// proximal term); returns the report, the shift
+    /// (0: none) and the interior-point iterations over the tries.
+    fn solve_qp(
+        &mut self,
+        options: &Options,
+        shift: bool,
+    ) -> Result<(qp::Report, f64, usize), SqpError> {
         let n = self.horizon();
         let mut report = self.qp.solve(&self.problem, &options.qp, Start::Cold)?;
         let mut iterations = report.iterations;
-        if !matches!(report.status, qp::Status::NotConvex { .. }) {
+        let unbounded = |s: &qp::Status| {
+            matches!(
+                s,
+                qp::Status::NotConvex { .. } | qp::Status::DualInfeasible { .. }
+            )
+        };
+        if !shift || !unbounded(&report.status) {
             return Ok((report, 0.0, iterations));
         }
         let scale = self
@@ -662,12 +711,40 @@ impl<const NX: usize, const NU: usize, const NC: usize, S: Storage> Sqp<NX, NU, 
             applied = shift;
             report = self.qp.solve(&self.problem, &options.qp, Start::Cold)?;
             iterations += report.iterations;
-            if !matches!(report.status, qp::Status::NotConvex { .. })
+            if !unbounded(&report.status)
                 || shift * options.shift_factor > options.shift_max * scale
             {
                 return Ok((report, shift, iterations));
             }
             shift *= options.shift_factor;
+        }
+    }
+
+    /// Scales the QP's violated constraints by `factor`: the defects, the initial gap, and
+    /// the bounds (in step variables) a zero step violates, so that the zero step becomes
+    /// feasible as the scaling goes to zero.
+    fn relax(&mut self, factor: f64) {
+        let n = self.horizon();
+        if let InitialState::Fixed(gap) = &mut self.problem.x0 {
+            *gap *= factor;
+        }
+        let shrink = |lower: &mut [f64], upper: &mut [f64]| {
+            for (lo, hi) in lower.iter_mut().zip(upper.iter_mut()) {
+                if *lo > 0.0 {
+                    *lo *= factor;
+                }
+                if *hi < 0.0 {
+                    *hi *= factor;
+                }
+            }
+        };
+        for (t, k) in self.problem.knots_mut().iter_mut().enumerate() {
+            if t < n {
+                k.f *= factor;
+                shrink(k.u_lower.as_mut_slice(), k.u_upper.as_mut_slice());
+            }
+            shrink(k.x_lower.as_mut_slice(), k.x_upper.as_mut_slice());
+            shrink(k.g_lower.as_mut_slice(), k.g_upper.as_mut_slice());
         }
     }
 
@@ -762,26 +839,16 @@ impl<const NX: usize, const NU: usize, const NC: usize, S: Storage> Sqp<NX, NU, 
         (cost.is_finite() && l1.is_finite()).then_some((cost, l1))
     }
 
-    /// Takes the trial iterate and moves the multipliers the same fraction `alpha` toward
-    /// the QP's.
-    fn accept(&mut self, alpha: f64) {
+    /// Takes the trial iterate and the QP's multipliers whole (a full dual step: the QP's
+    /// multipliers are the best estimate at the new point whatever the primal step length;
+    /// moving them by `alpha` too left the exact Hessian weighted by stale multipliers and
+    /// the steps short on the cart-pole track).
+    fn accept(&mut self) {
         self.xs.copy_from_slice(&self.xs_try);
         self.us.copy_from_slice(&self.us_try);
-        for (pi, qp_pi) in self.pis.iter_mut().zip(self.qp.costates()) {
-            *pi += (qp_pi - *pi) * alpha;
-        }
-        for (l, qp_l) in self.lambda.iter_mut().zip(self.qp.multipliers()) {
-            blend(&mut l.x, &qp_l.x, alpha);
-            blend(&mut l.u, &qp_l.u, alpha);
-            blend(&mut l.g, &qp_l.g, alpha);
-        }
+        self.pis.copy_from_slice(self.qp.costates());
+        self.lambda.copy_from_slice(self.qp.multipliers());
     }
-}
-
-/// `a <- a + alpha (b - a)`, side by side.
-fn blend<const N: usize>(a: &mut Sides<N>, b: &Sides<N>, alpha: f64) {
-    a.lower += (b.lower - a.lower) * alpha;
-    a.upper += (b.upper - a.upper) * alpha;
 }
 
 /// The largest violation of a knot's boxes and rows (in step variables, at the iterate:
