@@ -1,4 +1,4 @@
-//! Multiple-shooting sequential quadratic programming on the [`crate::model`] traits: states
+//! Multiple-shooting sequential quadratic programming on the [`mod@crate::model`] traits: states
 //! and controls are both decision variables, the dynamics are equality constraints
 //! `F(x_t, u_t) - x_{t+1} = 0`, and every iteration solves the optimal-control QP of
 //! [`crate::qp`] (a Riccati-structured interior-point method, `O(T (nx + nu)^3)`) in the step
