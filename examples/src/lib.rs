@@ -19,6 +19,7 @@ pub mod fleet;
 pub mod models;
 pub mod ocp;
 pub mod problems;
+pub mod sqp_problems;
 include!("track.rs");
 
 use std::path::{Path, PathBuf};
@@ -71,6 +72,9 @@ pub enum ExampleError {
         /// What is wrong with it.
         reason: String,
     },
+    /// An SQP solve was given malformed input.
+    #[error("sqp: {0}")]
+    Sqp(#[from] costate::sqp::SqpError),
 }
 
 /// The output folder `out/<example>/` at the workspace root (gitignored), created if missing.
