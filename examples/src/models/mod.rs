@@ -13,4 +13,5 @@ include!("pendulum.rs");
 include!("quadrotor.rs");
 include!("rocket.rs");
 include!("unicycle.rs");
+include!("ur5.rs");
 include!("vamvoudakis_lewis.rs");
