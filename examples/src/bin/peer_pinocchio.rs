@@ -27,10 +27,13 @@ use costate_examples::ExampleError;
 use costate_examples::models::{panda, ur5};
 use serde_json::{Map, Value, json};
 
+/// One fixture state: `x` (positions then velocities), `u` (`tau`) and Pinocchio's `aba` there.
+type Point<const NX: usize, const NU: usize> = (SVector<f64, NX>, SVector<f64, NU>, Vec<f64>);
+
 /// The fixture's states as `(x, u)`: positions then velocities, and `tau`; with its `aba`.
 fn states<const NX: usize, const NU: usize>(
     robot: &str,
-) -> Result<Vec<(SVector<f64, NX>, SVector<f64, NU>, Vec<f64>)>, ExampleError> {
+) -> Result<Vec<Point<NX, NU>>, ExampleError> {
     let path = format!(
         "{}/../codegen/tests/fixtures/robots/{robot}.json",
         env!("CARGO_MANIFEST_DIR")
