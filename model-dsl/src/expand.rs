@@ -852,6 +852,24 @@ fn stage_impls(
     out
 }
 
+/// The kernel inputs of a cost, residual or constraint body (`x`, `u` at a stage, `c` where it
+/// has inputs) and the symbols it is differentiated in (`x`, then `u` at a stage).
+fn body_arguments<'a, 'g>(
+    (x, u, c): Symbols<'a, 'g>,
+    stage: bool,
+) -> (Vec<kernel::Input<'a, 'g>>, Vec<Expr<'g>>) {
+    let mut args = vec![("x", x, true)];
+    let mut wrt = x.to_vec();
+    if stage {
+        args.push(("u", u, true));
+        wrt.extend_from_slice(u);
+    }
+    if !c.is_empty() {
+        args.push(("c", c, false));
+    }
+    (args, wrt)
+}
+
 /// The `(x, x)`, `(u, x)` and `(u, u)` blocks of a symmetric matrix over `(x, u)`.
 fn hessian_blocks<'g>(
     h: &SymmetricMatrix<'g>,
@@ -885,18 +903,7 @@ fn cost_parts<'g>(
     let name = &cost.item.sig.ident;
     let ty = inputs.map_or_else(|| parse::camel(name), |s| s.ident().clone());
     let (nx, nu) = (x.len(), u.len());
-    let wrt: Vec<Expr<'g>> = if stage {
-        x.iter().chain(u).copied().collect()
-    } else {
-        x.to_vec()
-    };
-    let mut args = vec![("x", x, true)];
-    if stage {
-        args.push(("u", u, true));
-    }
-    if !c.is_empty() {
-        args.push(("c", c, false));
-    }
+    let (args, wrt) = body_arguments((x, u, c), stage);
     parts.kernels.push(kernel::emit(
         g,
         Kernel {
@@ -1027,11 +1034,7 @@ fn constraint_rows<'m, 'g>(
             );
             continue;
         };
-        let wrt: Vec<Expr<'g>> = if stage {
-            x.iter().chain(u).copied().collect()
-        } else {
-            x.to_vec()
-        };
+        let (_, wrt) = body_arguments((x, u, &[]), stage);
         let what = if stage {
             "the state or the control"
         } else {
@@ -1219,13 +1222,7 @@ fn row_kernels<'g>(
         "" => format_ident!("{name}_jacobians"),
         w => format_ident!("{name}_{w}_jacobians"),
     };
-    let mut args = vec![("x", x, true)];
-    if stage {
-        args.push(("u", u, true));
-    }
-    if !c.is_empty() {
-        args.push(("c", c, false));
-    }
+    let (args, wrt) = body_arguments((x, u, c), stage);
     parts.kernels.push(kernel::emit(
         g,
         Kernel {
@@ -1235,11 +1232,6 @@ fn row_kernels<'g>(
             outputs: vec![(value, Out::Vector(rows.to_vec()))],
         },
     )?);
-    let wrt: Vec<Expr<'g>> = if stage {
-        x.iter().chain(u).copied().collect()
-    } else {
-        x.to_vec()
-    };
     let jac = g.jacobian(rows, &wrt)?;
     let block = |cols: std::ops::Range<usize>| {
         jac.block(0..n, cols)

@@ -64,12 +64,16 @@ impl<'g> Out<'g> {
     }
 }
 
+/// One input parameter of a kernel: its name, its symbols, and whether it is an `&SVector`
+/// (else an `&[f64; n]`).
+pub(crate) type Input<'a, 'g> = (&'static str, &'a [Expr<'g>], bool);
+
 /// A kernel to emit: its name, what its doc says it computes, inputs (`true`: an
 /// `&SVector`, `false`: an `&[f64; n]`) and outputs, in parameter order.
 pub(crate) struct Kernel<'a, 'g> {
     pub(crate) name: String,
     pub(crate) doc: String,
-    pub(crate) inputs: Vec<(&'static str, &'a [Expr<'g>], bool)>,
+    pub(crate) inputs: Vec<Input<'a, 'g>>,
     pub(crate) outputs: Vec<(&'static str, Out<'g>)>,
 }
 
