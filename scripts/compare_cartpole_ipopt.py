@@ -39,27 +39,8 @@ import numpy as np  # noqa: E402
 ROOT = peers.ROOT
 OUT = ROOT / "out" / "compare_cartpole_ipopt"
 
-MC, MP, L, G = 1.0, 0.3, 0.5, 9.81
-DT, T = 0.05, 80
-TARGET = np.array([0.0, np.pi, 0.0, 0.0])
-QF = np.array([1000.0, 1000.0, 100.0, 100.0])
-R = 0.01
-
-
-def ode(x, u):
-    s, c = ca.sin(x[1]), ca.cos(x[1])
-    den = MC + MP * s**2
-    pdd = (u + MP * s * (L * x[3] ** 2 + G * c)) / den
-    thdd = (-u * c - MP * L * x[3] ** 2 * c * s - (MC + MP) * G * s) / (L * den)
-    return ca.vertcat(x[2], x[3], pdd, thdd)
-
-
-def rk4(x, u):
-    k1 = ode(x, u)
-    k2 = ode(x + DT / 2 * k1, u)
-    k3 = ode(x + DT / 2 * k2, u)
-    k4 = ode(x + DT * k3, u)
-    return x + DT / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+sys.path.insert(0, str(peers.PROGRAMS))  # the peers' shared cart-pole
+from cartpole_model import DT, QF, R, T, TARGET, rk4  # noqa: E402
 
 
 def build():
