@@ -19,7 +19,7 @@
 //!   build runs the fused one compiled for AVX2 + FMA where the CPU has them).
 
 use costate_codegen::{Expr, ExprMatrix, FunctionBuilder, Graph, SymmetricMatrix};
-use proc_macro2::{Ident, TokenStream};
+use proc_macro2::{Delimiter, Group, Ident, TokenStream, TokenTree};
 use quote::{format_ident, quote};
 use syn::{FnArg, ItemFn, Pat};
 
@@ -192,9 +192,17 @@ fn wrapper(
     plain: &TokenStream,
     body: impl Fn(&[&Ident]) -> TokenStream,
 ) -> TokenStream {
-    // The emitter's output always parses; were it not to, the user gets this message as a
-    // compile error rather than a proc-macro panic.
-    let item: ItemFn = match syn::parse2(plain.clone()) {
+    // Only the signature is wanted: the body (the last token, a brace group of up to
+    // thousands of statements) is left out of the parse. The emitter's output always parses;
+    // were it not to, the user gets this message as a compile error rather than a proc-macro
+    // panic.
+    let mut head: Vec<TokenTree> = plain.clone().into_iter().collect();
+    head.pop();
+    head.push(TokenTree::Group(Group::new(
+        Delimiter::Brace,
+        TokenStream::new(),
+    )));
+    let item: ItemFn = match syn::parse2(head.into_iter().collect()) {
         Ok(item) => item,
         Err(e) => {
             let message = format!("costate: the emitted kernel {name} does not parse ({e})");
