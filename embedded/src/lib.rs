@@ -267,11 +267,13 @@ mod tests {
         let model = Cartpole::default();
         let task = task();
         let problem = costate::ddp::Problem::new(&model, &task, &task);
-        free.step(
-            &problem,
-            &SVector::<f64, 4>::new(0.2, core::f64::consts::PI, 0.3, 0.0),
-        )
-        .unwrap();
+        // only the prediction the step leaves in the solver is read
+        let _ = free
+            .step(
+                &problem,
+                &SVector::<f64, 4>::new(0.2, core::f64::consts::PI, 0.3, 0.0),
+            )
+            .unwrap();
         let free_farthest = free
             .solver()
             .states()

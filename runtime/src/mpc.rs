@@ -85,8 +85,9 @@ use nalgebra::{SMatrix, SVector};
 #[cfg(feature = "std")]
 use crate::ddp::Heap;
 use crate::ddp::{
-    AlOptions, AlSolution, AlSolver, AlStatus, ConstrainedProblem, ControlBounds, DdpError, Fixed,
-    Method, MultiplierStart, Options, Problem, Solution, Solver, Status, Storage, WarmStart,
+    AlOptions, AlSolution, AlSolver, AlStatus, Argument, ConstrainedProblem, ControlBounds,
+    DdpError, Fixed, Method, MultiplierStart, Options, Problem, Solution, Solver, Status, Storage,
+    WarmStart,
 };
 use crate::model::{
     Dynamics, SecondOrderDynamics, StageConstraint, StageCost, TerminalConstraint, TerminalCost,
@@ -95,6 +96,8 @@ use crate::model::{
 /// What one MPC step computed; `R` is the solver's account of the solve ([`Solution`], or
 /// [`AlSolution`] for [`ConstrainedMpc`]).
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[must_use = "the step's control is meant to be applied"]
+#[non_exhaustive]
 pub struct MpcStep<const NX: usize, const NU: usize, R = Solution> {
     /// The control to apply now: `u_0 + K_0 (x - x_0)` of the solution at the measured state
     /// `x`, projected on the bounds (`u_0` once the first gap is closed).
@@ -150,6 +153,7 @@ impl StepReport for AlSolution {
 /// The record of a closed-loop run.
 #[cfg(feature = "std")]
 #[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
 pub struct ClosedLoop<const NX: usize, const NU: usize> {
     /// Plant states `x_0 .. x_N` (`N + 1` of them).
     pub states: Vec<SVector<f64, NX>>,
@@ -250,7 +254,7 @@ impl<const NX: usize, const NU: usize, S: Storage> Receding<NX, NU, S> {
     }
 
     fn set_initial_controls(&mut self, controls: &[SVector<f64, NU>]) -> Result<(), DdpError> {
-        check_length("controls", controls.len(), self.horizon())?;
+        check_length(Argument::Controls, controls.len(), self.horizon())?;
         self.initial_controls.copy_from_slice(controls);
         self.initial_is_trajectory = false;
         Ok(())
@@ -261,8 +265,8 @@ impl<const NX: usize, const NU: usize, S: Storage> Receding<NX, NU, S> {
         states: &[SVector<f64, NX>],
         controls: &[SVector<f64, NU>],
     ) -> Result<(), DdpError> {
-        check_length("states", states.len(), self.horizon() + 1)?;
-        check_length("controls", controls.len(), self.horizon())?;
+        check_length(Argument::States, states.len(), self.horizon() + 1)?;
+        check_length(Argument::Controls, controls.len(), self.horizon())?;
         self.initial_controls.copy_from_slice(controls);
         self.initial_states.copy_from_slice(states);
         self.initial_is_trajectory = true;
@@ -733,7 +737,7 @@ impl<const NX: usize, const NU: usize, const NC: usize, const NCT: usize, S: Sto
     }
 }
 
-fn check_length(what: &'static str, got: usize, expected: usize) -> Result<(), DdpError> {
+fn check_length(what: Argument, got: usize, expected: usize) -> Result<(), DdpError> {
     if got == expected {
         Ok(())
     } else {

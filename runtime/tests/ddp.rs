@@ -436,7 +436,7 @@ fn bad_input_is_a_typed_error() {
     assert_eq!(
         s.ilqr(&problem, &x0, WarmStart::Controls(&us[1..]), &o),
         Err(DdpError::LengthMismatch {
-            what: "controls",
+            what: costate::ddp::Argument::Controls,
             expected: T,
             got: T - 1
         })
@@ -453,7 +453,7 @@ fn bad_input_is_a_typed_error() {
             &o
         ),
         Err(DdpError::LengthMismatch {
-            what: "states",
+            what: costate::ddp::Argument::States,
             expected: T + 1,
             got: T
         })
@@ -466,7 +466,7 @@ fn bad_input_is_a_typed_error() {
             &o
         ),
         Err(DdpError::NonFinite {
-            what: "x0",
+            what: costate::ddp::Argument::InitialState,
             knot: 0,
             index: 1
         })
@@ -476,7 +476,7 @@ fn bad_input_is_a_typed_error() {
     assert_eq!(
         s.ddp(&problem, &x0, WarmStart::Controls(&bad), &o),
         Err(DdpError::NonFinite {
-            what: "controls",
+            what: costate::ddp::Argument::Controls,
             knot: 7,
             index: 0
         })
@@ -494,7 +494,7 @@ fn bad_input_is_a_typed_error() {
             &o
         ),
         Err(DdpError::NonFinite {
-            what: "states",
+            what: costate::ddp::Argument::States,
             knot: 3,
             index: 0
         })
@@ -507,7 +507,10 @@ fn bad_input_is_a_typed_error() {
     let nan_bound = problem.with_bounds(vector![f64::NAN], vector![1.0]);
     assert!(matches!(
         s.ilqr(&nan_bound, &x0, WarmStart::Controls(&us), &o),
-        Err(DdpError::NonFinite { what: "bounds", .. })
+        Err(DdpError::NonFinite {
+            what: costate::ddp::Argument::Bounds,
+            ..
+        })
     ));
     let bad_options = Options {
         gradient_tolerance: f64::NAN,
@@ -515,7 +518,7 @@ fn bad_input_is_a_typed_error() {
     };
     assert!(matches!(
         s.ilqr(&problem, &x0, WarmStart::Controls(&us), &bad_options),
-        Err(DdpError::InvalidOption(_))
+        Err(DdpError::InvalidOption { .. })
     ));
     // a model that returns NaN: a status, not a panic
     let fragile = Problem::new(&Fragile, &cost, &term);
@@ -526,7 +529,7 @@ fn bad_input_is_a_typed_error() {
         matches!(
             sol.status,
             Status::NonFinite {
-                what: "dynamics",
+                what: costate::ddp::Quantity::Dynamics,
                 knot: 0
             }
         ),
@@ -778,9 +781,10 @@ fn shared_constant_derivatives_change_no_solve() {
                         solver
                             .log()
                             .iter()
-                            .map(|l| IterationLog {
-                                second_order: false,
-                                ..*l
+                            .map(|l| {
+                                let mut l = *l;
+                                l.second_order = false;
+                                l
                             })
                             .collect::<Vec<_>>(),
                     ));

@@ -483,7 +483,10 @@ fn bad_input_is_a_typed_error_and_a_nan_constraint_a_status() {
         let err = al
             .ddp(&problem, &x0, WarmStart::Controls(&us), &o)
             .unwrap_err();
-        assert!(matches!(err, DdpError::InvalidOption(_)), "{o:?}: {err}");
+        assert!(
+            matches!(err, DdpError::InvalidOption { .. }),
+            "{o:?}: {err}"
+        );
     }
     let err = al
         .ilqr(
@@ -494,7 +497,13 @@ fn bad_input_is_a_typed_error_and_a_nan_constraint_a_status() {
         )
         .unwrap_err();
     assert!(
-        matches!(err, DdpError::NonFinite { what: "x0", .. }),
+        matches!(
+            err,
+            DdpError::NonFinite {
+                what: costate::ddp::Argument::InitialState,
+                ..
+            }
+        ),
         "{err}"
     );
     let err = al
@@ -508,7 +517,13 @@ fn bad_input_is_a_typed_error_and_a_nan_constraint_a_status() {
         .ddp(&bounded, &x0, WarmStart::Controls(&us), &d)
         .unwrap_err();
     assert!(
-        matches!(err, DdpError::NonFinite { what: "bounds", .. }),
+        matches!(
+            err,
+            DdpError::NonFinite {
+                what: costate::ddp::Argument::Bounds,
+                ..
+            }
+        ),
         "{err}"
     );
     // a NaN limit makes the constraint's value NaN: a status naming the constraint
@@ -518,7 +533,7 @@ fn bad_input_is_a_typed_error_and_a_nan_constraint_a_status() {
     assert_eq!(
         sol.status,
         AlStatus::NonFinite {
-            what: "stage constraint",
+            what: costate::ddp::Quantity::StageConstraint,
             knot: 0
         }
     );

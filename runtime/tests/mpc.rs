@@ -163,7 +163,10 @@ fn bad_input_is_a_typed_error_and_keeps_the_warm_start() {
     let next = model.step(&x, &first.control);
     assert!(matches!(
         mpc.step(&problem, &vector![f64::NAN, 0.0]),
-        Err(DdpError::NonFinite { what: "x0", .. })
+        Err(DdpError::NonFinite {
+            what: costate::ddp::Argument::InitialState,
+            ..
+        })
     ));
     // the warm start survived: the next real step is a cheap re-solve
     let step = mpc.step(&problem, &next).unwrap();

@@ -43,7 +43,7 @@ fn an_overflowing_value_function_is_non_finite_at_once_with_finite_gains() {
         assert_eq!(
             sol.status,
             Status::NonFinite {
-                what: "value function",
+                what: costate::ddp::Quantity::ValueFunction,
                 knot: 0
             },
             "{method:?}: {sol:?}"
@@ -81,7 +81,16 @@ fn a_logged_solve_without_a_sensible_iteration_cap_is_refused() {
         ..Options::default()
     };
     let got = solver.ilqr(&problem, &vector![1.0], WarmStart::Controls(&us), &options);
-    assert!(matches!(got, Err(DdpError::InvalidOption(_))), "{got:?}");
+    assert!(
+        matches!(
+            got,
+            Err(DdpError::InvalidOption {
+                option: costate::ddp::Setting::MaxIterations,
+                ..
+            })
+        ),
+        "{got:?}"
+    );
     // at the bound it solves, and without the log no bound applies
     for options in [
         Options {
@@ -106,7 +115,16 @@ fn a_logged_solve_without_a_sensible_iteration_cap_is_refused() {
     let constrained = problem.with_constraints(&Unconstrained, &Unconstrained);
     let mut al_solver = AlSolver::<1, 1, 0, 0>::new(3);
     let got = al_solver.ilqr(&constrained, &vector![1.0], WarmStart::Controls(&us), &al);
-    assert!(matches!(got, Err(DdpError::InvalidOption(_))), "{got:?}");
+    assert!(
+        matches!(
+            got,
+            Err(DdpError::InvalidOption {
+                option: costate::ddp::Setting::MaxOuterIterations,
+                ..
+            })
+        ),
+        "{got:?}"
+    );
 }
 
 /// The largest gap `|F(x_t, u_t) - x_{t+1}|` (and `|x0 - x_0|`) of a trajectory.

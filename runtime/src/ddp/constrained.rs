@@ -126,7 +126,8 @@ use core::fmt;
 use nalgebra::{SMatrix, SVector};
 
 use super::DdpError;
-use super::report::{Options, Profile, Solution, Status};
+use super::error::Setting;
+use super::report::{NotConverged, Options, Profile, Quantity, Solution, Status};
 use super::solver::{ControlBounds, Method, Problem, Solver, WarmStart};
 #[cfg(feature = "std")]
 use super::storage::Heap;
@@ -364,41 +365,58 @@ impl Default for AlOptions {
 
 impl AlOptions {
     fn validate(&self) -> Result<(), DdpError> {
-        use DdpError::InvalidOption;
         self.inner.validate()?;
         let nonneg = |v: f64| v.is_finite() && v >= 0.0;
         let pos = |v: f64| v.is_finite() && v > 0.0;
-        if !nonneg(self.loose_reduction_tolerance) || !nonneg(self.loose_gradient_tolerance) {
-            return Err(InvalidOption(
-                "loose_reduction_tolerance and loose_gradient_tolerance must be finite and >= 0",
-            ));
+        let checks = [
+            (
+                nonneg(self.loose_reduction_tolerance) && nonneg(self.loose_gradient_tolerance),
+                Setting::LooseTolerances,
+                "finite and >= 0",
+            ),
+            (
+                pos(self.constraint_tolerance),
+                Setting::ConstraintTolerance,
+                "finite and > 0",
+            ),
+            (
+                pos(self.initial_penalty),
+                Setting::InitialPenalty,
+                "finite and > 0",
+            ),
+            (
+                self.penalty_factor.is_finite() && self.penalty_factor > 1.0,
+                Setting::PenaltyFactor,
+                "finite and > 1",
+            ),
+            (
+                pos(self.max_penalty) && self.max_penalty >= self.initial_penalty,
+                Setting::MaxPenalty,
+                "finite and >= initial_penalty",
+            ),
+            (
+                self.violation_decrease > 0.0 && self.violation_decrease < 1.0,
+                Setting::ViolationDecrease,
+                "in (0, 1)",
+            ),
+            (
+                self.max_outer_iterations >= 1,
+                Setting::MaxOuterIterations,
+                ">= 1",
+            ),
+            (
+                !self.log || self.max_outer_iterations <= Options::MAX_LOGGED_ITERATIONS,
+                Setting::MaxOuterIterations,
+                "with log on, at most Options::MAX_LOGGED_ITERATIONS (2^20)",
+            ),
+        ];
+        match checks.into_iter().find(|(ok, ..)| !ok) {
+            Some((_, option, requirement)) => Err(DdpError::InvalidOption {
+                option,
+                requirement,
+            }),
+            None => Ok(()),
         }
-        if !pos(self.constraint_tolerance) {
-            return Err(InvalidOption("constraint_tolerance must be finite and > 0"));
-        }
-        if !pos(self.initial_penalty) {
-            return Err(InvalidOption("initial_penalty must be finite and > 0"));
-        }
-        if !(self.penalty_factor.is_finite() && self.penalty_factor > 1.0) {
-            return Err(InvalidOption("penalty_factor must be finite and > 1"));
-        }
-        if !(pos(self.max_penalty) && self.max_penalty >= self.initial_penalty) {
-            return Err(InvalidOption(
-                "max_penalty must be finite and >= initial_penalty",
-            ));
-        }
-        if !(self.violation_decrease > 0.0 && self.violation_decrease < 1.0) {
-            return Err(InvalidOption("violation_decrease must be in (0, 1)"));
-        }
-        if self.max_outer_iterations == 0 {
-            return Err(InvalidOption("max_outer_iterations must be >= 1"));
-        }
-        if self.log && self.max_outer_iterations > Options::MAX_LOGGED_ITERATIONS {
-            return Err(InvalidOption(
-                "with log on, max_outer_iterations must be at most Options::MAX_LOGGED_ITERATIONS (2^20)",
-            ));
-        }
-        Ok(())
     }
 
     /// The inner options of an outer iteration: the tight ones, or the loose ones with the
@@ -428,6 +446,7 @@ impl AlOptions {
 
 /// How a constrained solve ended.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[non_exhaustive]
 pub enum AlStatus {
     /// A tight inner solve (or a loose one that already met the tight tolerances) converged
     /// with every constraint within tolerance.
@@ -437,13 +456,14 @@ pub enum AlStatus {
     Infeasible,
     /// `max_outer_iterations` ran out first.
     IterationLimit,
-    /// An inner solve ended [`Status::Diverged`] or [`Status::NonFinite`] (a NaN "stage
-    /// cost" may come from the constraint term).
+    /// An inner solve ended [`Status::RegularizationLimit`], [`Status::NonFinite`] (a NaN
+    /// [`Quantity::StageCost`] may come from the constraint term), or [`Status::TimeLimit`]
+    /// (the inner options' limit bounds each inner solve and ends the outer loop).
     Inner(Status),
     /// A constraint was NaN or infinite at the trajectory reached.
     NonFinite {
-        /// `"stage constraint"` or `"terminal constraint"`.
-        what: &'static str,
+        /// [`Quantity::StageConstraint`] or [`Quantity::TerminalConstraint`].
+        what: Quantity,
         /// The knot.
         knot: usize,
     },
@@ -452,6 +472,8 @@ pub enum AlStatus {
 /// The outcome of a constrained solve. The trajectory and gains are read from the inner
 /// solver ([`AlSolver::solver`]), the multipliers from [`AlSolver::multipliers`].
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[must_use = "a constrained solve can end without converging: check `status` or call `ensure_converged`"]
+#[non_exhaustive]
 pub struct AlSolution {
     /// How it ended.
     pub status: AlStatus,
@@ -478,11 +500,52 @@ impl AlSolution {
     pub fn converged(&self) -> bool {
         self.status == AlStatus::Converged
     }
+
+    /// The solution if it converged, else [`NotConverged`] holding it (for `?`).
+    // the error is the solution itself, no larger than the `Ok`; boxing it would need `alloc`
+    #[allow(clippy::result_large_err)]
+    pub fn ensure_converged(self) -> Result<Self, NotConverged<Self>> {
+        if self.converged() {
+            Ok(self)
+        } else {
+            Err(NotConverged(self))
+        }
+    }
+}
+
+impl fmt::Display for AlStatus {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            AlStatus::Converged => f.write_str("converged"),
+            AlStatus::Infeasible => {
+                f.write_str("infeasible (the violation did not drop at the largest penalty)")
+            }
+            AlStatus::IterationLimit => f.write_str("outer iteration limit reached"),
+            AlStatus::Inner(status) => write!(f, "inner solve ended: {status}"),
+            AlStatus::NonFinite { what, knot } => write!(f, "non-finite {what} at knot {knot}"),
+        }
+    }
+}
+
+impl fmt::Display for AlSolution {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(
+            f,
+            "{} after {} outer and {} inner iterations: cost {:.9e}, violation {:.2e}, penalty {:.1e}",
+            self.status,
+            self.outer_iterations,
+            self.iterations,
+            self.cost,
+            self.violation,
+            self.penalty
+        )
+    }
 }
 
 /// One outer iteration as the log records it; its `Display` is one line under
 /// [`OuterIterationLog::HEADER`].
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
 pub struct OuterIterationLog {
     /// The outer iteration (1-based).
     pub iteration: usize,
@@ -511,7 +574,9 @@ impl fmt::Display for OuterIterationLog {
         let status = match self.inner_status {
             Status::Converged => "converged",
             Status::IterationLimit => "iteration-limit",
-            Status::Diverged => "diverged",
+            Status::TimeLimit => "time-limit",
+            Status::Stopped => "stopped",
+            Status::RegularizationLimit => "reg-limit",
             Status::NonFinite { .. } => "non-finite",
         };
         write!(
@@ -863,7 +928,13 @@ impl<const NX: usize, const NU: usize, const NC: usize, const NCT: usize, S: Sto
                     penalty: rho,
                 });
             }
-            if matches!(inner.status, Status::Diverged | Status::NonFinite { .. }) {
+            if matches!(
+                inner.status,
+                Status::RegularizationLimit
+                    | Status::NonFinite { .. }
+                    | Status::TimeLimit
+                    | Status::Stopped
+            ) {
                 out.status = AlStatus::Inner(inner.status);
                 return Ok(out);
             }
@@ -897,7 +968,7 @@ impl<const NX: usize, const NU: usize, const NC: usize, const NCT: usize, S: Sto
         &mut self,
         p: &ConstrainedProblem<'_, M, C, T, K, KT, NU>,
         rho: f64,
-    ) -> Result<(f64, f64), (&'static str, usize)>
+    ) -> Result<(f64, f64), (Quantity, usize)>
     where
         C: StageCost<NX, NU>,
         T: TerminalCost<NX>,
@@ -913,7 +984,7 @@ impl<const NX: usize, const NU: usize, const NC: usize, const NCT: usize, S: Sto
             cost += p.problem.cost.value(t, &xs[t], &us[t]);
             let c = p.stage.value(t, &xs[t], &us[t]);
             if !c.iter().all(|v| v.is_finite()) {
-                return Err(("stage constraint", t));
+                return Err((Quantity::StageConstraint, t));
             }
             for i in 0..NC {
                 violation = violation.max(kinds[i].violation(c[i]));
@@ -924,7 +995,7 @@ impl<const NX: usize, const NU: usize, const NC: usize, const NCT: usize, S: Sto
         let kinds = p.terminal.kinds();
         let c = p.terminal.value(&xs[n]);
         if !c.iter().all(|v| v.is_finite()) {
-            return Err(("terminal constraint", n));
+            return Err((Quantity::TerminalConstraint, n));
         }
         for i in 0..NCT {
             violation = violation.max(kinds[i].violation(c[i]));

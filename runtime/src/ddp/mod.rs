@@ -59,9 +59,35 @@
 //! Malformed input (horizon 0, warm starts of the wrong length, NaN or infinite `x0`, states,
 //! controls or bounds, `lower > upper`, options out of range) is a [`DdpError`] before any work.
 //! What happens to a well-formed problem is [`Solution::status`]: [`Status::Converged`],
-//! [`Status::IterationLimit`], [`Status::Diverged`] (the regularisation hit its maximum) or
-//! [`Status::NonFinite`] (the model returned NaN or infinity at the trajectory reached; trial
-//! steps with non-finite values are simply rejected by the line search).
+//! [`Status::IterationLimit`], [`Status::TimeLimit`] ([`Options::time_limit`]),
+//! [`Status::Stopped`] (an [`Observer`] asked to), [`Status::RegularizationLimit`] (no descent
+//! step even at the largest regularisation) or [`Status::NonFinite`] (the model returned NaN or
+//! infinity at the trajectory reached; trial steps with non-finite values are simply rejected
+//! by the line search). A solve's `Ok` is not a converged solve: [`Solution`] is
+//! `#[must_use]`, and [`Solution::ensure_converged`] makes every other status an error for `?`:
+//!
+//! ```compile_fail
+//! #![deny(unused_must_use)]
+//! # use costate::ddp::{Options, Problem, Solver, WarmStart};
+//! # use costate::model::{LinearDynamics, QuadraticCost, QuadraticTerminalCost};
+//! # use nalgebra::{matrix, vector, SMatrix, SVector};
+//! # fn main() -> Result<(), costate::ddp::DdpError> {
+//! # let m = LinearDynamics::new(matrix![1.0, 0.1; 0.0, 1.0], matrix![0.005; 0.1]);
+//! # let cost = QuadraticCost::new(SMatrix::identity(), SMatrix::identity() * 0.1);
+//! # let terminal = QuadraticTerminalCost::new(SMatrix::identity() * 10.0, SVector::zeros());
+//! let mut solver = Solver::<2, 1>::new(50);
+//! let problem = Problem::new(&m, &cost, &terminal);
+//! // error: unused `Solution` that must be used (the status is never looked at)
+//! solver.ddp(&problem, &vector![1.0, 0.0], WarmStart::Zero, &Options::default())?;
+//! # Ok(())
+//! # }
+//! ```
+//!
+//! # Watching and stopping a solve
+//!
+//! [`Solver::observe`] runs a solve with an [`Observer`] (a closure `FnMut(&IterationLog) ->
+//! Flow` is one) called after every iteration, which can end it with [`Flow::Stop`]; and
+//! [`Options::time_limit`] ends a solve after a wall-clock budget (`std` only).
 //!
 //! # Constraints
 //!
@@ -121,15 +147,17 @@
 //! let cost = QuadraticCost::new(SMatrix::identity(), SMatrix::identity() * 0.1);
 //! let terminal = QuadraticTerminalCost::new(SMatrix::identity() * 10.0, SVector::zeros());
 //! let mut solver = Solver::<2, 1>::new(50);
-//! let us = vec![SVector::zeros(); 50];
-//! let sol = solver.ilqr(
-//!     &Problem::new(&m, &cost, &terminal),
-//!     &vector![1.0, 0.0],
-//!     WarmStart::Controls(&us),
-//!     &Options::default(),
-//! )?;
-//! assert!(sol.converged() && sol.iterations == 1);
-//! # Ok::<(), costate::ddp::DdpError>(())
+//! let sol = solver
+//!     .ilqr(
+//!         &Problem::new(&m, &cost, &terminal),
+//!         &vector![1.0, 0.0],
+//!         WarmStart::Zero,
+//!         &Options::default(),
+//!     )?
+//!     .ensure_converged()?;
+//! assert_eq!(sol.iterations, 1);
+//! println!("{sol}"); // converged after 1 iterations: cost ...
+//! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
 mod boxqp;
@@ -146,10 +174,13 @@ pub use constrained::{
     AlOptions, AlSolution, AlSolver, AlStatus, AugmentedStageCost, AugmentedTerminalCost,
     ConstrainedProblem, MultiplierStart, OuterIterationLog,
 };
-pub use error::DdpError;
+pub use error::{Argument, DdpError, Setting};
 pub use gauss_newton::GaussNewton;
-pub use report::{IterationLog, LineSearch, Options, Profile, Regularization, Solution, Status};
-pub use solver::{ControlBounds, Method, Problem, Solver, WarmStart};
+pub use report::{
+    Flow, IterationLog, LineSearch, NotConverged, Observer, Options, Profile, Quantity,
+    Regularization, Solution, Status,
+};
+pub use solver::{ControlBounds, Method, Observed, Problem, Solver, WarmStart};
 #[cfg(feature = "std")]
 pub use storage::Heap;
 pub use storage::{Fixed, FixedBuf, IterationRecord, LastIteration, Storage};

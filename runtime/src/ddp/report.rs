@@ -9,7 +9,7 @@ use core::time::Duration;
 /// no acceptable step) the factor `delta` grows to `max(factor, delta * factor)` and
 /// `mu <- max(min, mu * delta)`; on an accepted step `delta <- min(1 / factor, delta / factor)`
 /// and `mu <- mu * delta`, set to 0 once below `min`. A `mu` above `max` ends the solve as
-/// [`Status::Diverged`].
+/// [`Status::RegularizationLimit`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Regularization {
     /// `mu` at the first iteration (0: the first step is the plain Newton step, which solves
@@ -104,6 +104,11 @@ pub struct Options {
     /// the cart-pole MPC and its cart-track variant unchanged (162 DDP iterations over 160
     /// steps), as their solves rarely regularise.
     pub regularize_value_hessian: bool,
+    /// End the solve with [`Status::TimeLimit`] once this much wall time has passed, checked
+    /// after each iteration (so a solve overruns it by at most one iteration). `None` by
+    /// default. It needs a clock: without the `std` feature a limit is refused as an invalid
+    /// option.
+    pub time_limit: Option<Duration>,
     /// Record an [`IterationLog`] per iteration (off by default; the log is the one
     /// allocation of a solve, reserved before the first iteration, so with it on
     /// `max_iterations` may be at most [`Options::MAX_LOGGED_ITERATIONS`]).
@@ -121,6 +126,7 @@ impl Default for Options {
             line_search: LineSearch::default(),
             gauss_newton_fallback: false,
             regularize_value_hessian: false,
+            time_limit: None,
             log: false,
         }
     }
@@ -133,80 +139,165 @@ impl Options {
     pub const MAX_LOGGED_ITERATIONS: usize = 1 << 20;
 
     pub(crate) fn validate(&self) -> Result<(), super::DdpError> {
-        use super::DdpError::InvalidOption;
+        use super::Setting;
         let r = &self.regularization;
         let l = &self.line_search;
         let pos = |v: f64| v.is_finite() && v > 0.0;
-        if self.log && self.max_iterations > Self::MAX_LOGGED_ITERATIONS {
-            return Err(InvalidOption(
-                "with log on, max_iterations must be at most Options::MAX_LOGGED_ITERATIONS (2^20)",
-            ));
+        let tolerance = |v: f64| v >= 0.0 && v.is_finite();
+        let checks = [
+            (
+                !self.log || self.max_iterations <= Self::MAX_LOGGED_ITERATIONS,
+                Setting::MaxIterations,
+                "with log on, at most Options::MAX_LOGGED_ITERATIONS (2^20)",
+            ),
+            (
+                tolerance(self.reduction_tolerance),
+                Setting::ReductionTolerance,
+                "finite and >= 0",
+            ),
+            (
+                tolerance(self.gradient_tolerance),
+                Setting::GradientTolerance,
+                "finite and >= 0",
+            ),
+            (
+                tolerance(self.gap_tolerance),
+                Setting::GapTolerance,
+                "finite and >= 0",
+            ),
+            (
+                pos(r.min) && pos(r.max) && r.min <= r.max,
+                Setting::Regularization,
+                "need 0 < min <= max, both finite",
+            ),
+            (
+                r.initial >= 0.0 && r.initial <= r.max,
+                Setting::Regularization,
+                "initial must be in [0, max]",
+            ),
+            (
+                r.factor.is_finite() && r.factor > 1.0,
+                Setting::Regularization,
+                "factor must be finite and > 1",
+            ),
+            (
+                l.shrink > 0.0 && l.shrink < 1.0,
+                Setting::LineSearch,
+                "shrink must be in (0, 1)",
+            ),
+            (
+                pos(l.min_step) && l.min_step <= 1.0,
+                Setting::LineSearch,
+                "min_step must be in (0, 1]",
+            ),
+            (
+                l.acceptance > 0.0 && l.acceptance < 1.0,
+                Setting::LineSearch,
+                "acceptance must be in (0, 1)",
+            ),
+            (
+                l.infeasible_acceptance.is_finite() && l.infeasible_acceptance >= 1.0,
+                Setting::LineSearch,
+                "infeasible_acceptance must be finite and >= 1",
+            ),
+            (
+                cfg!(feature = "std") || self.time_limit.is_none(),
+                Setting::TimeLimit,
+                "a time limit needs the `std` feature's clock",
+            ),
+        ];
+        match checks.into_iter().find(|(ok, ..)| !ok) {
+            Some((_, option, requirement)) => Err(super::DdpError::InvalidOption {
+                option,
+                requirement,
+            }),
+            None => Ok(()),
         }
-        if !(self.reduction_tolerance >= 0.0 && self.reduction_tolerance.is_finite()) {
-            return Err(InvalidOption("reduction_tolerance must be finite and >= 0"));
-        }
-        if !(self.gradient_tolerance >= 0.0 && self.gradient_tolerance.is_finite()) {
-            return Err(InvalidOption("gradient_tolerance must be finite and >= 0"));
-        }
-        if !(self.gap_tolerance >= 0.0 && self.gap_tolerance.is_finite()) {
-            return Err(InvalidOption("gap_tolerance must be finite and >= 0"));
-        }
-        if !(pos(r.min) && pos(r.max) && r.min <= r.max) {
-            return Err(InvalidOption(
-                "regularization: need 0 < min <= max, both finite",
-            ));
-        }
-        if !(r.initial >= 0.0 && r.initial <= r.max) {
-            return Err(InvalidOption("regularization.initial must be in [0, max]"));
-        }
-        if !(r.factor.is_finite() && r.factor > 1.0) {
-            return Err(InvalidOption(
-                "regularization.factor must be finite and > 1",
-            ));
-        }
-        if !(l.shrink > 0.0 && l.shrink < 1.0) {
-            return Err(InvalidOption("line_search.shrink must be in (0, 1)"));
-        }
-        if !(pos(l.min_step) && l.min_step <= 1.0) {
-            return Err(InvalidOption("line_search.min_step must be in (0, 1]"));
-        }
-        if !(l.acceptance > 0.0 && l.acceptance < 1.0) {
-            return Err(InvalidOption("line_search.acceptance must be in (0, 1)"));
-        }
-        if !(l.infeasible_acceptance.is_finite() && l.infeasible_acceptance >= 1.0) {
-            return Err(InvalidOption(
-                "line_search.infeasible_acceptance must be finite and >= 1",
-            ));
-        }
-        Ok(())
     }
 }
 
-/// How a solve ended.
+/// What turned NaN or infinite ([`Status::NonFinite`], [`super::AlStatus::NonFinite`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[non_exhaustive]
+pub enum Quantity {
+    /// The model's step or its derivatives.
+    Dynamics,
+    /// The stage cost or its derivatives.
+    StageCost,
+    /// The terminal cost or its derivatives.
+    TerminalCost,
+    /// The value function of the backward pass (`V_x`, `V_xx`, or the `Q` blocks).
+    ValueFunction,
+    /// A stage constraint of the augmented Lagrangian.
+    StageConstraint,
+    /// A terminal constraint of the augmented Lagrangian.
+    TerminalConstraint,
+}
+
+impl fmt::Display for Quantity {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            Quantity::Dynamics => "dynamics",
+            Quantity::StageCost => "stage cost",
+            Quantity::TerminalCost => "terminal cost",
+            Quantity::ValueFunction => "value function",
+            Quantity::StageConstraint => "stage constraint",
+            Quantity::TerminalConstraint => "terminal constraint",
+        })
+    }
+}
+
+/// How a solve ended. Only [`Status::Converged`] is a solution to the tolerances; every other
+/// status still leaves the best trajectory found in the solver (a capped real-time solve uses
+/// it on purpose), and [`Solution::ensure_converged`] turns them into an error for `?`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[non_exhaustive]
 pub enum Status {
     /// The gaps are closed and the expected reduction and the gradient are within tolerance.
     Converged,
     /// `max_iterations` ran out first.
     IterationLimit,
-    /// The regularisation exceeded its maximum: no descent step could be found.
-    Diverged,
+    /// [`Options::time_limit`] ran out first (checked after each iteration).
+    TimeLimit,
+    /// The observer ([`super::Solver::observe`]) asked to stop after an iteration.
+    Stopped,
+    /// The regularisation `mu` rose past [`Regularization::max`]: neither a positive-definite
+    /// `Q_uu` nor a step that lowers the cost was found (a cost unbounded below along the
+    /// trajectory, a model the local quadratic model does not describe, or tolerances below
+    /// the cost's rounding). Was `Diverged`, which the trajectory need not have done.
+    RegularizationLimit,
     /// The model returned a NaN or infinite value (or derivative) at the current trajectory,
     /// or the value function there is non-finite at a knot even with the largest
     /// regularisation (an overflow no `mu` cures, or NaN second derivatives); the trajectory
     /// is left at the last point where everything was finite.
     NonFinite {
-        /// What was non-finite (`"dynamics"`, `"stage cost"`, `"terminal cost"`,
-        /// `"value function"`).
-        what: &'static str,
+        /// What was non-finite.
+        what: Quantity,
         /// The knot.
         knot: usize,
     },
 }
 
+impl fmt::Display for Status {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Status::Converged => f.write_str("converged"),
+            Status::IterationLimit => f.write_str("iteration limit reached"),
+            Status::TimeLimit => f.write_str("time limit reached"),
+            Status::Stopped => f.write_str("stopped by the observer"),
+            Status::RegularizationLimit => {
+                f.write_str("regularization limit reached (no descent step found)")
+            }
+            Status::NonFinite { what, knot } => write!(f, "non-finite {what} at knot {knot}"),
+        }
+    }
+}
+
 /// The outcome of a solve with the numbers to check it by. The trajectory and the gains are
 /// read from the solver ([`super::Solver::states`], [`super::Solver::controls`], ...).
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[must_use = "a solve can end without converging: check `status` or call `ensure_converged`"]
+#[non_exhaustive]
 pub struct Solution {
     /// How it ended.
     pub status: Status,
@@ -236,6 +327,78 @@ impl Solution {
     pub fn converged(&self) -> bool {
         self.status == Status::Converged
     }
+
+    /// The solution if it converged, else [`NotConverged`] holding it: `?` then stops at a
+    /// solve that ended for any other reason (`solver.ddp(..)?.ensure_converged()?`).
+    pub fn ensure_converged(self) -> Result<Self, NotConverged<Self>> {
+        if self.converged() {
+            Ok(self)
+        } else {
+            Err(NotConverged(self))
+        }
+    }
+}
+
+impl fmt::Display for Solution {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(
+            f,
+            "{} after {} iterations: cost {:.9e}, gradient {:.2e}, expected reduction {:.2e}, max gap {:.2e}",
+            self.status,
+            self.iterations,
+            self.cost,
+            self.gradient,
+            self.expected_reduction,
+            self.max_gap
+        )
+    }
+}
+
+/// A solve that ended with a status other than converged, as an error
+/// ([`Solution::ensure_converged`], [`super::AlSolution::ensure_converged`]); it holds the
+/// solution, whose trajectory is still in the solver.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct NotConverged<S>(pub S);
+
+impl<S: fmt::Display> fmt::Display for NotConverged<S> {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "the solve did not converge: {}", self.0)
+    }
+}
+
+impl<S: fmt::Display + fmt::Debug> core::error::Error for NotConverged<S> {}
+
+/// What an observer tells the solver after an iteration ([`Observer`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Flow {
+    /// Go on iterating.
+    Continue,
+    /// End the solve now with [`Status::Stopped`] (the trajectory after this iteration).
+    Stop,
+}
+
+/// Watches a solve: called after every iteration with that iteration's log entry (whether or
+/// not [`Options::log`] records it), and may stop the solve. A closure
+/// `FnMut(&IterationLog) -> Flow` is one. See [`super::Solver::observe`].
+pub trait Observer {
+    /// Called after each iteration.
+    fn iteration(&mut self, entry: &IterationLog) -> Flow;
+}
+
+impl<F: FnMut(&IterationLog) -> Flow> Observer for F {
+    fn iteration(&mut self, entry: &IterationLog) -> Flow {
+        self(entry)
+    }
+}
+
+/// No observer: the plain solves ([`super::Solver::ddp`], ...) build no log entry for it.
+pub(crate) struct Unobserved;
+
+impl Observer for Unobserved {
+    #[inline(always)]
+    fn iteration(&mut self, _: &IterationLog) -> Flow {
+        Flow::Continue
+    }
 }
 
 /// Where the last solve spent its work and time: how many backward passes and rollouts it
@@ -243,6 +406,7 @@ impl Solution {
 /// are measured (two clock reads per phase call, tens of nanoseconds against microseconds);
 /// without it they stay zero and only the counts are kept.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
+#[non_exhaustive]
 pub struct Profile {
     /// The whole solve, from the argument checks to the returned status.
     pub total: Duration,
@@ -318,6 +482,7 @@ impl Stopwatch {
 /// One iteration, as the per-iteration log records it. Its `Display` is one line under
 /// [`IterationLog::HEADER`].
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
 pub struct IterationLog {
     /// The iteration (1-based).
     pub iteration: usize,

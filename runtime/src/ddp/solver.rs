@@ -5,8 +5,12 @@
 use nalgebra::{SMatrix, SVector};
 
 use super::DdpError;
+use super::error::Argument;
 use super::knot::{self, KnotInput, KnotOutput};
-use super::report::{IterationLog, Options, Profile, Solution, Status, Stopwatch};
+use super::report::{
+    Flow, IterationLog, Observer, Options, Profile, Quantity, Solution, Status, Stopwatch,
+    Unobserved,
+};
 #[cfg(feature = "std")]
 use super::storage::Heap;
 use super::storage::{Fixed, IterationRecord, Storage};
@@ -65,7 +69,15 @@ impl<'a, M, C, T, const NU: usize> Problem<'a, M, C, T, NU> {
 
 /// Where a solve starts.
 #[derive(Debug, Clone, Copy)]
+#[non_exhaustive]
 pub enum WarmStart<'a, const NX: usize, const NU: usize> {
+    /// Zero controls (projected on the bounds), rolled out from `x0`.
+    Zero,
+    /// The solver's own last trajectory, states and controls, as a multiple-shooting start
+    /// (its first gap `x0 - x_0` closes along the iterations): a re-solve from a nearby `x0`
+    /// or with changed weights, without copying anything out. Before any solve that
+    /// trajectory is all zeros.
+    Last,
     /// Controls `u_0 .. u_{T-1}`, rolled out from `x0` (single shooting: no gaps).
     Controls(&'a [SVector<f64, NU>]),
     /// A state trajectory `x_0 .. x_T` and controls that need not be dynamically consistent
@@ -349,7 +361,7 @@ impl<const NX: usize, const NU: usize, S: Storage> Solver<NX, NU, S> {
         C: StageCost<NX, NU>,
         T: TerminalCost<NX>,
     {
-        self.run(problem, x0, warm, options, &FirstOrder)
+        self.run(problem, x0, warm, options, &FirstOrder, &mut Unobserved)
     }
 
     /// DDP: iLQR plus the second-order dynamics term (the Hessian of `lambda' F` with
@@ -366,7 +378,7 @@ impl<const NX: usize, const NU: usize, S: Storage> Solver<NX, NU, S> {
         C: StageCost<NX, NU>,
         T: TerminalCost<NX>,
     {
-        self.run(problem, x0, warm, options, &SecondOrder)
+        self.run(problem, x0, warm, options, &SecondOrder, &mut Unobserved)
     }
 
     /// [`Solver::ilqr`] or [`Solver::ddp`], as `method` says.
@@ -389,6 +401,38 @@ impl<const NX: usize, const NU: usize, S: Storage> Solver<NX, NU, S> {
         }
     }
 
+    /// These solves with `observer` called after every iteration (with the iteration's log
+    /// entry, whether or not [`Options::log`] records it): it can print progress, record
+    /// what it likes, or stop the solve ([`Flow::Stop`] ends it as [`Status::Stopped`]).
+    ///
+    /// ```
+    /// use costate::ddp::{Flow, Options, Problem, Solver, Status, WarmStart};
+    /// use costate::model::{LinearDynamics, QuadraticCost, QuadraticTerminalCost};
+    /// use nalgebra::{matrix, vector, SMatrix, SVector};
+    ///
+    /// let m = LinearDynamics::new(matrix![1.0, 0.1; 0.0, 1.0], matrix![0.005; 0.1]);
+    /// let cost = QuadraticCost::new(SMatrix::identity(), SMatrix::identity() * 0.1);
+    /// let terminal = QuadraticTerminalCost::new(SMatrix::identity() * 10.0, SVector::zeros());
+    /// let problem = Problem::new(&m, &cost, &terminal);
+    /// let mut solver = Solver::<2, 1>::new(50);
+    /// let mut costs = Vec::new();
+    /// let sol = solver
+    ///     .observe(|entry: &costate::ddp::IterationLog| {
+    ///         costs.push(entry.cost);
+    ///         Flow::Stop // after the first iteration
+    ///     })
+    ///     .ilqr(&problem, &vector![1.0, 0.0], WarmStart::Zero, &Options::default())?;
+    /// assert_eq!(sol.status, Status::Stopped);
+    /// assert_eq!(costs.len(), 1);
+    /// # Ok::<(), costate::ddp::DdpError>(())
+    /// ```
+    pub fn observe<O: Observer>(&mut self, observer: O) -> Observed<'_, NX, NU, S, O> {
+        Observed {
+            solver: self,
+            observer,
+        }
+    }
+
     fn validate(
         &self,
         bounds: &Option<ControlBounds<NU>>,
@@ -401,46 +445,46 @@ impl<const NX: usize, const NU: usize, S: Storage> Solver<NX, NU, S> {
             return Err(DdpError::EmptyHorizon);
         }
         options.validate()?;
-        let finite = |what: &'static str, knot: usize, v: &[f64]| match v
-            .iter()
-            .position(|e| !e.is_finite())
-        {
-            Some(index) => Err(DdpError::NonFinite { what, knot, index }),
-            None => Ok(()),
-        };
-        finite("x0", 0, x0.as_slice())?;
+        let finite =
+            |what: Argument, knot: usize, v: &[f64]| match v.iter().position(|e| !e.is_finite()) {
+                Some(index) => Err(DdpError::NonFinite { what, knot, index }),
+                None => Ok(()),
+            };
+        finite(Argument::InitialState, 0, x0.as_slice())?;
         let controls = match warm {
+            WarmStart::Zero | WarmStart::Last => &[][..],
             WarmStart::Controls(us) => us,
             WarmStart::Trajectory { states, controls } => {
                 if states.len() != n + 1 {
                     return Err(DdpError::LengthMismatch {
-                        what: "states",
+                        what: Argument::States,
                         expected: n + 1,
                         got: states.len(),
                     });
                 }
                 for (t, x) in states.iter().enumerate() {
-                    finite("states", t, x.as_slice())?;
+                    finite(Argument::States, t, x.as_slice())?;
                 }
                 controls
             }
         };
-        if controls.len() != n {
+        let given = !matches!(warm, WarmStart::Zero | WarmStart::Last);
+        if given && controls.len() != n {
             return Err(DdpError::LengthMismatch {
-                what: "controls",
+                what: Argument::Controls,
                 expected: n,
                 got: controls.len(),
             });
         }
         for (t, u) in controls.iter().enumerate() {
-            finite("controls", t, u.as_slice())?;
+            finite(Argument::Controls, t, u.as_slice())?;
         }
         if let Some(b) = bounds {
             for i in 0..NU {
                 let (lo, hi) = (b.lower[i], b.upper[i]);
                 if lo.is_nan() || hi.is_nan() || lo == f64::INFINITY || hi == f64::NEG_INFINITY {
                     return Err(DdpError::NonFinite {
-                        what: "bounds",
+                        what: Argument::Bounds,
                         knot: 0,
                         index: i,
                     });
@@ -458,19 +502,21 @@ impl<const NX: usize, const NU: usize, S: Storage> Solver<NX, NU, S> {
     }
 
     /// One solve, profiled.
-    fn run<M, C, T, H>(
+    fn run<M, C, T, H, O>(
         &mut self,
         p: &Problem<'_, M, C, T, NU>,
         x0: &SVector<f64, NX>,
         warm: WarmStart<'_, NX, NU>,
         options: &Options,
         curvature: &H,
+        observer: &mut O,
     ) -> Result<Solution, DdpError>
     where
         M: Dynamics<NX, NU>,
         C: StageCost<NX, NU>,
         T: TerminalCost<NX>,
         H: Curvature<NX, NU, M>,
+        O: Observer,
     {
         let clock = Stopwatch::start();
         self.profile = Profile::default();
@@ -486,6 +532,7 @@ impl<const NX: usize, const NU: usize, S: Storage> Solver<NX, NU, S> {
             warm,
             options,
             curvature,
+            observer,
         });
         self.profile.total = clock.elapsed();
         result
@@ -493,7 +540,8 @@ impl<const NX: usize, const NU: usize, S: Storage> Solver<NX, NU, S> {
 
     /// The iterations, in the build `isa` (which the backward passes' kernels use too).
     #[inline(always)]
-    fn iterate<M, C, T, H>(
+    #[allow(clippy::too_many_arguments)]
+    fn iterate<M, C, T, H, O>(
         &mut self,
         isa: knot::Isa,
         p: &Problem<'_, M, C, T, NU>,
@@ -501,13 +549,16 @@ impl<const NX: usize, const NU: usize, S: Storage> Solver<NX, NU, S> {
         warm: WarmStart<'_, NX, NU>,
         options: &Options,
         curvature: &H,
+        observer: &mut O,
     ) -> Result<Solution, DdpError>
     where
         M: Dynamics<NX, NU>,
         C: StageCost<NX, NU>,
         T: TerminalCost<NX>,
         H: Curvature<NX, NU, M>,
+        O: Observer,
     {
+        let started = Stopwatch::start();
         self.validate(&p.bounds, x0, &warm, options)?;
         self.regularize_value = options.regularize_value_hessian;
         let n = self.horizon();
@@ -526,26 +577,40 @@ impl<const NX: usize, const NU: usize, S: Storage> Solver<NX, NU, S> {
         for g in self.gains.iter_mut() {
             *g = SMatrix::zeros();
         }
-        let mut feasible;
-        match warm {
-            WarmStart::Controls(us) => {
-                for (dst, u) in self.us.iter_mut().zip(us) {
-                    *dst = project(u);
+        let mut feasible = match warm {
+            WarmStart::Zero | WarmStart::Controls(_) => {
+                match warm {
+                    WarmStart::Controls(us) => {
+                        for (dst, u) in self.us.iter_mut().zip(us) {
+                            *dst = project(u);
+                        }
+                    }
+                    _ => {
+                        for u in self.us.iter_mut() {
+                            *u = project(&SVector::zeros());
+                        }
+                    }
                 }
                 self.xs[0] = *x0;
                 for t in 0..n {
                     self.xs[t + 1] = p.dynamics.step(&self.xs[t], &self.us[t]);
                 }
-                feasible = true;
+                true
             }
             WarmStart::Trajectory { states, controls } => {
                 for (dst, u) in self.us.iter_mut().zip(controls) {
                     *dst = project(u);
                 }
                 self.xs.copy_from_slice(states);
-                feasible = false;
+                false
             }
-        }
+            WarmStart::Last => {
+                for u in self.us.iter_mut() {
+                    *u = project(u);
+                }
+                false
+            }
+        };
         for g in self.gaps.iter_mut() {
             *g = SVector::zeros();
         }
@@ -615,7 +680,7 @@ impl<const NX: usize, const NU: usize, S: Storage> Solver<NX, NU, S> {
                         self.profile.backward += clock.elapsed();
                         solution.regularization = mu;
                         solution.status = Status::NonFinite {
-                            what: "value function",
+                            what: Quantity::ValueFunction,
                             knot,
                         };
                         return Ok(solution);
@@ -635,7 +700,7 @@ impl<const NX: usize, const NU: usize, S: Storage> Solver<NX, NU, S> {
             };
             solution.regularization = mu;
             let Some(bw) = bw else {
-                solution.status = Status::Diverged;
+                solution.status = Status::RegularizationLimit;
                 return Ok(solution);
             };
             let (dg, dq) = self.reduction_terms(&bw, feasible);
@@ -707,30 +772,42 @@ impl<const NX: usize, const NU: usize, S: Storage> Solver<NX, NU, S> {
                 delta = delta.max(1.0) * reg.factor;
                 mu = (mu * delta).max(reg.min);
                 if mu > reg.max {
-                    solution.status = Status::Diverged;
+                    solution.status = Status::RegularizationLimit;
                     solution.regularization = mu;
                     return Ok(solution);
                 }
                 0.0
             };
+            let entry = IterationLog {
+                iteration: iteration + 1,
+                cost: solution.cost,
+                expected_reduction: full_step,
+                step,
+                regularization: solution.regularization,
+                gradient: bw.gradient,
+                max_gap: if step == 0.0 {
+                    max_gap
+                } else if feasible {
+                    0.0
+                } else {
+                    max_gap * (1.0 - step)
+                },
+                clamped: bw.clamped,
+                second_order,
+            };
             if options.log {
-                self.log.record(IterationLog {
-                    iteration: iteration + 1,
-                    cost: solution.cost,
-                    expected_reduction: full_step,
-                    step,
-                    regularization: solution.regularization,
-                    gradient: bw.gradient,
-                    max_gap: if step == 0.0 {
-                        max_gap
-                    } else if feasible {
-                        0.0
-                    } else {
-                        max_gap * (1.0 - step)
-                    },
-                    clamped: bw.clamped,
-                    second_order,
-                });
+                self.log.record(entry);
+            }
+            if observer.iteration(&entry) == Flow::Stop {
+                solution.status = Status::Stopped;
+                return Ok(solution);
+            }
+            if options
+                .time_limit
+                .is_some_and(|limit| started.elapsed() >= limit)
+            {
+                solution.status = Status::TimeLimit;
+                return Ok(solution);
             }
         }
         solution.status = Status::IterationLimit;
@@ -744,7 +821,7 @@ impl<const NX: usize, const NU: usize, S: Storage> Solver<NX, NU, S> {
         p: &Problem<'_, M, C, T, NU>,
         xs: &[SVector<f64, NX>],
         us: &[SVector<f64, NU>],
-    ) -> Result<f64, (&'static str, usize)>
+    ) -> Result<f64, (Quantity, usize)>
     where
         C: StageCost<NX, NU>,
         T: TerminalCost<NX>,
@@ -753,20 +830,20 @@ impl<const NX: usize, const NU: usize, S: Storage> Solver<NX, NU, S> {
         let mut cost = 0.0;
         for t in 0..n {
             if !xs[t].iter().all(|v| v.is_finite()) {
-                return Err(("dynamics", t.saturating_sub(1)));
+                return Err((Quantity::Dynamics, t.saturating_sub(1)));
             }
             let l = p.cost.value(t, &xs[t], &us[t]);
             if !l.is_finite() {
-                return Err(("stage cost", t));
+                return Err((Quantity::StageCost, t));
             }
             cost += l;
         }
         if !xs[n].iter().all(|v| v.is_finite()) {
-            return Err(("dynamics", n - 1));
+            return Err((Quantity::Dynamics, n - 1));
         }
         let lf = p.terminal.value(&xs[n]);
         if !lf.is_finite() {
-            return Err(("terminal cost", n));
+            return Err((Quantity::TerminalCost, n));
         }
         Ok(cost + lf)
     }
@@ -791,7 +868,7 @@ impl<const NX: usize, const NU: usize, S: Storage> Solver<NX, NU, S> {
         p: &Problem<'_, M, C, T, NU>,
         x0: &SVector<f64, NX>,
         feasible: bool,
-    ) -> Result<(), (&'static str, usize)>
+    ) -> Result<(), (Quantity, usize)>
     where
         M: Dynamics<NX, NU>,
         C: StageCost<NX, NU>,
@@ -812,7 +889,7 @@ impl<const NX: usize, const NU: usize, S: Storage> Solver<NX, NU, S> {
                     && finite(self.fx[t].as_slice())
                     && finite(self.fu[t].as_slice()))
                 {
-                    return Err(("dynamics", t));
+                    return Err((Quantity::Dynamics, t));
                 }
                 if !feasible {
                     self.gaps[t + 1] = next - self.xs[t + 1];
@@ -821,7 +898,7 @@ impl<const NX: usize, const NU: usize, S: Storage> Solver<NX, NU, S> {
                 // (a rollout's states were checked as it ran: only the gaps need a step)
                 let next = p.dynamics.step(x, u);
                 if !finite(next.as_slice()) {
-                    return Err(("dynamics", t));
+                    return Err((Quantity::Dynamics, t));
                 }
                 self.gaps[t + 1] = next - self.xs[t + 1];
             }
@@ -840,7 +917,7 @@ impl<const NX: usize, const NU: usize, S: Storage> Solver<NX, NU, S> {
                         && finite(d.lux.as_slice())
                         && finite(d.luu.as_slice())))
             {
-                return Err(("stage cost", t));
+                return Err((Quantity::StageCost, t));
             }
             if hessians && self.shared_hessians {
                 // the symmetric part the backward pass reads of l_xx, formed once for all
@@ -859,7 +936,7 @@ impl<const NX: usize, const NU: usize, S: Storage> Solver<NX, NU, S> {
             && finite(self.terminal.lx.as_slice())
             && finite(self.terminal.lxx.as_slice()))
         {
-            return Err(("terminal cost", n));
+            return Err((Quantity::TerminalCost, n));
         }
         Ok(())
     }
@@ -1028,7 +1105,7 @@ impl<const NX: usize, const NU: usize, S: Storage> Solver<NX, NU, S> {
 /// [`Solver::iterate`] as a call [`knot::Isa::vectorize`] inlines into its build (an
 /// `#[inline(always)]` closure there was left out of line: a quarter of the LQ solve ran in
 /// its baseline body, `perf record`).
-struct Iterate<'s, 'p, 'm, 'w, M, C, T, H, const NX: usize, const NU: usize, S: Storage> {
+struct Iterate<'s, 'p, 'm, 'w, M, C, T, H, O, const NX: usize, const NU: usize, S: Storage> {
     solver: &'s mut Solver<NX, NU, S>,
     isa: knot::Isa,
     p: &'p Problem<'m, M, C, T, NU>,
@@ -1036,15 +1113,17 @@ struct Iterate<'s, 'p, 'm, 'w, M, C, T, H, const NX: usize, const NU: usize, S: 
     warm: WarmStart<'w, NX, NU>,
     options: &'p Options,
     curvature: &'p H,
+    observer: &'p mut O,
 }
 
-impl<M, C, T, H, const NX: usize, const NU: usize, S> pulp::NullaryFnOnce
-    for Iterate<'_, '_, '_, '_, M, C, T, H, NX, NU, S>
+impl<M, C, T, H, O, const NX: usize, const NU: usize, S> pulp::NullaryFnOnce
+    for Iterate<'_, '_, '_, '_, M, C, T, H, O, NX, NU, S>
 where
     M: Dynamics<NX, NU>,
     C: StageCost<NX, NU>,
     T: TerminalCost<NX>,
     H: Curvature<NX, NU, M>,
+    O: Observer,
     S: Storage,
 {
     type Output = Result<Solution, DdpError>;
@@ -1059,8 +1138,70 @@ where
             warm,
             options,
             curvature,
+            observer,
         } = self;
-        solver.iterate(isa, p, x0, warm, options, curvature)
+        solver.iterate(isa, p, x0, warm, options, curvature, observer)
+    }
+}
+
+/// A solver borrowed with an observer ([`Solver::observe`]): the same three solves, each
+/// calling the observer after every iteration.
+pub struct Observed<'s, const NX: usize, const NU: usize, S: Storage, O> {
+    solver: &'s mut Solver<NX, NU, S>,
+    observer: O,
+}
+
+impl<const NX: usize, const NU: usize, S: Storage, O: Observer> Observed<'_, NX, NU, S, O> {
+    /// [`Solver::ilqr`], observed.
+    pub fn ilqr<M, C, T>(
+        mut self,
+        problem: &Problem<'_, M, C, T, NU>,
+        x0: &SVector<f64, NX>,
+        warm: WarmStart<'_, NX, NU>,
+        options: &Options,
+    ) -> Result<Solution, DdpError>
+    where
+        M: Dynamics<NX, NU>,
+        C: StageCost<NX, NU>,
+        T: TerminalCost<NX>,
+    {
+        (self.solver).run(problem, x0, warm, options, &FirstOrder, &mut self.observer)
+    }
+
+    /// [`Solver::ddp`], observed.
+    pub fn ddp<M, C, T>(
+        mut self,
+        problem: &Problem<'_, M, C, T, NU>,
+        x0: &SVector<f64, NX>,
+        warm: WarmStart<'_, NX, NU>,
+        options: &Options,
+    ) -> Result<Solution, DdpError>
+    where
+        M: SecondOrderDynamics<NX, NU>,
+        C: StageCost<NX, NU>,
+        T: TerminalCost<NX>,
+    {
+        (self.solver).run(problem, x0, warm, options, &SecondOrder, &mut self.observer)
+    }
+
+    /// [`Solver::solve`], observed.
+    pub fn solve<M, C, T>(
+        self,
+        method: Method,
+        problem: &Problem<'_, M, C, T, NU>,
+        x0: &SVector<f64, NX>,
+        warm: WarmStart<'_, NX, NU>,
+        options: &Options,
+    ) -> Result<Solution, DdpError>
+    where
+        M: SecondOrderDynamics<NX, NU>,
+        C: StageCost<NX, NU>,
+        T: TerminalCost<NX>,
+    {
+        match method {
+            Method::Ilqr => self.ilqr(problem, x0, warm, options),
+            Method::Ddp => self.ddp(problem, x0, warm, options),
+        }
     }
 }
 

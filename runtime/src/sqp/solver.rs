@@ -373,6 +373,8 @@ impl<const NX: usize, const NU: usize, const NC: usize, S: Storage> Sqp<NX, NU, 
             }
         };
         let controls = match warm {
+            // nothing given to check (the workspace's own trajectory, or zeros)
+            WarmStart::Zero | WarmStart::Last => &[][..],
             WarmStart::Controls(us) => us,
             WarmStart::Trajectory { states, controls } => {
                 check_length("states", n + 1, states.len())?;
@@ -382,7 +384,9 @@ impl<const NX: usize, const NU: usize, const NC: usize, S: Storage> Sqp<NX, NU, 
                 controls
             }
         };
-        check_length("controls", n, controls.len())?;
+        if !matches!(warm, WarmStart::Zero | WarmStart::Last) {
+            check_length("controls", n, controls.len())?;
+        }
         for (t, u) in controls.iter().enumerate() {
             finite("controls", t, u.as_slice())?;
         }
@@ -409,8 +413,11 @@ impl<const NX: usize, const NU: usize, const NC: usize, S: Storage> Sqp<NX, NU, 
         self.validate(p, x0, &warm, options, [NCS, NCT])?;
         let n = self.horizon();
         match warm {
-            WarmStart::Controls(us) => {
-                self.us.copy_from_slice(us);
+            WarmStart::Zero | WarmStart::Controls(_) => {
+                match warm {
+                    WarmStart::Controls(us) => self.us.copy_from_slice(us),
+                    _ => self.us.fill(SVector::zeros()),
+                }
                 self.xs[0] = *x0;
                 for t in 0..n {
                     self.xs[t + 1] = p.dynamics.step(&self.xs[t], &self.us[t]);
@@ -420,6 +427,8 @@ impl<const NX: usize, const NU: usize, const NC: usize, S: Storage> Sqp<NX, NU, 
                 self.xs.copy_from_slice(states);
                 self.us.copy_from_slice(controls);
             }
+            // the last solve's trajectory is already in the workspace
+            WarmStart::Last => {}
         }
         self.pis.fill(SVector::zeros());
         self.lambda.fill(zero_rows());

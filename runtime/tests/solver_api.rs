@@ -1,0 +1,270 @@
+//! The solver's API as a user meets it (issue 23): statuses that say what happened and print
+//! as such, `ensure_converged` for `?`, an observer that sees every iteration and can stop the
+//! solve, a wall-clock limit, warm starts from zeros or from the last solution, and typed
+//! fields where strings were.
+
+use core::time::Duration;
+
+use costate::ddp::{
+    AlOptions, AlStatus, Argument, DdpError, Flow, IterationLog, Method, NotConverged, Options,
+    Problem, Quantity, Setting, Solver, Status, WarmStart,
+};
+use costate::model::{QuadraticCost, QuadraticTerminalCost, Unconstrained};
+use nalgebra::{SMatrix, SVector, matrix, vector};
+
+mod common;
+use common::pendulum::Pendulum;
+
+const T: usize = 60;
+
+/// The pendulum swung up from hanging: a nonlinear problem of a few dozen iterations.
+fn swing_up() -> (
+    Pendulum,
+    QuadraticCost<2, 1>,
+    QuadraticTerminalCost<2>,
+    SVector<f64, 2>,
+) {
+    let cost = QuadraticCost::new(SMatrix::identity() * 0.01, matrix![0.05])
+        .tracking(vector![core::f64::consts::PI, 0.0], SVector::zeros());
+    let terminal = QuadraticTerminalCost::new(
+        SMatrix::identity() * 100.0,
+        vector![core::f64::consts::PI, 0.0],
+    );
+    (Pendulum::new(), cost, terminal, vector![0.0, 0.0])
+}
+
+#[test]
+fn statuses_and_solutions_print_what_happened() {
+    assert_eq!(Status::Converged.to_string(), "converged");
+    assert_eq!(
+        Status::RegularizationLimit.to_string(),
+        "regularization limit reached (no descent step found)"
+    );
+    assert_eq!(
+        Status::NonFinite {
+            what: Quantity::StageCost,
+            knot: 7
+        }
+        .to_string(),
+        "non-finite stage cost at knot 7"
+    );
+    assert_eq!(
+        AlStatus::Inner(Status::TimeLimit).to_string(),
+        "inner solve ended: time limit reached"
+    );
+    let (m, cost, terminal, x0) = swing_up();
+    let problem = Problem::new(&m, &cost, &terminal);
+    let mut solver = Solver::<2, 1>::new(T);
+    let sol = solver
+        .ddp(&problem, &x0, WarmStart::Zero, &Options::default())
+        .unwrap();
+    let line = sol.to_string();
+    assert!(line.starts_with("converged after "), "{line}");
+    assert!(line.contains(&format!("{:.9e}", sol.cost)), "{line}");
+}
+
+#[test]
+fn ensure_converged_turns_every_other_status_into_an_error_holding_the_solution() {
+    let (m, cost, terminal, x0) = swing_up();
+    let problem = Problem::new(&m, &cost, &terminal);
+    let mut solver = Solver::<2, 1>::new(T);
+    let capped = Options {
+        max_iterations: 2,
+        ..Options::default()
+    };
+    let sol = solver.ddp(&problem, &x0, WarmStart::Zero, &capped).unwrap();
+    assert_eq!(sol.status, Status::IterationLimit);
+    assert_eq!(sol.ensure_converged(), Err(NotConverged(sol)));
+    let message = NotConverged(sol).to_string();
+    assert!(
+        message.starts_with("the solve did not converge: iteration limit reached after 2"),
+        "{message}"
+    );
+    // `?` into a boxed error stops there
+    let run = || -> Result<f64, Box<dyn std::error::Error>> {
+        let mut solver = Solver::<2, 1>::new(T);
+        Ok(solver
+            .ddp(&problem, &x0, WarmStart::Zero, &capped)?
+            .ensure_converged()?
+            .cost)
+    };
+    assert!(run().is_err());
+    let full = solver
+        .ddp(&problem, &x0, WarmStart::Zero, &Options::default())
+        .unwrap();
+    assert_eq!(full.ensure_converged(), Ok(full));
+}
+
+#[test]
+fn the_observer_sees_every_iteration_and_can_stop_the_solve() {
+    let (m, cost, terminal, x0) = swing_up();
+    let problem = Problem::new(&m, &cost, &terminal);
+    let logged = Options {
+        log: true,
+        ..Options::default()
+    };
+    for method in Method::BOTH {
+        // without stopping: the observer's entries are the log's, and the result is the
+        // unobserved solve's
+        let mut plain = Solver::<2, 1>::new(T);
+        let reference = plain
+            .solve(method, &problem, &x0, WarmStart::Zero, &logged)
+            .unwrap();
+        assert!(
+            reference.converged() && reference.iterations > 3,
+            "{reference}"
+        );
+        let mut seen: Vec<IterationLog> = Vec::new();
+        let mut solver = Solver::<2, 1>::new(T);
+        let sol = solver
+            .observe(|entry: &IterationLog| {
+                seen.push(*entry);
+                Flow::Continue
+            })
+            .solve(method, &problem, &x0, WarmStart::Zero, &logged)
+            .unwrap();
+        assert_eq!(sol, reference, "{method:?}");
+        assert_eq!(seen, plain.log(), "{method:?}");
+        // stopping after the third iteration leaves that iteration's trajectory
+        let mut calls = 0;
+        let stopped = solver
+            .observe(|_: &IterationLog| {
+                calls += 1;
+                if calls == 3 {
+                    Flow::Stop
+                } else {
+                    Flow::Continue
+                }
+            })
+            .solve(method, &problem, &x0, WarmStart::Zero, &Options::default())
+            .unwrap();
+        assert_eq!(stopped.status, Status::Stopped, "{method:?}");
+        assert_eq!(calls, 3);
+        assert_eq!(stopped.cost, seen[2].cost, "{method:?}");
+    }
+}
+
+#[test]
+fn a_time_limit_ends_the_solve_after_the_iteration_that_exceeds_it() {
+    let (m, cost, terminal, x0) = swing_up();
+    let problem = Problem::new(&m, &cost, &terminal);
+    let mut solver = Solver::<2, 1>::new(T);
+    let zero = Options {
+        time_limit: Some(Duration::ZERO),
+        ..Options::default()
+    };
+    let sol = solver.ddp(&problem, &x0, WarmStart::Zero, &zero).unwrap();
+    assert_eq!(sol.status, Status::TimeLimit);
+    assert_eq!(sol.iterations, 1);
+    // a generous limit changes nothing
+    let generous = Options {
+        time_limit: Some(Duration::from_secs(3600)),
+        ..Options::default()
+    };
+    let sol = solver
+        .ddp(&problem, &x0, WarmStart::Zero, &generous)
+        .unwrap();
+    let free = solver
+        .ddp(&problem, &x0, WarmStart::Zero, &Options::default())
+        .unwrap();
+    assert_eq!(sol, free);
+    // the augmented Lagrangian ends with the inner solve's time limit
+    let constrained = problem.with_constraints(&Unconstrained, &Unconstrained);
+    let mut al = costate::ddp::AlSolver::<2, 1, 0, 0>::new(T);
+    let out = al
+        .ddp(
+            &constrained,
+            &x0,
+            WarmStart::Zero,
+            &AlOptions {
+                inner: zero,
+                ..AlOptions::default()
+            },
+        )
+        .unwrap();
+    assert_eq!(out.status, AlStatus::Inner(Status::TimeLimit), "{out}");
+}
+
+#[test]
+fn warm_starts_from_zeros_and_from_the_last_solution() {
+    let (m, cost, terminal, x0) = swing_up();
+    let problem = Problem::new(&m, &cost, &terminal);
+    let o = Options::default();
+    let mut a = Solver::<2, 1>::new(T);
+    let mut b = Solver::<2, 1>::new(T);
+    let zeros = vec![SVector::zeros(); T];
+    let from_zero = a.ddp(&problem, &x0, WarmStart::Zero, &o).unwrap();
+    let from_slice = b
+        .ddp(&problem, &x0, WarmStart::Controls(&zeros), &o)
+        .unwrap();
+    assert_eq!(from_zero, from_slice);
+    assert_eq!(a.states(), b.states());
+    // a re-solve from its own solution takes no step
+    let again = a.ddp(&problem, &x0, WarmStart::Last, &o).unwrap();
+    assert!(again.converged() && again.iterations == 0, "{again}");
+    assert_eq!(a.controls(), b.controls());
+    // from a moved initial state the first gap is open and closes
+    let moved = vector![0.1, 0.0];
+    let shifted = a.ddp(&problem, &moved, WarmStart::Last, &o).unwrap();
+    assert!(shifted.converged(), "{shifted}");
+    assert!(
+        shifted.iterations < from_zero.iterations,
+        "{shifted} vs {from_zero}"
+    );
+    assert_eq!(a.states()[0], moved);
+}
+
+#[test]
+fn malformed_input_names_its_argument_and_option_by_type() {
+    let (m, cost, terminal, _) = swing_up();
+    let problem = Problem::new(&m, &cost, &terminal);
+    let mut solver = Solver::<2, 1>::new(T);
+    let o = Options::default();
+    assert_eq!(
+        solver.ddp(&problem, &vector![f64::NAN, 0.0], WarmStart::Zero, &o),
+        Err(DdpError::NonFinite {
+            what: Argument::InitialState,
+            knot: 0,
+            index: 0
+        })
+    );
+    let e = solver
+        .ddp(
+            &problem,
+            &vector![0.0, 0.0],
+            WarmStart::Zero,
+            &Options {
+                reduction_tolerance: -1.0,
+                ..o
+            },
+        )
+        .unwrap_err();
+    assert_eq!(
+        e,
+        DdpError::InvalidOption {
+            option: Setting::ReductionTolerance,
+            requirement: "finite and >= 0"
+        }
+    );
+    assert_eq!(
+        e.to_string(),
+        "invalid option `reduction_tolerance`: finite and >= 0"
+    );
+    let mut regularization = o.regularization;
+    regularization.factor = 1.0;
+    assert!(matches!(
+        solver.ddp(
+            &problem,
+            &vector![0.0, 0.0],
+            WarmStart::Zero,
+            &Options {
+                regularization,
+                ..o
+            }
+        ),
+        Err(DdpError::InvalidOption {
+            option: Setting::Regularization,
+            ..
+        })
+    ));
+}
