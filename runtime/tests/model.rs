@@ -420,3 +420,80 @@ fn non_finite_input_and_output_are_reported_not_passed() {
         ["g_over_l", "damping"]
     );
 }
+
+/// A step whose `d2/du2` is `O(dt^2)` and weak against its `O(dt)` control gradient, as in an
+/// RK step of a mechanical model: `x+ = [x0 + dt x1, x1 + dt u + c dt^2 u^3]`, `c = 1e-4`.
+struct WeakCurvature {
+    dt: f64,
+}
+
+impl WeakCurvature {
+    const C: f64 = 1e-4;
+}
+
+impl Dynamics<2, 1> for WeakCurvature {
+    fn step(&self, x: &SVector<f64, 2>, u: &SVector<f64, 1>) -> SVector<f64, 2> {
+        let h = self.dt;
+        vector![
+            x[0] + h * x[1],
+            x[1] + h * u[0] + Self::C * h * h * u[0].powi(3)
+        ]
+    }
+
+    fn linearize(
+        &self,
+        x: &SVector<f64, 2>,
+        u: &SVector<f64, 1>,
+        fx: &mut SMatrix<f64, 2, 2>,
+        fu: &mut SMatrix<f64, 2, 1>,
+    ) -> SVector<f64, 2> {
+        let h = self.dt;
+        *fx = matrix![1.0, h; 0.0, 1.0];
+        *fu = matrix![0.0; h + 3.0 * Self::C * h * h * u[0] * u[0]];
+        self.step(x, u)
+    }
+}
+
+impl costate::model::SecondOrderDynamics<2, 1> for WeakCurvature {
+    fn lambda_hessian(
+        &self,
+        _x: &SVector<f64, 2>,
+        u: &SVector<f64, 1>,
+        lambda: &SVector<f64, 2>,
+        hxx: &mut SMatrix<f64, 2, 2>,
+        hux: &mut SMatrix<f64, 1, 2>,
+        huu: &mut SMatrix<f64, 1, 1>,
+    ) {
+        *hxx = SMatrix::zeros();
+        *hux = SMatrix::zeros();
+        *huu = matrix![6.0 * Self::C * self.dt * self.dt * u[0] * lambda[1]];
+    }
+}
+
+/// The checker's floor keeps the rounding of a small second-derivative block (1e-8 against
+/// the 1e-2 it is differenced from) near `eps / (step floor)`: with the default floor the
+/// correct `huu` passes 1e-7 at every point, where the earlier floor of 1e-4 let its rounding
+/// reach past it.
+#[test]
+fn a_weak_second_derivative_block_is_checked_to_the_usual_tolerance() {
+    let m = WeakCurvature { dt: 0.01 };
+    let worst = |opts: &FdOptions| {
+        let mut worst: f64 = 0.0;
+        for i in 0..400 {
+            let s = i as f64;
+            let x = vector![(0.37 * s).sin(), (0.91 * s).cos()];
+            let u = vector![3.0 * (1.3 * s).sin()];
+            let lambda = vector![(2.1 * s).cos(), 1.0 + (0.7 * s).sin()];
+            let r = check::second_order(&m, &x, &u, &lambda, opts).unwrap();
+            worst = worst.max(r.worst().error);
+        }
+        worst
+    };
+    let default = worst(&FdOptions::default());
+    let earlier = worst(&FdOptions {
+        floor: 1e-4,
+        ..FdOptions::default()
+    });
+    assert!(default < 1e-7, "{default:e}");
+    assert!(earlier > 1e-7, "{earlier:e}");
+}

@@ -42,7 +42,7 @@ where
             .and_then(|r| r.ensure(1e-6))
             .map_err(|e| at("fx, fu", &e))?;
         check::second_order(model, &x, &u, &lambda, &opts)
-            .and_then(|r| r.ensure(1e-5))
+            .and_then(|r| r.ensure(1e-6))
             .map_err(|e| at("lambda-Hessian", &e))?;
         check::stage_cost(cost, 0, &x, &u, &opts)
             .and_then(|r| r.ensure(1e-6))

@@ -167,10 +167,10 @@ fn matches_the_plain_step_with<M, const NX: usize, const NU: usize>(
         let plain_model = Plain(&plain);
         let r = check::dynamics(&Mixed(model, &plain_model), &x, &u, &opts).unwrap();
         assert!(r.ensure(1e-6).is_ok(), "{name}: {r}");
-        // second differences of an RK step: `huu` is O(dt^2) below the values the checker's
-        // error floor is relative to, so its differences carry ~1e-6 relative noise
+        // an RK step's `huu` is O(dt^2) below the `fu' lambda` it is differenced from: the
+        // checker's floor keeps its rounding below 4e-8, so the usual tolerance holds
         let r = check::second_order(model, &x, &u, &lambda, &opts).unwrap();
-        assert!(r.ensure(1e-5).is_ok(), "{name}: {r}");
+        assert!(r.ensure(1e-6).is_ok(), "{name}: {r}");
     }
 }
 

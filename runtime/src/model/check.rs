@@ -14,7 +14,11 @@
 //! much smaller than the function it comes from, where the rounding error of the differences
 //! (about `eps |f| / h`) would dominate and the error is taken relative to `floor * |f|`.
 //! Central differences with the default step are accurate to about `1e-10` relative on smooth
-//! functions of moderate curvature, so a tolerance of `1e-6` separates rounding from mistakes.
+//! functions of moderate curvature, and a block below the floor carries at most about
+//! `eps / (step floor)` = 4e-8 of rounding, so a tolerance of `1e-6` separates rounding from
+//! mistakes. That bound is what the small blocks need: the `d2/du2` block of an RK step is
+//! `O(dt^2)` against `O(dt)` for the `fu' lambda` it is differenced from (1e-8 against 1e-2 on
+//! the 2-link arm), and with the earlier floor of `1e-4` its rounding reached 2.4e-7.
 //!
 //! ```
 //! use costate::model::{LinearDynamics, check};
@@ -44,7 +48,7 @@ pub struct FdOptions {
     /// `eps^(1/3)`, balances the truncation and rounding errors of central differences.
     pub step: f64,
     /// The smallest scale an entry's error is relative to, as a fraction of the magnitude of
-    /// the differenced function's values (see the module docs). Default `1e-4`.
+    /// the differenced function's values (see the module docs). Default `1e-3`.
     pub floor: f64,
 }
 
@@ -52,7 +56,7 @@ impl Default for FdOptions {
     fn default() -> Self {
         Self {
             step: 6.055_454_452_393_339_5e-6,
-            floor: 1e-4,
+            floor: 1e-3,
         }
     }
 }
