@@ -86,9 +86,12 @@
 //!     let problem = Problem::new(&model, &task, &task).with_bounds(-limit, limit);
 //!     let mut solver = Solver::<2, 1>::new(horizon); // the workspace, reused by every solve
 //!     let x0 = SVector::zeros(); // hanging down at rest
-//!     let us = vec![SVector::zeros(); horizon];
-//!     let solution = solver.ddp(&problem, &x0, WarmStart::Controls(&us), &Options::default())?;
-//!     assert!(solution.converged(), "{:?}", solution.status);
+//!     // `?` on the solve refuses malformed input; `ensure_converged` refuses a solve that
+//!     // ended for any other reason than convergence (its status says which)
+//!     let solution = solver
+//!         .ddp(&problem, &x0, WarmStart::Zero, &Options::default())?
+//!         .ensure_converged()?;
+//!     println!("{solution}");
 //!     let end = solver.states()[horizon];
 //!     assert!((end[0] - std::f64::consts::PI).abs() < 0.05 && end[1].abs() < 0.1);
 //!     assert!(solver.controls().iter().all(|u| u[0].abs() <= 3.0));
@@ -151,9 +154,11 @@
 //! **From a solver**, bad input is a typed error, never a panic or a NaN: wrong sizes, NaN or
 //! infinite states and controls, bounds with lower > upper, a model returning non-finite
 //! values ([`crate::ddp::DdpError`] names which and where). A solve that runs but does not
-//! succeed returns its [`crate::ddp::Status`] (converged, iteration limit, diverged, a non-finite model
-//! value at a knot) with the
-//! numbers in [`crate::ddp::Solution`]. The Riccati and Lyapunov solvers report structural
+//! succeed returns its [`crate::ddp::Status`] (converged, iteration or time limit, stopped by an
+//! observer, regularisation limit, a non-finite model value at a knot) with the numbers in
+//! [`crate::ddp::Solution`], which prints as one line and must be used;
+//! [`crate::ddp::Solution::ensure_converged`] makes anything but convergence an error for `?`.
+//! To watch a solve as it runs, or stop it, pass a closure to [`crate::ddp::Solver::observe`]. The Riccati and Lyapunov solvers report structural
 //! causes ([`crate::lqr::LqrError::NotStabilizable`] with the eigenvalue, ...).
 //!
 //! # Where next
