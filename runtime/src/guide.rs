@@ -117,7 +117,56 @@
 //! second-order term (`2nd`) or the Gauss-Newton one (`1st`). The examples print it (`cargo run --release -p
 //! costate-examples --example pendulum`).
 //!
-//! # 6. Without the macro
+//! # 6. A robot from its URDF
+//!
+//! A manipulator is declared by its URDF inside the same module, with costs over its frames.
+//! The macro reads the file at compile time (the path relative to the declaring crate's
+//! `Cargo.toml`; editing the file rebuilds), and writes the state `q, v` and the torques `tau`
+//! of the movable joints in tree order, the URDF's limits as constants (`EFFORT_LIMIT`, ...),
+//! the forward dynamics by spatial algebra (CRBA and a straight-line `L D L'`, checked against
+//! Pinocchio 4.0.0 to 1e-12) and their exact derivatives. In cost bodies, `frame_position`,
+//! `frame_rotation`, `frame_velocity`, `orientation_error` (`sin(theta) a`, zero at the
+//! target), `orientation_distance` (`1 - cos(theta)`) and `gravity_torque` read the robot, a
+//! frame by its URDF name (a name the URDF lacks is a compile error listing the frames):
+//!
+//! ```ignore
+//! #[costate::model]
+//! pub mod panda {
+//!     #[robot(urdf = "robots/panda.urdf", integrator = semi_implicit_euler, dt = 0.01)]
+//!     pub struct Panda;
+//!
+//!     #[cost_inputs]
+//!     pub struct Reach {
+//!         #[default = [0.45, -0.3, 0.35]]
+//!         pub position: [f64; 3],
+//!         #[default = [0.0, -1.0, 0.0, -1.0, 0.0, 0.0, 0.0, 0.0, -1.0]]
+//!         pub rotation: [f64; 9],
+//!     }
+//!
+//!     #[stage_cost]
+//!     pub fn running(x: &State, u: &Control, c: &Reach) -> f64 {
+//!         let p = frame_position("panda_hand_tcp", x);
+//!         let g = gravity_torque(x); // the torques that hold the arm still
+//!         let mut effort = 0.0;
+//!         for i in 0..7 {
+//!             effort += 0.5 * (u.tau[i] - g[i]).powi(2);
+//!         }
+//!         0.5 * ((p[0] - c.position[0]).powi(2) + (p[1] - c.position[1]).powi(2)
+//!             + (p[2] - c.position[2]).powi(2))
+//!             + 0.1 * orientation_distance("panda_hand_tcp", x, c.rotation)
+//!             + 1e-3 * effort
+//!     }
+//!     // #[terminal_cost] likewise
+//! }
+//! ```
+//!
+//! The whole task, with the torques bounded by `EFFORT_LIMIT`, is the repository's
+//! `examples/src/models/panda.rs`, solved by DDP in `examples/examples/panda_reach.rs` (which CI
+//! runs). Robot models are large: their derivative kernels run to thousands of statements (the
+//! Panda takes 8-12 s to expand), and DDP's second-order term dominates their solves (the
+//! backward passes are 78% of `panda_reach`'s time).
+//!
+//! # 7. Without the macro
 //!
 //! The solvers take any implementation of the [`crate::model`](mod@crate::model) traits: a model written by hand,
 //! generated elsewhere, or linear ([`crate::model::LinearDynamics`],
@@ -125,7 +174,7 @@
 //! (`Dynamics<NX, NU>`), so a solver's arrays are sized at compile time; the
 //! [`crate::model::check`] functions above tell a hand-written derivative's wrong block and entry.
 //!
-//! # 7. Reading the errors
+//! # 8. Reading the errors
 //!
 //! **In a model**, every mistake is a compile error under the token that caused it, with a
 //! sentence saying what is allowed instead, and all of a model's mistakes come in one build:
