@@ -535,7 +535,8 @@ impl<const NX: usize, const NU: usize, S: Storage> Mpc<NX, NU, S> {
     }
 
     /// Runs `steps` MPC steps (each a [`Mpc::step`], so the dynamics need second-order
-    /// derivatives even under [`Method::Ilqr`]) against `plant(x, u, k) -> x+` from `x0` (the plant may differ
+    /// derivatives even under [`Method::Ilqr`]; [`Mpc::closed_loop_first_order`] does without)
+    /// against `plant(x, u, k) -> x+` from `x0` (the plant may differ
     /// from the problem's model: other parameters, noise, pushes at given `k`), timing each
     /// solve. Stops at the first [`DdpError`] (a plant that returned NaN, for one). `std`
     /// only (it records the run in `Vec`s and reads the clock).
@@ -558,6 +559,32 @@ impl<const NX: usize, const NU: usize, S: Storage> Mpc<NX, NU, S> {
             x0,
             steps,
             |x| self.step(problem, x),
+            plant,
+        )
+    }
+
+    /// [`Mpc::closed_loop`] for dynamics without second-order derivatives (a learned model, a
+    /// simulator's Jacobians): every step is [`Mpc::step_first_order`], iLQR whatever
+    /// [`Method`] the controller was built with.
+    #[cfg(feature = "std")]
+    pub fn closed_loop_first_order<M, C, T>(
+        &mut self,
+        problem: &Problem<'_, M, C, T, NU>,
+        x0: &SVector<f64, NX>,
+        steps: usize,
+        plant: impl FnMut(&SVector<f64, NX>, &SVector<f64, NU>, usize) -> SVector<f64, NX>,
+    ) -> Result<ClosedLoop<NX, NU>, DdpError>
+    where
+        M: Dynamics<NX, NU>,
+        C: StageCost<NX, NU>,
+        T: TerminalCost<NX>,
+    {
+        ClosedLoop::run(
+            problem.cost,
+            problem.terminal,
+            x0,
+            steps,
+            |x| self.step_first_order(problem, x),
             plant,
         )
     }

@@ -268,3 +268,56 @@ fn malformed_input_names_its_argument_and_option_by_type() {
         })
     ));
 }
+
+/// The pendulum seen through its first derivatives only (as a learned model or a simulator
+/// would be): it implements `Dynamics` and nothing else.
+struct FirstOrderOnly(Pendulum);
+
+impl costate::model::Dynamics<2, 1> for FirstOrderOnly {
+    fn step(&self, x: &SVector<f64, 2>, u: &SVector<f64, 1>) -> SVector<f64, 2> {
+        self.0.step(x, u)
+    }
+
+    fn linearize(
+        &self,
+        x: &SVector<f64, 2>,
+        u: &SVector<f64, 1>,
+        fx: &mut SMatrix<f64, 2, 2>,
+        fu: &mut SMatrix<f64, 2, 1>,
+    ) -> SVector<f64, 2> {
+        self.0.linearize(x, u, fx, fu)
+    }
+}
+
+/// MPC on dynamics without second-order derivatives: the first-order closed loop runs iLQR
+/// at every step, and matches the closed loop of the full model under `Method::Ilqr` bit for
+/// bit (times aside).
+#[test]
+fn mpc_runs_ilqr_on_first_order_dynamics() {
+    use costate::model::Dynamics;
+    use costate::mpc::Mpc;
+    let (m, cost, terminal, x0) = swing_up();
+    let capped = Options {
+        max_iterations: 4,
+        ..Options::default()
+    };
+    let plant = |x: &SVector<f64, 2>, u: &SVector<f64, 1>, _| m.step(x, u);
+    let first = FirstOrderOnly(m);
+    let mut ddp_built = Mpc::<2, 1>::new(T, Method::Ddp, capped);
+    let run = ddp_built
+        .closed_loop_first_order(&Problem::new(&first, &cost, &terminal), &x0, 30, plant)
+        .unwrap();
+    let mut ilqr = Mpc::<2, 1>::new(T, Method::Ilqr, capped);
+    let reference = ilqr
+        .closed_loop(&Problem::new(&m, &cost, &terminal), &x0, 30, plant)
+        .unwrap();
+    assert_eq!(run.states, reference.states);
+    assert_eq!(run.iterations, reference.iterations);
+    assert_eq!(run.cost, reference.cost);
+    // every step iterated (the loop is not a rollout of stale controls)
+    assert!(
+        run.iterations.iter().all(|&k| k >= 1),
+        "{:?}",
+        run.iterations
+    );
+}
