@@ -430,3 +430,22 @@ fn seeded_problems_meet_the_peers_optima() {
         }
     }
 }
+
+/// The QP's outcome reads as a sentence: the status, the iterations and the residuals.
+#[test]
+fn a_qp_report_prints_its_status_and_residuals() {
+    use costate::qp::Status;
+    assert_eq!(Status::Solved.to_string(), "solved");
+    assert_eq!(
+        Status::NotConvex { knot: 3 }.to_string(),
+        "not convex at knot 3"
+    );
+    assert_eq!(
+        Status::PrimalInfeasible {
+            residual: 1e-12,
+            farkas: -0.5
+        }
+        .to_string(),
+        "primal infeasible (Farkas certificate: residual 1.00e-12, bound -5.00e-1)"
+    );
+}

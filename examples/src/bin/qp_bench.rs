@@ -99,8 +99,10 @@ fn case<const NX: usize, const NU: usize, const NC: usize>(
     let report = report.expect("at least one solve");
     if std::env::var_os("QP_LOG").is_some() {
         let logged = Options::default();
-        qp.solve(&p, &logged, Start::Cold)
+        let logged_report = qp
+            .solve(&p, &logged, Start::Cold)
             .expect("a well-formed problem");
+        println!("{name}: {logged_report}");
         println!("{name}: iteration, cost, mu, primal, dual, alpha_affine, sigma, alpha");
         for e in qp.log() {
             println!(

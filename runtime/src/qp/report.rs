@@ -1,6 +1,8 @@
 //! What a QP solve is told ([`Options`], [`Start`]) and what it says ([`Status`],
 //! [`Report`], one [`IterationLog`] per iteration).
 
+use core::fmt;
+
 use super::QpError;
 
 /// The solver's settings; [`Options::default`] is tight enough to meet the peers at a
@@ -107,6 +109,7 @@ pub enum Start {
 
 /// How a solve ended.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
 pub enum Status {
     /// The tolerances of [`Options`] are met.
     Solved,
@@ -142,6 +145,7 @@ pub enum Status {
 
 /// One interior-point iteration, as [`super::Qp::log`] keeps it.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
 pub struct IterationLog {
     /// The iteration, from 0 (the starting point's residuals).
     pub iteration: usize,
@@ -164,6 +168,8 @@ pub struct IterationLog {
 /// The outcome of a solve (the solution itself stays in the workspace: [`super::Qp::states`],
 /// [`super::Qp::controls`], the multipliers).
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[must_use = "a QP solve can end infeasible or at its iteration limit: check `status`"]
+#[non_exhaustive]
 pub struct Report {
     /// How it ended.
     pub status: Status,
@@ -177,4 +183,40 @@ pub struct Report {
     pub dual: f64,
     /// The final mean complementarity.
     pub mu: f64,
+}
+
+impl Report {
+    /// `status == Status::Solved`.
+    pub fn solved(&self) -> bool {
+        self.status == Status::Solved
+    }
+}
+
+impl fmt::Display for Status {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Status::Solved => f.write_str("solved"),
+            Status::PrimalInfeasible { residual, farkas } => write!(
+                f,
+                "primal infeasible (Farkas certificate: residual {residual:.2e}, bound {farkas:.2e})"
+            ),
+            Status::DualInfeasible { residual, slope } => write!(
+                f,
+                "dual infeasible (unbounded ray: residual {residual:.2e}, slope {slope:.2e})"
+            ),
+            Status::IterationLimit => f.write_str("iteration limit reached"),
+            Status::NotConvex { knot } => write!(f, "not convex at knot {knot}"),
+            Status::NonFinite => f.write_str("non-finite residual"),
+        }
+    }
+}
+
+impl fmt::Display for Report {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(
+            f,
+            "{} after {} iterations: cost {:.9e}, primal {:.2e}, dual {:.2e}, mu {:.2e}",
+            self.status, self.iterations, self.cost, self.primal, self.dual, self.mu
+        )
+    }
 }
