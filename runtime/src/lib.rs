@@ -63,6 +63,10 @@
 //! user names the versions costate was built with.
 
 #![cfg_attr(not(feature = "std"), no_std)]
+// docs.rs (`[package.metadata.docs.rs]`: every feature, `--cfg docsrs`, nightly) marks each
+// item that needs a feature (`std`, `lqr`, ..) with it: nightly's `doc_cfg` derives the marks
+// from the `#[cfg]`s themselves. Stable builds never see the attribute.
+#![cfg_attr(docsrs, feature(doc_cfg))]
 
 #[cfg(feature = "adp")]
 pub mod adp;
