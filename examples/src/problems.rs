@@ -7,7 +7,7 @@ use costate::ddp::{
 };
 use costate::hjb::policy_iteration::{HjbPiOptions, HjbPiSolution, InputCost, policy_iteration};
 use costate::learn::{self, IterationLog, LearnError, LearnedIlqr};
-use costate::lqr::{LqrError, ToNalgebra, dare};
+use costate::lqr::{LqrError, fixed};
 use costate::model::Dynamics;
 use costate::mpc::{ClosedLoop, ConstrainedMpc, Mpc};
 use costate::nalgebra::{SMatrix, SVector, vector};
@@ -352,14 +352,7 @@ pub fn cartpole_upright_lqr(
     let (mut fx, mut fu) = (SMatrix::<f64, 4, 4>::zeros(), SMatrix::<f64, 4, 1>::zeros());
     model.linearize(&SVector::from(UPRIGHT), &SVector::zeros(), &mut fx, &mut fu);
     let q = SMatrix::<f64, 4, 4>::from_diagonal(&vector![1.0, 10.0, 0.1, 0.1]);
-    let s = dare(fx, fu, q, SMatrix::<f64, 1, 1>::new(0.01))?;
-    let k: SMatrix<f64, 1, 4> = s.k.to_smatrix().ok_or(LqrError::DimensionMismatch {
-        what: "K",
-        expected_rows: 1,
-        expected_cols: 4,
-        got_rows: s.k.nrows(),
-        got_cols: s.k.ncols(),
-    })?;
+    let k = fixed::dare(&fx, &fu, &q, &SMatrix::<f64, 1, 1>::new(0.01))?.k;
     Ok((k, fx + fu * k))
 }
 

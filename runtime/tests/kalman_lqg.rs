@@ -1,9 +1,8 @@
 //! Kalman filter against the dual DARE, and LQG against LQR on raw measurements on a noisy
 //! double integrator (fixed seed).
 
+use costate::lqr::fixed::dlqr;
 use costate::lqr::kalman::{KalmanFilter, Lqg, set_point, steady_state_kalman};
-use costate::lqr::riccati::dlqr;
-use faer::Mat;
 use nalgebra::{Matrix2, Matrix2x1, SMatrix, Vector1, Vector2};
 use rand::SeedableRng;
 use rand::rngs::StdRng;
@@ -69,16 +68,8 @@ fn lqg_beats_lqr_on_raw_measurements() {
     let (sw, sv) = (0.02, 0.3);
     let w = Matrix2::new((sw * DT) * (sw * DT), 0.0, 0.0, sw * sw);
     let v = Matrix2::identity() * (sv * sv);
-    let to = |m: &SMatrix<f64, 2, 2>| Mat::from_fn(2, 2, |i, j| m[(i, j)]);
-    let k = dlqr(
-        to(&a).as_ref(),
-        Mat::from_fn(2, 1, |i, _| b[i]).as_ref(),
-        to(&q).as_ref(),
-        Mat::from_fn(1, 1, |_, _| 0.1).as_ref(),
-    )
-    .unwrap();
-    let kk = -SMatrix::<f64, 1, 2>::new(k.k[(0, 0)], k.k[(0, 1)]); // dlqr: u = -K x
-    let raw = closed_loop_cost(|_, y| (kk * y)[0], 42);
+    let lqr = dlqr(&a, &b, &q, &r).unwrap();
+    let raw = closed_loop_cost(|_, y| lqr.control(y)[0], 42);
     let fresh_lqg = Lqg::<2, 1, 2>::new(
         a,
         b,
@@ -104,7 +95,7 @@ fn lqg_beats_lqr_on_raw_measurements() {
     );
     println!("closed-loop cost: LQG {lqg_cost:.4}, LQR on raw measurements {raw:.4}");
     // same LQR gain in both (separation principle)
-    assert_eq!(lqg.k, kk);
+    assert_eq!(lqg.k, -lqr.k_matlab);
     assert!(
         lqg_cost < 0.9 * raw,
         "LQG {lqg_cost} vs LQR on raw measurements {raw}"

@@ -1,23 +1,18 @@
 //! MPC on iLQR / DDP: on a linear-quadratic problem whose terminal weight is the DARE
 //! solution, the receding-horizon control is the infinite-horizon LQR law (computed by
-//! `lqr::dlqr`, independently); the shifted warm start makes later steps cheap; a mismatched,
+//! `lqr::fixed::dare`, independently); the shifted warm start makes later steps cheap; a mismatched,
 //! pushed plant is held upright; bad input is a typed error that keeps the warm start; a step
 //! allocates nothing.
 
 use costate::ddp::Method;
 use costate::ddp::{DdpError, Fixed, Options, Problem};
-use costate::faer::MatRef;
-use costate::lqr::dlqr;
+use costate::lqr::fixed;
 use costate::model::{Dynamics, LinearDynamics, QuadraticCost, QuadraticTerminalCost};
 use costate::mpc::Mpc;
 use nalgebra::{SMatrix, SVector, matrix, vector};
 
 mod common;
 use common::pendulum::Pendulum;
-
-fn view(m: &[f64], rows: usize, cols: usize) -> MatRef<'_, f64> {
-    MatRef::from_column_major_slice(m, rows, cols)
-}
 
 #[test]
 fn with_the_dare_terminal_weight_mpc_applies_the_lqr_law() {
@@ -26,15 +21,8 @@ fn with_the_dare_terminal_weight_mpc_applies_the_lqr_law() {
     let b = matrix![0.0, 0.1; 0.1, 0.0; 0.05, 0.05];
     let q = SMatrix::<f64, 3, 3>::from_diagonal(&vector![1.0, 0.5, 2.0]);
     let r = matrix![0.1, 0.02; 0.02, 0.2];
-    let lq = dlqr(
-        view(a.as_slice(), 3, 3),
-        view(b.as_slice(), 3, 2),
-        view(q.as_slice(), 3, 3),
-        view(r.as_slice(), 2, 2),
-    )
-    .unwrap();
-    let p = SMatrix::<f64, 3, 3>::from_fn(|i, j| lq.p[(i, j)]);
-    let k = SMatrix::<f64, 2, 3>::from_fn(|i, j| -lq.k[(i, j)]); // dlqr: u = -K x; ours u = K x
+    let lq = fixed::dare(&a, &b, &q, &r).unwrap();
+    let (p, k) = (lq.p, lq.k); // u = K x, as the MPC's gain
     let m = LinearDynamics::new(a, b);
     let (cost, term) = (
         QuadraticCost::new(q, r),
@@ -47,7 +35,7 @@ fn with_the_dare_terminal_weight_mpc_applies_the_lqr_law() {
         for _ in 0..10 {
             let step = mpc.step(&problem, &x).unwrap();
             assert!(step.solution.converged());
-            let law = k * x;
+            let law = lq.control(&x);
             assert!(
                 (step.control - law).amax() < 1e-9 * (1.0 + law.amax()),
                 "{solve:?}"

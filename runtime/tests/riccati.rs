@@ -61,7 +61,7 @@ fn power_plant_matches_scipy() {
         rel_err(&c.p, &mat(&d["P_care"]))
     );
     // SciPy's reference writes u = K x; lqr follows MATLAB: u = -K x
-    assert!(rel_err(&(-&c.k), &mat(&d["K_care"])) < 1e-12);
+    assert!(rel_err(&(-&c.k_matlab), &mat(&d["K_care"])) < 1e-12);
     let (ad, bd, qd, rd) = (mat(&d["Ad"]), mat(&d["Bd"]), mat(&d["Qd"]), mat(&d["Rd"]));
     let s = dlqr(ad.as_ref(), bd.as_ref(), qd.as_ref(), rd.as_ref()).unwrap();
     assert!(
@@ -69,7 +69,7 @@ fn power_plant_matches_scipy() {
         "{:e}",
         rel_err(&s.p, &mat(&d["P_dare"]))
     );
-    assert!(rel_err(&(-&s.k), &mat(&d["K_dare"])) < 1e-10);
+    assert!(rel_err(&(-&s.k_matlab), &mat(&d["K_dare"])) < 1e-10);
 }
 
 #[test]

@@ -8,8 +8,7 @@
 use costate::ddp::{
     AlOptions, AlSolver, DdpError, Method, Options, Problem, Solver, Status, WarmStart,
 };
-use costate::faer::MatRef;
-use costate::lqr::dlqr;
+use costate::lqr::fixed;
 use costate::model::{
     Dynamics, LinearDynamics, QuadraticCost, QuadraticTerminalCost, Unconstrained,
 };
@@ -168,10 +167,6 @@ fn gaps_counted_as_closed_are_reported_at_their_true_size() {
     assert_eq!(max_gap(&m, &x0, solver.states(), solver.controls()), 0.0);
 }
 
-fn view(m: &[f64], rows: usize, cols: usize) -> MatRef<'_, f64> {
-    MatRef::from_column_major_slice(m, rows, cols)
-}
-
 /// With the DARE solution as terminal weight the optimal control is the LQR law `K x` at every
 /// knot. An MPC step that takes no iteration (`max_iterations = 0`) from the optimal
 /// trajectory of another state `x_a` leaves the first gap `x - x_a` open: its control must be
@@ -182,15 +177,8 @@ fn an_mpc_step_with_its_first_gap_open_applies_the_feedback_from_x0() {
     let b = matrix![0.0; 0.1];
     let q = SMatrix::<f64, 2, 2>::identity();
     let r = matrix![0.1];
-    let lq = dlqr(
-        view(a.as_slice(), 2, 2),
-        view(b.as_slice(), 2, 1),
-        view(q.as_slice(), 2, 2),
-        view(r.as_slice(), 1, 1),
-    )
-    .unwrap();
-    let p = SMatrix::<f64, 2, 2>::from_fn(|i, j| lq.p[(i, j)]);
-    let k = SMatrix::<f64, 1, 2>::from_fn(|i, j| -lq.k[(i, j)]);
+    let lq = fixed::dare(&a, &b, &q, &r).unwrap();
+    let (p, k) = (lq.p, lq.k);
     let m = LinearDynamics::new(a, b);
     let (cost, terminal) = (
         QuadraticCost::new(q, r),

@@ -17,11 +17,10 @@
 //! a set point `(x_ref, u_ref)`: `u = u_ref + K (x^ - x_ref)`. [`set_point`] computes the
 //! equilibrium `(x_ref, u_ref)` that puts a chosen output at a target.
 
-use faer::Mat;
 use nalgebra::{Cholesky, DMatrix, DVector, SMatrix, SVector};
 
 use super::LqrError;
-use super::riccati::{RiccatiSolution, dare};
+use super::fixed;
 
 fn finite<const R: usize, const C: usize>(
     what: &'static str,
@@ -35,14 +34,6 @@ fn finite<const R: usize, const C: usize>(
             col: k / R,
         }),
     }
-}
-
-fn to_faer<const R: usize, const C: usize>(m: &SMatrix<f64, R, C>) -> Mat<f64> {
-    Mat::from_fn(R, C, |i, j| m[(i, j)])
-}
-
-fn from_faer<const R: usize, const C: usize>(m: &Mat<f64>) -> SMatrix<f64, R, C> {
-    SMatrix::from_fn(|i, j| m[(i, j)])
 }
 
 /// A discrete-time Kalman filter on fixed-size matrices (allocation-free).
@@ -174,13 +165,8 @@ pub fn steady_state_kalman<const NX: usize, const NY: usize>(
     w: &SMatrix<f64, NX, NX>,
     v: &SMatrix<f64, NY, NY>,
 ) -> Result<SteadyStateKalman<NX, NY>, LqrError> {
-    let s: RiccatiSolution = dare(
-        to_faer(&a.transpose()).as_ref(),
-        to_faer(&c.transpose()).as_ref(),
-        to_faer(w).as_ref(),
-        to_faer(v).as_ref(),
-    )?;
-    let p: SMatrix<f64, NX, NX> = from_faer(&s.p);
+    let s = fixed::dare(&a.transpose(), &c.transpose(), w, v)?;
+    let p = s.p;
     let sm = c * p * c.transpose() + v;
     let chol = Cholesky::new(sm).ok_or(LqrError::Singular { what: "C P C' + V" })?;
     let gain = chol.solve(&(c * p)).transpose();
@@ -268,7 +254,7 @@ pub struct Lqg<const NX: usize, const NU: usize, const NY: usize> {
 
 impl<const NX: usize, const NU: usize, const NY: usize> Lqg<NX, NU, NY> {
     /// LQG for `x+ = A x + B u + w`, `y = C x + v`, cost `sum x'Qx + u'Ru`, noise covariances
-    /// `W`, `V`, prior `(x0, P0)`; the LQR gain comes from [`super::riccati::dlqr`].
+    /// `W`, `V`, prior `(x0, P0)`; the LQR gain (`u = K x`) comes from [`fixed::dare`].
     pub fn new(
         a: SMatrix<f64, NX, NX>,
         b: SMatrix<f64, NX, NU>,
@@ -281,14 +267,9 @@ impl<const NX: usize, const NU: usize, const NY: usize> Lqg<NX, NU, NY> {
         p0: SMatrix<f64, NX, NX>,
     ) -> Result<Self, LqrError> {
         let filter = KalmanFilter::new(a, b, c, w, v, x0, p0)?;
-        let s = super::riccati::dare(
-            to_faer(&a).as_ref(),
-            to_faer(&b).as_ref(),
-            to_faer(&q).as_ref(),
-            to_faer(&r).as_ref(),
-        )?;
+        let s = fixed::dare(&a, &b, &q, &r)?;
         Ok(Self {
-            k: from_faer(&s.k),
+            k: s.k,
             filter,
             x_ref: SVector::zeros(),
             u_ref: SVector::zeros(),

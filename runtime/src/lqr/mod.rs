@@ -9,7 +9,8 @@
 //! | [`finite::FiniteHorizonLqr`] | finite-horizon LQR, affine dynamics, cross terms (seed 001) | fixed (nalgebra `SMatrix`) |
 //! | [`finite_dense::DenseFiniteHorizonLqr`] | the same on faer | run-time (faer `Mat`) |
 //! | [`riccati::dare`], [`riccati::care`] | discrete / continuous algebraic Riccati equations and their gains (`u = K x`) | any [`MatrixInput`] in, faer out |
-//! | [`riccati::dlqr`], [`riccati::lqr`] | the LQR designs in MATLAB's, python-control's and Drake's convention, **`u = -K x`** ([`riccati::LqrGain`]) | any [`MatrixInput`] in, faer out |
+//! | [`riccati::dlqr`], [`riccati::lqr`] | the LQR designs in MATLAB's, python-control's and Drake's convention, **`u = -K x`** ([`riccati::LqrGain::k_matlab`]) | any [`MatrixInput`] in, faer out |
+//! | [`fixed::dare`], [`fixed::dlqr`], [`fixed::care`], [`fixed::lqr`] | the same four on the DSL's fixed-size Jacobians, the same numbers | nalgebra `SMatrix` in, `SMatrix` out |
 //! | [`riccati::dare_generalized`], [`riccati::care_generalized`] | the same with cross weight `S` and descriptor `E` (SciPy's `s`, `e`) | any [`MatrixInput`] in (`S`, `E` as faer views), faer out |
 //! | [`lyapunov::lyapunov`], [`lyapunov::stein`], [`lyapunov::sylvester`] | continuous / discrete Lyapunov and Sylvester equations (Bartels–Stewart, Smith doubling), residuals | any [`MatrixInput`] in, nalgebra out |
 //! | [`expm::expm`], [`expm::zoh`] | matrix exponential (Padé 13, scaling and squaring), ZOH discretisation | any [`MatrixInput`] in, faer out |
@@ -19,12 +20,16 @@
 //! Matrices: every dense solver takes [`MatrixInput`], a nalgebra matrix (`DMatrix`, `SMatrix`,
 //! so the DSL's Jacobians go in as they are) or a faer one, read in place; results are faer
 //! `Mat`s, the layout the solvers compute in, and [`ToNalgebra`] converts one in a call
-//! ([`matrix`] says why).
+//! ([`matrix`] says why). For fixed sizes, [`fixed`] returns `SMatrix`es directly.
 //!
-//! Conventions: `u = K x` (the gain carries its minus sign; seed 001's form, and that of
-//! [`crate::ddp`] and [`crate::mpc`]) everywhere except [`riccati::lqr`] and [`riccati::dlqr`],
-//! which are named after MATLAB's, python-control's and Drake's functions and so follow them:
-//! `u = -K x`, so code ported from those tools keeps its signs. Matrices are `f64`.
+//! Conventions: one sign, `u = K x` (the gain carries its minus sign; seed 001's form, and that
+//! of [`crate::ddp`], [`crate::mpc`] and [`finite`]): every field named `k` means it. The
+//! designs named after MATLAB's, python-control's and Drake's functions, [`riccati::lqr`] and
+//! [`riccati::dlqr`] (and their [`fixed`] twins), return those tools' matrix, whose law is
+//! `u = -K x`, in a field named for it, [`LqrGain::k_matlab`], so code ported from them keeps
+//! its numbers and cannot mistake them for costate's `K`. Both gain types apply their law with
+//! `control(&x)` ([`RiccatiSolution::control`], [`LqrGain::control`]), the one way to get `u`
+//! without handling a sign. Matrices are `f64`.
 //!
 //! # Measured (2 shared, noisy cores, Xeon @ 2.6 GHz with AVX-512, single thread)
 //!
@@ -68,6 +73,7 @@ mod lu;
 pub mod expm;
 pub mod finite;
 pub mod finite_dense;
+pub mod fixed;
 pub mod kalman;
 pub mod lyapunov;
 pub mod matrix;
@@ -79,6 +85,7 @@ pub use error::LqrError;
 pub use expm::{expm, zoh};
 pub use finite::{FiniteHorizonLqr, Stage, Terminal};
 pub use finite_dense::{DenseFiniteHorizonLqr, DenseStage, DenseTerminal};
+pub use fixed::{FixedLqrGain, FixedRiccatiSolution};
 pub use kalman::{KalmanFilter, Lqg, SteadyStateKalman, set_point, steady_state_kalman};
 pub use lyapunov::{LyapunovSolution, lyapunov, stein, sylvester};
 pub use matrix::{MatrixInput, ToNalgebra};

@@ -267,7 +267,10 @@ mod residual;
 mod solver;
 
 use crate::lqr::matrix::MatrixInput;
-use faer::Mat;
+use core::ops::Neg;
+use faer::{Col, ColRef, Mat};
+use nalgebra::{SMatrix, SVector};
+use options::feedback;
 
 use super::LqrError;
 pub use condition::{FORWARD_ERROR_FACTOR, RiccatiCondition};
@@ -301,8 +304,9 @@ pub fn dare(
 
 /// The discrete LQR design in the field's convention (MATLAB's, python-control's and Drake's
 /// `dlqr`): the law is **`u = -K x`** with `K = (R + B'PB)^{-1}B'PA`, the negative of
-/// [`dare`]'s `solution.k` (costate's solvers write `u = K x`, seed 001's form; these two
-/// functions exist for code ported from those tools, and say so in their names).
+/// [`dare`]'s `solution.k` (costate's gains mean `u = K x`, seed 001's form; these two
+/// functions exist for code ported from those tools, and the field is named
+/// [`LqrGain::k_matlab`] for it). [`LqrGain::control`] applies the law with its sign.
 ///
 /// ```
 /// use costate::lqr::riccati::dlqr;
@@ -310,7 +314,7 @@ pub fn dare(
 /// let s = dlqr(mat![[1.0, 1.0], [0.0, 1.0]].as_ref(), mat![[0.5], [1.0]].as_ref(),
 ///              mat![[1.0, 0.0], [0.0, 0.0]].as_ref(), mat![[1.0]].as_ref())?;
 /// // closed loop A - BK is stable (Jury: |det| < 1, |trace| < 1 + det)
-/// let (k0, k1) = (s.k[(0, 0)], s.k[(0, 1)]);
+/// let (k0, k1) = (s.k_matlab[(0, 0)], s.k_matlab[(0, 1)]);
 /// let (tr, det) = (2.0 - 0.5 * k0 - k1, 1.0 - k1 + 0.5 * k0);
 /// assert!(det.abs() < 1.0 && tr.abs() < 1.0 + det);
 /// assert!(s.residual < 1e-14);
@@ -348,7 +352,7 @@ pub fn care(
 
 /// The continuous LQR design in the field's convention (MATLAB's, python-control's and
 /// Drake's `lqr`): the law is **`u = -K x`** with `K = R^{-1}B'P`, the negative of [`care`]'s
-/// `solution.k`.
+/// `solution.k`, in [`LqrGain::k_matlab`].
 ///
 /// ```
 /// use costate::lqr::riccati::lqr;
@@ -356,7 +360,8 @@ pub fn care(
 /// // double integrator, Q = I, R = 1: K = [1, sqrt(3)], as MATLAB's lqr gives.
 /// let s = lqr(mat![[0.0, 1.0], [0.0, 0.0]].as_ref(), mat![[0.0], [1.0]].as_ref(),
 ///             mat![[1.0, 0.0], [0.0, 1.0]].as_ref(), mat![[1.0]].as_ref())?;
-/// assert!((s.k[(0, 0)] - 1.0).abs() < 1e-13 && (s.k[(0, 1)] - 3f64.sqrt()).abs() < 1e-13);
+/// assert!((s.k_matlab[(0, 0)] - 1.0).abs() < 1e-13);
+/// assert!((s.k_matlab[(0, 1)] - 3f64.sqrt()).abs() < 1e-13);
 /// # Ok::<(), costate::lqr::LqrError>(())
 /// ```
 pub fn lqr(
@@ -369,24 +374,54 @@ pub fn lqr(
     care(a, b, q, r).map(LqrGain::from)
 }
 
-/// An LQR design as [`lqr`] and [`dlqr`] return it, in the convention of MATLAB,
-/// python-control and Drake: the law is `u = -K x`.
+/// An LQR design as [`lqr`] and [`dlqr`] return it (faer), or
+/// [`fixed::lqr`](crate::lqr::fixed::lqr) and [`fixed::dlqr`](crate::lqr::fixed::dlqr)
+/// (fixed-size nalgebra, [`FixedLqrGain`](crate::lqr::fixed::FixedLqrGain)).
+///
+/// Its matrix is the `K` of MATLAB, python-control and Drake, whose law is **`u = -K x`**; the
+/// field's name says so, since every other gain in costate (`RiccatiSolution::k`,
+/// `lqr::finite`, `ddp`, `mpc`) means `u = K x`. [`control`](Self::control) applies the law,
+/// so a caller who only needs `u` never handles the sign.
 #[derive(Debug, Clone)]
-pub struct LqrGain {
-    /// The gain `K` (m x n) of `u = -K x`.
-    pub k: Mat<f64>,
+pub struct LqrGain<P = Mat<f64>, K = Mat<f64>> {
+    /// MATLAB's `K` (m x n): the law is `u = -k_matlab x`, and costate's `K` is `-k_matlab`.
+    pub k_matlab: K,
     /// The stabilizing Riccati solution `P` (n x n, symmetric).
-    pub p: Mat<f64>,
+    pub p: P,
     /// The relative residual of `P`.
     pub residual: f64,
 }
 
-impl From<RiccatiSolution> for LqrGain {
-    fn from(s: RiccatiSolution) -> Self {
+impl<P, K: Neg<Output = K>> From<RiccatiSolution<P, K>> for LqrGain<P, K> {
+    fn from(s: RiccatiSolution<P, K>) -> Self {
         Self {
-            k: -&s.k,
+            k_matlab: -s.k,
             p: s.p,
             residual: s.residual,
         }
+    }
+}
+
+impl LqrGain {
+    /// The control `u = -K x` at the state `x` (n entries), or
+    /// [`LqrError::DimensionMismatch`] naming `x` if it has not `n` rows.
+    ///
+    /// ```
+    /// use costate::lqr::lqr;
+    /// use faer::{col, mat};
+    /// // xdot = u, Q = R = 1: K = 1, u = -x
+    /// let g = lqr(mat![[0.0]].as_ref(), mat![[1.0]].as_ref(), mat![[1.0]].as_ref(), mat![[1.0]].as_ref())?;
+    /// assert!((g.control(col![3.0].as_ref())?[0] + 3.0).abs() < 1e-13);
+    /// # Ok::<(), costate::lqr::LqrError>(())
+    /// ```
+    pub fn control(&self, x: ColRef<'_, f64>) -> Result<Col<f64>, LqrError> {
+        feedback(&self.k_matlab, x).map(|u| -u)
+    }
+}
+
+impl<const N: usize, const M: usize> LqrGain<SMatrix<f64, N, N>, SMatrix<f64, M, N>> {
+    /// The control `u = -K x` at the state `x`.
+    pub fn control(&self, x: &SVector<f64, N>) -> SVector<f64, M> {
+        -(self.k_matlab * x)
     }
 }

@@ -1,6 +1,9 @@
 //! What a caller passes to the Riccati solvers besides the matrices, and what they return.
 
-use faer::Mat;
+use faer::{Col, ColRef, Mat};
+use nalgebra::{SMatrix, SVector};
+
+use crate::lqr::LqrError;
 
 use super::condition::RiccatiCondition;
 
@@ -32,13 +35,20 @@ impl Default for RiccatiOptions {
     }
 }
 
-/// The solution of a DARE or CARE.
+/// The solution of a DARE or CARE: faer matrices from [`dare`](super::dare) and
+/// [`care`](super::care), fixed-size nalgebra ones ([`FixedRiccatiSolution`]) from
+/// [`fixed::dare`](crate::lqr::fixed::dare) and [`fixed::care`](crate::lqr::fixed::care).
+///
+/// The gain follows costate's one convention, **`u = K x`** (the minus sign is in `K`);
+/// [`control`](Self::control) applies it.
+///
+/// [`FixedRiccatiSolution`]: crate::lqr::fixed::FixedRiccatiSolution
 #[derive(Debug, Clone)]
-pub struct RiccatiSolution {
+pub struct RiccatiSolution<P = Mat<f64>, K = Mat<f64>> {
     /// The stabilizing solution `P` (n x n, symmetric).
-    pub p: Mat<f64>,
-    /// The optimal gain `K` (m x n), `u = K x`.
-    pub k: Mat<f64>,
+    pub p: P,
+    /// The optimal gain `K` (m x n) of `u = K x`.
+    pub k: K,
     /// The relative residual of `P` (see the module docs for the definition).
     pub residual: f64,
     /// Doubling steps executed.
@@ -49,4 +59,44 @@ pub struct RiccatiSolution {
     /// [`RiccatiOptions::condition`] asked for it (`None` otherwise, and from the generalized
     /// solvers).
     pub condition: Option<RiccatiCondition>,
+}
+
+impl RiccatiSolution {
+    /// The optimal control `u = K x` at the state `x` (n entries), or
+    /// [`LqrError::DimensionMismatch`] naming `x` if it has not `n` rows.
+    ///
+    /// ```
+    /// use costate::lqr::dare;
+    /// use faer::{col, mat};
+    /// // x+ = x + u, Q = R = 1: u = -phi / (1 + phi) x
+    /// let s = dare(mat![[1.0]].as_ref(), mat![[1.0]].as_ref(), mat![[1.0]].as_ref(), mat![[1.0]].as_ref())?;
+    /// let u = s.control(col![2.0].as_ref())?;
+    /// let phi = (1.0 + 5f64.sqrt()) / 2.0;
+    /// assert!((u[0] + 2.0 * phi / (1.0 + phi)).abs() < 1e-14);
+    /// # Ok::<(), costate::lqr::LqrError>(())
+    /// ```
+    pub fn control(&self, x: ColRef<'_, f64>) -> Result<Col<f64>, LqrError> {
+        feedback(&self.k, x)
+    }
+}
+
+/// `K x`, with `x`'s length checked against `K`'s columns (a faer product would panic).
+pub(super) fn feedback(k: &Mat<f64>, x: ColRef<'_, f64>) -> Result<Col<f64>, LqrError> {
+    if x.nrows() != k.ncols() {
+        return Err(LqrError::DimensionMismatch {
+            what: "x",
+            expected_rows: k.ncols(),
+            expected_cols: 1,
+            got_rows: x.nrows(),
+            got_cols: 1,
+        });
+    }
+    Ok(k * x)
+}
+
+impl<const N: usize, const M: usize> RiccatiSolution<SMatrix<f64, N, N>, SMatrix<f64, M, N>> {
+    /// The optimal control `u = K x` at the state `x`.
+    pub fn control(&self, x: &SVector<f64, N>) -> SVector<f64, M> {
+        self.k * x
+    }
 }
