@@ -382,7 +382,10 @@ pub fn lqr(
 /// field's name says so, since every other gain in costate (`RiccatiSolution::k`,
 /// `lqr::finite`, `ddp`, `mpc`) means `u = K x`. [`control`](Self::control) applies the law,
 /// so a caller who only needs `u` never handles the sign.
+///
+/// `#[non_exhaustive]`, as [`RiccatiSolution`] is.
 #[derive(Debug, Clone)]
+#[non_exhaustive]
 pub struct LqrGain<P = Mat<f64>, K = Mat<f64>> {
     /// MATLAB's `K` (m x n): the law is `u = -k_matlab x`, and costate's `K` is `-k_matlab`.
     pub k_matlab: K,

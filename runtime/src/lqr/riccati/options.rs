@@ -43,7 +43,11 @@ impl Default for RiccatiOptions {
 /// [`control`](Self::control) applies it.
 ///
 /// [`FixedRiccatiSolution`]: crate::lqr::fixed::FixedRiccatiSolution
+///
+/// `#[non_exhaustive]`: a later diagnostic is a new field, not a breaking change; read the
+/// fields, or destructure with `..`.
 #[derive(Debug, Clone)]
+#[non_exhaustive]
 pub struct RiccatiSolution<P = Mat<f64>, K = Mat<f64>> {
     /// The stabilizing solution `P` (n x n, symmetric).
     pub p: P,
