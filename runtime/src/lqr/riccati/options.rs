@@ -42,10 +42,10 @@ impl Default for RiccatiOptions {
 /// The gain follows costate's one convention, **`u = K x`** (the minus sign is in `K`);
 /// [`control`](Self::control) applies it.
 ///
-/// [`FixedRiccatiSolution`]: crate::lqr::fixed::FixedRiccatiSolution
-///
 /// `#[non_exhaustive]`: a later diagnostic is a new field, not a breaking change; read the
 /// fields, or destructure with `..`.
+///
+/// [`FixedRiccatiSolution`]: crate::lqr::fixed::FixedRiccatiSolution
 #[derive(Debug, Clone)]
 #[non_exhaustive]
 pub struct RiccatiSolution<P = Mat<f64>, K = Mat<f64>> {
