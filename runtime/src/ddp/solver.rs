@@ -395,10 +395,7 @@ impl<const NX: usize, const NU: usize, S: Storage> Solver<NX, NU, S> {
         C: StageCost<NX, NU>,
         T: TerminalCost<NX>,
     {
-        match method {
-            Method::Ilqr => self.ilqr(problem, x0, warm, options),
-            Method::Ddp => self.ddp(problem, x0, warm, options),
-        }
+        self.observe(Unobserved).solve(method, problem, x0, warm, options)
     }
 
     /// These solves with `observer` called after every iteration (with the iteration's log
