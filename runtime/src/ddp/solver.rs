@@ -395,7 +395,8 @@ impl<const NX: usize, const NU: usize, S: Storage> Solver<NX, NU, S> {
         C: StageCost<NX, NU>,
         T: TerminalCost<NX>,
     {
-        self.observe(Unobserved).solve(method, problem, x0, warm, options)
+        self.observe(Unobserved)
+            .solve(method, problem, x0, warm, options)
     }
 
     /// These solves with `observer` called after every iteration (with the iteration's log
