@@ -159,19 +159,10 @@ fn random_models() -> Result<(), Box<dyn std::error::Error>> {
             "/// A random model of the batch (seed {seed}).\n#[costate::model]\n{}\n",
             d.source
         ));
-        let model = if d.params {
-            format!("{name}::Params::default()")
-        } else {
-            format!("{name}::Model")
-        };
+        // the same names with or without `#[params]` and `#[cost_inputs]`
+        let model = format!("{name}::Model::default()");
         let (stage, terminal) = d.costs.expect("every form here has costs");
-        let cost = |c: &str| {
-            if c == "Weights" {
-                format!("{name}::Weights::default()")
-            } else {
-                format!("{name}::{c}")
-            }
-        };
+        let cost = |c: &str| format!("{name}::{c}::default()");
         let p = if d.params { ", &m" } else { "" };
         solves.push_str(&format!("    |s| crate::random_solve::run(&{model}, s),\n"));
         checks.push_str(&format!(

@@ -42,7 +42,7 @@ include!("../../examples/src/models/vamvoudakis_lewis.rs");
 // The cart-track constraint of the examples' `mpc_cartpole_track`.
 include!("../../examples/src/track.rs");
 
-use cartpole::{Cartpole, Task};
+use cartpole::{Cartpole, Running, Task, Terminal};
 use track::CartTrack;
 
 /// Knots of the horizon: 40 controls of 0.05 s (2 s), as the `mpc_cartpole` example.
@@ -101,8 +101,8 @@ pub fn run<S: Storage>(mpc: &mut Mpc<4, 1, S>) -> Result<[MpcStep<4, 1>; 2], Ddp
         mp: 1.2 * model.mp,
         ..model
     };
-    let task = task();
-    let problem = costate::ddp::Problem::new(&model, &task, &task);
+    let (running, terminal) = (Running::new(task()), Terminal::new(task()));
+    let problem = costate::ddp::Problem::new(&model, &running, &terminal);
     let x0 = SVector::<f64, 4>::new(0.0, core::f64::consts::PI - 0.2, 0.0, 0.0);
     let first = mpc.step(&problem, &x0)?;
     let x1 = plant.step(&x0, &first.control);
@@ -158,9 +158,10 @@ pub fn run_constrained<S: Storage>(
     mpc: &mut ConstrainedMpc<4, 1, 2, 2, S>,
 ) -> Result<MpcStep<4, 1, AlSolution>, DdpError> {
     let model = Cartpole::default();
-    let task = task();
+    let (running, terminal) = (Running::new(task()), Terminal::new(task()));
     let track = CartTrack { p_max: TRACK_LIMIT };
-    let problem = costate::ddp::Problem::new(&model, &task, &task).with_constraints(&track, &track);
+    let problem =
+        costate::ddp::Problem::new(&model, &running, &terminal).with_constraints(&track, &track);
     let x0 = SVector::<f64, 4>::new(0.2, core::f64::consts::PI, 0.3, 0.0);
     mpc.step(&problem, &x0)
 }
@@ -265,8 +266,8 @@ mod tests {
         let mut free = Mpc::<4, 1>::new(KNOTS - 1, Method::Ddp, options());
         prepare(&mut free).unwrap();
         let model = Cartpole::default();
-        let task = task();
-        let problem = costate::ddp::Problem::new(&model, &task, &task);
+        let (running, terminal) = (Running::new(task()), Terminal::new(task()));
+        let problem = costate::ddp::Problem::new(&model, &running, &terminal);
         free.step(
             &problem,
             &SVector::<f64, 4>::new(0.2, core::f64::consts::PI, 0.3, 0.0),

@@ -19,7 +19,7 @@ use costate::model::Dynamics;
 use costate::mpc::{ConstrainedMpc, Mpc};
 use costate::nalgebra::{SVector, vector};
 use costate_examples::crocoddyl::{arm2_problem, crocoddyl_stopping};
-use costate_examples::models::cartpole::{Cartpole, Task};
+use costate_examples::models::cartpole::{self, Cartpole, Task};
 use costate_examples::problems::{
     CARTPOLE_HORIZON, CHAIN7_HORIZON, CartTrack, MPC_HORIZON, TRACK_LIMIT,
     cartpole_mpc_track_options, cartpole_swing_up, chain7_reach,
@@ -89,7 +89,8 @@ fn mpc_step(c: &mut Criterion) {
         qf: [10.0, 100.0, 1.0, 1.0],
         ..Task::default()
     };
-    let problem = Problem::new(&model, &task, &task);
+    let (running, terminal) = (cartpole::Running::new(task), cartpole::Terminal::new(task));
+    let problem = Problem::new(&model, &running, &terminal);
     let options = Options {
         max_iterations: 5,
         ..Options::default()

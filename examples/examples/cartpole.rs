@@ -14,14 +14,11 @@
 
 use costate::ddp::{Options, Solver};
 use costate::nalgebra::SVector;
-use costate_examples::models::cartpole::{Cartpole, Task};
+use costate_examples::models::cartpole::{Cartpole, DT, Task};
 use costate_examples::ocp::{Method, solve_both};
 use costate_examples::problems::{CARTPOLE_HORIZON, cartpole_swing_up};
 use costate_examples::{ExampleError, Series, line_plot, out_dir, result_line};
 use serde_json::Value;
-
-/// The model's step (s).
-const DT: f64 = 0.05;
 
 fn main() -> Result<(), ExampleError> {
     let dir = out_dir("cartpole")?;

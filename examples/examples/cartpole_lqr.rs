@@ -9,13 +9,11 @@
 
 use costate::model::Dynamics;
 use costate::nalgebra::SVector;
-use costate_examples::models::cartpole::Cartpole;
+use costate_examples::models::cartpole::{Cartpole, DT};
 use costate_examples::problems::{UPRIGHT, cartpole_upright_lqr};
 use costate_examples::{ExampleError, Series, line_plot, out_dir, result_line, write_csv};
 use serde_json::json;
 
-/// The model's step (s).
-const DT: f64 = 0.05;
 /// Steps simulated (8 s).
 const STEPS: usize = 160;
 

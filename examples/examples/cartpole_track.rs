@@ -21,14 +21,11 @@
 use std::time::Instant;
 
 use costate::sqp::{IterationLog, Options, Sqp};
-use costate_examples::models::cartpole::{Cartpole, Task};
+use costate_examples::models::cartpole::{Cartpole, DT, Task};
 use costate_examples::problems::CARTPOLE_HORIZON;
 use costate_examples::sqp_problems::{SWING_UP_FORCE, SWING_UP_TRACK, cartpole_track};
 use costate_examples::{ExampleError, Series, line_plot, out_dir, result_line, write_csv};
 use serde_json::json;
-
-/// The model's step (s).
-const DT: f64 = 0.05;
 
 fn main() -> Result<(), ExampleError> {
     let dir = out_dir("cartpole_track")?;

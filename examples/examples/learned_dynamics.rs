@@ -14,7 +14,7 @@
 
 use costate::ddp::{Options, Solver};
 use costate::learn::{IterationLog, LearnedIlqr};
-use costate_examples::models::cartpole::{Cartpole, Task};
+use costate_examples::models::cartpole::{Cartpole, DT, Task};
 use costate_examples::ocp::Method;
 use costate_examples::problems::{
     CARTPOLE_HORIZON, cartpole_learned_options, cartpole_swing_up, cartpole_swing_up_learned,
@@ -22,9 +22,6 @@ use costate_examples::problems::{
 };
 use costate_examples::{ExampleError, Series, line_plot, out_dir, result_line, write_csv};
 use serde_json::json;
-
-/// The model's step (s).
-const DT: f64 = 0.05;
 
 fn main() -> Result<(), ExampleError> {
     let dir = out_dir("learned_dynamics")?;

@@ -13,14 +13,12 @@
 //! final tilt below 0.05 rad and the cart within 0.1 m of the origin), `steps`.
 
 use costate::ddp::Method;
-use costate_examples::models::cartpole::Cartpole;
+use costate_examples::models::cartpole::{Cartpole, DT};
 use costate_examples::ocp::report_closed_loop;
 use costate_examples::problems::{MPC_HORIZON, MPC_STEPS, cartpole_mpc, cartpole_mpc_plant};
 use costate_examples::{ExampleError, Series, line_plot, out_dir, result_line};
 use serde_json::json;
 
-/// Sampling period = the model's step (s).
-const DT: f64 = 0.05;
 /// Closed-loop steps (8 s).
 const STEPS: usize = MPC_STEPS;
 

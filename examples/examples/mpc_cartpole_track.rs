@@ -22,7 +22,7 @@
 //! `iterations_kept`, `iterations_kept_penalty`, `upright`, `steps`.
 
 use costate::ddp::{Method, MultiplierStart};
-use costate_examples::models::cartpole::Cartpole;
+use costate_examples::models::cartpole::{Cartpole, DT};
 use costate_examples::ocp::report_closed_loop;
 use costate_examples::problems::{
     MPC_STEPS, TRACK_LIMIT, cartpole_mpc, cartpole_mpc_track, cartpole_mpc_track_options,
@@ -30,8 +30,6 @@ use costate_examples::problems::{
 use costate_examples::{ExampleError, Series, line_plot, out_dir, result_line};
 use serde_json::json;
 
-/// Sampling period = the model's step (s).
-const DT: f64 = 0.05;
 /// Closed-loop steps (8 s).
 const STEPS: usize = MPC_STEPS;
 

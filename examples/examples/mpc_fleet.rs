@@ -34,11 +34,9 @@ use std::time::Instant;
 use costate::batch::Batch;
 use costate::mpc::{ClosedLoop, Mpc};
 use costate_examples::fleet::{self, FLEET_STEPS, Vehicle, drive, result, same_bits};
+use costate_examples::models::cartpole::DT;
 use costate_examples::{ExampleError, Series, line_plot, out_dir, result_line, write_csv};
 use serde_json::json;
-
-/// The sampling period (s).
-const DT: f64 = 0.05;
 
 /// The command line.
 struct Args {

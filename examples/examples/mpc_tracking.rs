@@ -1,8 +1,10 @@
 //! Closed-loop MPC tracking a moving reference inside the horizon: the cart-pole (the DSL
 //! model of `costate_examples::models::cartpole`, plant pole 20 % heavier) keeps its pole
 //! upright while the cart follows `p_ref(t) = 0.3 sin(2 pi t / 4)` m for 8 s. The reference is
-//! one `cartpole::Task` per knot (its `target` the reference state at that knot), and step
-//! `k` of the loop solves over `PerKnot::window(&tasks, k, HORIZON)`: knot `t` of its horizon
+//! one `cartpole::Task` per knot (its `target` the reference state at that knot), as the
+//! model's stage cost `Running` and terminal cost `Terminal` of each, and step `k` of the loop
+//! solves over `PerKnot::window(&running, k, HORIZON)` (and the same window of the terminal
+//! costs, whose last entry the horizon's end reads): knot `t` of its horizon
 //! reads the reference at time `(k + t) dt`, so the controller sees the reference's next 2 s
 //! and the window moves with the horizon. Every 0.05 s: DDP, at most 5 iterations,
 //! warm-started from the previous solution shifted by one knot.
@@ -28,12 +30,10 @@ use costate::ddp::{Method, Options, Problem};
 use costate::model::{Dynamics, PerKnot};
 use costate::mpc::Mpc;
 use costate::nalgebra::SVector;
-use costate_examples::models::cartpole::{Cartpole, Task};
+use costate_examples::models::cartpole::{Cartpole, DT, Running, Task, Terminal};
 use costate_examples::{ExampleError, Series, line_plot, out_dir, result_line, write_csv};
 use serde_json::json;
 
-/// Sampling period = the model's step (s).
-const DT: f64 = 0.05;
 /// Knots per horizon (2 s).
 const HORIZON: usize = 40;
 /// Closed-loop steps (8 s).
@@ -98,6 +98,8 @@ pub fn run(preview: bool) -> Result<Run, ExampleError> {
     let tasks: Vec<Task> = (0..=STEPS + HORIZON)
         .map(|k| task(reference(k as f64 * DT)))
         .collect();
+    let running: Vec<Running> = tasks.iter().copied().map(Running::new).collect();
+    let terminal: Vec<Terminal> = tasks.iter().copied().map(Terminal::new).collect();
     let options = Options {
         max_iterations: 5,
         ..Options::default()
@@ -114,14 +116,21 @@ pub fn run(preview: bool) -> Result<Run, ExampleError> {
         converged: true,
     };
     for k in 0..STEPS {
-        let still;
-        let window = if preview {
-            PerKnot::window(&tasks, k, HORIZON)?
+        let (still_running, still_terminal);
+        let (stage, end) = if preview {
+            (
+                PerKnot::window(&running, k, HORIZON)?,
+                PerKnot::window(&terminal, k, HORIZON)?,
+            )
         } else {
-            still = vec![tasks[k]; HORIZON + 1];
-            PerKnot::new(&still)?
+            still_running = vec![running[k]; HORIZON + 1];
+            still_terminal = vec![terminal[k]; HORIZON + 1];
+            (
+                PerKnot::new(&still_running)?,
+                PerKnot::new(&still_terminal)?,
+            )
         };
-        let problem = Problem::new(&model, &window, &window);
+        let problem = Problem::new(&model, &stage, &end);
         let start = Instant::now();
         let step = mpc.step(&problem, &x)?;
         run.solve_ms.push(start.elapsed().as_secs_f64() * 1e3);

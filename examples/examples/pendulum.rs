@@ -12,14 +12,11 @@
 
 use costate::ddp::Solver;
 use costate::nalgebra::SVector;
-use costate_examples::models::pendulum::{Pendulum, Task};
+use costate_examples::models::pendulum::{DT, Pendulum, Task};
 use costate_examples::ocp::{Method, solve_both};
 use costate_examples::problems::{PENDULUM_HORIZON, PENDULUM_TORQUE_LIMIT, pendulum_swing_up};
 use costate_examples::{ExampleError, Series, line_plot, out_dir, result_line};
 use serde_json::Value;
-
-/// The model's step (s).
-const DT: f64 = 0.02;
 
 fn main() -> Result<(), ExampleError> {
     let dir = out_dir("pendulum")?;

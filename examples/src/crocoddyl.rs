@@ -213,11 +213,11 @@ pub mod unicycle_problem {
         solver: &mut Solver<3, 2>,
         options: &Options,
     ) -> Result<Solution, DdpError> {
-        let (model, weights) = (unicycle::Model, unicycle::Weights::default());
+        let (running, terminal) = (unicycle::Running::default(), unicycle::Terminal::default());
         let us = warm_start(solver.horizon());
         solver.solve(
             method,
-            &Problem::new(&model, &weights, &weights),
+            &Problem::new(&unicycle::Model, &running, &terminal),
             &SVector::from(X0),
             WarmStart::Controls(&us),
             options,
@@ -271,11 +271,11 @@ pub mod arm2_problem {
         solver: &mut Solver<4, 2>,
         options: &Options,
     ) -> Result<Solution, DdpError> {
-        let (model, swing) = (arm2::Model, arm2::Swing::default());
+        let (running, terminal) = (arm2::Running::default(), arm2::Terminal::default());
         let us = warm_start(solver.horizon());
         solver.solve(
             method,
-            &Problem::new(&model, &swing, &swing),
+            &Problem::new(&arm2::Model, &running, &terminal),
             &SVector::from(X0),
             WarmStart::Controls(&us),
             options,

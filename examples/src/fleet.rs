@@ -89,7 +89,11 @@ pub fn drive(mpc: &mut Mpc<4, 1>, vehicle: &Vehicle) -> Result<ClosedLoop<4, 1>,
         ..Cartpole::default()
     };
     let task = cartpole_mpc_task();
-    let problem = Problem::new(&model, &task, &task);
+    let (running, terminal) = (
+        crate::models::cartpole::Running::new(task),
+        crate::models::cartpole::Terminal::new(task),
+    );
+    let problem = Problem::new(&model, &running, &terminal);
     mpc.reset();
     mpc.closed_loop(
         &problem,

@@ -12,11 +12,11 @@ use costate::model::Dynamics;
 use costate::mpc::{ClosedLoop, ConstrainedMpc, Mpc};
 use costate::nalgebra::{SMatrix, SVector, vector};
 
-use crate::models::cartpole::{Cartpole, Task};
+use crate::models::cartpole::{self, Cartpole, Task};
 use crate::models::chain7;
 use crate::models::panda;
-use crate::models::pendulum::{Pendulum, Task as PendulumTask};
-use crate::models::quadrotor::{G as QUADROTOR_G, Quadrotor, Task as QuadrotorTask};
+use crate::models::pendulum::{self, Pendulum, Task as PendulumTask};
+use crate::models::quadrotor::{self, G as QUADROTOR_G, Quadrotor, Task as QuadrotorTask};
 use crate::models::vamvoudakis_lewis::{Model as VamvoudakisLewis, Monomials};
 use crate::ocp::Method;
 pub use crate::track::CartTrack;
@@ -33,7 +33,11 @@ pub fn cartpole_swing_up(
 ) -> Result<Solution, DdpError> {
     let x0 = SVector::<f64, 4>::zeros();
     let us = [SVector::<f64, 1>::zeros(); CARTPOLE_HORIZON];
-    let problem = Problem::new(model, task, task);
+    let (running, terminal) = (
+        cartpole::Running::new(*task),
+        cartpole::Terminal::new(*task),
+    );
+    let problem = Problem::new(model, &running, &terminal);
     solver.solve(method, &problem, &x0, WarmStart::Controls(&us), options)
 }
 
@@ -70,7 +74,11 @@ pub fn cartpole_swing_up_learned(
     let x0 = SVector::<f64, 4>::zeros();
     let us = [SVector::<f64, 1>::zeros(); CARTPOLE_HORIZON];
     let sim = |x: &SVector<f64, 4>, u: &SVector<f64, 1>| model.step(x, u);
-    solver.solve_with(sim, task, task, &x0, &us, inspect)
+    let (running, terminal) = (
+        cartpole::Running::new(*task),
+        cartpole::Terminal::new(*task),
+    );
+    solver.solve_with(sim, &running, &terminal, &x0, &us, inspect)
 }
 
 /// The largest relative error `|[A_t B_t] - [F_x F_u]|_F / |[F_x F_u]|_F` over the steps of
@@ -109,7 +117,11 @@ pub fn pendulum_swing_up(
     let x0 = SVector::<f64, 2>::zeros();
     let us = [SVector::<f64, 1>::zeros(); PENDULUM_HORIZON];
     let limit = SVector::<f64, 1>::new(PENDULUM_TORQUE_LIMIT);
-    let problem = Problem::new(model, task, task).with_bounds(-limit, limit);
+    let (running, terminal) = (
+        pendulum::Running::new(*task),
+        pendulum::Terminal::new(*task),
+    );
+    let problem = Problem::new(model, &running, &terminal).with_bounds(-limit, limit);
     solver.solve(method, &problem, &x0, WarmStart::Controls(&us), options)
 }
 
@@ -132,8 +144,8 @@ pub fn chain7_reach(
     options: &Options,
 ) -> Result<Solution, DdpError> {
     let us = [SVector::<f64, 7>::zeros(); CHAIN7_HORIZON];
-    let reach = chain7::Reach::default();
-    let problem = Problem::new(&chain7::Model, &reach, &reach);
+    let (running, terminal) = (chain7::Running::default(), chain7::Terminal::default());
+    let problem = Problem::new(&chain7::Model, &running, &terminal);
     solver.solve(
         method,
         &problem,
@@ -166,10 +178,10 @@ pub fn panda_reach(
     let start = panda_start();
     let hold = SVector::<f64, 7>::from(panda::gravity_torque(&start));
     let us = [hold; PANDA_HORIZON];
-    let reach = panda::Reach::default();
+    let (running, arrive) = (panda::Running::default(), panda::Arrive::default());
     let limit = SVector::<f64, 7>::from(panda::EFFORT_LIMIT);
-    let model = panda::Panda::default();
-    let problem = Problem::new(&model, &reach, &reach).with_bounds(-limit, limit);
+    let model = panda::Model::default();
+    let problem = Problem::new(&model, &running, &arrive).with_bounds(-limit, limit);
     solver.solve(
         method,
         &problem,
@@ -207,7 +219,11 @@ pub fn quadrotor_flight(
         SVector::<f64, 2>::repeat(QUADROTOR_MIN_THRUST),
         SVector::<f64, 2>::repeat(QUADROTOR_MAX_THRUST),
     );
-    let problem = Problem::new(model, task, task).with_bounds(lower, upper);
+    let (running, terminal) = (
+        quadrotor::Running::new(*task),
+        quadrotor::Terminal::new(*task),
+    );
+    let problem = Problem::new(model, &running, &terminal).with_bounds(lower, upper);
     solver.solve(method, &problem, &x0, WarmStart::Controls(&us), options)
 }
 
@@ -284,7 +300,8 @@ fn cartpole_mpc_push(k: usize) -> SVector<f64, 4> {
 pub fn cartpole_mpc(method: Method, steps: usize) -> Result<ClosedLoop<4, 1>, DdpError> {
     let (model, plant) = (Cartpole::default(), cartpole_mpc_plant());
     let task = cartpole_mpc_task();
-    let problem = Problem::new(&model, &task, &task);
+    let (running, terminal) = (cartpole::Running::new(task), cartpole::Terminal::new(task));
+    let problem = Problem::new(&model, &running, &terminal);
     let options = Options {
         max_iterations: 5,
         ..Options::default()
@@ -330,7 +347,8 @@ pub fn cartpole_mpc_track(
     let (model, plant) = (Cartpole::default(), cartpole_mpc_plant());
     let task = cartpole_mpc_task();
     let track = CartTrack { p_max };
-    let problem = Problem::new(&model, &task, &task).with_constraints(&track, &track);
+    let (running, terminal) = (cartpole::Running::new(task), cartpole::Terminal::new(task));
+    let problem = Problem::new(&model, &running, &terminal).with_constraints(&track, &track);
     let upright = [SVector::<f64, 4>::from(task.target); MPC_HORIZON + 1];
     let mut mpc = ConstrainedMpc::<4, 1, 2, 2>::new(MPC_HORIZON, method, options);
     mpc.set_initial_trajectory(&upright, &[SVector::zeros(); MPC_HORIZON])?;

@@ -36,7 +36,11 @@ pub fn cartpole_track(
 ) -> Result<Solution, SqpError> {
     let inf = f64::INFINITY;
     let (p, u) = (SWING_UP_TRACK, SWING_UP_FORCE);
-    let problem = Problem::new(model, task, task)
+    let (running, terminal) = (
+        crate::models::cartpole::Running::new(*task),
+        crate::models::cartpole::Terminal::new(*task),
+    );
+    let problem = Problem::new(model, &running, &terminal)
         .with_state_bounds(vector![-p, -inf, -inf, -inf], vector![p, inf, inf, inf])
         .with_control_bounds(vector![-u], vector![u]);
     let (states, controls) = swing_up_guess(task);

@@ -63,11 +63,11 @@ fn crocoddyl_controls_rolled_through_the_model_give_its_states_and_cost() {
     let mut dev: f64 = 0.0;
     for (t, u) in croc.controls.iter().enumerate() {
         dev = dev.max((x - croc.states[t]).amax());
-        cost += StageCost::value(&swing, t, &x, u);
+        cost += StageCost::value(&arm2::Running::new(swing), t, &x, u);
         x = arm2::Model.step(&x, u);
     }
     dev = dev.max((x - croc.states[arm2_problem::HORIZON]).amax());
-    cost += TerminalCost::value(&swing, &x);
+    cost += TerminalCost::value(&arm2::Terminal::new(swing), &x);
     assert!(
         dev < 1e-12,
         "rollout deviates from Crocoddyl's states by {dev:e}"
@@ -93,11 +93,11 @@ fn derivatives_match_central_differences() {
             .unwrap()
             .ensure(1e-6)
             .unwrap();
-        check::stage_cost(&swing, 0, &x, &u, &opts)
+        check::stage_cost(&arm2::Running::new(swing), 0, &x, &u, &opts)
             .unwrap()
             .ensure(1e-6)
             .unwrap();
-        check::terminal_cost(&swing, &x, &opts)
+        check::terminal_cost(&arm2::Terminal::new(swing), &x, &opts)
             .unwrap()
             .ensure(1e-6)
             .unwrap();

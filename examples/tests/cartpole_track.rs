@@ -6,7 +6,7 @@
 use costate::ddp::WarmStart;
 use costate::nalgebra::{SVector, vector};
 use costate::sqp::{Hessian, Options, Problem, Sqp};
-use costate_examples::models::cartpole::{Cartpole, Task};
+use costate_examples::models::cartpole::{self, Cartpole, Task};
 use costate_examples::problems::CARTPOLE_HORIZON;
 use costate_examples::sqp_problems::{SWING_UP_FORCE, SWING_UP_TRACK, cartpole_track};
 
@@ -52,7 +52,8 @@ fn ipopts_optimum_is_the_sqps_fixed_point() {
     let (model, task) = (Cartpole::default(), Task::default());
     let inf = f64::INFINITY;
     let (p, u) = (SWING_UP_TRACK, SWING_UP_FORCE);
-    let problem = Problem::new(&model, &task, &task)
+    let (running, terminal) = (cartpole::Running::new(task), cartpole::Terminal::new(task));
+    let problem = Problem::new(&model, &running, &terminal)
         .with_state_bounds(vector![-p, -inf, -inf, -inf], vector![p, inf, inf, inf])
         .with_control_bounds(vector![-u], vector![u]);
     let mut sqp = Sqp::<4, 1, 0>::new(CARTPOLE_HORIZON);

@@ -84,9 +84,17 @@ fn derivatives_match_differences() {
     let reach = Reach::default();
     let x = random_state(&mut rng).to_vector();
     let u = SVector::<f64, 7>::from_fn(|_, _| rng.uniform(5.0));
-    let r = check::stage_cost(&reach, 0, &x, &u, &FdOptions::default()).expect("finite");
+    let r = check::stage_cost(
+        &chain7::Running::new(reach),
+        0,
+        &x,
+        &u,
+        &FdOptions::default(),
+    )
+    .expect("finite");
     assert!(r.ensure(1e-6).is_ok(), "{r}");
-    let r = check::terminal_cost(&reach, &x, &FdOptions::default()).expect("finite");
+    let r = check::terminal_cost(&chain7::Terminal::new(reach), &x, &FdOptions::default())
+        .expect("finite");
     assert!(r.ensure(1e-6).is_ok(), "{r}");
 }
 

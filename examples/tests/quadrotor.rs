@@ -7,7 +7,7 @@ use costate::ddp::{Options, Solver};
 use costate::model::Dynamics;
 use costate::model::check::{self, CheckError, DerivativeReport, FdOptions};
 use costate::nalgebra::SVector;
-use costate_examples::models::quadrotor::{DT, G, Quadrotor, Task};
+use costate_examples::models::quadrotor::{self, DT, G, Quadrotor, Task};
 use costate_examples::ocp::Method;
 use costate_examples::problems::{
     QUADROTOR_HORIZON, QUADROTOR_MAX_THRUST, QUADROTOR_MIN_THRUST, quadrotor_flight,
@@ -108,8 +108,14 @@ fn derivatives_match_central_differences_at_100_points() {
         ensure(check::dynamics(&model, &x, &u, &opts), &at);
         ensure(check::second_order(&model, &x, &u, &lambda, &opts), &at);
         ensure(check::parameters(&model, &x, &u, &parameter_opts), &at);
-        ensure(check::stage_cost(&task, 0, &x, &u, &opts), &at);
-        ensure(check::terminal_cost(&task, &x, &opts), &at);
+        ensure(
+            check::stage_cost(&quadrotor::Running::new(task), 0, &x, &u, &opts),
+            &at,
+        );
+        ensure(
+            check::terminal_cost(&quadrotor::Terminal::new(task), &x, &opts),
+            &at,
+        );
     }
 }
 

@@ -32,9 +32,9 @@ fn crocoddyl_controls_rolled_through_the_model_give_its_states_and_cost() {
         assert!(max_abs(&xs, &croc.states) < 1e-12, "T = {horizon}");
         let w = unicycle::Weights::default();
         let cost: f64 = (0..horizon)
-            .map(|t| StageCost::value(&w, t, &xs[t], &croc.controls[t]))
+            .map(|t| StageCost::value(&unicycle::Running::new(w), t, &xs[t], &croc.controls[t]))
             .sum::<f64>()
-            + TerminalCost::value(&w, &xs[horizon]);
+            + TerminalCost::value(&unicycle::Terminal::new(w), &xs[horizon]);
         assert!(
             (cost - croc.cost).abs() <= 1e-12 * croc.cost,
             "T = {horizon}: {cost}"
@@ -56,11 +56,11 @@ fn derivatives_match_central_differences() {
         .ensure(1e-7)
         .unwrap();
     let w = unicycle::Weights::default();
-    check::stage_cost(&w, 0, &x, &u, &opts)
+    check::stage_cost(&unicycle::Running::new(w), 0, &x, &u, &opts)
         .unwrap()
         .ensure(1e-7)
         .unwrap();
-    check::terminal_cost(&w, &x, &opts)
+    check::terminal_cost(&unicycle::Terminal::new(w), &x, &opts)
         .unwrap()
         .ensure(1e-7)
         .unwrap();

@@ -83,7 +83,7 @@ pub struct Declaration {
     pub nx: usize,
     /// Number of controls.
     pub nu: usize,
-    /// Whether it has `#[params]` (the model type is the params struct `Params`, else `Model`).
+    /// Whether it has `#[params]` (`Params`, which the model type `Model` then is).
     pub params: bool,
     /// The stage and terminal cost types, if declared (`Form::ControlAffine` has none).
     pub costs: Option<(String, String)>,
@@ -512,11 +512,8 @@ pub fn declaration(seed: u64, name: &str) -> Declaration {
             s,
             "    /// The terminal cost.\n    #[terminal_cost]\n    pub fn terminal(x: &State{c_arg}) -> f64 {{\n        {weight}{lf}.powi(2)\n    }}"
         );
-        if cost_inputs {
-            ("Weights".to_string(), "Weights".to_string())
-        } else {
-            ("Running".to_string(), "Terminal".to_string())
-        }
+        // named after their fns, with or without `#[cost_inputs]`
+        ("Running".to_string(), "Terminal".to_string())
     });
     let _ = writeln!(s, "}}");
     Declaration {

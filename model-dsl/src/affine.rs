@@ -551,12 +551,12 @@ fn system<'g>(
     }
     let ty = params.map_or_else(|| format_ident!("Model"), |s| s.ident().clone());
     let (nx_l, nu_l, nxu_l) = (lit(nx), lit(nu), lit(nx * nu));
-    let na = quote!(::costate::nalgebra);
-    let hjb = quote!(::costate::hjb);
+    let na = quote!(__costate::nalgebra);
+    let hjb = quote!(__costate::hjb);
     let p_let = (!p.is_empty()).then(|| quote!(let p = self.to_array();));
     let p_arg = (!p.is_empty()).then(|| quote!(&p,));
     parts.impls.push(quote! {
-        ::costate::__hjb_only! {
+        __costate::__hjb_only! {
             impl #hjb::ControlAffine<#nx_l, #nu_l> for #ty {
                 fn f(&self, x: &#na::SVector<f64, #nx_l>) -> #na::SVector<f64, #nx_l> {
                     #p_let
@@ -663,7 +663,7 @@ pub(crate) fn bases<'g>(
         let ty = parse::camel(name);
         let kernel = format_ident!("{kernel_name}");
         let (nx_l, k_l) = (lit(nx), lit(b.len));
-        let na = quote!(::costate::nalgebra);
+        let na = quote!(__costate::nalgebra);
         let doc = format!("The basis `{name}` of `V(x) = W' phi(x)`, with exact gradients.");
         parts.impls.push(quote! {
             #[doc = #doc]
@@ -673,8 +673,8 @@ pub(crate) fn bases<'g>(
                 /// Number of basis functions.
                 pub const LEN: usize = #k_l;
             }
-            ::costate::__hjb_only! {
-                impl ::costate::hjb::basis::Basis<#nx_l> for #ty {
+            __costate::__hjb_only! {
+                impl __costate::hjb::basis::Basis<#nx_l> for #ty {
                     fn len(&self) -> usize {
                         #k_l
                     }

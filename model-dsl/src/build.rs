@@ -692,6 +692,10 @@ impl<'m, 'g> Interp<'m, 'g> {
             return match self.model.constant(&name) {
                 Some(ConstValue::F64(v)) => Ok(Val::F(self.g.constant(*v))),
                 Some(ConstValue::Usize(v)) => Ok(Val::I(*v)),
+                None if name == crate::parse::DT && self.model.dt().is_some() => err(
+                    ident,
+                    "`DT` is the step `dt`, which names a const the macro cannot see, so a body cannot fold it: give `dt` a value the macro can evaluate (float literals, the model's f64 consts, `std::f64::consts::*`), or read another const",
+                ),
                 None => err(
                     ident,
                     format!(
@@ -1210,7 +1214,7 @@ fn method_arity(name: &str) -> Option<usize> {
     METHODS.iter().find(|m| m.0 == name).map(|m| m.1)
 }
 
-fn f64_constant(name: &str) -> Option<f64> {
+pub(crate) fn f64_constant(name: &str) -> Option<f64> {
     use std::f64::consts::*;
     Some(match name {
         "PI" => PI,

@@ -107,7 +107,7 @@ fn struct_impls(s: &Struct) -> TokenStream {
                 let i = lit(k);
                 reads.push(quote!(self.#name));
                 builds.push(quote!(#name: a[#i]));
-                let d = Literal::f64_suffixed(f.default[0]);
+                let d = &f.default[0].expr;
                 defaults.push(quote!(#name: #d));
                 k += 1;
             }
@@ -116,13 +116,13 @@ fn struct_impls(s: &Struct) -> TokenStream {
                 let at: Vec<Literal> = (k..k + len).map(lit).collect();
                 reads.extend(idx.iter().map(|i| quote!(self.#name[#i])));
                 builds.push(quote!(#name: [#(a[#at]),*]));
-                let d = f.default.iter().map(|v| Literal::f64_suffixed(*v));
+                let d = f.default.iter().map(|d| &d.expr);
                 defaults.push(quote!(#name: [#(#d),*]));
                 k += len;
             }
         }
     }
-    let na = quote!(::costate::nalgebra);
+    let na = quote!(__costate::nalgebra);
     let vectors = matches!(s.role, Role::State | Role::Control | Role::Params).then(|| {
         quote! {
             /// The entries as a nalgebra vector, in declaration order.
@@ -139,8 +139,8 @@ fn struct_impls(s: &Struct) -> TokenStream {
         quote! {
             impl Default for #ident {
                 /// The declared defaults.
-                // they are the user's literals re-emitted as parsed: a user who writes pi's
-                // digits means pi, and the lint would point at the attribute, not at them
+                // they are the user's expressions re-emitted as written: a user who writes
+                // pi's digits means pi, and the lint would point at the attribute, not at them
                 #[allow(clippy::approx_constant)]
                 fn default() -> Self {
                     #ident { #(#defaults),* }
@@ -252,9 +252,9 @@ fn generate_in<'g>(g: &'g Graph, model: &Model, errors: &mut Errors) -> Option<T
                 // 0.5 r' W r, W diagonal
                 let terms = rows.iter().zip(&weights).map(|(r, w)| *w * *r * *r);
                 let value = 0.5 * g.sum(terms);
-                cost_values.push((cost, inputs, c, value, Some((rows, weights))));
+                cost_values.push((cost, c, value, Some((rows, weights))));
             }
-            Ok(Val::F(v)) => cost_values.push((cost, inputs, c, v, None)),
+            Ok(Val::F(v)) => cost_values.push((cost, c, v, None)),
             Ok(other) => errors.at(
                 &cost.item.block,
                 format!(
@@ -284,23 +284,30 @@ fn generate_in<'g>(g: &'g Graph, model: &Model, errors: &mut Errors) -> Option<T
         .map(|()| false),
         Discretisation::Continuous {
             integrator,
-            dt,
             derivatives,
-        } => derivatives
-            .map_or_else(|| default_derivatives(g, &rate), Ok)
-            .and_then(|derivatives| match derivatives {
-                Derivatives::Stages => {
-                    let mode = Mode::Stages { integrator, dt };
-                    dynamics_parts(g, model, &ty, (&x, &u, &p), &rate, mode, &mut parts)
-                        .map(|()| true)
-                }
-                Derivatives::Unrolled => {
+        } => {
+            // a step the macro cannot fold (a const from outside the model) leaves the
+            // derivatives to the run-time integrator; the parser refused it with `unrolled`
+            let dt = model.dt().and_then(|dt| dt.value);
+            match (derivatives, dt) {
+                (Some(d), _) => Ok(d),
+                (None, None) => Ok(Derivatives::Stages),
+                (None, Some(_)) => default_derivatives(g, &rate),
+            }
+            .and_then(|derivatives| match (derivatives, dt) {
+                (Derivatives::Unrolled, Some(dt)) => {
                     let step = unrolled_step(g, integrator, dt, (&x, &u), &rate)?;
                     let mode = Mode::Discrete;
                     dynamics_parts(g, model, &ty, (&x, &u, &p), &step, mode, &mut parts)
                         .map(|()| false)
                 }
-            }),
+                _ => {
+                    let mode = Mode::Stages { integrator };
+                    dynamics_parts(g, model, &ty, (&x, &u, &p), &rate, mode, &mut parts)
+                        .map(|()| true)
+                }
+            })
+        }
     };
     // a Lagrangian model's derived state derivative as a plain fn (and its kernel, unless stage
     // mode emitted the ODE's already)
@@ -324,10 +331,10 @@ fn generate_in<'g>(g: &'g Graph, model: &Model, errors: &mut Errors) -> Option<T
         );
         return None;
     }
-    for (cost, inputs, c, value, residual) in cost_values {
+    for (cost, c, value, residual) in cost_values {
         let residual = residual.as_ref().map(|(r, w)| (&r[..], &w[..]));
-        if let Err(e) = cost_parts(g, cost, inputs, (&x, &u, &c), value, &mut parts)
-            .and_then(|()| residual_parts(g, cost, inputs, (&x, &u, &c), residual, &mut parts))
+        if let Err(e) = cost_parts(g, cost, (&x, &u, &c), value, &mut parts)
+            .and_then(|()| residual_parts(g, cost, (&x, &u, &c), residual, &mut parts))
         {
             errors.at(
                 &cost.item.sig.ident,
@@ -337,8 +344,8 @@ fn generate_in<'g>(g: &'g Graph, model: &Model, errors: &mut Errors) -> Option<T
         }
     }
 
-    for (constraint, inputs, c, rows) in constraint_values {
-        if let Err(e) = constraint_parts(g, constraint, inputs, (&x, &u, &c), &rows, &mut parts) {
+    for (constraint, c, rows) in constraint_values {
+        if let Err(e) = constraint_parts(g, constraint, (&x, &u, &c), &rows, &mut parts) {
             errors.at(
                 &constraint.item.sig.ident,
                 format!("internal error of costate-codegen: {e}"),
@@ -365,34 +372,83 @@ pub(crate) fn module(
     let items = user_items(model);
     let structs = model.structs.iter().map(struct_impls);
     let (nx_l, nu_l, np_l) = (lit(nx), lit(nu), lit(np));
-    let unit_model = params.is_none().then(|| {
-        quote! {
+    let model_type = match params {
+        None => quote! {
             /// The model (it has no run-time parameters).
             #[derive(Debug, Clone, Copy, Default, PartialEq)]
             pub struct Model;
-        }
-    });
-    let costs = model
-        .costs
-        .iter()
-        .map(|c| ("cost", c.inputs.is_none(), &c.item));
-    let constraints =
-        (model.constraints.iter()).map(|c| ("constraint", c.inputs.is_none(), &c.item));
-    let unit_costs = costs
-        .chain(constraints)
-        .filter(|c| c.1)
-        .map(|(what, _, item)| {
-            let name = parse::camel(&item.sig.ident);
-            let doc = format!(
-                "The {what} `{}` (it has no run-time inputs).",
-                item.sig.ident
-            );
+        },
+        Some(p) => {
+            let p = p.ident();
+            let doc = format!("The model: `{p}`, whose fields are its run-time parameters.");
             quote! {
                 #[doc = #doc]
-                #[derive(Debug, Clone, Copy, Default, PartialEq)]
-                pub struct #name;
+                pub type Model = #p;
+            }
+        }
+    };
+    let step = model.dt().map(|dt| {
+        let value = &dt.expr;
+        // a step the macro could not fold is checked where the compiler evaluates it
+        let check = dt.value.is_none().then(|| {
+            quote::quote_spanned! {syn::spanned::Spanned::span(&dt.expr)=>
+                const _: () = ::core::assert!(DT > 0.0 && DT.is_finite(), "the step `dt` must be positive");
             }
         });
+        quote! {
+            /// The step of the discrete-time model (s), the `dt` it declares.
+            pub const DT: f64 = #value;
+            #check
+        }
+    });
+    let costs = model.costs.iter().map(|c| {
+        let what = match (c.kind, c.residual.is_some()) {
+            (CostKind::Stage, false) => "stage cost",
+            (CostKind::Terminal, false) => "terminal cost",
+            (CostKind::Stage, true) => "stage residual cost",
+            (CostKind::Terminal, true) => "terminal residual cost",
+        };
+        (what, c.inputs.as_ref(), &c.item)
+    });
+    let constraints = model.constraints.iter().map(|c| {
+        let what = match c.kind {
+            CostKind::Stage => "stage constraint",
+            CostKind::Terminal => "terminal constraint",
+        };
+        (what, c.inputs.as_ref(), &c.item)
+    });
+    let cost_types = costs.chain(constraints).map(|(what, inputs, item)| {
+        let (name, f) = (parse::camel(&item.sig.ident), &item.sig.ident);
+        match inputs {
+            None => {
+                let doc = format!("The {what} `{f}` (it has no run-time inputs).");
+                quote! {
+                    #[doc = #doc]
+                    #[derive(Debug, Clone, Copy, Default, PartialEq)]
+                    pub struct #name;
+                }
+            }
+            Some(inputs) => {
+                let doc = format!("The {what} `{f}` of its run-time inputs.");
+                let new_doc = format!("The {what} `{f}` of `inputs`.");
+                let field_doc = format!("What the body reads as its `&{inputs}` argument.");
+                quote! {
+                    #[doc = #doc]
+                    #[derive(Debug, Clone, Copy, Default, PartialEq)]
+                    pub struct #name {
+                        #[doc = #field_doc]
+                        pub inputs: #inputs,
+                    }
+                    impl #name {
+                        #[doc = #new_doc]
+                        pub const fn new(inputs: #inputs) -> Self {
+                            Self { inputs }
+                        }
+                    }
+                }
+            }
+        }
+    });
     let Parts { kernels, impls } = parts;
     // The user's bodies and the plain kernels call f64's methods (`x.sin()`), which only std
     // has. A crate without std still finds them through these traits (nalgebra's, over libm
@@ -401,11 +457,15 @@ pub(crate) fn module(
     // unification can give the macro `std` while the calling crate is `no_std`.
     let float_methods = quote! {
         #[allow(unused_imports)]
-        use ::costate::nalgebra::{ComplexField as _, RealField as _};
+        use __costate::nalgebra::{ComplexField as _, RealField as _};
     };
+    // the runtime crate, by the path `crate = ..` gives (a renamed dependency), in one place
+    let krate = &model.krate;
     quote! {
         #(#attrs)*
         #vis mod #ident {
+            #[allow(unused_imports)]
+            use #krate as __costate;
             #float_methods
             #(#items)*
             /// Number of states.
@@ -414,15 +474,18 @@ pub(crate) fn module(
             pub const NU: usize = #nu_l;
             /// Number of run-time parameters.
             pub const NP: usize = #np_l;
+            #step
             #(#structs)*
-            #unit_model
-            #(#unit_costs)*
+            #model_type
+            #(#cost_types)*
             #plain_step
             /// The straight-line functions the macro emitted (values and exact derivatives,
             /// written into the nalgebra matrices the traits hand in), each in a fused
             /// variant for targets with hardware FMA and a plain one; the trait
             /// implementations call them.
             pub mod kernels {
+                #[allow(unused_imports)]
+                use super::__costate;
                 #float_methods
                 #(#kernels)*
             }
@@ -494,7 +557,7 @@ enum Mode {
     /// call its kernels directly.
     Discrete,
     /// The continuous ODE: the kernels are its own, the traits call the runtime integrator.
-    Stages { integrator: Integrator, dt: f64 },
+    Stages { integrator: Integrator },
 }
 
 /// Names and docs of the dynamics kernels in one mode.
@@ -634,7 +697,7 @@ fn dynamics_parts<'g>(
     }
     parts.impls.push(match mode {
         Mode::Discrete => discrete_impls(model, ty, (nx, nu, np)),
-        Mode::Stages { integrator, dt } => stage_impls(model, ty, (nx, nu, np), integrator, dt),
+        Mode::Stages { integrator } => stage_impls(model, ty, (nx, nu, np), integrator),
     });
     Ok(())
 }
@@ -661,7 +724,7 @@ struct TraitFamily {
 
 impl TraitFamily {
     fn dynamics() -> Self {
-        let tr = quote!(::costate::model);
+        let tr = quote!(__costate::model);
         Self {
             traits: [
                 quote!(#tr::Dynamics),
@@ -675,7 +738,7 @@ impl TraitFamily {
     }
 
     fn ode() -> Self {
-        let ode = quote!(::costate::model::ode);
+        let ode = quote!(__costate::model::ode);
         Self {
             traits: [
                 quote!(#ode::Ode),
@@ -708,7 +771,7 @@ fn trait_impls(
     family: &TraitFamily,
     [value, jacobians, hessian, parameters]: Bodies,
 ) -> TokenStream {
-    let na = quote!(::costate::nalgebra);
+    let na = quote!(__costate::nalgebra);
     let (nx_l, nu_l) = (lit(nx), lit(nu));
     let [first, second, parametric] = &family.traits;
     let [f_value, f_jacobians, f_hessian, f_parameters] =
@@ -779,7 +842,7 @@ fn trait_impls(
 /// Bodies that call the family's kernels of the same names (`kernels::step`, ..), with the
 /// parameters read from `self` and the value written into `out`.
 fn kernel_bodies(family: &TraitFamily, nx: usize, np: usize, out: &str) -> Bodies {
-    let na = quote!(::costate::nalgebra);
+    let na = quote!(__costate::nalgebra);
     let nx_l = lit(nx);
     let p_let = (np > 0).then(|| quote!(let p = self.to_array();));
     let p_arg = (np > 0).then(|| quote!(&p,));
@@ -824,15 +887,16 @@ fn stage_impls(
     ty: &syn::Ident,
     sizes: (usize, usize, usize),
     integrator: Integrator,
-    dt: f64,
 ) -> TokenStream {
-    let ode = quote!(::costate::model::ode);
+    let ode = quote!(__costate::model::ode);
     let scheme = match integrator {
         Integrator::Euler => quote!(#ode::Integrator::Euler),
         Integrator::SemiImplicitEuler => quote!(#ode::Integrator::SemiImplicitEuler),
         Integrator::Rk4 => quote!(#ode::Integrator::Rk4),
     };
-    let dt = Literal::f64_suffixed(dt);
+    // the emitted `DT`: a run-time value for the integrator, so it may be a const the macro
+    // cannot see
+    let dt = quote!(DT);
     let family = TraitFamily::ode();
     let bodies = kernel_bodies(&family, sizes.0, sizes.2, "xdot");
     let mut out = trait_impls(model, ty, sizes, &family, bodies);
@@ -894,14 +958,13 @@ fn hessian_blocks<'g>(
 fn cost_parts<'g>(
     g: &'g Graph,
     cost: &parse::Cost,
-    inputs: Option<&Struct>,
     (x, u, c): Symbols<'_, 'g>,
     value: Expr<'g>,
     parts: &mut Parts,
 ) -> costate_codegen::Result<()> {
     let stage = cost.kind == CostKind::Stage;
     let name = &cost.item.sig.ident;
-    let ty = inputs.map_or_else(|| parse::camel(name), |s| s.ident().clone());
+    let ty = parse::camel(name);
     let (nx, nu) = (x.len(), u.len());
     let (args, wrt) = body_arguments((x, u, c), stage);
     parts.kernels.push(kernel::emit(
@@ -937,10 +1000,10 @@ fn cost_parts<'g>(
             outputs,
         },
     )?);
-    let na = quote!(::costate::nalgebra);
-    let tr = quote!(::costate::model);
+    let na = quote!(__costate::nalgebra);
+    let tr = quote!(__costate::model);
     let (nx_l, nu_l) = (lit(nx), lit(nu));
-    let c_let = (!c.is_empty()).then(|| quote!(let c = self.to_array();));
+    let c_let = (!c.is_empty()).then(|| quote!(let c = self.inputs.to_array();));
     let c_arg = (!c.is_empty()).then(|| quote!(&c,));
     let (vname, dname) = (
         format_ident!("{name}_value"),
@@ -990,13 +1053,8 @@ fn cost_parts<'g>(
     Ok(())
 }
 
-/// A constraint with what its body gives: the inputs struct, the inputs' symbols, the rows.
-type ConstraintRows<'m, 'g> = (
-    &'m parse::Constraint,
-    Option<&'m Struct>,
-    Vec<Expr<'g>>,
-    Vec<Expr<'g>>,
-);
+/// A constraint with what its body gives: the inputs' symbols, the rows.
+type ConstraintRows<'m, 'g> = (&'m parse::Constraint, Vec<Expr<'g>>, Vec<Expr<'g>>);
 
 /// Interprets each constraint at the symbols `x`, `u` (and its inputs'): its rows, each
 /// checked to be a function of the state or the control (a row that is not would be one no
@@ -1052,7 +1110,7 @@ fn constraint_rows<'m, 'g>(
                 );
             }
         }
-        out.push((constraint, inputs, c, rows));
+        out.push((constraint, c, rows));
     }
     out
 }
@@ -1114,7 +1172,6 @@ fn residual_weights<'g>(
 fn residual_parts<'g>(
     g: &'g Graph,
     cost: &parse::Cost,
-    inputs: Option<&Struct>,
     (x, u, c): Symbols<'_, 'g>,
     residual: Option<(&[Expr<'g>], &[Expr<'g>])>,
     parts: &mut Parts,
@@ -1124,7 +1181,7 @@ fn residual_parts<'g>(
     };
     let stage = cost.kind == CostKind::Stage;
     let name = &cost.item.sig.ident;
-    let ty = inputs.map_or_else(|| parse::camel(name), |s| s.ident().clone());
+    let ty = parse::camel(name);
     let nr = rows.len();
     let jacobians = row_kernels(
         g,
@@ -1134,11 +1191,11 @@ fn residual_parts<'g>(
         rows,
         parts,
     )?;
-    let na = quote!(::costate::nalgebra);
-    let tr = quote!(::costate::model);
+    let na = quote!(__costate::nalgebra);
+    let tr = quote!(__costate::model);
     let (nx_l, nu_l, nr_l) = (lit(x.len()), lit(u.len()), lit(nr));
     let diagonal = match &declared.weights {
-        parse::Weights::Field(field) => quote!(self.#field),
+        parse::Weights::Field(field) => quote!(self.inputs.#field),
         parse::Weights::Fixed(w, _) => {
             let w = w.iter().map(|v| Literal::f64_suffixed(*v));
             quote!([#(#w),*])
@@ -1147,7 +1204,7 @@ fn residual_parts<'g>(
     let weight = quote! {
         #na::SMatrix::<f64, #nr_l, #nr_l>::from_diagonal(&#na::SVector::<f64, #nr_l>::from(#diagonal))
     };
-    let c_let = (!c.is_empty()).then(|| quote!(let c = self.to_array();));
+    let c_let = (!c.is_empty()).then(|| quote!(let c = self.inputs.to_array();));
     let c_arg = (!c.is_empty()).then(|| quote!(&c,));
     let rname = format_ident!("{name}_residual");
     parts.impls.push(if stage {
@@ -1285,14 +1342,13 @@ fn row_token(body: &syn::Block, i: usize) -> TokenStream {
 fn constraint_parts<'g>(
     g: &'g Graph,
     constraint: &parse::Constraint,
-    inputs: Option<&Struct>,
     (x, u, c): Symbols<'_, 'g>,
     rows: &[Expr<'g>],
     parts: &mut Parts,
 ) -> costate_codegen::Result<()> {
     let stage = constraint.kind == CostKind::Stage;
     let name = &constraint.item.sig.ident;
-    let ty = inputs.map_or_else(|| parse::camel(name), |s| s.ident().clone());
+    let ty = parse::camel(name);
     let (nx, nu, nc) = (x.len(), u.len(), rows.len());
     let jname = row_kernels(
         g,
@@ -1302,8 +1358,8 @@ fn constraint_parts<'g>(
         rows,
         parts,
     )?;
-    let na = quote!(::costate::nalgebra);
-    let tr = quote!(::costate::model);
+    let na = quote!(__costate::nalgebra);
+    let tr = quote!(__costate::model);
     let (nx_l, nu_l, nc_l) = (lit(nx), lit(nu), lit(nc));
     let kinds = constraint.kinds().into_iter().map(|k| match k {
         parse::Row::Eq => quote!(#tr::ConstraintKind::Equality),
@@ -1314,7 +1370,7 @@ fn constraint_parts<'g>(
             [#(#kinds),*]
         }
     };
-    let c_let = (!c.is_empty()).then(|| quote!(let c = self.to_array();));
+    let c_let = (!c.is_empty()).then(|| quote!(let c = self.inputs.to_array();));
     let c_arg = (!c.is_empty()).then(|| quote!(&c,));
     let vname = format_ident!("{name}_value");
     parts.impls.push(if stage {
@@ -1392,8 +1448,8 @@ fn plain_step(
     let call = quote!(|x: &[f64; #n]| -> [f64; #n] { #f(&#s::from_array(x), u #p_arg).to_array() });
     let body = match kind {
         Discretisation::Discrete => quote!(#f(x, u #p_arg)),
-        Discretisation::Continuous { integrator, dt, .. } => {
-            let dt = Literal::f64_suffixed(dt);
+        Discretisation::Continuous { integrator, .. } => {
+            let dt = quote!(DT);
             let update = match integrator {
                 Integrator::Euler => quote! {
                     let k = f(&x0);

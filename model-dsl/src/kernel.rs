@@ -7,7 +7,7 @@
 //!   and cosine of one argument into one `sincos` call), within rounding of the plain
 //!   variant; `#[inline(always)]`, so that where the runtime runs it compiled for AVX2 + FMA
 //!   each multiply-add is one instruction. Without the runtime's `std` feature,
-//!   multiply-adds and math go through `::costate::libm` instead: that crate's `fma` (0.2.16)
+//!   multiply-adds and math go through `__costate::libm` instead: that crate's `fma` (0.2.16)
 //!   dispatches through a function pointer on x86-64, an out-of-line call per multiply-add,
 //!   which made the fused variant of the cart-pole twice as slow as the plain one where `std`
 //!   gives the hardware instruction inline.
@@ -95,10 +95,10 @@ pub(crate) fn emit(g: &Graph, k: Kernel<'_, '_>) -> costate_codegen::Result<Toke
         outputs.push((*name, out.with(&formed[at..at + n])?));
         at += n;
     }
-    let libm = quote!(::costate::libm);
+    let libm = quote!(__costate::libm);
     let builder = |name: &Ident, fused: bool| {
         let mut b = FunctionBuilder::new(g, &name.to_string())
-            .nalgebra(quote!(::costate::nalgebra))
+            .nalgebra(quote!(__costate::nalgebra))
             .optimise(false)
             .fused_multiply_add(fused);
         if !cfg!(feature = "std") {
@@ -161,7 +161,7 @@ pub(crate) fn emit(g: &Graph, k: Kernel<'_, '_>) -> costate_codegen::Result<Toke
         (wrapper, quote!(#[cfg(not(#fma))] #p))
     } else {
         let wrapper = wrapper(&k.name, p, |args| {
-            quote!(::costate::__kernel_variant!(#fused_name(#(#args),*), #plain_name(#(#args),*)))
+            quote!(__costate::__kernel_variant!(#fused_name(#(#args),*), #plain_name(#(#args),*)))
         });
         (wrapper, p.clone())
     };

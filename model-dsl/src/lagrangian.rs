@@ -477,7 +477,7 @@ pub(crate) fn rate_items<'g>(
         let plain = quote! {
             #doc
             pub fn #ident(x: &#s, u: &#c #p_param) -> #s {
-                let mut xdot = ::costate::nalgebra::SVector::<f64, #n>::zeros();
+                let mut xdot = __costate::nalgebra::SVector::<f64, #n>::zeros();
                 kernels::rate(&x.to_vector(), &u.to_vector(), #p_arg &mut xdot);
                 #s::from_vector(&xdot)
             }

@@ -29,25 +29,38 @@ mod tests;
 /// # Grammar
 ///
 /// The attribute goes on an inline module (valid Rust, so rustfmt and rust-analyzer work on
-/// it) holding:
+/// it). Its one option, `#[costate::model(crate = ctl)]`, names the runtime crate where the
+/// dependency is renamed (`ctl = { package = "costate", .. }`): the emitted code then names
+/// that path instead of `::costate`. The module holds:
 ///
 /// - `#[state] pub struct State { pub p: f64, pub q: [f64; 2], .. }`: the state, of `f64`
 ///   fields and fixed-size `[f64; N]` arrays (entries in declaration order, arrays
 ///   flattened). `#[control]` declares the control the same way.
-/// - `#[params] pub struct Params { #[default = 1.0] pub m: f64, .. }`: **run-time**
+/// - `#[params] pub struct Params { #[default = 1.0] pub m: f64, .. }` (a default is an f64
+///   constant expression, as for consts, or one naming a const in scope): **run-time**
 ///   parameters of the dynamics. This struct *is* the model: it implements the traits, its
 ///   fields are `pub` and its `Default` uses the declared defaults (0.0 where none is
-///   given), so a mass can change without recompiling. Without one, the macro declares a unit
-///   `struct Model`.
-/// - `const G: f64 = 9.81;`: **compile-time** constants, folded into the expressions;
+///   given), so a mass can change without recompiling. The model type is always reachable
+///   as `Model`: with `#[params]` it is `pub type Model = Params;`, without them a unit
+///   `struct Model`, so adding parameters renames nothing.
+/// - `const G: f64 = 9.81;`: **compile-time** constants, folded into the expressions (an f64
+///   constant expression: float literals, earlier f64 consts, `std::f64::consts::*`, `N as
+///   f64` of a usize const, `+ - * /`, e.g. `const W: f64 = 2.0 * std::f64::consts::PI;`);
 ///   `const N: usize = 3;` gives array lengths and loop bounds.
 /// - `#[dynamics(continuous, integrator = rk4, dt = 0.05)] fn f(x: &State, u: &Control, p:
 ///   &Params) -> State`: the state derivative, discretised by `rk4`, `euler` or
 ///   `semi_implicit_euler` (the state is positions then velocities; the velocities step
 ///   first, then the positions with the new velocities). `#[dynamics(discrete)]` declares
-///   the step itself. `p` may be left out. Continuous dynamics take `derivatives = unrolled`
-///   or `derivatives = stages` (see [Derivatives of continuous dynamics](#derivatives-of-continuous-dynamics));
-///   without it the macro chooses by the size of the ODE.
+///   the step itself (`#[dynamics(discrete, dt = 0.1)]` states its sampling period). `p` may
+///   be left out. Continuous dynamics take `derivatives = unrolled` or `derivatives = stages`
+///   (see [Derivatives of continuous dynamics](#derivatives-of-continuous-dynamics));
+///   without it the macro chooses by the size of the ODE. `dt` is emitted as `pub const DT:
+///   f64`, which bodies may read; it is an f64 constant expression as for consts, or one
+///   naming a const the macro cannot see (`dt = super::STEP`): the compiler then evaluates
+///   it, the emitted `const _: () = assert!(DT > 0.0 ..)` refuses a step that is not
+///   positive, and the derivatives go through the run-time integrator (`derivatives =
+///   stages`; `unrolled` folds `dt` into the expressions and needs its value). A step the
+///   macro can evaluate and that is not positive is a compile error on it.
 /// - Mechanical systems by their Lagrangian, instead of a state derivative:
 ///   `#[kinetic_energy] fn t(x: &State, p: &Params) -> f64` (`T(q, qd)`), `#[potential_energy]
 ///   fn v(x: &State, p: &Params) -> f64` (`V(q)`) and, as the dynamics fn, the generalised
@@ -70,10 +83,12 @@ mod tests;
 ///   [A robot from its URDF](#a-robot-from-its-urdf)).
 /// - `#[stage_cost] fn l(x: &State, u: &Control, c: &Inputs) -> f64` and `#[terminal_cost]
 ///   fn lf(x: &State, c: &Inputs) -> f64`, where `Inputs` is a `#[cost_inputs]` struct (a
-///   target, weights; fields with `#[default = ..]`) that then implements the cost trait;
-///   a cost without inputs is implemented on a generated unit struct named after it
-///   (`fn running_cost` -> `RunningCost`). A body does not read the knot index `t`: a
-///   reference trajectory is one inputs value per knot, made one cost by
+///   target, weights; fields with `#[default = ..]`) or left out. Each cost is implemented
+///   on a type named after its fn (`fn running_cost` -> `RunningCost`), whatever its
+///   inputs: a unit struct without them, else `RunningCost { pub inputs: Inputs }` (and
+///   `RunningCost::new(inputs)`); both are `Default`, so adding `#[cost_inputs]` renames
+///   nothing, and one inputs struct may serve several costs. A body does not read the knot
+///   index `t`: a reference trajectory is one cost value per knot, made one cost by
 ///   `costate::model::PerKnot` (knot `t` reads entry `start + t`; `PerKnot::window(&refs, k,
 ///   horizon)` is MPC step `k`'s, a typed error when `refs` is too short for the horizon).
 /// - Costs by their **residual**, for Gauss-Newton: `#[stage_residual(weights = [1.0, 0.1])]
@@ -81,7 +96,7 @@ mod tests;
 ///   = w)] fn rf(x: &State, c: &Inputs) -> [f64; N]` (inputs optional). The cost is `0.5 r' W
 ///   r` with `W` diagonal: `weights = [..]` gives its `N` entries (float literals or f64
 ///   consts, not negative), `weights = w` names a `[f64; N]` field of the inputs (run-time
-///   weights). The type (named as for any cost) implements `StageCost` / `TerminalCost` with
+///   weights). The type (named after the fn, as for any cost) implements `StageCost` / `TerminalCost` with
 ///   the exact Hessian of `0.5 r' W r` and `StageResidual` / `TerminalResidual` (`r`, its
 ///   Jacobians, `W`), which `costate::ddp::GaussNewton` turns into the Gauss-Newton cost.
 /// - Constraints, for the augmented Lagrangian of `costate::ddp` (and any solver of the
@@ -92,8 +107,8 @@ mod tests;
 ///   = 0`), `le` (every row `c_i <= 0`) or `kinds = [eq, le, ..]` (one per row, in order). A
 ///   bound `lo <= g <= hi` is two `le` rows, `lo - g` and `g - hi`. The type that implements
 ///   `StageConstraint<NX, NU, N>` / `TerminalConstraint<NX, N>` (with the exact Jacobians)
-///   is named as a cost's would be: the inputs struct, or a unit struct named after the fn
-///   (`fn circular_orbit` -> `CircularOrbit`); one of each kind per type. A row that depends
+///   is named after the fn as a cost's is (`fn circular_orbit` -> `CircularOrbit`, with an
+///   `inputs` field where it reads some). A row that depends
 ///   on neither the state nor the control (a stage row) or not on the state (a terminal row)
 ///   is a compile error on it: no solver could change it. (The kinds go in the attribute so
 ///   that the body stays the plain `[f64; N]` fn the macro keeps as the reference.)
@@ -122,7 +137,8 @@ mod tests;
 /// # What it emits
 ///
 /// The module with the user's items (structs gain `Debug, Clone, Copy, PartialEq`, state and
-/// control `Default`), `NX`, `NU`, `NP`, per struct `LEN`, `NAMES`, `to_array`,
+/// control `Default`), `NX`, `NU`, `NP`, `DT` (where the model states a step), `Model`, a
+/// type per cost, residual and constraint named after its fn, per struct `LEN`, `NAMES`, `to_array`,
 /// `from_array` (and nalgebra `to_vector`, `from_vector`), the plain discrete `step(x, u,
 /// p)` (and, for a Lagrangian model, its state derivative `rate(x, u, p)`), a `kernels` module of straight-line functions, and implementations of
 /// `costate::model::{Dynamics, SecondOrderDynamics, ParametricDynamics, StageCost,
@@ -266,11 +282,10 @@ mod tests;
 ///     pub struct State { pub x: f64, pub y: f64, pub th: f64 }
 ///     #[control]
 ///     pub struct Control { pub v: f64, pub w: f64 }
-///     const DT: f64 = 0.1;
 ///     #[cost_inputs]
 ///     pub struct Weights { #[default = 10.0] pub state: f64, #[default = 1.0] pub control: f64 }
 ///
-///     #[dynamics(discrete)]
+///     #[dynamics(discrete, dt = 0.1)]
 ///     pub fn next(s: &State, u: &Control) -> State {
 ///         let (sin, cos) = s.th.sin_cos();
 ///         State { x: s.x + DT * u.v * cos, y: s.y + DT * u.v * sin, th: s.th + DT * u.w }
@@ -282,7 +297,8 @@ mod tests;
 ///     }
 /// }
 /// // unicycle::Model: Dynamics<3, 2> + SecondOrderDynamics<3, 2>;
-/// // unicycle::Weights: StageCost<3, 2>; unicycle::step(&x, &u) is the plain f64 step.
+/// // unicycle::Running { inputs: Weights }: StageCost<3, 2>; unicycle::step(&x, &u) is the
+/// // plain f64 step.
 /// ```
 ///
 /// A damped pendulum by its Lagrangian (`theta = 0` hanging down):

@@ -27,8 +27,12 @@ pub(crate) mod kw {
     pub const TERMINAL_RESIDUAL: &str = "terminal_residual";
 }
 
-/// Names the expansion defines in the model's module; user items may not take them.
+/// Names the expansion defines in the model's module; user items may not take them (`DT`
+/// only where the model states a step).
 const RESERVED: &[&str] = &["NX", "NU", "NP", "step", "kernels", "Model"];
+
+/// The emitted const of the model's step.
+pub(crate) const DT: &str = "DT";
 
 /// What a struct declares.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -55,7 +59,7 @@ pub(crate) struct Field {
     pub ident: syn::Ident,
     pub len: Option<usize>,
     /// Declared default, one value per flattened entry (zeros when none is declared).
-    pub default: Vec<f64>,
+    pub default: Vec<ConstF64>,
 }
 
 /// A struct of f64 fields with a role.
@@ -121,15 +125,27 @@ pub(crate) enum Derivatives {
 pub(crate) enum Discretisation {
     Continuous {
         integrator: Integrator,
-        dt: f64,
         /// `None`: chosen by the measured rule in `expand`.
         derivatives: Option<Derivatives>,
     },
     Discrete,
 }
 
+/// An f64 constant of the declaration (`dt`, a default): its value where the macro can fold
+/// it, else `None` (it names a const the macro cannot see, such as `super::DT`), and the
+/// expression as written, which is what the emitted code says (the compiler folds it to the
+/// same IEEE value, and the consts it names are then used).
+#[derive(Clone)]
+pub(crate) struct ConstF64 {
+    pub value: Option<f64>,
+    pub expr: Expr,
+}
+
 pub(crate) struct Dynamics {
     pub kind: Discretisation,
+    /// The step `dt` (continuous dynamics need one; discrete ones may state their sampling
+    /// period), emitted as `DT`.
+    pub dt: Option<ConstF64>,
     pub item: ItemFn,
 }
 
@@ -142,7 +158,7 @@ pub(crate) enum CostKind {
 pub(crate) struct Cost {
     pub kind: CostKind,
     pub item: ItemFn,
-    /// The `#[cost_inputs]` struct it reads, which is then the type implementing the cost.
+    /// The `#[cost_inputs]` struct it reads, the `inputs` field of its type.
     pub inputs: Option<syn::Ident>,
     /// A cost declared by its residual (`#[stage_residual(..)]`): the body gives `r`, the
     /// cost is `0.5 r' W r`.
@@ -183,7 +199,7 @@ pub(crate) struct Constraint {
     /// Stage `c(x, u)` or terminal `c_T(x)`: the arguments are those of the costs.
     pub kind: CostKind,
     pub item: ItemFn,
-    /// The `#[cost_inputs]` struct it reads, which is then the type implementing it.
+    /// The `#[cost_inputs]` struct it reads, the `inputs` field of its type.
     pub inputs: Option<syn::Ident>,
     pub rows: Rows,
     /// `N` of the declared `[f64; N]` (0 when the return type is wrong: already reported).
@@ -202,6 +218,8 @@ impl Constraint {
 
 /// A parsed model.
 pub(crate) struct Model {
+    /// The path of the runtime crate the emitted code names (`crate = ..`, else `::costate`).
+    pub krate: syn::Path,
     pub module: ItemMod,
     pub structs: Vec<Struct>,
     pub consts: Vec<Const>,
@@ -231,6 +249,11 @@ impl Model {
     /// gets the plain `rate(x, u, p)` that its plain `step` integrates.
     pub fn derives_rate(&self) -> bool {
         self.lagrangian.is_lagrangian() || self.robot.is_some()
+    }
+
+    /// The step `dt` the dynamics declare, if any.
+    pub fn dt(&self) -> Option<&ConstF64> {
+        self.dynamics.as_ref().and_then(|d| d.dt.as_ref())
     }
 
     pub fn struct_named(&self, name: &str) -> Option<&Struct> {
@@ -300,18 +323,49 @@ pub(crate) fn strip(attrs: &mut Vec<Attribute>) {
     attrs.retain(|a| our_attr(a).is_none());
 }
 
-/// Parses the attribute arguments (none are allowed) and the module.
+/// The attribute's one option, `crate = path`: the runtime crate's path in the emitted code
+/// (for a renamed dependency), `::costate` without it.
+fn parse_options(attr: proc_macro2::TokenStream, errors: &mut Errors) -> syn::Path {
+    let mut krate: Option<syn::Path> = None;
+    let parser = syn::meta::parser(|meta| {
+        if meta.path.is_ident("crate") && krate.is_some() {
+            return Err(meta.error("`crate = ..` is given twice: name the runtime crate once"));
+        }
+        if !meta.path.is_ident("crate") {
+            return Err(meta.error(
+                "#[costate::model] takes one option, `crate = path` (the runtime crate's path where the dependency is renamed, e.g. `crate = ctl`); the dynamics and costs go inside the module",
+            ));
+        }
+        match meta.value()?.parse::<Expr>()? {
+            Expr::Path(p) if p.qself.is_none() && p.attrs.is_empty() => krate = Some(p.path),
+            Expr::Lit(l) => {
+                return crate::errors::err(
+                    l,
+                    "`crate = ..` takes the runtime crate's path, not a string: `crate = ctl`",
+                );
+            }
+            other => {
+                return crate::errors::err(
+                    other,
+                    "`crate = ..` takes the runtime crate's path, such as `ctl` or `::ctl`",
+                );
+            }
+        }
+        Ok(())
+    });
+    if let Err(e) = syn::parse::Parser::parse2(parser, attr) {
+        errors.push(e);
+    }
+    krate.unwrap_or_else(|| syn::parse_quote!(::costate))
+}
+
+/// Parses the attribute's options and the module.
 pub(crate) fn parse(
     attr: proc_macro2::TokenStream,
     item: proc_macro2::TokenStream,
     errors: &mut Errors,
 ) -> Option<Model> {
-    if !attr.is_empty() {
-        errors.at(
-            &attr,
-            "#[costate::model] takes no arguments: declare the dynamics and costs inside the module",
-        );
-    }
+    let krate = parse_options(attr, errors);
     let mut module: ItemMod = match syn::parse2(item.clone()) {
         Ok(m) => m,
         Err(_) => {
@@ -335,6 +389,7 @@ pub(crate) fn parse(
         return None;
     };
     let mut model = Model {
+        krate,
         module: module.clone(),
         structs: Vec::new(),
         consts: Vec::new(),
@@ -388,10 +443,52 @@ pub(crate) fn parse(
         }
     }
     check_roles(&model, errors);
+    check_generated_names(&model, items, errors);
     check_signatures(&mut model, errors);
     crate::affine::check(&mut model, errors);
     crate::lagrangian::check(&model, errors);
     Some(model)
+}
+
+/// The types the macro names after fns (`fn running` -> `Running`, for each cost, residual,
+/// constraint and basis) and `DT` (where the model states a step) must not take a name the
+/// module already has.
+fn check_generated_names(model: &Model, items: &[Item], errors: &mut Errors) {
+    let declared: Vec<&syn::Ident> = items
+        .iter()
+        .filter_map(|item| match item {
+            Item::Struct(s) => Some(&s.ident),
+            Item::Fn(f) => Some(&f.sig.ident),
+            Item::Const(c) => Some(&c.ident),
+            _ => None,
+        })
+        .collect();
+    if model.dt().is_some() {
+        for ident in declared.iter().filter(|i| **i == DT) {
+            errors.at(
+                ident,
+                "the macro emits `DT`, the step `dt` of the dynamics attribute: remove this item and read `DT`",
+            );
+        }
+    }
+    let named_fns = (model.costs.iter().map(|c| &c.item))
+        .chain(model.constraints.iter().map(|c| &c.item))
+        .chain(model.affine.bases.iter().map(|b| &b.item));
+    let mut generated: Vec<String> = Vec::new();
+    for f in named_fns {
+        let ty = camel(&f.sig.ident).to_string();
+        let taken = declared.iter().any(|i| *i == ty.as_str())
+            || RESERVED.contains(&ty.as_str())
+            || ty == DT
+            || generated.contains(&ty);
+        if taken {
+            errors.at(
+                &f.sig.ident,
+                format!("`{}` is implemented on the type `{ty}`, named after it, and that name is taken in this model: rename the fn or the other item", f.sig.ident),
+            );
+        }
+        generated.push(ty);
+    }
 }
 
 fn first_span(tokens: &proc_macro2::TokenStream) -> Span {
@@ -449,18 +546,16 @@ fn check_roles(model: &Model, errors: &mut Errors) {
 }
 
 fn parse_const(c: &syn::ItemConst, model: &mut Model, errors: &mut Errors) {
-    let int_in_f64 =
-        "integer literal where an f64 is needed: write it with a decimal point, e.g. `2.0`";
     let value = match type_name(&c.ty).as_deref() {
-        Some("f64") => match (literal(&c.expr), f64_literal(&c.expr)) {
-            (_, Some(v)) => ConstValue::F64(v),
-            (Some(Lit::Int(_)), _) => return errors.at(&c.expr, int_in_f64),
-            _ => {
+        Some("f64") => match const_f64(model, &c.expr) {
+            Ok(Some(v)) => ConstValue::F64(v),
+            Ok(None) => {
                 return errors.at(
                     &c.expr,
-                    "an f64 const of a model is a float literal such as `9.81`",
+                    "an f64 const of a model is folded into the expressions, so the macro needs its value: build it from float literals, the model's earlier f64 consts, `std::f64::consts::*` and `+ - * /` (a const from outside the model may give `dt = ..` or a default)",
                 );
             }
+            Err(e) => return errors.push(e),
         },
         Some("usize") => match literal(&c.expr) {
             Some(Lit::Int(i)) if matches!(&*c.expr, Expr::Lit(_)) => {
@@ -499,16 +594,80 @@ fn literal(e: &Expr) -> Option<&Lit> {
     }
 }
 
-/// A float literal, possibly negated.
-pub(crate) fn f64_literal(e: &Expr) -> Option<f64> {
+const INT_IN_F64: &str =
+    "integer literal where an f64 is needed: write it with a decimal point, e.g. `2.0`";
+
+/// The value of an f64 constant expression (a step, a default, a weight, an f64 const of the
+/// model): float literals, the model's f64 consts, `std::f64::consts::*` (or `core::`), an
+/// integer literal or usize const `as f64`, unary `-`, `+ - * /` and parentheses, folded as
+/// the compiler folds them (IEEE arithmetic). `Ok(None)` where it names a const the macro
+/// cannot see (`super::STEP`, an imported one): the compiler evaluates it then. Anything
+/// else is an error at its token.
+pub(crate) fn const_f64(model: &Model, e: &Expr) -> syn::Result<Option<f64>> {
+    const NOT_CONST: &str = "not a constant expression: an f64 constant here is made of float literals, f64 consts (the model's or any in scope), `std::f64::consts::*`, `N as f64` and `+ - * /`";
     match e {
         Expr::Lit(l) => match &l.lit {
-            Lit::Float(f) => f.base10_parse().ok(),
-            _ => None,
+            Lit::Float(f) => f.base10_parse().map(Some),
+            Lit::Int(_) => crate::errors::err(e, INT_IN_F64),
+            _ => crate::errors::err(e, NOT_CONST),
         },
-        Expr::Unary(u) if matches!(u.op, UnOp::Neg(_)) => f64_literal(&u.expr).map(|v| -v),
-        Expr::Paren(p) => f64_literal(&p.expr),
-        _ => None,
+        Expr::Paren(p) => const_f64(model, &p.expr),
+        Expr::Group(g) => const_f64(model, &g.expr),
+        Expr::Unary(u) if matches!(u.op, UnOp::Neg(_)) => {
+            Ok(const_f64(model, &u.expr)?.map(|v| -v))
+        }
+        Expr::Binary(b) => {
+            let op: fn(f64, f64) -> f64 = match b.op {
+                syn::BinOp::Add(_) => |a, b| a + b,
+                syn::BinOp::Sub(_) => |a, b| a - b,
+                syn::BinOp::Mul(_) => |a, b| a * b,
+                syn::BinOp::Div(_) => |a, b| a / b,
+                _ => return crate::errors::err(b.op, NOT_CONST),
+            };
+            let (l, r) = (const_f64(model, &b.left)?, const_f64(model, &b.right)?);
+            Ok(l.zip(r).map(|(l, r)| op(l, r)))
+        }
+        Expr::Cast(c) if type_name(&c.ty).as_deref() == Some("f64") => match &*c.expr {
+            Expr::Lit(syn::ExprLit {
+                lit: Lit::Int(i), ..
+            }) => Ok(Some(i.base10_parse::<u64>()? as f64)),
+            Expr::Path(p) => match p
+                .path
+                .get_ident()
+                .and_then(|i| model.constant(&i.to_string()))
+            {
+                Some(ConstValue::Usize(n)) => Ok(Some(*n as f64)),
+                _ => Ok(None),
+            },
+            other => crate::errors::err(other, NOT_CONST),
+        },
+        Expr::Path(p) if p.qself.is_none() => {
+            if let Some(ident) = p.path.get_ident() {
+                return match model.constant(&ident.to_string()) {
+                    Some(ConstValue::F64(v)) => Ok(Some(*v)),
+                    Some(ConstValue::Usize(_)) => crate::errors::err(
+                        e,
+                        format!(
+                            "`{ident}` is a usize const; where an f64 is needed write `{ident} as f64`"
+                        ),
+                    ),
+                    None => Ok(None),
+                };
+            }
+            let segs: Vec<String> = p
+                .path
+                .segments
+                .iter()
+                .map(|s| s.ident.to_string())
+                .collect();
+            Ok(match segs.as_slice() {
+                [.., f, consts, name] if f == "f64" && consts == "consts" => {
+                    crate::build::f64_constant(name)
+                }
+                _ => None,
+            })
+        }
+        _ => crate::errors::err(e, NOT_CONST),
     }
 }
 
@@ -615,7 +774,11 @@ fn parse_struct(s: &ItemStruct, model: &mut Model, errors: &mut Errors) {
             }
         };
         let n = len.unwrap_or(1);
-        let mut default = vec![0.0; n];
+        let zero = ConstF64 {
+            value: Some(0.0),
+            expr: syn::parse_quote!(0.0),
+        };
+        let mut default = vec![zero; n];
         for attr in &f.attrs {
             match our_attr(attr).as_deref() {
                 Some(kw::DEFAULT) => {}
@@ -632,7 +795,7 @@ fn parse_struct(s: &ItemStruct, model: &mut Model, errors: &mut Errors) {
                 );
                 continue;
             }
-            match parse_default(attr, n) {
+            match parse_default(attr, n, model) {
                 Ok(v) => default = v,
                 Err(e) => errors.push(e),
             }
@@ -656,18 +819,22 @@ fn parse_struct(s: &ItemStruct, model: &mut Model, errors: &mut Errors) {
     });
 }
 
-/// `#[default = 1.0]` or `#[default = [1.0, 2.0]]`.
-fn parse_default(attr: &Attribute, n: usize) -> syn::Result<Vec<f64>> {
+/// `#[default = 1.0]` or `#[default = [1.0, 2.0]]`, each value an f64 constant expression.
+fn parse_default(attr: &Attribute, n: usize, model: &Model) -> syn::Result<Vec<ConstF64>> {
     let syn::Meta::NameValue(nv) = &attr.meta else {
         return crate::errors::err(attr, "write the default as `#[default = 1.0]`");
     };
-    let not_float = |e: &Expr| {
-        let msg = if matches!(literal(e), Some(Lit::Int(_))) {
-            "integer literal where an f64 is needed: write it with a decimal point, e.g. `2.0`"
-        } else {
-            "a default is a float literal such as `1.0`, or an array of them for an array field"
-        };
-        syn::Error::new_spanned(e, msg)
+    let value = |e: &Expr| -> syn::Result<ConstF64> {
+        if let Expr::Array(a) = e {
+            return crate::errors::err(
+                a,
+                "a default is an f64 constant, or an array of them for an array field",
+            );
+        }
+        Ok(ConstF64 {
+            value: const_f64(model, e)?,
+            expr: e.clone(),
+        })
     };
     match &nv.value {
         Expr::Array(a) => {
@@ -680,14 +847,9 @@ fn parse_default(attr: &Attribute, n: usize) -> syn::Result<Vec<f64>> {
                     ),
                 );
             }
-            a.elems
-                .iter()
-                .map(|e| f64_literal(e).ok_or_else(|| not_float(e)))
-                .collect()
+            a.elems.iter().map(value).collect()
         }
-        e => f64_literal(e)
-            .map(|v| vec![v; n])
-            .ok_or_else(|| not_float(e)),
+        e => Ok(vec![value(e)?; n]),
     }
 }
 
@@ -748,7 +910,7 @@ fn parse_fn(f: &ItemFn, model: &mut Model, errors: &mut Errors) {
             crate::lagrangian::parse_energy(&name, attr, f, model, errors);
         }
         kw::DYNAMICS => {
-            let kind = match parse_dynamics_attr(attr) {
+            let (kind, dt) = match parse_dynamics_attr(attr, model) {
                 Ok(k) => k,
                 Err(e) => {
                     errors.push(e);
@@ -767,8 +929,16 @@ fn parse_fn(f: &ItemFn, model: &mut Model, errors: &mut Errors) {
                 return;
             }
             model.lagrangian.flag = lagrangian;
+            if let Some(ConstF64 { value: Some(v), .. }) = &dt {
+                // the bodies may read the step as `DT`
+                model.consts.push(Const {
+                    ident: syn::Ident::new(DT, Span::call_site()),
+                    value: ConstValue::F64(*v),
+                });
+            }
             model.dynamics = Some(Dynamics {
                 kind,
+                dt,
                 item: f.clone(),
             });
         }
@@ -842,14 +1012,7 @@ fn parse_residual_attr(attr: &Attribute, name: &str, model: &Model) -> syn::Resu
             Expr::Array(list) => {
                 let mut w = Vec::new();
                 for e in &list.elems {
-                    let constant = || match e {
-                        Expr::Path(p) => match model.constant(&p.path.get_ident()?.to_string()) {
-                            Some(ConstValue::F64(v)) => Some(*v),
-                            _ => None,
-                        },
-                        _ => None,
-                    };
-                    match f64_literal(e).or_else(constant) {
+                    match const_f64(model, e)? {
                         Some(v) if v >= 0.0 && v.is_finite() => w.push(v),
                         Some(_) => {
                             return crate::errors::err(
@@ -860,7 +1023,7 @@ fn parse_residual_attr(attr: &Attribute, name: &str, model: &Model) -> syn::Resu
                         None => {
                             return crate::errors::err(
                                 e,
-                                "a weight is a float literal such as `1.0` or an f64 const of the model",
+                                "a weight is folded into the cost's Hessian, so the macro needs its value: a float literal such as `1.0`, an f64 const of the model, `std::f64::consts::*`, `+ - * /`",
                             );
                         }
                     }
@@ -944,7 +1107,11 @@ fn parse_constraint_attr(attr: &Attribute, name: &str) -> syn::Result<Rows> {
     rows.ok_or_else(|| syn::Error::new_spanned(attr, usage))
 }
 
-fn parse_dynamics_attr(attr: &Attribute) -> syn::Result<Discretisation> {
+/// The kind of the dynamics and their step `dt`.
+fn parse_dynamics_attr(
+    attr: &Attribute,
+    model: &Model,
+) -> syn::Result<(Discretisation, Option<ConstF64>)> {
     let syn::Meta::List(_) = &attr.meta else {
         return crate::errors::err(
             attr,
@@ -991,17 +1158,15 @@ fn parse_dynamics_attr(attr: &Attribute) -> syn::Result<Discretisation> {
                 }
             });
         } else if path.is_ident("dt") {
-            let value: Expr = meta.value()?.parse()?;
-            match f64_literal(&value) {
-                Some(v) if v > 0.0 && v.is_finite() => dt = Some(v),
-                Some(_) => return Err(meta.error("the step `dt` must be positive")),
-                None => {
-                    return Err(syn::Error::new_spanned(
-                        &value,
-                        "the step `dt` is a float literal such as `0.05`",
-                    ));
-                }
+            let expr: Expr = meta.value()?.parse()?;
+            let value = const_f64(model, &expr)?;
+            if let Some(v) = value.filter(|v| !(*v > 0.0 && v.is_finite())) {
+                return crate::errors::err(
+                    &expr,
+                    format!("the step `dt` must be positive; this is {v}"),
+                );
             }
+            dt = Some(ConstF64 { value, expr });
         } else {
             return Err(meta.error(
                 "unknown dynamics option: the options are `continuous`, `discrete`, `lagrangian`, `integrator = ..`, `dt = ..` and `derivatives = ..`",
@@ -1021,13 +1186,13 @@ fn parse_dynamics_attr(attr: &Attribute) -> syn::Result<Discretisation> {
                     "`derivatives = ..` chooses how continuous dynamics are differentiated; discrete dynamics are differentiated as written: remove it",
                 ));
             }
-            if integrator.is_some() || dt.is_some() {
+            if integrator.is_some() {
                 return crate::errors::err(
                     attr,
-                    "discrete dynamics are the step itself: remove `integrator` and `dt`",
+                    "discrete dynamics are the step itself: remove `integrator` (a `dt = ..` may state their sampling period)",
                 );
             }
-            Ok(Discretisation::Discrete)
+            Ok((Discretisation::Discrete, dt))
         }
         (Some(_), false) => {
             let Some(integrator) = integrator else {
@@ -1042,11 +1207,19 @@ fn parse_dynamics_attr(attr: &Attribute) -> syn::Result<Discretisation> {
                     "continuous dynamics need a step: add `dt = 0.05`",
                 );
             };
-            Ok(Discretisation::Continuous {
-                integrator,
-                dt,
-                derivatives,
-            })
+            if derivatives == Some(Derivatives::Unrolled) && dt.value.is_none() {
+                return crate::errors::err(
+                    &dt.expr,
+                    "`derivatives = unrolled` folds `dt` into the expressions, so the macro needs its value: build it from float literals, the model's f64 consts and `std::f64::consts::*`, or choose `derivatives = stages` (the step is then a run-time value)",
+                );
+            }
+            Ok((
+                Discretisation::Continuous {
+                    integrator,
+                    derivatives,
+                },
+                Some(dt),
+            ))
         }
         (None, false) => crate::errors::err(
             attr,
@@ -1070,7 +1243,8 @@ pub(crate) fn arg_type(arg: &FnArg) -> Option<(syn::Ident, String)> {
     Some((p.ident.clone(), type_name(ty)?))
 }
 
-/// `running_cost` -> `RunningCost`: the type a cost without inputs is implemented on.
+/// `running_cost` -> `RunningCost`: the type a cost, residual, constraint or basis is
+/// implemented on.
 pub(crate) fn camel(ident: &syn::Ident) -> syn::Ident {
     let mut out = String::new();
     for part in ident.to_string().split('_').filter(|p| !p.is_empty()) {
@@ -1148,7 +1322,6 @@ fn check_signatures(model: &mut Model, errors: &mut Errors) {
         }
     }
     let names = (state.as_ref(), control.as_ref(), &inputs[..]);
-    let mut seen: Vec<(CostKind, String)> = Vec::new();
     let mut costs = std::mem::take(&mut model.costs);
     for cost in &mut costs {
         let f = &cost.item;
@@ -1157,17 +1330,6 @@ fn check_signatures(model: &mut Model, errors: &mut Errors) {
             CostKind::Terminal => "a terminal cost",
         };
         cost.inputs = cost_like_args(f, cost.kind, what, names, errors);
-        let key = cost
-            .inputs
-            .as_ref()
-            .map_or_else(|| camel(&f.sig.ident).to_string(), |i| i.to_string());
-        if seen.contains(&(cost.kind, key.clone())) {
-            errors.at(
-                &f.sig.ident,
-                format!("`{key}` already implements {what}: give each cost of one kind its own #[cost_inputs] struct"),
-            );
-        }
-        seen.push((cost.kind, key));
         if let Some(residual) = &mut cost.residual {
             check_residual(
                 model,
@@ -1185,7 +1347,6 @@ fn check_signatures(model: &mut Model, errors: &mut Errors) {
         }
     }
     model.costs = costs;
-    let mut seen: Vec<(CostKind, String)> = Vec::new();
     let mut constraints = std::mem::take(&mut model.constraints);
     for constraint in &mut constraints {
         let f = &constraint.item;
@@ -1194,17 +1355,6 @@ fn check_signatures(model: &mut Model, errors: &mut Errors) {
             CostKind::Terminal => "a terminal constraint",
         };
         constraint.inputs = cost_like_args(f, constraint.kind, what, names, errors);
-        let key = constraint
-            .inputs
-            .as_ref()
-            .map_or_else(|| camel(&f.sig.ident).to_string(), |i| i.to_string());
-        if seen.contains(&(constraint.kind, key.clone())) {
-            errors.at(
-                &f.sig.ident,
-                format!("`{key}` already implements {what}: a problem takes one; give each its own #[cost_inputs] struct, or write their rows in one fn"),
-            );
-        }
-        seen.push((constraint.kind, key));
         match returned_len(model, f) {
             Some(n) => constraint.len = n,
             None => errors.at(

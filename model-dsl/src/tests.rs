@@ -321,7 +321,7 @@ fn without_std_every_kernel_calls_libm() {
         ] {
             assert!(!kernels.contains(method), "a kernel calls `{method}`");
         }
-        assert!(kernels.contains("::costate::libm::sincos("));
+        assert!(kernels.contains("__costate::libm::sincos("));
     }
 }
 
@@ -547,4 +547,95 @@ fn robot_expansion_time() {
             median_expansion_ms(&source, 3)
         );
     }
+}
+
+/// A small model whose step, default and const are constant expressions, with `options` as
+/// the attribute's arguments (its body reads `DT` where `dt` is known to the macro).
+fn constant_expressions(dt: &str, options: &str) -> String {
+    let damping = if dt.contains("super::") {
+        "W"
+    } else {
+        "W * DT"
+    };
+    let source = format!(
+        "pub mod m {{
+            #[state] pub struct State {{ pub p: f64, pub v: f64 }}
+            #[control] pub struct Control {{ pub f: f64 }}
+            #[params] pub struct Params {{
+                #[default = core::f64::consts::FRAC_PI_2] pub a: f64,
+                #[default = [2.0 * W, -W / 4.0]] pub b: [f64; 2],
+            }}
+            const N: usize = 3;
+            const W: f64 = 2.0 * std::f64::consts::PI / N as f64;
+            #[dynamics(continuous, integrator = euler, dt = {dt})]
+            pub fn f(x: &State, u: &Control, p: &Params) -> State {{
+                State {{ p: x.v, v: u.f - p.a * x.p - {damping} * x.v }}
+            }}
+        }}"
+    );
+    let module: syn::ItemMod = syn::parse_str(&source).expect("the model parses");
+    let attr: TokenStream = options.parse().expect("the options lex");
+    let tokens = expand(attr, module.into_token_stream());
+    let file: syn::File = syn::parse2(tokens).expect("the expansion parses as a file");
+    prettyplease::unparse(&file)
+}
+
+/// `dt`, defaults and consts fold as the compiler folds them; `DT` is emitted and readable in
+/// the bodies; the model is reachable as `Model`.
+#[test]
+fn constant_expressions_fold() {
+    use std::f64::consts::{FRAC_PI_2, PI};
+    let text = constant_expressions("W / 100.0", "");
+    assert!(!text.contains("compile_error"), "{text}");
+    // emitted as written (the compiler folds them to the same values)
+    assert!(text.contains("pub const DT: f64 = W / 100.0;"), "{text}");
+    assert!(text.contains("a: core::f64::consts::FRAC_PI_2"), "{text}");
+    assert!(text.contains("b: [2.0 * W, -W / 4.0]"), "{text}");
+    // the folded step is the one the derivatives use: the Euler step's `v` row has
+    // `1 - W * DT * DT` on `v` (the body's damping `W * DT` times the step)
+    let w = 2.0 * PI / 3.0;
+    let _ = FRAC_PI_2;
+    let dt = w / 100.0;
+    let entry = format!("{:?}", 1.0 - w * dt * dt);
+    assert!(text.contains(&entry), "`{entry}` in {text}");
+    assert!(text.contains("pub type Model = Params;"), "{text}");
+    // known at expansion: no run-time check, derivatives unrolled at the value
+    assert!(!text.contains("DT > 0.0"), "{text}");
+}
+
+/// A step naming a const the macro cannot see is left to the compiler: emitted as written,
+/// checked positive by a const assertion, differentiated through the run-time integrator.
+#[test]
+fn deferred_step_is_checked_and_staged() {
+    let text = constant_expressions("super::STEP * 0.5", "");
+    assert!(!text.contains("compile_error"), "{text}");
+    assert!(
+        text.contains("pub const DT: f64 = super::STEP * 0.5;"),
+        "{text}"
+    );
+    assert!(
+        text.contains("DT > 0.0 && DT.is_finite(), \"the step `dt` must be positive\""),
+        "{text}"
+    );
+    assert!(
+        text.contains("__costate::model::ode::Integrator::Euler.step(self, DT"),
+        "{text}"
+    );
+    // `unrolled` would fold the step into the expressions: refused on it
+    let refused = constant_expressions("super::STEP, derivatives = unrolled", "");
+    assert!(refused.contains("compile_error"), "{refused}");
+    assert!(
+        refused.contains("`derivatives = unrolled` folds `dt`"),
+        "{refused}"
+    );
+}
+
+/// `crate = path` is the one path the emitted code names the runtime by.
+#[test]
+fn crate_option_names_the_runtime() {
+    let text = constant_expressions("0.1", "crate = ctl");
+    assert!(text.contains("use ctl as __costate;"), "{text}");
+    assert!(!text.contains("::costate"), "{text}");
+    let default = constant_expressions("0.1", "");
+    assert!(default.contains("use ::costate as __costate;"), "{default}");
 }

@@ -10,7 +10,10 @@
 //! rust-analyzer navigates it. Structs take roles by attribute (`#[state]`, `#[control]`,
 //! `#[params]`, `#[cost_inputs]`); functions are the dynamics and the costs. Here a damped
 //! pendulum, continuous, stepped by semi-implicit Euler, with a mass that can change at run
-//! time, and a swing-up task whose target and weights are run-time inputs:
+//! time, and a swing-up task whose target and weights are run-time inputs. The names the
+//! macro gives do not move as a model grows: the model is `pendulum::Model` (here the
+//! `#[params]` struct `Pendulum`), each cost a type named after its fn (`Running`, `Terminal`,
+//! holding the `Task` they read as `inputs`), the step `pendulum::DT`:
 //!
 //! ```
 //! #[costate::model]
@@ -33,7 +36,7 @@
 //!     /// What the costs read at run time.
 //!     #[cost_inputs]
 //!     pub struct Task {
-//!         #[default = [3.141592653589793, 0.0]] pub target: [f64; 2],
+//!         #[default = [std::f64::consts::PI, 0.0]] pub target: [f64; 2],
 //!         #[default = 0.1] pub r: f64,
 //!     }
 //!
@@ -60,13 +63,16 @@
 //! }
 //!
 //! use costate::prelude::*;
-//! use pendulum::{Pendulum, Task};
+//! use pendulum::{Model, Pendulum, Running, Task, Terminal};
 //!
 //! fn main() -> Result<(), Box<dyn std::error::Error>> {
-//!     let (model, task) = (Pendulum::default(), Task::default());
+//!     let model = Model::default();
+//!     // the costs of the default task (`Running::new(Task { .. })` for another)
+//!     let (running, terminal) = (Running::default(), Terminal::default());
+//!     assert_eq!(running.inputs, Task::default());
 //!
-//!     // 2. What the macro wrote: sizes, names, the plain f64 step, exact derivatives.
-//!     assert_eq!((pendulum::NX, pendulum::NU), (2, 1));
+//!     // 2. What the macro wrote: sizes, names, the step, the plain f64 step, exact derivatives.
+//!     assert_eq!((pendulum::NX, pendulum::NU, pendulum::DT), (2, 1, 0.02));
 //!     assert_eq!(<Pendulum as Dynamics<2, 1>>::STATE_NAMES, ["theta", "omega"]);
 //!     let (x, u) = (SVector::from([0.3, -0.2]), SVector::from([0.5]));
 //!     assert_eq!(
@@ -83,7 +89,7 @@
 //!     // 4. Solve: a torque-limited swing-up by DDP (iLQR: `solver.ilqr`), 250 knots.
 //!     let horizon = 250;
 //!     let limit = SVector::from([3.0]);
-//!     let problem = Problem::new(&model, &task, &task).with_bounds(-limit, limit);
+//!     let problem = Problem::new(&model, &running, &terminal).with_bounds(-limit, limit);
 //!     let mut solver = Solver::<2, 1>::new(horizon); // the workspace, reused by every solve
 //!     let x0 = SVector::zeros(); // hanging down at rest
 //!     let us = vec![SVector::zeros(); horizon];

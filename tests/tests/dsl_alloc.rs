@@ -31,7 +31,7 @@ fn generated_hjb_trait_methods_allocate_nothing() {
 #[test]
 fn generated_trait_methods_allocate_nothing() {
     let m = cartpole::Cartpole::default();
-    let task = cartpole::Task::default();
+    let (running, terminal) = (cartpole::Running::default(), cartpole::Terminal::default());
     let (x, u, lam) = (
         SVector::<f64, 4>::new(0.1, 2.9, -0.3, 0.4),
         SVector::<f64, 1>::new(1.5),
@@ -45,7 +45,7 @@ fn generated_trait_methods_allocate_nothing() {
     let mut p = pendulum::Pendulum::default();
     let mut dsp = StageDerivatives::<2, 1>::default();
     let mut du = StageDerivatives::<3, 2>::default();
-    let w = unicycle::Weights::default();
+    let w = unicycle::Running::default();
     let (mut lfx, mut lfu) = (SMatrix::<f64, 2, 2>::zeros(), SMatrix::<f64, 2, 1>::zeros());
     let (mut lhxx, mut lhux, mut lhuu) = (SMatrix::zeros(), SMatrix::zeros(), SMatrix::zeros());
     let mut lfp = SMatrix::<f64, 2, 3>::zeros();
@@ -58,9 +58,10 @@ fn generated_trait_methods_allocate_nothing() {
         m.lambda_hessian(&x, &u, &lam, &mut hxx, &mut hux, &mut huu);
         m.parameter_jacobian(&x, &u, &mut fp);
         sink += m.parameters()[0];
+        sink += StageCost::value(&running, 0, &x, &u)
+            + StageCost::derivatives(&running, 0, &x, &u, &mut ds);
         sink +=
-            StageCost::value(&task, 0, &x, &u) + StageCost::derivatives(&task, 0, &x, &u, &mut ds);
-        sink += TerminalCost::value(&task, &x) + TerminalCost::derivatives(&task, &x, &mut dt);
+            TerminalCost::value(&terminal, &x) + TerminalCost::derivatives(&terminal, &x, &mut dt);
         let q = p.parameters();
         p.set_parameters(&q);
         let (xp, up) = (

@@ -7,7 +7,9 @@ use costate::ddp::{AlOptions, AlSolver, Problem, WarmStart};
 use costate::model::check::{self, FdOptions};
 use costate::model::{ConstraintKind, StageConstraint, TerminalConstraint};
 use costate::nalgebra::{SVector, vector};
-use costate_tests::constrained_cart::{self as cart, Control, Limits, Model, State, StopPastMark};
+use costate_tests::constrained_cart::{
+    self as cart, Bounds, Control, Limits, Model, State, StopPastMark,
+};
 
 const POINTS: [([f64; 2], f64); 3] = [([0.3, -0.4], 0.7), ([-1.2, 0.9], -1.5), ([2.5, 0.0], 0.1)];
 
@@ -15,7 +17,7 @@ const POINTS: [([f64; 2], f64); 3] = [([0.3, -0.4], 0.7), ([-1.2, 0.9], -1.5), (
 fn kinds_are_the_declared_ones() {
     use ConstraintKind::{Equality, Inequality};
     assert_eq!(
-        StageConstraint::<2, 1, 3>::kinds(&Limits::default()),
+        StageConstraint::<2, 1, 3>::kinds(&Bounds::default()),
         [Inequality; 3]
     );
     assert_eq!(
@@ -26,15 +28,15 @@ fn kinds_are_the_declared_ones() {
 
 #[test]
 fn rows_are_the_plain_fns_and_jacobians_agree_with_differences() {
-    let limits = Limits {
+    let limits = Bounds::new(Limits {
         f_max: 0.8,
         p_max: 1.5,
-    };
+    });
     for (x, f) in POINTS {
         let (xs, us) = (State::from_array(&x), Control { f });
         let (xv, uv) = (SVector::from(x), vector![f]);
         let rows = StageConstraint::value(&limits, 3, &xv, &uv);
-        assert_eq!(rows, SVector::from(cart::bounds(&xs, &us, &limits)));
+        assert_eq!(rows, SVector::from(cart::bounds(&xs, &us, &limits.inputs)));
         let report = check::stage_constraint(&limits, 3, &xv, &uv, &FdOptions::default());
         report.unwrap().ensure(1e-7).unwrap();
         let end = TerminalConstraint::value(&StopPastMark, &xv);
@@ -50,10 +52,10 @@ fn rows_are_the_plain_fns_and_jacobians_agree_with_differences() {
 #[test]
 fn the_augmented_lagrangian_meets_the_declared_constraints() {
     const HORIZON: usize = 30;
-    let limits = Limits {
+    let limits = Bounds::new(Limits {
         f_max: 0.5,
         p_max: 2.0,
-    };
+    });
     let problem = Problem::new(&Model, &cart::Effort, &NoTerminalCost)
         .with_constraints(&limits, &StopPastMark);
     let mut solver = AlSolver::<2, 1, 3, 2>::new(HORIZON);

@@ -242,7 +242,7 @@ fn cartpole_derivatives_match_differences() {
     check_dynamics(&m, plain, cartpole_point);
     let task = cartpole::Task::default();
     check_stage_cost(
-        &task,
+        &cartpole::Running::new(task),
         |x, u| {
             let (x, u) = (
                 cartpole::State::from_vector(x),
@@ -253,7 +253,7 @@ fn cartpole_derivatives_match_differences() {
         cartpole_point,
     );
     check_terminal_cost(
-        &task,
+        &cartpole::Terminal::new(task),
         |x| cartpole::terminal(&cartpole::State::from_vector(x), &task),
         |rng| rng.vector(-2.0, 2.0),
     );
@@ -395,7 +395,7 @@ fn unicycle_derivatives_match_differences() {
     check_dynamics(&unicycle::Model, plain, unicycle_point);
     let w = unicycle::Weights::default();
     check_stage_cost(
-        &w,
+        &unicycle::Running::new(w),
         |x, u| {
             let (x, u) = (
                 unicycle::State::from_vector(x),
@@ -406,7 +406,7 @@ fn unicycle_derivatives_match_differences() {
         unicycle_point,
     );
     check_terminal_cost(
-        &w,
+        &unicycle::Terminal::new(w),
         |x| unicycle::terminal(&unicycle::State::from_vector(x), &w),
         |rng| rng.vector(-2.0, 2.0),
     );
@@ -427,10 +427,13 @@ fn unicycle_is_crocoddyls() {
         assert!((next[i] - want[i]).abs() < 1e-15);
     }
     let w = unicycle::Weights::default();
-    assert!((StageCost::value(&w, 0, &x, &u) - (50.0 * 3.0 + 0.5 * 0.29)).abs() < 1e-12);
-    assert!((TerminalCost::value(&w, &x) - 150.0).abs() < 1e-12);
+    assert!(
+        (StageCost::value(&unicycle::Running::new(w), 0, &x, &u) - (50.0 * 3.0 + 0.5 * 0.29)).abs()
+            < 1e-12
+    );
+    assert!((TerminalCost::value(&unicycle::Terminal::new(w), &x) - 150.0).abs() < 1e-12);
     let mut d = StageDerivatives::<3, 2>::default();
-    StageCost::derivatives(&w, 0, &x, &u, &mut d);
+    StageCost::derivatives(&unicycle::Running::new(w), 0, &x, &u, &mut d);
     assert_eq!(d.lxx, SMatrix::<f64, 3, 3>::identity() * 100.0);
     assert_eq!(d.luu, SMatrix::<f64, 2, 2>::identity());
     assert_eq!(d.lux, SMatrix::<f64, 2, 3>::zeros());
@@ -471,11 +474,11 @@ fn the_runtime_checker_accepts_every_macro_model() {
             .ensure(1e-6)
             .unwrap();
         let task = cartpole::Task::default();
-        check::stage_cost(&task, 0, &x, &u, &opts)
+        check::stage_cost(&cartpole::Running::new(task), 0, &x, &u, &opts)
             .unwrap()
             .ensure(1e-6)
             .unwrap();
-        check::terminal_cost(&task, &x, &opts)
+        check::terminal_cost(&cartpole::Terminal::new(task), &x, &opts)
             .unwrap()
             .ensure(1e-6)
             .unwrap();

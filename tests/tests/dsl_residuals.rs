@@ -8,16 +8,18 @@ use costate::ddp::{GaussNewton, Method, Options, Problem, Solver, WarmStart};
 use costate::model::check::{self, FdOptions};
 use costate::model::{StageCost, StageResidual, TerminalCost, TerminalResidual};
 use costate::nalgebra::{SMatrix, SVector, vector};
-use costate_tests::residual_pendulum::{self as pendulum, Arrive, Control, Model, State, Tracking};
+use costate_tests::residual_pendulum::{
+    self as pendulum, Arrive, Control, Model, State, Track, Tracking,
+};
 
 const POINTS: [([f64; 2], f64); 3] = [([0.3, -0.4], 0.7), ([2.2, 0.9], -1.5), ([-1.0, 0.1], 0.1)];
 
 #[test]
 fn the_residuals_are_the_plain_fns_and_the_costs_their_weighted_squares() {
-    let tracking = Tracking {
+    let tracking = Track::new(Tracking {
         target: 2.5,
         w: [2.0, 0.5, 0.25],
-    };
+    });
     assert_eq!(
         StageResidual::weight(&tracking, 7),
         SMatrix::<f64, 3, 3>::from_diagonal(&vector![2.0, 0.5, 0.25])
@@ -30,7 +32,10 @@ fn the_residuals_are_the_plain_fns_and_the_costs_their_weighted_squares() {
         let (xv, uv) = (SVector::from(x), vector![tau]);
         let (xs, us) = (State::from_array(&x), Control { tau });
         let r = StageResidual::residual(&tracking, 0, &xv, &uv);
-        assert_eq!(r, SVector::from(pendulum::track(&xs, &us, &tracking)));
+        assert_eq!(
+            r,
+            SVector::from(pendulum::track(&xs, &us, &tracking.inputs))
+        );
         let by_hand = 0.5 * (2.0 * r[0] * r[0] + 0.5 * r[1] * r[1] + 0.25 * r[2] * r[2]);
         let value = StageCost::value(&tracking, 0, &xv, &uv);
         assert!((value - by_hand).abs() <= 1e-14 * by_hand.abs().max(1.0));
@@ -63,10 +68,10 @@ fn the_residuals_are_the_plain_fns_and_the_costs_their_weighted_squares() {
 #[test]
 fn gauss_newton_on_the_declared_residuals_reaches_the_ddp_optimum() {
     const HORIZON: usize = 60;
-    let tracking = Tracking {
+    let tracking = Track::new(Tracking {
         target: std::f64::consts::PI,
         ..Tracking::default()
-    };
+    });
     let options = Options {
         max_iterations: 200,
         ..Options::default()

@@ -11,8 +11,8 @@ use costate::ddp::{Method, Options, Problem, Solver, WarmStart};
 use costate::model::{Dynamics, StageCost, TerminalCost, check};
 use costate::nalgebra::SVector;
 use costate_tests::robot_ur5::{
-    self, Control, EFFORT_LIMIT, FRAMES, Frame, JOINTS, POSITION_LOWER, POSITION_UPPER, Pose,
-    Reach, State, Ur5, VELOCITY_LIMIT,
+    self, Arrive, Control, EFFORT_LIMIT, FRAMES, Frame, JOINTS, POSITION_LOWER, POSITION_UPPER,
+    Pose, PoseEnd, PoseTask, Reach, Running, State, Ur5, VELOCITY_LIMIT,
 };
 use serde_json::Value;
 
@@ -147,36 +147,36 @@ fn derivatives_match_differences_of_the_plain_step() {
             .unwrap()
             .ensure(1e-6)
             .unwrap();
-        check::stage_cost(&reach, 0, &xv, &uv, &opts)
+        check::stage_cost(&Running::new(reach), 0, &xv, &uv, &opts)
             .unwrap()
             .ensure(1e-6)
             .unwrap();
-        check::terminal_cost(&reach, &xv, &opts)
+        check::terminal_cost(&Arrive::new(reach), &xv, &opts)
             .unwrap()
             .ensure(1e-6)
             .unwrap();
         // every robot call in a cost, at the fixture's (not small) torques
-        let pose = Pose::default();
+        let (pose, pose_end) = (Pose::default(), PoseEnd::default());
         check::stage_cost(&pose, 0, &xv, &uv, &opts)
             .unwrap()
             .ensure(1e-6)
             .unwrap();
-        check::terminal_cost(&pose, &xv, &opts)
+        check::terminal_cost(&pose_end, &xv, &opts)
             .unwrap()
             .ensure(1e-6)
             .unwrap();
         // the generated costs are the plain bodies over the plain twins of the calls
         let (value, plain) = (
             StageCost::value(&pose, 0, &xv, &uv),
-            robot_ur5::pose(x, u, &pose),
+            robot_ur5::pose(x, u, &pose.inputs),
         );
         assert!(
             (value - plain).abs() <= 1e-12 * (1.0 + plain.abs()),
             "{value} vs {plain}"
         );
         let (value, plain) = (
-            TerminalCost::value(&pose, &xv),
-            robot_ur5::pose_end(x, &pose),
+            TerminalCost::value(&pose_end, &xv),
+            robot_ur5::pose_end(x, &PoseTask::default()),
         );
         assert!(
             (value - plain).abs() <= 1e-12 * (1.0 + plain.abs()),
@@ -214,7 +214,7 @@ fn ddp_reaches_an_end_effector_target() {
     let solution = solver
         .solve(
             Method::Ddp,
-            &Problem::new(&model, &reach, &reach),
+            &Problem::new(&model, &Running::new(reach), &Arrive::new(reach)),
             &x0.to_vector(),
             WarmStart::Controls(&us),
             &Options::default(),

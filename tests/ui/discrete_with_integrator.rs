@@ -13,7 +13,7 @@ mod m {
         pub f: f64,
     }
 
-    #[dynamics(discrete, dt = 0.1)]
+    #[dynamics(discrete, integrator = rk4)]
     fn f(x: &State, u: &Control) -> State {
         State { p: x.v, v: u.f }
     }

@@ -328,7 +328,11 @@ fn main() -> Result<(), ExampleError> {
         }
         let v = case(
             &name,
-            &Problem::new(&model, &weights, &weights),
+            &Problem::new(
+                &model,
+                &unicycle::Running::new(weights),
+                &unicycle::Terminal::new(weights),
+            ),
             &SVector::from(unicycle_problem::X0),
             WarmStart::Controls(&us),
             horizon,
@@ -343,7 +347,11 @@ fn main() -> Result<(), ExampleError> {
     if name.contains(only) {
         let v = case(
             &name,
-            &Problem::new(&model, &swing, &swing),
+            &Problem::new(
+                &model,
+                &arm2::Running::new(swing),
+                &arm2::Terminal::new(swing),
+            ),
             &SVector::from(arm2_problem::X0),
             WarmStart::Controls(&us),
             arm2_problem::HORIZON,

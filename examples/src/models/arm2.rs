@@ -41,9 +41,6 @@ pub mod arm2 {
     const L2: f64 = 1.0;
     /// Gravity (m/s^2), along `-y`.
     pub const G: f64 = 9.81;
-    /// The step of the dynamics (the `dt` of `#[dynamics]`, which takes a literal) and the
-    /// factor on the running cost.
-    pub const DT: f64 = 0.01;
 
     /// Target and weights of `two_link.py`'s swing to upright.
     #[cost_inputs]

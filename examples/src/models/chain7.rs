@@ -22,9 +22,6 @@ pub mod chain7 {
     pub const L: f64 = 0.25;
     /// Gravity (m/s^2), along `-y`.
     pub const G: f64 = 9.81;
-    /// The step of the dynamics (the `dt` of `#[dynamics]`, which takes a literal) and the
-    /// factor on the running cost.
-    pub const DT: f64 = 0.01;
 
     /// Joint angles, then their rates.
     #[state]

@@ -23,9 +23,6 @@ pub mod panda {
     )]
     pub struct Panda;
 
-    /// The step (s) of the dynamics, as `#[robot(dt = ..)]` says.
-    pub const DT: f64 = 0.01;
-
     /// The target pose and the weights.
     #[cost_inputs]
     pub struct Reach {

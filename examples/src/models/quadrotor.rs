@@ -54,8 +54,6 @@ pub mod quadrotor {
 
     /// Gravity (m/s^2), along `-y`.
     pub const G: f64 = 9.81;
-    /// The step of the dynamics (the `dt` of `#[dynamics]`, which takes a literal).
-    pub const DT: f64 = 0.02;
 
     /// The task: a target state, diagonal weights, and the thrust the effort is measured from.
     #[cost_inputs]

@@ -33,8 +33,14 @@ pub mod rocket {
     /// The mass flow.
     pub const MDOT: f64 = 0.0749;
 
-    /// The equations of motion in the orbital plane.
-    #[dynamics(continuous, integrator = rk4, dt = 0.0332)]
+    /// The number of RK4 steps `N`.
+    pub const HORIZON: usize = 100;
+    /// The final time `tf`.
+    pub const FINAL_TIME: f64 = 3.32;
+
+    /// The equations of motion in the orbital plane, one RK4 step of `tf / N` (the emitted
+    /// `DT`).
+    #[dynamics(continuous, integrator = rk4, dt = FINAL_TIME / HORIZON as f64)]
     pub fn f(x: &State, u: &Control) -> State {
         let accel = THRUST / x.m;
         State {
@@ -67,13 +73,8 @@ pub mod rocket_orbit {
     use costate::nalgebra::{SMatrix, SVector};
 
     use super::rocket;
+    pub use super::rocket::{DT, FINAL_TIME, HORIZON};
 
-    /// The number of RK4 steps `N`.
-    pub const HORIZON: usize = 100;
-    /// The final time `tf`.
-    pub const FINAL_TIME: f64 = 3.32;
-    /// The step `tf / N` (the model's `dt`).
-    pub const DT: f64 = FINAL_TIME / HORIZON as f64;
     /// The start: `r0 = 1`, `w0 = 0`, `v0 = 1` (circular), `m0 = 1`.
     pub const X0: [f64; 4] = [1.0, 0.0, 1.0, 1.0];
     /// Bryson & Ho's optimal final radius (figure 2.5.1: `r(tf) = 1.525 r0`).

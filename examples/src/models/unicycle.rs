@@ -30,9 +30,6 @@ pub mod unicycle {
         pub w: f64,
     }
 
-    /// Crocoddyl's default `dt`.
-    pub const DT: f64 = 0.1;
-
     /// Crocoddyl's `costWeights`: the factors on the state and the control residuals.
     #[cost_inputs]
     pub struct Weights {
@@ -44,8 +41,8 @@ pub mod unicycle {
         pub control: f64,
     }
 
-    /// One step of Crocoddyl's unicycle.
-    #[dynamics(discrete)]
+    /// One step of Crocoddyl's unicycle, of its default `dt` (the emitted `DT`).
+    #[dynamics(discrete, dt = 0.1)]
     pub fn step_map(s: &State, u: &Control) -> State {
         let (sin, cos) = s.th.sin_cos();
         State {

@@ -1,7 +1,7 @@
 /// The UR5 arm of example-robot-data 6.0.0 (the committed, stripped URDF that
 /// `codegen/tests/rigid_body.rs` checks against Pinocchio), declared from its URDF: six joints,
 /// RK4 at 10 ms, stage mode by the default rule; the cost reaches an end-effector position,
-/// and `Pose` uses every other call a robot's cost bodies have (orientation, velocity, gravity
+/// and `pose` uses every other call a robot's cost bodies have (orientation, velocity, gravity
 /// torques) for their derivative checks.
 #[costate::model]
 pub mod robot_ur5 {
@@ -68,7 +68,7 @@ pub mod robot_ur5 {
 
     /// A target orientation of `ee_link` and the weights of a cost that uses every robot call.
     #[cost_inputs]
-    pub struct Pose {
+    pub struct PoseTask {
         /// Target rotation of `ee_link` in the world, row by row.
         #[default = [0.0, 0.0, 1.0, 0.0, 1.0, 0.0, -1.0, 0.0, 0.0]]
         pub rotation: [f64; 9],
@@ -89,7 +89,7 @@ pub mod robot_ur5 {
     /// Turn `ee_link` to the target, slowly, with torques near gravity compensation; and keep
     /// `tool0` upright (a rotation entry as a cost).
     #[stage_cost]
-    pub fn pose(x: &State, u: &Control, c: &Pose) -> f64 {
+    pub fn pose(x: &State, u: &Control, c: &PoseTask) -> f64 {
         let e = orientation_error("ee_link", x, c.rotation);
         let w = frame_velocity("ee_link", x);
         let g = gravity_torque(x);
@@ -110,7 +110,7 @@ pub mod robot_ur5 {
     /// `ee_link` turned as `upper_arm_link` is (a frame's rotation as the target; not
     /// `tool0`, which is fixed to the same body, so the cost would be constant).
     #[terminal_cost]
-    pub fn pose_end(x: &State, c: &Pose) -> f64 {
+    pub fn pose_end(x: &State, c: &PoseTask) -> f64 {
         c.turn * orientation_distance("ee_link", x, frame_rotation("upper_arm_link", x))
     }
 }
