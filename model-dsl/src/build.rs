@@ -704,18 +704,7 @@ impl<'m, 'g> Interp<'m, 'g> {
                 ),
             };
         }
-        let segs: Vec<String> = p
-            .path
-            .segments
-            .iter()
-            .map(|s| s.ident.to_string())
-            .collect();
-        let n = segs.len();
-        if n >= 3
-            && segs[n - 3] == "f64"
-            && segs[n - 2] == "consts"
-            && let Some(v) = f64_constant(&segs[n - 1])
-        {
+        if let Some(v) = std_f64_constant(&p.path) {
             return Ok(Val::F(self.g.constant(v)));
         }
         err(
@@ -1214,7 +1203,16 @@ fn method_arity(name: &str) -> Option<usize> {
     METHODS.iter().find(|m| m.0 == name).map(|m| m.1)
 }
 
-pub(crate) fn f64_constant(name: &str) -> Option<f64> {
+/// The value of `std::f64::consts::NAME` (or `core::`, or any path ending `f64::consts::NAME`).
+pub(crate) fn std_f64_constant(path: &syn::Path) -> Option<f64> {
+    let segs: Vec<String> = path.segments.iter().map(|s| s.ident.to_string()).collect();
+    match segs.as_slice() {
+        [.., f, consts, name] if f == "f64" && consts == "consts" => f64_constant(name),
+        _ => None,
+    }
+}
+
+fn f64_constant(name: &str) -> Option<f64> {
     use std::f64::consts::*;
     Some(match name {
         "PI" => PI,

@@ -654,18 +654,7 @@ pub(crate) fn const_f64(model: &Model, e: &Expr) -> syn::Result<Option<f64>> {
                     None => Ok(None),
                 };
             }
-            let segs: Vec<String> = p
-                .path
-                .segments
-                .iter()
-                .map(|s| s.ident.to_string())
-                .collect();
-            Ok(match segs.as_slice() {
-                [.., f, consts, name] if f == "f64" && consts == "consts" => {
-                    crate::build::f64_constant(name)
-                }
-                _ => None,
-            })
+            Ok(crate::build::std_f64_constant(&p.path))
         }
         _ => crate::errors::err(e, NOT_CONST),
     }
