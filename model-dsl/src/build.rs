@@ -692,6 +692,10 @@ impl<'m, 'g> Interp<'m, 'g> {
             return match self.model.constant(&name) {
                 Some(ConstValue::F64(v)) => Ok(Val::F(self.g.constant(*v))),
                 Some(ConstValue::Usize(v)) => Ok(Val::I(*v)),
+                None if name == crate::parse::DT && self.model.dt().is_some() => err(
+                    ident,
+                    "`DT` is the step `dt`, which names a const the macro cannot see, so a body cannot fold it: give `dt` a value the macro can evaluate (float literals, the model's f64 consts, `std::f64::consts::*`), or read another const",
+                ),
                 None => err(
                     ident,
                     format!(
@@ -700,18 +704,7 @@ impl<'m, 'g> Interp<'m, 'g> {
                 ),
             };
         }
-        let segs: Vec<String> = p
-            .path
-            .segments
-            .iter()
-            .map(|s| s.ident.to_string())
-            .collect();
-        let n = segs.len();
-        if n >= 3
-            && segs[n - 3] == "f64"
-            && segs[n - 2] == "consts"
-            && let Some(v) = f64_constant(&segs[n - 1])
-        {
+        if let Some(v) = std_f64_constant(&p.path) {
             return Ok(Val::F(self.g.constant(v)));
         }
         err(
@@ -1208,6 +1201,15 @@ pub(crate) const METHODS: &[(&str, usize)] = &[
 
 fn method_arity(name: &str) -> Option<usize> {
     METHODS.iter().find(|m| m.0 == name).map(|m| m.1)
+}
+
+/// The value of `std::f64::consts::NAME` (or `core::`, or any path ending `f64::consts::NAME`).
+pub(crate) fn std_f64_constant(path: &syn::Path) -> Option<f64> {
+    let segs: Vec<String> = path.segments.iter().map(|s| s.ident.to_string()).collect();
+    match segs.as_slice() {
+        [.., f, consts, name] if f == "f64" && consts == "consts" => f64_constant(name),
+        _ => None,
+    }
 }
 
 fn f64_constant(name: &str) -> Option<f64> {
