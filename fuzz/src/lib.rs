@@ -14,6 +14,7 @@
 //! exponentials of bounded arguments), so that central differences of the plain functions
 //! are a fair reference away from the kinks of `abs`, `min`, `max` and selects.
 
+use std::borrow::Cow;
 use std::fmt::Write;
 
 /// A seeded SplitMix64 stream: every declaration is reproducible from its seed.
@@ -665,37 +666,58 @@ const POOL: &[&str] = &[
     "#[dynamics(discrete)]",
 ];
 
-/// `source` with 1 to 3 random edits: a lexeme deleted, duplicated, swapped with its
-/// neighbour, or replaced by one of a pool of misspelt attributes, wrong types and stray
-/// tokens, or by another lexeme of the source.
-pub fn mutate(rng: &mut Rng, source: &str) -> String {
-    let mut lexemes: Vec<String> = lex(source).into_iter().map(str::to_string).collect();
-    let meaningful: Vec<usize> = (0..lexemes.len())
-        .filter(|&i| !lexemes[i].trim().is_empty() && !lexemes[i].starts_with("///"))
-        .collect();
-    for _ in 0..1 + rng.below(3) {
-        if meaningful.is_empty() {
-            break;
-        }
-        let i = *rng.pick(&meaningful);
-        match rng.below(5) {
-            0 => lexemes[i].clear(),
-            1 => {
-                let d = lexemes[i].clone();
-                lexemes[i].push_str(&d);
-            }
-            2 => {
-                let j = *rng.pick(&meaningful);
-                lexemes.swap(i, j);
-            }
-            3 => lexemes[i] = format!(" {} ", rng.pick(POOL)),
-            _ => {
-                let j = *rng.pick(&meaningful);
-                lexemes[i] = lexemes[j].clone();
-            }
+/// The mutations of one source: it is split into lexemes once, not at every mutation (the
+/// split and the copies were a sixth of a fuzzing case's time).
+pub struct Mutator<'a> {
+    lexemes: Vec<Cow<'a, str>>,
+    /// The lexemes a mutation edits: not whitespace, not doc comments.
+    meaningful: Vec<usize>,
+}
+
+impl<'a> Mutator<'a> {
+    /// The mutations of `source`.
+    pub fn new(source: &'a str) -> Self {
+        let lexemes: Vec<Cow<'a, str>> = lex(source).into_iter().map(Cow::Borrowed).collect();
+        let meaningful = (0..lexemes.len())
+            .filter(|&i| !lexemes[i].trim().is_empty() && !lexemes[i].starts_with("///"))
+            .collect();
+        Self {
+            lexemes,
+            meaningful,
         }
     }
-    lexemes.concat()
+
+    /// The source with 1 to 3 random edits: a lexeme deleted, duplicated, swapped with
+    /// another, or replaced by one of a pool of misspelt attributes, wrong types and stray
+    /// tokens, or by another lexeme of the source.
+    pub fn mutate(&self, rng: &mut Rng) -> String {
+        let (mut lexemes, meaningful) = (self.lexemes.clone(), &self.meaningful);
+        for _ in 0..1 + rng.below(3) {
+            if meaningful.is_empty() {
+                break;
+            }
+            let i = *rng.pick(meaningful);
+            match rng.below(5) {
+                0 => lexemes[i] = Cow::Borrowed(""),
+                1 => lexemes[i] = Cow::Owned(lexemes[i].repeat(2)),
+                2 => {
+                    let j = *rng.pick(meaningful);
+                    lexemes.swap(i, j);
+                }
+                3 => lexemes[i] = Cow::Owned(format!(" {} ", rng.pick(POOL))),
+                _ => {
+                    let j = *rng.pick(meaningful);
+                    lexemes[i] = lexemes[j].clone();
+                }
+            }
+        }
+        lexemes.concat()
+    }
+}
+
+/// `source` with 1 to 3 random edits ([`Mutator::mutate`]).
+pub fn mutate(rng: &mut Rng, source: &str) -> String {
+    Mutator::new(source).mutate(rng)
 }
 
 #[cfg(test)]

@@ -15,17 +15,41 @@ use crate::parse::{self, CostKind, Derivatives, Discretisation, Integrator, Mode
 
 /// The whole macro on token streams: what `#[costate::model]` returns for `attr` and `item`.
 pub fn expand(attr: TokenStream, item: TokenStream) -> TokenStream {
+    match expansion(attr, item, Depth::Full) {
+        Ok(tokens) | Err(tokens) => tokens,
+    }
+}
+
+/// How far [`expansion`] goes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Depth {
+    /// The declaration parsed, its bodies interpreted and every check on the user's input
+    /// made, nothing derived or emitted (a model with dynamics; a control-affine one is always
+    /// expanded in full): what the fuzzer runs on most cases, as the derivatives and the
+    /// emission cost about 20 times the checks (`fuzz.rs`).
+    Checks,
+    /// The whole expansion.
+    Full,
+}
+
+/// The expansion to `depth`: `Ok` with the module (empty at [`Depth::Checks`]), or `Err` with
+/// the errors as `compile_error!`s and the fallback module.
+pub(crate) fn expansion(
+    attr: TokenStream,
+    item: TokenStream,
+    depth: Depth,
+) -> Result<TokenStream, TokenStream> {
     let mut errors = Errors::default();
     let Some(model) = parse::parse(attr, item, &mut errors) else {
-        return errors.to_compile_errors();
+        return Err(errors.to_compile_errors());
     };
     if errors.is_empty()
-        && let Some(tokens) = generate(&model, &mut errors)
+        && let Some(tokens) = generate(&model, &mut errors, depth)
         && errors.is_empty()
     {
-        return tokens;
+        return Ok(tokens);
     }
-    fallback(&model, &errors)
+    Err(fallback(&model, &errors))
 }
 
 /// On error: the errors, and the module with its structs and consts only, so code naming them
@@ -176,16 +200,21 @@ pub(crate) struct Parts {
     pub(crate) impls: Vec<TokenStream>,
 }
 
-fn generate(model: &Model, errors: &mut Errors) -> Option<TokenStream> {
+fn generate(model: &Model, errors: &mut Errors, depth: Depth) -> Option<TokenStream> {
     let g = Graph::new();
     if model.dynamics.is_none() {
         // a control-affine system or bases only (`affine.rs`)
         return crate::affine::generate(&g, model, errors);
     }
-    generate_in(&g, model, errors)
+    generate_in(&g, model, errors, depth)
 }
 
-fn generate_in<'g>(g: &'g Graph, model: &Model, errors: &mut Errors) -> Option<TokenStream> {
+fn generate_in<'g>(
+    g: &'g Graph,
+    model: &Model,
+    errors: &mut Errors,
+    depth: Depth,
+) -> Option<TokenStream> {
     let state = model.by_role(Role::State)?;
     let control = model.by_role(Role::Control)?;
     let params = model.by_role(Role::Params);
@@ -268,6 +297,11 @@ fn generate_in<'g>(g: &'g Graph, model: &Model, errors: &mut Errors) -> Option<T
     let constraint_values = constraint_rows(g, model, (state, control), (&x, &u), errors);
     if !errors.is_empty() {
         return None;
+    }
+    if depth == Depth::Checks {
+        // a basis's value is checked where its kernel is emitted
+        let bases = crate::affine::bases(g, model, &x, &mut Parts::default(), errors);
+        return bases.map(|()| TokenStream::new());
     }
     let ty = params.map_or_else(|| format_ident!("Model"), |s| s.ident().clone());
     let mut parts = Parts::default();
