@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
-# The solvers' fuzzing at scale: `tests/tests/fuzz_solvers.rs` (iLQR, DDP and MPC on the random
-# models of `costate_tests::random`, the Riccati solvers on random systems) with CASES cases per
+# The solvers' fuzzing at scale: `tests/tests/fuzz_solvers.rs` (iLQR, DDP, MPC and the augmented
+# Lagrangian on the random models of `costate_tests::random`, the Riccati solvers on random
+# systems) with CASES cases per
 # property, in CHUNKS runs of different seeds (the first run's seed is FIRST). Prints each run's
 # result and the total time; exits non-zero on the first failing run, whose output names the
 # minimal failing input.

@@ -1,13 +1,19 @@
 //! The solvers fuzzed on the random models of [`crate::random`]: one [`Scenario`] (horizon,
 //! weights from 1e-12 to 1e12, bounds that touch or cross, NaN or infinite values injected
-//! into the model's outputs at a chosen call, warm starts, MPC steps) run by iLQR or DDP, then
-//! the promise checked: no panic, and no non-finite trajectory, gain or cost behind a status
-//! that does not say `NonFinite`.
+//! into the model's outputs at a chosen call, warm starts, MPC steps) run by iLQR or DDP, or
+//! with [`Constraints`] by the augmented Lagrangian around them, then the promise checked: no
+//! panic, and no non-finite trajectory, gain or cost behind a status that does not say
+//! `NonFinite`.
 
 use std::cell::Cell;
 
-use costate::ddp::{DdpError, Method, Options, Problem, Solver, Status, WarmStart};
-use costate::model::{Dynamics, QuadraticCost, QuadraticTerminalCost, SecondOrderDynamics};
+use costate::ddp::{
+    AlOptions, AlSolver, AlStatus, DdpError, Method, Options, Problem, Solver, Status, WarmStart,
+};
+use costate::model::{
+    ConstraintKind, Dynamics, QuadraticCost, QuadraticTerminalCost, SecondOrderDynamics,
+    StageConstraint, TerminalConstraint,
+};
 use costate::mpc::Mpc;
 use costate::nalgebra::{SMatrix, SVector};
 use costate_fuzz::Rng;
@@ -72,6 +78,136 @@ pub struct Scenario {
     pub max_iterations: usize,
     /// MPC steps after the solve (0: none).
     pub mpc_steps: usize,
+    /// Stage and terminal constraints: the solve is the augmented Lagrangian's (and no MPC).
+    pub constraints: Option<Constraints>,
+}
+
+/// The constraints of an augmented-Lagrangian case: three stage rows, `x_0 <= upper`,
+/// `lower <= x_0` (touching when equal, crossing when `lower > upper`) and a seeded linear
+/// row `w_x' x + w_u' u = offset` (or `<=`), and one terminal row on the last state.
+#[derive(Debug, Clone, Copy)]
+pub struct Constraints {
+    /// The lower bound on `x_0`.
+    pub lower: f64,
+    /// The upper bound on `x_0`.
+    pub upper: f64,
+    /// The linear row's kind: an equality, or an inequality.
+    pub linear_equality: bool,
+    /// `x_T[NX - 1] = target` (or `<= target`).
+    pub target: f64,
+    /// The terminal row's kind.
+    pub terminal_equality: bool,
+    /// A NaN or infinite value a constraint returns once, at its `at`-th evaluation (stage and
+    /// terminal, values and Jacobians counted together).
+    pub injection: Option<(usize, f64)>,
+    /// [`AlOptions::initial_penalty`].
+    pub penalty: f64,
+    /// [`AlOptions::max_outer_iterations`].
+    pub max_outer_iterations: usize,
+}
+
+fn kind(equality: bool) -> ConstraintKind {
+    if equality {
+        ConstraintKind::Equality
+    } else {
+        ConstraintKind::Inequality
+    }
+}
+
+/// [`Constraints`] evaluated, with the injection.
+struct RandomConstraints<const NX: usize, const NU: usize> {
+    c: Constraints,
+    w_x: SVector<f64, NX>,
+    w_u: SVector<f64, NU>,
+    offset: f64,
+    calls: Cell<usize>,
+}
+
+impl<const NX: usize, const NU: usize> RandomConstraints<NX, NU> {
+    /// The stage rows at `(x, u)`, without the injection.
+    fn stage(&self, x: &SVector<f64, NX>, u: &SVector<f64, NU>) -> SVector<f64, 3> {
+        let linear = self.w_x.dot(x) + self.w_u.dot(u) - self.offset;
+        SVector::from([x[0] - self.c.upper, self.c.lower - x[0], linear])
+    }
+
+    fn terminal(&self, x: &SVector<f64, NX>) -> SVector<f64, 1> {
+        SVector::from([x[NX - 1] - self.c.target])
+    }
+
+    /// `v`, or the injected value in every row at the injected evaluation.
+    fn injected<const NC: usize>(&self, v: SVector<f64, NC>) -> SVector<f64, NC> {
+        let n = self.calls.get();
+        self.calls.set(n + 1);
+        match self.c.injection {
+            Some((at, value)) if at == n => SVector::repeat(value),
+            _ => v,
+        }
+    }
+
+    /// The largest violation of the trajectory `xs`, `us` (as [`AlSolution::violation`]
+    /// defines it).
+    fn violation(&self, xs: &[SVector<f64, NX>], us: &[SVector<f64, NU>]) -> f64 {
+        let kinds = StageConstraint::kinds(self);
+        let row = |kind: ConstraintKind, c: f64| match kind {
+            ConstraintKind::Equality => c.abs(),
+            ConstraintKind::Inequality => c.max(0.0),
+        };
+        let stage = xs.iter().zip(us).flat_map(|(x, u)| {
+            let c = self.stage(x, u);
+            (0..3).map(move |i| row(kinds[i], c[i]))
+        });
+        let terminal = xs
+            .last()
+            .map(|x| row(TerminalConstraint::kinds(self)[0], self.terminal(x)[0]));
+        stage.chain(terminal).fold(0.0, f64::max)
+    }
+}
+
+impl<const NX: usize, const NU: usize> StageConstraint<NX, NU, 3> for RandomConstraints<NX, NU> {
+    fn kinds(&self) -> [ConstraintKind; 3] {
+        [
+            ConstraintKind::Inequality,
+            ConstraintKind::Inequality,
+            kind(self.c.linear_equality),
+        ]
+    }
+
+    fn value(&self, _: usize, x: &SVector<f64, NX>, u: &SVector<f64, NU>) -> SVector<f64, 3> {
+        self.injected(self.stage(x, u))
+    }
+
+    fn jacobians(
+        &self,
+        _: usize,
+        x: &SVector<f64, NX>,
+        u: &SVector<f64, NU>,
+        cx: &mut SMatrix<f64, 3, NX>,
+        cu: &mut SMatrix<f64, 3, NU>,
+    ) -> SVector<f64, 3> {
+        cx.fill(0.0);
+        cu.fill(0.0);
+        cx[(0, 0)] = 1.0;
+        cx[(1, 0)] = -1.0;
+        cx.row_mut(2).copy_from(&self.w_x.transpose());
+        cu.row_mut(2).copy_from(&self.w_u.transpose());
+        self.injected(self.stage(x, u))
+    }
+}
+
+impl<const NX: usize, const NU: usize> TerminalConstraint<NX, 1> for RandomConstraints<NX, NU> {
+    fn kinds(&self) -> [ConstraintKind; 1] {
+        [kind(self.c.terminal_equality)]
+    }
+
+    fn value(&self, x: &SVector<f64, NX>) -> SVector<f64, 1> {
+        self.injected(self.terminal(x))
+    }
+
+    fn jacobian(&self, x: &SVector<f64, NX>, cx: &mut SMatrix<f64, 1, NX>) -> SVector<f64, 1> {
+        cx.fill(0.0);
+        cx[(0, NX - 1)] = 1.0;
+        self.injected(self.terminal(x))
+    }
 }
 
 /// The model with a value injected into one output at one call.
@@ -147,6 +283,24 @@ fn finite(v: &[f64]) -> bool {
     v.iter().all(|e| e.is_finite())
 }
 
+/// `Err` if a state, control or gain is not finite (behind the solution `what`).
+fn check_finite<const NX: usize, const NU: usize>(
+    states: &[SVector<f64, NX>],
+    controls: &[SVector<f64, NU>],
+    gains: &[SMatrix<f64, NU, NX>],
+    what: &str,
+) -> Result<(), String> {
+    if !states.iter().all(|x| finite(x.as_slice()))
+        || !controls.iter().all(|u| finite(u.as_slice()))
+    {
+        return Err(format!("a non-finite trajectory behind {what}"));
+    }
+    if !gains.iter().all(|k| finite(k.as_slice())) {
+        return Err(format!("a non-finite gain behind {what}"));
+    }
+    Ok(())
+}
+
 /// Runs `scenario` on `model`: `Err` with what broke the promise.
 pub fn run<M, const NX: usize, const NU: usize>(model: &M, s: &Scenario) -> Result<(), String>
 where
@@ -198,9 +352,57 @@ where
     } else {
         WarmStart::Controls(&controls)
     };
+    let crossing = matches!(s.bounds, Bounds::Crossing(_));
+    if let Some(c) = s.constraints {
+        let constraints = RandomConstraints {
+            c,
+            w_x: vector(&mut rng, 1.0),
+            w_u: vector(&mut rng, 1.0),
+            offset: rng.uniform(-1.0, 1.0),
+            calls: Cell::new(0),
+        };
+        let problem = problem.with_constraints(&constraints, &constraints);
+        let options = AlOptions {
+            inner: options,
+            initial_penalty: c.penalty,
+            max_penalty: AlOptions::default().max_penalty.max(c.penalty),
+            max_outer_iterations: c.max_outer_iterations,
+            ..AlOptions::default()
+        };
+        let mut al = AlSolver::<NX, NU, 3, 1>::new(s.horizon);
+        let solution = match al.solve(s.method, &problem, &x0, warm, &options) {
+            Err(DdpError::InvertedBounds { .. }) if crossing => return Ok(()),
+            Err(e) => return Err(format!("a typed error for valid input: {e:?}")),
+            Ok(_) if crossing => return Err("crossing control bounds were accepted".into()),
+            Ok(solution) => solution,
+        };
+        let what = format!("{solution:?}");
+        let non_finite = matches!(
+            solution.status,
+            AlStatus::NonFinite { .. } | AlStatus::Inner(Status::NonFinite { .. })
+        );
+        let inner = al.solver();
+        if !non_finite {
+            check_finite(inner.states(), inner.controls(), inner.gains(), &what)?;
+            if !al.multipliers().iter().all(|l| finite(l.as_slice()))
+                || !finite(al.terminal_multipliers().as_slice())
+            {
+                return Err(format!("non-finite multipliers behind {what}"));
+            }
+        }
+        if solution.converged() {
+            if !solution.cost.is_finite() {
+                return Err(format!("a non-finite cost behind {what}"));
+            }
+            let violation = constraints.violation(inner.states(), inner.controls());
+            if violation > options.constraint_tolerance {
+                return Err(format!("a violation of {violation:e} behind {what}"));
+            }
+        }
+        return Ok(());
+    }
     let mut solver = Solver::<NX, NU>::new(s.horizon);
     let result = solver.solve(s.method, &problem, &x0, warm, &options);
-    let crossing = matches!(s.bounds, Bounds::Crossing(_));
     let solution = match result {
         Err(DdpError::InvertedBounds { .. }) if crossing => return Ok(()),
         Err(e) => return Err(format!("a typed error for valid input: {e:?}")),
@@ -209,14 +411,7 @@ where
     };
     let what = format!("{:?}", solution);
     if !matches!(solution.status, Status::NonFinite { .. }) {
-        if !solver.states().iter().all(|x| finite(x.as_slice()))
-            || !solver.controls().iter().all(|u| finite(u.as_slice()))
-        {
-            return Err(format!("a non-finite trajectory behind {what}"));
-        }
-        if !solver.gains().iter().all(|k| finite(k.as_slice())) {
-            return Err(format!("a non-finite gain behind {what}"));
-        }
+        check_finite(solver.states(), solver.controls(), solver.gains(), &what)?;
     }
     if solution.status == Status::Converged && !solution.cost.is_finite() {
         return Err(format!("a non-finite cost behind {what}"));

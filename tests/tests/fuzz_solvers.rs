@@ -1,11 +1,15 @@
-//! The solvers fuzzed: iLQR, DDP and MPC on the random models of `costate_tests::random`
-//! (the macro fuzzing's generator, compiled) with random weights from 1e-12 to 1e12, horizons
-//! from 1 to 10^4, control bounds that are free, boxed, touching or crossing, and NaN or
-//! infinite values injected into the model's step, Jacobian or lambda-Hessian at a random call;
-//! and the Riccati solvers on random systems with weights over the same range. The promise
+//! The solvers fuzzed: iLQR, DDP, MPC and the augmented Lagrangian around iLQR and DDP on the
+//! random models of `costate_tests::random` (the macro fuzzing's generator, compiled) with
+//! random weights from 1e-12 to 1e12, horizons from 1 to 10^4, control bounds that are free,
+//! boxed, touching or crossing, and NaN or infinite values injected into the model's step,
+//! Jacobian or lambda-Hessian at a random call; for the augmented Lagrangian also state bounds
+//! that touch or cross, a random linear row, a terminal row, and NaN or infinite values
+//! injected into the constraints; and the Riccati solvers on random systems with weights over
+//! the same range. The promise
 //! checked (`costate_tests::random_solve`): no panic, a typed error for crossing bounds and
 //! only for them, and no non-finite trajectory, gain or control behind a status that does
-//! not say `NonFinite`; a Riccati answer is finite and stabilising, or a typed error.
+//! not say `NonFinite` (nor non-finite multipliers; a converged constrained solve within its
+//! constraint tolerance); a Riccati answer is finite and stabilising, or a typed error.
 //!
 //! `SOLVER_FUZZ_CASES` sets the cases per property (default 48), `SOLVER_FUZZ_SEED` the
 //! search's seed; `scripts/fuzz_solvers.sh` runs 10^5 per property in chunks of seeds.
@@ -14,7 +18,7 @@ use costate::ddp::Method;
 use costate::lqr::dare;
 use costate::nalgebra::DMatrix;
 use costate_tests::random::SOLVES;
-use costate_tests::random_solve::{Bounds, Injection, Output, Scenario};
+use costate_tests::random_solve::{Bounds, Constraints, Injection, Output, Scenario};
 use proptest::prelude::*;
 use proptest::test_runner::RngSeed;
 
@@ -58,7 +62,7 @@ fn injection() -> impl Strategy<Value = Option<Injection>> {
         Just(Output::Jacobian),
         Just(Output::Hessian)
     ];
-    let value = prop_oneof![Just(f64::NAN), Just(f64::INFINITY), Just(f64::NEG_INFINITY)];
+    let value = non_finite();
     prop_oneof![
         1 => Just(None),
         2 => (output, 0usize..400, value).prop_map(|(output, at, value)| Some(Injection {
@@ -67,6 +71,37 @@ fn injection() -> impl Strategy<Value = Option<Injection>> {
             value
         })),
     ]
+}
+
+/// A NaN or an infinity.
+fn non_finite() -> impl Strategy<Value = f64> {
+    prop_oneof![Just(f64::NAN), Just(f64::INFINITY), Just(f64::NEG_INFINITY)]
+}
+
+prop_compose! {
+    /// State bounds `lower <= x_0 <= upper` apart, touching or crossing; the other rows and
+    /// the outer loop's start.
+    fn constraints()(
+        lower in -2.0..2.0f64,
+        width in prop_oneof![3 => 0.0..2.0f64, 1 => Just(0.0), 1 => -1.0..0.0f64],
+        linear_equality in any::<bool>(),
+        target in -2.0..2.0f64,
+        terminal_equality in any::<bool>(),
+        injection in prop_oneof![2 => Just(None), 1 => (0usize..2000, non_finite()).prop_map(Some)],
+        penalty in (-6.0..6.0f64).prop_map(|e| 10f64.powf(e)),
+        max_outer_iterations in 1usize..8,
+    ) -> Constraints {
+        Constraints {
+            lower,
+            upper: lower + width,
+            linear_equality,
+            target,
+            terminal_equality,
+            injection,
+            penalty,
+            max_outer_iterations,
+        }
+    }
 }
 
 prop_compose! {
@@ -96,6 +131,7 @@ prop_compose! {
             max_iterations,
             // MPC on short horizons only: each step is a whole solve
             mpc_steps: if mpc && horizon <= 40 { 5 } else { 0 },
+            constraints: None,
         }
     }
 }
@@ -105,6 +141,18 @@ proptest! {
 
     #[test]
     fn ddp_and_mpc_keep_their_promise(model in 0..SOLVES.len(), s in scenario()) {
+        if let Err(e) = SOLVES[model](&s) {
+            return Err(TestCaseError::fail(format!("model {model}, {s:?}: {e}")));
+        }
+    }
+
+    #[test]
+    fn the_augmented_lagrangian_keeps_its_promise(
+        model in 0..SOLVES.len(),
+        s in scenario(),
+        c in constraints(),
+    ) {
+        let s = Scenario { constraints: Some(c), mpc_steps: 0, ..s };
         if let Err(e) = SOLVES[model](&s) {
             return Err(TestCaseError::fail(format!("model {model}, {s:?}: {e}")));
         }
