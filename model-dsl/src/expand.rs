@@ -26,7 +26,7 @@ pub(crate) enum Depth {
     /// The declaration parsed, its bodies interpreted and every check on the user's input
     /// made, nothing derived or emitted (a model with dynamics; a control-affine one is always
     /// expanded in full): what the fuzzer runs on most cases, as the derivatives and the
-    /// emission cost about 20 times the checks (`fuzz.rs`).
+    /// emission cost about 8 times the checks (`fuzz.rs`).
     Checks,
     /// The whole expansion.
     Full,
