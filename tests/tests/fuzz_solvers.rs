@@ -14,7 +14,7 @@
 //! `SOLVER_FUZZ_CASES` sets the cases per property (default 48), `SOLVER_FUZZ_SEED` the
 //! search's seed; `scripts/fuzz_solvers.sh` runs 10^5 per property in chunks of seeds.
 
-use costate::ddp::Method;
+use costate::ddp::{AlOptions, Method};
 use costate::lqr::dare;
 use costate::nalgebra::DMatrix;
 use costate_tests::random::SOLVES;
@@ -89,7 +89,8 @@ prop_compose! {
         terminal_equality in any::<bool>(),
         injection in prop_oneof![2 => Just(None), 1 => (0usize..2000, non_finite()).prop_map(Some)],
         penalty in (-6.0..6.0f64).prop_map(|e| 10f64.powf(e)),
-        max_outer_iterations in 1usize..8,
+        // half at the default budget, so that many solves get as far as converging
+        max_outer_iterations in prop_oneof![1usize..8, Just(AlOptions::default().max_outer_iterations)],
     ) -> Constraints {
         Constraints {
             lower,
