@@ -230,3 +230,22 @@ fn a_large_state_weight_is_solved_or_refused() {
     let case = riccati_case(7, 1, 15077549851385125447, 1248984970.8223538, 1.0, 1.0);
     assert!(case.is_ok(), "{case:?}");
 }
+
+/// Found by the property above at scale (seed 39, 1,000 cases per property; session 11): `B`
+/// of size 7e-3 against `R` = 2e6 (`B R^-1 B'` about 2e-11) and `Q` = 6e-4; the DARE was
+/// returned with a residual of 2.7e-11 and a closed loop of radius 1.00022. Not fixed yet
+/// (the refusal of numerically uncontrollable modes does not catch it): ignored so CI stays
+/// green, run it with `--ignored`.
+#[test]
+#[ignore = "open: a DARE answer that is not stabilising (issue 22's solver fuzzing)"]
+fn a_weakly_controlled_unstable_mode_is_not_a_solution() {
+    let case = riccati_case(
+        6,
+        1,
+        2471976436184911838,
+        0.0005749899337149927,
+        1983248.256134444,
+        4.6945361315429065e-5,
+    );
+    assert!(case.is_ok(), "{case:?}");
+}
