@@ -156,6 +156,20 @@
 //! numbers in [`crate::ddp::Solution`]. The Riccati and Lyapunov solvers report structural
 //! causes ([`crate::lqr::LqrError::NotStabilizable`] with the eigenvalue, ...).
 //!
+//! # 8. DDP or SQP
+//!
+//! [`crate::ddp`] (iLQR / DDP / FDDP) when the constraints are control boxes, costs or
+//! moderately accurate terminal conditions ([`crate::ddp::constrained`]'s augmented
+//! Lagrangian) and the start is a control sequence: every iterate is a rollout, an iteration
+//! one backward and one forward sweep, and [`crate::mpc`] warm-starts it per control step.
+//! [`crate::sqp`] (multiple shooting on the Riccati QP of [`crate::qp`]) when state bounds,
+//! stage rows or equality terminal conditions must hold to 1e-10 without a penalty schedule,
+//! or when a guessed state path is a better start than a rollout. Measured in the examples:
+//! the cart-pole on a track (`cartpole_track`) converges by SQP in 9 iterations to violation
+//! 2e-15; the rocket's orbit conditions as equalities (`rocket_sqp`) in 25 SQP iterations
+//! to Ipopt's optimum, where the augmented Lagrangian takes 13 outer loops around 42 DDP
+//! iterations (`rocket`).
+//!
 //! # Where next
 //!
 //! The examples (`examples/examples/` in the repository) solve the cart-pole swing-up, the

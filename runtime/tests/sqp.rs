@@ -13,7 +13,8 @@ use costate::ddp::{Fixed, WarmStart};
 use costate::lqr::finite::{FiniteHorizonLqr, Stage, Terminal};
 use costate::model::{
     ConstraintKind, Dynamics, LinearDynamics, QuadraticCost, QuadraticTerminalCost,
-    SecondOrderDynamics, StageConstraint, TerminalConstraint, Unconstrained,
+    SecondOrderDynamics, StageConstraint, TerminalConstraint, TerminalCost, TerminalDerivatives,
+    Unconstrained,
 };
 use costate::nalgebra::{SMatrix, SVector, matrix, vector};
 use costate::qp::{self, InitialState, OcpQp, Qp, Start};
@@ -546,4 +547,107 @@ fn bad_input_is_a_typed_error() {
             .unwrap_err(),
         SqpError::EmptyHorizon
     );
+}
+
+/// A walker at unit speed heading `theta`, one Euler step of `WALK_DT`:
+/// `(p, q) + dt (cos theta, sin theta)`.
+struct Walker;
+
+const WALK_DT: f64 = 0.1;
+
+impl Dynamics<2, 1> for Walker {
+    fn step(&self, x: &SVector<f64, 2>, u: &SVector<f64, 1>) -> SVector<f64, 2> {
+        x + vector![u[0].cos(), u[0].sin()] * WALK_DT
+    }
+
+    fn linearize(
+        &self,
+        x: &SVector<f64, 2>,
+        u: &SVector<f64, 1>,
+        fx: &mut SMatrix<f64, 2, 2>,
+        fu: &mut SMatrix<f64, 2, 1>,
+    ) -> SVector<f64, 2> {
+        *fx = SMatrix::identity();
+        *fu = vector![-u[0].sin(), u[0].cos()] * WALK_DT;
+        self.step(x, u)
+    }
+}
+
+impl SecondOrderDynamics<2, 1> for Walker {
+    fn lambda_hessian(
+        &self,
+        _: &SVector<f64, 2>,
+        u: &SVector<f64, 1>,
+        lambda: &SVector<f64, 2>,
+        hxx: &mut SMatrix<f64, 2, 2>,
+        hux: &mut SMatrix<f64, 1, 2>,
+        huu: &mut SMatrix<f64, 1, 1>,
+    ) {
+        hxx.fill(0.0);
+        hux.fill(0.0);
+        huu[(0, 0)] = -WALK_DT * (lambda[0] * u[0].cos() + lambda[1] * u[0].sin());
+    }
+}
+
+/// The terminal cost `-p_T`: go as far as possible in `p`.
+struct Range;
+
+impl TerminalCost<2> for Range {
+    fn value(&self, x: &SVector<f64, 2>) -> f64 {
+        -x[0]
+    }
+
+    fn derivatives(&self, x: &SVector<f64, 2>, d: &mut TerminalDerivatives<2>) -> f64 {
+        d.lx = vector![-1.0, 0.0];
+        d.lxx = SMatrix::zeros();
+        self.value(x)
+    }
+}
+
+/// End at `q_T = 1` (an equality).
+struct Lane;
+
+impl TerminalConstraint<2, 1> for Lane {
+    fn kinds(&self) -> [ConstraintKind; 1] {
+        [ConstraintKind::Equality]
+    }
+
+    fn value(&self, x: &SVector<f64, 2>) -> SVector<f64, 1> {
+        vector![x[1] - 1.0]
+    }
+
+    fn jacobian(&self, x: &SVector<f64, 2>, cx: &mut SMatrix<f64, 1, 2>) -> SVector<f64, 1> {
+        *cx = matrix![0.0, 1.0];
+        self.value(x)
+    }
+}
+
+/// The rocket's structure in two states: no running cost, a linear terminal cost and an
+/// equality terminal constraint, so that the first QP (zero multipliers) has a linear
+/// objective. The optimum of `max sum cos theta_t` over 20 steps with `sum sin theta_t =
+/// 10` is the constant heading `asin(1 / 2)`: `p_T = 20 * 0.1 * cos(pi / 6) = sqrt(3)`.
+fn furthest_walk(options: &Options) -> (Solution, f64) {
+    let horizon = 20;
+    let none = QuadraticCost::new(SMatrix::zeros(), SMatrix::zeros());
+    let problem = Problem::new(&Walker, &none, &Range).with_constraints(&Unconstrained, &Lane);
+    let mut sqp = Sqp::<2, 1, 1>::new(horizon);
+    let us = vec![SVector::zeros(); horizon];
+    let sol = sqp
+        .solve(
+            Hessian::Exact,
+            &problem,
+            &SVector::zeros(),
+            WarmStart::Controls(&us),
+            options,
+        )
+        .unwrap();
+    (sol, sqp.states()[horizon][0])
+}
+
+#[test]
+fn a_linear_objective_with_an_equality_end_reaches_the_known_optimum() {
+    let (sol, p_final) = furthest_walk(&Options::default());
+    assert!(sol.converged(), "{sol:?}");
+    assert!(sol.violation <= 1e-12, "{sol:?}");
+    assert!((p_final - 3f64.sqrt()).abs() <= 1e-10, "{p_final}");
 }

@@ -58,6 +58,15 @@
 //!    SQP is weakest today. Backtracking
 //!    from `alpha = 1` by [`Options::shrink`] to the first step meeting Armijo's condition
 //!    with [`Options::armijo`]; the multipliers are the QP's (a full dual step).
+//!    **A Levenberg term.** When the search would cut the step below
+//!    [`Options::proximal_cut`] the QP model is trusted too far: `(mu / 2) |dz|^2` is added
+//!    to the QP's cost (`mu` from [`Options::proximal_min`], times
+//!    [`Options::proximal_factor`] per retry) and the QP solved again from the same
+//!    linearisation; after each full step `mu` shrinks by that factor, to zero below its
+//!    smallest value (the Newton rate near a solution; the log's `levenberg` column). With
+//!    no running cost and a linear terminal cost (the rocket) the first QP's objective is
+//!    linear: the smallest shift that bounds it gives a huge step no length of which
+//!    decreases the merit, and only this term gets the solve going.
 //! 5. **Convergence** on the KKT residuals at the iterate: the Lagrangian's gradient
 //!    (relative to the largest multiplier), the largest violation (absolute) and the
 //!    complementarity `|multiplier * slack|`, tested before each QP.

@@ -63,6 +63,18 @@ pub struct Options {
     /// ... while the fraction stays at least this; below it the solve ends [`Status::Qp`]
     /// with the QP's infeasibility certificate.
     pub min_relaxation: f64,
+    /// The Levenberg (proximal) term `(mu / 2) |dz|^2` in the QP's cost: when the line search
+    /// would cut a step below this length, `mu` grows and the QP is solved again (the QP
+    /// model was trusted too far: on the rocket, steps of several radians in the thrust
+    /// angle) ...
+    pub proximal_cut: f64,
+    /// ... from this value (0 disables the term) ...
+    pub proximal_min: f64,
+    /// ... by this factor per retry, up to ...
+    pub proximal_max: f64,
+    /// ... this; after a full step it shrinks by `proximal_factor`, to zero below
+    /// `proximal_min` (the term vanishes near a solution: the rate is Newton's).
+    pub proximal_factor: f64,
     /// The options of every QP solve.
     pub qp: qp::Options,
     /// Keep an [`IterationLog`] per iteration ([`super::Sqp::log`]).
@@ -85,6 +97,10 @@ impl Default for Options {
             shift_max: 1e8,
             relaxation: 0.25,
             min_relaxation: 1e-4,
+            proximal_cut: 0.01,
+            proximal_min: 1e-4,
+            proximal_max: 1e8,
+            proximal_factor: 10.0,
             qp: qp::Options {
                 log: false,
                 ..qp::Options::default()
@@ -136,6 +152,18 @@ impl Options {
         {
             return Err(InvalidOption(
                 "relaxation must be in (0, 1) and min_relaxation in (0, 1]",
+            ));
+        }
+        if !(self.proximal_cut > 0.0
+            && self.proximal_cut <= 1.0
+            && self.proximal_min >= 0.0
+            && self.proximal_max.is_finite()
+            && self.proximal_max >= self.proximal_min
+            && self.proximal_factor.is_finite()
+            && self.proximal_factor > 1.0)
+        {
+            return Err(InvalidOption(
+                "need proximal_cut in (0, 1], 0 <= proximal_min <= proximal_max finite, proximal_factor > 1",
             ));
         }
         self.qp.check()?;
@@ -227,6 +255,9 @@ pub struct IterationLog {
     pub penalty: f64,
     /// The shift `delta` added to the Hessian (0: the QP was convex as it was).
     pub shift: f64,
+    /// The Levenberg term's weight `mu` in the QP of the accepted step
+    /// ([`Options::proximal_cut`]; 0: none).
+    pub proximal: f64,
     /// The fraction of the violation the QP's constraints asked to remove (1: all; less
     /// when the linearisation was infeasible and relaxed, [`Options::relaxation`]).
     pub relaxation: f64,
@@ -237,14 +268,14 @@ pub struct IterationLog {
 
 impl IterationLog {
     /// The column header matching the `Display` line.
-    pub const HEADER: &'static str = " iter         cost   violation  stationary  complement       step   alpha  qp it   penalty     shift  relax  hessian";
+    pub const HEADER: &'static str = " iter         cost   violation  stationary  complement       step   alpha  qp it   penalty     shift  levenberg  relax  hessian";
 }
 
 impl fmt::Display for IterationLog {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         write!(
             f,
-            "{:5} {:12.6e} {:11.3e} {:11.3e} {:11.3e} {:10.3e} {:7.4} {:6} {:9.2e} {:9.2e} {:6.0e}  {}",
+            "{:5} {:12.6e} {:11.3e} {:11.3e} {:11.3e} {:10.3e} {:7.4} {:6} {:9.2e} {:9.2e} {:10.2e} {:6.0e}  {}",
             self.iteration,
             self.cost,
             self.violation,
@@ -255,6 +286,7 @@ impl fmt::Display for IterationLog {
             self.qp_iterations,
             self.penalty,
             self.shift,
+            self.proximal,
             self.relaxation,
             if self.gauss_newton {
                 "gauss-newton"

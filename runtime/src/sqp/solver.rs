@@ -429,6 +429,8 @@ impl<const NX: usize, const NU: usize, const NC: usize, S: Storage> Sqp<NX, NU, 
             0
         });
         let mut run = Counters::default();
+        // the Levenberg (proximal) weight: `(proximal / 2) |dz|^2` added to every QP's cost
+        let mut proximal = 0.0;
         loop {
             let kkt = match self.linearise(p, x0, curvature) {
                 Ok(kkt) => kkt,
@@ -447,6 +449,7 @@ impl<const NX: usize, const NU: usize, const NC: usize, S: Storage> Sqp<NX, NU, 
             let iteration = run.iterations;
 
             self.problem.x0 = InitialState::Fixed(x0 - self.xs[0]);
+            self.add_diagonal(proximal);
             let (mut report, mut shift, mut its) = self.solve_qp(options, !H::SECOND_ORDER)?;
             // not convex with the dynamics' curvature: this iteration's Gauss-Newton QP (the
             // costs' Hessians only, convex for convex costs), shifted only if still not
@@ -460,6 +463,7 @@ impl<const NX: usize, const NU: usize, const NC: usize, S: Storage> Sqp<NX, NU, 
                 if let Err(status) = self.linearise(p, x0, &CostsOnly) {
                     return Ok(run.solution(status, &kkt));
                 }
+                self.add_diagonal(proximal);
                 gauss_newton = true;
                 let (r, s, i) = self.solve_qp(options, true)?;
                 (report, shift, its) = (r, s, its + i);
@@ -475,42 +479,69 @@ impl<const NX: usize, const NU: usize, const NC: usize, S: Storage> Sqp<NX, NU, 
                 let (r, s, i) = self.solve_qp(options, true)?;
                 (report, shift, its) = (r, shift.max(s), its + i);
             }
-            run.qp_iterations += its;
             if shift > 0.0 || gauss_newton {
                 run.convexified += 1;
-            }
-            if report.status != qp::Status::Solved {
-                let status = Status::Qp {
-                    status: report.status,
-                    iteration,
-                };
-                return Ok(run.solution(status, &kkt));
             }
 
             // the l1 merit: the penalty above the QP's multipliers makes the step a descent
             // direction, with slope at most grad' dz - penalty * theta * l1 (Nocedal & Wright
-            // 18.29; theta < 1 for a relaxed QP)
-            let penalty = run
-                .penalty
-                .max(options.penalty_margin * self.qp_multipliers());
-            run.penalty = penalty;
-            let (slope, step) = self.slope();
-            let slope = slope - penalty * theta * kkt.l1;
-            let merit = kkt.cost + penalty * kkt.l1;
-            let floor = 16.0 * f64::EPSILON * merit.abs().max(1.0);
-            let mut alpha = 1.0;
-            let cost = loop {
-                self.trial(alpha);
-                if let Some((cost, l1)) = self.evaluate(p, x0)
-                    && cost + penalty * l1 <= merit + options.armijo * alpha * slope + floor
-                {
-                    break cost;
+            // 18.29; theta < 1 for a relaxed QP). A step cut below `proximal_cut` is a QP
+            // model trusted too far: the Levenberg term grows and the QP is solved again.
+            let merit_floor = |merit: f64| 16.0 * f64::EPSILON * merit.abs().max(1.0);
+            let (cost, alpha, step, penalty) = loop {
+                if report.status != qp::Status::Solved {
+                    run.qp_iterations += its;
+                    let status = Status::Qp {
+                        status: report.status,
+                        iteration,
+                    };
+                    return Ok(run.solution(status, &kkt));
                 }
-                alpha *= options.shrink;
-                if alpha < options.min_step {
+                let penalty = run
+                    .penalty
+                    .max(options.penalty_margin * self.qp_multipliers());
+                run.penalty = penalty;
+                let (slope, step) = self.slope();
+                let slope = slope - penalty * theta * kkt.l1;
+                let merit = kkt.cost + penalty * kkt.l1;
+                let floor = merit_floor(merit);
+                let can_grow = options.proximal_min > 0.0 && proximal < options.proximal_max;
+                let mut alpha = 1.0;
+                let accepted = loop {
+                    self.trial(alpha);
+                    if let Some((cost, l1)) = self.evaluate(p, x0)
+                        && cost + penalty * l1 <= merit + options.armijo * alpha * slope + floor
+                    {
+                        break Some(cost);
+                    }
+                    alpha *= options.shrink;
+                    if (can_grow && alpha < options.proximal_cut) || alpha < options.min_step {
+                        break None;
+                    }
+                };
+                if let Some(cost) = accepted {
+                    break (cost, alpha, step, penalty);
+                }
+                if !can_grow {
+                    run.qp_iterations += its;
                     return Ok(run.solution(Status::LineSearchFailed, &kkt));
                 }
+                let grown = (proximal * options.proximal_factor).max(options.proximal_min);
+                self.add_diagonal(grown - proximal);
+                proximal = grown;
+                let (r, s, i) = self.solve_qp(options, true)?;
+                (report, shift, its) = (r, shift.max(s), its + i);
             };
+            run.qp_iterations += its;
+            // a full step: the QP model is trusted, the Levenberg term shrinks (to zero
+            // below its smallest value, for the Newton rate near the solution)
+            let levenberg = proximal;
+            if alpha == 1.0 {
+                proximal /= options.proximal_factor;
+                if proximal < options.proximal_min {
+                    proximal = 0.0;
+                }
+            }
             self.accept();
             if options.log {
                 self.log.record(IterationLog {
@@ -524,6 +555,7 @@ impl<const NX: usize, const NU: usize, const NC: usize, S: Storage> Sqp<NX, NU, 
                     qp_iterations: its,
                     penalty,
                     shift,
+                    proximal: levenberg,
                     relaxation: theta,
                     gauss_newton,
                 });
@@ -698,16 +730,7 @@ impl<const NX: usize, const NU: usize, const NC: usize, S: Storage> Sqp<NX, NU, 
             .fold(1.0, f64::max);
         let (mut shift, mut applied) = (options.shift_initial * scale, 0.0);
         loop {
-            for (t, k) in self.problem.knots_mut().iter_mut().enumerate() {
-                for i in 0..NX {
-                    k.lxx[(i, i)] += shift - applied;
-                }
-                if t < n {
-                    for i in 0..NU {
-                        k.luu[(i, i)] += shift - applied;
-                    }
-                }
-            }
+            self.add_diagonal(shift - applied);
             applied = shift;
             report = self.qp.solve(&self.problem, &options.qp, Start::Cold)?;
             iterations += report.iterations;
@@ -717,6 +740,24 @@ impl<const NX: usize, const NU: usize, const NC: usize, S: Storage> Sqp<NX, NU, 
                 return Ok((report, shift, iterations));
             }
             shift *= options.shift_factor;
+        }
+    }
+
+    /// Adds `delta I` to every stage's Hessian block and the terminal one.
+    fn add_diagonal(&mut self, delta: f64) {
+        if delta == 0.0 {
+            return;
+        }
+        let n = self.horizon();
+        for (t, k) in self.problem.knots_mut().iter_mut().enumerate() {
+            for i in 0..NX {
+                k.lxx[(i, i)] += delta;
+            }
+            if t < n {
+                for i in 0..NU {
+                    k.luu[(i, i)] += delta;
+                }
+            }
         }
     }
 
