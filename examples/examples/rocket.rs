@@ -32,7 +32,7 @@ use costate::ddp::{AlSolution, OuterIterationLog};
 use costate::nalgebra::SVector;
 use costate_examples::models::rocket;
 use costate_examples::models::rocket_orbit::{
-    DT, HORIZON, R_FINAL_IPOPT, R_FINAL_LITERATURE, Transfer, options, solve,
+    DT, HORIZON, R_FINAL_IPOPT, R_FINAL_LITERATURE, Transfer, continuous_angles, options, solve,
 };
 use costate_examples::ocp::{solve_result, write_trajectory};
 use costate_examples::{ExampleError, Series, line_plot, out_dir, result_line};
@@ -65,22 +65,8 @@ fn series(t: &Transfer, k: usize) -> Vec<(f64, f64)> {
         .collect()
 }
 
-/// The thrust angles on one continuous branch, the first in `(-pi, pi]`: with no running
-/// cost the problem only sees `phi` modulo `2 pi`, and the solver's steps may land on any
-/// branch at any knot.
 fn unwrapped(t: &Transfer) -> Vec<SVector<f64, 1>> {
-    let tau = std::f64::consts::TAU;
-    let mut previous = 0.0;
-    t.solver
-        .solver()
-        .controls()
-        .iter()
-        .map(|u| {
-            let phi = u[0] - tau * ((u[0] - previous) / tau).round();
-            previous = phi;
-            SVector::<f64, 1>::new(phi)
-        })
-        .collect()
+    continuous_angles(t.solver.solver().controls())
 }
 
 fn thrust_angle(t: &Transfer) -> Vec<(f64, f64)> {

@@ -46,3 +46,27 @@ pub fn cartpole_track(
     };
     sqp.solve(Hessian::Exact, &problem, &SVector::zeros(), warm, options)
 }
+
+/// The rocket's maximum-radius orbit transfer of `examples/rocket.rs` with its circular-orbit
+/// conditions as equality constraints of the NLP, by SQP with the exact Lagrangian Hessian
+/// from tangential thrust rolled out (the augmented Lagrangian's start).
+pub fn rocket_transfer(sqp: &mut Sqp<4, 1, 2>, options: &Options) -> Result<Solution, SqpError> {
+    use crate::models::rocket;
+    use crate::models::rocket_orbit::{CircularOrbit, HORIZON, PHI_GUESS, X0};
+    use costate::model::{QuadraticCost, Unconstrained};
+    use costate::nalgebra::SMatrix;
+    let model = rocket::Model;
+    // no running cost: the objective is the final radius alone
+    let none = QuadraticCost::new(SMatrix::zeros(), SMatrix::zeros());
+    let problem = Problem::new(&model, &none, &rocket::FinalRadius)
+        .with_constraints(&Unconstrained, &CircularOrbit);
+    let us = vec![SVector::<f64, 1>::new(PHI_GUESS); HORIZON];
+    let x0 = SVector::from(X0);
+    sqp.solve(
+        Hessian::Exact,
+        &problem,
+        &x0,
+        WarmStart::Controls(&us),
+        options,
+    )
+}

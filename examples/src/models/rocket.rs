@@ -110,6 +110,22 @@ pub mod rocket_orbit {
         o
     }
 
+    /// The thrust angles on one continuous branch, the first in `(-pi, pi]`: with no running
+    /// cost the problem only sees `phi` modulo `2 pi`, and a solver's steps may land on any
+    /// branch at any knot.
+    pub fn continuous_angles(controls: &[SVector<f64, 1>]) -> Vec<SVector<f64, 1>> {
+        let tau = std::f64::consts::TAU;
+        let mut previous = 0.0;
+        controls
+            .iter()
+            .map(|u| {
+                let phi = u[0] - tau * ((u[0] - previous) / tau).round();
+                previous = phi;
+                SVector::<f64, 1>::new(phi)
+            })
+            .collect()
+    }
+
     /// One solve of the transfer: the solver (trajectory, multipliers, logs), the solution,
     /// and the wall time in milliseconds.
     pub struct Transfer {
