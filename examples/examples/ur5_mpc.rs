@@ -30,7 +30,7 @@ use costate::ddp::{Method, Options, Problem};
 use costate::model::{Dynamics, PerKnot};
 use costate::mpc::Mpc;
 use costate::nalgebra::SVector;
-use costate_examples::models::ur5::{self, EFFORT_LIMIT, Frame, State, Track, Ur5};
+use costate_examples::models::ur5::{self, Arrive, EFFORT_LIMIT, Follow, Frame, State, Track, Ur5};
 use costate_examples::{ExampleError, Series, line_plot, out_dir, result_line, write_csv};
 use serde_json::json;
 
@@ -105,6 +105,9 @@ pub fn run() -> Result<Run, ExampleError> {
             ..Track::default()
         })
         .collect();
+    // the stage and terminal costs of every knot, each holding its knot's target
+    let running: Vec<Follow> = tasks.iter().copied().map(Follow::new).collect();
+    let terminal: Vec<Arrive> = tasks.iter().copied().map(Arrive::new).collect();
     let limit = SVector::<f64, 6>::from(EFFORT_LIMIT);
     let options = Options {
         max_iterations: 3,
@@ -126,8 +129,11 @@ pub fn run() -> Result<Run, ExampleError> {
         if k == PUSH_STEP {
             x[7] += KICK;
         }
-        let window = PerKnot::window(&tasks, k, HORIZON)?;
-        let problem = Problem::new(&model, &window, &window).with_bounds(-limit, limit);
+        let (stages, ends) = (
+            PerKnot::window(&running, k, HORIZON)?,
+            PerKnot::window(&terminal, k, HORIZON)?,
+        );
+        let problem = Problem::new(&model, &stages, &ends).with_bounds(-limit, limit);
         let clock = Instant::now();
         let step = mpc.step(&problem, &x)?;
         run.solve_ms.push(clock.elapsed().as_secs_f64() * 1e3);

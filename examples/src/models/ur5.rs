@@ -7,8 +7,9 @@
 /// Euler step of 10 ms, stage mode. `peer_pinocchio` times its state derivative (`Ode::rate`,
 /// the forward dynamics) and their Jacobians.
 ///
-/// The task (`Track`): the tool flange `tool0` at a target position that may differ per knot
-/// (a moving reference, through `costate::model::PerKnot`). Per knot
+/// The task (`Track`, the inputs of the costs `Follow` and `Arrive`): the tool flange `tool0`
+/// at a target position that may differ per knot (a moving reference, through
+/// `costate::model::PerKnot`). Per knot
 /// `0.5 wp |p - p*|^2 + 0.5 wv |v|^2 + 0.5 wu |tau - g(q)|^2` (torque paid beyond gravity
 /// compensation), at the end `0.5 Wp |p - p*|^2 + 0.5 Wv |v|^2`.
 #[costate::model]

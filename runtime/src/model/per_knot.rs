@@ -2,8 +2,9 @@
 //! knot, borrowed, with the window a receding horizon slides along it.
 //!
 //! The macro's costs read their run-time inputs (a `#[cost_inputs]` struct: a target,
-//! weights), the same at every knot. A reference trajectory is then a slice of such inputs,
-//! one per knot; [`PerKnot`] makes the slice one cost whose knot `t` reads entry
+//! weights, held by the cost type as its `inputs`), the same at every knot. A reference
+//! trajectory is then a slice of such costs (`Running::new(inputs)`), one per knot, and one of
+//! the terminal cost; [`PerKnot`] makes a slice one cost whose knot `t` reads entry
 //! `start + t`, and whose terminal cost reads the entry after the last stage. Under MPC, step
 //! `k` of the closed loop solves over [`PerKnot::window`] at `start = k`: the reference moves
 //! with the horizon without copying it. Nothing is allocated, so it works without `std`.
