@@ -410,13 +410,7 @@ impl AlOptions {
                 "with log on, at most Options::MAX_LOGGED_ITERATIONS (2^20)",
             ),
         ];
-        match checks.into_iter().find(|(ok, ..)| !ok) {
-            Some((_, option, requirement)) => Err(DdpError::InvalidOption {
-                option,
-                requirement,
-            }),
-            None => Ok(()),
-        }
+        super::error::first_invalid(checks)
     }
 
     /// The inner options of an outer iteration: the tight ones, or the loose ones with the

@@ -130,3 +130,18 @@ impl core::fmt::Display for Setting {
         })
     }
 }
+
+/// The first of `(holds, option, requirement)` checks that fails, as
+/// [`DdpError::InvalidOption`]: the options' validation of [`super::Options`] and
+/// [`super::AlOptions`].
+pub(super) fn first_invalid<const N: usize>(
+    checks: [(bool, Setting, &'static str); N],
+) -> Result<(), DdpError> {
+    match checks.into_iter().find(|(holds, ..)| !holds) {
+        Some((_, option, requirement)) => Err(DdpError::InvalidOption {
+            option,
+            requirement,
+        }),
+        None => Ok(()),
+    }
+}

@@ -206,13 +206,7 @@ impl Options {
                 "a time limit needs the `std` feature's clock",
             ),
         ];
-        match checks.into_iter().find(|(ok, ..)| !ok) {
-            Some((_, option, requirement)) => Err(super::DdpError::InvalidOption {
-                option,
-                requirement,
-            }),
-            None => Ok(()),
-        }
+        super::error::first_invalid(checks)
     }
 }
 

@@ -575,23 +575,15 @@ impl<const NX: usize, const NU: usize, S: Storage> Solver<NX, NU, S> {
         for g in self.gains.iter_mut() {
             *g = SMatrix::zeros();
         }
-        let mut feasible = match warm {
-            WarmStart::Zero | WarmStart::Controls(_) => {
-                match warm {
-                    WarmStart::Controls(us) => {
-                        for (dst, u) in self.us.iter_mut().zip(us) {
-                            *dst = project(u);
-                        }
-                    }
-                    _ => {
-                        for u in self.us.iter_mut() {
-                            *u = project(&SVector::zeros());
-                        }
-                    }
-                }
-                self.xs[0] = *x0;
-                for t in 0..n {
-                    self.xs[t + 1] = p.dynamics.step(&self.xs[t], &self.us[t]);
+        // the controls (projected on the bounds), and whether the states are their rollout
+        let rollout = match warm {
+            WarmStart::Zero => {
+                self.us.fill(project(&SVector::zeros()));
+                true
+            }
+            WarmStart::Controls(us) => {
+                for (dst, u) in self.us.iter_mut().zip(us) {
+                    *dst = project(u);
                 }
                 true
             }
@@ -609,6 +601,13 @@ impl<const NX: usize, const NU: usize, S: Storage> Solver<NX, NU, S> {
                 false
             }
         };
+        if rollout {
+            self.xs[0] = *x0;
+            for t in 0..n {
+                self.xs[t + 1] = p.dynamics.step(&self.xs[t], &self.us[t]);
+            }
+        }
+        let mut feasible = rollout;
         for g in self.gaps.iter_mut() {
             *g = SVector::zeros();
         }

@@ -412,23 +412,29 @@ impl<const NX: usize, const NU: usize, const NC: usize, S: Storage> Sqp<NX, NU, 
     {
         self.validate(p, x0, &warm, options, [NCS, NCT])?;
         let n = self.horizon();
-        match warm {
-            WarmStart::Zero | WarmStart::Controls(_) => {
-                match warm {
-                    WarmStart::Controls(us) => self.us.copy_from_slice(us),
-                    _ => self.us.fill(SVector::zeros()),
-                }
-                self.xs[0] = *x0;
-                for t in 0..n {
-                    self.xs[t + 1] = p.dynamics.step(&self.xs[t], &self.us[t]);
-                }
+        // the controls, and whether the states are their rollout (the last solve's trajectory
+        // is already in the workspace)
+        let rollout = match warm {
+            WarmStart::Zero => {
+                self.us.fill(SVector::zeros());
+                true
+            }
+            WarmStart::Controls(us) => {
+                self.us.copy_from_slice(us);
+                true
             }
             WarmStart::Trajectory { states, controls } => {
                 self.xs.copy_from_slice(states);
                 self.us.copy_from_slice(controls);
+                false
             }
-            // the last solve's trajectory is already in the workspace
-            WarmStart::Last => {}
+            WarmStart::Last => false,
+        };
+        if rollout {
+            self.xs[0] = *x0;
+            for t in 0..n {
+                self.xs[t + 1] = p.dynamics.step(&self.xs[t], &self.us[t]);
+            }
         }
         self.pis.fill(SVector::zeros());
         self.lambda.fill(zero_rows());
