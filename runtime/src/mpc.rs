@@ -54,6 +54,14 @@
 //! no inner step is accepted (measured on the example: 13 of 160 steps unconverged and a
 //! worst step of 2.5 ms with the row, 1 and 0.75 ms without).
 //!
+//! # By real-time iterations
+//!
+//! [`RealTimeSqp`] (from [`crate::sqp`]) is the receding horizon by multiple-shooting SQP with
+//! one iteration per step (SQP-RTI): state and control bounds and general constraints go into
+//! each step's QP as they are, with no outer loop, and a step costs one linearisation and one
+//! QP. Its steps are [`MpcStep`]s too, and [`RealTimeSqp::closed_loop`] runs this module's
+//! loop.
+//!
 //! # Without `std`
 //!
 //! `Mpc<NX, NU, S>` takes the storage of [`crate::ddp::Solver`] (see [`crate::ddp`]'s
@@ -92,6 +100,7 @@ use crate::ddp::{
 use crate::model::{
     Dynamics, SecondOrderDynamics, StageConstraint, StageCost, TerminalConstraint, TerminalCost,
 };
+pub use crate::sqp::RealTimeSqp;
 
 /// What one MPC step computed; `R` is the solver's account of the solve ([`Solution`], or
 /// [`AlSolution`] for [`ConstrainedMpc`]).
@@ -186,15 +195,16 @@ impl<const NX: usize, const NU: usize> ClosedLoop<NX, NU> {
 
     /// Runs `steps` steps of `step(x) -> MpcStep` against `plant(x, u, k) -> x+` from `x0`,
     /// timing each step and summing the problem's stage costs and the final terminal cost:
-    /// the loop of [`Mpc::closed_loop`] and [`ConstrainedMpc::closed_loop`].
-    fn run<R: StepReport>(
+    /// the loop of [`Mpc::closed_loop`], [`ConstrainedMpc::closed_loop`] and
+    /// [`crate::sqp::RealTimeSqp::closed_loop`].
+    pub(crate) fn run<R: StepReport, E>(
         cost: &impl StageCost<NX, NU>,
         terminal: &impl TerminalCost<NX>,
         x0: &SVector<f64, NX>,
         steps: usize,
-        mut step: impl FnMut(&SVector<f64, NX>) -> Result<MpcStep<NX, NU, R>, DdpError>,
+        mut step: impl FnMut(&SVector<f64, NX>) -> Result<MpcStep<NX, NU, R>, E>,
         mut plant: impl FnMut(&SVector<f64, NX>, &SVector<f64, NU>, usize) -> SVector<f64, NX>,
-    ) -> Result<Self, DdpError> {
+    ) -> Result<Self, E> {
         let mut run = ClosedLoop {
             states: Vec::with_capacity(steps + 1),
             controls: Vec::with_capacity(steps),

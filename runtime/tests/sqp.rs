@@ -18,7 +18,7 @@ use costate::model::{
 };
 use costate::nalgebra::{SMatrix, SVector, matrix, vector};
 use costate::qp::{self, InitialState, OcpQp, Qp, Start};
-use costate::sqp::{Hessian, Options, Problem, Solution, Sqp, SqpError, Status};
+use costate::sqp::{Hessian, Options, Problem, RealTimeSqp, Solution, Sqp, SqpError, Status};
 
 /// A seeded stream of uniform `[-1, 1)` numbers.
 fn stream(seed: u64) -> impl FnMut() -> f64 {
@@ -650,4 +650,187 @@ fn a_linear_objective_with_an_equality_end_reaches_the_known_optimum() {
     assert!(sol.converged(), "{sol:?}");
     assert!(sol.violation <= 1e-12, "{sol:?}");
     assert!((p_final - 3f64.sqrt()).abs() <= 1e-10, "{p_final}");
+}
+
+/// On a bounded linear-quadratic problem the QP of any iterate is the problem itself, so
+/// every real-time iteration lands on the exact optimum from the measured state: each
+/// step's control equals a full solve's from that state, whatever the plant did (here a
+/// push the model does not know). The gain of an unconstrained step is the LQR's.
+#[test]
+fn real_time_iterations_on_a_bounded_lq_problem_equal_full_solves() {
+    let horizon = 20;
+    let (m, cost, terminal) = lq(3);
+    let (u_lo, u_hi) = (vector![-0.3, -0.2], vector![0.3, 0.25]);
+    let (x_lo, x_hi) = (SVector::repeat(-0.9), SVector::repeat(0.95));
+    let problem = Problem::new(&m, &cost, &terminal)
+        .with_control_bounds(u_lo, u_hi)
+        .with_state_bounds(x_lo, x_hi);
+    let options = Options::default();
+    let mut rti = RealTimeSqp::<4, 2, 0>::new(horizon, Hessian::Exact, options);
+    let mut full = Sqp::<4, 2, 0>::new(horizon);
+    let mut x = vector![0.8, -0.7, 0.5, 0.6];
+    let mut bound_active = false;
+    for k in 0..12 {
+        let step = rti.step(&problem, &x).unwrap();
+        let sol = full
+            .solve(Hessian::Exact, &problem, &x, WarmStart::Zero, &options)
+            .unwrap();
+        assert!(sol.converged(), "step {k}: {sol:?}");
+        let u = full.controls()[0];
+        assert!(
+            (step.control - u).amax() <= 1e-7,
+            "step {k}: {} against {}",
+            step.control,
+            u
+        );
+        assert_eq!(
+            step.solution.iterations,
+            1 + usize::from(k == 0) * (sol.iterations - 1)
+        );
+        bound_active |= (u - u_lo).amin() < 1e-6 || (u_hi - u).amin() < 1e-6;
+        x = m.step(&x, &step.control);
+        if k == 5 {
+            x += vector![0.3, 0.0, -0.4, 0.0];
+        }
+    }
+    assert!(bound_active, "the test should exercise an active bound");
+
+    // unconstrained: the QP's first gain is the finite-horizon LQR's
+    let free = Problem::new(&m, &cost, &terminal);
+    let mut rti = RealTimeSqp::<4, 2, 0>::new(horizon, Hessian::Exact, options);
+    let x0 = vector![0.2, 0.1, -0.1, 0.3];
+    let first = rti.step(&free, &x0).unwrap();
+    let second = rti.step(&free, &m.step(&x0, &first.control)).unwrap();
+    let stage = Stage {
+        a: m.a,
+        b: m.b,
+        f: m.c,
+        cxx: cost.q,
+        cxu: cost.n,
+        cuu: cost.r,
+        cx: SVector::zeros(),
+        cu: SVector::zeros(),
+    };
+    let mut lqr = FiniteHorizonLqr::<4, 2>::new(horizon);
+    lqr.backward(
+        &vec![stage; horizon],
+        &Terminal {
+            vxx: terminal.q,
+            vx: SVector::zeros(),
+        },
+    )
+    .unwrap();
+    let k0 = lqr.gains()[0];
+    assert!(
+        (second.gain - k0).amax() <= 1e-8 * (1.0 + k0.amax()),
+        "{} against {}",
+        second.gain,
+        k0
+    );
+}
+
+/// The pendulum held upright by real-time iterations under a push, against a full solve per
+/// step on the same plant (its `g / l` 10 % above the model's, its damping 0.5 against 0.3):
+/// the same closed-loop cost, one iteration a step after the first, and the rate limit (which
+/// the push makes bind) kept on the plant; a NaN measurement is a typed error that changes
+/// nothing.
+#[test]
+fn real_time_iterations_hold_the_pendulum_under_a_push_and_a_mismatch() {
+    const STEPS: usize = 120;
+    let horizon = 30;
+    let model = Pendulum::new();
+    let plant = Pendulum {
+        a: 1.1 * model.a,
+        b: 0.5,
+        ..model
+    };
+    let cost = Hold;
+    let terminal = QuadraticTerminalCost::new(
+        SMatrix::identity() * 10.0,
+        vector![core::f64::consts::PI, 0.0],
+    );
+    let problem = Problem::new(&model, &cost, &terminal)
+        .with_control_bounds(vector![-8.0], vector![8.0])
+        .with_state_bounds(
+            vector![f64::NEG_INFINITY, -3.0],
+            vector![f64::INFINITY, 3.0],
+        );
+    let options = Options::default();
+    let x0 = vector![core::f64::consts::PI - 0.3, 0.0];
+    let push = |k: usize| {
+        if k == 20 {
+            vector![0.0, 2.5]
+        } else {
+            SVector::zeros()
+        }
+    };
+    let mut rti = RealTimeSqp::<2, 1, 0>::new(horizon, Hessian::Exact, options);
+    let run = rti
+        .closed_loop(&problem, &x0, STEPS, |x, u, k| plant.step(x, u) + push(k))
+        .unwrap();
+    let mut full = Sqp::<2, 1, 0>::new(horizon);
+    let (mut x, mut full_cost) = (x0, 0.0);
+    for k in 0..STEPS {
+        let sol = full
+            .solve(Hessian::Exact, &problem, &x, WarmStart::Last, &options)
+            .unwrap();
+        assert!(sol.converged(), "{sol:?}");
+        let u = full.controls()[0];
+        full_cost += costate::model::StageCost::value(&cost, 0, &x, &u);
+        x = plant.step(&x, &u) + push(k);
+    }
+    full_cost += terminal.value(&x);
+    // measured: the same closed-loop cost to 1e-7 relative
+    let last = run.states.last().unwrap();
+    assert!((last - x).amax() <= 1e-4, "{last} against {x}");
+    assert!((last[0] - core::f64::consts::PI).abs() < 0.02 && last[1].abs() < 0.02);
+    assert!(
+        (run.cost - full_cost).abs() <= 1e-5 * full_cost,
+        "{} against {full_cost}",
+        run.cost
+    );
+    assert_eq!(run.iterations[1..], [1; STEPS - 1]);
+    // the push (into state 21) throws the plant to 2.6 rad/s, past the limit, and the
+    // torque limit cannot bring it back within one step (the linearisation of the next
+    // step is infeasible and is relaxed, not failed: every step stays one iteration); from
+    // the step after, the plant is within the limit
+    let fastest =
+        |states: &[SVector<f64, 2>]| states.iter().map(|x| x[1].abs()).fold(0.0, f64::max);
+    assert!(run.states[21][1] > 2.5 && run.states[22][1] > 2.0);
+    assert!(
+        fastest(&run.states[23..]) <= 2.0,
+        "{}",
+        fastest(&run.states[23..])
+    );
+    assert!(run.controls.iter().all(|u| u[0].abs() <= 8.0 + 1e-9));
+
+    let before = rti.sqp().states().to_vec();
+    let err = rti.step(&problem, &vector![f64::NAN, 0.0]).unwrap_err();
+    assert!(matches!(err, SqpError::NonFinite { .. }), "{err}");
+    assert_eq!(rti.sqp().states(), &before[..]);
+}
+
+/// Upright at rest, with effort.
+struct Hold;
+
+impl costate::model::StageCost<2, 1> for Hold {
+    fn value(&self, _: usize, x: &SVector<f64, 2>, u: &SVector<f64, 1>) -> f64 {
+        let e = vector![x[0] - core::f64::consts::PI, x[1]];
+        e.norm_squared() + 0.01 * u[0] * u[0]
+    }
+
+    fn derivatives(
+        &self,
+        t: usize,
+        x: &SVector<f64, 2>,
+        u: &SVector<f64, 1>,
+        d: &mut costate::model::StageDerivatives<2, 1>,
+    ) -> f64 {
+        *d = Default::default();
+        d.lx = 2.0 * vector![x[0] - core::f64::consts::PI, x[1]];
+        d.lxx = SMatrix::identity() * 2.0;
+        d.lu[0] = 0.02 * u[0];
+        d.luu[(0, 0)] = 0.02;
+        self.value(t, x, u)
+    }
 }

@@ -22,7 +22,7 @@
 //! infeasible problem the multipliers grow without bound, and `y / |y|` tends to a Farkas
 //! certificate; on an unbounded one the Newton step grows, and `dz / |dz|` tends to a ray.
 
-use nalgebra::SVector;
+use nalgebra::{SMatrix, SVector};
 
 #[cfg(feature = "std")]
 use crate::ddp::Heap;
@@ -458,6 +458,15 @@ impl<const NX: usize, const NU: usize, const NC: usize, S: Storage> Qp<NX, NU, N
     /// The slacks, to write a dual warm start.
     pub fn slacks_mut(&mut self) -> &mut [Rows<NX, NU, NC>] {
         &mut self.slack
+    }
+
+    /// The feedback gains `K_t` of the last Newton system the solve factorised (knots
+    /// `0 .. T`): with the interior-point weights of its last iteration standing for the
+    /// active set, `K_0` is the solution's first-order sensitivity of `u_0` to the initial
+    /// state (exact for a QP without inequalities; for one with them, exact on its active
+    /// set in the limit of the barrier going to zero).
+    pub fn gains(&self) -> &[SMatrix<f64, NU, NX>] {
+        self.riccati.gains()
     }
 
     /// The per-iteration log of the last solve (with [`Options::log`]; the storage's kind:

@@ -140,6 +140,11 @@ impl<const NX: usize, const NU: usize, S: Storage> Riccati<NX, NU, S> {
         }
     }
 
+    /// `K_t` of the last factorisation (knots `0 .. T`).
+    pub fn gains(&self) -> &[SMatrix<f64, NU, NX>] {
+        &self.gain
+    }
+
     /// Factorises the Newton matrix of `knots` with the barrier weights `w` (one per knot);
     /// `Err(t)` names the knot whose `Q_uu` (or free `P_0`) is not positive definite.
     pub fn factor<const NC: usize>(

@@ -115,10 +115,12 @@
 
 mod error;
 mod problem;
+mod realtime;
 mod report;
 mod solver;
 
 pub use error::SqpError;
 pub use problem::{Bounds, Problem};
+pub use realtime::RealTimeSqp;
 pub use report::{Hessian, IterationLog, Options, Solution, Status};
 pub use solver::Sqp;

@@ -33,17 +33,17 @@ pub struct Sqp<
     #[cfg(feature = "std")] S: Storage = Heap,
     #[cfg(not(feature = "std"))] S: Storage,
 > {
-    xs: S::Buf<SVector<f64, NX>>,
-    us: S::Buf<SVector<f64, NU>>,
-    xs_try: S::Buf<SVector<f64, NX>>,
-    us_try: S::Buf<SVector<f64, NU>>,
+    pub(super) xs: S::Buf<SVector<f64, NX>>,
+    pub(super) us: S::Buf<SVector<f64, NU>>,
+    pub(super) xs_try: S::Buf<SVector<f64, NX>>,
+    pub(super) us_try: S::Buf<SVector<f64, NU>>,
     /// `pis[t]`: the multiplier of the defect `F(x_{t-1}, u_{t-1}) - x_t` (`pis[0] = 0`).
-    pis: S::Buf<SVector<f64, NX>>,
+    pub(super) pis: S::Buf<SVector<f64, NX>>,
     /// The multipliers of the bounds and rows per knot, as the QP's.
-    lambda: S::Buf<Rows<NX, NU, NC>>,
-    problem: OcpQp<NX, NU, NC, S>,
-    qp: Qp<NX, NU, NC, S>,
-    log: S::Log<IterationLog>,
+    pub(super) lambda: S::Buf<Rows<NX, NU, NC>>,
+    pub(super) problem: OcpQp<NX, NU, NC, S>,
+    pub(super) qp: Qp<NX, NU, NC, S>,
+    pub(super) log: S::Log<IterationLog>,
 }
 
 #[cfg(feature = "std")]
@@ -64,7 +64,7 @@ impl<const NX: usize, const NU: usize, const NC: usize, const KNOTS: usize>
 }
 
 /// How the dynamics' curvature enters the QP's Hessian ([`Hessian`]).
-trait Curvature<const NX: usize, const NU: usize, M> {
+pub(super) trait Curvature<const NX: usize, const NU: usize, M> {
     /// Whether [`Curvature::add`] adds anything (so that a Gauss-Newton fallback differs).
     const SECOND_ORDER: bool;
 
@@ -80,7 +80,7 @@ trait Curvature<const NX: usize, const NU: usize, M> {
 }
 
 /// [`Hessian::GaussNewton`]: nothing added.
-struct CostsOnly;
+pub(super) struct CostsOnly;
 
 impl<const NX: usize, const NU: usize, M> Curvature<NX, NU, M> for CostsOnly {
     const SECOND_ORDER: bool = false;
@@ -97,7 +97,7 @@ impl<const NX: usize, const NU: usize, M> Curvature<NX, NU, M> for CostsOnly {
 }
 
 /// [`Hessian::Exact`]: the dynamics' `lambda`-Hessian with the dynamics multipliers.
-struct Lagrangian;
+pub(super) struct Lagrangian;
 
 impl<const NX: usize, const NU: usize, M: SecondOrderDynamics<NX, NU>> Curvature<NX, NU, M>
     for Lagrangian
@@ -126,19 +126,19 @@ impl<const NX: usize, const NU: usize, M: SecondOrderDynamics<NX, NU>> Curvature
 /// The residuals of the first-order optimality conditions at the iterate, with what the
 /// merit needs.
 #[derive(Debug, Clone, Copy, Default)]
-struct Kkt {
+pub(super) struct Kkt {
     /// The cost.
-    cost: f64,
+    pub(super) cost: f64,
     /// The largest entry of the Lagrangian's gradient.
-    stationarity: f64,
+    pub(super) stationarity: f64,
     /// The largest violation.
-    violation: f64,
+    pub(super) violation: f64,
     /// The summed violations (the l1 merit's constraint term).
-    l1: f64,
+    pub(super) l1: f64,
     /// The largest `|multiplier * slack|`.
-    complementarity: f64,
+    pub(super) complementarity: f64,
     /// The largest multiplier.
-    multipliers: f64,
+    pub(super) multipliers: f64,
 }
 
 /// What a solve counts along the way.
@@ -164,6 +164,20 @@ impl Counters {
             convexified: self.convexified,
         }
     }
+}
+
+/// One linearisation's QP after [`Sqp::convexified_qp`]'s fallbacks.
+pub(super) struct QpStep {
+    /// The last QP solve's report.
+    pub(super) report: qp::Report,
+    /// The largest diagonal shift applied (0: none).
+    pub(super) shift: f64,
+    /// Interior-point iterations over the tries.
+    pub(super) iterations: usize,
+    /// Whether the Gauss-Newton QP replaced the exact one.
+    pub(super) gauss_newton: bool,
+    /// The relaxation of the constraints (1: none).
+    pub(super) theta: f64,
 }
 
 /// The violations of rows `c` of `kinds`: (summed, largest).
@@ -328,7 +342,7 @@ impl<const NX: usize, const NU: usize, const NC: usize, S: Storage> Sqp<NX, NU, 
     }
 
     /// Checks the input; `rows` are the stage and terminal constraints' row counts.
-    fn validate<M, C, T, K, KT>(
+    pub(super) fn validate<M, C, T, K, KT>(
         &self,
         p: &Problem<'_, M, C, T, NX, NU, K, KT>,
         x0: &SVector<f64, NX>,
@@ -465,35 +479,16 @@ impl<const NX: usize, const NU: usize, const NC: usize, S: Storage> Sqp<NX, NU, 
 
             self.problem.x0 = InitialState::Fixed(x0 - self.xs[0]);
             self.add_diagonal(proximal);
-            let (mut report, mut shift, mut its) = self.solve_qp(options, !H::SECOND_ORDER)?;
-            // not convex with the dynamics' curvature: this iteration's Gauss-Newton QP (the
-            // costs' Hessians only, convex for convex costs), shifted only if still not
-            let mut gauss_newton = false;
-            if H::SECOND_ORDER
-                && matches!(
-                    report.status,
-                    qp::Status::NotConvex { .. } | qp::Status::DualInfeasible { .. }
-                )
-            {
-                if let Err(status) = self.linearise(p, x0, &CostsOnly) {
-                    return Ok(run.solution(status, &kkt));
-                }
-                self.add_diagonal(proximal);
-                gauss_newton = true;
-                let (r, s, i) = self.solve_qp(options, true)?;
-                (report, shift, its) = (r, s, its + i);
-            }
-            // an infeasible linearisation: aim at removing only the fraction theta of the
-            // violation (Vardi's relaxation), down to where the zero step is feasible
-            let mut theta = 1.0;
-            while matches!(report.status, qp::Status::PrimalInfeasible { .. })
-                && theta * options.relaxation >= options.min_relaxation
-            {
-                self.relax(options.relaxation);
-                theta *= options.relaxation;
-                let (r, s, i) = self.solve_qp(options, true)?;
-                (report, shift, its) = (r, shift.max(s), its + i);
-            }
+            let QpStep {
+                mut report,
+                mut shift,
+                mut iterations,
+                gauss_newton,
+                theta,
+            } = match self.convexified_qp(p, x0, curvature, options, proximal)? {
+                Ok(step) => step,
+                Err(status) => return Ok(run.solution(status, &kkt)),
+            };
             if shift > 0.0 || gauss_newton {
                 run.convexified += 1;
             }
@@ -505,7 +500,7 @@ impl<const NX: usize, const NU: usize, const NC: usize, S: Storage> Sqp<NX, NU, 
             let merit_floor = |merit: f64| 16.0 * f64::EPSILON * merit.abs().max(1.0);
             let (cost, alpha, step, penalty) = loop {
                 if report.status != qp::Status::Solved {
-                    run.qp_iterations += its;
+                    run.qp_iterations += iterations;
                     let status = Status::Qp {
                         status: report.status,
                         iteration,
@@ -538,18 +533,18 @@ impl<const NX: usize, const NU: usize, const NC: usize, S: Storage> Sqp<NX, NU, 
                     break (cost, alpha, step, penalty);
                 }
                 if !can_grow {
-                    run.qp_iterations += its;
+                    run.qp_iterations += iterations;
                     return Ok(run.solution(Status::LineSearchFailed, &kkt));
                 }
                 let grown = (proximal * options.proximal_factor).max(options.proximal_min);
                 self.add_diagonal(grown - proximal);
                 proximal = grown;
                 let (r, s, i) = self.solve_qp(options, true)?;
-                (report, shift, its) = (r, shift.max(s), its + i);
+                (report, shift, iterations) = (r, shift.max(s), iterations + i);
             };
-            run.qp_iterations += its;
+            run.qp_iterations += iterations;
             // a full step: the QP model is trusted, the Levenberg term shrinks (to zero
-            // below its smallest value, for the Newton rate near the solution)
+            // below iterations smallest value, for the Newton rate near the solution)
             let levenberg = proximal;
             if alpha == 1.0 {
                 proximal /= options.proximal_factor;
@@ -567,7 +562,7 @@ impl<const NX: usize, const NU: usize, const NC: usize, S: Storage> Sqp<NX, NU, 
                     complementarity: kkt.complementarity,
                     step,
                     alpha,
-                    qp_iterations: its,
+                    qp_iterations: iterations,
                     penalty,
                     shift,
                     proximal: levenberg,
@@ -578,10 +573,67 @@ impl<const NX: usize, const NU: usize, const NC: usize, S: Storage> Sqp<NX, NU, 
         }
     }
 
+    /// Solves the QP that [`Sqp::linearise`] wrote (with its initial gap and any proximal
+    /// term already in): not convex with the dynamics' curvature, this iteration's
+    /// Gauss-Newton QP instead (the costs' Hessians only, convex for convex costs; shifted
+    /// only if still not); an infeasible linearisation, solved again aiming at the fraction
+    /// `theta` of the violation (Vardi's relaxation), down to where the zero step is
+    /// feasible. `Err(status)`: the model turned non-finite in the Gauss-Newton
+    /// re-linearisation.
+    pub(super) fn convexified_qp<M, C, T, K, KT, H, const NCS: usize, const NCT: usize>(
+        &mut self,
+        p: &Problem<'_, M, C, T, NX, NU, K, KT>,
+        x0: &SVector<f64, NX>,
+        _: &H,
+        options: &Options,
+        proximal: f64,
+    ) -> Result<Result<QpStep, Status>, SqpError>
+    where
+        M: Dynamics<NX, NU>,
+        C: StageCost<NX, NU>,
+        T: TerminalCost<NX>,
+        K: StageConstraint<NX, NU, NCS>,
+        KT: TerminalConstraint<NX, NCT>,
+        H: Curvature<NX, NU, M>,
+    {
+        let (mut report, mut shift, mut iterations) = self.solve_qp(options, !H::SECOND_ORDER)?;
+        let mut gauss_newton = false;
+        if H::SECOND_ORDER
+            && matches!(
+                report.status,
+                qp::Status::NotConvex { .. } | qp::Status::DualInfeasible { .. }
+            )
+        {
+            if let Err(status) = self.linearise(p, x0, &CostsOnly) {
+                return Ok(Err(status));
+            }
+            self.add_diagonal(proximal);
+            gauss_newton = true;
+            let (r, s, i) = self.solve_qp(options, true)?;
+            (report, shift, iterations) = (r, s, iterations + i);
+        }
+        let mut theta = 1.0;
+        while matches!(report.status, qp::Status::PrimalInfeasible { .. })
+            && theta * options.relaxation >= options.min_relaxation
+        {
+            self.relax(options.relaxation);
+            theta *= options.relaxation;
+            let (r, s, i) = self.solve_qp(options, true)?;
+            (report, shift, iterations) = (r, shift.max(s), iterations + i);
+        }
+        Ok(Ok(QpStep {
+            report,
+            shift,
+            iterations,
+            gauss_newton,
+            theta,
+        }))
+    }
+
     /// Writes the QP at the iterate: the costs' gradients and Hessians (plus the dynamics'
     /// curvature), the Jacobians, the defects, the constraint rows and the boxes, all in step
     /// variables; returns the KKT residuals there, or the status naming what was not finite.
-    fn linearise<M, C, T, K, KT, H, const NCS: usize, const NCT: usize>(
+    pub(super) fn linearise<M, C, T, K, KT, H, const NCS: usize, const NCT: usize>(
         &mut self,
         p: &Problem<'_, M, C, T, NX, NU, K, KT>,
         x0: &SVector<f64, NX>,
@@ -684,7 +736,7 @@ impl<const NX: usize, const NU: usize, const NC: usize, S: Storage> Sqp<NX, NU, 
 
     /// The Lagrangian's gradient and the complementarity at the iterate, from the QP's data
     /// (written by [`Sqp::linearise`]) and the multipliers.
-    fn residuals(&self, kkt: &mut Kkt) {
+    pub(super) fn residuals(&self, kkt: &mut Kkt) {
         let n = self.horizon();
         let knots = self.problem.knots();
         for t in 0..=n {
@@ -839,7 +891,7 @@ impl<const NX: usize, const NU: usize, const NC: usize, S: Storage> Sqp<NX, NU, 
     }
 
     /// The trial iterate `z + alpha dz`.
-    fn trial(&mut self, alpha: f64) {
+    pub(super) fn trial(&mut self, alpha: f64) {
         for (x, (x0, dx)) in self
             .xs_try
             .iter_mut()
@@ -899,7 +951,7 @@ impl<const NX: usize, const NU: usize, const NC: usize, S: Storage> Sqp<NX, NU, 
     /// multipliers are the best estimate at the new point whatever the primal step length;
     /// moving them by `alpha` too left the exact Hessian weighted by stale multipliers and
     /// the steps short on the cart-pole track).
-    fn accept(&mut self) {
+    pub(super) fn accept(&mut self) {
         self.xs.copy_from_slice(&self.xs_try);
         self.us.copy_from_slice(&self.us_try);
         self.pis.copy_from_slice(self.qp.costates());
