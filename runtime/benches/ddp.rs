@@ -1,7 +1,8 @@
 //! Criterion benchmark of one iLQR solve of a linear-quadratic problem at nx = 12, nu = 4,
 //! T = 100 (it converges after one step: two derivative sweeps, two backward passes, one
 //! forward pass and the initial rollout), and the same with DDP's second-order term (zero
-//! for linear dynamics, so the difference is the cost of asking for it).
+//! for linear dynamics, so the difference is the cost of asking for it), and that DDP solve
+//! with the method chosen at run time (`ddp_by_method`, [`costate::ddp::Solver::solve`]).
 //!
 //! The backward pass alone at the same sizes: the kernel the solver runs
 //! (`backward_T100/kernel`, [`costate::ddp::knot`]) against the nalgebra arithmetic it
@@ -18,7 +19,7 @@ use std::hint::black_box;
 use std::time::Duration;
 
 use costate::ddp::knot::{self, KnotInput, KnotOutput};
-use costate::ddp::{Options, Problem, Solver, WarmStart};
+use costate::ddp::{Method, Options, Problem, Solver, WarmStart};
 use costate::model::{
     Dynamics, LinearDynamics, QuadraticCost, QuadraticTerminalCost, StageCost, StageDerivatives,
     TerminalCost, TerminalDerivatives,
@@ -78,6 +79,22 @@ fn solve(c: &mut Criterion) {
             black_box(
                 solver
                     .ddp(&problem, black_box(&x0), WarmStart::Controls(&us), &options)
+                    .unwrap(),
+            )
+        })
+    });
+    // DDP chosen at run time: the same solve behind `Solver::solve`'s dispatch
+    g.bench_function("ddp_by_method", |bch| {
+        bch.iter(|| {
+            black_box(
+                solver
+                    .solve(
+                        black_box(Method::Ddp),
+                        &problem,
+                        black_box(&x0),
+                        WarmStart::Controls(&us),
+                        &options,
+                    )
                     .unwrap(),
             )
         })
