@@ -90,7 +90,7 @@ use crate::ddp::{
     WarmStart,
 };
 use crate::model::{
-    Dynamics, SecondOrderDynamics, StageConstraint, StageCost, TerminalConstraint, TerminalCost,
+    Dynamics, MaybeSecondOrder, StageConstraint, StageCost, TerminalConstraint, TerminalCost,
 };
 
 /// What one MPC step computed; `R` is the solver's account of the solve ([`Solution`], or
@@ -477,17 +477,21 @@ impl<const NX: usize, const NU: usize, S: Storage> Mpc<NX, NU, S> {
 
     /// One step from the measured state `x`: solve, shift the solution into the next warm
     /// start, and return the control to apply. Malformed input (a NaN state, ...) is a
-    /// [`DdpError`]; the warm start is then left as it was.
+    /// [`DdpError`]; the warm start is then left as it was. The dynamics need second
+    /// derivatives only under [`Method::Ddp`] (see [`Solver::solve`]): under it, a model
+    /// without them ([`MaybeSecondOrder::second_order`] `None`) is
+    /// [`DdpError::SecondOrderUnavailable`].
     pub fn step<M, C, T>(
         &mut self,
         problem: &Problem<'_, M, C, T, NU>,
         x: &SVector<f64, NX>,
     ) -> Result<MpcStep<NX, NU>, DdpError>
     where
-        M: SecondOrderDynamics<NX, NU>,
+        M: MaybeSecondOrder<NX, NU>,
         C: StageCost<NX, NU>,
         T: TerminalCost<NX>,
     {
+        self.method.runs_on(problem.dynamics)?;
         let feedback = (
             self.solver.gains(),
             problem.dynamics,
@@ -506,8 +510,8 @@ impl<const NX: usize, const NU: usize, S: Storage> Mpc<NX, NU, S> {
         ))
     }
 
-    /// [`Mpc::step`] for dynamics without second-order derivatives: always iLQR, whatever
-    /// [`Method`] the controller was built with.
+    /// [`Mpc::step`] always by iLQR, whatever [`Method`] the controller was built with, on any
+    /// [`Dynamics`] (also one that does not implement [`MaybeSecondOrder`]).
     pub fn step_first_order<M, C, T>(
         &mut self,
         problem: &Problem<'_, M, C, T, NU>,
@@ -534,9 +538,8 @@ impl<const NX: usize, const NU: usize, S: Storage> Mpc<NX, NU, S> {
         ))
     }
 
-    /// Runs `steps` MPC steps (each a [`Mpc::step`], so the dynamics need second-order
-    /// derivatives even under [`Method::Ilqr`]; [`Mpc::closed_loop_first_order`] does without)
-    /// against `plant(x, u, k) -> x+` from `x0` (the plant may differ
+    /// Runs `steps` MPC steps (each a [`Mpc::step`]; [`Mpc::closed_loop_first_order`] for
+    /// iLQR on dynamics that do not implement [`MaybeSecondOrder`]) against `plant(x, u, k) -> x+` from `x0` (the plant may differ
     /// from the problem's model: other parameters, noise, pushes at given `k`), timing each
     /// solve. Stops at the first [`DdpError`] (a plant that returned NaN, for one). `std`
     /// only (it records the run in `Vec`s and reads the clock).
@@ -549,7 +552,7 @@ impl<const NX: usize, const NU: usize, S: Storage> Mpc<NX, NU, S> {
         plant: impl FnMut(&SVector<f64, NX>, &SVector<f64, NU>, usize) -> SVector<f64, NX>,
     ) -> Result<ClosedLoop<NX, NU>, DdpError>
     where
-        M: SecondOrderDynamics<NX, NU>,
+        M: MaybeSecondOrder<NX, NU>,
         C: StageCost<NX, NU>,
         T: TerminalCost<NX>,
     {
@@ -563,9 +566,9 @@ impl<const NX: usize, const NU: usize, S: Storage> Mpc<NX, NU, S> {
         )
     }
 
-    /// [`Mpc::closed_loop`] for dynamics without second-order derivatives (a learned model, a
-    /// simulator's Jacobians): every step is [`Mpc::step_first_order`], iLQR whatever
-    /// [`Method`] the controller was built with.
+    /// [`Mpc::closed_loop`] by iLQR on any [`Dynamics`] (a learned model, a simulator's
+    /// Jacobians): every step is [`Mpc::step_first_order`], iLQR whatever [`Method`] the
+    /// controller was built with.
     #[cfg(feature = "std")]
     pub fn closed_loop_first_order<M, C, T>(
         &mut self,
@@ -695,7 +698,8 @@ impl<const NX: usize, const NU: usize, const NC: usize, const NCT: usize, S: Sto
     }
 
     /// One step from the measured state `x`: solve from the shifted trajectory and
-    /// multipliers, shift both, and return the control to apply. Malformed input is a
+    /// multipliers, shift both, and return the control to apply. Malformed input (and
+    /// [`Method::Ddp`] on dynamics without second derivatives, as for [`Mpc::step`]) is a
     /// [`DdpError`]; the warm start is then left as it was.
     pub fn step<M, C, T, K, KT>(
         &mut self,
@@ -703,12 +707,13 @@ impl<const NX: usize, const NU: usize, const NC: usize, const NCT: usize, S: Sto
         x: &SVector<f64, NX>,
     ) -> Result<MpcStep<NX, NU, AlSolution>, DdpError>
     where
-        M: SecondOrderDynamics<NX, NU>,
+        M: MaybeSecondOrder<NX, NU>,
         C: StageCost<NX, NU>,
         T: TerminalCost<NX>,
         K: StageConstraint<NX, NU, NC>,
         KT: TerminalConstraint<NX, NCT>,
     {
+        self.method.runs_on(problem.problem.dynamics)?;
         let options = AlOptions {
             multipliers: if self.receding.warm {
                 self.options.multipliers
@@ -747,7 +752,7 @@ impl<const NX: usize, const NU: usize, const NC: usize, const NCT: usize, S: Sto
         plant: impl FnMut(&SVector<f64, NX>, &SVector<f64, NU>, usize) -> SVector<f64, NX>,
     ) -> Result<ClosedLoop<NX, NU>, DdpError>
     where
-        M: SecondOrderDynamics<NX, NU>,
+        M: MaybeSecondOrder<NX, NU>,
         C: StageCost<NX, NU>,
         T: TerminalCost<NX>,
         K: StageConstraint<NX, NU, NC>,

@@ -508,7 +508,7 @@ fn bad_input_is_a_typed_error() {
     assert!(matches!(
         s.ilqr(&nan_bound, &x0, WarmStart::Controls(&us), &o),
         Err(DdpError::NonFinite {
-            what: costate::ddp::Argument::Bounds,
+            what: costate::ddp::Argument::ControlBounds,
             ..
         })
     ));

@@ -520,7 +520,7 @@ fn bad_input_is_a_typed_error_and_a_nan_constraint_a_status() {
         matches!(
             err,
             DdpError::NonFinite {
-                what: costate::ddp::Argument::Bounds,
+                what: costate::ddp::Argument::ControlBounds,
                 ..
             }
         ),

@@ -3,10 +3,10 @@
 //! `fixtures/qp_peers.json`, written by `scripts/compare_qp.py --fixture`), the
 //! infeasibility certificates, typed errors, warm starts and `Fixed` storage.
 
-use costate::ddp::Fixed;
+use costate::ddp::{Fixed, Setting};
 use costate::lqr::finite::{FiniteHorizonLqr, Stage, Terminal};
 use costate::nalgebra::{SMatrix, SVector};
-use costate::qp::{InitialState, OcpQp, Options, Qp, QpError, Start, Status, seeded};
+use costate::qp::{Field, InitialState, OcpQp, Options, Qp, QpError, Start, Status, seeded};
 
 /// A seeded stream of uniform `[-1, 1)` numbers.
 fn stream(seed: u64) -> impl FnMut() -> f64 {
@@ -275,7 +275,7 @@ fn malformed_input_is_a_typed_error() {
     assert_eq!(
         qp.solve(&p, &o, Start::Cold),
         Err(QpError::NonFinite {
-            what: "a",
+            what: Field::A,
             knot: 2,
             index: 1
         })
@@ -285,7 +285,7 @@ fn malformed_input_is_a_typed_error() {
     assert!(matches!(
         qp.solve(&p, &o, Start::Cold),
         Err(QpError::InconsistentBounds {
-            what: "u",
+            what: Field::ControlBounds,
             knot: 3,
             ..
         })
@@ -308,10 +308,33 @@ fn malformed_input_is_a_typed_error() {
         fraction_to_boundary: 1.0,
         ..o
     };
-    assert!(matches!(
-        qp.solve(&good, &bad, Start::Cold),
-        Err(QpError::InvalidOption(_))
-    ));
+    let e = qp.solve(&good, &bad, Start::Cold).unwrap_err();
+    assert_eq!(
+        e,
+        QpError::InvalidOption {
+            option: Setting::FractionToBoundary,
+            requirement: "in (0, 1)"
+        }
+    );
+    assert_eq!(
+        e.to_string(),
+        "invalid option `fraction_to_boundary`: in (0, 1)"
+    );
+    let mut p = good.clone();
+    p.knot_mut(1).g_upper[0] = f64::NAN;
+    let e = qp.solve(&p, &o, Start::Cold).unwrap_err();
+    assert_eq!(
+        e,
+        QpError::NonFinite {
+            what: Field::RowBounds,
+            knot: 1,
+            index: 0
+        }
+    );
+    assert_eq!(
+        e.to_string(),
+        "non-finite data: g bounds at knot 1, entry 0"
+    );
     let mut empty = Qp::<2, 1, 1>::new(0);
     assert_eq!(
         empty.solve(&OcpQp::new(0), &o, Start::Cold),

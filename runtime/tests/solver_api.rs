@@ -289,6 +289,180 @@ impl costate::model::Dynamics<2, 1> for FirstOrderOnly {
     }
 }
 
+/// It declares that it has no second-order part, as a user's first-order model does.
+impl costate::model::MaybeSecondOrder<2, 1> for FirstOrderOnly {
+    type SecondOrder = costate::model::NoSecondOrder;
+}
+
+/// `Solver::solve` with the method chosen at run time takes first-order models: iLQR through
+/// it is `ilqr` bit for bit, on a model declaring itself first-order and on one wrapped in
+/// `FirstOrder`; DDP on either is a typed error before any work, and DDP through `solve` on
+/// the full model is `ddp` bit for bit.
+#[test]
+fn solve_runs_ilqr_on_first_order_models_and_refuses_ddp_by_type() {
+    use costate::model::FirstOrder;
+    let (m, cost, terminal, x0) = swing_up();
+    let o = Options::default();
+    let first = FirstOrderOnly(m);
+    let wrapped = FirstOrder(m);
+    let mut reference = Solver::<2, 1>::new(T);
+    let expected = reference
+        .ilqr(
+            &Problem::new(&m, &cost, &terminal),
+            &x0,
+            WarmStart::Zero,
+            &o,
+        )
+        .unwrap();
+    assert!(expected.converged());
+    let mut solver = Solver::<2, 1>::new(T);
+    for solution in [
+        solver.solve(
+            Method::Ilqr,
+            &Problem::new(&first, &cost, &terminal),
+            &x0,
+            WarmStart::Zero,
+            &o,
+        ),
+        solver.solve(
+            Method::Ilqr,
+            &Problem::new(&wrapped, &cost, &terminal),
+            &x0,
+            WarmStart::Zero,
+            &o,
+        ),
+        solver.observe(|_: &IterationLog| Flow::Continue).solve(
+            Method::Ilqr,
+            &Problem::new(&first, &cost, &terminal),
+            &x0,
+            WarmStart::Zero,
+            &o,
+        ),
+    ] {
+        assert_eq!(solution.unwrap(), expected);
+        assert_eq!(solver.states(), reference.states());
+        assert_eq!(solver.controls(), reference.controls());
+    }
+    let before = solver.states().to_vec();
+    for problem in [
+        Problem::new(&first, &cost, &terminal).with_bounds(vector![-1.0], vector![1.0]),
+        Problem::new(&first, &cost, &terminal),
+    ] {
+        let e = solver
+            .solve(Method::Ddp, &problem, &x0, WarmStart::Zero, &o)
+            .unwrap_err();
+        assert_eq!(e, DdpError::SecondOrderUnavailable);
+        assert!(
+            e.to_string()
+                .contains("Method::Ddp needs the dynamics' second derivatives")
+        );
+    }
+    assert_eq!(
+        solver.solve(
+            Method::Ddp,
+            &Problem::new(&wrapped, &cost, &terminal),
+            &x0,
+            WarmStart::Zero,
+            &o
+        ),
+        Err(DdpError::SecondOrderUnavailable)
+    );
+    assert_eq!(
+        solver.states(),
+        &before[..],
+        "a refused solve changed nothing"
+    );
+    // the second-order model through the run-time method is `ddp` itself
+    let full = Problem::new(&m, &cost, &terminal);
+    let ddp = reference.ddp(&full, &x0, WarmStart::Zero, &o).unwrap();
+    assert_eq!(
+        solver.solve(Method::Ddp, &full, &x0, WarmStart::Zero, &o),
+        Ok(ddp)
+    );
+    assert_eq!(solver.states(), reference.states());
+    assert_ne!(ddp, expected, "DDP and iLQR differ on the pendulum");
+}
+
+/// The augmented Lagrangian's run-time method likewise: iLQR on a first-order model is
+/// `AlSolver::ilqr`, DDP a typed error.
+#[test]
+fn the_augmented_lagrangian_runs_ilqr_on_first_order_models_and_refuses_ddp() {
+    let (m, cost, terminal, x0) = swing_up();
+    let first = FirstOrderOnly(m);
+    let problem =
+        Problem::new(&first, &cost, &terminal).with_constraints(&Unconstrained, &Unconstrained);
+    let o = AlOptions::default();
+    let mut al = costate::ddp::AlSolver::<2, 1, 0, 0>::new(T);
+    let expected = al.ilqr(&problem, &x0, WarmStart::Zero, &o).unwrap();
+    let states = al.solver().states().to_vec();
+    let got = al
+        .solve(Method::Ilqr, &problem, &x0, WarmStart::Zero, &o)
+        .unwrap();
+    // all but the profile's wall-clock times
+    assert_eq!(
+        (got.status, got.cost, got.iterations, got.inner),
+        (
+            expected.status,
+            expected.cost,
+            expected.iterations,
+            expected.inner
+        )
+    );
+    assert_eq!(al.solver().states(), &states[..]);
+    assert_eq!(
+        al.solve(Method::Ddp, &problem, &x0, WarmStart::Zero, &o),
+        Err(DdpError::SecondOrderUnavailable)
+    );
+}
+
+/// `Mpc::step` takes first-order models under `Method::Ilqr` (the same closed loop as
+/// `step_first_order`, bit for bit) and refuses them under `Method::Ddp` by type, leaving the
+/// warm start as it was.
+#[test]
+fn mpc_step_runs_ilqr_on_first_order_models_and_refuses_ddp() {
+    use costate::model::Dynamics;
+    use costate::mpc::{ConstrainedMpc, Mpc};
+    let (m, cost, terminal, x0) = swing_up();
+    let capped = Options {
+        max_iterations: 4,
+        ..Options::default()
+    };
+    let plant = |x: &SVector<f64, 2>, u: &SVector<f64, 1>, _| m.step(x, u);
+    let first = FirstOrderOnly(m);
+    let problem = Problem::new(&first, &cost, &terminal);
+    let run = Mpc::<2, 1>::new(T, Method::Ilqr, capped)
+        .closed_loop(&problem, &x0, 30, plant)
+        .unwrap();
+    let reference = Mpc::<2, 1>::new(T, Method::Ilqr, capped)
+        .closed_loop_first_order(&problem, &x0, 30, plant)
+        .unwrap();
+    assert_eq!(run.states, reference.states);
+    assert_eq!(run.controls, reference.controls);
+    assert_eq!(run.iterations, reference.iterations);
+    let mut ddp = Mpc::<2, 1>::new(T, Method::Ddp, capped);
+    let first_step = ddp.step_first_order(&problem, &x0).unwrap();
+    let shifted = ddp.solver().states().to_vec();
+    assert_eq!(
+        ddp.step(&problem, &vector![1.0, -2.0]).unwrap_err(),
+        DdpError::SecondOrderUnavailable
+    );
+    assert_eq!(ddp.solver().states(), &shifted[..]);
+    // the warm start was left as it was: the next first-order step is the one it would be
+    let mut fresh = Mpc::<2, 1>::new(T, Method::Ddp, capped);
+    let _ = fresh.step_first_order(&problem, &x0).unwrap();
+    let x1 = m.step(&x0, &first_step.control);
+    assert_eq!(
+        ddp.step_first_order(&problem, &x1).unwrap(),
+        fresh.step_first_order(&problem, &x1).unwrap()
+    );
+    let constrained = problem.with_constraints(&Unconstrained, &Unconstrained);
+    let mut al = ConstrainedMpc::<2, 1, 0, 0>::new(T, Method::Ddp, AlOptions::default());
+    assert_eq!(
+        al.step(&constrained, &x0).unwrap_err(),
+        DdpError::SecondOrderUnavailable
+    );
+}
+
 /// MPC on dynamics without second-order derivatives: the first-order closed loop runs iLQR
 /// at every step, and matches the closed loop of the full model under `Method::Ilqr` bit for
 /// bit (times aside).

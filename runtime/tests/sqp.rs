@@ -9,7 +9,7 @@
 mod common;
 
 use common::pendulum::Pendulum;
-use costate::ddp::{Fixed, WarmStart};
+use costate::ddp::{Argument, Fixed, Quantity, Setting, WarmStart};
 use costate::lqr::finite::{FiniteHorizonLqr, Stage, Terminal};
 use costate::model::{
     ConstraintKind, Dynamics, LinearDynamics, QuadraticCost, QuadraticTerminalCost,
@@ -430,7 +430,7 @@ fn nan_model_output_is_a_typed_status() {
     assert_eq!(
         sol.status,
         Status::NonFinite {
-            what: "dynamics",
+            what: Quantity::Dynamics,
             knot: 7
         }
     );
@@ -477,7 +477,7 @@ fn bad_input_is_a_typed_error() {
     assert_eq!(
         err,
         SqpError::LengthMismatch {
-            what: "controls",
+            what: Argument::Controls,
             expected: 5,
             got: 4
         }
@@ -495,7 +495,7 @@ fn bad_input_is_a_typed_error() {
     assert_eq!(
         err,
         SqpError::NonFinite {
-            what: "states",
+            what: Argument::States,
             knot: 3,
             index: 2
         }
@@ -504,13 +504,16 @@ fn bad_input_is_a_typed_error() {
     let warm = WarmStart::Controls(&us);
     assert!(matches!(
         sqp.solve(Hessian::Exact, &problem, &nan_x0, warm, &opts),
-        Err(SqpError::NonFinite { what: "x0", .. })
+        Err(SqpError::NonFinite {
+            what: Argument::InitialState,
+            ..
+        })
     ));
     let inverted = problem.with_control_bounds(vector![1.0, 0.0], vector![0.0, 0.0]);
     assert!(matches!(
         sqp.solve(Hessian::Exact, &inverted, &x0, warm, &opts),
         Err(SqpError::InvertedBounds {
-            what: "control bound",
+            what: Argument::ControlBounds,
             index: 0,
             ..
         })
@@ -521,7 +524,7 @@ fn bad_input_is_a_typed_error() {
         sqp.solve(Hessian::Exact, &rows, &x0, warm, &opts)
             .unwrap_err(),
         SqpError::TooManyRows {
-            what: "terminal constraint",
+            what: Quantity::TerminalConstraint,
             rows: 1,
             capacity: 0
         }
@@ -530,10 +533,57 @@ fn bad_input_is_a_typed_error() {
         armijo: 0.7,
         ..Options::default()
     };
-    assert!(matches!(
-        sqp.solve(Hessian::Exact, &problem, &x0, warm, &bad),
-        Err(SqpError::InvalidOption(_))
-    ));
+    let e = sqp
+        .solve(Hessian::Exact, &problem, &x0, warm, &bad)
+        .unwrap_err();
+    assert_eq!(
+        e,
+        SqpError::InvalidOption {
+            option: Setting::Armijo,
+            requirement: "in (0, 0.5)"
+        }
+    );
+    assert_eq!(e.to_string(), "invalid option `armijo`: in (0, 0.5)");
+    // the QP's options are the QP's error, inside the SQP's
+    let bad_qp = Options {
+        qp: costate::qp::Options {
+            tol_gap: 0.0,
+            ..costate::qp::Options::default()
+        },
+        ..Options::default()
+    };
+    assert_eq!(
+        sqp.solve(Hessian::Exact, &problem, &x0, warm, &bad_qp)
+            .unwrap_err(),
+        SqpError::Qp(costate::qp::QpError::InvalidOption {
+            option: Setting::TolGap,
+            requirement: "finite and > 0"
+        })
+    );
+    let nan_bound = problem.with_state_bounds(
+        vector![
+            f64::NAN,
+            f64::NEG_INFINITY,
+            f64::NEG_INFINITY,
+            f64::NEG_INFINITY
+        ],
+        SVector::repeat(f64::INFINITY),
+    );
+    let e = sqp
+        .solve(Hessian::Exact, &nan_bound, &x0, warm, &opts)
+        .unwrap_err();
+    assert_eq!(
+        e,
+        SqpError::NonFinite {
+            what: Argument::StateBounds,
+            knot: 0,
+            index: 0
+        }
+    );
+    assert_eq!(
+        e.to_string(),
+        "non-finite input: state bounds at knot 0, entry 0"
+    );
     let mut empty = Sqp::<4, 2, 0>::new(0);
     assert_eq!(
         empty

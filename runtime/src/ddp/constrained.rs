@@ -133,8 +133,8 @@ use super::solver::{ControlBounds, Method, Problem, Solver, WarmStart};
 use super::storage::Heap;
 use super::storage::{Fixed, IterationRecord, Storage};
 use crate::model::{
-    ConstraintKind, Dynamics, SecondOrderDynamics, StageConstraint, StageCost, StageDerivatives,
-    TerminalConstraint, TerminalCost, TerminalDerivatives,
+    ConstraintKind, Dynamics, MaybeSecondOrder, SecondOrderDynamics, StageConstraint, StageCost,
+    StageDerivatives, TerminalConstraint, TerminalCost, TerminalDerivatives,
 };
 
 /// A [`Problem`] with stage and terminal constraints, built by [`Problem::with_constraints`].
@@ -410,7 +410,7 @@ impl AlOptions {
                 "with log on, at most Options::MAX_LOGGED_ITERATIONS (2^20)",
             ),
         ];
-        super::error::first_invalid(checks)
+        super::error::first_invalid(checks, super::error::invalid_option)
     }
 
     /// The inner options of an outer iteration: the tight ones, or the loose ones with the
@@ -601,7 +601,7 @@ trait InnerSolve<const NX: usize, const NU: usize, M> {
     ) -> Result<Solution, DdpError>;
 }
 
-impl<const NX: usize, const NU: usize, M: SecondOrderDynamics<NX, NU>> InnerSolve<NX, NU, M>
+impl<const NX: usize, const NU: usize, M: MaybeSecondOrder<NX, NU>> InnerSolve<NX, NU, M>
     for Method
 {
     fn solve<C: StageCost<NX, NU>, T: TerminalCost<NX>, S: Storage>(
@@ -782,7 +782,9 @@ impl<const NX: usize, const NU: usize, const NC: usize, const NCT: usize, S: Sto
         self.run(&Method::Ddp, problem, x0, warm, options)
     }
 
-    /// The augmented Lagrangian around [`Solver::solve`]`(method, ..)`.
+    /// The augmented Lagrangian around [`Solver::solve`]`(method, ..)`: any dynamics that
+    /// declare their derivatives ([`MaybeSecondOrder`]), [`Method::Ddp`] on a model without
+    /// second derivatives being [`DdpError::SecondOrderUnavailable`] before any work.
     pub fn solve<M, C, T, K, KT>(
         &mut self,
         method: Method,
@@ -792,12 +794,13 @@ impl<const NX: usize, const NU: usize, const NC: usize, const NCT: usize, S: Sto
         options: &AlOptions,
     ) -> Result<AlSolution, DdpError>
     where
-        M: SecondOrderDynamics<NX, NU>,
+        M: MaybeSecondOrder<NX, NU>,
         C: StageCost<NX, NU>,
         T: TerminalCost<NX>,
         K: StageConstraint<NX, NU, NC>,
         KT: TerminalConstraint<NX, NCT>,
     {
+        method.runs_on(problem.problem.dynamics)?;
         self.run(&method, problem, x0, warm, options)
     }
 

@@ -40,6 +40,13 @@ pub enum DdpError {
         /// Its upper bound.
         upper: f64,
     },
+    /// [`super::Method::Ddp`] chosen at run time ([`super::Solver::solve`], an MPC step) on
+    /// dynamics without second derivatives ([`crate::model::MaybeSecondOrder::second_order`]
+    /// is `None`): DDP's term cannot be formed. [`super::Method::Ilqr`] solves such a model.
+    #[error(
+        "Method::Ddp needs the dynamics' second derivatives, which this model does not have (Method::Ilqr needs only the Jacobians)"
+    )]
+    SecondOrderUnavailable,
     /// An option is out of its range.
     #[error("invalid option `{option}`: {requirement}")]
     InvalidOption {
@@ -50,7 +57,8 @@ pub enum DdpError {
     },
 }
 
-/// An input of a solve ([`DdpError::LengthMismatch`], [`DdpError::NonFinite`]).
+/// An input of a solve ([`DdpError::LengthMismatch`], [`DdpError::NonFinite`]; the SQP's
+/// [`crate::sqp::SqpError`] names its inputs by the same enum).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 #[non_exhaustive]
 pub enum Argument {
@@ -61,7 +69,9 @@ pub enum Argument {
     /// The warm start's states.
     States,
     /// The control bounds.
-    Bounds,
+    ControlBounds,
+    /// The state bounds (the SQP's).
+    StateBounds,
 }
 
 impl core::fmt::Display for Argument {
@@ -70,17 +80,20 @@ impl core::fmt::Display for Argument {
             Argument::InitialState => "x0",
             Argument::Controls => "controls",
             Argument::States => "states",
-            Argument::Bounds => "bounds",
+            Argument::ControlBounds => "control bounds",
+            Argument::StateBounds => "state bounds",
         })
     }
 }
 
-/// An option of [`super::Options`] or [`super::AlOptions`], by its field's name
-/// ([`DdpError::InvalidOption`]).
+/// An option of a solver, by its field's name: of [`super::Options`] or [`super::AlOptions`]
+/// ([`DdpError::InvalidOption`]), [`crate::sqp::Options`] ([`crate::sqp::SqpError`]) or
+/// [`crate::qp::Options`] ([`crate::qp::QpError`]). One name shared by several solvers
+/// (`max_iterations`) is one variant; the error it comes in says whose option it is.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 #[non_exhaustive]
 pub enum Setting {
-    /// `Options::max_iterations`.
+    /// `max_iterations` (of every solver's options).
     MaxIterations,
     /// `Options::reduction_tolerance`.
     ReductionTolerance,
@@ -88,7 +101,7 @@ pub enum Setting {
     GradientTolerance,
     /// `Options::gap_tolerance`.
     GapTolerance,
-    /// `Options::regularization`.
+    /// `Options::regularization` (the DDP's schedule, or the QP's constant).
     Regularization,
     /// `Options::line_search`.
     LineSearch,
@@ -108,6 +121,36 @@ pub enum Setting {
     ViolationDecrease,
     /// `AlOptions::max_outer_iterations`.
     MaxOuterIterations,
+    /// `sqp::Options::tol_stationarity`.
+    TolStationarity,
+    /// `sqp::Options::tol_primal`, `qp::Options::tol_primal`.
+    TolPrimal,
+    /// `sqp::Options::tol_complementarity`.
+    TolComplementarity,
+    /// `qp::Options::tol_dual`.
+    TolDual,
+    /// `qp::Options::tol_gap`.
+    TolGap,
+    /// `sqp::Options::armijo`.
+    Armijo,
+    /// `sqp::Options::shrink`.
+    Shrink,
+    /// `sqp::Options::min_step`.
+    MinStep,
+    /// `sqp::Options::penalty_margin`.
+    PenaltyMargin,
+    /// `sqp::Options::shift_initial` / `shift_factor` / `shift_max` (checked together).
+    Shift,
+    /// `sqp::Options::relaxation` / `min_relaxation`.
+    Relaxation,
+    /// `sqp::Options::proximal_cut` / `proximal_min` / `proximal_max` / `proximal_factor`.
+    Proximal,
+    /// `qp::Options::fraction_to_boundary`.
+    FractionToBoundary,
+    /// `qp::Options::tol_infeasible`.
+    TolInfeasible,
+    /// `qp::Options::warm_floor`.
+    WarmFloor,
 }
 
 impl core::fmt::Display for Setting {
@@ -127,21 +170,42 @@ impl core::fmt::Display for Setting {
             Setting::MaxPenalty => "max_penalty",
             Setting::ViolationDecrease => "violation_decrease",
             Setting::MaxOuterIterations => "max_outer_iterations",
+            Setting::TolStationarity => "tol_stationarity",
+            Setting::TolPrimal => "tol_primal",
+            Setting::TolComplementarity => "tol_complementarity",
+            Setting::TolDual => "tol_dual",
+            Setting::TolGap => "tol_gap",
+            Setting::Armijo => "armijo",
+            Setting::Shrink => "shrink",
+            Setting::MinStep => "min_step",
+            Setting::PenaltyMargin => "penalty_margin",
+            Setting::Shift => "shift_initial / shift_factor / shift_max",
+            Setting::Relaxation => "relaxation / min_relaxation",
+            Setting::Proximal => "proximal_cut / proximal_min / proximal_max / proximal_factor",
+            Setting::FractionToBoundary => "fraction_to_boundary",
+            Setting::TolInfeasible => "tol_infeasible",
+            Setting::WarmFloor => "warm_floor",
         })
     }
 }
 
-/// The first of `(holds, option, requirement)` checks that fails, as
-/// [`DdpError::InvalidOption`]: the options' validation of [`super::Options`] and
-/// [`super::AlOptions`].
-pub(super) fn first_invalid<const N: usize>(
+/// The first of `(holds, option, requirement)` checks that fails, as the error `invalid`
+/// makes of its option and requirement (each solver's `InvalidOption`): the options'
+/// validation of every solver.
+pub(crate) fn first_invalid<E, const N: usize>(
     checks: [(bool, Setting, &'static str); N],
-) -> Result<(), DdpError> {
+    invalid: impl FnOnce(Setting, &'static str) -> E,
+) -> Result<(), E> {
     match checks.into_iter().find(|(holds, ..)| !holds) {
-        Some((_, option, requirement)) => Err(DdpError::InvalidOption {
-            option,
-            requirement,
-        }),
+        Some((_, option, requirement)) => Err(invalid(option, requirement)),
         None => Ok(()),
+    }
+}
+
+/// [`DdpError::InvalidOption`], for [`first_invalid`].
+pub(super) fn invalid_option(option: Setting, requirement: &'static str) -> DdpError {
+    DdpError::InvalidOption {
+        option,
+        requirement,
     }
 }

@@ -162,7 +162,7 @@
 
 mod boxqp;
 pub mod constrained;
-mod error;
+pub(crate) mod error;
 mod gauss_newton;
 #[doc(hidden)]
 pub mod knot;

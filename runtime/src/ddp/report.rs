@@ -206,11 +206,13 @@ impl Options {
                 "a time limit needs the `std` feature's clock",
             ),
         ];
-        super::error::first_invalid(checks)
+        super::error::first_invalid(checks, super::error::invalid_option)
     }
 }
 
-/// What turned NaN or infinite ([`Status::NonFinite`], [`super::AlStatus::NonFinite`]).
+/// A part of the model: what turned NaN or infinite ([`Status::NonFinite`],
+/// [`super::AlStatus::NonFinite`], [`crate::sqp::Status::NonFinite`]), or which constraint
+/// has too many rows ([`crate::sqp::SqpError::TooManyRows`]).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 #[non_exhaustive]
 pub enum Quantity {
@@ -222,9 +224,9 @@ pub enum Quantity {
     TerminalCost,
     /// The value function of the backward pass (`V_x`, `V_xx`, or the `Q` blocks).
     ValueFunction,
-    /// A stage constraint of the augmented Lagrangian.
+    /// A stage constraint (of the augmented Lagrangian, or the SQP's).
     StageConstraint,
-    /// A terminal constraint of the augmented Lagrangian.
+    /// A terminal constraint (of the augmented Lagrangian, or the SQP's).
     TerminalConstraint,
 }
 

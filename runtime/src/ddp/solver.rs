@@ -15,7 +15,8 @@ use super::report::{
 use super::storage::Heap;
 use super::storage::{Fixed, IterationRecord, Storage};
 use crate::model::{
-    Dynamics, SecondOrderDynamics, StageCost, StageDerivatives, TerminalCost, TerminalDerivatives,
+    Dynamics, MaybeSecondOrder, SecondOrderDynamics, StageCost, StageDerivatives, TerminalCost,
+    TerminalDerivatives,
 };
 
 /// Box bounds on every control: `lower <= u_t <= upper` componentwise (an infinite entry
@@ -64,6 +65,20 @@ impl<'a, M, C, T, const NU: usize> Problem<'a, M, C, T, NU> {
     pub fn with_bounds(mut self, lower: SVector<f64, NU>, upper: SVector<f64, NU>) -> Self {
         self.bounds = Some(ControlBounds { lower, upper });
         self
+    }
+
+    /// The same costs and bounds on other dynamics (the second-order part of the same model,
+    /// [`MaybeSecondOrder::second_order`]).
+    fn on<'d, D>(&self, dynamics: &'d D) -> Problem<'d, D, C, T, NU>
+    where
+        'a: 'd,
+    {
+        Problem {
+            dynamics,
+            cost: self.cost,
+            terminal: self.terminal,
+            bounds: self.bounds,
+        }
     }
 }
 
@@ -157,12 +172,17 @@ impl<const NX: usize, const NU: usize, M: SecondOrderDynamics<NX, NU>> Curvature
     }
 }
 
-/// Which of the two solvers runs ([`Solver::solve`], each MPC step).
+/// Which of the two solvers runs ([`Solver::solve`], each MPC step). The method is a value,
+/// so the dynamics' traits cannot be checked against it at compile time: the model declares
+/// its derivatives through [`MaybeSecondOrder`] instead, and [`Method::Ddp`] on a model
+/// without the second-order part is [`DdpError::SecondOrderUnavailable`].
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Method {
-    /// iLQR: first-order dynamics (any [`Dynamics`]).
+    /// iLQR: first-order dynamics (any [`MaybeSecondOrder`], with or without the second-order
+    /// part).
     Ilqr,
-    /// DDP: with the second-order dynamics term (needs [`SecondOrderDynamics`]).
+    /// DDP: with the second-order dynamics term (a [`MaybeSecondOrder`] whose `second_order`
+    /// is `Some`: every [`SecondOrderDynamics`]).
     Ddp,
 }
 
@@ -183,6 +203,18 @@ impl Method {
         match self {
             Method::Ddp => "ddp",
             Method::Ilqr => "ilqr",
+        }
+    }
+    /// Whether this method can run on `dynamics`: [`DdpError::SecondOrderUnavailable`] for
+    /// [`Method::Ddp`] on a model without second derivatives. The solvers that take a method
+    /// at run time check it before they change anything.
+    pub(crate) fn runs_on<const NX: usize, const NU: usize>(
+        self,
+        dynamics: &impl MaybeSecondOrder<NX, NU>,
+    ) -> Result<(), DdpError> {
+        match (self, dynamics.second_order()) {
+            (Method::Ddp, None) => Err(DdpError::SecondOrderUnavailable),
+            _ => Ok(()),
         }
     }
 }
@@ -381,7 +413,11 @@ impl<const NX: usize, const NU: usize, S: Storage> Solver<NX, NU, S> {
         self.run(problem, x0, warm, options, &SecondOrder, &mut Unobserved)
     }
 
-    /// [`Solver::ilqr`] or [`Solver::ddp`], as `method` says.
+    /// [`Solver::ilqr`] or [`Solver::ddp`], as `method` says, on any dynamics that declare
+    /// whether they have second derivatives ([`MaybeSecondOrder`]: every
+    /// [`SecondOrderDynamics`], and first-order models such as [`crate::model::FirstOrder`]).
+    /// [`Method::Ddp`] on a model without them is [`DdpError::SecondOrderUnavailable`], before
+    /// any work; on one with them it is [`Solver::ddp`], the same code.
     pub fn solve<M, C, T>(
         &mut self,
         method: Method,
@@ -391,7 +427,7 @@ impl<const NX: usize, const NU: usize, S: Storage> Solver<NX, NU, S> {
         options: &Options,
     ) -> Result<Solution, DdpError>
     where
-        M: SecondOrderDynamics<NX, NU>,
+        M: MaybeSecondOrder<NX, NU>,
         C: StageCost<NX, NU>,
         T: TerminalCost<NX>,
     {
@@ -482,7 +518,7 @@ impl<const NX: usize, const NU: usize, S: Storage> Solver<NX, NU, S> {
                 let (lo, hi) = (b.lower[i], b.upper[i]);
                 if lo.is_nan() || hi.is_nan() || lo == f64::INFINITY || hi == f64::NEG_INFINITY {
                     return Err(DdpError::NonFinite {
-                        what: Argument::Bounds,
+                        what: Argument::ControlBounds,
                         knot: 0,
                         index: i,
                     });
@@ -1191,13 +1227,16 @@ impl<const NX: usize, const NU: usize, S: Storage, O: Observer> Observed<'_, NX,
         options: &Options,
     ) -> Result<Solution, DdpError>
     where
-        M: SecondOrderDynamics<NX, NU>,
+        M: MaybeSecondOrder<NX, NU>,
         C: StageCost<NX, NU>,
         T: TerminalCost<NX>,
     {
         match method {
             Method::Ilqr => self.ilqr(problem, x0, warm, options),
-            Method::Ddp => self.ddp(problem, x0, warm, options),
+            Method::Ddp => match problem.dynamics.second_order() {
+                Some(dynamics) => self.ddp(&problem.on(dynamics), x0, warm, options),
+                None => Err(DdpError::SecondOrderUnavailable),
+            },
         }
     }
 }

@@ -90,6 +90,7 @@
 //! check::second_order(&p, &x, &u, &lambda, &opts).unwrap().ensure(1e-6).unwrap();
 //! ```
 
+mod capability;
 pub mod check;
 mod constraint;
 mod cost;
@@ -99,6 +100,7 @@ pub mod ode;
 mod per_knot;
 mod products;
 
+pub use capability::{FirstOrder, MaybeSecondOrder, NoSecondOrder};
 pub use constraint::{ConstraintKind, StageConstraint, TerminalConstraint, Unconstrained};
 pub use cost::{
     QuadraticCost, QuadraticTerminalCost, StageCost, StageDerivatives, StageResidual, TerminalCost,

@@ -1,5 +1,7 @@
 //! The typed errors of the QP solver: malformed input, found before any iteration.
 
+use crate::ddp::{Argument, Setting};
+
 /// Why [`super::Qp::solve`] refused a problem. What happens to a well-formed problem
 /// (solved, infeasible, iteration limit) is a [`super::Status`] instead.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -19,8 +21,8 @@ pub enum QpError {
     /// A warm start does not have the length the horizon needs.
     #[error("{what} has {got} entries, the horizon needs {expected}")]
     LengthMismatch {
-        /// Which warm start (`"states"`, `"controls"`).
-        what: &'static str,
+        /// Which warm start ([`Argument::States`], [`Argument::Controls`]).
+        what: Argument,
         /// The length needed.
         expected: usize,
         /// The length given.
@@ -30,20 +32,19 @@ pub enum QpError {
     /// may be infinite).
     #[error("non-finite data: {what} at knot {knot}, entry {index}")]
     NonFinite {
-        /// Which field (`"lxx"`, `"a"`, `"x_lower"`, `"x0"`, ...).
-        what: &'static str,
+        /// Which datum ([`Field::A`], [`Field::StateBounds`], [`Field::InitialState`], ...).
+        what: Field,
         /// The knot.
         knot: usize,
         /// The entry, column-major.
         index: usize,
     },
     /// A bound pair with `lower > upper`, or a lower bound of `+inf` / an upper of `-inf`.
-    #[error(
-        "inconsistent bounds: {what} at knot {knot}, row {index}: lower {lower} > upper {upper}"
-    )]
+    #[error("inconsistent {what} at knot {knot}, row {index}: lower {lower} > upper {upper}")]
     InconsistentBounds {
-        /// Which bounds (`"x"`, `"u"`, `"g"`).
-        what: &'static str,
+        /// Which bounds ([`Field::StateBounds`], [`Field::ControlBounds`],
+        /// [`Field::RowBounds`]).
+        what: Field,
         /// The knot.
         knot: usize,
         /// The row.
@@ -65,7 +66,68 @@ pub enum QpError {
         /// Its upper bound.
         upper: f64,
     },
-    /// An option out of its range (the message names it and the range).
-    #[error("invalid option: {0}")]
-    InvalidOption(&'static str),
+    /// An option out of its range.
+    #[error("invalid option `{option}`: {requirement}")]
+    InvalidOption {
+        /// Which option of [`super::Options`].
+        option: Setting,
+        /// What it must satisfy.
+        requirement: &'static str,
+    },
+}
+
+/// A datum of an [`super::OcpQp`], by the name of its [`super::Knot`] field
+/// ([`QpError::NonFinite`], [`QpError::InconsistentBounds`]); its `Display` is that name.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[non_exhaustive]
+pub enum Field {
+    /// `lxx`, the cost's state Hessian.
+    Lxx,
+    /// `lux`, its cross term.
+    Lux,
+    /// `luu`, its control Hessian.
+    Luu,
+    /// `lx`, the cost's state gradient.
+    Lx,
+    /// `lu`, its control gradient.
+    Lu,
+    /// `a`, the dynamics' state matrix.
+    A,
+    /// `b`, its control matrix.
+    B,
+    /// `f`, its offset.
+    F,
+    /// `d`, the constraint rows' state matrix.
+    D,
+    /// `e`, their control matrix.
+    E,
+    /// `x_lower` / `x_upper`.
+    StateBounds,
+    /// `u_lower` / `u_upper`.
+    ControlBounds,
+    /// `g_lower` / `g_upper`, the constraint rows' bounds.
+    RowBounds,
+    /// The fixed initial state ([`super::InitialState::Fixed`]).
+    InitialState,
+}
+
+impl core::fmt::Display for Field {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.write_str(match self {
+            Field::Lxx => "lxx",
+            Field::Lux => "lux",
+            Field::Luu => "luu",
+            Field::Lx => "lx",
+            Field::Lu => "lu",
+            Field::A => "a",
+            Field::B => "b",
+            Field::F => "f",
+            Field::D => "d",
+            Field::E => "e",
+            Field::StateBounds => "x bounds",
+            Field::ControlBounds => "u bounds",
+            Field::RowBounds => "g bounds",
+            Field::InitialState => "x0",
+        })
+    }
 }

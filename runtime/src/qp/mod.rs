@@ -70,7 +70,7 @@ pub mod riccati;
 #[doc(hidden)]
 pub mod seeded;
 
-pub use error::QpError;
+pub use error::{Field, QpError};
 pub use ipm::{Qp, Rows, Sides};
 pub use problem::{InitialState, Knot, OcpQp};
 pub use report::{IterationLog, Options, Report, Start, Status};

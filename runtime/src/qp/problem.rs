@@ -6,6 +6,7 @@
 use nalgebra::{SMatrix, SVector};
 
 use super::QpError;
+use super::error::Field;
 #[cfg(feature = "std")]
 use crate::ddp::Heap;
 use crate::ddp::{Fixed, Storage};
@@ -197,21 +198,21 @@ impl<const NX: usize, const NU: usize, const NC: usize, S: Storage> OcpQp<NX, NU
         };
         for (t, k) in self.knots.iter().enumerate() {
             let dynamic = t < t_end;
-            finite("lxx", t, k.lxx.as_slice())?;
-            finite("lx", t, k.lx.as_slice())?;
-            finite("d", t, k.d.as_slice())?;
+            finite(Field::Lxx, t, k.lxx.as_slice())?;
+            finite(Field::Lx, t, k.lx.as_slice())?;
+            finite(Field::D, t, k.d.as_slice())?;
             if dynamic {
-                finite("lux", t, k.lux.as_slice())?;
-                finite("luu", t, k.luu.as_slice())?;
-                finite("lu", t, k.lu.as_slice())?;
-                finite("a", t, k.a.as_slice())?;
-                finite("b", t, k.b.as_slice())?;
-                finite("f", t, k.f.as_slice())?;
-                finite("e", t, k.e.as_slice())?;
+                finite(Field::Lux, t, k.lux.as_slice())?;
+                finite(Field::Luu, t, k.luu.as_slice())?;
+                finite(Field::Lu, t, k.lu.as_slice())?;
+                finite(Field::A, t, k.a.as_slice())?;
+                finite(Field::B, t, k.b.as_slice())?;
+                finite(Field::F, t, k.f.as_slice())?;
+                finite(Field::E, t, k.e.as_slice())?;
                 scales.dual = scales.dual.max(k.lu.amax());
                 scales.primal = scales.primal.max(k.f.amax());
                 bounds(
-                    "u",
+                    Field::ControlBounds,
                     t,
                     k.u_lower.as_slice(),
                     k.u_upper.as_slice(),
@@ -220,14 +221,14 @@ impl<const NX: usize, const NU: usize, const NC: usize, S: Storage> OcpQp<NX, NU
             }
             scales.dual = scales.dual.max(k.lx.amax());
             bounds(
-                "x",
+                Field::StateBounds,
                 t,
                 k.x_lower.as_slice(),
                 k.x_upper.as_slice(),
                 &mut scales,
             )?;
             bounds(
-                "g",
+                Field::RowBounds,
                 t,
                 k.g_lower.as_slice(),
                 k.g_upper.as_slice(),
@@ -235,7 +236,7 @@ impl<const NX: usize, const NU: usize, const NC: usize, S: Storage> OcpQp<NX, NU
             )?;
         }
         if let InitialState::Fixed(x0) = &self.x0 {
-            finite("x0", 0, x0.as_slice())?;
+            finite(Field::InitialState, 0, x0.as_slice())?;
             scales.primal = scales.primal.max(x0.amax());
             let k = &self.knots[0];
             for i in 0..NX {
@@ -262,7 +263,7 @@ pub(crate) struct Scales {
     pub dual: f64,
 }
 
-fn finite(what: &'static str, knot: usize, v: &[f64]) -> Result<(), QpError> {
+fn finite(what: Field, knot: usize, v: &[f64]) -> Result<(), QpError> {
     match v.iter().position(|e| !e.is_finite()) {
         Some(index) => Err(QpError::NonFinite { what, knot, index }),
         None => Ok(()),
@@ -270,7 +271,7 @@ fn finite(what: &'static str, knot: usize, v: &[f64]) -> Result<(), QpError> {
 }
 
 fn bounds(
-    what: &'static str,
+    what: Field,
     knot: usize,
     lower: &[f64],
     upper: &[f64],
@@ -278,18 +279,7 @@ fn bounds(
 ) -> Result<(), QpError> {
     for (index, (&lo, &hi)) in lower.iter().zip(upper).enumerate() {
         if lo.is_nan() || hi.is_nan() {
-            let name = if what == "x" {
-                "x bounds"
-            } else if what == "u" {
-                "u bounds"
-            } else {
-                "g bounds"
-            };
-            return Err(QpError::NonFinite {
-                what: name,
-                knot,
-                index,
-            });
+            return Err(QpError::NonFinite { what, knot, index });
         }
         if lo > hi || lo == f64::INFINITY || hi == f64::NEG_INFINITY {
             return Err(QpError::InconsistentBounds {

@@ -4,6 +4,8 @@
 use core::fmt;
 
 use super::QpError;
+use crate::ddp::Setting;
+use crate::ddp::error::first_invalid;
 
 /// The solver's settings; [`Options::default`] is tight enough to meet the peers at a
 /// relative `1e-8` in the objective.
@@ -66,28 +68,37 @@ impl Default for Options {
 impl Options {
     pub(crate) fn check(&self) -> Result<(), QpError> {
         let positive = |v: f64| v.is_finite() && v > 0.0;
-        if self.max_iterations == 0 {
-            return Err(QpError::InvalidOption("max_iterations must be at least 1"));
-        }
-        if !(positive(self.tol_primal) && positive(self.tol_dual) && positive(self.tol_gap)) {
-            return Err(QpError::InvalidOption("tolerances must be finite and > 0"));
-        }
-        if !(self.fraction_to_boundary > 0.0 && self.fraction_to_boundary < 1.0) {
-            return Err(QpError::InvalidOption(
-                "fraction_to_boundary must be in (0, 1)",
-            ));
-        }
-        if !(self.regularization.is_finite() && self.regularization >= 0.0) {
-            return Err(QpError::InvalidOption(
-                "regularization must be finite and >= 0",
-            ));
-        }
-        if !positive(self.tol_infeasible) || !positive(self.warm_floor) {
-            return Err(QpError::InvalidOption(
-                "tol_infeasible and warm_floor must be finite and > 0",
-            ));
-        }
-        Ok(())
+        let tolerance = "finite and > 0";
+        let checks = [
+            (
+                self.max_iterations > 0,
+                Setting::MaxIterations,
+                "at least 1",
+            ),
+            (positive(self.tol_primal), Setting::TolPrimal, tolerance),
+            (positive(self.tol_dual), Setting::TolDual, tolerance),
+            (positive(self.tol_gap), Setting::TolGap, tolerance),
+            (
+                self.fraction_to_boundary > 0.0 && self.fraction_to_boundary < 1.0,
+                Setting::FractionToBoundary,
+                "in (0, 1)",
+            ),
+            (
+                self.regularization.is_finite() && self.regularization >= 0.0,
+                Setting::Regularization,
+                "finite and >= 0",
+            ),
+            (
+                positive(self.tol_infeasible),
+                Setting::TolInfeasible,
+                tolerance,
+            ),
+            (positive(self.warm_floor), Setting::WarmFloor, tolerance),
+        ];
+        first_invalid(checks, |option, requirement| QpError::InvalidOption {
+            option,
+            requirement,
+        })
     }
 }
 

@@ -1,5 +1,6 @@
 //! The typed errors of the SQP solver: malformed input, found before any iteration.
 
+use crate::ddp::{Argument, Quantity, Setting};
 use crate::qp::QpError;
 
 /// Why [`super::Sqp::solve`] refused a problem. How a well-formed problem ended (converged,
@@ -13,8 +14,8 @@ pub enum SqpError {
     /// A warm start does not have the length the horizon needs.
     #[error("{what} has {got} entries, the horizon needs {expected}")]
     LengthMismatch {
-        /// `"states"` or `"controls"`.
-        what: &'static str,
+        /// [`Argument::States`] or [`Argument::Controls`].
+        what: Argument,
         /// The length needed.
         expected: usize,
         /// The length given.
@@ -23,8 +24,8 @@ pub enum SqpError {
     /// A constraint has more rows than the workspace's QP holds per knot.
     #[error("the {what} has {rows} rows, the workspace's QP holds {capacity} per knot")]
     TooManyRows {
-        /// `"stage constraint"` or `"terminal constraint"`.
-        what: &'static str,
+        /// [`Quantity::StageConstraint`] or [`Quantity::TerminalConstraint`].
+        what: Quantity,
         /// Its rows.
         rows: usize,
         /// The workspace's `NC`.
@@ -33,18 +34,19 @@ pub enum SqpError {
     /// `x0`, a warm start or a bound is NaN (or `x0` / the guess infinite).
     #[error("non-finite input: {what} at knot {knot}, entry {index}")]
     NonFinite {
-        /// `"x0"`, `"states"`, `"controls"`, `"state bounds"`, `"control bounds"`.
-        what: &'static str,
+        /// [`Argument::InitialState`], [`Argument::States`], [`Argument::Controls`],
+        /// [`Argument::StateBounds`] or [`Argument::ControlBounds`].
+        what: Argument,
         /// The knot (0 for `x0` and the bounds).
         knot: usize,
         /// The component.
         index: usize,
     },
     /// A bound pair with `lower > upper` (or a lower bound of `+inf`, an upper of `-inf`).
-    #[error("{what} {index}: lower {lower} > upper {upper}")]
+    #[error("{what}, component {index}: lower {lower} > upper {upper}")]
     InvertedBounds {
-        /// `"state bound"` or `"control bound"`.
-        what: &'static str,
+        /// [`Argument::StateBounds`] or [`Argument::ControlBounds`].
+        what: Argument,
         /// The component.
         index: usize,
         /// Its lower bound.
@@ -52,9 +54,14 @@ pub enum SqpError {
         /// Its upper bound.
         upper: f64,
     },
-    /// An option out of its range (the message names it and the range).
-    #[error("invalid option: {0}")]
-    InvalidOption(&'static str),
+    /// An option out of its range.
+    #[error("invalid option `{option}`: {requirement}")]
+    InvalidOption {
+        /// Which option of [`super::Options`].
+        option: Setting,
+        /// What it must satisfy.
+        requirement: &'static str,
+    },
     /// The QP's options were refused.
     #[error("QP: {0}")]
     Qp(#[from] QpError),

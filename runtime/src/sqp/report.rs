@@ -4,6 +4,8 @@
 use core::fmt;
 
 use super::SqpError;
+use crate::ddp::error::first_invalid;
+use crate::ddp::{Quantity, Setting};
 use crate::qp;
 
 /// Which Hessian of the Lagrangian the QP gets.
@@ -112,60 +114,78 @@ impl Default for Options {
 
 impl Options {
     pub(crate) fn validate(&self) -> Result<(), SqpError> {
-        use SqpError::InvalidOption;
         let positive = |v: f64| v.is_finite() && v > 0.0;
-        if self.max_iterations == 0 {
-            return Err(InvalidOption("max_iterations must be at least 1"));
-        }
-        if !(positive(self.tol_stationarity)
-            && positive(self.tol_primal)
-            && positive(self.tol_complementarity))
-        {
-            return Err(InvalidOption("tolerances must be finite and > 0"));
-        }
-        if !(self.armijo > 0.0 && self.armijo < 0.5) {
-            return Err(InvalidOption("armijo must be in (0, 0.5)"));
-        }
-        if !(self.shrink > 0.0 && self.shrink < 1.0) {
-            return Err(InvalidOption("shrink must be in (0, 1)"));
-        }
-        if !(positive(self.min_step) && self.min_step <= 1.0) {
-            return Err(InvalidOption("min_step must be in (0, 1]"));
-        }
-        if !(self.penalty_margin.is_finite() && self.penalty_margin > 1.0) {
-            return Err(InvalidOption("penalty_margin must be finite and > 1"));
-        }
-        if !(positive(self.shift_initial)
-            && self.shift_factor.is_finite()
-            && self.shift_factor > 1.0
-            && self.shift_max.is_finite()
-            && self.shift_max >= self.shift_initial)
-        {
-            return Err(InvalidOption(
+        let tolerance = "finite and > 0";
+        let checks = [
+            (
+                self.max_iterations > 0,
+                Setting::MaxIterations,
+                "at least 1",
+            ),
+            (
+                positive(self.tol_stationarity),
+                Setting::TolStationarity,
+                tolerance,
+            ),
+            (positive(self.tol_primal), Setting::TolPrimal, tolerance),
+            (
+                positive(self.tol_complementarity),
+                Setting::TolComplementarity,
+                tolerance,
+            ),
+            (
+                self.armijo > 0.0 && self.armijo < 0.5,
+                Setting::Armijo,
+                "in (0, 0.5)",
+            ),
+            (
+                self.shrink > 0.0 && self.shrink < 1.0,
+                Setting::Shrink,
+                "in (0, 1)",
+            ),
+            (
+                positive(self.min_step) && self.min_step <= 1.0,
+                Setting::MinStep,
+                "in (0, 1]",
+            ),
+            (
+                self.penalty_margin.is_finite() && self.penalty_margin > 1.0,
+                Setting::PenaltyMargin,
+                "finite and > 1",
+            ),
+            (
+                positive(self.shift_initial)
+                    && self.shift_factor.is_finite()
+                    && self.shift_factor > 1.0
+                    && self.shift_max.is_finite()
+                    && self.shift_max >= self.shift_initial,
+                Setting::Shift,
                 "need 0 < shift_initial <= shift_max finite and shift_factor > 1",
-            ));
-        }
-        if !(self.relaxation > 0.0
-            && self.relaxation < 1.0
-            && self.min_relaxation > 0.0
-            && self.min_relaxation <= 1.0)
-        {
-            return Err(InvalidOption(
-                "relaxation must be in (0, 1) and min_relaxation in (0, 1]",
-            ));
-        }
-        if !(self.proximal_cut > 0.0
-            && self.proximal_cut <= 1.0
-            && self.proximal_min >= 0.0
-            && self.proximal_max.is_finite()
-            && self.proximal_max >= self.proximal_min
-            && self.proximal_factor.is_finite()
-            && self.proximal_factor > 1.0)
-        {
-            return Err(InvalidOption(
+            ),
+            (
+                self.relaxation > 0.0
+                    && self.relaxation < 1.0
+                    && self.min_relaxation > 0.0
+                    && self.min_relaxation <= 1.0,
+                Setting::Relaxation,
+                "relaxation in (0, 1) and min_relaxation in (0, 1]",
+            ),
+            (
+                self.proximal_cut > 0.0
+                    && self.proximal_cut <= 1.0
+                    && self.proximal_min >= 0.0
+                    && self.proximal_max.is_finite()
+                    && self.proximal_max >= self.proximal_min
+                    && self.proximal_factor.is_finite()
+                    && self.proximal_factor > 1.0,
+                Setting::Proximal,
                 "need proximal_cut in (0, 1], 0 <= proximal_min <= proximal_max finite, proximal_factor > 1",
-            ));
-        }
+            ),
+        ];
+        first_invalid(checks, |option, requirement| SqpError::InvalidOption {
+            option,
+            requirement,
+        })?;
         self.qp.check()?;
         Ok(())
     }
@@ -191,9 +211,9 @@ pub enum Status {
     /// The model (dynamics, a cost, a constraint, or a derivative) returned NaN or infinity
     /// at the current iterate; the iterate is left at the last finite one.
     NonFinite {
-        /// `"dynamics"`, `"stage cost"`, `"terminal cost"`, `"stage constraint"`,
-        /// `"terminal constraint"`.
-        what: &'static str,
+        /// [`Quantity::Dynamics`], [`Quantity::StageCost`], [`Quantity::TerminalCost`],
+        /// [`Quantity::StageConstraint`] or [`Quantity::TerminalConstraint`].
+        what: Quantity,
         /// The knot.
         knot: usize,
     },

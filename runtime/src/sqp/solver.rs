@@ -9,7 +9,7 @@ use super::problem::{Bounds, Problem};
 use super::report::{Hessian, IterationLog, Options, Solution, Status};
 #[cfg(feature = "std")]
 use crate::ddp::Heap;
-use crate::ddp::{Fixed, IterationRecord, Storage, WarmStart};
+use crate::ddp::{Argument, Fixed, IterationRecord, Quantity, Storage, WarmStart};
 use crate::model::{
     ConstraintKind, Dynamics, SecondOrderDynamics, StageConstraint, StageCost, StageDerivatives,
     TerminalConstraint, TerminalCost, TerminalDerivatives,
@@ -341,7 +341,7 @@ impl<const NX: usize, const NU: usize, const NC: usize, S: Storage> Sqp<NX, NU, 
             return Err(SqpError::EmptyHorizon);
         }
         options.validate()?;
-        for (what, rows) in ["stage constraint", "terminal constraint"]
+        for (what, rows) in [Quantity::StageConstraint, Quantity::TerminalConstraint]
             .into_iter()
             .zip(rows)
         {
@@ -353,15 +353,13 @@ impl<const NX: usize, const NU: usize, const NC: usize, S: Storage> Sqp<NX, NU, 
                 });
             }
         }
-        let finite = |what: &'static str, knot: usize, v: &[f64]| match v
-            .iter()
-            .position(|e| !e.is_finite())
-        {
-            Some(index) => Err(SqpError::NonFinite { what, knot, index }),
-            None => Ok(()),
-        };
-        finite("x0", 0, x0.as_slice())?;
-        let check_length = |what: &'static str, expected: usize, got: usize| {
+        let finite =
+            |what: Argument, knot: usize, v: &[f64]| match v.iter().position(|e| !e.is_finite()) {
+                Some(index) => Err(SqpError::NonFinite { what, knot, index }),
+                None => Ok(()),
+            };
+        finite(Argument::InitialState, 0, x0.as_slice())?;
+        let check_length = |what: Argument, expected: usize, got: usize| {
             if expected == got {
                 Ok(())
             } else {
@@ -377,21 +375,21 @@ impl<const NX: usize, const NU: usize, const NC: usize, S: Storage> Sqp<NX, NU, 
             WarmStart::Zero | WarmStart::Last => &[][..],
             WarmStart::Controls(us) => us,
             WarmStart::Trajectory { states, controls } => {
-                check_length("states", n + 1, states.len())?;
+                check_length(Argument::States, n + 1, states.len())?;
                 for (t, x) in states.iter().enumerate() {
-                    finite("states", t, x.as_slice())?;
+                    finite(Argument::States, t, x.as_slice())?;
                 }
                 controls
             }
         };
         if !matches!(warm, WarmStart::Zero | WarmStart::Last) {
-            check_length("controls", n, controls.len())?;
+            check_length(Argument::Controls, n, controls.len())?;
         }
         for (t, u) in controls.iter().enumerate() {
-            finite("controls", t, u.as_slice())?;
+            finite(Argument::Controls, t, u.as_slice())?;
         }
-        check_bounds("state", &p.state_bounds)?;
-        check_bounds("control", &p.control_bounds)
+        check_bounds(Argument::StateBounds, &p.state_bounds)?;
+        check_bounds(Argument::ControlBounds, &p.control_bounds)
     }
 
     fn run<M, C, T, K, KT, H, const NCS: usize, const NCT: usize>(
@@ -612,7 +610,7 @@ impl<const NX: usize, const NU: usize, const NC: usize, S: Storage> Sqp<NX, NU, 
             let next = p.dynamics.linearize(x, u, &mut knot.a, &mut knot.b);
             if !(finite(next.as_slice()) && finite(knot.a.as_slice()) && finite(knot.b.as_slice()))
             {
-                return Err(non_finite("dynamics", t));
+                return Err(non_finite(Quantity::Dynamics, t));
             }
             knot.f = next - self.xs[t + 1];
             kkt.violation = kkt.violation.max(knot.f.amax());
@@ -633,12 +631,12 @@ impl<const NX: usize, const NU: usize, const NC: usize, S: Storage> Sqp<NX, NU, 
                 knot.lu.amax(),
             ];
             if !finite(&stage) {
-                return Err(non_finite("stage cost", t));
+                return Err(non_finite(Quantity::StageCost, t));
             }
             kkt.cost += value;
             let c = p.stage_constraint.jacobians(t, x, u, &mut cx, &mut cu);
             if !(finite(c.as_slice()) && finite(cx.as_slice()) && finite(cu.as_slice())) {
-                return Err(non_finite("stage constraint", t));
+                return Err(non_finite(Quantity::StageConstraint, t));
             }
             let (sum, max) = row_violation(&stage_kinds, &c);
             write_rows(knot, &stage_kinds, &c, &cx, Some(&cu));
@@ -662,13 +660,13 @@ impl<const NX: usize, const NU: usize, const NC: usize, S: Storage> Sqp<NX, NU, 
         let mut d = TerminalDerivatives::default();
         let value = p.terminal.derivatives(x, &mut d);
         if !(value.is_finite() && finite(d.lx.as_slice()) && finite(d.lxx.as_slice())) {
-            return Err(non_finite("terminal cost", n));
+            return Err(non_finite(Quantity::TerminalCost, n));
         }
         kkt.cost += value;
         let mut cx = SMatrix::<f64, NCT, NX>::zeros();
         let c = p.terminal_constraint.jacobian(x, &mut cx);
         if !(finite(c.as_slice()) && finite(cx.as_slice())) {
-            return Err(non_finite("terminal constraint", n));
+            return Err(non_finite(Quantity::TerminalConstraint, n));
         }
         let (sum, max) = row_violation(&terminal_kinds, &c);
         let knot = self.problem.knot_mut(n);
@@ -937,15 +935,11 @@ fn zero_rows<const NX: usize, const NU: usize, const NC: usize>() -> Rows<NX, NU
     }
 }
 
-fn check_bounds<const N: usize>(what: &'static str, b: &Bounds<N>) -> Result<(), SqpError> {
+/// `b` (the bounds `what`) has no NaN and no pair with `lower > upper`.
+fn check_bounds<const N: usize>(what: Argument, b: &Bounds<N>) -> Result<(), SqpError> {
     for i in 0..N {
         let (lo, hi) = (b.lower[i], b.upper[i]);
         if lo.is_nan() || hi.is_nan() {
-            let what = if what == "state" {
-                "state bounds"
-            } else {
-                "control bounds"
-            };
             return Err(SqpError::NonFinite {
                 what,
                 knot: 0,
@@ -953,11 +947,6 @@ fn check_bounds<const N: usize>(what: &'static str, b: &Bounds<N>) -> Result<(),
             });
         }
         if lo > hi || lo == f64::INFINITY || hi == f64::NEG_INFINITY {
-            let what = if what == "state" {
-                "state bound"
-            } else {
-                "control bound"
-            };
             return Err(SqpError::InvertedBounds {
                 what,
                 index: i,
