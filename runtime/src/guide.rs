@@ -208,7 +208,16 @@
 //!
 //! **From a solver**, bad input is a typed error, never a panic or a NaN: wrong sizes, NaN or
 //! infinite states and controls, bounds with lower > upper, a model returning non-finite
-//! values ([`crate::ddp::DdpError`] names which and where). A solve that runs but does not
+//! values ([`crate::ddp::DdpError`], [`crate::sqp::SqpError`] and [`crate::qp::QpError`] name
+//! which and where by enums, [`crate::ddp::Argument`], [`crate::ddp::Quantity`],
+//! [`crate::ddp::Setting`], [`crate::qp::Field`], so a program can match on them; their
+//! `Display` is the sentence). A method chosen at run time is checked against the model at run
+//! time: `solver.solve(Method::Ilqr, ..)` and an [`crate::mpc::Mpc`] built with it take any
+//! model that declares its derivatives ([`crate::model::MaybeSecondOrder`]: every
+//! second-order model, and a first-order one that says so or is wrapped in
+//! [`crate::model::FirstOrder`]), and [`crate::ddp::Method::Ddp`] on a first-order model is
+//! [`crate::ddp::DdpError::SecondOrderUnavailable`] rather than a missing trait bound. A solve
+//! that runs but does not
 //! succeed returns its [`crate::ddp::Status`] (converged, iteration or time limit, stopped by an
 //! observer, regularisation limit, a non-finite model value at a knot) with the numbers in
 //! [`crate::ddp::Solution`], which prints as one line and must be used;

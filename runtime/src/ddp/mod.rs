@@ -8,6 +8,17 @@
 //! points of one iteration (the term is a type parameter, so iLQR carries no run-time cost for
 //! it).
 //!
+//! A method chosen at run time ([`Solver::solve`] with a [`Method`], [`crate::mpc::Mpc`],
+//! [`AlSolver::solve`]) cannot be checked against the model's traits by the compiler, so the
+//! model declares its derivatives instead ([`crate::model::MaybeSecondOrder`], as acados
+//! checks at run time that a model provides the exact Hessian its options ask for): every
+//! [`crate::model::SecondOrderDynamics`] has the second-order part by a blanket
+//! implementation, a first-order model declares that it has none (or is wrapped in
+//! [`crate::model::FirstOrder`]), [`Method::Ilqr`] runs on both, and [`Method::Ddp`] on a
+//! first-order model is [`DdpError::SecondOrderUnavailable`] before any work. On a
+//! second-order model the dispatch resolves to [`Solver::ddp`] itself, the same compiled
+//! iteration (the `ddp_by_method` bench measures it).
+//!
 //! # The iteration
 //!
 //! Along the current trajectory `(x_t, u_t)` with gaps `f_0 = x0 - x_0`,
@@ -57,7 +68,10 @@
 //! # Errors and statuses
 //!
 //! Malformed input (horizon 0, warm starts of the wrong length, NaN or infinite `x0`, states,
-//! controls or bounds, `lower > upper`, options out of range) is a [`DdpError`] before any work.
+//! controls or bounds, `lower > upper`, options out of range, [`Method::Ddp`] on a model
+//! without second derivatives) is a [`DdpError`] before any work, naming its input by an
+//! [`Argument`] and an option by a [`Setting`] (enums shared with [`crate::sqp`] and
+//! [`crate::qp`]).
 //! What happens to a well-formed problem is [`Solution::status`]: [`Status::Converged`],
 //! [`Status::IterationLimit`], [`Status::TimeLimit`] ([`Options::time_limit`]),
 //! [`Status::Stopped`] (an [`Observer`] asked to), [`Status::RegularizationLimit`] (no descent
