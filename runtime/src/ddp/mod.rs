@@ -10,8 +10,9 @@
 //!
 //! A method chosen at run time ([`Solver::solve`] with a [`Method`], [`crate::mpc::Mpc`],
 //! [`AlSolver::solve`]) cannot be checked against the model's traits by the compiler, so the
-//! model declares its derivatives instead ([`crate::model::MaybeSecondOrder`], as acados
-//! checks at run time that a model provides the exact Hessian its options ask for): every
+//! model declares its derivatives instead ([`crate::model::MaybeSecondOrder`]; acados
+//! likewise takes `hessian_approx`, exact or Gauss-Newton, as a solver option and checks it
+//! against the model and cost it is given when the solver is built): every
 //! [`crate::model::SecondOrderDynamics`] has the second-order part by a blanket
 //! implementation, a first-order model declares that it has none (or is wrapped in
 //! [`crate::model::FirstOrder`]), [`Method::Ilqr`] runs on both, and [`Method::Ddp`] on a
