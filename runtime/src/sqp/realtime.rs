@@ -7,7 +7,7 @@ use super::solver::{CostsOnly, Curvature, Kkt, Lagrangian, QpStep};
 use super::{Hessian, Options, Problem, Solution, Sqp, SqpError, Status};
 #[cfg(feature = "std")]
 use crate::ddp::Heap;
-use crate::ddp::{Fixed, Storage, WarmStart};
+use crate::ddp::{Argument, Fixed, Storage, WarmStart};
 use crate::model::{
     Dynamics, SecondOrderDynamics, StageConstraint, StageCost, TerminalConstraint, TerminalCost,
 };
@@ -167,8 +167,8 @@ impl<const NX: usize, const NU: usize, const NC: usize, S: Storage> RealTimeSqp<
     ) -> Result<(), SqpError> {
         let n = self.horizon();
         for (what, expected, got) in [
-            ("states", n + 1, states.len()),
-            ("controls", n, controls.len()),
+            (Argument::States, n + 1, states.len()),
+            (Argument::Controls, n, controls.len()),
         ] {
             if expected != got {
                 return Err(SqpError::LengthMismatch {
