@@ -14,10 +14,8 @@
 //! gaps near the previous one, so its first iteration is already DDP's, with the
 //! second-order term (from the shifted trajectory itself, whose first gap `x - x_1` is open,
 //! the first iteration would be iLQR's whatever the method: with `max_iterations = 1` DDP
-//! would be iLQR). Measured on the examples' cart-pole MPC (`examples/examples/mpc_cartpole.rs`,
-//! 160 steps, at most 5 iterations a step, same closed-loop cost to 1.3e-7 relative): 203 ->
-//! 162 DDP iterations in all, 210 -> 184 iLQR; on its cart-track variant with the penalty
-//! kept 232 -> 190 (DDP) and 248 -> 218 (iLQR). Should the rollout turn non-finite it stops,
+//! would be iLQR). It saves a fifth of the iterations on the examples' cart-pole MPC
+//! (`docs/ddp.md`). Should the rollout turn non-finite it stops,
 //! and the solve closes the one gap left. The first solve (or one after [`Mpc::reset`]) starts
 //! from zero controls rolled out, or from the guess of [`Mpc::with_initial_controls`] or
 //! [`Mpc::with_initial_trajectory`].
@@ -51,8 +49,7 @@
 //! `CartTrack` holds its rows inactive at knot 0). Kept in, a push that carries the plant
 //! past the limit makes that row unsatisfiable, the penalty climbs to its maximum, and with
 //! [`MultiplierStart::KeptWithPenalty`] the next steps inherit a penalty of `1e10` under which
-//! no inner step is accepted (measured on the example: 13 of 160 steps unconverged and a
-//! worst step of 2.5 ms with the row, 1 and 0.75 ms without).
+//! no inner step is accepted (measured on the example: `docs/ddp.md`).
 //!
 //! # Without `std`
 //!

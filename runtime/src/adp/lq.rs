@@ -4,9 +4,8 @@
 //! These are the iterations the model-free learners ([`super::qlearning`], [`super::irl`])
 //! carry out from data; here `A` and `B` are known, so each step is one Lyapunov / Stein solve
 //! by [`mod@crate::lqr::lyapunov`] (policy iteration) or one Riccati-map evaluation (value
-//! iteration). Convention: `u = K x`. With the O(n³) solver instead of the former Kronecker
-//! form (an `n² x n²` LU), Hewer's iteration on a seeded n = 16, m = 4 plant from `K0 = 0`
-//! (`cargo bench -p costate --bench lyapunov`, `hewer/16`) went from 1.26 s to 1.47 ms.
+//! iteration). Convention: `u = K x`. Each Lyapunov / Stein solve is O(n³), not the
+//! `n² x n²` Kronecker form (`docs/lqr.md` has the timing).
 //!
 //! ```text
 //! Hewer:      (A + BK_j)' P_j (A + BK_j) - P_j = -(Q + K_j' R K_j),  K_{j+1} = -(R + B'P_jB)^{-1} B'P_j A

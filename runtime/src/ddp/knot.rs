@@ -24,31 +24,15 @@
 //!
 //! The build is detected once per solve ([`Isa::detect`]) and passed to every knot.
 //! The products `V_xx F_x`, `V_xx F_u` and the transposes of `F_x`, `F_u` go into a
-//! [`Scratch`] the caller keeps for the pass, instead of arrays zeroed at every knot (two
-//! 1,152-byte `memset`s a knot at nx = 12: an iLQR solve of the LQ problem below 1,772 ->
-//! 1,705 ms of CPU time for 10,000 solves, `ILQR_SOLVES=10000 perf stat -e task-clock` on the
-//! `ddp` bench binary, medians of three alternating runs on a loaded AVX2 machine).
+//! [`Scratch`] the caller keeps for the pass, instead of arrays zeroed at every knot.
 //! The step's inputs (`Q_uu`, `Q_u`, `Q_xu`) and the factorisation come first, the largest
 //! products (`Q_xx`'s) after them: they do not depend on the factorisation's dependent chain
 //! of square roots, divisions and substitutions, and run (out of order) while it waits.
 //!
-//! At nx = 12, nu = 4 one knot took about 0.47 µs of CPU time in the AVX2 build (0.65 µs with
-//! the plain loops in both builds; Crocoddyl's backward pass 1.8-2.2 µs): about 5,000
-//! multiply-adds, a third of the core's AVX2 peak. The AVX-512 build took 0.449 µs (0.479 for
-//! AVX2; four-, three- and twelve-column tiles 0.455, 0.46, 0.465), and the order above, the
-//! dispatch once per pass and the Cholesky's own inverses of the diagonal 0.427 µs (medians
-//! of five alternating runs of `KNOT_SWEEPS=30000 perf stat -e task-clock` on the `ddp`
-//! bench binary, see `benches/ddp.rs`). Each pivot's root and reciprocal are taken side by
-//! side (`1 / sqrt(d) = sqrt(d) / d`), not the division after the root: 63.0 -> 61.5 µs an
-//! iteration at T = 100, 657 -> 614 µs at T = 1000 (`peer_crocoddyl --only lqr`, medians of
-//! six alternating runs, a loaded machine). The products are not most of the time. What is
-//! left is spread thin (a `perf record` profile): the tiles (about half), the `nu x nu`
-//! Cholesky and the substitutions, the transposes (about 5 %; handing the kernel transposes
-//! formed once for shared Jacobians measured slower, 60.2 -> 63.4 µs an iteration at
-//! T = 100), and the symmetrisation of `l_xx` (strided scalar moves, up to a tenth; a
-//! blocked version measured no faster, and a caller whose `l_xx` is exactly symmetric, as the
-//! solver makes shared Hessians once, says so by [`KnotInput::lxx_symmetric`] and has its
-//! columns copied instead).
+//! Each pivot's root and reciprocal are taken side by side (`1 / sqrt(d) = sqrt(d) / d`), not
+//! the division after the root. A caller whose `l_xx` is exactly symmetric, as the solver
+//! makes shared Hessians once, says so by [`KnotInput::lxx_symmetric`] and has its columns
+//! copied instead of symmetrised. What a knot costs, and where its time goes: `docs/ddp.md`.
 //!
 //! With `W = V_xx' [F_x F_u]` (one pass over the columns of `V_xx`):
 //!

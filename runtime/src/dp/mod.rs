@@ -26,15 +26,8 @@
 //! tables, such as grids, walk fixed-size chunks with the successor count and four actions as
 //! constants, and a branch-free maximum). Each `f32` successor takes 8 bytes (`u32` index and
 //! probability interleaved), an `f64` one 16 (with padding), a reward 8; with `f32`
-//! probabilities every product and sum is still taken in `f64`. On the seeded 1,000 x 1,000
-//! gridworld (10^6 states, 4 actions, 3 successors; `scripts/compare_dp.py`, CPU time on a
-//! loaded 2-core machine, median of 3 side-by-side runs) one sweep took 24.4 ms with `f32`
-//! probabilities and 30.5 ms with `f64`, against 67.0 ms for SciPy 1.17.1's CSR product plus
-//! the maximum over actions (0.36x and 0.46x; per run 0.32x to 0.39x for `f32`), with
-//! bit-identical values after 20 sweeps. The memory-bandwidth bound (144 MB moved per `f32`
-//! sweep over the 9.2 GB/s read bandwidth measured in the same process) is 15.6 ms: the `f32`
-//! sweep is at 1.56x of it (1.48x to 1.6x per run: partly compute, about 10 ns per state in
-//! cache), the `f64` one (240 MB) at 1.17x of its own.
+//! probabilities every product and sum is still taken in `f64`. Measured against SciPy's CSR
+//! product and against the memory-bandwidth bound: `docs/dp.md`.
 
 mod error;
 

@@ -53,15 +53,9 @@
 //! vanishes. For linear dynamics the fit is exact and the loop reaches
 //! [`crate::lqr::finite`]'s optimum in one step (`runtime/tests/learn.rs`).
 //!
-//! On the cart-pole swing-up (`examples/learned_dynamics.rs`, 80 steps, 4 states), with 160
-//! samples per iteration, `s = 1e-8` and initial states spread by `1e-5`, the loop converges
-//! in 228 iterations (37,147 rollouts) to a cost `4e-8` relative above iLQR's with exact
-//! derivatives, with fitted `[A_t B_t]` within `1.3e-3` (relative Frobenius, worst step) of the
-//! model's Jacobians along the final trajectory (1.1-2.0e-3 over twelve seeds). With 80
-//! samples it was 2.3-3.4e-3 over five seeds; shrinking `s` to `1e-10` did not lower it (the
-//! weakly excited directions dominate). One seed in twelve (160 samples) crawled through a region of short
-//! steps and was still at cost 50 after 500 iterations: the path depends on the first
-//! iteration's noise, as a local method's does on its start.
+//! On the cart-pole swing-up (`examples/learned_dynamics.rs`) the loop reaches a cost within
+//! `1e-7` relative of iLQR's with exact derivatives; its iterations, rollouts and fit errors:
+//! `docs/ddp.md`.
 //!
 //! Control bounds are not handled (the backward pass is the unconstrained LQR).
 //!

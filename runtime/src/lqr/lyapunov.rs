@@ -16,6 +16,18 @@
 //! ([`LqrError::SingularEquation`], naming the two eigenvalues) or a Schur decomposition that
 //! did not converge. If `Q` is symmetric, so is the returned `X` (symmetrised exactly).
 //!
+//! ```
+//! use costate::lqr::lyapunov::lyapunov;
+//! use nalgebra::{DMatrix, dmatrix};
+//! let a = dmatrix![-1.0, 0.5; 0.0, -2.0];
+//! let q = DMatrix::<f64>::identity(2, 2);
+//! let s = lyapunov(&a, &q)?;
+//! // A'X + XA + Q = 0
+//! let r = a.transpose() * &s.x + &s.x * &a + &q;
+//! assert!(r.amax() < 1e-12 && s.residual < 1e-14);
+//! # Ok::<(), costate::lqr::LqrError>(())
+//! ```
+//!
 //! # Methods, and why
 //!
 //! - **Bartels–Stewart** ([`Method::Schur`]; Bartels & Stewart 1972, as LAPACK's `trsyl` and
@@ -62,103 +74,11 @@
 //!   fallback costs a few GEMMs; a nearly marginal `A` (`ρ` within about `1e-13` of 1) may
 //!   use all 48 steps first.
 //!
-//! The choice was measured (`cargo bench -p costate --bench lyapunov -- lyapunov_method
-//! --warm-up-time 0.2 --measurement-time 0.5`, the seeded stable systems of
-//! `scripts/compare_lyapunov.py`, medians of one run on 2 shared, loaded cores, so read the
-//! ratios rather than the absolute times):
-//!
-//! | n | continuous Schur | continuous Smith | discrete Schur | discrete Smith |
-//! |---|---|---|---|---|
-//! | 4 | 4.2 µs | 2.4 µs | 4.6 µs | 2.5 µs |
-//! | 16 | 60 µs | 17 µs | 60 µs | 12 µs |
-//! | 64 | 1.73 ms | 0.31 ms | 1.75 ms | 0.22 ms |
-//! | 256 | 81 ms | 15.9 ms | 84 ms | 14.7 ms |
-//!
-//! Smith is 3.5-8x faster from n = 16 on: its work is GEMM, where faer is fast, while
-//! nalgebra's Schur decomposition is unblocked Francis QR. For the Sylvester equation on the
-//! seeded systems (`lyapunov_sylvester`, Bartels–Stewart before, Smith after, two interleaved
-//! criterion runs): n = 4: 11.7 / 11.6 -> 10.2 / 7.6 µs, 16: 170 / 170 -> 65 / 34 µs,
-//! 64: 6.1 / 5.8 -> 0.80 / 0.58 ms, 256: 376 / 322 -> 43 / 42 ms (7-9x from n = 64 on).
-//! Sylvester equations with mixed spectra still take Bartels–Stewart at the old speed: a
-//! blocked real Schur form (faer's is internal in 0.24) is what that route lacks. Where its
-//! time goes (criterion `sylvester_split`, one run): nalgebra's two Schur forms take 2.7 of
-//! 3.3 ms at n = 64 and 135 of 139 ms at n = 256; the quasi-triangular solve and the four
-//! GEMMs of the transformations are the rest (0.6 / 4.5 ms), so a blocked triangular solve
-//! would gain at most that; Smith takes 0.38 / 24 ms in the same run.
-//!
-//! # Measured against SciPy
-//!
-//! `python3 scripts/compare_lyapunov.py --runs 3` (SciPy 1.17.1, single-threaded BLAS; the
-//! seeded systems; the ratio ours / SciPy of the medians over interleaved runs, the relative
-//! difference `|X - X_SciPy|_F / |X_SciPy|_F`, and our Smith steps; SciPy took
-//! 88 µs / 171 µs / 2.9 ms / 88 ms for the continuous equation at n = 4 / 16 / 64 / 256,
-//! ours 2.5 µs / 14 µs / 0.29 ms / 18 ms; 2 cores shared with other builds, load 2-3.3, so a
-//! ratio moves by 0.02-0.05 from run to run at n = 64, see the interleaved table below):
-//!
-//! | equation | n = 4 | 16 | 64 | 256 |
-//! |---|---|---|---|---|
-//! | continuous | 0.029 (1e-15, 4) | 0.083 (2e-15, 5) | 0.101 (6e-15, 5) | 0.205 (1e-14, 5) |
-//! | discrete | 0.020 (3e-16, 7) | 0.035 (4e-15, 6) | 0.148 (5e-15, 7) | 0.145 (1e-14, 6) |
-//! | Sylvester | 0.034 (1e-15, 5) | 0.074 (2e-15, 4) | 0.129 (4e-15, 5) | 0.187 (1e-14, 5) |
-//!
-//! Before and after the single workspace, the fused norms, the solves against `I` and the
-//! f32 last step (the two bench binaries alternated twice between three SciPy timings with
-//! the script's functions, medians; load 2.2-2.8, single runs at n = 64 spread by up to 15%):
-//!
-//! | equation | n = 4 | 16 | 64 | 256 |
-//! |---|---|---|---|---|
-//! | continuous | 0.034 -> 0.033 | 0.089 -> 0.088 | 0.154 -> 0.143 | 0.225 -> 0.223 |
-//! | discrete | 0.022 -> 0.021 | 0.048 -> 0.047 | 0.147 -> 0.149 | 0.193 -> 0.179 |
-//! | Sylvester | 0.058 -> 0.039 | 0.093 -> 0.078 | 0.147 -> 0.143 | 0.230 -> 0.188 |
-//!
-//! The steadier measure, CPU time per solve (`LYAPUNOV_SOLVES=N perf stat -e task-clock` on
-//! the bench binary, medians of 5 alternating runs, load 4-5), old -> new, continuous /
-//! discrete / Sylvester: n = 4 2.4 / 2.4 / 4.8 -> 2.4 / 2.3 / 3.4 µs, n = 16 13.9 / 9.8 / 19.1
-//! -> 12.7 / 9.3 / 15.7 µs, n = 64 302 / 287 / 688 -> 279 / 270 / 432 µs, n = 256 (3 runs)
-//! 17.3 / 16.1 / 26.9 -> 14.7 / 14.2 / 22.3 ms. The Sylvester solve had allocated a dozen
-//! matrices per call, and when their release trimmed the heap every solve faulted its pages
-//! in again (72 page faults, 0.18 ms of system time per solve at n = 64 in that loop; whether
-//! it happens depends on the caller's heap, criterion's runs mostly escaped it); the single
-//! workspace removes that at every order (at n = 256, above the allocator's mmap threshold,
-//! every temporary had been mapped and unmapped per solve). The steps are unchanged, the
-//! solutions within 4e-16 relative of the old ones (bit-identical for the Stein equation and at
-//! n = 256; the f32 steps alone change no bit of them).
-//!
-//! An earlier round (the tail-bound stop, the triangular congruences and residuals, the
-//! small-LU setup) took the ratios at n = 4 / 16 / 64 / 256 from 0.118 / 0.155 / 0.185 /
-//! 0.275 to 0.031 / 0.077 / 0.121 / 0.175 (continuous), 0.057 / 0.093 / 0.138 / 0.215 to
-//! 0.018 / 0.050 / 0.107 / 0.161 (discrete) and 0.126 / 0.160 / 0.151 / 0.275 to 0.064 /
-//! 0.073 / 0.118 / 0.206 (Sylvester), on a quieter machine; flops at n = 256 continuous
-//! 41 n³ -> 31 n³, discrete 44 n³ -> 31 n³, Sylvester 53 n³ -> 49 n³.
-//!
-//! The goal of 0.1x SciPy is met at n = 4 and 16 for all three equations; at n = 64 the
-//! ratio is 0.10-0.15 here depending on the run (0.143-0.149 in the interleaved runs above;
-//! 0.11-0.12 on the quieter machine before this round), so not reliably met, and what is
-//! left there is the arithmetic of the method, not overhead: GEMM
-//! kernels are 70% (continuous) to 83% (discrete) of a solve's samples (`perf record`), and
-//! the pieces alone at faer's speeds here (a 64 x 64 GEMM 12.5 µs = 42 GFlop/s, its lower
-//! triangle 8.9 µs, the LU 16 µs, the solve against `I` 25 µs) add up to 0.11-0.12x of
-//! SciPy's 1.9-2.0 ms: the continuous solve two LUs, one solve, `X_0` (1.7 GEMMs), 5 steps
-//! (1.7 GEMMs each, the last in f32), 4 squarings and the residual's GEMM, 235 µs; the Stein
-//! solve 7 steps, 6 squarings (the last step and squaring in f32) and a 1.7-GEMM residual,
-//! 226 µs; the Sylvester solve four LUs, two solves and 21 GEMMs, 376 µs against 3.2-3.5 ms.
-//! No step can be dropped: the last increments are 1.3e-13 (continuous) and 1.4e-15
-//! (discrete) of `|X|`, above rounding. Faster LUs at this order did not materialise either
-//! (faer's recursion threshold 4-64, an unblocked column-slice LU under AVX2, an f32 LU for
-//! the determinant: none more than 10% faster than faer's default). At n = 256 (0.15-0.22)
-//! the goal is
-//! not reachable by Smith doubling on one core: the continuous solve is `5.7 n³` of setup
-//! (two LUs, one inverse, `X_0`), 5 steps of `3 n³`, 4 squarings of `2 n³` and a `2 n³`
-//! residual, `31 n³ = 0.52 GFlop`, the Stein solve 6 steps, 5 squarings and `3 n³` of
-//! residual, `31 n³` too; at the 50-65 GFlop/s faer's GEMM reaches here that is 8-10 ms, where
-//! 0.1x SciPy (57 ms on the quiet machine) is 5.7 ms, i.e. at most about `20 n³`. Fewer steps
-//! would need a smaller `ρ(M)`: for the continuous systems (spectrum in a disc around -1 of
-//! radius 0.58) the optimal disc shift `sqrt(c² - R²)` lowers `ρ(M)` from 0.39-0.40 to
-//! 0.32-0.36 (numpy eigenvalues), but the steps stay 5 at every size, so the geometric-mean
-//! shift, which needs no eigenvalues, stays. With mixed spectra the Sylvester equation takes
-//! Bartels–Stewart (nalgebra's unblocked Schur forms; faer's blocked one is internal in 0.24).
-//! Agreement with SciPy is at rounding level everywhere (`runtime/tests/lyapunov.rs` checks
-//! `< 1e-10` at n = 4, 16, 64 against stored SciPy solutions).
+//! Smith is 3.5-8x faster than Bartels–Stewart from n = 16 on (its work is GEMM, where faer is
+//! fast; nalgebra's Schur decomposition is unblocked Francis QR), and takes 0.02-0.2x SciPy's
+//! time at n = 4 .. 256. Agreement with SciPy is at rounding level everywhere
+//! (`runtime/tests/lyapunov.rs` checks `< 1e-10` at n = 4, 16, 64 against stored SciPy
+//! solutions). The measurements, and what is left at n = 64 and 256: `docs/lqr.md`.
 //!
 //! The public functions take any nalgebra matrix (`DMatrix`, `SMatrix`, views) and return a
 //! `DMatrix`; the solvers compute in faer.

@@ -31,33 +31,22 @@
 //! `control(&x)` ([`RiccatiSolution::control`], [`LqrGain::control`]), the one way to get `u`
 //! without handling a sign. Matrices are `f64`.
 //!
-//! # Measured (2 shared, noisy cores, Xeon @ 2.6 GHz with AVX-512, single thread)
+//! ```
+//! use costate::lqr::{ToNalgebra, dare};
+//! use nalgebra::{DMatrix, dmatrix};
+//! // the double integrator sampled at 0.1 s
+//! let a = dmatrix![1.0, 0.1; 0.0, 1.0];
+//! let b = dmatrix![0.005; 0.1];
+//! let s = dare(&a, &b, DMatrix::<f64>::identity(2, 2), dmatrix![0.1])?;
+//! assert!(s.residual < 1e-12);
+//! let k = s.k.to_nalgebra(); // u = K x
+//! let closed = &a + &b * &k;
+//! assert!(closed.complex_eigenvalues().iter().all(|l| l.norm() < 1.0));
+//! # Ok::<(), costate::lqr::LqrError>(())
+//! ```
 //!
-//! `python3 scripts/compare_riccati.py --runs 3` runs SciPy 1.17 / python-control 0.10.2 (SLICOT)
-//! and `cargo bench -p costate --bench lqr` interleaved, three times, and prints the ratios of
-//! the medians. On the peer's random systems (m = n/4), time relative to SciPy /
-//! python-control was (medians of three interleaved runs): DARE 0.008 / 0.037 (n = 4, 3.4 µs),
-//! 0.023 / 0.086 (n = 16, 32 µs), 0.034 / 0.085 (n = 64, 0.74 ms), 0.040 / 0.088 (n = 256,
-//! 50 ms); CARE 0.009 / 0.065 (n = 4, 4.4 µs), 0.047 / 0.21 (n = 16, 54 µs), 0.072 / 0.19
-//! (n = 64, 1.3 ms), 0.044 / 0.27 (n = 256, 68 ms). Before the small-n work of [`riccati`]
-//! (plain norms, own small LU, the shifts and stopping rules there) one run gave DARE 8.6 µs /
-//! 86 µs / 3.1 ms / 100 ms and CARE 7.4 µs / 165 µs / 3.6 ms / 165 ms. The goals (<= 0.5x SciPy
-//! and <= 1x python-control at n = 64, 256; <= 0.05x SciPy at n <= 16) are met; the CARE at
-//! n = 16 only narrowly, as SciPy's own time there swings between runs (1.04 / 1.35 / 1.16 ms,
-//! ratios 0.040-0.054). Its Newton refinement (the residual after doubling is ~1e-13 there,
-//! above the default `refine_above` of 1e-14) was made leaner (see [`riccati`]): CARE n = 16
-//! 65 -> 59 µs in an interleaved before/after criterion run (the earlier figure was 59 µs in a
-//! quieter run; 0.053x SciPy).
-//! Agreement with SciPy's P: relative error below 1e-12 at every size
-//! (`runtime/tests/riccati.rs`).
-//!
-//! The finite-horizon backward pass (n = 12, m = 4, N = 1000, affine and cross terms, 11,957
-//! flop per step) took 2.3-3.8 ms in either version across runs (3-5 GFLOP/s, 4-6 % of one
-//! core's 83 GFLOP/s AVX-512 peak): at these sizes the step is bound by latency and
-//! small-matrix overheads, not arithmetic, and the fixed-size and faer versions were within the
-//! machine's run-to-run noise of each other, so the crossover for this kernel lies at or below
-//! n = 12 (nalgebra's `SMatrix` code is compiled for baseline x86-64, faer dispatches to
-//! AVX2/AVX-512 at run time).
+//! Measured against SciPy and python-control (times per size, the goals, the finite-horizon
+//! pass): `docs/lqr.md`.
 //!
 //! Errors are [`LqrError`] values: dimension mismatch, non-finite input, `R` not positive
 //! definite, `Q` not positive semidefinite (when that is why a solve failed), not stabilizable,

@@ -45,11 +45,7 @@
 //! and is faster per call for small models, but its generated code grows with the stages'
 //! composition: the DSL chooses by measurement, see `costate_model_dsl::model`.
 //!
-//! Measured through the macro's models (`cargo bench -p costate-tests --features
-//! large-models --bench derivative_modes`, medians of one run on a loaded 2-core machine),
-//! ns per call unrolled / stages: cart-pole `linearize` 100 / 271, `lambda_hessian` 163 /
-//! 513; the closed-form 2-link arm 187 / 329 and 370 / 678; the 2-link chain written by its
-//! mass matrix 236 / 371 and 1,478 / 1,255; the 3-link chain 998 / 1,271 and 6,287 / 2,303.
+//! The measured costs per call of both, on the macro's models: `docs/derivatives.md`.
 //!
 //! # Hand-written ODEs
 //!

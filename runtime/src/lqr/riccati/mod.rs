@@ -6,6 +6,19 @@
 //! CARE:  0 = A'P + PA - P B R^{-1} B' P + Q,           K = -R^{-1} B'P             (u = K x)
 //! ```
 //!
+//! ```
+//! use costate::lqr::{ToNalgebra, riccati::care};
+//! use nalgebra::{DMatrix, dmatrix};
+//! // the double integrator x'' = u with Q = I, R = 1: P = [sqrt 3, 1; 1, sqrt 3] exactly
+//! let a = dmatrix![0.0, 1.0; 0.0, 0.0];
+//! let b = dmatrix![0.0; 1.0];
+//! let s = care(&a, &b, DMatrix::<f64>::identity(2, 2), dmatrix![1.0])?;
+//! let p = s.p.to_nalgebra();
+//! let exact = dmatrix![3f64.sqrt(), 1.0; 1.0, 3f64.sqrt()];
+//! assert!((p - exact).amax() < 1e-10);
+//! # Ok::<(), costate::lqr::LqrError>(())
+//! ```
+//!
 //! Both return the stabilizing solution `P` (the closed loop `A + BK` has all eigenvalues inside
 //! the unit circle / in the open left half plane), the gain, the number of iterations and the
 //! **relative residual**, defined as SciPy's peer script does it:
@@ -45,9 +58,8 @@
 //!    `γ = |det Ham|^{1/(2n)}` with `det Ham = (-1)^n det A det(A' + Q A^{-1} G)
 //!    = (-1)^n (det A)² det(I_m + Z'QZ)`, `Z = A^{-1} B L_R^{-T}` (one LU and an m x m
 //!    Cholesky), or, when `A` is singular, the RMS scale `|Ham|_F / sqrt(2n)` (an upper
-//!    bound of the geometric mean, the previous choice: on the peer's random systems 7 / 10 / 12
-//!    doubling steps at n = 16 / 64 / 256 against 6 / 7 / 8 with the geometric mean). γ is
-//!    moved if `A_γ` or `W_γ` is ill-conditioned.
+//!    bound of the geometric mean, and the previous choice: it takes more doubling steps,
+//!    `docs/lqr.md`). γ is moved if `A_γ` or `W_γ` is ill-conditioned.
 //!
 //!    **Stopping.** `G_k` and `H_k` stay symmetric positive semidefinite, so
 //!    `H_k W_k^{-1} = H_k (I + G_k H_k)^{-1} <= H_k` and the next increment
@@ -90,12 +102,9 @@
 //!    form, where doubling + Newton is at 1e-16): one more reason it is the fallback and not
 //!    the default. No balancing: on SciPy's suite and the near-marginal
 //!    family it was not needed. The common path (`E_k` vanished) never computes a Schur form.
-//!    Cost (criterion `care_near_marginal`, the δ = 1e-6 members, medians of two interleaved
-//!    runs on the loaded machine, doubling + refinement + checks before, the Schur route
-//!    after): n = 4: 25 -> 24 µs, n = 16: 171 -> 413 µs, n = 64: 4.6 -> 13.3 ms. Only the
-//!    n = 4 cases needed it to pass; it is kept up to n = 64 for its accuracy (`ε / sep`
-//!    without a residual to trust) at under 3x the cost, and not beyond, where nalgebra's
-//!    O(n³) Schur form grows to seconds.
+//!    It is kept up to n = 64 for its accuracy (`ε / sep` without a residual to trust) at under
+//!    3x the cost (`docs/lqr.md`), and not beyond, where nalgebra's O(n³) Schur form grows to
+//!    seconds.
 //!    The DARE has no case that needs the same route (every DARE of SciPy's suite and of the
 //!    near-marginal family passes with doubling), so it has none.
 //!
@@ -123,54 +132,11 @@
 //!
 //! # SciPy's test suite
 //!
-//! `runtime/tests/riccati_scipy.rs` runs every case of SciPy's own ARE tests
-//! (`scipy/linalg/tests/test_solvers.py`, SciPy 1.17.1; the CAREX / DAREX benchmark
-//! collections of Benner, Laub & Mehrmann 1995 and the generalized cases) with SciPy's residual
-//! formula and bar. All 36 real cases SciPy passes here pass (`S` / `E` ones included), usually
-//! with a smaller residual than SciPy's; the three DARE cases with complex data are not
-//! supported (the solvers are real). The cases SciPy marks as known failures (max |residual|,
-//! SciPy's formula):
-//!
-//! | case | n | SciPy | ours |
-//! |---|---|---|---|
-//! | CAREX 7 (`#6`, "bad residual accuracy") | 2 | 7.2 | 2.0e-3 |
-//! | CAREX 12 (`#11`) | 3 | 1.3e16 | `Singular` (`I + G_k H_k`) |
-//! | CAREX 17 (`#16`) | 21 | 2.0e2 | `Singular` (`I + G_k H_k`) |
-//! | CAREX 19 (`#18`) | 60 | refused ("eigenvalues too close to the imaginary axis") | 1.4e-14 |
-//! | CAREX 20 (`#19`) | 421 | 6.7e4 | 2.1e-4 |
-//!
-//! CAREX 14 (`#13`, n = 4, closed-loop poles at -5e-13 ± 1i), which SciPy passes (1.8e-15,
-//! bar 1.5e-14), was missed by doubling + Newton (2.5e-13); the Schur route gives 4.3e-15.
-//! Of the generated near-marginal family (CARE and DARE, n = 4, 16, 64, δ = 1e-4 .. 1e-8,
-//! reference from the reduced problem), every member SciPy solves is solved to
-//! `max(1e-14 / δ, 1e-10, 10 x SciPy's error)`; the CARE member n = 4, δ = 1e-6 (doubling +
-//! Newton: 2.4e-7) is at 6.9e-12 (SciPy 2.5e-11).
-//!
-//! CAREX 20 (n = 421, m = 211), once diagnosed "not stabilizable" after 181 s, now returns in
-//! one solve's time: 10.2 s (criterion `scipy/carex20_n421`) against SciPy's 43 s (median of
-//! three, one thread) on the same, heavily loaded machine (SciPy took 4 s on a quiet one).
-//!
-//! # Cost at small n
-//!
-//! At n <= 16 a doubling step is a handful of 16 x 16 kernels, and per-call overheads, not
-//! flops, decided the time (profiled on the peer's n = 16 system). Three things were changed
-//! for that, with no change of the public API: Frobenius norms are plain sums of squares
-//! (faer's `norm_l2` rescales against overflow and took a third of the time; the robust
-//! version remains the fallback on overflow or underflow), the LU factorisations up to
-//! n = 16 are an unblocked column-slice LU in faer's layout (faer's recursive LU: 1.0 µs at
-//! n = 16; faer's GEMM, 0.23 µs at n = 16, beat plain loops 4x and stays), and the stopping
-//! rules and shifts above save one doubling step for the DARE and two to five for the CARE
-//! (8 / 11 / 13 -> 6 / 7 / 8 steps at n = 16 / 64 / 256), and three to five Smith steps. A fixed-size `nalgebra::SMatrix` path was not needed: `SMatrix` GEMM is 2x
-//! slower than faer's at n = 16, and at n = 4 the solvers already take 3-6 µs.
-//!
-//! The CARE's Newton step works in the solver's workspace: one transposed solve gives
-//! `V = U^{-T}` (`U = A_c - γI`), from which the Smith matrix is `M' = I + 2γV` and the start
-//! `X_0 = 2γ V Res V'` (two GEMMs instead of three n x n solves and transposed copies);
-//! `chol(R)` from forming `G` serves both residual evaluations, and `P + Δ`, its gain and the
-//! residual matrix live in preallocated buffers (no clones). That took the refinement from
-//! about 14.5 to 11.5 µs at n = 16 (CARE 60 -> 57 µs in one interleaved run), Smith itself
-//! being about 5 µs of it. A packed-slice variant of the small LU was tried and was not
-//! faster (its inner loops are baseline-x86-64 SSE2 code either way).
+//! `runtime/tests/riccati_scipy.rs` runs every case of SciPy's own ARE tests (the CAREX / DAREX
+//! collections and the generalized cases) with SciPy's residual formula and bar: every real
+//! case SciPy passes passes here; the three DARE cases with complex data are not supported
+//! (the solvers are real). The cases, SciPy's known failures against ours, and the cost at
+//! small n: `docs/lqr.md`.
 //!
 //! # Conditioning: how good an answer can be
 //!
@@ -196,49 +162,15 @@
 //! [`FORWARD_ERROR_FACTOR`]` · condition · u` (`u = 2^-53`).
 //!
 //! Checked (`runtime/tests/riccati_condition.rs`) on a near-marginal family whose exact
-//! solution is known by construction (dyadic data hidden by a signed, permuted Hadamard
-//! congruence, every product exact in f64 and checked so in integers; gaps `2^-13`, `2^-20`,
-//! `2^-27`, i.e. about 1e-4, 1e-6, 1e-8): the measured relative error (1-norm) over the
-//! condition number times `u`, CARE / DARE,
+//! solution is known by construction: the measured relative error stays within
+//! `0.75 condition u`, so the bound's factor 16 leaves a margin (the table: `docs/lqr.md`).
 //!
-//! | n | δ ≈ 1e-4 | 1e-6 | 1e-8 |
-//! |---|---|---|---|
-//! | 4 | 0.01 / 0.00 | 0.23 / 0.14 | 0.72 / 0.00 |
-//! | 16 | 0.11 / 0.00 | 0.28 / 0.04 | 0.06 / 0.00 |
-//! | 64 | 0.04 / 0.04 | 0.05 / 0.03 | 0.01 / 0.02 |
-//! | 128 | 0.01 / 0.02 | 0.01 / 0.02 | 0.01 / 0.01 |
-//!
-//! so the error stays within `0.75 condition u`, and the bound's factor 16 leaves a margin
-//! (condition numbers 5.8e3 .. 9.8e10; errors up to 5.6e-8, the CARE at n = 128, δ = 1e-8;
-//! the DARE's errors are often far below the bound: its slow block is exactly zero in `P`
-//! and doubling keeps it near zero). At n = 4 and 8 the estimate was compared with the exact
-//! value of the same formula (the operators' Kronecker forms, `n² x n²`): a lower bound at
-//! 0.77-1.00 of it for well-conditioned and δ = 1e-4 members (its three operator norms at
-//! 0.69-1.00), and at 0.87-1.00 for the smaller gaps, where the estimate is taken at the
-//! computed `P` (whose closed loop is the exact one only to `ε / δ`: on another seed the
-//! CARE at n = 8, δ = 1e-8 was estimated at 2.6x the exact value).
-//!
-//! **Cost, and why it is on request.** Criterion `riccati_condition` (`cargo bench -p
-//! costate --bench lqr -- riccati_condition`; the seeded systems of `tests/common/seeded.rs`,
-//! m = n/4, one run on 2 loaded, shared cores, medians), solve alone / solve with the
-//! estimate:
-//!
-//! | n | DARE | CARE |
-//! |---|---|---|
-//! | 4 | 20 µs / 105 µs (5.3x) | 27 µs / 166 µs (6.2x) |
-//! | 16 | 179 µs / 669 µs (3.7x) | 312 µs / 1.09 ms (3.5x) |
-//! | 64 | 5.02 ms / 23.0 ms (4.6x) | 6.32 ms / 28.3 ms (4.5x) |
-//! | 128 | 23.1 ms / 116 ms (5.0x) | 40.8 ms / 161 ms (3.9x) |
-//!
-//! (With every solve a full [`lyapunov`](mod@crate::lqr::lyapunov) solve instead of
-//! `SmithPowers`, in an earlier run whose plain solve times differed by up to 1.8x, the
-//! machine being loaded: 9.5x / 8.3x / 5.3x / 5.9x for the DARE, 7.6x / 4.4x / 6.0x / 4.4x
-//! for the CARE.) The estimate costs 2.5-5.2 times the solve (15-20 Lyapunov / Stein solves
-//! against the solve's doubling steps and one Newton step), so it is not computed by
-//! default: a caller who
-//! needs to tell a loose answer from a bad solver sets [`RiccatiOptions::condition`]. The
-//! generalized solvers ([`dare_generalized`], [`care_generalized`]) report none: their
-//! reduced standard problem's estimate would describe `X`, not `P = E^{-T} X E^{-1}`.
+//! **Cost, and why it is on request.** The estimate costs 2.5-5.2 times the solve (15-20
+//! Lyapunov / Stein solves against the solve's doubling steps and one Newton step; the
+//! timings: `docs/lqr.md`), so it is not computed by default: a caller who needs to tell a
+//! loose answer from a bad solver sets [`RiccatiOptions::condition`]. The generalized solvers
+//! ([`dare_generalized`], [`care_generalized`]) report none: their reduced standard problem's
+//! estimate would describe `X`, not `P = E^{-T} X E^{-1}`.
 
 //! # Layout
 //!
