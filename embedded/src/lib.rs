@@ -296,7 +296,8 @@ mod tests {
     fn the_scenario_is_the_first_two_steps_of_the_mpc_cartpole_example() {
         // the example's closed loop (heap storage, its own problem definition) applies the
         // same two controls first: this crate runs that controller, not another one
-        let run = costate_examples::problems::cartpole_mpc(Method::Ddp, 2).unwrap();
+        let scenario = costate_examples::problems::CartpoleMpc::default();
+        let run = scenario.run(Method::Ddp, 2).unwrap();
         let steps = heap();
         for k in 0..2 {
             assert_eq!(run.controls[k], steps[k].control);

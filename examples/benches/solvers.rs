@@ -27,7 +27,7 @@ use costate_examples::problems::{
 use criterion::{Criterion, criterion_group, criterion_main};
 
 fn swing_up(c: &mut Criterion) {
-    let (model, task) = (Cartpole::default(), Task::default());
+    let swing = cartpole_swing_up(Cartpole::default(), &Task::default());
     let options = Options {
         max_iterations: 500,
         gauss_newton_fallback: true,
@@ -39,7 +39,7 @@ fn swing_up(c: &mut Criterion) {
     for method in Method::BOTH {
         g.bench_function(method.key(), |b| {
             b.iter(|| {
-                let sol = cartpole_swing_up(&mut solver, method, &model, &task, &options);
+                let sol = swing.solve(&mut solver, method, &options);
                 black_box(sol.map(|s| s.cost).unwrap_or(f64::NAN))
             })
         });
@@ -49,12 +49,13 @@ fn swing_up(c: &mut Criterion) {
 
 fn arm_swing(c: &mut Criterion) {
     let options = crocoddyl_stopping();
+    let arm = arm2_problem::definition();
     let mut solver = Solver::<4, 2>::new(arm2_problem::HORIZON);
     let mut g = c.benchmark_group("arm2_swing_T100");
     for method in Method::BOTH {
         g.bench_function(method.key(), |b| {
             b.iter(|| {
-                let sol = arm2_problem::solve(method, &mut solver, &options);
+                let sol = arm.solve(&mut solver, method, &options);
                 black_box(sol.map(|s| s.cost).unwrap_or(f64::NAN))
             })
         });
@@ -67,6 +68,7 @@ fn chain7(c: &mut Criterion) {
         gauss_newton_fallback: true,
         ..Options::default()
     };
+    let reach = chain7_reach();
     let mut solver = Solver::<14, 7>::new(CHAIN7_HORIZON);
     let mut g = c.benchmark_group("chain7_reach_T100");
     g.sample_size(10);
@@ -74,7 +76,7 @@ fn chain7(c: &mut Criterion) {
     for method in Method::BOTH {
         g.bench_function(method.key(), |b| {
             b.iter(|| {
-                let sol = chain7_reach(&mut solver, method, &options);
+                let sol = reach.solve(&mut solver, method, &options);
                 black_box(sol.map(|s| s.cost).unwrap_or(f64::NAN))
             })
         });

@@ -13,7 +13,7 @@
 
 use std::time::Instant;
 
-use costate::ddp::{Options, Solver};
+use costate::ddp::{Options, Problem, Solver, WarmStart};
 use costate_examples::crocoddyl::{
     arm2_problem, crocoddyl_count, crocoddyl_stopping, reference_trajectory,
 };
@@ -30,11 +30,16 @@ fn main() -> Result<(), ExampleError> {
         ..crocoddyl_stopping()
     };
     let reference = arm2_problem::REFERENCE;
+    // the model, its costs, the start (horizontal at rest) and the torques that hold it
+    // there as the first guess
+    let arm = arm2_problem::definition();
+    let problem = Problem::new(&arm.model, &arm.running, &arm.terminal);
     let mut solver = Solver::<4, 2>::new(arm2_problem::HORIZON);
     let mut out = serde_json::Map::new();
     for method in Method::BOTH {
         let start = Instant::now();
-        let solution = arm2_problem::solve(method, &mut solver, &options)?;
+        let warm = WarmStart::Controls(&arm.guess);
+        let solution = solver.solve(method, &problem, &arm.x0, warm, &options)?;
         let solve_ms = start.elapsed().as_secs_f64() * 1e3;
         print_log(
             &format!("{} on the 2-link arm swing, T = 100", method.name()),

@@ -12,7 +12,7 @@
 //! CasADi + Ipopt on the same problem (`scripts/compare_cartpole_ipopt.py`) finds the same
 //! optimum, 2.3953672356 (relative difference 1e-12).
 
-use costate::ddp::{Options, Solver};
+use costate::ddp::{Options, Problem, Solver, WarmStart};
 use costate::nalgebra::SVector;
 use costate_examples::models::cartpole::{Cartpole, DT, Task};
 use costate_examples::ocp::{Method, solve_both};
@@ -22,20 +22,25 @@ use serde_json::Value;
 
 fn main() -> Result<(), ExampleError> {
     let dir = out_dir("cartpole")?;
-    let model = Cartpole::default();
     let task = Task::default();
     let target = SVector::<f64, 4>::from(task.target);
+    // the model, its costs, the start x0 = 0 and zero force as the first guess
+    let swing = cartpole_swing_up(Cartpole::default(), &task);
+    let problem = Problem::new(&swing.model, &swing.running, &swing.terminal);
+    let options = Options {
+        log: true,
+        max_iterations: 500,
+        // far from the optimum the second-order term leaves Q_uu indefinite: take the
+        // Gauss-Newton step there (65 -> 35 DDP iterations; `Options` docs)
+        gauss_newton_fallback: true,
+        ..Options::default()
+    };
     let mut solver = Solver::<4, 1>::new(CARTPOLE_HORIZON);
-    let runs =
-        solve_both::<Cartpole, 4, 1>(&dir, "cart-pole swing-up", DT, &mut solver, |s, m, o| {
-            // far from the optimum the second-order term leaves Q_uu indefinite: take the
-            // Gauss-Newton step there (65 -> 35 DDP iterations; `Options` docs)
-            let o = Options {
-                gauss_newton_fallback: true,
-                ..*o
-            };
-            cartpole_swing_up(s, m, &model, &task, &o)
-        })?;
+    let title = "cart-pole swing-up";
+    // the solve, by DDP and by iLQR; `solve_both` prints the logs, writes the CSVs and times it
+    let runs = solve_both::<Cartpole, 4, 1>(&dir, title, DT, &mut solver, &options, |s, m, o| {
+        s.solve(m, &problem, &swing.x0, WarmStart::Controls(&swing.guess), o)
+    })?;
 
     let mut result = serde_json::Map::new();
     let mut series = Vec::new();

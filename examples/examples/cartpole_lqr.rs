@@ -7,10 +7,11 @@
 //! `settled` (every state within 1e-3 of upright after 8 s), `gain`, `spectral_radius`,
 //! `final_state`, `max_force`.
 
+use costate::lqr::fixed;
 use costate::model::Dynamics;
-use costate::nalgebra::SVector;
+use costate::nalgebra::{SMatrix, SVector};
 use costate_examples::models::cartpole::{Cartpole, DT};
-use costate_examples::problems::{UPRIGHT, cartpole_upright_lqr};
+use costate_examples::problems::{UPRIGHT, cartpole_upright_weights};
 use costate_examples::{ExampleError, Series, line_plot, out_dir, result_line, write_csv};
 use serde_json::json;
 
@@ -20,7 +21,12 @@ const STEPS: usize = 160;
 fn main() -> Result<(), ExampleError> {
     let dir = out_dir("cartpole_lqr")?;
     let model = Cartpole::default();
-    let (k, closed) = cartpole_upright_lqr(&model)?;
+    // the DSL's exact Jacobians of the discrete RK4 step at the upright equilibrium
+    let (mut fx, mut fu) = (SMatrix::<f64, 4, 4>::zeros(), SMatrix::<f64, 4, 1>::zeros());
+    model.linearize(&SVector::from(UPRIGHT), &SVector::zeros(), &mut fx, &mut fu);
+    let (q, r) = cartpole_upright_weights();
+    let k = fixed::dare(&fx, &fu, &q, &r)?.k;
+    let closed = fx + fu * k;
     let rho = closed
         .complex_eigenvalues()
         .iter()

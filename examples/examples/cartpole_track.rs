@@ -20,7 +20,9 @@
 
 use std::time::Instant;
 
-use costate::sqp::{IterationLog, Options, Sqp};
+use costate::ddp::WarmStart;
+use costate::nalgebra::SVector;
+use costate::sqp::{Hessian, IterationLog, Options, Problem, Sqp};
 use costate_examples::models::cartpole::{Cartpole, DT, Task};
 use costate_examples::problems::CARTPOLE_HORIZON;
 use costate_examples::sqp_problems::{SWING_UP_FORCE, SWING_UP_TRACK, cartpole_track};
@@ -29,10 +31,19 @@ use serde_json::json;
 
 fn main() -> Result<(), ExampleError> {
     let dir = out_dir("cartpole_track")?;
-    let (model, task) = (Cartpole::default(), Task::default());
+    // the swing-up's model and costs, the bounds and a straight-line first guess
+    let swing = cartpole_track(Cartpole::default(), &Task::default());
+    let ((x_lo, x_hi), (u_lo, u_hi)) = (swing.state_bounds, swing.control_bounds);
+    let problem = Problem::new(&swing.model, &swing.running, &swing.terminal)
+        .with_state_bounds(x_lo, x_hi)
+        .with_control_bounds(u_lo, u_hi);
+    // multiple shooting: the guess is a path, not a rollout
+    let (states, controls) = (&swing.states, &swing.controls);
+    let warm = WarmStart::Trajectory { states, controls };
+    let x0 = SVector::<f64, 4>::zeros();
     let mut sqp = Sqp::<4, 1, 0>::new(CARTPOLE_HORIZON);
     let options = Options::default();
-    let sol = cartpole_track(&mut sqp, &model, &task, &options)?;
+    let sol = sqp.solve(Hessian::Exact, &problem, &x0, warm, &options)?;
     println!(
         "cart-pole swing-up on a track |p| <= {SWING_UP_TRACK} m, |u| <= {SWING_UP_FORCE} N, by SQP"
     );
@@ -54,7 +65,7 @@ fn main() -> Result<(), ExampleError> {
     let clock = Instant::now();
     while times.len() < 5 || (times.len() < 50 && clock.elapsed().as_secs_f64() < 1.0) {
         let start = Instant::now();
-        cartpole_track(&mut sqp, &model, &task, &quiet)?;
+        sqp.solve(Hessian::Exact, &problem, &x0, warm, &quiet)?;
         times.push(start.elapsed().as_secs_f64() * 1e3);
     }
     times.sort_by(f64::total_cmp);

@@ -11,7 +11,7 @@
 //! the same keys for iLQR under `ilqr`, `reached` (every final angle and rate within 0.01 of
 //! the target), `tip_final` and `max_torque`.
 
-use costate::ddp::{Options, Solver};
+use costate::ddp::{Options, Problem, Solver, WarmStart};
 use costate::nalgebra::SVector;
 use costate_examples::models::chain7;
 use costate_examples::ocp::{Method, solve_both};
@@ -34,20 +34,26 @@ fn shape(x: &SVector<f64, 14>) -> Vec<(f64, f64)> {
 
 fn main() -> Result<(), ExampleError> {
     let dir = out_dir("chain7")?;
+    // the model, its costs, the start (hanging straight down) and zero torques as the guess
+    let reach = chain7_reach();
+    let problem = Problem::new(&reach.model, &reach.running, &reach.terminal);
+    let options = Options {
+        log: true,
+        max_iterations: 500,
+        // DDP takes the Gauss-Newton step where its Q_uu is indefinite (13 -> 5 iterations)
+        gauss_newton_fallback: true,
+        ..Options::default()
+    };
     let mut solver = Solver::<14, 7>::new(CHAIN7_HORIZON);
+    let title = "7-link chain, hanging to horizontal";
+    // the solve, by DDP and by iLQR; `solve_both` prints the logs, writes the CSVs and times it
     let runs = solve_both::<chain7::Model, 14, 7>(
         &dir,
-        "7-link chain, hanging to horizontal",
+        title,
         chain7::DT,
         &mut solver,
-        // DDP takes the Gauss-Newton step where its Q_uu is indefinite (13 -> 5 iterations)
-        |s, m, o| {
-            let o = Options {
-                gauss_newton_fallback: true,
-                ..*o
-            };
-            chain7_reach(s, m, &o)
-        },
+        &options,
+        |s, m, o| s.solve(m, &problem, &reach.x0, WarmStart::Controls(&reach.guess), o),
     )?;
 
     let mut result = serde_json::Map::new();

@@ -14,10 +14,10 @@
 
 use costate::hjb::ControlAffine;
 use costate::hjb::basis::Basis;
-use costate::hjb::policy_iteration::control;
+use costate::hjb::policy_iteration::{HjbPiOptions, control, policy_iteration};
 use costate::hjb::systems::VamvoudakisLewis;
 use costate_examples::models::vamvoudakis_lewis::{Model, Monomials};
-use costate_examples::problems::{HJB_INPUT_COST, hjb_policy_iteration, hjb_samples};
+use costate_examples::problems::{HJB_INPUT_COST, hjb_initial_policy, hjb_samples};
 use costate_examples::{ExampleError, Series, line_plot, out_dir, result_line, write_csv};
 use nalgebra::{SVector, vector};
 
@@ -25,7 +25,9 @@ fn main() -> Result<(), ExampleError> {
     let dir = out_dir("hjb_nonlinear")?;
     let (sys, basis, cost) = (Model, Monomials, HJB_INPUT_COST);
     let samples = hjb_samples();
-    let s = hjb_policy_iteration()?;
+    let options = HjbPiOptions::default();
+    // from the admissible policy u0 = -2 x2, over the samples
+    let s = policy_iteration(&sys, &basis, &cost, &samples, hjb_initial_policy, &options)?;
     // the basis's order: by degree, then by decreasing exponent of x1
     let names: Vec<String> = (2..=4)
         .flat_map(|d| (0..=d).rev().map(move |a| format!("x1^{a} x2^{}", d - a)))

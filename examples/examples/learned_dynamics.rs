@@ -12,28 +12,33 @@
 //! `RESULT {"cost", "cost_exact", "jac_err", "rollouts"}` (plus `iterations`,
 //! `iterations_exact`, `status`).
 
-use costate::ddp::{Options, Solver};
+use costate::ddp::{Options, Problem, Solver, WarmStart};
 use costate::learn::{IterationLog, LearnedIlqr};
+use costate::model::Dynamics;
+use costate::nalgebra::SVector;
 use costate_examples::models::cartpole::{Cartpole, DT, Task};
 use costate_examples::ocp::Method;
 use costate_examples::problems::{
-    CARTPOLE_HORIZON, cartpole_learned_options, cartpole_swing_up, cartpole_swing_up_learned,
-    learned_jacobian_error,
+    CARTPOLE_HORIZON, cartpole_learned_options, cartpole_swing_up, learned_jacobian_error,
 };
 use costate_examples::{ExampleError, Series, line_plot, out_dir, result_line, write_csv};
 use serde_json::json;
 
 fn main() -> Result<(), ExampleError> {
     let dir = out_dir("learned_dynamics")?;
-    let (model, task) = (Cartpole::default(), Task::default());
+    // the swing-up of `cartpole.rs`: its model, costs, start and zero-force first guess
+    let swing = cartpole_swing_up(Cartpole::default(), &Task::default());
+    let model = swing.model;
 
     let options = Options {
         max_iterations: 500,
         log: true,
         ..Options::default()
     };
+    let problem = Problem::new(&swing.model, &swing.running, &swing.terminal);
     let mut exact = Solver::<4, 1>::new(CARTPOLE_HORIZON);
-    let sol_exact = cartpole_swing_up(&mut exact, Method::Ilqr, &model, &task, &options)?;
+    let warm = WarmStart::Controls(&swing.guess);
+    let sol_exact = exact.solve(Method::Ilqr, &problem, &swing.x0, warm, &options)?;
     println!(
         "iLQR with exact derivatives: cost {:.8}, {} iterations, {:?}",
         sol_exact.cost, sol_exact.iterations, sol_exact.status
@@ -43,7 +48,10 @@ fn main() -> Result<(), ExampleError> {
     let mut rows = Vec::new();
     println!("iLQR on learned models (the solver sees only x+ = sim(x, u)):");
     println!("{}    jac_err", IterationLog::HEADER);
-    let sol = cartpole_swing_up_learned(&mut learned, &model, &task, |log, s| {
+    // the solver sees only a closure around the model's step, never its Jacobians
+    let sim = |x: &SVector<f64, 4>, u: &SVector<f64, 1>| model.step(x, u);
+    let (running, terminal, x0) = (&swing.running, &swing.terminal, &swing.x0);
+    let sol = learned.solve_with(sim, running, terminal, x0, &swing.guess, |log, s| {
         let jac = learned_jacobian_error(&model, s);
         println!("{log} {jac:10.3e}");
         rows.push(vec![

@@ -12,10 +12,11 @@
 //! `worst_solve_ms`, `max_tilt` (largest |theta - pi| after the start, rad), `upright` (the
 //! final tilt below 0.05 rad and the cart within 0.1 m of the origin), `steps`.
 
-use costate::ddp::Method;
+use costate::ddp::{Method, Options, Problem};
+use costate::mpc::Mpc;
 use costate_examples::models::cartpole::{Cartpole, DT};
 use costate_examples::ocp::report_closed_loop;
-use costate_examples::problems::{MPC_HORIZON, MPC_STEPS, cartpole_mpc, cartpole_mpc_plant};
+use costate_examples::problems::{CartpoleMpc, MPC_HORIZON, MPC_STEPS};
 use costate_examples::{ExampleError, Series, line_plot, out_dir, result_line};
 use serde_json::json;
 
@@ -24,8 +25,21 @@ const STEPS: usize = MPC_STEPS;
 
 fn main() -> Result<(), ExampleError> {
     let dir = out_dir("mpc_cartpole")?;
-    let (model, plant) = (Cartpole::default(), cartpole_mpc_plant());
-    let run = cartpole_mpc(Method::Ddp, MPC_STEPS)?;
+    // the model, the heavier plant with its pushes, the costs, the start and the first guess
+    let scenario = CartpoleMpc::default();
+    let (model, plant) = (scenario.model, scenario.plant);
+    let problem = Problem::new(&model, &scenario.running, &scenario.terminal);
+    // real-time iteration: at most 5 iterations a step, each warm-started from the last
+    let options = Options {
+        max_iterations: 5,
+        ..Options::default()
+    };
+    let (upright, zero_force) = (&scenario.upright, &scenario.zero_force);
+    let mut mpc = Mpc::<4, 1>::new(MPC_HORIZON, Method::Ddp, options)
+        .with_initial_trajectory(upright, zero_force)?;
+    let run = mpc.closed_loop(&problem, &scenario.x0, STEPS, |x, u, k| {
+        scenario.plant_step(x, u, k)
+    })?;
     let pi = std::f64::consts::PI;
     println!(
         "cart-pole MPC: model mp = {}, plant mp = {}, horizon {MPC_HORIZON}, DDP, at most 5 iterations per step",

@@ -21,11 +21,12 @@
 //! `|p| - p_max` at the plant's states, m), `unconstrained_max_p`, `iterations_cold`,
 //! `iterations_kept`, `iterations_kept_penalty`, `upright`, `steps`.
 
-use costate::ddp::{Method, MultiplierStart};
+use costate::ddp::{Method, MultiplierStart, Problem};
+use costate::mpc::ConstrainedMpc;
 use costate_examples::models::cartpole::{Cartpole, DT};
 use costate_examples::ocp::report_closed_loop;
 use costate_examples::problems::{
-    MPC_STEPS, TRACK_LIMIT, cartpole_mpc, cartpole_mpc_track, cartpole_mpc_track_options,
+    CartTrack, CartpoleMpc, MPC_HORIZON, MPC_STEPS, TRACK_LIMIT, cartpole_mpc_track_options,
 };
 use costate_examples::{ExampleError, Series, line_plot, out_dir, result_line};
 use serde_json::json;
@@ -39,7 +40,13 @@ fn main() -> Result<(), ExampleError> {
     let farthest = |states: &[costate::nalgebra::SVector<f64, 4>]| {
         states.iter().map(|x| x[0].abs()).fold(0.0, f64::max)
     };
-    let free = cartpole_mpc(Method::Ddp, STEPS)?;
+    // `mpc_cartpole`'s scenario: model, plant and pushes, costs, start, first guess
+    let scenario = CartpoleMpc::default();
+    let free = scenario.run(Method::Ddp, STEPS)?;
+    // the track, as stage and terminal inequality rows
+    let track = CartTrack { p_max: TRACK_LIMIT };
+    let problem = Problem::new(&scenario.model, &scenario.running, &scenario.terminal)
+        .with_constraints(&track, &track);
     let mut totals = Vec::new();
     let mut runs = Vec::new();
     for start in [
@@ -47,12 +54,14 @@ fn main() -> Result<(), ExampleError> {
         MultiplierStart::Kept,
         MultiplierStart::KeptWithPenalty,
     ] {
-        let run = cartpole_mpc_track(
-            Method::Ddp,
-            STEPS,
-            TRACK_LIMIT,
-            cartpole_mpc_track_options(start),
-        )?;
+        // at most 8 outer iterations of at most 5 inner ones a step, the multipliers started
+        // as `start` says
+        let options = cartpole_mpc_track_options(start);
+        let mut mpc = ConstrainedMpc::<4, 1, 2, 2>::new(MPC_HORIZON, Method::Ddp, options);
+        mpc.set_initial_trajectory(&scenario.upright, &scenario.zero_force)?;
+        let run = mpc.closed_loop(&problem, &scenario.x0, STEPS, |x, u, k| {
+            scenario.plant_step(x, u, k)
+        })?;
         let total: usize = run.iterations.iter().sum();
         println!(
             "multipliers {start:?}: {total} inner iterations, farthest |p| {:.4} m, median solve {:.3} ms",

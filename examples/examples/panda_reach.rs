@@ -13,7 +13,7 @@
 //! target) at the end, `max_speed` at the end (rad/s), `clamped` (knot-joint pairs at a torque
 //! limit) and `max_torque_ratio` (the largest `|tau| / limit`).
 
-use costate::ddp::{Method, Options, Solver};
+use costate::ddp::{Method, Options, Problem, Solver, WarmStart};
 use costate::nalgebra::SVector;
 use costate_examples::models::panda::{self, EFFORT_LIMIT, Frame, Reach, State};
 use costate_examples::ocp::{print_log, profile_line, solve_result, write_trajectory};
@@ -38,8 +38,13 @@ fn pose_error(x: &State, reach: &Reach) -> (f64, f64) {
 fn main() -> Result<(), ExampleError> {
     let dir = out_dir("panda_reach")?;
     let reach = Reach::default();
+    // the model, its costs, the start (at rest in the ready pose) and the gravity torques
+    // that hold it there as the first guess
+    let arm = panda_reach();
+    let limit = SVector::<f64, 7>::from(EFFORT_LIMIT);
+    let problem = Problem::new(&arm.model, &arm.running, &arm.terminal).with_bounds(-limit, limit);
     let mut solver = Solver::<14, 7>::new(PANDA_HORIZON);
-    let logged = Options {
+    let options = Options {
         log: true,
         max_iterations: 200,
         ..Options::default()
@@ -47,7 +52,8 @@ fn main() -> Result<(), ExampleError> {
     // one solve, timed with its log on (the log is a line per iteration): a 7-DoF solve takes
     // seconds in CI's test profile, so it is not repeated for a median
     let start = std::time::Instant::now();
-    let solution = panda_reach(&mut solver, Method::Ddp, &logged)?;
+    let warm = WarmStart::Controls(&arm.guess);
+    let solution = solver.solve(Method::Ddp, &problem, &arm.x0, warm, &options)?;
     let solve_ms = start.elapsed().as_secs_f64() * 1e3;
     print_log(
         "Panda, ready pose to a tool pose, DDP under torque limits:",

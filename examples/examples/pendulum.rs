@@ -10,7 +10,7 @@
 //! (angle within 0.05 rad of upright, rate within 0.1 rad/s), `max_torque`, `clamped` (knots
 //! at the limit) and `torque_limit`.
 
-use costate::ddp::Solver;
+use costate::ddp::{Options, Problem, Solver, WarmStart};
 use costate::nalgebra::SVector;
 use costate_examples::models::pendulum::{DT, Pendulum, Task};
 use costate_examples::ocp::{Method, solve_both};
@@ -20,13 +20,23 @@ use serde_json::Value;
 
 fn main() -> Result<(), ExampleError> {
     let dir = out_dir("pendulum")?;
-    let model = Pendulum::default();
     let task = Task::default();
     let target = SVector::<f64, 2>::from(task.target);
+    // the model, its costs, the start (hanging at rest) and zero torque as the first guess
+    let swing = pendulum_swing_up(Pendulum::default(), &task);
+    let limit = SVector::<f64, 1>::new(PENDULUM_TORQUE_LIMIT);
+    let problem =
+        Problem::new(&swing.model, &swing.running, &swing.terminal).with_bounds(-limit, limit);
+    let options = Options {
+        log: true,
+        max_iterations: 500,
+        ..Options::default()
+    };
     let mut solver = Solver::<2, 1>::new(PENDULUM_HORIZON);
     let title = "torque-limited pendulum swing-up";
-    let runs = solve_both::<Pendulum, 2, 1>(&dir, title, DT, &mut solver, |s, m, o| {
-        pendulum_swing_up(s, m, &model, &task, o)
+    // the solve, by DDP and by iLQR; `solve_both` prints the logs, writes the CSVs and times it
+    let runs = solve_both::<Pendulum, 2, 1>(&dir, title, DT, &mut solver, &options, |s, m, o| {
+        s.solve(m, &problem, &swing.x0, WarmStart::Controls(&swing.guess), o)
     })?;
 
     let mut result = serde_json::Map::new();

@@ -9,7 +9,7 @@
 //! `ilqr`, `goal_error` (largest state error at the end), `min_thrust`, `max_thrust`,
 //! `clamped` (knot-rotor pairs at a bound) and `thrust_bounds`.
 
-use costate::ddp::Solver;
+use costate::ddp::{Options, Problem, Solver, WarmStart};
 use costate::nalgebra::SVector;
 use costate_examples::models::quadrotor::{DT, Quadrotor, Task};
 use costate_examples::ocp::{Method, solve_both};
@@ -21,12 +21,33 @@ use serde_json::{Value, json};
 
 fn main() -> Result<(), ExampleError> {
     let dir = out_dir("quadrotor")?;
-    let (model, task) = (Quadrotor::default(), Task::default());
+    let task = Task::default();
     let target = SVector::<f64, 6>::from(task.target);
+    // the model, its costs, the start (hovering at the origin) and the hover thrust as the
+    // first guess
+    let flight = quadrotor_flight(Quadrotor::default(), &task);
+    let (lower, upper) = (
+        SVector::<f64, 2>::repeat(QUADROTOR_MIN_THRUST),
+        SVector::<f64, 2>::repeat(QUADROTOR_MAX_THRUST),
+    );
+    let problem =
+        Problem::new(&flight.model, &flight.running, &flight.terminal).with_bounds(lower, upper);
+    let options = Options {
+        log: true,
+        max_iterations: 500,
+        ..Options::default()
+    };
     let mut solver = Solver::<6, 2>::new(QUADROTOR_HORIZON);
     let title = "planar quadrotor, hover at (0, 0) to hover at (2, 1)";
-    let runs = solve_both::<Quadrotor, 6, 2>(&dir, title, DT, &mut solver, |s, m, o| {
-        quadrotor_flight(s, m, &model, &task, o)
+    // the solve, by DDP and by iLQR; `solve_both` prints the logs, writes the CSVs and times it
+    let runs = solve_both::<Quadrotor, 6, 2>(&dir, title, DT, &mut solver, &options, |s, m, o| {
+        s.solve(
+            m,
+            &problem,
+            &flight.x0,
+            WarmStart::Controls(&flight.guess),
+            o,
+        )
     })?;
 
     let mut result = serde_json::Map::new();

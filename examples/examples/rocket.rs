@@ -28,11 +28,13 @@
 //! Writes out/rocket/trajectory.csv (DDP), trajectory_ilqr.csv and rocket.png (the thrust
 //! angle unwrapped to a continuous branch: only `phi` modulo `2 pi` matters).
 
-use costate::ddp::{AlSolution, OuterIterationLog};
+use costate::ddp::{AlSolution, AlSolver, OuterIterationLog, Problem, WarmStart};
+use costate::model::Unconstrained;
 use costate::nalgebra::SVector;
 use costate_examples::models::rocket;
 use costate_examples::models::rocket_orbit::{
-    DT, HORIZON, R_FINAL_IPOPT, R_FINAL_LITERATURE, Transfer, continuous_angles, options, solve,
+    CircularOrbit, DT, HORIZON, OrbitTransfer, R_FINAL_IPOPT, R_FINAL_LITERATURE, Transfer,
+    continuous_angles, options,
 };
 use costate_examples::ocp::{solve_result, write_trajectory};
 use costate_examples::{ExampleError, Series, line_plot, out_dir, result_line};
@@ -78,8 +80,20 @@ fn thrust_angle(t: &Transfer) -> Vec<(f64, f64)> {
 }
 
 fn main() -> Result<(), ExampleError> {
-    let ddp = solve(true, &options(true))?;
-    let ilqr = solve(false, &options(false))?;
+    // the model, a zero running cost, the start and tangential thrust as the first guess
+    let transfer = OrbitTransfer::default();
+    // the objective is the final radius; the circular orbit is a terminal equality
+    let problem = Problem::new(&transfer.model, &transfer.none, &rocket::FinalRadius)
+        .with_constraints(&Unconstrained, &CircularOrbit);
+    let (x0, warm) = (&transfer.x0, WarmStart::Controls(&transfer.guess));
+    // the augmented Lagrangian around DDP, timed
+    let ddp = Transfer::timed(AlSolver::new(HORIZON), |solver| {
+        solver.ddp(&problem, x0, warm, &options(true))
+    })?;
+    // the same loop around Gauss-Newton iLQR, capped
+    let ilqr = Transfer::timed(AlSolver::new(HORIZON), |solver| {
+        solver.ilqr(&problem, x0, warm, &options(false))
+    })?;
     print_outer("augmented Lagrangian around DDP:", &ddp);
     print_outer(
         "augmented Lagrangian around Gauss-Newton iLQR (capped):",

@@ -19,14 +19,15 @@
 
 use std::time::Instant;
 
+use costate::ddp::WarmStart;
+use costate::model::Unconstrained;
 use costate::nalgebra::SVector;
-use costate::sqp::{IterationLog, Options, Solution, Sqp};
+use costate::sqp::{Hessian, IterationLog, Options, Problem, Solution, Sqp};
 use costate_examples::models::rocket;
 use costate_examples::models::rocket_orbit::{
-    DT, HORIZON, R_FINAL_IPOPT, continuous_angles, options, solve,
+    CircularOrbit, DT, HORIZON, OrbitTransfer, R_FINAL_IPOPT, continuous_angles, options, solve,
 };
 use costate_examples::ocp::write_trajectory;
-use costate_examples::sqp_problems::rocket_transfer;
 use costate_examples::{ExampleError, Series, line_plot, out_dir, result_line};
 use serde_json::json;
 
@@ -44,9 +45,15 @@ fn median_ms(mut f: impl FnMut() -> Result<(), ExampleError>) -> Result<f64, Exa
 }
 
 fn main() -> Result<(), ExampleError> {
+    // the model, a zero running cost, the start and tangential thrust as the first guess
+    let transfer = OrbitTransfer::default();
+    // the objective is the final radius; the circular orbit is a terminal equality
+    let problem = Problem::new(&transfer.model, &transfer.none, &rocket::FinalRadius)
+        .with_constraints(&Unconstrained, &CircularOrbit);
+    let warm = WarmStart::Controls(&transfer.guess);
     let mut sqp = Sqp::<4, 1, 2>::new(HORIZON);
     let options = Options::default();
-    let sol: Solution = rocket_transfer(&mut sqp, &options)?;
+    let sol: Solution = sqp.solve(Hessian::Exact, &problem, &transfer.x0, warm, &options)?;
     println!("rocket orbit transfer, circular-orbit conditions as equalities, by SQP");
     println!("{}", IterationLog::HEADER);
     for line in sqp.log() {
@@ -63,7 +70,7 @@ fn main() -> Result<(), ExampleError> {
         ..options
     };
     let solve_ms = median_ms(|| {
-        rocket_transfer(&mut sqp, &quiet)
+        sqp.solve(Hessian::Exact, &problem, &transfer.x0, warm, &quiet)
             .map(|_| ())
             .map_err(Into::into)
     })?;

@@ -13,7 +13,7 @@
 
 use std::time::Instant;
 
-use costate::ddp::{Options, Solver};
+use costate::ddp::{Options, Problem, Solver, WarmStart};
 use costate_examples::crocoddyl::{
     crocoddyl_count, crocoddyl_stopping, reference_trajectory, unicycle_problem,
 };
@@ -33,10 +33,14 @@ fn main() -> Result<(), ExampleError> {
     let (mut out, mut longer) = (Map::new(), Map::new());
     for horizon in unicycle_problem::HORIZONS {
         let reference = unicycle_problem::reference(horizon);
+        // the model, Crocoddyl's costs, its start and u = 0 as the first guess
+        let car = unicycle_problem::definition(horizon);
+        let problem = Problem::new(&car.model, &car.running, &car.terminal);
         let mut solver = Solver::<3, 2>::new(horizon);
         for method in Method::BOTH {
             let start = Instant::now();
-            let solution = unicycle_problem::solve(method, &mut solver, &options)?;
+            let warm = WarmStart::Controls(&car.guess);
+            let solution = solver.solve(method, &problem, &car.x0, warm, &options)?;
             let solve_ms = start.elapsed().as_secs_f64() * 1e3;
             print_log(
                 &format!("{} on Crocoddyl's unicycle, T = {horizon}", method.name()),

@@ -35,6 +35,7 @@ use costate::nalgebra::{SMatrix, SVector};
 use crate::ExampleError;
 use crate::models::{arm2, unicycle};
 use crate::ocp::Method;
+use crate::problems::Ocp;
 
 /// Crocoddyl 3.2.1's stopping rule as our [`Options`]: the expected reduction of a full step
 /// below `th_stop = 1e-9`, and no test on the gradient (see the module docs).
@@ -207,21 +208,18 @@ pub mod unicycle_problem {
         vec![SVector::zeros(); horizon]
     }
 
-    /// Solves the problem over the solver's horizon by `method`.
-    pub fn solve(
-        method: Method,
-        solver: &mut Solver<3, 2>,
-        options: &Options,
-    ) -> Result<Solution, DdpError> {
-        let (running, terminal) = (unicycle::Running::default(), unicycle::Terminal::default());
-        let us = warm_start(solver.horizon());
-        solver.solve(
-            method,
-            &Problem::new(&unicycle::Model, &running, &terminal),
-            &SVector::from(X0),
-            WarmStart::Controls(&us),
-            options,
-        )
+    /// The problem over `horizon` steps, from [`X0`] and [`warm_start`].
+    pub fn definition(
+        horizon: usize,
+    ) -> Ocp<unicycle::Model, unicycle::Running, unicycle::Terminal, 3, 2> {
+        Ocp {
+            model: unicycle::Model,
+            running: unicycle::Running::default(),
+            terminal: unicycle::Terminal::default(),
+            bounds: None,
+            x0: SVector::from(X0),
+            guess: warm_start(horizon),
+        }
     }
 }
 
@@ -265,21 +263,16 @@ pub mod arm2_problem {
         vec![gravity_torque([X0[0], X0[1]]); horizon]
     }
 
-    /// Solves the swing over the solver's horizon by `method`.
-    pub fn solve(
-        method: Method,
-        solver: &mut Solver<4, 2>,
-        options: &Options,
-    ) -> Result<Solution, DdpError> {
-        let (running, terminal) = (arm2::Running::default(), arm2::Terminal::default());
-        let us = warm_start(solver.horizon());
-        solver.solve(
-            method,
-            &Problem::new(&arm2::Model, &running, &terminal),
-            &SVector::from(X0),
-            WarmStart::Controls(&us),
-            options,
-        )
+    /// The swing over [`HORIZON`] steps, from [`X0`] and [`warm_start`].
+    pub fn definition() -> Ocp<arm2::Model, arm2::Running, arm2::Terminal, 4, 2> {
+        Ocp {
+            model: arm2::Model,
+            running: arm2::Running::default(),
+            terminal: arm2::Terminal::default(),
+            bounds: None,
+            x0: SVector::from(X0),
+            guess: warm_start(HORIZON),
+        }
     }
 }
 

@@ -185,14 +185,16 @@ pub struct MethodRun<const NX: usize, const NU: usize> {
     pub result: Map<String, Value>,
 }
 
-/// Solves a problem by DDP and by iLQR (`solve(solver, method, options)` runs one solve from
-/// the problem's start), printing each log under `title`, writing `<dir>/<ddp|ilqr>.csv` with
-/// `M`'s names, and timing five more solves per method.
+/// Runs an example's solve by DDP and by iLQR (`solve(solver, method, options)` is the
+/// example's own solve call, from the problem's start), printing each log under `title`,
+/// writing `<dir>/<ddp|ilqr>.csv` with `M`'s names, and timing five more solves per method
+/// with `options`' log off.
 pub fn solve_both<M, const NX: usize, const NU: usize>(
     dir: &Path,
     title: &str,
     dt: f64,
     solver: &mut Solver<NX, NU>,
+    options: &Options,
     mut solve: impl FnMut(&mut Solver<NX, NU>, Method, &Options) -> Result<Solution, DdpError>,
 ) -> Result<Vec<MethodRun<NX, NU>>, ExampleError>
 where
@@ -200,12 +202,11 @@ where
 {
     let logged = Options {
         log: true,
-        max_iterations: 500,
-        ..Options::default()
+        ..*options
     };
     let quiet = Options {
         log: false,
-        ..logged
+        ..*options
     };
     let mut runs = Vec::new();
     for method in Method::BOTH {

@@ -1,14 +1,14 @@
-//! The optimal-control problems the examples solve, in one place so that an example and the
-//! test that checks its numbers solve the same problem.
+//! The optimal-control problems the examples solve, defined in one place so that an example,
+//! the test that checks its numbers and the benchmark that times it solve the same problem.
+//! A definition says what the problem is (model, costs, bounds, start, first guess); the
+//! example builds the solver, its options and the solve call itself, which is its lesson.
 
-use costate::adp::AdpError;
 use costate::ddp::{
-    AlOptions, DdpError, MultiplierStart, Options, Problem, Solution, Solver, WarmStart,
+    AlOptions, DdpError, Method, MultiplierStart, Options, Problem, Solution, Solver, WarmStart,
 };
-use costate::hjb::policy_iteration::{HjbPiOptions, HjbPiSolution, InputCost, policy_iteration};
-use costate::learn::{self, IterationLog, LearnError, LearnedIlqr};
-use costate::lqr::{LqrError, fixed};
-use costate::model::Dynamics;
+use costate::hjb::policy_iteration::InputCost;
+use costate::learn::{self, LearnedIlqr};
+use costate::model::{Dynamics, SecondOrderDynamics, StageCost, TerminalCost};
 use costate::mpc::{ClosedLoop, ConstrainedMpc, Mpc};
 use costate::nalgebra::{SMatrix, SVector, vector};
 
@@ -17,28 +17,71 @@ use crate::models::chain7;
 use crate::models::panda;
 use crate::models::pendulum::{self, Pendulum, Task as PendulumTask};
 use crate::models::quadrotor::{self, G as QUADROTOR_G, Quadrotor, Task as QuadrotorTask};
-use crate::models::vamvoudakis_lewis::{Model as VamvoudakisLewis, Monomials};
-use crate::ocp::Method;
 pub use crate::track::CartTrack;
+
+/// A trajectory-optimisation problem as an example and the tests and benchmarks that pin its
+/// numbers share it: the model, the costs, the control bounds, the start and the first
+/// controls. It says what the problem is; an example builds the solver's [`Problem`] from its
+/// fields and calls the solver itself, and a test calls [`Ocp::solve`].
+#[derive(Debug, Clone)]
+pub struct Ocp<M, C, T, const NX: usize, const NU: usize> {
+    /// The dynamics.
+    pub model: M,
+    /// The stage cost.
+    pub running: C,
+    /// The terminal cost.
+    pub terminal: T,
+    /// Lower and upper control bounds, if any.
+    pub bounds: Option<(SVector<f64, NU>, SVector<f64, NU>)>,
+    /// The initial state.
+    pub x0: SVector<f64, NX>,
+    /// The first controls `u_0 .. u_{T-1}`, rolled out from `x0` (single shooting); there
+    /// are as many as the horizon has steps.
+    pub guess: Vec<SVector<f64, NU>>,
+}
+
+impl<M, C, T, const NX: usize, const NU: usize> Ocp<M, C, T, NX, NU> {
+    /// The problem the solver sees, with the bounds if there are any.
+    pub fn problem(&self) -> Problem<'_, M, C, T, NU> {
+        let problem = Problem::new(&self.model, &self.running, &self.terminal);
+        match self.bounds {
+            Some((lower, upper)) => problem.with_bounds(lower, upper),
+            None => problem,
+        }
+    }
+
+    /// One solve by `method` from [`Ocp::x0`] and [`Ocp::guess`].
+    pub fn solve(
+        &self,
+        solver: &mut Solver<NX, NU>,
+        method: Method,
+        options: &Options,
+    ) -> Result<Solution, DdpError>
+    where
+        M: SecondOrderDynamics<NX, NU>,
+        C: StageCost<NX, NU>,
+        T: TerminalCost<NX>,
+    {
+        let warm = WarmStart::Controls(&self.guess);
+        solver.solve(method, &self.problem(), &self.x0, warm, options)
+    }
+}
+
+/// The cart-pole swing-up of `examples/cartpole.rs`.
+pub type CartpoleSwingUp = Ocp<Cartpole, cartpole::Running, cartpole::Terminal, 4, 1>;
 
 /// The cart-pole swing-up: from hanging down at rest (`x0 = 0`) to the task's target (upright
 /// at rest at the origin by default) over [`CARTPOLE_HORIZON`] knots, starting from zero force
 /// (single shooting).
-pub fn cartpole_swing_up(
-    solver: &mut Solver<4, 1>,
-    method: Method,
-    model: &Cartpole,
-    task: &Task,
-    options: &Options,
-) -> Result<Solution, DdpError> {
-    let x0 = SVector::<f64, 4>::zeros();
-    let us = [SVector::<f64, 1>::zeros(); CARTPOLE_HORIZON];
-    let (running, terminal) = (
-        cartpole::Running::new(*task),
-        cartpole::Terminal::new(*task),
-    );
-    let problem = Problem::new(model, &running, &terminal);
-    solver.solve(method, &problem, &x0, WarmStart::Controls(&us), options)
+pub fn cartpole_swing_up(model: Cartpole, task: &Task) -> CartpoleSwingUp {
+    Ocp {
+        model,
+        running: cartpole::Running::new(*task),
+        terminal: cartpole::Terminal::new(*task),
+        bounds: None,
+        x0: SVector::zeros(),
+        guess: vec![SVector::zeros(); CARTPOLE_HORIZON],
+    }
 }
 
 /// Knots of the cart-pole swing-up: 4 s at the model's dt = 0.05.
@@ -50,6 +93,7 @@ pub const CARTPOLE_HORIZON: usize = 80;
 /// maximum-entropy covariance `Q_uu^-1` scaled by `1e-8` (a force spread of about 1e-4 N,
 /// small against the dynamics' curvature, so the fits approach the Jacobians and the loop the
 /// exact-derivative optimum), initial states spread by `1e-5` so that `A_0` is identified too.
+/// Shared with the test that pins the example's numbers.
 pub fn cartpole_learned_options() -> learn::Options {
     learn::Options {
         samples: 160,
@@ -60,25 +104,6 @@ pub fn cartpole_learned_options() -> learn::Options {
         tolerance: 1e-9,
         ..learn::Options::default()
     }
-}
-
-/// The cart-pole swing-up of [`cartpole_swing_up`] (same start, horizon, cost and zero-force
-/// initial controls) by iLQR on learned local models: the solver sees only a closure around
-/// the model's `step`, never its Jacobians. `inspect` is called after every outer iteration.
-pub fn cartpole_swing_up_learned(
-    solver: &mut LearnedIlqr<4, 1>,
-    model: &Cartpole,
-    task: &Task,
-    inspect: impl FnMut(&IterationLog, &LearnedIlqr<4, 1>),
-) -> Result<learn::Solution, LearnError> {
-    let x0 = SVector::<f64, 4>::zeros();
-    let us = [SVector::<f64, 1>::zeros(); CARTPOLE_HORIZON];
-    let sim = |x: &SVector<f64, 4>, u: &SVector<f64, 1>| model.step(x, u);
-    let (running, terminal) = (
-        cartpole::Running::new(*task),
-        cartpole::Terminal::new(*task),
-    );
-    solver.solve_with(sim, &running, &terminal, &x0, &us, inspect)
 }
 
 /// The largest relative error `|[A_t B_t] - [F_x F_u]|_F / |[F_x F_u]|_F` over the steps of
@@ -108,87 +133,62 @@ pub const PENDULUM_TORQUE_LIMIT: f64 = 3.0;
 /// The torque-limited pendulum swing-up: from hanging down at rest to upright at rest over
 /// [`PENDULUM_HORIZON`] knots with `|tau| <= PENDULUM_TORQUE_LIMIT`, starting from zero torque.
 pub fn pendulum_swing_up(
-    solver: &mut Solver<2, 1>,
-    method: Method,
-    model: &Pendulum,
+    model: Pendulum,
     task: &PendulumTask,
-    options: &Options,
-) -> Result<Solution, DdpError> {
-    let x0 = SVector::<f64, 2>::zeros();
-    let us = [SVector::<f64, 1>::zeros(); PENDULUM_HORIZON];
+) -> Ocp<Pendulum, pendulum::Running, pendulum::Terminal, 2, 1> {
     let limit = SVector::<f64, 1>::new(PENDULUM_TORQUE_LIMIT);
-    let (running, terminal) = (
-        pendulum::Running::new(*task),
-        pendulum::Terminal::new(*task),
-    );
-    let problem = Problem::new(model, &running, &terminal).with_bounds(-limit, limit);
-    solver.solve(method, &problem, &x0, WarmStart::Controls(&us), options)
+    Ocp {
+        model,
+        running: pendulum::Running::new(*task),
+        terminal: pendulum::Terminal::new(*task),
+        bounds: Some((-limit, limit)),
+        x0: SVector::zeros(),
+        guess: vec![SVector::zeros(); PENDULUM_HORIZON],
+    }
 }
 
 /// Knots of the 7-link chain's reach: 1 s at the model's dt = 0.01.
 pub const CHAIN7_HORIZON: usize = 100;
 
-/// The 7-link chain's start: hanging straight down at rest (`q_0 = -pi/2`, every other joint
-/// straight), an equilibrium at zero torque.
-pub fn chain7_start() -> SVector<f64, 14> {
+/// The 7-link chain's reach (`models::chain7`, its `Reach` task): from hanging straight down
+/// at rest (`q_0 = -pi/2`, every other joint straight, an equilibrium at zero torque) to held
+/// out horizontally at rest over [`CHAIN7_HORIZON`] knots, from zero torques.
+pub fn chain7_reach() -> Ocp<chain7::Model, chain7::Running, chain7::Terminal, 14, 7> {
     let mut x0 = SVector::<f64, 14>::zeros();
     x0[0] = -std::f64::consts::FRAC_PI_2;
-    x0
-}
-
-/// The 7-link chain's reach (`models::chain7`, its `Reach` task): from [`chain7_start`] to
-/// held out horizontally at rest over [`CHAIN7_HORIZON`] knots, from zero torques.
-pub fn chain7_reach(
-    solver: &mut Solver<14, 7>,
-    method: Method,
-    options: &Options,
-) -> Result<Solution, DdpError> {
-    let us = [SVector::<f64, 7>::zeros(); CHAIN7_HORIZON];
-    let (running, terminal) = (chain7::Running::default(), chain7::Terminal::default());
-    let problem = Problem::new(&chain7::Model, &running, &terminal);
-    solver.solve(
-        method,
-        &problem,
-        &chain7_start(),
-        WarmStart::Controls(&us),
-        options,
-    )
+    Ocp {
+        model: chain7::Model,
+        running: chain7::Running::default(),
+        terminal: chain7::Terminal::default(),
+        bounds: None,
+        x0,
+        guess: vec![SVector::zeros(); CHAIN7_HORIZON],
+    }
 }
 
 /// Knots of the Panda's reach: 1 s at the model's 10 ms.
 pub const PANDA_HORIZON: usize = 100;
 
-/// The Panda's start: at rest in the reach's posture (`panda::Reach::posture`, Franka's
-/// "ready" pose, the tool pointing down in front of the base).
-pub fn panda_start() -> panda::State {
-    panda::State {
+/// The Panda's reach (`panda::Reach`'s default pose) from rest in the reach's posture
+/// (`panda::Reach::posture`, Franka's "ready" pose, the tool pointing down in front of the
+/// base) in [`PANDA_HORIZON`] knots, each torque within the URDF's effort limits
+/// (`panda::EFFORT_LIMIT`), starting from the gravity torques at the start (the controls that
+/// hold it still).
+pub fn panda_reach() -> Ocp<panda::Model, panda::Running, panda::Arrive, 14, 7> {
+    let start = panda::State {
         q: panda::Reach::default().posture,
         v: [0.0; 7],
-    }
-}
-
-/// The Panda's reach (`panda::Reach`'s default pose) from [`panda_start`] in [`PANDA_HORIZON`]
-/// knots, each torque within the URDF's effort limits (`panda::EFFORT_LIMIT`), starting from
-/// the gravity torques at the start (the controls that hold it still).
-pub fn panda_reach(
-    solver: &mut Solver<14, 7>,
-    method: Method,
-    options: &Options,
-) -> Result<Solution, DdpError> {
-    let start = panda_start();
+    };
     let hold = SVector::<f64, 7>::from(panda::gravity_torque(&start));
-    let us = [hold; PANDA_HORIZON];
-    let (running, arrive) = (panda::Running::default(), panda::Arrive::default());
     let limit = SVector::<f64, 7>::from(panda::EFFORT_LIMIT);
-    let model = panda::Model::default();
-    let problem = Problem::new(&model, &running, &arrive).with_bounds(-limit, limit);
-    solver.solve(
-        method,
-        &problem,
-        &start.to_vector(),
-        WarmStart::Controls(&us),
-        options,
-    )
+    Ocp {
+        model: panda::Model::default(),
+        running: panda::Running::default(),
+        terminal: panda::Arrive::default(),
+        bounds: Some((-limit, limit)),
+        x0: start.to_vector(),
+        guess: vec![hold; PANDA_HORIZON],
+    }
 }
 
 /// Knots of the quadrotor's flight: 1.4 s at the model's dt = 0.02, short enough that the
@@ -206,25 +206,21 @@ pub const QUADROTOR_MAX_THRUST: f64 = 3.1;
 /// by default) in [`QUADROTOR_HORIZON`] knots, each thrust within
 /// `[QUADROTOR_MIN_THRUST, QUADROTOR_MAX_THRUST]`, starting from the hover thrust `m g / 2`.
 pub fn quadrotor_flight(
-    solver: &mut Solver<6, 2>,
-    method: Method,
-    model: &Quadrotor,
+    model: Quadrotor,
     task: &QuadrotorTask,
-    options: &Options,
-) -> Result<Solution, DdpError> {
-    let x0 = SVector::<f64, 6>::zeros();
+) -> Ocp<Quadrotor, quadrotor::Running, quadrotor::Terminal, 6, 2> {
     let hover = 0.5 * model.m * QUADROTOR_G;
-    let us = [SVector::<f64, 2>::repeat(hover); QUADROTOR_HORIZON];
-    let (lower, upper) = (
-        SVector::<f64, 2>::repeat(QUADROTOR_MIN_THRUST),
-        SVector::<f64, 2>::repeat(QUADROTOR_MAX_THRUST),
-    );
-    let (running, terminal) = (
-        quadrotor::Running::new(*task),
-        quadrotor::Terminal::new(*task),
-    );
-    let problem = Problem::new(model, &running, &terminal).with_bounds(lower, upper);
-    solver.solve(method, &problem, &x0, WarmStart::Controls(&us), options)
+    Ocp {
+        model,
+        running: quadrotor::Running::new(*task),
+        terminal: quadrotor::Terminal::new(*task),
+        bounds: Some((
+            SVector::repeat(QUADROTOR_MIN_THRUST),
+            SVector::repeat(QUADROTOR_MAX_THRUST),
+        )),
+        x0: SVector::zeros(),
+        guess: vec![SVector::repeat(hover); QUADROTOR_HORIZON],
+    }
 }
 
 /// The samples of the HJB policy iteration on the Vamvoudakis-Lewis system: an 11 x 11 grid
@@ -238,18 +234,11 @@ pub fn hjb_samples() -> Vec<SVector<f64, 2>> {
 /// The input cost of the HJB problem: `R = 1`.
 pub const HJB_INPUT_COST: InputCost<1> = InputCost::Quadratic(SMatrix::<f64, 1, 1>::new(1.0));
 
-/// HJB policy iteration on the macro's Vamvoudakis-Lewis system and monomial basis
-/// (`models::vamvoudakis_lewis`) over [`hjb_samples`], from the admissible policy
-/// `u0 = -2 x2`. The exact weights are `(1/2, 0, 1, 0, ..., 0)` (`V* = x1^2 / 2 + x2^2`).
-pub fn hjb_policy_iteration() -> Result<HjbPiSolution, AdpError> {
-    policy_iteration(
-        &VamvoudakisLewis,
-        &Monomials,
-        &HJB_INPUT_COST,
-        &hjb_samples(),
-        |x| vector![-2.0 * x[1]],
-        &HjbPiOptions::default(),
-    )
+/// The admissible policy HJB policy iteration starts from on the Vamvoudakis-Lewis system
+/// (`models::vamvoudakis_lewis`): `u0 = -2 x2`. From it, over [`hjb_samples`] with the monomial
+/// basis, the exact weights are `(1/2, 0, 1, 0, ..., 0)` (`V* = x1^2 / 2 + x2^2`).
+pub fn hjb_initial_policy(x: &SVector<f64, 2>) -> SVector<f64, 1> {
+    vector![-2.0 * x[1]]
 }
 
 /// The MPC horizon of the cart-pole (2 s).
@@ -277,51 +266,104 @@ pub fn cartpole_mpc_task() -> Task {
     }
 }
 
-/// The cart-pole MPC's start: a 0.2 rad tilt at rest.
-fn cartpole_mpc_x0() -> SVector<f64, 4> {
-    vector![0.0, std::f64::consts::PI - 0.2, 0.0, 0.0]
+/// The cart-pole MPC scenario of `examples/mpc_cartpole.rs` and `examples/mpc_cartpole_track.rs`:
+/// hold the pole upright at the origin from a 0.2 rad tilt at rest, against
+/// [`cartpole_mpc_plant`] and two pushes (the pole's rate jumps by 1 rad/s at step 40, 2 s,
+/// the cart's velocity by -1 m/s at step 100, 5 s). The first solve starts from sitting
+/// upright (multiple shooting), not from the rollout of zero force, which falls over first.
+#[derive(Debug, Clone)]
+pub struct CartpoleMpc {
+    /// The controller's model.
+    pub model: Cartpole,
+    /// The plant it controls.
+    pub plant: Cartpole,
+    /// The stage cost ([`cartpole_mpc_task`]).
+    pub running: cartpole::Running,
+    /// The terminal cost.
+    pub terminal: cartpole::Terminal,
+    /// The plant's start.
+    pub x0: SVector<f64, 4>,
+    /// The first solve's states: upright at rest, [`MPC_HORIZON`]` + 1` of them.
+    pub upright: Vec<SVector<f64, 4>>,
+    /// The first solve's controls: zero force, [`MPC_HORIZON`] of them.
+    pub zero_force: Vec<SVector<f64, 1>>,
 }
 
-/// The pushes of the cart-pole MPC run: the pole's rate jumps by 1 rad/s at step 40 (2 s),
-/// the cart's velocity by -1 m/s at step 100 (5 s).
-fn cartpole_mpc_push(k: usize) -> SVector<f64, 4> {
-    match k {
-        40 => vector![0.0, 0.0, 0.0, 1.0],
-        100 => vector![0.0, 0.0, -1.0, 0.0],
-        _ => SVector::zeros(),
+impl Default for CartpoleMpc {
+    fn default() -> Self {
+        let task = cartpole_mpc_task();
+        Self {
+            model: Cartpole::default(),
+            plant: cartpole_mpc_plant(),
+            running: cartpole::Running::new(task),
+            terminal: cartpole::Terminal::new(task),
+            x0: vector![0.0, std::f64::consts::PI - 0.2, 0.0, 0.0],
+            upright: vec![SVector::from(task.target); MPC_HORIZON + 1],
+            zero_force: vec![SVector::zeros(); MPC_HORIZON],
+        }
     }
 }
 
-/// The cart-pole held upright at the origin by MPC (horizon [`MPC_HORIZON`], at most 5
-/// iterations per step) from a 0.2 rad tilt, against [`cartpole_mpc_plant`] and two pushes:
-/// the pole's rate jumps by 1 rad/s at step 40 (2 s), the cart's velocity by -1 m/s at step
-/// 100 (5 s). The first solve starts from sitting upright (multiple shooting), not from the
-/// rollout of zero force, which falls over first.
-pub fn cartpole_mpc(method: Method, steps: usize) -> Result<ClosedLoop<4, 1>, DdpError> {
-    let (model, plant) = (Cartpole::default(), cartpole_mpc_plant());
-    let task = cartpole_mpc_task();
-    let (running, terminal) = (cartpole::Running::new(task), cartpole::Terminal::new(task));
-    let problem = Problem::new(&model, &running, &terminal);
-    let options = Options {
-        max_iterations: 5,
-        ..Options::default()
-    };
-    let upright = [SVector::<f64, 4>::from(task.target); MPC_HORIZON + 1];
-    let mut mpc = Mpc::<4, 1>::new(MPC_HORIZON, method, options)
-        .with_initial_trajectory(&upright, &[SVector::zeros(); MPC_HORIZON])?;
-    mpc.closed_loop(&problem, &cartpole_mpc_x0(), steps, |x, u, k| {
-        plant.step(x, u) + cartpole_mpc_push(k)
-    })
+impl CartpoleMpc {
+    /// The plant's step `k`: the plant's dynamics, then the push of that step, if any.
+    pub fn plant_step(
+        &self,
+        x: &SVector<f64, 4>,
+        u: &SVector<f64, 1>,
+        k: usize,
+    ) -> SVector<f64, 4> {
+        let push = match k {
+            40 => vector![0.0, 0.0, 0.0, 1.0],
+            100 => vector![0.0, 0.0, -1.0, 0.0],
+            _ => SVector::zeros(),
+        };
+        self.plant.step(x, u) + push
+    }
+
+    /// The closed loop of `mpc_cartpole` for `steps` steps by `method` (horizon
+    /// [`MPC_HORIZON`], at most 5 iterations per step).
+    pub fn run(&self, method: Method, steps: usize) -> Result<ClosedLoop<4, 1>, DdpError> {
+        let problem = Problem::new(&self.model, &self.running, &self.terminal);
+        let options = Options {
+            max_iterations: 5,
+            ..Options::default()
+        };
+        let mut mpc = Mpc::<4, 1>::new(MPC_HORIZON, method, options)
+            .with_initial_trajectory(&self.upright, &self.zero_force)?;
+        mpc.closed_loop(&problem, &self.x0, steps, |x, u, k| {
+            self.plant_step(x, u, k)
+        })
+    }
+
+    /// The closed loop of `mpc_cartpole_track`: [`CartpoleMpc::run`] on a cart track of
+    /// half-length `p_max` ([`CartTrack`], stage and terminal rows) by [`ConstrainedMpc`];
+    /// `options` (see [`cartpole_mpc_track_options`]) say how each step's multipliers start.
+    pub fn run_on_track(
+        &self,
+        method: Method,
+        steps: usize,
+        p_max: f64,
+        options: AlOptions,
+    ) -> Result<ClosedLoop<4, 1>, DdpError> {
+        let track = CartTrack { p_max };
+        let problem = Problem::new(&self.model, &self.running, &self.terminal)
+            .with_constraints(&track, &track);
+        let mut mpc = ConstrainedMpc::<4, 1, 2, 2>::new(MPC_HORIZON, method, options);
+        mpc.set_initial_trajectory(&self.upright, &self.zero_force)?;
+        mpc.closed_loop(&problem, &self.x0, steps, |x, u, k| {
+            self.plant_step(x, u, k)
+        })
+    }
 }
 
-/// The cart-track limit of [`cartpole_mpc_track`] (m): the unconstrained run of
-/// [`cartpole_mpc`] drives the cart to 0.46 m from the origin after the second push.
+/// The cart-track limit of `mpc_cartpole_track` (m): the unconstrained run of
+/// [`CartpoleMpc::run`] drives the cart to 0.46 m from the origin after the second push.
 pub const TRACK_LIMIT: f64 = 0.3;
 
-/// The options of every step of [`cartpole_mpc_track`]: at most 5 inner iterations per inner
+/// The options of every step of `mpc_cartpole_track`: at most 5 inner iterations per inner
 /// solve and 8 outer iterations per step (a bounded step; with 4 the plant overran the track
 /// by 0.07 m from cold multipliers), the track met to 1e-4 m in the prediction, the
-/// multipliers started as `multipliers` says.
+/// multipliers started as `multipliers` says. Shared with its test and benchmark.
 pub fn cartpole_mpc_track_options(multipliers: MultiplierStart) -> AlOptions {
     AlOptions {
         inner: Options {
@@ -335,43 +377,15 @@ pub fn cartpole_mpc_track_options(multipliers: MultiplierStart) -> AlOptions {
     }
 }
 
-/// [`cartpole_mpc`] on a cart track of half-length `p_max` ([`CartTrack`], stage and terminal
-/// rows) by [`ConstrainedMpc`]: the same plant, pushes, weights and first guess; `options`
-/// (see [`cartpole_mpc_track_options`]) say how each step's multipliers start.
-pub fn cartpole_mpc_track(
-    method: Method,
-    steps: usize,
-    p_max: f64,
-    options: AlOptions,
-) -> Result<ClosedLoop<4, 1>, DdpError> {
-    let (model, plant) = (Cartpole::default(), cartpole_mpc_plant());
-    let task = cartpole_mpc_task();
-    let track = CartTrack { p_max };
-    let (running, terminal) = (cartpole::Running::new(task), cartpole::Terminal::new(task));
-    let problem = Problem::new(&model, &running, &terminal).with_constraints(&track, &track);
-    let upright = [SVector::<f64, 4>::from(task.target); MPC_HORIZON + 1];
-    let mut mpc = ConstrainedMpc::<4, 1, 2, 2>::new(MPC_HORIZON, method, options);
-    mpc.set_initial_trajectory(&upright, &[SVector::zeros(); MPC_HORIZON])?;
-    mpc.closed_loop(&problem, &cartpole_mpc_x0(), steps, |x, u, k| {
-        plant.step(x, u) + cartpole_mpc_push(k)
-    })
-}
-
 /// The cart-pole's upright equilibrium (at rest at the origin, pole up).
 pub const UPRIGHT: [f64; 4] = [0.0, std::f64::consts::PI, 0.0, 0.0];
 
-/// The infinite-horizon LQR design at the cart-pole's upright equilibrium, from the DSL's
-/// exact Jacobians of the discrete RK4 step there: `u = K (x - x*)` (seed 001's sign), with
-/// `Q = diag(1, 10, 0.1, 0.1)`, `R = 0.01` per step. Returns `K` and the closed-loop matrix
-/// `F_x + F_u K` of the linearisation.
-pub fn cartpole_upright_lqr(
-    model: &Cartpole,
-) -> Result<(SMatrix<f64, 1, 4>, SMatrix<f64, 4, 4>), LqrError> {
-    let (mut fx, mut fu) = (SMatrix::<f64, 4, 4>::zeros(), SMatrix::<f64, 4, 1>::zeros());
-    model.linearize(&SVector::from(UPRIGHT), &SVector::zeros(), &mut fx, &mut fu);
+/// The weights of the infinite-horizon LQR design at the cart-pole's upright equilibrium
+/// (`examples/cartpole_lqr.rs`, seed 001's sign `u = K (x - x*)`): `Q = diag(1, 10, 0.1, 0.1)`
+/// and `R = 0.01` per step.
+pub fn cartpole_upright_weights() -> (SMatrix<f64, 4, 4>, SMatrix<f64, 1, 1>) {
     let q = SMatrix::<f64, 4, 4>::from_diagonal(&vector![1.0, 10.0, 0.1, 0.1]);
-    let k = fixed::dare(&fx, &fu, &q, &SMatrix::<f64, 1, 1>::new(0.01))?.k;
-    Ok((k, fx + fu * k))
+    (q, SMatrix::<f64, 1, 1>::new(0.01))
 }
 
 /// Seed 000's five-state staged graph (states A..E = 0..4) as a deterministic

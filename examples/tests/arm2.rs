@@ -116,7 +116,9 @@ fn ddp_and_ilqr_reach_crocoddyls_optimum() {
         (Method::Ilqr, crocoddyl_stopping()),
     ] {
         let mut solver = Solver::<4, 2>::new(arm2_problem::HORIZON);
-        let sol = arm2_problem::solve(method, &mut solver, &options).unwrap();
+        let sol = arm2_problem::definition()
+            .solve(&mut solver, method, &options)
+            .unwrap();
         let what = format!("{} {options:?}: {sol:?}", method.name());
         assert!(sol.converged(), "{what}");
         let rel = (sol.cost - reference.cost).abs() / reference.cost;

@@ -23,7 +23,9 @@ fn ddp_and_ilqr_reach_ipopts_optimum_upright() {
     let mut solver = Solver::<4, 1>::new(CARTPOLE_HORIZON);
     let mut iterations = Vec::new();
     for method in Method::BOTH {
-        let sol = cartpole_swing_up(&mut solver, method, &model, &task, &options).unwrap();
+        let sol = cartpole_swing_up(model, &task)
+            .solve(&mut solver, method, &options)
+            .unwrap();
         assert!(sol.converged(), "{method:?}: {sol:?}");
         let rel = (sol.cost - IPOPT_COST).abs() / IPOPT_COST;
         assert!(
@@ -61,7 +63,9 @@ fn the_gauss_newton_fallback_reaches_the_same_optimum_sooner() {
             log: true,
             ..Options::default()
         };
-        let sol = cartpole_swing_up(&mut solver, Method::Ddp, &model, &task, &options).unwrap();
+        let sol = cartpole_swing_up(model, &task)
+            .solve(&mut solver, Method::Ddp, &options)
+            .unwrap();
         assert!(sol.converged(), "fallback {fallback}: {sol:?}");
         let rel = (sol.cost - IPOPT_COST).abs() / IPOPT_COST;
         assert!(rel < 1e-8, "fallback {fallback}: cost {}", sol.cost);

@@ -2,15 +2,20 @@
 //! cart-pole: the Jacobians are the step's exact ones (central differences), the closed loop of
 //! the linearisation is stable, and the gain balances the nonlinear model from a 0.3 rad tilt.
 
+use costate::lqr::fixed;
 use costate::model::Dynamics;
-use costate::nalgebra::SVector;
+use costate::nalgebra::{SMatrix, SVector};
 use costate_examples::models::cartpole::Cartpole;
-use costate_examples::problems::{UPRIGHT, cartpole_upright_lqr};
+use costate_examples::problems::{UPRIGHT, cartpole_upright_weights};
 
 #[test]
 fn the_lqr_gain_from_the_dsl_jacobians_balances_the_nonlinear_cart_pole() {
     let model = Cartpole::default();
-    let (k, closed) = cartpole_upright_lqr(&model).unwrap();
+    let (mut a, mut b) = (SMatrix::<f64, 4, 4>::zeros(), SMatrix::<f64, 4, 1>::zeros());
+    model.linearize(&SVector::from(UPRIGHT), &SVector::zeros(), &mut a, &mut b);
+    let (q, r) = cartpole_upright_weights();
+    let k = fixed::dare(&a, &b, &q, &r).unwrap().k;
+    let closed = a + b * k;
     let rho = closed
         .complex_eigenvalues()
         .iter()

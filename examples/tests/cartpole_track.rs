@@ -18,7 +18,9 @@ fn peer() -> serde_json::Value {
 fn sqp_converges_on_the_track_with_both_limits_binding() {
     let (model, task) = (Cartpole::default(), Task::default());
     let mut sqp = Sqp::<4, 1, 0>::new(CARTPOLE_HORIZON);
-    let sol = cartpole_track(&mut sqp, &model, &task, &Options::default()).unwrap();
+    let sol = cartpole_track(model, &task)
+        .solve(&mut sqp, &Options::default())
+        .unwrap();
     assert!(sol.converged(), "{sol:?}");
     assert!(sol.violation <= 1e-9 && sol.iterations <= 15, "{sol:?}");
     let max_p = sqp.states().iter().map(|x| x[0].abs()).fold(0.0, f64::max);

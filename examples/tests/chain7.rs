@@ -103,7 +103,9 @@ fn both_solvers_hold_the_chain_out_at_rest() {
     let mut solver = Solver::<14, 7>::new(CHAIN7_HORIZON);
     let mut costs = Vec::new();
     for method in Method::BOTH {
-        let sol = chain7_reach(&mut solver, method, &Options::default()).expect("solves");
+        let sol = chain7_reach()
+            .solve(&mut solver, method, &Options::default())
+            .expect("solves");
         assert!(sol.converged(), "{method:?}: {sol:?}");
         let x_t = solver.states()[CHAIN7_HORIZON];
         assert!(x_t.amax() < 1e-2, "{method:?}: final state {x_t}");

@@ -6,13 +6,14 @@
 //! linearisation at the origin gives the exact value's quadratic form.
 
 use costate::hjb::basis::{Basis, Monomials as HandWritten};
+use costate::hjb::policy_iteration::{HjbPiOptions, policy_iteration};
 use costate::hjb::systems::VamvoudakisLewis;
 use costate::hjb::{ControlAffine, ControlAffineJacobians};
 use costate::lqr::{ToNalgebra, care};
 use costate::model::check::{self, FdOptions};
 use costate::nalgebra::{SMatrix, SVector};
 use costate_examples::models::vamvoudakis_lewis::{self as vl, Model, Monomials, State};
-use costate_examples::problems::hjb_policy_iteration;
+use costate_examples::problems::{HJB_INPUT_COST, hjb_initial_policy, hjb_samples};
 
 /// A deterministic xorshift64 generator of points in `[-2, 2]^2`.
 struct Rng(u64);
@@ -139,7 +140,17 @@ fn linearize_adds_the_gain_jacobians_times_the_input() {
 
 #[test]
 fn policy_iteration_reaches_the_exact_weights() {
-    let s = hjb_policy_iteration().unwrap();
+    let (samples, options) = (hjb_samples(), HjbPiOptions::default());
+    let policy = hjb_initial_policy;
+    let s = policy_iteration(
+        &Model,
+        &Monomials,
+        &HJB_INPUT_COST,
+        &samples,
+        policy,
+        &options,
+    );
+    let s = s.unwrap();
     let mut exact = [0.0; 12];
     exact[0] = 0.5;
     exact[2] = 1.0;

@@ -10,8 +10,7 @@ use costate::nalgebra::SVector;
 use costate_examples::models::cartpole::{Cartpole, Task};
 use costate_examples::ocp::Method;
 use costate_examples::problems::{
-    CARTPOLE_HORIZON, cartpole_learned_options, cartpole_swing_up, cartpole_swing_up_learned,
-    learned_jacobian_error,
+    CARTPOLE_HORIZON, cartpole_learned_options, cartpole_swing_up, learned_jacobian_error,
 };
 
 /// Ipopt's optimal cost of the swing-up (`scripts/compare_cartpole_ipopt.py`).
@@ -25,17 +24,21 @@ fn learned_models_reach_the_exact_derivative_optimum_and_the_jacobians() {
         ..Options::default()
     };
     let mut exact = Solver::<4, 1>::new(CARTPOLE_HORIZON);
-    let sol_exact = cartpole_swing_up(&mut exact, Method::Ilqr, &model, &task, &options).unwrap();
+    let swing = cartpole_swing_up(model, &task);
+    let sol_exact = swing.solve(&mut exact, Method::Ilqr, &options).unwrap();
     assert!(sol_exact.converged());
     assert!((sol_exact.cost - IPOPT_COST).abs() < 1e-8 * IPOPT_COST);
 
     let learned_options = cartpole_learned_options();
     let mut learned = LearnedIlqr::<4, 1>::new(CARTPOLE_HORIZON, learned_options).unwrap();
     let mut trials = 0;
-    let sol = cartpole_swing_up_learned(&mut learned, &model, &task, |log, _| {
-        trials = log.rollouts;
-    })
-    .unwrap();
+    let sim = |x: &SVector<f64, 4>, u: &SVector<f64, 1>| model.step(x, u);
+    let (running, terminal) = (&swing.running, &swing.terminal);
+    let sol = learned
+        .solve_with(sim, running, terminal, &swing.x0, &swing.guess, |log, _| {
+            trials = log.rollouts;
+        })
+        .unwrap();
     assert_eq!(sol.status, Status::Converged, "{:?}", sol.log.last());
     // the bar is 5 %; the fits are accurate enough for far better
     let rel = (sol.cost - sol_exact.cost) / sol_exact.cost;

@@ -2,12 +2,12 @@
 //! a 20 % heavier pole and two pushes, by DDP and by iLQR, with every capped solve converged.
 
 use costate::ddp::Method;
-use costate_examples::problems::{MPC_STEPS, cartpole_mpc};
+use costate_examples::problems::{CartpoleMpc, MPC_STEPS};
 
 #[test]
 fn the_pole_stays_up_under_mismatch_and_pushes() {
     for solve in [Method::Ddp, Method::Ilqr] {
-        let run = cartpole_mpc(solve, MPC_STEPS).unwrap();
+        let run = CartpoleMpc::default().run(solve, MPC_STEPS).unwrap();
         let pi = std::f64::consts::PI;
         let max_tilt = run.states[1..]
             .iter()

@@ -7,9 +7,7 @@
 
 use costate::ddp::{Method, MultiplierStart};
 use costate::mpc::ClosedLoop;
-use costate_examples::problems::{
-    MPC_STEPS, TRACK_LIMIT, cartpole_mpc, cartpole_mpc_track, cartpole_mpc_track_options,
-};
+use costate_examples::problems::{CartpoleMpc, MPC_STEPS, TRACK_LIMIT, cartpole_mpc_track_options};
 
 /// How far the plant may go past the track limit (m).
 const TOLERANCE: f64 = 1e-3;
@@ -19,18 +17,16 @@ fn farthest(run: &ClosedLoop<4, 1>) -> f64 {
 }
 
 fn track(start: MultiplierStart) -> ClosedLoop<4, 1> {
-    cartpole_mpc_track(
-        Method::Ddp,
-        MPC_STEPS,
-        TRACK_LIMIT,
-        cartpole_mpc_track_options(start),
-    )
-    .unwrap()
+    let options = cartpole_mpc_track_options(start);
+    let scenario = CartpoleMpc::default();
+    scenario
+        .run_on_track(Method::Ddp, MPC_STEPS, TRACK_LIMIT, options)
+        .unwrap()
 }
 
 #[test]
 fn the_track_holds_the_pole_stays_up_and_warm_multipliers_save_inner_iterations() {
-    let free = cartpole_mpc(Method::Ddp, MPC_STEPS).unwrap();
+    let free = CartpoleMpc::default().run(Method::Ddp, MPC_STEPS).unwrap();
     assert!(farthest(&free) > TRACK_LIMIT + 0.1, "{}", farthest(&free));
     let pi = std::f64::consts::PI;
     let total = |run: &ClosedLoop<4, 1>| run.iterations.iter().sum::<usize>();

@@ -13,7 +13,9 @@ fn ddp_reaches_the_pose_within_the_torque_limits() {
         max_iterations: 200,
         ..Options::default()
     };
-    let solution = panda_reach(&mut solver, Method::Ddp, &options).expect("a solve");
+    let solution = panda_reach()
+        .solve(&mut solver, Method::Ddp, &options)
+        .expect("a solve");
     assert!(solution.converged(), "{solution:?}");
     let last = State::from_vector(&solver.states()[PANDA_HORIZON]);
     let (tool, reach) = (

@@ -19,7 +19,9 @@ fn both_solvers_swing_up_within_the_torque_limit() {
     let mut solver = Solver::<2, 1>::new(PENDULUM_HORIZON);
     let mut costs = Vec::new();
     for method in Method::BOTH {
-        let sol = pendulum_swing_up(&mut solver, method, &model, &task, &options).unwrap();
+        let sol = pendulum_swing_up(model, &task)
+            .solve(&mut solver, method, &options)
+            .unwrap();
         assert!(sol.converged(), "{method:?}: {sol:?}");
         let e = solver.states()[PENDULUM_HORIZON] - target;
         assert!(e[0].abs() < 0.05 && e[1].abs() < 0.1, "{method:?}: {e}");

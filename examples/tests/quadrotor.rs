@@ -130,7 +130,9 @@ fn both_solvers_fly_to_the_goal_within_the_thrust_bounds() {
     let mut solver = Solver::<6, 2>::new(QUADROTOR_HORIZON);
     let mut costs = Vec::new();
     for method in Method::BOTH {
-        let sol = quadrotor_flight(&mut solver, method, &model, &task, &options).unwrap();
+        let sol = quadrotor_flight(model, &task)
+            .solve(&mut solver, method, &options)
+            .unwrap();
         assert!(sol.converged(), "{method:?}: {sol:?}");
         let e = solver.states()[QUADROTOR_HORIZON] - target;
         assert!(e.amax() < 5e-3, "{method:?}: goal error {e}");

@@ -74,7 +74,9 @@ fn ddp_and_ilqr_reach_crocoddyls_optimum() {
         let croc = reference_trajectory::<3, 2>(&format!("unicycle_T{horizon}")).unwrap();
         for method in Method::BOTH {
             let mut solver = Solver::<3, 2>::new(horizon);
-            let sol = unicycle_problem::solve(method, &mut solver, &Options::default()).unwrap();
+            let sol = unicycle_problem::definition(horizon)
+                .solve(&mut solver, method, &Options::default())
+                .unwrap();
             let what = format!("{} T = {horizon}: {sol:?}", method.name());
             assert!(sol.converged(), "{what}");
             let rel = (sol.cost - reference.cost).abs() / reference.cost;
@@ -106,7 +108,9 @@ fn with_crocoddyls_stopping_rule_ilqr_takes_its_iterations() {
         let reference = unicycle_problem::reference(horizon).unwrap();
         for method in Method::BOTH {
             let mut solver = Solver::<3, 2>::new(horizon);
-            let sol = unicycle_problem::solve(method, &mut solver, &crocoddyl_stopping()).unwrap();
+            let sol = unicycle_problem::definition(horizon)
+                .solve(&mut solver, method, &crocoddyl_stopping())
+                .unwrap();
             let what = format!("{} T = {horizon}: {sol:?}", method.name());
             assert!(sol.converged(), "{what}");
             let rel = (sol.cost - reference.cost).abs() / reference.cost;

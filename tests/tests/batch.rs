@@ -18,7 +18,8 @@ fn swing_up_bits(solver: &mut Solver<4, 1>, mp: &f64) -> (Solution, Vec<u64>) {
         max_iterations: 60,
         ..Options::default()
     };
-    let sol = cartpole_swing_up(solver, Method::Ddp, &model, &Task::default(), &options)
+    let sol = cartpole_swing_up(model, &Task::default())
+        .solve(solver, Method::Ddp, &options)
         .expect("well-formed problem");
     let bits = solver
         .states()

@@ -139,34 +139,68 @@ pub mod rocket_orbit {
     }
 
     impl Transfer {
+        /// Runs `solve` on `solver` and times it.
+        pub fn timed(
+            mut solver: AlSolver<4, 1, 0, 2>,
+            solve: impl FnOnce(&mut AlSolver<4, 1, 0, 2>) -> Result<AlSolution, DdpError>,
+        ) -> Result<Self, DdpError> {
+            let start = Instant::now();
+            let solution = solve(&mut solver)?;
+            let solve_ms = start.elapsed().as_secs_f64() * 1e3;
+            Ok(Self {
+                solver,
+                solution,
+                solve_ms,
+            })
+        }
+
         /// The final radius `r_T`.
         pub fn r_final(&self) -> f64 {
             self.solver.solver().states()[HORIZON][0]
         }
     }
 
+    /// The transfer as the solvers see it: the model, no running cost (the objective is the
+    /// final radius alone), the start [`X0`] and [`PHI_GUESS`] at every step. Shared by
+    /// `examples/rocket.rs` (the augmented Lagrangian), `examples/rocket_sqp.rs` (SQP) and
+    /// their tests.
+    #[derive(Debug, Clone)]
+    pub struct OrbitTransfer {
+        /// The dynamics.
+        pub model: rocket::Model,
+        /// The stage cost: zero.
+        pub none: QuadraticCost<4, 1>,
+        /// The start.
+        pub x0: SVector<f64, 4>,
+        /// The first guess: tangential thrust, [`PHI_GUESS`] at every step.
+        pub guess: Vec<SVector<f64, 1>>,
+    }
+
+    impl Default for OrbitTransfer {
+        fn default() -> Self {
+            Self {
+                model: rocket::Model,
+                none: QuadraticCost::new(SMatrix::zeros(), SMatrix::zeros()),
+                x0: SVector::from(X0),
+                guess: vec![SVector::<f64, 1>::new(PHI_GUESS); HORIZON],
+            }
+        }
+    }
+
     /// Solves the transfer by the augmented Lagrangian around DDP (`second_order`) or around
-    /// Gauss-Newton iLQR, from [`PHI_GUESS`] at every step.
+    /// Gauss-Newton iLQR, from [`PHI_GUESS`] at every step: what `examples/rocket.rs` shows,
+    /// for its tests and `examples/rocket_sqp.rs`'s comparison.
     pub fn solve(second_order: bool, options: &AlOptions) -> Result<Transfer, DdpError> {
-        let model = rocket::Model;
-        // no running cost: the objective is the final radius alone
-        let none = QuadraticCost::new(SMatrix::zeros(), SMatrix::zeros());
-        let problem = Problem::new(&model, &none, &rocket::FinalRadius)
+        let transfer = OrbitTransfer::default();
+        let problem = Problem::new(&transfer.model, &transfer.none, &rocket::FinalRadius)
             .with_constraints(&Unconstrained, &CircularOrbit);
-        let x0 = SVector::from(X0);
-        let us = vec![SVector::<f64, 1>::new(PHI_GUESS); HORIZON];
-        let mut solver = AlSolver::new(HORIZON);
-        let start = Instant::now();
-        let solution = if second_order {
-            solver.ddp(&problem, &x0, WarmStart::Controls(&us), options)?
-        } else {
-            solver.ilqr(&problem, &x0, WarmStart::Controls(&us), options)?
-        };
-        let solve_ms = start.elapsed().as_secs_f64() * 1e3;
-        Ok(Transfer {
-            solver,
-            solution,
-            solve_ms,
+        let (x0, warm) = (&transfer.x0, WarmStart::Controls(&transfer.guess));
+        Transfer::timed(AlSolver::new(HORIZON), |solver| {
+            if second_order {
+                solver.ddp(&problem, x0, warm, options)
+            } else {
+                solver.ilqr(&problem, x0, warm, options)
+            }
         })
     }
 }
