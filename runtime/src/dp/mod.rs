@@ -15,6 +15,20 @@
 //! | [`QTable`], [`q_learning`], [`TableSimulator`] | TD updates on recorded or simulated episodes, epsilon-greedy | 004 (the TD gridworld) |
 //! | [`gridworld::stochastic_gridworld`] | a seeded stochastic gridworld defined by an integer hash (tests, benchmarks, SciPy comparison) | |
 //!
+//! ```
+//! use costate::dp::{TableBuilder, backward_induction};
+//! // state 0 may stay (reward 0) or move to 1 (reward 1); state 1 stays, earning 2 a stage
+//! let mut b = TableBuilder::new(2);
+//! b.action(0, 0.0, [(0, 1.0)])?;
+//! b.action(0, 1.0, [(1, 1.0)])?;
+//! b.action(1, 2.0, [(1, 1.0)])?;
+//! let table = b.build()?;
+//! let s = backward_induction(&table, 3, 1.0, &[0.0, 0.0])?;
+//! assert_eq!(s.values[0], [5.0, 6.0]);
+//! assert_eq!(s.policy[0][0], 1); // move at once
+//! # Ok::<(), costate::dp::DpError>(())
+//! ```
+//!
 //! Conventions: rewards are maximised (for costs, store `-cost`); an action is an index into
 //! its state's actions (states may have different numbers of actions); a policy is one `u32`
 //! action per state; ties go to the lowest action index. A table is checked once when built:
