@@ -15,6 +15,20 @@
 //! | [`QTable`], [`q_learning`], [`TableSimulator`] | TD updates on recorded or simulated episodes, epsilon-greedy | 004 (the TD gridworld) |
 //! | [`gridworld::stochastic_gridworld`] | a seeded stochastic gridworld defined by an integer hash (tests, benchmarks, SciPy comparison) | |
 //!
+//! ```
+//! use costate::dp::{TableBuilder, backward_induction};
+//! // state 0 may stay (reward 0) or move to 1 (reward 1); state 1 stays, earning 2 a stage
+//! let mut b = TableBuilder::new(2);
+//! b.action(0, 0.0, [(0, 1.0)])?;
+//! b.action(0, 1.0, [(1, 1.0)])?;
+//! b.action(1, 2.0, [(1, 1.0)])?;
+//! let table = b.build()?;
+//! let s = backward_induction(&table, 3, 1.0, &[0.0, 0.0])?;
+//! assert_eq!(s.values[0], [5.0, 6.0]);
+//! assert_eq!(s.policy[0][0], 1); // move at once
+//! # Ok::<(), costate::dp::DpError>(())
+//! ```
+//!
 //! Conventions: rewards are maximised (for costs, store `-cost`); an action is an index into
 //! its state's actions (states may have different numbers of actions); a policy is one `u32`
 //! action per state; ties go to the lowest action index. A table is checked once when built:
@@ -26,15 +40,8 @@
 //! tables, such as grids, walk fixed-size chunks with the successor count and four actions as
 //! constants, and a branch-free maximum). Each `f32` successor takes 8 bytes (`u32` index and
 //! probability interleaved), an `f64` one 16 (with padding), a reward 8; with `f32`
-//! probabilities every product and sum is still taken in `f64`. On the seeded 1,000 x 1,000
-//! gridworld (10^6 states, 4 actions, 3 successors; `scripts/compare_dp.py`, CPU time on a
-//! loaded 2-core machine, median of 3 side-by-side runs) one sweep took 24.4 ms with `f32`
-//! probabilities and 30.5 ms with `f64`, against 67.0 ms for SciPy 1.17.1's CSR product plus
-//! the maximum over actions (0.36x and 0.46x; per run 0.32x to 0.39x for `f32`), with
-//! bit-identical values after 20 sweeps. The memory-bandwidth bound (144 MB moved per `f32`
-//! sweep over the 9.2 GB/s read bandwidth measured in the same process) is 15.6 ms: the `f32`
-//! sweep is at 1.56x of it (1.48x to 1.6x per run: partly compute, about 10 ns per state in
-//! cache), the `f64` one (240 MB) at 1.17x of its own.
+//! probabilities every product and sum is still taken in `f64`. Measured against SciPy's CSR
+//! product and against the memory-bandwidth bound: `docs/dp.md`.
 
 mod error;
 
