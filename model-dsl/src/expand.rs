@@ -729,6 +729,9 @@ fn dynamics_parts<'g>(
             },
         )?);
     }
+    if np > 0 {
+        parts.impls.push(parameters_impl(model, ty, np));
+    }
     parts.impls.push(match mode {
         Mode::Discrete => discrete_impls(model, ty, (nx, nu, np)),
         Mode::Stages { integrator } => stage_impls(model, ty, (nx, nu, np), integrator),
@@ -740,6 +743,26 @@ fn dynamics_parts<'g>(
 fn declared_names(model: &Model) -> [Vec<String>; 3] {
     [Role::State, Role::Control, Role::Params]
         .map(|role| model.by_role(role).map(|s| s.names()).unwrap_or_default())
+}
+
+/// `Parameters` on the model type: once, whichever parametric families the mode implements
+/// (stage mode has both the ODE's and the discrete map's), so `model.parameters()` names one
+/// method.
+fn parameters_impl(model: &Model, ty: &syn::Ident, np: usize) -> TokenStream {
+    let na = quote!(__costate::nalgebra);
+    let np_l = lit(np);
+    let [_, _, names] = declared_names(model);
+    quote! {
+        impl __costate::model::Parameters<#np_l> for #ty {
+            const PARAMETER_NAMES: [&'static str; #np_l] = [#(#names),*];
+            fn parameters(&self) -> #na::SVector<f64, #np_l> {
+                self.to_vector()
+            }
+            fn set_parameters(&mut self, p: &#na::SVector<f64, #np_l>) {
+                *self = Self::from_vector(p);
+            }
+        }
+    }
 }
 
 /// One family of model traits: the discrete map's (`Dynamics`, `SecondOrderDynamics`,
@@ -797,7 +820,8 @@ impl TraitFamily {
 type Bodies = [TokenStream; 4];
 
 /// A family's implementations on the model type `ty`: the first- and second-order traits,
-/// and the parametric one if the model has parameters.
+/// and the parametric one (its Jacobian; the values are [`parameters_impl`]'s) if the model
+/// has parameters.
 fn trait_impls(
     model: &Model,
     ty: &syn::Ident,
@@ -811,7 +835,7 @@ fn trait_impls(
     let [f_value, f_jacobians, f_hessian, f_parameters] =
         family.methods.map(|m| format_ident!("{m}"));
     let weight = format_ident!("{}", family.weight);
-    let [state, control, param_names] = declared_names(model);
+    let [state, control, _] = declared_names(model);
     let names = family.names.then(|| {
         quote! {
             const STATE_NAMES: [&'static str; #nx_l] = [#(#state),*];
@@ -852,13 +876,6 @@ fn trait_impls(
         let np_l = lit(np);
         out.extend(quote! {
             impl #parametric<#nx_l, #nu_l, #np_l> for #ty {
-                const PARAMETER_NAMES: [&'static str; #np_l] = [#(#param_names),*];
-                fn parameters(&self) -> #na::SVector<f64, #np_l> {
-                    self.to_vector()
-                }
-                fn set_parameters(&mut self, p: &#na::SVector<f64, #np_l>) {
-                    *self = Self::from_vector(p);
-                }
                 fn #f_parameters(
                     &self,
                     x: &#na::SVector<f64, #nx_l>,

@@ -141,8 +141,9 @@ mod tests;
 /// type per cost, residual and constraint named after its fn, per struct `LEN`, `NAMES`, `to_array`,
 /// `from_array` (and nalgebra `to_vector`, `from_vector`), the plain discrete `step(x, u,
 /// p)` (and, for a Lagrangian model, its state derivative `rate(x, u, p)`), a `kernels` module of straight-line functions, and implementations of
-/// `costate::model::{Dynamics, SecondOrderDynamics, ParametricDynamics, StageCost,
-/// TerminalCost}` (the last two for each cost) and `{StageConstraint, TerminalConstraint}`
+/// `costate::model::{Dynamics, SecondOrderDynamics, ParametricDynamics, Parameters,
+/// StageCost, TerminalCost}` (the parametric two where the model has `#[params]`, the last two
+/// for each cost) and `{StageConstraint, TerminalConstraint}`
 /// (for each constraint: kernels `{name}_value` and `{name}_jacobians`) and
 /// `{StageResidual, TerminalResidual}` (for each residual cost: kernels `{name}_residual`
 /// and `{name}_residual_jacobians`) that call them. A control-affine model gets
@@ -176,7 +177,8 @@ mod tests;
 ///   with the ODE composed with itself four times (RK4).
 /// - `derivatives = stages`: only the ODE's kernels are generated (`rate`, `rate_jacobians`,
 ///   `rate_lambda_hessian`, `rate_parameter_jacobian`; the model implements
-///   `costate::model::ode::{Ode, SecondOrderOde, ParametricOde}`), and the dynamics traits
+///   `costate::model::ode::{Ode, SecondOrderOde, ParametricOde}` and, once for both
+///   families, `costate::model::Parameters`), and the dynamics traits
 ///   call the runtime integrator, which propagates forward sensitivities through the stages
 ///   and, for the second order, the stages' adjoints (`costate::model::ode` has the method).
 ///   The generated code is that of one ODE evaluation and its derivatives.

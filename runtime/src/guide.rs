@@ -85,6 +85,11 @@
 //!     let opts = model::check::FdOptions::default();
 //!     model::check::dynamics(&model, &x, &u, &opts)?.ensure(1e-6)?;
 //!     model::check::second_order(&model, &x, &u, &SVector::from([1.0, -2.0]), &opts)?.ensure(1e-6)?;
+//!     // the run-time parameters as one vector (`Parameters`), as system identification moves
+//!     // them, and their Jacobian `dF/dp`
+//!     assert_eq!(<Pendulum as Parameters<3>>::PARAMETER_NAMES, ["m", "l", "b"]);
+//!     assert_eq!(model.parameters(), SVector::from([1.0, 1.0, 0.1]));
+//!     model::check::parameters(&model, &x, &u, &opts)?.ensure(1e-6)?;
 //!
 //!     // 4. Solve: a torque-limited swing-up by DDP (iLQR: `solver.ilqr`), 250 knots.
 //!     let horizon = 250;

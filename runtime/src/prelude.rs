@@ -17,7 +17,7 @@ pub use crate::ddp::AlSolver;
 pub use crate::ddp::{Fixed, Method, Options, Problem, Solver, Status, WarmStart};
 pub use crate::model;
 pub use crate::model::{
-    ConstraintKind, Dynamics, LinearDynamics, ParametricDynamics, QuadraticCost,
+    ConstraintKind, Dynamics, LinearDynamics, Parameters, ParametricDynamics, QuadraticCost,
     QuadraticTerminalCost, SecondOrderDynamics, StageConstraint, StageCost, StageResidual,
     TerminalConstraint, TerminalCost, TerminalResidual,
 };

@@ -3,8 +3,9 @@
 
 use costate::model::check::{self, Block, CheckError, FdOptions};
 use costate::model::{
-    Dynamics, LinearDynamics, ParametricDynamics, QuadraticCost, QuadraticTerminalCost, StageCost,
-    StageDerivatives, StageResidual, TerminalCost, TerminalDerivatives, TerminalResidual,
+    Dynamics, LinearDynamics, Parameters, ParametricDynamics, QuadraticCost, QuadraticTerminalCost,
+    StageCost, StageDerivatives, StageResidual, TerminalCost, TerminalDerivatives,
+    TerminalResidual,
 };
 use nalgebra::{SMatrix, SVector, matrix, vector};
 
@@ -416,7 +417,7 @@ fn non_finite_input_and_output_are_reported_not_passed() {
         ["theta", "omega"]
     );
     assert_eq!(
-        <Pendulum as ParametricDynamics<2, 1, 2>>::PARAMETER_NAMES,
+        <Pendulum as Parameters<2>>::PARAMETER_NAMES,
         ["g_over_l", "damping"]
     );
 }

@@ -8,7 +8,8 @@
 //! also for the 3-link chain, whose unrolled mode is too slow to expand in a default test run.
 
 use costate::model::check::{self, FdOptions};
-use costate::model::{Dynamics, ParametricDynamics, SecondOrderDynamics};
+use costate::model::ode::ParametricOde;
+use costate::model::{Dynamics, Parameters, ParametricDynamics, SecondOrderDynamics};
 use costate::nalgebra::{SMatrix, SVector};
 use costate_tests::modes::{
     arm2_stages, arm2_unrolled, cartpole_euler_stages, cartpole_euler_unrolled, cartpole_stages,
@@ -217,9 +218,25 @@ fn cartpole_modes_agree_and_match_the_plain_step() {
         assert!(r.ensure(1e-6).is_ok(), "{r}");
     }
     assert_eq!(
-        <cartpole_stages::Cartpole as ParametricDynamics<4, 1, 3>>::PARAMETER_NAMES,
+        <cartpole_stages::Cartpole as Parameters<3>>::PARAMETER_NAMES,
         ["mc", "mp", "l"]
     );
+    // a stage-mode model is both an ODE and a discrete map with parameters: with both
+    // parametric traits in scope, `parameters()` is still one method (it was two, and the call
+    // ambiguous), and setting them moves both families' Jacobians
+    let mut moved = a;
+    moved.set_parameters(&SVector::from([2.0, 0.5, 0.9]));
+    assert_eq!(moved.parameters(), SVector::from([2.0, 0.5, 0.9]));
+    let (x, u) = cartpole_point(&mut rng);
+    let (mut fp, mut gp, mut rp) = (
+        SMatrix::<f64, 4, 3>::zeros(),
+        SMatrix::zeros(),
+        SMatrix::zeros(),
+    );
+    ParametricDynamics::parameter_jacobian(&moved, &x, &u, &mut fp);
+    ParametricDynamics::parameter_jacobian(&a, &x, &u, &mut gp);
+    moved.rate_parameter_jacobian(&x, &u, &mut rp);
+    assert!(fp != gp && rp.iter().all(|v| v.is_finite()));
 }
 
 #[test]

@@ -2,8 +2,8 @@
 //! counting global allocator (it counts per thread).
 
 use costate::model::{
-    Dynamics, ParametricDynamics, SecondOrderDynamics, StageCost, StageDerivatives, TerminalCost,
-    TerminalDerivatives,
+    Dynamics, Parameters, ParametricDynamics, SecondOrderDynamics, StageCost, StageDerivatives,
+    TerminalCost, TerminalDerivatives,
 };
 use costate::nalgebra::{SMatrix, SVector};
 use costate_tests::{cartpole, lagrangian_pendulum, pendulum, unicycle};
@@ -112,7 +112,7 @@ fn stage_mode_trait_methods_allocate_nothing() {
         sink += m.linearize(&x, &u, &mut fx, &mut fu)[0];
         m.lambda_hessian(&x, &u, &lam, &mut hxx, &mut hux, &mut huu);
         m.parameter_jacobian(&x, &u, &mut fp);
-        sink += ParametricDynamics::parameters(&m)[0];
+        sink += m.parameters()[0];
     });
     assert!(sink.is_finite() && hxx == hxx.transpose() && fp.iter().all(|v| v.is_finite()));
     assert_eq!(info.count_total, 0, "stage-mode trait methods allocated");

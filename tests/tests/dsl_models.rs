@@ -4,8 +4,8 @@
 //! models (`costate_codegen::models`).
 
 use costate::model::{
-    Dynamics, ParametricDynamics, SecondOrderDynamics, StageCost, StageDerivatives, TerminalCost,
-    TerminalDerivatives,
+    Dynamics, Parameters, ParametricDynamics, SecondOrderDynamics, StageCost, StageDerivatives,
+    TerminalCost, TerminalDerivatives,
 };
 use costate::nalgebra::{SMatrix, SVector};
 use costate_codegen::{Graph, models};
@@ -272,7 +272,7 @@ fn cartpole_parameter_jacobian_matches_differences() {
         l: 0.7,
     };
     assert_eq!(
-        <cartpole::Cartpole as ParametricDynamics<4, 1, 3>>::PARAMETER_NAMES,
+        <cartpole::Cartpole as Parameters<3>>::PARAMETER_NAMES,
         ["mc", "mp", "l"]
     );
     let mut rng = Rng(7);

@@ -36,7 +36,7 @@ use nalgebra::{SMatrix, SVector};
 
 use super::ode::{Ode, ParametricOde, SecondOrderOde};
 use super::{
-    Dynamics, ParametricDynamics, SecondOrderDynamics, StageConstraint, StageCost,
+    Dynamics, Parameters, ParametricDynamics, SecondOrderDynamics, StageConstraint, StageCost,
     StageDerivatives, StageResidual, TerminalConstraint, TerminalCost, TerminalDerivatives,
     TerminalResidual,
 };
@@ -379,7 +379,8 @@ pub fn second_order<const NX: usize, const NU: usize, M: SecondOrderDynamics<NX,
 }
 
 /// Checks [`ParametricDynamics::parameter_jacobian`] at `(x, u)` and the model's current
-/// parameters, by differences over clones of the model with moved parameters: block `[Fp]`.
+/// parameters, by differences over clones of the model whose parameters are moved by
+/// [`Parameters::set_parameters`]: block `[Fp]`.
 pub fn parameters<const NX: usize, const NU: usize, const NP: usize, M>(
     model: &M,
     x: &SVector<f64, NX>,
@@ -442,11 +443,7 @@ impl<O: SecondOrderOde<NX, NU>, const NX: usize, const NU: usize> SecondOrderDyn
     }
 }
 
-impl<O, const NX: usize, const NU: usize, const NP: usize> ParametricDynamics<NX, NU, NP>
-    for Rate<O>
-where
-    O: ParametricOde<NX, NU, NP>,
-{
+impl<O: Parameters<NP>, const NP: usize> Parameters<NP> for Rate<O> {
     fn parameters(&self) -> SVector<f64, NP> {
         self.0.parameters()
     }
@@ -454,7 +451,13 @@ where
     fn set_parameters(&mut self, p: &SVector<f64, NP>) {
         self.0.set_parameters(p);
     }
+}
 
+impl<O, const NX: usize, const NU: usize, const NP: usize> ParametricDynamics<NX, NU, NP>
+    for Rate<O>
+where
+    O: ParametricOde<NX, NU, NP>,
+{
     fn parameter_jacobian(
         &self,
         x: &SVector<f64, NX>,

@@ -3,6 +3,7 @@
 
 use nalgebra::{SMatrix, SVector};
 
+use super::Parameters;
 use super::products::mul;
 
 /// A discrete-time map `x+ = F(x, u)` with its Jacobians: what every trajectory solver needs.
@@ -76,19 +77,11 @@ pub trait SecondOrderDynamics<const NX: usize, const NU: usize>: Dynamics<NX, NU
 
 /// Dynamics that depend on run-time parameters `p` (masses, lengths, gains), with the
 /// parameter Jacobian `dF/dp`: for system identification (fitting `p` to data by
-/// Gauss-Newton) and for sensitivities of an optimal trajectory to the model.
+/// Gauss-Newton) and for sensitivities of an optimal trajectory to the model. The parameters
+/// themselves are read and replaced through [`Parameters`].
 pub trait ParametricDynamics<const NX: usize, const NU: usize, const NP: usize>:
-    Dynamics<NX, NU>
+    Dynamics<NX, NU> + Parameters<NP>
 {
-    /// Names of the parameters, in the order of [`ParametricDynamics::parameters`].
-    const PARAMETER_NAMES: [&'static str; NP] = ["p"; NP];
-
-    /// The current parameter values.
-    fn parameters(&self) -> SVector<f64, NP>;
-
-    /// Replaces the parameter values.
-    fn set_parameters(&mut self, p: &SVector<f64, NP>);
-
     /// Writes every entry of `fp = dF/dp` at `(x, u)` and the current parameters.
     fn parameter_jacobian(
         &self,

@@ -6,7 +6,8 @@
 //! |---|---|---|
 //! | [`Dynamics`] | discrete map `x+ = F(x, u)`, its Jacobians `fx`, `fu` | iLQR, DDP, MPC, linearisation for LQR |
 //! | [`SecondOrderDynamics`] | the blocks `hxx, hux, huu` of the Hessian of `lambda' F` | DDP |
-//! | [`ParametricDynamics`] | run-time parameters `p`, the Jacobian `fp = dF/dp` | system identification, sensitivities |
+//! | [`Parameters`] | run-time parameters `p` (masses, lengths) as one vector: read, replace, name | both parametric traits below |
+//! | [`ParametricDynamics`] | the Jacobian `fp = dF/dp` of a model with [`Parameters`] | system identification, sensitivities |
 //! | [`ode::Ode`], [`ode::SecondOrderOde`], [`ode::ParametricOde`] | a continuous model `xdot = f(x, u)`: `f_x`, `f_u`, the Hessian of `mu' f`, `f_p`; [`ode::Discretised`] integrates it (Euler, semi-implicit Euler, RK4) into the three traits above, with sensitivities through the stages | the macro's `derivatives = stages`, hand-written continuous models |
 //! | [`StageCost`], [`TerminalCost`] | `l(x, u, t)`, `lf(x)`: value, gradient, exact Hessian | every solver |
 //! | [`StageResidual`], [`TerminalResidual`] | costs written as `0.5 r' W r`: `r`, its Jacobians, `W`, the Gauss-Newton Hessian | iLQR with Gauss-Newton Hessians |
@@ -96,6 +97,7 @@ mod cost;
 mod dynamics;
 pub mod kernels;
 pub mod ode;
+mod parameters;
 mod per_knot;
 mod products;
 
@@ -105,4 +107,5 @@ pub use cost::{
     TerminalDerivatives, TerminalResidual,
 };
 pub use dynamics::{Dynamics, LinearDynamics, ParametricDynamics, SecondOrderDynamics};
+pub use parameters::Parameters;
 pub use per_knot::{PerKnot, PerKnotError};

@@ -107,7 +107,7 @@
 
 use nalgebra::{SMatrix, SVector};
 
-use super::{Dynamics, ParametricDynamics, SecondOrderDynamics};
+use super::{Dynamics, Parameters, ParametricDynamics, SecondOrderDynamics};
 
 /// A continuous model `xdot = f(x, u)` with its Jacobians: what the integrators of this
 /// module need for a step and its first derivatives.
@@ -144,21 +144,12 @@ pub trait SecondOrderOde<const NX: usize, const NU: usize>: Ode<NX, NU> {
     );
 }
 
-/// A continuous model with run-time parameters `p` and the parameter Jacobian `df/dp`.
-///
-/// The accessors mirror [`ParametricDynamics`]'s, so [`Discretised`] can forward them; a type
-/// implementing both traits (as the macro's models in stage mode do) is called as
-/// `ParametricDynamics::parameters(&model)` where both traits are in scope.
-pub trait ParametricOde<const NX: usize, const NU: usize, const NP: usize>: Ode<NX, NU> {
-    /// Names of the parameters, in the order of [`ParametricOde::parameters`].
-    const PARAMETER_NAMES: [&'static str; NP] = ["p"; NP];
-
-    /// The current parameter values.
-    fn parameters(&self) -> SVector<f64, NP>;
-
-    /// Replaces the parameter values.
-    fn set_parameters(&mut self, p: &SVector<f64, NP>);
-
+/// A continuous model with run-time parameters `p` (read and replaced through
+/// [`Parameters`]) and the parameter Jacobian `df/dp`. [`Discretised`] forwards the
+/// parameters and integrates `df/dp` into [`ParametricDynamics`]'s `dF/dp`.
+pub trait ParametricOde<const NX: usize, const NU: usize, const NP: usize>:
+    Ode<NX, NU> + Parameters<NP>
+{
     /// Writes every entry of `fp = df/dp` at `(x, u)` and the current parameters.
     fn rate_parameter_jacobian(
         &self,
@@ -603,11 +594,7 @@ impl<O: SecondOrderOde<NX, NU>, const NX: usize, const NU: usize> SecondOrderDyn
     }
 }
 
-impl<O, const NX: usize, const NU: usize, const NP: usize> ParametricDynamics<NX, NU, NP>
-    for Discretised<O>
-where
-    O: ParametricOde<NX, NU, NP>,
-{
+impl<O: Parameters<NP>, const NP: usize> Parameters<NP> for Discretised<O> {
     const PARAMETER_NAMES: [&'static str; NP] = O::PARAMETER_NAMES;
 
     fn parameters(&self) -> SVector<f64, NP> {
@@ -617,7 +604,13 @@ where
     fn set_parameters(&mut self, p: &SVector<f64, NP>) {
         self.ode.set_parameters(p);
     }
+}
 
+impl<O, const NX: usize, const NU: usize, const NP: usize> ParametricDynamics<NX, NU, NP>
+    for Discretised<O>
+where
+    O: ParametricOde<NX, NU, NP>,
+{
     fn parameter_jacobian(
         &self,
         x: &SVector<f64, NX>,
@@ -720,13 +713,16 @@ mod tests {
         }
     }
 
-    impl ParametricOde<4, 2, 1> for Curved {
+    impl Parameters<1> for Curved {
         fn parameters(&self) -> SVector<f64, 1> {
             vector![self.c]
         }
         fn set_parameters(&mut self, p: &SVector<f64, 1>) {
             self.c = p[0];
         }
+    }
+
+    impl ParametricOde<4, 2, 1> for Curved {
         fn rate_parameter_jacobian(
             &self,
             x: &SVector<f64, 4>,

@@ -2,7 +2,7 @@
 //! tests.
 
 use costate::model::check::Block;
-use costate::model::{Dynamics, ParametricDynamics, SecondOrderDynamics};
+use costate::model::{Dynamics, Parameters, ParametricDynamics, SecondOrderDynamics};
 use nalgebra::{SMatrix, SVector, matrix, vector};
 
 /// A damped pendulum `theta'' = -a sin(theta) - b omega + u` by explicit Euler, with its
@@ -84,7 +84,7 @@ impl SecondOrderDynamics<2, 1> for Pendulum {
     }
 }
 
-impl ParametricDynamics<2, 1, 2> for Pendulum {
+impl Parameters<2> for Pendulum {
     const PARAMETER_NAMES: [&'static str; 2] = ["g_over_l", "damping"];
 
     fn parameters(&self) -> SVector<f64, 2> {
@@ -94,7 +94,9 @@ impl ParametricDynamics<2, 1, 2> for Pendulum {
     fn set_parameters(&mut self, p: &SVector<f64, 2>) {
         (self.a, self.b) = (p[0], p[1]);
     }
+}
 
+impl ParametricDynamics<2, 1, 2> for Pendulum {
     fn parameter_jacobian(
         &self,
         x: &SVector<f64, 2>,
