@@ -12,6 +12,12 @@
 //! against differences of their plain functions (`tests/random_models.rs`), with `CHECKS`, a
 //! table of one check per model, and `SOLVES`, one solver-fuzzing run per model.
 //!
+//! And `examples_models.rs`: the examples' 2-link arm stepped by RK4 (the engine's reference
+//! model `costate_codegen::models::arm2` is that step; the examples step it by semi-implicit
+//! Euler, as Crocoddyl does) and the examples' pendulum with the tests' own items added
+//! (`src/models/pendulum_extras.rs`: a cost with a select, a basis beside the dynamics). One
+//! declaration of each model, so the tests cannot drift from what the examples solve.
+//!
 //! And `lagrangian_chain3.rs`: the chain of `src/models/lagrangian_chain.rs` with three links
 //! (a model's sizes are consts of its module, so a second size is a second module).
 
@@ -31,6 +37,45 @@ fn exponents(lo: u32, hi: u32) -> Vec<[u32; 2]> {
 /// mode` in its dynamics attribute and, for the chain, `links` links.
 fn variant(source: &str, name: &str, renamed: &str, mode: &str, links: Option<usize>) -> String {
     variant_with(source, name, renamed, mode, links, None)
+}
+
+/// The examples' models the tests share.
+const EXAMPLES_ARM2: &str = "../examples/src/models/arm2.rs";
+const EXAMPLES_PENDULUM: &str = "../examples/src/models/pendulum.rs";
+/// The tests' own items in the examples' pendulum.
+const PENDULUM_EXTRAS: &str = "src/models/pendulum_extras.rs";
+
+/// The examples' arm, stepped by RK4 as the engine's reference model is.
+fn arm2_rk4() -> Result<String, Box<dyn std::error::Error>> {
+    let source = fs::read_to_string(EXAMPLES_ARM2)?;
+    let theirs = "integrator = semi_implicit_euler";
+    assert!(
+        source.contains(theirs),
+        "the examples' arm2 is semi-implicit Euler"
+    );
+    Ok(source.replace(theirs, "integrator = rk4"))
+}
+
+/// The examples' pendulum with the tests' items added before the module's closing brace.
+fn pendulum_with_extras() -> Result<String, Box<dyn std::error::Error>> {
+    let mut source = fs::read_to_string(EXAMPLES_PENDULUM)?;
+    let extras = fs::read_to_string(PENDULUM_EXTRAS)?;
+    let end = source.trim_end().rfind('}').expect("the module closes");
+    source.insert_str(end, &extras);
+    Ok(source)
+}
+
+/// `examples_models.rs`: the shared models as the tests use them.
+fn examples_models() -> Result<(), Box<dyn std::error::Error>> {
+    for f in [EXAMPLES_ARM2, EXAMPLES_PENDULUM, PENDULUM_EXTRAS] {
+        println!("cargo::rerun-if-changed={f}");
+    }
+    let out = arm2_rk4()? + &pendulum_with_extras()?;
+    fs::write(
+        PathBuf::from(env::var("OUT_DIR")?).join("examples_models.rs"),
+        out,
+    )?;
+    Ok(())
 }
 
 /// [`variant`], with `integrator = rk4` replaced by `integrator = {integrator}` if given.
@@ -66,17 +111,16 @@ fn variant_with(
 
 fn derivative_modes() -> Result<(), Box<dyn std::error::Error>> {
     let cartpole = "../examples/src/models/cartpole.rs";
-    let (arm2, chain) = ("src/models/arm2.rs", "src/models/chain.rs");
-    let (pendulum, piecewise) = ("src/models/pendulum.rs", "src/models/piecewise.rs");
-    for f in [cartpole, arm2, chain, pendulum, piecewise] {
+    let (chain, piecewise) = ("src/models/chain.rs", "src/models/piecewise.rs");
+    for f in [cartpole, chain, piecewise] {
         println!("cargo::rerun-if-changed={f}");
     }
     let (cartpole, arm2, chain) = (
         fs::read_to_string(cartpole)?,
-        fs::read_to_string(arm2)?,
+        arm2_rk4()?,
         fs::read_to_string(chain)?,
     );
-    let pendulum = fs::read_to_string(pendulum)?;
+    let pendulum = fs::read_to_string(EXAMPLES_PENDULUM)?;
     let piecewise = fs::read_to_string(piecewise)?;
     let mut out = String::new();
     // the other integrators: the pendulum is semi-implicit Euler, the cart-pole by Euler
@@ -197,6 +241,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         PathBuf::from(env::var("OUT_DIR")?).join("lagrangian_chain3.rs"),
         chain3,
     )?;
+    examples_models()?;
     derivative_modes()?;
     let g = Graph::new();
     let x = g.symbols("x", 2);

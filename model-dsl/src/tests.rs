@@ -220,8 +220,13 @@ fn lagrangian_chain_op_counts() {
     }
 }
 
-const ARM2: &str = include_str!("../../tests/src/models/arm2.rs");
-const ROCKET: &str = include_str!("../../tests/src/models/rocket.rs");
+/// The examples' 2-link arm, stepped by RK4 as the engine's reference model is (the tests
+/// crate's `arm2`; the examples step it by semi-implicit Euler).
+fn arm2() -> String {
+    include_str!("../../examples/src/models/arm2.rs")
+        .replace("integrator = semi_implicit_euler", "integrator = rk4")
+}
+const ROCKET: &str = include_str!("../../examples/src/models/rocket.rs");
 
 /// The cart-pole of `examples/src/models/cartpole.rs` with its parameters as compile-time
 /// constants, as the engine's reference model has them (run-time parameters cannot fold).
@@ -265,11 +270,11 @@ fn kernel_ops(text: &str, kernel: &str) -> usize {
 fn op_counts_are_no_higher_than_the_engine_called_directly() {
     use costate_codegen::{FunctionBuilder, Graph, models};
     for (source, name, pinned) in [
-        (CARTPOLE_FOLDED, "cartpole", [118, 390, 849]),
-        (ARM2, "arm2", [180, 869, 2208]),
-        (ROCKET, "rocket", [87, 359, 969]),
+        (CARTPOLE_FOLDED.to_string(), "cartpole", [118, 390, 849]),
+        (arm2(), "arm2", [180, 869, 2208]),
+        (ROCKET.to_string(), "rocket", [87, 359, 969]),
     ] {
-        let text = expanded(source);
+        let text = expanded(&source);
         let g = Graph::new();
         let m = models::by_name(&g, name).expect("reference model");
         let xu = m.xu();
@@ -308,7 +313,7 @@ fn op_counts_are_no_higher_than_the_engine_called_directly() {
 #[cfg(not(feature = "std"))]
 #[test]
 fn without_std_every_kernel_calls_libm() {
-    for source in [CARTPOLE, UNICYCLE, ARM2, ROCKET, LAGRANGIAN_CHAIN] {
+    for source in [CARTPOLE, UNICYCLE, &arm2(), ROCKET, LAGRANGIAN_CHAIN] {
         let text = expanded(source);
         let kernels = &text[text.find("pub mod kernels").expect("kernels emitted")..];
         for method in [
@@ -352,7 +357,7 @@ fn the_default_mode_follows_the_ode_size_and_the_override_wins() {
     for (source, stages) in [
         (CARTPOLE, false),
         (CARTPOLE_FOLDED, false),
-        (ARM2, false),
+        (&arm2(), false),
         (ROCKET, false),
         (CHAIN, true),
         (&chain_of(3), true),
@@ -385,7 +390,7 @@ fn derivatives_modes() {
         .unwrap_or(3);
     let mut models = vec![
         ("cart-pole".to_string(), CARTPOLE.to_string()),
-        ("arm2".to_string(), ARM2.to_string()),
+        ("arm2".to_string(), arm2()),
     ];
     for n in 2..=max_links {
         models.push((format!("chain{n}"), chain_of(n)));

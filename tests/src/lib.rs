@@ -6,13 +6,13 @@
 #[cfg(doctest)]
 pub struct ReadmeTour;
 
-// the cart-pole and Crocoddyl's unicycle are the examples' models, tested here too
-pub use costate_examples::models::{cartpole, unicycle};
-include!("models/arm2.rs");
-include!("models/rocket.rs");
+// the cart-pole, Crocoddyl's unicycle and the rocket are the examples' models, tested here too
+pub use costate_examples::models::{cartpole, rocket, unicycle};
+// the examples' arm stepped by RK4 (`arm2`) and their pendulum with the tests' items
+// (`models/pendulum_extras.rs`), written by build.rs from the examples' files
+include!(concat!(env!("OUT_DIR"), "/examples_models.rs"));
 include!("models/constrained.rs");
 include!("models/residual.rs");
-include!("models/pendulum.rs");
 include!("models/piecewise.rs");
 include!("models/chain.rs");
 include!("models/quadrotor_affine.rs");
