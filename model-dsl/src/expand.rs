@@ -351,6 +351,12 @@ fn generate_in<'g>(
             parts.kernels.extend(kernel);
             parts.impls.push(plain);
         }
+        if let Some((kernels, methods)) =
+            crate::lagrangian::mechanics_items(g, model, &ty, (&x, &p))?
+        {
+            parts.kernels.extend(kernels);
+            parts.impls.push(methods);
+        }
         if let Some(robot) = &model.robot {
             let (kernel, plain) = crate::robot::items(g, robot, &x)?;
             parts.kernels.push(kernel);

@@ -408,6 +408,116 @@ fn derive<'g>(
     Ok(record(state, &rate))
 }
 
+/// For a Lagrangian model: the kernels `mass_matrix` (`M(q) = d2T/dqd2`, of the positions
+/// alone) and `inverse_dynamics` (`Q = M(q) qdd + b(q, qd)`, the generalised forces that give
+/// the accelerations `qdd`), and the model type's methods of the same names that call them:
+/// for computed-torque control and feed-forward terms, and a run-time check that `M` is
+/// positive definite where a trajectory goes (a Cholesky factorisation of it). `None` for
+/// other models, and where the energies do not evaluate (their errors come from `derive`).
+pub(crate) fn mechanics_items<'g>(
+    g: &'g Graph,
+    model: &Model,
+    ty: &syn::Ident,
+    (x, p): (&[Expr<'g>], &[Expr<'g>]),
+) -> costate_codegen::Result<Option<(Vec<TokenStream>, TokenStream)>> {
+    let l = &model.lagrangian;
+    let (true, Some(kinetic), Some(potential), Some(state)) = (
+        l.is_lagrangian(),
+        &l.kinetic,
+        &l.potential,
+        model.by_role(Role::State),
+    ) else {
+        return Ok(None);
+    };
+    let params = model.by_role(Role::Params);
+    let energy = |f: &ItemFn| {
+        let mut args = vec![record(state, x)];
+        if f.sig.inputs.len() > 1 {
+            args.extend(params.map(|s| record(s, p)));
+        }
+        match Interp::new(g, model).call(f, args) {
+            Ok(Val::F(e)) => Some(e),
+            _ => None,
+        }
+    };
+    let (Some(t), Some(v)) = (energy(kinetic), energy(potential)) else {
+        return Ok(None);
+    };
+    let n = x.len() / 2;
+    let (q, qd) = x.split_at(n);
+    let qdd = g.symbols("qdd", n);
+    // the forces do not enter `M` or the bias `b = (d2T/dqd dq) qd - dT/dq + dV/dq`
+    let eom = g.lagrange(q, qd, t, v, &vec![g.constant(0.0); n])?;
+    let inertial = eom.mass.mul_vec(&qdd)?;
+    let forces: Vec<Expr<'g>> = inertial
+        .iter()
+        .zip(&eom.bias)
+        .map(|(a, b)| *a + *b)
+        .collect();
+    let p_input: Option<kernel::Input<'_, 'g>> = params.map(|_| ("p", p, false));
+    let mut mass_inputs = vec![("q", q, true)];
+    let mut inverse_inputs = vec![("x", x, true), ("qdd", &qdd[..], true)];
+    mass_inputs.extend(p_input);
+    inverse_inputs.extend(p_input);
+    let kernels = vec![
+        kernel::emit(
+            g,
+            Kernel {
+                name: "mass_matrix".into(),
+                doc: "The mass matrix `M(q) = d2T/dqd2` of the Lagrangian".into(),
+                inputs: mass_inputs,
+                outputs: vec![("mass", Out::Symmetric(eom.mass.clone()))],
+            },
+        )?,
+        kernel::emit(
+            g,
+            Kernel {
+                name: "inverse_dynamics".into(),
+                doc:
+                    "The generalised forces `M(q) qdd + b(q, qd)` that give the accelerations `qdd`"
+                        .into(),
+                inputs: inverse_inputs,
+                outputs: vec![("forces", Out::Vector(forces))],
+            },
+        )?,
+    ];
+    let na = quote!(__costate::nalgebra);
+    let (n_l, nx_l) = (
+        proc_macro2::Literal::usize_unsuffixed(n),
+        proc_macro2::Literal::usize_unsuffixed(x.len()),
+    );
+    let (p_let, p_arg) = match params {
+        Some(_) => (quote!(let p = self.to_array();), quote!(&p,)),
+        None => (quote!(), quote!()),
+    };
+    let methods = quote! {
+        impl #ty {
+            /// The mass matrix `M(q) = d2T/dqd2` at the positions `q` (the state's first half),
+            /// both triangles. Positive definite for a physical model: a Cholesky factorisation
+            /// of it checks that at run time, where a trajectory goes.
+            pub fn mass_matrix(&self, q: &#na::SVector<f64, #n_l>) -> #na::SMatrix<f64, #n_l, #n_l> {
+                #p_let
+                let mut mass = #na::SMatrix::<f64, #n_l, #n_l>::zeros();
+                kernels::mass_matrix(q, #p_arg &mut mass);
+                mass
+            }
+            /// Inverse dynamics: the generalised forces `Q = M(q) qdd + b(q, qd)` under which
+            /// the state `x` has the accelerations `qdd` (the forward dynamics' inverse).
+            pub fn inverse_dynamics(
+                &self,
+                x: &#na::SVector<f64, #nx_l>,
+                qdd: &#na::SVector<f64, #n_l>,
+            ) -> #na::SVector<f64, #n_l> {
+                #p_let
+                let mut forces = #na::SVector::<f64, #n_l>::zeros();
+                kernels::inverse_dynamics(x, qdd, #p_arg &mut forces);
+                forces
+            }
+        }
+    };
+    Ok(Some((kernels, methods)))
+}
+
 /// Both results, or every error of the two.
 fn both<A, B>(a: syn::Result<A>, b: syn::Result<B>) -> syn::Result<(A, B)> {
     match (a, b) {

@@ -75,7 +75,11 @@ mod tests;
 ///   physical `T`'s is); `(qd, qdd)` is then stepped and differentiated as a continuous
 ///   body's would be. It checks that `V` reads no velocity, that `T` is quadratic in the
 ///   velocities (`M` free of them) and that no velocity lacks inertia, and emits the derived
-///   state derivative as `rate(x, u, p)`, which the plain `step` integrates. That reference is
+///   state derivative as `rate(x, u, p)`, which the plain `step` integrates, and on the model
+///   type `mass_matrix(&q)` (`M(q)`, kernel `mass_matrix`: a Cholesky factorisation of it is
+///   the run-time definiteness check) and `inverse_dynamics(&x, &qdd)` (the generalised forces
+///   `M(q) qdd + (d^2 T / dqd dq) qd - dT/dq + dV/dq` that give the accelerations `qdd`,
+///   kernel `inverse_dynamics`). That reference is
 ///   then the macro's own evaluation, so check such a model against a closed form or a
 ///   conservation law (`tests/tests/dsl_models.rs` does both).
 /// - A **robot from its URDF**, instead of the state, control, parameters and dynamics:

@@ -797,3 +797,48 @@ fn lagrangian_cartpole_is_the_closed_form_one() {
     };
     check_dynamics(&ours, plain, cartpole_point);
 }
+
+/// A Lagrangian model's mass matrix kernel is `d2T/dqd2` of its plain kinetic energy (second
+/// central differences in the velocities, exact but for rounding as `T` is quadratic in them),
+/// positive definite at every sampled position (its Cholesky factor exists), and its inverse
+/// dynamics invert the forward dynamics: the generalised forces that give the plain `rate`'s
+/// accelerations are the declared forces. The cart-pole's `M` depends on the pole angle.
+#[test]
+fn lagrangian_mass_matrix_and_inverse_dynamics() {
+    use costate_tests::lagrangian_cartpole as lc;
+    let m = lc::Cartpole {
+        mc: 1.3,
+        mp: 0.4,
+        l: 0.7,
+    };
+    let mut rng = Rng(23);
+    let h = 1e-3;
+    for _ in 0..POINTS {
+        let (x, u) = cartpole_point(&mut rng);
+        let (s, c) = (lc::State::from_vector(&x), lc::Control::from_vector(&u));
+        let mass = m.mass_matrix(&SVector::from([x[0], x[1]]));
+        let kinetic = |qd: SVector<f64, 2>| {
+            lc::kinetic(
+                &lc::State::from_vector(&SVector::from([x[0], x[1], qd[0], qd[1]])),
+                &m,
+            )
+        };
+        let qd = SVector::from([x[2], x[3]]);
+        let e = |k: usize| SVector::<f64, 2>::from_fn(|r, _| if r == k { h } else { 0.0 });
+        let by_differences = SMatrix::<f64, 2, 2>::from_fn(|i, j| {
+            (kinetic(qd + e(i) + e(j)) - kinetic(qd + e(i) - e(j)) - kinetic(qd - e(i) + e(j))
+                + kinetic(qd - e(i) - e(j)))
+                / (4.0 * h * h)
+        });
+        close(&mass, &by_differences, 1e-6, "M = d2T/dqd2");
+        assert!(mass.cholesky().is_some(), "M not positive definite at {x}");
+        let rate = lc::rate(&s, &c, &m).to_vector();
+        let forces = m.inverse_dynamics(&x, &SVector::from([rate[2], rate[3]]));
+        close(
+            &forces,
+            &SVector::from(lc::forces(&s, &c, &m)),
+            1e-9,
+            "inverse dynamics",
+        );
+    }
+}
