@@ -11,7 +11,11 @@
 //!
 //! The model type (the `#[params]` struct, or `Model`) then implements `hjb::ControlAffine` and
 //! `hjb::ControlAffineJacobians` (`df/dx`, `dg_j/dx`). A model is either this or `#[dynamics]`
-//! (the discrete map of the trajectory solvers); a basis may go in either. `hjb` is a feature
+//! (the discrete map of the trajectory solvers); a basis may go in either. Given an integrator,
+//! `#[drift(integrator = rk4, dt = 0.05)]`, a control-affine model is also the continuous
+//! dynamics `xdot = f(x) + g(x) u` ([`rate`]), discretised and differentiated as a
+//! `#[dynamics(continuous, ..)]` body is (with its costs and constraints, for DDP), and emits
+//! the plain `rate(x, u, p)` its plain `step` integrates. `hjb` is a feature
 //! of the runtime (off in the lean `std` build and without `std`), so the trait
 //! implementations go through `costate::__hjb_only!`, which drops them when the runtime is
 //! built without it; the kernels stay.
@@ -50,6 +54,9 @@ pub(crate) struct Affine {
     pub state_cost: Option<ItemFn>,
     /// Bases, with their lengths once the return types are checked.
     pub bases: Vec<BasisFn>,
+    /// Where `#[drift(integrator = .., dt = ..)]` gave the drift an integrator: the model is
+    /// then also the continuous dynamics `f(x) + g(x) u` (`model.dynamics` holds the drift).
+    pub discretised: Option<proc_macro2::Span>,
 }
 
 impl Affine {
@@ -69,6 +76,9 @@ impl Affine {
         ))
     }
 }
+
+/// The error for a control-affine model with a `#[dynamics]` fn besides.
+pub(crate) const AND_DYNAMICS: &str = "a control-affine model whose drift has an integrator (`#[drift(integrator = rk4, dt = 0.05)]`) is stepped as `f(x) + g(x) u` already: remove this #[dynamics] fn";
 
 /// `Some(name)` if `name` is an attribute of this part of the grammar (so `parse::strip`
 /// removes it).
@@ -104,7 +114,9 @@ pub(crate) fn parse_fn(f: &ItemFn, model: &mut Model, errors: &mut Errors) -> bo
         );
     }
     for (attr, r) in &ours {
-        if !matches!(attr.meta, syn::Meta::Path(_)) {
+        if *r == kw::DRIFT && matches!(attr.meta, syn::Meta::List(_)) {
+            discretise(attr, f, model, errors);
+        } else if !matches!(attr.meta, syn::Meta::Path(_)) {
             errors.at(attr, format!("write `#[{r}]` without arguments"));
         }
     }
@@ -138,6 +150,26 @@ pub(crate) fn parse_fn(f: &ItemFn, model: &mut Model, errors: &mut Errors) -> bo
     true
 }
 
+/// `#[drift(integrator = .., dt = ..)]`: the drift stands for the model's continuous dynamics
+/// (the options of `#[dynamics(continuous, ..)]`, `continuous` implied).
+fn discretise(attr: &Attribute, f: &ItemFn, model: &mut Model, errors: &mut Errors) {
+    let (kind, dt) = match parse::parse_dynamics_attr(attr, model, parse::Form::Drift) {
+        Ok(k) => k,
+        Err(e) => {
+            // meant as the dynamics: no second error for a model without them
+            errors.push(e);
+            model.dynamics_declared = true;
+            model.affine.discretised = Some(attr.pound_token.span);
+            return;
+        }
+    };
+    // a #[dynamics] fn came first: `check` says to keep one of the two
+    if model.dynamics.is_none() {
+        model.affine.discretised = Some(attr.pound_token.span);
+        parse::set_dynamics(model, kind, dt, f);
+    }
+}
+
 /// The declaration checks, after every item is parsed.
 pub(crate) fn check(model: &mut Model, errors: &mut Errors) {
     let state = model
@@ -158,10 +190,10 @@ pub(crate) fn check(model: &mut Model, errors: &mut Errors) {
         .filter_map(|(f, k)| f.as_ref().map(|f| (f, *k)))
         .collect();
     if let Some((f, _)) = declared.first() {
-        if model.dynamics.is_some() || model.dynamics_declared {
+        if (model.dynamics.is_some() || model.dynamics_declared) && a.discretised.is_none() {
             errors.at(
                 &f.sig.ident,
-                "a model is either control-affine (#[drift], #[input_gain], #[state_cost], for hjb) or #[dynamics] (the discrete map of the trajectory solvers), not both: declare the other in its own module",
+                "a model is either control-affine (#[drift], #[input_gain], #[state_cost], for hjb) or #[dynamics] (the discrete map of the trajectory solvers), not both: to step a control-affine model for the trajectory solvers, give its drift the integrator, `#[drift(integrator = rk4, dt = 0.05)]`, and remove the #[dynamics] fn",
             );
         }
         for (slot, k) in present {
@@ -180,7 +212,7 @@ pub(crate) fn check(model: &mut Model, errors: &mut Errors) {
                 "a control-affine model declares its control: add `#[control] pub struct Control { pub u: f64 }`",
             );
         }
-        if model.dynamics.is_none() {
+        if model.dynamics.is_none() && !model.dynamics_declared {
             for c in &model.costs {
                 errors.at(
                     &c.item.sig.ident,
@@ -448,25 +480,21 @@ fn internal(errors: &mut Errors, f: &ItemFn, e: costate_codegen::Error) -> Optio
     None
 }
 
-/// The drift, gain and state cost: their kernels and the `hjb` trait implementations.
-fn system<'g>(
+/// The drift `f(x)` (one rate per state) and the gain's entries `g_ij` row by row, at the
+/// symbols `x` and `p`; `None` with the errors spanned on the bodies.
+fn drift_and_gain<'g>(
     g: &'g Graph,
     model: &Model,
     x: &[Expr<'g>],
-    parts: &mut Parts,
+    p: &[Expr<'g>],
     errors: &mut Errors,
-) -> Option<()> {
-    let Some((drift, gain, cost)) = model.affine.system() else {
-        return Some(());
-    };
+) -> Option<(Vec<Expr<'g>>, Vec<Expr<'g>>)> {
+    let (drift, gain) = (model.affine.drift.as_ref()?, model.affine.gain.as_ref()?);
     let state = model.by_role(Role::State)?;
     let (nx, nu) = (x.len(), model.by_role(Role::Control)?.len());
-    let params = model.by_role(Role::Params);
-    let p = g.symbols("p", params.map_or(0, Struct::len));
-    let f_val = interpret(g, model, drift, x, &p, errors);
-    let g_val = interpret(g, model, gain, x, &p, errors);
-    let q_val = interpret(g, model, cost, x, &p, errors);
-    let (f_val, g_val, q_val) = (f_val?, g_val?, q_val?);
+    let f_val = interpret(g, model, drift, x, p, errors);
+    let g_val = interpret(g, model, gain, x, p, errors);
+    let (f_val, g_val) = (f_val?, g_val?);
     let mut rate = Vec::new();
     match &f_val {
         Val::Rec(name, _) if state.ident() == name => flatten(&f_val, &mut rate),
@@ -487,19 +515,85 @@ fn system<'g>(
             ),
         );
     }
-    let q = match q_val {
+    let gains = gains?;
+    (rate.len() == nx).then_some((rate, gains))
+}
+
+/// The state derivative `f(x) + g(x) u` of a discretised control-affine model at the symbols
+/// `x`, `u`, `p` (what a `#[dynamics(continuous)]` body would have given); `None` with the
+/// errors spanned.
+pub(crate) fn rate<'g>(
+    g: &'g Graph,
+    model: &Model,
+    (x, u, p): (&[Expr<'g>], &[Expr<'g>], &[Expr<'g>]),
+    errors: &mut Errors,
+) -> Option<Vec<Expr<'g>>> {
+    let (f, gains) = drift_and_gain(g, model, x, p, errors)?;
+    let nu = u.len();
+    Some(
+        f.iter()
+            .enumerate()
+            .map(|(i, &fi)| fi + g.sum((0..nu).map(|j| gains[i * nu + j] * u[j])))
+            .collect(),
+    )
+}
+
+/// The plain `rate(x, u, p)` of a discretised control-affine model, through the declared
+/// drift and gain, which the plain `step` integrates.
+pub(crate) fn plain_rate(model: &Model) -> TokenStream {
+    let (Some(drift), Some(gain), Some(state), Some(control)) = (
+        &model.affine.drift,
+        &model.affine.gain,
+        model.by_role(Role::State),
+        model.by_role(Role::Control),
+    ) else {
+        return quote!();
+    };
+    let (s, c) = (state.ident(), control.ident());
+    let params = model.by_role(Role::Params).map(Struct::ident);
+    let p_param = params.map(|p| quote!(, p: &#p));
+    let p_of = |f: &ItemFn| (f.sig.inputs.len() == 2).then(|| quote!(, p));
+    let (fd, fg) = (&drift.sig.ident, &gain.sig.ident);
+    let (pd, pg) = (p_of(drift), p_of(gain));
+    quote! {
+        /// The state derivative `f(x) + g(x) u` in plain f64, through the declared drift and
+        /// input gain.
+        pub fn rate(x: &#s, u: &#c #p_param) -> #s {
+            let (f, g, u) = (#fd(x #pd).to_array(), #fg(x #pg), u.to_array());
+            #s::from_array(&::core::array::from_fn(|i| {
+                let mut rate = f[i];
+                for (gij, uj) in g[i].iter().zip(&u) {
+                    rate += gij * uj;
+                }
+                rate
+            }))
+        }
+    }
+}
+
+/// The drift, gain and state cost: their kernels and the `hjb` trait implementations.
+pub(crate) fn system<'g>(
+    g: &'g Graph,
+    model: &Model,
+    x: &[Expr<'g>],
+    parts: &mut Parts,
+    errors: &mut Errors,
+) -> Option<()> {
+    let Some((drift, _, cost)) = model.affine.system() else {
+        return Some(());
+    };
+    let (nx, nu) = (x.len(), model.by_role(Role::Control)?.len());
+    let params = model.by_role(Role::Params);
+    let p = g.symbols("p", params.map_or(0, Struct::len));
+    let system = drift_and_gain(g, model, x, &p, errors);
+    let q = match interpret(g, model, cost, x, &p, errors)? {
         Val::F(q) => Some(q),
         _ => {
             errors.at(tail(cost), "the state cost ends with one f64 value");
             None
         }
     };
-    let (Some(gains), Some(q)) = (gains, q) else {
-        return None;
-    };
-    if rate.len() != nx {
-        return None;
-    }
+    let ((rate, gains), q) = (system?, q?);
     let mut inputs = vec![("x", x, true)];
     if !p.is_empty() {
         inputs.push(("p", &p[..], false));

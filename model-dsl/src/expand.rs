@@ -237,22 +237,27 @@ fn generate_in<'g>(
     // a model declared by its Lagrangian: the state derivative derived from its energies
     let derived = crate::lagrangian::derived_rate(g, model, (&x, &u), ps.as_ref())
         .or_else(|| crate::robot::derived_rate(g, model, (&x, &u), ps.as_ref()));
-    match derived.unwrap_or_else(|| Interp::new(g, model).call(&dynamics.item, args(&x, &u))) {
-        Ok(v @ Val::Rec(..)) if matches!(&v, Val::Rec(name, _) if state.ident() == name) => {
-            flatten(&v, &mut rate);
-        }
-        Ok(other) => {
-            let what = match other {
-                Val::F(_) => "an f64",
-                Val::Arr(_) => "an array",
-                _ => "another value",
-            };
-            errors.at(
+    if model.affine.discretised.is_some() {
+        // a control-affine model stepped through its drift: `f(x) + g(x) u`
+        rate = crate::affine::rate(g, model, (&x, &u, &p), errors).unwrap_or_default();
+    } else {
+        match derived.unwrap_or_else(|| Interp::new(g, model).call(&dynamics.item, args(&x, &u))) {
+            Ok(v @ Val::Rec(..)) if matches!(&v, Val::Rec(name, _) if state.ident() == name) => {
+                flatten(&v, &mut rate);
+            }
+            Ok(other) => {
+                let what = match other {
+                    Val::F(_) => "an f64",
+                    Val::Arr(_) => "an array",
+                    _ => "another value",
+                };
+                errors.at(
                 &dynamics.item.block,
                 format!("the dynamics end with `{} {{ .. }}`, a value for every state; this body gives {what}", state.ident()),
             );
+            }
+            Err(e) => errors.push(e),
         }
-        Err(e) => errors.push(e),
     }
     // The costs are checked before anything is emitted, so all errors come at once.
     let mut cost_values = Vec::new();
@@ -299,9 +304,11 @@ fn generate_in<'g>(
         return None;
     }
     if depth == Depth::Checks {
-        // a basis's value is checked where its kernel is emitted
-        let bases = crate::affine::bases(g, model, &x, &mut Parts::default(), errors);
-        return bases.map(|()| TokenStream::new());
+        // a basis's and a state cost's value are checked where their kernels are emitted
+        let mut unused = Parts::default();
+        let system = crate::affine::system(g, model, &x, &mut unused, errors);
+        let bases = crate::affine::bases(g, model, &x, &mut unused, errors);
+        return system.and(bases).map(|()| TokenStream::new());
     }
     let ty = params.map_or_else(|| format_ident!("Model"), |s| s.ident().clone());
     let mut parts = Parts::default();
@@ -393,7 +400,11 @@ fn generate_in<'g>(
             return None;
         }
     }
+    crate::affine::system(g, model, &x, &mut parts, errors)?;
     crate::affine::bases(g, model, &x, &mut parts, errors)?;
+    if model.affine.discretised.is_some() {
+        parts.impls.push(crate::affine::plain_rate(model));
+    }
     let plain_step = plain_step(model, state, control, params, dynamics.kind);
     Some(module(model, (nx, nu, np), plain_step, parts))
 }
@@ -1497,8 +1508,9 @@ fn plain_step(
     });
     let mut p_arg = (d.item.sig.inputs.len() == 3).then(|| quote!(, p));
     let mut f = d.item.sig.ident.clone();
-    if model.derives_rate() {
-        // the derived state derivative (`crate::lagrangian`, `crate::robot`), which takes every parameter
+    if model.derives_rate() || model.affine.discretised.is_some() {
+        // the derived state derivative (`crate::lagrangian`, `crate::robot`, `crate::affine`),
+        // which takes every parameter
         f = format_ident!("rate");
         p_arg = params.is_some().then(|| quote!(, p));
     }

@@ -121,7 +121,12 @@ mod tests;
 ///   &State, p: &Params) -> [[f64; NU]; NX]` (row `i` holds the gains of `xdot_i` on each
 ///   control) and `#[state_cost] fn q(x: &State, p: &Params) -> f64` (`Q(x)`), all three
 ///   functions of the state alone (`p` may be left out). The model type then implements
-///   `hjb::ControlAffine` and `hjb::ControlAffineJacobians` (`df/dx`, `dg_j/dx`).
+///   `hjb::ControlAffine` and `hjb::ControlAffineJacobians` (`df/dx`, `dg_j/dx`). Given the
+///   options of continuous dynamics, `#[drift(integrator = rk4, dt = 0.05)]` (also
+///   `derivatives = ..`), the same model is the continuous dynamics `xdot = f(x) + g(x) u` as
+///   well: stepped, differentiated and implemented for the trajectory solvers as a
+///   `#[dynamics(continuous, ..)]` body is, with its costs and constraints and a plain `rate(x,
+///   u, p)` that its plain `step` integrates.
 /// - `#[basis] fn phi(x: &State) -> [f64; K]`: a value-function basis for `V(x) = W' phi(x)`,
 ///   in any model; a unit struct named after it (`fn monomials` -> `Monomials`) implements
 ///   `hjb::basis::Basis` with the exact gradients.

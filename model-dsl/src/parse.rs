@@ -899,7 +899,7 @@ fn parse_fn(f: &ItemFn, model: &mut Model, errors: &mut Errors) {
             crate::lagrangian::parse_energy(&name, attr, f, model, errors);
         }
         kw::DYNAMICS => {
-            let (kind, dt) = match parse_dynamics_attr(attr, model) {
+            let (kind, dt) = match parse_dynamics_attr(attr, model, Form::Dynamics) {
                 Ok(k) => k,
                 Err(e) => {
                     errors.push(e);
@@ -911,6 +911,8 @@ fn parse_fn(f: &ItemFn, model: &mut Model, errors: &mut Errors) {
             if model.dynamics.is_some() {
                 let message = if lagrangian.is_some() || model.lagrangian.flag.is_some() {
                     crate::lagrangian::SECOND_DYNAMICS
+                } else if model.affine.discretised.is_some() {
+                    crate::affine::AND_DYNAMICS
                 } else {
                     "a model has one #[dynamics] fn; declare another plant in its own module"
                 };
@@ -918,18 +920,7 @@ fn parse_fn(f: &ItemFn, model: &mut Model, errors: &mut Errors) {
                 return;
             }
             model.lagrangian.flag = lagrangian;
-            if let Some(ConstF64 { value: Some(v), .. }) = &dt {
-                // the bodies may read the step as `DT`
-                model.consts.push(Const {
-                    ident: syn::Ident::new(DT, Span::call_site()),
-                    value: ConstValue::F64(*v),
-                });
-            }
-            model.dynamics = Some(Dynamics {
-                kind,
-                dt,
-                item: f.clone(),
-            });
+            set_dynamics(model, kind, dt, f);
         }
         kw::STAGE_CONSTRAINT | kw::TERMINAL_CONSTRAINT => {
             let kind = if name == kw::STAGE_CONSTRAINT {
@@ -1097,9 +1088,40 @@ fn parse_constraint_attr(attr: &Attribute, name: &str) -> syn::Result<Rows> {
 }
 
 /// The kind of the dynamics and their step `dt`.
-fn parse_dynamics_attr(
+/// Which attribute carries the dynamics options.
+#[derive(Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Form {
+    /// `#[dynamics(continuous | discrete | lagrangian, ..)]`.
+    Dynamics,
+    /// `#[drift(integrator = .., dt = ..)]` of a control-affine model: continuous, implied.
+    Drift,
+}
+
+/// The model's dynamics are `f` (for a control-affine model its drift), and the bodies may
+/// read the step as `DT`.
+pub(crate) fn set_dynamics(
+    model: &mut Model,
+    kind: Discretisation,
+    dt: Option<ConstF64>,
+    f: &ItemFn,
+) {
+    if let Some(ConstF64 { value: Some(v), .. }) = &dt {
+        model.consts.push(Const {
+            ident: syn::Ident::new(DT, Span::call_site()),
+            value: ConstValue::F64(*v),
+        });
+    }
+    model.dynamics = Some(Dynamics {
+        kind,
+        dt,
+        item: f.clone(),
+    });
+}
+
+pub(crate) fn parse_dynamics_attr(
     attr: &Attribute,
     model: &Model,
+    form: Form,
 ) -> syn::Result<(Discretisation, Option<ConstF64>)> {
     let syn::Meta::List(_) = &attr.meta else {
         return crate::errors::err(
@@ -1107,7 +1129,7 @@ fn parse_dynamics_attr(
             "say how the dynamics are meant: `#[dynamics(continuous, integrator = rk4, dt = 0.05)]` or `#[dynamics(discrete)]`",
         );
     };
-    let mut continuous: Option<Span> = None;
+    let mut continuous: Option<Span> = (form == Form::Drift).then(|| attr.pound_token.span);
     let mut discrete = false;
     let mut integrator = None;
     let mut dt = None;
@@ -1115,6 +1137,12 @@ fn parse_dynamics_attr(
     let mut derivatives_span: Option<Span> = None;
     attr.parse_nested_meta(|meta| {
         let path = &meta.path;
+        let kinds = ["continuous", "discrete", "lagrangian"];
+        if form == Form::Drift && kinds.iter().any(|k| path.is_ident(k)) {
+            return Err(meta.error(
+                "a drift is continuous and control-affine already: give it only the integrator and the step, `#[drift(integrator = rk4, dt = 0.05)]`",
+            ));
+        }
         // `lagrangian`: continuous dynamics derived from the energies (`crate::lagrangian`)
         if path.is_ident("continuous") || path.is_ident("lagrangian") {
             continuous = Some(path.span());
@@ -1269,7 +1297,12 @@ fn check_signatures(model: &mut Model, errors: &mut Errors) {
             }
         }
     };
-    if let Some(d) = &model.dynamics {
+    // a discretised control-affine model's dynamics are its drift, checked in `crate::affine`
+    if let Some(d) = model
+        .dynamics
+        .as_ref()
+        .filter(|_| model.affine.discretised.is_none())
+    {
         let f = &d.item;
         let mut want: Vec<Option<&String>> = vec![state.as_ref(), control.as_ref()];
         want.extend(params.as_ref().map(Some));

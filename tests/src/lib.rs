@@ -16,6 +16,7 @@ include!("models/residual.rs");
 include!("models/piecewise.rs");
 include!("models/chain.rs");
 include!("models/quadrotor_affine.rs");
+include!("models/affine_discretised.rs");
 include!("models/lagrangian_chain.rs");
 include!("models/lagrangian_pendulum.rs");
 include!("models/lagrangian_cartpole.rs");

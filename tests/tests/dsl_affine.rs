@@ -141,3 +141,99 @@ fn a_basis_beside_dynamics_has_its_exact_gradient() {
         );
     }
 }
+
+/// A control-affine model whose drift is given an integrator (`#[drift(integrator = rk4, dt =
+/// 0.05)]`, `src/models/affine_discretised.rs`) is the discrete map of DDP too: its step and
+/// every derivative equal those of the same pendulum declared in the plain continuous form,
+/// its plain `step` integrates `f(x) + g(x) u`, and DDP's swing-up on it is the plain form's.
+#[test]
+fn a_discretised_control_affine_model_solves_as_its_plain_form() {
+    use costate::ddp::{Options, Problem, Solver, WarmStart};
+    use costate::model::{Dynamics, ParametricDynamics, SecondOrderDynamics};
+    use costate_tests::{affine_swing, plain_swing};
+    let (affine, plain) = (
+        affine_swing::Swing { b: 0.3 },
+        plain_swing::Swing { b: 0.3 },
+    );
+    assert_eq!(affine_swing::DT, plain_swing::DT);
+    let mut rng = Rng(0x0bad_5eed_1234_5678);
+    let opts = FdOptions::default();
+    for _ in 0..100 {
+        let (x, u, lam) = (
+            rng.vector::<2>(2.0),
+            rng.vector::<1>(3.0),
+            rng.vector::<2>(1.0),
+        );
+        // still the hjb model: `f + g u` is the plain form's rate
+        let xdot = ControlAffine::f(&affine, &x) + ControlAffine::g(&affine, &x) * u;
+        let want = plain_swing::f(
+            &plain_swing::State::from_vector(&x),
+            &plain_swing::Control::from_vector(&u),
+            &plain,
+        );
+        close(&xdot, &want.to_vector(), 1e-14, "f + g u");
+        let (mut fx, mut fu, mut gx, mut gu) = (
+            SMatrix::zeros(),
+            SMatrix::zeros(),
+            SMatrix::zeros(),
+            SMatrix::zeros(),
+        );
+        // `hjb::ControlAffine` has a `linearize` of its own (at a point, for LQR)
+        let next = Dynamics::linearize(&affine, &x, &u, &mut fx, &mut fu);
+        close(
+            &next,
+            &plain.linearize(&x, &u, &mut gx, &mut gu),
+            1e-13,
+            "step",
+        );
+        close(&fx, &gx, 1e-13, "fx");
+        close(&fu, &gu, 1e-13, "fu");
+        let plain_step = affine_swing::step(
+            &affine_swing::State::from_vector(&x),
+            &affine_swing::Control::from_vector(&u),
+            &affine,
+        );
+        close(&next, &plain_step.to_vector(), 1e-13, "the plain step");
+        let (mut hxx, mut hux, mut huu) = (SMatrix::zeros(), SMatrix::zeros(), SMatrix::zeros());
+        let (mut kxx, mut kux, mut kuu) = (SMatrix::zeros(), SMatrix::zeros(), SMatrix::zeros());
+        affine.lambda_hessian(&x, &u, &lam, &mut hxx, &mut hux, &mut huu);
+        plain.lambda_hessian(&x, &u, &lam, &mut kxx, &mut kux, &mut kuu);
+        close(&hxx, &kxx, 1e-12, "hxx");
+        close(&hux, &kux, 1e-12, "hux");
+        close(&huu, &kuu, 1e-12, "huu");
+        let (mut fp, mut gp) = (SMatrix::<f64, 2, 1>::zeros(), SMatrix::zeros());
+        affine.parameter_jacobian(&x, &u, &mut fp);
+        plain.parameter_jacobian(&x, &u, &mut gp);
+        close(&fp, &gp, 1e-13, "fp");
+        let r = check::dynamics(&affine, &x, &u, &opts).unwrap();
+        assert!(r.ensure(1e-6).is_ok(), "{r}");
+    }
+    let horizon = 60;
+    let solve = |model: &dyn Fn(&mut Solver<2, 1>) -> f64| {
+        let mut solver = Solver::<2, 1>::new(horizon);
+        let cost = model(&mut solver);
+        (cost, solver.states().to_vec(), solver.controls().to_vec())
+    };
+    let x0 = SVector::zeros();
+    let (ca, xa, ua) = solve(&|s| {
+        let problem = Problem::new(&affine, &affine_swing::Effort, &affine_swing::Upright);
+        let sol = s.ddp(&problem, &x0, WarmStart::Zero, &Options::default());
+        sol.unwrap().ensure_converged().unwrap().cost
+    });
+    let (cp, xp, up) = solve(&|s| {
+        let problem = Problem::new(&plain, &plain_swing::Effort, &plain_swing::Upright);
+        let sol = s.ddp(&problem, &x0, WarmStart::Zero, &Options::default());
+        sol.unwrap().ensure_converged().unwrap().cost
+    });
+    assert!((ca - cp).abs() <= 1e-10 * cp.abs(), "cost {ca} vs {cp}");
+    for t in 0..horizon {
+        close(&ua[t], &up[t], 1e-8, "controls");
+        close(&xa[t + 1], &xp[t + 1], 1e-8, "states");
+    }
+    // the swing-up happened
+    assert!(
+        (xa[horizon][0] - std::f64::consts::PI).abs() < 0.1,
+        "{}",
+        xa[horizon]
+    );
+}
