@@ -58,7 +58,7 @@ pub mod affine_swing {
     /// Upright at rest at the end.
     #[terminal_cost]
     pub fn upright(x: &State) -> f64 {
-        500.0 * (x.theta - 3.141592653589793).powi(2) + 50.0 * x.omega.powi(2)
+        500.0 * (x.theta - std::f64::consts::PI).powi(2) + 50.0 * x.omega.powi(2)
     }
 }
 
@@ -107,6 +107,6 @@ pub mod plain_swing {
     /// Upright at rest at the end.
     #[terminal_cost]
     pub fn upright(x: &State) -> f64 {
-        500.0 * (x.theta - 3.141592653589793).powi(2) + 50.0 * x.omega.powi(2)
+        500.0 * (x.theta - std::f64::consts::PI).powi(2) + 50.0 * x.omega.powi(2)
     }
 }
