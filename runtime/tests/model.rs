@@ -3,9 +3,8 @@
 
 use costate::model::check::{self, Block, CheckError, FdOptions};
 use costate::model::{
-    Dynamics, LinearDynamics, Parameters, ParametricDynamics, QuadraticCost, QuadraticTerminalCost,
-    StageCost, StageDerivatives, StageResidual, TerminalCost, TerminalDerivatives,
-    TerminalResidual,
+    Dynamics, LinearDynamics, Parameters, QuadraticCost, QuadraticTerminalCost, StageCost,
+    StageDerivatives, StageResidual, TerminalCost, TerminalDerivatives, TerminalResidual,
 };
 use nalgebra::{SMatrix, SVector, matrix, vector};
 
