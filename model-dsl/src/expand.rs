@@ -237,22 +237,27 @@ fn generate_in<'g>(
     // a model declared by its Lagrangian: the state derivative derived from its energies
     let derived = crate::lagrangian::derived_rate(g, model, (&x, &u), ps.as_ref())
         .or_else(|| crate::robot::derived_rate(g, model, (&x, &u), ps.as_ref()));
-    match derived.unwrap_or_else(|| Interp::new(g, model).call(&dynamics.item, args(&x, &u))) {
-        Ok(v @ Val::Rec(..)) if matches!(&v, Val::Rec(name, _) if state.ident() == name) => {
-            flatten(&v, &mut rate);
-        }
-        Ok(other) => {
-            let what = match other {
-                Val::F(_) => "an f64",
-                Val::Arr(_) => "an array",
-                _ => "another value",
-            };
-            errors.at(
+    if model.affine.discretised.is_some() {
+        // a control-affine model stepped through its drift: `f(x) + g(x) u`
+        rate = crate::affine::rate(g, model, (&x, &u, &p), errors).unwrap_or_default();
+    } else {
+        match derived.unwrap_or_else(|| Interp::new(g, model).call(&dynamics.item, args(&x, &u))) {
+            Ok(v @ Val::Rec(..)) if matches!(&v, Val::Rec(name, _) if state.ident() == name) => {
+                flatten(&v, &mut rate);
+            }
+            Ok(other) => {
+                let what = match other {
+                    Val::F(_) => "an f64",
+                    Val::Arr(_) => "an array",
+                    _ => "another value",
+                };
+                errors.at(
                 &dynamics.item.block,
                 format!("the dynamics end with `{} {{ .. }}`, a value for every state; this body gives {what}", state.ident()),
             );
+            }
+            Err(e) => errors.push(e),
         }
-        Err(e) => errors.push(e),
     }
     // The costs are checked before anything is emitted, so all errors come at once.
     let mut cost_values = Vec::new();
@@ -299,9 +304,11 @@ fn generate_in<'g>(
         return None;
     }
     if depth == Depth::Checks {
-        // a basis's value is checked where its kernel is emitted
-        let bases = crate::affine::bases(g, model, &x, &mut Parts::default(), errors);
-        return bases.map(|()| TokenStream::new());
+        // a basis's and a state cost's value are checked where their kernels are emitted
+        let mut unused = Parts::default();
+        let system = crate::affine::system(g, model, &x, &mut unused, errors);
+        let bases = crate::affine::bases(g, model, &x, &mut unused, errors);
+        return system.and(bases).map(|()| TokenStream::new());
     }
     let ty = params.map_or_else(|| format_ident!("Model"), |s| s.ident().clone());
     let mut parts = Parts::default();
@@ -351,6 +358,12 @@ fn generate_in<'g>(
             parts.kernels.extend(kernel);
             parts.impls.push(plain);
         }
+        if let Some((kernels, methods)) =
+            crate::lagrangian::mechanics_items(g, model, &ty, (&x, &p))?
+        {
+            parts.kernels.extend(kernels);
+            parts.impls.push(methods);
+        }
         if let Some(robot) = &model.robot {
             let (kernel, plain) = crate::robot::items(g, robot, &x)?;
             parts.kernels.push(kernel);
@@ -387,7 +400,11 @@ fn generate_in<'g>(
             return None;
         }
     }
+    crate::affine::system(g, model, &x, &mut parts, errors)?;
     crate::affine::bases(g, model, &x, &mut parts, errors)?;
+    if model.affine.discretised.is_some() {
+        parts.impls.push(crate::affine::plain_rate(model));
+    }
     let plain_step = plain_step(model, state, control, params, dynamics.kind);
     Some(module(model, (nx, nu, np), plain_step, parts))
 }
@@ -729,6 +746,9 @@ fn dynamics_parts<'g>(
             },
         )?);
     }
+    if np > 0 {
+        parts.impls.push(parameters_impl(model, ty, np));
+    }
     parts.impls.push(match mode {
         Mode::Discrete => discrete_impls(model, ty, (nx, nu, np)),
         Mode::Stages { integrator } => stage_impls(model, ty, (nx, nu, np), integrator),
@@ -740,6 +760,26 @@ fn dynamics_parts<'g>(
 fn declared_names(model: &Model) -> [Vec<String>; 3] {
     [Role::State, Role::Control, Role::Params]
         .map(|role| model.by_role(role).map(|s| s.names()).unwrap_or_default())
+}
+
+/// `Parameters` on the model type: once, whichever parametric families the mode implements
+/// (stage mode has both the ODE's and the discrete map's), so `model.parameters()` names one
+/// method.
+fn parameters_impl(model: &Model, ty: &syn::Ident, np: usize) -> TokenStream {
+    let na = quote!(__costate::nalgebra);
+    let np_l = lit(np);
+    let [_, _, names] = declared_names(model);
+    quote! {
+        impl __costate::model::Parameters<#np_l> for #ty {
+            const PARAMETER_NAMES: [&'static str; #np_l] = [#(#names),*];
+            fn parameters(&self) -> #na::SVector<f64, #np_l> {
+                self.to_vector()
+            }
+            fn set_parameters(&mut self, p: &#na::SVector<f64, #np_l>) {
+                *self = Self::from_vector(p);
+            }
+        }
+    }
 }
 
 /// One family of model traits: the discrete map's (`Dynamics`, `SecondOrderDynamics`,
@@ -797,7 +837,8 @@ impl TraitFamily {
 type Bodies = [TokenStream; 4];
 
 /// A family's implementations on the model type `ty`: the first- and second-order traits,
-/// and the parametric one if the model has parameters.
+/// and the parametric one (its Jacobian; the values are [`parameters_impl`]'s) if the model
+/// has parameters.
 fn trait_impls(
     model: &Model,
     ty: &syn::Ident,
@@ -811,7 +852,7 @@ fn trait_impls(
     let [f_value, f_jacobians, f_hessian, f_parameters] =
         family.methods.map(|m| format_ident!("{m}"));
     let weight = format_ident!("{}", family.weight);
-    let [state, control, param_names] = declared_names(model);
+    let [state, control, _] = declared_names(model);
     let names = family.names.then(|| {
         quote! {
             const STATE_NAMES: [&'static str; #nx_l] = [#(#state),*];
@@ -852,13 +893,6 @@ fn trait_impls(
         let np_l = lit(np);
         out.extend(quote! {
             impl #parametric<#nx_l, #nu_l, #np_l> for #ty {
-                const PARAMETER_NAMES: [&'static str; #np_l] = [#(#param_names),*];
-                fn parameters(&self) -> #na::SVector<f64, #np_l> {
-                    self.to_vector()
-                }
-                fn set_parameters(&mut self, p: &#na::SVector<f64, #np_l>) {
-                    *self = Self::from_vector(p);
-                }
                 fn #f_parameters(
                     &self,
                     x: &#na::SVector<f64, #nx_l>,
@@ -1474,8 +1508,9 @@ fn plain_step(
     });
     let mut p_arg = (d.item.sig.inputs.len() == 3).then(|| quote!(, p));
     let mut f = d.item.sig.ident.clone();
-    if model.derives_rate() {
-        // the derived state derivative (`crate::lagrangian`, `crate::robot`), which takes every parameter
+    if model.derives_rate() || model.affine.discretised.is_some() {
+        // the derived state derivative (`crate::lagrangian`, `crate::robot`, `crate::affine`),
+        // which takes every parameter
         f = format_ident!("rate");
         p_arg = params.is_some().then(|| quote!(, p));
     }

@@ -75,7 +75,11 @@ mod tests;
 ///   physical `T`'s is); `(qd, qdd)` is then stepped and differentiated as a continuous
 ///   body's would be. It checks that `V` reads no velocity, that `T` is quadratic in the
 ///   velocities (`M` free of them) and that no velocity lacks inertia, and emits the derived
-///   state derivative as `rate(x, u, p)`, which the plain `step` integrates. That reference is
+///   state derivative as `rate(x, u, p)`, which the plain `step` integrates, and on the model
+///   type `mass_matrix(&q)` (`M(q)`, kernel `mass_matrix`: a Cholesky factorisation of it is
+///   the run-time definiteness check) and `inverse_dynamics(&x, &qdd)` (the generalised forces
+///   `M(q) qdd + (d^2 T / dqd dq) qd - dT/dq + dV/dq` that give the accelerations `qdd`,
+///   kernel `inverse_dynamics`). That reference is
 ///   then the macro's own evaluation, so check such a model against a closed form or a
 ///   conservation law (`tests/tests/dsl_models.rs` does both).
 /// - A **robot from its URDF**, instead of the state, control, parameters and dynamics:
@@ -117,7 +121,12 @@ mod tests;
 ///   &State, p: &Params) -> [[f64; NU]; NX]` (row `i` holds the gains of `xdot_i` on each
 ///   control) and `#[state_cost] fn q(x: &State, p: &Params) -> f64` (`Q(x)`), all three
 ///   functions of the state alone (`p` may be left out). The model type then implements
-///   `hjb::ControlAffine` and `hjb::ControlAffineJacobians` (`df/dx`, `dg_j/dx`).
+///   `hjb::ControlAffine` and `hjb::ControlAffineJacobians` (`df/dx`, `dg_j/dx`). Given the
+///   options of continuous dynamics, `#[drift(integrator = rk4, dt = 0.05)]` (also
+///   `derivatives = ..`), the same model is the continuous dynamics `xdot = f(x) + g(x) u` as
+///   well: stepped, differentiated and implemented for the trajectory solvers as a
+///   `#[dynamics(continuous, ..)]` body is, with its costs and constraints and a plain `rate(x,
+///   u, p)` that its plain `step` integrates.
 /// - `#[basis] fn phi(x: &State) -> [f64; K]`: a value-function basis for `V(x) = W' phi(x)`,
 ///   in any model; a unit struct named after it (`fn monomials` -> `Monomials`) implements
 ///   `hjb::basis::Basis` with the exact gradients.
@@ -141,8 +150,9 @@ mod tests;
 /// type per cost, residual and constraint named after its fn, per struct `LEN`, `NAMES`, `to_array`,
 /// `from_array` (and nalgebra `to_vector`, `from_vector`), the plain discrete `step(x, u,
 /// p)` (and, for a Lagrangian model, its state derivative `rate(x, u, p)`), a `kernels` module of straight-line functions, and implementations of
-/// `costate::model::{Dynamics, SecondOrderDynamics, ParametricDynamics, StageCost,
-/// TerminalCost}` (the last two for each cost) and `{StageConstraint, TerminalConstraint}`
+/// `costate::model::{Dynamics, SecondOrderDynamics, ParametricDynamics, Parameters,
+/// StageCost, TerminalCost}` (the parametric two where the model has `#[params]`, the last two
+/// for each cost) and `{StageConstraint, TerminalConstraint}`
 /// (for each constraint: kernels `{name}_value` and `{name}_jacobians`) and
 /// `{StageResidual, TerminalResidual}` (for each residual cost: kernels `{name}_residual`
 /// and `{name}_residual_jacobians`) that call them. A control-affine model gets
@@ -176,7 +186,8 @@ mod tests;
 ///   with the ODE composed with itself four times (RK4).
 /// - `derivatives = stages`: only the ODE's kernels are generated (`rate`, `rate_jacobians`,
 ///   `rate_lambda_hessian`, `rate_parameter_jacobian`; the model implements
-///   `costate::model::ode::{Ode, SecondOrderOde, ParametricOde}`), and the dynamics traits
+///   `costate::model::ode::{Ode, SecondOrderOde, ParametricOde}` and, once for both
+///   families, `costate::model::Parameters`), and the dynamics traits
 ///   call the runtime integrator, which propagates forward sensitivities through the stages
 ///   and, for the second order, the stages' adjoints (`costate::model::ode` has the method).
 ///   The generated code is that of one ODE evaluation and its derivatives.
