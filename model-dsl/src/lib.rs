@@ -340,7 +340,7 @@ mod tests;
 /// instead (for example ``integer literal where an f64 is needed: write it with a decimal
 /// point, e.g. `2.0` `` under the `2` of `2 * u.f`); all errors of a model are reported
 /// together, and the module is still emitted with its structs and consts, so code using them
-/// adds no second wave of errors. `tests/ui/` in the repository pins every message.
+/// adds no second wave of errors. `tests/dsl-ui/ui/` in the repository pins every message.
 #[proc_macro_attribute]
 pub fn model(
     attr: proc_macro::TokenStream,

@@ -209,7 +209,7 @@
 //! - Because the module is still emitted with its structs and consts after an error, code that
 //!   uses the model adds no second wave of errors: fix the first message first.
 //!
-//! Every message is pinned by a test (`tests/ui/` in the repository, one file per mistake).
+//! Every message is pinned by a test (`tests/dsl-ui/ui/` in the repository, one file per mistake).
 //!
 //! **From a solver**, bad input is a typed error, never a panic or a NaN: wrong sizes, NaN or
 //! infinite states and controls, bounds with lower > upper, a model returning non-finite
