@@ -54,7 +54,11 @@
 //!    `E_k' H_k W_k^{-1} E_k` of `H` is at most `|E_k|_F² |H_k|_F` in norm: the iteration
 //!    stops as soon as `|E_k|_F² <=` [`RiccatiOptions::tolerance`] (or the change of `H` is
 //!    below it, or stalls at the rounding floor), without a confirming step. `E_k -> 0`
-//!    certifies the limit as stabilizing; when `H_k` has settled and `E_k` has not vanished
+//!    certifies the limit as stabilizing in exact arithmetic; in floating point a weakly
+//!    controlled unstable mode can be left outside (`B R^{-1} B'` of 2e-11 left one at radius
+//!    1.00022), so the refined answer's closed loop is checked by the repeated squaring
+//!    below too, and one with a mode outside is refused as
+//!    [`LqrError::NotStabilizable`]; when `H_k` has settled and `E_k` has not vanished
 //!    (a closed-loop mode at distance 1e-8 from the stability boundary makes `E_k` decay like
 //!    `(1 - 1e-8)^{2^k}`, while `H_k` is accurate after the usual few steps), the solver stops
 //!    on the solution instead: it refines `P`, and accepts it when its relative residual is at

@@ -224,8 +224,8 @@ impl RiccatiSolver {
     /// Whether the closed loop `A + BK` is stable (spectral radius below 1, resp. all
     /// eigenvalues in the open left half plane, after the Cayley transform): `M` is squared
     /// until `|M^{2^j}|_F < 1/2`, which proves ρ(M) < 1, within 64 squarings (enough for
-    /// ρ(M) = 1 - 1e-15). Costs a GEMM a squaring; used only when doubling's `E_k` has not
-    /// vanished by the time `H_k` settled (a barely stable mode).
+    /// ρ(M) = 1 - 1e-15). Costs a GEMM a squaring; run on every candidate doubling returns
+    /// (a few squarings when the closed loop is well inside, more for a barely stable mode).
     pub(super) fn closed_loop_stable(&mut self, pr: &Problem<'_>, k: MatRef<'_, f64>) -> bool {
         self.closed_loop_stability(pr, k) == Stability::Stable
     }

@@ -52,6 +52,27 @@ fn settled_opts(opts: &RiccatiOptions) -> RiccatiOptions {
     }
 }
 
+/// Whether the eigenvalue `re + im i` lies outside the stability region of `p` by more than
+/// rounding can move it: a modulus above 1 + 1e-6, resp. a real part above 1e-6 |A|_F (a mode
+/// within 1e-8 of the boundary computes within 1e-9 of it, see [`RiccatiSolver::run`]).
+fn outside(p: &Problem<'_>, re: f64, im: f64) -> bool {
+    match p.kind {
+        Kind::Discrete => re.hypot(im) > 1.0 + 1e-6,
+        Kind::Continuous => re > 1e-6 * fro(p.a).max(1.0),
+    }
+}
+
+/// What [`RiccatiSolver::closed_loop_verdict`] found.
+#[derive(Clone, Copy, PartialEq, Debug)]
+enum Verdict {
+    /// Spectral radius below 1 (resp. the open left half plane), proved.
+    Stable,
+    /// A mode outside the stability region, the worst one.
+    Outside { re: f64, im: f64 },
+    /// Neither proved: a mode on the boundary to rounding.
+    Boundary,
+}
+
 /// Discrete (DARE) or continuous (CARE) time.
 #[derive(Clone, Copy, PartialEq, Eq, Debug)]
 pub(super) enum Kind {
@@ -304,6 +325,10 @@ impl RiccatiSolver {
 
     /// Doubling from the start in `(e, g, h)`, then the refinement; on failure, the diagnosis.
     ///
+    /// When `E_k` vanished, the refined candidate is returned if its relative residual is at
+    /// most [`CONVERGED_RESIDUAL`] and its closed loop has no mode outside the stability region
+    /// ([`Self::closed_loop_verdict`]): `E_k -> 0` certifies the limit only in exact arithmetic.
+    ///
     /// When `H_k` settled while `E_k` had not vanished, the candidate is accepted on its own
     /// merits: a relative residual of at most [`SETTLED_RESIDUAL`] and either a closed loop
     /// proved stable ([`Self::closed_loop_stable`]) or no defect found by the diagnosis
@@ -319,14 +344,20 @@ impl RiccatiSolver {
             Ok((iterations, true)) => {
                 // E_k vanished, but rounding can still leave H_k far from a solution (found
                 // by `tests/fuzz_solvers.rs`: Q = 1.2e9 I against R = 1 at n = 7 came back
-                // with a relative residual of 0.69): such a candidate is no answer
+                // with a relative residual of 0.69), or leave a weakly controlled unstable
+                // mode outside (|B| 7e-3 against R = 2e6 at n = 6: a residual of 2.7e-11
+                // and a closed loop of radius 1.00022): neither candidate is an answer
                 let s = self.finish(p, opts, iterations)?;
-                if s.residual <= CONVERGED_RESIDUAL {
-                    return Ok(s);
-                }
-                LqrError::NoConvergence {
-                    iterations,
-                    residual: s.residual,
+                if s.residual > CONVERGED_RESIDUAL {
+                    LqrError::NoConvergence {
+                        iterations,
+                        residual: s.residual,
+                    }
+                } else {
+                    match self.closed_loop_verdict(p, s.k.as_ref()) {
+                        Verdict::Outside { re, im } => LqrError::NotStabilizable { re, im },
+                        Verdict::Stable | Verdict::Boundary => return Ok(s),
+                    }
                 }
             }
             Ok((iterations, false)) => match self.near_boundary(p, opts, iterations) {
@@ -338,11 +369,9 @@ impl RiccatiSolver {
         self.check_q_psd(p.q)?;
         let why = diagnose(p);
         if let Some(LqrError::NotDetectable { re, im }) = why {
-            let outside = match p.kind {
-                Kind::Discrete => re.hypot(im) > 1.0 + 1e-6,
-                Kind::Continuous => re > 1e-6 * fro(p.a).max(1.0),
-            };
-            if outside && let Ok(s) = self.semidefinite(p, opts) {
+            if outside(p, re, im)
+                && let Ok(s) = self.semidefinite(p, opts)
+            {
                 return Ok(s);
             }
         }
@@ -376,14 +405,11 @@ impl RiccatiSolver {
         // a closed loop proved unstable is not the stabilizing solution, however small its
         // residual: a mode that `B R^-1 B'` moves only below working precision (found by
         // `tests/fuzz_solvers.rs`: |B| 2e-6 against R = 2e9 left a mode at radius 1.0028)
-        match self.closed_loop_stability(p, s.k.as_ref()) {
-            Stability::Unstable => {
-                let (re, im) = self.worst_closed_loop_mode(p, s.k.as_ref());
-                Err(LqrError::NotStabilizable { re, im })
-            }
-            stability
+        match self.closed_loop_verdict(p, s.k.as_ref()) {
+            Verdict::Outside { re, im } => Err(LqrError::NotStabilizable { re, im }),
+            verdict
                 if s.residual <= SETTLED_RESIDUAL
-                    && (stability == Stability::Stable || diagnose(p).is_none()) =>
+                    && (verdict == Verdict::Stable || diagnose(p).is_none()) =>
             {
                 Ok(s)
             }
@@ -391,6 +417,25 @@ impl RiccatiSolver {
                 iterations,
                 residual: s.residual,
             }),
+        }
+    }
+
+    /// What the closed loop `A + BK` of a candidate is: proved stable by squaring
+    /// ([`Self::closed_loop_stability`]), or with a mode outside the stability region, proved by
+    /// the squares' blow-up or, when squaring left it undecided, by the eigenvalues (a mode at
+    /// radius 1.00022 is past the 20 squarings in which a blow-up counts as proof), or else on
+    /// the boundary to within [`outside`]'s margin. The eigenvalues (nalgebra's Schur form) are
+    /// computed only when squaring was undecided.
+    fn closed_loop_verdict(&mut self, p: &Problem<'_>, k: MatRef<'_, f64>) -> Verdict {
+        let stability = self.closed_loop_stability(p, k);
+        if stability == Stability::Stable {
+            return Verdict::Stable;
+        }
+        let (re, im) = self.worst_closed_loop_mode(p, k);
+        if stability == Stability::Unstable || outside(p, re, im) {
+            Verdict::Outside { re, im }
+        } else {
+            Verdict::Boundary
         }
     }
 
