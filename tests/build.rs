@@ -172,7 +172,7 @@ fn random_models() -> Result<(), Box<dyn std::error::Error>> {
         ));
     }
     let out = format!(
-        "{models}\n/// One check per model of the batch: its seed and the check.\npub const CHECKS: &[(u64, fn() -> Result<(), String>)] = &[\n{checks}];\n\n/// One fuzzing run per model of the batch (`crate::random_solve`).\npub const SOLVES: &[fn(&crate::random_solve::Scenario) -> Result<(), String>] = &[\n{solves}];\n"
+        "{models}\n/// One check per model of the batch: its seed and the check.\npub const CHECKS: &[(u64, fn() -> Result<(), String>)] = &[\n{checks}];\n\n/// One fuzzing run per model of the batch (`crate::random_solve`).\npub const SOLVES: &[fn(&crate::random_solve::Scenario) -> Result<crate::random_solve::Outcome, String>] = &[\n{solves}];\n"
     );
     fs::write(
         PathBuf::from(env::var("OUT_DIR")?).join("random_models.rs"),

@@ -1,9 +1,10 @@
 //! The solvers fuzzed on the random models of [`crate::random`]: one [`Scenario`] (horizon,
 //! weights from 1e-12 to 1e12, bounds that touch or cross, NaN or infinite values injected
 //! into the model's outputs at a chosen call, warm starts, MPC steps) run by iLQR or DDP, or
-//! with [`Constraints`] by the augmented Lagrangian around them, then the promise checked: no
-//! panic, and no non-finite trajectory, gain or cost behind a status that does not say
-//! `NonFinite`.
+//! with [`Constraints`] by the augmented Lagrangian around them (random rows, or rows built
+//! around a rollout so that a feasible point exists: [`Feasible`]), then the promise checked:
+//! no panic, and no non-finite trajectory, gain or cost behind a status that does not say
+//! `NonFinite`; what the solve ended in is returned ([`Outcome`]) for the tallies.
 
 use std::cell::Cell;
 
@@ -104,6 +105,36 @@ pub struct Constraints {
     pub penalty: f64,
     /// [`AlOptions::max_outer_iterations`].
     pub max_outer_iterations: usize,
+    /// The rows built around a rollout instead (`lower`, `upper` and `target` unused).
+    pub feasible: Option<Feasible>,
+}
+
+/// The rows of [`Constraints`] built around a rollout `x̄, ū` of the model from `x_0` under
+/// seeded controls, so that a feasible point exists: `x_0`'s bounds `below` under the
+/// rollout's smallest `x̄_t[0]` and `above` over its largest (0: touching it), the linear row's
+/// offset at `t` its value `w_x' x̄_t + w_u' ū_t` there, and the terminal row's target the
+/// rollout's last `x̄_T[NX - 1]` (`slack` above it for an inequality).
+#[derive(Debug, Clone, Copy)]
+pub struct Feasible {
+    /// The size of the rollout's controls (uniform in `[-control, control]`).
+    pub control: f64,
+    /// The lower bound's margin.
+    pub below: f64,
+    /// The upper bound's margin.
+    pub above: f64,
+    /// The terminal inequality's margin.
+    pub slack: f64,
+}
+
+/// What a case's solve ended in (for the tallies of `tests/fuzz_solvers.rs`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Outcome {
+    /// `Converged` (an augmented Lagrangian's within its constraint tolerance).
+    Converged,
+    /// Another status, or a typed error for crossing bounds.
+    Stopped,
+    /// Not run: the rollout a [`Feasible`] case is built around left the finite numbers.
+    Skipped,
 }
 
 fn kind(equality: bool) -> ConstraintKind {
@@ -117,21 +148,26 @@ fn kind(equality: bool) -> ConstraintKind {
 /// [`Constraints`] evaluated, with the injection.
 struct RandomConstraints<const NX: usize, const NU: usize> {
     c: Constraints,
+    /// The bounds on `x_0` and the terminal row's target.
+    lower: f64,
+    upper: f64,
+    target: f64,
     w_x: SVector<f64, NX>,
     w_u: SVector<f64, NU>,
-    offset: f64,
+    /// The linear row's offset at each stage.
+    offsets: Vec<f64>,
     calls: Cell<usize>,
 }
 
 impl<const NX: usize, const NU: usize> RandomConstraints<NX, NU> {
     /// The stage rows at `(x, u)`, without the injection.
-    fn stage(&self, x: &SVector<f64, NX>, u: &SVector<f64, NU>) -> SVector<f64, 3> {
-        let linear = self.w_x.dot(x) + self.w_u.dot(u) - self.offset;
-        SVector::from([x[0] - self.c.upper, self.c.lower - x[0], linear])
+    fn stage(&self, t: usize, x: &SVector<f64, NX>, u: &SVector<f64, NU>) -> SVector<f64, 3> {
+        let linear = self.w_x.dot(x) + self.w_u.dot(u) - self.offsets[t];
+        SVector::from([x[0] - self.upper, self.lower - x[0], linear])
     }
 
     fn terminal(&self, x: &SVector<f64, NX>) -> SVector<f64, 1> {
-        SVector::from([x[NX - 1] - self.c.target])
+        SVector::from([x[NX - 1] - self.target])
     }
 
     /// `v`, or the injected value in every row at the injected evaluation.
@@ -152,8 +188,8 @@ impl<const NX: usize, const NU: usize> RandomConstraints<NX, NU> {
             ConstraintKind::Equality => c.abs(),
             ConstraintKind::Inequality => c.max(0.0),
         };
-        let stage = xs.iter().zip(us).flat_map(|(x, u)| {
-            let c = self.stage(x, u);
+        let stage = xs.iter().zip(us).enumerate().flat_map(|(t, (x, u))| {
+            let c = self.stage(t, x, u);
             (0..3).map(move |i| row(kinds[i], c[i]))
         });
         let terminal = xs
@@ -172,13 +208,13 @@ impl<const NX: usize, const NU: usize> StageConstraint<NX, NU, 3> for RandomCons
         ]
     }
 
-    fn value(&self, _: usize, x: &SVector<f64, NX>, u: &SVector<f64, NU>) -> SVector<f64, 3> {
-        self.injected(self.stage(x, u))
+    fn value(&self, t: usize, x: &SVector<f64, NX>, u: &SVector<f64, NU>) -> SVector<f64, 3> {
+        self.injected(self.stage(t, x, u))
     }
 
     fn jacobians(
         &self,
-        _: usize,
+        t: usize,
         x: &SVector<f64, NX>,
         u: &SVector<f64, NU>,
         cx: &mut SMatrix<f64, 3, NX>,
@@ -190,7 +226,7 @@ impl<const NX: usize, const NU: usize> StageConstraint<NX, NU, 3> for RandomCons
         cx[(1, 0)] = -1.0;
         cx.row_mut(2).copy_from(&self.w_x.transpose());
         cu.row_mut(2).copy_from(&self.w_u.transpose());
-        self.injected(self.stage(x, u))
+        self.injected(self.stage(t, x, u))
     }
 }
 
@@ -301,8 +337,49 @@ fn check_finite<const NX: usize, const NU: usize>(
     Ok(())
 }
 
+/// The rows of `c` for a horizon of `horizon` (around a rollout from `x0` for a
+/// [`Feasible`] case: `None` when that rollout is not finite).
+fn rows<M: Dynamics<NX, NU>, const NX: usize, const NU: usize>(
+    model: &M,
+    c: Constraints,
+    x0: &SVector<f64, NX>,
+    horizon: usize,
+    rng: &mut Rng,
+) -> Option<RandomConstraints<NX, NU>> {
+    let (w_x, w_u) = (vector(rng, 1.0), vector(rng, 1.0));
+    let offset = rng.uniform(-1.0, 1.0);
+    let mut rows = RandomConstraints {
+        c,
+        lower: c.lower,
+        upper: c.upper,
+        target: c.target,
+        w_x,
+        w_u,
+        offsets: vec![offset; horizon],
+        calls: Cell::new(0),
+    };
+    let Some(f) = c.feasible else {
+        return Some(rows);
+    };
+    let mut x = *x0;
+    let (mut lo, mut hi) = (x[0], x[0]);
+    for offset in &mut rows.offsets {
+        let u: SVector<f64, NU> = vector(rng, f.control);
+        *offset = w_x.dot(&x) + w_u.dot(&u);
+        (lo, hi) = (lo.min(x[0]), hi.max(x[0]));
+        x = model.step(&x, &u);
+        if !finite(x.as_slice()) || x.amax() > 1e6 {
+            return None;
+        }
+    }
+    rows.lower = lo - f.below;
+    rows.upper = hi + f.above;
+    rows.target = x[NX - 1] + if c.terminal_equality { 0.0 } else { f.slack };
+    Some(rows)
+}
+
 /// Runs `scenario` on `model`: `Err` with what broke the promise.
-pub fn run<M, const NX: usize, const NU: usize>(model: &M, s: &Scenario) -> Result<(), String>
+pub fn run<M, const NX: usize, const NU: usize>(model: &M, s: &Scenario) -> Result<Outcome, String>
 where
     M: SecondOrderDynamics<NX, NU>,
 {
@@ -354,12 +431,8 @@ where
     };
     let crossing = matches!(s.bounds, Bounds::Crossing(_));
     if let Some(c) = s.constraints {
-        let constraints = RandomConstraints {
-            c,
-            w_x: vector(&mut rng, 1.0),
-            w_u: vector(&mut rng, 1.0),
-            offset: rng.uniform(-1.0, 1.0),
-            calls: Cell::new(0),
+        let Some(constraints) = rows(model, c, &x0, s.horizon, &mut rng) else {
+            return Ok(Outcome::Skipped);
         };
         let problem = problem.with_constraints(&constraints, &constraints);
         let options = AlOptions {
@@ -371,7 +444,7 @@ where
         };
         let mut al = AlSolver::<NX, NU, 3, 1>::new(s.horizon);
         let solution = match al.solve(s.method, &problem, &x0, warm, &options) {
-            Err(DdpError::InvertedBounds { .. }) if crossing => return Ok(()),
+            Err(DdpError::InvertedBounds { .. }) if crossing => return Ok(Outcome::Stopped),
             Err(e) => return Err(format!("a typed error for valid input: {e:?}")),
             Ok(_) if crossing => return Err("crossing control bounds were accepted".into()),
             Ok(solution) => solution,
@@ -398,13 +471,14 @@ where
             if violation > options.constraint_tolerance {
                 return Err(format!("a violation of {violation:e} behind {what}"));
             }
+            return Ok(Outcome::Converged);
         }
-        return Ok(());
+        return Ok(Outcome::Stopped);
     }
     let mut solver = Solver::<NX, NU>::new(s.horizon);
     let result = solver.solve(s.method, &problem, &x0, warm, &options);
     let solution = match result {
-        Err(DdpError::InvertedBounds { .. }) if crossing => return Ok(()),
+        Err(DdpError::InvertedBounds { .. }) if crossing => return Ok(Outcome::Stopped),
         Err(e) => return Err(format!("a typed error for valid input: {e:?}")),
         Ok(_) if crossing => return Err("crossing bounds were accepted".into()),
         Ok(solution) => solution,
@@ -416,8 +490,13 @@ where
     if solution.status == Status::Converged && !solution.cost.is_finite() {
         return Err(format!("a non-finite cost behind {what}"));
     }
+    let outcome = if solution.status == Status::Converged {
+        Outcome::Converged
+    } else {
+        Outcome::Stopped
+    };
     if s.mpc_steps == 0 {
-        return Ok(());
+        return Ok(outcome);
     }
     let mut mpc = Mpc::<NX, NU>::new(s.horizon, s.method, options);
     let mut x = x0;
@@ -438,5 +517,5 @@ where
         }
         x = next;
     }
-    Ok(())
+    Ok(outcome)
 }

@@ -4,30 +4,40 @@
 //! boxed, touching or crossing, and NaN or infinite values injected into the model's step,
 //! Jacobian or lambda-Hessian at a random call; for the augmented Lagrangian also state bounds
 //! that touch or cross, a random linear row, a terminal row, and NaN or infinite values
-//! injected into the constraints; and the Riccati solvers on random systems with weights over
+//! injected into the constraints, and rows built around a rollout of the model (feasible by
+//! construction, so that converged solves are common); and the Riccati solvers on random systems with weights over
 //! the same range. The promise
 //! checked (`costate_tests::random_solve`): no panic, a typed error for crossing bounds and
 //! only for them, and no non-finite trajectory, gain or control behind a status that does
 //! not say `NonFinite` (nor non-finite multipliers; a converged constrained solve within its
 //! constraint tolerance); a Riccati answer is finite and stabilising, or a typed error.
 //!
-//! `SOLVER_FUZZ_CASES` sets the cases per property (default 48), `SOLVER_FUZZ_SEED` the
-//! search's seed; `scripts/fuzz_solvers.sh` runs 10^5 per property in chunks of seeds.
+//! `SOLVER_FUZZ_CASES` sets the cases per property (default 48; 24 for each of the two
+//! augmented-Lagrangian properties), `SOLVER_FUZZ_SEED` the search's seed; `scripts/fuzz_solvers.sh` runs 10^5 per property in chunks of seeds.
 
 use costate::ddp::{AlOptions, Method};
 use costate::lqr::dare;
 use costate::nalgebra::DMatrix;
 use costate_tests::random::SOLVES;
-use costate_tests::random_solve::{Bounds, Constraints, Injection, Output, Scenario};
+use std::cell::Cell;
+
+use costate_tests::random_solve::{
+    Bounds, Constraints, Feasible, Injection, Outcome, Output, Scenario,
+};
 use proptest::prelude::*;
-use proptest::test_runner::RngSeed;
+use proptest::test_runner::{RngSeed, TestRunner};
 
 /// `SOLVER_FUZZ_CASES` cases (default 48) from the seed `SOLVER_FUZZ_SEED` (default 0): a CI
 /// run is reproducible, a search sets a new seed.
 fn config() -> ProptestConfig {
+    config_or(48)
+}
+
+/// [`config`] with `default` cases when `SOLVER_FUZZ_CASES` is not set.
+fn config_or(default: u32) -> ProptestConfig {
     let var = |name: &str| std::env::var(name).ok().and_then(|c| c.parse().ok());
     ProptestConfig {
-        cases: var("SOLVER_FUZZ_CASES").map_or(48, |c: u64| c as u32),
+        cases: var("SOLVER_FUZZ_CASES").map_or(default, |c: u64| c as u32),
         rng_seed: RngSeed::Fixed(var("SOLVER_FUZZ_SEED").unwrap_or(0)),
         failure_persistence: None,
         ..ProptestConfig::default()
@@ -101,6 +111,24 @@ prop_compose! {
             injection,
             penalty,
             max_outer_iterations,
+            feasible: None,
+        }
+    }
+}
+
+prop_compose! {
+    /// Rows around a rollout (a feasible point exists), without injections.
+    fn feasible_constraints()(
+        c in constraints(),
+        control in 0.0..1.0f64,
+        below in prop_oneof![3 => 0.0..1.0f64, 1 => Just(0.0)],
+        above in prop_oneof![3 => 0.0..1.0f64, 1 => Just(0.0)],
+        slack in 0.0..1.0f64,
+    ) -> Constraints {
+        Constraints {
+            injection: None,
+            feasible: Some(Feasible { control, below, above, slack }),
+            ..c
         }
     }
 }
@@ -147,6 +175,12 @@ proptest! {
         }
     }
 
+}
+
+proptest! {
+    // half of the 48 cases it had in CI: the other half goes to the feasible cases below
+    #![proptest_config(config_or(24))]
+
     #[test]
     fn the_augmented_lagrangian_keeps_its_promise(
         model in 0..SOLVES.len(),
@@ -158,6 +192,10 @@ proptest! {
             return Err(TestCaseError::fail(format!("model {model}, {s:?}: {e}")));
         }
     }
+}
+
+proptest! {
+    #![proptest_config(config())]
 
     #[test]
     fn riccati_answers_are_finite_and_stabilising_or_typed_errors(
@@ -170,6 +208,60 @@ proptest! {
     ) {
         riccati_case(n, m, seed, q, r, scale).map_err(TestCaseError::fail)?;
     }
+}
+
+/// The augmented Lagrangian on rows built around a rollout of the random model (so that a
+/// feasible point exists: [`Feasible`]), no injections, free controls, horizons up to 39 and
+/// the default outer budget: the promise as above, and enough cases converged that "a
+/// converged solve satisfies its constraints by our own recount" is exercised (random rows
+/// converged in 3 of 300 cases). Prints the tally; `SOLVER_FUZZ_CASES` cases (default 24, so
+/// that with the 24 of the random rows CI runs the 48 AL cases it ran before).
+#[test]
+fn the_augmented_lagrangian_converges_where_a_rollout_is_feasible() {
+    let mut runner = TestRunner::new(config_or(24));
+    let (converged, stopped, skipped) = (Cell::new(0), Cell::new(0), Cell::new(0));
+    let cases = (
+        0..SOLVES.len(),
+        scenario(),
+        1usize..40,
+        feasible_constraints(),
+    );
+    let result = runner.run(&cases, |(model, s, horizon, c)| {
+        let s = Scenario {
+            horizon,
+            bounds: Bounds::Free,
+            injection: None,
+            max_iterations: s.max_iterations.max(20),
+            mpc_steps: 0,
+            constraints: Some(Constraints {
+                max_outer_iterations: AlOptions::default().max_outer_iterations,
+                ..c
+            }),
+            ..s
+        };
+        let tally = match SOLVES[model](&s) {
+            Ok(Outcome::Converged) => &converged,
+            Ok(Outcome::Stopped) => &stopped,
+            Ok(Outcome::Skipped) => &skipped,
+            Err(e) => return Err(TestCaseError::fail(format!("model {model}, {s:?}: {e}"))),
+        };
+        tally.set(tally.get() + 1);
+        Ok(())
+    });
+    let (converged, stopped, skipped) = (converged.get(), stopped.get(), skipped.get());
+    let run = converged + stopped;
+    println!(
+        "AL on feasible rows: converged {converged} of {run} solved ({:.0}%), skipped {skipped} \
+         (the rollout not finite)",
+        100.0 * converged as f64 / run.max(1) as f64
+    );
+    if let Err(e) = result {
+        panic!("{e}");
+    }
+    assert!(
+        converged * 5 >= run,
+        "fewer than a fifth of the feasible cases converged: the property is barely exercised"
+    );
 }
 
 /// The DARE of a seeded random system, `Q = q I`, `R = r I`, `B` scaled by `sqrt(scale)`:
@@ -233,11 +325,10 @@ fn a_large_state_weight_is_solved_or_refused() {
 
 /// Found by the property above at scale (seed 39, 1,000 cases per property; session 11): `B`
 /// of size 7e-3 against `R` = 2e6 (`B R^-1 B'` about 2e-11) and `Q` = 6e-4; the DARE was
-/// returned with a residual of 2.7e-11 and a closed loop of radius 1.00022. Not fixed yet
-/// (the refusal of numerically uncontrollable modes does not catch it): ignored so CI stays
-/// green, run it with `--ignored`.
+/// returned with a residual of 2.7e-11 and a closed loop of radius 1.00022: doubling's `E_k`
+/// had vanished, and that path returned without the closed-loop check of the near-boundary
+/// one (now both check it).
 #[test]
-#[ignore = "open: a DARE answer that is not stabilising (issue 22's solver fuzzing)"]
 fn a_weakly_controlled_unstable_mode_is_not_a_solution() {
     let case = riccati_case(
         6,
