@@ -12,7 +12,7 @@
 //! not say `NonFinite` (nor non-finite multipliers; a converged constrained solve within its
 //! constraint tolerance); a Riccati answer is finite and stabilising, or a typed error.
 //!
-//! `SOLVER_FUZZ_CASES` sets the cases per property (default 48; 24 for each of the two
+//! `SOLVER_FUZZ_CASES` sets the cases per property (default 48; 24 and 8 for the two
 //! augmented-Lagrangian properties), `SOLVER_FUZZ_SEED` the search's seed; `scripts/fuzz_solvers.sh` runs 10^5 per property in chunks of seeds.
 
 use costate::ddp::{AlOptions, Method};
@@ -178,7 +178,7 @@ proptest! {
 }
 
 proptest! {
-    // half of the 48 cases it had in CI: the other half goes to the feasible cases below
+    // half of the 48 cases it had in CI: the rest of their cost goes to the feasible cases below
     #![proptest_config(config_or(24))]
 
     #[test]
@@ -214,11 +214,12 @@ proptest! {
 /// feasible point exists: [`Feasible`]), no injections, free controls, horizons up to 39 and
 /// the default outer budget: the promise as above, and enough cases converged that "a
 /// converged solve satisfies its constraints by our own recount" is exercised (random rows
-/// converged in 3 of 300 cases). Prints the tally; `SOLVER_FUZZ_CASES` cases (default 24, so
-/// that with the 24 of the random rows CI runs the 48 AL cases it ran before).
+/// converged in 3 of 300 cases). Prints the tally; `SOLVER_FUZZ_CASES` cases (default 8: a
+/// case here costs about three of the random rows', so with their 24 CI's augmented-Lagrangian
+/// cases cost what its 48 random-row cases did).
 #[test]
 fn the_augmented_lagrangian_converges_where_a_rollout_is_feasible() {
-    let mut runner = TestRunner::new(config_or(24));
+    let mut runner = TestRunner::new(config_or(8));
     let (converged, stopped, skipped) = (Cell::new(0), Cell::new(0), Cell::new(0));
     let cases = (
         0..SOLVES.len(),
