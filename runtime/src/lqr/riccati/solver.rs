@@ -368,12 +368,11 @@ impl RiccatiSolver {
         };
         self.check_q_psd(p.q)?;
         let why = diagnose(p);
-        if let Some(LqrError::NotDetectable { re, im }) = why {
-            if outside(p, re, im)
-                && let Ok(s) = self.semidefinite(p, opts)
-            {
-                return Ok(s);
-            }
+        if let Some(LqrError::NotDetectable { re, im }) = why
+            && outside(p, re, im)
+            && let Ok(s) = self.semidefinite(p, opts)
+        {
+            return Ok(s);
         }
         Err(why.unwrap_or(failed))
     }
