@@ -9,11 +9,11 @@
 
 use faer::{MatMut, MatRef};
 
-use crate::lqr::LqrError;
+use crate::lqr::{LqrError, Operand};
 
 /// `m` is `rows x cols`.
 pub(crate) fn check_shape(
-    what: &'static str,
+    what: Operand,
     m: MatRef<'_, f64>,
     rows: usize,
     cols: usize,
@@ -46,7 +46,7 @@ fn finite_slice(x: &[f64]) -> bool {
 }
 
 /// Every entry of `m` is finite; the error names the first one that is not.
-pub(crate) fn check_finite(what: &'static str, m: MatRef<'_, f64>) -> Result<(), LqrError> {
+pub(crate) fn check_finite(what: Operand, m: MatRef<'_, f64>) -> Result<(), LqrError> {
     // the entry by entry scan below only to name a failing entry
     if all_finite(m) {
         return Ok(());
@@ -65,9 +65,24 @@ pub(crate) fn check_finite(what: &'static str, m: MatRef<'_, f64>) -> Result<(),
     Ok(())
 }
 
+/// Every entry of the fixed-size `m` is finite; the error names the first one that is not.
+pub(crate) fn check_finite_fixed<const R: usize, const C: usize>(
+    what: Operand,
+    m: &nalgebra::SMatrix<f64, R, C>,
+) -> Result<(), LqrError> {
+    match m.iter().position(|v| !v.is_finite()) {
+        None => Ok(()),
+        Some(k) => Err(LqrError::NonFinite {
+            what,
+            row: k % R,
+            col: k / R,
+        }),
+    }
+}
+
 /// `m` is `rows x cols` with finite entries.
 pub(crate) fn check_matrix(
-    what: &'static str,
+    what: Operand,
     m: MatRef<'_, f64>,
     rows: usize,
     cols: usize,
@@ -77,7 +92,7 @@ pub(crate) fn check_matrix(
 }
 
 /// A vector of length `len` with finite entries.
-pub(crate) fn check_vector(what: &'static str, v: &[f64], len: usize) -> Result<(), LqrError> {
+pub(crate) fn check_vector(what: Operand, v: &[f64], len: usize) -> Result<(), LqrError> {
     check_matrix(what, MatRef::from_column_major_slice(v, v.len(), 1), len, 1)
 }
 
@@ -91,12 +106,12 @@ pub(crate) fn check_lq(
     r: MatRef<'_, f64>,
 ) -> Result<(usize, usize), LqrError> {
     let (n, m) = (a.nrows(), b.ncols());
-    check_matrix("A", a, n, n)?;
-    check_matrix("B", b, n, m)?;
-    check_matrix("Q", q, n, n)?;
-    check_matrix("R", r, m, m)?;
-    check_symmetric("Q", q, SYMMETRY_TOL)?;
-    check_symmetric("R", r, SYMMETRY_TOL)?;
+    check_matrix(Operand::A, a, n, n)?;
+    check_matrix(Operand::B, b, n, m)?;
+    check_matrix(Operand::Q, q, n, n)?;
+    check_matrix(Operand::R, r, m, m)?;
+    check_symmetric(Operand::Q, q, SYMMETRY_TOL)?;
+    check_symmetric(Operand::R, r, SYMMETRY_TOL)?;
     Ok((n, m))
 }
 
@@ -105,11 +120,7 @@ pub(crate) const SYMMETRY_TOL: f64 = 1e-10;
 
 /// `m` is symmetric to `|M - M'|_F <= tol |M|_F` (one pass over the strict lower triangle
 /// and the diagonal).
-pub(crate) fn check_symmetric(
-    what: &'static str,
-    m: MatRef<'_, f64>,
-    tol: f64,
-) -> Result<(), LqrError> {
+pub(crate) fn check_symmetric(what: Operand, m: MatRef<'_, f64>, tol: f64) -> Result<(), LqrError> {
     let n = m.nrows();
     let (mut d, mut s) = (0.0, 0.0);
     for j in 0..n {
@@ -190,12 +201,4 @@ pub fn is_positive_definite(m: MatRef<'_, f64>) -> bool {
 /// `true` unless `a > b` (so also when either is NaN): the NaN-safe form of `!(a > b)`.
 pub(crate) fn not_gt(a: f64, b: f64) -> bool {
     !matches!(a.partial_cmp(&b), Some(std::cmp::Ordering::Greater))
-}
-
-/// `true` unless `a >= b` (so also when either is NaN).
-pub(crate) fn not_ge(a: f64, b: f64) -> bool {
-    !matches!(
-        a.partial_cmp(&b),
-        Some(std::cmp::Ordering::Greater | std::cmp::Ordering::Equal)
-    )
 }

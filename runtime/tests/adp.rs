@@ -7,7 +7,7 @@ use costate::adp::linalg::max_abs_diff;
 use costate::adp::lq::{LqIterationOptions, dt_value_iteration, hewer, kleinman};
 use costate::adp::plant::{ContinuousLinearPlant, DiscreteLinearPlant, ProbingNoise, power_plant};
 use costate::adp::qlearning::{QLearningLqr, QLearningOptions, QUpdate};
-use costate::adp::{AdpError, Status};
+use costate::adp::{AdpError, Measure, Setting, Status};
 use costate::lqr::expm::zoh;
 use costate::lqr::riccati::{care, dare};
 use faer::{Mat, mat};
@@ -86,7 +86,41 @@ fn kleinman_refuses_a_non_stabilizing_gain() {
     )
     .unwrap_err();
     assert!(
-        matches!(e, AdpError::NotStabilizing { measure: "spectral abscissa", value } if (value - 0.5).abs() < 1e-12)
+        matches!(e, AdpError::NotStabilizing { measure: Measure::SpectralAbscissa, value } if (value - 0.5).abs() < 1e-12)
+    );
+    assert!(
+        e.to_string()
+            .starts_with("the gain is not stabilizing: closed-loop spectral abscissa is "),
+        "{e}"
+    );
+}
+
+#[test]
+fn an_option_out_of_range_is_named_by_its_setting() {
+    let (a, b, q, r) = (mat![[1.0]], mat![[1.0]], mat![[1.0]], mat![[1.0]]);
+    let opts = LqIterationOptions {
+        divergence_bound: f64::NAN,
+        ..Default::default()
+    };
+    let e = hewer(
+        a.as_ref(),
+        b.as_ref(),
+        q.as_ref(),
+        r.as_ref(),
+        mat![[-1.0]].as_ref(),
+        &opts,
+    )
+    .unwrap_err();
+    assert_eq!(
+        e,
+        AdpError::InvalidOption {
+            option: Setting::DivergenceBound,
+            requirement: "must be > 0",
+        }
+    );
+    assert_eq!(
+        e.to_string(),
+        "invalid option `divergence_bound`: must be > 0"
     );
 }
 
@@ -136,7 +170,7 @@ fn hewer_refuses_a_non_stabilizing_gain_and_value_iteration_reports_divergence()
     )
     .unwrap_err();
     assert!(
-        matches!(e, AdpError::NotStabilizing { measure: "spectral radius", value } if (value - 2.0).abs() < 1e-12)
+        matches!(e, AdpError::NotStabilizing { measure: Measure::SpectralRadius, value } if (value - 2.0).abs() < 1e-12)
     );
     // x+ = 2x with no input: not stabilizable; P_j = 1 + 4 P_{j-1} grows like 4^j
     let e = dt_value_iteration(

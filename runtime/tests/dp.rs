@@ -4,9 +4,9 @@
 
 use costate::dp::gridworld::stochastic_gridworld;
 use costate::dp::{
-    DpError, LearningRate, Options, PolicyIteration, QLearningOptions, QTable, Simulator, Status,
-    Successor, TableBuilder, TableSimulator, Transition, TransitionTable, UpdateOrder,
-    ValueIteration, backward_induction, q_learning,
+    DpError, Index, LearningRate, Options, PolicyIteration, QLearningOptions, QTable, Setting,
+    Simulator, Status, Successor, TableBuilder, TableSimulator, Transition, TransitionTable,
+    UpdateOrder, ValueIteration, backward_induction, q_learning,
 };
 use faer::Mat;
 use faer::linalg::solvers::Solve;
@@ -342,14 +342,19 @@ fn bad_tables_are_typed_errors() {
             Err(DpError::BadProbability { .. })
         ));
     }
-    assert!(matches!(
-        Csr::with(|c| c.entries[2].0 = 2),
-        Err(DpError::BadIndex {
+    let e = Csr::with(|c| c.entries[2].0 = 2).unwrap_err();
+    assert_eq!(
+        e,
+        DpError::BadIndex {
+            what: Index::SuccessorState,
             index: 2,
             len: 2,
-            ..
-        })
-    ));
+        }
+    );
+    assert_eq!(
+        e.to_string(),
+        "successor state index 2 out of range (there are 2)"
+    );
     assert!(matches!(
         Csr::with(|c| c.rewards[1] = f64::NAN),
         Err(DpError::NonFiniteReward { state: 1, .. })
@@ -392,9 +397,17 @@ fn bad_arguments_are_typed_errors() {
     for d in [-0.1, 1.5, f64::NAN] {
         assert!(matches!(
             t.bellman_sweep(d, &v, &mut out),
-            Err(DpError::InvalidOption { .. })
+            Err(DpError::InvalidOption {
+                option: Setting::Discount,
+                ..
+            })
         ));
     }
+    let e = t.bellman_sweep(1.5, &v, &mut out).unwrap_err();
+    assert_eq!(
+        e.to_string(),
+        "invalid option `discount`: must be in [0, 1]"
+    );
     let mut vi = ValueIteration::new(9);
     assert!(matches!(
         vi.solve(&t, 1.0, &Options::default()),

@@ -5,9 +5,9 @@
 mod common;
 
 use common::{fixture, mat, vec};
-use costate::lqr::LqrError;
 use costate::lqr::finite::{FiniteHorizonLqr, Stage, Terminal};
 use costate::lqr::finite_dense::{DenseFiniteHorizonLqr, DenseStage, DenseTerminal};
+use costate::lqr::{LqrError, Operand};
 use faer::{Col, Mat};
 use nalgebra::{SMatrix, SVector};
 use rand::SeedableRng;
@@ -273,20 +273,31 @@ fn errors_both_versions() {
         .unwrap_err();
     assert_eq!(e, LqrError::QuuNotPositiveDefinite { stage: 1 });
     let wrong = DenseStage::lti(i1(), Mat::zeros(1, 2), i1(), i1());
-    assert!(matches!(
-        d.backward(&[wrong.clone(), wrong], &term),
-        Err(LqrError::DimensionMismatch {
-            what: "stage B",
-            ..
-        })
-    ));
+    let e = d
+        .backward(&[DenseStage::lti(i1(), i1(), i1(), i1()), wrong], &term)
+        .unwrap_err();
+    assert!(
+        matches!(
+            e,
+            LqrError::DimensionMismatch {
+                what: Operand::StageB { stage: 1 },
+                ..
+            }
+        ),
+        "{e}"
+    );
+    assert_eq!(
+        e.to_string(),
+        "dimension mismatch: stage 1: B is 1x2, expected 1x1"
+    );
     let mut nan = DenseStage::lti(i1(), i1(), i1(), i1());
     nan.a[(0, 0)] = f64::INFINITY;
     assert!(matches!(
         d.backward(&[nan.clone(), nan], &term),
         Err(LqrError::NonFinite {
-            what: "stage A",
-            ..
+            what: Operand::StageA { stage: 1 },
+            row: 0,
+            col: 0,
         })
     ));
 }

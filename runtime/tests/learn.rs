@@ -2,8 +2,9 @@
 //! within the ordinary-least-squares standard errors with it), its rank and ridge errors, and
 //! the learned iLQR loop against `lqr::finite`'s optimum of a linear-quadratic problem.
 
+use costate::ddp::Argument;
 use costate::learn::{
-    FitError, LearnError, LearnedIlqr, LocalModel, Options, Prior, Status, Transition,
+    FitError, LearnError, LearnedIlqr, LocalModel, Options, Prior, Setting, Status, Transition,
     fit_local_model,
 };
 use costate::lqr::finite::{FiniteHorizonLqr, Stage, Terminal};
@@ -369,10 +370,18 @@ fn simulator_nan_and_bad_sizes_are_typed_errors() {
         noise_scale: f64::NAN,
         ..options
     };
-    assert!(matches!(
-        LearnedIlqr::<3, 2>::new(LQ_HORIZON, bad),
-        Err(LearnError::InvalidOption(_))
-    ));
+    let e = LearnedIlqr::<3, 2>::new(LQ_HORIZON, bad).unwrap_err();
+    assert_eq!(
+        e,
+        LearnError::InvalidOption {
+            option: Setting::NoiseScale,
+            requirement: "must be finite and > 0",
+        }
+    );
+    assert_eq!(
+        e.to_string(),
+        "invalid option `noise_scale`: must be finite and > 0"
+    );
     let mut solver = LearnedIlqr::<3, 2>::new(LQ_HORIZON, options).unwrap();
     let sim = move |x: &SVector<f64, 3>, u: &SVector<f64, 2>| truth.predict(x, u);
     assert_eq!(
@@ -386,9 +395,16 @@ fn simulator_nan_and_bad_sizes_are_typed_errors() {
     assert_eq!(
         solver.solve(sim, &p.cost, &p.terminal, &nan_x0, &us),
         Err(LearnError::NonFiniteInput {
-            what: "x0",
+            what: Argument::InitialState,
             knot: 0
         })
+    );
+    assert_eq!(
+        solver
+            .solve(sim, &p.cost, &p.terminal, &nan_x0, &us)
+            .unwrap_err()
+            .to_string(),
+        "non-finite input: x0 has a NaN or infinite entry at knot 0"
     );
     // a simulator that fails beyond a state bound: the nominal rollout at step 3
     let blows_up = |x: &SVector<f64, 3>, _u: &SVector<f64, 2>| {

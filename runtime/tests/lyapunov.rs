@@ -7,10 +7,10 @@
 mod common;
 
 use common::seeded::Seeded;
-use costate::lqr::LqrError;
 use costate::lqr::lyapunov::{
     LyapunovSolution, Method, lyapunov, lyapunov_with, stein, stein_with, sylvester, sylvester_with,
 };
+use costate::lqr::{Equation, LqrError, Operand};
 use nalgebra::{DMatrix, SMatrix, dmatrix};
 
 /// A 2-D float64 C-order `.npy` file (format version 1.0 / 2.0).
@@ -216,7 +216,16 @@ fn singular_equations_name_the_eigenvalues() {
     assert!(matches!(e, LqrError::SingularEquation { .. }), "{e}");
     // Stein: the rotation has |λ| = 1, λ conj(λ) = 1; an eigenvalue 1 has λ² = 1
     let e = stein(&rot, &q).unwrap_err();
-    assert!(matches!(e, LqrError::SingularEquation { .. }), "{e}");
+    assert!(
+        matches!(
+            e,
+            LqrError::SingularEquation {
+                equation: Equation::Stein,
+                ..
+            }
+        ),
+        "{e}"
+    );
     assert!(
         e.to_string().contains("A'XA - X + Q = 0 is singular"),
         "{e}"
@@ -229,13 +238,14 @@ fn singular_equations_name_the_eigenvalues() {
         matches!(
             e,
             LqrError::SingularEquation {
+                equation: Equation::Sylvester,
                 lambda: (2.0, _),
                 mu: (-2.0, _),
-                ..
             }
         ),
         "{e}"
     );
+    assert!(e.to_string().starts_with("AX + XB = C is singular"), "{e}");
 }
 
 #[test]
@@ -246,7 +256,7 @@ fn bad_input_is_a_typed_error() {
         matches!(
             e,
             LqrError::DimensionMismatch {
-                what: "Q",
+                what: Operand::Q,
                 expected_rows: 3,
                 got_rows: 2,
                 ..
@@ -256,7 +266,13 @@ fn bad_input_is_a_typed_error() {
     );
     let e = stein(&DMatrix::<f64>::zeros(2, 3), &DMatrix::<f64>::zeros(2, 2)).unwrap_err();
     assert!(
-        matches!(e, LqrError::DimensionMismatch { what: "A", .. }),
+        matches!(
+            e,
+            LqrError::DimensionMismatch {
+                what: Operand::A,
+                ..
+            }
+        ),
         "{e}"
     );
     let mut q = DMatrix::<f64>::identity(3, 3);
@@ -266,7 +282,7 @@ fn bad_input_is_a_typed_error() {
         matches!(
             e,
             LqrError::NonFinite {
-                what: "Q",
+                what: Operand::Q,
                 row: 2,
                 col: 1
             }
@@ -275,7 +291,13 @@ fn bad_input_is_a_typed_error() {
     );
     let e = sylvester(&a, &a, &DMatrix::<f64>::zeros(3, 2)).unwrap_err();
     assert!(
-        matches!(e, LqrError::DimensionMismatch { what: "C", .. }),
+        matches!(
+            e,
+            LqrError::DimensionMismatch {
+                what: Operand::C,
+                ..
+            }
+        ),
         "{e}"
     );
     let mut b = a.clone();
@@ -285,7 +307,7 @@ fn bad_input_is_a_typed_error() {
         matches!(
             e,
             LqrError::NonFinite {
-                what: "B",
+                what: Operand::B,
                 row: 0,
                 col: 0
             }

@@ -6,7 +6,7 @@
 use costate::adp::lq::hewer;
 use costate::faer::Mat;
 use costate::faer::{Col, ColRef};
-use costate::lqr::{LqrError, ToNalgebra, care, dare, dlqr, expm, fixed, lqr, stein, zoh};
+use costate::lqr::{LqrError, Operand, ToNalgebra, care, dare, dlqr, expm, fixed, lqr, stein, zoh};
 use nalgebra::{DMatrix, SMatrix, SVector, matrix, vector};
 
 type M3 = SMatrix<f64, 3, 3>;
@@ -177,7 +177,7 @@ fn both_gain_types_apply_their_own_sign_with_control() {
             .unwrap()
             .control(ColRef::from_slice(&short)),
         Err(LqrError::DimensionMismatch {
-            what: "x",
+            what: Operand::State,
             expected_rows: 3,
             got_rows: 2,
             ..

@@ -1,7 +1,7 @@
 //! The model traits and the finite-difference checker, on hand-written implementations: the
 //! checker passes correct derivatives, and names the block and entry of a wrong one.
 
-use costate::model::check::{self, Block, CheckError, FdOptions};
+use costate::model::check::{self, Block, CheckError, FdOptions, Input};
 use costate::model::{
     Dynamics, LinearDynamics, Parameters, QuadraticCost, QuadraticTerminalCost, StageCost,
     StageDerivatives, StageResidual, TerminalCost, TerminalDerivatives, TerminalResidual,
@@ -376,7 +376,11 @@ fn built_in_linear_and_quadratic_models_pass() {
 fn non_finite_input_and_output_are_reported_not_passed() {
     let o = FdOptions::default();
     let e = check::dynamics(&Pendulum::new(), &vector![f64::NAN, 0.0], &vector![0.0], &o);
-    assert_eq!(e, Err(CheckError::NonFiniteInput { what: "x" }));
+    assert_eq!(e, Err(CheckError::NonFiniteInput { what: Input::State }));
+    assert_eq!(
+        e.unwrap_err().to_string(),
+        "non-finite input: x has a NaN or infinite entry"
+    );
     let e = check::stage_cost(
         &SwingCost {
             w: vector![1.0, 1.0, 1.0],
@@ -386,7 +390,12 @@ fn non_finite_input_and_output_are_reported_not_passed() {
         &vector![f64::INFINITY],
         &o,
     );
-    assert_eq!(e.unwrap_err(), CheckError::NonFiniteInput { what: "u" });
+    assert_eq!(
+        e.unwrap_err(),
+        CheckError::NonFiniteInput {
+            what: Input::Control
+        }
+    );
 
     /// `x+ = sqrt(x)`: not defined below zero.
     struct Root;

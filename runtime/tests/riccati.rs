@@ -4,8 +4,8 @@
 mod common;
 
 use common::{fixture, mat, rel_err};
-use costate::lqr::LqrError;
 use costate::lqr::riccati::{RiccatiOptions, RiccatiSolver, care, dare, dlqr, lqr};
+use costate::lqr::{LqrError, Operand};
 use faer::{Mat, mat};
 
 fn check_against_scipy(n: usize) {
@@ -169,7 +169,13 @@ fn typed_errors() {
     // dimension mismatch
     let e = dare(a.as_ref(), b.as_ref(), id(3).as_ref(), r.as_ref()).unwrap_err();
     assert!(
-        matches!(e, LqrError::DimensionMismatch { what: "Q", .. }),
+        matches!(
+            e,
+            LqrError::DimensionMismatch {
+                what: Operand::Q,
+                ..
+            }
+        ),
         "{e}"
     );
     // non-finite
@@ -179,10 +185,29 @@ fn typed_errors() {
     assert_eq!(
         e,
         LqrError::NonFinite {
-            what: "A",
+            what: Operand::A,
             row: 1,
             col: 0
         }
+    );
+    // the typed operand and its message: a NaN in B
+    let mut bn = b.clone();
+    bn[(1, 0)] = f64::NAN;
+    let e = dare(a.as_ref(), bn.as_ref(), q.as_ref(), r.as_ref()).unwrap_err();
+    assert!(
+        matches!(
+            e,
+            LqrError::NonFinite {
+                what: Operand::B,
+                row: 1,
+                col: 0
+            }
+        ),
+        "{e}"
+    );
+    assert_eq!(
+        e.to_string(),
+        "non-finite input: B has a NaN or infinite entry at (1, 0)"
     );
     // R not positive definite
     let e = dare(a.as_ref(), b.as_ref(), q.as_ref(), mat![[-1.0]].as_ref()).unwrap_err();
@@ -197,7 +222,16 @@ fn typed_errors() {
         r.as_ref(),
     )
     .unwrap_err();
-    assert!(matches!(e, LqrError::NotSymmetric { what: "Q", .. }), "{e}");
+    assert!(
+        matches!(
+            e,
+            LqrError::NotSymmetric {
+                what: Operand::Q,
+                ..
+            }
+        ),
+        "{e}"
+    );
 }
 
 #[test]
@@ -437,7 +471,7 @@ fn typed_errors_at_fixture_size() {
         assert_eq!(
             e.unwrap_err(),
             LqrError::NonFinite {
-                what: "Q",
+                what: Operand::Q,
                 row: 3,
                 col: 5
             }
@@ -492,7 +526,8 @@ fn indefinite_q_without_a_solution_names_q() {
     // diag(-1, 1) on x+ = x + u (resp. xdot = u): no stabilizing solution; the error says why
     let (a, b) = (id(2), id(2));
     let q = mat![[-1.0, 0.0], [0.0, 1.0]];
-    let want = LqrError::NotPositiveSemidefinite { what: "Q" };
+    let want = LqrError::NotPositiveSemidefinite { what: Operand::Q };
+    assert_eq!(want.to_string(), "Q is not positive semidefinite");
     assert_eq!(
         dare(a.as_ref(), b.as_ref(), q.as_ref(), id(2).as_ref()).unwrap_err(),
         want

@@ -1,6 +1,6 @@
 //! The typed errors of the ADP and HJB solvers.
 
-use crate::lqr::LqrError;
+use crate::lqr::{LqrError, Operand};
 
 /// Why an approximate-dynamic-programming or HJB computation could not return a result.
 ///
@@ -11,11 +11,14 @@ use crate::lqr::LqrError;
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[non_exhaustive]
 pub enum AdpError {
-    /// An option is out of its domain (for example a zero batch size or a negative tolerance).
-    #[error("invalid option: {what}")]
+    /// An option or scalar argument is out of its domain (for example a zero batch size or a
+    /// negative tolerance).
+    #[error("invalid option `{option}`: {requirement}")]
     InvalidOption {
-        /// Which option, and what is allowed.
-        what: &'static str,
+        /// Which option or argument.
+        option: Setting,
+        /// What it must satisfy.
+        requirement: &'static str,
     },
     /// The least-squares problem for the weights is rank deficient: the data are not
     /// persistently exciting (too few samples, no probing noise, a trajectory that has lost
@@ -39,8 +42,8 @@ pub enum AdpError {
     /// >= 1 (discrete time).
     #[error("the gain is not stabilizing: closed-loop {measure} is {value}")]
     NotStabilizing {
-        /// `"spectral abscissa"` (continuous) or `"spectral radius"` (discrete).
-        measure: &'static str,
+        /// [`Measure::SpectralAbscissa`] (continuous) or [`Measure::SpectralRadius`] (discrete).
+        measure: Measure,
         /// Its value.
         value: f64,
     },
@@ -49,8 +52,8 @@ pub enum AdpError {
     /// unstable closed loop that solves the Bellman/Lyapunov equation is indefinite.
     #[error("{what} is not positive definite")]
     NotPositiveDefinite {
-        /// Which matrix (and what it usually means).
-        what: &'static str,
+        /// Which matrix (its `Display` says what it usually means).
+        what: Operand,
     },
     /// The zero-sum game has no saddle point for this `gamma`: `gamma^2 I - E'PE` is not
     /// positive definite, or the game Riccati iteration has no stabilizing solution. `gamma` is
@@ -58,7 +61,7 @@ pub enum AdpError {
     #[error("the zero-sum game has no saddle point: {what} (gamma = {gamma})")]
     GameNotSolvable {
         /// What failed.
-        what: &'static str,
+        what: GameFailure,
         /// The attenuation level tried.
         gamma: f64,
     },
@@ -67,8 +70,8 @@ pub enum AdpError {
     Diverged {
         /// Iteration at which the bound was crossed.
         iteration: usize,
-        /// Which quantity.
-        what: &'static str,
+        /// Which quantity ([`Operand::P`], [`Operand::PlantState`], [`Operand::HjbWeights`]).
+        what: Operand,
         /// Its Frobenius norm (or `inf`).
         norm: f64,
     },
@@ -78,4 +81,131 @@ pub enum AdpError {
     /// iterations, the Riccati residuals). Its message is the [`LqrError`]'s, unchanged.
     #[error(transparent)]
     Lqr(#[from] LqrError),
+}
+
+impl AdpError {
+    /// [`AdpError::InvalidOption`], for [`crate::ddp::error::first_invalid`].
+    pub(crate) fn invalid(option: Setting, requirement: &'static str) -> Self {
+        AdpError::InvalidOption {
+            option,
+            requirement,
+        }
+    }
+}
+
+/// An option or scalar argument of an ADP or HJB solver, by its name ([`AdpError::InvalidOption`]);
+/// its `Display` is that name.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[non_exhaustive]
+pub enum Setting {
+    /// `max_iterations` (of [`crate::adp::lq::LqIterationOptions`] and the HJB policy
+    /// iteration's options).
+    MaxIterations,
+    /// `tolerance` (of the same options).
+    Tolerance,
+    /// `divergence_bound` (of [`crate::adp::lq::LqIterationOptions`]).
+    DivergenceBound,
+    /// `batch`, the samples per least-squares solve of a model-free learner.
+    Batch,
+    /// `window`, the samples kept by the model-free Q-learning.
+    Window,
+    /// `rank_tol`, the rank threshold of the least-squares fits.
+    RankTol,
+    /// `sweeps`, the policy-evaluation sweeps per update.
+    Sweeps,
+    /// `gamma`, the attenuation level of the zero-sum game.
+    Gamma,
+    /// `substeps` of a plant's integration.
+    Substeps,
+    /// `duration` of a plant's integration.
+    Duration,
+    /// `min_degree` / `max_degree` of [`crate::hjb::basis::Monomials`].
+    Degrees,
+    /// The state dimension `NX` of [`crate::hjb::basis::Monomials`].
+    StateDimension,
+    /// The weights `r` and `lambda` of [`crate::hjb::policy_iteration::InputCost::Bounded`].
+    BoundedInputCost,
+    /// The initial policy `u0` of [`crate::hjb::policy_iteration::policy_iteration`].
+    InitialPolicy,
+    /// `steps` of [`crate::hjb::fixed_time::fixed_final_time`].
+    Steps,
+    /// The interval `t0` / `tf` of [`crate::hjb::fixed_time::fixed_final_time`].
+    Interval,
+}
+
+impl core::fmt::Display for Setting {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.write_str(match self {
+            Setting::MaxIterations => "max_iterations",
+            Setting::Tolerance => "tolerance",
+            Setting::DivergenceBound => "divergence_bound",
+            Setting::Batch => "batch",
+            Setting::Window => "window",
+            Setting::RankTol => "rank_tol",
+            Setting::Sweeps => "sweeps",
+            Setting::Gamma => "gamma",
+            Setting::Substeps => "substeps",
+            Setting::Duration => "duration",
+            Setting::Degrees => "min_degree / max_degree",
+            Setting::StateDimension => "NX",
+            Setting::BoundedInputCost => "InputCost::Bounded",
+            Setting::InitialPolicy => "u0",
+            Setting::Steps => "steps",
+            Setting::Interval => "t0 / tf",
+        })
+    }
+}
+
+/// How the stability of a closed loop is measured ([`AdpError::NotStabilizing`]); its
+/// `Display` is the measure's name.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[non_exhaustive]
+pub enum Measure {
+    /// The largest real part of an eigenvalue (continuous time: stable below 0).
+    SpectralAbscissa,
+    /// The largest modulus of an eigenvalue (discrete time: stable below 1).
+    SpectralRadius,
+}
+
+impl core::fmt::Display for Measure {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.write_str(match self {
+            Measure::SpectralAbscissa => "spectral abscissa",
+            Measure::SpectralRadius => "spectral radius",
+        })
+    }
+}
+
+/// Why a zero-sum game has no saddle point ([`AdpError::GameNotSolvable`]); its `Display`
+/// says it in words.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[non_exhaustive]
+pub enum GameFailure {
+    /// `Rt + Bt'P Bt` (controls and disturbances stacked) is singular.
+    SingularHessian,
+    /// The game Riccati iteration diverged.
+    Diverged,
+    /// `R + B'PB` is not positive definite (no minimum in `u`).
+    ControlIndefinite,
+    /// `gamma^2 I - E'PE` is not positive definite (no maximum in `w`).
+    DisturbanceIndefinite,
+    /// The saddle-point closed loop `A + BL + EK` is not stable.
+    Unstable,
+    /// The learned `H_ww` is not negative definite (no maximum in `w`).
+    LearnedDisturbanceIndefinite,
+}
+
+impl core::fmt::Display for GameFailure {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.write_str(match self {
+            GameFailure::SingularHessian => "Rt + Bt'P Bt is singular",
+            GameFailure::Diverged => "the game Riccati iteration diverged",
+            GameFailure::ControlIndefinite => "R + B'PB is not positive definite",
+            GameFailure::DisturbanceIndefinite => "gamma^2 I - E'PE is not positive definite",
+            GameFailure::Unstable => "the saddle-point closed loop A + BL + EK is not stable",
+            GameFailure::LearnedDisturbanceIndefinite => {
+                "H_ww is not negative definite (no maximum in w)"
+            }
+        })
+    }
 }

@@ -31,8 +31,10 @@ use super::linalg::{
     solve_small, spectral_radius, unpack_sym,
 };
 use super::qlearning::value_of;
-use super::{AdpError, Status};
+use super::{AdpError, GameFailure, Setting, Status};
 use crate::check::{check_matrix, check_vector, is_positive_definite, not_gt};
+use crate::ddp::error::first_invalid;
+use crate::lqr::Operand;
 use crate::lqr::lyapunov::{self, Method};
 
 /// Options of [`gare`].
@@ -96,9 +98,9 @@ impl Game<'_> {
         let btp = self.bt.transpose() * p;
         let s = &self.rt + &btp * &self.bt;
         let rhs = -(&btp * self.a);
-        solve_small(s.as_ref(), rhs.as_ref(), "Rt + Bt'P Bt").map_err(|_| {
+        solve_small(s.as_ref(), rhs.as_ref(), Operand::GameControlHessian).map_err(|_| {
             AdpError::GameNotSolvable {
-                what: "Rt + Bt'P Bt is singular",
+                what: GameFailure::SingularHessian,
                 gamma: self.gamma,
             }
         })
@@ -158,15 +160,13 @@ pub fn gare(
     let n = a.nrows();
     let m = b.ncols();
     let mw = e.ncols();
-    check_matrix("A", a, n, n)?;
-    check_matrix("B", b, n, m)?;
-    check_matrix("E", e, n, mw)?;
-    check_matrix("Q", q, n, n)?;
-    check_matrix("R", r, m, m)?;
-    if not_gt(gamma, 0.0) || !gamma.is_finite() {
-        return Err(AdpError::InvalidOption {
-            what: "gamma must be finite and > 0",
-        });
+    check_matrix(Operand::A, a, n, n)?;
+    check_matrix(Operand::B, b, n, m)?;
+    check_matrix(Operand::E, e, n, mw)?;
+    check_matrix(Operand::Q, q, n, n)?;
+    check_matrix(Operand::R, r, m, m)?;
+    if !(gamma.is_finite() && gamma > 0.0) {
+        return Err(AdpError::invalid(Setting::Gamma, "must be finite and > 0"));
     }
     let bt = Mat::from_fn(
         n,
@@ -196,7 +196,7 @@ pub fn gare(
         let norm = fro(p_new.as_ref());
         if !norm.is_finite() || norm > opts.divergence_bound {
             return Err(AdpError::GameNotSolvable {
-                what: "the game Riccati iteration diverged",
+                what: GameFailure::Diverged,
                 gamma,
             });
         }
@@ -229,7 +229,7 @@ pub fn gare(
     let ruu = r + b.transpose() * &p * b;
     if !is_positive_definite(ruu.as_ref()) {
         return Err(AdpError::GameNotSolvable {
-            what: "R + B'PB is not positive definite",
+            what: GameFailure::ControlIndefinite,
             gamma,
         });
     }
@@ -239,14 +239,14 @@ pub fn gare(
     });
     if !is_positive_definite(gap.as_ref()) {
         return Err(AdpError::GameNotSolvable {
-            what: "gamma^2 I - E'PE is not positive definite",
+            what: GameFailure::DisturbanceIndefinite,
             gamma,
         });
     }
     let rho = spectral_radius((a + &game.bt * &g).as_ref())?;
     if rho >= 1.0 || !is_positive_definite(p.as_ref()) {
         return Err(AdpError::GameNotSolvable {
-            what: "the saddle-point closed loop A + BL + EK is not stable",
+            what: GameFailure::Unstable,
             gamma,
         });
     }
@@ -362,16 +362,20 @@ impl HinfQLearning {
         let (q, r) = (q.as_faer(), r.as_faer());
         let n = q.nrows();
         let m = r.nrows();
-        check_matrix("Q", q, n, n)?;
-        check_matrix("R", r, m, m)?;
+        check_matrix(Operand::Q, q, n, n)?;
+        check_matrix(Operand::R, r, m, m)?;
         let qd = n + m + mw;
         let p = quad_len(qd);
         let batch = opts.batch.unwrap_or(p);
-        if batch == 0 || opts.sweeps == 0 || not_gt(opts.rank_tol, 0.0) || not_gt(gamma, 0.0) {
-            return Err(AdpError::InvalidOption {
-                what: "batch >= 1, sweeps >= 1, rank_tol > 0, gamma > 0",
-            });
-        }
+        first_invalid(
+            [
+                (batch >= 1, Setting::Batch, "must be >= 1"),
+                (opts.sweeps >= 1, Setting::Sweeps, "must be >= 1"),
+                (opts.rank_tol > 0.0, Setting::RankTol, "must be > 0"),
+                (gamma > 0.0, Setting::Gamma, "must be > 0"),
+            ],
+            AdpError::invalid,
+        )?;
         Ok(Self {
             n,
             m,
@@ -440,10 +444,10 @@ impl HinfQLearning {
         x_next: &[f64],
     ) -> Result<Option<HinfQRecord>, AdpError> {
         let (n, m, mw) = (self.n, self.m, self.mw);
-        check_vector("x", x, n)?;
-        check_vector("u", u, m)?;
-        check_vector("w", w, mw)?;
-        check_vector("x_next", x_next, n)?;
+        check_vector(Operand::State, x, n)?;
+        check_vector(Operand::Control, u, m)?;
+        check_vector(Operand::Disturbance, w, mw)?;
+        check_vector(Operand::NextState, x_next, n)?;
         let qd = n + m + mw;
         let c = self.count;
         let z = &mut self.zs[c * qd..(c + 1) * qd];
@@ -515,20 +519,18 @@ impl HinfQLearning {
         let (n, m, mw) = (self.n, self.m, self.mw);
         let h = self.h_new.as_ref();
         if !is_positive_definite(h.submatrix(n, n, m, m)) {
-            return Err(AdpError::NotPositiveDefinite {
-                what: "H_uu (the learned Q function has no minimum in u)",
-            });
+            return Err(AdpError::NotPositiveDefinite { what: Operand::Huu });
         }
         let negww = -h.submatrix(n + m, n + m, mw, mw).to_owned();
         if !is_positive_definite(negww.as_ref()) {
             return Err(AdpError::GameNotSolvable {
-                what: "H_ww is not negative definite (no maximum in w)",
+                what: GameFailure::LearnedDisturbanceIndefinite,
                 gamma: self.gamma,
             });
         }
         let s = h.submatrix(n, n, m + mw, m + mw);
         let rhs = -h.submatrix(n, 0, m + mw, n).to_owned();
-        let g = solve_small(s, rhs.as_ref(), "[[H_uu, H_uw], [H_wu, H_ww]]")?;
+        let g = solve_small(s, rhs.as_ref(), Operand::GameHessian)?;
         self.l = Mat::from_fn(m, n, |i, j| g[(i, j)]);
         self.k = Mat::from_fn(mw, n, |i, j| g[(m + i, j)]);
         Ok(())

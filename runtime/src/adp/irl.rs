@@ -27,13 +27,15 @@
 use crate::lqr::MatrixInput;
 use faer::{Mat, MatRef};
 
-use super::AdpError;
 use super::linalg::{
     LeastSquares, add_quadratic_form, quad_features, quad_len, relative_change, solve_small,
     unpack_sym,
 };
-use crate::check::{check_matrix, check_vector, is_positive_definite, not_gt};
+use super::{AdpError, Setting};
+use crate::check::{check_matrix, check_vector, is_positive_definite};
+use crate::ddp::error::first_invalid;
 use crate::lqr::LqrError;
+use crate::lqr::Operand;
 
 /// Which integral Bellman equation is solved.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -133,18 +135,20 @@ impl IrlLearner {
         let (b, r, k0) = (b.as_faer(), r.as_faer(), k0.as_faer());
         let n = b.nrows();
         let m = b.ncols();
-        check_matrix("B", b, n, m)?;
-        check_matrix("R", r, m, m)?;
-        check_matrix("K0", k0, m, n)?;
+        check_matrix(Operand::B, b, n, m)?;
+        check_matrix(Operand::R, r, m, m)?;
+        check_matrix(Operand::InitialGain, k0, m, n)?;
         let p = quad_len(n);
         let batch = opts.batch.unwrap_or(p);
-        if batch == 0 || not_gt(opts.rank_tol, 0.0) {
-            return Err(AdpError::InvalidOption {
-                what: "batch >= 1 and rank_tol > 0",
-            });
-        }
+        first_invalid(
+            [
+                (batch >= 1, Setting::Batch, "must be >= 1"),
+                (opts.rank_tol > 0.0, Setting::RankTol, "must be > 0"),
+            ],
+            AdpError::invalid,
+        )?;
         if !is_positive_definite(r) {
-            return Err(AdpError::NotPositiveDefinite { what: "R" });
+            return Err(AdpError::NotPositiveDefinite { what: Operand::R });
         }
         Ok(Self {
             n,
@@ -199,11 +203,11 @@ impl IrlLearner {
         cost: f64,
     ) -> Result<Option<IrlRecord>, AdpError> {
         let n = self.n;
-        check_vector("x_start", x_start, n)?;
-        check_vector("x_end", x_end, n)?;
+        check_vector(Operand::StartState, x_start, n)?;
+        check_vector(Operand::EndState, x_end, n)?;
         if !cost.is_finite() {
             return Err(LqrError::NonFinite {
-                what: "cost",
+                what: Operand::Cost,
                 row: 0,
                 col: 0,
             }
@@ -251,13 +255,13 @@ impl IrlLearner {
         unpack_sym(&self.w, &mut self.p_new);
         if !greedy && !is_positive_definite(self.p_new.as_ref()) {
             return Err(AdpError::NotPositiveDefinite {
-                what: "value matrix of the evaluated policy (the policy is not stabilizing)",
+                what: Operand::PolicyValue,
             });
         }
         let p_change = relative_change(self.p_new.as_ref(), self.p.as_ref());
         std::mem::swap(&mut self.p, &mut self.p_new);
         let rhs = -(self.b.transpose() * &self.p);
-        self.gain = solve_small(self.r.as_ref(), rhs.as_ref(), "R")?;
+        self.gain = solve_small(self.r.as_ref(), rhs.as_ref(), Operand::R)?;
         debug_assert_eq!(self.gain.nrows(), self.m);
         self.updates += 1;
         Ok(IrlRecord {

@@ -9,6 +9,7 @@ use nalgebra::DMatrix;
 use super::AdpError;
 use crate::check::{check_finite, not_gt};
 use crate::lqr::LqrError;
+use crate::lqr::Operand;
 
 pub use crate::check::is_positive_definite;
 
@@ -148,7 +149,7 @@ impl LeastSquares {
             self.perm[j] = j;
         }
         check_finite(
-            "least-squares regression matrix",
+            Operand::RegressionMatrix,
             MatRef::from_column_major_slice(&self.a[..], ld, n).subrows(0, rows),
         )?;
         let steps = rows.min(n);
@@ -215,14 +216,14 @@ impl LeastSquares {
     pub fn solve(&mut self, b: &[f64], x: &mut [f64]) -> Result<f64, AdpError> {
         if !self.factored {
             return Err(LqrError::Singular {
-                what: "least-squares system (not factored)",
+                what: Operand::LeastSquaresUnfactored,
             }
             .into());
         }
         let (ld, n, rows) = (self.rows_cap, self.cols, self.rows);
         if b.len() < rows || x.len() < n {
             return Err(LqrError::DimensionMismatch {
-                what: "least-squares right-hand side",
+                what: Operand::RegressionRhs,
                 expected_rows: rows,
                 expected_cols: 1,
                 got_rows: b.len(),
@@ -251,7 +252,7 @@ impl LeastSquares {
         let res = self.work[n..rows].iter().map(|v| v * v).sum::<f64>().sqrt();
         if x[..n].iter().any(|v| !v.is_finite()) {
             return Err(LqrError::Singular {
-                what: "least-squares system",
+                what: Operand::LeastSquares,
             }
             .into());
         }
@@ -262,11 +263,11 @@ impl LeastSquares {
 /// Eigenvalues `(re, im)` of a square matrix (nalgebra's real Schur form).
 pub(crate) fn eigenvalues(a: MatRef<'_, f64>) -> Result<Vec<(f64, f64)>, AdpError> {
     let n = a.nrows();
-    check_finite("matrix of the eigenvalue test", a)?;
+    check_finite(Operand::StabilityMatrix, a)?;
     let m = DMatrix::from_fn(n, n, |i, j| a[(i, j)]);
     let schur =
         nalgebra::linalg::Schur::try_new(m, f64::EPSILON, 100_000).ok_or(LqrError::Singular {
-            what: "Schur decomposition (no convergence)",
+            what: Operand::StabilitySchur,
         })?;
     Ok(schur
         .complex_eigenvalues()
@@ -294,7 +295,7 @@ pub fn spectral_radius(a: MatRef<'_, f64>) -> Result<f64, AdpError> {
 pub(crate) fn solve_small(
     m: MatRef<'_, f64>,
     b: MatRef<'_, f64>,
-    what: &'static str,
+    what: Operand,
 ) -> Result<Mat<f64>, AdpError> {
     let n = m.nrows();
     let mut a = m.to_owned();

@@ -22,8 +22,10 @@ use crate::lqr::MatrixInput;
 use faer::{Mat, MatRef};
 
 use super::linalg::{fro, relative_change, solve_small, spectral_abscissa, spectral_radius};
-use super::{AdpError, Status};
-use crate::check::{check_lq, check_matrix, not_ge, not_gt};
+use super::{AdpError, Measure, Setting, Status};
+use crate::check::{check_lq, check_matrix};
+use crate::ddp::error::first_invalid;
+use crate::lqr::Operand;
 use crate::lqr::lyapunov::{self, Method};
 use crate::lqr::riccati::{care_residual, dare_residual};
 
@@ -85,12 +87,22 @@ fn validate(
     opts: &LqIterationOptions,
 ) -> Result<(usize, usize), AdpError> {
     let (n, m) = check_lq(a, b, q, r)?;
-    if opts.max_iterations == 0 || not_ge(opts.tolerance, 0.0) || not_gt(opts.divergence_bound, 0.0)
-    {
-        return Err(AdpError::InvalidOption {
-            what: "max_iterations >= 1, tolerance >= 0, divergence_bound > 0",
-        });
-    }
+    first_invalid(
+        [
+            (
+                opts.max_iterations >= 1,
+                Setting::MaxIterations,
+                "must be >= 1",
+            ),
+            (opts.tolerance >= 0.0, Setting::Tolerance, "must be >= 0"),
+            (
+                opts.divergence_bound > 0.0,
+                Setting::DivergenceBound,
+                "must be > 0",
+            ),
+        ],
+        AdpError::invalid,
+    )?;
     Ok((n, m))
 }
 
@@ -104,7 +116,7 @@ pub(crate) fn dt_gain(
     let bp = b.transpose() * p;
     let s = r + &bp * b;
     let rhs = -(&bp * a);
-    solve_small(s.as_ref(), rhs.as_ref(), "R + B'PB")
+    solve_small(s.as_ref(), rhs.as_ref(), Operand::ControlHessian)
 }
 
 /// Continuous gain of `P`: `K = -R^{-1} B'P`.
@@ -114,7 +126,7 @@ pub(crate) fn ct_gain(
     p: MatRef<'_, f64>,
 ) -> Result<Mat<f64>, AdpError> {
     let rhs = -(b.transpose() * p);
-    solve_small(r, rhs.as_ref(), "R")
+    solve_small(r, rhs.as_ref(), Operand::R)
 }
 
 fn diverged(iteration: usize, p: MatRef<'_, f64>, bound: f64) -> Result<(), AdpError> {
@@ -122,7 +134,7 @@ fn diverged(iteration: usize, p: MatRef<'_, f64>, bound: f64) -> Result<(), AdpE
     if !norm.is_finite() || norm > bound {
         Err(AdpError::Diverged {
             iteration,
-            what: "P",
+            what: Operand::P,
             norm,
         })
     } else {
@@ -198,11 +210,15 @@ fn policy_iteration(
     opts: &LqIterationOptions,
 ) -> Result<LqAdpSolution, AdpError> {
     let (n, m) = validate(a, b, q, r, opts)?;
-    check_matrix("K0", k0, m, n)?;
+    check_matrix(Operand::InitialGain, k0, m, n)?;
     let a0 = a + b * k0;
     let (measure, value, bound) = match time {
-        Time::Discrete => ("spectral radius", spectral_radius(a0.as_ref())?, 1.0),
-        Time::Continuous => ("spectral abscissa", spectral_abscissa(a0.as_ref())?, 0.0),
+        Time::Discrete => (Measure::SpectralRadius, spectral_radius(a0.as_ref())?, 1.0),
+        Time::Continuous => (
+            Measure::SpectralAbscissa,
+            spectral_abscissa(a0.as_ref())?,
+            0.0,
+        ),
     };
     if value >= bound {
         return Err(AdpError::NotStabilizing { measure, value });

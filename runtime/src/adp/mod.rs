@@ -26,7 +26,7 @@ pub mod lq;
 pub mod plant;
 pub mod qlearning;
 
-pub use error::AdpError;
+pub use error::{AdpError, GameFailure, Measure, Setting};
 
 /// How an iteration ended.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

@@ -11,8 +11,10 @@
 use crate::lqr::MatrixInput;
 use faer::{Mat, MatRef};
 
-use super::AdpError;
-use crate::check::{check_lq, check_matrix, check_vector, not_ge};
+use super::{AdpError, Setting};
+use crate::check::{check_lq, check_matrix, check_vector};
+use crate::ddp::error::first_invalid;
+use crate::lqr::Operand;
 use crate::splitmix::{GOLDEN, mix};
 
 /// Deterministic probing noise: uniform on `[-amplitude, amplitude]` from the SplitMix64
@@ -83,7 +85,7 @@ impl ContinuousLinearPlant {
     ) -> Result<Self, AdpError> {
         let (a, b, q, r) = (a.as_faer(), b.as_faer(), q.as_faer(), r.as_faer());
         let (n, m) = check_lq(a, b, q, r)?;
-        check_vector("x0", x0, n)?;
+        check_vector(Operand::InitialState, x0, n)?;
         Ok(Self {
             a: a.to_owned(),
             b: b.to_owned(),
@@ -104,7 +106,7 @@ impl ContinuousLinearPlant {
 
     /// Sets the state (a new initial condition, e.g. to re-excite the learner).
     pub fn reset(&mut self, x: &[f64]) -> Result<(), AdpError> {
-        check_vector("x", x, self.x.len())?;
+        check_vector(Operand::State, x, self.x.len())?;
         self.x.copy_from_slice(x);
         Ok(())
     }
@@ -145,12 +147,18 @@ impl ContinuousLinearPlant {
     ) -> Result<f64, AdpError> {
         let gain = gain.as_faer();
         let (n, m) = (self.a.nrows(), self.b.ncols());
-        check_matrix("K", gain, m, n)?;
-        if substeps == 0 || not_ge(duration, 0.0) || !duration.is_finite() {
-            return Err(AdpError::InvalidOption {
-                what: "substeps >= 1 and a finite duration >= 0",
-            });
-        }
+        check_matrix(Operand::Gain, gain, m, n)?;
+        first_invalid(
+            [
+                (substeps >= 1, Setting::Substeps, "must be >= 1"),
+                (
+                    duration.is_finite() && duration >= 0.0,
+                    Setting::Duration,
+                    "must be finite and >= 0",
+                ),
+            ],
+            AdpError::invalid,
+        )?;
         let h = duration / substeps as f64;
         let mut cost = 0.0;
         let mut x = std::mem::take(&mut self.x);
@@ -181,7 +189,7 @@ impl ContinuousLinearPlant {
         if !cost.is_finite() || self.x.iter().any(|v| !v.is_finite()) {
             return Err(AdpError::Diverged {
                 iteration: 0,
-                what: "plant state",
+                what: Operand::PlantState,
                 norm: f64::INFINITY,
             });
         }
@@ -203,9 +211,9 @@ impl DiscreteLinearPlant {
     pub fn new(a: impl MatrixInput, b: impl MatrixInput, x0: &[f64]) -> Result<Self, AdpError> {
         let (a, b) = (a.as_faer(), b.as_faer());
         let n = a.nrows();
-        check_matrix("A", a, n, n)?;
-        check_matrix("B", b, n, b.ncols())?;
-        check_vector("x0", x0, n)?;
+        check_matrix(Operand::A, a, n, n)?;
+        check_matrix(Operand::B, b, n, b.ncols())?;
+        check_vector(Operand::InitialState, x0, n)?;
         Ok(Self {
             a: a.to_owned(),
             b: b.to_owned(),
@@ -222,7 +230,7 @@ impl DiscreteLinearPlant {
     /// Applies `u` for one step and returns the new state.
     pub fn step(&mut self, u: &[f64]) -> Result<&[f64], AdpError> {
         let (n, m) = (self.a.nrows(), self.b.ncols());
-        check_vector("u", u, m)?;
+        check_vector(Operand::Control, u, m)?;
         for i in 0..n {
             let mut s = 0.0;
             for j in 0..n {

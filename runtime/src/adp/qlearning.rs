@@ -31,12 +31,14 @@
 use crate::lqr::MatrixInput;
 use faer::{Mat, MatRef};
 
-use super::AdpError;
 use super::linalg::{
     LeastSquares, add_quadratic_form, quad_features, quad_len, relative_change, solve_small,
     unpack_sym,
 };
-use crate::check::{check_matrix, check_vector, is_positive_definite, not_gt};
+use super::{AdpError, Setting};
+use crate::check::{check_matrix, check_vector, is_positive_definite};
+use crate::ddp::error::first_invalid;
+use crate::lqr::Operand;
 
 /// How the Q function is updated from a batch.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -154,22 +156,25 @@ impl QLearningLqr {
         let (q, r, l0) = (q.as_faer(), r.as_faer(), l0.as_faer());
         let n = q.nrows();
         let m = r.nrows();
-        check_matrix("Q", q, n, n)?;
-        check_matrix("R", r, m, m)?;
-        check_matrix("L0", l0, m, n)?;
+        check_matrix(Operand::Q, q, n, n)?;
+        check_matrix(Operand::R, r, m, m)?;
+        check_matrix(Operand::InitialQGain, l0, m, n)?;
         let p = quad_len(n + m);
         let batch = opts.batch.unwrap_or(p);
         let window = opts.window.unwrap_or(batch);
-        if batch == 0 || window < batch || not_gt(opts.rank_tol, 0.0) {
-            return Err(AdpError::InvalidOption {
-                what: "batch >= 1, window >= batch and rank_tol > 0",
-            });
-        }
-        if let QUpdate::Greedy { sweeps: 0 } = opts.update {
-            return Err(AdpError::InvalidOption {
-                what: "sweeps >= 1",
-            });
-        }
+        first_invalid(
+            [
+                (batch >= 1, Setting::Batch, "must be >= 1"),
+                (window >= batch, Setting::Window, "must be >= batch"),
+                (opts.rank_tol > 0.0, Setting::RankTol, "must be > 0"),
+                (
+                    !matches!(opts.update, QUpdate::Greedy { sweeps: 0 }),
+                    Setting::Sweeps,
+                    "must be >= 1",
+                ),
+            ],
+            AdpError::invalid,
+        )?;
         Ok(Self {
             n,
             m,
@@ -233,9 +238,9 @@ impl QLearningLqr {
         x_next: &[f64],
     ) -> Result<Option<QRecord>, AdpError> {
         let (n, m) = (self.n, self.m);
-        check_vector("x", x, n)?;
-        check_vector("u", u, m)?;
-        check_vector("x_next", x_next, n)?;
+        check_vector(Operand::State, x, n)?;
+        check_vector(Operand::Control, u, m)?;
+        check_vector(Operand::NextState, x_next, n)?;
         let c = self.total % self.window;
         self.xs[c * n..(c + 1) * n].copy_from_slice(x);
         self.us[c * m..(c + 1) * m].copy_from_slice(u);
@@ -327,7 +332,7 @@ impl QLearningLqr {
                 let p = value_of(self.h_new.as_ref(), self.gain.as_ref(), n);
                 if !is_positive_definite(p.as_ref()) {
                     return Err(AdpError::NotPositiveDefinite {
-                        what: "value matrix of the evaluated policy (the policy is not stabilizing)",
+                        what: Operand::PolicyValue,
                     });
                 }
             }
@@ -344,13 +349,11 @@ impl QLearningLqr {
 pub(crate) fn greedy_gain(h: MatRef<'_, f64>, n: usize, m: usize) -> Result<Mat<f64>, AdpError> {
     let huu = h.submatrix(n, n, m, m);
     if !is_positive_definite(huu) {
-        return Err(AdpError::NotPositiveDefinite {
-            what: "H_uu (the learned Q function has no minimum in u)",
-        });
+        return Err(AdpError::NotPositiveDefinite { what: Operand::Huu });
     }
     let hux = h.submatrix(n, 0, m, n);
     let neg = -hux.to_owned();
-    solve_small(huu, neg.as_ref(), "H_uu")
+    solve_small(huu, neg.as_ref(), Operand::Huu)
 }
 
 /// `[I; L]' H [I; L]`.

@@ -191,10 +191,10 @@ impl core::fmt::Display for Setting {
 
 /// The first of `(holds, option, requirement)` checks that fails, as the error `invalid`
 /// makes of its option and requirement (each solver's `InvalidOption`): the options'
-/// validation of every solver.
-pub(crate) fn first_invalid<E, const N: usize>(
-    checks: [(bool, Setting, &'static str); N],
-    invalid: impl FnOnce(Setting, &'static str) -> E,
+/// validation of every solver, each family naming its options by its own enum `S`.
+pub(crate) fn first_invalid<S, E, const N: usize>(
+    checks: [(bool, S, &'static str); N],
+    invalid: impl FnOnce(S, &'static str) -> E,
 ) -> Result<(), E> {
     match checks.into_iter().find(|(holds, ..)| !holds) {
         Some((_, option, requirement)) => Err(invalid(option, requirement)),

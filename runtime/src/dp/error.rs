@@ -48,8 +48,8 @@ pub enum DpError {
     /// A state or action index is out of range.
     #[error("{what} index {index} out of range (there are {len})")]
     BadIndex {
-        /// Which index (`"successor state"`, `"start state"`, `"action"`, ...).
-        what: &'static str,
+        /// Which index.
+        what: Index,
         /// The index given.
         index: usize,
         /// The number of valid indices.
@@ -58,8 +58,8 @@ pub enum DpError {
     /// A reward (or terminal value) is NaN or infinite.
     #[error("{what} of state {state}, action {action} is not finite: {value}")]
     NonFiniteReward {
-        /// `"reward"` or `"terminal value"`.
-        what: &'static str,
+        /// [`Payoff::Reward`] or [`Payoff::TerminalValue`].
+        what: Payoff,
         /// The state.
         state: usize,
         /// The action (0 for a terminal value).
@@ -77,13 +77,116 @@ pub enum DpError {
     #[error("table too large for u32 indices: {what}")]
     TooLarge {
         /// What overflowed.
-        what: &'static str,
+        what: Count,
     },
     /// An option or argument is out of its domain (a discount outside `[0, 1)`, a learning rate
     /// outside `(0, 1]`, a negative tolerance, ...).
-    #[error("invalid option: {what}")]
+    #[error("invalid option `{option}`: {requirement}")]
     InvalidOption {
-        /// Which option, and what is allowed.
-        what: &'static str,
+        /// Which option or argument.
+        option: Setting,
+        /// What it must satisfy.
+        requirement: &'static str,
     },
+}
+
+/// The kind of index a [`DpError::BadIndex`] names; its `Display` is that name.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[non_exhaustive]
+pub enum Index {
+    /// A state given to a table, a builder or a Q-learning step.
+    State,
+    /// A successor state of a table's entry.
+    SuccessorState,
+    /// The start state of a rollout or an episode.
+    StartState,
+    /// The next state a simulator returned.
+    NextState,
+    /// An action (its index within its state).
+    Action,
+}
+
+impl core::fmt::Display for Index {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.write_str(match self {
+            Index::State => "state",
+            Index::SuccessorState => "successor state",
+            Index::StartState => "start state",
+            Index::NextState => "next state",
+            Index::Action => "action",
+        })
+    }
+}
+
+/// What a [`DpError::NonFiniteReward`] found not finite; its `Display` is its name.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[non_exhaustive]
+pub enum Payoff {
+    /// The reward of a (state, action) row, or one a simulator returned.
+    Reward,
+    /// The terminal value of a finite-horizon problem.
+    TerminalValue,
+}
+
+impl core::fmt::Display for Payoff {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.write_str(match self {
+            Payoff::Reward => "reward",
+            Payoff::TerminalValue => "terminal value",
+        })
+    }
+}
+
+/// The count that overflowed `u32` in a [`DpError::TooLarge`]; its `Display` is its name.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[non_exhaustive]
+pub enum Count {
+    /// The states of a table.
+    States,
+    /// Its (state, action) rows.
+    Rows,
+    /// Its successor entries.
+    Entries,
+    /// The entries of a Q table (states x actions).
+    QTable,
+}
+
+impl core::fmt::Display for Count {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.write_str(match self {
+            Count::States => "states",
+            Count::Rows => "rows",
+            Count::Entries => "entries",
+            Count::QTable => "Q table",
+        })
+    }
+}
+
+/// An option or argument of a DP or Q-learning solver, by its name
+/// ([`DpError::InvalidOption`]); its `Display` is that name.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[non_exhaustive]
+pub enum Setting {
+    /// The discount factor.
+    Discount,
+    /// `tolerance` of [`super::Options`].
+    Tolerance,
+    /// A constant learning rate of [`super::LearningRate`].
+    LearningRate,
+    /// The power of [`super::LearningRate::Visits`].
+    LearningRatePower,
+    /// `epsilon` of [`super::QLearningOptions`], the exploration probability.
+    Epsilon,
+}
+
+impl core::fmt::Display for Setting {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.write_str(match self {
+            Setting::Discount => "discount",
+            Setting::Tolerance => "tolerance",
+            Setting::LearningRate => "learning rate",
+            Setting::LearningRatePower => "learning-rate power",
+            Setting::Epsilon => "epsilon",
+        })
+    }
 }

@@ -12,8 +12,8 @@
 //! `r(s, a) = -(h >> 11) / 2^53`, in `(-1, 0]`. Every probability is a multiple of 1/16, exact
 //! in `f32` and `f64`, and each row sums to one exactly.
 
-use super::DpError;
 use super::table::{Probability, Successor, TransitionTable};
+use super::{Count, DpError};
 use crate::splitmix::{GOLDEN, mix};
 
 /// The hash of row `k` of the gridworld with `seed`.
@@ -27,18 +27,20 @@ pub fn stochastic_gridworld<P: Probability>(
     height: usize,
     seed: u64,
 ) -> Result<TransitionTable<P>, DpError> {
-    let n = width
-        .checked_mul(height)
-        .ok_or(DpError::TooLarge { what: "states" })?;
+    let n = width.checked_mul(height).ok_or(DpError::TooLarge {
+        what: Count::States,
+    })?;
     if n == 0 {
         return Err(DpError::Empty {
             what: format!("a {width} x {height} grid"),
         });
     }
-    let rows = n.checked_mul(4).ok_or(DpError::TooLarge { what: "rows" })?;
+    let rows = n
+        .checked_mul(4)
+        .ok_or(DpError::TooLarge { what: Count::Rows })?;
     let too_large = |what| DpError::TooLarge { what };
-    u32::try_from(rows.checked_mul(3).ok_or(too_large("entries"))?)
-        .map_err(|_| too_large("entries"))?;
+    u32::try_from(rows.checked_mul(3).ok_or(too_large(Count::Entries))?)
+        .map_err(|_| too_large(Count::Entries))?;
     let action_start: Vec<u32> = (0..=n).map(|s| (4 * s) as u32).collect();
     let entry_start: Vec<u32> = (0..=rows).map(|k| (3 * k) as u32).collect();
     let mut entries = Vec::with_capacity(3 * rows);

@@ -10,9 +10,9 @@
 //! example); `discount` may be 1. Ties go to the lowest action index. Rewards are maximised;
 //! for costs, store `-cost`.
 
-use super::DpError;
 use super::sweep::check_discount;
 use super::table::{Probability, TransitionTable};
+use super::{DpError, Index, Payoff};
 
 /// Values and policies of every stage of a finite-horizon problem.
 #[derive(Debug, Clone, PartialEq)]
@@ -39,7 +39,7 @@ impl StagedSolution {
     ) -> Result<Vec<usize>, DpError> {
         if start >= table.n_states() {
             return Err(DpError::BadIndex {
-                what: "start state",
+                what: Index::StartState,
                 index: start,
                 len: table.n_states(),
             });
@@ -82,7 +82,7 @@ pub fn backward_induction<P: Probability>(
     }
     if let Some(s) = terminal.iter().position(|v| !v.is_finite()) {
         return Err(DpError::NonFiniteReward {
-            what: "terminal value",
+            what: Payoff::TerminalValue,
             state: s,
             action: 0,
             value: terminal[s],

@@ -15,9 +15,9 @@
 
 use core::marker::PhantomData;
 
-use super::DpError;
 use super::sweep::check_discount;
 use super::table::{Probability, TransitionTable};
+use super::{DpError, Setting};
 
 /// How a solve ended.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -54,7 +54,8 @@ impl Options {
     fn check(&self) -> Result<(), DpError> {
         if !(self.tolerance >= 0.0 && self.tolerance.is_finite()) {
             return Err(DpError::InvalidOption {
-                what: "tolerance must be finite and >= 0",
+                option: Setting::Tolerance,
+                requirement: "must be finite and >= 0",
             });
         }
         Ok(())

@@ -31,8 +31,8 @@
 
 use rand::{Rng, RngExt};
 
-use super::DpError;
 use super::table::{Probability, TransitionTable};
+use super::{Count, DpError, Index, Payoff, Setting};
 
 /// One recorded step: `(state, action)` gave `reward` and led to `next` (`None`: the episode
 /// ended, no value follows).
@@ -68,12 +68,14 @@ impl LearningRate {
         match *self {
             Self::Constant(a) | Self::FirstSampleThenConstant(a) if !(a > 0.0 && a <= 1.0) => {
                 Err(DpError::InvalidOption {
-                    what: "learning rate must be in (0, 1]",
+                    option: Setting::LearningRate,
+                    requirement: "must be in (0, 1]",
                 })
             }
             Self::Visits { power } if !(power > 0.5 && power <= 1.0) => {
                 Err(DpError::InvalidOption {
-                    what: "learning-rate power must be in (0.5, 1]",
+                    option: Setting::LearningRatePower,
+                    requirement: "must be in (0.5, 1]",
                 })
             }
             _ => Ok(()),
@@ -121,9 +123,9 @@ impl QTable {
                 what: format!("Q table of {n_states} states x {n_actions} actions"),
             });
         }
-        let len = n_states
-            .checked_mul(n_actions)
-            .ok_or(DpError::TooLarge { what: "Q table" })?;
+        let len = n_states.checked_mul(n_actions).ok_or(DpError::TooLarge {
+            what: Count::QTable,
+        })?;
         Ok(Self {
             n_actions,
             q: vec![0.0; len],
@@ -144,14 +146,14 @@ impl QTable {
     fn index(&self, state: usize, action: usize) -> Result<usize, DpError> {
         if state >= self.n_states() {
             return Err(DpError::BadIndex {
-                what: "state",
+                what: Index::State,
                 index: state,
                 len: self.n_states(),
             });
         }
         if action >= self.n_actions {
             return Err(DpError::BadIndex {
-                what: "action",
+                what: Index::Action,
                 index: action,
                 len: self.n_actions,
             });
@@ -235,7 +237,7 @@ impl QTable {
         let k = self.index(t.state, t.action)?;
         if !t.reward.is_finite() {
             return Err(DpError::NonFiniteReward {
-                what: "reward",
+                what: Payoff::Reward,
                 state: t.state,
                 action: t.action,
                 value: t.reward,
@@ -244,7 +246,7 @@ impl QTable {
         let future = match t.next {
             Some(next) => {
                 self.index(next, 0).map_err(|_| DpError::BadIndex {
-                    what: "next state",
+                    what: Index::NextState,
                     index: next,
                     len: self.n_states(),
                 })?;
@@ -411,7 +413,8 @@ pub fn q_learning<S: Simulator, R: Rng + ?Sized>(
     options.learning_rate.check()?;
     if !(0.0..=1.0).contains(&options.epsilon) {
         return Err(DpError::InvalidOption {
-            what: "epsilon must be in [0, 1]",
+            option: Setting::Epsilon,
+            requirement: "must be in [0, 1]",
         });
     }
     let mut report = QLearningReport {
@@ -423,7 +426,7 @@ pub fn q_learning<S: Simulator, R: Rng + ?Sized>(
     for _ in 0..options.episodes {
         let mut s = simulator.start(rng);
         q.index(s, 0).map_err(|_| DpError::BadIndex {
-            what: "start state",
+            what: Index::StartState,
             index: s,
             len: q.n_states(),
         })?;

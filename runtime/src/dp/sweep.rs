@@ -15,8 +15,8 @@
 //! which is NaN-propagating: non-finite input values are reported as
 //! [`DpError::NonFiniteValue`], not passed on.
 
-use super::DpError;
 use super::table::{Probability, Successor, TransitionTable};
+use super::{DpError, Index, Setting};
 
 /// `discount` is finite and in `[0, 1]` (`upper_open`: in `[0, 1)`).
 pub(crate) fn check_discount(discount: f64, upper_open: bool) -> Result<(), DpError> {
@@ -29,11 +29,13 @@ pub(crate) fn check_discount(discount: f64, upper_open: bool) -> Result<(), DpEr
         Ok(())
     } else if upper_open {
         Err(DpError::InvalidOption {
-            what: "discount must be in [0, 1) for an infinite horizon",
+            option: Setting::Discount,
+            requirement: "must be in [0, 1) for an infinite horizon",
         })
     } else {
         Err(DpError::InvalidOption {
-            what: "discount must be in [0, 1]",
+            option: Setting::Discount,
+            requirement: "must be in [0, 1]",
         })
     }
 }
@@ -252,7 +254,7 @@ impl<P: Probability> TransitionTable<P> {
             let row = a0 + policy[s] as usize;
             if row >= a1 {
                 return Err(DpError::BadIndex {
-                    what: "action",
+                    what: Index::Action,
                     index: policy[s] as usize,
                     len: a1 - a0,
                 });

@@ -13,7 +13,7 @@
 //! in `[0, 1]` and summing to one within [`Probability::SUM_TOLERANCE`], rewards finite. The
 //! sweeps then need no checks in their inner loops.
 
-use super::DpError;
+use super::{Count, DpError, Index, Payoff};
 
 mod sealed {
     pub trait Sealed {}
@@ -98,7 +98,7 @@ pub struct TransitionTable<P: Probability = f64> {
     uniform: Option<(usize, usize)>,
 }
 
-fn to_u32(what: &'static str, n: usize) -> Result<u32, DpError> {
+fn to_u32(what: Count, n: usize) -> Result<u32, DpError> {
     u32::try_from(n).map_err(|_| DpError::TooLarge { what })
 }
 
@@ -141,10 +141,10 @@ impl<P: Probability> TransitionTable<P> {
                 what: "no states".into(),
             });
         }
-        to_u32("states", n_states)?;
-        to_u32("entries", entries.len())?;
+        to_u32(Count::States, n_states)?;
+        to_u32(Count::Entries, entries.len())?;
         let rows = rewards.len();
-        to_u32("rows", rows)?;
+        to_u32(Count::Rows, rows)?;
         offsets_ok("action_start", &action_start, n_states, rows)?;
         offsets_ok("entry_start", &entry_start, rows, entries.len())?;
         let mut uniform = Some((
@@ -174,7 +174,7 @@ impl<P: Probability> TransitionTable<P> {
                 }
                 if !rewards[row].is_finite() {
                     return Err(DpError::NonFiniteReward {
-                        what: "reward",
+                        what: Payoff::Reward,
                         state: s,
                         action,
                         value: rewards[row],
@@ -193,7 +193,7 @@ impl<P: Probability> TransitionTable<P> {
                     }
                     if e.state as usize >= n_states {
                         return Err(DpError::BadIndex {
-                            what: "successor state",
+                            what: Index::SuccessorState,
                             index: e.state as usize,
                             len: n_states,
                         });
@@ -261,7 +261,7 @@ impl<P: Probability> TransitionTable<P> {
     pub(crate) fn row_index(&self, state: usize, action: usize) -> Result<usize, DpError> {
         if state >= self.n_states {
             return Err(DpError::BadIndex {
-                what: "state",
+                what: Index::State,
                 index: state,
                 len: self.n_states,
             });
@@ -269,7 +269,7 @@ impl<P: Probability> TransitionTable<P> {
         let n = self.n_actions(state);
         if action >= n {
             return Err(DpError::BadIndex {
-                what: "action",
+                what: Index::Action,
                 index: action,
                 len: n,
             });
@@ -372,7 +372,7 @@ impl<P: Probability> TableBuilder<P> {
         let current = self.action_start.len() - 1;
         if state >= self.n_states {
             return Err(DpError::BadIndex {
-                what: "state",
+                what: Index::State,
                 index: state,
                 len: self.n_states,
             });
@@ -382,14 +382,14 @@ impl<P: Probability> TableBuilder<P> {
                 what: format!("state {state} added after state {current}"),
             });
         }
-        let rows = to_u32("rows", self.rewards.len())?;
+        let rows = to_u32(Count::Rows, self.rewards.len())?;
         while self.action_start.len() <= state {
             self.action_start.push(rows);
         }
         for (next, probability) in successors {
             // an index beyond u32 is out of range for any table: report it as such
             let next = u32::try_from(next).map_err(|_| DpError::BadIndex {
-                what: "successor state",
+                what: Index::SuccessorState,
                 index: next,
                 len: self.n_states,
             })?;
@@ -400,13 +400,13 @@ impl<P: Probability> TableBuilder<P> {
         }
         self.rewards.push(reward);
         self.entry_start
-            .push(to_u32("entries", self.entries.len())?);
+            .push(to_u32(Count::Entries, self.entries.len())?);
         Ok(self)
     }
 
     /// The checked table (see [`TransitionTable::from_csr`] for what is checked).
     pub fn build(mut self) -> Result<TransitionTable<P>, DpError> {
-        let rows = to_u32("rows", self.rewards.len())?;
+        let rows = to_u32(Count::Rows, self.rewards.len())?;
         while self.action_start.len() <= self.n_states {
             self.action_start.push(rows);
         }

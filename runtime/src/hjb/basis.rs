@@ -6,7 +6,8 @@
 
 use nalgebra::SVector;
 
-use crate::adp::AdpError;
+use crate::adp::{AdpError, Setting};
+use crate::ddp::error::first_invalid;
 
 /// A set of `L` scalar functions of `x in R^NX` with their exact gradients.
 pub trait Basis<const NX: usize> {
@@ -43,11 +44,17 @@ pub struct Monomials<const NX: usize> {
 impl<const NX: usize> Monomials<NX> {
     /// The monomials of total degree `min_degree ..= max_degree`.
     pub fn new(min_degree: u32, max_degree: u32) -> Result<Self, AdpError> {
-        if min_degree > max_degree || NX == 0 {
-            return Err(AdpError::InvalidOption {
-                what: "min_degree <= max_degree and at least one state",
-            });
-        }
+        first_invalid(
+            [
+                (
+                    min_degree <= max_degree,
+                    Setting::Degrees,
+                    "min_degree must be <= max_degree",
+                ),
+                (NX >= 1, Setting::StateDimension, "must be >= 1"),
+            ],
+            AdpError::invalid,
+        )?;
         let mut exps = Vec::new();
         for d in min_degree..=max_degree {
             let mut e = [0u32; NX];

@@ -18,9 +18,10 @@ use nalgebra::{SMatrix, SVector};
 
 use super::ControlAffine;
 use super::basis::Basis;
-use crate::adp::AdpError;
 use crate::adp::linalg::LeastSquares;
-use crate::check::not_gt;
+use crate::adp::{AdpError, Setting};
+use crate::ddp::error::first_invalid;
+use crate::lqr::Operand;
 
 /// The weights `w(t)` on the time grid.
 #[derive(Debug, Clone)]
@@ -65,14 +66,20 @@ where
     B: Basis<NX>,
     F: Fn(&SVector<f64, NX>) -> f64,
 {
-    if steps == 0 || not_gt(tf, t0) || !t0.is_finite() || !tf.is_finite() {
-        return Err(AdpError::InvalidOption {
-            what: "steps >= 1 and finite t0 < tf",
-        });
-    }
+    first_invalid(
+        [
+            (steps >= 1, Setting::Steps, "must be >= 1"),
+            (
+                t0.is_finite() && tf.is_finite() && tf > t0,
+                Setting::Interval,
+                "must be finite with t0 < tf",
+            ),
+        ],
+        AdpError::invalid,
+    )?;
     let r_inv = r
         .cholesky()
-        .ok_or(AdpError::NotPositiveDefinite { what: "R" })?
+        .ok_or(AdpError::NotPositiveDefinite { what: Operand::R })?
         .inverse();
     let l = basis.len();
     let ns = samples.len();
@@ -143,7 +150,7 @@ where
         if w.iter().any(|v| !v.is_finite()) {
             return Err(AdpError::Diverged {
                 iteration: weights.len(),
-                what: "w(t)",
+                what: Operand::HjbWeights,
                 norm: f64::INFINITY,
             });
         }

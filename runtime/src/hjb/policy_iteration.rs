@@ -23,9 +23,11 @@ use nalgebra::{SMatrix, SVector};
 use super::ControlAffine;
 use super::basis::Basis;
 use crate::adp::linalg::LeastSquares;
-use crate::adp::{AdpError, Status};
-use crate::check::{not_ge, not_gt};
+use crate::adp::{AdpError, Setting, Status};
+use crate::check::not_gt;
+use crate::ddp::error::first_invalid;
 use crate::lqr::LqrError;
+use crate::lqr::Operand;
 
 /// The input cost `W(u)`.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -70,7 +72,7 @@ impl<const NU: usize> InputCost<NU> {
             Self::Quadratic(r) => {
                 let chol = r
                     .cholesky()
-                    .ok_or(AdpError::NotPositiveDefinite { what: "R" })?;
+                    .ok_or(AdpError::NotPositiveDefinite { what: Operand::R })?;
                 Ok(-0.5 * chol.solve(v))
             }
             Self::Bounded { r, lambda } => Ok(SVector::from_fn(|i, _| {
@@ -87,14 +89,15 @@ impl<const NU: usize> InputCost<NU> {
         match self {
             Self::Quadratic(r) => {
                 if r.cholesky().is_none() {
-                    return Err(AdpError::NotPositiveDefinite { what: "R" });
+                    return Err(AdpError::NotPositiveDefinite { what: Operand::R });
                 }
             }
             Self::Bounded { r, lambda } => {
                 if !(r.iter().all(|v| *v > 0.0) && *lambda > 0.0 && lambda.is_finite()) {
-                    return Err(AdpError::InvalidOption {
-                        what: "bounded input cost: r_i > 0 and 0 < lambda < inf",
-                    });
+                    return Err(AdpError::invalid(
+                        Setting::BoundedInputCost,
+                        "needs r_i > 0 and 0 < lambda < inf",
+                    ));
                 }
             }
         }
@@ -206,11 +209,18 @@ where
     F: Fn(&SVector<f64, NX>) -> SVector<f64, NU>,
 {
     cost.validate()?;
-    if opts.max_iterations == 0 || not_ge(opts.tolerance, 0.0) || not_gt(opts.rank_tol, 0.0) {
-        return Err(AdpError::InvalidOption {
-            what: "max_iterations >= 1, tolerance >= 0, rank_tol > 0",
-        });
-    }
+    first_invalid(
+        [
+            (
+                opts.max_iterations >= 1,
+                Setting::MaxIterations,
+                "must be >= 1",
+            ),
+            (opts.tolerance >= 0.0, Setting::Tolerance, "must be >= 0"),
+            (opts.rank_tol > 0.0, Setting::RankTol, "must be > 0"),
+        ],
+        AdpError::invalid,
+    )?;
     let l = basis.len();
     let ns = samples.len();
     let mut ls = LeastSquares::new(ns, l, opts.rank_tol);
@@ -228,9 +238,10 @@ where
             } else {
                 control(system, basis, cost, &w_old, x, &mut phi, &mut grad)?
             };
-            let wu = cost.cost(&u).ok_or(AdpError::InvalidOption {
-                what: "the initial policy violates the input bound",
-            })?;
+            let wu = cost.cost(&u).ok_or(AdpError::invalid(
+                Setting::InitialPolicy,
+                "must respect the input bound",
+            ))?;
             let xdot = system.f(x) + system.g(x) * u;
             basis.eval(x, &mut phi, &mut grad);
             for k in 0..l {
@@ -248,7 +259,7 @@ where
                 let v: f64 = phi.iter().zip(&w).map(|(p, c)| p * c).sum();
                 if not_gt(v, 0.0) {
                     return Err(AdpError::NotPositiveDefinite {
-                        what: "the evaluated V on the samples (the policy is not admissible)",
+                        what: Operand::SampledValue,
                     });
                 }
             }
@@ -311,7 +322,7 @@ where
         Ok(r)
     } else {
         Err(LqrError::Overflow {
-            what: "HJB residual",
+            what: Operand::HjbResidual,
         }
         .into())
     }

@@ -1,5 +1,6 @@
 //! The typed errors of [`super::fit_local_model`] and [`super::LearnedIlqr`].
 
+use crate::ddp::Argument;
 use crate::lqr::LqrError;
 
 /// Why a per-step least-squares fit was refused.
@@ -61,8 +62,8 @@ pub enum LearnError {
     /// `x0` or an initial control has a NaN or infinite entry.
     #[error("non-finite input: {what} has a NaN or infinite entry at knot {knot}")]
     NonFiniteInput {
-        /// `"x0"` or `"controls"`.
-        what: &'static str,
+        /// [`Argument::InitialState`] or [`Argument::Controls`].
+        what: Argument,
         /// The knot (0 for `x0`).
         knot: usize,
     },
@@ -98,7 +99,56 @@ pub enum LearnError {
     /// cure.
     #[error("backward pass on the fitted models: {0}")]
     Lqr(LqrError),
-    /// An option is out of its range (the message names it and the range).
-    #[error("invalid option: {0}")]
-    InvalidOption(&'static str),
+    /// An option of [`super::Options`] is out of its range.
+    #[error("invalid option `{option}`: {requirement}")]
+    InvalidOption {
+        /// Which option.
+        option: Setting,
+        /// What it must satisfy.
+        requirement: &'static str,
+    },
+}
+
+/// An option of [`super::Options`], by its field's name ([`LearnError::InvalidOption`]); its
+/// `Display` is that name.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[non_exhaustive]
+pub enum Setting {
+    /// `Options::samples`.
+    Samples,
+    /// `Options::noise_scale`.
+    NoiseScale,
+    /// `Options::initial_control_std`.
+    InitialControlStd,
+    /// `Options::initial_state_std`.
+    InitialStateStd,
+    /// `Options::ridge`.
+    Ridge,
+    /// `Options::tolerance`.
+    Tolerance,
+    /// `Options::mu_min` / `mu_max` (checked together).
+    Mu,
+    /// `Options::mu_factor`.
+    MuFactor,
+    /// `Options::line_search_steps`.
+    LineSearchSteps,
+    /// `Options::acceptance`.
+    Acceptance,
+}
+
+impl core::fmt::Display for Setting {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.write_str(match self {
+            Setting::Samples => "samples",
+            Setting::NoiseScale => "noise_scale",
+            Setting::InitialControlStd => "initial_control_std",
+            Setting::InitialStateStd => "initial_state_std",
+            Setting::Ridge => "ridge",
+            Setting::Tolerance => "tolerance",
+            Setting::Mu => "mu_min / mu_max",
+            Setting::MuFactor => "mu_factor",
+            Setting::LineSearchSteps => "line_search_steps",
+            Setting::Acceptance => "acceptance",
+        })
+    }
 }

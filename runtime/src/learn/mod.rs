@@ -93,7 +93,7 @@ pub mod fit;
 mod report;
 mod solver;
 
-pub use error::{FitError, LearnError};
+pub use error::{FitError, LearnError, Setting};
 pub use fit::{Fit, LocalModel, Transition, fit_local_model};
 pub use report::{IterationLog, Options, Prior, Solution, Status};
 pub use solver::LearnedIlqr;

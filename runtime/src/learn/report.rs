@@ -2,6 +2,9 @@
 
 use core::fmt;
 
+use super::{LearnError, Setting};
+use crate::ddp::error::first_invalid;
+
 /// Where the slope of each step's fit is shrunk to (see [`super::fit`]).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum Prior {
@@ -81,33 +84,64 @@ impl Default for Options {
 }
 
 impl Options {
-    /// The first option out of its range, by name.
-    pub(crate) fn invalid(&self) -> Option<&'static str> {
+    /// The first option out of its range, as [`LearnError::InvalidOption`].
+    pub(crate) fn check(&self) -> Result<(), LearnError> {
         let positive = |v: f64| v.is_finite() && v > 0.0;
         let non_negative = |v: f64| v.is_finite() && v >= 0.0;
-        if self.samples == 0 {
-            Some("samples must be >= 1")
-        } else if !positive(self.noise_scale) {
-            Some("noise_scale must be finite and > 0")
-        } else if !positive(self.initial_control_std) {
-            Some("initial_control_std must be finite and > 0")
-        } else if !non_negative(self.initial_state_std) {
-            Some("initial_state_std must be finite and >= 0")
-        } else if !non_negative(self.ridge) {
-            Some("ridge must be finite and >= 0")
-        } else if !non_negative(self.tolerance) {
-            Some("tolerance must be finite and >= 0")
-        } else if !(positive(self.mu_min) && positive(self.mu_max) && self.mu_min <= self.mu_max) {
-            Some("mu_min and mu_max must be finite, > 0 and mu_min <= mu_max")
-        } else if !(self.mu_factor.is_finite() && self.mu_factor > 1.0) {
-            Some("mu_factor must be finite and > 1")
-        } else if self.line_search_steps == 0 {
-            Some("line_search_steps must be >= 1")
-        } else if !(self.acceptance.is_finite() && (0.0..1.0).contains(&self.acceptance)) {
-            Some("acceptance must be in [0, 1)")
-        } else {
-            None
-        }
+        first_invalid(
+            [
+                (self.samples >= 1, Setting::Samples, "must be >= 1"),
+                (
+                    positive(self.noise_scale),
+                    Setting::NoiseScale,
+                    "must be finite and > 0",
+                ),
+                (
+                    positive(self.initial_control_std),
+                    Setting::InitialControlStd,
+                    "must be finite and > 0",
+                ),
+                (
+                    non_negative(self.initial_state_std),
+                    Setting::InitialStateStd,
+                    "must be finite and >= 0",
+                ),
+                (
+                    non_negative(self.ridge),
+                    Setting::Ridge,
+                    "must be finite and >= 0",
+                ),
+                (
+                    non_negative(self.tolerance),
+                    Setting::Tolerance,
+                    "must be finite and >= 0",
+                ),
+                (
+                    positive(self.mu_min) && positive(self.mu_max) && self.mu_min <= self.mu_max,
+                    Setting::Mu,
+                    "must be finite, > 0 and mu_min <= mu_max",
+                ),
+                (
+                    self.mu_factor.is_finite() && self.mu_factor > 1.0,
+                    Setting::MuFactor,
+                    "must be finite and > 1",
+                ),
+                (
+                    self.line_search_steps >= 1,
+                    Setting::LineSearchSteps,
+                    "must be >= 1",
+                ),
+                (
+                    self.acceptance.is_finite() && (0.0..1.0).contains(&self.acceptance),
+                    Setting::Acceptance,
+                    "must be in [0, 1)",
+                ),
+            ],
+            |option, requirement| LearnError::InvalidOption {
+                option,
+                requirement,
+            },
+        )
     }
 }
 

@@ -8,6 +8,7 @@ use rand_distr::{Distribution, StandardNormal};
 
 use super::fit::{LocalModel, Transition, fit_local_model};
 use super::{IterationLog, LearnError, Options, Prior, Solution, Status};
+use crate::ddp::Argument;
 use crate::lqr::LqrError;
 use crate::lqr::finite::{FiniteHorizonLqr, Stage, Terminal};
 use crate::model::{StageCost, StageDerivatives, TerminalCost, TerminalDerivatives};
@@ -48,9 +49,7 @@ impl<const NX: usize, const NU: usize> LearnedIlqr<NX, NU> {
         if horizon == 0 {
             return Err(LearnError::EmptyHorizon);
         }
-        if let Some(why) = options.invalid() {
-            return Err(LearnError::InvalidOption(why));
-        }
+        options.check()?;
         let zero_stage = Stage::lti(
             SMatrix::zeros(),
             SMatrix::zeros(),
@@ -164,7 +163,7 @@ impl<const NX: usize, const NU: usize> LearnedIlqr<NX, NU> {
         }
         if !x0.iter().all(|v| v.is_finite()) {
             return Err(LearnError::NonFiniteInput {
-                what: "x0",
+                what: Argument::InitialState,
                 knot: 0,
             });
         }
@@ -173,7 +172,7 @@ impl<const NX: usize, const NU: usize> LearnedIlqr<NX, NU> {
             .position(|u| !u.iter().all(|v| v.is_finite()))
         {
             return Err(LearnError::NonFiniteInput {
-                what: "controls",
+                what: Argument::Controls,
                 knot: t,
             });
         }

@@ -20,6 +20,7 @@ use faer::{Accum, Mat, Par};
 
 use super::LqrError;
 use crate::check::{all_finite, check_finite, check_shape};
+use crate::lqr::Operand;
 
 const B13: [f64; 14] = [
     64764752532480000.0,
@@ -52,8 +53,8 @@ const THETA13: f64 = 5.371920351148152;
 pub fn expm(a: impl MatrixInput) -> Result<Mat<f64>, LqrError> {
     let a = a.as_faer();
     let n = a.nrows();
-    check_shape("A", a, n, n)?;
-    check_finite("A", a)?;
+    check_shape(Operand::A, a, n, n)?;
+    check_finite(Operand::A, a)?;
     if n == 0 {
         return Ok(Mat::zeros(0, 0));
     }
@@ -143,7 +144,7 @@ pub fn expm(a: impl MatrixInput) -> Result<Mat<f64>, LqrError> {
     let mut r = faer::linalg::solvers::Solve::solve(&lu, &num);
     if !all_finite(r.as_ref()) {
         return Err(LqrError::Singular {
-            what: "Padé denominator V - U",
+            what: Operand::PadeDenominator,
         });
     }
     let mut tmp = Mat::zeros(n, n);
@@ -161,7 +162,9 @@ pub fn expm(a: impl MatrixInput) -> Result<Mat<f64>, LqrError> {
     if all_finite(r.as_ref()) {
         Ok(r)
     } else {
-        Err(LqrError::Overflow { what: "e^A" })
+        Err(LqrError::Overflow {
+            what: Operand::Exponential,
+        })
     }
 }
 
@@ -184,11 +187,11 @@ pub fn zoh(
     let (a, b) = (a.as_faer(), b.as_faer());
     let n = a.nrows();
     let m = b.ncols();
-    check_shape("A", a, n, n)?;
-    check_shape("B", b, n, m)?;
+    check_shape(Operand::A, a, n, n)?;
+    check_shape(Operand::B, b, n, m)?;
     if !t.is_finite() || t < 0.0 {
         return Err(LqrError::NonFinite {
-            what: "sample time T (must be finite and >= 0)",
+            what: Operand::SampleTime,
             row: 0,
             col: 0,
         });

@@ -31,7 +31,8 @@
 
 use nalgebra::{Cholesky, SMatrix, SVector};
 
-use super::LqrError;
+use super::{LqrError, Operand};
+use crate::check::check_finite_fixed;
 
 /// One stage of the finite-horizon problem: dynamics `x+ = A x + B u + f` and the stage cost
 /// `0.5 x'C_xx x + x'C_xu u + 0.5 u'C_uu u + c_x'x + c_u'u`.
@@ -113,24 +114,16 @@ impl<const NX: usize, const NU: usize> Stage<NX, NU> {
         self.a * x + self.b * u + self.f
     }
 
+    /// Every matrix of stage `stage` is finite; the error names the first entry that is not.
     fn check_finite(&self, stage: usize) -> Result<(), LqrError> {
-        let ok = self.a.iter().all(|v| v.is_finite())
-            && self.b.iter().all(|v| v.is_finite())
-            && self.f.iter().all(|v| v.is_finite())
-            && self.cxx.iter().all(|v| v.is_finite())
-            && self.cxu.iter().all(|v| v.is_finite())
-            && self.cuu.iter().all(|v| v.is_finite())
-            && self.cx.iter().all(|v| v.is_finite())
-            && self.cu.iter().all(|v| v.is_finite());
-        if ok {
-            Ok(())
-        } else {
-            Err(LqrError::NonFinite {
-                what: "stage data",
-                row: stage,
-                col: 0,
-            })
-        }
+        check_finite_fixed(Operand::StageA { stage }, &self.a)?;
+        check_finite_fixed(Operand::StageB { stage }, &self.b)?;
+        check_finite_fixed(Operand::StageF { stage }, &self.f)?;
+        check_finite_fixed(Operand::StageCxx { stage }, &self.cxx)?;
+        check_finite_fixed(Operand::StageCxu { stage }, &self.cxu)?;
+        check_finite_fixed(Operand::StageCuu { stage }, &self.cuu)?;
+        check_finite_fixed(Operand::StageCx { stage }, &self.cx)?;
+        check_finite_fixed(Operand::StageCu { stage }, &self.cu)
     }
 }
 
@@ -245,15 +238,8 @@ impl<const NX: usize, const NU: usize> FiniteHorizonLqr<NX, NU> {
                 got: stages.len(),
             });
         }
-        if !(terminal.vxx.iter().all(|v| v.is_finite())
-            && terminal.vx.iter().all(|v| v.is_finite()))
-        {
-            return Err(LqrError::NonFinite {
-                what: "terminal cost",
-                row: 0,
-                col: 0,
-            });
-        }
+        check_finite_fixed(Operand::TerminalVxx, &terminal.vxx)?;
+        check_finite_fixed(Operand::TerminalVx, &terminal.vx)?;
         self.vxx[n] = terminal.vxx;
         self.vx[n] = terminal.vx;
         self.s[n] = 0.0;
@@ -283,7 +269,7 @@ impl<const NX: usize, const NU: usize> FiniteHorizonLqr<NX, NU> {
                 && sn.is_finite())
             {
                 return Err(LqrError::Overflow {
-                    what: "value function",
+                    what: Operand::ValueFunction,
                 });
             }
             self.gains[t] = k_fb;
@@ -332,7 +318,7 @@ impl<const NX: usize, const NU: usize> FiniteHorizonLqr<NX, NU> {
             Ok(cost)
         } else {
             Err(LqrError::Overflow {
-                what: "rollout cost",
+                what: Operand::RolloutCost,
             })
         }
     }

@@ -17,6 +17,7 @@ use faer::{Accum, Col, Mat, MatMut, MatRef, Par};
 
 use super::LqrError;
 use crate::check::{all_finite, check_finite, check_shape, symmetrize};
+use crate::lqr::Operand;
 
 /// One stage: dynamics `x+ = A x + B u + f`, cost
 /// `0.5 x'C_xx x + x'C_xu u + 0.5 u'C_uu u + c_x'x + c_u'u`.
@@ -67,23 +68,25 @@ impl DenseStage {
             + dot(self.cu.as_mat(), ur)
     }
 
-    fn check(&self, n: usize, m: usize) -> Result<(), LqrError> {
-        check_shape("stage A", self.a.as_ref(), n, n)?;
-        check_shape("stage B", self.b.as_ref(), n, m)?;
-        check_shape("stage f", self.f.as_mat(), n, 1)?;
-        check_shape("stage C_xx", self.cxx.as_ref(), n, n)?;
-        check_shape("stage C_xu", self.cxu.as_ref(), n, m)?;
-        check_shape("stage C_uu", self.cuu.as_ref(), m, m)?;
-        check_shape("stage c_x", self.cx.as_mat(), n, 1)?;
-        check_shape("stage c_u", self.cu.as_mat(), m, 1)?;
-        check_finite("stage A", self.a.as_ref())?;
-        check_finite("stage B", self.b.as_ref())?;
-        check_finite("stage f", self.f.as_mat())?;
-        check_finite("stage C_xx", self.cxx.as_ref())?;
-        check_finite("stage C_xu", self.cxu.as_ref())?;
-        check_finite("stage C_uu", self.cuu.as_ref())?;
-        check_finite("stage c_x", self.cx.as_mat())?;
-        check_finite("stage c_u", self.cu.as_mat())
+    /// The shapes, then the finiteness, of stage `stage`'s matrices.
+    fn check(&self, stage: usize, n: usize, m: usize) -> Result<(), LqrError> {
+        let parts = [
+            (Operand::StageA { stage }, self.a.as_ref(), n, n),
+            (Operand::StageB { stage }, self.b.as_ref(), n, m),
+            (Operand::StageF { stage }, self.f.as_mat(), n, 1),
+            (Operand::StageCxx { stage }, self.cxx.as_ref(), n, n),
+            (Operand::StageCxu { stage }, self.cxu.as_ref(), n, m),
+            (Operand::StageCuu { stage }, self.cuu.as_ref(), m, m),
+            (Operand::StageCx { stage }, self.cx.as_mat(), n, 1),
+            (Operand::StageCu { stage }, self.cu.as_mat(), m, 1),
+        ];
+        for (what, x, rows, cols) in parts {
+            check_shape(what, x, rows, cols)?;
+        }
+        for (what, x, ..) in parts {
+            check_finite(what, x)?;
+        }
+        Ok(())
     }
 }
 
@@ -215,17 +218,17 @@ impl DenseFiniteHorizonLqr {
                 got: stages.len(),
             });
         }
-        check_shape("terminal V_N", terminal.vxx.as_ref(), n, n)?;
-        check_shape("terminal v_N", terminal.vx.as_mat(), n, 1)?;
-        check_finite("terminal V_N", terminal.vxx.as_ref())?;
-        check_finite("terminal v_N", terminal.vx.as_mat())?;
+        check_shape(Operand::TerminalVxx, terminal.vxx.as_ref(), n, n)?;
+        check_shape(Operand::TerminalVx, terminal.vx.as_mat(), n, 1)?;
+        check_finite(Operand::TerminalVxx, terminal.vxx.as_ref())?;
+        check_finite(Operand::TerminalVx, terminal.vx.as_mat())?;
         self.vxx[h].copy_from(&terminal.vxx);
         self.vx[h].copy_from(&terminal.vx);
         self.s[h] = 0.0;
         let par = Par::Seq;
         for t in (0..h).rev() {
             let st = &stages[t];
-            st.check(n, m)?;
+            st.check(t, n, m)?;
             let (vlo, vhi) = self.vxx.split_at_mut(t + 1);
             let v = vhi[0].as_ref();
             let (vxlo, vxhi) = self.vx.split_at_mut(t + 1);
@@ -326,7 +329,7 @@ impl DenseFiniteHorizonLqr {
             let s = self.s[t + 1] + fvf_plus_fv + 0.5 * dot(kff.as_mat(), self.qu.as_ref());
             if !(s.is_finite() && all_finite(vt.as_ref()) && all_finite(vxt.as_mat())) {
                 return Err(LqrError::Overflow {
-                    what: "value function",
+                    what: Operand::ValueFunction,
                 });
             }
             self.s[t] = s;
@@ -352,7 +355,7 @@ impl DenseFiniteHorizonLqr {
                 got: us.len(),
             });
         }
-        check_shape("x0", x0.as_mat(), self.n, 1)?;
+        check_shape(Operand::InitialState, x0.as_mat(), self.n, 1)?;
         xs[0].copy_from(x0);
         let mut cost = 0.0;
         let par = Par::Seq;
@@ -394,7 +397,7 @@ impl DenseFiniteHorizonLqr {
             Ok(cost)
         } else {
             Err(LqrError::Overflow {
-                what: "rollout cost",
+                what: Operand::RolloutCost,
             })
         }
     }

@@ -19,22 +19,9 @@
 
 use nalgebra::{Cholesky, DMatrix, DVector, SMatrix, SVector};
 
-use super::LqrError;
 use super::fixed;
-
-fn finite<const R: usize, const C: usize>(
-    what: &'static str,
-    m: &SMatrix<f64, R, C>,
-) -> Result<(), LqrError> {
-    match m.iter().position(|v| !v.is_finite()) {
-        None => Ok(()),
-        Some(k) => Err(LqrError::NonFinite {
-            what,
-            row: k % R,
-            col: k / R,
-        }),
-    }
-}
+use super::{LqrError, Operand};
+use crate::check::check_finite_fixed;
 
 /// A discrete-time Kalman filter on fixed-size matrices (allocation-free).
 ///
@@ -79,17 +66,15 @@ impl<const NX: usize, const NU: usize, const NY: usize> KalmanFilter<NX, NU, NY>
         x0: SVector<f64, NX>,
         p0: SMatrix<f64, NX, NX>,
     ) -> Result<Self, LqrError> {
-        finite("A", &a)?;
-        finite("B", &b)?;
-        finite("C", &c)?;
-        finite("W", &w)?;
-        finite("V", &v)?;
-        finite("x0", &x0)?;
-        finite("P0", &p0)?;
+        check_finite_fixed(Operand::A, &a)?;
+        check_finite_fixed(Operand::B, &b)?;
+        check_finite_fixed(Operand::C, &c)?;
+        check_finite_fixed(Operand::W, &w)?;
+        check_finite_fixed(Operand::V, &v)?;
+        check_finite_fixed(Operand::InitialState, &x0)?;
+        check_finite_fixed(Operand::InitialCovariance, &p0)?;
         if Cholesky::new(v).is_none() {
-            return Err(LqrError::Singular {
-                what: "V (measurement noise covariance)",
-            });
+            return Err(LqrError::Singular { what: Operand::V });
         }
         Ok(Self {
             a,
@@ -121,10 +106,10 @@ impl<const NX: usize, const NU: usize, const NY: usize> KalmanFilter<NX, NU, NY>
 
     /// Measurement update with `y`; returns the innovation `y - C x^-`.
     pub fn update(&mut self, y: &SVector<f64, NY>) -> Result<SVector<f64, NY>, LqrError> {
-        finite("y", y)?;
+        check_finite_fixed(Operand::Measurement, y)?;
         let s = self.c * self.p * self.c.transpose() + self.v;
         let chol = Cholesky::new(s).ok_or(LqrError::Singular {
-            what: "innovation covariance C P C' + V",
+            what: Operand::InnovationCovariance,
         })?;
         // L = P C' S^{-1}  <=>  S L' = C P
         let gain = chol.solve(&(self.c * self.p)).transpose();
@@ -168,7 +153,9 @@ pub fn steady_state_kalman<const NX: usize, const NY: usize>(
     let s = fixed::dare(&a.transpose(), &c.transpose(), w, v)?;
     let p = s.p;
     let sm = c * p * c.transpose() + v;
-    let chol = Cholesky::new(sm).ok_or(LqrError::Singular { what: "C P C' + V" })?;
+    let chol = Cholesky::new(sm).ok_or(LqrError::Singular {
+        what: Operand::InnovationCovariance,
+    })?;
     let gain = chol.solve(&(c * p)).transpose();
     Ok(SteadyStateKalman {
         p,
@@ -215,12 +202,12 @@ pub fn set_point<const NX: usize, const NU: usize, const NO: usize>(
         .svd(true, true)
         .solve(&rhs, 1e-12)
         .map_err(|_| LqrError::Singular {
-            what: "set-point system",
+            what: Operand::SetPointSystem,
         })?;
     let res = (&m * &z - &rhs).norm();
     if !res.is_finite() || res > 1e-8 * (1.0 + rhs.norm()) {
         return Err(LqrError::Singular {
-            what: "set-point system (target not reachable at equilibrium)",
+            what: Operand::SetPointUnreachable,
         });
     }
     Ok((

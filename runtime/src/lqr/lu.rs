@@ -10,8 +10,8 @@ use faer::perm::PermRef;
 use faer::reborrow::ReborrowMut;
 use faer::{Mat, MatMut};
 
-use crate::lqr::LqrError;
 use crate::lqr::dense::{PAR, shift_diag};
+use crate::lqr::{LqrError, Operand};
 
 /// Up to this order [`Lu`] uses its own unblocked factorisation instead of faer's (measured
 /// faster at n = 4 and 16; larger orders keep faer's blocked LU).
@@ -43,11 +43,7 @@ impl Lu {
     }
 
     /// Factors the matrix already stored in `self.lu`.
-    pub(crate) fn factor(
-        &mut self,
-        what: &'static str,
-        stack: &mut MemStack,
-    ) -> Result<(), LqrError> {
+    pub(crate) fn factor(&mut self, what: Operand, stack: &mut MemStack) -> Result<(), LqrError> {
         if self.lu.nrows() <= SMALL_LU {
             self.factor_small();
         } else {

@@ -89,7 +89,6 @@ use faer::reborrow::{Reborrow, ReborrowMut};
 use faer::{Accum, Mat, MatMut, MatRef};
 use nalgebra::DMatrix;
 
-use super::LqrError;
 use super::dense::{
     PAR, add_lower_with_norms, add_with_norms, fro, fro2, mirror_lower, mul, mul_lower, narrow,
     residual_sums, residual_sums_lower, scale_shift, shift_diag, square, widen,
@@ -97,6 +96,7 @@ use super::dense::{
 use super::lu::Lu;
 pub use super::matrix::MatrixInput;
 use super::schur::{RealSchur, block_eigenvalue, blocks};
+use super::{Equation, LqrError, Operand};
 use crate::check::{check_matrix, is_symmetric, symmetrize};
 
 /// Largest number of Smith doubling steps (`2^48` terms of the series: a spectral radius up
@@ -238,18 +238,19 @@ pub fn sylvester_with(
     sylvester_faer(a.as_ref(), b.as_ref(), c.as_ref(), method).map(Solved::into_public)
 }
 
-/// Which equation a solver works on (for the checks, the residual and the error messages).
+/// Which of the two Lyapunov equations a solver works on (for the checks, the residual and
+/// the error messages).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum Equation {
+enum Time {
     Continuous,
     Discrete,
 }
 
-impl Equation {
-    fn name(self) -> &'static str {
+impl Time {
+    fn equation(self) -> Equation {
         match self {
-            Self::Continuous => "A'X + XA + Q = 0",
-            Self::Discrete => "A'XA - X + Q = 0",
+            Self::Continuous => Equation::Lyapunov,
+            Self::Discrete => Equation::Stein,
         }
     }
 }
@@ -260,7 +261,7 @@ pub(crate) fn continuous(
     q: MatRef<'_, f64>,
     method: Method,
 ) -> Result<Solved, LqrError> {
-    solve_lyapunov(Equation::Continuous, a, q, method)
+    solve_lyapunov(Time::Continuous, a, q, method)
 }
 
 /// `A'XA - X + Q = 0` on faer matrices.
@@ -269,18 +270,18 @@ pub(crate) fn discrete(
     q: MatRef<'_, f64>,
     method: Method,
 ) -> Result<Solved, LqrError> {
-    solve_lyapunov(Equation::Discrete, a, q, method)
+    solve_lyapunov(Time::Discrete, a, q, method)
 }
 
 fn solve_lyapunov(
-    eq: Equation,
+    eq: Time,
     a: MatRef<'_, f64>,
     q: MatRef<'_, f64>,
     method: Method,
 ) -> Result<Solved, LqrError> {
     let n = a.nrows();
-    check_matrix("A", a, n, n)?;
-    check_matrix("Q", q, n, n)?;
+    check_matrix(Operand::A, a, n, n)?;
+    check_matrix(Operand::Q, q, n, n)?;
     let symmetric = is_symmetric(q);
     // one allocation for the three n x n temporaries of Smith's iteration, which the residual
     // reuses (not one per temporary: fewer allocator calls, and no heap trimmed and faulted in
@@ -310,7 +311,9 @@ fn solve_lyapunov(
     }
     let residual = lyapunov_residual(eq, a, q, x.as_ref(), symmetric, work.as_mut());
     if !residual.is_finite() {
-        return Err(LqrError::Overflow { what: "X" });
+        return Err(LqrError::Overflow {
+            what: Operand::Solution,
+        });
     }
     Ok(Solved {
         x,
@@ -328,9 +331,9 @@ pub(crate) fn sylvester_faer(
     method: Method,
 ) -> Result<Solved, LqrError> {
     let (m, n) = (a.nrows(), b.nrows());
-    check_matrix("A", a, m, m)?;
-    check_matrix("B", b, n, n)?;
-    check_matrix("C", c, m, n)?;
+    check_matrix(Operand::A, a, m, m)?;
+    check_matrix(Operand::B, b, n, n)?;
+    check_matrix(Operand::C, c, m, n)?;
     // one allocation for every temporary (see `smith_sylvester`; the residual reuses two)
     let mut work = Mat::zeros(m.max(n), SYLVESTER_WORK_COLS * (m + n));
     let solved = |x: Mat<f64>, method, iterations, work: &mut Mat<f64>| {
@@ -365,7 +368,9 @@ pub(crate) fn sylvester_faer(
         },
     };
     if !s.residual.is_finite() {
-        return Err(LqrError::Overflow { what: "X" });
+        return Err(LqrError::Overflow {
+            what: Operand::Solution,
+        });
     }
     Ok(s)
 }
@@ -412,7 +417,7 @@ fn schur_sylvester(
         Kind::Sylvester,
         f.as_mut(),
     )
-    .map_err(|e| e.into_error("AX + XB = C", &sa.t, &sb.t))?;
+    .map_err(|e| e.into_error(Equation::Sylvester, &sa.t, &sb.t))?;
     Ok(&sa.u * &f * sb.u.transpose())
 }
 
@@ -446,7 +451,10 @@ fn smith_sylvester(
     let stack = MemStack::new(&mut mem);
     lu_a.lu.copy_from(a);
     lu_b.lu.copy_from(b);
-    let ln_abs_det = match (lu_a.factor("A", stack), lu_b.factor("B", stack)) {
+    let ln_abs_det = match (
+        lu_a.factor(Operand::A, stack),
+        lu_b.factor(Operand::B, stack),
+    ) {
         (Ok(()), Ok(())) => Some(lu_a.ln_abs_det() + lu_b.ln_abs_det()),
         _ => None,
     };
@@ -462,7 +470,7 @@ fn smith_sylvester(
             |lu: &mut Lu, x: MatRef<'_, f64>, w: MatMut<'_, f64>, stack: &mut MemStack| {
                 lu.lu.copy_from(x);
                 scale_shift(lu.lu.as_mut(), sign, gamma);
-                let ok = lu.factor("sX + γI", stack).is_ok();
+                let ok = lu.factor(Operand::ShiftedIterate, stack).is_ok();
                 if ok {
                     lu.inverse(w, false, stack);
                 }
@@ -581,7 +589,7 @@ fn smith_sylvester_doubling<'a, 'b>(
 /// one GEMM instead of two: `XA = (A'X)'` (continuous), and `A'XA` as the lower triangle of
 /// `(A'X)A` (discrete), and reads lower triangles only.
 fn lyapunov_residual(
-    eq: Equation,
+    eq: Time,
     a: MatRef<'_, f64>,
     q: MatRef<'_, f64>,
     x: MatRef<'_, f64>,
@@ -595,7 +603,7 @@ fn lyapunov_residual(
     // a symmetric sum's squared norm from its diagonal and strict lower triangle
     let sym = |[d, l]: [f64; 2]| d + 2.0 * l;
     match (eq, symmetric) {
-        (Equation::Continuous, true) => {
+        (Time::Continuous, true) => {
             // the residual A'X + (A'X)' + Q is symmetric: its lower triangle
             t.copy_from(atx.rb().transpose());
             let [r, p, pt, qq] = residual_sums_lower(atx.rb(), t.rb(), q, (1.0, 1.0));
@@ -603,17 +611,17 @@ fn lyapunov_residual(
             let atx_fro = (p[0] + p[1] + pt[1]).sqrt();
             relative(sym(r), 2.0 * atx_fro + sym(qq).sqrt())
         }
-        (Equation::Continuous, false) => {
+        (Time::Continuous, false) => {
             mul(t.rb_mut(), Accum::Replace, x, a, 1.0);
             let [r, p, xa, qq] = residual_sums(atx.rb(), t.rb(), q, (1.0, 1.0));
             relative(r, p.sqrt() + xa.sqrt() + qq.sqrt())
         }
-        (Equation::Discrete, true) => {
+        (Time::Discrete, true) => {
             mul_lower(t.rb_mut(), atx.rb(), a, 1.0);
             let [r, p, xx, qq] = residual_sums_lower(t.rb(), x, q, (-1.0, 1.0));
             relative(sym(r), sym(p).sqrt() + sym(xx).sqrt() + sym(qq).sqrt())
         }
-        (Equation::Discrete, false) => {
+        (Time::Discrete, false) => {
             mul(t.rb_mut(), Accum::Replace, atx.rb(), a, 1.0);
             let [r, p, xx, qq] = residual_sums(t.rb(), x, q, (-1.0, 1.0));
             relative(r, p.sqrt() + xx.sqrt() + qq.sqrt())
@@ -778,7 +786,7 @@ pub(crate) fn smith_doubling<'a>(
 /// holds `M'` and the two scratch matrices. Returns the steps, or [`LqrError::NoConvergence`]
 /// when `A` is not stable enough for it.
 fn smith(
-    eq: Equation,
+    eq: Time,
     a: MatRef<'_, f64>,
     q: MatRef<'_, f64>,
     symmetric: bool,
@@ -789,11 +797,11 @@ fn smith(
     let (mut mt, rest) = work.split_at_col_mut(n);
     let (mut t1, t2) = rest.split_at_col_mut(n);
     match eq {
-        Equation::Discrete => {
+        Time::Discrete => {
             mt.copy_from(a.transpose());
             x.copy_from(q);
         }
-        Equation::Continuous => {
+        Time::Continuous => {
             let mut lu = Lu::new(n);
             let mut mem = MemBuffer::new(Lu::scratch(n));
             let stack = MemStack::new(&mut mem);
@@ -823,11 +831,11 @@ fn smith(
 /// determinant of an LU of `A`) with `A - γI` factored in `lu`; `None` when that is singular.
 fn cayley_factor(a: MatRef<'_, f64>, lu: &mut Lu, stack: &mut MemStack) -> Option<f64> {
     lu.lu.copy_from(a);
-    let ln_abs_det = lu.factor("A", stack).ok().map(|()| lu.ln_abs_det());
+    let ln_abs_det = lu.factor(Operand::A, stack).ok().map(|()| lu.ln_abs_det());
     let gamma = cayley_shift(a.nrows(), fro(a), ln_abs_det);
     lu.lu.copy_from(a);
     shift_diag(lu.lu.as_mut(), -gamma);
-    lu.factor("A - γI", stack).ok().map(|()| gamma)
+    lu.factor(Operand::ShiftedA, stack).ok().map(|()| gamma)
 }
 
 /// Smith's iteration for one `A` and many right-hand sides (the condition estimate of
@@ -935,11 +943,7 @@ impl SmithPowers {
     }
 }
 
-fn schur_lyapunov(
-    eq: Equation,
-    a: MatRef<'_, f64>,
-    q: MatRef<'_, f64>,
-) -> Result<Mat<f64>, LqrError> {
+fn schur_lyapunov(eq: Time, a: MatRef<'_, f64>, q: MatRef<'_, f64>) -> Result<Mat<f64>, LqrError> {
     let s = RealSchur::new(a)?;
     // F = -U'QU ; T'Y + YT = F (continuous) or T'YT - Y = F (discrete) ; X = U Y U'
     let mut f = s.u.transpose() * q * &s.u;
@@ -949,8 +953,8 @@ fn schur_lyapunov(
         }
     }
     let kind = match eq {
-        Equation::Continuous => Kind::Sylvester,
-        Equation::Discrete => Kind::Stein,
+        Time::Continuous => Kind::Sylvester,
+        Time::Discrete => Kind::Stein,
     };
     quasi_triangular(
         Left::Transposed(s.t.as_ref()),
@@ -958,7 +962,7 @@ fn schur_lyapunov(
         kind,
         f.as_mut(),
     )
-    .map_err(|e| e.into_error(eq.name(), &s.t, &s.t))?;
+    .map_err(|e| e.into_error(eq.equation(), &s.t, &s.t))?;
     Ok(&s.u * &f * s.u.transpose())
 }
 
@@ -995,7 +999,7 @@ struct SingularBlock {
 }
 
 impl SingularBlock {
-    fn into_error(self, equation: &'static str, left: &Mat<f64>, right: &Mat<f64>) -> LqrError {
+    fn into_error(self, equation: Equation, left: &Mat<f64>, right: &Mat<f64>) -> LqrError {
         let (re_i, im_i) = block_eigenvalue(left.as_ref(), self.left);
         let (re_j, im_j) = block_eigenvalue(right.as_ref(), self.right);
         LqrError::SingularEquation {
@@ -1267,14 +1271,14 @@ mod tests {
         let c = Mat::from_fn(n, n, |i, j| w(j, i) + 0.3 * w(i + 1, j));
         for (eq, a) in [
             (
-                Equation::Continuous,
+                Time::Continuous,
                 Mat::from_fn(n, n, |i, j| w(i, j) - if i == j { 1.0 } else { 0.0 }),
             ),
-            (Equation::Discrete, Mat::from_fn(n, n, w)),
+            (Time::Discrete, Mat::from_fn(n, n, w)),
         ] {
             let powers = match eq {
-                Equation::Continuous => SmithPowers::continuous(a.as_ref()),
-                Equation::Discrete => SmithPowers::discrete(a.as_ref()),
+                Time::Continuous => SmithPowers::continuous(a.as_ref()),
+                Time::Discrete => SmithPowers::discrete(a.as_ref()),
             }
             .expect("stable");
             for transpose in [false, true] {

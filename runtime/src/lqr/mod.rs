@@ -70,7 +70,7 @@ pub mod matrix;
 pub mod riccati;
 mod schur;
 
-pub use error::LqrError;
+pub use error::{Equation, LqrError, Operand};
 pub use expm::{expm, zoh};
 pub use finite::{FiniteHorizonLqr, Stage, Terminal};
 pub use finite_dense::{DenseFiniteHorizonLqr, DenseStage, DenseTerminal};

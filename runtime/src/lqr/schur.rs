@@ -19,6 +19,7 @@ use nalgebra::DMatrix;
 use super::LqrError;
 use super::lyapunov::{Kind as SmallKind, small_solve};
 use super::matrix::MatrixInput;
+use crate::lqr::Operand;
 
 /// A real Schur form `A = U T U'` (`T` quasi upper triangular with 1x1 and 2x2 blocks; a 2x2
 /// block holds a complex conjugate pair: nalgebra triangularises real 2x2 blocks).
@@ -65,7 +66,7 @@ impl RealSchur {
             for i in (first..k).rev() {
                 let ((j, p), (_, q)) = (bl[i], bl[i + 1]);
                 swap(&mut self.t, &mut self.u, j, p, q).ok_or(LqrError::Singular {
-                    what: "a Schur block exchange (eigenvalues too close)",
+                    what: Operand::SchurExchange,
                 })?;
                 bl[i] = (j, q);
                 bl[i + 1] = (j + q, p);

@@ -192,6 +192,32 @@ impl<const K: usize> fmt::Display for DerivativeReport<K> {
     }
 }
 
+/// A point a check differentiates at ([`CheckError::NonFiniteInput`]); its `Display` is the
+/// argument's name.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[non_exhaustive]
+pub enum Input {
+    /// The state `x`.
+    State,
+    /// The control `u`.
+    Control,
+    /// The multiplier `lambda` of a second-order check.
+    Multiplier,
+    /// The model's run-time parameters.
+    Parameters,
+}
+
+impl fmt::Display for Input {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            Input::State => "x",
+            Input::Control => "u",
+            Input::Multiplier => "lambda",
+            Input::Parameters => "the model's parameters",
+        })
+    }
+}
+
 /// Why a check could not pass.
 #[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
 #[non_exhaustive]
@@ -200,7 +226,7 @@ pub enum CheckError {
     #[error("non-finite input: {what} has a NaN or infinite entry")]
     NonFiniteInput {
         /// Which argument.
-        what: &'static str,
+        what: Input,
     },
     /// A derivative disagrees with finite differences.
     #[error(
@@ -225,7 +251,7 @@ pub enum CheckError {
     },
 }
 
-fn finite<const N: usize>(v: &SVector<f64, N>, what: &'static str) -> Result<(), CheckError> {
+fn finite<const N: usize>(v: &SVector<f64, N>, what: Input) -> Result<(), CheckError> {
     if v.iter().all(|e| e.is_finite()) {
         Ok(())
     } else {
@@ -332,8 +358,8 @@ pub fn dynamics<const NX: usize, const NU: usize, M: Dynamics<NX, NU>>(
     u: &SVector<f64, NU>,
     opts: &FdOptions,
 ) -> Result<DerivativeReport<2>, CheckError> {
-    finite(x, "x")?;
-    finite(u, "u")?;
+    finite(x, Input::State)?;
+    finite(u, Input::Control)?;
     let (mut fx, mut fu) = (SMatrix::zeros(), SMatrix::zeros());
     model.linearize(x, u, &mut fx, &mut fu);
     let dx = central(x, opts, |x| model.step(x, u));
@@ -355,9 +381,9 @@ pub fn second_order<const NX: usize, const NU: usize, M: SecondOrderDynamics<NX,
     lambda: &SVector<f64, NX>,
     opts: &FdOptions,
 ) -> Result<DerivativeReport<3>, CheckError> {
-    finite(x, "x")?;
-    finite(u, "u")?;
-    finite(lambda, "lambda")?;
+    finite(x, Input::State)?;
+    finite(u, Input::Control)?;
+    finite(lambda, Input::Multiplier)?;
     let (mut hxx, mut hux, mut huu) = (SMatrix::zeros(), SMatrix::zeros(), SMatrix::zeros());
     model.lambda_hessian(x, u, lambda, &mut hxx, &mut hux, &mut huu);
     // The gradients of lambda' F in x and in u, from the first derivatives.
@@ -390,10 +416,10 @@ pub fn parameters<const NX: usize, const NU: usize, const NP: usize, M>(
 where
     M: ParametricDynamics<NX, NU, NP> + Clone,
 {
-    finite(x, "x")?;
-    finite(u, "u")?;
+    finite(x, Input::State)?;
+    finite(u, Input::Control)?;
     let p = model.parameters();
-    finite(&p, "the model's parameters")?;
+    finite(&p, Input::Parameters)?;
     let mut fp = SMatrix::zeros();
     model.parameter_jacobian(x, u, &mut fp);
     let mut moved = model.clone();
@@ -513,8 +539,8 @@ pub fn stage_cost<const NX: usize, const NU: usize, C: StageCost<NX, NU>>(
     u: &SVector<f64, NU>,
     opts: &FdOptions,
 ) -> Result<DerivativeReport<5>, CheckError> {
-    finite(x, "x")?;
-    finite(u, "u")?;
+    finite(x, Input::State)?;
+    finite(u, Input::Control)?;
     let mut d = StageDerivatives::default();
     cost.derivatives(t, x, u, &mut d);
     let scalar = |v: f64| SVector::<f64, 1>::new(v);
@@ -545,7 +571,7 @@ pub fn terminal_cost<const NX: usize, C: TerminalCost<NX>>(
     x: &SVector<f64, NX>,
     opts: &FdOptions,
 ) -> Result<DerivativeReport<2>, CheckError> {
-    finite(x, "x")?;
+    finite(x, Input::State)?;
     let mut d = TerminalDerivatives::default();
     cost.derivatives(x, &mut d);
     let gx = central(x, opts, |x| SVector::<f64, 1>::new(cost.value(x)));
@@ -574,8 +600,8 @@ pub fn stage_residual<const NX: usize, const NU: usize, const NR: usize, C>(
 where
     C: StageResidual<NX, NU, NR>,
 {
-    finite(x, "x")?;
-    finite(u, "u")?;
+    finite(x, Input::State)?;
+    finite(u, Input::Control)?;
     let (mut rx, mut ru) = (SMatrix::zeros(), SMatrix::zeros());
     let r = cost.residual_jacobians(t, x, u, &mut rx, &mut ru);
     let dx = central(x, opts, |x| cost.residual(t, x, u));
@@ -600,7 +626,7 @@ pub fn terminal_residual<const NX: usize, const NR: usize, C: TerminalResidual<N
     x: &SVector<f64, NX>,
     opts: &FdOptions,
 ) -> Result<DerivativeReport<2>, CheckError> {
-    finite(x, "x")?;
+    finite(x, Input::State)?;
     let mut rx = SMatrix::zeros();
     let r = cost.residual_jacobian(x, &mut rx);
     let dx = central(x, opts, |x| cost.residual(x));
@@ -623,8 +649,8 @@ pub fn stage_constraint<const NX: usize, const NU: usize, const NC: usize, K>(
 where
     K: StageConstraint<NX, NU, NC>,
 {
-    finite(x, "x")?;
-    finite(u, "u")?;
+    finite(x, Input::State)?;
+    finite(u, Input::Control)?;
     let (mut cx, mut cu) = (SMatrix::zeros(), SMatrix::zeros());
     constraint.jacobians(t, x, u, &mut cx, &mut cu);
     let dx = central(x, opts, |x| constraint.value(t, x, u));
@@ -643,7 +669,7 @@ pub fn terminal_constraint<const NX: usize, const NC: usize, K: TerminalConstrai
     x: &SVector<f64, NX>,
     opts: &FdOptions,
 ) -> Result<DerivativeReport<1>, CheckError> {
-    finite(x, "x")?;
+    finite(x, Input::State)?;
     let mut cx = SMatrix::zeros();
     constraint.jacobian(x, &mut cx);
     let dx = central(x, opts, |x| constraint.value(x));

@@ -9,6 +9,7 @@ use super::options::RiccatiOptions;
 use super::solver::RiccatiSolver;
 use crate::check::{all_finite, symmetrize};
 use crate::lqr::LqrError;
+use crate::lqr::Operand;
 use crate::lqr::dense::{
     cholesky, diff2, fro, mul, scaled_transpose, set_scaled_identity, shift_diag, sym_with,
 };
@@ -26,7 +27,7 @@ impl RiccatiSolver {
         let (n, m) = (self.n, self.m);
         let stack = MemStack::new(&mut self.mem);
         self.lu_a.lu.copy_from(a);
-        self.lu_a.factor("A", stack).ok()?;
+        self.lu_a.factor(Operand::A, stack).ok()?;
         // det(A' + Q A^{-1} Y'Y) = det A · det(I_m + Z'QZ), Z = A^{-1} Y' (Sylvester), with
         // Y = L_R^{-1} B' still in `bt` from `form_g`: one n x n LU and an m x m Cholesky.
         let mut z = self.t1.as_mut().subcols_mut(0, m);
@@ -61,7 +62,7 @@ impl RiccatiSolver {
         // A_γ = A - γI, factored in lu_a.
         self.lu_a.lu.copy_from(a);
         shift_diag(self.lu_a.lu.as_mut(), -gamma);
-        self.lu_a.factor("A - γI", stack)?;
+        self.lu_a.factor(Operand::ShiftedA, stack)?;
         // X1 = A_γ^{-1} G  (t1)
         self.t1.copy_from(&self.g);
         self.lu_a.solve(self.t1.as_mut(), stack);
@@ -69,7 +70,7 @@ impl RiccatiSolver {
         self.lu_w.lu.copy_from(a.transpose());
         shift_diag(self.lu_w.lu.as_mut(), -gamma);
         mul(self.lu_w.lu.as_mut(), Accum::Add, q, self.t1.as_ref(), 1.0);
-        self.lu_w.factor("W_γ", stack)?;
+        self.lu_w.factor(Operand::CayleyW, stack)?;
         // E_0 = I + 2γ W_γ^{-T}
         set_scaled_identity(&mut self.e, 2.0 * gamma);
         self.lu_w.solve_t(self.e.as_mut(), stack);
@@ -91,7 +92,7 @@ impl RiccatiSolver {
             Ok(())
         } else {
             Err(LqrError::Overflow {
-                what: "Cayley transform",
+                what: Operand::CayleyTransform,
             })
         }
     }
@@ -118,7 +119,7 @@ impl RiccatiSolver {
                 1.0,
             );
             shift_diag(self.lu_w.lu.as_mut(), 1.0);
-            self.lu_w.factor("I + G_k H_k", stack)?;
+            self.lu_w.factor(Operand::DoublingStep, stack)?;
             // [Y1, Y2] = W^{-1} [E, G]
             // (the row permutation applied while copying, then the two triangular solves)
             self.lu_w.gather_rows(&mut self.rhs, 0, &self.e);
@@ -148,7 +149,7 @@ impl RiccatiSolver {
             let en = fro(self.e.as_ref());
             if !hn.is_finite() || !en.is_finite() || !fro(self.g.as_ref()).is_finite() {
                 return Err(LqrError::Overflow {
-                    what: "doubling iterate",
+                    what: Operand::DoublingIterate,
                 });
             }
             let change = diff.sqrt() / hn.max(f64::MIN_POSITIVE);

@@ -27,6 +27,7 @@ use super::options::{RiccatiOptions, RiccatiSolution};
 use super::solver::{Kind, RiccatiSolver};
 use crate::check::{SYMMETRY_TOL, check_finite, check_shape, check_symmetric, symmetrize};
 use crate::lqr::LqrError;
+use crate::lqr::Operand;
 use crate::lqr::dense::PAR;
 use crate::lqr::lu::Lu;
 
@@ -93,24 +94,29 @@ fn generalized(
     e: Option<MatRef<'_, f64>>,
 ) -> Result<RiccatiSolution, LqrError> {
     let (n, m) = (a.nrows(), b.ncols());
-    check_shape("A", a, n, n)?;
-    check_shape("B", b, n, m)?;
-    check_shape("Q", q, n, n)?;
-    check_shape("R", r, m, m)?;
-    for (what, x) in [("A", a), ("B", b), ("Q", q), ("R", r)] {
+    check_shape(Operand::A, a, n, n)?;
+    check_shape(Operand::B, b, n, m)?;
+    check_shape(Operand::Q, q, n, n)?;
+    check_shape(Operand::R, r, m, m)?;
+    for (what, x) in [
+        (Operand::A, a),
+        (Operand::B, b),
+        (Operand::Q, q),
+        (Operand::R, r),
+    ] {
         check_finite(what, x)?;
     }
-    check_symmetric("Q", q, SYMMETRY_TOL)?;
-    check_symmetric("R", r, SYMMETRY_TOL)?;
+    check_symmetric(Operand::Q, q, SYMMETRY_TOL)?;
+    check_symmetric(Operand::R, r, SYMMETRY_TOL)?;
     if let Some(s) = s {
-        check_shape("S", s, n, m)?;
-        check_finite("S", s)?;
+        check_shape(Operand::S, s, n, m)?;
+        check_finite(Operand::S, s)?;
     }
     // Â = E^{-1}A, B̂ = E^{-1}B
     let (ah, bh, e_lu) = match e {
         Some(e) => {
-            check_shape("E", e, n, n)?;
-            check_finite("E", e)?;
+            check_shape(Operand::E, e, n, n)?;
+            check_finite(Operand::E, e)?;
             let mut lu = Lu::new(n);
             let mut mem = MemBuffer::new(StackReq::any_of(&[
                 plu::factor::lu_in_place_scratch::<usize, f64>(n, n, PAR, Default::default()),
@@ -118,7 +124,7 @@ fn generalized(
             ]));
             let stack = MemStack::new(&mut mem);
             lu.lu.copy_from(e);
-            lu.factor("E", stack)?;
+            lu.factor(Operand::E, stack)?;
             let (mut ah, mut bh) = (a.to_owned(), b.to_owned());
             lu.solve(ah.as_mut(), stack);
             lu.solve(bh.as_mut(), stack);
@@ -161,7 +167,9 @@ fn generalized(
         Some(s) => {
             let llt = rt.llt(Side::Lower).map_err(|_| {
                 if shift_q {
-                    LqrError::Singular { what: "R + B'XB" }
+                    LqrError::Singular {
+                        what: Operand::ControlHessian,
+                    }
                 } else {
                     LqrError::RNotPositiveDefinite
                 }
@@ -208,7 +216,9 @@ fn generalized(
     };
     let k = -w.partial_piv_lu().solve(&rhs);
     if !crate::check::all_finite(k.as_ref()) {
-        return Err(LqrError::Singular { what: "R + B'PB" });
+        return Err(LqrError::Singular {
+            what: Operand::ControlHessian,
+        });
     }
     // P = E^{-T} X E^{-1}
     let mut p = match e_lu {

@@ -10,6 +10,7 @@ use super::options::{RiccatiOptions, RiccatiSolution};
 use super::solver::{Problem, RiccatiSolver};
 use crate::check::{all_finite, symmetrize};
 use crate::lqr::LqrError;
+use crate::lqr::Operand;
 use crate::lqr::schur::RealSchur;
 
 impl RiccatiSolver {
@@ -35,7 +36,7 @@ impl RiccatiSolver {
         let stable = schur.reorder(|re, _| re < 0.0)?;
         if stable != n {
             return Err(LqrError::Singular {
-                what: "the Hamiltonian's stable subspace (not n eigenvalues with Re < 0)",
+                what: Operand::StableSubspace,
             });
         }
         // P U11 = U21 with P symmetric: U11' P = U21'
@@ -50,12 +51,12 @@ impl RiccatiSolver {
         // a cheap conditioning guard: U11 is a block of an orthogonal matrix, |U11|_2 <= 1
         let inv = lu.inverse();
         if !all_finite(inv.as_ref()) || inv.norm_max() > 1e12 {
-            return Err(LqrError::Singular { what: "U11" });
+            return Err(LqrError::Singular { what: Operand::U11 });
         }
         let mut p = faer::linalg::solvers::Solve::solve(&lu, u21t);
         symmetrize(p.as_mut());
         if !all_finite(p.as_ref()) {
-            return Err(LqrError::Singular { what: "U11" });
+            return Err(LqrError::Singular { what: Operand::U11 });
         }
         self.h.copy_from(&p);
         let no_newton = RiccatiOptions {

@@ -9,6 +9,7 @@ use super::options::{RiccatiOptions, RiccatiSolution};
 use super::solver::{Kind, Problem, RiccatiSolver};
 use crate::check::symmetrize;
 use crate::lqr::LqrError;
+use crate::lqr::Operand;
 use crate::lqr::dense::{add_to, fro, mul, set_scaled_identity, shift_diag, square, sym_with};
 use crate::lqr::lyapunov::{cayley_shift, smith_doubling};
 
@@ -33,7 +34,9 @@ impl RiccatiSolver {
         self.k1 = k1;
         let (residual, newton_steps) = out?;
         if !residual.is_finite() {
-            return Err(LqrError::Overflow { what: "residual" });
+            return Err(LqrError::Overflow {
+                what: Operand::Residual,
+            });
         }
         Ok(RiccatiSolution {
             p,
@@ -197,14 +200,14 @@ impl RiccatiSolver {
             self.lu_a.lu.copy_from(&self.e);
             let ln_abs_det = self
                 .lu_a
-                .factor("A_c", stack)
+                .factor(Operand::ClosedLoop, stack)
                 .ok()
                 .map(|()| self.lu_a.ln_abs_det());
             cayley_shift(n, e_fro, ln_abs_det)
         };
         self.lu_a.lu.copy_from(&self.e);
         shift_diag(self.lu_a.lu.as_mut(), -gamma);
-        self.lu_a.factor("A_c - γI", stack)?;
+        self.lu_a.factor(Operand::ShiftedClosedLoop, stack)?;
         set_scaled_identity(&mut self.g, 1.0);
         self.lu_a.solve_t(self.g.as_mut(), stack);
         Ok(gamma)

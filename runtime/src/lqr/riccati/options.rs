@@ -6,6 +6,7 @@ use nalgebra::{SMatrix, SVector};
 use crate::lqr::LqrError;
 
 use super::condition::RiccatiCondition;
+use crate::lqr::Operand;
 
 /// Options of the Riccati solvers.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -88,7 +89,7 @@ impl RiccatiSolution {
 pub(super) fn feedback(k: &Mat<f64>, x: ColRef<'_, f64>) -> Result<Col<f64>, LqrError> {
     if x.nrows() != k.ncols() {
         return Err(LqrError::DimensionMismatch {
-            what: "x",
+            what: Operand::State,
             expected_rows: k.ncols(),
             expected_cols: 1,
             got_rows: x.nrows(),

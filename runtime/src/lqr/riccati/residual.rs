@@ -10,6 +10,7 @@ use faer::{Accum, Mat, MatMut, MatRef};
 use super::solver::{Kind, Problem, RiccatiSolver};
 use crate::check::{check_shape, symmetrize};
 use crate::lqr::LqrError;
+use crate::lqr::Operand;
 use crate::lqr::dense::{PAR, cholesky, fro, mul};
 
 impl RiccatiSolver {
@@ -34,7 +35,9 @@ impl RiccatiSolver {
             Kind::Discrete => {
                 self.lr.copy_from(r);
                 mul(self.lr.as_mut(), Accum::Add, self.bt.as_ref(), b, 1.0);
-                Some(LqrError::Singular { what: "R + B'PB" })
+                Some(LqrError::Singular {
+                    what: Operand::ControlHessian,
+                })
             }
             Kind::Continuous if !r_factored => {
                 self.lr.copy_from(r);
@@ -116,7 +119,7 @@ fn residual(pr: &Problem<'_>, p: MatRef<'_, f64>) -> Result<f64, LqrError> {
     let (n, m) = (pr.a.nrows(), pr.b.ncols());
     let mut s = RiccatiSolver::new(n, m);
     s.validate(pr)?;
-    check_shape("P", p, n, n)?;
+    check_shape(Operand::P, p, n, n)?;
     let (mut k, mut res) = (Mat::zeros(m, n), Mat::zeros(n, n));
     s.residual_and_gain(pr, p, k.as_mut(), res.as_mut(), false)
 }

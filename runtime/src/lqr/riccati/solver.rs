@@ -13,6 +13,7 @@ use super::newton::Stability;
 use super::options::{RiccatiOptions, RiccatiSolution};
 use crate::check::{SYMMETRY_TOL, check_finite, check_shape, check_symmetric, symmetrize};
 use crate::lqr::LqrError;
+use crate::lqr::Operand;
 use crate::lqr::dense::{PAR, cholesky, fro, fro2, mul, shift_diag};
 use crate::lqr::lu::Lu;
 
@@ -193,27 +194,27 @@ impl RiccatiSolver {
     /// Shapes, finiteness and symmetry of the arguments.
     pub(super) fn validate(&self, p: &Problem<'_>) -> Result<(), LqrError> {
         let (n, m) = (self.n, self.m);
-        check_shape("A", p.a, n, n)?;
-        check_shape("B", p.b, n, m)?;
-        check_shape("Q", p.q, n, n)?;
-        check_shape("R", p.r, m, m)?;
-        check_finite("A", p.a)?;
-        check_finite("B", p.b)?;
-        check_finite("Q", p.q)?;
-        check_finite("R", p.r)?;
-        check_symmetric("Q", p.q, SYMMETRY_TOL)?;
-        check_symmetric("R", p.r, SYMMETRY_TOL)
+        check_shape(Operand::A, p.a, n, n)?;
+        check_shape(Operand::B, p.b, n, m)?;
+        check_shape(Operand::Q, p.q, n, n)?;
+        check_shape(Operand::R, p.r, m, m)?;
+        check_finite(Operand::A, p.a)?;
+        check_finite(Operand::B, p.b)?;
+        check_finite(Operand::Q, p.q)?;
+        check_finite(Operand::R, p.r)?;
+        check_symmetric(Operand::Q, p.q, SYMMETRY_TOL)?;
+        check_symmetric(Operand::R, p.r, SYMMETRY_TOL)
     }
 
-    /// `Err(NotPositiveSemidefinite("Q"))` unless `Q` passes [`psd`] (one n x n Cholesky), in
-    /// `t1`. Checked when a solve has failed, before the diagnosis: an indefinite `Q` may still
+    /// `Err(NotPositiveSemidefinite { what: Operand::Q })` unless `Q` passes [`psd`] (one n x n
+    /// Cholesky), in `t1`. Checked when a solve has failed, before the diagnosis: an indefinite `Q` may still
     /// have a stabilizing solution (CAREX examples 3, 4 and 11 of SciPy's suite have one), so
     /// it is not refused up front, but a failure with one names `Q`.
     fn check_q_psd(&mut self, q: MatRef<'_, f64>) -> Result<(), LqrError> {
         if psd(q, &mut self.t1, &mut self.mem) {
             Ok(())
         } else {
-            Err(LqrError::NotPositiveSemidefinite { what: "Q" })
+            Err(LqrError::NotPositiveSemidefinite { what: Operand::Q })
         }
     }
 
@@ -291,7 +292,9 @@ impl RiccatiSolver {
             Some(g) if g.is_finite() && g >= 1e-3 * ham_rms && g <= ham_rms => g,
             _ => ham_rms,
         };
-        let mut last = LqrError::Singular { what: "A - γI" };
+        let mut last = LqrError::Singular {
+            what: Operand::ShiftedA,
+        };
         for _attempt in 0..6 {
             match self.cayley(a, q, gamma) {
                 Ok(()) => {
