@@ -8,12 +8,24 @@
 //! TD(0): updates in the order experienced, alpha = 0.5 throughout, Q = 0 at the start.
 //! Writes `out/gridworld_q/q.csv` and `q.png`; ends with `RESULT {"q_after_episode":[...]}`.
 
-use costate::dp::{LearningRate, UpdateOrder};
-use costate_examples::problems::{SEED_ACTIONS, seed_episodes, seed_td};
+use costate::dp::{DpError, LearningRate, QTable, UpdateOrder};
+use costate_examples::problems::{SEED_ACTIONS, seed_cell, seed_episodes};
 use costate_examples::{ExampleError, Series, line_plot, out_dir, result_line, write_csv};
 
 /// The seed's worked solution after episodes 1 and 2.
 const SEED: [f64; 2] = [0.1, (1.0 - 0.5) * 0.1 + 0.5 * 0.001];
+
+/// `Q((1,1), right)` after each of seed 004's episodes (discount 0.1, alpha 0.5), learned with
+/// the given update order and learning-rate rule.
+fn q_after_episodes(order: UpdateOrder, rate: LearningRate) -> Result<Vec<f64>, DpError> {
+    let mut q = QTable::new(6, 5)?;
+    let mut after = Vec::new();
+    for episode in seed_episodes() {
+        q.learn_episode(&episode, 0.1, rate, order)?;
+        after.push(q.value(seed_cell(1, 1), 1)?);
+    }
+    Ok(after)
+}
 
 fn main() -> Result<(), ExampleError> {
     let cell = |s: usize| format!("({},{})", s % 3 + 1, s / 3 + 1);
@@ -32,11 +44,11 @@ fn main() -> Result<(), ExampleError> {
             .collect();
         println!("episode {}: {}", i + 1, steps.join(", "));
     }
-    let seed_rule = seed_td(
+    let seed_rule = q_after_episodes(
         UpdateOrder::Backward,
         LearningRate::FirstSampleThenConstant(0.5),
     )?;
-    let td0 = seed_td(UpdateOrder::Forward, LearningRate::Constant(0.5))?;
+    let td0 = q_after_episodes(UpdateOrder::Forward, LearningRate::Constant(0.5))?;
     println!("Q((1,1), right), discount 0.1, alpha 0.5");
     println!(
         "{:>7} {:>22} {:>14} {:>16}",

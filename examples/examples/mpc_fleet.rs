@@ -3,7 +3,7 @@
 //! masses and its own start tilt, and is held upright by its own MPC controller (DDP, 40
 //! knots, at most 5 iterations a step, the vehicle's masses in its model) for 5 s. A vehicle's
 //! closed loop is one independent problem; a worker thread keeps one controller and resets it
-//! between vehicles (`costate_examples::fleet`).
+//! between vehicles (`controller`, `drive`; the fleet itself is `costate_examples::fleet`).
 //!
 //! By default: the fleet (`--problems N`, 32) is driven on one worker and on all of them
 //! (`--threads T`, default one per core), `--runs R` times (3) interleaved; prints a line per
@@ -32,11 +32,44 @@ use std::io::{BufRead, Write};
 use std::time::Instant;
 
 use costate::batch::Batch;
+use costate::ddp::{DdpError, Method, Options, Problem};
+use costate::model::Dynamics;
 use costate::mpc::{ClosedLoop, Mpc};
-use costate_examples::fleet::{self, FLEET_STEPS, Vehicle, drive, result, same_bits};
-use costate_examples::models::cartpole::DT;
+use costate::nalgebra::SVector;
+use costate_examples::fleet::{self, FLEET_STEPS, Vehicle, result, same_bits};
+use costate_examples::models::cartpole::{DT, Running, Terminal};
+use costate_examples::problems::{MPC_HORIZON, cartpole_mpc_task};
 use costate_examples::{ExampleError, Series, line_plot, out_dir, result_line, write_csv};
 use serde_json::json;
+
+/// The controller type every vehicle runs: DDP over [`MPC_HORIZON`] knots, at most 5
+/// iterations a step, the first solve from sitting upright (as `mpc_cartpole`).
+fn controller() -> Result<Mpc<4, 1>, DdpError> {
+    let options = Options {
+        max_iterations: 5,
+        ..Options::default()
+    };
+    let upright = [SVector::<f64, 4>::from(cartpole_mpc_task().target); MPC_HORIZON + 1];
+    Mpc::<4, 1>::new(MPC_HORIZON, Method::Ddp, options)
+        .with_initial_trajectory(&upright, &[SVector::zeros(); MPC_HORIZON])
+}
+
+/// The vehicle's closed loop for [`FLEET_STEPS`] steps on `mpc` (reset first, so the result
+/// does not depend on what `mpc` controlled before); its model and its plant both have the
+/// vehicle's masses.
+fn drive(mpc: &mut Mpc<4, 1>, vehicle: &Vehicle) -> Result<ClosedLoop<4, 1>, DdpError> {
+    let model = vehicle.model();
+    let task = cartpole_mpc_task();
+    let (running, terminal) = (Running::new(task), Terminal::new(task));
+    let problem = Problem::new(&model, &running, &terminal);
+    mpc.reset();
+    mpc.closed_loop(
+        &problem,
+        &SVector::from(vehicle.x0),
+        FLEET_STEPS,
+        |x, u, _| model.step(x, u),
+    )
+}
 
 /// The command line.
 struct Args {
@@ -110,7 +143,7 @@ fn jsonl(threads: usize) -> Result<(), ExampleError> {
         vehicles.push(v);
     }
     let mut batch = Batch::new(threads)?;
-    let runs = batch.map(&vehicles, fleet::controller, |mpc, v| {
+    let runs = batch.map(&vehicles, controller, |mpc, v| {
         let mpc = mpc.as_mut().map_err(|e| e.clone())?;
         drive(mpc, v).map(|run| result(v, &run))
     });
@@ -126,7 +159,7 @@ fn benchmark(args: &Args) -> Result<(), ExampleError> {
     let dir = out_dir("mpc_fleet")?;
     let vehicles = fleet::fleet(args.problems);
     // the reference: a plain loop, one controller reset between vehicles
-    let mut mpc = fleet::controller()?;
+    let mut mpc = controller()?;
     let serial: Vec<ClosedLoop<4, 1>> = vehicles
         .iter()
         .map(|v| drive(&mut mpc, v))
@@ -137,7 +170,7 @@ fn benchmark(args: &Args) -> Result<(), ExampleError> {
     println!(
         "cart-pole fleet: {} vehicles, {FLEET_STEPS} MPC steps each (DDP, horizon {}, at most 5 iterations a step), 1 worker against {threads}",
         vehicles.len(),
-        fleet::controller()?.horizon()
+        controller()?.horizon()
     );
     let (mut t_one, mut t_all) = (Vec::new(), Vec::new());
     let mut identical = true;
@@ -239,10 +272,10 @@ fn benchmark(args: &Args) -> Result<(), ExampleError> {
 
 /// Every vehicle's closed loop on `batch`'s workers.
 fn drive_all(
-    batch: &mut Batch<Result<Mpc<4, 1>, costate::ddp::DdpError>>,
+    batch: &mut Batch<Result<Mpc<4, 1>, DdpError>>,
     vehicles: &[Vehicle],
-) -> Vec<Result<ClosedLoop<4, 1>, costate::ddp::DdpError>> {
-    batch.map(vehicles, fleet::controller, |mpc, v| {
+) -> Vec<Result<ClosedLoop<4, 1>, DdpError>> {
+    batch.map(vehicles, controller, |mpc, v| {
         drive(mpc.as_mut().map_err(|e| e.clone())?, v)
     })
 }

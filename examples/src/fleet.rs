@@ -1,17 +1,13 @@
-//! A fleet of cart-poles under one controller type (`examples/examples/mpc_fleet.rs`): each
-//! vehicle has its own masses and start, and its own MPC controller of the same type, built
-//! with the vehicle's masses; a vehicle's closed loop is one independent problem of
-//! [`costate::batch::Batch`]. Problems and results are JSON lines, so an outside scheduler can
-//! shard a fleet across machines.
+//! The fleet of cart-poles of `examples/examples/mpc_fleet.rs` (which builds the controller
+//! and drives each closed loop): each vehicle has its own masses and start; a vehicle's closed
+//! loop is one independent problem of [`costate::batch::Batch`]. Problems and results are JSON
+//! lines, so an outside scheduler can shard a fleet across machines. `tests/tests/batch.rs`
+//! drives the same fleet.
 
-use costate::ddp::{DdpError, Method, Options, Problem};
-use costate::model::Dynamics;
-use costate::mpc::{ClosedLoop, Mpc};
-use costate::nalgebra::SVector;
+use costate::mpc::ClosedLoop;
 use serde::{Deserialize, Serialize};
 
 use crate::models::cartpole::Cartpole;
-use crate::problems::{MPC_HORIZON, cartpole_mpc_task};
 
 /// Closed-loop steps of every vehicle (5 s at 0.05 s).
 pub const FLEET_STEPS: usize = 100;
@@ -28,6 +24,18 @@ pub struct Vehicle {
     pub mp: f64,
     /// Start `(p, theta, v, omega)`; `theta = pi` is upright.
     pub x0: [f64; 4],
+}
+
+impl Vehicle {
+    /// The vehicle's cart-pole: the default one with the vehicle's masses (its controller's
+    /// model and its plant alike).
+    pub fn model(&self) -> Cartpole {
+        Cartpole {
+            mc: self.mc,
+            mp: self.mp,
+            ..Cartpole::default()
+        }
+    }
 }
 
 /// What one vehicle's closed loop did (one JSON line of the output).
@@ -65,42 +73,6 @@ pub fn fleet(n: usize) -> Vec<Vehicle> {
             }
         })
         .collect()
-}
-
-/// The controller type every vehicle runs: DDP over [`MPC_HORIZON`] knots, at most 5
-/// iterations a step, the first solve from sitting upright (as `mpc_cartpole`).
-pub fn controller() -> Result<Mpc<4, 1>, DdpError> {
-    let options = Options {
-        max_iterations: 5,
-        ..Options::default()
-    };
-    let upright = [SVector::<f64, 4>::from(cartpole_mpc_task().target); MPC_HORIZON + 1];
-    Mpc::<4, 1>::new(MPC_HORIZON, Method::Ddp, options)
-        .with_initial_trajectory(&upright, &[SVector::zeros(); MPC_HORIZON])
-}
-
-/// The vehicle's closed loop for [`FLEET_STEPS`] steps on `mpc` (reset first, so the result
-/// does not depend on what `mpc` controlled before); its model and its plant both have the
-/// vehicle's masses.
-pub fn drive(mpc: &mut Mpc<4, 1>, vehicle: &Vehicle) -> Result<ClosedLoop<4, 1>, DdpError> {
-    let model = Cartpole {
-        mc: vehicle.mc,
-        mp: vehicle.mp,
-        ..Cartpole::default()
-    };
-    let task = cartpole_mpc_task();
-    let (running, terminal) = (
-        crate::models::cartpole::Running::new(task),
-        crate::models::cartpole::Terminal::new(task),
-    );
-    let problem = Problem::new(&model, &running, &terminal);
-    mpc.reset();
-    mpc.closed_loop(
-        &problem,
-        &SVector::from(vehicle.x0),
-        FLEET_STEPS,
-        |x, u, _| model.step(x, u),
-    )
 }
 
 /// The summary line of a vehicle's closed loop.

@@ -489,18 +489,3 @@ pub fn seed_episodes() -> Vec<Vec<costate::dp::Transition>> {
         ],
     ]
 }
-
-/// `Q((1,1), right)` after each of seed 004's episodes (discount 0.1, alpha 0.5), learned with
-/// the given update order and learning-rate rule.
-pub fn seed_td(
-    order: costate::dp::UpdateOrder,
-    rate: costate::dp::LearningRate,
-) -> Result<Vec<f64>, costate::dp::DpError> {
-    let mut q = costate::dp::QTable::new(6, 5)?;
-    let mut after = Vec::new();
-    for episode in seed_episodes() {
-        q.learn_episode(&episode, 0.1, rate, order)?;
-        after.push(q.value(seed_cell(1, 1), 1)?);
-    }
-    Ok(after)
-}

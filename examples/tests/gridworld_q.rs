@@ -1,13 +1,25 @@
-//! Seed 004's TD example, as `examples/gridworld_q.rs` computes it: the seed's worked values
-//! after episodes 1 and 2 by backward updates with the first sample taken whole, and the
-//! hand-computed one-step TD(0) values for contrast.
+//! Seed 004's TD example, learned as `examples/gridworld_q.rs` learns it: the seed's worked
+//! values after episodes 1 and 2 by backward updates with the first sample taken whole, and
+//! the hand-computed one-step TD(0) values for contrast.
 
-use costate::dp::{LearningRate, UpdateOrder};
-use costate_examples::problems::seed_td;
+use costate::dp::{DpError, LearningRate, QTable, UpdateOrder};
+use costate_examples::problems::{seed_cell, seed_episodes};
+
+/// `Q((1,1), right)` after each of seed 004's episodes (discount 0.1, alpha 0.5), learned with
+/// the given update order and learning-rate rule.
+fn q_after_episodes(order: UpdateOrder, rate: LearningRate) -> Result<Vec<f64>, DpError> {
+    let mut q = QTable::new(6, 5)?;
+    let mut after = Vec::new();
+    for episode in seed_episodes() {
+        q.learn_episode(&episode, 0.1, rate, order)?;
+        after.push(q.value(seed_cell(1, 1), 1)?);
+    }
+    Ok(after)
+}
 
 #[test]
 fn backward_updates_with_the_first_sample_reproduce_the_seed() {
-    let q = seed_td(
+    let q = q_after_episodes(
         UpdateOrder::Backward,
         LearningRate::FirstSampleThenConstant(0.5),
     )
@@ -28,7 +40,7 @@ fn backward_updates_with_the_first_sample_reproduce_the_seed() {
 
 #[test]
 fn one_step_td0_from_zero_moves_the_reward_back_one_state_per_episode() {
-    let q = seed_td(UpdateOrder::Forward, LearningRate::Constant(0.5)).unwrap();
+    let q = q_after_episodes(UpdateOrder::Forward, LearningRate::Constant(0.5)).unwrap();
     // Q(exit) = 5 after episode 1, Q((2,1), right) = 0.5 * 0.1 * 5 = 0.25 after episode 2,
     // then Q((1,1), right) = 0.5 * 0.1 * 0.25 in episode 3
     assert_eq!(q[0], 0.0);

@@ -2,11 +2,15 @@
 //! loop gives, and each worker builds one workspace.
 
 use costate::batch::Batch;
-use costate::ddp::{Method, Options, Solution, Solver};
-use costate::mpc::ClosedLoop;
-use costate_examples::fleet::{self, drive, same_bits};
-use costate_examples::models::cartpole::{Cartpole, Task};
-use costate_examples::problems::{CARTPOLE_HORIZON, cartpole_swing_up};
+use costate::ddp::{Method, Options, Problem, Solution, Solver};
+use costate::model::Dynamics;
+use costate::mpc::{ClosedLoop, Mpc};
+use costate::nalgebra::SVector;
+use costate_examples::fleet::{self, Vehicle, same_bits};
+use costate_examples::models::cartpole::{Cartpole, Running, Task, Terminal};
+use costate_examples::problems::{
+    CARTPOLE_HORIZON, MPC_HORIZON, cartpole_mpc_task, cartpole_swing_up,
+};
 
 /// A swing-up's solution and trajectory, as bits.
 fn swing_up_bits(solver: &mut Solver<4, 1>, mp: &f64) -> (Solution, Vec<u64>) {
@@ -55,20 +59,42 @@ fn ddp_swing_ups_on_two_workers_equal_fresh_serial_solves() {
     assert_ne!(serial[0].1, serial[1].1);
 }
 
+/// `mpc_fleet`'s controller: DDP over [`MPC_HORIZON`] knots, at most 5 iterations a step, the
+/// first solve from sitting upright.
+fn controller() -> Mpc<4, 1> {
+    let options = Options {
+        max_iterations: 5,
+        ..Options::default()
+    };
+    let upright = [SVector::<f64, 4>::from(cartpole_mpc_task().target); MPC_HORIZON + 1];
+    Mpc::<4, 1>::new(MPC_HORIZON, Method::Ddp, options)
+        .with_initial_trajectory(&upright, &[SVector::zeros(); MPC_HORIZON])
+        .expect("controller")
+}
+
+/// `mpc_fleet`'s closed loop of one vehicle on `mpc` (reset first), plant and model with the
+/// vehicle's masses.
+fn drive(mpc: &mut Mpc<4, 1>, vehicle: &Vehicle) -> ClosedLoop<4, 1> {
+    let model = vehicle.model();
+    let task = cartpole_mpc_task();
+    let (running, terminal) = (Running::new(task), Terminal::new(task));
+    mpc.reset();
+    mpc.closed_loop(
+        &Problem::new(&model, &running, &terminal),
+        &SVector::from(vehicle.x0),
+        fleet::FLEET_STEPS,
+        |x, u, _| model.step(x, u),
+    )
+    .expect("closed loop")
+}
+
 #[test]
 fn mpc_fleet_on_two_workers_equals_a_serial_loop() {
     let vehicles = fleet::fleet(6);
-    let mut mpc = fleet::controller().expect("controller");
-    let serial: Vec<ClosedLoop<4, 1>> = vehicles
-        .iter()
-        .map(|v| drive(&mut mpc, v).expect("closed loop"))
-        .collect();
+    let mut mpc = controller();
+    let serial: Vec<ClosedLoop<4, 1>> = vehicles.iter().map(|v| drive(&mut mpc, v)).collect();
     let mut batch = Batch::new(2).expect("two threads");
-    let batched = batch.map(
-        &vehicles,
-        || fleet::controller().expect("controller"),
-        |m, v| drive(m, v).expect("closed loop"),
-    );
+    let batched = batch.map(&vehicles, controller, drive);
     for (i, (b, s)) in batched.iter().zip(&serial).enumerate() {
         assert!(same_bits(b, s), "vehicle {i}: closed loops differ");
         assert!(b.states.len() == fleet::FLEET_STEPS + 1);
