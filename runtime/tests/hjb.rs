@@ -1,8 +1,7 @@
 //! `costate::hjb`: exact basis gradients, policy iteration on a system with a known optimal
 //! value, bounded controls, the fixed-final-time HJB against the Riccati differential equation.
 
-use costate::adp::AdpError;
-use costate::adp::Status;
+use costate::adp::{AdpError, Setting, Status};
 use costate::hjb::ControlAffine;
 use costate::hjb::basis::{Basis, Monomials};
 use costate::hjb::fixed_time::fixed_final_time;
@@ -207,4 +206,20 @@ fn fixed_final_time_hjb_matches_the_riccati_differential_equation() {
             );
         }
     }
+}
+
+#[test]
+fn a_bad_argument_is_named_by_its_setting() {
+    let e = Monomials::<2>::new(3, 1).unwrap_err();
+    assert_eq!(
+        e,
+        AdpError::InvalidOption {
+            option: Setting::Degrees,
+            requirement: "min_degree must be <= max_degree",
+        }
+    );
+    assert_eq!(
+        e.to_string(),
+        "invalid option `min_degree / max_degree`: min_degree must be <= max_degree"
+    );
 }

@@ -3,7 +3,8 @@
 
 use costate::lqr::fixed::dlqr;
 use costate::lqr::kalman::{KalmanFilter, Lqg, set_point, steady_state_kalman};
-use nalgebra::{Matrix2, Matrix2x1, SMatrix, Vector1, Vector2};
+use costate::lqr::{LqrError, Operand};
+use nalgebra::{Matrix1, Matrix2, Matrix2x1, SMatrix, Vector1, Vector2};
 use rand::SeedableRng;
 use rand::rngs::StdRng;
 use rand_distr::{Distribution, StandardNormal};
@@ -40,6 +41,37 @@ fn filter_covariance_converges_to_the_dual_dare() {
     kf.predict(&Vector1::new(0.0)); // the DARE gives the prior covariance
     let err = (kf.covariance() - ss.p).norm() / ss.p.norm();
     assert!(err < 1e-10, "{err}");
+}
+
+#[test]
+fn bad_noise_covariances_are_named() {
+    let (a, b) = plant();
+    let c = SMatrix::<f64, 1, 2>::new(1.0, 0.0);
+    let (w, p0) = (Matrix2::identity(), Matrix2::identity());
+    let filter = |w: Matrix2<f64>, v: f64| {
+        KalmanFilter::<2, 1, 1>::new(a, b, c, w, Matrix1::new(v), Vector2::zeros(), p0).unwrap_err()
+    };
+    let e = filter(w, 0.0);
+    assert_eq!(e, LqrError::Singular { what: Operand::V });
+    assert_eq!(
+        e.to_string(),
+        "V (measurement noise covariance) is numerically singular"
+    );
+    let mut wn = w;
+    wn[(1, 0)] = f64::INFINITY;
+    let e = filter(wn, 1.0);
+    assert_eq!(
+        e,
+        LqrError::NonFinite {
+            what: Operand::W,
+            row: 1,
+            col: 0
+        }
+    );
+    assert_eq!(
+        e.to_string(),
+        "non-finite input: W (process noise covariance) has a NaN or infinite entry at (1, 0)"
+    );
 }
 
 /// Mean closed-loop cost of the noisy double integrator under a policy that sees only y.

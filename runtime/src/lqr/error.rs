@@ -397,11 +397,11 @@ impl core::fmt::Display for Operand {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 #[non_exhaustive]
 pub enum Equation {
-    /// The continuous Lyapunov equation `A'X + XA + Q = 0` ([`crate::lqr::lyapunov`]).
+    /// The continuous Lyapunov equation `A'X + XA + Q = 0` ([`crate::lqr::lyapunov()`]).
     Lyapunov,
-    /// The discrete Lyapunov (Stein) equation `A'XA - X + Q = 0` ([`crate::lqr::stein`]).
+    /// The discrete Lyapunov (Stein) equation `A'XA - X + Q = 0` ([`crate::lqr::stein()`]).
     Stein,
-    /// The Sylvester equation `AX + XB = C` ([`crate::lqr::sylvester`]).
+    /// The Sylvester equation `AX + XB = C` ([`crate::lqr::sylvester()`]).
     Sylvester,
 }
 
