@@ -10,29 +10,36 @@
 //! at every predicted knot from the second on. The augmented-Lagrangian controller runs DDP
 //! inside at most 8 outer iterations of at most 5 inner ones a step.
 //!
-//! Measured here (test profile, one run; `cargo run --profile test -p costate-examples
-//! --example mpc_cartpole_rti`): both end upright and overrun the track by a fraction of a
-//! millimetre (0.26 mm by real-time iterations, 0.37 mm by the augmented Lagrangian), but the
-//! real-time controller's closed-loop cost is 27.9 against 20.8, and its step 0.27 ms
-//! (median; 0.24 ms of it the feedback) against 0.09 ms (worst 4.5 ms against 1.1 ms). Without
-//! the track the two are alike (11.0854 by real-time iterations against 11.0853 by a full
-//! SQP solve every step). Where a push makes the next knot's bound unreachable, the QP's
-//! infeasible linearisation is relaxed (`sqp::Options::relaxation`), and the relaxation
-//! scales the initial gap `x - x_0` with the violated rows: the one step a real-time
-//! controller takes then answers for a state between the predicted and the measured one.
-//! Soft state bounds in the QP (an exact l1 penalty, as acados's slacks) are the fix, not
-//! yet written.
+//! The track is written twice: soft (`Problem::with_soft_state_bounds`, an exact l1 price
+//! of 1e3 per metre beyond it and a quadratic one of 1e4, above the hard track's
+//! multipliers), the form to use in MPC, where a disturbance can put the measured state where
+//! the next knots' bounds cannot be met; and hard, for comparison.
 //!
-//! Prints a log line per 0.5 s, writes `out/mpc_cartpole_rti/closed_loop.csv` (both plants'
-//! states and forces, the real-time step's feedback and preparation times) and
+//! Measured here (test profile, one run; `cargo run --profile test -p costate-examples
+//! --example mpc_cartpole_rti`): all three end upright and overrun the track by a fraction of
+//! a millimetre (0.26 mm by real-time iterations, soft or hard, 0.37 mm by the augmented
+//! Lagrangian), but the real-time controller's closed-loop cost is 27.92 against 20.83, and
+//! its step 0.36 ms (median, hard track; 0.33 ms of it the feedback; 0.61 ms soft) against
+//! 0.12 ms (worst 5.9 ms against 1.3 ms). The soft and the hard track give the same closed
+//! loop (cost 27.915857 both, to 3e-10): no QP on this run was infeasible (the measured state
+//! is knot 0, whose bound the QP does not impose, and each overrun was recoverable by knot 1),
+//! so session 12's reading of the gap (the infeasible QP's relaxation) was wrong, and the Gauss-Newton Hessian gives
+//! 27.916 too. What differs is visible in `closed_loop.png` after the push at 5 s: the augmented
+//! Lagrangian's converged solves ride the track limit for 0.8 s, the one QP a step of the
+//! real-time controller leaves it at once. Without the track the two are alike (11.0854 by
+//! real-time iterations against 11.0853 by a full SQP solve every step).
+//!
+//! Prints a log line per 0.5 s, writes `out/mpc_cartpole_rti/closed_loop.csv` (the three
+//! plants' states and forces, the real-time step's feedback and preparation times) and
 //! `closed_loop.png`, and ends with `RESULT {json}`: for the real-time controller `cost` (the
 //! closed-loop cost: the stage cost of every applied step and the terminal cost of the last
-//! state), `max_violation` (the largest `|p| - 0.3` at the plant's states, m),
+//! state) on the soft track, `max_violation` (the largest `|p| - 0.3` at the plant's states, m),
 //! `feedback_ms` (median: the latency from measurement to control), `solve_ms` (median
 //! feedback plus preparation), `worst_solve_ms` (the worst over the one-iteration steps),
 //! `first_solve_ms`, `qp_iterations` (median per step), `failed_steps` (steps whose QP or
 //! model failed); the same for the augmented Lagrangian as `al_cost`, `al_max_violation`,
-//! `al_solve_ms`, `al_worst_solve_ms`, `al_unconverged`; `upright`, `steps`.
+//! `al_solve_ms`, `al_worst_solve_ms`, `al_unconverged`; for the hard track `hard_cost`,
+//! `hard_max_violation`, `hard_failed_steps`, `hard_upright`; `upright`, `steps`.
 
 use std::time::Instant;
 
@@ -40,13 +47,20 @@ use costate::ddp::{Method, MultiplierStart};
 use costate::model::{StageCost, TerminalCost};
 use costate::mpc::ConstrainedMpc;
 use costate::nalgebra::{SVector, vector};
+use costate::qp::Penalty;
 use costate::sqp::{Hessian, Options, Problem, RealTimeSqp, Status};
-use costate_examples::models::cartpole::DT;
+use costate_examples::models::cartpole::{self, Cartpole, DT};
 use costate_examples::problems::{
     CartTrack, CartpoleMpc, MPC_HORIZON, MPC_STEPS, TRACK_LIMIT, cartpole_mpc_track_options,
 };
 use costate_examples::{ExampleError, Series, line_plot, out_dir, result_line, write_csv};
 use serde_json::json;
+
+/// The soft track's price per metre beyond it, and its quadratic weight: above the hard
+/// track's multipliers (so the soft controller keeps the track wherever the hard one can),
+/// and a quadratic term that makes a forced overrun smooth.
+const TRACK_L1: f64 = 1e3;
+const TRACK_L2: f64 = 1e4;
 
 /// Closed-loop steps (8 s).
 const STEPS: usize = MPC_STEPS;
@@ -57,62 +71,108 @@ fn median(v: &[f64]) -> f64 {
     v[v.len() / 2]
 }
 
-fn main() -> Result<(), ExampleError> {
-    let dir = out_dir("mpc_cartpole_rti")?;
-    let pi = std::f64::consts::PI;
-    // `mpc_cartpole`'s scenario: model, plant and pushes, costs, start, first guess
-    let scenario = CartpoleMpc::default();
+/// One real-time closed loop on the scenario's plant: the states, forces, step times and QP
+/// iterations, the steps that failed, and the closed-loop cost.
+struct Run {
+    states: Vec<SVector<f64, 4>>,
+    forces: Vec<f64>,
+    feedback_ms: Vec<f64>,
+    prepare_ms: Vec<f64>,
+    qp_iterations: Vec<f64>,
+    failed: usize,
+    cost: f64,
+}
 
-    // the track as a bound on the cart position; no force limit, as for the AL controller
-    let inf = f64::INFINITY;
-    let problem = Problem::new(&scenario.model, &scenario.running, &scenario.terminal)
-        .with_state_bounds(
-            vector![-TRACK_LIMIT, -inf, -inf, -inf],
-            vector![TRACK_LIMIT, inf, inf, inf],
-        );
+impl Run {
+    /// Feedback plus preparation time per step.
+    fn step_ms(&self) -> Vec<f64> {
+        self.feedback_ms
+            .iter()
+            .zip(&self.prepare_ms)
+            .map(|(f, p)| f + p)
+            .collect()
+    }
+}
+
+fn run(
+    scenario: &CartpoleMpc,
+    problem: &Problem<'_, Cartpole, cartpole::Running, cartpole::Terminal, 4, 1>,
+    log: bool,
+) -> Result<Run, ExampleError> {
+    let pi = std::f64::consts::PI;
     let mut rti = RealTimeSqp::<4, 1, 0>::new(MPC_HORIZON, Hessian::Exact, Options::default());
     rti.set_initial_trajectory(&scenario.upright, &scenario.zero_force)?;
     let mut x = scenario.x0;
-    let (mut states, mut forces) = (vec![x], Vec::with_capacity(STEPS));
-    let (mut feedback_ms, mut prepare_ms) = (Vec::new(), Vec::new());
-    let (mut qp_iterations, mut failed, mut cost) = (Vec::new(), 0, 0.0);
-    println!("   t (s)      p (m)  theta-pi    force (N)  feedback ms  qp its  status");
+    let mut r = Run {
+        states: vec![x],
+        forces: Vec::with_capacity(STEPS),
+        feedback_ms: Vec::new(),
+        prepare_ms: Vec::new(),
+        qp_iterations: Vec::new(),
+        failed: 0,
+        cost: 0.0,
+    };
+    if log {
+        println!("   t (s)      p (m)  theta-pi    force (N)  feedback ms  qp its  status");
+    }
     for k in 0..STEPS {
         let start = Instant::now();
-        let step = rti.feedback(&problem, &x)?;
-        feedback_ms.push(start.elapsed().as_secs_f64() * 1e3);
+        let step = rti.feedback(problem, &x)?;
+        r.feedback_ms.push(start.elapsed().as_secs_f64() * 1e3);
         // a real-time loop applies `step.control` now, and prepares while the plant moves
         let start = Instant::now();
-        rti.prepare(&problem);
-        prepare_ms.push(start.elapsed().as_secs_f64() * 1e3);
+        rti.prepare(problem);
+        r.prepare_ms.push(start.elapsed().as_secs_f64() * 1e3);
         let s = step.solution;
-        qp_iterations.push(s.qp_iterations as f64);
+        r.qp_iterations.push(s.qp_iterations as f64);
         if !matches!(s.status, Status::Converged | Status::IterationLimit) {
-            failed += 1;
+            r.failed += 1;
         }
-        if k % 10 == 0 {
+        if log && k % 10 == 0 {
             println!(
                 "{:8.2} {:10.4} {:9.4} {:12.4} {:12.3} {:7} {:?}",
                 k as f64 * DT,
                 x[0],
                 x[1] - pi,
                 step.control[0],
-                feedback_ms[k],
+                r.feedback_ms[k],
                 s.qp_iterations,
                 s.status
             );
         }
-        cost += scenario.running.value(0, &x, &step.control);
+        r.cost += scenario.running.value(0, &x, &step.control);
         x = scenario.plant_step(&x, &step.control, k);
-        forces.push(step.control[0]);
-        states.push(x);
+        r.forces.push(step.control[0]);
+        r.states.push(x);
     }
-    cost += scenario.terminal.value(&x);
-    let step_ms: Vec<f64> = feedback_ms
-        .iter()
-        .zip(&prepare_ms)
-        .map(|(f, p)| f + p)
-        .collect();
+    r.cost += scenario.terminal.value(&x);
+    Ok(r)
+}
+
+fn main() -> Result<(), ExampleError> {
+    let dir = out_dir("mpc_cartpole_rti")?;
+    let pi = std::f64::consts::PI;
+    // `mpc_cartpole`'s scenario: model, plant and pushes, costs, start, first guess
+    let scenario = CartpoleMpc::default();
+
+    // the track as a bound on the cart position, soft (the recommended form) and hard; no
+    // force limit, as for the AL controller
+    let inf = f64::INFINITY;
+    let (lower, upper) = (
+        vector![-TRACK_LIMIT, -inf, -inf, -inf],
+        vector![TRACK_LIMIT, inf, inf, inf],
+    );
+    let penalty = Penalty {
+        l1: vector![TRACK_L1, inf, inf, inf],
+        l2: vector![TRACK_L2, 0.0, 0.0, 0.0],
+    };
+    let problem = || Problem::new(&scenario.model, &scenario.running, &scenario.terminal);
+    let soft = run(
+        &scenario,
+        &problem().with_soft_state_bounds(lower, upper, penalty),
+        true,
+    )?;
+    let hard = run(&scenario, &problem().with_state_bounds(lower, upper), false)?;
 
     // the augmented-Lagrangian controller of `mpc_cartpole_track`, its best multiplier start
     let track = CartTrack { p_max: TRACK_LIMIT };
@@ -128,17 +188,28 @@ fn main() -> Result<(), ExampleError> {
 
     let farthest =
         |states: &[SVector<f64, 4>]| states.iter().map(|x| x[0].abs()).fold(0.0, f64::max);
-    let max_violation = (farthest(&states) - TRACK_LIMIT).max(0.0);
-    let al_max_violation = (farthest(&al_run.states) - TRACK_LIMIT).max(0.0);
+    let violation = |states: &[SVector<f64, 4>]| (farthest(states) - TRACK_LIMIT).max(0.0);
+    let (max_violation, hard_max_violation) = (violation(&soft.states), violation(&hard.states));
+    let al_max_violation = violation(&al_run.states);
+    let step_ms = soft.step_ms();
     let worst = step_ms[1..].iter().copied().fold(0.0, f64::max);
-    let last = states[STEPS];
-    let upright = (last[1] - pi).abs() < 0.05 && last[0].abs() < 0.1;
-    println!(
-        "real-time iterations: closed-loop cost {cost:.6}, max violation {max_violation:.2e} m, feedback median {:.3} ms, step median {:.3} ms, worst {worst:.3} ms (first step {:.3} ms), {failed} failed steps",
-        median(&feedback_ms[1..]),
-        median(&step_ms[1..]),
-        step_ms[0]
-    );
+    let upright = |states: &[SVector<f64, 4>]| {
+        let last = states[STEPS];
+        (last[1] - pi).abs() < 0.05 && last[0].abs() < 0.1
+    };
+    for (name, r) in [("soft track", &soft), ("hard track", &hard)] {
+        let step_ms = r.step_ms();
+        println!(
+            "real-time iterations, {name}: closed-loop cost {:.6}, max violation {:.2e} m, feedback median {:.3} ms, step median {:.3} ms, worst {:.3} ms (first step {:.3} ms), {} failed steps",
+            r.cost,
+            violation(&r.states),
+            median(&r.feedback_ms[1..]),
+            median(&step_ms[1..]),
+            step_ms[1..].iter().copied().fold(0.0, f64::max),
+            step_ms[0],
+            r.failed
+        );
+    }
     println!(
         "augmented Lagrangian: closed-loop cost {:.6}, max violation {al_max_violation:.2e} m, step median {:.3} ms, worst {:.3} ms, {} steps unconverged",
         al_run.cost,
@@ -149,21 +220,23 @@ fn main() -> Result<(), ExampleError> {
 
     let rows: Vec<Vec<f64>> = (0..STEPS)
         .map(|k| {
-            let (r, a) = (states[k], al_run.states[k]);
+            let (r, h, a) = (soft.states[k], hard.states[k], al_run.states[k]);
             vec![
                 k as f64 * DT,
                 r[0],
                 r[1],
                 r[2],
                 r[3],
-                forces[k],
+                soft.forces[k],
+                h[0],
+                hard.forces[k],
                 a[0],
                 a[1],
                 a[2],
                 a[3],
                 al_run.controls[k][0],
-                feedback_ms[k],
-                prepare_ms[k],
+                soft.feedback_ms[k],
+                soft.prepare_ms[k],
             ]
         })
         .collect();
@@ -176,6 +249,8 @@ fn main() -> Result<(), ExampleError> {
             "v",
             "omega",
             "force",
+            "hard_p",
+            "hard_force",
             "al_p",
             "al_theta",
             "al_v",
@@ -198,10 +273,17 @@ fn main() -> Result<(), ExampleError> {
         "t (s)",
         "state (m, rad)",
         &[
-            Series::new("cart position, SQP-RTI (m)", curve(&states, &|x| x[0])),
             Series::new(
-                "tilt theta - pi, SQP-RTI (rad)",
-                curve(&states, &|x| x[1] - pi),
+                "cart position, SQP-RTI soft track (m)",
+                curve(&soft.states, &|x| x[0]),
+            ),
+            Series::new(
+                "tilt theta - pi, SQP-RTI soft track (rad)",
+                curve(&soft.states, &|x| x[1] - pi),
+            ),
+            Series::dashed(
+                "cart position, SQP-RTI hard track (m)",
+                curve(&hard.states, &|x| x[0]),
             ),
             Series::dashed("cart position, AL (m)", curve(&al_run.states, &|x| x[0])),
             Series::dashed(
@@ -215,20 +297,24 @@ fn main() -> Result<(), ExampleError> {
         ],
     )?;
     result_line(&json!({
-        "cost": cost,
+        "cost": soft.cost,
         "max_violation": max_violation,
-        "feedback_ms": median(&feedback_ms[1..]),
+        "feedback_ms": median(&soft.feedback_ms[1..]),
         "solve_ms": median(&step_ms[1..]),
         "worst_solve_ms": worst,
         "first_solve_ms": step_ms[0],
-        "qp_iterations": median(&qp_iterations[1..]),
-        "failed_steps": failed,
+        "qp_iterations": median(&soft.qp_iterations[1..]),
+        "failed_steps": soft.failed,
+        "hard_cost": hard.cost,
+        "hard_max_violation": hard_max_violation,
+        "hard_failed_steps": hard.failed,
+        "hard_upright": upright(&hard.states),
         "al_cost": al_run.cost,
         "al_max_violation": al_max_violation,
         "al_solve_ms": al_run.median_solve_ms(),
         "al_worst_solve_ms": al_run.worst_solve_ms(),
         "al_unconverged": al_run.unconverged,
-        "upright": upright,
+        "upright": upright(&soft.states),
         "steps": STEPS,
     }));
     Ok(())

@@ -884,3 +884,180 @@ impl costate::model::StageCost<2, 1> for Hold {
         self.value(t, x, u)
     }
 }
+
+/// The rate bound of [`pendulum_rate_bounded`] (rad/s).
+const RATE: f64 = 5.5;
+
+/// The pendulum swung up (as in [`pendulum_swing_up`], with a terminal cost instead of the
+/// equality) with the rate bounded by the state bound `|omega| <= RATE`, hard or softened by
+/// `penalty`.
+fn pendulum_rate_bounded(sqp: &mut Sqp<2, 1, 0>, penalty: qp::Penalty<2>) -> Solution {
+    let horizon = sqp.horizon();
+    let m = Pendulum::new();
+    let terminal = QuadraticTerminalCost::new(
+        SMatrix::identity() * 100.0,
+        vector![core::f64::consts::PI, 0.0],
+    );
+    let problem = Problem::new(&m, &SwingUp, &terminal)
+        .with_control_bounds(vector![-8.0], vector![8.0])
+        .with_soft_state_bounds(
+            vector![f64::NEG_INFINITY, -RATE],
+            vector![f64::INFINITY, RATE],
+            penalty,
+        );
+    let controls = vec![SVector::zeros(); horizon];
+    let warm = WarmStart::Controls(&controls);
+    sqp.solve(
+        Hessian::Exact,
+        &problem,
+        &SVector::zeros(),
+        warm,
+        &Options::default(),
+    )
+    .unwrap()
+}
+
+#[test]
+fn an_exact_soft_state_bound_gives_the_hard_solution_and_a_cheap_one_is_violated() {
+    let horizon = 100;
+    let mut sqp = Sqp::<2, 1, 0>::new(horizon);
+    let hard = pendulum_rate_bounded(&mut sqp, qp::Penalty::hard());
+    assert_eq!(hard.status, Status::Converged, "{hard:?}");
+    let xs = sqp.states().to_vec();
+    let largest = sqp
+        .multipliers()
+        .iter()
+        .map(|l| l.x.upper[1].max(l.x.lower[1]))
+        .fold(0.0, f64::max);
+    assert!(largest > 1e-3, "the rate bound is active: {largest}");
+    assert!(xs.iter().any(|x| x[1].abs() >= RATE - 1e-8));
+
+    let exact = qp::Penalty::exact(SVector::repeat(1.5 * largest));
+    let soft = pendulum_rate_bounded(&mut sqp, exact);
+    assert_eq!(soft.status, Status::Converged, "{soft:?}");
+    assert!(
+        (soft.cost - hard.cost).abs() <= 1e-8 * hard.cost.abs(),
+        "{} against {}",
+        soft.cost,
+        hard.cost
+    );
+    for (t, x) in sqp.states().iter().enumerate() {
+        assert!((x - xs[t]).amax() <= 1e-6, "knot {t}");
+    }
+
+    // at a tenth of the multipliers the bound is cheaper broken: the rate passes its bound where the
+    // multiplier equals the price (the soft side's stationarity), and the cost is lower
+    let l1 = 0.1 * largest;
+    let cheap = pendulum_rate_bounded(&mut sqp, qp::Penalty::exact(SVector::repeat(l1)));
+    for line in sqp.log() {
+        println!("{line}");
+    }
+    assert_eq!(cheap.status, Status::Converged, "{cheap:?}");
+    assert!(
+        cheap.cost < hard.cost - 1e-6,
+        "{} against {}",
+        cheap.cost,
+        hard.cost
+    );
+    let mut broken = 0;
+    for (x, l) in sqp.states().iter().zip(sqp.multipliers()).skip(1) {
+        if x[1].abs() > RATE + 1e-6 {
+            broken += 1;
+            assert!(
+                (l.x.upper[1] - l1).abs() <= 1e-6 * l1.max(1.0),
+                "{} against {l1}",
+                l.x.upper[1]
+            );
+        }
+        assert!(l.x.upper[1] <= l1 * (1.0 + 1e-9) && l.x.lower[1] <= l1 * (1.0 + 1e-9));
+    }
+    assert!(broken > 0, "the cheap bound is broken somewhere");
+    // a soft bound's violation is priced, not counted
+    assert!(cheap.violation <= 1e-9, "{cheap:?}");
+}
+
+#[test]
+fn soft_state_bounds_solve_what_a_push_made_infeasible() {
+    // a double integrator pushed to a velocity 0.6 against |v| <= 0.3 and |u| <= 0.5: at
+    // knot 1 the velocity is at least 0.55 whatever the control
+    let horizon = 40;
+    let m = LinearDynamics::new(matrix![1.0, 0.1; 0.0, 1.0], matrix![0.005; 0.1]);
+    let cost = QuadraticCost::new(SMatrix::identity(), SMatrix::identity() * 0.1);
+    let terminal = QuadraticTerminalCost::new(SMatrix::identity() * 10.0, SVector::zeros());
+    let x0 = vector![1.0, 0.6];
+    let (lo, hi) = (
+        vector![f64::NEG_INFINITY, -0.3],
+        vector![f64::INFINITY, 0.3],
+    );
+    let controls = vec![SVector::zeros(); horizon];
+    let mut sqp = Sqp::<2, 1, 0>::new(horizon);
+    let hard = Problem::new(&m, &cost, &terminal)
+        .with_control_bounds(vector![-0.5], vector![0.5])
+        .with_state_bounds(lo, hi);
+    let sol = sqp
+        .solve(
+            Hessian::Exact,
+            &hard,
+            &x0,
+            WarmStart::Controls(&controls),
+            &Options::default(),
+        )
+        .unwrap();
+    assert!(!sol.converged(), "{sol:?}");
+
+    let penalty = qp::Penalty {
+        l1: vector![f64::INFINITY, 20.0],
+        l2: vector![0.0, 4.0],
+    };
+    let soft = Problem::new(&m, &cost, &terminal)
+        .with_control_bounds(vector![-0.5], vector![0.5])
+        .with_soft_state_bounds(lo, hi, penalty);
+    let sol = sqp
+        .solve(
+            Hessian::Exact,
+            &soft,
+            &x0,
+            WarmStart::Controls(&controls),
+            &Options::default(),
+        )
+        .unwrap();
+    assert_eq!(sol.status, Status::Converged, "{sol:?}");
+    assert!(sol.iterations <= 3, "{sol:?}");
+    assert!(sqp.states()[1][1] >= 0.55 - 1e-9);
+    // the same QP written directly with the same penalty (`tests/qp_soft.rs` checks that
+    // against the violations as explicit variables)
+    let mut direct = OcpQp::<2, 1, 0>::new(horizon);
+    direct.x0 = InitialState::Fixed(x0);
+    for t in 0..=horizon {
+        let k = direct.knot_mut(t);
+        if t < horizon {
+            k.a = m.a;
+            k.b = m.b;
+            k.lxx = SMatrix::identity();
+            k.luu = SMatrix::identity() * 0.1;
+            k.u_lower = vector![-0.5];
+            k.u_upper = vector![0.5];
+        } else {
+            k.lxx = SMatrix::identity() * 10.0;
+        }
+        if t > 0 {
+            k.x_lower = lo;
+            k.x_upper = hi;
+            k.x_penalty = penalty;
+        }
+    }
+    let mut q = Qp::<2, 1, 0>::new(horizon);
+    let report = q
+        .solve(&direct, &qp::Options::default(), Start::Cold)
+        .unwrap();
+    assert_eq!(report.status, qp::Status::Solved);
+    assert!(
+        (report.cost - sol.cost).abs() <= 1e-8 * sol.cost,
+        "{} against {}",
+        report.cost,
+        sol.cost
+    );
+    for t in 0..=horizon {
+        assert!((q.states()[t] - sqp.states()[t]).amax() <= 1e-7, "knot {t}");
+    }
+}

@@ -54,7 +54,25 @@ pub enum QpError {
         /// Its upper bound.
         upper: f64,
     },
-    /// A fixed initial state outside knot 0's state bounds (no choice of controls helps).
+    /// A soft bound's [`super::Penalty`] out of range: `l1` negative or NaN, `l2` negative or
+    /// not finite, or both zero (a violation that costs nothing leaves the row meaningless).
+    #[error(
+        "invalid penalty on the {what} at knot {knot}, row {index}: l1 {l1}, l2 {l2} (l1 > 0 or infinite, or 0 with l2 > 0; l2 >= 0 finite)"
+    )]
+    InvalidPenalty {
+        /// Which bounds it softens ([`Field::StateBounds`], [`Field::ControlBounds`],
+        /// [`Field::RowBounds`]).
+        what: Field,
+        /// The knot.
+        knot: usize,
+        /// The row.
+        index: usize,
+        /// Its `l1`.
+        l1: f64,
+        /// Its `l2`.
+        l2: f64,
+    },
+    /// A fixed initial state outside knot 0's hard state bounds (no choice of controls helps).
     #[error("the fixed x0 has entry {index} = {value}, outside its bounds [{lower}, {upper}]")]
     InitialStateOutsideBounds {
         /// The state component.

@@ -3,7 +3,9 @@
 //!
 //! Every bounded side of a row `v = C z` (a state, a control or a general row `D x + E u`)
 //! gets a slack and a multiplier, `v - lower = s_lower >= 0`, `upper - v = s_upper >= 0`,
-//! `lambda >= 0`; unbounded sides are skipped. One iteration: the residuals
+//! `lambda >= 0`; unbounded sides are skipped. A soft side (a finite
+//! [`crate::qp::Penalty`]) also gets its violation `sigma >= 0` and that bound's multiplier,
+//! eliminated side by side before the Riccati recursion (`Block`'s documentation). One iteration: the residuals
 //!
 //! ```text
 //! r_x = Q x + S' u + q + A' pi_{t+1} - pi_t + C_x' (lambda_upper - lambda_lower)   (r_u alike)
@@ -29,7 +31,7 @@ use crate::ddp::Heap;
 use crate::ddp::{Fixed, IterationRecord, Storage};
 
 use super::QpError;
-use super::problem::{InitialState, Knot, OcpQp};
+use super::problem::{InitialState, Knot, OcpQp, Penalty};
 use super::report::{IterationLog, Options, Report, Start, Status};
 use super::riccati::{Riccati, Weights};
 
@@ -93,9 +95,17 @@ pub struct Qp<
     lambda: S::Buf<Rows<NX, NU, NC>>,
     /// The primal residuals of the rows.
     r_rows: S::Buf<Rows<NX, NU, NC>>,
-    /// The step of the slacks and multipliers (the predictor's until the corrector's).
+    /// The soft rows' violations `sigma` and the multipliers `nu` of `sigma >= 0` (zero on
+    /// hard sides), and the residuals of their stationarity.
+    sigma: S::Buf<Rows<NX, NU, NC>>,
+    nu: S::Buf<Rows<NX, NU, NC>>,
+    r_sigma: S::Buf<Rows<NX, NU, NC>>,
+    /// The step of the slacks, multipliers and soft violations (the predictor's until the
+    /// corrector's).
     ds: S::Buf<Rows<NX, NU, NC>>,
     dlambda: S::Buf<Rows<NX, NU, NC>>,
+    dsigma: S::Buf<Rows<NX, NU, NC>>,
+    dnu: S::Buf<Rows<NX, NU, NC>>,
     /// The Lagrangian's gradient, then the Newton right-hand side.
     rx: S::Buf<SVector<f64, NX>>,
     ru: S::Buf<SVector<f64, NU>>,
@@ -137,10 +147,185 @@ enum Target {
 }
 
 /// The per-row arithmetic of the slacks and multipliers, for one block of `N` rows with
-/// bounds `lo`, `hi` (a side is bounded when finite).
+/// bounds `lo`, `hi` (a side is bounded when finite) and their penalties (a row is soft
+/// when its `l1` is finite).
+///
+/// Each bounded side has the distance `d = v - lo` (lower) or `hi - v` (upper) that must stay
+/// nonnegative, its slack `s` and multiplier `lambda`: `d + sigma - s = 0`, `s lambda = mu`.
+/// A soft side also has its violation `sigma >= 0` (zero and unused on a hard side), priced
+/// at `l1 sigma + 0.5 l2 sigma^2`, and the multiplier `nu` of `sigma >= 0`:
+/// `l1 + l2 sigma - lambda - nu = 0`, `sigma nu = mu`. The Newton step eliminates
+/// `(ds, dsigma, dlambda, dnu)` side by side: with `W = lambda / s` and, on a soft side,
+/// `Ws = l2 + nu / sigma`, `dlambda = -G - W_eff dd` where
+///
+/// ```text
+/// hard: W_eff = W,                G = a,                         a = (rc_s + lambda r) / s
+/// soft: W_eff = W Ws / (W + Ws),  G = (a Ws - b W) / (W + Ws),  b = r_sigma + rc_sigma / sigma
+/// ```
+///
+/// (`r`, `r_sigma` the residuals, `rc` the complementarity targets), so the Riccati
+/// recursion sees a soft row as a hard one with a smaller weight (never more than `Ws`: a
+/// violated soft row cannot stiffen the Newton matrix the way an active hard one does).
 struct Block<const N: usize> {
     lo: SVector<f64, N>,
     hi: SVector<f64, N>,
+    l1: SVector<f64, N>,
+    l2: SVector<f64, N>,
+}
+
+/// One block's iterate at a knot: slacks, multipliers, soft violations and their
+/// multipliers.
+struct Iterate<'a, const N: usize> {
+    s: &'a Sides<N>,
+    l: &'a Sides<N>,
+    sigma: &'a Sides<N>,
+    nu: &'a Sides<N>,
+}
+
+/// One block's residuals at a knot: of the rows, and of the soft violations' stationarity.
+struct Residuals<'a, const N: usize> {
+    r: &'a Sides<N>,
+    r_sigma: &'a Sides<N>,
+}
+
+/// One block's iterate or step at a knot, to write (a step: the predictor's until the
+/// corrector overwrites it).
+struct IterateMut<'a, const N: usize> {
+    s: &'a mut Sides<N>,
+    l: &'a mut Sides<N>,
+    sigma: &'a mut Sides<N>,
+    nu: &'a mut Sides<N>,
+}
+
+impl<const N: usize> IterateMut<'_, N> {
+    /// The same, to read.
+    fn view(&self) -> Iterate<'_, N> {
+        Iterate {
+            s: self.s,
+            l: self.l,
+            sigma: self.sigma,
+            nu: self.nu,
+        }
+    }
+}
+
+/// A knot's four per-side quantities (slacks, multipliers, soft violations, their
+/// multipliers; or their steps), by block.
+fn split<'a, const NX: usize, const NU: usize, const NC: usize>(
+    s: &'a Rows<NX, NU, NC>,
+    l: &'a Rows<NX, NU, NC>,
+    sigma: &'a Rows<NX, NU, NC>,
+    nu: &'a Rows<NX, NU, NC>,
+) -> (Iterate<'a, NX>, Iterate<'a, NU>, Iterate<'a, NC>) {
+    (
+        Iterate {
+            s: &s.x,
+            l: &l.x,
+            sigma: &sigma.x,
+            nu: &nu.x,
+        },
+        Iterate {
+            s: &s.u,
+            l: &l.u,
+            sigma: &sigma.u,
+            nu: &nu.u,
+        },
+        Iterate {
+            s: &s.g,
+            l: &l.g,
+            sigma: &sigma.g,
+            nu: &nu.g,
+        },
+    )
+}
+
+/// A knot's residuals, by block.
+fn split_residuals<'a, const NX: usize, const NU: usize, const NC: usize>(
+    r: &'a Rows<NX, NU, NC>,
+    r_sigma: &'a Rows<NX, NU, NC>,
+) -> (Residuals<'a, NX>, Residuals<'a, NU>, Residuals<'a, NC>) {
+    (
+        Residuals {
+            r: &r.x,
+            r_sigma: &r_sigma.x,
+        },
+        Residuals {
+            r: &r.u,
+            r_sigma: &r_sigma.u,
+        },
+        Residuals {
+            r: &r.g,
+            r_sigma: &r_sigma.g,
+        },
+    )
+}
+
+/// [`split`], to write.
+fn split_mut<'a, const NX: usize, const NU: usize, const NC: usize>(
+    s: &'a mut Rows<NX, NU, NC>,
+    l: &'a mut Rows<NX, NU, NC>,
+    sigma: &'a mut Rows<NX, NU, NC>,
+    nu: &'a mut Rows<NX, NU, NC>,
+) -> (IterateMut<'a, NX>, IterateMut<'a, NU>, IterateMut<'a, NC>) {
+    (
+        IterateMut {
+            s: &mut s.x,
+            l: &mut l.x,
+            sigma: &mut sigma.x,
+            nu: &mut nu.x,
+        },
+        IterateMut {
+            s: &mut s.u,
+            l: &mut l.u,
+            sigma: &mut sigma.u,
+            nu: &mut nu.u,
+        },
+        IterateMut {
+            s: &mut s.g,
+            l: &mut l.g,
+            sigma: &mut sigma.g,
+            nu: &mut nu.g,
+        },
+    )
+}
+
+/// The two sides of a row: `(upper, sign)`, the distance being `sign (v - bound)`.
+const SIDES: [(bool, f64); 2] = [(false, 1.0), (true, -1.0)];
+
+#[inline]
+fn at<const N: usize>(v: &Sides<N>, upper: bool, i: usize) -> f64 {
+    if upper { v.upper[i] } else { v.lower[i] }
+}
+
+#[inline]
+fn at_mut<const N: usize>(v: &mut Sides<N>, upper: bool, i: usize) -> &mut f64 {
+    if upper {
+        &mut v.upper[i]
+    } else {
+        &mut v.lower[i]
+    }
+}
+
+/// One side's elimination: `(W_eff, G, W, W + Ws)` (the last two for the soft violation's
+/// step; `W + Ws = 0` on a hard side).
+#[inline]
+fn eliminate(
+    s: f64,
+    l: f64,
+    r: f64,
+    rc_s: f64,
+    soft: Option<(f64, f64, f64, f64)>,
+) -> (f64, f64, f64, f64) {
+    let w = l / s;
+    let a = (rc_s + l * r) / s;
+    match soft {
+        None => (w, a, w, 0.0),
+        Some((sigma, nu, l2, b)) => {
+            let ws = l2 + nu / sigma;
+            let d = w + ws;
+            (w * ws / d, (a * ws - b * w) / d, w, d)
+        }
+    }
 }
 
 impl<const N: usize> Block<N> {
@@ -149,10 +334,34 @@ impl<const N: usize> Block<N> {
         Self {
             lo: SVector::repeat(f64::NEG_INFINITY),
             hi: SVector::repeat(f64::INFINITY),
+            l1: SVector::repeat(f64::INFINITY),
+            l2: SVector::zeros(),
         }
     }
 
-    /// The complementarity right-hand side of one side.
+    /// The bounds `lo`, `hi` softened by `penalty`.
+    fn new(lo: SVector<f64, N>, hi: SVector<f64, N>, penalty: &Penalty<N>) -> Self {
+        Self {
+            lo,
+            hi,
+            l1: penalty.l1,
+            l2: penalty.l2,
+        }
+    }
+
+    /// The bound of one side (`None`: unbounded).
+    #[inline]
+    fn bound(&self, upper: bool, i: usize) -> Option<f64> {
+        let b = if upper { self.hi[i] } else { self.lo[i] };
+        b.is_finite().then_some(b)
+    }
+
+    #[inline]
+    fn soft(&self, i: usize) -> bool {
+        self.l1[i].is_finite()
+    }
+
+    /// The complementarity right-hand side of one product.
     #[inline]
     fn rc(s: f64, l: f64, ds: f64, dl: f64, target: Target) -> f64 {
         match target {
@@ -161,183 +370,258 @@ impl<const N: usize> Block<N> {
         }
     }
 
-    /// Slacks from the row values `v` (at least `floor`), multipliers `lambda0`.
-    fn start(
-        &self,
-        v: &SVector<f64, N>,
-        s: &mut Sides<N>,
-        l: &mut Sides<N>,
-        floor: f64,
-        keep: bool,
-    ) {
+    /// Slacks from the row values `v` (at least 1), multipliers 1, soft violations and their
+    /// multipliers 1; or, with `keep`, the given iterate floored at `floor`. Unbounded sides:
+    /// slack 1, the rest 0.
+    fn start(&self, v: &SVector<f64, N>, it: IterateMut<'_, N>, floor: f64, keep: bool) {
         for i in 0..N {
-            if self.lo[i].is_finite() {
-                if keep {
-                    s.lower[i] = s.lower[i].max(floor);
-                    l.lower[i] = l.lower[i].max(floor);
-                } else {
-                    s.lower[i] = (v[i] - self.lo[i]).max(1.0);
-                    l.lower[i] = 1.0;
+            let soft = self.soft(i);
+            for (upper, sign) in SIDES {
+                let (s, l) = (at_mut(it.s, upper, i), at_mut(it.l, upper, i));
+                let (sigma, nu) = (at_mut(it.sigma, upper, i), at_mut(it.nu, upper, i));
+                match self.bound(upper, i) {
+                    Some(_) if keep => {
+                        *s = s.max(floor);
+                        *l = l.max(floor);
+                        if soft {
+                            *sigma = sigma.max(floor);
+                            *nu = nu.max(floor);
+                        }
+                    }
+                    Some(b) => {
+                        let d = sign * (v[i] - b);
+                        (*sigma, *nu) = if soft { (1.0, 1.0) } else { (0.0, 0.0) };
+                        *s = (d + *sigma).max(1.0);
+                        *l = 1.0;
+                    }
+                    None => (*s, *l, *sigma, *nu) = (1.0, 0.0, 0.0, 0.0),
                 }
-            } else {
-                s.lower[i] = 1.0;
-                l.lower[i] = 0.0;
-            }
-            if self.hi[i].is_finite() {
-                if keep {
-                    s.upper[i] = s.upper[i].max(floor);
-                    l.upper[i] = l.upper[i].max(floor);
-                } else {
-                    s.upper[i] = (self.hi[i] - v[i]).max(1.0);
-                    l.upper[i] = 1.0;
-                }
-            } else {
-                s.upper[i] = 1.0;
-                l.upper[i] = 0.0;
             }
         }
     }
 
-    /// The primal residuals at row values `v`; adds to the totals.
+    /// The residuals at row values `v`; adds to the totals.
     fn residual(
         &self,
         v: &SVector<f64, N>,
-        s: &Sides<N>,
-        l: &Sides<N>,
+        it: &Iterate<'_, N>,
         r: &mut Sides<N>,
+        r_sigma: &mut Sides<N>,
         acc: &mut Totals,
     ) {
         for i in 0..N {
-            if self.lo[i].is_finite() {
-                r.lower[i] = v[i] - self.lo[i] - s.lower[i];
-                acc.primal = acc.primal.max(r.lower[i].abs());
-                acc.comp += s.lower[i] * l.lower[i];
+            let soft = self.soft(i);
+            for (upper, sign) in SIDES {
+                let (rv, rs) = (at_mut(r, upper, i), at_mut(r_sigma, upper, i));
+                let Some(b) = self.bound(upper, i) else {
+                    (*rv, *rs) = (0.0, 0.0);
+                    continue;
+                };
+                let (s, l) = (at(it.s, upper, i), at(it.l, upper, i));
+                let sigma = at(it.sigma, upper, i);
+                *rv = sign * (v[i] - b) + sigma - s;
+                acc.primal = acc.primal.max(rv.abs());
+                acc.comp += s * l;
                 acc.rows += 1;
-                acc.farkas -= l.lower[i] * self.lo[i];
-                acc.y = acc.y.max(l.lower[i]);
-            } else {
-                r.lower[i] = 0.0;
-            }
-            if self.hi[i].is_finite() {
-                r.upper[i] = self.hi[i] - v[i] - s.upper[i];
-                acc.primal = acc.primal.max(r.upper[i].abs());
-                acc.comp += s.upper[i] * l.upper[i];
-                acc.rows += 1;
-                acc.farkas += l.upper[i] * self.hi[i];
-                acc.y = acc.y.max(l.upper[i]);
-            } else {
-                r.upper[i] = 0.0;
+                acc.farkas -= sign * l * b;
+                acc.y = acc.y.max(l);
+                if soft {
+                    let nu = at(it.nu, upper, i);
+                    let price = self.l1[i] + self.l2[i] * sigma;
+                    *rs = price - l - nu;
+                    acc.dual = acc.dual.max(rs.abs());
+                    acc.gradient = acc.gradient.max(price);
+                    acc.certificate = acc.certificate.max(l + nu);
+                    acc.comp += sigma * nu;
+                    acc.rows += 1;
+                    acc.cost += self.l1[i] * sigma + 0.5 * self.l2[i] * sigma * sigma;
+                    acc.y = acc.y.max(nu);
+                } else {
+                    *rs = 0.0;
+                }
             }
         }
     }
 
-    /// The barrier weights `lambda / s`.
-    fn weights(&self, s: &Sides<N>, l: &Sides<N>) -> SVector<f64, N> {
+    /// The soft violation's share of one side's elimination (`None` on a hard side).
+    #[inline]
+    fn soft_side(
+        &self,
+        i: usize,
+        upper: bool,
+        it: &Iterate<'_, N>,
+        b: f64,
+    ) -> Option<(f64, f64, f64, f64)> {
+        self.soft(i)
+            .then(|| (at(it.sigma, upper, i), at(it.nu, upper, i), self.l2[i], b))
+    }
+
+    /// The barrier weights `W_eff`, summed over the sides.
+    fn weights(&self, it: &Iterate<'_, N>) -> SVector<f64, N> {
         SVector::from_fn(|i, _| {
             let mut w = 0.0;
-            if self.lo[i].is_finite() {
-                w += l.lower[i] / s.lower[i];
-            }
-            if self.hi[i].is_finite() {
-                w += l.upper[i] / s.upper[i];
+            for (upper, _) in SIDES {
+                if self.bound(upper, i).is_some() {
+                    let (s, l) = (at(it.s, upper, i), at(it.l, upper, i));
+                    w += eliminate(s, l, 0.0, 0.0, self.soft_side(i, upper, it, 0.0)).0;
+                }
             }
             w
         })
     }
 
+    /// The complementarity targets of one side: of `s lambda` and of `sigma nu`.
+    #[inline]
+    fn targets(
+        &self,
+        i: usize,
+        upper: bool,
+        it: &Iterate<'_, N>,
+        st: &Iterate<'_, N>,
+        target: Target,
+    ) -> (f64, f64) {
+        let (s, l) = (at(it.s, upper, i), at(it.l, upper, i));
+        let rc_s = Self::rc(s, l, at(st.s, upper, i), at(st.l, upper, i), target);
+        let rc_sigma = if self.soft(i) {
+            let (sigma, nu) = (at(it.sigma, upper, i), at(it.nu, upper, i));
+            Self::rc(
+                sigma,
+                nu,
+                at(st.sigma, upper, i),
+                at(st.nu, upper, i),
+                target,
+            )
+        } else {
+            0.0
+        };
+        (rc_s, rc_sigma)
+    }
+
     /// The rows' share of the Newton right-hand side (to be multiplied by `C'`).
     fn rhs(
         &self,
-        s: &Sides<N>,
-        l: &Sides<N>,
-        r: &Sides<N>,
-        ds: &Sides<N>,
-        dl: &Sides<N>,
+        it: &Iterate<'_, N>,
+        res: &Residuals<'_, N>,
+        st: &Iterate<'_, N>,
         target: Target,
     ) -> SVector<f64, N> {
         SVector::from_fn(|i, _| {
             let mut g = 0.0;
-            if self.lo[i].is_finite() {
-                let rc = Self::rc(s.lower[i], l.lower[i], ds.lower[i], dl.lower[i], target);
-                g += (rc + l.lower[i] * r.lower[i]) / s.lower[i];
-            }
-            if self.hi[i].is_finite() {
-                let rc = Self::rc(s.upper[i], l.upper[i], ds.upper[i], dl.upper[i], target);
-                g -= (rc + l.upper[i] * r.upper[i]) / s.upper[i];
+            for (upper, sign) in SIDES {
+                if self.bound(upper, i).is_none() {
+                    continue;
+                }
+                let (rc_s, rc_sigma) = self.targets(i, upper, it, st, target);
+                let b = at(res.r_sigma, upper, i) + rc_sigma / at(it.sigma, upper, i);
+                let (s, l, r) = (at(it.s, upper, i), at(it.l, upper, i), at(res.r, upper, i));
+                g += sign * eliminate(s, l, r, rc_s, self.soft_side(i, upper, it, b)).1;
             }
             g
         })
     }
 
-    /// The slack and multiplier steps from the rows' step `dv = C dz`; the largest step in
-    /// `(0, 1]` keeping them nonnegative goes into `alpha`; the dual-ray test's cone
-    /// violation into `cone`.
+    /// The slack, multiplier and soft-violation steps from the rows' step `dv = C dz`; the
+    /// largest step in `(0, 1]` keeping them nonnegative goes into `alpha`; the dual-ray
+    /// test's cone violation into `cone`, the soft violations' cost slope into `slope` and
+    /// their size into `norm`.
+    #[allow(clippy::too_many_arguments)]
     fn step(
         &self,
         dv: &SVector<f64, N>,
-        s: &Sides<N>,
-        l: &Sides<N>,
-        r: &Sides<N>,
-        ds: &mut Sides<N>,
-        dl: &mut Sides<N>,
+        it: &Iterate<'_, N>,
+        res: &Residuals<'_, N>,
+        st: IterateMut<'_, N>,
         target: Target,
         alpha: &mut f64,
-        cone: &mut f64,
+        ray: &mut Ray,
     ) {
         for i in 0..N {
-            if self.lo[i].is_finite() {
-                let rc = Self::rc(s.lower[i], l.lower[i], ds.lower[i], dl.lower[i], target);
-                ds.lower[i] = dv[i] + r.lower[i];
-                dl.lower[i] = -(rc + l.lower[i] * ds.lower[i]) / s.lower[i];
-                bound_step(s.lower[i], ds.lower[i], alpha);
-                bound_step(l.lower[i], dl.lower[i], alpha);
-                *cone = cone.max(-dv[i]);
-            }
-            if self.hi[i].is_finite() {
-                let rc = Self::rc(s.upper[i], l.upper[i], ds.upper[i], dl.upper[i], target);
-                ds.upper[i] = r.upper[i] - dv[i];
-                dl.upper[i] = -(rc + l.upper[i] * ds.upper[i]) / s.upper[i];
-                bound_step(s.upper[i], ds.upper[i], alpha);
-                bound_step(l.upper[i], dl.upper[i], alpha);
-                *cone = cone.max(dv[i]);
+            for (upper, sign) in SIDES {
+                if self.bound(upper, i).is_none() {
+                    continue;
+                }
+                let (rc_s, rc_sigma) = self.targets(i, upper, it, &st.view(), target);
+                let (s, l, r) = (at(it.s, upper, i), at(it.l, upper, i), at(res.r, upper, i));
+                let dd = sign * dv[i];
+                let mut dsigma = 0.0;
+                if self.soft(i) {
+                    let (sigma, nu) = (at(it.sigma, upper, i), at(it.nu, upper, i));
+                    let b = at(res.r_sigma, upper, i) + rc_sigma / sigma;
+                    let (_, _, w, d) = eliminate(s, l, r, rc_s, Some((sigma, nu, self.l2[i], b)));
+                    let a = (rc_s + l * r) / s;
+                    dsigma = -(b + a + w * dd) / d;
+                    let dnu = -(rc_sigma + nu * dsigma) / sigma;
+                    *at_mut(st.sigma, upper, i) = dsigma;
+                    *at_mut(st.nu, upper, i) = dnu;
+                    bound_step(sigma, dsigma, alpha);
+                    bound_step(nu, dnu, alpha);
+                    ray.cone = ray.cone.max(-dsigma);
+                    ray.slope += self.l1[i] * dsigma;
+                    ray.curvature = ray.curvature.max((self.l2[i] * dsigma).abs());
+                    ray.norm = ray.norm.max(dsigma.abs());
+                }
+                let ds = dd + dsigma + r;
+                let dl = -(rc_s + l * ds) / s;
+                *at_mut(st.s, upper, i) = ds;
+                *at_mut(st.l, upper, i) = dl;
+                bound_step(s, ds, alpha);
+                bound_step(l, dl, alpha);
+                ray.cone = ray.cone.max(-(dd + dsigma));
             }
         }
     }
 
-    /// `sum (s + alpha ds)(lambda + alpha dlambda)` over the bounded sides.
-    fn complementarity(
-        &self,
-        s: &Sides<N>,
-        l: &Sides<N>,
-        ds: &Sides<N>,
-        dl: &Sides<N>,
-        alpha: f64,
-    ) -> f64 {
+    /// `sum (s + alpha ds)(lambda + alpha dlambda)` (and `(sigma + alpha dsigma)(nu + alpha
+    /// dnu)`) over the bounded sides.
+    fn complementarity(&self, it: &Iterate<'_, N>, st: &Iterate<'_, N>, alpha: f64) -> f64 {
         let mut sum = 0.0;
         for i in 0..N {
-            if self.lo[i].is_finite() {
-                sum += (s.lower[i] + alpha * ds.lower[i]) * (l.lower[i] + alpha * dl.lower[i]);
-            }
-            if self.hi[i].is_finite() {
-                sum += (s.upper[i] + alpha * ds.upper[i]) * (l.upper[i] + alpha * dl.upper[i]);
+            for (upper, _) in SIDES {
+                if self.bound(upper, i).is_none() {
+                    continue;
+                }
+                let pair = |v: &Sides<N>, m: &Sides<N>, dv: &Sides<N>, dm: &Sides<N>| {
+                    (at(v, upper, i) + alpha * at(dv, upper, i))
+                        * (at(m, upper, i) + alpha * at(dm, upper, i))
+                };
+                sum += pair(it.s, it.l, st.s, st.l);
+                if self.soft(i) {
+                    sum += pair(it.sigma, it.nu, st.sigma, st.nu);
+                }
             }
         }
         sum
     }
 
     /// Takes the step `alpha` on the bounded sides.
-    fn update(&self, s: &mut Sides<N>, l: &mut Sides<N>, ds: &Sides<N>, dl: &Sides<N>, alpha: f64) {
+    fn update(&self, it: IterateMut<'_, N>, st: &Iterate<'_, N>, alpha: f64) {
         for i in 0..N {
-            if self.lo[i].is_finite() {
-                s.lower[i] += alpha * ds.lower[i];
-                l.lower[i] += alpha * dl.lower[i];
-            }
-            if self.hi[i].is_finite() {
-                s.upper[i] += alpha * ds.upper[i];
-                l.upper[i] += alpha * dl.upper[i];
+            for (upper, _) in SIDES {
+                if self.bound(upper, i).is_none() {
+                    continue;
+                }
+                *at_mut(it.s, upper, i) += alpha * at(st.s, upper, i);
+                *at_mut(it.l, upper, i) += alpha * at(st.l, upper, i);
+                if self.soft(i) {
+                    *at_mut(it.sigma, upper, i) += alpha * at(st.sigma, upper, i);
+                    *at_mut(it.nu, upper, i) += alpha * at(st.nu, upper, i);
+                }
             }
         }
     }
+}
+
+/// What the dual-ray test accumulates over a step.
+#[derive(Default)]
+struct Ray {
+    /// The largest violation of the cone `C dz >= 0` (and `dsigma >= 0`).
+    cone: f64,
+    /// `|H dz|_inf`, with the dynamics' residual.
+    curvature: f64,
+    /// The cost's slope `h' dz`.
+    slope: f64,
+    /// `|dz|_inf`.
+    norm: f64,
 }
 
 /// Lowers `alpha` so that `v + alpha dv >= 0`.
@@ -388,8 +672,13 @@ impl<const NX: usize, const NU: usize, const NC: usize, S: Storage> Qp<NX, NU, N
             slack: S::buffer(n + 1, Rows::filled(1.0)),
             lambda: S::buffer(n + 1, rows),
             r_rows: S::buffer(n + 1, rows),
+            sigma: S::buffer(n + 1, rows),
+            nu: S::buffer(n + 1, rows),
+            r_sigma: S::buffer(n + 1, rows),
             ds: S::buffer(n + 1, rows),
             dlambda: S::buffer(n + 1, rows),
+            dsigma: S::buffer(n + 1, rows),
+            dnu: S::buffer(n + 1, rows),
             rx: S::buffer(n + 1, SVector::zeros()),
             ru: S::buffer(n, SVector::zeros()),
             gx: S::buffer(n + 1, SVector::zeros()),
@@ -407,6 +696,16 @@ impl<const NX: usize, const NU: usize, const NC: usize, S: Storage> Qp<NX, NU, N
     /// The horizon `T` the workspace was built for.
     pub fn horizon(&self) -> usize {
         self.us.len()
+    }
+
+    /// Knot `t`'s iterate, by block.
+    fn iterate(&self, t: usize) -> (Iterate<'_, NX>, Iterate<'_, NU>, Iterate<'_, NC>) {
+        split(&self.slack[t], &self.lambda[t], &self.sigma[t], &self.nu[t])
+    }
+
+    /// Knot `t`'s step, by block.
+    fn steps(&self, t: usize) -> (Iterate<'_, NX>, Iterate<'_, NU>, Iterate<'_, NC>) {
+        split(&self.ds[t], &self.dlambda[t], &self.dsigma[t], &self.dnu[t])
     }
 
     /// The states `x_0 .. x_T` of the last solve (or of a warm start being written).
@@ -453,6 +752,12 @@ impl<const NX: usize, const NU: usize, const NC: usize, S: Storage> Qp<NX, NU, N
     /// The slacks of the rows per knot (`v - lower`, `upper - v` at a solution).
     pub fn slacks(&self) -> &[Rows<NX, NU, NC>] {
         &self.slack
+    }
+
+    /// The violations `sigma` of the soft bounds per knot ([`crate::qp::Penalty`]: how far
+    /// the solution lies outside each softened side; zero on hard and unbounded sides).
+    pub fn violations(&self) -> &[Rows<NX, NU, NC>] {
+        &self.sigma
     }
 
     /// The slacks, to write a dual warm start.
@@ -565,11 +870,11 @@ impl<const NX: usize, const NU: usize, const NC: usize, S: Storage> Qp<NX, NU, N
             // the Newton matrix, factorised once
             for t in 0..=t_end {
                 let (bx, bu, bg) = Self::blocks(&knots[t], t, t_end, fixed);
-                let (s, l) = (&self.slack[t], &self.lambda[t]);
+                let (ix, iu, ig) = self.iterate(t);
                 self.weights[t] = Weights {
-                    x: bx.weights(&s.x, &l.x),
-                    u: bu.weights(&s.u, &l.u),
-                    g: bg.weights(&s.g, &l.g),
+                    x: bx.weights(&ix),
+                    u: bu.weights(&iu),
+                    g: bg.weights(&ig),
                 };
             }
             // near the boundary the barrier weights span many orders of magnitude and rounding
@@ -596,11 +901,11 @@ impl<const NX: usize, const NU: usize, const NC: usize, S: Storage> Qp<NX, NU, N
                 let mut comp_aff = 0.0;
                 for t in 0..=t_end {
                     let (bx, bu, bg) = Self::blocks(&knots[t], t, t_end, fixed);
-                    let (s, l) = (&self.slack[t], &self.lambda[t]);
-                    let (ds, dl) = (&self.ds[t], &self.dlambda[t]);
-                    comp_aff += bx.complementarity(&s.x, &l.x, &ds.x, &dl.x, alpha_aff)
-                        + bu.complementarity(&s.u, &l.u, &ds.u, &dl.u, alpha_aff)
-                        + bg.complementarity(&s.g, &l.g, &ds.g, &dl.g, alpha_aff);
+                    let (ix, iu, ig) = self.iterate(t);
+                    let (sx, su, sg) = self.steps(t);
+                    comp_aff += bx.complementarity(&ix, &sx, alpha_aff)
+                        + bu.complementarity(&iu, &su, alpha_aff)
+                        + bg.complementarity(&ig, &sg, alpha_aff);
                 }
                 let mu_aff = comp_aff / tot.rows as f64;
                 let ratio = (mu_aff / mu).clamp(0.0, 1.0);
@@ -631,11 +936,17 @@ impl<const NX: usize, const NU: usize, const NC: usize, S: Storage> Qp<NX, NU, N
                     self.pis[t] += alpha * self.dpi[t];
                 }
                 let (bx, bu, bg) = Self::blocks(&knots[t], t, t_end, fixed);
-                let (s, l) = (&mut self.slack[t], &mut self.lambda[t]);
-                let (ds, dl) = (&self.ds[t], &self.dlambda[t]);
-                bx.update(&mut s.x, &mut l.x, &ds.x, &dl.x, alpha);
-                bu.update(&mut s.u, &mut l.u, &ds.u, &dl.u, alpha);
-                bg.update(&mut s.g, &mut l.g, &ds.g, &dl.g, alpha);
+                let (ix, iu, ig) = split_mut(
+                    &mut self.slack[t],
+                    &mut self.lambda[t],
+                    &mut self.sigma[t],
+                    &mut self.nu[t],
+                );
+                let (sx, su, sg) =
+                    split(&self.ds[t], &self.dlambda[t], &self.dsigma[t], &self.dnu[t]);
+                bx.update(ix, &sx, alpha);
+                bu.update(iu, &su, alpha);
+                bg.update(ig, &sg, alpha);
             }
             iteration += 1;
             last = (alpha_aff, sigma, alpha);
@@ -653,23 +964,14 @@ impl<const NX: usize, const NU: usize, const NC: usize, S: Storage> Qp<NX, NU, N
         let bx = if t == 0 && fixed_x0 {
             Block::free()
         } else {
-            Block {
-                lo: knot.x_lower,
-                hi: knot.x_upper,
-            }
+            Block::new(knot.x_lower, knot.x_upper, &knot.x_penalty)
         };
         let bu = if t == t_end {
             Block::free()
         } else {
-            Block {
-                lo: knot.u_lower,
-                hi: knot.u_upper,
-            }
+            Block::new(knot.u_lower, knot.u_upper, &knot.u_penalty)
         };
-        let bg = Block {
-            lo: knot.g_lower,
-            hi: knot.g_upper,
-        };
+        let bg = Block::new(knot.g_lower, knot.g_upper, &knot.g_penalty);
         (bx, bu, bg)
     }
 
@@ -722,10 +1024,15 @@ impl<const NX: usize, const NU: usize, const NC: usize, S: Storage> Qp<NX, NU, N
                 SVector::zeros()
             };
             let g = Self::general(&knots[t], &x, (t < t_end).then_some(&u));
-            let (s, l) = (&mut self.slack[t], &mut self.lambda[t]);
-            bx.start(&x, &mut s.x, &mut l.x, floor, keep);
-            bu.start(&u, &mut s.u, &mut l.u, floor, keep);
-            bg.start(&g, &mut s.g, &mut l.g, floor, keep);
+            let (ix, iu, ig) = split_mut(
+                &mut self.slack[t],
+                &mut self.lambda[t],
+                &mut self.sigma[t],
+                &mut self.nu[t],
+            );
+            bx.start(&x, ix, floor, keep);
+            bu.start(&u, iu, floor, keep);
+            bg.start(&g, ig, floor, keep);
         }
     }
 
@@ -742,11 +1049,12 @@ impl<const NX: usize, const NU: usize, const NC: usize, S: Storage> Qp<NX, NU, N
             let u = if last { SVector::zeros() } else { self.us[t] };
             let g = Self::general(kn, &x, (!last).then_some(&u));
             tot.cost += kn.cost(&x, &u);
-            let (s, l) = (&self.slack[t], &self.lambda[t]);
-            let r = &mut self.r_rows[t];
-            bx.residual(&x, &s.x, &l.x, &mut r.x, &mut tot);
-            bu.residual(&u, &s.u, &l.u, &mut r.u, &mut tot);
-            bg.residual(&g, &s.g, &l.g, &mut r.g, &mut tot);
+            let (ix, iu, ig) = split(&self.slack[t], &self.lambda[t], &self.sigma[t], &self.nu[t]);
+            let (r, rs) = (&mut self.r_rows[t], &mut self.r_sigma[t]);
+            bx.residual(&x, &ix, &mut r.x, &mut rs.x, &mut tot);
+            bu.residual(&u, &iu, &mut r.u, &mut rs.u, &mut tot);
+            bg.residual(&g, &ig, &mut r.g, &mut rs.g, &mut tot);
+            let l = &self.lambda[t];
             let dl_g = l.g.upper - l.g.lower;
             // M' y, the constraints' share of the Lagrangian's gradient
             let mut my_x = l.x.upper - l.x.lower - self.pis[t] + kn.d.tr_mul(&dl_g);
@@ -793,14 +1101,14 @@ impl<const NX: usize, const NU: usize, const NC: usize, S: Storage> Qp<NX, NU, N
         for t in 0..=t_end {
             let kn = &knots[t];
             let (bx, bu, bg) = Self::blocks(kn, t, t_end, fixed);
-            let (s, l, r) = (&self.slack[t], &self.lambda[t], &self.r_rows[t]);
-            let (ds, dl) = (&self.ds[t], &self.dlambda[t]);
-            let hg = bg.rhs(&s.g, &l.g, &r.g, &ds.g, &dl.g, target);
-            self.gx[t] =
-                self.rx[t] + bx.rhs(&s.x, &l.x, &r.x, &ds.x, &dl.x, target) + kn.d.tr_mul(&hg);
+            // the fields, not `self.iterate(t)`: `gx` and `gu` are written below
+            let (ix, iu, ig) = split(&self.slack[t], &self.lambda[t], &self.sigma[t], &self.nu[t]);
+            let (sx, su, sg) = split(&self.ds[t], &self.dlambda[t], &self.dsigma[t], &self.dnu[t]);
+            let (rx, ru, rg) = split_residuals(&self.r_rows[t], &self.r_sigma[t]);
+            let hg = bg.rhs(&ig, &rg, &sg, target);
+            self.gx[t] = self.rx[t] + bx.rhs(&ix, &rx, &sx, target) + kn.d.tr_mul(&hg);
             if t < t_end {
-                self.gu[t] =
-                    self.ru[t] + bu.rhs(&s.u, &l.u, &r.u, &ds.u, &dl.u, target) + kn.e.tr_mul(&hg);
+                self.gu[t] = self.ru[t] + bu.rhs(&iu, &ru, &su, target) + kn.e.tr_mul(&hg);
             }
         }
         self.riccati.solve(
@@ -814,7 +1122,7 @@ impl<const NX: usize, const NU: usize, const NC: usize, S: Storage> Qp<NX, NU, N
             &mut self.dpi,
         );
         let mut alpha = 1.0;
-        let (mut cone, mut hd, mut slope, mut norm) = (0.0f64, 0.0f64, 0.0, 0.0f64);
+        let mut ray = Ray::default();
         for t in 0..=t_end {
             let kn = &knots[t];
             let (bx, bu, bg) = Self::blocks(kn, t, t_end, fixed);
@@ -822,29 +1130,30 @@ impl<const NX: usize, const NU: usize, const NC: usize, S: Storage> Qp<NX, NU, N
             let dx = self.dx[t];
             let du = if last { SVector::zeros() } else { self.du[t] };
             let dg = Self::general(kn, &dx, (!last).then_some(&du));
-            let (s, l, r) = (&self.slack[t], &self.lambda[t], &self.r_rows[t]);
-            let (ds, dl) = (&mut self.ds[t], &mut self.dlambda[t]);
-            bx.step(
-                &dx, &s.x, &l.x, &r.x, &mut ds.x, &mut dl.x, target, &mut alpha, &mut cone,
+            let (ix, iu, ig) = split(&self.slack[t], &self.lambda[t], &self.sigma[t], &self.nu[t]);
+            let (rx, ru, rg) = split_residuals(&self.r_rows[t], &self.r_sigma[t]);
+            let (sx, su, sg) = split_mut(
+                &mut self.ds[t],
+                &mut self.dlambda[t],
+                &mut self.dsigma[t],
+                &mut self.dnu[t],
             );
-            bu.step(
-                &du, &s.u, &l.u, &r.u, &mut ds.u, &mut dl.u, target, &mut alpha, &mut cone,
-            );
-            bg.step(
-                &dg, &s.g, &l.g, &r.g, &mut ds.g, &mut dl.g, target, &mut alpha, &mut cone,
-            );
-            hd = hd.max((kn.lxx * dx + kn.lux.tr_mul(&du)).amax());
-            slope += kn.lx.dot(&dx);
-            norm = norm.max(dx.amax());
+            bx.step(&dx, &ix, &rx, sx, target, &mut alpha, &mut ray);
+            bu.step(&du, &iu, &ru, su, target, &mut alpha, &mut ray);
+            bg.step(&dg, &ig, &rg, sg, target, &mut alpha, &mut ray);
+            ray.curvature = ray.curvature.max((kn.lxx * dx + kn.lux.tr_mul(&du)).amax());
+            ray.slope += kn.lx.dot(&dx);
+            ray.norm = ray.norm.max(dx.amax());
             if !last {
-                hd = hd.max((kn.lux * dx + kn.luu * du).amax());
-                slope += kn.lu.dot(&du);
-                norm = norm.max(du.amax());
+                ray.curvature = ray.curvature.max((kn.lux * dx + kn.luu * du).amax());
+                ray.slope += kn.lu.dot(&du);
+                ray.norm = ray.norm.max(du.amax());
                 // the step meets A dx + B du - dx+ = -r_dyn exactly (the forward pass)
-                hd = hd.max(self.r_dyn[t].amax());
+                ray.curvature = ray.curvature.max(self.r_dyn[t].amax());
             }
         }
-        let ray = (norm > 0.0).then(|| (hd.max(cone) / norm, slope / norm));
+        let ray = (ray.norm > 0.0)
+            .then(|| (ray.curvature.max(ray.cone) / ray.norm, ray.slope / ray.norm));
         (alpha, ray)
     }
 }

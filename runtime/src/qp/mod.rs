@@ -14,7 +14,8 @@
 //! ```
 //!
 //! with `[Q S'; S R]` positive semidefinite per stage and infinite bounds for free sides
-//! (equal bounds are equalities, such as terminal conditions). [`OcpQp`] holds it, one
+//! (equal bounds are equalities, such as terminal conditions). Any bound may be soft: violated
+//! at a price ([`Penalty`], an exact l1 weight and a quadratic one, per row). [`OcpQp`] holds it, one
 //! [`Knot`] per time step, allocated once: a caller (an SQP) writes each knot's Jacobians and
 //! Hessians in place through [`OcpQp::knot_mut`] and solves again, without copying.
 //!
@@ -72,5 +73,6 @@ pub mod seeded;
 
 pub use error::{Field, QpError};
 pub use ipm::{Qp, Rows, Sides};
-pub use problem::{InitialState, Knot, OcpQp};
+pub(crate) use problem::check_penalty;
+pub use problem::{InitialState, Knot, OcpQp, Penalty};
 pub use report::{IterationLog, Options, Report, Start, Status};

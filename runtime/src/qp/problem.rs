@@ -22,7 +22,8 @@ use crate::ddp::{Fixed, Storage};
 /// ```
 ///
 /// A bound of `-inf` / `+inf` leaves its side free (so one-sided rows and unused rows cost
-/// nothing); equal bounds make an equality. At the last knot `T` only `lxx`, `lx`, the state
+/// nothing); equal bounds make an equality. Every bound is hard unless its row's
+/// [`Penalty`] softens it (`x_penalty`, `u_penalty`, `g_penalty`). At the last knot `T` only `lxx`, `lx`, the state
 /// bounds and the rows `g_lower <= d x_T <= g_upper` (the terminal constraints) are read.
 /// `NC` is the number of general rows per knot: set unused ones to infinite bounds.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -59,6 +60,63 @@ pub struct Knot<const NX: usize, const NU: usize, const NC: usize> {
     pub g_lower: SVector<f64, NC>,
     /// Upper bounds of the general rows.
     pub g_upper: SVector<f64, NC>,
+    /// The penalties softening the state bounds ([`Penalty::hard`]: none).
+    pub x_penalty: Penalty<NX>,
+    /// The penalties softening the control bounds.
+    pub u_penalty: Penalty<NU>,
+    /// The penalties softening the general rows' bounds.
+    pub g_penalty: Penalty<NC>,
+}
+
+/// Soft bounds: row `i`'s bounds may be violated by `sigma >= 0` per side at the cost
+/// `l1[i] sigma + 0.5 l2[i] sigma^2` (HPIPM's and acados's soft constraints). The linear
+/// term makes the penalty exact: where the hard problem is feasible and `l1` exceeds the
+/// size of its multipliers, the soft problem has the hard one's solution; where the hard
+/// problem is infeasible, the soft one still has a solution, violating its bounds as little
+/// as the weights trade against the cost (an MPC whose state limit a push has broken). An
+/// infinite `l1` keeps the row hard. The interior-point method eliminates each `sigma` in
+/// closed form, so a soft row costs what a hard one does in the Riccati recursion.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Penalty<const N: usize> {
+    /// The weight of the violation (`+inf`: hard). Positive, or zero with a positive `l2`.
+    pub l1: SVector<f64, N>,
+    /// The weight of its square (nonnegative, finite).
+    pub l2: SVector<f64, N>,
+}
+
+impl<const N: usize> Penalty<N> {
+    /// Every row hard.
+    pub fn hard() -> Self {
+        Self {
+            l1: SVector::repeat(f64::INFINITY),
+            l2: SVector::zeros(),
+        }
+    }
+
+    /// Every row soft, with the exact (l1) weights `l1` and no quadratic term.
+    pub fn exact(l1: SVector<f64, N>) -> Self {
+        Self {
+            l1,
+            l2: SVector::zeros(),
+        }
+    }
+
+    /// Whether row `i` is soft.
+    pub fn is_soft(&self, i: usize) -> bool {
+        self.l1[i].is_finite()
+    }
+
+    /// The penalty of violating row `i`'s bounds by `sigma >= 0`.
+    pub fn cost(&self, i: usize, sigma: f64) -> f64 {
+        self.l1[i] * sigma + 0.5 * self.l2[i] * sigma * sigma
+    }
+}
+
+impl<const N: usize> Default for Penalty<N> {
+    /// Hard.
+    fn default() -> Self {
+        Self::hard()
+    }
 }
 
 impl<const NX: usize, const NU: usize, const NC: usize> Default for Knot<NX, NU, NC> {
@@ -81,6 +139,9 @@ impl<const NX: usize, const NU: usize, const NC: usize> Default for Knot<NX, NU,
             e: SMatrix::zeros(),
             g_lower: SVector::repeat(f64::NEG_INFINITY),
             g_upper: SVector::repeat(f64::INFINITY),
+            x_penalty: Penalty::hard(),
+            u_penalty: Penalty::hard(),
+            g_penalty: Penalty::hard(),
         }
     }
 }
@@ -189,7 +250,7 @@ impl<const NX: usize, const NU: usize, const NC: usize, S: Storage> OcpQp<NX, NU
     }
 
     /// Checks the data (finite entries, bounds not NaN and ordered, a fixed `x0` finite and
-    /// inside its bounds) and returns the scales of the termination tests.
+    /// inside its hard bounds, penalties in range) and returns the scales of the termination tests.
     pub(crate) fn validate(&self) -> Result<Scales, QpError> {
         let t_end = self.horizon();
         let mut scales = Scales {
@@ -218,7 +279,10 @@ impl<const NX: usize, const NU: usize, const NC: usize, S: Storage> OcpQp<NX, NU
                     k.u_upper.as_slice(),
                     &mut scales,
                 )?;
+                check_penalty(Field::ControlBounds, t, &k.u_penalty)?;
             }
+            check_penalty(Field::StateBounds, t, &k.x_penalty)?;
+            check_penalty(Field::RowBounds, t, &k.g_penalty)?;
             scales.dual = scales.dual.max(k.lx.amax());
             bounds(
                 Field::StateBounds,
@@ -240,7 +304,8 @@ impl<const NX: usize, const NU: usize, const NC: usize, S: Storage> OcpQp<NX, NU
             scales.primal = scales.primal.max(x0.amax());
             let k = &self.knots[0];
             for i in 0..NX {
-                if !(k.x_lower[i] <= x0[i] && x0[i] <= k.x_upper[i]) {
+                let inside = k.x_lower[i] <= x0[i] && x0[i] <= k.x_upper[i];
+                if !(inside || k.x_penalty.is_soft(i)) {
                     return Err(QpError::InitialStateOutsideBounds {
                         index: i,
                         value: x0[i],
@@ -294,6 +359,28 @@ fn bounds(
             if b.is_finite() {
                 scales.primal = scales.primal.max(b.abs());
             }
+        }
+    }
+    Ok(())
+}
+
+/// The penalties of one block are in range: `l1` positive or infinite (or zero with a
+/// positive `l2`), `l2` finite and nonnegative.
+pub(crate) fn check_penalty<const N: usize>(
+    what: Field,
+    knot: usize,
+    p: &Penalty<N>,
+) -> Result<(), QpError> {
+    for index in 0..N {
+        let (l1, l2) = (p.l1[index], p.l2[index]);
+        if !(l1 >= 0.0 && l2 >= 0.0 && l2.is_finite() && (l1 > 0.0 || l2 > 0.0)) {
+            return Err(QpError::InvalidPenalty {
+                what,
+                knot,
+                index,
+                l1,
+                l2,
+            });
         }
     }
     Ok(())

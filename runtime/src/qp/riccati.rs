@@ -13,6 +13,9 @@
 //! W_t = diag(lambda_lower / s_lower + lambda_upper / s_upper)   (per bounded row),
 //! ```
 //!
+//! (a soft side's term reduced by the elimination of its violation: `W Ws / (W + Ws)`,
+//! [`super::ipm`]),
+//!
 //! the barrier-augmented Hessian, `g_t` the Newton right-hand side and `c_t` the dynamics'
 //! residual. The recursion from `P_T = Hbar_T` (its `xx` block), `p_T = g_T`:
 //!

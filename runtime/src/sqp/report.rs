@@ -225,14 +225,15 @@ pub enum Status {
 pub struct Solution {
     /// How it ended.
     pub status: Status,
-    /// The cost (stage plus terminal) of the final iterate.
+    /// The objective of the final iterate: stage plus terminal cost, plus the price of soft
+    /// bounds' violations ([`super::Problem::with_soft_state_bounds`]).
     pub cost: f64,
     /// SQP iterations that took a step.
     pub iterations: usize,
     /// Interior-point iterations over all QP solves.
     pub qp_iterations: usize,
     /// The largest violation at the final iterate: defects, `x0 - x_0`, constraint rows,
-    /// bounds.
+    /// hard bounds (a soft bound's violation is priced in `cost` instead).
     pub violation: f64,
     /// The largest entry of the Lagrangian's gradient at the final iterate.
     pub stationarity: f64,

@@ -14,7 +14,7 @@ use crate::model::{
     ConstraintKind, Dynamics, SecondOrderDynamics, StageConstraint, StageCost, StageDerivatives,
     TerminalConstraint, TerminalCost, TerminalDerivatives,
 };
-use crate::qp::{self, InitialState, Knot, OcpQp, Qp, Rows, Sides, Start};
+use crate::qp::{self, InitialState, Knot, OcpQp, Penalty, Qp, Rows, Sides, Start};
 
 /// The SQP workspace for horizon `T`: the iterate (states, controls and the multipliers of
 /// the dynamics and of every row), the trial iterate of the line search, the QP (written in
@@ -127,8 +127,10 @@ impl<const NX: usize, const NU: usize, M: SecondOrderDynamics<NX, NU>> Curvature
 /// merit needs.
 #[derive(Debug, Clone, Copy, Default)]
 pub(super) struct Kkt {
-    /// The cost.
+    /// The objective: the costs and the price of the soft bounds' violations.
     pub(super) cost: f64,
+    /// That price alone.
+    pub(super) soft: f64,
     /// The largest entry of the Lagrangian's gradient.
     pub(super) stationarity: f64,
     /// The largest violation.
@@ -227,22 +229,31 @@ fn write_box<const N: usize>(
     *upper = bounds.upper - v;
 }
 
-/// Adds one box's (or row block's) contribution to the residuals: its violations, its
-/// complementarity, its multipliers; returns `lambda_upper - lambda_lower`, the gradient
-/// coefficient. The bounds are in step variables (the slack at the iterate is `-lower`,
-/// `upper`).
+/// Adds one box's (or row block's) contribution to the residuals: its complementarity, its
+/// multipliers; returns `lambda_upper - lambda_lower`, the gradient coefficient. The bounds
+/// are in step variables (the slack at the iterate is `-lower`, `upper`). A soft side
+/// (`penalty`) is complementary in both of its conditions: `lambda slack = 0` where it holds,
+/// and `lambda = l1 + l2 sigma` (its violation's price) where it is violated by `sigma`.
 fn sides<const N: usize>(
     lower: &SVector<f64, N>,
     upper: &SVector<f64, N>,
+    penalty: &Penalty<N>,
     lambda: &Sides<N>,
     kkt: &mut Kkt,
 ) -> SVector<f64, N> {
     for i in 0..N {
         for (slack, l) in [(-lower[i], lambda.lower[i]), (upper[i], lambda.upper[i])] {
-            if slack.is_finite() {
-                kkt.complementarity = kkt.complementarity.max((l * slack).abs());
-                kkt.multipliers = kkt.multipliers.max(l.abs());
+            if !slack.is_finite() {
+                continue;
             }
+            let gap = if penalty.is_soft(i) && slack < 0.0 {
+                let sigma = -slack;
+                (penalty.l1[i] + penalty.l2[i] * sigma - l).abs() * sigma
+            } else {
+                (l * slack).abs()
+            };
+            kkt.complementarity = kkt.complementarity.max(gap);
+            kkt.multipliers = kkt.multipliers.max(l.abs());
         }
     }
     lambda.upper - lambda.lower
@@ -403,6 +414,7 @@ impl<const NX: usize, const NU: usize, const NC: usize, S: Storage> Sqp<NX, NU, 
             finite(Argument::Controls, t, u.as_slice())?;
         }
         check_bounds(Argument::StateBounds, &p.state_bounds)?;
+        qp::check_penalty(qp::Field::StateBounds, 0, &p.state_penalty)?;
         check_bounds(Argument::ControlBounds, &p.control_bounds)
     }
 
@@ -509,7 +521,7 @@ impl<const NX: usize, const NU: usize, const NC: usize, S: Storage> Sqp<NX, NU, 
                     .penalty
                     .max(options.penalty_margin * self.qp_multipliers());
                 run.penalty = penalty;
-                let (slope, step) = self.slope();
+                let (slope, step) = self.slope(kkt.soft);
                 let slope = slope - penalty * theta * kkt.l1;
                 let merit = kkt.cost + penalty * kkt.l1;
                 let floor = merit_floor(merit);
@@ -693,19 +705,17 @@ impl<const NX: usize, const NU: usize, const NC: usize, S: Storage> Sqp<NX, NU, 
             let (sum, max) = row_violation(&stage_kinds, &c);
             write_rows(knot, &stage_kinds, &c, &cx, Some(&cu));
             write_box(&p.control_bounds, u, &mut knot.u_lower, &mut knot.u_upper);
-            if t == 0 {
+            knot.x_penalty = p.state_penalty;
+            let (hard, price) = if t == 0 {
                 knot.x_lower.fill(f64::NEG_INFINITY);
                 knot.x_upper.fill(f64::INFINITY);
+                (0.0, 0.0)
             } else {
                 write_box(&p.state_bounds, x, &mut knot.x_lower, &mut knot.x_upper);
-            }
-            let boxes = p.control_bounds.violation(u)
-                + if t == 0 {
-                    0.0
-                } else {
-                    p.state_bounds.violation(x)
-                };
-            kkt.l1 += sum + boxes;
+                p.state_bounds.priced(x, &p.state_penalty)
+            };
+            kkt.l1 += sum + p.control_bounds.violation(u) + hard;
+            kkt.soft += price;
             kkt.violation = kkt.violation.max(max).max(box_max(knot));
         }
         let x = &self.xs[n];
@@ -726,8 +736,12 @@ impl<const NX: usize, const NU: usize, const NC: usize, S: Storage> Sqp<NX, NU, 
         knot.lx = d.lx;
         write_rows(knot, &terminal_kinds, &c, &cx, None);
         write_box(&p.state_bounds, x, &mut knot.x_lower, &mut knot.x_upper);
-        kkt.l1 += sum + p.state_bounds.violation(x);
+        knot.x_penalty = p.state_penalty;
+        let (hard, price) = p.state_bounds.priced(x, &p.state_penalty);
+        kkt.l1 += sum + hard;
+        kkt.soft += price;
         kkt.violation = kkt.violation.max(max).max(box_max(knot));
+        kkt.cost += kkt.soft;
         self.residuals(&mut kkt);
         Ok(kkt)
     }
@@ -740,14 +754,14 @@ impl<const NX: usize, const NU: usize, const NC: usize, S: Storage> Sqp<NX, NU, 
         for t in 0..=n {
             let (k, l) = (&knots[t], &self.lambda[t]);
             let mut gx = k.lx - self.pis[t];
-            gx += sides(&k.x_lower, &k.x_upper, &l.x, kkt);
-            let rows = sides(&k.g_lower, &k.g_upper, &l.g, kkt);
+            gx += sides(&k.x_lower, &k.x_upper, &k.x_penalty, &l.x, kkt);
+            let rows = sides(&k.g_lower, &k.g_upper, &k.g_penalty, &l.g, kkt);
             gx += k.d.tr_mul(&rows);
             kkt.multipliers = kkt.multipliers.max(self.pis[t].amax());
             if t < n {
                 gx += k.a.tr_mul(&self.pis[t + 1]);
                 let mut gu = k.lu + k.b.tr_mul(&self.pis[t + 1]) + k.e.tr_mul(&rows);
-                gu += sides(&k.u_lower, &k.u_upper, &l.u, kkt);
+                gu += sides(&k.u_lower, &k.u_upper, &k.u_penalty, &l.u, kkt);
                 kkt.stationarity = kkt.stationarity.max(gu.amax());
             }
             // x_0 is fixed: its gradient has no condition
@@ -834,8 +848,12 @@ impl<const NX: usize, const NU: usize, const NC: usize, S: Storage> Sqp<NX, NU, 
         if let InitialState::Fixed(gap) = &mut self.problem.x0 {
             *gap *= factor;
         }
-        let shrink = |lower: &mut [f64], upper: &mut [f64]| {
-            for (lo, hi) in lower.iter_mut().zip(upper.iter_mut()) {
+        // a soft row is never what makes the QP infeasible
+        let shrink = |lower: &mut [f64], upper: &mut [f64], l1: &[f64]| {
+            for ((lo, hi), l1) in lower.iter_mut().zip(upper.iter_mut()).zip(l1) {
+                if l1.is_finite() {
+                    continue;
+                }
                 if *lo > 0.0 {
                     *lo *= factor;
                 }
@@ -847,36 +865,46 @@ impl<const NX: usize, const NU: usize, const NC: usize, S: Storage> Sqp<NX, NU, 
         for (t, k) in self.problem.knots_mut().iter_mut().enumerate() {
             if t < n {
                 k.f *= factor;
-                shrink(k.u_lower.as_mut_slice(), k.u_upper.as_mut_slice());
+                shrink(
+                    k.u_lower.as_mut_slice(),
+                    k.u_upper.as_mut_slice(),
+                    k.u_penalty.l1.as_slice(),
+                );
             }
-            shrink(k.x_lower.as_mut_slice(), k.x_upper.as_mut_slice());
-            shrink(k.g_lower.as_mut_slice(), k.g_upper.as_mut_slice());
+            shrink(
+                k.x_lower.as_mut_slice(),
+                k.x_upper.as_mut_slice(),
+                k.x_penalty.l1.as_slice(),
+            );
+            shrink(
+                k.g_lower.as_mut_slice(),
+                k.g_upper.as_mut_slice(),
+                k.g_penalty.l1.as_slice(),
+            );
         }
     }
 
-    /// The largest multiplier of the QP's solution (dynamics and every bounded side).
+    /// The largest multiplier of the QP's solution (dynamics and every hard bounded side;
+    /// a soft side's is at most its price, which the objective already holds).
     fn qp_multipliers(&self) -> f64 {
         let mut max = 0.0f64;
         for pi in self.qp.costates() {
             max = max.max(pi.amax());
         }
-        for l in self.qp.multipliers() {
-            for v in [
-                l.x.lower.amax(),
-                l.x.upper.amax(),
-                l.u.lower.amax(),
-                l.u.upper.amax(),
-                l.g.lower.amax(),
-                l.g.upper.amax(),
-            ] {
-                max = max.max(v);
-            }
+        for (l, k) in self.qp.multipliers().iter().zip(self.problem.knots()) {
+            max = max
+                .max(hard_max(&l.x, &k.x_penalty))
+                .max(hard_max(&l.u, &k.u_penalty))
+                .max(hard_max(&l.g, &k.g_penalty));
         }
         max
     }
 
-    /// The cost's directional derivative `grad' dz` along the QP's step and `|dz|_inf`.
-    fn slope(&self) -> (f64, f64) {
+    /// The objective's slope along the QP's step, and `|dz|_inf`: the costs' directional
+    /// derivative `grad' dz`, and for the soft bounds' price (`soft` at the iterate, convex
+    /// and piecewise smooth) its change in the QP's model, which bounds its directional
+    /// derivative from above (so Armijo's test stays satisfiable).
+    fn slope(&self, soft: f64) -> (f64, f64) {
         let n = self.horizon();
         let knots = self.problem.knots();
         let (dxs, dus) = (self.qp.states(), self.qp.controls());
@@ -884,6 +912,19 @@ impl<const NX: usize, const NU: usize, const NC: usize, S: Storage> Sqp<NX, NU, 
         for t in 0..n {
             slope += knots[t].lx.dot(&dxs[t]) + knots[t].lu.dot(&dus[t]);
             step = step.max(dxs[t].amax()).max(dus[t].amax());
+        }
+        if soft > 0.0
+            || knots
+                .iter()
+                .any(|k| (0..NX).any(|i| k.x_penalty.is_soft(i)))
+        {
+            let mut model = 0.0;
+            for (k, v) in knots.iter().zip(self.qp.violations()) {
+                for i in (0..NX).filter(|&i| k.x_penalty.is_soft(i)) {
+                    model += k.x_penalty.cost(i, v.x.lower[i]) + k.x_penalty.cost(i, v.x.upper[i]);
+                }
+            }
+            slope += model - soft;
         }
         (slope, step)
     }
@@ -930,7 +971,9 @@ impl<const NX: usize, const NU: usize, const NC: usize, S: Storage> Sqp<NX, NU, 
             l1 += row_violation(&stage_kinds, &p.stage_constraint.value(t, x, u)).0;
             l1 += p.control_bounds.violation(u);
             if t > 0 {
-                l1 += p.state_bounds.violation(x);
+                let (hard, price) = p.state_bounds.priced(x, &p.state_penalty);
+                l1 += hard;
+                cost += price;
             }
             cost += p.cost.value(t, x, u);
         }
@@ -940,8 +983,9 @@ impl<const NX: usize, const NU: usize, const NC: usize, S: Storage> Sqp<NX, NU, 
             &p.terminal_constraint.value(x),
         )
         .0;
-        l1 += p.state_bounds.violation(x);
-        cost += p.terminal.value(x);
+        let (hard, price) = p.state_bounds.priced(x, &p.state_penalty);
+        l1 += hard;
+        cost += price + p.terminal.value(x);
         (cost.is_finite() && l1.is_finite()).then_some((cost, l1))
     }
 
@@ -961,13 +1005,28 @@ impl<const NX: usize, const NU: usize, const NC: usize, S: Storage> Sqp<NX, NU, 
 /// `lower > 0` or `upper < 0`).
 fn box_max<const NX: usize, const NU: usize, const NC: usize>(k: &Knot<NX, NU, NC>) -> f64 {
     let mut max = 0.0f64;
-    for (lower, upper) in [
-        (k.x_lower.as_slice(), k.x_upper.as_slice()),
-        (k.u_lower.as_slice(), k.u_upper.as_slice()),
-        (k.g_lower.as_slice(), k.g_upper.as_slice()),
+    for (lower, upper, l1) in [
+        (
+            k.x_lower.as_slice(),
+            k.x_upper.as_slice(),
+            k.x_penalty.l1.as_slice(),
+        ),
+        (
+            k.u_lower.as_slice(),
+            k.u_upper.as_slice(),
+            k.u_penalty.l1.as_slice(),
+        ),
+        (
+            k.g_lower.as_slice(),
+            k.g_upper.as_slice(),
+            k.g_penalty.l1.as_slice(),
+        ),
     ] {
-        for (lo, hi) in lower.iter().zip(upper) {
-            max = max.max(*lo).max(-hi);
+        for ((lo, hi), l1) in lower.iter().zip(upper).zip(l1) {
+            // a soft row's violation is priced in the objective, not a violation
+            if !l1.is_finite() {
+                max = max.max(*lo).max(-hi);
+            }
         }
     }
     max
@@ -985,6 +1044,14 @@ fn zero_rows<const NX: usize, const NU: usize, const NC: usize>() -> Rows<NX, NU
         u: zero(),
         g: zero(),
     }
+}
+
+/// The largest multiplier of the hard rows among `sides`.
+fn hard_max<const N: usize>(sides: &Sides<N>, penalty: &Penalty<N>) -> f64 {
+    (0..N)
+        .filter(|&i| !penalty.is_soft(i))
+        .map(|i| sides.lower[i].abs().max(sides.upper[i].abs()))
+        .fold(0.0, f64::max)
 }
 
 /// `b` (the bounds `what`) has no NaN and no pair with `lower > upper`.
