@@ -4,9 +4,9 @@
 
 use costate::dp::gridworld::stochastic_gridworld;
 use costate::dp::{
-    DpError, Index, LearningRate, Options, PolicyIteration, QLearningOptions, QTable, Setting,
-    Simulator, Status, Successor, TableBuilder, TableSimulator, Transition, TransitionTable,
-    UpdateOrder, ValueIteration, backward_induction, q_learning,
+    Buffer, DpError, Empty, Index, LearningRate, OffsetFault, Offsets, Options, PolicyIteration,
+    QLearningOptions, QTable, Setting, Simulator, Status, Successor, TableBuilder, TableSimulator,
+    Transition, TransitionTable, UpdateOrder, ValueIteration, backward_induction, q_learning,
 };
 use faer::Mat;
 use faer::linalg::solvers::Solve;
@@ -295,33 +295,77 @@ impl Csr {
 #[test]
 fn bad_tables_are_typed_errors() {
     assert!(Csr::with(|_| {}).is_ok());
-    assert!(matches!(
-        csr(0, vec![0], vec![0], vec![], vec![]),
-        Err(DpError::Empty { .. })
-    ));
-    // state 1 has no actions; row 1 has no successors
-    assert!(matches!(
-        Csr::with(|c| c.action_start = vec![0, 2, 2]),
-        Err(DpError::Empty { .. })
-    ));
-    assert!(matches!(
+    let e = csr(0, vec![0], vec![0], vec![], vec![]).unwrap_err();
+    assert_eq!(
+        e,
+        DpError::Empty {
+            what: Empty::NoStates
+        }
+    );
+    assert_eq!(e.to_string(), "empty transition table: no states");
+    // state 1 has no actions; row 1 (state 1, action 0) has no successors
+    let e = Csr::with(|c| c.action_start = vec![0, 2, 2]).unwrap_err();
+    assert_eq!(
+        e,
+        DpError::Empty {
+            what: Empty::NoActions { state: 1 }
+        }
+    );
+    assert_eq!(
+        e.to_string(),
+        "empty transition table: state 1 has no actions"
+    );
+    assert_eq!(
         Csr::with(|c| {
             c.entry_start = vec![0, 1, 1];
             c.entries.truncate(1);
         }),
-        Err(DpError::Empty { .. })
-    ));
+        Err(DpError::Empty {
+            what: Empty::NoSuccessors {
+                state: 1,
+                action: 0
+            }
+        })
+    );
     // offsets of the wrong length, not ending at the data, decreasing
-    for offsets in [
-        |c: &mut Csr| c.action_start = vec![0, 2],
-        |c: &mut Csr| c.entry_start = vec![0, 1, 2],
-        |c: &mut Csr| c.action_start = vec![0, 3, 2],
-    ] {
-        assert!(matches!(
-            Csr::with(offsets),
-            Err(DpError::Inconsistent { .. })
-        ));
-    }
+    let e = Csr::with(|c| c.action_start = vec![0, 2]).unwrap_err();
+    assert_eq!(
+        e,
+        DpError::BadOffsets {
+            what: Offsets::ActionStart,
+            fault: OffsetFault::Count {
+                len: 2,
+                expected: 3
+            },
+        }
+    );
+    assert_eq!(
+        e.to_string(),
+        "inconsistent table: action_start has 2 offsets, expected 3"
+    );
+    let e = Csr::with(|c| c.entry_start = vec![0, 1, 2]).unwrap_err();
+    assert_eq!(
+        e,
+        DpError::BadOffsets {
+            what: Offsets::EntryStart,
+            fault: OffsetFault::Ends {
+                first: 0,
+                last: 2,
+                expected_last: 3
+            },
+        }
+    );
+    assert_eq!(
+        e.to_string(),
+        "inconsistent table: entry_start runs from 0 to 2, expected 0 to 3"
+    );
+    assert_eq!(
+        Csr::with(|c| c.action_start = vec![0, 3, 2]),
+        Err(DpError::BadOffsets {
+            what: Offsets::ActionStart,
+            fault: OffsetFault::Decreases { after: 1 },
+        })
+    );
     // probabilities summing to 0.9, beyond the tolerance, and within it
     assert!(matches!(
         Csr::with(|c| c.entries[2].1 = 0.4),
@@ -378,16 +422,20 @@ fn bad_tables_are_typed_errors() {
     // the builder: states out of order, out of range, skipped
     let mut b = TableBuilder::<f64>::new(3);
     b.action(1, 0.0, [(0, 1.0)]).unwrap();
-    assert!(matches!(
-        b.action(0, 0.0, [(0, 1.0)]),
-        Err(DpError::Inconsistent { .. })
-    ));
+    let e = b.action(0, 0.0, [(0, 1.0)]).unwrap_err();
+    assert_eq!(e, DpError::StateOrder { state: 0, after: 1 });
+    assert_eq!(e.to_string(), "state 0 added after state 1");
     assert!(matches!(
         b.action(3, 0.0, [(0, 1.0)]),
         Err(DpError::BadIndex { .. })
     ));
     b.action(2, 0.0, [(0, 1.0)]).unwrap();
-    assert!(matches!(b.build(), Err(DpError::Empty { .. })));
+    assert_eq!(
+        b.build(),
+        Err(DpError::Empty {
+            what: Empty::NoActions { state: 0 }
+        })
+    );
 }
 
 #[test]
@@ -421,14 +469,40 @@ fn bad_arguments_are_typed_errors() {
         vi.solve(&t, 0.9, &bad_tol),
         Err(DpError::InvalidOption { .. })
     ));
-    assert!(matches!(
+    assert_eq!(
         ValueIteration::new(8).solve(&t, 0.9, &Options::default()),
-        Err(DpError::Inconsistent { .. })
-    ));
-    assert!(matches!(
-        t.bellman_sweep(0.9, &v[..8], &mut out),
-        Err(DpError::Inconsistent { .. })
-    ));
+        Err(DpError::LengthMismatch {
+            what: Buffer::Workspace,
+            len: 8,
+            expected: 9,
+        })
+    );
+    let e = t.bellman_sweep(0.9, &v[..8], &mut out).unwrap_err();
+    assert_eq!(
+        e,
+        DpError::LengthMismatch {
+            what: Buffer::Values,
+            len: 8,
+            expected: 9,
+        }
+    );
+    assert_eq!(e.to_string(), "values has 8 entries, the table 9 states");
+    assert_eq!(
+        t.bellman_sweep(0.9, &v, &mut out[..8]),
+        Err(DpError::LengthMismatch {
+            what: Buffer::Out,
+            len: 8,
+            expected: 9,
+        })
+    );
+    assert_eq!(
+        t.policy_sweep(0.9, &[0; 10], &v, &mut out),
+        Err(DpError::LengthMismatch {
+            what: Buffer::Policy,
+            len: 10,
+            expected: 9,
+        })
+    );
     let mut nan = v.clone();
     nan[4] = f64::NAN;
     assert_eq!(
@@ -450,14 +524,41 @@ fn bad_arguments_are_typed_errors() {
         backward_induction(&t, 2, 1.0, &[f64::NAN; 9]),
         Err(DpError::NonFiniteReward { .. })
     ));
-    assert!(matches!(
+    assert_eq!(
         backward_induction(&t, 2, 1.0, &[0.0; 3]),
-        Err(DpError::Inconsistent { .. })
-    ));
+        Err(DpError::LengthMismatch {
+            what: Buffer::Terminal,
+            len: 3,
+            expected: 9,
+        })
+    );
 
     // Q-learning
-    assert!(matches!(QTable::new(0, 4), Err(DpError::Empty { .. })));
+    let e = QTable::new(0, 4).unwrap_err();
+    assert_eq!(
+        e,
+        DpError::Empty {
+            what: Empty::QTable {
+                states: 0,
+                actions: 4
+            }
+        }
+    );
+    assert_eq!(
+        e.to_string(),
+        "empty transition table: Q table of 0 states x 4 actions"
+    );
     let mut q = QTable::new(9, 4).unwrap();
+    let e = q.state_values(&mut [0.0; 8]).unwrap_err();
+    assert_eq!(
+        e,
+        DpError::LengthMismatch {
+            what: Buffer::StateValues,
+            len: 8,
+            expected: 9,
+        }
+    );
+    assert_eq!(e.to_string(), "out has 8 entries, the Q table 9 states");
     let step = Transition {
         state: 0,
         action: 1,
@@ -539,8 +640,18 @@ fn bad_arguments_are_typed_errors() {
         Err(DpError::InvalidOption { .. })
     ));
     let (table, _) = seed_graph();
-    assert!(matches!(
-        TableSimulator::new(&table),
-        Err(DpError::Inconsistent { .. })
-    ));
+    // state 0 (A) may stay or go to D, state 1 (B) stay or go to C or E
+    let e = TableSimulator::new(&table).unwrap_err();
+    assert_eq!(
+        e,
+        DpError::UnequalActions {
+            state: 1,
+            actions: 3,
+            expected: 2,
+        }
+    );
+    assert_eq!(
+        e.to_string(),
+        "state 1 has 3 actions, state 0 2: a Q table needs the same number"
+    );
 }

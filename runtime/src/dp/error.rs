@@ -8,17 +8,54 @@
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[non_exhaustive]
 pub enum DpError {
-    /// The table has no states, a state has no actions, or an action has no successors.
+    /// The table has no states, a state has no actions, or an action has no successors (or a
+    /// gridworld or a Q table would have no cells).
     #[error("empty transition table: {what}")]
     Empty {
-        /// What is empty (`"no states"`, `"state 3 has no actions"`, ...).
-        what: String,
+        /// What is empty.
+        what: Empty,
     },
-    /// The arrays of a table, or a buffer passed to a solver, do not fit together.
-    #[error("inconsistent table or buffer: {what}")]
-    Inconsistent {
-        /// What does not fit (`"values has 4 entries, the table 5 states"`, ...).
-        what: String,
+    /// A buffer passed to a solver, or a solver's workspace, does not have one entry per state
+    /// of the table (or of the Q table).
+    #[error("{what} has {len} entries, the {} {expected} states", .what.owner())]
+    LengthMismatch {
+        /// Which buffer.
+        what: Buffer,
+        /// Its length.
+        len: usize,
+        /// The number of states it must have.
+        expected: usize,
+    },
+    /// An offset array given to [`super::TransitionTable::from_csr`] does not index its rows
+    /// or entries.
+    #[error("inconsistent table: {what} {fault}")]
+    BadOffsets {
+        /// Which array.
+        what: Offsets,
+        /// What is wrong with it.
+        fault: OffsetFault,
+    },
+    /// [`super::TableBuilder::action`] was given a state before the last one it was given
+    /// (states come in increasing order).
+    #[error("state {state} added after state {after}")]
+    StateOrder {
+        /// The state given.
+        state: usize,
+        /// The state of the builder's last row.
+        after: usize,
+    },
+    /// A table given to `TableSimulator::new` (feature `qlearning`) has states with different numbers of
+    /// actions, which a `QTable` cannot hold.
+    #[error(
+        "state {state} has {actions} actions, state 0 {expected}: a Q table needs the same number"
+    )]
+    UnequalActions {
+        /// The first state whose number differs from state 0's.
+        state: usize,
+        /// Its number of actions.
+        actions: usize,
+        /// State 0's number of actions.
+        expected: usize,
     },
     /// The probabilities of a (state, action) row do not sum to one within
     /// [`super::Probability::SUM_TOLERANCE`] (sums taken in `f64`).
@@ -188,5 +225,164 @@ impl core::fmt::Display for Setting {
             Setting::LearningRatePower => "learning-rate power",
             Setting::Epsilon => "epsilon",
         })
+    }
+}
+
+/// What a [`DpError::Empty`] found empty; its `Display` says which, with the numbers.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[non_exhaustive]
+pub enum Empty {
+    /// A table of no states.
+    NoStates,
+    /// A state without actions.
+    NoActions {
+        /// The state.
+        state: usize,
+    },
+    /// A (state, action) row without successors.
+    NoSuccessors {
+        /// The state.
+        state: usize,
+        /// The action (its index within the state).
+        action: usize,
+    },
+    /// A gridworld of `width x height` cells, one of them 0
+    /// ([`super::gridworld::stochastic_gridworld`]).
+    Grid {
+        /// The width given.
+        width: usize,
+        /// The height given.
+        height: usize,
+    },
+    /// A `QTable` of `states x actions` pairs, one of them 0 (`QTable::new`).
+    QTable {
+        /// The states given.
+        states: usize,
+        /// The actions given.
+        actions: usize,
+    },
+}
+
+impl core::fmt::Display for Empty {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match *self {
+            Empty::NoStates => f.write_str("no states"),
+            Empty::NoActions { state } => write!(f, "state {state} has no actions"),
+            Empty::NoSuccessors { state, action } => {
+                write!(f, "state {state}, action {action} has no successors")
+            }
+            Empty::Grid { width, height } => write!(f, "a {width} x {height} grid"),
+            Empty::QTable { states, actions } => {
+                write!(f, "Q table of {states} states x {actions} actions")
+            }
+        }
+    }
+}
+
+/// The buffer a [`DpError::LengthMismatch`] names; its `Display` is the argument's name.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[non_exhaustive]
+pub enum Buffer {
+    /// `values` of a sweep or of [`super::TransitionTable::action_value`].
+    Values,
+    /// `out` of a sweep.
+    Out,
+    /// `policy` of a sweep.
+    Policy,
+    /// `terminal` of [`super::backward_induction`].
+    Terminal,
+    /// The workspace of a [`super::ValueIteration`] or [`super::PolicyIteration`] (the
+    /// states it was made for).
+    Workspace,
+    /// `out` of `QTable::state_values`, one entry per state of the Q table.
+    StateValues,
+}
+
+impl Buffer {
+    /// What the buffer must have one entry per state of.
+    fn owner(self) -> &'static str {
+        match self {
+            Buffer::StateValues => "Q table",
+            _ => "table",
+        }
+    }
+}
+
+impl core::fmt::Display for Buffer {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.write_str(match self {
+            Buffer::Values => "values",
+            Buffer::Out | Buffer::StateValues => "out",
+            Buffer::Policy => "policy",
+            Buffer::Terminal => "terminal",
+            Buffer::Workspace => "workspace",
+        })
+    }
+}
+
+/// The offset array of a [`DpError::BadOffsets`]; its `Display` is the argument's name.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[non_exhaustive]
+pub enum Offsets {
+    /// `action_start`, the first row of each state.
+    ActionStart,
+    /// `entry_start`, the first successor of each row.
+    EntryStart,
+}
+
+impl core::fmt::Display for Offsets {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.write_str(match self {
+            Offsets::ActionStart => "action_start",
+            Offsets::EntryStart => "entry_start",
+        })
+    }
+}
+
+/// What is wrong with the offsets of a [`DpError::BadOffsets`]; its `Display` says it with the
+/// numbers.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[non_exhaustive]
+pub enum OffsetFault {
+    /// The array has the wrong number of offsets.
+    Count {
+        /// Its length.
+        len: usize,
+        /// One more than the states (`action_start`) or the rows (`entry_start`).
+        expected: usize,
+    },
+    /// The array does not run from 0 to the number of rows (`action_start`) or entries
+    /// (`entry_start`).
+    Ends {
+        /// Its first offset.
+        first: usize,
+        /// Its last offset.
+        last: usize,
+        /// The number of rows or entries, which the last offset must equal.
+        expected_last: usize,
+    },
+    /// The offsets decrease.
+    Decreases {
+        /// The first offset greater than its successor.
+        after: usize,
+    },
+}
+
+impl core::fmt::Display for OffsetFault {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match *self {
+            OffsetFault::Count { len, expected } => {
+                write!(f, "has {len} offsets, expected {expected}")
+            }
+            OffsetFault::Ends {
+                first,
+                last,
+                expected_last,
+            } => write!(
+                f,
+                "runs from {first} to {last}, expected 0 to {expected_last}"
+            ),
+            OffsetFault::Decreases { after } => write!(f, "decreases after offset {after}"),
+        }
     }
 }

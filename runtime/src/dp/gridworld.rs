@@ -13,7 +13,7 @@
 //! in `f32` and `f64`, and each row sums to one exactly.
 
 use super::table::{Probability, Successor, TransitionTable};
-use super::{Count, DpError};
+use super::{Count, DpError, Empty};
 use crate::splitmix::{GOLDEN, mix};
 
 /// The hash of row `k` of the gridworld with `seed`.
@@ -32,7 +32,7 @@ pub fn stochastic_gridworld<P: Probability>(
     })?;
     if n == 0 {
         return Err(DpError::Empty {
-            what: format!("a {width} x {height} grid"),
+            what: Empty::Grid { width, height },
         });
     }
     let rows = n

@@ -12,7 +12,7 @@
 
 use super::sweep::check_discount;
 use super::table::{Probability, TransitionTable};
-use super::{DpError, Index, Payoff};
+use super::{Buffer, DpError, Index, Payoff};
 
 /// Values and policies of every stage of a finite-horizon problem.
 #[derive(Debug, Clone, PartialEq)]
@@ -73,11 +73,10 @@ pub fn backward_induction<P: Probability>(
     check_discount(discount, false)?;
     let n = table.n_states();
     if terminal.len() != n {
-        return Err(DpError::Inconsistent {
-            what: format!(
-                "terminal has {} values, the table {n} states",
-                terminal.len()
-            ),
+        return Err(DpError::LengthMismatch {
+            what: Buffer::Terminal,
+            len: terminal.len(),
+            expected: n,
         });
     }
     if let Some(s) = terminal.iter().position(|v| !v.is_finite()) {

@@ -17,7 +17,7 @@ use core::marker::PhantomData;
 
 use super::sweep::check_discount;
 use super::table::{Probability, TransitionTable};
-use super::{DpError, Setting};
+use super::{Buffer, DpError, Setting};
 
 /// How a solve ended.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -82,11 +82,10 @@ fn check_workspace<P: Probability>(n: usize, table: &TransitionTable<P>) -> Resu
     if n == table.n_states() {
         Ok(())
     } else {
-        Err(DpError::Inconsistent {
-            what: format!(
-                "workspace for {n} states, table of {} states",
-                table.n_states()
-            ),
+        Err(DpError::LengthMismatch {
+            what: Buffer::Workspace,
+            len: n,
+            expected: table.n_states(),
         })
     }
 }

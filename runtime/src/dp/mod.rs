@@ -53,7 +53,7 @@ pub mod qlearning;
 pub mod sweep;
 pub mod table;
 
-pub use error::{Count, DpError, Index, Payoff, Setting};
+pub use error::{Buffer, Count, DpError, Empty, Index, OffsetFault, Offsets, Payoff, Setting};
 pub use horizon::{StagedSolution, backward_induction};
 pub use infinite::{
     Iteration, Options, Policy, PolicyIteration, Report, Status, Value, ValueIteration,

@@ -32,7 +32,7 @@
 use rand::{Rng, RngExt};
 
 use super::table::{Probability, TransitionTable};
-use super::{Count, DpError, Index, Payoff, Setting};
+use super::{Buffer, Count, DpError, Empty, Index, Payoff, Setting};
 
 /// One recorded step: `(state, action)` gave `reward` and led to `next` (`None`: the episode
 /// ended, no value follows).
@@ -120,7 +120,10 @@ impl QTable {
     pub fn new(n_states: usize, n_actions: usize) -> Result<Self, DpError> {
         if n_states == 0 || n_actions == 0 {
             return Err(DpError::Empty {
-                what: format!("Q table of {n_states} states x {n_actions} actions"),
+                what: Empty::QTable {
+                    states: n_states,
+                    actions: n_actions,
+                },
             });
         }
         let len = n_states.checked_mul(n_actions).ok_or(DpError::TooLarge {
@@ -202,12 +205,10 @@ impl QTable {
     /// `V(s) = max_a Q(s, a)` for every state, into `out`.
     pub fn state_values(&self, out: &mut [f64]) -> Result<(), DpError> {
         if out.len() != self.n_states() {
-            return Err(DpError::Inconsistent {
-                what: format!(
-                    "out has {} entries, the Q table {} states",
-                    out.len(),
-                    self.n_states()
-                ),
+            return Err(DpError::LengthMismatch {
+                what: Buffer::StateValues,
+                len: out.len(),
+                expected: self.n_states(),
             });
         }
         for (s, o) in out.iter_mut().enumerate() {
@@ -319,11 +320,10 @@ impl<'a, P: Probability> TableSimulator<'a, P> {
     pub fn new(table: &'a TransitionTable<P>) -> Result<(Self, usize), DpError> {
         let na = table.n_actions(0);
         if let Some(s) = (0..table.n_states()).find(|&s| table.n_actions(s) != na) {
-            return Err(DpError::Inconsistent {
-                what: format!(
-                    "state {s} has {} actions, state 0 {na}: a Q table needs the same number",
-                    table.n_actions(s)
-                ),
+            return Err(DpError::UnequalActions {
+                state: s,
+                actions: table.n_actions(s),
+                expected: na,
             });
         }
         Ok((Self { table }, na))

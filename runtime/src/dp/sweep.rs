@@ -16,7 +16,7 @@
 //! [`DpError::NonFiniteValue`], not passed on.
 
 use super::table::{Probability, Successor, TransitionTable};
-use super::{DpError, Index, Setting};
+use super::{Buffer, DpError, Index, Setting};
 
 /// `discount` is finite and in `[0, 1]` (`upper_open`: in `[0, 1)`).
 pub(crate) fn check_discount(discount: f64, upper_open: bool) -> Result<(), DpError> {
@@ -40,12 +40,14 @@ pub(crate) fn check_discount(discount: f64, upper_open: bool) -> Result<(), DpEr
     }
 }
 
-fn check_len(what: &str, len: usize, n_states: usize) -> Result<(), DpError> {
+fn check_len(what: Buffer, len: usize, n_states: usize) -> Result<(), DpError> {
     if len == n_states {
         Ok(())
     } else {
-        Err(DpError::Inconsistent {
-            what: format!("{what} has {len} entries, the table {n_states} states"),
+        Err(DpError::LengthMismatch {
+            what,
+            len,
+            expected: n_states,
         })
     }
 }
@@ -190,7 +192,7 @@ fn finite_residual(res: f64, values: &[f64]) -> Result<f64, DpError> {
 impl<P: Probability> TransitionTable<P> {
     /// The checks every sweep makes: the discount in `[0, 1]`, and one entry per state in
     /// each named vector.
-    fn check_sweep(&self, discount: f64, vectors: &[(&str, usize)]) -> Result<(), DpError> {
+    fn check_sweep(&self, discount: f64, vectors: &[(Buffer, usize)]) -> Result<(), DpError> {
         check_discount(discount, false)?;
         vectors
             .iter()
@@ -205,7 +207,10 @@ impl<P: Probability> TransitionTable<P> {
         values: &[f64],
         out: &mut [f64],
     ) -> Result<f64, DpError> {
-        self.check_sweep(discount, &[("values", values.len()), ("out", out.len())])?;
+        self.check_sweep(
+            discount,
+            &[(Buffer::Values, values.len()), (Buffer::Out, out.len())],
+        )?;
         finite_residual(greedy(self, discount, values, out, None), values)
     }
 
@@ -221,9 +226,9 @@ impl<P: Probability> TransitionTable<P> {
         self.check_sweep(
             discount,
             &[
-                ("values", values.len()),
-                ("out", out.len()),
-                ("policy", policy.len()),
+                (Buffer::Values, values.len()),
+                (Buffer::Out, out.len()),
+                (Buffer::Policy, policy.len()),
             ],
         )?;
         finite_residual(greedy(self, discount, values, out, Some(policy)), values)
@@ -241,9 +246,9 @@ impl<P: Probability> TransitionTable<P> {
         self.check_sweep(
             discount,
             &[
-                ("values", values.len()),
-                ("out", out.len()),
-                ("policy", policy.len()),
+                (Buffer::Values, values.len()),
+                (Buffer::Out, out.len()),
+                (Buffer::Policy, policy.len()),
             ],
         )?;
         let (action_start, entry_start) = (self.action_start(), self.entry_start());
@@ -274,7 +279,7 @@ impl<P: Probability> TransitionTable<P> {
         state: usize,
         action: usize,
     ) -> Result<f64, DpError> {
-        self.check_sweep(discount, &[("values", values.len())])?;
+        self.check_sweep(discount, &[(Buffer::Values, values.len())])?;
         let (r, row) = self.row(state, action)?;
         Ok(row_backup(r, row, values, discount))
     }

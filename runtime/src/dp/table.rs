@@ -13,7 +13,7 @@
 //! in `[0, 1]` and summing to one within [`Probability::SUM_TOLERANCE`], rewards finite. The
 //! sweeps then need no checks in their inner loops.
 
-use super::{Count, DpError, Index, Payoff};
+use super::{Count, DpError, Empty, Index, OffsetFault, Offsets, Payoff};
 
 mod sealed {
     pub trait Sealed {}
@@ -102,26 +102,24 @@ fn to_u32(what: Count, n: usize) -> Result<u32, DpError> {
     u32::try_from(n).map_err(|_| DpError::TooLarge { what })
 }
 
-fn offsets_ok(what: &str, start: &[u32], len: usize, items: usize) -> Result<(), DpError> {
-    if start.len() != len + 1 {
-        return Err(DpError::Inconsistent {
-            what: format!("{what} has {} offsets, expected {}", start.len(), len + 1),
-        });
-    }
-    if start[0] != 0 || start[len] as usize != items {
-        return Err(DpError::Inconsistent {
-            what: format!(
-                "{what} runs from {} to {}, expected 0 to {items}",
-                start[0], start[len]
-            ),
-        });
-    }
-    if let Some(i) = start.windows(2).position(|w| w[1] < w[0]) {
-        return Err(DpError::Inconsistent {
-            what: format!("{what} decreases after offset {i}"),
-        });
-    }
-    Ok(())
+fn offsets_ok(what: Offsets, start: &[u32], len: usize, items: usize) -> Result<(), DpError> {
+    let fault = if start.len() != len + 1 {
+        OffsetFault::Count {
+            len: start.len(),
+            expected: len + 1,
+        }
+    } else if start[0] != 0 || start[len] as usize != items {
+        OffsetFault::Ends {
+            first: start[0] as usize,
+            last: start[len] as usize,
+            expected_last: items,
+        }
+    } else if let Some(after) = start.windows(2).position(|w| w[1] < w[0]) {
+        OffsetFault::Decreases { after }
+    } else {
+        return Ok(());
+    };
+    Err(DpError::BadOffsets { what, fault })
 }
 
 impl<P: Probability> TransitionTable<P> {
@@ -138,15 +136,15 @@ impl<P: Probability> TransitionTable<P> {
     ) -> Result<Self, DpError> {
         if n_states == 0 {
             return Err(DpError::Empty {
-                what: "no states".into(),
+                what: Empty::NoStates,
             });
         }
         to_u32(Count::States, n_states)?;
         to_u32(Count::Entries, entries.len())?;
         let rows = rewards.len();
         to_u32(Count::Rows, rows)?;
-        offsets_ok("action_start", &action_start, n_states, rows)?;
-        offsets_ok("entry_start", &entry_start, rows, entries.len())?;
+        offsets_ok(Offsets::ActionStart, &action_start, n_states, rows)?;
+        offsets_ok(Offsets::EntryStart, &entry_start, rows, entries.len())?;
         let mut uniform = Some((
             action_start[1] as usize,
             entry_start.get(1).copied().unwrap_or(0) as usize,
@@ -155,7 +153,7 @@ impl<P: Probability> TransitionTable<P> {
             let (a0, a1) = (action_start[s] as usize, action_start[s + 1] as usize);
             if a1 == a0 {
                 return Err(DpError::Empty {
-                    what: format!("state {s} has no actions"),
+                    what: Empty::NoActions { state: s },
                 });
             }
             if uniform.is_some_and(|(na, _)| na != a1 - a0) {
@@ -166,7 +164,7 @@ impl<P: Probability> TransitionTable<P> {
                 let (e0, e1) = (entry_start[row] as usize, entry_start[row + 1] as usize);
                 if e1 == e0 {
                     return Err(DpError::Empty {
-                        what: format!("state {s}, action {action} has no successors"),
+                        what: Empty::NoSuccessors { state: s, action },
                     });
                 }
                 if uniform.is_some_and(|(_, k)| k != e1 - e0) {
@@ -378,8 +376,9 @@ impl<P: Probability> TableBuilder<P> {
             });
         }
         if state < current {
-            return Err(DpError::Inconsistent {
-                what: format!("state {state} added after state {current}"),
+            return Err(DpError::StateOrder {
+                state,
+                after: current,
             });
         }
         let rows = to_u32(Count::Rows, self.rewards.len())?;
