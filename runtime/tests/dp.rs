@@ -440,6 +440,15 @@ fn bad_tables_are_typed_errors() {
 
 #[test]
 fn bad_arguments_are_typed_errors() {
+    assert_eq!(
+        stochastic_gridworld::<f64>(0, 3, 0),
+        Err(DpError::Empty {
+            what: Empty::Grid {
+                width: 0,
+                height: 3
+            }
+        })
+    );
     let t = stochastic_gridworld::<f64>(3, 3, 0).unwrap();
     let (v, mut out) = (vec![0.0; 9], vec![0.0; 9]);
     for d in [-0.1, 1.5, f64::NAN] {
