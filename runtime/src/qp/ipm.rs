@@ -443,17 +443,26 @@ impl<const N: usize> Block<N> {
         }
     }
 
-    /// The soft violation's share of one side's elimination (`None` on a hard side).
+    /// The soft violation's share of one side's elimination, `(sigma, nu, l2, b)` with
+    /// `b = r_sigma + rc_sigma / sigma` (`None` on a hard side).
     #[inline]
     fn soft_side(
         &self,
         i: usize,
         upper: bool,
         it: &Iterate<'_, N>,
-        b: f64,
+        r_sigma: f64,
+        rc_sigma: f64,
     ) -> Option<(f64, f64, f64, f64)> {
-        self.soft(i)
-            .then(|| (at(it.sigma, upper, i), at(it.nu, upper, i), self.l2[i], b))
+        self.soft(i).then(|| {
+            let sigma = at(it.sigma, upper, i);
+            (
+                sigma,
+                at(it.nu, upper, i),
+                self.l2[i],
+                r_sigma + rc_sigma / sigma,
+            )
+        })
     }
 
     /// The barrier weights `W_eff`, summed over the sides.
@@ -463,7 +472,7 @@ impl<const N: usize> Block<N> {
             for (upper, _) in SIDES {
                 if self.bound(upper, i).is_some() {
                     let (s, l) = (at(it.s, upper, i), at(it.l, upper, i));
-                    w += eliminate(s, l, 0.0, 0.0, self.soft_side(i, upper, it, 0.0)).0;
+                    w += eliminate(s, l, 0.0, 0.0, self.soft_side(i, upper, it, 0.0, 0.0)).0;
                 }
             }
             w
@@ -512,9 +521,9 @@ impl<const N: usize> Block<N> {
                     continue;
                 }
                 let (rc_s, rc_sigma) = self.targets(i, upper, it, st, target);
-                let b = at(res.r_sigma, upper, i) + rc_sigma / at(it.sigma, upper, i);
+                let soft = self.soft_side(i, upper, it, at(res.r_sigma, upper, i), rc_sigma);
                 let (s, l, r) = (at(it.s, upper, i), at(it.l, upper, i), at(res.r, upper, i));
-                g += sign * eliminate(s, l, r, rc_s, self.soft_side(i, upper, it, b)).1;
+                g += sign * eliminate(s, l, r, rc_s, soft).1;
             }
             g
         })
@@ -544,10 +553,11 @@ impl<const N: usize> Block<N> {
                 let (s, l, r) = (at(it.s, upper, i), at(it.l, upper, i), at(res.r, upper, i));
                 let dd = sign * dv[i];
                 let mut dsigma = 0.0;
-                if self.soft(i) {
-                    let (sigma, nu) = (at(it.sigma, upper, i), at(it.nu, upper, i));
-                    let b = at(res.r_sigma, upper, i) + rc_sigma / sigma;
-                    let (_, _, w, d) = eliminate(s, l, r, rc_s, Some((sigma, nu, self.l2[i], b)));
+                if let Some(soft) =
+                    self.soft_side(i, upper, it, at(res.r_sigma, upper, i), rc_sigma)
+                {
+                    let (sigma, nu, _, b) = soft;
+                    let (_, _, w, d) = eliminate(s, l, r, rc_s, Some(soft));
                     let a = (rc_s + l * r) / s;
                     dsigma = -(b + a + w * dd) / d;
                     let dnu = -(rc_sigma + nu * dsigma) / sigma;
