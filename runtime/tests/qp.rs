@@ -179,6 +179,32 @@ fn seeded_problem_meets_kkt() {
     assert!((report.cost - p.cost(qp.states(), qp.controls())).abs() <= 1e-12 * report.cost.abs());
 }
 
+/// The barrier stops where the tolerance does: on the comparison's nx = 12 problems the
+/// complementarity ends near the floor the corrector aims at (a hundredth of what the stopping
+/// test allows per row), not 1e-20..1e-27 below it where the slacks of active rows are under
+/// their rounding, and the solves take 11-17 iterations (aiming at `sigma mu` alone, seed 0
+/// took 53 and seed 3 ended at `mu` = 1.8e-24).
+#[test]
+fn the_barrier_stops_where_the_tolerance_does() {
+    let horizon = 100;
+    // both sides of every state, control and polytope row but the fixed x0's
+    let rows = (horizon * (2 * 12 + 2 * 4 + 2 * 4)) as f64;
+    for seed in 0..6 {
+        let p = seeded::problem::<12, 4, 4>(seed, horizon);
+        let mut qp = Qp::<12, 4, 4>::new(horizon);
+        let options = Options::default();
+        let report = qp.solve(&p, &options, Start::Cold).unwrap();
+        assert_eq!(report.status, Status::Solved, "seed {seed}: {report:?}");
+        assert!(report.iterations <= 20, "seed {seed}: {report:?}");
+        let allowed = options.tol_gap * report.cost.abs().max(1.0) / rows;
+        assert!(
+            report.mu >= 1e-4 * allowed,
+            "seed {seed}: mu {:e}",
+            report.mu
+        );
+    }
+}
+
 /// A double integrator from `x0` with `|u| <= umax` over `horizon` steps of 0.1 s.
 fn double_integrator<S: costate::ddp::Storage>(
     mut p: OcpQp<2, 1, 1, S>,

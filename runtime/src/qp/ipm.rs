@@ -645,6 +645,15 @@ fn bound_step(v: f64, dv: f64, alpha: &mut f64) {
     }
 }
 
+/// The corrector aims no lower than this fraction of the complementarity the stopping test
+/// allows per row (`tol_gap max(|cost|, 1) / rows`). Below it an active row's slack falls under
+/// the rounding of its constraint's value, its multiplier's step `(mu - s dlambda ...) / s` is
+/// noise and the fraction to the boundary cuts the steps to nothing: aiming at `sigma mu`
+/// alone, the seeded nx = 12 problems drove `mu` to 1e-20..1e-27 and took up to 53
+/// iterations at the default tolerances (15 with the floor). A hundredth, not a tenth, so that
+/// an equality row (two sides whose slacks are its violation) ends near `1e-12`, not `1e-11`.
+const TARGET_FLOOR: f64 = 0.01;
+
 /// The largest regularisation a failed factorisation is retried with, times the dual scale
 /// (data) and times the largest barrier weight (rounding): beyond both, `Q_uu` is taken to be
 /// indefinite in fact ([`Status::NotConvex`]). An active row's weight `lambda / s` grows like
@@ -920,7 +929,10 @@ impl<const NX: usize, const NU: usize, const NC: usize, S: Storage> Qp<NX, NU, N
                 let mu_aff = comp_aff / tot.rows as f64;
                 let ratio = (mu_aff / mu).clamp(0.0, 1.0);
                 let sigma = ratio * ratio * ratio;
-                let (alpha_max, ray) = self.newton_step(knots, x0, Target::Corrector(sigma * mu));
+                let floor =
+                    TARGET_FLOOR * options.tol_gap * tot.cost.abs().max(1.0) / tot.rows as f64;
+                let target = (sigma * mu).max(floor);
+                let (alpha_max, ray) = self.newton_step(knots, x0, Target::Corrector(target));
                 // nearly the whole step to the boundary once mu is small
                 let tau = options.fraction_to_boundary.max(1.0 - mu).min(1.0 - 1e-8);
                 ((tau * alpha_max).min(1.0), sigma, ray)
