@@ -51,10 +51,7 @@ fn main() -> Result<(), ExampleError> {
     for line in sqp.log() {
         println!("{line}");
     }
-    println!(
-        "{:?} after {} iterations ({} QP iterations): cost {:.10}, violation {:.1e}, stationarity {:.1e}",
-        sol.status, sol.iterations, sol.qp_iterations, sol.cost, sol.violation, sol.stationarity
-    );
+    println!("{sol}");
 
     // the median of repeated solves (at least 5, for at most about a second)
     let quiet = Options {
@@ -65,8 +62,12 @@ fn main() -> Result<(), ExampleError> {
     let clock = Instant::now();
     while times.len() < 5 || (times.len() < 50 && clock.elapsed().as_secs_f64() < 1.0) {
         let start = Instant::now();
-        sqp.solve(Hessian::Exact, &problem, &x0, warm, &quiet)?;
+        let again = sqp.solve(Hessian::Exact, &problem, &x0, warm, &quiet)?;
         times.push(start.elapsed().as_secs_f64() * 1e3);
+        assert_eq!(
+            again, sol,
+            "a repeated solve from the same start took another path"
+        );
     }
     times.sort_by(f64::total_cmp);
     let solve_ms = times[times.len() / 2];

@@ -702,6 +702,42 @@ fn a_linear_objective_with_an_equality_end_reaches_the_known_optimum() {
     assert!((p_final - 3f64.sqrt()).abs() <= 1e-10, "{p_final}");
 }
 
+/// A solution prints as one line (status, iterations, cost, residuals), as the DDP solver's
+/// does, and one that did not converge is an error holding it.
+#[test]
+fn a_solution_prints_as_one_line_and_an_unconverged_one_is_an_error() {
+    let (sol, _) = furthest_walk(&Options::default());
+    let line = sol.to_string();
+    let head = format!(
+        "converged after {} iterations ({} QP iterations): cost -1.732050808e0, violation ",
+        sol.iterations, sol.qp_iterations
+    );
+    assert!(line.starts_with(&head) && !line.contains('\n'), "{line}");
+    assert_eq!(sol.ensure_converged(), Ok(sol));
+
+    let cut = Options {
+        max_iterations: 1,
+        ..Options::default()
+    };
+    let (unconverged, _) = furthest_walk(&cut);
+    assert_eq!(unconverged.status, Status::IterationLimit);
+    let e = unconverged.ensure_converged().unwrap_err();
+    assert_eq!(e.0, unconverged);
+    assert!(
+        e.to_string()
+            .starts_with("the solve did not converge: iteration limit reached after 1 iterations"),
+        "{e}"
+    );
+    let failed = Status::Qp {
+        status: qp::Status::NotConvex { knot: 3 },
+        iteration: 2,
+    };
+    assert_eq!(
+        failed.to_string(),
+        "the QP of iteration 2 failed: not convex at knot 3"
+    );
+}
+
 /// On a bounded linear-quadratic problem the QP of any iterate is the problem itself, so
 /// every real-time iteration lands on the exact optimum from the measured state: each
 /// step's control equals a full solve's from that state, whatever the plant did (here a

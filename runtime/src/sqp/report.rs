@@ -5,7 +5,7 @@ use core::fmt;
 
 use super::SqpError;
 use crate::ddp::error::first_invalid;
-use crate::ddp::{Quantity, Setting};
+use crate::ddp::{NotConverged, Quantity, Setting};
 use crate::qp;
 
 /// Which Hessian of the Lagrangian the QP gets.
@@ -193,6 +193,7 @@ impl Options {
 
 /// How a solve ended.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
 pub enum Status {
     /// The KKT residuals are within [`Options`]' tolerances.
     Converged,
@@ -222,6 +223,8 @@ pub enum Status {
 /// The outcome of a solve. The trajectory and multipliers are read from the workspace
 /// ([`super::Sqp::states`], [`super::Sqp::controls`], [`super::Sqp::costates`]).
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[must_use = "a solve can end without converging: check `status` or call `ensure_converged`"]
+#[non_exhaustive]
 pub struct Solution {
     /// How it ended.
     pub status: Status,
@@ -249,6 +252,48 @@ impl Solution {
     /// `status == Status::Converged`.
     pub fn converged(&self) -> bool {
         self.status == Status::Converged
+    }
+
+    /// The solution if it converged, else [`NotConverged`] holding it, as the DDP solver's
+    /// ([`crate::ddp::Solution::ensure_converged`]): `sqp.solve(..)?.ensure_converged()?`.
+    pub fn ensure_converged(self) -> Result<Self, NotConverged<Self>> {
+        if self.converged() {
+            Ok(self)
+        } else {
+            Err(NotConverged(self))
+        }
+    }
+}
+
+impl fmt::Display for Status {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Status::Converged => f.write_str("converged"),
+            Status::IterationLimit => f.write_str("iteration limit reached"),
+            Status::Qp { status, iteration } => {
+                write!(f, "the QP of iteration {iteration} failed: {status}")
+            }
+            Status::LineSearchFailed => {
+                f.write_str("line search failed (no step decreased the merit enough)")
+            }
+            Status::NonFinite { what, knot } => write!(f, "non-finite {what} at knot {knot}"),
+        }
+    }
+}
+
+impl fmt::Display for Solution {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(
+            f,
+            "{} after {} iterations ({} QP iterations): cost {:.9e}, violation {:.2e}, stationarity {:.2e}, complementarity {:.2e}",
+            self.status,
+            self.iterations,
+            self.qp_iterations,
+            self.cost,
+            self.violation,
+            self.stationarity,
+            self.complementarity
+        )
     }
 }
 
