@@ -22,7 +22,7 @@ pub mod spatial;
 mod tree;
 
 pub use kinematics::{FrameState, RigidBody};
-pub use orientation::{orientation_distance, orientation_error};
+pub use orientation::{log6, orientation_distance, orientation_error, placement_error};
 pub use spatial::{Articulated, Force, JointMotion, Mat3, Motion, Placement, RigidInertia, Vec3};
 pub use tree::{
     Axis, Body, Frame, FrameKind, Inertia, JointKind, Limits, Transform, Tree, TreeError, ZERO_SNAP,
