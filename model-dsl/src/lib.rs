@@ -279,6 +279,15 @@ mod tests;
 ///   exact derivatives everywhere, unlike the log at the target and at `pi`; at `theta = pi`
 ///   the error vanishes again, so `|e|^2` has a false minimum at the opposite orientation,
 ///   while the distance has its maximum there: weigh far orientations by the distance.
+/// - `placement_error("f", x, rotation, position) -> [f64; 6]`, for a target placement
+///   (`rotation` as above, `position` a `[f64; 3]`): Pinocchio's `log6(M*^-1 M)` of the frame's
+///   placement `M` relative to the target `M*`, the linear part `V(w)^-1 d` first and then the
+///   angular part `w = theta a` (the SO(3) log of `target' R`); `0.5 |e|^2` of it is Crocoddyl's
+///   frame placement cost. Exact in value and derivatives from the target itself (a Taylor
+///   branch within about 1e-2 rad, where the closed forms are 0/0) to near `pi` (the axis
+///   from the rotation's symmetric part within about 1e-2 of `pi`); at `theta = pi` exactly
+///   the log has two values and no derivative (`costate_codegen::rigid::placement_error`).
+///   The plain twin `placement_log(rotation, translation)` is the log of a placement.
 /// - `gravity_torque(x) -> [f64; N]`: the torques that hold the positions against the default
 ///   gravity `[0.0, 0.0, -9.81]` (RNEA at `v = a = 0`), a control reference (`u.tau[i] -
 ///   g[i]`). A cost does not read the dynamics' parameters, so a model run under another

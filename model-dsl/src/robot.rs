@@ -24,7 +24,7 @@
 
 use std::path::PathBuf;
 
-use costate_codegen::rigid::{Tree, orientation_distance, orientation_error};
+use costate_codegen::rigid::{Tree, orientation_distance, orientation_error, placement_error};
 use costate_codegen::{Expr, Graph};
 use proc_macro2::{Delimiter, Group, Literal, TokenStream, TokenTree};
 use quote::quote;
@@ -291,17 +291,21 @@ pub(crate) enum RobotFn {
     OrientationError,
     /// `orientation_distance("f", x, target) -> f64`: `1 - cos(theta)`.
     OrientationDistance,
+    /// `placement_error("f", x, rotation, position) -> [f64; 6]`: `log6(M*^-1 M)`, linear
+    /// then angular.
+    PlacementError,
     /// `gravity_torque(x) -> [f64; N]`: `g(q)` under the default gravity.
     GravityTorque,
 }
 
 impl RobotFn {
-    const ALL: [RobotFn; 6] = [
+    const ALL: [RobotFn; 7] = [
         RobotFn::Position,
         RobotFn::Rotation,
         RobotFn::Velocity,
         RobotFn::OrientationError,
         RobotFn::OrientationDistance,
+        RobotFn::PlacementError,
         RobotFn::GravityTorque,
     ];
 
@@ -317,6 +321,7 @@ impl RobotFn {
             RobotFn::Velocity => "frame_velocity",
             RobotFn::OrientationError => "orientation_error",
             RobotFn::OrientationDistance => "orientation_distance",
+            RobotFn::PlacementError => "placement_error",
             RobotFn::GravityTorque => "gravity_torque",
         }
     }
@@ -339,6 +344,9 @@ impl RobotFn {
             RobotFn::OrientationDistance => {
                 "`orientation_distance` takes a frame's name, the state and the target rotation (`[[f64; 3]; 3]` by rows, or its 9 entries row by row): `orientation_distance(\"ee_link\", x, c.rotation)`"
             }
+            RobotFn::PlacementError => {
+                "`placement_error` takes a frame's name, the state, the target rotation (`[[f64; 3]; 3]` by rows, or its 9 entries row by row) and the target position (`[f64; 3]`): `placement_error(\"ee_link\", x, c.rotation, c.position)`"
+            }
             RobotFn::GravityTorque => "`gravity_torque` takes the state: `gravity_torque(x)`",
         }
     }
@@ -348,19 +356,24 @@ impl RobotFn {
         self != RobotFn::GravityTorque
     }
 
-    /// Whether its last argument is a target rotation.
+    /// Whether a target rotation follows the state.
     fn takes_target(self) -> bool {
         matches!(
             self,
-            RobotFn::OrientationError | RobotFn::OrientationDistance
+            RobotFn::OrientationError | RobotFn::OrientationDistance | RobotFn::PlacementError
         )
+    }
+
+    /// Whether a target position follows the target rotation.
+    fn takes_position(self) -> bool {
+        self == RobotFn::PlacementError
     }
 }
 
 /// A call of a robot's fn in a body (see [`RobotFn`]), with exact derivatives as any
 /// expression. A frame name that is not a frame of the URDF is an error on it, listing the
-/// frames; a state that is not the model's `State`, or a target that is not nine numbers, an
-/// error on that argument.
+/// frames; a state that is not the model's `State`, a target rotation that is not nine
+/// numbers or a target position that is not three, an error on that argument.
 pub(crate) fn call<'g>(
     interp: &mut Interp<'_, 'g>,
     robot: &Robot,
@@ -369,7 +382,10 @@ pub(crate) fn call<'g>(
 ) -> syn::Result<Val<'g>> {
     let shape = f.shape();
     let args: Vec<&syn::Expr> = call.args.iter().collect();
-    let want = 1 + usize::from(f.takes_frame()) + usize::from(f.takes_target());
+    let want = 1
+        + usize::from(f.takes_frame())
+        + usize::from(f.takes_target())
+        + usize::from(f.takes_position());
     if args.len() != want {
         return err(call, shape);
     }
@@ -388,7 +404,7 @@ pub(crate) fn call<'g>(
         _ => return err(state, shape),
     }
     let target = if f.takes_target() {
-        let arg = args[want - 1];
+        let arg = args[2];
         let value = interp.expr(arg)?;
         let mut t = Vec::new();
         let nine = match &value {
@@ -405,6 +421,20 @@ pub(crate) fn call<'g>(
         }
         flatten(&value, &mut t);
         Some([0, 1, 2].map(|i| [t[3 * i], t[3 * i + 1], t[3 * i + 2]]))
+    } else {
+        None
+    };
+    let position = if f.takes_position() {
+        let arg = args[3];
+        let value = interp.expr(arg)?;
+        match &value {
+            Val::Arr(entries)
+                if entries.len() == 3 && entries.iter().all(|e| matches!(e, Val::F(_))) => {}
+            _ => return err(arg, shape),
+        }
+        let mut t = Vec::new();
+        flatten(&value, &mut t);
+        Some([t[0], t[1], t[2]])
     } else {
         None
     };
@@ -440,6 +470,12 @@ pub(crate) fn call<'g>(
         RobotFn::OrientationDistance => {
             Val::F(orientation_distance(&target.expect("takes a target"), r))
         }
+        RobotFn::PlacementError => floats(&placement_error(
+            &target.expect("takes a target"),
+            &position.expect("takes a position"),
+            r,
+            &state.placement.translation,
+        )),
         RobotFn::GravityTorque => unreachable!("takes no frame"),
     })
 }
@@ -603,6 +639,8 @@ pub(crate) fn items<'g>(
     let names = frames.iter().map(|f| f.name.as_str());
     let (n_l, nf) = (lit(n), lit(frames.len()));
     let path = robot.path.display().to_string();
+    let small_angle = Literal::f64_suffixed(costate_codegen::rigid::orientation::SMALL_ANGLE);
+    let near_pi = Literal::f64_suffixed(costate_codegen::rigid::orientation::NEAR_PI);
     let path_doc = format!(
         " The URDF the robot was read from, `{path}`: included so that cargo rebuilds the model when it changes."
     );
@@ -714,6 +752,81 @@ pub(crate) fn items<'g>(
                 .zip(r.iter().flatten())
                 .fold(0.0, |sum, (a, b)| sum + a * b);
             1.5 - 0.5 * trace
+        }
+        /// The frame's placement error from the target placement `(target_rotation,
+        /// target_position)`: Pinocchio's `log6(M*^-1 M)`, linear part first, then the angle
+        /// times the axis of `target' R` (Crocoddyl's frame placement residual):
+        /// `placement_error("name", x, rotation, position)` of a cost body.
+        pub fn placement_error(
+            frame: Frame,
+            x: &State,
+            target_rotation: impl RotationRows,
+            target_position: [f64; 3],
+        ) -> [f64; 6] {
+            let (t, r) = (target_rotation.rows(), frame_rotation(frame, x));
+            let p = frame_position(frame, x);
+            let e: [[f64; 3]; 3] = ::core::array::from_fn(|i| {
+                ::core::array::from_fn(|j| t[0][i] * r[0][j] + t[1][i] * r[1][j] + t[2][i] * r[2][j])
+            });
+            let dp = [p[0] - target_position[0], p[1] - target_position[1], p[2] - target_position[2]];
+            let d: [f64; 3] =
+                ::core::array::from_fn(|i| t[0][i] * dp[0] + t[1][i] * dp[1] + t[2][i] * dp[2]);
+            placement_log(e, d)
+        }
+        /// Pinocchio's `log6` of the placement `(rotation, translation)` (rotation by rows):
+        /// the linear part `V(w)^-1 translation`, then `w = log3(rotation)`, by the branches
+        /// of `costate_codegen::rigid::placement_error` (a Taylor series within about 1e-2
+        /// of the identity, the axis from the symmetric part within about 1e-2 of `pi`).
+        pub fn placement_log(rotation: [[f64; 3]; 3], translation: [f64; 3]) -> [f64; 6] {
+            let (e, d) = (rotation, translation);
+            let s = [
+                0.5 * (e[2][1] - e[1][2]),
+                0.5 * (e[0][2] - e[2][0]),
+                0.5 * (e[1][0] - e[0][1]),
+            ];
+            let ss = s[0] * s[0] + s[1] * s[1] + s[2] * s[2];
+            let c = 0.5 * (e[0][0] + e[1][1] + e[2][2]) - 0.5;
+            let (w, alpha, beta) = if c > 1.0 - #small_angle {
+                let k = 1.0 + ss * (1.0 / 6.0 + ss * (3.0 / 40.0 + ss * (5.0 / 112.0)));
+                let t2 = k * k * ss;
+                (
+                    s.map(|si| k * si),
+                    1.0 - t2 * (1.0 / 12.0 + t2 * (1.0 / 720.0 + t2 * (1.0 / 30240.0))),
+                    1.0 / 12.0 + t2 * (1.0 / 720.0 + t2 * (1.0 / 30240.0)),
+                )
+            } else {
+                let n = ss.sqrt();
+                let theta = n.atan2(c);
+                let w = if c < #near_pi - 1.0 {
+                    let b = |i: usize, j: usize| {
+                        if i == j { e[i][i] - c } else { 0.5 * (e[i][j] + e[j][i]) }
+                    };
+                    let k = if b(0, 0) >= b(1, 1) {
+                        if b(0, 0) >= b(2, 2) { 0 } else { 2 }
+                    } else if b(1, 1) >= b(2, 2) {
+                        1
+                    } else {
+                        2
+                    };
+                    let scale = theta / ((1.0 - c) * b(k, k)).max(1.0).sqrt();
+                    let signed = if s[k] < 0.0 { -scale } else { scale };
+                    [0, 1, 2].map(|i| signed * b(i, k))
+                } else {
+                    let k = theta / n;
+                    s.map(|si| k * si)
+                };
+                let half_cot = theta * if c >= 0.0 { (1.0 + c) / n } else { n / (1.0 - c) } * 0.5;
+                (w, half_cot, (1.0 - half_cot) / (theta * theta))
+            };
+            let wd = w[0] * d[0] + w[1] * d[1] + w[2] * d[2];
+            let cross = [
+                w[1] * d[2] - w[2] * d[1],
+                w[2] * d[0] - w[0] * d[2],
+                w[0] * d[1] - w[1] * d[0],
+            ];
+            let v: [f64; 3] =
+                ::core::array::from_fn(|i| alpha * d[i] - 0.5 * cross[i] + beta * wd * w[i]);
+            [v[0], v[1], v[2], w[0], w[1], w[2]]
         }
     };
     Ok((kernel, plain))

@@ -137,8 +137,10 @@
 //! the forward dynamics by spatial algebra (CRBA and a straight-line `L D L'`, checked against
 //! Pinocchio 4.0.0 to 1e-12) and their exact derivatives. In cost bodies, `frame_position`,
 //! `frame_rotation`, `frame_velocity`, `orientation_error` (`sin(theta) a`, zero at the
-//! target), `orientation_distance` (`1 - cos(theta)`) and `gravity_torque` read the robot, a
-//! frame by its URDF name (a name the URDF lacks is a compile error listing the frames):
+//! target), `orientation_distance` (`1 - cos(theta)`), `placement_error` (the SE(3) log of the
+//! frame's placement relative to a target placement, Crocoddyl's frame placement residual) and
+//! `gravity_torque` read the robot, a frame by its URDF name (a name the URDF lacks is a
+//! compile error listing the frames):
 //!
 //! ```ignore
 //! #[costate::model]

@@ -368,3 +368,120 @@ fn gravity_torque_holds_the_arm_at_rest() {
         assert!(rate.v.iter().all(|a| a.abs() < 1e-9), "{:?}", rate.v);
     }
 }
+
+/// The plain `placement_log` is Pinocchio 4.0.0's `log6` at the placements of
+/// `codegen/tests/fixtures/log6.json` (`peers/log6_fixtures.py`: random angles, tiny ones from
+/// 1e-9, both sides of the Taylor branch's threshold, near pi to `pi - 1e-9`), 1e-12
+/// relative, as the symbolic one is in `codegen/tests/placement_log.rs`.
+#[test]
+fn placement_log_is_pinocchios() {
+    let f: Value =
+        serde_json::from_str(include_str!("../../codegen/tests/fixtures/log6.json")).expect("JSON");
+    let cases = f["cases"].as_array().expect("cases");
+    assert!(cases.len() > 60);
+    for case in cases {
+        let m = floats(&case["rotation"]);
+        let r: [[f64; 3]; 3] = std::array::from_fn(|i| std::array::from_fn(|j| m[3 * i + j]));
+        let p: [f64; 3] = floats(&case["translation"]).try_into().expect("three");
+        let theirs = floats(&case["log6"]);
+        let ours = robot_ur5::placement_log(r, p);
+        let scale = theirs.iter().fold(1e-300f64, |m, x| m.max(x.abs()));
+        let err = ours
+            .iter()
+            .zip(&theirs)
+            .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+        assert!(
+            err <= 1e-12 * scale,
+            "theta {}: {ours:?} vs {theirs:?}",
+            case["theta"]
+        );
+    }
+}
+
+/// With the target placement `M* = M exp(-xi)` for a known turn `theta a` and offset `d` of the
+/// frame in the target's axes, `placement_error` is `log6((exp(theta [a]x), d))`: its angular
+/// part `theta a`, at angles from 1e-9 (the Taylor branch) to `pi - 1e-6` (the symmetric part's
+/// axis), a target by rows or as its 9 entries alike.
+#[test]
+fn placement_error_of_a_known_turn() {
+    let x = fixture_points(&fixture())[3].0;
+    let ee = Frame::named("ee_link").expect("a frame");
+    let (r, p) = (
+        robot_ur5::frame_rotation(ee, &x),
+        robot_ur5::frame_position(ee, &x),
+    );
+    let norm = 6.0f64.sqrt();
+    let axis = [1.0 / norm, 2.0 / norm, -1.0 / norm];
+    let d = [0.05, -0.02, 0.1];
+    for theta in [1e-9, 1e-5, 1e-3, 0.3, 1.0, 2.5, std::f64::consts::PI - 1e-6] {
+        let target = turned(r, axis, -theta);
+        // p* = p - T d, so that T' (p - p*) = d
+        let position: [f64; 3] =
+            std::array::from_fn(|i| p[i] - (0..3).map(|j| target[i][j] * d[j]).sum::<f64>());
+        let e = robot_ur5::placement_error(ee, &x, target, position);
+        let flat: [f64; 9] = target.as_flattened().try_into().expect("nine");
+        assert_eq!(e, robot_ur5::placement_error(ee, &x, flat, position));
+        for i in 0..3 {
+            let want = theta * axis[i];
+            // the rotations' rounding, amplified by 1 / theta in the axis
+            assert!(
+                (e[3 + i] - want).abs() < 1e-15 * (1.0 + 1.0 / theta.sin()) * theta,
+                "theta {theta}: w[{i}] {} vs {want}",
+                e[3 + i]
+            );
+        }
+        let relative = turned(
+            [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
+            axis,
+            theta,
+        );
+        let want = robot_ur5::placement_log(relative, d);
+        for i in 0..3 {
+            assert!(
+                (e[i] - want[i]).abs() < 1e-12,
+                "theta {theta}: v[{i}] {} vs {}",
+                e[i],
+                want[i]
+            );
+        }
+    }
+}
+
+/// The placement cost's derivatives at its own target (`theta` about 1e-16: the Taylor branch,
+/// where the closed forms are 0/0) and a millimetre and a milliradian off it, against central
+/// differences, and the generated value against the plain body.
+#[test]
+fn placement_cost_derivatives_at_the_target() {
+    let opts = check::FdOptions::default();
+    let ee = Frame::named("ee_link").expect("a frame");
+    for (k, (x, u)) in fixture_points(&fixture()).iter().take(4).enumerate() {
+        let (xv, uv) = (x.to_vector(), u.to_vector());
+        let r = robot_ur5::frame_rotation(ee, x);
+        let p = robot_ur5::frame_position(ee, x);
+        for (offset, turn) in [(0.0, 0.0), (1e-3, 1e-3)] {
+            let target = turned(r, [0.0, 0.6, 0.8], turn);
+            let inputs = PoseTask {
+                rotation: target.as_flattened().try_into().expect("nine"),
+                position: [p[0] + offset, p[1], p[2] - offset],
+                turn: 0.0,
+                align: 0.0,
+                still: 0.0,
+                hold: 0.0,
+                place: 1.0,
+            };
+            let pose = Pose::new(inputs);
+            check::stage_cost(&pose, 0, &xv, &uv, &opts)
+                .unwrap()
+                .ensure(1e-6)
+                .unwrap_or_else(|e| panic!("state {k}, offset {offset}: {e}"));
+            let (value, plain) = (
+                StageCost::value(&pose, 0, &xv, &uv),
+                robot_ur5::pose(x, u, &inputs),
+            );
+            assert!(
+                (value - plain).abs() <= 1e-12 * (1.0 + plain.abs()),
+                "{value} vs {plain}"
+            );
+        }
+    }
+}

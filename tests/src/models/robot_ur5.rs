@@ -2,7 +2,7 @@
 /// `codegen/tests/rigid_body.rs` checks against Pinocchio), declared from its URDF: six joints,
 /// RK4 at 10 ms, stage mode by the default rule; the cost reaches an end-effector position,
 /// and `pose` uses every other call a robot's cost bodies have (orientation, velocity, gravity
-/// torques) for their derivative checks.
+/// torques, placement) for their derivative checks.
 #[costate::model]
 pub mod robot_ur5 {
     /// The arm (its parameters: gravity).
@@ -84,6 +84,12 @@ pub mod robot_ur5 {
         /// Weight of the torques less the gravity torques.
         #[default = 1e-2]
         pub hold: f64,
+        /// Target position of `ee_link` in the world, with `rotation` its target placement.
+        #[default = [0.4, 0.2, 0.5]]
+        pub position: [f64; 3],
+        /// Weight of the placement error's square (`log6`).
+        #[default = 0.5]
+        pub place: f64,
     }
 
     /// Turn `ee_link` to the target, slowly, with torques near gravity compensation; and keep
@@ -94,6 +100,11 @@ pub mod robot_ur5 {
         let w = frame_velocity("ee_link", x);
         let g = gravity_torque(x);
         let r = frame_rotation("tool0", x);
+        let m = placement_error("ee_link", x, c.rotation, c.position);
+        let mut place = 0.0;
+        for i in 0..6 {
+            place += m[i].powi(2);
+        }
         let mut hold = 0.0;
         let mut speed = 0.0;
         for i in 0..6 {
@@ -105,6 +116,7 @@ pub mod robot_ur5 {
             + 0.5 * c.still * speed
             + 0.5 * c.hold * hold
             + (1.0 - r[2][2])
+            + 0.5 * c.place * place
     }
 
     /// `ee_link` turned as `upper_arm_link` is (a frame's rotation as the target; not
