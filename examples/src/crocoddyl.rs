@@ -28,7 +28,9 @@
 //! indefinite, and the regularisation that follows costs iterations: 10, 16 and 17 in
 //! Crocoddyl's count on the unicycle (T = 20, 100) and the arm, against iLQR's 8, 9 and 8.
 
-use costate::ddp::{DdpError, Options, Problem, Solution, Solver, WarmStart};
+use costate::ddp::{
+    DdpError, LineSearch, Options, Problem, Regularization, Solution, Solver, WarmStart,
+};
 use costate::model::{LinearDynamics, QuadraticCost, QuadraticTerminalCost};
 use costate::nalgebra::{SMatrix, SVector};
 
@@ -44,6 +46,33 @@ pub fn crocoddyl_stopping() -> Options {
         reduction_tolerance: 1e-9,
         gradient_tolerance: f64::MAX,
         ..Options::default()
+    }
+}
+
+/// [`crocoddyl_stopping`] with the settings of Crocoddyl's `SolverFDDP::solve(xs, us, maxiter,
+/// false, 0.1)` that shape its path on a problem with several local optima, as close as our
+/// options come: the regularisation starting at `0.1` (its `init_reg`) within `[1e-9, 1e9]`
+/// by factors of 10, added to `V_xx` as well (its `preg`), and ten step lengths `1 .. 2^-9`
+/// (its `alphas`). The schedules still differ: ours lowers the regularisation after every
+/// accepted step and raises it after a failed line search (Tassa's), Crocoddyl's lowers it
+/// after a step longer than 0.5 and raises it after one of 0.01 or shorter. On the TALOS arm
+/// benchmark (`examples/talos_arm.rs`) this reaches Crocoddyl's optimum, where our default
+/// settings reach another local one (8.7467 against 7.1168).
+pub fn crocoddyl_fddp(max_iterations: usize) -> Options {
+    Options {
+        max_iterations,
+        regularization: Regularization {
+            initial: 0.1,
+            min: 1e-9,
+            max: 1e9,
+            factor: 10.0,
+        },
+        regularize_value_hessian: true,
+        line_search: LineSearch {
+            min_step: 0.5f64.powi(9),
+            ..LineSearch::default()
+        },
+        ..crocoddyl_stopping()
     }
 }
 

@@ -191,6 +191,45 @@ pub fn panda_reach() -> Ocp<panda::Model, panda::Running, panda::Arrive, 14, 7> 
     }
 }
 
+/// Knots of Crocoddyl's arm benchmark (`benchmark/factory/arm.hpp`): 100 steps of 10 ms.
+#[cfg(feature = "talos")]
+pub const TALOS_HORIZON: usize = 100;
+
+/// The start of the TALOS arm benchmark: example-robot-data 6.0.0's SRDF `half_sitting` for
+/// the left arm's joints (`JOINTS` order), at rest. Crocoddyl's benchmark starts from the SRDF's
+/// `arm_up`, which that SRDF no longer has.
+#[cfg(feature = "talos")]
+pub const TALOS_HALF_SITTING: [f64; 7] = [0.173046, -0.0002, -0.525366, 0.0, 0.0, 0.1, 0.0];
+
+/// Crocoddyl's arm benchmark on talos_left_arm (`models::talos_arm`: `gripper_left_joint` to
+/// `SE3(identity, (0, 0, 0.4))`) from rest in [`TALOS_HALF_SITTING`], over [`TALOS_HORIZON`]
+/// knots, unbounded, the costs' Hessians Gauss-Newton's (Crocoddyl's); the first controls are the benchmark's quasi-static ones, the gravity
+/// torques at the start (which hold it: the rollout stays at `x0`, the benchmark's `xs`).
+#[cfg(feature = "talos")]
+pub fn talos_arm() -> Ocp<
+    crate::models::talos_arm::Model,
+    costate::ddp::GaussNewton<crate::models::talos_arm::Running, 27>,
+    costate::ddp::GaussNewton<crate::models::talos_arm::Arrive, 6>,
+    14,
+    7,
+> {
+    use crate::models::talos_arm;
+    use costate::ddp::GaussNewton;
+    let start = talos_arm::State {
+        q: TALOS_HALF_SITTING,
+        v: [0.0; 7],
+    };
+    let hold = SVector::<f64, 7>::from(talos_arm::gravity_torque(&start));
+    Ocp {
+        model: talos_arm::Model::default(),
+        running: GaussNewton::new(talos_arm::Running::default()),
+        terminal: GaussNewton::new(talos_arm::Arrive::default()),
+        bounds: None,
+        x0: start.to_vector(),
+        guess: vec![hold; TALOS_HORIZON],
+    }
+}
+
 /// Knots of the quadrotor's flight: 1.4 s at the model's dt = 0.02, short enough that the
 /// optimal flight saturates the rotors.
 pub const QUADROTOR_HORIZON: usize = 70;

@@ -13,5 +13,6 @@ include!("pendulum.rs");
 include!("quadrotor.rs");
 include!("rocket.rs");
 include!("unicycle.rs");
+include!("talos_arm.rs");
 include!("ur5.rs");
 include!("vamvoudakis_lewis.rs");
