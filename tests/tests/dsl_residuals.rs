@@ -99,3 +99,62 @@ fn gauss_newton_on_the_declared_residuals_reaches_the_ddp_optimum() {
     let end = ddp.states()[HORIZON];
     assert!((end[0].cos() + 1.0).abs() < 0.05, "theta_T = {}", end[0]);
 }
+
+/// The emitted `gauss_newton` (the diagonal weight scaling rows) is the trait's `J' W J` with
+/// the dense `W`: the same gradient and Hessians, computed here from the residual Jacobians
+/// and `weight`.
+#[test]
+fn gauss_newton_is_the_dense_weights_product() {
+    let tracking = Track::new(Tracking {
+        target: 2.5,
+        w: [2.0, 0.5, 0.25],
+    });
+    for (x, tau) in POINTS {
+        let (xv, uv) = (SVector::from(x), vector![tau]);
+        let (mut rx, mut ru) = (SMatrix::<f64, 3, 2>::zeros(), SMatrix::<f64, 3, 1>::zeros());
+        let r = StageResidual::residual_jacobians(&tracking, 0, &xv, &uv, &mut rx, &mut ru);
+        let w = StageResidual::weight(&tracking, 0);
+        let mut d = costate::model::StageDerivatives::<2, 1>::default();
+        let value = StageResidual::gauss_newton(&tracking, 0, &xv, &uv, &mut d);
+        let close = |a: f64, b: f64| (a - b).abs() <= 1e-14 * b.abs().max(1.0);
+        assert!(close(value, 0.5 * r.dot(&(w * r))));
+        let pairs = [
+            (
+                d.lx.as_slice(),
+                (rx.transpose() * w * r).as_slice().to_vec(),
+            ),
+            (
+                d.lu.as_slice(),
+                (ru.transpose() * w * r).as_slice().to_vec(),
+            ),
+            (
+                d.lxx.as_slice(),
+                (rx.transpose() * w * rx).as_slice().to_vec(),
+            ),
+            (
+                d.lux.as_slice(),
+                (ru.transpose() * w * rx).as_slice().to_vec(),
+            ),
+            (
+                d.luu.as_slice(),
+                (ru.transpose() * w * ru).as_slice().to_vec(),
+            ),
+        ];
+        for (ours, dense) in pairs {
+            assert!(
+                ours.iter().zip(&dense).all(|(a, b)| close(*a, *b)),
+                "{ours:?} vs {dense:?}"
+            );
+        }
+        let mut rfx = SMatrix::<f64, 2, 2>::zeros();
+        let rf = TerminalResidual::residual_jacobian(&Arrive, &xv, &mut rfx);
+        let wf = TerminalResidual::weight(&Arrive);
+        let mut df = costate::model::TerminalDerivatives::<2>::default();
+        let value = TerminalResidual::gauss_newton(&Arrive, &xv, &mut df);
+        assert!(close(value, 0.5 * rf.dot(&(wf * rf))));
+        let dense = rfx.transpose() * wf * rfx;
+        assert!(df.lxx.iter().zip(dense.iter()).all(|(a, b)| close(*a, *b)));
+        let dense = rfx.transpose() * wf * rf;
+        assert!(df.lx.iter().zip(dense.iter()).all(|(a, b)| close(*a, *b)));
+    }
+}
