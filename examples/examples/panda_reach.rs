@@ -18,7 +18,7 @@ use costate::nalgebra::SVector;
 use costate_examples::models::panda::{self, EFFORT_LIMIT, Frame, Reach, State};
 use costate_examples::ocp::{print_log, profile_line, solve_result, write_trajectory};
 use costate_examples::problems::{PANDA_HORIZON, panda_reach};
-use costate_examples::{ExampleError, Series, line_plot, out_dir, result_line};
+use costate_examples::{ExampleError, Series, line_plot, out_dir, pose_error_plot, result_line};
 
 /// The tool's distance from the target position (m) and angle from the target orientation
 /// (rad: `atan2(|e|, cos theta)` of the error `sin(theta) a` and the distance `1 - cos theta`).
@@ -86,34 +86,20 @@ fn main() -> Result<(), ExampleError> {
     result.insert("clamped".into(), solution.clamped.into());
     result.insert("max_torque_ratio".into(), max_torque_ratio.into());
 
-    let t = |k: usize| k as f64 * panda::DT;
-    let errors: Vec<(f64, f64, f64)> = states
-        .iter()
-        .enumerate()
-        .map(|(k, x)| {
-            let (p, r) = pose_error(&State::from_vector(x), &reach);
-            (t(k), p, r)
-        })
-        .collect();
-    line_plot(
+    pose_error_plot(
         &dir.join("tool.png"),
         "Panda reach (DDP): the tool's distance and angle from the target pose",
-        "t (s)",
-        "error (m, rad)",
-        &[
-            Series::new("position (m)", errors.iter().map(|e| (e.0, e.1)).collect()),
-            Series::new(
-                "orientation (rad)",
-                errors.iter().map(|e| (e.0, e.2)).collect(),
-            ),
-        ],
+        panda::DT,
+        states
+            .iter()
+            .map(|x| pose_error(&State::from_vector(x), &reach)),
     )?;
     let torques: Vec<Series> = (0..7)
         .map(|j| {
             let points = controls
                 .iter()
                 .enumerate()
-                .map(|(k, u)| (t(k), u[j] / EFFORT_LIMIT[j]));
+                .map(|(k, u)| (k as f64 * panda::DT, u[j] / EFFORT_LIMIT[j]));
             Series::new(panda::JOINTS[j], points.collect())
         })
         .collect();

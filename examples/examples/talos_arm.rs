@@ -34,7 +34,7 @@ use costate_examples::crocoddyl::{crocoddyl_count, crocoddyl_fddp};
 use costate_examples::models::talos_arm::{self, Benchmark, Frame, State};
 use costate_examples::ocp::{print_log, profile_line, solve_result, write_trajectory};
 use costate_examples::problems::{TALOS_HORIZON, talos_arm as benchmark};
-use costate_examples::{ExampleError, Series, line_plot, out_dir, result_line};
+use costate_examples::{ExampleError, out_dir, pose_error_plot, result_line};
 
 /// The gripper's distance from the target position (m) and angle from the target orientation
 /// (rad: the norm of the log's angular part).
@@ -140,27 +140,11 @@ fn main() -> Result<(), ExampleError> {
         );
     }
 
-    let t = |k: usize| k as f64 * talos_arm::DT;
-    let errors: Vec<(f64, f64, f64)> = xs
-        .iter()
-        .enumerate()
-        .map(|(k, x)| {
-            let (p, r) = pose_error(&State::from_vector(x), &task);
-            (t(k), p, r)
-        })
-        .collect();
-    line_plot(
+    pose_error_plot(
         &dir.join("gripper.png"),
         "TALOS arm (FDDP): the gripper's distance and angle from the target placement",
-        "t (s)",
-        "error (m, rad)",
-        &[
-            Series::new("position (m)", errors.iter().map(|e| (e.0, e.1)).collect()),
-            Series::new(
-                "orientation (rad)",
-                errors.iter().map(|e| (e.0, e.2)).collect(),
-            ),
-        ],
+        talos_arm::DT,
+        xs.iter().map(|x| pose_error(&State::from_vector(x), &task)),
     )?;
     result_line(&serde_json::Value::Object(result));
     Ok(())

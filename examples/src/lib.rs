@@ -187,6 +187,31 @@ fn register_fonts() {
     });
 }
 
+/// A robot's distance (m) and angle (rad) from its target pose at each knot, `dt` apart, as
+/// one [`line_plot`] (the `panda_reach` and `talos_arm` figures).
+pub fn pose_error_plot(
+    path: &Path,
+    title: &str,
+    dt: f64,
+    errors: impl IntoIterator<Item = (f64, f64)>,
+) -> Result<(), ExampleError> {
+    let (position, orientation): (Vec<_>, Vec<_>) = errors
+        .into_iter()
+        .enumerate()
+        .map(|(k, (p, r))| ((k as f64 * dt, p), (k as f64 * dt, r)))
+        .unzip();
+    line_plot(
+        path,
+        title,
+        "t (s)",
+        "error (m, rad)",
+        &[
+            Series::new("position (m)", position),
+            Series::new("orientation (rad)", orientation),
+        ],
+    )
+}
+
 /// Draws the series with a legend into `path`: SVG if it ends in `.svg`, else PNG (800 x 500),
 /// and says so on stdout. Reference and dashed series are drawn after the solid ones, and a
 /// series that lies on an earlier one says so in the legend (`... (on x1)`): every series is
