@@ -751,7 +751,12 @@ fn dynamics_parts<'g>(
     }
     parts.impls.push(match mode {
         Mode::Discrete => discrete_impls(model, ty, (nx, nu, np)),
-        Mode::Stages { integrator } => stage_impls(model, ty, (nx, nu, np), integrator),
+        Mode::Stages { integrator } => {
+            // `qdot = v` symbol for symbol: the positions' rates are the velocities themselves
+            let half = nx / 2;
+            let mechanical = nx.is_multiple_of(2) && map[..half] == x[half..];
+            stage_impls(model, ty, (nx, nu, np), integrator, mechanical)
+        }
     });
     Ok(())
 }
@@ -794,6 +799,8 @@ struct TraitFamily {
     weight: &'static str,
     /// Whether the first-order trait carries the state and control names.
     names: bool,
+    /// Further items of the first-order trait's implementation.
+    first_items: TokenStream,
 }
 
 impl TraitFamily {
@@ -808,6 +815,7 @@ impl TraitFamily {
             methods: ["step", "linearize", "lambda_hessian", "parameter_jacobian"],
             weight: "lambda",
             names: true,
+            first_items: TokenStream::new(),
         }
     }
 
@@ -827,6 +835,7 @@ impl TraitFamily {
             ],
             weight: "mu",
             names: false,
+            first_items: TokenStream::new(),
         }
     }
 }
@@ -859,9 +868,11 @@ fn trait_impls(
             const CONTROL_NAMES: [&'static str; #nu_l] = [#(#control),*];
         }
     });
+    let first_items = &family.first_items;
     let mut out = quote! {
         impl #first<#nx_l, #nu_l> for #ty {
             #names
+            #first_items
             fn #f_value(&self, x: &#na::SVector<f64, #nx_l>, u: &#na::SVector<f64, #nu_l>) -> #na::SVector<f64, #nx_l> {
                 #value
             }
@@ -955,6 +966,7 @@ fn stage_impls(
     ty: &syn::Ident,
     sizes: (usize, usize, usize),
     integrator: Integrator,
+    mechanical: bool,
 ) -> TokenStream {
     let ode = quote!(__costate::model::ode);
     let scheme = match integrator {
@@ -965,7 +977,15 @@ fn stage_impls(
     // the emitted `DT`: a run-time value for the integrator, so it may be a const the macro
     // cannot see
     let dt = quote!(DT);
-    let family = TraitFamily::ode();
+    let mut family = TraitFamily::ode();
+    if mechanical {
+        // semi-implicit Euler then runs one stage of two (`costate::model::ode::Ode`)
+        family.first_items = quote! {
+            fn position_rates_are_velocities(&self) -> bool {
+                true
+            }
+        };
+    }
     let bodies = kernel_bodies(&family, sizes.0, sizes.2, "xdot");
     let mut out = trait_impls(model, ty, sizes, &family, bodies);
     let through_stages = [

@@ -50,7 +50,9 @@ mod tests;
 /// - `#[dynamics(continuous, integrator = rk4, dt = 0.05)] fn f(x: &State, u: &Control, p:
 ///   &Params) -> State`: the state derivative, discretised by `rk4`, `euler` or
 ///   `semi_implicit_euler` (the state is positions then velocities; the velocities step
-///   first, then the positions with the new velocities). `#[dynamics(discrete)]` declares
+///   first, then the positions with the new velocities; in stage mode, where the first half
+///   of the returned state is the velocities themselves, one evaluation of the ODE's
+///   kernels per step, not two). `#[dynamics(discrete)]` declares
 ///   the step itself (`#[dynamics(discrete, dt = 0.1)]` states its sampling period). `p` may
 ///   be left out. Continuous dynamics take `derivatives = unrolled` or `derivatives = stages`
 ///   (see [Derivatives of continuous dynamics](#derivatives-of-continuous-dynamics));

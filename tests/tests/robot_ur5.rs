@@ -8,7 +8,9 @@
 //! brings the end effector to a target.
 
 use costate::ddp::{Method, Options, Problem, Solver, WarmStart};
+use costate::model::ode::{Integrator, Ode, SecondOrderOde};
 use costate::model::{Dynamics, StageCost, TerminalCost, check};
+use costate::nalgebra::SMatrix;
 use costate::nalgebra::SVector;
 use costate_tests::robot_ur5::{
     self, Arrive, Control, EFFORT_LIMIT, FRAMES, Frame, JOINTS, POSITION_LOWER, POSITION_UPPER,
@@ -483,5 +485,74 @@ fn placement_cost_derivatives_at_the_target() {
                 "{value} vs {plain}"
             );
         }
+    }
+}
+
+/// An ODE as the two-stage semi-implicit Euler sweep sees one that does not say its position
+/// rates are its velocities.
+struct TwoStage<'a>(&'a Ur5);
+
+impl Ode<12, 6> for TwoStage<'_> {
+    fn rate(&self, x: &SVector<f64, 12>, u: &SVector<f64, 6>) -> SVector<f64, 12> {
+        self.0.rate(x, u)
+    }
+
+    fn rate_jacobians(
+        &self,
+        x: &SVector<f64, 12>,
+        u: &SVector<f64, 6>,
+        fx: &mut SMatrix<f64, 12, 12>,
+        fu: &mut SMatrix<f64, 12, 6>,
+    ) -> SVector<f64, 12> {
+        self.0.rate_jacobians(x, u, fx, fu)
+    }
+}
+
+impl SecondOrderOde<12, 6> for TwoStage<'_> {
+    fn rate_lambda_hessian(
+        &self,
+        x: &SVector<f64, 12>,
+        u: &SVector<f64, 6>,
+        mu: &SVector<f64, 12>,
+        hxx: &mut SMatrix<f64, 12, 12>,
+        hux: &mut SMatrix<f64, 6, 12>,
+        huu: &mut SMatrix<f64, 6, 6>,
+    ) {
+        self.0.rate_lambda_hessian(x, u, mu, hxx, hux, huu);
+    }
+}
+
+/// The macro sees that a robot's position rates are its velocities, and semi-implicit Euler
+/// then runs one stage instead of two: the step, its Jacobians and its lambda-Hessian are
+/// the two-stage sweep's to the bit, at every fixture state.
+#[test]
+fn semi_implicit_euler_runs_one_stage_on_a_robot_to_the_same_bits() {
+    let model = Ur5::default();
+    assert!(model.position_rates_are_velocities());
+    assert!(!TwoStage(&model).position_rates_are_velocities());
+    let scheme = Integrator::SemiImplicitEuler;
+    let dt = 0.01;
+    for (k, (x, u)) in fixture_points(&fixture()).iter().enumerate() {
+        let (x, u) = (x.to_vector(), u.to_vector());
+        let lambda = SVector::<f64, 12>::from_fn(|i, _| ((i * 7 + k) % 5) as f64 - 2.0);
+        let generic = TwoStage(&model);
+        assert_eq!(
+            scheme.step(&model, dt, &x, &u),
+            scheme.step(&generic, dt, &x, &u)
+        );
+        let (mut fx, mut fu) = (SMatrix::zeros(), SMatrix::zeros());
+        let (mut gx, mut gu) = (SMatrix::zeros(), SMatrix::zeros());
+        let next = scheme.linearize(&model, dt, &x, &u, &mut fx, &mut fu);
+        assert_eq!(
+            next,
+            scheme.linearize(&generic, dt, &x, &u, &mut gx, &mut gu)
+        );
+        assert_eq!((fx, fu), (gx, gu), "state {k}");
+        let (mut hxx, mut hux, mut huu) = (SMatrix::zeros(), SMatrix::zeros(), SMatrix::zeros());
+        let (mut gxx, mut gux, mut guu) = (SMatrix::zeros(), SMatrix::zeros(), SMatrix::zeros());
+        scheme.lambda_hessian(&model, dt, &x, &u, &lambda, &mut hxx, &mut hux, &mut huu);
+        scheme.lambda_hessian(&generic, dt, &x, &u, &lambda, &mut gxx, &mut gux, &mut guu);
+        assert_eq!((hxx, hux, huu), (gxx, gux, guu), "state {k}");
+        assert!(hxx.amax() > 0.0, "a curved step");
     }
 }

@@ -20,7 +20,10 @@
 //! `x_i = x + dt sum_{j<i} a_ij k_j` and steps `F = x + dt sum_i b_i k_i`. Semi-implicit
 //! Euler is such a scheme too once its coefficients may differ between the positions (the
 //! first `NX / 2` entries) and the velocities (the rest): `k_1 = f(x)`, `x_2 = x + dt (0, 1)
-//! k_1` (the velocities stepped), `F = x + dt (0, 1) k_1 + dt (1, 0) k_2`.
+//! k_1` (the velocities stepped), `F = x + dt (0, 1) k_1 + dt (1, 0) k_2`. Where the ODE's
+//! position rates are its velocities ([`Ode::position_rates_are_velocities`]: robots and
+//! Lagrangian models) `k_2`'s position rows are the stepped velocities themselves, and the
+//! step, its Jacobians and its lambda-Hessian come from the first stage alone, to the same bits.
 //!
 //! - **First order** (forward sensitivities): `S_i = d x_i / d(x, u)` is carried along, its
 //!   `u` rows (`[0 I]`) never stored: `dk_i = f_x(x_i) S_i + [0 f_u(x_i)]`, `S_i = [I 0] + dt
@@ -122,6 +125,17 @@ pub trait Ode<const NX: usize, const NU: usize> {
         fx: &mut SMatrix<f64, NX, NX>,
         fu: &mut SMatrix<f64, NX, NU>,
     ) -> SVector<f64, NX>;
+
+    /// Whether the first `NX / 2` rates are the last `NX / 2` states, `qdot = v`: a
+    /// mechanical model in positions then velocities. [`Integrator::SemiImplicitEuler`] then
+    /// evaluates `f` and its derivatives at one stage instead of two (its second stage's rate is
+    /// the stepped velocity itself, whose derivatives are known), with the same results.
+    /// `#[costate::model]` says `true` where the rate's first half is the velocities symbol for
+    /// symbol (its robots and Lagrangian models); a hand-written ODE may too, and a wrong
+    /// `true` gives a wrong step.
+    fn position_rates_are_velocities(&self) -> bool {
+        false
+    }
 }
 
 /// The second-order term of a continuous model: the Hessian of `mu' f(x, u)` in blocks, for a
@@ -169,6 +183,10 @@ impl<O: Ode<NX, NU> + ?Sized, const NX: usize, const NU: usize> Ode<NX, NU> for 
         fu: &mut SMatrix<f64, NX, NU>,
     ) -> SVector<f64, NX> {
         (**self).rate_jacobians(x, u, fx, fu)
+    }
+
+    fn position_rates_are_velocities(&self) -> bool {
+        (**self).position_rates_are_velocities()
     }
 }
 
@@ -306,9 +324,17 @@ impl Integrator {
         }
     }
 
-    /// Number of evaluations of `f` per step.
+    /// Number of evaluations of `f` per step (on an ODE whose position rates are its
+    /// velocities semi-implicit Euler needs one of its two: [`Ode::position_rates_are_velocities`]).
     pub fn stages(self) -> usize {
         self.tableau().stages
+    }
+
+    /// Semi-implicit Euler on `qdot = v`: one evaluation of `f` per step ([`mechanical`]).
+    fn is_one_stage<O: Ode<NX, NU>, const NX: usize, const NU: usize>(self, ode: &O) -> bool {
+        self == Integrator::SemiImplicitEuler
+            && NX.is_multiple_of(2)
+            && ode.position_rates_are_velocities()
     }
 
     /// The next state of one step `dt` from `(x, u)`.
@@ -319,6 +345,9 @@ impl Integrator {
         x: &SVector<f64, NX>,
         u: &SVector<f64, NU>,
     ) -> SVector<f64, NX> {
+        if self.is_one_stage(ode) {
+            return mechanical::step(dt, x, &ode.rate(x, u));
+        }
         let t = self.tableau();
         let mut k = [SVector::<f64, NX>::zeros(); MAX_STAGES];
         let mut next = *x;
@@ -341,6 +370,9 @@ impl Integrator {
         fx: &mut SMatrix<f64, NX, NX>,
         fu: &mut SMatrix<f64, NX, NU>,
     ) -> SVector<f64, NX> {
+        if self.is_one_stage(ode) {
+            return mechanical::linearize(ode, dt, x, u, fx, fu);
+        }
         let t = self.tableau();
         let mut sweep = Forward::<NX, NU>::new();
         let mut next = *x;
@@ -369,6 +401,10 @@ impl Integrator {
         hux: &mut SMatrix<f64, NU, NX>,
         huu: &mut SMatrix<f64, NU, NU>,
     ) {
+        if self.is_one_stage(ode) {
+            mechanical::lambda_hessian(ode, dt, x, u, lambda, hxx, hux, huu);
+            return;
+        }
         let t = self.tableau();
         let mut sweep = Forward::<NX, NU>::new();
         for i in 0..t.stages {
@@ -456,6 +492,90 @@ impl Integrator {
             }
             t.b[i].add_scaled(dt, &kp[i], fp);
         }
+    }
+}
+
+/// Semi-implicit Euler on an ODE whose position rates are its velocities, at one stage: with
+/// `a = f_v(x, u)`, `v+ = v + dt a` and `q+ = q + dt v+`. The two-stage scheme's second
+/// rate is `f_q(q, v+) = v+`, whose Jacobian `[0 I]` and zero Hessian are known, so this
+/// computes what the general sweep does without evaluating them: the same operations on the
+/// same numbers, the same results to the bit (`tests::one_stage_semi_implicit_euler_*`).
+mod mechanical {
+    use nalgebra::{SMatrix, SVector};
+
+    use super::{Ode, SecondOrderOde, mirror_lower};
+
+    /// `(q + dt v+, v+)` from the rate `k = f(x, u)`.
+    pub(super) fn step<const NX: usize>(
+        dt: f64,
+        x: &SVector<f64, NX>,
+        k: &SVector<f64, NX>,
+    ) -> SVector<f64, NX> {
+        let half = NX / 2;
+        let mut next = *x;
+        for r in half..NX {
+            next[r] += dt * k[r];
+        }
+        for r in 0..half {
+            next[r] += dt * next[half + r];
+        }
+        next
+    }
+
+    /// The step and its Jacobians: the velocity rows `[0 I] + dt f_v'`, then the position
+    /// rows `[I 0] + dt` (the velocity rows).
+    pub(super) fn linearize<O: Ode<NX, NU>, const NX: usize, const NU: usize>(
+        ode: &O,
+        dt: f64,
+        x: &SVector<f64, NX>,
+        u: &SVector<f64, NU>,
+        fx: &mut SMatrix<f64, NX, NX>,
+        fu: &mut SMatrix<f64, NX, NU>,
+    ) -> SVector<f64, NX> {
+        let half = NX / 2;
+        let (mut jx, mut ju) = (SMatrix::<f64, NX, NX>::zeros(), SMatrix::zeros());
+        let k = ode.rate_jacobians(x, u, &mut jx, &mut ju);
+        fx.fill_with_identity();
+        fu.fill(0.0);
+        for r in half..NX {
+            for c in 0..NX {
+                fx[(r, c)] += dt * jx[(r, c)];
+            }
+            for c in 0..NU {
+                fu[(r, c)] += dt * ju[(r, c)];
+            }
+        }
+        for r in 0..half {
+            for c in 0..NX {
+                fx[(r, c)] += dt * fx[(half + r, c)];
+            }
+            for c in 0..NU {
+                fu[(r, c)] += dt * fu[(half + r, c)];
+            }
+        }
+        step(dt, x, &k)
+    }
+
+    /// The Hessian of `lambda' F`: that of `mu' f` at `(x, u)` for the velocities' adjoint
+    /// `mu_v = dt lambda_v + dt (dt lambda_q)` (the positions' rows of `mu` are zero).
+    pub(super) fn lambda_hessian<O: SecondOrderOde<NX, NU>, const NX: usize, const NU: usize>(
+        ode: &O,
+        dt: f64,
+        x: &SVector<f64, NX>,
+        u: &SVector<f64, NU>,
+        lambda: &SVector<f64, NX>,
+        hxx: &mut SMatrix<f64, NX, NX>,
+        hux: &mut SMatrix<f64, NU, NX>,
+        huu: &mut SMatrix<f64, NU, NU>,
+    ) {
+        let half = NX / 2;
+        let mut mu = SVector::<f64, NX>::zeros();
+        for r in half..NX {
+            mu[r] = dt * lambda[r] + dt * (dt * lambda[r - half]);
+        }
+        ode.rate_lambda_hessian(x, u, &mu, hxx, hux, huu);
+        mirror_lower(hxx);
+        mirror_lower(huu);
     }
 }
 
