@@ -499,7 +499,8 @@ impl Integrator {
 /// `a = f_v(x, u)`, `v+ = v + dt a` and `q+ = q + dt v+`. The two-stage scheme's second
 /// rate is `f_q(q, v+) = v+`, whose Jacobian `[0 I]` and zero Hessian are known, so this
 /// computes what the general sweep does without evaluating them: the same operations on the
-/// same numbers, the same results to the bit (`tests::one_stage_semi_implicit_euler_*`).
+/// same numbers, the same results to the bit (`tests/tests/robot_ur5.rs`,
+/// `semi_implicit_euler_runs_one_stage_on_a_robot_to_the_same_bits`).
 mod mechanical {
     use nalgebra::{SMatrix, SVector};
 
