@@ -1320,31 +1320,8 @@ fn residual_parts<'g>(
                 fn weight(&self, _t: usize) -> #na::SMatrix<f64, #nr_l, #nr_l> {
                     #weight
                 }
-                // the weight is diagonal: rows scaled, not the trait's dense `W rx` (27
-                // rows made that product most of a 7-DoF arm's Gauss-Newton cost)
-                fn gauss_newton(
-                    &self,
-                    t: usize,
-                    x: &#na::SVector<f64, #nx_l>,
-                    u: &#na::SVector<f64, #nu_l>,
-                    d: &mut #tr::StageDerivatives<#nx_l, #nu_l>,
-                ) -> f64 {
-                    let mut rx = #na::SMatrix::<f64, #nr_l, #nx_l>::zeros();
-                    let mut ru = #na::SMatrix::<f64, #nr_l, #nu_l>::zeros();
-                    let r = #tr::StageResidual::residual_jacobians(self, t, x, u, &mut rx, &mut ru);
-                    let w = #na::SVector::<f64, #nr_l>::from(#diagonal);
-                    let wr = r.component_mul(&w);
-                    let (mut wrx, mut wru) = (rx, ru);
-                    for i in 0..#nr_l {
-                        wrx.row_mut(i).scale_mut(w[i]);
-                        wru.row_mut(i).scale_mut(w[i]);
-                    }
-                    d.lx = rx.tr_mul(&wr);
-                    d.lu = ru.tr_mul(&wr);
-                    d.lxx = rx.tr_mul(&wrx);
-                    d.lux = ru.tr_mul(&wrx);
-                    d.luu = ru.tr_mul(&wru);
-                    0.5 * r.dot(&wr)
+                fn weight_diagonal(&self, _t: usize) -> ::core::option::Option<#na::SVector<f64, #nr_l>> {
+                    ::core::option::Option::Some(#na::SVector::<f64, #nr_l>::from(#diagonal))
                 }
             }
         }
@@ -1366,23 +1343,8 @@ fn residual_parts<'g>(
                 fn weight(&self) -> #na::SMatrix<f64, #nr_l, #nr_l> {
                     #weight
                 }
-                // the weight is diagonal: rows scaled, not the trait's dense `W rx`
-                fn gauss_newton(
-                    &self,
-                    x: &#na::SVector<f64, #nx_l>,
-                    d: &mut #tr::TerminalDerivatives<#nx_l>,
-                ) -> f64 {
-                    let mut rx = #na::SMatrix::<f64, #nr_l, #nx_l>::zeros();
-                    let r = #tr::TerminalResidual::residual_jacobian(self, x, &mut rx);
-                    let w = #na::SVector::<f64, #nr_l>::from(#diagonal);
-                    let wr = r.component_mul(&w);
-                    let mut wrx = rx;
-                    for i in 0..#nr_l {
-                        wrx.row_mut(i).scale_mut(w[i]);
-                    }
-                    d.lx = rx.tr_mul(&wr);
-                    d.lxx = rx.tr_mul(&wrx);
-                    0.5 * r.dot(&wr)
+                fn weight_diagonal(&self) -> ::core::option::Option<#na::SVector<f64, #nr_l>> {
+                    ::core::option::Option::Some(#na::SVector::<f64, #nr_l>::from(#diagonal))
                 }
             }
         }

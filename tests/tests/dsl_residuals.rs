@@ -100,9 +100,9 @@ fn gauss_newton_on_the_declared_residuals_reaches_the_ddp_optimum() {
     assert!((end[0].cos() + 1.0).abs() < 0.05, "theta_T = {}", end[0]);
 }
 
-/// The emitted `gauss_newton` (the diagonal weight scaling rows) is the trait's `J' W J` with
-/// the dense `W`: the same gradient and Hessians, computed here from the residual Jacobians
-/// and `weight`.
+/// `gauss_newton` on the emitted diagonal weight (`weight_diagonal`: rows scaled) is `J' W J`
+/// with the dense `W`: the same gradient and Hessians, computed here from the residual
+/// Jacobians and `weight`.
 #[test]
 fn gauss_newton_is_the_dense_weights_product() {
     let tracking = Track::new(Tracking {

@@ -126,6 +126,14 @@ pub trait StageResidual<const NX: usize, const NU: usize, const NR: usize>:
     /// The weight `W_t` (symmetric positive semidefinite).
     fn weight(&self, t: usize) -> SMatrix<f64, NR, NR>;
 
+    /// `W_t`'s diagonal where `W_t` is diagonal, else `None` (the default). With it
+    /// [`StageResidual::gauss_newton`] scales the residual's rows instead of multiplying by
+    /// the dense `W_t` (27 rows made that product most of a 7-DoF arm's Gauss-Newton cost).
+    /// `#[costate::model]`'s residual costs, whose weights are per row, give it.
+    fn weight_diagonal(&self, _t: usize) -> Option<SVector<f64, NR>> {
+        None
+    }
+
     /// The cost, with `d` holding its gradient and the Gauss-Newton Hessian
     /// (`lxx = rx' W rx`, `lux = ru' W rx`, `luu = ru' W ru`). Allocates nothing.
     fn gauss_newton(
@@ -138,10 +146,17 @@ pub trait StageResidual<const NX: usize, const NU: usize, const NR: usize>:
         let mut rx = SMatrix::<f64, NR, NX>::zeros();
         let mut ru = SMatrix::<f64, NR, NU>::zeros();
         let r = self.residual_jacobians(t, x, u, &mut rx, &mut ru);
-        let w = self.weight(t);
-        let wr = w * r;
-        let wrx = w * rx;
-        let wru = w * ru;
+        let (wr, wrx, wru) = match self.weight_diagonal(t) {
+            Some(w) => (
+                r.component_mul(&w),
+                scale_rows(&rx, &w),
+                scale_rows(&ru, &w),
+            ),
+            None => {
+                let w = self.weight(t);
+                (w * r, w * rx, w * ru)
+            }
+        };
         d.lx = rx.tr_mul(&wr);
         d.lu = ru.tr_mul(&wr);
         d.lxx = rx.tr_mul(&wrx);
@@ -166,16 +181,39 @@ pub trait TerminalResidual<const NX: usize, const NR: usize>: TerminalCost<NX> {
     /// The weight `W` (symmetric positive semidefinite).
     fn weight(&self) -> SMatrix<f64, NR, NR>;
 
+    /// `W`'s diagonal where `W` is diagonal, else `None` (the default), as
+    /// [`StageResidual::weight_diagonal`].
+    fn weight_diagonal(&self) -> Option<SVector<f64, NR>> {
+        None
+    }
+
     /// The cost, with `d` holding its gradient and the Gauss-Newton Hessian `rx' W rx`.
     fn gauss_newton(&self, x: &SVector<f64, NX>, d: &mut TerminalDerivatives<NX>) -> f64 {
         let mut rx = SMatrix::<f64, NR, NX>::zeros();
         let r = self.residual_jacobian(x, &mut rx);
-        let w = self.weight();
-        let wr = w * r;
+        let (wr, wrx) = match self.weight_diagonal() {
+            Some(w) => (r.component_mul(&w), scale_rows(&rx, &w)),
+            None => {
+                let w = self.weight();
+                (w * r, w * rx)
+            }
+        };
         d.lx = rx.tr_mul(&wr);
-        d.lxx = rx.tr_mul(&(w * rx));
+        d.lxx = rx.tr_mul(&wrx);
         0.5 * r.dot(&wr)
     }
+}
+
+/// `diag(w) m`: row `i` of `m` times `w_i`.
+fn scale_rows<const R: usize, const C: usize>(
+    m: &SMatrix<f64, R, C>,
+    w: &SVector<f64, R>,
+) -> SMatrix<f64, R, C> {
+    let mut scaled = *m;
+    for i in 0..R {
+        scaled.row_mut(i).scale_mut(w[i]);
+    }
+    scaled
 }
 
 /// The quadratic tracking cost
