@@ -14,7 +14,7 @@
 use std::hint::black_box;
 use std::time::Duration;
 
-use costate::ddp::{Method, MultiplierStart, Options, Problem, Solver};
+use costate::ddp::{Fixed, Method, MultiplierStart, Options, Problem, Solver};
 use costate::model::Dynamics;
 use costate::mpc::{ConstrainedMpc, Mpc};
 use costate::nalgebra::{SVector, vector};
@@ -81,6 +81,15 @@ fn chain7(c: &mut Criterion) {
             })
         });
     }
+    // the same DDP in a workspace that keeps no stage sensitivities (`Fixed`'s default), so
+    // each lambda-Hessian runs the RK4 forward sweep again: what keeping them saves
+    let mut recomputing = Box::new(Solver::<14, 7, Fixed<{ CHAIN7_HORIZON + 1 }>>::fixed());
+    g.bench_function("ddp_recomputed", |b| {
+        b.iter(|| {
+            let sol = reach.solve(&mut *recomputing, Method::Ddp, &options);
+            black_box(sol.map(|s| s.cost).unwrap_or(f64::NAN))
+        })
+    });
     g.finish();
 }
 

@@ -4,7 +4,8 @@
 //! example builds the solver, its options and the solve call itself, which is its lesson.
 
 use costate::ddp::{
-    AlOptions, DdpError, Method, MultiplierStart, Options, Problem, Solution, Solver, WarmStart,
+    AlOptions, DdpError, Method, MultiplierStart, Options, Problem, Solution, Solver, Storage,
+    WarmStart,
 };
 use costate::hjb::policy_iteration::InputCost;
 use costate::learn::{self, LearnedIlqr};
@@ -51,9 +52,9 @@ impl<M, C, T, const NX: usize, const NU: usize> Ocp<M, C, T, NX, NU> {
     }
 
     /// One solve by `method` from [`Ocp::x0`] and [`Ocp::guess`].
-    pub fn solve(
+    pub fn solve<S: Storage>(
         &self,
-        solver: &mut Solver<NX, NU>,
+        solver: &mut Solver<NX, NU, S>,
         method: Method,
         options: &Options,
     ) -> Result<Solution, DdpError>

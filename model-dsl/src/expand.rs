@@ -801,6 +801,8 @@ struct TraitFamily {
     names: bool,
     /// Further items of the first-order trait's implementation.
     first_items: TokenStream,
+    /// Further items of the second-order trait's implementation.
+    second_items: TokenStream,
 }
 
 impl TraitFamily {
@@ -816,6 +818,7 @@ impl TraitFamily {
             weight: "lambda",
             names: true,
             first_items: TokenStream::new(),
+            second_items: TokenStream::new(),
         }
     }
 
@@ -836,6 +839,7 @@ impl TraitFamily {
             weight: "mu",
             names: false,
             first_items: TokenStream::new(),
+            second_items: TokenStream::new(),
         }
     }
 }
@@ -868,14 +872,19 @@ fn trait_impls(
             const CONTROL_NAMES: [&'static str; #nu_l] = [#(#control),*];
         }
     });
-    let first_items = &family.first_items;
+    let (first_items, second_items) = (&family.first_items, &family.second_items);
+    // the methods are thin (a kernel call, or an integrator's sweep around the ODE's kernels):
+    // inlined into the solvers' sweeps, which run in the CPU's widest build, so are the
+    // sweeps' own products
     let mut out = quote! {
         impl #first<#nx_l, #nu_l> for #ty {
             #names
             #first_items
+            #[inline(always)]
             fn #f_value(&self, x: &#na::SVector<f64, #nx_l>, u: &#na::SVector<f64, #nu_l>) -> #na::SVector<f64, #nx_l> {
                 #value
             }
+            #[inline(always)]
             fn #f_jacobians(
                 &self,
                 x: &#na::SVector<f64, #nx_l>,
@@ -887,6 +896,7 @@ fn trait_impls(
             }
         }
         impl #second<#nx_l, #nu_l> for #ty {
+            #[inline(always)]
             fn #f_hessian(
                 &self,
                 x: &#na::SVector<f64, #nx_l>,
@@ -898,6 +908,7 @@ fn trait_impls(
             ) {
                 #hessian
             }
+            #second_items
         }
     };
     if np > 0 {
@@ -994,13 +1005,39 @@ fn stage_impls(
         quote!(#scheme.lambda_hessian(self, #dt, x, u, lambda, hxx, hux, huu);),
         quote!(#scheme.parameter_jacobian(self, #dt, x, u, fp);),
     ];
-    out.extend(trait_impls(
-        model,
-        ty,
-        sizes,
-        &TraitFamily::dynamics(),
-        through_stages,
-    ));
+    let mut discrete = TraitFamily::dynamics();
+    // what DDP's derivative pass leaves for its backward pass (`StageSensitivities`)
+    let (na, nx, nu) = (quote!(__costate::nalgebra), lit(sizes.0), lit(sizes.1));
+    discrete.second_items = quote! {
+        fn keeps_stage_sensitivities(&self) -> bool {
+            #scheme.keeps_sensitivities(self)
+        }
+        #[inline(always)]
+        fn linearize_keeping(
+            &self,
+            x: &#na::SVector<f64, #nx>,
+            u: &#na::SVector<f64, #nu>,
+            fx: &mut #na::SMatrix<f64, #nx, #nx>,
+            fu: &mut #na::SMatrix<f64, #nx, #nu>,
+            kept: &mut #ode::StageSensitivities<#nx, #nu>,
+        ) -> #na::SVector<f64, #nx> {
+            #scheme.linearize_keeping(self, #dt, x, u, fx, fu, kept)
+        }
+        #[inline(always)]
+        fn lambda_hessian_kept(
+            &self,
+            x: &#na::SVector<f64, #nx>,
+            u: &#na::SVector<f64, #nu>,
+            lambda: &#na::SVector<f64, #nx>,
+            kept: &#ode::StageSensitivities<#nx, #nu>,
+            hxx: &mut #na::SMatrix<f64, #nx, #nx>,
+            hux: &mut #na::SMatrix<f64, #nu, #nx>,
+            huu: &mut #na::SMatrix<f64, #nu, #nu>,
+        ) {
+            #scheme.lambda_hessian_kept(self, #dt, x, u, lambda, kept, hxx, hux, huu);
+        }
+    };
+    out.extend(trait_impls(model, ty, sizes, &discrete, through_stages));
     out
 }
 

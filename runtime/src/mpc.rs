@@ -401,7 +401,9 @@ impl<const NX: usize, const NU: usize> Mpc<NX, NU, Heap> {
     }
 }
 
-impl<const NX: usize, const NU: usize, const KNOTS: usize> Mpc<NX, NU, Fixed<KNOTS>> {
+impl<const NX: usize, const NU: usize, const KNOTS: usize, const KEPT: usize>
+    Mpc<NX, NU, Fixed<KNOTS, KEPT>>
+{
     /// [`Mpc::new`] inline for `KNOTS` knots, horizon `T = KNOTS - 1` (see [`Solver::fixed`]):
     /// no allocation, for `no_std` targets.
     pub fn fixed(method: Method, options: Options) -> Self {
@@ -645,8 +647,14 @@ impl<const NX: usize, const NU: usize, const NC: usize, const NCT: usize>
     }
 }
 
-impl<const NX: usize, const NU: usize, const NC: usize, const NCT: usize, const KNOTS: usize>
-    ConstrainedMpc<NX, NU, NC, NCT, Fixed<KNOTS>>
+impl<
+    const NX: usize,
+    const NU: usize,
+    const NC: usize,
+    const NCT: usize,
+    const KNOTS: usize,
+    const KEPT: usize,
+> ConstrainedMpc<NX, NU, NC, NCT, Fixed<KNOTS, KEPT>>
 {
     /// [`ConstrainedMpc::new`] inline for `KNOTS` knots, horizon `T = KNOTS - 1`: no
     /// allocation, for `no_std` targets.

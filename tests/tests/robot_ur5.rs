@@ -7,7 +7,7 @@
 //! `computeGeneralizedGravity`), the emitted limits against the URDF's, and a DDP solve that
 //! brings the end effector to a target.
 
-use costate::ddp::{Method, Options, Problem, Solver, WarmStart};
+use costate::ddp::{Options, Problem, Solver, WarmStart};
 use costate::model::ode::{Integrator, Ode, SecondOrderOde};
 use costate::model::{Dynamics, StageCost, TerminalCost, check};
 use costate::nalgebra::SMatrix;
@@ -194,9 +194,10 @@ fn derivatives_match_differences_of_the_plain_step() {
 /// DDP from rest under gravity brings `ee_link` to a reachable target (the position at
 /// another configuration) in half a second: within 5 mm, slowed below 0.5 rad/s (the
 /// terminal cost weighs the speed far less than the miss).
-#[test]
-fn ddp_reaches_an_end_effector_target() {
-    const T: usize = 50;
+/// Horizon, start and end-effector target of the DDP reach.
+const REACH_HORIZON: usize = 50;
+
+fn reach_start_and_task() -> (SVector<f64, 12>, Reach) {
     let x0 = State {
         q: [0.0, -1.2, 1.2, -1.5, -1.5, 0.0],
         v: [0.0; 6],
@@ -210,18 +211,33 @@ fn ddp_reaches_an_end_effector_target() {
         target: robot_ur5::frame_position(ee, &goal),
         ..Reach::default()
     };
-    let model = Ur5::default();
-    let mut solver = Solver::<12, 6>::new(T);
-    let us = vec![SVector::<f64, 6>::zeros(); T];
-    let solution = solver
-        .solve(
-            Method::Ddp,
-            &Problem::new(&model, &Running::new(reach), &Arrive::new(reach)),
-            &x0.to_vector(),
+    (x0.to_vector(), reach)
+}
+
+/// The reach by DDP from zero torques on `model`, in `solver`.
+fn solve_reach<M, S>(model: &M, solver: &mut Solver<12, 6, S>) -> costate::ddp::Solution
+where
+    M: costate::model::SecondOrderDynamics<12, 6>,
+    S: costate::ddp::Storage,
+{
+    let (x0, reach) = reach_start_and_task();
+    let us = vec![SVector::<f64, 6>::zeros(); REACH_HORIZON];
+    solver
+        .ddp(
+            &Problem::new(model, &Running::new(reach), &Arrive::new(reach)),
+            &x0,
             WarmStart::Controls(&us),
             &Options::default(),
         )
-        .expect("a solve");
+        .expect("a solve")
+}
+
+#[test]
+fn ddp_reaches_an_end_effector_target() {
+    let (_, reach) = reach_start_and_task();
+    let ee = Frame::named("ee_link").expect("a frame");
+    let mut solver = Solver::<12, 6>::new(REACH_HORIZON);
+    let solution = solve_reach(&Ur5::default(), &mut solver);
     assert!(solution.converged(), "{solution:?}");
     let last = State::from_vector(solver.states().last().expect("T + 1 states"));
     let at = robot_ur5::frame_position(ee, &last);
@@ -239,6 +255,79 @@ fn ddp_reaches_an_end_effector_target() {
         "DDP: {} iterations, cost {}, ee_link {miss} m from the target, {speed} rad/s",
         solution.iterations, solution.cost
     );
+}
+
+/// The UR5 with only the required methods of the dynamics traits: DDP computes each
+/// lambda-Hessian's forward sweep again instead of keeping the derivative pass's.
+struct Recomputing<'a>(&'a Ur5);
+
+impl Dynamics<12, 6> for Recomputing<'_> {
+    fn step(&self, x: &SVector<f64, 12>, u: &SVector<f64, 6>) -> SVector<f64, 12> {
+        self.0.step(x, u)
+    }
+
+    fn linearize(
+        &self,
+        x: &SVector<f64, 12>,
+        u: &SVector<f64, 6>,
+        fx: &mut SMatrix<f64, 12, 12>,
+        fu: &mut SMatrix<f64, 12, 6>,
+    ) -> SVector<f64, 12> {
+        self.0.linearize(x, u, fx, fu)
+    }
+}
+
+impl costate::model::SecondOrderDynamics<12, 6> for Recomputing<'_> {
+    fn lambda_hessian(
+        &self,
+        x: &SVector<f64, 12>,
+        u: &SVector<f64, 6>,
+        lambda: &SVector<f64, 12>,
+        hxx: &mut SMatrix<f64, 12, 12>,
+        hux: &mut SMatrix<f64, 6, 12>,
+        huu: &mut SMatrix<f64, 6, 6>,
+    ) {
+        costate::model::SecondOrderDynamics::lambda_hessian(self.0, x, u, lambda, hxx, hux, huu);
+    }
+}
+
+/// DDP on the RK4 robot keeps each knot's stage sensitivities from the derivative pass for
+/// the backward pass's lambda-Hessians (on the heap, and inline where `Fixed`'s second
+/// capacity covers the horizon): the same solve, to the bit, as the one that computes them
+/// again at every lambda-Hessian, and again through the regularisation retries.
+#[test]
+fn ddp_keeps_the_stage_sensitivities_to_the_same_bits() {
+    use costate::ddp::Fixed;
+    use costate::model::SecondOrderDynamics;
+    let model = Ur5::default();
+    assert!(model.keeps_stage_sensitivities());
+    assert!(!Recomputing(&model).keeps_stage_sensitivities());
+    let mut kept = Solver::<12, 6>::new(REACH_HORIZON);
+    let mut recomputed = Solver::<12, 6>::new(REACH_HORIZON);
+    let a = solve_reach(&model, &mut kept);
+    let b = solve_reach(&Recomputing(&model), &mut recomputed);
+    assert!(a.converged() && a.iterations > 3, "{a:?}");
+    assert_eq!(format!("{a:?}"), format!("{b:?}"));
+    assert_eq!(kept.states(), recomputed.states());
+    assert_eq!(kept.controls(), recomputed.controls());
+    // inline: 51 knots kept (a megabyte: on a thread with room for it), and none (the
+    // default) computes them again
+    let (xs, us) = (kept.states().to_vec(), kept.controls().to_vec());
+    std::thread::Builder::new()
+        .stack_size(64 << 20)
+        .spawn(move || {
+            let mut inline = Solver::<12, 6, Fixed<51, 51>>::fixed();
+            let c = solve_reach(&model, &mut inline);
+            assert_eq!(format!("{a:?}"), format!("{c:?}"));
+            assert_eq!((inline.states(), inline.controls()), (&xs[..], &us[..]));
+            let mut bare = Solver::<12, 6, Fixed<51>>::fixed();
+            let d = solve_reach(&model, &mut bare);
+            assert_eq!(format!("{a:?}"), format!("{d:?}"));
+            assert_eq!((bare.states(), bare.controls()), (&xs[..], &us[..]));
+        })
+        .expect("a thread")
+        .join()
+        .expect("the same solves inline");
 }
 
 /// `frame_rotation` is Pinocchio's `oMf` rotation, `frame_velocity` its `getFrameVelocity(..,

@@ -669,8 +669,14 @@ impl<const NX: usize, const NU: usize, const NC: usize, const NCT: usize>
     }
 }
 
-impl<const NX: usize, const NU: usize, const NC: usize, const NCT: usize, const KNOTS: usize>
-    AlSolver<NX, NU, NC, NCT, Fixed<KNOTS>>
+impl<
+    const NX: usize,
+    const NU: usize,
+    const NC: usize,
+    const NCT: usize,
+    const KNOTS: usize,
+    const KEPT: usize,
+> AlSolver<NX, NU, NC, NCT, Fixed<KNOTS, KEPT>>
 {
     /// A workspace inline for `KNOTS` knots, horizon `T = KNOTS - 1` (see [`Solver::fixed`]):
     /// no allocation.
@@ -679,8 +685,14 @@ impl<const NX: usize, const NU: usize, const NC: usize, const NCT: usize, const 
     }
 }
 
-impl<const NX: usize, const NU: usize, const NC: usize, const NCT: usize, const KNOTS: usize>
-    Default for AlSolver<NX, NU, NC, NCT, Fixed<KNOTS>>
+impl<
+    const NX: usize,
+    const NU: usize,
+    const NC: usize,
+    const NCT: usize,
+    const KNOTS: usize,
+    const KEPT: usize,
+> Default for AlSolver<NX, NU, NC, NCT, Fixed<KNOTS, KEPT>>
 {
     fn default() -> Self {
         Self::fixed()

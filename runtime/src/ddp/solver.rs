@@ -14,6 +14,7 @@ use super::report::{
 #[cfg(feature = "std")]
 use super::storage::Heap;
 use super::storage::{Fixed, IterationRecord, Storage};
+use crate::model::ode::StageSensitivities;
 use crate::model::{
     Dynamics, MaybeSecondOrder, SecondOrderDynamics, StageCost, StageDerivatives, TerminalCost,
     TerminalDerivatives,
@@ -111,14 +112,31 @@ trait Curvature<const NX: usize, const NU: usize, M> {
     /// Whether [`Curvature::add`] adds anything (DDP), so that a Gauss-Newton fallback differs.
     const SECOND_ORDER: bool;
 
+    /// Whether [`Curvature::linearize`] keeps stage sensitivities for [`Curvature::add`].
+    fn keeps(&self, m: &M) -> bool;
+
+    /// The step and its Jacobians at `(x, u)`, keeping in `kept` (where given) what `add`
+    /// will use at the same point.
+    fn linearize(
+        &self,
+        m: &M,
+        x: &SVector<f64, NX>,
+        u: &SVector<f64, NU>,
+        fx: &mut SMatrix<f64, NX, NX>,
+        fu: &mut SMatrix<f64, NX, NU>,
+        kept: Option<&mut StageSensitivities<NX, NU>>,
+    ) -> SVector<f64, NX>;
+
     /// Adds the Hessian blocks of `lambda' F` at `(x, u)` to the `Q` blocks (`Q_ux` as its
-    /// transpose `Q_xu`, the layout of [`knot`]).
+    /// transpose `Q_xu`, the layout of [`knot`]), from what `linearize` kept where given.
+    #[allow(clippy::too_many_arguments)]
     fn add(
         &self,
         m: &M,
         x: &SVector<f64, NX>,
         u: &SVector<f64, NU>,
         lambda: &SVector<f64, NX>,
+        kept: Option<&StageSensitivities<NX, NU>>,
         qxx: &mut SMatrix<f64, NX, NX>,
         qxu: &mut SMatrix<f64, NX, NU>,
         quu: &mut SMatrix<f64, NU, NU>,
@@ -128,8 +146,25 @@ trait Curvature<const NX: usize, const NU: usize, M> {
 /// iLQR: first-order dynamics.
 struct FirstOrder;
 
-impl<const NX: usize, const NU: usize, M> Curvature<NX, NU, M> for FirstOrder {
+impl<const NX: usize, const NU: usize, M: Dynamics<NX, NU>> Curvature<NX, NU, M> for FirstOrder {
     const SECOND_ORDER: bool = false;
+
+    fn keeps(&self, _: &M) -> bool {
+        false
+    }
+
+    #[inline(always)]
+    fn linearize(
+        &self,
+        m: &M,
+        x: &SVector<f64, NX>,
+        u: &SVector<f64, NU>,
+        fx: &mut SMatrix<f64, NX, NX>,
+        fu: &mut SMatrix<f64, NX, NU>,
+        _: Option<&mut StageSensitivities<NX, NU>>,
+    ) -> SVector<f64, NX> {
+        m.linearize(x, u, fx, fu)
+    }
 
     #[inline(always)]
     fn add(
@@ -138,6 +173,7 @@ impl<const NX: usize, const NU: usize, M> Curvature<NX, NU, M> for FirstOrder {
         _: &SVector<f64, NX>,
         _: &SVector<f64, NU>,
         _: &SVector<f64, NX>,
+        _: Option<&StageSensitivities<NX, NU>>,
         _: &mut SMatrix<f64, NX, NX>,
         _: &mut SMatrix<f64, NX, NU>,
         _: &mut SMatrix<f64, NU, NU>,
@@ -153,6 +189,26 @@ impl<const NX: usize, const NU: usize, M: SecondOrderDynamics<NX, NU>> Curvature
 {
     const SECOND_ORDER: bool = true;
 
+    fn keeps(&self, m: &M) -> bool {
+        m.keeps_stage_sensitivities()
+    }
+
+    #[inline(always)]
+    fn linearize(
+        &self,
+        m: &M,
+        x: &SVector<f64, NX>,
+        u: &SVector<f64, NU>,
+        fx: &mut SMatrix<f64, NX, NX>,
+        fu: &mut SMatrix<f64, NX, NU>,
+        kept: Option<&mut StageSensitivities<NX, NU>>,
+    ) -> SVector<f64, NX> {
+        match kept {
+            Some(kept) => m.linearize_keeping(x, u, fx, fu, kept),
+            None => m.linearize(x, u, fx, fu),
+        }
+    }
+
     #[inline(always)]
     fn add(
         &self,
@@ -160,15 +216,48 @@ impl<const NX: usize, const NU: usize, M: SecondOrderDynamics<NX, NU>> Curvature
         x: &SVector<f64, NX>,
         u: &SVector<f64, NU>,
         lambda: &SVector<f64, NX>,
+        kept: Option<&StageSensitivities<NX, NU>>,
         qxx: &mut SMatrix<f64, NX, NX>,
         qxu: &mut SMatrix<f64, NX, NU>,
         quu: &mut SMatrix<f64, NU, NU>,
     ) {
         let (mut hxx, mut hux, mut huu) = (SMatrix::zeros(), SMatrix::zeros(), SMatrix::zeros());
-        m.lambda_hessian(x, u, lambda, &mut hxx, &mut hux, &mut huu);
+        match kept {
+            Some(kept) => m.lambda_hessian_kept(x, u, lambda, kept, &mut hxx, &mut hux, &mut huu),
+            None => m.lambda_hessian(x, u, lambda, &mut hxx, &mut hux, &mut huu),
+        }
         *qxx += hxx;
         *qxu += hux.transpose();
         *quu += huu;
+    }
+}
+
+/// The curvature term at one knot, for the backward kernel: a struct rather than a closure so
+/// that `add` (with the lambda-Hessian's sweep, which the models' methods inline) is inlined
+/// into the kernel's vectorised build, where a closure was left out of line at the baseline.
+struct KnotCurvature<'a, H, M, const NX: usize, const NU: usize> {
+    /// `None` where the term does not apply (iLQR's step).
+    curvature: Option<&'a H>,
+    m: &'a M,
+    x: &'a SVector<f64, NX>,
+    u: &'a SVector<f64, NU>,
+    kept: Option<&'a StageSensitivities<NX, NU>>,
+}
+
+impl<H: Curvature<NX, NU, M>, M, const NX: usize, const NU: usize> knot::AddCurvature<NX, NU>
+    for KnotCurvature<'_, H, M, NX, NU>
+{
+    #[inline(always)]
+    fn add(
+        self,
+        lambda: &SVector<f64, NX>,
+        qxx: &mut SMatrix<f64, NX, NX>,
+        qxu: &mut SMatrix<f64, NX, NU>,
+        quu: &mut SMatrix<f64, NU, NU>,
+    ) {
+        if let Some(c) = self.curvature {
+            c.add(self.m, self.x, self.u, lambda, self.kept, qxx, qxu, quu);
+        }
     }
 }
 
@@ -251,6 +340,11 @@ pub struct Solver<
     vx: S::Buf<SVector<f64, NX>>,
     vxx: S::Buf<SMatrix<f64, NX, NX>>,
     clamped: S::Buf<[bool; NU]>,
+    /// Each knot's stage sensitivities from the derivative pass, for the lambda-Hessians of
+    /// the backward passes (DDP on a model that keeps them; built at its first such solve).
+    kept: S::Kept<StageSensitivities<NX, NU>>,
+    /// Whether the solve under way keeps them.
+    keeping: bool,
     /// [`Options::regularize_value_hessian`] of the solve under way.
     regularize_value: bool,
     log: S::Log<IterationLog>,
@@ -277,7 +371,9 @@ impl<const NX: usize, const NU: usize> Solver<NX, NU, Heap> {
     }
 }
 
-impl<const NX: usize, const NU: usize, const KNOTS: usize> Solver<NX, NU, Fixed<KNOTS>> {
+impl<const NX: usize, const NU: usize, const KNOTS: usize, const KEPT: usize>
+    Solver<NX, NU, Fixed<KNOTS, KEPT>>
+{
     /// A workspace inline for `KNOTS` knots: horizon `T = KNOTS - 1` (`Solver::<4, 1,
     /// Fixed<51>>::fixed()` solves over 50 controls). No allocation; `KNOTS < 2` leaves no
     /// control, which a solve reports as [`DdpError::EmptyHorizon`].
@@ -286,8 +382,8 @@ impl<const NX: usize, const NU: usize, const KNOTS: usize> Solver<NX, NU, Fixed<
     }
 }
 
-impl<const NX: usize, const NU: usize, const KNOTS: usize> Default
-    for Solver<NX, NU, Fixed<KNOTS>>
+impl<const NX: usize, const NU: usize, const KNOTS: usize, const KEPT: usize> Default
+    for Solver<NX, NU, Fixed<KNOTS, KEPT>>
 {
     fn default() -> Self {
         Self::fixed()
@@ -314,6 +410,8 @@ impl<const NX: usize, const NU: usize, S: Storage> Solver<NX, NU, S> {
             vx: S::buffer(n + 1, SVector::zeros()),
             vxx: S::buffer(n + 1, SMatrix::zeros()),
             clamped: S::buffer(n, [false; NU]),
+            kept: S::kept(0, StageSensitivities::default()),
+            keeping: false,
             regularize_value: false,
             log: Default::default(),
             profile: Profile::default(),
@@ -596,6 +694,7 @@ impl<const NX: usize, const NU: usize, S: Storage> Solver<NX, NU, S> {
         self.validate(&p.bounds, x0, &warm, options)?;
         self.regularize_value = options.regularize_value_hessian;
         let n = self.horizon();
+        self.keeping = curvature.keeps(p.dynamics) && self.keep_sensitivities(n);
         self.log.start(if options.log {
             options.max_iterations
         } else {
@@ -668,7 +767,7 @@ impl<const NX: usize, const NU: usize, S: Storage> Solver<NX, NU, S> {
         }
         for iteration in 0..=options.max_iterations {
             let clock = Stopwatch::start();
-            let derivatives = self.derivatives(p, x0, feasible);
+            let derivatives = self.derivatives(p, x0, feasible, curvature);
             self.profile.derivatives += clock.elapsed();
             self.profile.derivative_passes += 1;
             if let Err((what, knot)) = derivatives {
@@ -889,6 +988,15 @@ impl<const NX: usize, const NU: usize, S: Storage> Solver<NX, NU, S> {
         feasible && !self.shared_jacobians
     }
 
+    /// Whether the kept buffer holds a record for each of the `n` knots, built now if it
+    /// does not ([`Heap`]: at the first solve that keeps; [`Fixed`]: up to its `KEPT`).
+    fn keep_sensitivities(&mut self, n: usize) -> bool {
+        if self.kept.len() != n {
+            self.kept = S::kept(n, StageSensitivities::default());
+        }
+        self.kept.len() == n
+    }
+
     /// Derivatives of the model and the costs along the trajectory, and the gaps (unless the
     /// trajectory is a rollout, whose gaps are zero by construction). Constant Jacobians
     /// ([`Dynamics::constant_jacobians`]) and constant cost Hessians
@@ -896,16 +1004,18 @@ impl<const NX: usize, const NU: usize, S: Storage> Solver<NX, NU, S> {
     /// all: the same numbers as a sweep that writes them everywhere, without copying them
     /// `T` times an iteration.
     #[inline(always)]
-    fn derivatives<M, C, T>(
+    fn derivatives<M, C, T, H>(
         &mut self,
         p: &Problem<'_, M, C, T, NU>,
         x0: &SVector<f64, NX>,
         feasible: bool,
+        curvature: &H,
     ) -> Result<(), (Quantity, usize)>
     where
         M: Dynamics<NX, NU>,
         C: StageCost<NX, NU>,
         T: TerminalCost<NX>,
+        H: Curvature<NX, NU, M>,
     {
         let n = self.horizon();
         let finite = |s: &[f64]| s.iter().all(|v| v.is_finite());
@@ -917,7 +1027,9 @@ impl<const NX: usize, const NU: usize, S: Storage> Solver<NX, NU, S> {
         for t in 0..n {
             let (x, u) = (&self.xs[t], &self.us[t]);
             if t == 0 || !self.shared_jacobians {
-                let next = p.dynamics.linearize(x, u, &mut self.fx[t], &mut self.fu[t]);
+                let kept = self.keeping.then(|| &mut self.kept[t]);
+                let next =
+                    curvature.linearize(p.dynamics, x, u, &mut self.fx[t], &mut self.fu[t], kept);
                 if !(finite(next.as_slice())
                     && finite(self.fx[t].as_slice())
                     && finite(self.fu[t].as_slice()))
@@ -1020,18 +1132,16 @@ impl<const NX: usize, const NU: usize, S: Storage> Solver<NX, NU, S> {
                 mu,
                 bounds: p.bounds.as_ref().map(|b| (b, &self.us[t])),
             };
-            let (x, u) = (&self.xs[t], &self.us[t]);
             // DDP's second-order term only once the gaps are closed: along an inconsistent
             // trajectory v+ is no multiplier of a feasible point, and it can be large enough
             // (V_xx grows backwards through unstable dynamics) that `lambda' F_uu` keeps
             // Q_uu indefinite for every regularisation; meanwhile the step is iLQR's
-            let add = |lambda: &SVector<f64, NX>,
-                       qxx: &mut SMatrix<f64, NX, NX>,
-                       qxu: &mut SMatrix<f64, NX, NU>,
-                       quu: &mut SMatrix<f64, NU, NU>| {
-                if second_order {
-                    curvature.add(p.dynamics, x, u, lambda, qxx, qxu, quu);
-                }
+            let add = KnotCurvature {
+                curvature: second_order.then_some(curvature),
+                m: p.dynamics,
+                x: &self.xs[t],
+                u: &self.us[t],
+                kept: self.keeping.then(|| &self.kept[t]),
             };
             let output = KnotOutput {
                 vx: &mut vx[t],

@@ -25,8 +25,16 @@ pub trait Storage: sealed::Sealed + Debug + Clone {
     /// The per-iteration log of a solve, of entries `E`.
     type Log<E: Copy + Debug>: IterationRecord<E>;
 
+    /// A buffer of knots that only some models need (DDP's kept
+    /// [`StageSensitivities`](crate::model::ode::StageSensitivities)), built when a solve first
+    /// asks for one: of any length on the heap, of [`Fixed`]'s second capacity inline.
+    type Kept<T: Copy + Debug>: Deref<Target = [T]> + DerefMut + Clone + Debug;
+
     /// A buffer of `len` copies of `value` (at most the storage's capacity, for [`Fixed`]).
     fn buffer<T: Copy + Debug>(len: usize, value: T) -> Self::Buf<T>;
+
+    /// A kept buffer of `len` copies of `value` (at most `KEPT` of them, for [`Fixed`]).
+    fn kept<T: Copy + Debug>(len: usize, value: T) -> Self::Kept<T>;
 }
 
 /// What a solve does with its log entries `E` (by default [`IterationLog`]s).
@@ -52,8 +60,13 @@ impl sealed::Sealed for Heap {}
 impl Storage for Heap {
     type Buf<T: Copy + Debug> = Vec<T>;
     type Log<E: Copy + Debug> = Vec<E>;
+    type Kept<T: Copy + Debug> = Vec<T>;
 
     fn buffer<T: Copy + Debug>(len: usize, value: T) -> Vec<T> {
+        vec![value; len]
+    }
+
+    fn kept<T: Copy + Debug>(len: usize, value: T) -> Vec<T> {
         vec![value; len]
     }
 }
@@ -86,20 +99,29 @@ impl<E: Copy + Debug> IterationRecord<E> for Vec<E> {
 /// controls). No allocation, so it works without `std` and `alloc`; the workspace is a plain
 /// value the caller places (on the stack, in a `static`, inside its own struct). The log keeps
 /// the last iteration only ([`LastIteration`]).
+///
+/// `KEPT` (0 unless given) is the capacity of the buffers only some models use: DDP on a model
+/// integrated through several stages at run time keeps each knot's stage sensitivities for
+/// its backward pass ([`crate::model::SecondOrderDynamics::keeps_stage_sensitivities`]) where
+/// `KEPT` covers the horizon (`Fixed<51, 51>`), and computes them again otherwise, with the
+/// same results. They are `12 NX^2 + 8 NX NU + 8 NX` numbers a knot, so the choice is memory
+/// against time.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub struct Fixed<const KNOTS: usize>;
+pub struct Fixed<const KNOTS: usize, const KEPT: usize = 0>;
 
-impl<const KNOTS: usize> sealed::Sealed for Fixed<KNOTS> {}
+impl<const KNOTS: usize, const KEPT: usize> sealed::Sealed for Fixed<KNOTS, KEPT> {}
 
-impl<const KNOTS: usize> Storage for Fixed<KNOTS> {
+impl<const KNOTS: usize, const KEPT: usize> Storage for Fixed<KNOTS, KEPT> {
     type Buf<T: Copy + Debug> = FixedBuf<T, KNOTS>;
     type Log<E: Copy + Debug> = LastIteration<E>;
+    type Kept<T: Copy + Debug> = FixedBuf<T, KEPT>;
 
     fn buffer<T: Copy + Debug>(len: usize, value: T) -> FixedBuf<T, KNOTS> {
-        FixedBuf {
-            items: [value; KNOTS],
-            len: len.min(KNOTS),
-        }
+        FixedBuf::new(len, value)
+    }
+
+    fn kept<T: Copy + Debug>(len: usize, value: T) -> FixedBuf<T, KEPT> {
+        FixedBuf::new(len, value)
     }
 }
 
@@ -109,6 +131,16 @@ impl<const KNOTS: usize> Storage for Fixed<KNOTS> {
 pub struct FixedBuf<T, const N: usize> {
     items: [T; N],
     len: usize,
+}
+
+impl<T: Copy, const N: usize> FixedBuf<T, N> {
+    /// `len` copies of `value` in use, capped at the capacity `N`.
+    fn new(len: usize, value: T) -> Self {
+        Self {
+            items: [value; N],
+            len: len.min(N),
+        }
+    }
 }
 
 impl<T, const N: usize> Deref for FixedBuf<T, N> {
@@ -165,6 +197,10 @@ mod tests {
         // a longer request is capped at the capacity, not a panic
         assert_eq!(<Fixed<3> as Storage>::buffer(7, 0u8).len(), 3);
         assert_eq!(&*<Heap as Storage>::buffer(2, 7u8), &[7, 7]);
+        // kept buffers: none inline unless asked for, capped at their own capacity
+        assert!(<Fixed<5> as Storage>::kept(4, 1u8).is_empty());
+        assert_eq!(<Fixed<5, 3> as Storage>::kept(4, 1u8).len(), 3);
+        assert_eq!(&*<Heap as Storage>::kept(2, 7u8), &[7, 7]);
     }
 
     #[test]

@@ -4,6 +4,7 @@
 use nalgebra::{SMatrix, SVector};
 
 use super::Parameters;
+use super::ode::StageSensitivities;
 use super::products::mul;
 
 /// A discrete-time map `x+ = F(x, u)` with its Jacobians: what every trajectory solver needs.
@@ -73,6 +74,47 @@ pub trait SecondOrderDynamics<const NX: usize, const NU: usize>: Dynamics<NX, NU
         hux: &mut SMatrix<f64, NU, NX>,
         huu: &mut SMatrix<f64, NU, NU>,
     );
+
+    /// Whether [`SecondOrderDynamics::linearize_keeping`] keeps what
+    /// [`SecondOrderDynamics::lambda_hessian_kept`] can reuse (`false` by default): the
+    /// solvers then keep a [`StageSensitivities`] per knot. Models integrated through more
+    /// than one stage at run time say `true` ([`super::ode::Discretised`], and
+    /// `#[costate::model]`'s `derivatives = stages` with RK4).
+    fn keeps_stage_sensitivities(&self) -> bool {
+        false
+    }
+
+    /// [`Dynamics::linearize`], leaving in `kept` what the lambda-Hessian at the same `(x,
+    /// u)` would compute again. By default `linearize`, keeping nothing.
+    fn linearize_keeping(
+        &self,
+        x: &SVector<f64, NX>,
+        u: &SVector<f64, NU>,
+        fx: &mut SMatrix<f64, NX, NX>,
+        fu: &mut SMatrix<f64, NX, NU>,
+        kept: &mut StageSensitivities<NX, NU>,
+    ) -> SVector<f64, NX> {
+        let _ = kept;
+        self.linearize(x, u, fx, fu)
+    }
+
+    /// [`SecondOrderDynamics::lambda_hessian`] from what [`SecondOrderDynamics::linearize_keeping`]
+    /// left in `kept`: the same results, whether or not `kept` holds this `(x, u)` (it is
+    /// computed again where it does not). By default `lambda_hessian`.
+    #[allow(clippy::too_many_arguments)]
+    fn lambda_hessian_kept(
+        &self,
+        x: &SVector<f64, NX>,
+        u: &SVector<f64, NU>,
+        lambda: &SVector<f64, NX>,
+        kept: &StageSensitivities<NX, NU>,
+        hxx: &mut SMatrix<f64, NX, NX>,
+        hux: &mut SMatrix<f64, NU, NX>,
+        huu: &mut SMatrix<f64, NU, NU>,
+    ) {
+        let _ = kept;
+        self.lambda_hessian(x, u, lambda, hxx, hux, huu);
+    }
 }
 
 /// Dynamics that depend on run-time parameters `p` (masses, lengths, gains), with the

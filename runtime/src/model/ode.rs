@@ -38,6 +38,12 @@
 //!   Checked against central differences of `linearize` in this module's tests.
 //! - **Parameters**: `P_i = d x_i / dp = dt sum_{j<i} a_ij dk_j/dp`, `dk_i/dp = f_x(x_i) P_i +
 //!   f_p(x_i)`, `dF/dp = dt sum_i b_i dk_i/dp`.
+//! - **Kept sweeps**: DDP asks for the Jacobians of every knot in its derivative pass and for
+//!   the lambda-Hessians in its backward passes, at the same points. [`Integrator::linearize_keeping`]
+//!   leaves the forward sweep in a [`StageSensitivities`] and [`Integrator::lambda_hessian_kept`]
+//!   starts from it, so the backward pass runs only the adjoints and the Hessian kernels (on
+//!   the 7-link chain's RK4 a backward pass takes 2.4 ms instead of 3.2; `cargo bench -p
+//!   costate-examples --bench solvers -- chain7`, `ddp` against `ddp_recomputed`).
 //!
 //! # Cost, and when to prefer it
 //!
@@ -106,6 +112,7 @@
 
 use nalgebra::{SMatrix, SVector};
 
+use super::products::{add_product, add_product_lower, tr_mul};
 use super::{Dynamics, Parameters, ParametricDynamics, SecondOrderDynamics};
 
 /// A continuous model `xdot = f(x, u)` with its Jacobians: what the integrators of this
@@ -290,6 +297,7 @@ impl Coefficient {
     }
 
     /// `acc += dt c * m`, row `r` scaled by the positions' or the velocities' value.
+    #[inline(always)]
     fn add_scaled<const R: usize, const C: usize>(
         self,
         dt: f64,
@@ -338,6 +346,7 @@ impl Integrator {
     }
 
     /// The next state of one step `dt` from `(x, u)`.
+    #[inline(always)]
     pub fn step<O: Ode<NX, NU>, const NX: usize, const NU: usize>(
         self,
         ode: &O,
@@ -361,6 +370,7 @@ impl Integrator {
 
     /// The next state and, written into `fx`, `fu`, the exact Jacobians of the step, by
     /// forward sensitivities through the stages.
+    #[inline(always)]
     pub fn linearize<O: Ode<NX, NU>, const NX: usize, const NU: usize>(
         self,
         ode: &O,
@@ -373,8 +383,60 @@ impl Integrator {
         if self.is_one_stage(ode) {
             return mechanical::linearize(ode, dt, x, u, fx, fu);
         }
+        self.sweep_linearize(ode, dt, x, u, fx, fu, &mut Forward::new())
+    }
+
+    /// Whether [`Integrator::linearize_keeping`] keeps anything for
+    /// [`Integrator::lambda_hessian_kept`]: a scheme of more than one stage (RK4, and
+    /// semi-implicit Euler on an ODE whose position rates are not its velocities). A
+    /// single stage's Hessian needs nothing beyond `(x, u)`.
+    pub fn keeps_sensitivities<O: Ode<NX, NU>, const NX: usize, const NU: usize>(
+        self,
+        ode: &O,
+    ) -> bool {
+        self.stages() > 1 && !self.is_one_stage(ode)
+    }
+
+    /// [`Integrator::linearize`], the forward sweep written into `kept` for
+    /// [`Integrator::lambda_hessian_kept`] at the same `(x, u)` (where the scheme
+    /// [keeps](Integrator::keeps_sensitivities) one; `kept` is emptied otherwise). The same
+    /// operations, so the same results.
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    pub fn linearize_keeping<O: Ode<NX, NU>, const NX: usize, const NU: usize>(
+        self,
+        ode: &O,
+        dt: f64,
+        x: &SVector<f64, NX>,
+        u: &SVector<f64, NU>,
+        fx: &mut SMatrix<f64, NX, NX>,
+        fu: &mut SMatrix<f64, NX, NU>,
+        kept: &mut StageSensitivities<NX, NU>,
+    ) -> SVector<f64, NX> {
+        if !self.keeps_sensitivities(ode) {
+            kept.stages = 0;
+            return self.linearize(ode, dt, x, u, fx, fu);
+        }
+        let next = self.sweep_linearize(ode, dt, x, u, fx, fu, &mut kept.sweep);
+        kept.u = *u;
+        kept.stages = self.stages();
+        next
+    }
+
+    /// The step and its Jacobians from the forward sweep, written into `sweep`.
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    fn sweep_linearize<O: Ode<NX, NU>, const NX: usize, const NU: usize>(
+        self,
+        ode: &O,
+        dt: f64,
+        x: &SVector<f64, NX>,
+        u: &SVector<f64, NU>,
+        fx: &mut SMatrix<f64, NX, NX>,
+        fu: &mut SMatrix<f64, NX, NU>,
+        sweep: &mut Forward<NX, NU>,
+    ) -> SVector<f64, NX> {
         let t = self.tableau();
-        let mut sweep = Forward::<NX, NU>::new();
         let mut next = *x;
         fx.fill_with_identity();
         fu.fill(0.0);
@@ -390,6 +452,7 @@ impl Integrator {
     /// Every entry of the blocks `hxx`, `hux`, `huu` of the Hessian of `lambda' F(x, u)`:
     /// forward sensitivities, the stages' adjoints `mu_i` backwards, and `sum_i T_i' H_i T_i`
     /// (see the module docs).
+    #[inline(always)]
     pub fn lambda_hessian<O: SecondOrderOde<NX, NU>, const NX: usize, const NU: usize>(
         self,
         ode: &O,
@@ -410,6 +473,49 @@ impl Integrator {
         for i in 0..t.stages {
             sweep.stage(ode, t, i, dt, x, u);
         }
+        self.sweep_lambda_hessian(ode, dt, &sweep, u, lambda, hxx, hux, huu);
+    }
+
+    /// [`Integrator::lambda_hessian`] from the forward sweep that
+    /// [`Integrator::linearize_keeping`] left in `kept`, where it was left at this `(x, u)`
+    /// (bit for bit) by this scheme; otherwise the sweep is computed again. Either way the
+    /// same operations on the same numbers: the same results as `lambda_hessian`.
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    pub fn lambda_hessian_kept<O: SecondOrderOde<NX, NU>, const NX: usize, const NU: usize>(
+        self,
+        ode: &O,
+        dt: f64,
+        x: &SVector<f64, NX>,
+        u: &SVector<f64, NU>,
+        lambda: &SVector<f64, NX>,
+        kept: &StageSensitivities<NX, NU>,
+        hxx: &mut SMatrix<f64, NX, NX>,
+        hux: &mut SMatrix<f64, NU, NX>,
+        huu: &mut SMatrix<f64, NU, NU>,
+    ) {
+        if self.keeps_sensitivities(ode) && kept.holds(self.stages(), x, u) {
+            self.sweep_lambda_hessian(ode, dt, &kept.sweep, u, lambda, hxx, hux, huu);
+        } else {
+            self.lambda_hessian(ode, dt, x, u, lambda, hxx, hux, huu);
+        }
+    }
+
+    /// The stages' adjoints backwards and `sum_i T_i' H_i T_i`, from the forward sweep.
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    fn sweep_lambda_hessian<O: SecondOrderOde<NX, NU>, const NX: usize, const NU: usize>(
+        self,
+        ode: &O,
+        dt: f64,
+        sweep: &Forward<NX, NU>,
+        u: &SVector<f64, NU>,
+        lambda: &SVector<f64, NX>,
+        hxx: &mut SMatrix<f64, NX, NX>,
+        hux: &mut SMatrix<f64, NU, NX>,
+        huu: &mut SMatrix<f64, NU, NU>,
+    ) {
+        let t = self.tableau();
         hxx.fill(0.0);
         hux.fill(0.0);
         huu.fill(0.0);
@@ -428,7 +534,7 @@ impl Integrator {
                     t.a[j][i].add_scaled(dt, &g[j], &mut mu);
                 }
             }
-            g[i] = sweep.fx[i].tr_mul(&mu);
+            g[i] = tr_mul(&sweep.fx[i], &mu);
             ode.rate_lambda_hessian(&sweep.x[i], u, &mu, &mut sxx, &mut sux, &mut suu);
             if i == 0 {
                 // T_1 = [I 0; 0 I]
@@ -439,16 +545,18 @@ impl Integrator {
             }
             let (s, su) = (&sweep.sx[i], &sweep.su[i]);
             // with T = [S Su; 0 I]: xx = S'H S, ux = Su'H S + Hux S,
-            // uu = Su'H Su + Su'Hux' + Hux Su + Huu
-            let hs = sxx * s;
-            hxx.gemm_tr(1.0, s, &hs, 1.0);
-            let hux_s = sux * s;
-            hux.gemm_tr(1.0, su, &hs, 1.0);
-            *hux += hux_s;
-            let mut b = sxx * su;
-            b += sux.transpose();
-            huu.gemm_tr(1.0, su, &b, 1.0);
-            huu.gemm(1.0, &sux, su, 1.0);
+            // uu = Su'H Su + Su'Hux' + Hux Su + Huu; the symmetric blocks' lower triangles
+            // only, and the transposed factors copied so every product is axpys
+            let (st, sut) = (s.transpose(), su.transpose());
+            let mut hs = SMatrix::<f64, NX, NX>::zeros();
+            add_product(&mut hs, &sxx, s);
+            add_product_lower(hxx, &st, &hs);
+            add_product(hux, &sut, &hs);
+            add_product(hux, &sux, s);
+            let mut b = sux.transpose();
+            add_product(&mut b, &sxx, su);
+            add_product_lower(huu, &sut, &b);
+            add_product_lower(huu, &sux, su);
             *huu += suu;
         }
         // the products round the two triangles differently: keep the lower one in both, as
@@ -507,6 +615,7 @@ mod mechanical {
     use super::{Ode, SecondOrderOde, mirror_lower};
 
     /// `(q + dt v+, v+)` from the rate `k = f(x, u)`.
+    #[inline(always)]
     pub(super) fn step<const NX: usize>(
         dt: f64,
         x: &SVector<f64, NX>,
@@ -525,6 +634,7 @@ mod mechanical {
 
     /// The step and its Jacobians: the velocity rows `[0 I] + dt f_v'`, then the position
     /// rows `[I 0] + dt` (the velocity rows).
+    #[inline(always)]
     pub(super) fn linearize<O: Ode<NX, NU>, const NX: usize, const NU: usize>(
         ode: &O,
         dt: f64,
@@ -559,6 +669,7 @@ mod mechanical {
 
     /// The Hessian of `lambda' F`: that of `mu' f` at `(x, u)` for the velocities' adjoint
     /// `mu_v = dt lambda_v + dt (dt lambda_q)` (the positions' rows of `mu` are zero).
+    #[inline(always)]
     pub(super) fn lambda_hessian<O: SecondOrderOde<NX, NU>, const NX: usize, const NU: usize>(
         ode: &O,
         dt: f64,
@@ -590,6 +701,7 @@ fn mirror_lower<const N: usize>(m: &mut SMatrix<f64, N, N>) {
 }
 
 /// `x_i = x + dt sum_{j<i} a_ij k_j`.
+#[inline(always)]
 fn stage_state<const NX: usize>(
     t: &Tableau,
     i: usize,
@@ -608,6 +720,7 @@ fn stage_state<const NX: usize>(
 
 /// The forward sweep's record of each stage: state, rate, `f_x` there, the sensitivities
 /// `S_i = d x_i / dx`, `Su_i = d x_i / du` of the stage state and `dk_i/dx`, `dk_i/du`.
+#[derive(Debug, Clone, Copy)]
 struct Forward<const NX: usize, const NU: usize> {
     x: [SVector<f64, NX>; MAX_STAGES],
     k: [SVector<f64, NX>; MAX_STAGES],
@@ -632,6 +745,7 @@ impl<const NX: usize, const NU: usize> Forward<NX, NU> {
     }
 
     /// Stage `i`, from the stages before it.
+    #[inline(always)]
     fn stage<O: Ode<NX, NU>>(
         &mut self,
         ode: &O,
@@ -658,11 +772,51 @@ impl<const NX: usize, const NU: usize> Forward<NX, NU> {
                 a.add_scaled(dt, &self.ku[j], &mut su);
             }
         }
-        self.kx[i] = self.fx[i] * sx;
+        self.kx[i] = SMatrix::zeros();
+        add_product(&mut self.kx[i], &self.fx[i], &sx);
         self.ku[i] = fu;
-        self.ku[i].gemm(1.0, &self.fx[i], &su, 1.0);
+        add_product(&mut self.ku[i], &self.fx[i], &su);
         self.sx[i] = sx;
         self.su[i] = su;
+    }
+}
+
+/// What a multi-stage [`Integrator::linearize_keeping`] computed on its way and the
+/// lambda-Hessian at the same `(x, u)` needs again: each stage's state, the rate's Jacobian
+/// there and the stage state's sensitivities. DDP computes the Jacobians of every knot in its
+/// derivative pass and the lambda-Hessians in the backward pass (the multiplier is known only
+/// there, and again at every regularisation retry); with one of these per knot
+/// ([`crate::model::SecondOrderDynamics::linearize_keeping`]) the backward pass does not run
+/// the forward sweep again, whose rate Jacobians are about half of a lambda-Hessian's time on
+/// an RK4 model. It holds `12 NX^2 + 8 NX NU + 8 NX` numbers (four stages' states, rates,
+/// Jacobians and sensitivities); empty (`Default`) until a sweep is kept.
+#[derive(Debug, Clone, Copy)]
+pub struct StageSensitivities<const NX: usize, const NU: usize> {
+    sweep: Forward<NX, NU>,
+    u: SVector<f64, NU>,
+    /// The stages of the scheme that wrote the sweep; 0 while empty.
+    stages: usize,
+}
+
+impl<const NX: usize, const NU: usize> Default for StageSensitivities<NX, NU> {
+    fn default() -> Self {
+        Self {
+            sweep: Forward::new(),
+            u: SVector::zeros(),
+            stages: 0,
+        }
+    }
+}
+
+impl<const NX: usize, const NU: usize> StageSensitivities<NX, NU> {
+    /// Whether this is a sweep of `stages` stages from exactly `(x, u)` (the first stage's
+    /// state is `x` itself): compared bit for bit, so a kept sweep is used only where it is
+    /// the one a new sweep would compute.
+    fn holds(&self, stages: usize, x: &SVector<f64, NX>, u: &SVector<f64, NU>) -> bool {
+        let same = |a: &[f64], b: &[f64]| a.iter().zip(b).all(|(p, q)| p.to_bits() == q.to_bits());
+        self.stages == stages
+            && same(self.sweep.x[0].as_slice(), x.as_slice())
+            && same(self.u.as_slice(), u.as_slice())
     }
 }
 
@@ -708,6 +862,36 @@ impl<O: SecondOrderOde<NX, NU>, const NX: usize, const NU: usize> SecondOrderDyn
     ) {
         self.integrator
             .lambda_hessian(&self.ode, self.dt, x, u, lambda, hxx, hux, huu);
+    }
+
+    fn keeps_stage_sensitivities(&self) -> bool {
+        self.integrator.keeps_sensitivities(&self.ode)
+    }
+
+    fn linearize_keeping(
+        &self,
+        x: &SVector<f64, NX>,
+        u: &SVector<f64, NU>,
+        fx: &mut SMatrix<f64, NX, NX>,
+        fu: &mut SMatrix<f64, NX, NU>,
+        kept: &mut StageSensitivities<NX, NU>,
+    ) -> SVector<f64, NX> {
+        self.integrator
+            .linearize_keeping(&self.ode, self.dt, x, u, fx, fu, kept)
+    }
+
+    fn lambda_hessian_kept(
+        &self,
+        x: &SVector<f64, NX>,
+        u: &SVector<f64, NU>,
+        lambda: &SVector<f64, NX>,
+        kept: &StageSensitivities<NX, NU>,
+        hxx: &mut SMatrix<f64, NX, NX>,
+        hux: &mut SMatrix<f64, NU, NX>,
+        huu: &mut SMatrix<f64, NU, NU>,
+    ) {
+        self.integrator
+            .lambda_hessian_kept(&self.ode, self.dt, x, u, lambda, kept, hxx, hux, huu);
     }
 }
 
@@ -903,6 +1087,66 @@ mod tests {
                 assert!(hxx == hxx.transpose() && huu == huu.transpose());
                 let r = check::parameters(&model, &x, &u, &opts).unwrap();
                 assert!(r.ensure(1e-7).is_ok(), "{integrator:?}: {r}");
+            }
+        }
+    }
+
+    /// What `linearize_keeping` keeps gives `lambda_hessian_kept` the bits of `lambda_hessian`,
+    /// and a record of another point, of another scheme or none at all is not used (the
+    /// sweep is computed again, so the result is the same).
+    #[test]
+    fn kept_sweeps_give_the_same_bits_and_only_where_they_hold() {
+        let ode = Curved { c: 9.81 };
+        let dt = 0.3;
+        let blocks = || (SMatrix::zeros(), SMatrix::zeros(), SMatrix::zeros());
+        for integrator in [
+            Integrator::Euler,
+            Integrator::SemiImplicitEuler,
+            Integrator::Rk4,
+        ] {
+            assert_eq!(
+                integrator.keeps_sensitivities(&ode),
+                integrator != Integrator::Euler
+            );
+            let mut other = StageSensitivities::default();
+            let (x1, u1): (SVector<f64, 4>, SVector<f64, 2>) =
+                (POINTS[1].0.into(), POINTS[1].1.into());
+            let (mut fx, mut fu) = (SMatrix::zeros(), SMatrix::zeros());
+            integrator.linearize_keeping(
+                &ode,
+                dt,
+                &x1.into(),
+                &u1.into(),
+                &mut fx,
+                &mut fu,
+                &mut other,
+            );
+            for (x, u, l) in POINTS {
+                let (x, u, l) = (x.into(), u.into(), l.into());
+                let (mut gx, mut gu) = (SMatrix::zeros(), SMatrix::zeros());
+                let mut kept = StageSensitivities::default();
+                let next =
+                    integrator.linearize_keeping(&ode, dt, &x, &u, &mut fx, &mut fu, &mut kept);
+                assert_eq!(
+                    next,
+                    integrator.linearize(&ode, dt, &x, &u, &mut gx, &mut gu)
+                );
+                assert_eq!((fx, fu), (gx, gu));
+                let (mut hxx, mut hux, mut huu) = blocks();
+                integrator.lambda_hessian(&ode, dt, &x, &u, &l, &mut hxx, &mut hux, &mut huu);
+                let expected = (hxx, hux, huu);
+                for record in [&kept, &other, &StageSensitivities::default()] {
+                    let (mut hxx, mut hux, mut huu) = blocks();
+                    integrator.lambda_hessian_kept(
+                        &ode, dt, &x, &u, &l, record, &mut hxx, &mut hux, &mut huu,
+                    );
+                    assert_eq!((hxx, hux, huu), expected, "{integrator:?}");
+                }
+                let held = kept.holds(integrator.stages(), &x, &u);
+                assert_eq!(held, integrator.keeps_sensitivities(&ode), "{integrator:?}");
+                assert!(!other.holds(integrator.stages(), &x, &u) || x == x1);
+                // another scheme's record of the same point is not this scheme's sweep
+                assert!(!kept.holds(integrator.stages() + 1, &x, &u));
             }
         }
     }

@@ -1,7 +1,8 @@
 //! The fixed-size matrix-vector products of the linear models and quadratic costs, as loops
 //! that inline: nalgebra's `Matrix * Vector` at these sizes is an out-of-line call, which the
 //! solver's sweeps (compiled for the CPU's vector width, `simd::Isa::vectorize`) cannot
-//! vectorise; inlined there, the same products run on the build's vectors.
+//! vectorise; inlined there, the same products run on the build's vectors. The integrators'
+//! sensitivity sweeps (`ode`) form their matrix products here for the same reason.
 
 use nalgebra::{SMatrix, SVector};
 
@@ -38,6 +39,39 @@ pub(crate) fn tr_mul<const R: usize, const C: usize>(
 #[inline(always)]
 pub(crate) fn dot<const N: usize>(x: &SVector<f64, N>, y: &SVector<f64, N>) -> f64 {
     dot_slices(&x.data.0[0], &y.data.0[0])
+}
+
+/// `C += A B`, as axpys down the columns (`C[:, j] += A[:, k] B_kj`), which vectorise.
+#[inline(always)]
+pub(crate) fn add_product<const R: usize, const K: usize, const C: usize>(
+    c: &mut SMatrix<f64, R, C>,
+    a: &SMatrix<f64, R, K>,
+    b: &SMatrix<f64, K, C>,
+) {
+    for (cj, bj) in c.data.0.iter_mut().zip(&b.data.0) {
+        for (ak, &bkj) in a.data.0.iter().zip(bj) {
+            for (cij, &aik) in cj.iter_mut().zip(ak) {
+                *cij += aik * bkj;
+            }
+        }
+    }
+}
+
+/// The lower triangle (`i >= j`) of `C += A B`, for a symmetric result whose upper triangle
+/// is copied from it afterwards: half the work of [`add_product`].
+#[inline(always)]
+pub(crate) fn add_product_lower<const N: usize, const K: usize>(
+    c: &mut SMatrix<f64, N, N>,
+    a: &SMatrix<f64, N, K>,
+    b: &SMatrix<f64, K, N>,
+) {
+    for (j, (cj, bj)) in c.data.0.iter_mut().zip(&b.data.0).enumerate() {
+        for (ak, &bkj) in a.data.0.iter().zip(bj) {
+            for (cij, &aik) in cj[j..].iter_mut().zip(&ak[j..]) {
+                *cij += aik * bkj;
+            }
+        }
+    }
 }
 
 #[inline(always)]
