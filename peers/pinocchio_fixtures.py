@@ -88,6 +88,33 @@ BRANCHED = """<?xml version="1.0"?>
   <joint name="tool_joint" type="fixed"><origin xyz="0 0 0.2" rpy="0 0 1.0"/><parent link="e"/><child link="tool"/></joint>
 </robot>
 """
+# a small tree for the DSL's robot tests (its expansion snapshot, the payload, the no_std build):
+# a revolute joint with damping and friction, a prismatic joint with damping, unaligned
+# placements and a fixed joint carrying the tool's mass and frame; written by this script
+SLIDER = """<?xml version="1.0"?>
+<!-- slider: a small synthetic tree written by peers/pinocchio_fixtures.py (public domain). -->
+<robot name="slider">
+  <link name="base"><inertial><mass value="2"/><inertia ixx="0.1" ixy="0" ixz="0" iyy="0.1" iyz="0" izz="0.1"/></inertial></link>
+  <link name="arm"><inertial><origin xyz="0.2 0 0.05" rpy="0 0.1 0"/><mass value="1.5"/><inertia ixx="0.01" ixy="0.001" ixz="0" iyy="0.03" iyz="0" izz="0.025"/></inertial></link>
+  <link name="carriage"><inertial><origin xyz="0 0.02 -0.05"/><mass value="0.6"/><inertia ixx="0.004" ixy="0" ixz="0.0005" iyy="0.003" iyz="0" izz="0.002"/></inertial></link>
+  <link name="tool"><inertial><origin xyz="0 0 0.03"/><mass value="0.2"/><inertia ixx="0.0002" ixy="0" ixz="0" iyy="0.0002" iyz="0" izz="0.0001"/></inertial></link>
+  <joint name="shoulder" type="revolute"><origin xyz="0 0 0.3"/><parent link="base"/><child link="arm"/><axis xyz="0 1 0"/><limit lower="-2" upper="2" effort="40" velocity="3"/><dynamics damping="0.05" friction="0.02"/></joint>
+  <joint name="slide" type="prismatic"><origin xyz="0.4 0 0" rpy="0 0 0.2"/><parent link="arm"/><child link="carriage"/><axis xyz="1 0 0"/><limit lower="-0.1" upper="0.2" effort="80" velocity="0.5"/><dynamics damping="0.5"/></joint>
+  <joint name="tool_joint" type="fixed"><origin xyz="0.05 0 -0.1" rpy="0.3 0 0.5"/><parent link="carriage"/><child link="tool"/></joint>
+</robot>
+"""
+SYNTHETIC = {"branched": BRANCHED, "slider": SLIDER}
+# robots added after the first fixtures draw their states from a generator of their own
+# (SEED + k), so adding one never moves another's states
+OWN_SEED = {"slider": 1}
+# a payload (point mass, centre of mass in the frame's coordinates) at a named frame, for the
+# DSL's `#[robot(.., payload = "frame")]`: Pinocchio's model with the body appended to the
+# frame's parent joint (`appendBodyToJoint` at the frame's placement), `<name>_payload.json`,
+# each with a generator of its own (SEED + k)
+PAYLOADS = {
+    "panda": ("panda_hand_tcp", 0.75, [0.01, -0.02, 0.05], 2),
+    "slider": ("tool", 0.5, [0.02, -0.01, 0.04], 3),
+}
 # the mimic pair of panda's hand, made rigid (see the module docs)
 MADE_FIXED = {"panda": {"panda_finger_joint1", "panda_finger_joint2"}}
 SEED = 19
@@ -263,6 +290,46 @@ def states_of(model, n, rng):
     return out
 
 
+def payload_states(model, n, rng):
+    """RNEA, M(q) and ABA at `n` seeded states (as `states_of` draws them)."""
+    data = model.createData()
+    lo, hi = model.lowerPositionLimit, model.upperPositionLimit
+    out = []
+    for _ in range(n):
+        q = rng.uniform(lo, hi)
+        v, a, tau = (rng.standard_normal(model.nv) for _ in range(3))
+        out.append(
+            {
+                "q": q.tolist(),
+                "v": v.tolist(),
+                "a": a.tolist(),
+                "tau": tau.tolist(),
+                "rnea": pin.rnea(model, data, q, v, a).tolist(),
+                "mass": sym(pin.crba(model, data, q)).tolist(),
+                "aba": pin.aba(model, data, q, v, tau).tolist(),
+            }
+        )
+    return out
+
+
+def payload_fixture(name, urdf, states):
+    frame, mass, com, seed = PAYLOADS[name]
+    model = pin.buildModelFromUrdf(urdf)
+    f = model.frames[model.getFrameId(frame)]
+    # a point mass: no rotational inertia about its own centre
+    body = pin.Inertia(mass, np.array(com), np.zeros((3, 3)))
+    model.appendBodyToJoint(f.parentJoint, body, f.placement)
+    return {
+        "robot": name,
+        "pinocchio": pin.__version__,
+        "frame": frame,
+        "mass": mass,
+        "com": com,
+        "gravity": model.gravity.linear.tolist(),
+        "states": payload_states(model, states, np.random.default_rng(SEED + seed)),
+    }
+
+
 def main():
     here = os.path.dirname(os.path.abspath(__file__))
     default_out = os.path.join(here, "..", "codegen", "tests", "fixtures", "robots")
@@ -270,10 +337,13 @@ def main():
     ap.add_argument("--states", type=int, default=20)
     ap.add_argument("--out", default=default_out)
     ap.add_argument("--no-urdf", action="store_true", help="read the committed URDFs, write none")
+    ap.add_argument("--only", nargs="+", help="write these robots' files alone")
     args = ap.parse_args()
     os.makedirs(args.out, exist_ok=True)
     rng = np.random.default_rng(SEED)
-    for name, rel in [*ROBOTS.items(), ("branched", None)]:
+    for name, rel in [*ROBOTS.items(), *((n, None) for n in SYNTHETIC)]:
+        if args.only and name not in args.only:
+            continue
         local = name in NOT_COMMITTED
         if local and os.path.abspath(args.out) == os.path.abspath(default_out):
             print(f"{name}: not committed (licence); written only with --out DIR")
@@ -282,7 +352,7 @@ def main():
         if not args.no_urdf:
             with open(urdf, "w") as f:
                 if rel is None:
-                    f.write(BRANCHED)
+                    f.write(SYNTHETIC[name])
                 else:
                     f.write(stripped_urdf(name, os.path.join(robots_dir(), rel)))
         model = pin.buildModelFromUrdf(urdf)
@@ -292,12 +362,21 @@ def main():
             "pinocchio": pin.__version__,
             "gravity": model.gravity.linear.tolist(),
             "tree": tree_of(model),
-            "states": states_of(model, args.states, rng),
+            "states": states_of(
+                model,
+                args.states,
+                np.random.default_rng(SEED + OWN_SEED[name]) if name in OWN_SEED else rng,
+            ),
         }
         path = os.path.join(args.out, f"{name}.json")
         with open(path, "w") as f:
             json.dump(fixture, f, separators=(",", ":"))
         print(f"{name}: nq {model.nq}, {model.nframes} frames, {args.states} states -> {path}")
+        if name in PAYLOADS:
+            path = os.path.join(args.out, f"{name}_payload.json")
+            with open(path, "w") as f:
+                json.dump(payload_fixture(name, urdf, args.states), f, separators=(",", ":"))
+            print(f"{name}: payload at {PAYLOADS[name][0]} -> {path}")
 
 
 if __name__ == "__main__":

@@ -47,6 +47,9 @@ fn committed(name: &str) -> Value {
         "panda" => include_str!("fixtures/robots/panda.json"),
         "ur5" => include_str!("fixtures/robots/ur5.json"),
         "branched" => include_str!("fixtures/robots/branched.json"),
+        "slider" => include_str!("fixtures/robots/slider.json"),
+        "panda_payload" => include_str!("fixtures/robots/panda_payload.json"),
+        "slider_payload" => include_str!("fixtures/robots/slider_payload.json"),
         _ => unreachable!("no fixture {name}"),
     };
     serde_json::from_str(text).expect("fixture is JSON")
@@ -389,6 +392,83 @@ fn talos_left_arm_matches_pinocchio() {
 #[test]
 fn branched_tree_matches_pinocchio() {
     check_all(&committed("branched"));
+}
+
+/// The small tree of the DSL's robot tests (`slider.urdf`): a revolute joint, a prismatic one
+/// and a fixed tool.
+#[test]
+fn slider_matches_pinocchio() {
+    check_all(&committed("slider"));
+}
+
+/// A payload at a named frame (`RigidBody::add_payload`, mass and centre of mass symbols, as
+/// the DSL's run-time parameters are) against Pinocchio's model with that point mass appended
+/// to the frame's parent joint (`appendBodyToJoint` at the frame's placement,
+/// `<robot>_payload.json` of `peers/pinocchio_fixtures.py`): RNEA, `M(q)` and ABA at its 20
+/// states, on panda (`panda_hand_tcp`) and the slider (`tool`); the same model with the
+/// mass set to zero is the robot without payload, Pinocchio's plain fixture.
+#[test]
+fn payload_matches_pinocchio() {
+    for name in ["panda", "slider"] {
+        let (fixture, payload) = (committed(name), committed(&format!("{name}_payload")));
+        let tree = tree_of(&fixture);
+        let g = Graph::new();
+        let mut s = setup(&g, &tree, &fixture);
+        let (mass, com) = (g.symbol("mass"), g.symbols("com", 3));
+        let frame = payload["frame"].as_str().expect("a frame");
+        s.robot
+            .add_payload(frame, mass, [com[0], com[1], com[2]])
+            .expect("a frame of the tree");
+        let mut outputs = s.robot.rnea(&s.u).expect("fits");
+        outputs.extend(s.robot.crba().to_matrix().entries());
+        outputs.extend(s.robot.aba(&s.u).expect("fits"));
+        let tape = g
+            .tape(&outputs, &[&inputs(&s)[..], &[mass], &com].concat())
+            .expect("a tape");
+        let n = tree.dof();
+        let parameters = [
+            &[payload["mass"].as_f64().expect("mass")][..],
+            &floats(&payload["com"]),
+        ]
+        .concat();
+        let check = |state: &Value, parameters: &[f64], context: &str| {
+            let mut at = state_floats(state, ["q", "v", "a"]);
+            at.extend(parameters);
+            let values = tape.eval(&at).expect("fits");
+            close(
+                &values[..n],
+                &floats(&state["rnea"]),
+                &format!("{context} rnea"),
+            );
+            close(
+                &values[n..n + n * n],
+                &floats(&state["mass"]),
+                &format!("{context} mass"),
+            );
+            let mut at = state_floats(state, ["q", "v", "tau"]);
+            at.extend(parameters);
+            let values = tape.eval(&at).expect("fits");
+            close(
+                &values[n + n * n..],
+                &floats(&state["aba"]),
+                &format!("{context} aba"),
+            );
+        };
+        let states = payload["states"].as_array().expect("states");
+        assert_eq!(states.len(), 20);
+        for (k, state) in states.iter().enumerate() {
+            check(state, &parameters, &format!("{name} payload state {k}"));
+        }
+        // without its mass the payload is gone, wherever its centre
+        for (k, state) in fixture["states"]
+            .as_array()
+            .expect("states")
+            .iter()
+            .enumerate()
+        {
+            check(state, &[0.0, 0.3, -0.2, 0.1], &format!("{name} state {k}"));
+        }
+    }
 }
 
 #[test]

@@ -528,6 +528,76 @@ fn robot_expansion_has_no_errors_and_no_panicking_constructs() {
     );
 }
 
+const ROBOT_SLIDER: &str = include_str!("../../tests/src/models/robot_slider.rs");
+
+/// The robot's plain twins that are the same tokens for every URDF (`robot.rs`'s `items`):
+/// their bodies are elided in the snapshot, their signatures kept.
+const URDF_INDEPENDENT: [&str; 4] = [
+    "orientation_error",
+    "orientation_distance",
+    "placement_error",
+    "placement_log",
+];
+
+/// The stable structure of `text` (a robot's expansion), for its snapshot: the `kernels`
+/// module keeps each kernel's dispatching fn and drops its `_fused` and `_plain` variants
+/// (the straight-line arithmetic, hundreds of lines per kernel for even a small robot, which
+/// the op counts in the kept docs and `*_OPS` consts summarise and the derivative tests
+/// check), and the plain twins that do not depend on the URDF ([`URDF_INDEPENDENT`]) have
+/// their bodies replaced by `elided!(statements)`, their count. Everything else is what
+/// review should see change.
+fn robot_structure(text: &str) -> String {
+    fn elide(f: &mut syn::ItemFn) {
+        let n = f.block.stmts.len();
+        f.block = syn::parse_quote!({ elided!(#n) });
+    }
+    fn kernels(items: &mut Vec<syn::Item>) {
+        items.retain(|item| {
+            !matches!(item, syn::Item::Fn(f) if {
+                let name = f.sig.ident.to_string();
+                name.ends_with("_fused") || name.ends_with("_plain")
+            })
+        });
+        for item in items {
+            if let syn::Item::Mod(m) = item {
+                kernels(&mut m.content.as_mut().expect("inline").1);
+            }
+        }
+    }
+    let mut file: syn::File = syn::parse_str(text).expect("an expansion parses");
+    for item in &mut file.items {
+        let syn::Item::Mod(model) = item else {
+            continue;
+        };
+        for item in &mut model.content.as_mut().expect("inline").1 {
+            match item {
+                syn::Item::Mod(m) if m.ident == "kernels" => {
+                    kernels(&mut m.content.as_mut().expect("inline").1);
+                }
+                syn::Item::Fn(f)
+                    if URDF_INDEPENDENT.contains(&f.sig.ident.to_string().as_str()) =>
+                {
+                    elide(f);
+                }
+                _ => {}
+            }
+        }
+    }
+    prettyplease::unparse(&file)
+}
+
+/// The expansion of a small robot (`tests/src/models/robot_slider.rs`: a revolute, a prismatic
+/// and a fixed joint), its stable structure (`robot_structure`: the kernels' arithmetic left out) and the
+/// machine's path of the URDF written as `$CARGO_MANIFEST_DIR`: the state, control and params
+/// the URDF gives, the generalised forces, the emitted constants, frames and plain twins, the
+/// kernels' signatures and op counts, the trait impls.
+#[cfg(feature = "std")]
+#[test]
+fn robot_slider_expansion() {
+    let text = expanded(ROBOT_SLIDER).replace(env!("CARGO_MANIFEST_DIR"), "$CARGO_MANIFEST_DIR");
+    insta::assert_snapshot!(robot_structure(&text));
+}
+
 /// The expansion times of the UR5 (6 DoF) and the Panda (7 DoF) declared from their URDFs,
 /// with the reach costs of `tests/src/models/robot_ur5.rs`, stage mode with second-order terms,
 /// and of the UR5 with a cost that reads no frame (what the dynamics alone take)

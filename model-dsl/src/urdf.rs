@@ -408,7 +408,7 @@ mod tests {
     /// Then `M(q)` at the first fixture state, through the engine, end to end.
     #[test]
     fn urdf_trees_match_pinocchio() {
-        for name in ["panda", "ur5", "branched"] {
+        for name in ["panda", "ur5", "branched", "slider"] {
             matches_pinocchio(&robots_dir(), name);
         }
     }
