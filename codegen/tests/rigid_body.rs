@@ -1,6 +1,7 @@
 //! The rigid-body engine (`costate_codegen::rigid`) against Pinocchio 4.0.0 on arms of
 //! example-robot-data 6.0.0 (panda with its hand rigid, ur5; talos_left_arm in the ignored
-//! tests, see below) and a synthetic branched tree (`branched`): the fixtures
+//! tests, see below), a synthetic branched tree (`branched`) and the small tree of the DSL's
+//! robot tests (`slider`): the fixtures
 //! `fixtures/robots/<name>.json` of `peers/pinocchio_fixtures.py` hold Pinocchio's model of the
 //! committed URDF (`fixtures/robots/<name>.urdf`) and, at 20 seeded random states, every
 //! frame's placement (`data.oMf`) and LOCAL velocity, `M(q)` (`crba`), `rnea` and
@@ -12,6 +13,9 @@
 //! against the same dump there); our side is evaluated by the interpreter (`Tape`) and
 //! differentiated by the engine's `jacobian`. Agreement: 1e-12 relative to each quantity's
 //! largest entry (at least 1).
+//!
+//! A payload at a frame (`RigidBody::add_payload`) against Pinocchio's model with the point
+//! mass appended to the frame's joint (`<name>_payload.json`): RNEA, `M(q)`, ABA.
 //!
 //! Also: ABA equals CRBA + `L D L'`; energy is conserved under zero torque (RK4); the
 //! axis-aligned joints cost less than a general axis; the tree's validation errors.

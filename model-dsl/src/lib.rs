@@ -238,7 +238,20 @@ mod tests;
 /// The attribute goes on a unit struct, which becomes the model (its `#[params]`: `gravity:
 /// [f64; 3]`, default `[0.0, 0.0, -9.81]`). The path is relative to the declaring crate's
 /// `CARGO_MANIFEST_DIR`, the file is read at expansion time and `include_bytes!`d, so cargo
-/// rebuilds when it changes. The other options are those of `#[dynamics(continuous, ..)]`
+/// rebuilds when it changes. `payload = "tool0"` adds a payload at that frame: the params
+/// gain `payload_mass: f64` (kg, default 0: no payload) and `payload_com: [f64; 3]` (its
+/// centre of mass in the frame's coordinates, m, default 0), after `gravity` and in that
+/// order, and the dynamics carry a point mass there, added to the inertia of the body the
+/// frame is fixed to, so a model can be run with the load it holds and `ParametricDynamics`'
+/// Jacobian covers its mass and centre. A name that is not a frame of the URDF is a compile
+/// error on it listing the frames; a frame on the fixed base (which would change nothing) is
+/// an error too; a robot without `payload` expands exactly as before. Why this spelling:
+/// which frame carries the load is structure, known when the model is written (as the URDF
+/// is), while what it weighs and where it sits are values that change at run time (as
+/// gravity does), so the frame is an option of `#[robot]` and the mass and centre are fields
+/// of the one params struct beside `gravity`, flat `f64`s and arrays as every params field
+/// is. `gravity_torque(x)` in a cost body is the robot's without payload (a cost does not
+/// read the params). The other options are those of `#[dynamics(continuous, ..)]`
 /// (`integrator`, `dt`, `derivatives`); stage mode is what the default rule gives any arm
 /// (its ODE takes thousands of operations). The macro writes, from the movable joints
 /// (revolute, continuous, prismatic; fixed joints merged) in tree order:

@@ -7,7 +7,10 @@
 //! - `#[state] pub struct State { pub q: [f64; N], pub v: [f64; N] }` and `#[control] pub struct
 //!   Control { pub tau: [f64; N] }`, one entry per movable joint in tree order ([`JOINTS`]);
 //! - `#[params] pub struct Ur5 { pub gravity: [f64; 3] }` (default `[0.0, 0.0, -9.81]`,
-//!   Pinocchio's), so gravity is a run-time parameter;
+//!   Pinocchio's), so gravity is a run-time parameter; with `payload = "tool0"`, also
+//!   `payload_mass: f64` and `payload_com: [f64; 3]` (default 0: no payload), a point mass at
+//!   that frame (its coordinates), which [`derived_rate`] adds to the inertia of the body the
+//!   frame is fixed to (`RigidBody::add_payload`), so the parameter Jacobian covers it too;
 //! - `#[dynamics(continuous, integrator = rk4, dt = 0.01)] pub fn joint_forces(x: &State, u:
 //!   &Control) -> [f64; N]`: the generalised forces, `tau - damping v - friction tanh(v /
 //!   FRICTION_VELOCITY)` from each joint's `<dynamics>`, as a plain body the interpreter reads.
@@ -53,6 +56,9 @@ pub(crate) struct Robot {
     pub path: PathBuf,
     /// Its tree: the movable joints' bodies and every named frame.
     pub tree: Tree,
+    /// The frame `payload = ".."` names, a frame of the tree on a moving body: the params
+    /// then carry the payload's mass and centre of mass after gravity.
+    pub payload: Option<String>,
 }
 
 /// Replaces a `#[robot(urdf = "..", ..)]` struct in `module` by the items it stands for (see
@@ -80,12 +86,16 @@ pub(crate) fn prepare(module: &mut ItemMod, errors: &mut Errors) -> Result<Optio
     if !matches!(s.fields, syn::Fields::Unit) {
         errors.at(
             &s.fields,
-            format!("the robot's struct is its parameters, generated from the URDF (`gravity: [f64; 3]`): write `pub struct {};`", s.ident),
+            format!("the robot's struct is its parameters, generated from the URDF (`gravity: [f64; 3]`, and with `payload = \"frame\"` `payload_mass: f64`, `payload_com: [f64; 3]`): write `pub struct {};`", s.ident),
         );
         bad = true;
     }
     let attr = robot_attr(&items[at]).expect("found above").clone();
-    let (file, options) = match options(&attr) {
+    let Options {
+        file,
+        payload,
+        rest: options,
+    } = match options(&attr) {
         Ok(o) => o,
         Err(e) => {
             errors.push(e);
@@ -109,12 +119,23 @@ pub(crate) fn prepare(module: &mut ItemMod, errors: &mut Errors) -> Result<Optio
             return Err(());
         }
     };
+    if let Some(frame) = &payload
+        && let Err(e) = payload_frame(&tree, frame)
+    {
+        errors.push(e);
+        bad = true;
+    }
     if bad {
         return Err(());
     }
-    let generated = declarations(&s, &tree, options);
+    let payload = payload.map(|f| f.value());
+    let generated = declarations(&s, &tree, payload.as_deref(), options);
     items.splice(at..=at, generated);
-    Ok(Some(Robot { path, tree }))
+    Ok(Some(Robot {
+        path,
+        tree,
+        payload,
+    }))
 }
 
 /// The `#[robot(..)]` attribute of a struct item.
@@ -123,10 +144,20 @@ fn robot_attr(item: &Item) -> Option<&syn::Attribute> {
     s.attrs.iter().find(|a| a.path().is_ident(ROBOT))
 }
 
-/// The `urdf = ".."` literal and the other options, which go to the generated
-/// `#[dynamics(continuous, ..)]` as they are (its parser checks them, at their tokens).
-fn options(attr: &syn::Attribute) -> syn::Result<(syn::LitStr, TokenStream)> {
-    const SHAPE: &str = "write `#[robot(urdf = \"robots/arm.urdf\", integrator = rk4, dt = 0.01)]` (the path relative to the crate's Cargo.toml; `derivatives = stages` or `unrolled` may follow)";
+/// What a `#[robot(..)]` says.
+struct Options {
+    /// The `urdf = ".."` literal.
+    file: syn::LitStr,
+    /// The `payload = ".."` literal, a frame's name.
+    payload: Option<syn::LitStr>,
+    /// The other options, which go to the generated `#[dynamics(continuous, ..)]` as they
+    /// are (its parser checks them, at their tokens).
+    rest: TokenStream,
+}
+
+/// The options of a `#[robot(..)]` attribute.
+fn options(attr: &syn::Attribute) -> syn::Result<Options> {
+    const SHAPE: &str = "write `#[robot(urdf = \"robots/arm.urdf\", integrator = rk4, dt = 0.01)]` (the path relative to the crate's Cargo.toml; `payload = \"frame\"` and `derivatives = stages` or `unrolled` may follow)";
     let syn::Meta::List(list) = &attr.meta else {
         return err(attr, SHAPE);
     };
@@ -134,9 +165,23 @@ fn options(attr: &syn::Attribute) -> syn::Result<(syn::LitStr, TokenStream)> {
         syn::punctuated::Punctuated::<syn::MetaNameValue, syn::Token![,]>::parse_terminated,
     )?;
     let mut file = None;
+    let mut payload = None;
     let mut rest = Vec::new();
     for m in metas {
-        if m.path.is_ident("urdf") {
+        if m.path.is_ident("payload") {
+            match &m.value {
+                syn::Expr::Lit(syn::ExprLit {
+                    lit: syn::Lit::Str(s),
+                    ..
+                }) => payload = Some(s.clone()),
+                other => {
+                    return err(
+                        other,
+                        "the payload's frame is named by a string literal: `payload = \"tool0\"`",
+                    );
+                }
+            }
+        } else if m.path.is_ident("urdf") {
             match &m.value {
                 syn::Expr::Lit(syn::ExprLit {
                     lit: syn::Lit::Str(s),
@@ -156,16 +201,43 @@ fn options(attr: &syn::Attribute) -> syn::Result<(syn::LitStr, TokenStream)> {
     let Some(file) = file else {
         return err(attr, SHAPE);
     };
-    Ok((file, quote!(#(#rest),*)))
+    Ok(Options {
+        file,
+        payload,
+        rest: quote!(#(#rest),*),
+    })
+}
+
+/// The frame a `payload = ".."` literal names: an error on the literal unless it is a frame
+/// of the URDF (listing them, as a cost body's `frame_position` does) on a moving body (a
+/// payload on the fixed base moves with nothing: its parameters would change no dynamics).
+fn payload_frame(tree: &Tree, name: &syn::LitStr) -> syn::Result<usize> {
+    let k = frame_named(tree, name)?;
+    if tree.frames()[k].parent.is_none() {
+        return err(
+            name,
+            format!(
+                "frame `{}` is fixed to the base: a payload there moves with nothing and changes no dynamics; name a frame on a moving body (the last link, or a tool frame fixed to it)",
+                name.value()
+            ),
+        );
+    }
+    Ok(k)
 }
 
 fn lit(n: usize) -> Literal {
     Literal::usize_unsuffixed(n)
 }
 
-/// What the `#[robot]` struct stands for: the state, the control, the parameters and the
-/// generalised forces as the dynamics fn.
-fn declarations(s: &ItemStruct, tree: &Tree, options: TokenStream) -> Vec<Item> {
+/// What the `#[robot]` struct stands for: the state, the control, the parameters (gravity,
+/// then the payload's mass and centre of mass at the frame `payload` names, if it names one)
+/// and the generalised forces as the dynamics fn.
+fn declarations(
+    s: &ItemStruct,
+    tree: &Tree,
+    payload: Option<&str>,
+    options: TokenStream,
+) -> Vec<Item> {
     let n = lit(tree.dof());
     let (vis, ident) = (&s.vis, &s.ident);
     let docs = s.attrs.iter().filter(|a| !a.path().is_ident(ROBOT));
@@ -192,6 +264,23 @@ fn declarations(s: &ItemStruct, tree: &Tree, options: TokenStream) -> Vec<Item> 
             quote!(-#magnitude)
         } else {
             quote!(#magnitude)
+        }
+    });
+    // a robot without payload gets exactly the params it had before payloads existed
+    let payload_fields = payload.map(|frame| {
+        let mass_doc = format!(
+            " The payload's mass (kg): a point mass at `payload_com` in the frame `{frame}`, added to the inertia of the body that frame is fixed to (0: no payload)."
+        );
+        let com_doc = format!(
+            " The payload's centre of mass in the frame `{frame}`'s coordinates (m)."
+        );
+        quote! {
+            #[doc = #mass_doc]
+            #[default = 0.0]
+            pub payload_mass: f64,
+            #[doc = #com_doc]
+            #[default = [0.0, 0.0, 0.0]]
+            pub payload_com: [f64; 3],
         }
     });
     let forces_doc = format!(
@@ -224,6 +313,7 @@ fn declarations(s: &ItemStruct, tree: &Tree, options: TokenStream) -> Vec<Item> 
                 /// Gravity in the world frame (m/s^2).
                 #[default = [#(#gravity),*]]
                 pub gravity: [f64; 3],
+                #payload_fields
             }
         },
         parse_quote! {
@@ -237,8 +327,9 @@ fn declarations(s: &ItemStruct, tree: &Tree, options: TokenStream) -> Vec<Item> 
 }
 
 /// For a robot model, the state derivative `(v, qdd)` at the symbols `x`, `u` under the
-/// parameters `params` (gravity), `qdd` by CRBA + `L D L'` from the generalised forces the
-/// dynamics fn gives; `None` for other models.
+/// parameters `params` (gravity, then the payload's mass and centre of mass if the robot has
+/// one), `qdd` by CRBA + `L D L'` from the generalised forces the dynamics fn gives; `None`
+/// for other models.
 pub(crate) fn derived_rate<'g>(
     g: &'g Graph,
     model: &Model,
@@ -269,7 +360,12 @@ pub(crate) fn derived_rate<'g>(
         let n = robot.tree.dof();
         let (q, v) = x.split_at(n);
         let gravity = [p[0], p[1], p[2]];
-        let body = g.rigid_body(&robot.tree, q, v, gravity).map_err(internal)?;
+        let mut body = g.rigid_body(&robot.tree, q, v, gravity).map_err(internal)?;
+        if let Some(frame) = &robot.payload {
+            // the params' fields after gravity (`declarations`): mass, then the centre of mass
+            body.add_payload(frame, p[3], [p[4], p[5], p[6]])
+                .map_err(internal)?;
+        }
         let qdd = body.forward_dynamics_ldl(&tau).map_err(internal)?;
         let rate: Vec<Expr<'g>> = v.iter().copied().chain(qdd).collect();
         Ok(record(state, &rate))
@@ -490,13 +586,14 @@ fn frame_index(robot: &Robot, name: &syn::Expr, shape: &str) -> syn::Result<usiz
     else {
         return err(name, shape);
     };
-    robot.tree.frame(&name.value()).ok_or_else(|| {
-        let frames: Vec<&str> = robot
-            .tree
-            .frames()
-            .iter()
-            .map(|f| f.name.as_str())
-            .collect();
+    frame_named(&robot.tree, name)
+}
+
+/// The frame of the tree a string literal names: an error on the literal listing the frames
+/// if there is none.
+fn frame_named(tree: &Tree, name: &syn::LitStr) -> syn::Result<usize> {
+    tree.frame(&name.value()).ok_or_else(|| {
+        let frames: Vec<&str> = tree.frames().iter().map(|f| f.name.as_str()).collect();
         let e = costate_codegen::Error::UnknownFrame {
             name: name.value(),
             frames: frames.join(", "),

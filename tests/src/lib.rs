@@ -21,6 +21,8 @@ include!("models/lagrangian_chain.rs");
 include!("models/lagrangian_pendulum.rs");
 include!("models/lagrangian_cartpole.rs");
 include!("models/robot_ur5.rs");
+include!("models/robot_slider.rs");
+include!("models/robot_payload.rs");
 // the chain of `models/lagrangian_chain.rs` with three links, written by build.rs
 include!(concat!(env!("OUT_DIR"), "/lagrangian_chain3.rs"));
 
