@@ -34,10 +34,12 @@ base=$(smallest "$empty/main")
 sizes=$(cargo test -q -p costate-embedded --lib -- --exact tests::workspace_size --nocapture 2>/dev/null)
 ws=$(sed -n 's/^workspace bytes: //p' <<<"$sizes")
 cws=$(sed -n 's/^constrained workspace bytes: //p' <<<"$sizes")
+rws=$(sed -n 's/^robot workspace bytes: //p' <<<"$sizes")
 echo "peak stack of the MPC binary: ${mpc} KiB (ulimit -s bisection)"
 echo "peak stack of an empty C main: ${base} KiB"
 echo "the workspace (size_of::<Controller>, in its own frame): ${ws:-?} bytes"
 echo "the constrained workspace (size_of::<ConstrainedController>, in the next frame): ${cws:-?} bytes"
+echo "the robot's workspace (size_of::<RobotController>, in the last frame): ${rws:-?} bytes"
 echo "(page granularity, and the kernel randomises where the stack starts: repeated runs vary by a few KiB)"
 # byte-exact where valgrind is installed: massif's largest sampled stack size
 if command -v valgrind >/dev/null; then

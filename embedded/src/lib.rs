@@ -15,10 +15,15 @@
 //! It then runs one step of a [`ConstrainedController`] (the augmented Lagrangian around DDP,
 //! [`ConstrainedMpc`] on [`Fixed`] storage) on the cart track of the `mpc_cartpole_track`
 //! example from a state whose unconstrained prediction leaves the track
-//! ([`run_constrained`]), checked against [`EXPECTED_CONSTRAINED_CONTROL`] the same way. The
-//! two controllers live in consecutive frames: the peak stack went from 42 KiB (massif
+//! ([`run_constrained`]), checked against [`EXPECTED_CONSTRAINED_CONTROL`] the same way.
+//! Last, a robot declared from its URDF (the tests' `robot_slider`: a revolute, a prismatic and
+//! a fixed joint): [`run_robot`] steps it, linearises the step and takes its lambda-Hessian, and
+//! runs one DDP MPC step of a [`RobotController`], checked against [`EXPECTED_ROBOT`]. The
+//! controllers live in consecutive frames: the peak stack went from 42 KiB (massif
 //! 38,400 B) with the unconstrained controller alone to 47 KiB (41,376 B) with both
-//! (`embedded/stack.sh`).
+//! (`embedded/stack.sh`); the robot's controller (a 20,144 B workspace, smaller than the
+//! others) in a third frame leaves it there (44-49 KiB over three bisections, massif
+//! 41,280 B).
 //!
 //! Build and run without std (a separate build: inside the workspace's own test run costate
 //! has `std` from the other members):
@@ -41,6 +46,10 @@ include!("../../examples/src/models/cartpole.rs");
 include!("../../examples/src/models/vamvoudakis_lewis.rs");
 // The cart-track constraint of the examples' `mpc_cartpole_track`.
 include!("../../examples/src/track.rs");
+// A robot declared from its URDF (the tests' small `slider.urdf`, its path relative to a crate
+// one level below the workspace, as this one is): the robot form's expansion (frames, the
+// rigid-body kernels, the plain twins) builds without std too.
+include!("../../tests/src/models/robot_slider.rs");
 
 use cartpole::{Cartpole, Running, Task, Terminal};
 use track::CartTrack;
@@ -175,6 +184,101 @@ pub fn constrained_as_expected(step: &MpcStep<4, 1, AlSolution>) -> bool {
         && step.solution.violation <= constrained_options().constraint_tolerance
 }
 
+/// Knots of the robot's horizon: 20 steps of 10 ms.
+pub const ROBOT_KNOTS: usize = 21;
+
+/// DDP MPC on the small robot (`robot_slider`) in a fixed-size workspace.
+pub type RobotController = Mpc<4, 2, Fixed<ROBOT_KNOTS>>;
+
+/// The robot's state and torques of [`run_robot`]: the arm raised 0.4 rad, the carriage out
+/// 5 cm, both moving, under constant torques.
+pub const ROBOT_START: ([f64; 4], [f64; 2]) = ([0.4, 0.05, 0.5, -0.2], [3.0, -1.0]);
+
+/// [`run_robot`]'s result from the `std` build (the tests check it there): the state after
+/// [`ROBOT_STEPS`] steps, the trait's `fx[(2, 0)]`, `fu[(3, 1)]` and `hxx[(2, 2)]` at it, and
+/// the MPC's first control.
+pub const EXPECTED_ROBOT: RobotRun = RobotRun {
+    state: [
+        0.6374871163076845,
+        0.06380294107456753,
+        3.807490968565905,
+        0.5247786644761878,
+    ],
+    fx_20: -0.12226486801232962,
+    fu_31: 0.012606244937544395,
+    hxx_22: 0.01091664711096812,
+    control: [-15.281716267282116, -8.577466308360375],
+};
+
+/// How many steps [`run_robot`] takes before it linearises.
+pub const ROBOT_STEPS: usize = 10;
+
+/// What [`run_robot`] computes: a few entries of each derivative, enough to tell a wrong
+/// kernel (every entry is checked against differences in the `std` tests).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RobotRun {
+    /// The state after [`ROBOT_STEPS`] steps of the model from [`ROBOT_START`].
+    pub state: [f64; 4],
+    /// `d x+_2 / d x_0` there (the shoulder's speed by its angle).
+    pub fx_20: f64,
+    /// `d x+_3 / d u_1` there (the slide's speed by its force).
+    pub fu_31: f64,
+    /// The lambda-Hessian's `hxx[(2, 2)]` there (the shoulder's speed squared: the slide's
+    /// centrifugal force), for `lambda = (1, 1, 1, 1)`.
+    pub hxx_22: f64,
+    /// The first control of one DDP MPC step from there to the tool target.
+    pub control: [f64; 2],
+}
+
+/// The fixed-size robot controller (its first guess is the rollout of zero torque).
+pub fn robot_controller() -> RobotController {
+    RobotController::fixed(Method::Ddp, options())
+}
+
+/// The robot scenario: [`ROBOT_STEPS`] steps of the trait's `step` under the start's torques,
+/// the step's Jacobians and lambda-Hessian there, and one MPC step from there.
+pub fn run_robot<S: Storage>(mpc: &mut Mpc<4, 2, S>) -> Result<RobotRun, DdpError> {
+    use costate::model::SecondOrderDynamics;
+    use costate::nalgebra::SMatrix;
+    use robot_slider::{Arrive, Effort, Place, Slider};
+    let model = Slider::default();
+    let (x0, u0) = ROBOT_START;
+    let u = SVector::<f64, 2>::from(u0);
+    let mut x = SVector::<f64, 4>::from(x0);
+    for _ in 0..ROBOT_STEPS {
+        x = model.step(&x, &u);
+    }
+    let (mut fx, mut fu) = (SMatrix::zeros(), SMatrix::zeros());
+    model.linearize(&x, &u, &mut fx, &mut fu);
+    let (mut hxx, mut hux, mut huu) = (SMatrix::zeros(), SMatrix::zeros(), SMatrix::zeros());
+    let lambda = SVector::<f64, 4>::repeat(1.0);
+    model.lambda_hessian(&x, &u, &lambda, &mut hxx, &mut hux, &mut huu);
+    let place = Place::default();
+    let (running, terminal) = (Effort::new(place), Arrive::new(place));
+    let problem = costate::ddp::Problem::new(&model, &running, &terminal);
+    let step = mpc.step(&problem, &x)?;
+    Ok(RobotRun {
+        state: x.into(),
+        fx_20: fx[(2, 0)],
+        fu_31: fu[(3, 1)],
+        hxx_22: hxx[(2, 2)],
+        control: step.control.into(),
+    })
+}
+
+/// Whether `run` is [`EXPECTED_ROBOT`] within [`TOLERANCE`], entry by entry.
+pub fn robot_as_expected(run: &RobotRun) -> bool {
+    let e = EXPECTED_ROBOT;
+    let ours = [run.fx_20, run.fu_31, run.hxx_22];
+    let want = [e.fx_20, e.fu_31, e.hxx_22];
+    run.state
+        .iter()
+        .chain(&ours)
+        .chain(&run.control)
+        .zip(e.state.iter().chain(&want).chain(&e.control))
+        .all(|(a, b)| a.is_finite() && (a - b).abs() <= TOLERANCE * b.abs().max(1.0))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -209,6 +313,10 @@ mod tests {
         // printed for embedded/stack.sh, next to the measured peak stack
         println!("workspace bytes: {WORKSPACE_BYTES}");
         println!("constrained workspace bytes: {CONSTRAINED_WORKSPACE_BYTES}");
+        println!(
+            "robot workspace bytes: {}",
+            core::mem::size_of::<RobotController>()
+        );
         // per knot, in f64s: the solver's states, trial states, gaps and V_x (4 NX), controls,
         // trial controls and feedforwards (3 NU), F_x, F_u, K, V_xx, the stage derivatives
         // (NX + NU + NX^2 + NU NX + NU^2) and the MPC's warm start and initial guess
@@ -284,6 +392,38 @@ mod tests {
         assert!(free_farthest > TRACK_LIMIT + 0.02, "{free_farthest}");
         assert!(constrained_as_expected(&step), "{}", step.control[0]);
         assert_eq!(TRACK_LIMIT, costate_examples::problems::TRACK_LIMIT);
+    }
+
+    fn heap_robot() -> RobotRun {
+        let mut mpc = Mpc::<4, 2>::new(ROBOT_KNOTS - 1, Method::Ddp, options());
+        run_robot(&mut mpc).unwrap()
+    }
+
+    /// The robot in the fixed workspace computes what the heap one does, to the bit, and the
+    /// binary's expected numbers are the `std` build's; the step it linearises at moved (the
+    /// arm is not at rest), and the derivatives there are the step's (against differences).
+    #[test]
+    fn the_robot_run_is_the_heap_solvers_and_the_binarys_expected() {
+        let mut fixed = robot_controller();
+        let run = run_robot(&mut fixed).unwrap();
+        let heap = heap_robot();
+        println!("robot run: {heap:?}");
+        assert_eq!(run, heap);
+        assert!(robot_as_expected(&heap), "{heap:?} vs {EXPECTED_ROBOT:?}");
+        assert_ne!(heap.state, ROBOT_START.0);
+        assert!(heap.control.iter().any(|u| u.abs() > 1e-3), "{heap:?}");
+        assert!(heap.hxx_22.abs() > 1e-6, "a curved step: {heap:?}");
+        let opts = costate::model::check::FdOptions::default();
+        let model = robot_slider::Slider::default();
+        let (x, u) = (SVector::from(heap.state), SVector::from(ROBOT_START.1));
+        costate::model::check::dynamics(&model, &x, &u, &opts)
+            .unwrap()
+            .ensure(1e-6)
+            .unwrap();
+        costate::model::check::second_order(&model, &x, &u, &SVector::repeat(1.0), &opts)
+            .unwrap()
+            .ensure(1e-6)
+            .unwrap();
     }
 
     #[test]

@@ -2,7 +2,8 @@
 //! linked (no global allocator exists, and std's panic handler would clash with the one
 //! here), so building it proves that [`costate_embedded::run`] needs neither. It runs on the
 //! host through libc's startup, which calls the C `main` below, and exits with 0 if the two
-//! unconstrained controls and the constrained one are as expected, 1 if they are not, 2 on a solver error.
+//! unconstrained controls, the constrained one and the robot's step, derivatives and control
+//! (`run_robot`) are as expected, 1 if they are not, 2 on a solver error.
 #![no_std]
 #![no_main]
 
@@ -26,7 +27,10 @@ fn panic(_: &PanicInfo<'_>) -> ! {
 #[unsafe(no_mangle)]
 extern "C" fn main() -> c_int {
     match unconstrained() {
-        0 => constrained(),
+        0 => match constrained() {
+            0 => robot(),
+            status => status,
+        },
         status => status,
     }
 }
@@ -41,6 +45,16 @@ fn unconstrained() -> c_int {
     }
     match costate_embedded::run(&mut controller) {
         Ok(steps) if costate_embedded::as_expected(&steps) => 0,
+        Ok(_) => 1,
+        Err(_) => 2,
+    }
+}
+
+#[inline(never)]
+fn robot() -> c_int {
+    let mut controller = costate_embedded::robot_controller();
+    match costate_embedded::run_robot(&mut controller) {
+        Ok(run) if costate_embedded::robot_as_expected(&run) => 0,
         Ok(_) => 1,
         Err(_) => 2,
     }

@@ -309,16 +309,39 @@ fn op_counts_are_no_higher_than_the_engine_called_directly() {
 
 /// Without the `std` feature (the runtime's `std` off: `cargo test -p costate-model-dsl
 /// --no-default-features --lib`), no kernel calls an f64 math method, which `no_std` lacks:
-/// both variants go through libm.
+/// both variants go through libm (a robot's too: its friction's `tanh`, its joints' sines).
 #[cfg(not(feature = "std"))]
 #[test]
 fn without_std_every_kernel_calls_libm() {
-    for source in [CARTPOLE, UNICYCLE, &arm2(), ROCKET, LAGRANGIAN_CHAIN] {
+    for source in [
+        CARTPOLE,
+        UNICYCLE,
+        &arm2(),
+        ROCKET,
+        LAGRANGIAN_CHAIN,
+        ROBOT_SLIDER,
+    ] {
         let text = expanded(source);
-        let kernels = &text[text.find("pub mod kernels").expect("kernels emitted")..];
+        // the kernels module alone: a robot's plain twins follow it, and plain code reaches
+        // the math methods through nalgebra's traits instead (the expansion's `use`)
+        let file: syn::File = syn::parse_str(&text).expect("parses");
+        let Some(syn::Item::Mod(model)) = file.items.first() else {
+            panic!("the model's module")
+        };
+        let module = model
+            .content
+            .as_ref()
+            .expect("inline")
+            .1
+            .iter()
+            .find(|i| matches!(i, syn::Item::Mod(m) if m.ident == "kernels"));
+        let mut alone = file.clone();
+        alone.items = vec![module.expect("kernels emitted").clone()];
+        let kernels = prettyplease::unparse(&alone);
         for method in [
             ".sin()",
             ".cos()",
+            ".tanh()",
             ".powi(",
             ".sqrt()",
             ".exp()",
@@ -532,6 +555,7 @@ const ROBOT_SLIDER: &str = include_str!("../../tests/src/models/robot_slider.rs"
 
 /// The robot's plain twins that are the same tokens for every URDF (`robot.rs`'s `items`):
 /// their bodies are elided in the snapshot, their signatures kept.
+#[cfg(feature = "std")]
 const URDF_INDEPENDENT: [&str; 4] = [
     "orientation_error",
     "orientation_distance",
@@ -546,6 +570,7 @@ const URDF_INDEPENDENT: [&str; 4] = [
 /// check), and the plain twins that do not depend on the URDF ([`URDF_INDEPENDENT`]) have
 /// their bodies replaced by `elided!(statements)`, their count. Everything else is what
 /// review should see change.
+#[cfg(feature = "std")]
 fn robot_structure(text: &str) -> String {
     fn elide(f: &mut syn::ItemFn) {
         let n = f.block.stmts.len();
