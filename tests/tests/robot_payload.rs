@@ -46,11 +46,14 @@ fn close(ours: &[f64], theirs: &[f64], what: &str) {
     }
 }
 
+/// A fixture state: positions, velocities, the control, Pinocchio's accelerations.
+type Point = ([f64; 2], [f64; 2], [f64; 2], [f64; 2]);
+
 /// Pinocchio's `aba` takes the joint torques as the generalised forces; the model's
 /// `joint_forces` take the URDF's damping and friction off the control first (Pinocchio's
 /// `aba` leaves them out). The control whose generalised forces are the fixture's `tau`:
 /// `tau + damping v + friction tanh(v / 0.01)`, from Pinocchio's reading of the URDF.
-fn points(robot: &Value, states: &Value) -> Vec<([f64; 2], [f64; 2], [f64; 2], [f64; 2])> {
+fn points(robot: &Value, states: &Value) -> Vec<Point> {
     let joints = robot["tree"]["joints"].as_array().expect("joints");
     let coefficient = |key: &str| -> [f64; 2] {
         two(&joints
