@@ -9,7 +9,7 @@
 //! FDDP is our first-order method ([`Method::Ilqr`], Crocoddyl's FDDP builds `Q` without the
 //! dynamics' second derivatives) from the benchmark's multiple-shooting start: every state
 //! `x0` and the quasi-static controls (the gravity torques at `x0`), under Crocoddyl's
-//! stopping rule and starting regularisation (`costate_examples::crocoddyl::crocoddyl_fddp`:
+//! stopping rule and starting regularisation (`costate_examples::crocoddyl::crocoddyl_solver`:
 //! the problem has several local optima, and with our default settings FDDP reaches another).
 //!
 //! Needs the cargo feature `talos` and the URDF, which may not be committed (CC BY-NC-ND 3.0):
@@ -30,7 +30,7 @@
 //! cost and iterations exactly).
 
 use costate::ddp::{Method, Options, Problem, Solver, WarmStart};
-use costate_examples::crocoddyl::{crocoddyl_count, crocoddyl_fddp};
+use costate_examples::crocoddyl::{crocoddyl_count, crocoddyl_solver};
 use costate_examples::models::talos_arm::{self, Benchmark, Frame, State};
 use costate_examples::ocp::{print_log, profile_line, solve_result, write_trajectory};
 use costate_examples::problems::{TALOS_HORIZON, talos_arm as benchmark};
@@ -75,7 +75,7 @@ fn main() -> Result<(), ExampleError> {
     let mut solver = Solver::<14, 7>::new(TALOS_HORIZON);
     let options = Options {
         log: true,
-        ..crocoddyl_fddp(200)
+        ..crocoddyl_solver(200, Some(0.1))
     };
     // Crocoddyl's start: xs = [x0] * (T + 1), us = the quasi-static controls
     let states = vec![arm.x0; TALOS_HORIZON + 1];

@@ -29,7 +29,8 @@
 //! Crocoddyl's count on the unicycle (T = 20, 100) and the arm, against iLQR's 8, 9 and 8.
 
 use costate::ddp::{
-    DdpError, LineSearch, Options, Problem, Regularization, Solution, Solver, WarmStart,
+    DdpError, LineSearch, Options, Problem, Regularization, RegularizationRule, Solution, Solver,
+    WarmStart,
 };
 use costate::model::{LinearDynamics, QuadraticCost, QuadraticTerminalCost};
 use costate::nalgebra::{SMatrix, SVector};
@@ -49,27 +50,32 @@ pub fn crocoddyl_stopping() -> Options {
     }
 }
 
-/// [`crocoddyl_stopping`] with the settings of Crocoddyl's `SolverFDDP::solve(xs, us, maxiter,
-/// false, 0.1)` that shape its path on a problem with several local optima, as close as our
-/// options come: the regularisation starting at `0.1` (its `init_reg`) within `[1e-9, 1e9]`
-/// by factors of 10, added to `V_xx` as well (its `preg`), and ten step lengths `1 .. 2^-9`
-/// (its `alphas`). The schedules still differ: ours lowers the regularisation after every
-/// accepted step and raises it after a failed line search (Tassa's), Crocoddyl's lowers it
-/// after a step longer than 0.5 and raises it after one of 0.01 or shorter. On the TALOS arm
-/// benchmark (`examples/talos_arm.rs`) this reaches Crocoddyl's optimum, where our default
-/// settings reach another local one (8.7467 against 7.1168).
-pub fn crocoddyl_fddp(max_iterations: usize) -> Options {
+/// [`crocoddyl_stopping`] with the rest of Crocoddyl 3.2.1's solver settings, as our
+/// [`Options`]: the regularisation from `init_reg` (given: `SolverFDDP::solve(xs, us, maxiter,
+/// false, init_reg)`; `None`, its default, starts at `reg_min`) within `[reg_min, reg_max] =
+/// [1e-9, 1e9]` by factors of 10 (`reg_incfactor`, `reg_decfactor`), moved by step length
+/// (lowered after a step longer than `th_stepdec = 0.5`, raised after one of `th_stepinc =
+/// 0.01` or shorter: [`RegularizationRule::CROCODDYL`]) and added to `V_xx` as well (its
+/// `preg`), and ten step lengths `1 .. 2^-9` (its `alphas`) accepted at `th_acceptstep = 0.1`
+/// of the expected reduction. Our iLQR is then Crocoddyl's `SolverDDP` iteration for
+/// iteration (`examples/tests/arm2.rs`, `examples/tests/unicycle.rs`). On the TALOS arm
+/// benchmark (`examples/talos_arm.rs`, `init_reg = 0.1`) it reaches Crocoddyl's optimum, where
+/// our default settings reach another local one (8.7467 against 7.1168).
+pub fn crocoddyl_solver(max_iterations: usize, init_reg: Option<f64>) -> Options {
+    const REG_MIN: f64 = 1e-9;
     Options {
         max_iterations,
         regularization: Regularization {
-            initial: 0.1,
-            min: 1e-9,
+            initial: init_reg.unwrap_or(REG_MIN),
+            min: REG_MIN,
             max: 1e9,
             factor: 10.0,
+            rule: RegularizationRule::CROCODDYL,
         },
         regularize_value_hessian: true,
         line_search: LineSearch {
             min_step: 0.5f64.powi(9),
+            acceptance: 0.1,
             ..LineSearch::default()
         },
         ..crocoddyl_stopping()

@@ -7,7 +7,7 @@ use costate::ddp::{Options, Solver};
 use costate::model::{Dynamics, StageCost, TerminalCost, check};
 use costate::nalgebra::{SMatrix, SVector};
 use costate_examples::crocoddyl::{
-    arm2_problem, crocoddyl_count, crocoddyl_stopping, reference_trajectory,
+    arm2_problem, crocoddyl_count, crocoddyl_solver, crocoddyl_stopping, reference_trajectory,
 };
 use costate_examples::models::arm2;
 use costate_examples::ocp::Method;
@@ -157,4 +157,20 @@ fn ddp_and_ilqr_reach_crocoddyls_optimum() {
             );
         }
     }
+}
+
+/// With the rest of Crocoddyl's settings as well (its regularisation, moved by step length,
+/// and its step lengths), our iLQR is Crocoddyl 3.2.1's `SolverDDP` iteration for iteration:
+/// the same count, not one either side.
+#[test]
+fn with_crocoddyls_solver_settings_ilqr_is_its_solver_ddp() {
+    let reference = arm2_problem::REFERENCE;
+    let mut solver = Solver::<4, 2>::new(arm2_problem::HORIZON);
+    let sol = arm2_problem::definition()
+        .solve(&mut solver, Method::Ilqr, &crocoddyl_solver(200, None))
+        .unwrap();
+    assert!(sol.converged(), "{sol:?}");
+    let rel = (sol.cost - reference.cost).abs() / reference.cost;
+    assert!(rel <= 1e-6, "{sol:?}: relative cost difference {rel:e}");
+    assert_eq!(crocoddyl_count(&sol), reference.iterations, "{sol:?}");
 }

@@ -4,7 +4,7 @@
 //! (`scripts/compare_crocoddyl_arm.py`), with the gripper near the target placement.
 
 use costate::ddp::{Method, Problem, Solver, WarmStart};
-use costate_examples::crocoddyl::{crocoddyl_count, crocoddyl_fddp};
+use costate_examples::crocoddyl::{crocoddyl_count, crocoddyl_solver};
 use costate_examples::models::talos_arm::{self, Benchmark, Frame, State};
 use costate_examples::problems::{TALOS_HORIZON, talos_arm};
 
@@ -19,7 +19,7 @@ fn fddp_reaches_crocoddyls_cost() {
     let arm = talos_arm();
     let problem = Problem::new(&arm.model, &arm.running, &arm.terminal);
     let mut solver = Solver::<14, 7>::new(TALOS_HORIZON);
-    let options = crocoddyl_fddp(200);
+    let options = crocoddyl_solver(200, Some(0.1));
     let states = vec![arm.x0; TALOS_HORIZON + 1];
     let warm = WarmStart::Trajectory {
         states: &states,

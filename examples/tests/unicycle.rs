@@ -6,7 +6,7 @@ use costate::ddp::{Options, Solver};
 use costate::model::{Dynamics, StageCost, TerminalCost, check};
 use costate::nalgebra::SVector;
 use costate_examples::crocoddyl::{
-    crocoddyl_count, crocoddyl_stopping, reference_trajectory, unicycle_problem,
+    crocoddyl_count, crocoddyl_solver, crocoddyl_stopping, reference_trajectory, unicycle_problem,
 };
 use costate_examples::models::unicycle;
 use costate_examples::ocp::Method;
@@ -126,5 +126,24 @@ fn with_crocoddyls_stopping_rule_ilqr_takes_its_iterations() {
                 );
             }
         }
+    }
+}
+
+/// With the rest of Crocoddyl's settings as well (its regularisation, moved by step length,
+/// and its step lengths), our iLQR is Crocoddyl 3.2.1's `SolverDDP` iteration for iteration:
+/// the same count, not one either side.
+#[test]
+fn with_crocoddyls_solver_settings_ilqr_is_its_solver_ddp() {
+    for horizon in unicycle_problem::HORIZONS {
+        let reference = unicycle_problem::reference(horizon).unwrap();
+        let mut solver = Solver::<3, 2>::new(horizon);
+        let sol = unicycle_problem::definition(horizon)
+            .solve(&mut solver, Method::Ilqr, &crocoddyl_solver(200, None))
+            .unwrap();
+        let what = format!("T = {horizon}: {sol:?}");
+        assert!(sol.converged(), "{what}");
+        let rel = (sol.cost - reference.cost).abs() / reference.cost;
+        assert!(rel <= 1e-9, "{what}: relative cost difference {rel:e}");
+        assert_eq!(crocoddyl_count(&sol), reference.iterations, "{what}");
     }
 }

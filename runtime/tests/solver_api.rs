@@ -267,6 +267,27 @@ fn malformed_input_names_its_argument_and_option_by_type() {
             ..
         })
     ));
+    // a step-length rule whose thresholds cross
+    let mut regularization = o.regularization;
+    regularization.rule = costate::ddp::RegularizationRule::StepLength {
+        decrease_above: 0.01,
+        increase_at_or_below: 0.5,
+    };
+    assert_eq!(
+        solver.ddp(
+            &problem,
+            &vector![0.0, 0.0],
+            WarmStart::Zero,
+            &Options {
+                regularization,
+                ..o
+            }
+        ),
+        Err(DdpError::InvalidOption {
+            option: Setting::Regularization,
+            requirement: "a step-length rule needs 0 <= increase_at_or_below <= decrease_above < 1",
+        })
+    );
 }
 
 /// The pendulum seen through its first derivatives only (as a learned model or a simulator

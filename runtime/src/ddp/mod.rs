@@ -53,7 +53,8 @@
 //! the rounding of the cost and so cannot be compared with the actual one, when the cost did
 //! not clearly rise).
 //!
-//! The regularisation `mu` follows Tassa, Erez & Todorov (2012) ([`Regularization`]). Far from
+//! The regularisation `mu` follows Tassa, Erez & Todorov (2012) ([`Regularization`]), or
+//! Crocoddyl's rule by step length ([`RegularizationRule::CROCODDYL`]). Far from
 //! the optimum DDP's second-order term can leave `Q_uu` indefinite at many iterations, and
 //! each then costs a pass per regularisation increase and a step damped by a large `mu`;
 //! with [`Options::gauss_newton_fallback`] such an iteration takes the Gauss-Newton step
@@ -193,7 +194,7 @@ pub use error::{Argument, DdpError, Setting};
 pub use gauss_newton::GaussNewton;
 pub use report::{
     Flow, IterationLog, LineSearch, NotConverged, Observer, Options, Profile, Quantity,
-    Regularization, Solution, Status,
+    Regularization, RegularizationRule, Solution, Status,
 };
 pub use solver::{ControlBounds, Method, Observed, Problem, Solver, WarmStart};
 #[cfg(feature = "std")]

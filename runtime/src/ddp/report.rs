@@ -3,13 +3,9 @@
 use core::fmt;
 use core::time::Duration;
 
-/// The regularisation schedule of Tassa, Erez & Todorov (2012), applied as `Q_uu + mu I`.
-///
-/// On a failure (a `Q_uu + mu I` that is not positive definite, or a line search that finds
-/// no acceptable step) the factor `delta` grows to `max(factor, delta * factor)` and
-/// `mu <- max(min, mu * delta)`; on an accepted step `delta <- min(1 / factor, delta / factor)`
-/// and `mu <- mu * delta`, set to 0 once below `min`. A `mu` above `max` ends the solve as
-/// [`Status::RegularizationLimit`].
+/// The regularisation `mu` of `Q_uu + mu I` and how it moves between iterations ([`RegularizationRule`]:
+/// by default the schedule of Tassa, Erez & Todorov (2012), or Crocoddyl's by step length).
+/// A `mu` above `max` ends the solve as [`Status::RegularizationLimit`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Regularization {
     /// `mu` at the first iteration (0: the first step is the plain Newton step, which solves
@@ -21,6 +17,8 @@ pub struct Regularization {
     pub max: f64,
     /// The growth factor `delta_0` (> 1).
     pub factor: f64,
+    /// How `mu` moves.
+    pub rule: RegularizationRule,
 }
 
 impl Default for Regularization {
@@ -30,6 +28,106 @@ impl Default for Regularization {
             min: 1e-8,
             max: 1e10,
             factor: 2.0,
+            rule: RegularizationRule::Adaptive,
+        }
+    }
+}
+
+/// How the regularisation moves between iterations. On a backward pass whose `Q_uu + mu I`
+/// is not positive definite both raise `mu` and repeat the pass; they differ after the line
+/// search.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
+pub enum RegularizationRule {
+    /// Tassa, Erez & Todorov (2012): on a failure (an indefinite `Q_uu + mu I`, or a line
+    /// search that finds no acceptable step) the factor `delta` grows to `max(factor, delta *
+    /// factor)` and `mu <- max(min, mu * delta)`; on an accepted step of any length `delta <-
+    /// min(1 / factor, delta / factor)` and `mu <- mu * delta`, set to 0 once below `min`.
+    Adaptive,
+    /// Crocoddyl's `SolverDDP` / `SolverFDDP`: `mu <- mu / factor` (at least `min`) after an
+    /// accepted step longer than `decrease_above`, `mu <- max(min, mu * factor)` after a step
+    /// of at most `increase_at_or_below` (the step is still taken) or none, unchanged in
+    /// between; an indefinite `Q_uu + mu I` raises `mu` by `factor`. With Crocoddyl's
+    /// thresholds ([`RegularizationRule::CROCODDYL`]), its factor and its step lengths, a solve follows
+    /// Crocoddyl's regularisation by design.
+    StepLength {
+        /// Lower `mu` after an accepted step longer than this (Crocoddyl's `th_stepdec`).
+        decrease_above: f64,
+        /// Raise `mu` after a step of at most this, or none (Crocoddyl's `th_stepinc`).
+        increase_at_or_below: f64,
+    },
+}
+
+impl RegularizationRule {
+    /// Crocoddyl 3's thresholds: lower after steps longer than 0.5, raise at 0.01.
+    pub const CROCODDYL: RegularizationRule = RegularizationRule::StepLength {
+        decrease_above: 0.5,
+        increase_at_or_below: 0.01,
+    };
+}
+
+/// Where the regularisation stands in a solve: `mu` and Tassa's growth factor `delta`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Schedule {
+    pub(crate) mu: f64,
+    delta: f64,
+}
+
+impl Regularization {
+    /// The schedule at the first iteration.
+    pub(crate) fn start(&self) -> Schedule {
+        Schedule {
+            mu: self.initial,
+            delta: 1.0,
+        }
+    }
+
+    /// `s` after a backward pass whose `Q_uu + mu I` was not positive definite, or a line
+    /// search that took no step (the solve ends once `mu` passes `max`).
+    pub(crate) fn raised(&self, s: Schedule) -> Schedule {
+        let next = match self.rule {
+            RegularizationRule::Adaptive => {
+                let delta = s.delta.max(1.0) * self.factor;
+                Schedule {
+                    mu: (s.mu * delta).max(self.min),
+                    delta,
+                }
+            }
+            RegularizationRule::StepLength { .. } => Schedule {
+                mu: (s.mu * self.factor).max(self.min),
+                delta: s.delta,
+            },
+        };
+        next
+    }
+
+    /// `s` after the line search accepted a step of length `alpha` (which raises `mu` for a
+    /// short step under [`RegularizationRule::StepLength`]).
+    pub(crate) fn after_step(&self, s: Schedule, alpha: f64) -> Schedule {
+        match self.rule {
+            RegularizationRule::Adaptive => {
+                let delta = (s.delta / self.factor).min(1.0 / self.factor);
+                let mu = s.mu * delta;
+                Schedule {
+                    mu: if mu < self.min { 0.0 } else { mu },
+                    delta,
+                }
+            }
+            RegularizationRule::StepLength {
+                decrease_above,
+                increase_at_or_below,
+            } => {
+                if alpha > decrease_above {
+                    Schedule {
+                        mu: (s.mu / self.factor).max(self.min),
+                        delta: s.delta,
+                    }
+                } else if alpha <= increase_at_or_below {
+                    self.raised(s)
+                } else {
+                    s
+                }
+            }
         }
     }
 }
@@ -179,6 +277,17 @@ impl Options {
                 r.factor.is_finite() && r.factor > 1.0,
                 Setting::Regularization,
                 "factor must be finite and > 1",
+            ),
+            (
+                match r.rule {
+                    RegularizationRule::Adaptive => true,
+                    RegularizationRule::StepLength {
+                        decrease_above: dec,
+                        increase_at_or_below: inc,
+                    } => (0.0..1.0).contains(&inc) && inc <= dec && dec < 1.0,
+                },
+                Setting::Regularization,
+                "a step-length rule needs 0 <= increase_at_or_below <= decrease_above < 1",
             ),
             (
                 l.shrink > 0.0 && l.shrink < 1.0,

@@ -748,8 +748,7 @@ impl<const NX: usize, const NU: usize, S: Storage> Solver<NX, NU, S> {
         }
         let reg = options.regularization;
         let ls = options.line_search;
-        let mut mu = reg.initial;
-        let mut delta: f64 = 1.0;
+        let mut schedule = reg.start();
         let initial = self.cost_of(p, &self.xs, &self.us);
         let mut solution = Solution {
             status: Status::IterationLimit,
@@ -757,7 +756,7 @@ impl<const NX: usize, const NU: usize, S: Storage> Solver<NX, NU, S> {
             iterations: 0,
             expected_reduction: f64::NAN,
             gradient: f64::NAN,
-            regularization: mu,
+            regularization: schedule.mu,
             max_gap: 0.0,
             clamped: 0,
         };
@@ -789,6 +788,7 @@ impl<const NX: usize, const NU: usize, S: Storage> Solver<NX, NU, S> {
             let mut second_order;
             let bw = loop {
                 let clock = Stopwatch::start();
+                let mu = schedule.mu;
                 let mut pass = self.backward(isa, p, curvature, mu, feasible);
                 self.profile.backward_passes += 1;
                 second_order = curved;
@@ -822,15 +822,14 @@ impl<const NX: usize, const NU: usize, S: Storage> Solver<NX, NU, S> {
                 match pass {
                     Ok(bw) => break Some(bw),
                     Err(_) => {
-                        delta = delta.max(1.0) * reg.factor;
-                        mu = (mu * delta).max(reg.min);
-                        if mu > reg.max {
+                        schedule = reg.raised(schedule);
+                        if schedule.mu > reg.max {
                             break None;
                         }
                     }
                 }
             };
-            solution.regularization = mu;
+            solution.regularization = schedule.mu;
             let Some(bw) = bw else {
                 solution.status = Status::RegularizationLimit;
                 return Ok(solution);
@@ -894,18 +893,13 @@ impl<const NX: usize, const NU: usize, S: Storage> Solver<NX, NU, S> {
                     }
                     feasible = true;
                 }
-                delta = (delta / reg.factor).min(1.0 / reg.factor);
-                mu *= delta;
-                if mu < reg.min {
-                    mu = 0.0;
-                }
+                schedule = reg.after_step(schedule, alpha);
                 alpha
             } else {
-                delta = delta.max(1.0) * reg.factor;
-                mu = (mu * delta).max(reg.min);
-                if mu > reg.max {
+                schedule = reg.raised(schedule);
+                if schedule.mu > reg.max {
                     solution.status = Status::RegularizationLimit;
-                    solution.regularization = mu;
+                    solution.regularization = schedule.mu;
                     return Ok(solution);
                 }
                 0.0
@@ -932,6 +926,12 @@ impl<const NX: usize, const NU: usize, S: Storage> Solver<NX, NU, S> {
             }
             if observer.iteration(&entry) == Flow::Stop {
                 solution.status = Status::Stopped;
+                return Ok(solution);
+            }
+            if schedule.mu > reg.max {
+                // a short step raised it past the limit ([`RegularizationRule::StepLength`])
+                solution.status = Status::RegularizationLimit;
+                solution.regularization = schedule.mu;
                 return Ok(solution);
             }
             if options
