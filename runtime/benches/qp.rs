@@ -43,7 +43,9 @@ fn cold(c: &mut Criterion) {
     g.bench_function("warm/seed1", |b| {
         b.iter(|| {
             let _ = qp.solve(&near, &options, Start::Cold).unwrap();
-            let r = qp.solve(black_box(&p), &options, Start::PrimalDual).unwrap();
+            let r = qp
+                .solve(black_box(&p), &options, Start::PrimalDual)
+                .unwrap();
             black_box(r.cost)
         })
     });

@@ -205,6 +205,170 @@ fn the_barrier_stops_where_the_tolerance_does() {
     }
 }
 
+/// At tolerances of 1e-12 every seeded nx = 12, T = 100 problem of the comparison converges.
+/// Without the iterative refinement of the corrector step, 8 of these 30 seeds (3, 4, 6, 8,
+/// 13, 15, 19, 23) ended at the iteration limit: once `mu` sat at its floor the steps were full
+/// and the dual residual wandered between 1e-11 and 1e-4, the Newton solve's own rounding
+/// through barrier weights near 1e15 (seed 3: 2e-6 after 100 iterations); seeds 0 and 7 took
+/// 84 and 73 iterations.
+#[test]
+fn tight_tolerances_converge_on_every_seed() {
+    let horizon = 100;
+    let options = Options {
+        tol_primal: 1e-12,
+        tol_dual: 1e-12,
+        tol_gap: 1e-12,
+        ..Options::default()
+    };
+    let mut qp = Qp::<12, 4, 4>::new(horizon);
+    let mut failed = Vec::new();
+    let mut most = 0;
+    for seed in 0..30 {
+        let p = seeded::problem::<12, 4, 4>(seed, horizon);
+        let report = qp.solve(&p, &options, Start::Cold).unwrap();
+        if report.status != Status::Solved {
+            failed.push((seed, report));
+        }
+        most = most.max(report.iterations);
+    }
+    assert!(failed.is_empty(), "{} seeds fail: {failed:?}", failed.len());
+    assert!(most <= 20, "up to {most} iterations");
+}
+
+/// The tight solves of [`tight_tolerances_converge_on_every_seed`] with and without the
+/// iterative refinement: the slack floor alone converges them too, refinement takes the
+/// steps' residuals under the tolerances sooner (417 iterations over the 30 seeds against
+/// 465 when measured), and it runs only near the end, never while `mu` is above 1e-6 (where
+/// the bound on the solve's rounding keeps it from even computing the residual).
+#[test]
+fn refinement_pays_near_the_solution_only() {
+    let horizon = 100;
+    let tight = Options {
+        tol_primal: 1e-12,
+        tol_dual: 1e-12,
+        tol_gap: 1e-12,
+        ..Options::default()
+    };
+    let plain = Options {
+        refinement: 0,
+        ..tight
+    };
+    let mut qp = Qp::<12, 4, 4>::new(horizon);
+    let (mut with, mut without, mut rounds) = (0, 0, 0);
+    for seed in 0..30 {
+        let p = seeded::problem::<12, 4, 4>(seed, horizon);
+        let r = qp.solve(&p, &plain, Start::Cold).unwrap();
+        assert!(r.solved(), "seed {seed} without refinement: {r}");
+        assert!(qp.log().iter().all(|l| l.refinements == 0));
+        without += r.iterations;
+        let r = qp.solve(&p, &tight, Start::Cold).unwrap();
+        assert!(r.solved(), "seed {seed}: {r}");
+        with += r.iterations;
+        for pair in qp.log().windows(2) {
+            // a row's rounds are those of the step from the row before
+            rounds += pair[1].refinements;
+            assert!(
+                pair[0].mu < 1e-6 || pair[1].refinements == 0,
+                "seed {seed}: refined at mu {:e}",
+                pair[0].mu
+            );
+        }
+    }
+    assert!(rounds > 0);
+    assert!(
+        with * 20 <= without * 19,
+        "{with} iterations with refinement, {without} without"
+    );
+}
+
+/// A tolerance below what double precision resolves ends typed and early: `Stalled` once
+/// `mu` sits at its floor and the distance to the tolerances has not improved for
+/// `stall_iterations` iterations, with the best iterate of that phase (not the last) in the
+/// workspace and its residuals in the report; without the stall test the solve ran to its
+/// 100 iterations.
+#[test]
+fn an_unreachable_tolerance_stalls_with_the_best_iterate() {
+    let horizon = 100;
+    let p = seeded::problem::<12, 4, 4>(0, horizon);
+    let options = Options {
+        tol_primal: 1e-16,
+        tol_dual: 1e-16,
+        tol_gap: 1e-16,
+        ..Options::default()
+    };
+    let mut qp = Qp::<12, 4, 4>::new(horizon);
+    let report = qp.solve(&p, &options, Start::Cold).unwrap();
+    let Status::Stalled { iteration } = report.status else {
+        panic!("{report}");
+    };
+    assert!(report.iterations < 40, "{report}");
+    assert_eq!(report.iterations, iteration + options.stall_iterations);
+    // the report is the best iterate's row of the log, bit for bit ...
+    let best = qp.log()[iteration];
+    assert_eq!(
+        (report.cost, report.primal, report.dual, report.mu),
+        (best.cost, best.primal, best.dual, best.mu)
+    );
+    // ... it is not the last iterate, and the workspace holds it
+    let last = qp.log().last().unwrap();
+    assert_ne!(
+        (last.primal, last.dual, last.mu),
+        (best.primal, best.dual, best.mu)
+    );
+    assert!((p.cost(qp.states(), qp.controls()) - report.cost).abs() <= 1e-12 * report.cost.abs());
+    assert!(report.to_string().starts_with(&format!(
+        "stalled at the rounding floor (best iterate, from iteration {iteration}, returned) after {} iterations",
+        report.iterations
+    )));
+    // at least one iteration of patience is required
+    let e = qp
+        .solve(
+            &p,
+            &Options {
+                stall_iterations: 0,
+                ..options
+            },
+            Start::Cold,
+        )
+        .unwrap_err();
+    assert_eq!(
+        e.to_string(),
+        "invalid option `stall_iterations`: at least 1"
+    );
+}
+
+/// The refined solves are the same on `Fixed` storage as on the heap, bit for bit, and
+/// allocate nothing once the workspace exists.
+#[test]
+fn refined_solves_are_storage_independent_and_allocation_free() {
+    let horizon = 20;
+    let heap = seeded::problem::<4, 2, 2>(2, horizon);
+    let mut fixed = OcpQp::<4, 2, 2, Fixed<21>>::fixed();
+    fixed.x0 = heap.x0;
+    fixed.knots_mut().copy_from_slice(heap.knots());
+    let options = Options {
+        tol_primal: 1e-13,
+        tol_dual: 1e-13,
+        tol_gap: 1e-13,
+        ..Options::default()
+    };
+    let mut a = Qp::<4, 2, 2>::new(horizon);
+    let mut b = Qp::<4, 2, 2, Fixed<21>>::fixed();
+    let ra = a.solve(&heap, &options, Start::Cold).unwrap();
+    let rb = b.solve(&fixed, &options, Start::Cold).unwrap();
+    assert!(ra.solved(), "{ra}");
+    assert!(a.log().iter().any(|l| l.refinements > 0));
+    assert_eq!(ra, rb);
+    assert_eq!(a.states(), b.states());
+    assert_eq!(a.controls(), b.controls());
+    assert_eq!(a.multipliers(), b.multipliers());
+    let info = allocation_counter::measure(|| {
+        let r = a.solve(&heap, &options, Start::Cold).unwrap();
+        assert_eq!(r, ra);
+    });
+    assert_eq!(info.count_total, 0, "{info:?}");
+}
+
 /// A double integrator from `x0` with `|u| <= umax` over `horizon` steps of 0.1 s.
 fn double_integrator<S: costate::ddp::Storage>(
     mut p: OcpQp<2, 1, 1, S>,

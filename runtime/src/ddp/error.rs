@@ -151,6 +151,8 @@ pub enum Setting {
     TolInfeasible,
     /// `qp::Options::warm_floor`.
     WarmFloor,
+    /// `qp::Options::stall_iterations`.
+    StallIterations,
 }
 
 impl core::fmt::Display for Setting {
@@ -185,6 +187,7 @@ impl core::fmt::Display for Setting {
             Setting::FractionToBoundary => "fraction_to_boundary",
             Setting::TolInfeasible => "tol_infeasible",
             Setting::WarmFloor => "warm_floor",
+            Setting::StallIterations => "stall_iterations",
         })
     }
 }

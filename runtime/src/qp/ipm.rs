@@ -117,7 +117,296 @@ pub struct Qp<
     du: S::Buf<SVector<f64, NU>>,
     dpi: S::Buf<SVector<f64, NX>>,
     riccati: Riccati<NX, NU, S>,
+    /// The iterative refinement's residuals and correction of the corrector step.
+    refine: Refinement<NX, NU, NC, S>,
+    /// The best iterate since `mu` reached its floor (returned when the solve stalls).
+    best: Point<NX, NU, NC, S>,
     log: S::Log<IterationLog>,
+}
+
+/// A step of every variable: the refinement's correction of the Newton step (whose own
+/// buffers are [`Qp`]'s fields of these names).
+#[derive(Debug, Clone)]
+struct Step<const NX: usize, const NU: usize, const NC: usize, S: Storage> {
+    dx: S::Buf<SVector<f64, NX>>,
+    du: S::Buf<SVector<f64, NU>>,
+    dpi: S::Buf<SVector<f64, NX>>,
+    ds: S::Buf<Rows<NX, NU, NC>>,
+    dlambda: S::Buf<Rows<NX, NU, NC>>,
+    dsigma: S::Buf<Rows<NX, NU, NC>>,
+    dnu: S::Buf<Rows<NX, NU, NC>>,
+}
+
+impl<const NX: usize, const NU: usize, const NC: usize, S: Storage> Step<NX, NU, NC, S> {
+    fn new(n: usize) -> Self {
+        let rows = Rows::filled(0.0);
+        Self {
+            dx: S::buffer(n + 1, SVector::zeros()),
+            du: S::buffer(n, SVector::zeros()),
+            dpi: S::buffer(n + 1, SVector::zeros()),
+            ds: S::buffer(n + 1, rows),
+            dlambda: S::buffer(n + 1, rows),
+            dsigma: S::buffer(n + 1, rows),
+            dnu: S::buffer(n + 1, rows),
+        }
+    }
+}
+
+/// A whole iterate: states, controls, costates, slacks, multipliers, soft violations and
+/// their multipliers.
+#[derive(Debug, Clone)]
+struct Point<const NX: usize, const NU: usize, const NC: usize, S: Storage> {
+    xs: S::Buf<SVector<f64, NX>>,
+    us: S::Buf<SVector<f64, NU>>,
+    pis: S::Buf<SVector<f64, NX>>,
+    slack: S::Buf<Rows<NX, NU, NC>>,
+    lambda: S::Buf<Rows<NX, NU, NC>>,
+    sigma: S::Buf<Rows<NX, NU, NC>>,
+    nu: S::Buf<Rows<NX, NU, NC>>,
+}
+
+impl<const NX: usize, const NU: usize, const NC: usize, S: Storage> Point<NX, NU, NC, S> {
+    fn new(n: usize) -> Self {
+        let rows = Rows::filled(0.0);
+        Self {
+            xs: S::buffer(n + 1, SVector::zeros()),
+            us: S::buffer(n, SVector::zeros()),
+            pis: S::buffer(n + 1, SVector::zeros()),
+            slack: S::buffer(n + 1, rows),
+            lambda: S::buffer(n + 1, rows),
+            sigma: S::buffer(n + 1, rows),
+            nu: S::buffer(n + 1, rows),
+        }
+    }
+}
+
+/// What the iterative refinement of a step keeps: the complementarity targets the corrector
+/// was solved for, the residuals of the step's Newton equations (the right-hand side of the
+/// correction) and the correction.
+#[derive(Debug, Clone)]
+struct Refinement<const NX: usize, const NU: usize, const NC: usize, S: Storage> {
+    /// The corrector's targets of `s lambda` and `sigma nu`, side by side.
+    rc_s: S::Buf<Rows<NX, NU, NC>>,
+    rc_sigma: S::Buf<Rows<NX, NU, NC>>,
+    /// The residuals of the states' and controls' stationarity and of the dynamics.
+    e_x: S::Buf<SVector<f64, NX>>,
+    e_u: S::Buf<SVector<f64, NU>>,
+    e_dyn: S::Buf<SVector<f64, NX>>,
+    /// Of the rows and of the soft violations' stationarity.
+    e_rows: S::Buf<Rows<NX, NU, NC>>,
+    e_sigma: S::Buf<Rows<NX, NU, NC>>,
+    /// Of the complementarities `s lambda` and `sigma nu`.
+    e_comp: S::Buf<Rows<NX, NU, NC>>,
+    e_comp_sigma: S::Buf<Rows<NX, NU, NC>>,
+    correction: Step<NX, NU, NC, S>,
+}
+
+impl<const NX: usize, const NU: usize, const NC: usize, S: Storage> Refinement<NX, NU, NC, S> {
+    fn new(n: usize) -> Self {
+        let rows = Rows::filled(0.0);
+        Self {
+            rc_s: S::buffer(n + 1, rows),
+            rc_sigma: S::buffer(n + 1, rows),
+            e_x: S::buffer(n + 1, SVector::zeros()),
+            e_u: S::buffer(n, SVector::zeros()),
+            e_dyn: S::buffer(n, SVector::zeros()),
+            e_rows: S::buffer(n + 1, rows),
+            e_sigma: S::buffer(n + 1, rows),
+            e_comp: S::buffer(n + 1, rows),
+            e_comp_sigma: S::buffer(n + 1, rows),
+            correction: Step::new(n),
+        }
+    }
+}
+
+/// The right-hand side of one solve with the factor: the iterate's residuals and a
+/// complementarity [`Target`] (a Newton step), or a step's residuals with its complementarity
+/// residuals `comp` (a refinement's correction).
+struct Rhs<'a, const NX: usize, const NU: usize, const NC: usize> {
+    rx: &'a [SVector<f64, NX>],
+    ru: &'a [SVector<f64, NU>],
+    r_dyn: &'a [SVector<f64, NX>],
+    r_rows: &'a [Rows<NX, NU, NC>],
+    r_sigma: &'a [Rows<NX, NU, NC>],
+    comp: Option<(&'a [Rows<NX, NU, NC>], &'a [Rows<NX, NU, NC>])>,
+    target: Target,
+}
+
+impl<const NX: usize, const NU: usize, const NC: usize> Rhs<'_, NX, NU, NC> {
+    /// Knot `t`'s complementarity sources, by block.
+    fn comps(&self, t: usize) -> (Comp<'_, NX>, Comp<'_, NU>, Comp<'_, NC>) {
+        match self.comp {
+            None => (
+                Comp::Target(self.target),
+                Comp::Target(self.target),
+                Comp::Target(self.target),
+            ),
+            Some((c, cs)) => (
+                Comp::Given {
+                    s: &c[t].x,
+                    sigma: &cs[t].x,
+                },
+                Comp::Given {
+                    s: &c[t].u,
+                    sigma: &cs[t].u,
+                },
+                Comp::Given {
+                    s: &c[t].g,
+                    sigma: &cs[t].g,
+                },
+            ),
+        }
+    }
+}
+
+/// The step a solve writes.
+struct StepMut<'a, const NX: usize, const NU: usize, const NC: usize> {
+    dx: &'a mut [SVector<f64, NX>],
+    du: &'a mut [SVector<f64, NU>],
+    dpi: &'a mut [SVector<f64, NX>],
+    ds: &'a mut [Rows<NX, NU, NC>],
+    dlambda: &'a mut [Rows<NX, NU, NC>],
+    dsigma: &'a mut [Rows<NX, NU, NC>],
+    dnu: &'a mut [Rows<NX, NU, NC>],
+}
+
+/// The iterate a solve reads: slacks, multipliers, soft violations and their multipliers.
+#[derive(Clone, Copy)]
+struct PointRef<'a, const NX: usize, const NU: usize, const NC: usize> {
+    slack: &'a [Rows<NX, NU, NC>],
+    lambda: &'a [Rows<NX, NU, NC>],
+    sigma: &'a [Rows<NX, NU, NC>],
+    nu: &'a [Rows<NX, NU, NC>],
+}
+
+impl<const NX: usize, const NU: usize, const NC: usize> PointRef<'_, NX, NU, NC> {
+    fn at(&self, t: usize) -> (Iterate<'_, NX>, Iterate<'_, NU>, Iterate<'_, NC>) {
+        split(&self.slack[t], &self.lambda[t], &self.sigma[t], &self.nu[t])
+    }
+}
+
+/// The bounds of knot `t`'s three blocks, with the rows that constrain no variable (a fixed
+/// `x_0`, the last knot's controls) unbounded.
+fn blocks<const NX: usize, const NU: usize, const NC: usize>(
+    knot: &Knot<NX, NU, NC>,
+    t: usize,
+    t_end: usize,
+    fixed_x0: bool,
+) -> (Block<NX>, Block<NU>, Block<NC>) {
+    let bx = if t == 0 && fixed_x0 {
+        Block::free()
+    } else {
+        Block::new(knot.x_lower, knot.x_upper, &knot.x_penalty)
+    };
+    let bu = if t == t_end {
+        Block::free()
+    } else {
+        Block::new(knot.u_lower, knot.u_upper, &knot.u_penalty)
+    };
+    let bg = Block::new(knot.g_lower, knot.g_upper, &knot.g_penalty);
+    (bx, bu, bg)
+}
+
+/// The general rows' values `D x + E u` at a knot (no `E u` at the last knot).
+fn general<const NX: usize, const NU: usize, const NC: usize>(
+    knot: &Knot<NX, NU, NC>,
+    x: &SVector<f64, NX>,
+    u: Option<&SVector<f64, NU>>,
+) -> SVector<f64, NC> {
+    match u {
+        Some(u) => knot.d * x + knot.e * u,
+        None => knot.d * x,
+    }
+}
+
+/// One knot's share of the dual-ray test that the side steps do not give: the cost's
+/// curvature and slope along the step, its size, and the dynamics' residual (which the step
+/// meets exactly: the forward pass computes `dx+ = A dx + B du + r_dyn`).
+fn knot_ray<const NX: usize, const NU: usize, const NC: usize>(
+    kn: &Knot<NX, NU, NC>,
+    dx: &SVector<f64, NX>,
+    du: &SVector<f64, NU>,
+    r_dyn: Option<&SVector<f64, NX>>,
+    ray: &mut Ray,
+) {
+    ray.curvature = ray.curvature.max((kn.lxx * dx + kn.lux.tr_mul(du)).amax());
+    ray.slope += kn.lx.dot(dx);
+    ray.norm = ray.norm.max(dx.amax());
+    if let Some(r_dyn) = r_dyn {
+        ray.curvature = ray.curvature.max((kn.lux * dx + kn.luu * du).amax());
+        ray.slope += kn.lu.dot(du);
+        ray.norm = ray.norm.max(du.amax());
+        ray.curvature = ray.curvature.max(r_dyn.amax());
+    }
+}
+
+/// One solve with the factor: the condensed right-hand side of `rhs`, the Riccati solve, and
+/// the slack, multiplier and soft-violation steps by back-substitution, into `out`; with
+/// `kept`, the complementarity targets side by side ([`Block::step`]). Returns the largest
+/// feasible step length and the dual-ray test's sums.
+#[allow(clippy::too_many_arguments)]
+fn solve_step<const NX: usize, const NU: usize, const NC: usize, S: Storage>(
+    riccati: &mut Riccati<NX, NU, S>,
+    gx: &mut [SVector<f64, NX>],
+    gu: &mut [SVector<f64, NU>],
+    knots: &[Knot<NX, NU, NC>],
+    x0: &InitialState<NX>,
+    point: PointRef<'_, NX, NU, NC>,
+    rhs: &Rhs<'_, NX, NU, NC>,
+    out: StepMut<'_, NX, NU, NC>,
+    mut kept: Option<(&mut [Rows<NX, NU, NC>], &mut [Rows<NX, NU, NC>])>,
+) -> (f64, Ray) {
+    let t_end = out.du.len();
+    let fixed = matches!(x0, InitialState::Fixed(_));
+    for t in 0..=t_end {
+        let kn = &knots[t];
+        let (bx, bu, bg) = blocks(kn, t, t_end, fixed);
+        let (ix, iu, ig) = point.at(t);
+        let (sx, su, sg) = split(&out.ds[t], &out.dlambda[t], &out.dsigma[t], &out.dnu[t]);
+        let (rx, ru, rg) = split_residuals(&rhs.r_rows[t], &rhs.r_sigma[t]);
+        let (cx, cu, cg) = rhs.comps(t);
+        let hg = bg.rhs(&ig, &rg, &sg, cg);
+        gx[t] = rhs.rx[t] + bx.rhs(&ix, &rx, &sx, cx) + kn.d.tr_mul(&hg);
+        if t < t_end {
+            gu[t] = rhs.ru[t] + bu.rhs(&iu, &ru, &su, cu) + kn.e.tr_mul(&hg);
+        }
+    }
+    riccati.solve(knots, x0, gx, gu, rhs.r_dyn, out.dx, out.du, out.dpi);
+    let mut alpha = 1.0;
+    let mut ray = Ray::default();
+    for t in 0..=t_end {
+        let kn = &knots[t];
+        let (bx, bu, bg) = blocks(kn, t, t_end, fixed);
+        let last = t == t_end;
+        let dx = out.dx[t];
+        let du = if last { SVector::zeros() } else { out.du[t] };
+        let dg = general(kn, &dx, (!last).then_some(&du));
+        let (ix, iu, ig) = point.at(t);
+        let (rx, ru, rg) = split_residuals(&rhs.r_rows[t], &rhs.r_sigma[t]);
+        let (cx, cu, cg) = rhs.comps(t);
+        let (sx, su, sg) = split_mut(
+            &mut out.ds[t],
+            &mut out.dlambda[t],
+            &mut out.dsigma[t],
+            &mut out.dnu[t],
+        );
+        let (kx, ku, kg) = match kept.as_mut() {
+            Some((k, ks)) => {
+                let (k, ks) = (&mut k[t], &mut ks[t]);
+                (
+                    Some((&mut k.x, &mut ks.x)),
+                    Some((&mut k.u, &mut ks.u)),
+                    Some((&mut k.g, &mut ks.g)),
+                )
+            }
+            None => (None, None, None),
+        };
+        bx.step(&dx, &ix, &rx, sx, cx, kx, &mut alpha, &mut ray);
+        bu.step(&du, &iu, &ru, su, cu, ku, &mut alpha, &mut ray);
+        bg.step(&dg, &ig, &rg, sg, cg, kg, &mut alpha, &mut ray);
+        knot_ray(kn, &dx, &du, (!last).then(|| &rhs.r_dyn[t]), &mut ray);
+    }
+    (alpha, ray)
 }
 
 #[cfg(feature = "std")]
@@ -142,8 +431,46 @@ impl<const NX: usize, const NU: usize, const NC: usize, const KNOTS: usize>
 enum Target {
     /// `s lambda` (the predictor, aiming at 0).
     Affine,
-    /// `s lambda + ds_aff dlambda_aff - sigma mu` (the corrector).
-    Corrector(f64),
+    /// `s lambda + ds_aff dlambda_aff - max(sigma mu, lambda s_min)` (the corrector, with
+    /// `(sigma mu, s_min)`): each product aims at `sigma mu`, but no side's slack at less than
+    /// `s_min` ([`SLACK_FLOOR`]).
+    Corrector(f64, f64),
+}
+
+/// Where one block's complementarity right-hand sides come from: a [`Target`] (computed from
+/// the iterate and, for the corrector, the predictor's step), or given side by side (the
+/// residuals of the complementarity equations at a step, which a refinement pass solves for).
+#[derive(Clone, Copy)]
+enum Comp<'a, const N: usize> {
+    Target(Target),
+    Given {
+        s: &'a Sides<N>,
+        sigma: &'a Sides<N>,
+    },
+}
+
+/// The largest residuals of a step's Newton equations, by kind: stationarity (of the states,
+/// controls and soft violations), feasibility (dynamics, rows) and complementarity.
+#[derive(Debug, Clone, Copy, Default)]
+struct StepNorms {
+    dual: f64,
+    primal: f64,
+    comp: f64,
+}
+
+impl StepNorms {
+    /// The largest of the three relative to `accept`'s (at most 1: acceptable; NaN stays NaN).
+    fn merit(&self, accept: &StepNorms) -> f64 {
+        let parts = [
+            self.dual / accept.dual,
+            self.primal / accept.primal,
+            self.comp / accept.comp,
+        ];
+        if parts.iter().any(|p| p.is_nan()) {
+            return f64::NAN;
+        }
+        parts.into_iter().fold(0.0, f64::max)
+    }
 }
 
 /// The per-row arithmetic of the slacks and multipliers, for one block of `N` rows with
@@ -366,7 +693,7 @@ impl<const N: usize> Block<N> {
     fn rc(s: f64, l: f64, ds: f64, dl: f64, target: Target) -> f64 {
         match target {
             Target::Affine => s * l,
-            Target::Corrector(sigma_mu) => s * l + ds * dl - sigma_mu,
+            Target::Corrector(sigma_mu, s_min) => s * l + ds * dl - sigma_mu.max(l * s_min),
         }
     }
 
@@ -425,6 +752,7 @@ impl<const N: usize> Block<N> {
                 acc.rows += 1;
                 acc.farkas -= sign * l * b;
                 acc.y = acc.y.max(l);
+                acc.lambda += l;
                 if soft {
                     let nu = at(it.nu, upper, i);
                     let price = self.l1[i] + self.l2[i] * sigma;
@@ -436,6 +764,7 @@ impl<const N: usize> Block<N> {
                     acc.rows += 1;
                     acc.cost += self.l1[i] * sigma + 0.5 * self.l2[i] * sigma * sigma;
                     acc.y = acc.y.max(nu);
+                    acc.lambda += nu;
                 } else {
                     *rs = 0.0;
                 }
@@ -487,8 +816,24 @@ impl<const N: usize> Block<N> {
         upper: bool,
         it: &Iterate<'_, N>,
         st: &Iterate<'_, N>,
-        target: Target,
+        comp: Comp<'_, N>,
     ) -> (f64, f64) {
+        let target = match comp {
+            // the two slacks of a row sum to its width at a feasible point: an equality's
+            // (or a narrow row's) cannot both stay above the floor
+            Comp::Target(Target::Corrector(sigma_mu, s_min)) => {
+                Target::Corrector(sigma_mu, s_min.min(0.25 * (self.hi[i] - self.lo[i])))
+            }
+            Comp::Target(target) => target,
+            Comp::Given { s, sigma } => {
+                let rc_sigma = if self.soft(i) {
+                    at(sigma, upper, i)
+                } else {
+                    0.0
+                };
+                return (at(s, upper, i), rc_sigma);
+            }
+        };
         let (s, l) = (at(it.s, upper, i), at(it.l, upper, i));
         let rc_s = Self::rc(s, l, at(st.s, upper, i), at(st.l, upper, i), target);
         let rc_sigma = if self.soft(i) {
@@ -512,7 +857,7 @@ impl<const N: usize> Block<N> {
         it: &Iterate<'_, N>,
         res: &Residuals<'_, N>,
         st: &Iterate<'_, N>,
-        target: Target,
+        comp: Comp<'_, N>,
     ) -> SVector<f64, N> {
         SVector::from_fn(|i, _| {
             let mut g = 0.0;
@@ -520,7 +865,7 @@ impl<const N: usize> Block<N> {
                 if self.bound(upper, i).is_none() {
                     continue;
                 }
-                let (rc_s, rc_sigma) = self.targets(i, upper, it, st, target);
+                let (rc_s, rc_sigma) = self.targets(i, upper, it, st, comp);
                 let soft = self.soft_side(i, upper, it, at(res.r_sigma, upper, i), rc_sigma);
                 let (s, l, r) = (at(it.s, upper, i), at(it.l, upper, i), at(res.r, upper, i));
                 g += sign * eliminate(s, l, r, rc_s, soft).1;
@@ -532,7 +877,9 @@ impl<const N: usize> Block<N> {
     /// The slack, multiplier and soft-violation steps from the rows' step `dv = C dz`; the
     /// largest step in `(0, 1]` keeping them nonnegative goes into `alpha`; the dual-ray
     /// test's cone violation into `cone`, the soft violations' cost slope into `slope` and
-    /// their size into `norm`.
+    /// their size into `norm`. With `kept`, each side's complementarity targets are written
+    /// there (the corrector's, which read the predictor's step that this pass overwrites; the
+    /// refinement's residuals need them).
     #[allow(clippy::too_many_arguments)]
     fn step(
         &self,
@@ -540,16 +887,27 @@ impl<const N: usize> Block<N> {
         it: &Iterate<'_, N>,
         res: &Residuals<'_, N>,
         st: IterateMut<'_, N>,
-        target: Target,
+        comp: Comp<'_, N>,
+        mut kept: Option<(&mut Sides<N>, &mut Sides<N>)>,
         alpha: &mut f64,
         ray: &mut Ray,
     ) {
         for i in 0..N {
             for (upper, sign) in SIDES {
                 if self.bound(upper, i).is_none() {
+                    // zero, not stale from a problem where this side was bounded: the
+                    // refinement's residual sums the multipliers' steps of every side
+                    *at_mut(st.s, upper, i) = 0.0;
+                    *at_mut(st.l, upper, i) = 0.0;
+                    *at_mut(st.sigma, upper, i) = 0.0;
+                    *at_mut(st.nu, upper, i) = 0.0;
                     continue;
                 }
-                let (rc_s, rc_sigma) = self.targets(i, upper, it, &st.view(), target);
+                let (rc_s, rc_sigma) = self.targets(i, upper, it, &st.view(), comp);
+                if let Some((ks, ksigma)) = kept.as_mut() {
+                    *at_mut(ks, upper, i) = rc_s;
+                    *at_mut(ksigma, upper, i) = rc_sigma;
+                }
                 let (s, l, r) = (at(it.s, upper, i), at(it.l, upper, i), at(res.r, upper, i));
                 let dd = sign * dv[i];
                 let mut dsigma = 0.0;
@@ -563,20 +921,129 @@ impl<const N: usize> Block<N> {
                     let dnu = -(rc_sigma + nu * dsigma) / sigma;
                     *at_mut(st.sigma, upper, i) = dsigma;
                     *at_mut(st.nu, upper, i) = dnu;
-                    bound_step(sigma, dsigma, alpha);
-                    bound_step(nu, dnu, alpha);
-                    ray.cone = ray.cone.max(-dsigma);
-                    ray.slope += self.l1[i] * dsigma;
-                    ray.curvature = ray.curvature.max((self.l2[i] * dsigma).abs());
-                    ray.norm = ray.norm.max(dsigma.abs());
                 }
                 let ds = dd + dsigma + r;
                 let dl = -(rc_s + l * ds) / s;
                 *at_mut(st.s, upper, i) = ds;
                 *at_mut(st.l, upper, i) = dl;
-                bound_step(s, ds, alpha);
-                bound_step(l, dl, alpha);
-                ray.cone = ray.cone.max(-(dd + dsigma));
+                self.side_limits(i, upper, dd, it, &st.view(), alpha, ray);
+            }
+        }
+    }
+
+    /// One side's share of the step length and of the dual-ray test (see [`Block::step`]),
+    /// from its step `dd` of the distance and the stored side steps.
+    #[allow(clippy::too_many_arguments)]
+    #[inline]
+    fn side_limits(
+        &self,
+        i: usize,
+        upper: bool,
+        dd: f64,
+        it: &Iterate<'_, N>,
+        st: &Iterate<'_, N>,
+        alpha: &mut f64,
+        ray: &mut Ray,
+    ) {
+        let mut dsigma = 0.0;
+        if self.soft(i) {
+            dsigma = at(st.sigma, upper, i);
+            bound_step(at(it.sigma, upper, i), dsigma, alpha);
+            bound_step(at(it.nu, upper, i), at(st.nu, upper, i), alpha);
+            ray.cone = ray.cone.max(-dsigma);
+            ray.slope += self.l1[i] * dsigma;
+            ray.curvature = ray.curvature.max((self.l2[i] * dsigma).abs());
+            ray.norm = ray.norm.max(dsigma.abs());
+        }
+        bound_step(at(it.s, upper, i), at(st.s, upper, i), alpha);
+        bound_step(at(it.l, upper, i), at(st.l, upper, i), alpha);
+        ray.cone = ray.cone.max(-(dd + dsigma));
+    }
+
+    /// [`Block::side_limits`] of every bounded side: the step length and the ray test of a
+    /// step changed after [`Block::step`] wrote it (by refinement).
+    fn limits(
+        &self,
+        dv: &SVector<f64, N>,
+        it: &Iterate<'_, N>,
+        st: &Iterate<'_, N>,
+        alpha: &mut f64,
+        ray: &mut Ray,
+    ) {
+        for i in 0..N {
+            for (upper, sign) in SIDES {
+                if self.bound(upper, i).is_some() {
+                    self.side_limits(i, upper, sign * dv[i], it, st, alpha, ray);
+                }
+            }
+        }
+    }
+
+    /// The residuals of the per-side Newton equations at the step `st` (rows' step `dv`):
+    /// of the row `dd + dsigma - ds + r`, of the soft violation's stationarity
+    /// `l2 dsigma - dlambda - dnu + r_sigma`, of the complementarities `lambda ds + s dlambda
+    /// + rc_s` and `nu dsigma + sigma dnu + rc_sigma` (`rc` the targets the step was solved
+    /// for, `kept` by [`Block::step`]). Written to `e` (residuals of the rows, of the soft
+    /// stationarity) and `ec` (of the complementarities); their largest into `acc`.
+    #[allow(clippy::too_many_arguments)]
+    fn step_residual(
+        &self,
+        dv: &SVector<f64, N>,
+        it: &Iterate<'_, N>,
+        res: &Residuals<'_, N>,
+        st: &Iterate<'_, N>,
+        rc: (&Sides<N>, &Sides<N>),
+        e: (&mut Sides<N>, &mut Sides<N>),
+        ec: (&mut Sides<N>, &mut Sides<N>),
+        acc: &mut StepNorms,
+    ) {
+        for i in 0..N {
+            let soft = self.soft(i);
+            for (upper, sign) in SIDES {
+                let out = (
+                    at_mut(e.0, upper, i),
+                    at_mut(e.1, upper, i),
+                    at_mut(ec.0, upper, i),
+                    at_mut(ec.1, upper, i),
+                );
+                if self.bound(upper, i).is_none() {
+                    (*out.0, *out.1, *out.2, *out.3) = (0.0, 0.0, 0.0, 0.0);
+                    continue;
+                }
+                let (s, l) = (at(it.s, upper, i), at(it.l, upper, i));
+                let (ds, dl) = (at(st.s, upper, i), at(st.l, upper, i));
+                let dsigma = if soft { at(st.sigma, upper, i) } else { 0.0 };
+                *out.0 = sign * dv[i] + dsigma - ds + at(res.r, upper, i);
+                *out.2 = l * ds + s * dl + at(rc.0, upper, i);
+                acc.primal = acc.primal.max(out.0.abs());
+                acc.comp = acc.comp.max(out.2.abs());
+                if soft {
+                    let (sigma, nu) = (at(it.sigma, upper, i), at(it.nu, upper, i));
+                    let dnu = at(st.nu, upper, i);
+                    *out.1 = self.l2[i] * dsigma - dl - dnu + at(res.r_sigma, upper, i);
+                    *out.3 = nu * dsigma + sigma * dnu + at(rc.1, upper, i);
+                    acc.dual = acc.dual.max(out.1.abs());
+                    acc.comp = acc.comp.max(out.3.abs());
+                } else {
+                    (*out.1, *out.3) = (0.0, 0.0);
+                }
+            }
+        }
+    }
+
+    /// Adds `scale` times the correction `c` to the step `st` on the bounded sides.
+    fn add(&self, st: IterateMut<'_, N>, c: &Iterate<'_, N>, scale: f64) {
+        for i in 0..N {
+            for (upper, _) in SIDES {
+                if self.bound(upper, i).is_none() {
+                    continue;
+                }
+                *at_mut(st.s, upper, i) += scale * at(c.s, upper, i);
+                *at_mut(st.l, upper, i) += scale * at(c.l, upper, i);
+                if self.soft(i) {
+                    *at_mut(st.sigma, upper, i) += scale * at(c.sigma, upper, i);
+                    *at_mut(st.nu, upper, i) += scale * at(c.nu, upper, i);
+                }
             }
         }
     }
@@ -634,6 +1101,19 @@ struct Ray {
     norm: f64,
 }
 
+impl Ray {
+    /// `(residual, slope)` of the dual-ray test, divided by the step's size (`None` for a
+    /// zero step).
+    fn test(&self) -> Option<(f64, f64)> {
+        (self.norm > 0.0).then(|| {
+            (
+                self.curvature.max(self.cone) / self.norm,
+                self.slope / self.norm,
+            )
+        })
+    }
+}
+
 /// Lowers `alpha` so that `v + alpha dv >= 0`.
 #[inline]
 fn bound_step(v: f64, dv: f64, alpha: &mut f64) {
@@ -654,6 +1134,16 @@ fn bound_step(v: f64, dv: f64, alpha: &mut f64) {
 /// an equality row (two sides whose slacks are its violation) ends near `1e-12`, not `1e-11`.
 const TARGET_FLOOR: f64 = 0.01;
 
+/// The corrector aims no side's slack below this many roundings of the rows' values (`eps`
+/// times the primal scale; the product `s lambda` of an active side at `lambda s_min` rather
+/// than the floor). Aiming each product at the same `mu` puts the slack of a side with a large
+/// multiplier at `mu / lambda`: on the seeded nx = 12 problems at tolerances of 1e-12 the
+/// terminal box's multipliers near 40 put slacks at 1e-17, under the rounding of the row, and
+/// barrier weights `lambda / s` at 1e18, where the Riccati factor has lost everything below
+/// `eps` of them and no refinement converges; with the slack at `50 eps` the weights stay
+/// near 1e15, where two or three rounds of refinement take the step's residual to 1e-14.
+const SLACK_FLOOR: f64 = 50.0;
+
 /// The largest regularisation a failed factorisation is retried with, times the dual scale
 /// (data) and times the largest barrier weight (rounding): beyond both, `Q_uu` is taken to be
 /// indefinite in fact ([`Status::NotConvex`]). An active row's weight `lambda / s` grows like
@@ -661,6 +1151,20 @@ const TARGET_FLOOR: f64 = 0.01;
 /// rounding (a few `1e-16` of them) can cost the next `Q_uu` its definiteness: the seeded
 /// `T = 100` problem failed so at a gap of `1e-9`, with weights near `1e16`.
 const MAX_REGULARIZATION: f64 = 1e-6;
+
+/// The refinement's aim for a step's residuals, as a fraction of the tolerances: a full step
+/// leaves the next iterate's dual residual at the step's, so a tenth of the tolerance keeps
+/// the rounding of the solve out of the way of the stopping test.
+const REFINE_FRACTION: f64 = 0.1;
+
+/// The bound on the Newton solve's rounding that decides whether its residual is worth
+/// computing: this times `eps * (largest barrier weight) * |step|_inf` (the Riccati
+/// recursion's `P` carries the weights, and `dpi = P dx + p` rounds at `eps |P| |dx|`).
+const ROUNDING_GROWTH: f64 = 10.0;
+
+/// `mu` within this factor of its floor ([`TARGET_FLOOR`]) is at the floor: the stall test's
+/// phase, where the complementarity has nothing left to gain.
+const STALL_BAND: f64 = 20.0;
 const MAX_REGULARIZATION_PER_WEIGHT: f64 = 1e-12;
 
 /// What the residual pass sums over the knots.
@@ -679,6 +1183,19 @@ struct Totals {
     farkas: f64,
     /// `|y|_inf`.
     y: f64,
+    /// The sum of the rows' multipliers (and of the soft violations').
+    lambda: f64,
+}
+
+impl Totals {
+    /// The mean complementarity `s'lambda / m` (0 without bounded sides).
+    fn mu(&self) -> f64 {
+        if self.rows > 0 {
+            self.comp / self.rows as f64
+        } else {
+            0.0
+        }
+    }
 }
 
 impl<const NX: usize, const NU: usize, const NC: usize, S: Storage> Qp<NX, NU, NC, S> {
@@ -708,6 +1225,8 @@ impl<const NX: usize, const NU: usize, const NC: usize, S: Storage> Qp<NX, NU, N
             du: S::buffer(n, SVector::zeros()),
             dpi: S::buffer(n + 1, SVector::zeros()),
             riccati: Riccati::new(n),
+            refine: Refinement::new(n),
+            best: Point::new(n),
             log: Default::default(),
         }
     }
@@ -835,13 +1354,14 @@ impl<const NX: usize, const NU: usize, const NC: usize, S: Storage> Qp<NX, NU, N
         });
         let mut iteration = 0;
         let mut last = (0.0, 0.0, 0.0);
+        let mut refinements = 0;
+        // the best iterate since mu reached its floor: (merit, iteration), and the iterations
+        // since it last improved
+        let mut best: Option<(f64, usize)> = None;
+        let mut since_best = 0;
         loop {
             let tot = self.residuals(knots, x0);
-            let mu = if tot.rows > 0 {
-                tot.comp / tot.rows as f64
-            } else {
-                0.0
-            };
+            let mu = tot.mu();
             let report = |status| Report {
                 status,
                 iterations: iteration,
@@ -867,12 +1387,15 @@ impl<const NX: usize, const NU: usize, const NC: usize, S: Storage> Qp<NX, NU, N
                     alpha_affine: last.0,
                     sigma: last.1,
                     alpha: last.2,
+                    refinements,
                 });
             }
-            if tot.primal <= options.tol_primal * scales.primal
-                && tot.dual <= options.tol_dual * scales.dual.max(tot.gradient).max(tot.certificate)
-                && tot.comp <= options.tol_gap * tot.cost.abs().max(1.0)
-            {
+            let dual_scale = scales.dual.max(tot.gradient).max(tot.certificate);
+            // how far the stopping test is, by its slowest part (at most 1: solved)
+            let merit = (tot.primal / (options.tol_primal * scales.primal))
+                .max(tot.dual / (options.tol_dual * dual_scale))
+                .max(tot.comp / (options.tol_gap * tot.cost.abs().max(1.0)));
+            if merit <= 1.0 {
                 return Ok(report(Status::Solved));
             }
             if tot.y > 0.0 {
@@ -882,30 +1405,65 @@ impl<const NX: usize, const NU: usize, const NC: usize, S: Storage> Qp<NX, NU, N
                     return Ok(report(Status::PrimalInfeasible { residual, farkas }));
                 }
             }
-            if iteration == options.max_iterations {
-                return Ok(report(Status::IterationLimit));
+            let floor = if tot.rows > 0 {
+                TARGET_FLOOR * options.tol_gap * tot.cost.abs().max(1.0) / tot.rows as f64
+            } else {
+                0.0
+            };
+            // once mu sits at its floor only rounding is left between the iterate and the
+            // tolerances: if the merit stops improving the solve has stalled, and the best
+            // iterate of this phase, not the last, is the answer
+            if tot.rows > 0 && mu <= STALL_BAND * floor {
+                match best {
+                    Some((m, _)) if merit >= m => since_best += 1,
+                    _ => {
+                        self.keep_best();
+                        best = Some((merit, iteration));
+                        since_best = 0;
+                    }
+                }
+            }
+            let stalled = since_best >= options.stall_iterations;
+            if stalled || iteration == options.max_iterations {
+                let status = match best {
+                    Some((_, at)) if stalled => Status::Stalled { iteration: at },
+                    _ => Status::IterationLimit,
+                };
+                return Ok(match best {
+                    Some((m, _)) if m < merit => {
+                        self.restore_best();
+                        let tot = self.residuals(knots, x0);
+                        Report {
+                            status,
+                            iterations: iteration,
+                            cost: tot.cost,
+                            primal: tot.primal,
+                            dual: tot.dual,
+                            mu: tot.mu(),
+                        }
+                    }
+                    _ => report(status),
+                });
             }
 
             // the Newton matrix, factorised once
+            let mut max_weight = 0.0f64;
             for t in 0..=t_end {
-                let (bx, bu, bg) = Self::blocks(&knots[t], t, t_end, fixed);
+                let (bx, bu, bg) = blocks(&knots[t], t, t_end, fixed);
                 let (ix, iu, ig) = self.iterate(t);
-                self.weights[t] = Weights {
+                let w = Weights {
                     x: bx.weights(&ix),
                     u: bu.weights(&iu),
                     g: bg.weights(&ig),
                 };
+                max_weight = max_weight.max(w.x.amax().max(w.u.amax()).max(w.g.amax()));
+                self.weights[t] = w;
             }
             // near the boundary the barrier weights span many orders of magnitude and rounding
             // can cost `Q_uu` its definiteness; more regularisation changes the Newton matrix
             // only, not the point it converges to
             let mut reg = options.regularization;
             while let Err(knot) = self.riccati.factor(knots, &self.weights, x0, reg) {
-                let max_weight = self
-                    .weights
-                    .iter()
-                    .map(|w| w.x.amax().max(w.u.amax()).max(w.g.amax()))
-                    .fold(0.0, f64::max);
                 let cap = (MAX_REGULARIZATION * scales.dual)
                     .max(MAX_REGULARIZATION_PER_WEIGHT * max_weight);
                 if reg >= cap {
@@ -915,11 +1473,12 @@ impl<const NX: usize, const NU: usize, const NC: usize, S: Storage> Qp<NX, NU, N
             }
 
             // predictor, then corrector with the same factor
-            let (alpha_aff, ray_aff) = self.newton_step(knots, x0, Target::Affine);
+            let (alpha_aff, ray_aff) = self.newton_step(knots, x0, Target::Affine, false);
+            refinements = 0;
             let (alpha, sigma, ray) = if tot.rows > 0 {
                 let mut comp_aff = 0.0;
                 for t in 0..=t_end {
-                    let (bx, bu, bg) = Self::blocks(&knots[t], t, t_end, fixed);
+                    let (bx, bu, bg) = blocks(&knots[t], t, t_end, fixed);
                     let (ix, iu, ig) = self.iterate(t);
                     let (sx, su, sg) = self.steps(t);
                     comp_aff += bx.complementarity(&ix, &sx, alpha_aff)
@@ -929,17 +1488,40 @@ impl<const NX: usize, const NU: usize, const NC: usize, S: Storage> Qp<NX, NU, N
                 let mu_aff = comp_aff / tot.rows as f64;
                 let ratio = (mu_aff / mu).clamp(0.0, 1.0);
                 let sigma = ratio * ratio * ratio;
-                let floor =
-                    TARGET_FLOOR * options.tol_gap * tot.cost.abs().max(1.0) / tot.rows as f64;
                 let target = (sigma * mu).max(floor);
-                let (alpha_max, ray) = self.newton_step(knots, x0, Target::Corrector(target));
+                // the slacks' own floor: a few roundings of the rows' values, but all of them
+                // together no more than a tenth of the gap the stopping test allows
+                let s_min = (SLACK_FLOOR * f64::EPSILON * scales.primal)
+                    .min(0.1 * options.tol_gap * tot.cost.abs().max(1.0) / tot.lambda.max(1.0));
+                let refine = options.refinement > 0;
+                let (mut alpha_max, mut ray) =
+                    self.newton_step(knots, x0, Target::Corrector(target, s_min), refine);
+                // what the step's own residual must be below for the next iterate to be no
+                // worse for it than the tolerances (or than a thousandth of this iterate's
+                // residuals, which a step cannot lower by more: HPIPM's rule)
+                let accept = StepNorms {
+                    dual: (REFINE_FRACTION * options.tol_dual * dual_scale).max(1e-3 * tot.dual),
+                    primal: (REFINE_FRACTION * options.tol_primal * scales.primal)
+                        .max(1e-3 * tot.primal),
+                    comp: (REFINE_FRACTION * floor).max(1e-3 * mu),
+                };
+                // the solve's rounding grows with the barrier weights times the step: while
+                // that bound is below what is acceptable the residual is not even computed
+                let rounding = ROUNDING_GROWTH * f64::EPSILON * max_weight * ray.norm;
+                if refine && rounding > accept.dual.min(accept.primal) {
+                    let (rounds, changed) = self.refine(knots, x0, &accept, options.refinement);
+                    refinements = rounds;
+                    if let Some((a, r)) = changed {
+                        (alpha_max, ray) = (a, r);
+                    }
+                }
                 // nearly the whole step to the boundary once mu is small
                 let tau = options.fraction_to_boundary.max(1.0 - mu).min(1.0 - 1e-8);
                 ((tau * alpha_max).min(1.0), sigma, ray)
             } else {
                 (1.0, 0.0, ray_aff)
             };
-            if let Some((residual, slope)) = ray
+            if let Some((residual, slope)) = ray.test()
                 && residual <= options.tol_infeasible
                 && slope <= -options.tol_infeasible
             {
@@ -957,7 +1539,7 @@ impl<const NX: usize, const NU: usize, const NC: usize, S: Storage> Qp<NX, NU, N
                 if t > 0 {
                     self.pis[t] += alpha * self.dpi[t];
                 }
-                let (bx, bu, bg) = Self::blocks(&knots[t], t, t_end, fixed);
+                let (bx, bu, bg) = blocks(&knots[t], t, t_end, fixed);
                 let (ix, iu, ig) = split_mut(
                     &mut self.slack[t],
                     &mut self.lambda[t],
@@ -972,40 +1554,6 @@ impl<const NX: usize, const NU: usize, const NC: usize, S: Storage> Qp<NX, NU, N
             }
             iteration += 1;
             last = (alpha_aff, sigma, alpha);
-        }
-    }
-
-    /// The bounds of knot `t`'s three blocks, with the rows that constrain no variable (a
-    /// fixed `x_0`, the last knot's controls) unbounded.
-    fn blocks(
-        knot: &Knot<NX, NU, NC>,
-        t: usize,
-        t_end: usize,
-        fixed_x0: bool,
-    ) -> (Block<NX>, Block<NU>, Block<NC>) {
-        let bx = if t == 0 && fixed_x0 {
-            Block::free()
-        } else {
-            Block::new(knot.x_lower, knot.x_upper, &knot.x_penalty)
-        };
-        let bu = if t == t_end {
-            Block::free()
-        } else {
-            Block::new(knot.u_lower, knot.u_upper, &knot.u_penalty)
-        };
-        let bg = Block::new(knot.g_lower, knot.g_upper, &knot.g_penalty);
-        (bx, bu, bg)
-    }
-
-    /// The general rows' values `D x + E u` at knot `t` (no `E u` at the last knot).
-    fn general(
-        knot: &Knot<NX, NU, NC>,
-        x: &SVector<f64, NX>,
-        u: Option<&SVector<f64, NU>>,
-    ) -> SVector<f64, NC> {
-        match u {
-            Some(u) => knot.d * x + knot.e * u,
-            None => knot.d * x,
         }
     }
 
@@ -1038,14 +1586,14 @@ impl<const NX: usize, const NU: usize, const NC: usize, S: Storage> Qp<NX, NU, N
         }
         self.pis[0] = SVector::zeros();
         for t in 0..=t_end {
-            let (bx, bu, bg) = Self::blocks(&knots[t], t, t_end, fixed);
+            let (bx, bu, bg) = blocks(&knots[t], t, t_end, fixed);
             let x = self.xs[t];
             let u = if t < t_end {
                 self.us[t]
             } else {
                 SVector::zeros()
             };
-            let g = Self::general(&knots[t], &x, (t < t_end).then_some(&u));
+            let g = general(&knots[t], &x, (t < t_end).then_some(&u));
             let (ix, iu, ig) = split_mut(
                 &mut self.slack[t],
                 &mut self.lambda[t],
@@ -1065,11 +1613,11 @@ impl<const NX: usize, const NU: usize, const NC: usize, S: Storage> Qp<NX, NU, N
         let mut tot = Totals::default();
         for t in 0..=t_end {
             let kn = &knots[t];
-            let (bx, bu, bg) = Self::blocks(kn, t, t_end, fixed);
+            let (bx, bu, bg) = blocks(kn, t, t_end, fixed);
             let x = self.xs[t];
             let last = t == t_end;
             let u = if last { SVector::zeros() } else { self.us[t] };
-            let g = Self::general(kn, &x, (!last).then_some(&u));
+            let g = general(kn, &x, (!last).then_some(&u));
             tot.cost += kn.cost(&x, &u);
             let (ix, iu, ig) = split(&self.slack[t], &self.lambda[t], &self.sigma[t], &self.nu[t]);
             let (r, rs) = (&mut self.r_rows[t], &mut self.r_sigma[t]);
@@ -1110,72 +1658,309 @@ impl<const NX: usize, const NU: usize, const NC: usize, S: Storage> Qp<NX, NU, N
     }
 
     /// One solve with the factor: the right-hand side for `target`, the steps of every
-    /// variable, the largest feasible step length, and the dual-ray test of the step
-    /// (`(residual, slope)`, `None` for a zero step).
+    /// variable, the largest feasible step length, and the dual-ray test's sums; with `keep`,
+    /// the complementarity targets are kept for [`Qp::refine`].
     fn newton_step(
         &mut self,
         knots: &[Knot<NX, NU, NC>],
         x0: &InitialState<NX>,
         target: Target,
-    ) -> (f64, Option<(f64, f64)>) {
-        let t_end = self.horizon();
-        let fixed = matches!(x0, InitialState::Fixed(_));
-        for t in 0..=t_end {
-            let kn = &knots[t];
-            let (bx, bu, bg) = Self::blocks(kn, t, t_end, fixed);
-            // the fields, not `self.iterate(t)`: `gx` and `gu` are written below
-            let (ix, iu, ig) = split(&self.slack[t], &self.lambda[t], &self.sigma[t], &self.nu[t]);
-            let (sx, su, sg) = split(&self.ds[t], &self.dlambda[t], &self.dsigma[t], &self.dnu[t]);
-            let (rx, ru, rg) = split_residuals(&self.r_rows[t], &self.r_sigma[t]);
-            let hg = bg.rhs(&ig, &rg, &sg, target);
-            self.gx[t] = self.rx[t] + bx.rhs(&ix, &rx, &sx, target) + kn.d.tr_mul(&hg);
-            if t < t_end {
-                self.gu[t] = self.ru[t] + bu.rhs(&iu, &ru, &su, target) + kn.e.tr_mul(&hg);
-            }
-        }
-        self.riccati.solve(
+        keep: bool,
+    ) -> (f64, Ray) {
+        let rhs = Rhs {
+            rx: &self.rx,
+            ru: &self.ru,
+            r_dyn: &self.r_dyn,
+            r_rows: &self.r_rows,
+            r_sigma: &self.r_sigma,
+            comp: None,
+            target,
+        };
+        let point = PointRef {
+            slack: &self.slack,
+            lambda: &self.lambda,
+            sigma: &self.sigma,
+            nu: &self.nu,
+        };
+        let out = StepMut {
+            dx: &mut self.dx,
+            du: &mut self.du,
+            dpi: &mut self.dpi,
+            ds: &mut self.ds,
+            dlambda: &mut self.dlambda,
+            dsigma: &mut self.dsigma,
+            dnu: &mut self.dnu,
+        };
+        let kept = keep.then_some((&mut *self.refine.rc_s, &mut *self.refine.rc_sigma));
+        solve_step(
+            &mut self.riccati,
+            &mut self.gx,
+            &mut self.gu,
             knots,
             x0,
-            &self.gx,
-            &self.gu,
-            &self.r_dyn,
-            &mut self.dx,
-            &mut self.du,
-            &mut self.dpi,
-        );
-        let mut alpha = 1.0;
-        let mut ray = Ray::default();
+            point,
+            &rhs,
+            out,
+            kept,
+        )
+    }
+
+    /// The residuals of the Newton equations at the step in the workspace (`dx` .. `dnu`),
+    /// from the unfactorised data (HPIPM's `res_compute_lin`): the states' and controls'
+    /// stationarity with the multipliers' steps as the step has them (not as the condensed
+    /// system eliminated them), the dynamics, and per side the row, the soft stationarity and
+    /// the complementarities (targets `kept` by the corrector). Into the refinement's
+    /// buffers; returns their largest.
+    fn step_residual(&mut self, knots: &[Knot<NX, NU, NC>], x0: &InitialState<NX>) -> StepNorms {
+        let t_end = self.horizon();
+        let fixed = matches!(x0, InitialState::Fixed(_));
+        let mut acc = StepNorms::default();
+        let r = &mut self.refine;
         for t in 0..=t_end {
             let kn = &knots[t];
-            let (bx, bu, bg) = Self::blocks(kn, t, t_end, fixed);
+            let (bx, bu, bg) = blocks(kn, t, t_end, fixed);
             let last = t == t_end;
             let dx = self.dx[t];
             let du = if last { SVector::zeros() } else { self.du[t] };
-            let dg = Self::general(kn, &dx, (!last).then_some(&du));
+            let dl = &self.dlambda[t];
+            let dl_g = dl.g.upper - dl.g.lower;
+            r.e_x[t] = if t > 0 || !fixed {
+                let mut ex = kn.lxx * dx + kn.lux.tr_mul(&du) + (dl.x.upper - dl.x.lower)
+                    - self.dpi[t]
+                    + kn.d.tr_mul(&dl_g)
+                    + self.rx[t];
+                if !last {
+                    ex += kn.a.tr_mul(&self.dpi[t + 1]);
+                }
+                acc.dual = acc.dual.max(ex.amax());
+                ex
+            } else {
+                SVector::zeros()
+            };
+            if !last {
+                let eu = kn.lux * dx
+                    + kn.luu * du
+                    + kn.b.tr_mul(&self.dpi[t + 1])
+                    + (dl.u.upper - dl.u.lower)
+                    + kn.e.tr_mul(&dl_g)
+                    + self.ru[t];
+                let ed = kn.a * dx + kn.b * du + self.r_dyn[t] - self.dx[t + 1];
+                acc.dual = acc.dual.max(eu.amax());
+                acc.primal = acc.primal.max(ed.amax());
+                r.e_u[t] = eu;
+                r.e_dyn[t] = ed;
+            }
+            let dg = general(kn, &dx, (!last).then_some(&du));
             let (ix, iu, ig) = split(&self.slack[t], &self.lambda[t], &self.sigma[t], &self.nu[t]);
             let (rx, ru, rg) = split_residuals(&self.r_rows[t], &self.r_sigma[t]);
+            let (sx, su, sg) = split(&self.ds[t], &self.dlambda[t], &self.dsigma[t], &self.dnu[t]);
+            let (k, ks) = (&r.rc_s[t], &r.rc_sigma[t]);
+            let (e, es) = (&mut r.e_rows[t], &mut r.e_sigma[t]);
+            let (c, cs) = (&mut r.e_comp[t], &mut r.e_comp_sigma[t]);
+            bx.step_residual(
+                &dx,
+                &ix,
+                &rx,
+                &sx,
+                (&k.x, &ks.x),
+                (&mut e.x, &mut es.x),
+                (&mut c.x, &mut cs.x),
+                &mut acc,
+            );
+            bu.step_residual(
+                &du,
+                &iu,
+                &ru,
+                &su,
+                (&k.u, &ks.u),
+                (&mut e.u, &mut es.u),
+                (&mut c.u, &mut cs.u),
+                &mut acc,
+            );
+            bg.step_residual(
+                &dg,
+                &ig,
+                &rg,
+                &sg,
+                (&k.g, &ks.g),
+                (&mut e.g, &mut es.g),
+                (&mut c.g, &mut cs.g),
+                &mut acc,
+            );
+        }
+        acc
+    }
+
+    /// Solves the factorised system for the step's residuals ([`Qp::step_residual`]) into the
+    /// refinement's correction; `false` if the correction is not finite.
+    fn correction(&mut self, knots: &[Knot<NX, NU, NC>], x0: &InitialState<NX>) -> bool {
+        let point = PointRef {
+            slack: &self.slack,
+            lambda: &self.lambda,
+            sigma: &self.sigma,
+            nu: &self.nu,
+        };
+        let Refinement {
+            e_x,
+            e_u,
+            e_dyn,
+            e_rows,
+            e_sigma,
+            e_comp,
+            e_comp_sigma,
+            correction: c,
+            ..
+        } = &mut self.refine;
+        let rhs = Rhs {
+            rx: e_x,
+            ru: e_u,
+            r_dyn: e_dyn,
+            r_rows: e_rows,
+            r_sigma: e_sigma,
+            comp: Some((e_comp, e_comp_sigma)),
+            target: Target::Affine,
+        };
+        let out = StepMut {
+            dx: &mut c.dx,
+            du: &mut c.du,
+            dpi: &mut c.dpi,
+            ds: &mut c.ds,
+            dlambda: &mut c.dlambda,
+            dsigma: &mut c.dsigma,
+            dnu: &mut c.dnu,
+        };
+        solve_step(
+            &mut self.riccati,
+            &mut self.gx,
+            &mut self.gu,
+            knots,
+            x0,
+            point,
+            &rhs,
+            out,
+            None,
+        );
+        let rows = |r: &Rows<NX, NU, NC>| {
+            [r.x.lower.amax(), r.x.upper.amax(), r.u.lower.amax()]
+                .into_iter()
+                .chain([r.u.upper.amax(), r.g.lower.amax(), r.g.upper.amax()])
+                .fold(0.0, f64::max)
+        };
+        let mut size = 0.0f64;
+        for v in c.dx.iter().chain(c.dpi.iter()) {
+            size = size.max(v.amax());
+        }
+        for v in c.du.iter() {
+            size = size.max(v.amax());
+        }
+        for buf in [&c.ds, &c.dlambda, &c.dsigma, &c.dnu] {
+            for r in buf.iter() {
+                size = size.max(rows(r));
+            }
+        }
+        size.is_finite()
+    }
+
+    /// Adds `scale` times the refinement's correction to the step.
+    fn apply_correction(&mut self, knots: &[Knot<NX, NU, NC>], x0: &InitialState<NX>, scale: f64) {
+        let t_end = self.horizon();
+        let fixed = matches!(x0, InitialState::Fixed(_));
+        let c = &self.refine.correction;
+        for t in 0..=t_end {
+            self.dx[t] += scale * c.dx[t];
+            self.dpi[t] += scale * c.dpi[t];
+            if t < t_end {
+                self.du[t] += scale * c.du[t];
+            }
+            let (bx, bu, bg) = blocks(&knots[t], t, t_end, fixed);
             let (sx, su, sg) = split_mut(
                 &mut self.ds[t],
                 &mut self.dlambda[t],
                 &mut self.dsigma[t],
                 &mut self.dnu[t],
             );
-            bx.step(&dx, &ix, &rx, sx, target, &mut alpha, &mut ray);
-            bu.step(&du, &iu, &ru, su, target, &mut alpha, &mut ray);
-            bg.step(&dg, &ig, &rg, sg, target, &mut alpha, &mut ray);
-            ray.curvature = ray.curvature.max((kn.lxx * dx + kn.lux.tr_mul(&du)).amax());
-            ray.slope += kn.lx.dot(&dx);
-            ray.norm = ray.norm.max(dx.amax());
-            if !last {
-                ray.curvature = ray.curvature.max((kn.lux * dx + kn.luu * du).amax());
-                ray.slope += kn.lu.dot(&du);
-                ray.norm = ray.norm.max(du.amax());
-                // the step meets A dx + B du - dx+ = -r_dyn exactly (the forward pass)
-                ray.curvature = ray.curvature.max(self.r_dyn[t].amax());
-            }
+            let (cx, cu, cg) = split(&c.ds[t], &c.dlambda[t], &c.dsigma[t], &c.dnu[t]);
+            bx.add(sx, &cx, scale);
+            bu.add(su, &cu, scale);
+            bg.add(sg, &cg, scale);
         }
-        let ray = (ray.norm > 0.0)
-            .then(|| (ray.curvature.max(ray.cone) / ray.norm, ray.slope / ray.norm));
+    }
+
+    /// The largest feasible step length and the dual-ray test's sums of the step in the
+    /// workspace ([`solve_step`]'s, after the refinement changed the step).
+    fn limits(&self, knots: &[Knot<NX, NU, NC>], x0: &InitialState<NX>) -> (f64, Ray) {
+        let t_end = self.horizon();
+        let fixed = matches!(x0, InitialState::Fixed(_));
+        let mut alpha = 1.0;
+        let mut ray = Ray::default();
+        for t in 0..=t_end {
+            let kn = &knots[t];
+            let (bx, bu, bg) = blocks(kn, t, t_end, fixed);
+            let last = t == t_end;
+            let dx = self.dx[t];
+            let du = if last { SVector::zeros() } else { self.du[t] };
+            let dg = general(kn, &dx, (!last).then_some(&du));
+            let (ix, iu, ig) = self.iterate(t);
+            let (sx, su, sg) = self.steps(t);
+            bx.limits(&dx, &ix, &sx, &mut alpha, &mut ray);
+            bu.limits(&du, &iu, &su, &mut alpha, &mut ray);
+            bg.limits(&dg, &ig, &sg, &mut alpha, &mut ray);
+            knot_ray(kn, &dx, &du, (!last).then(|| &self.r_dyn[t]), &mut ray);
+        }
         (alpha, ray)
+    }
+
+    /// Iterative refinement of the corrector step (HPIPM's `itref`): the residual of its
+    /// Newton equations from the unfactorised data, solved for with the same factor and the
+    /// correction added, up to `rounds` times while the residual is above `accept` and falls
+    /// (a correction that does not lower it is taken back). Returns the rounds kept and,
+    /// when the step changed, its new step length and ray sums.
+    fn refine(
+        &mut self,
+        knots: &[Knot<NX, NU, NC>],
+        x0: &InitialState<NX>,
+        accept: &StepNorms,
+        rounds: usize,
+    ) -> (usize, Option<(f64, Ray)>) {
+        let mut merit = self.step_residual(knots, x0).merit(accept);
+        let mut kept = 0;
+        let mut changed = false;
+        while kept < rounds && merit > 1.0 {
+            if !self.correction(knots, x0) {
+                break;
+            }
+            self.apply_correction(knots, x0, 1.0);
+            changed = true;
+            let next = self.step_residual(knots, x0).merit(accept);
+            if !(next < merit) {
+                self.apply_correction(knots, x0, -1.0);
+                break;
+            }
+            merit = next;
+            kept += 1;
+        }
+        (kept, changed.then(|| self.limits(knots, x0)))
+    }
+
+    /// Copies the iterate into `best`.
+    fn keep_best(&mut self) {
+        self.best.xs.copy_from_slice(&self.xs);
+        self.best.us.copy_from_slice(&self.us);
+        self.best.pis.copy_from_slice(&self.pis);
+        self.best.slack.copy_from_slice(&self.slack);
+        self.best.lambda.copy_from_slice(&self.lambda);
+        self.best.sigma.copy_from_slice(&self.sigma);
+        self.best.nu.copy_from_slice(&self.nu);
+    }
+
+    /// Makes `best` the iterate again.
+    fn restore_best(&mut self) {
+        self.xs.copy_from_slice(&self.best.xs);
+        self.us.copy_from_slice(&self.best.us);
+        self.pis.copy_from_slice(&self.best.pis);
+        self.slack.copy_from_slice(&self.best.slack);
+        self.lambda.copy_from_slice(&self.best.lambda);
+        self.sigma.copy_from_slice(&self.best.sigma);
+        self.nu.copy_from_slice(&self.best.nu);
     }
 }

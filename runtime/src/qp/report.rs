@@ -45,6 +45,22 @@ pub struct Options {
     /// (an interior point needs them positive, and a warm start from a converged solve has
     /// inactive multipliers at nearly zero).
     pub warm_floor: f64,
+    /// The most rounds of iterative refinement of each corrector step (0: none). Near the
+    /// solution the barrier weights of active rows reach `1 / mu` (1e14 and more at tight
+    /// tolerances) and the Riccati solve's rounding through them leaves a residual in the
+    /// Newton equations that a full step carries into the next iterate's dual residual; a
+    /// round computes that residual from the unfactorised data and solves for its correction
+    /// with the same factor (HPIPM's `itref`). Rounds run only while the residual is above a
+    /// tenth of the tolerances (and above a thousandth of the iterate's own residuals), stop
+    /// when one does not lower it, and are skipped without computing the residual while a
+    /// bound on the solve's rounding (`eps` times the largest weight times the step) is below
+    /// that; [`IterationLog::refinements`] counts them.
+    pub refinement: usize,
+    /// Once `mu` is at its floor (where the corrector stops aiming lower), a solve that has not
+    /// improved its distance to the tolerances (the largest of the three residuals relative to
+    /// its tolerance) for this many iterations is [`Status::Stalled`], with the best iterate
+    /// of that phase in the workspace. At least 1.
+    pub stall_iterations: usize,
     /// Keep the per-iteration log ([`super::Qp::log`]).
     pub log: bool,
 }
@@ -60,6 +76,8 @@ impl Default for Options {
             regularization: 1e-12,
             tol_infeasible: 1e-8,
             warm_floor: 1e-3,
+            refinement: 3,
+            stall_iterations: 5,
             log: true,
         }
     }
@@ -94,6 +112,11 @@ impl Options {
                 tolerance,
             ),
             (positive(self.warm_floor), Setting::WarmFloor, tolerance),
+            (
+                self.stall_iterations > 0,
+                Setting::StallIterations,
+                "at least 1",
+            ),
         ];
         first_invalid(checks, |option, requirement| QpError::InvalidOption {
             option,
@@ -142,8 +165,18 @@ pub enum Status {
         /// `h' d / |d|_inf` (at most `-tol_infeasible`).
         slope: f64,
     },
-    /// [`Options::max_iterations`] reached first.
+    /// [`Options::max_iterations`] reached first. If `mu` had reached its floor by then, the
+    /// workspace holds the best iterate since (as [`Status::Stalled`]), else the last.
     IterationLimit,
+    /// No progress is possible: `mu` is at its floor and for
+    /// [`Options::stall_iterations`] iterations the distance to the tolerances did not
+    /// improve on its best (the rounding of the data and of the Newton solve is above the
+    /// tolerances asked for). The workspace holds that best iterate, the report its
+    /// residuals.
+    Stalled {
+        /// The iteration of the iterate returned.
+        iteration: usize,
+    },
     /// A Riccati step met a `R_t + B_t' P B_t` (or a free `x_0`'s `P_0`) that is not positive
     /// definite at knot `knot`: the QP is not convex there.
     NotConvex {
@@ -174,6 +207,9 @@ pub struct IterationLog {
     pub sigma: f64,
     /// The step length taken.
     pub alpha: f64,
+    /// The rounds of iterative refinement kept on that step's corrector
+    /// ([`Options::refinement`]).
+    pub refinements: usize,
 }
 
 /// The outcome of a solve (the solution itself stays in the workspace: [`super::Qp::states`],
@@ -216,6 +252,10 @@ impl fmt::Display for Status {
                 "dual infeasible (unbounded ray: residual {residual:.2e}, slope {slope:.2e})"
             ),
             Status::IterationLimit => f.write_str("iteration limit reached"),
+            Status::Stalled { iteration } => write!(
+                f,
+                "stalled at the rounding floor (best iterate, from iteration {iteration}, returned)"
+            ),
             Status::NotConvex { knot } => write!(f, "not convex at knot {knot}"),
             Status::NonFinite => f.write_str("non-finite residual"),
         }
