@@ -9,7 +9,8 @@
 //!
 //! With `QP_SOLVES=N` in the environment the binary runs `N` cold solves of each seed and
 //! exits: a fixed amount of work to time as CPU time on a loaded machine
-//! (`QP_SOLVES=2000 /usr/bin/time -f %U target/release/deps/qp-<hash>`).
+//! (`QP_SOLVES=2000 /usr/bin/time -f %U target/release/deps/qp-<hash>`); `QP_REFINEMENT=N`
+//! sets `Options::refinement` for them (the default's cost against none).
 
 use std::hint::black_box;
 use std::time::Duration;
@@ -61,7 +62,10 @@ criterion_group! {
 fn main() {
     if let Ok(n) = std::env::var("QP_SOLVES") {
         let n: usize = n.parse().expect("QP_SOLVES is a count of solves");
-        let options = Options::default();
+        let mut options = Options::default();
+        if let Ok(r) = std::env::var("QP_REFINEMENT") {
+            options.refinement = r.parse().expect("QP_REFINEMENT is a count of rounds");
+        }
         let mut sum = 0.0;
         let mut iterations = 0;
         for seed in SEEDS {

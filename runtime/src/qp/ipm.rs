@@ -322,6 +322,7 @@ fn general<const NX: usize, const NU: usize, const NC: usize>(
 /// One knot's share of the dual-ray test that the side steps do not give: the cost's
 /// curvature and slope along the step, its size, and the dynamics' residual (which the step
 /// meets exactly: the forward pass computes `dx+ = A dx + B du + r_dyn`).
+#[inline(always)]
 fn knot_ray<const NX: usize, const NU: usize, const NC: usize>(
     kn: &Knot<NX, NU, NC>,
     dx: &SVector<f64, NX>,
@@ -809,7 +810,7 @@ impl<const N: usize> Block<N> {
     }
 
     /// The complementarity targets of one side: of `s lambda` and of `sigma nu`.
-    #[inline]
+    #[inline(always)]
     fn targets(
         &self,
         i: usize,
@@ -859,19 +860,30 @@ impl<const N: usize> Block<N> {
         st: &Iterate<'_, N>,
         comp: Comp<'_, N>,
     ) -> SVector<f64, N> {
+        // the sides written out, as in `step`
         SVector::from_fn(|i, _| {
-            let mut g = 0.0;
-            for (upper, sign) in SIDES {
-                if self.bound(upper, i).is_none() {
-                    continue;
-                }
-                let (rc_s, rc_sigma) = self.targets(i, upper, it, st, comp);
-                let soft = self.soft_side(i, upper, it, at(res.r_sigma, upper, i), rc_sigma);
-                let (s, l, r) = (at(it.s, upper, i), at(it.l, upper, i), at(res.r, upper, i));
-                g += sign * eliminate(s, l, r, rc_s, soft).1;
-            }
-            g
+            self.rhs_side(i, false, it, res, st, comp) - self.rhs_side(i, true, it, res, st, comp)
         })
+    }
+
+    /// One side's `G` of [`Block::rhs`] (0 when unbounded).
+    #[inline(always)]
+    fn rhs_side(
+        &self,
+        i: usize,
+        upper: bool,
+        it: &Iterate<'_, N>,
+        res: &Residuals<'_, N>,
+        st: &Iterate<'_, N>,
+        comp: Comp<'_, N>,
+    ) -> f64 {
+        if self.bound(upper, i).is_none() {
+            return 0.0;
+        }
+        let (rc_s, rc_sigma) = self.targets(i, upper, it, st, comp);
+        let soft = self.soft_side(i, upper, it, at(res.r_sigma, upper, i), rc_sigma);
+        let (s, l, r) = (at(it.s, upper, i), at(it.l, upper, i), at(res.r, upper, i));
+        eliminate(s, l, r, rc_s, soft).1
     }
 
     /// The slack, multiplier and soft-violation steps from the rows' step `dv = C dz`; the
@@ -892,49 +904,78 @@ impl<const N: usize> Block<N> {
         alpha: &mut f64,
         ray: &mut Ray,
     ) {
+        let mut st = st;
+        // the two sides written out, so that `upper` is a constant in each (the loop over
+        // `SIDES` was not unrolled once the body grew, and every `at` became a branch)
         for i in 0..N {
-            for (upper, sign) in SIDES {
-                if self.bound(upper, i).is_none() {
-                    // zero, not stale from a problem where this side was bounded: the
-                    // refinement's residual sums the multipliers' steps of every side
-                    *at_mut(st.s, upper, i) = 0.0;
-                    *at_mut(st.l, upper, i) = 0.0;
-                    *at_mut(st.sigma, upper, i) = 0.0;
-                    *at_mut(st.nu, upper, i) = 0.0;
-                    continue;
-                }
-                let (rc_s, rc_sigma) = self.targets(i, upper, it, &st.view(), comp);
-                if let Some((ks, ksigma)) = kept.as_mut() {
-                    *at_mut(ks, upper, i) = rc_s;
-                    *at_mut(ksigma, upper, i) = rc_sigma;
-                }
-                let (s, l, r) = (at(it.s, upper, i), at(it.l, upper, i), at(res.r, upper, i));
-                let dd = sign * dv[i];
-                let mut dsigma = 0.0;
-                if let Some(soft) =
-                    self.soft_side(i, upper, it, at(res.r_sigma, upper, i), rc_sigma)
-                {
-                    let (sigma, nu, _, b) = soft;
-                    let (_, _, w, d) = eliminate(s, l, r, rc_s, Some(soft));
-                    let a = (rc_s + l * r) / s;
-                    dsigma = -(b + a + w * dd) / d;
-                    let dnu = -(rc_sigma + nu * dsigma) / sigma;
-                    *at_mut(st.sigma, upper, i) = dsigma;
-                    *at_mut(st.nu, upper, i) = dnu;
-                }
-                let ds = dd + dsigma + r;
-                let dl = -(rc_s + l * ds) / s;
-                *at_mut(st.s, upper, i) = ds;
-                *at_mut(st.l, upper, i) = dl;
-                self.side_limits(i, upper, dd, it, &st.view(), alpha, ray);
-            }
+            let d = dv[i];
+            self.step_side(i, false, d, it, res, &mut st, comp, &mut kept, alpha, ray);
+            self.step_side(i, true, -d, it, res, &mut st, comp, &mut kept, alpha, ray);
         }
+    }
+
+    /// [`Block::step`] of one side, `dd` the step of its distance.
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    fn step_side(
+        &self,
+        i: usize,
+        upper: bool,
+        dd: f64,
+        it: &Iterate<'_, N>,
+        res: &Residuals<'_, N>,
+        st: &mut IterateMut<'_, N>,
+        comp: Comp<'_, N>,
+        kept: &mut Option<(&mut Sides<N>, &mut Sides<N>)>,
+        alpha: &mut f64,
+        ray: &mut Ray,
+    ) {
+        if self.bound(upper, i).is_none() {
+            // zero, not stale from a problem where this side was bounded: the refinement's
+            // residual sums the multipliers' steps of every side
+            *at_mut(st.s, upper, i) = 0.0;
+            *at_mut(st.l, upper, i) = 0.0;
+            *at_mut(st.sigma, upper, i) = 0.0;
+            *at_mut(st.nu, upper, i) = 0.0;
+            return;
+        }
+        let (rc_s, rc_sigma) = self.targets(i, upper, it, &st.view(), comp);
+        if let Some((ks, ksigma)) = kept.as_mut() {
+            *at_mut(ks, upper, i) = rc_s;
+            *at_mut(ksigma, upper, i) = rc_sigma;
+        }
+        let (s, l, r) = (at(it.s, upper, i), at(it.l, upper, i), at(res.r, upper, i));
+        let mut dsigma = 0.0;
+        if let Some(soft) = self.soft_side(i, upper, it, at(res.r_sigma, upper, i), rc_sigma) {
+            let (sigma, nu, _, b) = soft;
+            let (_, _, w, d) = eliminate(s, l, r, rc_s, Some(soft));
+            let a = (rc_s + l * r) / s;
+            dsigma = -(b + a + w * dd) / d;
+            let dnu = -(rc_sigma + nu * dsigma) / sigma;
+            *at_mut(st.sigma, upper, i) = dsigma;
+            *at_mut(st.nu, upper, i) = dnu;
+            // as `side_limits` does from the stored steps (here from the values at hand:
+            // this is the hot loop)
+            bound_step(sigma, dsigma, alpha);
+            bound_step(nu, dnu, alpha);
+            ray.cone = ray.cone.max(-dsigma);
+            ray.slope += self.l1[i] * dsigma;
+            ray.curvature = ray.curvature.max((self.l2[i] * dsigma).abs());
+            ray.norm = ray.norm.max(dsigma.abs());
+        }
+        let ds = dd + dsigma + r;
+        let dl = -(rc_s + l * ds) / s;
+        *at_mut(st.s, upper, i) = ds;
+        *at_mut(st.l, upper, i) = dl;
+        bound_step(s, ds, alpha);
+        bound_step(l, dl, alpha);
+        ray.cone = ray.cone.max(-(dd + dsigma));
     }
 
     /// One side's share of the step length and of the dual-ray test (see [`Block::step`]),
     /// from its step `dd` of the distance and the stored side steps.
     #[allow(clippy::too_many_arguments)]
-    #[inline]
+    #[inline(always)]
     fn side_limits(
         &self,
         i: usize,
@@ -1159,8 +1200,11 @@ const REFINE_FRACTION: f64 = 0.1;
 
 /// The bound on the Newton solve's rounding that decides whether its residual is worth
 /// computing: this times `eps * (largest barrier weight) * |step|_inf` (the Riccati
-/// recursion's `P` carries the weights, and `dpi = P dx + p` rounds at `eps |P| |dx|`).
-const ROUNDING_GROWTH: f64 = 10.0;
+/// recursion's `P` carries the weights, and `dpi = P dx + p` rounds at `eps |P| |dx|`). The
+/// bound itself is pessimistic, the steps of the heavily weighted rows being small: on the
+/// seeded nx = 12 problems the residuals measured 1e-5 to 1e-2 of it (one iteration 8e-3), so
+/// a hundredth of it still errs towards computing.
+const ROUNDING_GROWTH: f64 = 0.01;
 
 /// `mu` within this factor of its floor ([`TARGET_FLOOR`]) is at the floor: the stall test's
 /// phase, where the complementarity has nothing left to gain.
