@@ -20,6 +20,28 @@
 //! the way to the boundary. The start need not be feasible (slacks are positive, the
 //! residuals are driven to zero with the complementarity).
 //!
+//! Near the solution the corrector's own arithmetic matters. An active side's barrier weight
+//! `lambda / s` grows like `1 / mu`, and the Riccati recursion's rounding through it leaves a
+//! residual in the Newton equations that a full step carries into the next iterate's dual
+//! residual: at tolerances of 1e-12 on the seeded nx = 12 problems it wandered between 1e-11
+//! and 1e-4 once `mu` sat at its floor, and 8 of 30 seeds ran to the iteration limit. Three
+//! things keep it in hand (`runtime/tests/qp.rs`, `tight_tolerances_converge_on_every_seed`):
+//!
+//! - iterative refinement of the corrector (HPIPM's `itref`, [`Options::refinement`]): the
+//!   residual of every Newton equation at the step, from the unfactorised data (stationarity
+//!   with the multipliers' steps as taken, dynamics, rows, soft stationarity,
+//!   complementarity), is solved for with the same factor and the correction added, while the
+//!   residual is above a tenth of the tolerances and falls; a bound on the solve's rounding
+//!   (`eps` times the largest weight times the step) skips it, residual and all, where it
+//!   cannot matter, so the default-tolerance solve pays for it only in its last iterations;
+//! - a floor under each side's slack in the corrector's targets (`50 eps` of the rows' scale,
+//!   the sum over the sides capped at a tenth of the allowed gap, none on equality rows):
+//!   without it the sides with large multipliers got slacks of 1e-17 and weights of 1e18,
+//!   where the factor has lost what refinement would need;
+//! - [`Status::Stalled`]: once `mu` is at its floor and the distance to the tolerances stops
+//!   improving for [`Options::stall_iterations`] iterations, the solve ends with the best
+//!   iterate of that phase rather than running to the iteration limit from a worse one.
+//!
 //! Each iteration also tests the two infeasibility certificates of [`Status`]: on an
 //! infeasible problem the multipliers grow without bound, and `y / |y|` tends to a Farkas
 //! certificate; on an unbounded one the Newton step grows, and `dz / |dz|` tends to a ray.
@@ -1976,7 +1998,8 @@ impl<const NX: usize, const NU: usize, const NC: usize, S: Storage> Qp<NX, NU, N
             self.apply_correction(knots, x0, 1.0);
             changed = true;
             let next = self.step_residual(knots, x0).merit(accept);
-            if !(next < merit) {
+            // NaN (a residual that overflowed) counts as no better
+            if next.is_nan() || next >= merit {
                 self.apply_correction(knots, x0, -1.0);
                 break;
             }

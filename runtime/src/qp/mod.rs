@@ -24,11 +24,15 @@
 //! [`Qp`] is the workspace: the iterate, the residuals and the Riccati factor, allocated
 //! once. [`Qp::solve`] runs Mehrotra's predictor-corrector ([`mod@ipm`]); each iteration
 //! factorises the barrier-augmented Newton matrix once by a backward Riccati recursion and
-//! solves it twice ([`mod@riccati`]). The solution stays in the workspace, where the next
-//! solve can start from it ([`Start::Primal`], [`Start::PrimalDual`]). How it ended is a
-//! [`Status`]: [`Status::Solved`], [`Status::PrimalInfeasible`] and
-//! [`Status::DualInfeasible`] with the measured certificate, [`Status::IterationLimit`],
-//! [`Status::NotConvex`], [`Status::NonFinite`]; malformed input is a [`QpError`].
+//! solves it twice ([`mod@riccati`]). Near the solution, where the barrier weights of active
+//! rows reach `1e14` and more, the corrector step is refined iteratively (its residual from the
+//! unfactorised data solved for again with the same factor, [`Options::refinement`]). The
+//! solution stays in the workspace, where the next solve can start from it
+//! ([`Start::Primal`], [`Start::PrimalDual`]). How it ended is a [`Status`]:
+//! [`Status::Solved`], [`Status::PrimalInfeasible`] and [`Status::DualInfeasible`] with the
+//! measured certificate, [`Status::IterationLimit`], [`Status::Stalled`] (tolerances below
+//! what the arithmetic resolves: the best iterate is returned), [`Status::NotConvex`],
+//! [`Status::NonFinite`]; malformed input is a [`QpError`].
 //!
 //! # Storage
 //!
