@@ -85,7 +85,7 @@ impl Regularization {
     /// `s` after a backward pass whose `Q_uu + mu I` was not positive definite, or a line
     /// search that took no step (the solve ends once `mu` passes `max`).
     pub(crate) fn raised(&self, s: Schedule) -> Schedule {
-        let next = match self.rule {
+        match self.rule {
             RegularizationRule::Adaptive => {
                 let delta = s.delta.max(1.0) * self.factor;
                 Schedule {
@@ -97,8 +97,7 @@ impl Regularization {
                 mu: (s.mu * self.factor).max(self.min),
                 delta: s.delta,
             },
-        };
-        next
+        }
     }
 
     /// `s` after the line search accepted a step of length `alpha` (which raises `mu` for a

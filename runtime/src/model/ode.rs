@@ -1112,15 +1112,7 @@ mod tests {
             let (x1, u1): (SVector<f64, 4>, SVector<f64, 2>) =
                 (POINTS[1].0.into(), POINTS[1].1.into());
             let (mut fx, mut fu) = (SMatrix::zeros(), SMatrix::zeros());
-            integrator.linearize_keeping(
-                &ode,
-                dt,
-                &x1.into(),
-                &u1.into(),
-                &mut fx,
-                &mut fu,
-                &mut other,
-            );
+            integrator.linearize_keeping(&ode, dt, &x1, &u1, &mut fx, &mut fu, &mut other);
             for (x, u, l) in POINTS {
                 let (x, u, l) = (x.into(), u.into(), l.into());
                 let (mut gx, mut gu) = (SMatrix::zeros(), SMatrix::zeros());
