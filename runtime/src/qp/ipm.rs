@@ -146,36 +146,9 @@ pub struct Qp<
     log: S::Log<IterationLog>,
 }
 
-/// A step of every variable: the refinement's correction of the Newton step (whose own
-/// buffers are [`Qp`]'s fields of these names).
-#[derive(Debug, Clone)]
-struct Step<const NX: usize, const NU: usize, const NC: usize, S: Storage> {
-    dx: S::Buf<SVector<f64, NX>>,
-    du: S::Buf<SVector<f64, NU>>,
-    dpi: S::Buf<SVector<f64, NX>>,
-    ds: S::Buf<Rows<NX, NU, NC>>,
-    dlambda: S::Buf<Rows<NX, NU, NC>>,
-    dsigma: S::Buf<Rows<NX, NU, NC>>,
-    dnu: S::Buf<Rows<NX, NU, NC>>,
-}
-
-impl<const NX: usize, const NU: usize, const NC: usize, S: Storage> Step<NX, NU, NC, S> {
-    fn new(n: usize) -> Self {
-        let rows = Rows::filled(0.0);
-        Self {
-            dx: S::buffer(n + 1, SVector::zeros()),
-            du: S::buffer(n, SVector::zeros()),
-            dpi: S::buffer(n + 1, SVector::zeros()),
-            ds: S::buffer(n + 1, rows),
-            dlambda: S::buffer(n + 1, rows),
-            dsigma: S::buffer(n + 1, rows),
-            dnu: S::buffer(n + 1, rows),
-        }
-    }
-}
-
 /// A whole iterate: states, controls, costates, slacks, multipliers, soft violations and
-/// their multipliers.
+/// their multipliers; or a step of each (the refinement's correction of the Newton step,
+/// whose own buffers are [`Qp`]'s fields `dx`, `du`, ..).
 #[derive(Debug, Clone)]
 struct Point<const NX: usize, const NU: usize, const NC: usize, S: Storage> {
     xs: S::Buf<SVector<f64, NX>>,
@@ -220,7 +193,7 @@ struct Refinement<const NX: usize, const NU: usize, const NC: usize, S: Storage>
     /// Of the complementarities `s lambda` and `sigma nu`.
     e_comp: S::Buf<Rows<NX, NU, NC>>,
     e_comp_sigma: S::Buf<Rows<NX, NU, NC>>,
-    correction: Step<NX, NU, NC, S>,
+    correction: Point<NX, NU, NC, S>,
 }
 
 impl<const NX: usize, const NU: usize, const NC: usize, S: Storage> Refinement<NX, NU, NC, S> {
@@ -236,7 +209,7 @@ impl<const NX: usize, const NU: usize, const NC: usize, S: Storage> Refinement<N
             e_sigma: S::buffer(n + 1, rows),
             e_comp: S::buffer(n + 1, rows),
             e_comp_sigma: S::buffer(n + 1, rows),
-            correction: Step::new(n),
+            correction: Point::new(n),
         }
     }
 }
@@ -1887,13 +1860,13 @@ impl<const NX: usize, const NU: usize, const NC: usize, S: Storage> Qp<NX, NU, N
             target: Target::Affine,
         };
         let out = StepMut {
-            dx: &mut c.dx,
-            du: &mut c.du,
-            dpi: &mut c.dpi,
-            ds: &mut c.ds,
-            dlambda: &mut c.dlambda,
-            dsigma: &mut c.dsigma,
-            dnu: &mut c.dnu,
+            dx: &mut c.xs,
+            du: &mut c.us,
+            dpi: &mut c.pis,
+            ds: &mut c.slack,
+            dlambda: &mut c.lambda,
+            dsigma: &mut c.sigma,
+            dnu: &mut c.nu,
         };
         solve_step(
             &mut self.riccati,
@@ -1913,13 +1886,13 @@ impl<const NX: usize, const NU: usize, const NC: usize, S: Storage> Qp<NX, NU, N
                 .fold(0.0, f64::max)
         };
         let mut size = 0.0f64;
-        for v in c.dx.iter().chain(c.dpi.iter()) {
+        for v in c.xs.iter().chain(c.pis.iter()) {
             size = size.max(v.amax());
         }
-        for v in c.du.iter() {
+        for v in c.us.iter() {
             size = size.max(v.amax());
         }
-        for buf in [&c.ds, &c.dlambda, &c.dsigma, &c.dnu] {
+        for buf in [&c.slack, &c.lambda, &c.sigma, &c.nu] {
             for r in buf.iter() {
                 size = size.max(rows(r));
             }
@@ -1933,10 +1906,10 @@ impl<const NX: usize, const NU: usize, const NC: usize, S: Storage> Qp<NX, NU, N
         let fixed = matches!(x0, InitialState::Fixed(_));
         let c = &self.refine.correction;
         for t in 0..=t_end {
-            self.dx[t] += scale * c.dx[t];
-            self.dpi[t] += scale * c.dpi[t];
+            self.dx[t] += scale * c.xs[t];
+            self.dpi[t] += scale * c.pis[t];
             if t < t_end {
-                self.du[t] += scale * c.du[t];
+                self.du[t] += scale * c.us[t];
             }
             let (bx, bu, bg) = blocks(&knots[t], t, t_end, fixed);
             let (sx, su, sg) = split_mut(
@@ -1945,7 +1918,7 @@ impl<const NX: usize, const NU: usize, const NC: usize, S: Storage> Qp<NX, NU, N
                 &mut self.dsigma[t],
                 &mut self.dnu[t],
             );
-            let (cx, cu, cg) = split(&c.ds[t], &c.dlambda[t], &c.dsigma[t], &c.dnu[t]);
+            let (cx, cu, cg) = split(&c.slack[t], &c.lambda[t], &c.sigma[t], &c.nu[t]);
             bx.add(sx, &cx, scale);
             bu.add(su, &cu, scale);
             bg.add(sg, &cg, scale);
