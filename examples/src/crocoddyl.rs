@@ -59,8 +59,9 @@ pub fn crocoddyl_stopping() -> Options {
 /// `preg`), and ten step lengths `1 .. 2^-9` (its `alphas`) accepted at `th_acceptstep = 0.1`
 /// of the expected reduction. Our iLQR is then Crocoddyl's `SolverDDP` iteration for
 /// iteration (`examples/tests/arm2.rs`, `examples/tests/unicycle.rs`). On the TALOS arm
-/// benchmark (`examples/talos_arm.rs`, `init_reg = 0.1`) it reaches Crocoddyl's optimum, where
-/// our default settings reach another local one (8.7467 against 7.1168).
+/// benchmark (`examples/talos_arm.rs`, `init_reg = 0.1`) our FDDP reaches Crocoddyl's
+/// optimum, where our default settings reach another local one (8.7467 against 7.1168), in
+/// 35 iterations in Crocoddyl's count against its 53: from that gapped start the paths differ.
 pub fn crocoddyl_solver(max_iterations: usize, init_reg: Option<f64>) -> Options {
     const REG_MIN: f64 = 1e-9;
     Options {
