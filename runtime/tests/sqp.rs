@@ -928,6 +928,15 @@ const RATE: f64 = 5.5;
 /// equality) with the rate bounded by the state bound `|omega| <= RATE`, hard or softened by
 /// `penalty`.
 fn pendulum_rate_bounded(sqp: &mut Sqp<2, 1, 0>, penalty: qp::Penalty<2>) -> Solution {
+    pendulum_rate_bounded_with(sqp, penalty, &Options::default())
+}
+
+/// [`pendulum_rate_bounded`] with `options`.
+fn pendulum_rate_bounded_with(
+    sqp: &mut Sqp<2, 1, 0>,
+    penalty: qp::Penalty<2>,
+    options: &Options,
+) -> Solution {
     let horizon = sqp.horizon();
     let m = Pendulum::new();
     let terminal = QuadraticTerminalCost::new(
@@ -943,14 +952,8 @@ fn pendulum_rate_bounded(sqp: &mut Sqp<2, 1, 0>, penalty: qp::Penalty<2>) -> Sol
         );
     let controls = vec![SVector::zeros(); horizon];
     let warm = WarmStart::Controls(&controls);
-    sqp.solve(
-        Hessian::Exact,
-        &problem,
-        &SVector::zeros(),
-        warm,
-        &Options::default(),
-    )
-    .unwrap()
+    sqp.solve(Hessian::Exact, &problem, &SVector::zeros(), warm, options)
+        .unwrap()
 }
 
 #[test]
@@ -1096,4 +1099,70 @@ fn soft_state_bounds_solve_what_a_push_made_infeasible() {
     for t in 0..=horizon {
         assert!((q.states()[t] - sqp.states()[t]).amax() <= 1e-7, "knot {t}");
     }
+}
+
+/// The Maratos effect and its cure: with the soft rate bound priced at ten times its largest
+/// multiplier the l1 merit's penalty is large, and near the solution it rejects every full
+/// step for the second-order growth of the pendulum's defects: without the correction the
+/// solve ends at the iteration limit, still cutting steps; with it, it converges with full
+/// steps to the hard problem's solution in fewer iterations than the hard problem takes.
+#[test]
+fn the_second_order_correction_takes_the_full_steps_the_l1_merit_cut() {
+    let horizon = 100;
+    let mut sqp = Sqp::<2, 1, 0>::new(horizon);
+    let hard = pendulum_rate_bounded(&mut sqp, qp::Penalty::hard());
+    assert_eq!(hard.status, Status::Converged, "{hard:?}");
+    assert_eq!(hard.corrections, 0, "off by default");
+    let xs = sqp.states().to_vec();
+    let largest = sqp
+        .multipliers()
+        .iter()
+        .map(|l| l.x.upper[1].max(l.x.lower[1]))
+        .fold(0.0, f64::max);
+    let price = qp::Penalty::exact(SVector::repeat(10.0 * largest));
+
+    let stalled = pendulum_rate_bounded(&mut sqp, price);
+    for line in sqp.log().iter().rev().take(5) {
+        println!("{line}");
+    }
+    assert_eq!(stalled.status, Status::IterationLimit, "{stalled:?}");
+    assert!(
+        sqp.log().iter().rev().take(20).all(|l| l.alpha <= 0.25),
+        "the last steps are cut"
+    );
+
+    let options = Options {
+        second_order_correction: true,
+        ..Options::default()
+    };
+    let soft = pendulum_rate_bounded_with(&mut sqp, price, &options);
+    println!("{}", costate::sqp::IterationLog::HEADER);
+    for line in sqp.log() {
+        println!("{line}");
+    }
+    assert_eq!(soft.status, Status::Converged, "{soft:?}");
+    assert!(
+        (soft.cost - hard.cost).abs() <= 1e-8 * hard.cost.abs(),
+        "{} against {}",
+        soft.cost,
+        hard.cost
+    );
+    for (t, x) in sqp.states().iter().enumerate() {
+        assert!((x - xs[t]).amax() <= 1e-6, "knot {t}");
+    }
+    // measured: 30 iterations against the hard problem's 35, 7 of them corrected
+    assert!(soft.iterations <= hard.iterations, "{soft} against {hard}");
+    let log = sqp.log();
+    let corrected = log.iter().filter(|l| l.second_order).count();
+    assert_eq!(corrected, soft.corrections);
+    assert!(corrected > 0);
+    assert!(
+        log.iter()
+            .filter(|l| l.second_order)
+            .all(|l| l.alpha == 1.0)
+    );
+    assert!(
+        log.iter().rev().take(10).all(|l| l.alpha == 1.0),
+        "full steps at the end"
+    );
 }

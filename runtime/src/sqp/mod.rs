@@ -53,11 +53,25 @@
 //!    [`Options::penalty_margin`] times the QP's largest multiplier (never lowered), which
 //!    makes the QP step a descent direction with directional derivative at most
 //!    `grad J' dz - theta nu V(z)` (`theta` the relaxation, 1 unless relaxed; Nocedal &
-//!    Wright, Numerical Optimization, 18.29). There is no second-order correction: near a
-//!    solution the l1 merit can reject full steps (the Maratos effect), which is where this
-//!    SQP is weakest today. Backtracking
+//!    Wright, Numerical Optimization, 18.29). Backtracking
 //!    from `alpha = 1` by [`Options::shrink`] to the first step meeting Armijo's condition
 //!    with [`Options::armijo`]; the multipliers are the QP's (a full dual step).
+//!    **A second-order correction** ([`Options::second_order_correction`], off by default;
+//!    Nocedal & Wright 18.3, Ipopt's SOC). Near a solution the l1 merit can reject full steps
+//!    for the constraints' curvature alone (the Maratos effect): the linearisation's error
+//!    in the defects grows with `|dz|^2`, and with a large penalty it outweighs the cost's
+//!    decrease. When the full step is rejected with the violation no smaller than at the
+//!    iterate, the QP is solved once more with the same Hessian and Jacobians and its
+//!    constants (each knot's defect, the stage and terminal rows; the bounds are linear)
+//!    shifted by the constraints' values at `z + dz` minus their linearisation's there; that
+//!    step is taken whole if it passes the same Armijo test, else the backtracking on `dz`
+//!    goes on (the first QP's step, multipliers and constants restored from a per-knot
+//!    buffer of the workspace). The log's `soc` column and [`Solution::corrections`] say
+//!    when. On the pendulum with a soft rate bound priced at ten times its multiplier, where
+//!    the plain search cuts every step near the solution to 1/64 and ends at the iteration
+//!    limit, it converges in 30 iterations (the hard problem takes 35); it is off by default
+//!    because it costs the rocket 3 iterations and the Gauss-Newton pendulum swing-up its
+//!    convergence within 100.
 //!    **A Levenberg term.** When the search would cut the step below
 //!    [`Options::proximal_cut`] the QP model is trusted too far: `(mu / 2) |dz|^2` is added
 //!    to the QP's cost (`mu` from [`Options::proximal_min`], times

@@ -374,6 +374,7 @@ impl<const NX: usize, const NU: usize, const NC: usize, S: Storage> RealTimeSqp<
             complementarity: kkt.complementarity,
             penalty: 0.0,
             convexified: usize::from(shift > 0.0 || gauss_newton),
+            corrections: 0,
         };
         if report.status != qp::Status::Solved {
             solution.status = Status::Qp {
@@ -445,6 +446,7 @@ fn unstepped(status: Status, kkt: &Kkt) -> Solution {
         complementarity: kkt.complementarity,
         penalty: 0.0,
         convexified: 0,
+        corrections: 0,
     }
 }
 

@@ -77,6 +77,17 @@ pub struct Options {
     /// ... this; after a full step it shrinks by `proximal_factor`, to zero below
     /// `proximal_min` (the term vanishes near a solution: the rate is Newton's).
     pub proximal_factor: f64,
+    /// When the full step fails the merit test, first try a second-order correction: the
+    /// QP solved once more with its constants shifted by the constraints' values at the
+    /// trial point (their curvature, which the linearisation missed), its step taken whole
+    /// if it passes the same test, else the ordinary backtracking on the first step
+    /// (against the Maratos effect: the l1 merit rejecting full steps near a solution).
+    /// The log's `soc` column says when it was taken ([`Solution::corrections`]). Off by
+    /// default: it takes the pendulum with a soft rate bound priced at ten times its
+    /// multiplier from 100 iterations without converging to 30, but costs the rocket 3
+    /// iterations (25 to 28) and the pendulum swing-up's Gauss-Newton solve its
+    /// convergence within 100 (from 99), with no change on the cart-pole track (9).
+    pub second_order_correction: bool,
     /// The options of every QP solve.
     pub qp: qp::Options,
     /// Keep an [`IterationLog`] per iteration ([`super::Sqp::log`]).
@@ -103,6 +114,7 @@ impl Default for Options {
             proximal_min: 1e-4,
             proximal_max: 1e8,
             proximal_factor: 10.0,
+            second_order_correction: false,
             qp: qp::Options {
                 log: false,
                 ..qp::Options::default()
@@ -246,6 +258,9 @@ pub struct Solution {
     pub penalty: f64,
     /// Iterations whose QP was convexified by a shift.
     pub convexified: usize,
+    /// Iterations that took the second-order corrected step
+    /// ([`Options::second_order_correction`]).
+    pub corrections: usize,
 }
 
 impl Solution {
@@ -330,18 +345,21 @@ pub struct IterationLog {
     /// Whether the QP had the Gauss-Newton Hessian because the exact one was not convex
     /// ([`Hessian::Exact`] only).
     pub gauss_newton: bool,
+    /// Whether the step taken is the second-order corrected one
+    /// ([`Options::second_order_correction`]; then `alpha` is 1).
+    pub second_order: bool,
 }
 
 impl IterationLog {
     /// The column header matching the `Display` line.
-    pub const HEADER: &'static str = " iter         cost   violation  stationary  complement       step   alpha  qp it   penalty     shift  levenberg  relax  hessian";
+    pub const HEADER: &'static str = " iter         cost   violation  stationary  complement       step   alpha  qp it   penalty     shift  levenberg  relax  soc  hessian";
 }
 
 impl fmt::Display for IterationLog {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         write!(
             f,
-            "{:5} {:12.6e} {:11.3e} {:11.3e} {:11.3e} {:10.3e} {:7.4} {:6} {:9.2e} {:9.2e} {:10.2e} {:6.0e}  {}",
+            "{:5} {:12.6e} {:11.3e} {:11.3e} {:11.3e} {:10.3e} {:7.4} {:6} {:9.2e} {:9.2e} {:10.2e} {:6.0e}  {:3}  {}",
             self.iteration,
             self.cost,
             self.violation,
@@ -354,6 +372,7 @@ impl fmt::Display for IterationLog {
             self.shift,
             self.proximal,
             self.relaxation,
+            if self.second_order { "yes" } else { "no" },
             if self.gauss_newton {
                 "gauss-newton"
             } else {

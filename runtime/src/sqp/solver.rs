@@ -43,7 +43,38 @@ pub struct Sqp<
     pub(super) lambda: S::Buf<Rows<NX, NU, NC>>,
     pub(super) problem: OcpQp<NX, NU, NC, S>,
     pub(super) qp: Qp<NX, NU, NC, S>,
+    /// Per knot, the QP's step and constants a second-order correction overwrites, kept to
+    /// fall back to (allocated once with the rest).
+    pub(super) saved: S::Buf<Saved<NX, NU, NC>>,
     pub(super) log: S::Log<IterationLog>,
+}
+
+/// One knot of the QP's step (primal and dual) and of the QP's constants (defect, row
+/// bounds), saved while a second-order correction solves the QP again with the constants
+/// shifted, and written back if the corrected step is rejected.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct Saved<const NX: usize, const NU: usize, const NC: usize> {
+    dx: SVector<f64, NX>,
+    du: SVector<f64, NU>,
+    pi: SVector<f64, NX>,
+    lambda: Rows<NX, NU, NC>,
+    f: SVector<f64, NX>,
+    g_lower: SVector<f64, NC>,
+    g_upper: SVector<f64, NC>,
+}
+
+impl<const NX: usize, const NU: usize, const NC: usize> Saved<NX, NU, NC> {
+    fn zero() -> Self {
+        Self {
+            dx: SVector::zeros(),
+            du: SVector::zeros(),
+            pi: SVector::zeros(),
+            lambda: zero_rows(),
+            f: SVector::zeros(),
+            g_lower: SVector::zeros(),
+            g_upper: SVector::zeros(),
+        }
+    }
 }
 
 #[cfg(feature = "std")]
@@ -150,6 +181,7 @@ struct Counters {
     qp_iterations: usize,
     penalty: f64,
     convexified: usize,
+    corrections: usize,
 }
 
 impl Counters {
@@ -164,6 +196,7 @@ impl Counters {
             complementarity: kkt.complementarity,
             penalty: self.penalty,
             convexified: self.convexified,
+            corrections: self.corrections,
         }
     }
 }
@@ -270,6 +303,7 @@ impl<const NX: usize, const NU: usize, const NC: usize, S: Storage> Sqp<NX, NU, 
             lambda: S::buffer(n + 1, zero_rows()),
             problem: OcpQp::with_horizon(n),
             qp: Qp::with_horizon(n),
+            saved: S::buffer(n + 1, Saved::zero()),
             log: Default::default(),
         }
     }
@@ -508,6 +542,8 @@ impl<const NX: usize, const NU: usize, const NC: usize, S: Storage> Sqp<NX, NU, 
             // 18.29; theta < 1 for a relaxed QP). A step cut below `proximal_cut` is a QP
             // model trusted too far: the Levenberg term grows and the QP is solved again.
             let merit_floor = |merit: f64| 16.0 * f64::EPSILON * merit.abs().max(1.0);
+            // whether the accepted step is the second-order corrected one
+            let mut soc = false;
             let (cost, alpha, step, penalty) = loop {
                 if report.status != qp::Status::Solved {
                     run.qp_iterations += iterations;
@@ -529,10 +565,34 @@ impl<const NX: usize, const NU: usize, const NC: usize, S: Storage> Sqp<NX, NU, 
                 let mut alpha = 1.0;
                 let accepted = loop {
                     self.trial(alpha);
-                    if let Some((cost, l1)) = self.evaluate(p, x0)
+                    let trial = self.evaluate(p, x0);
+                    if let Some((cost, l1)) = trial
                         && cost + penalty * l1 <= merit + options.armijo * alpha * slope + floor
                     {
                         break Some(cost);
+                    }
+                    // the full step rejected with the violation no smaller than at the
+                    // iterate (as Ipopt's test): the constraints' curvature (Maratos) is what
+                    // the merit saw, so first the step corrected for it at alpha = 1, on the
+                    // same test. Not for a rejection the violation does not explain (the
+                    // objective's model, far from a solution: correcting those cost the
+                    // rocket 3 iterations), not for a relaxed QP, whose step does not aim
+                    // at feasibility, nor from a non-finite trial (no constraint values)
+                    if alpha == 1.0
+                        && options.second_order_correction
+                        && theta == 1.0
+                        && trial.is_some_and(|(_, l1)| l1 >= kkt.l1)
+                    {
+                        let target = merit + options.armijo * slope + floor;
+                        let (corrected, i) =
+                            self.second_order_correction(p, x0, options, |c, l1| {
+                                c + penalty * l1 <= target
+                            })?;
+                        iterations += i;
+                        if let Some(cost) = corrected {
+                            soc = true;
+                            break Some(cost);
+                        }
                     }
                     alpha *= options.shrink;
                     if (can_grow && alpha < options.proximal_cut) || alpha < options.min_step {
@@ -553,6 +613,7 @@ impl<const NX: usize, const NU: usize, const NC: usize, S: Storage> Sqp<NX, NU, 
                 (report, shift, iterations) = (r, shift.max(s), iterations + i);
             };
             run.qp_iterations += iterations;
+            run.corrections += usize::from(soc);
             // a full step: the QP model is trusted, the Levenberg term shrinks (to zero
             // below iterations smallest value, for the Newton rate near the solution)
             let levenberg = proximal;
@@ -578,9 +639,114 @@ impl<const NX: usize, const NU: usize, const NC: usize, S: Storage> Sqp<NX, NU, 
                     proximal: levenberg,
                     relaxation: theta,
                     gauss_newton,
+                    second_order: soc,
                 });
             }
         }
+    }
+
+    /// The second-order correction (Nocedal & Wright, Numerical Optimization, 18.3; Ipopt's
+    /// SOC): the QP solved again with the same Hessian and Jacobians, its constants (each
+    /// knot's defect, the stage and terminal rows) shifted by what the constraints are at
+    /// the trial point `z + dz` (in `xs_try`, `us_try`) minus what the linearisation
+    /// predicted there. Its step `dz'` keeps the QP's model of the constraints to first
+    /// order and their values at `z + dz` to second, so where the full step failed the merit
+    /// only through the constraints' curvature, `z + dz'` passes it. The bounds are linear
+    /// in the variables: nothing to correct. `accept(cost, l1)` is the merit test at the
+    /// corrected trial; `Some(cost)` when it passes (the trial iterate and the QP's
+    /// solution are then the corrected ones), else the QP's step, multipliers and constants
+    /// are as they were. Also returns the correction's interior-point iterations.
+    fn second_order_correction<M, C, T, K, KT, const NCS: usize, const NCT: usize>(
+        &mut self,
+        p: &Problem<'_, M, C, T, NX, NU, K, KT>,
+        x0: &SVector<f64, NX>,
+        options: &Options,
+        accept: impl Fn(f64, f64) -> bool,
+    ) -> Result<(Option<f64>, usize), SqpError>
+    where
+        M: Dynamics<NX, NU>,
+        C: StageCost<NX, NU>,
+        T: TerminalCost<NX>,
+        K: StageConstraint<NX, NU, NCS>,
+        KT: TerminalConstraint<NX, NCT>,
+    {
+        let n = self.horizon();
+        let (dxs, dus) = (self.qp.states(), self.qp.controls());
+        let (pis, lambda) = (self.qp.costates(), self.qp.multipliers());
+        let knots = self.problem.knots_mut();
+        let mut finite = true;
+        for t in 0..=n {
+            let (saved, k) = (&mut self.saved[t], &mut knots[t]);
+            saved.dx = dxs[t];
+            saved.pi = pis[t];
+            saved.lambda = lambda[t];
+            saved.f = k.f;
+            saved.g_lower = k.g_lower;
+            saved.g_upper = k.g_upper;
+            let (x, dx) = (&self.xs_try[t], &dxs[t]);
+            // the rows' values at the trial minus their linearisation's there: the QP's
+            // row `i` holds `-c_i` as its upper bound (and lower, for an equality)
+            let row_shift = |k: &mut Knot<NX, NU, NC>,
+                             rows: usize,
+                             value: &[f64],
+                             linear: &SVector<f64, NC>| {
+                for i in 0..rows {
+                    let delta = value[i] - (linear[i] - k.g_upper[i]);
+                    k.g_upper[i] -= delta;
+                    if k.g_lower[i].is_finite() {
+                        k.g_lower[i] -= delta;
+                    }
+                }
+            };
+            if t < n {
+                let (u, du) = (&self.us_try[t], &dus[t]);
+                saved.du = *du;
+                // the defect at the trial, `F(x + dx, u + du) - (x' + dx')`, minus the
+                // QP's `f + A dx + B du - dx'`
+                let defect = p.dynamics.step(x, u) - self.xs_try[t + 1];
+                let predicted = k.f + k.a * dx + k.b * du - dxs[t + 1];
+                let c = p.stage_constraint.value(t, x, u);
+                finite &= defect.iter().chain(c.iter()).all(|v| v.is_finite());
+                k.f += defect - predicted;
+                let linear = k.d * dx + k.e * du;
+                row_shift(k, NCS, c.as_slice(), &linear);
+            } else {
+                let c = p.terminal_constraint.value(x);
+                finite &= c.iter().all(|v| v.is_finite());
+                let linear = k.d * dx;
+                row_shift(k, NCT, c.as_slice(), &linear);
+            }
+        }
+        let mut result = None;
+        let mut iterations = 0;
+        if finite {
+            let report = self.qp.solve(&self.problem, &options.qp, Start::Cold)?;
+            iterations = report.iterations;
+            if report.status == qp::Status::Solved {
+                self.trial(1.0);
+                result = self
+                    .evaluate(p, x0)
+                    .filter(|&(cost, l1)| accept(cost, l1))
+                    .map(|(cost, _)| cost);
+            }
+        }
+        // the QP's constants as the linearisation wrote them, and, if the correction is
+        // not taken, its step and multipliers, for the backtracking on `dz`
+        let restore = result.is_none();
+        for (t, (saved, k)) in self.saved.iter().zip(self.problem.knots_mut()).enumerate() {
+            k.f = saved.f;
+            k.g_lower = saved.g_lower;
+            k.g_upper = saved.g_upper;
+            if restore {
+                self.qp.states_mut()[t] = saved.dx;
+                self.qp.costates_mut()[t] = saved.pi;
+                self.qp.multipliers_mut()[t] = saved.lambda;
+                if t < n {
+                    self.qp.controls_mut()[t] = saved.du;
+                }
+            }
+        }
+        Ok((result, iterations))
     }
 
     /// Solves the QP that [`Sqp::linearise`] wrote (with its initial gap and any proximal
