@@ -1105,7 +1105,7 @@ fn soft_state_bounds_solve_what_a_push_made_infeasible() {
 /// multiplier the l1 merit's penalty is large, and near the solution it rejects every full
 /// step for the second-order growth of the pendulum's defects: without the correction the
 /// solve ends at the iteration limit, still cutting steps; with it, it converges with full
-/// steps to the hard problem's solution in fewer iterations than the hard problem takes.
+/// steps to the hard problem's solution in no more iterations than the hard problem takes.
 #[test]
 fn the_second_order_correction_takes_the_full_steps_the_l1_merit_cut() {
     let horizon = 100;
@@ -1150,7 +1150,8 @@ fn the_second_order_correction_takes_the_full_steps_the_l1_merit_cut() {
     for (t, x) in sqp.states().iter().enumerate() {
         assert!((x - xs[t]).amax() <= 1e-6, "knot {t}");
     }
-    // measured: 30 iterations against the hard problem's 35, 7 of them corrected
+    // measured: 35 iterations, as the hard problem, 4 of them corrected (the last 20 on
+    // the Gauss-Newton fallback: the exact QP is not convex there, a separate matter)
     assert!(soft.iterations <= hard.iterations, "{soft} against {hard}");
     let log = sqp.log();
     let corrected = log.iter().filter(|l| l.second_order).count();

@@ -60,18 +60,19 @@
 //!    Nocedal & Wright 18.3, Ipopt's SOC). Near a solution the l1 merit can reject full steps
 //!    for the constraints' curvature alone (the Maratos effect): the linearisation's error
 //!    in the defects grows with `|dz|^2`, and with a large penalty it outweighs the cost's
-//!    decrease. When the full step is rejected with the violation no smaller than at the
-//!    iterate, the QP is solved once more with the same Hessian and Jacobians and its
-//!    constants (each knot's defect, the stage and terminal rows; the bounds are linear)
-//!    shifted by the constraints' values at `z + dz` minus their linearisation's there; that
-//!    step is taken whole if it passes the same Armijo test, else the backtracking on `dz`
-//!    goes on (the first QP's step, multipliers and constants restored from a per-knot
-//!    buffer of the workspace). The log's `soc` column and [`Solution::corrections`] say
-//!    when. On the pendulum with a soft rate bound priced at ten times its multiplier, where
-//!    the plain search cuts every step near the solution to 1/64 and ends at the iteration
-//!    limit, it converges in 30 iterations (the hard problem takes 35); it is off by default
-//!    because it costs the rocket 3 iterations and the Gauss-Newton pendulum swing-up its
-//!    convergence within 100.
+//!    decrease. When the exact Hessian's full step is rejected with the violation no smaller
+//!    than at the iterate, the QP is solved once more with the same Hessian and Jacobians
+//!    and its constants (each knot's defect, the stage and terminal rows; the bounds are
+//!    linear) shifted by the constraints' values at `z + dz` minus their linearisation's
+//!    there; that step is taken whole if it passes the same Armijo test, else the
+//!    backtracking on `dz` goes on (the first QP's step, multipliers and constants restored
+//!    from a per-knot buffer of the workspace). The log's `soc` column and
+//!    [`Solution::corrections`] say when. A Gauss-Newton step is not Newton's: its rejection
+//!    is no Maratos effect, and correcting it cost the rocket 3 iterations. On the pendulum
+//!    with a soft rate bound priced at ten times its multiplier, where the plain search cuts
+//!    every step near the solution to 1/64 and ends at the iteration limit, it converges in
+//!    35 iterations (as the hard problem); it is off by default because the same bound at a
+//!    tenth of its multiplier then takes 36 iterations instead of 24.
 //!    **A Levenberg term.** When the search would cut the step below
 //!    [`Options::proximal_cut`] the QP model is trusted too far: `(mu / 2) |dz|^2` is added
 //!    to the QP's cost (`mu` from [`Options::proximal_min`], times

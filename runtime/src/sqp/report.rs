@@ -82,11 +82,13 @@ pub struct Options {
     /// trial point (their curvature, which the linearisation missed), its step taken whole
     /// if it passes the same test, else the ordinary backtracking on the first step
     /// (against the Maratos effect: the l1 merit rejecting full steps near a solution).
-    /// The log's `soc` column says when it was taken ([`Solution::corrections`]). Off by
-    /// default: it takes the pendulum with a soft rate bound priced at ten times its
-    /// multiplier from 100 iterations without converging to 30, but costs the rocket 3
-    /// iterations (25 to 28) and the pendulum swing-up's Gauss-Newton solve its
-    /// convergence within 100 (from 99), with no change on the cart-pole track (9).
+    /// The log's `soc` column says when it was taken ([`Solution::corrections`]). Tried
+    /// only on the exact Hessian's QP (with [`Hessian::Exact`], not on its Gauss-Newton
+    /// fallback) and when the full step did not lower the violation. Off by default: it
+    /// takes the pendulum with a soft rate bound priced at ten times its multiplier from
+    /// 100 iterations without converging (steps cut to 1/64) to 35, and that bound at 1.5
+    /// times from 52 to 37, but the same bound at a tenth of its multiplier from 24 to 36;
+    /// the rocket (25), the cart-pole track (9) and the swing-up (23) keep their counts.
     pub second_order_correction: bool,
     /// The options of every QP solve.
     pub qp: qp::Options,

@@ -572,14 +572,18 @@ impl<const NX: usize, const NU: usize, const NC: usize, S: Storage> Sqp<NX, NU, 
                         break Some(cost);
                     }
                     // the full step rejected with the violation no smaller than at the
-                    // iterate (as Ipopt's test): the constraints' curvature (Maratos) is what
+                    // iterate (Ipopt's test): the constraints' curvature (Maratos) is what
                     // the merit saw, so first the step corrected for it at alpha = 1, on the
-                    // same test. Not for a rejection the violation does not explain (the
-                    // objective's model, far from a solution: correcting those cost the
-                    // rocket 3 iterations), not for a relaxed QP, whose step does not aim
-                    // at feasibility, nor from a non-finite trial (no constraint values)
+                    // same test. Only for the exact Hessian's QP: a Gauss-Newton step is not
+                    // Newton's, the merit's rejection of it is no Maratos effect, and
+                    // correcting those cost the rocket 3 iterations (its fallback QPs) and
+                    // the Gauss-Newton swing-up its convergence within 100. Not for a
+                    // relaxed QP, whose step does not aim at feasibility, nor from a
+                    // non-finite trial (no constraint values there)
                     if alpha == 1.0
                         && options.second_order_correction
+                        && H::SECOND_ORDER
+                        && !gauss_newton
                         && theta == 1.0
                         && trial.is_some_and(|(_, l1)| l1 >= kkt.l1)
                     {
