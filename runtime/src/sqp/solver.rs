@@ -1246,3 +1246,140 @@ fn check_bounds<const N: usize>(what: Argument, b: &Bounds<N>) -> Result<(), Sqp
     }
     Ok(())
 }
+
+#[cfg(all(test, feature = "std"))]
+mod tests {
+    use nalgebra::{SMatrix, SVector, matrix, vector};
+
+    use super::{CostsOnly, Sqp};
+    use crate::model::{
+        ConstraintKind, Dynamics, QuadraticCost, QuadraticTerminalCost, StageConstraint,
+    };
+    use crate::qp::{self, InitialState, Start};
+    use crate::sqp::{Options, Problem};
+
+    /// `x+ = x + 0.1 sin(u) + 0.05 x^2`: curved in both variables.
+    struct Curved;
+
+    impl Dynamics<1, 1> for Curved {
+        fn step(&self, x: &SVector<f64, 1>, u: &SVector<f64, 1>) -> SVector<f64, 1> {
+            vector![x[0] + 0.1 * u[0].sin() + 0.05 * x[0] * x[0]]
+        }
+
+        fn linearize(
+            &self,
+            x: &SVector<f64, 1>,
+            u: &SVector<f64, 1>,
+            fx: &mut SMatrix<f64, 1, 1>,
+            fu: &mut SMatrix<f64, 1, 1>,
+        ) -> SVector<f64, 1> {
+            *fx = matrix![1.0 + 0.1 * x[0]];
+            *fu = matrix![0.1 * u[0].cos()];
+            self.step(x, u)
+        }
+    }
+
+    /// `x^2 + u^2 = 1` at every knot: a curved stage row.
+    struct Circle;
+
+    impl StageConstraint<1, 1, 1> for Circle {
+        fn kinds(&self) -> [ConstraintKind; 1] {
+            [ConstraintKind::Equality]
+        }
+
+        fn value(&self, _: usize, x: &SVector<f64, 1>, u: &SVector<f64, 1>) -> SVector<f64, 1> {
+            vector![x[0] * x[0] + u[0] * u[0] - 1.0]
+        }
+
+        fn jacobians(
+            &self,
+            t: usize,
+            x: &SVector<f64, 1>,
+            u: &SVector<f64, 1>,
+            cx: &mut SMatrix<f64, 1, 1>,
+            cu: &mut SMatrix<f64, 1, 1>,
+        ) -> SVector<f64, 1> {
+            *cx = matrix![2.0 * x[0]];
+            *cu = matrix![2.0 * u[0]];
+            self.value(t, x, u)
+        }
+    }
+
+    /// The second-order correction on a small step from a point near the feasible set: the
+    /// corrected trial violates the curved defects and rows by a fraction of what the plain
+    /// full step does (the linearisation's error is second order, the corrected one's
+    /// third), and whether the corrected step is taken or not, the QP's constants are the
+    /// linearisation's again bit for bit; a rejected one leaves the QP's step and
+    /// multipliers as they were, for the backtracking.
+    #[test]
+    fn a_second_order_correction_removes_the_curvature_error_and_restores_the_qp() {
+        let horizon = 3;
+        let cost = QuadraticCost::new(SMatrix::identity(), SMatrix::identity());
+        let terminal = QuadraticTerminalCost::new(SMatrix::identity(), SVector::zeros());
+        let p = Problem::new(&Curved, &cost, &terminal)
+            .with_constraints(&Circle, &crate::model::Unconstrained);
+        let x0 = vector![0.3];
+        let options = Options::default();
+        let mut sqp = Sqp::<1, 1, 1>::new(horizon);
+        // a guess near the circle and near the dynamics (as many rows as variables: the
+        // step is the constraints' Newton step, small with the guess's error)
+        sqp.xs[0] = x0;
+        for t in 0..horizon {
+            sqp.us[t] = vector![(1.0 - sqp.xs[t][0].powi(2)).sqrt() + 0.01];
+            sqp.xs[t + 1] = Curved.step(&sqp.xs[t], &sqp.us[t]) + vector![0.01];
+        }
+        sqp.linearise(&p, &x0, &CostsOnly).unwrap();
+        sqp.problem.x0 = InitialState::Fixed(x0 - sqp.xs[0]);
+        let report = sqp
+            .qp
+            .solve(&sqp.problem, &options.qp, Start::Cold)
+            .unwrap();
+        assert_eq!(report.status, qp::Status::Solved);
+        let step = (sqp.qp.states().to_vec(), sqp.qp.controls().to_vec());
+        let duals = (sqp.qp.costates().to_vec(), sqp.qp.multipliers().to_vec());
+        let constants: Vec<_> = sqp
+            .problem
+            .knots()
+            .iter()
+            .map(|k| (k.f, k.g_lower, k.g_upper))
+            .collect();
+        let check_constants = |sqp: &Sqp<1, 1, 1>| {
+            for (k, c) in sqp.problem.knots().iter().zip(&constants) {
+                assert_eq!((k.f, k.g_lower, k.g_upper), *c);
+            }
+        };
+        sqp.trial(1.0);
+        let (_, plain) = sqp.evaluate(&p, &x0).unwrap();
+
+        let (rejected, iterations) = sqp
+            .second_order_correction(&p, &x0, &options, |_, _| false)
+            .unwrap();
+        assert!(rejected.is_none() && iterations > 0);
+        check_constants(&sqp);
+        assert_eq!((sqp.qp.states().to_vec(), sqp.qp.controls().to_vec()), step);
+        assert_eq!(
+            (sqp.qp.costates().to_vec(), sqp.qp.multipliers().to_vec()),
+            duals
+        );
+
+        sqp.trial(1.0);
+        let violation = std::cell::Cell::new(f64::NAN);
+        let (taken, _) = sqp
+            .second_order_correction(&p, &x0, &options, |_, l1| {
+                violation.set(l1);
+                true
+            })
+            .unwrap();
+        assert!(taken.is_some());
+        check_constants(&sqp);
+        assert!(sqp.qp.states() != &step.0[..]);
+        let corrected = violation.get();
+        assert!(
+            plain > 1e-4,
+            "the full step's curvature error is visible: {plain}"
+        );
+        println!("violation: {corrected} corrected, {plain} plain");
+        // measured: 2.8e-6 against 7.3e-4
+        assert!(corrected < 0.01 * plain, "{corrected} against {plain}");
+    }
+}
