@@ -931,9 +931,9 @@ fn pendulum_rate_bounded(sqp: &mut Sqp<2, 1, 0>, penalty: qp::Penalty<2>) -> Sol
     pendulum_rate_bounded_with(sqp, penalty, &Options::default())
 }
 
-/// [`pendulum_rate_bounded`] with `options`.
-fn pendulum_rate_bounded_with(
-    sqp: &mut Sqp<2, 1, 0>,
+/// [`pendulum_rate_bounded`] with `options`, in any storage.
+fn pendulum_rate_bounded_with<S: costate::ddp::Storage>(
+    sqp: &mut Sqp<2, 1, 0, S>,
     penalty: qp::Penalty<2>,
     options: &Options,
 ) -> Solution {
@@ -1166,4 +1166,12 @@ fn the_second_order_correction_takes_the_full_steps_the_l1_merit_cut() {
         log.iter().rev().take(10).all(|l| l.alpha == 1.0),
         "full steps at the end"
     );
+
+    // inline storage (its saved step a fixed array, no allocation): the same solve, bit for
+    // bit, the last iteration's log included
+    let mut fixed = Box::new(Sqp::<2, 1, 0, Fixed<101>>::fixed());
+    let inline = pendulum_rate_bounded_with(&mut fixed, price, &options);
+    assert_eq!(inline, soft);
+    assert_eq!(fixed.states(), sqp.states());
+    assert_eq!(fixed.log().last(), sqp.log().last());
 }
