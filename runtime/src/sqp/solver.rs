@@ -43,7 +43,38 @@ pub struct Sqp<
     pub(super) lambda: S::Buf<Rows<NX, NU, NC>>,
     pub(super) problem: OcpQp<NX, NU, NC, S>,
     pub(super) qp: Qp<NX, NU, NC, S>,
+    /// Per knot, the QP's step and constants a second-order correction overwrites, kept to
+    /// fall back to (allocated once with the rest).
+    pub(super) saved: S::Buf<Saved<NX, NU, NC>>,
     pub(super) log: S::Log<IterationLog>,
+}
+
+/// One knot of the QP's step (primal and dual) and of the QP's constants (defect, row
+/// bounds), saved while a second-order correction solves the QP again with the constants
+/// shifted, and written back if the corrected step is rejected.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct Saved<const NX: usize, const NU: usize, const NC: usize> {
+    dx: SVector<f64, NX>,
+    du: SVector<f64, NU>,
+    pi: SVector<f64, NX>,
+    lambda: Rows<NX, NU, NC>,
+    f: SVector<f64, NX>,
+    g_lower: SVector<f64, NC>,
+    g_upper: SVector<f64, NC>,
+}
+
+impl<const NX: usize, const NU: usize, const NC: usize> Saved<NX, NU, NC> {
+    fn zero() -> Self {
+        Self {
+            dx: SVector::zeros(),
+            du: SVector::zeros(),
+            pi: SVector::zeros(),
+            lambda: zero_rows(),
+            f: SVector::zeros(),
+            g_lower: SVector::zeros(),
+            g_upper: SVector::zeros(),
+        }
+    }
 }
 
 #[cfg(feature = "std")]
@@ -150,6 +181,7 @@ struct Counters {
     qp_iterations: usize,
     penalty: f64,
     convexified: usize,
+    corrections: usize,
 }
 
 impl Counters {
@@ -164,6 +196,7 @@ impl Counters {
             complementarity: kkt.complementarity,
             penalty: self.penalty,
             convexified: self.convexified,
+            corrections: self.corrections,
         }
     }
 }
@@ -270,6 +303,7 @@ impl<const NX: usize, const NU: usize, const NC: usize, S: Storage> Sqp<NX, NU, 
             lambda: S::buffer(n + 1, zero_rows()),
             problem: OcpQp::with_horizon(n),
             qp: Qp::with_horizon(n),
+            saved: S::buffer(n + 1, Saved::zero()),
             log: Default::default(),
         }
     }
@@ -508,6 +542,8 @@ impl<const NX: usize, const NU: usize, const NC: usize, S: Storage> Sqp<NX, NU, 
             // 18.29; theta < 1 for a relaxed QP). A step cut below `proximal_cut` is a QP
             // model trusted too far: the Levenberg term grows and the QP is solved again.
             let merit_floor = |merit: f64| 16.0 * f64::EPSILON * merit.abs().max(1.0);
+            // whether the accepted step is the second-order corrected one
+            let mut soc = false;
             let (cost, alpha, step, penalty) = loop {
                 if report.status != qp::Status::Solved {
                     run.qp_iterations += iterations;
@@ -529,10 +565,38 @@ impl<const NX: usize, const NU: usize, const NC: usize, S: Storage> Sqp<NX, NU, 
                 let mut alpha = 1.0;
                 let accepted = loop {
                     self.trial(alpha);
-                    if let Some((cost, l1)) = self.evaluate(p, x0)
+                    let trial = self.evaluate(p, x0);
+                    if let Some((cost, l1)) = trial
                         && cost + penalty * l1 <= merit + options.armijo * alpha * slope + floor
                     {
                         break Some(cost);
+                    }
+                    // the full step rejected with the violation no smaller than at the
+                    // iterate (Ipopt's test): the constraints' curvature (Maratos) is what
+                    // the merit saw, so first the step corrected for it at alpha = 1, on the
+                    // same test. Only for the exact Hessian's QP: a Gauss-Newton step is not
+                    // Newton's, the merit's rejection of it is no Maratos effect, and
+                    // correcting those cost the rocket 3 iterations (its fallback QPs) and
+                    // the Gauss-Newton swing-up its convergence within 100. Not for a
+                    // relaxed QP, whose step does not aim at feasibility, nor from a
+                    // non-finite trial (no constraint values there)
+                    if alpha == 1.0
+                        && options.second_order_correction
+                        && H::SECOND_ORDER
+                        && !gauss_newton
+                        && theta == 1.0
+                        && trial.is_some_and(|(_, l1)| l1 >= kkt.l1)
+                    {
+                        let target = merit + options.armijo * slope + floor;
+                        let (corrected, i) =
+                            self.second_order_correction(p, x0, options, |c, l1| {
+                                c + penalty * l1 <= target
+                            })?;
+                        iterations += i;
+                        if let Some(cost) = corrected {
+                            soc = true;
+                            break Some(cost);
+                        }
                     }
                     alpha *= options.shrink;
                     if (can_grow && alpha < options.proximal_cut) || alpha < options.min_step {
@@ -553,6 +617,7 @@ impl<const NX: usize, const NU: usize, const NC: usize, S: Storage> Sqp<NX, NU, 
                 (report, shift, iterations) = (r, shift.max(s), iterations + i);
             };
             run.qp_iterations += iterations;
+            run.corrections += usize::from(soc);
             // a full step: the QP model is trusted, the Levenberg term shrinks (to zero
             // below iterations smallest value, for the Newton rate near the solution)
             let levenberg = proximal;
@@ -578,9 +643,114 @@ impl<const NX: usize, const NU: usize, const NC: usize, S: Storage> Sqp<NX, NU, 
                     proximal: levenberg,
                     relaxation: theta,
                     gauss_newton,
+                    second_order: soc,
                 });
             }
         }
+    }
+
+    /// The second-order correction (Nocedal & Wright, Numerical Optimization, 18.3; Ipopt's
+    /// SOC): the QP solved again with the same Hessian and Jacobians, its constants (each
+    /// knot's defect, the stage and terminal rows) shifted by what the constraints are at
+    /// the trial point `z + dz` (in `xs_try`, `us_try`) minus what the linearisation
+    /// predicted there. Its step `dz'` keeps the QP's model of the constraints to first
+    /// order and their values at `z + dz` to second, so where the full step failed the merit
+    /// only through the constraints' curvature, `z + dz'` passes it. The bounds are linear
+    /// in the variables: nothing to correct. `accept(cost, l1)` is the merit test at the
+    /// corrected trial; `Some(cost)` when it passes (the trial iterate and the QP's
+    /// solution are then the corrected ones), else the QP's step, multipliers and constants
+    /// are as they were. Also returns the correction's interior-point iterations.
+    fn second_order_correction<M, C, T, K, KT, const NCS: usize, const NCT: usize>(
+        &mut self,
+        p: &Problem<'_, M, C, T, NX, NU, K, KT>,
+        x0: &SVector<f64, NX>,
+        options: &Options,
+        accept: impl Fn(f64, f64) -> bool,
+    ) -> Result<(Option<f64>, usize), SqpError>
+    where
+        M: Dynamics<NX, NU>,
+        C: StageCost<NX, NU>,
+        T: TerminalCost<NX>,
+        K: StageConstraint<NX, NU, NCS>,
+        KT: TerminalConstraint<NX, NCT>,
+    {
+        let n = self.horizon();
+        let (dxs, dus) = (self.qp.states(), self.qp.controls());
+        let (pis, lambda) = (self.qp.costates(), self.qp.multipliers());
+        let knots = self.problem.knots_mut();
+        let mut finite = true;
+        for t in 0..=n {
+            let (saved, k) = (&mut self.saved[t], &mut knots[t]);
+            saved.dx = dxs[t];
+            saved.pi = pis[t];
+            saved.lambda = lambda[t];
+            saved.f = k.f;
+            saved.g_lower = k.g_lower;
+            saved.g_upper = k.g_upper;
+            let (x, dx) = (&self.xs_try[t], &dxs[t]);
+            // the rows' values at the trial minus their linearisation's there: the QP's
+            // row `i` holds `-c_i` as its upper bound (and lower, for an equality)
+            let row_shift = |k: &mut Knot<NX, NU, NC>,
+                             rows: usize,
+                             value: &[f64],
+                             linear: &SVector<f64, NC>| {
+                for i in 0..rows {
+                    let delta = value[i] - (linear[i] - k.g_upper[i]);
+                    k.g_upper[i] -= delta;
+                    if k.g_lower[i].is_finite() {
+                        k.g_lower[i] -= delta;
+                    }
+                }
+            };
+            if t < n {
+                let (u, du) = (&self.us_try[t], &dus[t]);
+                saved.du = *du;
+                // the defect at the trial, `F(x + dx, u + du) - (x' + dx')`, minus the
+                // QP's `f + A dx + B du - dx'`
+                let defect = p.dynamics.step(x, u) - self.xs_try[t + 1];
+                let predicted = k.f + k.a * dx + k.b * du - dxs[t + 1];
+                let c = p.stage_constraint.value(t, x, u);
+                finite &= defect.iter().chain(c.iter()).all(|v| v.is_finite());
+                k.f += defect - predicted;
+                let linear = k.d * dx + k.e * du;
+                row_shift(k, NCS, c.as_slice(), &linear);
+            } else {
+                let c = p.terminal_constraint.value(x);
+                finite &= c.iter().all(|v| v.is_finite());
+                let linear = k.d * dx;
+                row_shift(k, NCT, c.as_slice(), &linear);
+            }
+        }
+        let mut result = None;
+        let mut iterations = 0;
+        if finite {
+            let report = self.qp.solve(&self.problem, &options.qp, Start::Cold)?;
+            iterations = report.iterations;
+            if report.status == qp::Status::Solved {
+                self.trial(1.0);
+                result = self
+                    .evaluate(p, x0)
+                    .filter(|&(cost, l1)| accept(cost, l1))
+                    .map(|(cost, _)| cost);
+            }
+        }
+        // the QP's constants as the linearisation wrote them, and, if the correction is
+        // not taken, its step and multipliers, for the backtracking on `dz`
+        let restore = result.is_none();
+        for (t, (saved, k)) in self.saved.iter().zip(self.problem.knots_mut()).enumerate() {
+            k.f = saved.f;
+            k.g_lower = saved.g_lower;
+            k.g_upper = saved.g_upper;
+            if restore {
+                self.qp.states_mut()[t] = saved.dx;
+                self.qp.costates_mut()[t] = saved.pi;
+                self.qp.multipliers_mut()[t] = saved.lambda;
+                if t < n {
+                    self.qp.controls_mut()[t] = saved.du;
+                }
+            }
+        }
+        Ok((result, iterations))
     }
 
     /// Solves the QP that [`Sqp::linearise`] wrote (with its initial gap and any proximal
@@ -1075,4 +1245,141 @@ fn check_bounds<const N: usize>(what: Argument, b: &Bounds<N>) -> Result<(), Sqp
         }
     }
     Ok(())
+}
+
+#[cfg(all(test, feature = "std"))]
+mod tests {
+    use nalgebra::{SMatrix, SVector, matrix, vector};
+
+    use super::{CostsOnly, Sqp};
+    use crate::model::{
+        ConstraintKind, Dynamics, QuadraticCost, QuadraticTerminalCost, StageConstraint,
+    };
+    use crate::qp::{self, InitialState, Start};
+    use crate::sqp::{Options, Problem};
+
+    /// `x+ = x + 0.1 sin(u) + 0.05 x^2`: curved in both variables.
+    struct Curved;
+
+    impl Dynamics<1, 1> for Curved {
+        fn step(&self, x: &SVector<f64, 1>, u: &SVector<f64, 1>) -> SVector<f64, 1> {
+            vector![x[0] + 0.1 * u[0].sin() + 0.05 * x[0] * x[0]]
+        }
+
+        fn linearize(
+            &self,
+            x: &SVector<f64, 1>,
+            u: &SVector<f64, 1>,
+            fx: &mut SMatrix<f64, 1, 1>,
+            fu: &mut SMatrix<f64, 1, 1>,
+        ) -> SVector<f64, 1> {
+            *fx = matrix![1.0 + 0.1 * x[0]];
+            *fu = matrix![0.1 * u[0].cos()];
+            self.step(x, u)
+        }
+    }
+
+    /// `x^2 + u^2 = 1` at every knot: a curved stage row.
+    struct Circle;
+
+    impl StageConstraint<1, 1, 1> for Circle {
+        fn kinds(&self) -> [ConstraintKind; 1] {
+            [ConstraintKind::Equality]
+        }
+
+        fn value(&self, _: usize, x: &SVector<f64, 1>, u: &SVector<f64, 1>) -> SVector<f64, 1> {
+            vector![x[0] * x[0] + u[0] * u[0] - 1.0]
+        }
+
+        fn jacobians(
+            &self,
+            t: usize,
+            x: &SVector<f64, 1>,
+            u: &SVector<f64, 1>,
+            cx: &mut SMatrix<f64, 1, 1>,
+            cu: &mut SMatrix<f64, 1, 1>,
+        ) -> SVector<f64, 1> {
+            *cx = matrix![2.0 * x[0]];
+            *cu = matrix![2.0 * u[0]];
+            self.value(t, x, u)
+        }
+    }
+
+    /// The second-order correction on a small step from a point near the feasible set: the
+    /// corrected trial violates the curved defects and rows by a fraction of what the plain
+    /// full step does (the linearisation's error is second order, the corrected one's
+    /// third), and whether the corrected step is taken or not, the QP's constants are the
+    /// linearisation's again bit for bit; a rejected one leaves the QP's step and
+    /// multipliers as they were, for the backtracking.
+    #[test]
+    fn a_second_order_correction_removes_the_curvature_error_and_restores_the_qp() {
+        let horizon = 3;
+        let cost = QuadraticCost::new(SMatrix::identity(), SMatrix::identity());
+        let terminal = QuadraticTerminalCost::new(SMatrix::identity(), SVector::zeros());
+        let p = Problem::new(&Curved, &cost, &terminal)
+            .with_constraints(&Circle, &crate::model::Unconstrained);
+        let x0 = vector![0.3];
+        let options = Options::default();
+        let mut sqp = Sqp::<1, 1, 1>::new(horizon);
+        // a guess near the circle and near the dynamics (as many rows as variables: the
+        // step is the constraints' Newton step, small with the guess's error)
+        sqp.xs[0] = x0;
+        for t in 0..horizon {
+            sqp.us[t] = vector![(1.0 - sqp.xs[t][0].powi(2)).sqrt() + 0.01];
+            sqp.xs[t + 1] = Curved.step(&sqp.xs[t], &sqp.us[t]) + vector![0.01];
+        }
+        sqp.linearise(&p, &x0, &CostsOnly).unwrap();
+        sqp.problem.x0 = InitialState::Fixed(x0 - sqp.xs[0]);
+        let report = sqp
+            .qp
+            .solve(&sqp.problem, &options.qp, Start::Cold)
+            .unwrap();
+        assert_eq!(report.status, qp::Status::Solved);
+        let step = (sqp.qp.states().to_vec(), sqp.qp.controls().to_vec());
+        let duals = (sqp.qp.costates().to_vec(), sqp.qp.multipliers().to_vec());
+        let constants: Vec<_> = sqp
+            .problem
+            .knots()
+            .iter()
+            .map(|k| (k.f, k.g_lower, k.g_upper))
+            .collect();
+        let check_constants = |sqp: &Sqp<1, 1, 1>| {
+            for (k, c) in sqp.problem.knots().iter().zip(&constants) {
+                assert_eq!((k.f, k.g_lower, k.g_upper), *c);
+            }
+        };
+        sqp.trial(1.0);
+        let (_, plain) = sqp.evaluate(&p, &x0).unwrap();
+
+        let (rejected, iterations) = sqp
+            .second_order_correction(&p, &x0, &options, |_, _| false)
+            .unwrap();
+        assert!(rejected.is_none() && iterations > 0);
+        check_constants(&sqp);
+        assert_eq!((sqp.qp.states().to_vec(), sqp.qp.controls().to_vec()), step);
+        assert_eq!(
+            (sqp.qp.costates().to_vec(), sqp.qp.multipliers().to_vec()),
+            duals
+        );
+
+        sqp.trial(1.0);
+        let violation = std::cell::Cell::new(f64::NAN);
+        let (taken, _) = sqp
+            .second_order_correction(&p, &x0, &options, |_, l1| {
+                violation.set(l1);
+                true
+            })
+            .unwrap();
+        assert!(taken.is_some());
+        check_constants(&sqp);
+        assert!(sqp.qp.states() != &step.0[..]);
+        let corrected = violation.get();
+        assert!(
+            plain > 1e-4,
+            "the full step's curvature error is visible: {plain}"
+        );
+        println!("violation: {corrected} corrected, {plain} plain");
+        // measured: 2.8e-6 against 7.3e-4
+        assert!(corrected < 0.01 * plain, "{corrected} against {plain}");
+    }
 }
