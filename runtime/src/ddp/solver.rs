@@ -988,13 +988,17 @@ impl<const NX: usize, const NU: usize, S: Storage> Solver<NX, NU, S> {
         feasible && !self.shared_jacobians
     }
 
-    /// Whether the kept buffer holds a record for each of the `n` knots, built now if it
-    /// does not ([`Heap`]: at the first solve that keeps; [`Fixed`]: up to its `KEPT`).
+    /// Whether the kept buffer can hold a record for each of the `n` knots, built now if it
+    /// does not yet ([`Heap`]: at the first solve that keeps; [`Fixed`]: only if its `KEPT`
+    /// covers the horizon, so a workspace that cannot keep never builds a record).
     fn keep_sensitivities(&mut self, n: usize) -> bool {
+        if S::kept_capacity() < n {
+            return false;
+        }
         if self.kept.len() != n {
             self.kept = S::kept(n, StageSensitivities::default());
         }
-        self.kept.len() == n
+        true
     }
 
     /// Derivatives of the model and the costs along the trajectory, and the gaps (unless the

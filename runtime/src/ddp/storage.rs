@@ -35,6 +35,9 @@ pub trait Storage: sealed::Sealed + Debug + Clone {
 
     /// A kept buffer of `len` copies of `value` (at most `KEPT` of them, for [`Fixed`]).
     fn kept<T: Copy + Debug>(len: usize, value: T) -> Self::Kept<T>;
+
+    /// The most knots a kept buffer holds (`KEPT` for [`Fixed`], unbounded on the heap).
+    fn kept_capacity() -> usize;
 }
 
 /// What a solve does with its log entries `E` (by default [`IterationLog`]s).
@@ -68,6 +71,10 @@ impl Storage for Heap {
 
     fn kept<T: Copy + Debug>(len: usize, value: T) -> Vec<T> {
         vec![value; len]
+    }
+
+    fn kept_capacity() -> usize {
+        usize::MAX
     }
 }
 
@@ -122,6 +129,10 @@ impl<const KNOTS: usize, const KEPT: usize> Storage for Fixed<KNOTS, KEPT> {
 
     fn kept<T: Copy + Debug>(len: usize, value: T) -> FixedBuf<T, KEPT> {
         FixedBuf::new(len, value)
+    }
+
+    fn kept_capacity() -> usize {
+        KEPT
     }
 }
 
